@@ -1,0 +1,28 @@
+#pragma once
+// Subcommand registration. Each cmd_*.cc file registers its subcommands with
+// a static Registrar, so stages add commands without touching main.cc.
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace seamesh::cli {
+
+using Registration = std::function<void(CLI::App& app)>;
+
+struct Registrar {
+  Registrar(int order, Registration r);
+};
+
+// Called by main(): registers every subcommand, ordered by `order`.
+void register_all(CLI::App& app);
+
+// Exit code for a user error (bad file, settings, input).
+constexpr int kExitUserError = 1;
+
+// Thrown by a subcommand callback to exit with `code` after printing nothing more.
+struct ExitRequest {
+  int code;
+};
+
+}  // namespace seamesh::cli

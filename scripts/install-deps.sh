@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs every Debian package seamesh needs to build, test and run.
+# Idempotent: apt-get skips what is already installed. Needs root (or sudo).
+set -euo pipefail
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+
+PACKAGES=(
+  build-essential cmake pkg-config git
+  libopencv-dev          # images, features, DNN (ONNX)
+  libeigen3-dev          # geometry
+  libceres-dev           # pose optimisation and bundle adjustment
+  libcgal-dev            # 2D Delaunay triangulation
+  libtinygltf-dev        # GLB writer
+  libcli11-dev           # command line
+  libspdlog-dev libfmt-dev
+  nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+# The browser test of the viewer (optional: skipped by ctest when absent).
+if [ "${SEAMESH_NO_BROWSER:-0}" != "1" ]; then
+  PACKAGES+=(chromium)
+  # Node.js may already come from elsewhere (nvm, nodesource); Debian's npm conflicts with those.
+  if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+    PACKAGES+=(nodejs npm)
+  fi
+fi
+
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update
+$SUDO apt-get install -y --no-install-recommends "${PACKAGES[@]}"

@@ -1,0 +1,21 @@
+#pragma once
+// Reads the camera from ORB-SLAM2 (`Camera.*`) or ORB-SLAM3 (`Camera1.*`) keys.
+#include "seamesh/core/camera.h"
+#include "seamesh/core/settings.h"
+
+namespace seamesh {
+
+// Required: fx fy cx cy width height (ORB-SLAM3 uses Camera.width/height for
+// both). Optional: k1 k2 p1 p2 k3 (default 0).
+//
+// Negative fy (ICL-NUIM publishes fy = -480) describes a y-up image, i.e. a
+// left-handed camera frame. Used as is it mirrors the whole reconstruction and
+// trajectory, which no rigid alignment can undo. seamesh keeps every camera
+// frame right-handed: it takes |fy| (and |fx|), logs a warning, and records
+// the change in the effective settings (Camera.handedness_fixed: 1). The
+// images of the TUM-compatible ICL-NUIM archives are stored top row first, so
+// |fy| is the correct pinhole model for them.
+// Throws SettingsError naming the key when one is missing or out of range.
+PinholeCamera read_camera(const Settings& s);
+
+}  // namespace seamesh

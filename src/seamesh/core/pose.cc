@@ -1,0 +1,63 @@
+#include "seamesh/core/pose.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+
+namespace seamesh {
+
+Pose make_pose(const Eigen::Vector3d& t, const Eigen::Quaterniond& q) {
+  Pose T = Pose::Identity();
+  T.linear() = q.normalized().toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+std::array<double, 7> pose_to_tum(const Pose& T) {
+  Eigen::Quaterniond q(T.rotation());
+  q.normalize();
+  // Keep qw >= 0 so that written files are canonical.
+  if (q.w() < 0) q.coeffs() *= -1.0;
+  const Eigen::Vector3d t = T.translation();
+  return {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
+}
+
+Pose pose_from_tum(const std::array<double, 7>& v) {
+  return make_pose(Eigen::Vector3d(v[0], v[1], v[2]),
+                   Eigen::Quaterniond(v[6], v[3], v[4], v[5]));
+}
+
+std::array<double, 12> pose_to_kitti(const Pose& T) {
+  std::array<double, 12> out{};
+  const Eigen::Matrix4d M = T.matrix();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) out[r * 4 + c] = M(r, c);
+  return out;
+}
+
+Pose pose_from_kitti(const std::array<double, 12>& v) {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) R(r, c) = v[r * 4 + c];
+    t(r) = v[r * 4 + 3];
+  }
+  Pose T = Pose::Identity();
+  T.linear() = orthonormalize(R);
+  T.translation() = t;
+  return T;
+}
+
+double rotation_angle_rad(const Eigen::Matrix3d& R) {
+  const double c = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
+  return std::acos(c);
+}
+
+Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& M) {
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
+  return svd.matrixU() * S * svd.matrixV().transpose();
+}
+
+}  // namespace seamesh

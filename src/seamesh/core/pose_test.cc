@@ -1,0 +1,53 @@
+#include "seamesh/core/pose.h"
+
+#include <gtest/gtest.h>
+
+namespace seamesh {
+namespace {
+
+Pose sample_pose() {
+  return make_pose(Eigen::Vector3d(1.5, -0.25, 3.0),
+                   Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -0.5).normalized())));
+}
+
+TEST(Pose, TumRoundTrip) {
+  const Pose T = sample_pose();
+  const Pose back = pose_from_tum(pose_to_tum(T));
+  EXPECT_TRUE(back.isApprox(T, 1e-12));
+}
+
+TEST(Pose, TumOrderIsXyzw) {
+  // 90 degrees about z: q = (0, 0, sin45, cos45) in x y z w.
+  const Pose T = make_pose(Eigen::Vector3d(1, 2, 3), Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())));
+  const auto v = pose_to_tum(T);
+  EXPECT_DOUBLE_EQ(v[0], 1);
+  EXPECT_DOUBLE_EQ(v[2], 3);
+  EXPECT_NEAR(v[3], 0, 1e-12);
+  EXPECT_NEAR(v[5], std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(v[6], std::sqrt(0.5), 1e-12);
+}
+
+TEST(Pose, KittiRoundTripAndRowMajor) {
+  const Pose T = sample_pose();
+  const auto k = pose_to_kitti(T);
+  EXPECT_DOUBLE_EQ(k[3], 1.5);
+  EXPECT_DOUBLE_EQ(k[7], -0.25);
+  EXPECT_DOUBLE_EQ(k[11], 3.0);
+  EXPECT_DOUBLE_EQ(k[1], T.linear()(0, 1));
+  EXPECT_TRUE(pose_from_kitti(k).isApprox(T, 1e-12));
+}
+
+TEST(Pose, OrthonormalizeNeverReturnsAReflection) {
+  Eigen::Matrix3d M = Eigen::Matrix3d::Identity();
+  M(2, 2) = -1;  // a reflection
+  const Eigen::Matrix3d R = orthonormalize(M);
+  EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+}
+
+TEST(Pose, RotationAngle) {
+  EXPECT_NEAR(rotation_angle_rad(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix()), 0.3, 1e-12);
+  EXPECT_NEAR(rotation_angle_rad(Eigen::Matrix3d::Identity()), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace seamesh

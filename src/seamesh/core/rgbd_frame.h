@@ -1,0 +1,21 @@
+#pragma once
+// One RGB-D frame as the readers deliver it.
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace seamesh {
+
+struct RgbdFrame {
+  int index = -1;         // position in the sequence, from 0
+  double stamp_s = 0.0;   // timestamp of the colour image, seconds
+  cv::Mat color;          // CV_8UC3, BGR (OpenCV order), raw (distorted) image
+  cv::Mat depth_m;        // CV_32FC1, metres along the optical axis, NaN = no depth,
+                          // registered to `color` pixel for pixel
+  std::string color_path; // source files, for error messages
+  std::string depth_path;
+
+  // "frame 12 (rgb/123.png)" for messages.
+  std::string name() const { return "frame " + std::to_string(index) + " (" + color_path + ")"; }
+};
+
+}  // namespace seamesh

@@ -1,0 +1,115 @@
+#include "seamesh/core/settings.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/error.h"
+#include "seamesh/core/testing.h"
+
+namespace seamesh {
+namespace {
+
+// An excerpt of ORB-SLAM2's TUM1.yaml, with its unquoted `key:value` quirk.
+const char* kOrbSlam2 = R"(%YAML:1.0
+Camera.fx: 517.306408
+Camera.fy: 516.469215
+Camera.cx: 318.643040
+Camera.cy: 255.313989
+Camera.k1: 0.262383
+Camera.k2: -0.953104
+Camera.p1: -0.005358
+Camera.p2: 0.002628
+Camera.k3: 1.163314
+Camera.width: 640
+Camera.height: 480
+Camera.fps: 30.0
+Camera.bf: 40.0
+Camera.RGB: 1
+ThDepth: 40.0
+DepthMapFactor: 5000.0
+ORBextractor.nFeatures: 1000
+Viewer.PointSize:2
+)";
+
+TEST(Settings, ReadsOrbSlam2File) {
+  const Settings s = Settings::from_string(kOrbSlam2, "TUM1.yaml");
+  const PinholeCamera cam = read_camera(s);
+  EXPECT_DOUBLE_EQ(cam.fx(), 517.306408);
+  EXPECT_EQ(cam.width(), 640);
+  EXPECT_DOUBLE_EQ(cam.distortion()[4], 1.163314);
+  EXPECT_EQ(s.get_int("ORBextractor.nFeatures"), 1000);
+  EXPECT_TRUE(s.get_bool_or("Camera.RGB", false));
+}
+
+TEST(Settings, MissingRequiredKeyNamesKeyAndFile) {
+  const Settings s = Settings::from_string("%YAML:1.0\nCamera.fx: 500\n", "my.yaml");
+  try {
+    s.get_double("Camera.fy");
+    FAIL() << "no throw";
+  } catch (const SettingsError& e) {
+    EXPECT_NE(std::string(e.what()).find("Camera.fy"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("my.yaml"), std::string::npos);
+  }
+  EXPECT_THROW(read_camera(s), SettingsError);
+}
+
+TEST(Settings, WrongTypeAndRangeAreErrors) {
+  const Settings s = Settings::from_string("a: hello\nb: 2.5\nc: 7\n", "x.yaml");
+  EXPECT_THROW(s.get_double("a"), SettingsError);
+  EXPECT_THROW(s.get_int("b"), SettingsError);
+  EXPECT_THROW(s.get_int("c", 0, 5), SettingsError);
+  EXPECT_EQ(s.get_int("c", 0, 10), 7);
+  EXPECT_THROW(s.get_choice_or("a", "x", {"x", "y"}), SettingsError);
+}
+
+TEST(Settings, DefaultsAndUnusedKeys) {
+  const Settings s = Settings::from_string("Mapping:\n  lp_px: 40\nUnknown.key: 3\n", "x.yaml");
+  EXPECT_DOUBLE_EQ(s.get_double_or("Mapping.lp_px", 10), 40);  // nested map flattened
+  EXPECT_DOUBLE_EQ(s.get_double_or("Mapping.lv_m", 0.2), 0.2);
+  const auto unused = s.unused_keys();
+  ASSERT_EQ(unused.size(), 1u);
+  EXPECT_EQ(unused[0], "Unknown.key");
+}
+
+TEST(Settings, EffectiveSettingsRoundTrip) {
+  Settings s = Settings::from_string(kOrbSlam2, "TUM1.yaml");
+  s.set("Mapping.window", "25");
+  read_camera(s);
+  s.get_int_or("Mapping.window", 10);
+  s.get_string_or("Enhance.method", "physical");
+  const std::string dir = testing::make_temp_dir("settings");
+  s.write_effective(dir + "/settings.yaml");
+  const Settings back = Settings::load(dir + "/settings.yaml");
+  EXPECT_DOUBLE_EQ(back.get_double("Camera.fx"), 517.306408);
+  EXPECT_EQ(back.get_int("Mapping.window"), 25);
+  EXPECT_EQ(back.get_string("Enhance.method"), "physical");
+}
+
+TEST(Settings, Orbslam3CameraNames) {
+  const Settings s = Settings::from_string(
+      "Camera1.fx: 500\nCamera1.fy: 501\nCamera1.cx: 320\nCamera1.cy: 240\nCamera.width: 640\nCamera.height: 480\n");
+  const PinholeCamera cam = read_camera(s);
+  EXPECT_DOUBLE_EQ(cam.fy(), 501);
+}
+
+TEST(Settings, NegativeFyIsMadeRightHanded) {
+  const Settings s = Settings::from_string(
+      "Camera.fx: 481.2\nCamera.fy: -480.0\nCamera.cx: 319.5\nCamera.cy: 239.5\nCamera.width: 640\nCamera.height: 480\n");
+  const PinholeCamera cam = read_camera(s);
+  EXPECT_GT(cam.fy(), 0);
+  // Right-handed: a point below the optical axis (y > 0) projects below the centre.
+  EXPECT_GT(cam.project(Eigen::Vector3d(0, 0.5, 2)).y(), cam.cy());
+  EXPECT_NE(s.effective_yaml().find("Camera.handedness_fixed: 1"), std::string::npos);
+}
+
+TEST(Settings, MissingFileIsError) {
+  EXPECT_THROW(Settings::load("/nonexistent/settings.yaml"), SettingsError);
+  const std::string dir = testing::make_temp_dir("settings_bad");
+  std::ofstream(dir + "/bad.yaml") << "%YAML:1.0\na: [1, 2\n";
+  EXPECT_THROW(Settings::load(dir + "/bad.yaml"), SettingsError);
+}
+
+}  // namespace
+}  // namespace seamesh

@@ -1,0 +1,32 @@
+#include "seamesh/core/testing.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+
+namespace seamesh::testing {
+
+std::string shared_data_dir() {
+  if (const char* e = std::getenv("SEAMESH_DATA_DIR")) return e;
+  return SEAMESH_SHARED_DATA_DIR;
+}
+
+std::string shared_models_dir() {
+  if (const char* e = std::getenv("SEAMESH_MODELS_DIR")) return e;
+  return SEAMESH_SHARED_MODELS_DIR;
+}
+
+bool exists(const std::string& path) { return std::filesystem::exists(path); }
+
+std::string make_temp_dir(const std::string& tag) {
+  static std::atomic<int> counter{0};
+  auto p = std::filesystem::temp_directory_path() /
+           ("seamesh_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
+}  // namespace seamesh::testing

@@ -1,0 +1,100 @@
+#pragma once
+// RGB-D dataset readers. Every reader streams frames lazily (load(i) reads
+// two files), so memory does not grow with sequence length. load() checks
+// every file and throws IoError naming it; it never returns an empty image.
+//
+// Layouts (see README "Datasets"):
+//   tum    rgb.txt + depth.txt (+ groundtruth.txt), or an ORB-SLAM2-style
+//          associations file (`t_rgb rgb/x.png t_depth depth/y.png`);
+//          RGB and depth paired one-to-one by nearest stamp within max_dt_s
+//          like TUM's associate.py. Depth: 16-bit PNG / depth_factor (5000).
+//   icl    ICL-NUIM TUM-compatible: associations.txt with depth first
+//          (`i depth/i.png i rgb/i.png`), ground truth *.gt.freiburg whose
+//          stamps are frame indices. Depth factor 5000.
+//   flsea  FLSea-VI dive folder: imgs/<ts>.tiff, depth/<ts>_SeaErra_abs_depth.tif
+//          (float32 metres, 0/NaN invalid), optional seaErra/<ts>_SeaErra.tiff;
+//          <ts> is unix seconds x 1e7. A dive folder nested twice is found.
+//   folder rgb/ (or color/) and depth/ with the same number of images, paired
+//          in sorted order; stamps = index / fps. Depth: 16-bit PNG /
+//          depth_factor, or float TIFF/EXR in metres.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/pose.h"
+#include "seamesh/core/rgbd_frame.h"
+#include "seamesh/core/settings.h"
+
+namespace seamesh {
+
+struct DatasetOptions {
+  // "auto", "tum", "icl", "flsea" or "folder".
+  std::string format = "auto";
+  // Optional ORB-SLAM2-style associations file (TUM layout).
+  std::string associations;
+  // Raw 16-bit depth value per metre; 0 = the format's default (5000 for TUM
+  // and ICL-NUIM, 1000 for plain folders). Settings key DepthMapFactor.
+  double depth_factor = 0.0;
+  // Maximum RGB-depth stamp difference when associating, seconds.
+  double max_dt_s = 0.02;
+  // FLSea: read seaErra/ restored images instead of imgs/ when present.
+  bool flsea_use_seaerra = false;
+  // Frames per second for layouts without stamps (folder).
+  double fps = 30.0;
+  // Throws SettingsError-style Error on a bad value.
+  void check() const;
+};
+
+// Reads DepthMapFactor and Dataset.* keys (format, associations, max_dt_s, fps).
+DatasetOptions read_dataset_options(const Settings& s);
+
+class Dataset {
+ public:
+  virtual ~Dataset() = default;
+  virtual std::string format() const = 0;
+  // The folder the dataset was opened from (after resolving nesting).
+  virtual std::string root() const = 0;
+  virtual size_t size() const = 0;
+  virtual double stamp_s(size_t i) const = 0;
+  // Reads frame i. Throws IoError naming the file when it is missing,
+  // unreadable, empty, or its size does not match the other image.
+  virtual RgbdFrame load(size_t i) const = 0;
+  // Ground truth T_world_cam, when the dataset has it.
+  virtual std::optional<Trajectory> ground_truth() const = 0;
+  // Path of frame i's colour image relative to root(); used to write a copy
+  // of the dataset with new colour images in the same layout.
+  virtual std::string color_relpath(size_t i) const = 0;
+  // The camera of formats with published intrinsics (icl, flsea); nullopt otherwise.
+  virtual std::optional<PinholeCamera> default_camera() const { return std::nullopt; }
+};
+
+// Detects (or uses options.format) and opens a dataset. Loads the first
+// frame, logs its median depth in metres and warns when it lies outside
+// 0.1-20 m (a wrong DepthMapFactor is the most common mistake).
+// Throws IoError naming the path when nothing usable is found.
+std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOptions& options = {});
+
+// The detected format name of `path` ("tum", "icl", "flsea", "folder"), or
+// throws IoError describing what was looked for.
+std::string detect_dataset_format(const std::string& path);
+
+// Writes a copy of a dataset in the same layout with new colour images:
+// every file under src.root() except the colour images is copied (depth,
+// lists, ground truth), and write_color() writes the new colour image of
+// frame i at the same relative path and in the same file format.
+class DatasetMirror {
+ public:
+  // Throws IoError when out_dir is inside src.root() or cannot be created.
+  DatasetMirror(const Dataset& src, const std::string& out_dir);
+  // Atomic write of frame i's colour image (BGR8, same size as the source).
+  void write_color(size_t i, const cv::Mat& bgr) const;
+  const std::string& out_dir() const { return out_dir_; }
+
+ private:
+  const Dataset& src_;
+  std::string out_dir_;
+};
+
+}  // namespace seamesh
