@@ -1,0 +1,171 @@
+#include "seamesh/io/dataset.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <opencv2/imgcodecs.hpp>
+
+#include "seamesh/core/atomic_file.h"
+#include "seamesh/core/error.h"
+#include "seamesh/io/dataset_layouts.h"
+#include "seamesh/io/depth_image.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh {
+namespace {
+
+using internal::DatasetLayout;
+
+class ListDataset final : public Dataset {
+ public:
+  explicit ListDataset(DatasetLayout layout) : L_(std::move(layout)) {}
+  std::string format() const override { return L_.format; }
+  std::string root() const override { return L_.root; }
+  size_t size() const override { return L_.frames.size(); }
+  double stamp_s(size_t i) const override { return entry(i).stamp_s; }
+  std::optional<Trajectory> ground_truth() const override { return L_.ground_truth; }
+  std::string color_relpath(size_t i) const override { return entry(i).color_rel; }
+  std::optional<PinholeCamera> default_camera() const override { return L_.camera; }
+
+  RgbdFrame load(size_t i) const override {
+    const auto& e = entry(i);
+    RgbdFrame f;
+    f.index = (int)i;
+    f.stamp_s = e.stamp_s;
+    f.color_path = (fs::path(L_.root) / e.color_rel).string();
+    f.depth_path = (fs::path(L_.root) / e.depth_rel).string();
+    f.color = load_color_image(f.color_path);
+    f.depth_m = load_depth_image(f.depth_path, L_.depth_factor);
+    if (f.color.size() != f.depth_m.size())
+      throw IoError(fmt::format("frame {}: colour '{}' is {}x{} but depth '{}' is {}x{}", i, f.color_path,
+                                f.color.cols, f.color.rows, f.depth_path, f.depth_m.cols, f.depth_m.rows));
+    return f;
+  }
+
+ private:
+  const internal::FrameEntry& entry(size_t i) const {
+    if (i >= L_.frames.size())
+      throw Error(fmt::format("dataset '{}': frame {} out of range (size {})", L_.root, i, L_.frames.size()));
+    return L_.frames[i];
+  }
+  DatasetLayout L_;
+};
+
+std::optional<DatasetLayout> try_format(const std::string& format, const std::string& root, const DatasetOptions& o) {
+  if (format == "tum") return internal::try_tum_layout(root, o);
+  if (format == "icl") return internal::try_icl_layout(root, o);
+  if (format == "flsea") return internal::try_flsea_layout(root, o);
+  if (format == "folder") return internal::try_folder_layout(root, o);
+  throw Error(fmt::format("unknown dataset format '{}' (expected auto, tum, icl, flsea or folder)", format));
+}
+
+const char* kDetectOrder[] = {"icl", "tum", "flsea", "folder"};
+const char* kLookedFor =
+    "rgb.txt + depth.txt (TUM), associations.txt (ICL-NUIM), imgs/ + depth/ (FLSea), rgb/ + depth/ (folder)";
+
+}  // namespace
+
+void DatasetOptions::check() const {
+  if (!(max_dt_s > 0)) throw SettingsError(fmt::format("Dataset.max_dt_s must be > 0, got {}", max_dt_s));
+  if (depth_factor < 0) throw SettingsError(fmt::format("DepthMapFactor must be > 0, got {}", depth_factor));
+  if (!(fps > 0)) throw SettingsError(fmt::format("Camera.fps must be > 0, got {}", fps));
+}
+
+DatasetOptions read_dataset_options(const Settings& s) {
+  DatasetOptions o;
+  o.format = s.get_choice_or("Dataset.format", o.format, {"auto", "tum", "icl", "flsea", "folder"});
+  o.associations = s.get_string_or("Dataset.associations", "");
+  o.depth_factor = s.get_double_or("DepthMapFactor", 0.0, 0.0, 1e7);
+  o.max_dt_s = s.get_double_or("Dataset.max_dt_s", o.max_dt_s, 1e-6, 10.0);
+  o.flsea_use_seaerra = s.get_bool_or("Dataset.flsea_use_seaerra", o.flsea_use_seaerra);
+  o.fps = s.get_double_or("Camera.fps", o.fps, 1e-3, 1e4);
+  o.check();
+  return o;
+}
+
+std::string detect_dataset_format(const std::string& path) {
+  if (!fs::is_directory(path)) throw IoError(fmt::format("dataset '{}' is not a folder", path));
+  DatasetOptions o;
+  for (const char* f : kDetectOrder)
+    if (try_format(f, path, o)) return f;
+  throw IoError(fmt::format("'{}' is not a dataset seamesh knows; looked for {}", path, kLookedFor));
+}
+
+std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOptions& o) {
+  o.check();
+  if (!fs::is_directory(path)) throw IoError(fmt::format("dataset '{}' is not a folder", path));
+  std::optional<DatasetLayout> L;
+  if (o.format == "auto") {
+    for (const char* f : kDetectOrder)
+      if ((L = try_format(f, path, o))) break;
+    if (!L) throw IoError(fmt::format("'{}' is not a dataset seamesh knows; looked for {}", path, kLookedFor));
+  } else {
+    L = try_format(o.format, path, o);
+    if (!L) throw IoError(fmt::format("'{}' does not have the {} layout; looked for {}", path, o.format, kLookedFor));
+  }
+  if (L->frames.empty()) throw IoError(fmt::format("dataset '{}' holds no frames", path));
+  auto ds = std::make_unique<ListDataset>(std::move(*L));
+  const RgbdFrame first = ds->load(0);
+  const double med = median_depth_m(first.depth_m);
+  spdlog::info("dataset '{}': {} layout, {} frames, {}x{}, first frame median depth {:.3f} m{}", ds->root(),
+               ds->format(), ds->size(), first.color.cols, first.color.rows, med,
+               ds->ground_truth() ? ", with ground truth" : "");
+  if (!std::isfinite(med))
+    spdlog::warn("dataset '{}': the first frame ({}) has no valid depth", ds->root(), first.depth_path);
+  else if (med < 0.1 || med > 20.0)
+    spdlog::warn("dataset '{}': first frame median depth {:.3f} m is outside 0.1-20 m; is DepthMapFactor right?",
+                 ds->root(), med);
+  return ds;
+}
+
+DatasetMirror::DatasetMirror(const Dataset& src, const std::string& out_dir) : src_(src), out_dir_(out_dir) {
+  const fs::path root = fs::weakly_canonical(src.root());
+  ensure_directory(out_dir);
+  const fs::path out = fs::weakly_canonical(out_dir);
+  if (out == root) throw IoError(fmt::format("output folder '{}' is the input dataset itself", out_dir));
+  {
+    auto rel = out.lexically_relative(root);
+    if (!rel.empty() && *rel.begin() != "..")
+      throw IoError(fmt::format("output folder '{}' is inside the input dataset '{}'", out_dir, src.root()));
+  }
+  std::set<std::string> colors;
+  for (size_t i = 0; i < src.size(); ++i) colors.insert(fs::path(src.color_relpath(i)).lexically_normal().string());
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
+    const fs::path rel = it->path().lexically_relative(root);
+    if (it->is_directory()) {
+      ensure_directory((out / rel).string());
+      continue;
+    }
+    if (colors.count(rel.lexically_normal().string())) continue;
+    std::error_code ec;
+    fs::copy_file(it->path(), out / rel, fs::copy_options::overwrite_existing, ec);
+    if (ec) throw IoError(fmt::format("cannot copy '{}' to '{}': {}", it->path().string(), (out / rel).string(),
+                                      ec.message()));
+    // ../shared is read-only; keep copies writable for the user.
+    fs::permissions(out / rel, fs::perms::owner_write, fs::perm_options::add, ec);
+  }
+}
+
+void DatasetMirror::write_color(size_t i, const cv::Mat& bgr) const {
+  if (bgr.empty() || bgr.type() != CV_8UC3)
+    throw Error(fmt::format("DatasetMirror: frame {} image must be non-empty CV_8UC3", i));
+  const fs::path target = fs::path(out_dir_) / src_.color_relpath(i);
+  const std::string ext = target.extension().string();
+  write_atomic_with(target.string(), [&](const std::string& tmp) {
+    // imwrite picks the codec from the extension, so encode then write.
+    std::vector<uchar> buf;
+    if (!cv::imencode(ext.empty() ? ".png" : ext, bgr, buf))
+      throw IoError(fmt::format("cannot encode '{}'", target.string()));
+    FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw IoError(fmt::format("cannot open '{}' for writing", tmp));
+    const size_t n = std::fwrite(buf.data(), 1, buf.size(), f);
+    std::fclose(f);
+    if (n != buf.size()) throw IoError(fmt::format("cannot write '{}'", tmp));
+  });
+}
+
+}  // namespace seamesh

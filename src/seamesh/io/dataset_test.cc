@@ -1,0 +1,187 @@
+#include "seamesh/io/dataset.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "seamesh/core/error.h"
+#include "seamesh/core/testing.h"
+#include "seamesh/io/depth_image.h"
+#include "seamesh/io/trajectory_io.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh {
+namespace {
+
+std::string tum_dir() { return testing::shared_data_dir() + "/tum_fr1_rpy_150"; }
+
+TEST(TumDataset, ReadsRealSequence) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  auto ds = open_dataset(tum_dir());
+  EXPECT_EQ(ds->format(), "tum");
+  // 150 RGB and 150 depth images; associate.py pairs almost all within 0.02 s.
+  EXPECT_GE(ds->size(), 140u);
+  EXPECT_LE(ds->size(), 150u);
+  for (size_t i = 1; i < ds->size(); ++i) EXPECT_GT(ds->stamp_s(i), ds->stamp_s(i - 1));
+  const RgbdFrame f = ds->load(0);
+  EXPECT_EQ(f.color.type(), CV_8UC3);
+  EXPECT_EQ(f.depth_m.type(), CV_32FC1);
+  EXPECT_EQ(f.color.size(), cv::Size(640, 480));
+  const double med = median_depth_m(f.depth_m);
+  EXPECT_GT(med, 0.3);
+  EXPECT_LT(med, 4.0);
+  ASSERT_TRUE(ds->ground_truth().has_value());
+  EXPECT_GT(ds->ground_truth()->size(), 100u);
+}
+
+TEST(TumDataset, AssociationsFileAndMissingImage) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  const std::string dir = testing::make_temp_dir("tum_assoc");
+  // A two-frame dataset pointing at the real images, with one missing file.
+  auto real = open_dataset(tum_dir());
+  const RgbdFrame f0 = real->load(0);
+  fs::create_directories(dir + "/rgb");
+  fs::create_directories(dir + "/depth");
+  fs::copy_file(f0.color_path, dir + "/rgb/a.png");
+  fs::copy_file(f0.depth_path, dir + "/depth/a.png");
+  std::ofstream(dir + "/assoc.txt") << "1.0 rgb/a.png 1.001 depth/a.png\n2.0 rgb/missing.png 2.0 depth/a.png\n";
+  DatasetOptions o;
+  o.associations = "assoc.txt";
+  auto ds = open_dataset(dir, o);
+  ASSERT_EQ(ds->size(), 2u);
+  EXPECT_NO_THROW(ds->load(0));
+  try {
+    ds->load(1);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.png"), std::string::npos);
+  }
+}
+
+TEST(TumDataset, MirrorWritesSameLayout) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  auto ds = open_dataset(tum_dir());
+  const std::string out = testing::make_temp_dir("mirror") + "/copy";
+  DatasetMirror mirror(*ds, out);
+  cv::Mat img = ds->load(0).color.clone();
+  img.setTo(cv::Scalar(10, 20, 30));
+  mirror.write_color(0, img);
+  EXPECT_TRUE(fs::exists(out + "/rgb.txt"));
+  EXPECT_TRUE(fs::exists(out + "/groundtruth.txt"));
+  EXPECT_TRUE(fs::exists(out + "/" + ds->color_relpath(0)));
+  EXPECT_FALSE(fs::exists(out + "/" + ds->color_relpath(1)));  // colour images are the caller's to write
+  const cv::Mat back = cv::imread(out + "/" + ds->color_relpath(0));
+  EXPECT_EQ(back.at<cv::Vec3b>(5, 5), cv::Vec3b(10, 20, 30));
+  EXPECT_THROW(DatasetMirror(*ds, tum_dir() + "/inside"), IoError);
+}
+
+// A small FLSea-shaped fixture: dive folder nested twice, float TIFF depth.
+TEST(FlseaDataset, NestedDiveWithFloatDepth) {
+  const std::string root = testing::make_temp_dir("flsea");
+  const std::string dive = root + "/canyons/flatiron/flatiron";
+  fs::create_directories(dive + "/imgs");
+  fs::create_directories(dive + "/depth");
+  for (int i = 0; i < 3; ++i) {
+    const std::string ts = std::to_string(16181000000000000LL + i * 1000000LL);
+    cv::Mat rgb(608, 968, CV_8UC3, cv::Scalar(40 * i, 100, 200));
+    cv::imwrite(dive + "/imgs/" + ts + ".tiff", rgb);
+    cv::Mat d(608, 968, CV_32FC1, cv::Scalar(3.5f));
+    d.at<float>(0, 0) = 0.f;  // invalid
+    if (i < 2) cv::imwrite(dive + "/depth/" + ts + "_SeaErra_abs_depth.tif", d);
+  }
+  auto ds = open_dataset(root + "/canyons/flatiron");
+  EXPECT_EQ(ds->format(), "flsea");
+  ASSERT_EQ(ds->size(), 2u);  // the third image has no depth
+  EXPECT_NEAR(ds->stamp_s(1) - ds->stamp_s(0), 0.1, 1e-6);
+  EXPECT_NEAR(ds->stamp_s(0), 1618100000.0, 1e-3);
+  const RgbdFrame f = ds->load(0);
+  EXPECT_TRUE(std::isnan(f.depth_m.at<float>(0, 0)));
+  EXPECT_FLOAT_EQ(f.depth_m.at<float>(10, 10), 3.5f);
+}
+
+TEST(FolderDataset, SortedPairsAndMismatch) {
+  const std::string root = testing::make_temp_dir("folder");
+  fs::create_directories(root + "/rgb");
+  fs::create_directories(root + "/depth");
+  for (int i = 0; i < 3; ++i) {
+    cv::imwrite(root + "/rgb/" + std::to_string(i) + ".png", cv::Mat(48, 64, CV_8UC3, cv::Scalar(i, i, i)));
+    cv::Mat d(48, 64, CV_16UC1, cv::Scalar(2000 + i));
+    cv::imwrite(root + "/depth/" + std::to_string(i) + ".png", d);
+  }
+  DatasetOptions o;
+  o.fps = 10;
+  auto ds = open_dataset(root, o);
+  EXPECT_EQ(ds->format(), "folder");
+  ASSERT_EQ(ds->size(), 3u);
+  EXPECT_DOUBLE_EQ(ds->stamp_s(2), 0.2);
+  EXPECT_FLOAT_EQ(ds->load(1).depth_m.at<float>(3, 3), 2.001f);  // default factor 1000 for folders
+  cv::imwrite(root + "/depth/3.png", cv::Mat(48, 64, CV_16UC1, cv::Scalar(1)));
+  EXPECT_THROW(open_dataset(root), IoError);
+}
+
+TEST(FolderDataset, SizeMismatchNamesBothFiles) {
+  const std::string root = testing::make_temp_dir("folder_bad");
+  fs::create_directories(root + "/rgb");
+  fs::create_directories(root + "/depth");
+  cv::imwrite(root + "/rgb/0.png", cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
+  cv::imwrite(root + "/depth/0.png", cv::Mat(40, 64, CV_16UC1, cv::Scalar(1000)));
+  try {
+    open_dataset(root);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("rgb/0.png"), std::string::npos);
+  }
+}
+
+TEST(IclDataset, GroundTruthIsNotMirrored) {
+  // ICL-NUIM TUM-compatible fixture: associations depth first, stamps are
+  // indices, poses in POV-Ray's y-up world.
+  const std::string root = testing::make_temp_dir("icl");
+  fs::create_directories(root + "/rgb");
+  fs::create_directories(root + "/depth");
+  std::ofstream assoc(root + "/associations.txt");
+  std::ofstream gt(root + "/livingroom0.gt.freiburg");
+  for (int i = 0; i < 3; ++i) {
+    cv::imwrite(root + "/rgb/" + std::to_string(i) + ".png", cv::Mat(480, 640, CV_8UC3, cv::Scalar(9, 9, 9)));
+    cv::imwrite(root + "/depth/" + std::to_string(i) + ".png", cv::Mat(480, 640, CV_16UC1, cv::Scalar(10000)));
+    assoc << i << " depth/" << i << ".png " << i << " rgb/" << i << ".png\n";
+    // The camera rises (+y in the y-up world) and yaws about y.
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitY()));
+    gt << i << " 0 " << 0.5 * i << " 0 " << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
+  }
+  assoc.close();
+  gt.close();
+  auto ds = open_dataset(root);
+  EXPECT_EQ(ds->format(), "icl");
+  ASSERT_EQ(ds->size(), 3u);
+  EXPECT_DOUBLE_EQ(ds->stamp_s(2), 2.0);
+  ASSERT_TRUE(ds->default_camera().has_value());
+  EXPECT_GT(ds->default_camera()->fy(), 0);  // right-handed camera
+  const Trajectory t = *ds->ground_truth();
+  for (const auto& p : t) EXPECT_NEAR(p.T_world_cam.linear().determinant(), 1.0, 1e-9);
+  // Rising in the y-up world is moving along -y for a y-down camera frame.
+  EXPECT_NEAR(t[2].T_world_cam.translation().y(), -1.0, 1e-9);
+  // The reflection S R S of a yaw about y is the opposite yaw: S T S is not a plain copy.
+  const Eigen::AngleAxisd aa(t[2].T_world_cam.linear());
+  EXPECT_NEAR(aa.angle(), 0.2, 1e-9);
+  EXPECT_NEAR(std::abs(aa.axis().y()), 1.0, 1e-9);
+  EXPECT_NEAR(ds->load(0).depth_m.at<float>(1, 1), 2.0f, 1e-6);
+}
+
+TEST(Dataset, UnknownFolderExplainsWhatItLookedFor) {
+  const std::string root = testing::make_temp_dir("empty");
+  try {
+    open_dataset(root);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("rgb.txt"), std::string::npos);
+  }
+  EXPECT_THROW(open_dataset(root + "/nope"), IoError);
+}
+
+}  // namespace
+}  // namespace seamesh

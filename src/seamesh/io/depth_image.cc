@@ -1,0 +1,82 @@
+#include "seamesh/io/depth_image.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "seamesh/core/error.h"
+
+namespace seamesh {
+namespace {
+
+cv::Mat read_checked(const std::string& path, int flags, const char* what) {
+  if (!std::filesystem::exists(path)) throw IoError(fmt::format("{} image '{}' does not exist", what, path));
+  cv::Mat m;
+  try {
+    m = cv::imread(path, flags);
+  } catch (const cv::Exception& e) {
+    throw IoError(fmt::format("{} image '{}' cannot be decoded: {}", what, path, e.msg));
+  }
+  if (m.empty()) throw IoError(fmt::format("{} image '{}' is empty or cannot be decoded", what, path));
+  return m;
+}
+
+}  // namespace
+
+cv::Mat load_color_image(const std::string& path) {
+  cv::Mat m = read_checked(path, cv::IMREAD_UNCHANGED, "colour");
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  if (m.depth() == CV_32F) m.convertTo(m, CV_8U, 255.0);
+  if (m.depth() != CV_8U) throw IoError(fmt::format("colour image '{}' has an unsupported pixel type", path));
+  if (m.channels() == 1) cv::cvtColor(m, m, cv::COLOR_GRAY2BGR);
+  else if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
+  else if (m.channels() != 3) throw IoError(fmt::format("colour image '{}' has {} channels", path, m.channels()));
+  return m;
+}
+
+cv::Mat load_depth_image(const std::string& path, double depth_factor) {
+  cv::Mat raw = read_checked(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE, "depth");
+  if (raw.channels() != 1) throw IoError(fmt::format("depth image '{}' must have one channel", path));
+  cv::Mat out(raw.size(), CV_32FC1);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (raw.depth() == CV_32F || raw.depth() == CV_64F) {
+    cv::Mat f;
+    raw.convertTo(f, CV_32F);
+    for (int r = 0; r < f.rows; ++r) {
+      const float* s = f.ptr<float>(r);
+      float* d = out.ptr<float>(r);
+      for (int c = 0; c < f.cols; ++c) d[c] = (std::isfinite(s[c]) && s[c] > 0.f) ? s[c] : nan;
+    }
+    return out;
+  }
+  if (!(depth_factor > 0)) throw IoError(fmt::format("depth image '{}': depth factor must be > 0", path));
+  cv::Mat u16;
+  raw.convertTo(u16, CV_32F);
+  const float inv = (float)(1.0 / depth_factor);
+  for (int r = 0; r < u16.rows; ++r) {
+    const float* s = u16.ptr<float>(r);
+    float* d = out.ptr<float>(r);
+    for (int c = 0; c < u16.cols; ++c) d[c] = s[c] > 0.f ? s[c] * inv : nan;
+  }
+  return out;
+}
+
+double median_depth_m(const cv::Mat& depth_m) {
+  std::vector<float> v;
+  v.reserve(depth_m.total() / 4);
+  for (int r = 0; r < depth_m.rows; r += 2) {
+    const float* p = depth_m.ptr<float>(r);
+    for (int c = 0; c < depth_m.cols; c += 2)
+      if (std::isfinite(p[c])) v.push_back(p[c]);
+  }
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace seamesh

@@ -1,0 +1,22 @@
+#pragma once
+// Loading colour and depth images with checks.
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace seamesh {
+
+// Reads a colour image as CV_8UC3 BGR (greyscale is expanded; 16-bit is
+// scaled to 8-bit). Throws IoError naming the file when it is missing,
+// unreadable or empty.
+cv::Mat load_color_image(const std::string& path);
+
+// Reads a depth image and returns metres as CV_32FC1 with NaN for no depth.
+// 16-bit (or 8-bit) integer images are divided by `depth_factor` (raw value
+// per metre), 0 meaning no depth. Float images (TIFF/EXR) are metres already;
+// 0, negative and non-finite values become NaN. Throws IoError naming the file.
+cv::Mat load_depth_image(const std::string& path, double depth_factor);
+
+// Median of the finite depths, or NaN when there are none.
+double median_depth_m(const cv::Mat& depth_m);
+
+}  // namespace seamesh
