@@ -49,8 +49,9 @@ Pose pose_from_kitti(const std::array<double, 12>& v) {
 }
 
 double rotation_angle_rad(const Eigen::Matrix3d& R) {
-  const double c = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
-  return std::acos(c);
+  // atan2 of sin and cos is accurate near 0 and pi, where acos of the trace is not.
+  const Eigen::Vector3d w(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+  return std::atan2(0.5 * w.norm(), std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0));
 }
 
 Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& M) {
