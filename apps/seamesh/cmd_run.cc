@@ -1,0 +1,60 @@
+// `seamesh run`: the whole system on a dataset.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+
+#include "command.h"
+#include "run_common.h"
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/error.h"
+#include "seamesh/pipeline/pipeline.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh::cli {
+namespace {
+
+struct RunArgs {
+  std::string dataset, settings, out, enhance, frames, format;
+  bool realtime = false;
+  int save_every = -1;
+  std::vector<std::string> overrides;
+};
+
+const Registrar kRegistrar(50, [](CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* run = app.add_subcommand("run", "Run the whole system (enhance, track, mesh) on an RGB-D dataset");
+  run->add_option("DATASET", a->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder)")->required();
+  run->add_option("--settings", a->settings,
+                  "Settings file (ORB-SLAM2 style + seamesh sections); default: DATASET/settings.yaml, or the "
+                  "format's published camera");
+  run->add_option("--out", a->out, "Output folder")->required();
+  run->add_option("--enhance", a->enhance, "Enhancement: physical, classic, none or onnx:FILE (overrides Enhance.method)");
+  run->add_option("--frames", a->frames, "Frame range A:B (B exclusive; either may be empty)");
+  run->add_flag("--realtime", a->realtime, "Real-time mode: threaded stages, bounded queues, frames dropped when behind");
+  run->add_option("--save-every", a->save_every, "Also write the map every K keyframes");
+  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder");
+  run->add_option("--set", a->overrides, "Override a setting: KEY=VALUE (repeatable)");
+  run->callback([a] {
+    Settings s = load_run_settings(a->settings, a->dataset);
+    for (const auto& kv : a->overrides) apply_override(s, kv);
+    if (!a->enhance.empty()) s.set("Enhance.method", a->enhance);
+    if (a->realtime) s.set("Pipeline.realtime", "1");
+    if (a->save_every >= 0) s.set("Output.save_every_keyframes", std::to_string(a->save_every));
+    if (!a->format.empty()) s.set("Dataset.format", a->format);
+    if (!a->frames.empty()) apply_frame_range(s, a->frames);
+    const RunSummary r = run_dataset(a->dataset, s, a->out);
+    std::cout << "seamesh run: " << (r.interrupted ? "interrupted, partial output" : "done") << " -> " << r.out_dir
+              << "\n"
+              << format_summary(r);
+    std::cout << fmt::format("  open             {}/report.html, or: seamesh view {}\n", r.out_dir, r.out_dir);
+    if (r.interrupted) throw ExitRequest{130};
+  });
+});
+
+}  // namespace
+}  // namespace seamesh::cli

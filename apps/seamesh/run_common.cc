@@ -1,0 +1,87 @@
+#include "run_common.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/error.h"
+#include "seamesh/io/dataset.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_signal(int) {
+  // Second signal: give up at once.
+  if (g_stop.exchange(true)) std::_Exit(130);
+}
+
+}  // namespace
+
+Settings load_run_settings(const std::string& settings_path, const std::string& dataset) {
+  if (!settings_path.empty()) return Settings::load(settings_path);
+  const fs::path beside = fs::path(dataset) / "settings.yaml";
+  if (fs::exists(beside)) {
+    spdlog::info("using the dataset's settings file {}", beside.string());
+    return Settings::load(beside.string());
+  }
+  return Settings();
+}
+
+void apply_override(Settings& s, const std::string& kv) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos || eq == 0) throw Error(fmt::format("--set '{}': expected KEY=VALUE", kv));
+  s.set(kv.substr(0, eq), kv.substr(eq + 1));
+}
+
+void apply_frame_range(Settings& s, const std::string& range) {
+  const auto colon = range.find(':');
+  if (colon == std::string::npos) throw Error(fmt::format("--frames '{}': expected A:B", range));
+  const std::string a = range.substr(0, colon), b = range.substr(colon + 1);
+  auto num = [&](const std::string& x) {
+    try {
+      size_t pos = 0;
+      const int v = std::stoi(x, &pos);
+      if (pos != x.size() || v < 0) throw std::invalid_argument("bad");
+      return v;
+    } catch (const std::exception&) {
+      throw Error(fmt::format("--frames '{}': '{}' is not a frame number", range, x));
+    }
+  };
+  if (!a.empty()) s.set("Pipeline.first_frame", std::to_string(num(a)));
+  if (!b.empty()) s.set("Pipeline.last_frame", std::to_string(num(b)));
+}
+
+RunSummary run_dataset(const std::string& dataset, const Settings& s, const std::string& out_dir) {
+  const DatasetOptions dopt = read_dataset_options(s);
+  const auto ds = open_dataset(dataset, dopt);
+  PinholeCamera cam;
+  if (s.first_present({"Camera.fx", "Camera1.fx"})) {
+    cam = read_camera(s);
+  } else if (ds->default_camera()) {
+    cam = *ds->default_camera();
+    spdlog::info("camera: the {} format's published intrinsics", ds->format());
+  } else {
+    throw SettingsError(fmt::format("dataset '{}' ({} layout) needs a camera: pass --settings FILE with Camera.fx/fy/cx/cy/"
+                                    "width/height (see settings/ for examples)",
+                                    dataset, ds->format()));
+  }
+  spdlog::info("camera: {}", cam.describe());
+  const PipelineOptions po = read_pipeline_options(s);
+  g_stop = false;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  RunSummary r = run_pipeline(*ds, cam, s, po, out_dir, &g_stop);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  return r;
+}
+
+}  // namespace seamesh::cli

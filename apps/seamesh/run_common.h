@@ -1,0 +1,22 @@
+#pragma once
+// Shared by `seamesh run` and `seamesh demo`.
+#include <string>
+
+#include "seamesh/core/settings.h"
+#include "seamesh/pipeline/pipeline.h"
+
+namespace seamesh::cli {
+
+// The settings file given, else DATASET/settings.yaml, else empty settings
+// (the camera then comes from the dataset format, e.g. ICL-NUIM).
+Settings load_run_settings(const std::string& settings_path, const std::string& dataset);
+// KEY=VALUE. Throws Error naming the malformed argument.
+void apply_override(Settings& s, const std::string& key_value);
+// "A:B", "A:", ":B". Throws Error on anything else.
+void apply_frame_range(Settings& s, const std::string& range);
+// Opens the dataset, picks the camera (Camera.* keys, else the format's
+// published camera), installs SIGINT/SIGTERM handlers that stop the run
+// cleanly, and runs the pipeline into out_dir.
+RunSummary run_dataset(const std::string& dataset, const Settings& s, const std::string& out_dir);
+
+}  // namespace seamesh::cli

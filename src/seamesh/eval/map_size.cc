@@ -1,0 +1,45 @@
+#include "seamesh/eval/map_size.h"
+
+#include <cmath>
+#include <vector>
+
+namespace seamesh {
+
+void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& depth_m, const Pose& T_world_cam) {
+  ++keyframes_;
+  // Undistorted rays of every pixel, computed once per camera size.
+  const int w = depth_m.cols, h = depth_m.rows;
+  static thread_local std::vector<Eigen::Vector2f> rays;
+  static thread_local int rw = 0, rh = 0;
+  static thread_local double rfx = 0;
+  if (rw != w || rh != h || rfx != camera.fx()) {
+    rays.resize((size_t)w * h);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const Eigen::Vector3d p = camera.unproject(Eigen::Vector2d(u, v), 1.0);
+        rays[(size_t)v * w + u] = Eigen::Vector2f((float)p.x(), (float)p.y());
+      }
+    rw = w, rh = h, rfx = camera.fx();
+  }
+  const Eigen::Matrix3f R = T_world_cam.linear().cast<float>();
+  const Eigen::Vector3f t = T_world_cam.translation().cast<float>();
+  const float inv = (float)(1.0 / voxel_m_);
+  voxels_.reserve(voxels_.size() + (size_t)w * h / 8);
+  for (int v = 0; v < h; ++v) {
+    const float* d = depth_m.ptr<float>(v);
+    for (int u = 0; u < w; ++u) {
+      const float z = d[u];
+      if (!std::isfinite(z)) continue;
+      ++points_;
+      const Eigen::Vector2f& r = rays[(size_t)v * w + u];
+      const Eigen::Vector3f p = R * Eigen::Vector3f(r.x() * z, r.y() * z, z) + t;
+      // 21 bits per axis (+-10 km at 1 cm) packed into one key.
+      const uint64_t ix = (uint64_t)((int64_t)std::floor(p.x() * inv) + (1 << 20)) & 0x1FFFFF;
+      const uint64_t iy = (uint64_t)((int64_t)std::floor(p.y() * inv) + (1 << 20)) & 0x1FFFFF;
+      const uint64_t iz = (uint64_t)((int64_t)std::floor(p.z() * inv) + (1 << 20)) & 0x1FFFFF;
+      voxels_.insert((ix << 42) | (iy << 21) | iz);
+    }
+  }
+}
+
+}  // namespace seamesh

@@ -1,0 +1,467 @@
+#include "seamesh/pipeline/pipeline.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#include "seamesh/core/atomic_file.h"
+#include "seamesh/core/error.h"
+#include "seamesh/core/timer.h"
+#include "seamesh/eval/map_size.h"
+#include "seamesh/io/trajectory_io.h"
+#include "seamesh/mapping/map_outputs.h"
+#include "seamesh/mapping/mesh_mapper.h"
+#include "seamesh/pipeline/bounded_queue.h"
+#include "seamesh/render/rasterizer.h"
+#include "seamesh/report/report.h"
+#include "seamesh/tracking/tracker.h"
+#include "seamesh/water/enhancer.h"
+#include "seamesh/water/feature_metrics.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh {
+namespace {
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// Everything known about one frame once it has gone through the stages.
+struct FrameRecord {
+  int frame = -1;
+  double stamp_s = 0;
+  double enhance_ms = 0, track_ms = 0, local_mapping_ms = 0, map_ms = 0;
+  TrackingState state = TrackingState::kNotInitialized;
+  std::string reason;
+  int features = 0, matches = 0, inliers = 0;
+  int keyframe_id = -1;
+  bool tracked = false, mapped = false;
+  double total_ms() const { return enhance_ms + track_ms + local_mapping_ms + map_ms; }
+};
+
+// What the tracking stage hands to the mapping stage.
+struct MapJob {
+  size_t record = 0;
+  bool new_keyframe = false;
+  MapperInput input;
+};
+
+class Runner {
+ public:
+  Runner(const Dataset& ds, const PinholeCamera& cam, const Settings& settings, const PipelineOptions& o,
+         const std::string& out_dir, const std::atomic<bool>* stop)
+      : ds_(ds), cam_(cam), settings_(settings), o_(o), out_(out_dir), stop_(stop),
+        enhance_opts_(read_enhance_options(settings)),
+        enhancer_(make_enhancer(enhance_opts_)),
+        tracker_(cam, read_tracking_options(settings), o.realtime),
+        mapper_(cam, read_mapping_options(settings)) {
+    for (const auto& k : settings.unused_keys()) spdlog::warn("settings '{}': unknown key '{}' ignored", settings.source(), k);
+    ensure_directory(out_);
+    settings.write_effective((fs::path(out_) / "settings.yaml").string());
+    spdlog::info("effective settings written to {}", (fs::path(out_) / "settings.yaml").string());
+    tty_ = ::isatty(STDERR_FILENO);
+  }
+
+  RunSummary run() {
+    const size_t first = (size_t)o_.first_frame;
+    const size_t last = o_.last_frame < 0 ? ds_.size() : std::min(ds_.size(), (size_t)o_.last_frame);
+    if (first >= last) throw Error(fmt::format("frame range [{}, {}) holds no frame of '{}' ({} frames)", first, last, ds_.root(), ds_.size()));
+    summary_.frames = last - first;
+    summary_.enhance_method = enhancer_->name();
+    Stopwatch wall;
+    if (o_.realtime) run_realtime(first, last);
+    else run_sequential(first, last);
+    tracker_.shutdown();
+    if (tty_) fmt::print(stderr, "\n");
+    summary_.wall_s = wall.elapsed_ms() / 1000.0;
+    write_outputs(true);
+    return summary_;
+  }
+
+ private:
+  bool stop_requested() const { return stop_ && stop_->load(); }
+
+  // Enhance and track one frame; returns the mapping job when it has a pose.
+  std::optional<MapJob> track_frame(const RgbdFrame& f) {
+    FrameRecord rec;
+    rec.frame = f.index;
+    rec.stamp_s = f.stamp_s;
+    Stopwatch sw;
+    cv::Mat enhanced = enhancer_->enhance(f.color, f.depth_m);
+    rec.enhance_ms = sw.elapsed_ms();
+    RgbdFrame tf = f;
+    tf.color = enhanced;
+    const TrackResult tr = tracker_.track(tf);
+    rec.track_ms = tr.track_ms;
+    rec.local_mapping_ms = tr.local_mapping_ms;
+    rec.state = tr.state;
+    rec.reason = tr.reason;
+    rec.features = tr.features;
+    rec.matches = tr.matches;
+    rec.inliers = tr.inliers;
+    rec.keyframe_id = tr.new_keyframe ? tr.keyframe_id : -1;
+    rec.tracked = tr.T_world_cam.has_value();
+    if (tr.new_keyframe) {
+      // Keyframes feed the point-cloud / voxel comparison (not timed).
+      if (tr.T_world_cam) map_size_.add_keyframe(cam_, f.depth_m, *tr.T_world_cam);
+      ++keyframes_since_save_;
+    }
+    if (o_.feature_stats_every > 0 && (f.index % o_.feature_stats_every) == 0) {
+      features_.frame.push_back(f.index);
+      features_.gftt_raw.push_back(gftt_count(f.color));
+      features_.gftt_enhanced.push_back(gftt_count(enhanced));
+      features_.orb_raw.push_back(orb_count(f.color));
+      features_.orb_enhanced.push_back(orb_count(enhanced));
+    }
+    size_t index;
+    {
+      std::lock_guard<std::mutex> lock(records_mutex_);
+      index = records_.size();
+      records_.push_back(rec);
+      if (rec.tracked) {
+        ++summary_.tracked;
+        poses_.push_back({f.stamp_s, *tr.T_world_cam});
+      } else if (tr.state != TrackingState::kNotInitialized) {
+        ++summary_.lost;
+      }
+      ++summary_.processed;
+    }
+    if (!tr.T_world_cam || tr.reference_keyframe_id < 0) return std::nullopt;
+    MapJob job;
+    job.record = index;
+    job.new_keyframe = tr.new_keyframe;
+    MapperInput& in = job.input;
+    in.frame_index = f.index;
+    in.stamp_s = f.stamp_s;
+    in.color = enhanced;
+    if (o_.raw_texture) in.color_raw = f.color;
+    in.depth_m = f.depth_m;
+    in.T_world_cam = *tr.T_world_cam;
+    in.anchor_id = tr.reference_keyframe_id;
+    return job;
+  }
+
+  // Mesh one tracked frame. Only the mapping stage touches the mapper.
+  void map_frame(MapJob& job) {
+    if (job.new_keyframe || !kf_poses_.count(job.input.anchor_id)) {
+      // Local BA moves keyframes: the mesh follows its anchors.
+      kf_poses_ = tracker_.keyframe_poses();
+      mapper_.update_poses(kf_poses_);
+    }
+    auto it = kf_poses_.find(job.input.anchor_id);
+    if (it == kf_poses_.end()) return;  // anchor already culled: nothing to anchor to
+    job.input.T_world_anchor = it->second;
+    const MappingFrameStats st = mapper_.integrate(job.input);
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    records_[job.record].map_ms = st.time_ms;
+    records_[job.record].mapped = true;
+    map_stats_.push_back(st);
+  }
+
+  void progress(size_t done, size_t total, double elapsed_s) {
+    const FrameRecord& r = records_.back();
+    const double fps = elapsed_s > 0 ? done / elapsed_s : 0.0;
+    const std::string line = fmt::format("frame {}/{}  {:.1f} fps  {}  keyframes {}  mesh {} vertices", done, total, fps,
+                                         to_string(r.state), tracker_.num_keyframes(), mapper_.num_vertices());
+    if (tty_) fmt::print(stderr, "\r{:<90}", line);
+    else if (done % 100 == 0 || done == total) spdlog::info("{}", line);
+  }
+
+  void maybe_checkpoint() {
+    if (o_.save_every_keyframes > 0 && keyframes_since_save_ >= o_.save_every_keyframes) {
+      keyframes_since_save_ = 0;
+      write_outputs(false);
+    }
+  }
+
+  void run_sequential(size_t first, size_t last) {
+    Stopwatch sw;
+    for (size_t i = first; i < last; ++i) {
+      if (stop_requested()) {
+        summary_.interrupted = true;
+        break;
+      }
+      const RgbdFrame f = ds_.load(i);
+      if (f.color.cols != cam_.width() || f.color.rows != cam_.height())
+        throw Error(fmt::format("{} is {}x{} but the camera in the settings is {}x{}", f.name(), f.color.cols,
+                                f.color.rows, cam_.width(), cam_.height()));
+      auto job = track_frame(f);
+      if (job) map_frame(*job);
+      progress(i - first + 1, last - first, sw.elapsed_ms() / 1000.0);
+      maybe_checkpoint();
+    }
+  }
+
+  void run_realtime(size_t first, size_t last) {
+    BoundedQueue<RgbdFrame> frames(o_.queue_capacity);
+    BoundedQueue<MapJob> jobs(o_.queue_capacity);
+    std::atomic<size_t> dropped{0}, map_dropped{0};
+    std::exception_ptr player_error, mapper_error;
+    // The player stands in for the sensor: it releases frames at their recorded rate.
+    std::thread player([&] {
+      try {
+        const auto t0 = std::chrono::steady_clock::now();
+        const double s0 = ds_.stamp_s(first);
+        for (size_t i = first; i < last && !stop_requested(); ++i) {
+          std::this_thread::sleep_until(t0 + std::chrono::duration<double>(ds_.stamp_s(i) - s0));
+          if (frames.push(ds_.load(i))) ++dropped;
+        }
+      } catch (...) {
+        player_error = std::current_exception();
+      }
+      frames.close();
+    });
+    std::thread mapping([&] {
+      try {
+        while (auto job = jobs.pop()) map_frame(*job);
+      } catch (...) {
+        mapper_error = std::current_exception();
+      }
+    });
+    Stopwatch sw;
+    size_t done = 0;
+    while (auto f = frames.pop()) {
+      if (stop_requested()) {
+        summary_.interrupted = true;
+        continue;  // drain
+      }
+      auto job = track_frame(*f);
+      if (job && jobs.push(std::move(*job))) ++map_dropped;
+      progress(++done, last - first, sw.elapsed_ms() / 1000.0);
+    }
+    jobs.close();
+    player.join();
+    mapping.join();
+    summary_.dropped = dropped;
+    summary_.map_dropped = map_dropped;
+    if (player_error) std::rethrow_exception(player_error);
+    if (mapper_error) std::rethrow_exception(mapper_error);
+  }
+
+  void write_csvs() {
+    std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms\n";
+    std::string k = "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms\n";
+    for (const auto& r : records_) {
+      t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f}\n", r.frame, r.stamp_s, r.enhance_ms,
+                       r.track_ms + r.local_mapping_ms, r.map_ms, r.total_ms());
+      std::string reason = r.reason;
+      std::replace(reason.begin(), reason.end(), ',', ';');
+      k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f}\n", r.frame, r.stamp_s, to_string(r.state), reason,
+                       r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms, r.local_mapping_ms);
+    }
+    write_file_atomic((fs::path(out_) / "timings.csv").string(), t);
+    write_file_atomic((fs::path(out_) / "tracking.csv").string(), k);
+  }
+
+  void write_outputs(bool final_write) {
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    // Refined poses: every frame relative to its keyframe after local BA.
+    Trajectory est = tracker_.trajectory();
+    if (est.empty()) est = poses_;
+    kf_poses_ = tracker_.keyframe_poses();
+    mapper_.update_poses(kf_poses_);
+    write_tum((fs::path(out_) / "trajectory.tum").string(), est);
+    write_tum((fs::path(out_) / "keyframes.tum").string(), tracker_.keyframe_trajectory());
+    write_csvs();
+    const MapOutputPaths paths = write_map_outputs(out_, mapper_, est, map_stats_);
+    summary_.keyframes = tracker_.num_keyframes();
+    summary_.vertices = paths.vertices;
+    summary_.triangles = paths.triangles;
+    std::vector<double> e, t, m, tot;
+    for (const auto& r : records_) {
+      e.push_back(r.enhance_ms);
+      t.push_back(r.track_ms + r.local_mapping_ms);
+      if (r.mapped) m.push_back(r.map_ms);
+      tot.push_back(r.total_ms());
+    }
+    summary_.median_enhance_ms = median_of(e);
+    summary_.median_track_ms = median_of(t);
+    summary_.median_map_ms = median_of(m);
+    summary_.median_total_ms = median_of(tot);
+    if (!final_write) return;
+
+    Trajectory gt_aligned;
+    const auto gt = ds_.ground_truth();
+    if (gt && est.size() >= 3) {
+      try {
+        AteOptions ao;
+        ao.align = Alignment::kSe3;
+        ao.max_dt_s = 0.01;
+        summary_.ate = compute_ate(est, *gt, ao);
+        // Ground truth in the estimate's world: the inverse of the alignment.
+        const Similarity& S = summary_.ate->alignment;
+        for (const auto& p : *gt) {
+          StampedPose q = p;
+          q.T_world_cam.translation() = S.R.transpose() * (p.T_world_cam.translation() - S.t) / S.s;
+          q.T_world_cam.linear() = S.R.transpose() * p.T_world_cam.linear();
+          gt_aligned.push_back(q);
+        }
+        write_tum((fs::path(out_) / "groundtruth_aligned.tum").string(), gt_aligned);
+      } catch (const Error& ex) {
+        spdlog::warn("ATE not computed: {}", ex.what());
+      }
+    }
+    const std::vector<std::string> previews = write_previews();
+    write_summary_json(paths);
+    write_report(est, gt_aligned, paths, previews);
+  }
+
+  std::vector<std::string> write_previews() {
+    std::vector<std::string> out;
+    const TexturedMesh mesh = mapper_.build_mesh(TextureSource::kEnhanced);
+    if (mesh.num_faces() == 0) return out;
+    ensure_directory((fs::path(out_) / "previews").string());
+    const PreviewView views[2] = {PreviewView{}, [] {
+                                    PreviewView v;
+                                    v.azimuth_deg += 60.0;
+                                    return v;
+                                  }()};
+    for (int k = 0; k < 2; ++k) {
+      const RenderResult r = render_preview(mesh, o_.preview_width, o_.preview_height, views[k]);
+      const std::string p = (fs::path(out_) / "previews" / fmt::format("preview_{}.png", k)).string();
+      write_png(p, r.color);
+      out.push_back(p);
+    }
+    return out;
+  }
+
+  nlohmann::json stats_json(const ErrorStats& s) {
+    return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std},
+            {"min", s.min},   {"max", s.max},   {"sse", s.sse}};
+  }
+
+  void write_summary_json(const MapOutputPaths& paths) {
+    nlohmann::json j;
+    j["dataset"] = ds_.root();
+    j["format"] = ds_.format();
+    j["enhance"] = summary_.enhance_method;
+    j["mode"] = o_.realtime ? "realtime" : "sequential";
+    j["camera"] = {{"width", cam_.width()}, {"height", cam_.height()}, {"fx", cam_.fx()},
+                   {"fy", cam_.fy()},       {"cx", cam_.cx()},         {"cy", cam_.cy()}};
+    j["frames"] = summary_.frames;
+    j["processed"] = summary_.processed;
+    j["tracked"] = summary_.tracked;
+    j["lost"] = summary_.lost;
+    j["dropped"] = summary_.dropped;
+    j["map_dropped"] = summary_.map_dropped;
+    j["interrupted"] = summary_.interrupted;
+    j["keyframes"] = summary_.keyframes;
+    j["mesh"] = {{"vertices", paths.vertices}, {"triangles", paths.triangles}, {"atlas_pages", paths.pages}};
+    j["map_size"] = {{"keyframes", map_size_.keyframes()},
+                     {"point_cloud_points", map_size_.points()},
+                     {"voxels_1cm", map_size_.voxels()}};
+    j["median_ms"] = {{"enhance", summary_.median_enhance_ms},
+                      {"track", summary_.median_track_ms},
+                      {"map", summary_.median_map_ms},
+                      {"total", summary_.median_total_ms}};
+    j["wall_s"] = summary_.wall_s;
+    if (summary_.ate) {
+      j["ate"] = stats_json(summary_.ate->stats);
+      j["ate"]["matched"] = summary_.ate->matched;
+      j["ate"]["align"] = "se3";
+    } else {
+      j["ate"] = nullptr;
+    }
+    write_file_atomic((fs::path(out_) / "summary.json").string(), j.dump(2) + "\n");
+  }
+
+  void write_report(const Trajectory& est, const Trajectory& gt_aligned, const MapOutputPaths& paths,
+                    const std::vector<std::string>& previews) {
+    ReportData d;
+    d.title = fmt::format("seamesh report: {}", fs::path(ds_.root()).filename().string());
+    d.dataset = ds_.root();
+    d.settings_text = settings_.effective_yaml();
+    d.summary = {{"frames", std::to_string(summary_.frames)},
+                 {"tracked", std::to_string(summary_.tracked)},
+                 {"lost", std::to_string(summary_.lost)},
+                 {"keyframes", std::to_string(summary_.keyframes)},
+                 {"enhancement", summary_.enhance_method},
+                 {"mode", o_.realtime ? "real-time" : "sequential"},
+                 {"median total ms/frame", fmt::format("{:.2f}", summary_.median_total_ms)}};
+    for (const auto& r : records_) d.timings.push_back({r.frame, r.stamp_s, r.enhance_ms, r.track_ms + r.local_mapping_ms, r.map_ms});
+    d.estimate = est;
+    d.ground_truth = gt_aligned;
+    d.features = features_;
+    MapSizeTable t;
+    t.mesh_vertices = paths.vertices;
+    t.mesh_triangles = paths.triangles;
+    std::error_code ec;
+    const auto bytes = fs::file_size(paths.ply, ec);
+    if (!ec) t.mesh_bytes = bytes;
+    t.point_cloud_points = map_size_.points();
+    t.point_cloud_bytes = map_size_.point_bytes();
+    t.voxels_1cm = map_size_.voxels();
+    t.voxel_bytes = map_size_.voxel_bytes();
+    d.map_size = t;
+    if (summary_.ate) {
+      const auto& s = summary_.ate->stats;
+      d.ate.push_back({summary_.enhance_method, s.mean, s.median, s.rmse, s.std, s.min, s.max, summary_.ate->matched});
+    }
+    d.preview_pngs = previews;
+    write_report_html((fs::path(out_) / "report.html").string(), d);
+  }
+
+  const Dataset& ds_;
+  PinholeCamera cam_;
+  const Settings& settings_;
+  PipelineOptions o_;
+  std::string out_;
+  const std::atomic<bool>* stop_;
+  EnhanceOptions enhance_opts_;
+  std::unique_ptr<Enhancer> enhancer_;
+  Tracker tracker_;
+  MeshMapper mapper_;
+  MapSizeCounter map_size_;
+  std::map<int, Pose> kf_poses_;
+  std::mutex records_mutex_;
+  std::vector<FrameRecord> records_;
+  std::vector<MappingFrameStats> map_stats_;
+  Trajectory poses_;
+  FeatureCounts features_;
+  RunSummary summary_;
+  int keyframes_since_save_ = 0;
+  bool tty_ = false;
+};
+
+}  // namespace
+
+RunSummary run_pipeline(const Dataset& dataset, const PinholeCamera& camera, const Settings& settings,
+                        const PipelineOptions& options, const std::string& out_dir, const std::atomic<bool>* stop) {
+  options.check();
+  Runner runner(dataset, camera, settings, options, out_dir, stop);
+  RunSummary s = runner.run();
+  s.out_dir = out_dir;
+  return s;
+}
+
+std::string format_summary(const RunSummary& s) {
+  std::string out;
+  out += fmt::format("  enhancement      {}\n", s.enhance_method);
+  out += fmt::format("  frames           {} ({} tracked, {} lost{}{})\n", s.frames, s.tracked, s.lost,
+                     s.dropped ? fmt::format(", {} dropped", s.dropped) : "",
+                     s.interrupted ? ", interrupted" : "");
+  out += fmt::format("  keyframes        {}\n", s.keyframes);
+  out += fmt::format("  mesh             {} vertices, {} triangles\n", s.vertices, s.triangles);
+  out += fmt::format("  median ms/frame  enhance {:.2f}  track {:.2f}  map {:.2f}  total {:.2f}\n", s.median_enhance_ms,
+                     s.median_track_ms, s.median_map_ms, s.median_total_ms);
+  if (s.ate)
+    out += fmt::format("  ATE (SE3)        rmse {:.4f} m  mean {:.4f}  median {:.4f}  ({} poses)\n", s.ate->stats.rmse,
+                       s.ate->stats.mean, s.ate->stats.median, s.ate->matched);
+  else
+    out += "  ATE              n/a (no ground truth)\n";
+  return out;
+}
+
+}  // namespace seamesh

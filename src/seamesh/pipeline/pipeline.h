@@ -1,0 +1,45 @@
+#pragma once
+// The whole system: enhance -> track -> mesh, frame by frame, and the output
+// folder a user opens (see README "Outputs").
+#include <atomic>
+#include <optional>
+#include <string>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/settings.h"
+#include "seamesh/eval/ate.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/pipeline/pipeline_options.h"
+
+namespace seamesh {
+
+struct RunSummary {
+  std::string out_dir;
+  std::string enhance_method;
+  size_t frames = 0;          // frames of the range
+  size_t processed = 0;       // frames that went through tracking
+  size_t tracked = 0;         // frames with a pose
+  size_t lost = 0;            // frames without a pose after initialisation
+  size_t dropped = 0;         // real-time mode: frames dropped before tracking
+  size_t map_dropped = 0;     // real-time mode: tracked frames not meshed
+  int keyframes = 0;
+  size_t vertices = 0, triangles = 0;
+  double median_enhance_ms = 0, median_track_ms = 0, median_map_ms = 0, median_total_ms = 0;
+  double wall_s = 0;
+  bool interrupted = false;
+  std::optional<AteResult> ate;  // when the dataset has ground truth
+};
+
+// Runs the pipeline over `dataset` and writes every output into `out_dir`.
+// `settings` holds every stage's section (read here; unknown keys warned);
+// `camera` is the calibrated camera. When `stop` becomes true (SIGINT), the
+// run stops after the current frame and still writes a complete, consistent
+// output folder for the frames processed so far. Throws Error on bad input.
+RunSummary run_pipeline(const Dataset& dataset, const PinholeCamera& camera, const Settings& settings,
+                        const PipelineOptions& options, const std::string& out_dir,
+                        const std::atomic<bool>* stop = nullptr);
+
+// A short human-readable summary (several lines) of a run.
+std::string format_summary(const RunSummary& s);
+
+}  // namespace seamesh

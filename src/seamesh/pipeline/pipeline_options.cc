@@ -1,0 +1,34 @@
+#include "seamesh/pipeline/pipeline_options.h"
+
+#include <fmt/format.h>
+
+#include "seamesh/core/error.h"
+
+namespace seamesh {
+
+void PipelineOptions::check() const {
+  if (first_frame < 0) throw SettingsError(fmt::format("Pipeline.first_frame must be >= 0, got {}", first_frame));
+  if (last_frame >= 0 && last_frame <= first_frame)
+    throw SettingsError(fmt::format("Pipeline frame range [{}, {}) is empty", first_frame, last_frame));
+  if (queue_capacity < 1) throw SettingsError("Pipeline.queue_capacity must be >= 1");
+  if (save_every_keyframes < 0) throw SettingsError("Output.save_every_keyframes must be >= 0");
+  if (feature_stats_every < 0) throw SettingsError("Output.feature_stats_every must be >= 0");
+  if (preview_width < 16 || preview_height < 16) throw SettingsError("Output.preview_width/height must be >= 16");
+}
+
+PipelineOptions read_pipeline_options(const Settings& s) {
+  PipelineOptions o;
+  o.realtime = s.get_bool_or("Pipeline.realtime", o.realtime);
+  o.first_frame = s.get_int_or("Pipeline.first_frame", o.first_frame, 0);
+  o.last_frame = s.get_int_or("Pipeline.last_frame", o.last_frame, -1);
+  o.queue_capacity = s.get_int_or("Pipeline.queue_capacity", o.queue_capacity, 1, 1000);
+  o.save_every_keyframes = s.get_int_or("Output.save_every_keyframes", o.save_every_keyframes, 0);
+  o.feature_stats_every = s.get_int_or("Output.feature_stats_every", o.feature_stats_every, 0);
+  o.raw_texture = s.get_bool_or("Output.raw_texture", o.raw_texture);
+  o.preview_width = s.get_int_or("Output.preview_width", o.preview_width, 16, 8192);
+  o.preview_height = s.get_int_or("Output.preview_height", o.preview_height, 16, 8192);
+  o.check();
+  return o;
+}
+
+}  // namespace seamesh

@@ -1,0 +1,39 @@
+#pragma once
+// Options of the whole-system run (`seamesh run`), settings keys Pipeline.* and Output.*.
+#include <string>
+
+#include "seamesh/core/settings.h"
+
+namespace seamesh {
+
+struct PipelineOptions {
+  // Real-time mode: a player thread delivers frames at their recorded rate,
+  // tracking and mapping run in their own threads joined by bounded queues,
+  // and frames are dropped (counted) when a stage falls behind. Off: every
+  // frame is processed in order, deterministically (the tests use this).
+  bool realtime = false;
+  // Frames [first_frame, last_frame) of the dataset; last_frame -1 = to the end.
+  int first_frame = 0;
+  int last_frame = -1;
+  // Capacity of each queue between stages in real-time mode, frames.
+  int queue_capacity = 2;
+  // Write the map and trajectory every K keyframes as well as at the end, so
+  // a crash leaves a valid map of what was built (0 = only at the end).
+  int save_every_keyframes = 0;
+  // Count GFTT and ORB features on the raw and the enhanced image every K
+  // frames for the report's feature chart (0 = off). Not part of the timings.
+  int feature_stats_every = 5;
+  // Also write scene_raw.glb (texture from the unenhanced images) for the
+  // viewer's enhanced/raw toggle. Doubles the texture memory.
+  bool raw_texture = true;
+  // Preview renders for the report, pixels.
+  int preview_width = 800;
+  int preview_height = 600;
+
+  // Throws SettingsError naming the key when a value is out of range.
+  void check() const;
+};
+
+PipelineOptions read_pipeline_options(const Settings& s);
+
+}  // namespace seamesh
