@@ -8,20 +8,24 @@ namespace seamesh {
 namespace {
 
 TEST(MapSize, CountsPointsAndVoxelsOfAPlane) {
-  const PinholeCamera cam(100, 80, 100, 100, 50, 40);
+  // fx = 95: a pixel is 1.05 cm wide at 1 m, so no two pixels share a 1 cm voxel.
+  const PinholeCamera cam(100, 80, 95, 95, 50, 40);
   cv::Mat depth(80, 100, CV_32FC1, cv::Scalar(1.0f));
   depth(cv::Rect(0, 0, 10, 80)).setTo(std::nanf(""));  // 800 invalid pixels
   MapSizeCounter c(0.01);
   c.add_keyframe(cam, depth, Pose::Identity());
   EXPECT_EQ(c.points(), 100u * 80u - 800u);
-  // The plane z = 1 spans 0.9 m x 0.8 m: about 90 x 80 voxels of 1 cm, each
-  // pixel being 1 cm wide at this depth.
-  EXPECT_NEAR((double)c.voxels(), 90.0 * 80.0, 90.0 * 80.0 * 0.05);
+  EXPECT_EQ(c.voxels(), 90u * 80u);
   // The same view again adds points but no voxels.
   c.add_keyframe(cam, depth, Pose::Identity());
   EXPECT_EQ(c.points(), 2u * (100u * 80u - 800u));
-  EXPECT_NEAR((double)c.voxels(), 90.0 * 80.0, 90.0 * 80.0 * 0.05);
+  EXPECT_EQ(c.voxels(), 90u * 80u);
   EXPECT_EQ(c.keyframes(), 2u);
+  // Half as far, a pixel is 0.53 cm: about 2 x 2 pixels per voxel.
+  MapSizeCounter near(0.01);
+  cv::Mat d2(80, 100, CV_32FC1, cv::Scalar(0.5f));
+  near.add_keyframe(cam, d2, Pose::Identity());
+  EXPECT_NEAR((double)near.voxels(), 100.0 * 80.0 / 4.0, 100.0 * 80.0 / 4.0 * 0.1);
 }
 
 }  // namespace
