@@ -21,11 +21,13 @@ TEST(MapSize, CountsPointsAndVoxelsOfAPlane) {
   EXPECT_EQ(c.points(), 2u * (100u * 80u - 800u));
   EXPECT_EQ(c.voxels(), 90u * 80u);
   EXPECT_EQ(c.keyframes(), 2u);
-  // Half as far, a pixel is 0.53 cm: about 2 x 2 pixels per voxel.
+  // Half as far, a pixel is 0.53 cm, so neighbours share voxels: the count is
+  // the number of 1 cm cells the plane's extent covers,
+  // x in [-50, 49] / 95 * 0.5 m -> cells -27..25, y in [-40, 39] / 95 * 0.5 m -> -22..20.
   MapSizeCounter near(0.01);
   cv::Mat d2(80, 100, CV_32FC1, cv::Scalar(0.5f));
   near.add_keyframe(cam, d2, Pose::Identity());
-  EXPECT_NEAR((double)near.voxels(), 100.0 * 80.0 / 4.0, 100.0 * 80.0 / 4.0 * 0.1);
+  EXPECT_EQ(near.voxels(), 53u * 43u);
 }
 
 }  // namespace
