@@ -59,7 +59,8 @@ void apply_frame_range(Settings& s, const std::string& range) {
   if (!b.empty()) s.set("Pipeline.last_frame", std::to_string(num(b)));
 }
 
-RunSummary run_dataset(const std::string& dataset, const Settings& s, const std::string& out_dir) {
+RunSummary run_dataset(const std::string& dataset, const Settings& s, const std::string& out_dir,
+                       const std::vector<AteRow>& compare_ate) {
   const DatasetOptions dopt = read_dataset_options(s);
   const auto ds = open_dataset(dataset, dopt);
   PinholeCamera cam;
@@ -78,7 +79,7 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
   g_stop = false;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  RunSummary r = run_pipeline(*ds, cam, s, po, out_dir, &g_stop);
+  RunSummary r = run_pipeline(*ds, cam, s, po, out_dir, &g_stop, compare_ate);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   return r;

@@ -17,6 +17,7 @@ void apply_frame_range(Settings& s, const std::string& range);
 // Opens the dataset, picks the camera (Camera.* keys, else the format's
 // published camera), installs SIGINT/SIGTERM handlers that stop the run
 // cleanly, and runs the pipeline into out_dir.
-RunSummary run_dataset(const std::string& dataset, const Settings& s, const std::string& out_dir);
+RunSummary run_dataset(const std::string& dataset, const Settings& s, const std::string& out_dir,
+                       const std::vector<AteRow>& compare_ate = {});
 
 }  // namespace seamesh::cli

@@ -61,8 +61,8 @@ struct MapJob {
 class Runner {
  public:
   Runner(const Dataset& ds, const PinholeCamera& cam, const Settings& settings, const PipelineOptions& o,
-         const std::string& out_dir, const std::atomic<bool>* stop)
-      : ds_(ds), cam_(cam), settings_(settings), o_(o), out_(out_dir), stop_(stop),
+         const std::string& out_dir, const std::atomic<bool>* stop, std::vector<AteRow> compare_ate)
+      : compare_ate_(std::move(compare_ate)), ds_(ds), cam_(cam), settings_(settings), o_(o), out_(out_dir), stop_(stop),
         enhance_opts_(read_enhance_options(settings)),
         enhancer_(make_enhancer(enhance_opts_)),
         tracker_(cam, read_tracking_options(settings), o.realtime),
@@ -405,14 +405,13 @@ class Runner {
     t.voxels_1cm = map_size_.voxels();
     t.voxel_bytes = map_size_.voxel_bytes();
     d.map_size = t;
-    if (summary_.ate) {
-      const auto& s = summary_.ate->stats;
-      d.ate.push_back({summary_.enhance_method, s.mean, s.median, s.rmse, s.std, s.min, s.max, summary_.ate->matched});
-    }
+    if (auto row = ate_row(summary_)) d.ate.push_back(*row);
+    for (const auto& r : compare_ate_) d.ate.push_back(r);
     d.preview_pngs = previews;
     write_report_html((fs::path(out_) / "report.html").string(), d);
   }
 
+  std::vector<AteRow> compare_ate_;
   const Dataset& ds_;
   PinholeCamera cam_;
   const Settings& settings_;
@@ -438,12 +437,19 @@ class Runner {
 }  // namespace
 
 RunSummary run_pipeline(const Dataset& dataset, const PinholeCamera& camera, const Settings& settings,
-                        const PipelineOptions& options, const std::string& out_dir, const std::atomic<bool>* stop) {
+                        const PipelineOptions& options, const std::string& out_dir, const std::atomic<bool>* stop,
+                        const std::vector<AteRow>& compare_ate) {
   options.check();
-  Runner runner(dataset, camera, settings, options, out_dir, stop);
+  Runner runner(dataset, camera, settings, options, out_dir, stop, compare_ate);
   RunSummary s = runner.run();
   s.out_dir = out_dir;
   return s;
+}
+
+std::optional<AteRow> ate_row(const RunSummary& r) {
+  if (!r.ate) return std::nullopt;
+  const auto& s = r.ate->stats;
+  return AteRow{r.enhance_method, s.mean, s.median, s.rmse, s.std, s.min, s.max, r.ate->matched};
 }
 
 std::string format_summary(const RunSummary& s) {

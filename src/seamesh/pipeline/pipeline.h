@@ -10,6 +10,7 @@
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/pipeline/pipeline_options.h"
+#include "seamesh/report/report.h"
 
 namespace seamesh {
 
@@ -34,10 +35,15 @@ struct RunSummary {
 // `settings` holds every stage's section (read here; unknown keys warned);
 // `camera` is the calibrated camera. When `stop` becomes true (SIGINT), the
 // run stops after the current frame and still writes a complete, consistent
-// output folder for the frames processed so far. Throws Error on bad input.
+// output folder for the frames processed so far. `compare_ate` adds rows
+// from other runs (e.g. without enhancement) to the report's ATE table.
+// Throws Error on bad input.
 RunSummary run_pipeline(const Dataset& dataset, const PinholeCamera& camera, const Settings& settings,
                         const PipelineOptions& options, const std::string& out_dir,
-                        const std::atomic<bool>* stop = nullptr);
+                        const std::atomic<bool>* stop = nullptr, const std::vector<AteRow>& compare_ate = {});
+
+// The report's ATE row of a run ("physical", ...), when it has an ATE.
+std::optional<AteRow> ate_row(const RunSummary& s);
 
 // A short human-readable summary (several lines) of a run.
 std::string format_summary(const RunSummary& s);
