@@ -1,0 +1,140 @@
+#include "seamesh/tracking/frame.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "seamesh/core/error.h"
+#include "seamesh/tracking/place_recognition.h"
+
+namespace seamesh::tracking {
+
+void FeatureGrid::build(const Features& f, double min_x, double max_x, double min_y, double max_y) {
+  min_x_ = min_x;
+  max_x_ = max_x;
+  min_y_ = min_y;
+  max_y_ = max_y;
+  inv_w_ = kCols / (max_x - min_x);
+  inv_h_ = kRows / (max_y - min_y);
+  cells_.assign(kCols * kRows, {});
+  for (size_t i = 0; i < f.size(); ++i) {
+    const int cx = static_cast<int>(std::floor((f.px[i].x() - min_x_) * inv_w_));
+    const int cy = static_cast<int>(std::floor((f.px[i].y() - min_y_) * inv_h_));
+    if (cx < 0 || cy < 0 || cx >= kCols || cy >= kRows) continue;
+    cells_[cy * kCols + cx].push_back(static_cast<int>(i));
+  }
+}
+
+std::vector<int> FeatureGrid::in_area(const Features& f, double u, double v, double r, int min_level,
+                                      int max_level) const {
+  std::vector<int> out;
+  const int x0 = std::max(0, static_cast<int>(std::floor((u - r - min_x_) * inv_w_)));
+  const int x1 = std::min(kCols - 1, static_cast<int>(std::floor((u + r - min_x_) * inv_w_)));
+  const int y0 = std::max(0, static_cast<int>(std::floor((v - r - min_y_) * inv_h_)));
+  const int y1 = std::min(kRows - 1, static_cast<int>(std::floor((v + r - min_y_) * inv_h_)));
+  if (x0 > x1 || y0 > y1) return out;
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x)
+      for (int i : cells_[y * kCols + x]) {
+        if (min_level >= 0 && f.octave[i] < min_level) continue;
+        if (max_level >= 0 && f.octave[i] > max_level) continue;
+        if (std::abs(f.px[i].x() - u) <= r && std::abs(f.px[i].y() - v) <= r) out.push_back(i);
+      }
+  return out;
+}
+
+FrameCamera FrameCamera::make(const PinholeCamera& cam, double bf, double th_depth_m, const ScalePyramid& pyr) {
+  FrameCamera fc;
+  fc.camera = cam;
+  fc.bf = bf;
+  fc.th_depth_m = th_depth_m;
+  fc.pyramid = pyr;
+  // Bounds of the undistorted image: undistort the border.
+  double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+  const int W = cam.width(), H = cam.height();
+  for (int k = 0; k <= 20; ++k) {
+    const double a = k / 20.0;
+    for (const Eigen::Vector2d& p : {Eigen::Vector2d(a * (W - 1), 0), Eigen::Vector2d(a * (W - 1), H - 1),
+                                     Eigen::Vector2d(0, a * (H - 1)), Eigen::Vector2d(W - 1, a * (H - 1))}) {
+      const Eigen::Vector2d u = cam.has_distortion() ? cam.undistort_point(p) : p;
+      x0 = std::min(x0, u.x());
+      x1 = std::max(x1, u.x());
+      y0 = std::min(y0, u.y());
+      y1 = std::max(y1, u.y());
+    }
+  }
+  fc.min_x = x0;
+  fc.max_x = x1 + 1;
+  fc.min_y = y0;
+  fc.max_y = y1 + 1;
+  return fc;
+}
+
+Eigen::Vector3d Frame::unproject_world(int i) const {
+  const Eigen::Vector3d p_cam = cam->camera.unproject_undistorted(features.px[i], features.depth_m[i]);
+  return T_cam_world.inverse() * p_cam;
+}
+
+bool Frame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const {
+  const Eigen::Vector3d p = T_cam_world * p_world;
+  if (p.z() <= 1e-6) return false;
+  px = cam->camera.project_undistorted(p);
+  if (px.x() < cam->min_x || px.x() >= cam->max_x || px.y() < cam->min_y || px.y() >= cam->max_y) return false;
+  u_right = px.x() - cam->bf / p.z();
+  depth = p.z();
+  return true;
+}
+
+Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& depth_m, const OrbExtractor& orb,
+                 std::shared_ptr<const FrameCamera> cam, const std::string& name) {
+  if (bgr.empty()) throw Error(name + ": empty colour image");
+  if (bgr.cols != cam->camera.width() || bgr.rows != cam->camera.height())
+    throw Error(name + ": image size " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
+                " differs from the camera's " + std::to_string(cam->camera.width()) + "x" +
+                std::to_string(cam->camera.height()));
+  if (!depth_m.empty() && (depth_m.size() != bgr.size() || depth_m.type() != CV_32FC1))
+    throw Error(name + ": depth must be CV_32F of the colour image's size");
+  cv::Mat gray;
+  if (bgr.channels() == 3) cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  else if (bgr.channels() == 1) gray = bgr;
+  else throw Error(name + ": colour image must have 1 or 3 channels");
+  if (gray.depth() != CV_8U) throw Error(name + ": colour image must be 8-bit");
+
+  Frame f;
+  f.id = id;
+  f.stamp_s = stamp_s;
+  f.cam = cam;
+  std::vector<cv::KeyPoint> kps;
+  orb.extract(gray, kps, f.features.descriptors);
+  const size_t n = kps.size();
+  Features& F = f.features;
+  F.px.resize(n);
+  F.octave.resize(n);
+  F.angle_deg.resize(n);
+  F.depth_m.assign(n, -1.0);
+  F.u_right.assign(n, -1.0);
+  const PinholeCamera& c = cam->camera;
+  const bool dist = c.has_distortion();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d raw(kps[i].pt.x, kps[i].pt.y);
+    F.px[i] = dist ? c.undistort_point(raw) : raw;
+    F.octave[i] = kps[i].octave;
+    F.angle_deg[i] = kps[i].angle;
+    if (!depth_m.empty()) {
+      const int u = std::clamp(cvRound(raw.x()), 0, depth_m.cols - 1);
+      const int v = std::clamp(cvRound(raw.y()), 0, depth_m.rows - 1);
+      const float d = depth_m.at<float>(v, u);
+      if (std::isfinite(d) && d > 0.05f) {
+        F.depth_m[i] = d;
+        F.u_right[i] = F.px[i].x() - cam->bf / d;
+      }
+    }
+  }
+  f.grid.build(F, cam->min_x, cam->max_x, cam->min_y, cam->max_y);
+  f.points.assign(n, nullptr);
+  f.outlier.assign(n, 0);
+  f.gray_small = tiny_image(gray);
+  return f;
+}
+
+}  // namespace seamesh::tracking

@@ -1,0 +1,84 @@
+#pragma once
+// A tracked frame: ORB keypoints with depth, undistorted, on a search grid.
+#include <Eigen/Core>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/pose.h"
+#include "seamesh/tracking/orb_extractor.h"
+
+namespace seamesh::tracking {
+
+class MapPoint;
+
+// Per-keypoint observation data shared by frames and keyframes.
+struct Features {
+  std::vector<Eigen::Vector2d> px;     // undistorted pixel (ideal pinhole)
+  std::vector<int> octave;             // pyramid level
+  std::vector<float> angle_deg;        // keypoint orientation
+  std::vector<double> depth_m;         // <= 0: no depth
+  std::vector<double> u_right;         // virtual right-camera u = u - bf / depth; < 0: none
+  cv::Mat descriptors;                 // N x 32 CV_8U
+  size_t size() const { return px.size(); }
+};
+
+// Fixed search grid over the undistorted image bounds.
+class FeatureGrid {
+ public:
+  void build(const Features& f, double min_x, double max_x, double min_y, double max_y);
+  // Indices of features within radius r (a square window) of (u, v) on
+  // levels [min_level, max_level] (max_level < 0: any).
+  std::vector<int> in_area(const Features& f, double u, double v, double r, int min_level = -1, int max_level = -1) const;
+  bool inside(double u, double v) const { return u >= min_x_ && u < max_x_ && v >= min_y_ && v < max_y_; }
+  double min_x() const { return min_x_; }
+  double max_x() const { return max_x_; }
+  double min_y() const { return min_y_; }
+  double max_y() const { return max_y_; }
+
+ private:
+  static constexpr int kCols = 64, kRows = 48;
+  double min_x_ = 0, max_x_ = 0, min_y_ = 0, max_y_ = 0, inv_w_ = 0, inv_h_ = 0;
+  std::vector<std::vector<int>> cells_;
+};
+
+// Camera data every frame and keyframe needs.
+struct FrameCamera {
+  PinholeCamera camera;
+  double bf = 40.0;          // baseline x fx of the virtual stereo pair, pixel-metres
+  double th_depth_m = 3.0;   // points closer than this are "close" (reliable depth)
+  ScalePyramid pyramid;
+  double min_x = 0, max_x = 0, min_y = 0, max_y = 0;  // undistorted image bounds
+  static FrameCamera make(const PinholeCamera& cam, double bf, double th_depth_m, const ScalePyramid& pyr);
+};
+
+struct Frame {
+  long id = -1;
+  double stamp_s = 0;
+  Features features;
+  FeatureGrid grid;
+  std::vector<std::shared_ptr<MapPoint>> points;  // matched map point per keypoint, or null
+  std::vector<char> outlier;
+  Pose T_cam_world = Pose::Identity();
+  bool has_pose = false;
+  std::shared_ptr<const FrameCamera> cam;
+  cv::Mat gray_small;  // tiny grey image for place recognition
+
+  size_t size() const { return features.size(); }
+  Eigen::Vector3d camera_center() const { return T_cam_world.inverse().translation(); }
+  // Back-projected point of keypoint i in the world frame (needs depth).
+  Eigen::Vector3d unproject_world(int i) const;
+  // True when p_world projects inside the image in front of the camera;
+  // writes the undistorted pixel and the virtual right u.
+  bool project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const;
+};
+
+// Builds a frame: ORB on the grey image, depth read at each raw keypoint
+// (median of the 3x3 valid neighbours would blur edges, so the pixel itself),
+// undistortion, grid. Throws seamesh::Error naming the frame when the image
+// is empty or its size differs from the camera's.
+Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& depth_m, const OrbExtractor& orb,
+                 std::shared_ptr<const FrameCamera> cam, const std::string& name);
+
+}  // namespace seamesh::tracking

@@ -1,0 +1,71 @@
+#pragma once
+// Local mapping: what happens to a new keyframe after the tracker made it.
+// Steps (ORB-SLAM2's LocalMapping, in this order): covisibility update,
+// culling of recent map points, triangulation of new points with the
+// covisible keyframes, fusion of duplicates with the neighbours, local BA,
+// redundant keyframe culling. Sequential mode: process() runs inline (tests,
+// deterministic). Real-time mode: start() runs it in its own thread fed by a
+// bounded queue.
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "seamesh/tracking/map.h"
+#include "seamesh/tracking/optimizer.h"
+
+namespace seamesh::tracking {
+
+struct LocalMappingOptions {
+  int triangulation_neighbours = 10;   // Tracking.triangulation_neighbours
+  int fusion_neighbours = 10;          // Tracking.fusion_neighbours
+  LocalBaOptions ba;                   // Tracking.ba_keyframes, ba_iterations
+  double redundant_ratio = 0.9;        // Tracking.kf_cull_ratio: share of points seen by >= 3 others
+  bool cull_keyframes = true;          // Tracking.cull_keyframes
+  void check() const;
+};
+
+struct LocalMappingStats {
+  int culled_points = 0, new_points = 0, fused = 0, culled_keyframes = 0;
+  LocalBaStats ba;
+  double total_ms = 0;
+};
+
+class LocalMapper {
+ public:
+  LocalMapper(Map& map, const LocalMappingOptions& options);
+  ~LocalMapper();
+  // Runs every step on kf (takes map.mutex per step). kf must be in the map.
+  LocalMappingStats process(KeyFrame* kf);
+
+  // Real-time mode.
+  void start();
+  void enqueue(KeyFrame* kf);
+  bool idle() const;          // no keyframe queued or in progress
+  size_t queued() const;
+  void request_abort_ba() { abort_ba_ = true; }
+  void stop();                // processes what is queued, then joins
+  double total_ms() const { return total_ms_; }
+
+ private:
+  void run();
+  void cull_recent_points(KeyFrame* kf, LocalMappingStats& st);
+  void triangulate(KeyFrame* kf, LocalMappingStats& st);
+  void fuse(KeyFrame* kf, LocalMappingStats& st);
+  void cull_keyframes(KeyFrame* kf, LocalMappingStats& st);
+
+  Map& map_;
+  LocalMappingOptions options_;
+  std::vector<MapPointPtr> recent_;
+  std::atomic<bool> abort_ba_{false};
+  std::atomic<double> total_ms_{0};
+  mutable std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::deque<KeyFrame*> queue_;
+  bool busy_ = false, stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace seamesh::tracking

@@ -1,0 +1,243 @@
+#include "seamesh/tracking/map.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "seamesh/core/error.h"
+
+namespace seamesh::tracking {
+
+int hamming(const uchar* a, const uchar* b) {
+  const uint64_t* pa = reinterpret_cast<const uint64_t*>(a);
+  const uint64_t* pb = reinterpret_cast<const uint64_t*>(b);
+  int d = 0;
+  for (int i = 0; i < 4; ++i) d += __builtin_popcountll(pa[i] ^ pb[i]);
+  return d;
+}
+
+int MapPoint::predict_level(double dist, const ScalePyramid& pyr) const {
+  if (dist <= 0 || max_distance <= 0) return 0;
+  const int l = static_cast<int>(std::ceil(std::log(max_distance / dist) / pyr.log_scale_factor));
+  return std::clamp(l, 0, pyr.levels() - 1);
+}
+
+void MapPoint::update_descriptor() {
+  std::vector<const uchar*> d;
+  for (const auto& [kf, idx] : observations)
+    if (!kf->bad) d.push_back(kf->features.descriptors.ptr<uchar>(idx));
+  if (d.empty()) return;
+  int best = 0, best_median = 1 << 30;
+  std::vector<int> dist(d.size());
+  for (size_t i = 0; i < d.size(); ++i) {
+    for (size_t j = 0; j < d.size(); ++j) dist[j] = hamming(d[i], d[j]);
+    std::nth_element(dist.begin(), dist.begin() + (dist.size() - 1) / 2, dist.end());
+    const int med = dist[(dist.size() - 1) / 2];
+    if (med < best_median) {
+      best_median = med;
+      best = static_cast<int>(i);
+    }
+  }
+  descriptor.create(1, 32, CV_8U);
+  std::copy(d[best], d[best] + 32, descriptor.ptr<uchar>());
+}
+
+void MapPoint::update_normal_and_depth() {
+  if (observations.empty() || !ref_kf) return;
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  int count = 0;
+  for (const auto& [kf, idx] : observations) {
+    if (kf->bad) continue;
+    const Eigen::Vector3d v = p_world - kf->camera_center();
+    if (v.norm() > 1e-9) n += v.normalized();
+    ++count;
+  }
+  if (count == 0) return;
+  normal = n.normalized();
+  auto it = observations.find(ref_kf);
+  if (it == observations.end()) {
+    ref_kf = observations.begin()->first;
+    it = observations.begin();
+  }
+  const double dist = (p_world - ref_kf->camera_center()).norm();
+  const auto& pyr = ref_kf->cam->pyramid;
+  const int level = ref_kf->features.octave[it->second];
+  max_distance = dist * pyr.scale[level];
+  min_distance = max_distance / pyr.scale[pyr.levels() - 1];
+}
+
+KeyFrame::KeyFrame(int id, const Frame& f)
+    : id(id), frame_id(f.id), stamp_s(f.stamp_s), features(f.features), grid(f.grid), points(f.size()),
+      cam(f.cam), gray_small(f.gray_small), T_cam_world_(f.T_cam_world) {
+  features.descriptors = f.features.descriptors.clone();
+}
+
+Pose KeyFrame::resolved_T_cam_world() const {
+  const KeyFrame* k = this;
+  Pose T = Pose::Identity();
+  for (int guard = 0; k->bad && k->parent && guard < 100000; ++guard) {
+    T = T * k->T_cam_parent;
+    k = k->parent;
+  }
+  return T * k->T_cam_world_;
+}
+
+std::vector<KeyFrame*> KeyFrame::best_covisibles(int n) const {
+  std::vector<std::pair<int, KeyFrame*>> v;
+  for (const auto& [kf, w] : connections)
+    if (!kf->bad) v.emplace_back(w, kf);
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second->id < b.second->id;
+  });
+  std::vector<KeyFrame*> out;
+  for (const auto& p : v) {
+    if (n >= 0 && static_cast<int>(out.size()) >= n) break;
+    out.push_back(p.second);
+  }
+  return out;
+}
+
+int KeyFrame::count_tracked_points(int min_obs) const {
+  int n = 0;
+  for (const auto& mp : points)
+    if (mp && !mp->bad && static_cast<int>(mp->observations.size()) >= min_obs) ++n;
+  return n;
+}
+
+bool KeyFrame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const {
+  const Eigen::Vector3d p = T_cam_world_ * p_world;
+  if (p.z() <= 1e-6) return false;
+  px = cam->camera.project_undistorted(p);
+  if (px.x() < cam->min_x || px.x() >= cam->max_x || px.y() < cam->min_y || px.y() >= cam->max_y) return false;
+  u_right = px.x() - cam->bf / p.z();
+  depth = p.z();
+  return true;
+}
+
+Eigen::Vector3d KeyFrame::unproject_world(int i) const {
+  return T_cam_world_.inverse() * cam->camera.unproject_undistorted(features.px[i], features.depth_m[i]);
+}
+
+KeyFrame* Map::add_keyframe(const Frame& f) {
+  keyframes_.push_back(std::make_shared<KeyFrame>(next_kf_id_++, f));
+  ++live_;
+  return keyframes_.back().get();
+}
+
+MapPointPtr Map::add_point(const Eigen::Vector3d& p_world, KeyFrame* ref) {
+  auto mp = std::make_shared<MapPoint>(next_point_id_++, p_world, ref, ref ? ref->id : -1);
+  points_[mp->id] = mp;
+  return mp;
+}
+
+void Map::add_observation(const MapPointPtr& mp, KeyFrame* kf, int idx) {
+  mp->observations[kf] = idx;
+  kf->points[idx] = mp;
+}
+
+void Map::erase_observation(const MapPointPtr& mp, KeyFrame* kf) {
+  auto it = mp->observations.find(kf);
+  if (it == mp->observations.end()) return;
+  if (kf->points[it->second] == mp) kf->points[it->second] = nullptr;
+  mp->observations.erase(it);
+  if (mp->ref_kf == kf && !mp->observations.empty()) mp->ref_kf = mp->observations.begin()->first;
+}
+
+void Map::erase_point(const MapPointPtr& mp) {
+  if (!mp) return;
+  mp->bad = true;
+  for (const auto& [kf, idx] : mp->observations)
+    if (kf->points[idx] == mp) kf->points[idx] = nullptr;
+  mp->observations.clear();
+  points_.erase(mp->id);
+}
+
+void Map::replace_point(const MapPointPtr& a, const MapPointPtr& b) {
+  if (a == b || !a || !b) return;
+  auto obs = a->observations;
+  for (const auto& [kf, idx] : obs) {
+    if (kf->points[idx] == a) kf->points[idx] = nullptr;
+    if (b->observations.count(kf) == 0) add_observation(b, kf, idx);
+  }
+  b->n_visible += a->n_visible;
+  b->n_found += a->n_found;
+  a->observations.clear();
+  a->bad = true;
+  a->replaced = b;
+  points_.erase(a->id);
+  b->update_descriptor();
+}
+
+void Map::update_connections(KeyFrame* kf) {
+  std::map<KeyFrame*, int> counter;
+  for (const auto& mp : kf->points) {
+    if (!mp || mp->bad) continue;
+    for (const auto& [other, idx] : mp->observations)
+      if (other != kf && !other->bad) ++counter[other];
+  }
+  for (auto& [other, w] : kf->connections) other->connections.erase(kf);
+  kf->connections.clear();
+  if (counter.empty()) return;
+  KeyFrame* best = nullptr;
+  int best_w = 0;
+  for (const auto& [other, w] : counter)
+    if (w > best_w) {
+      best_w = w;
+      best = other;
+    }
+  for (const auto& [other, w] : counter)
+    if (w >= 15 || other == best) {
+      kf->connections[other] = w;
+      other->connections[kf] = w;
+    }
+}
+
+void Map::cull_keyframe(KeyFrame* kf) {
+  if (kf->bad || kf->id == 0) return;
+  // Parent: the best covisible live keyframe (never a culled one, so the
+  // parent chains never loop).
+  KeyFrame* parent = nullptr;
+  for (KeyFrame* c : kf->best_covisibles(-1))
+    if (!c->bad) {
+      parent = c;
+      break;
+    }
+  if (!parent) parent = keyframes_[0].get();
+  for (auto& [other, w] : kf->connections) other->connections.erase(kf);
+  kf->connections.clear();
+  for (const MapPointPtr mp : std::vector<MapPointPtr>(kf->points))
+    if (mp) {
+      erase_observation(mp, kf);
+      if (mp->observations.empty()) erase_point(mp);
+      else {
+        mp->update_normal_and_depth();
+      }
+    }
+  kf->T_cam_parent = kf->T_cam_world() * parent->resolved_T_cam_world().inverse();
+  kf->parent = parent;
+  kf->bad = true;
+  --live_;
+  // Free the heavy per-feature data; the pose is all a culled keyframe keeps.
+  kf->features = Features{};
+  kf->points.clear();
+  kf->grid = FeatureGrid{};
+}
+
+std::vector<KeyFrame*> Map::keyframes() const {
+  std::vector<KeyFrame*> out;
+  for (const auto& k : keyframes_)
+    if (!k->bad) out.push_back(k.get());
+  return out;
+}
+
+std::vector<KeyFrame*> Map::all_keyframes() const {
+  std::vector<KeyFrame*> out;
+  for (const auto& k : keyframes_) out.push_back(k.get());
+  return out;
+}
+
+KeyFrame* Map::keyframe(int id) const {
+  if (id < 0 || id >= static_cast<int>(keyframes_.size())) return nullptr;
+  return keyframes_[id].get();
+}
+
+}  // namespace seamesh::tracking

@@ -1,0 +1,126 @@
+#pragma once
+// The map: map points, keyframes and their covisibility graph.
+//
+// Ownership: the Map owns keyframes and map points through shared_ptr. A
+// culled keyframe is never destroyed while the tracker runs (frames and the
+// trajectory refer to it); it drops its features and keeps its pose relative
+// to a parent keyframe, so its pose (and the frames tracked against it) still
+// follow the map when BA moves the parent. Observations map keyframe ->
+// keypoint index with raw KeyFrame pointers, valid because keyframes live on.
+// Thread safety: every access goes through Map::mutex (coarse lock held by
+// the tracker during track() and by local mapping per step).
+#include <Eigen/Core>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <set>
+#include <vector>
+
+#include "seamesh/core/pose.h"
+#include "seamesh/tracking/frame.h"
+
+namespace seamesh::tracking {
+
+class KeyFrame;
+
+class MapPoint {
+ public:
+  MapPoint(long id, const Eigen::Vector3d& p_world, KeyFrame* ref, int first_kf_id)
+      : id(id), p_world(p_world), ref_kf(ref), first_kf_id(first_kf_id) {}
+  long id;
+  Eigen::Vector3d p_world;
+  cv::Mat descriptor;            // 1 x 32, the most central of the observations
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // mean viewing direction
+  double min_distance = 0, max_distance = 0;         // scale-invariance range, metres
+  std::map<KeyFrame*, int> observations;
+  KeyFrame* ref_kf;
+  int first_kf_id;
+  int n_visible = 1, n_found = 1;
+  long last_seen_frame = -1;  // tracker bookkeeping: frame that last matched it
+  bool bad = false;
+  bool in_map = true;  // false for the tracker's temporary visual-odometry points
+  std::shared_ptr<MapPoint> replaced;  // set when fused into another point
+
+  double found_ratio() const { return double(n_found) / n_visible; }
+  // Predicted pyramid level at distance `dist` (ORB-SLAM's scale prediction).
+  int predict_level(double dist, const ScalePyramid& pyr) const;
+  // Recomputes descriptor (medoid by Hamming distance), normal and distance range.
+  void update_descriptor();
+  void update_normal_and_depth();
+};
+using MapPointPtr = std::shared_ptr<MapPoint>;
+
+class KeyFrame {
+ public:
+  KeyFrame(int id, const Frame& f);
+  int id;
+  long frame_id;
+  double stamp_s;
+  Features features;
+  FeatureGrid grid;
+  std::vector<MapPointPtr> points;
+  std::shared_ptr<const FrameCamera> cam;
+  cv::Mat gray_small;
+  bool bad = false;
+
+  Pose T_cam_world() const { return T_cam_world_; }
+  void set_pose(const Pose& T_cam_world) { T_cam_world_ = T_cam_world; }
+  Eigen::Vector3d camera_center() const { return T_cam_world_.inverse().translation(); }
+  // Pose of a culled keyframe through its parent chain; the pose itself otherwise.
+  Pose resolved_T_cam_world() const;
+
+  // Covisibility: weight = shared map points.
+  std::map<KeyFrame*, int> connections;
+  // Connected keyframes by weight, best first, at most n (n < 0: all).
+  std::vector<KeyFrame*> best_covisibles(int n) const;
+  KeyFrame* parent = nullptr;   // for culled keyframes: pose anchor
+  Pose T_cam_parent = Pose::Identity();
+
+  int count_tracked_points(int min_obs) const;
+  bool project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const;
+  Eigen::Vector3d unproject_world(int i) const;
+
+ private:
+  Pose T_cam_world_ = Pose::Identity();
+};
+using KeyFramePtr = std::shared_ptr<KeyFrame>;
+
+class Map {
+ public:
+  mutable std::mutex mutex;
+
+  KeyFrame* add_keyframe(const Frame& f);
+  MapPointPtr add_point(const Eigen::Vector3d& p_world, KeyFrame* ref);
+  // Adds/removes an observation in both directions.
+  static void add_observation(const MapPointPtr& mp, KeyFrame* kf, int idx);
+  static void erase_observation(const MapPointPtr& mp, KeyFrame* kf);
+  // Marks the point bad, removes it from its keyframes and from the map.
+  void erase_point(const MapPointPtr& mp);
+  // Replaces `a` by `b` in every keyframe observing `a` (fusion of duplicates).
+  void replace_point(const MapPointPtr& a, const MapPointPtr& b);
+  // Recomputes kf's covisibility edges (weight >= 15, or the best one) in both directions.
+  static void update_connections(KeyFrame* kf);
+  // Culls a keyframe: detaches it from the graph and its points, anchors it to a parent.
+  void cull_keyframe(KeyFrame* kf);
+
+  std::vector<KeyFrame*> keyframes() const;  // live ones, by id
+  std::vector<KeyFrame*> all_keyframes() const;  // culled ones too
+  size_t num_points() const { return points_.size(); }
+  size_t num_keyframes() const { return live_; }
+  KeyFrame* keyframe(int id) const;
+  const std::map<long, MapPointPtr>& points() const { return points_; }
+  int max_keyframe_id() const { return next_kf_id_ - 1; }
+
+ private:
+  std::vector<KeyFramePtr> keyframes_;  // index = id
+  std::map<long, MapPointPtr> points_;
+  int next_kf_id_ = 0;
+  long next_point_id_ = 0;
+  size_t live_ = 0;
+};
+
+// Hamming distance of two 32-byte descriptors.
+int hamming(const uchar* a, const uchar* b);
+
+}  // namespace seamesh::tracking

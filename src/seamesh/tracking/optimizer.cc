@@ -1,0 +1,405 @@
+// The one file of seamesh_tracking that includes Ceres.
+#include "seamesh/tracking/optimizer.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <memory>
+#include <set>
+#include <unordered_map>
+
+#include "seamesh/core/timer.h"
+
+namespace seamesh::tracking {
+
+bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, const Eigen::Vector3d& p_world,
+                           const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r,
+                           Eigen::Matrix<double, 3, 6>* J_pose, Eigen::Matrix<double, 3, 3>* J_point) {
+  const Eigen::Matrix3d R = T_cam_world.linear();
+  const Eigen::Vector3d P = R * p_world + T_cam_world.translation();
+  if (P.z() <= 1e-6) return false;
+  const double iz = 1.0 / P.z(), iz2 = iz * iz;
+  const double u = m.fx * P.x() * iz + m.cx;
+  const double v = m.fy * P.y() * iz + m.cy;
+  r[0] = (u - obs.x()) * inv_sigma;
+  r[1] = (v - obs.y()) * inv_sigma;
+  if (dim == 3) r[2] = (u - m.bf * iz - obs.z()) * inv_sigma;
+  if (!J_pose && !J_point) return true;
+  Eigen::Matrix3d Jp;  // d(u, v, u_right) / dP
+  Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
+      -m.fx * P.x() * iz2 + m.bf * iz2;
+  Jp *= inv_sigma;
+  if (J_pose) {
+    Eigen::Matrix<double, 3, 6> dP;
+    dP.leftCols<3>().setIdentity();
+    dP.rightCols<3>() << 0, P.z(), -P.y(), -P.z(), 0, P.x(), P.y(), -P.x(), 0;  // -[P]x
+    *J_pose = Jp * dP;
+  }
+  if (J_point) *J_point = Jp * R;
+  return true;
+}
+
+Pose pose_plus(const Pose& T, const Eigen::Matrix<double, 6, 1>& delta) {
+  const Eigen::Vector3d phi = delta.tail<3>();
+  const double a = phi.norm();
+  const Eigen::Matrix3d dR =
+      a < 1e-12 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(a, phi / a).toRotationMatrix();
+  Pose out = Pose::Identity();
+  out.linear() = dR * T.linear();
+  out.translation() = dR * T.translation() + delta.head<3>();
+  return out;
+}
+
+namespace {
+
+// Pose parameter block: [tx ty tz qx qy qz qw] of T_cam_world.
+void pose_to_params(const Pose& T, double* x) {
+  const Eigen::Quaterniond q(T.linear());
+  x[0] = T.translation().x();
+  x[1] = T.translation().y();
+  x[2] = T.translation().z();
+  x[3] = q.x();
+  x[4] = q.y();
+  x[5] = q.z();
+  x[6] = q.w();
+}
+Pose params_to_pose(const double* x) {
+  Eigen::Quaterniond q(x[6], x[3], x[4], x[5]);
+  q.normalize();
+  Pose T = Pose::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
+  return T;
+}
+
+// SE(3) with the left update of pose_plus. The cost functions return the
+// tangent Jacobian in the first 6 of the 7 ambient columns (the 7th is zero)
+// and PlusJacobian is [I6; 0], so Ceres' product J_ambient * PlusJacobian is
+// exactly the tangent Jacobian: no quaternion-chart derivative is needed.
+class LeftSe3Manifold final : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 7; }
+  int TangentSize() const override { return 6; }
+  bool Plus(const double* x, const double* delta, double* x_plus) const override {
+    pose_to_params(pose_plus(params_to_pose(x), Eigen::Map<const Eigen::Matrix<double, 6, 1>>(delta)), x_plus);
+    return true;
+  }
+  bool PlusJacobian(const double*, double* J) const override {
+    Eigen::Map<Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> M(J);
+    M.setZero();
+    M.topRows<6>().setIdentity();
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* delta) const override {
+    const Pose Ty = params_to_pose(y), Tx = params_to_pose(x);
+    const Eigen::Matrix3d dR = Ty.linear() * Tx.linear().transpose();
+    const Eigen::AngleAxisd aa(dR);
+    const Eigen::Vector3d phi = aa.angle() * aa.axis();
+    Eigen::Map<Eigen::Matrix<double, 6, 1>> d(delta);
+    d.tail<3>() = phi;
+    d.head<3>() = Ty.translation() - dR * Tx.translation();
+    return true;
+  }
+  bool MinusJacobian(const double*, double* J) const override {
+    Eigen::Map<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> M(J);
+    M.setZero();
+    M.leftCols<6>().setIdentity();
+    return true;
+  }
+};
+
+class PoseOnlyCost final : public ceres::CostFunction {
+ public:
+  PoseOnlyCost(const ProjectionModel& m, const Eigen::Vector3d& p_world, const Eigen::Vector3d& obs, double inv_sigma,
+               int dim)
+      : m_(m), p_(p_world), obs_(obs), s_(inv_sigma), dim_(dim) {
+    set_num_residuals(dim);
+    mutable_parameter_block_sizes()->push_back(7);
+  }
+  bool Evaluate(double const* const* params, double* r, double** J) const override {
+    const Pose T = params_to_pose(params[0]);
+    Eigen::Matrix<double, 3, 6> Jp;
+    double rr[3];
+    if (!reprojection_residual(m_, T, p_, obs_, s_, dim_, rr, J && J[0] ? &Jp : nullptr, nullptr)) return false;
+    for (int i = 0; i < dim_; ++i) r[i] = rr[i];
+    if (J && J[0])
+      for (int i = 0; i < dim_; ++i) {
+        for (int k = 0; k < 6; ++k) J[0][i * 7 + k] = Jp(i, k);
+        J[0][i * 7 + 6] = 0;
+      }
+    return true;
+  }
+
+ private:
+  ProjectionModel m_;
+  Eigen::Vector3d p_, obs_;
+  double s_;
+  int dim_;
+};
+
+class BaCost final : public ceres::CostFunction {
+ public:
+  BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim)
+      : m_(m), obs_(obs), s_(inv_sigma), dim_(dim) {
+    set_num_residuals(dim);
+    mutable_parameter_block_sizes()->push_back(7);
+    mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* params, double* r, double** J) const override {
+    const Pose T = params_to_pose(params[0]);
+    const Eigen::Vector3d p(params[1][0], params[1][1], params[1][2]);
+    Eigen::Matrix<double, 3, 6> Jp;
+    Eigen::Matrix<double, 3, 3> Jx;
+    const bool want = J != nullptr;
+    double rr[3];
+    if (!reprojection_residual(m_, T, p, obs_, s_, dim_, rr, want ? &Jp : nullptr, want ? &Jx : nullptr))
+      return false;
+    for (int i = 0; i < dim_; ++i) r[i] = rr[i];
+    if (want && J[0])
+      for (int i = 0; i < dim_; ++i) {
+        for (int k = 0; k < 6; ++k) J[0][i * 7 + k] = Jp(i, k);
+        J[0][i * 7 + 6] = 0;
+      }
+    if (want && J[1])
+      for (int i = 0; i < dim_; ++i)
+        for (int k = 0; k < 3; ++k) J[1][i * 3 + k] = Jx(i, k);
+    return true;
+  }
+
+ private:
+  ProjectionModel m_;
+  Eigen::Vector3d obs_;
+  double s_;
+  int dim_;
+};
+
+ProjectionModel model_of(const FrameCamera& c) {
+  return {c.camera.fx(), c.camera.fy(), c.camera.cx(), c.camera.cy(), c.bf};
+}
+
+class AbortCallback final : public ceres::IterationCallback {
+ public:
+  explicit AbortCallback(const std::atomic<bool>* a) : a_(a) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return a_ && a_->load() ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::atomic<bool>* a_;
+};
+
+}  // namespace
+
+int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
+  const ProjectionModel m = model_of(*frame.cam);
+  const auto& pyr = frame.cam->pyramid;
+  struct Obs {
+    int idx;
+    int dim;
+    std::unique_ptr<PoseOnlyCost> cost;
+    Eigen::Vector3d p, z;
+    double s;
+  };
+  std::vector<Obs> obs;
+  for (size_t i = 0; i < frame.size(); ++i) {
+    const MapPointPtr& mp = frame.points[i];
+    if (!mp || mp->bad) continue;
+    const int dim = frame.features.u_right[i] > 0 ? 3 : 2;
+    const Eigen::Vector3d z(frame.features.px[i].x(), frame.features.px[i].y(), frame.features.u_right[i]);
+    const double s = std::sqrt(pyr.inv_sigma2[frame.features.octave[i]]);
+    obs.push_back({static_cast<int>(i), dim, std::make_unique<PoseOnlyCost>(m, mp->p_world, z, s, dim), mp->p_world, z, s});
+    frame.outlier[i] = 0;
+  }
+  if (obs.size() < 3) return 0;
+  double x[7];
+  pose_to_params(frame.T_cam_world, x);
+  LeftSe3Manifold manifold;
+  ceres::HuberLoss huber_mono(std::sqrt(o.chi2_mono)), huber_stereo(std::sqrt(o.chi2_stereo));
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = o.iterations_per_round;
+  so.logging_type = ceres::SILENT;
+  so.num_threads = 1;
+  int inliers = 0;
+  for (int round = 0; round < o.rounds; ++round) {
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    problem.AddParameterBlock(x, 7, &manifold);
+    const bool robust = round < 2;
+    int used = 0;
+    for (auto& ob : obs) {
+      if (frame.outlier[ob.idx]) continue;
+      problem.AddResidualBlock(ob.cost.get(), robust ? (ob.dim == 3 ? &huber_stereo : &huber_mono) : nullptr, x);
+      ++used;
+    }
+    if (used < 3) break;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    // Re-classify every observation, so earlier outliers can come back.
+    const Pose T = params_to_pose(x);
+    inliers = 0;
+    for (auto& ob : obs) {
+      double r[3];
+      bool ok = reprojection_residual(m, T, ob.p, ob.z, ob.s, ob.dim, r, nullptr, nullptr);
+      double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
+      const bool out = chi2 > (ob.dim == 3 ? o.chi2_stereo : o.chi2_mono);
+      frame.outlier[ob.idx] = out;
+      if (!out) ++inliers;
+    }
+    if (inliers < 10) break;
+  }
+  frame.T_cam_world = params_to_pose(x);
+  return inliers;
+}
+
+LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOptions& o, const std::atomic<bool>* abort) {
+  LocalBaStats st;
+  struct BaObs {
+    int kf_i, pt_i, idx, dim;
+    Eigen::Vector3d z;
+    double s;
+  };
+  std::vector<KeyFrame*> kfs;        // local first, then fixed
+  std::vector<MapPointPtr> pts;
+  std::vector<BaObs> obs;
+  std::vector<std::array<double, 7>> kf_x;
+  std::vector<std::array<double, 3>> pt_x;
+  std::vector<char> kf_fixed;
+  ProjectionModel model{};
+  {
+    std::lock_guard<std::mutex> lock(map.mutex);
+    if (kf->bad) return st;
+    model = model_of(*kf->cam);
+    std::unordered_map<KeyFrame*, int> kf_index;
+    kfs.push_back(kf);
+    for (KeyFrame* c : kf->best_covisibles(o.max_local_keyframes - 1)) kfs.push_back(c);
+    for (size_t i = 0; i < kfs.size(); ++i) kf_index[kfs[i]] = static_cast<int>(i);
+    st.local_keyframes = static_cast<int>(kfs.size());
+    std::unordered_map<MapPoint*, int> pt_index;
+    for (size_t k = 0; k < static_cast<size_t>(st.local_keyframes); ++k)
+      for (const MapPointPtr& mp : kfs[k]->points)
+        if (mp && !mp->bad && !pt_index.count(mp.get())) {
+          pt_index[mp.get()] = static_cast<int>(pts.size());
+          pts.push_back(mp);
+        }
+    for (size_t p = 0; p < pts.size(); ++p)
+      for (const auto& [okf, idx] : pts[p]->observations) {
+        if (okf->bad) continue;
+        auto it = kf_index.find(okf);
+        int ki;
+        if (it == kf_index.end()) {
+          ki = static_cast<int>(kfs.size());
+          kf_index[okf] = ki;
+          kfs.push_back(okf);
+        } else {
+          ki = it->second;
+        }
+        const int dim = okf->features.u_right[idx] > 0 ? 3 : 2;
+        obs.push_back({ki, static_cast<int>(p), idx, dim,
+                       Eigen::Vector3d(okf->features.px[idx].x(), okf->features.px[idx].y(), okf->features.u_right[idx]),
+                       std::sqrt(okf->cam->pyramid.inv_sigma2[okf->features.octave[idx]])});
+      }
+    kf_x.resize(kfs.size());
+    kf_fixed.assign(kfs.size(), 0);
+    for (size_t k = 0; k < kfs.size(); ++k) {
+      pose_to_params(kfs[k]->T_cam_world(), kf_x[k].data());
+      kf_fixed[k] = static_cast<int>(k) >= st.local_keyframes || kfs[k]->id == 0;
+    }
+    pt_x.resize(pts.size());
+    for (size_t p = 0; p < pts.size(); ++p)
+      for (int c = 0; c < 3; ++c) pt_x[p][c] = pts[p]->p_world[c];
+  }
+  st.fixed_keyframes = static_cast<int>(kfs.size()) - st.local_keyframes;
+  st.points = static_cast<int>(pts.size());
+  st.observations = static_cast<int>(obs.size());
+  if (pts.empty() || obs.empty()) return st;
+  // With no fixed keyframe the gauge is free: fix the oldest local one.
+  if (std::none_of(kf_fixed.begin(), kf_fixed.end(), [](char c) { return c; })) {
+    size_t oldest = 0;
+    for (size_t k = 1; k < kfs.size(); ++k)
+      if (kfs[k]->id < kfs[oldest]->id) oldest = k;
+    kf_fixed[oldest] = 1;
+  }
+
+  Stopwatch sw;
+  LeftSe3Manifold manifold;
+  ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
+  std::vector<std::unique_ptr<BaCost>> costs;
+  costs.reserve(obs.size());
+  for (const auto& ob : obs) costs.push_back(std::make_unique<BaCost>(model, ob.z, ob.s, ob.dim));
+  std::vector<char> outlier(obs.size(), 0);
+  AbortCallback cb(abort);
+  for (int stage = 0; stage < 2; ++stage) {
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    std::vector<char> kf_used(kfs.size(), 0), pt_used(pts.size(), 0);
+    for (size_t i = 0; i < obs.size(); ++i) {
+      if (outlier[i]) continue;
+      const auto& ob = obs[i];
+      ceres::LossFunction* loss = stage == 0 ? (ob.dim == 3 ? static_cast<ceres::LossFunction*>(&huber_stereo) : &huber_mono) : nullptr;
+      problem.AddResidualBlock(costs[i].get(), loss, kf_x[ob.kf_i].data(), pt_x[ob.pt_i].data());
+      if (!kf_used[ob.kf_i]) {
+        kf_used[ob.kf_i] = 1;
+        problem.SetManifold(kf_x[ob.kf_i].data(), &manifold);
+        if (kf_fixed[ob.kf_i]) problem.SetParameterBlockConstant(kf_x[ob.kf_i].data());
+        ordering->AddElementToGroup(kf_x[ob.kf_i].data(), 1);
+      }
+      if (!pt_used[ob.pt_i]) {
+        pt_used[ob.pt_i] = 1;
+        ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
+      }
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    so.linear_solver_ordering = ordering;
+    so.max_num_iterations = stage == 0 ? o.iterations_robust : o.iterations_refine;
+    so.logging_type = ceres::SILENT;
+    so.num_threads = 1;
+    if (abort) so.callbacks.push_back(&cb);
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    // Outliers by chi2 (and points behind a camera), as ORB-SLAM2 after its first pass.
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const auto& ob = obs[i];
+      double r[3];
+      const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
+      const bool ok = reprojection_residual(model, params_to_pose(kf_x[ob.kf_i].data()), p, ob.z, ob.s, ob.dim, r,
+                                            nullptr, nullptr);
+      const double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
+      outlier[i] = chi2 > (ob.dim == 3 ? 7.815 : 5.991);
+    }
+    if (abort && abort->load()) break;
+  }
+  st.solve_ms = sw.elapsed_ms();
+
+  std::lock_guard<std::mutex> lock(map.mutex);
+  for (size_t i = 0; i < obs.size(); ++i) {
+    if (!outlier[i]) continue;
+    const MapPointPtr& mp = pts[obs[i].pt_i];
+    KeyFrame* okf = kfs[obs[i].kf_i];
+    if (mp->bad || okf->bad) continue;
+    auto it = mp->observations.find(okf);
+    if (it == mp->observations.end() || it->second != obs[i].idx) continue;
+    Map::erase_observation(mp, okf);
+    ++st.outliers_removed;
+    if (mp->observations.empty()) map.erase_point(mp);
+  }
+  for (int k = 0; k < st.local_keyframes; ++k)
+    if (!kf_fixed[k] && !kfs[k]->bad) kfs[k]->set_pose(params_to_pose(kf_x[k].data()));
+  for (size_t p = 0; p < pts.size(); ++p) {
+    if (pts[p]->bad) continue;
+    pts[p]->p_world = Eigen::Vector3d(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
+    pts[p]->update_normal_and_depth();
+  }
+  return st;
+}
+
+}  // namespace seamesh::tracking

@@ -1,0 +1,68 @@
+#pragma once
+// Pose-only optimisation and local bundle adjustment (Ceres, kept behind this
+// header: it exposes Eigen and seamesh types only).
+//
+// Residuals (hand-written Jacobians, checked numerically in the tests): for a
+// keypoint with depth, the "stereo" residual of ORB-SLAM's RGB-D mode,
+// r = [u, v, u_right]_projected - [u, v, u_right]_observed with
+// u_right = u - bf / z; for one without depth, the first two rows. Each row is
+// scaled by 1/sigma of the keypoint's pyramid level. The pose is T_cam_world,
+// perturbed on the left: T <- (Exp(phi) R, Exp(phi) t + rho), tangent (rho, phi).
+#include <Eigen/Core>
+#include <atomic>
+#include <mutex>
+
+#include "seamesh/core/pose.h"
+#include "seamesh/tracking/frame.h"
+#include "seamesh/tracking/map.h"
+
+namespace seamesh::tracking {
+
+struct ProjectionModel {
+  double fx, fy, cx, cy, bf;
+};
+
+// Residual of one observation. dim is 3 (stereo) or 2 (mono); obs holds
+// (u, v, u_right). J_pose (dim x 6) is d r / d (rho, phi); J_point (dim x 3) is
+// d r / d p_world. Returns false when the point is behind the camera
+// (z <= 1e-6); r is then undefined.
+bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, const Eigen::Vector3d& p_world,
+                           const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r,
+                           Eigen::Matrix<double, 3, 6>* J_pose, Eigen::Matrix<double, 3, 3>* J_point);
+
+// The left update of the pose manifold.
+Pose pose_plus(const Pose& T_cam_world, const Eigen::Matrix<double, 6, 1>& delta);
+
+struct PoseOptimizationOptions {
+  int rounds = 4;
+  int iterations_per_round = 10;
+  double chi2_mono = 5.991;     // 95% of chi2 with 2 dof
+  double chi2_stereo = 7.815;   // 95% with 3 dof
+};
+
+// Optimises frame.T_cam_world over its matched points (positions fixed) with
+// a Huber loss, re-classifying outliers by chi2 after each round (ORB-SLAM2's
+// four rounds, the loss dropped in the last). Sets frame.outlier; returns the
+// inliers. With fewer than 3 matches the pose is left as it is and 0 returned.
+int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {});
+
+struct LocalBaOptions {
+  int max_local_keyframes = 10;  // the new keyframe and its best covisibles
+  int iterations_robust = 5;     // with Huber, before outlier removal
+  int iterations_refine = 8;     // without the outliers
+};
+struct LocalBaStats {
+  int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;
+  double solve_ms = 0;
+};
+
+// Local bundle adjustment around `kf`: its covisible keyframes and their
+// points are free, keyframes that see those points but are not covisible
+// enough are fixed (and keyframe 0, the world anchor, always). Locks
+// map.mutex to read and to write back, not while solving; `abort` (may be
+// null) stops the solver early when the tracker has a new keyframe waiting.
+// Observations left with a chi2 above the 95% bound are erased afterwards.
+LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOptions& options,
+                                     const std::atomic<bool>* abort = nullptr);
+
+}  // namespace seamesh::tracking

@@ -1,0 +1,171 @@
+#include "seamesh/tracking/orb_extractor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "seamesh/core/error.h"
+
+namespace seamesh::tracking {
+namespace {
+constexpr int kHalfPatch = 15;   // orientation patch radius (31 px patch, as rBRIEF)
+constexpr int kEdge = 19;        // keypoints keep this far from a level's border
+}  // namespace
+
+void OrbOptions::check() const {
+  if (n_features < 50 || n_features > 20000) throw SettingsError("ORBextractor.nFeatures must be in [50, 20000]");
+  if (!(scale_factor > 1.0 && scale_factor < 2.0)) throw SettingsError("ORBextractor.scaleFactor must be in (1, 2)");
+  if (n_levels < 1 || n_levels > 16) throw SettingsError("ORBextractor.nLevels must be in [1, 16]");
+  if (ini_th_fast < 1 || ini_th_fast > 255) throw SettingsError("ORBextractor.iniThFAST must be in [1, 255]");
+  if (min_th_fast < 1 || min_th_fast > ini_th_fast)
+    throw SettingsError("ORBextractor.minThFAST must be in [1, iniThFAST]");
+  if (cell_px < 8 || cell_px > 256) throw SettingsError("ORBextractor.cell_px must be in [8, 256]");
+}
+
+ScalePyramid ScalePyramid::make(int n_levels, double scale_factor) {
+  ScalePyramid p;
+  p.scale.resize(n_levels);
+  p.inv_sigma2.resize(n_levels);
+  for (int l = 0; l < n_levels; ++l) {
+    p.scale[l] = std::pow(scale_factor, l);
+    p.inv_sigma2[l] = 1.0 / (p.scale[l] * p.scale[l]);
+  }
+  p.log_scale_factor = std::log(scale_factor);
+  return p;
+}
+
+OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
+  options_.check();
+  pyramid_ = ScalePyramid::make(options_.n_levels, options_.scale_factor);
+  // Features per level proportional to the level's area^(1/2) (a geometric
+  // series), so every level contributes in proportion to its size.
+  const double f = 1.0 / options_.scale_factor;
+  double n = options_.n_features * (1 - f) / (1 - std::pow(f, options_.n_levels));
+  int total = 0;
+  features_per_level_.resize(options_.n_levels);
+  for (int l = 0; l < options_.n_levels - 1; ++l) {
+    features_per_level_[l] = static_cast<int>(std::lround(n));
+    total += features_per_level_[l];
+    n *= f;
+  }
+  features_per_level_.back() = std::max(0, options_.n_features - total);
+  umax_.resize(kHalfPatch + 1);
+  for (int v = 0; v <= kHalfPatch; ++v)
+    umax_[v] = static_cast<int>(std::floor(std::sqrt(double(kHalfPatch * kHalfPatch) - v * v) + 1e-9));
+}
+
+void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const {
+  SEAMESH_CHECK(gray.type() == CV_8UC1, "ORB needs an 8-bit grey image");
+  keypoints.clear();
+  descriptors.release();
+  std::vector<cv::Mat> descs;
+  cv::Mat level_img = gray;
+  static thread_local cv::Ptr<cv::ORB> orb;
+  if (!orb) orb = cv::ORB::create(500, 1.2f, 1, kEdge, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20);
+  for (int l = 0; l < options_.n_levels; ++l) {
+    if (l > 0) {
+      const cv::Size sz(static_cast<int>(std::lround(gray.cols / pyramid_.scale[l])),
+                        static_cast<int>(std::lround(gray.rows / pyramid_.scale[l])));
+      if (sz.width < 2 * kEdge + 8 || sz.height < 2 * kEdge + 8) break;
+      cv::Mat next;
+      cv::resize(level_img, next, sz, 0, 0, cv::INTER_LINEAR);
+      level_img = next;
+    }
+    const int W = level_img.cols, H = level_img.rows;
+    if (W < 2 * kEdge + 8 || H < 2 * kEdge + 8) break;
+    // FAST once at the low threshold; a corner found at threshold t has a
+    // score >= t, so the ini/min rule is applied per cell on the score.
+    std::vector<cv::KeyPoint> all;
+    cv::Mat roi = level_img(cv::Rect(kEdge - 3, kEdge - 3, W - 2 * kEdge + 6, H - 2 * kEdge + 6));
+    cv::FAST(roi, all, options_.min_th_fast, true, cv::FastFeatureDetector::TYPE_9_16);
+    const int cx = std::max(1, (W - 2 * kEdge) / options_.cell_px);
+    const int cy = std::max(1, (H - 2 * kEdge) / options_.cell_px);
+    const double cw = double(W - 2 * kEdge) / cx, ch = double(H - 2 * kEdge) / cy;
+    std::vector<std::vector<cv::KeyPoint>> cells(cx * cy);
+    for (auto& kp : all) {
+      kp.pt.x += kEdge - 3;
+      kp.pt.y += kEdge - 3;
+      if (kp.pt.x < kEdge || kp.pt.y < kEdge || kp.pt.x >= W - kEdge || kp.pt.y >= H - kEdge) continue;
+      const int ix = std::min(cx - 1, static_cast<int>((kp.pt.x - kEdge) / cw));
+      const int iy = std::min(cy - 1, static_cast<int>((kp.pt.y - kEdge) / ch));
+      cells[iy * cx + ix].push_back(kp);
+    }
+    size_t available = 0;
+    for (auto& c : cells) {
+      const bool strong = std::any_of(c.begin(), c.end(), [&](const cv::KeyPoint& k) { return k.response >= options_.ini_th_fast; });
+      if (strong)
+        c.erase(std::remove_if(c.begin(), c.end(), [&](const cv::KeyPoint& k) { return k.response < options_.ini_th_fast; }), c.end());
+      std::sort(c.begin(), c.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
+      available += c.size();
+    }
+    // Round-robin over cells by rank: every cell gives its best corner before
+    // any gives its second; the last, partial round goes to the strongest.
+    const size_t want = std::min<size_t>(features_per_level_[l], available);
+    std::vector<cv::KeyPoint> level_kps;
+    level_kps.reserve(want);
+    for (size_t rank = 0; level_kps.size() < want; ++rank) {
+      std::vector<cv::KeyPoint> round;
+      for (auto& c : cells)
+        if (c.size() > rank) round.push_back(c[rank]);
+      if (round.empty()) break;
+      if (level_kps.size() + round.size() > want) {
+        std::sort(round.begin(), round.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
+        round.resize(want - level_kps.size());
+      }
+      level_kps.insert(level_kps.end(), round.begin(), round.end());
+    }
+    // Intensity-centroid orientation on the unblurred level.
+    for (auto& kp : level_kps) {
+      const int u0 = cvRound(kp.pt.x), v0 = cvRound(kp.pt.y);
+      const uchar* center = level_img.ptr<uchar>(v0) + u0;
+      const int step = static_cast<int>(level_img.step1());
+      double m01 = 0, m10 = 0;
+      for (int u = -kHalfPatch; u <= kHalfPatch; ++u) m10 += u * center[u];
+      for (int v = 1; v <= kHalfPatch; ++v) {
+        double vsum = 0;
+        const int d = umax_[v];
+        for (int u = -d; u <= d; ++u) {
+          const int up = center[u + v * step], dn = center[u - v * step];
+          vsum += up - dn;
+          m10 += u * (up + dn);
+        }
+        m01 += v * vsum;
+      }
+      float a = static_cast<float>(std::atan2(m01, m10) * 180.0 / CV_PI);
+      if (a < 0) a += 360.f;
+      kp.angle = a;
+      kp.octave = 0;  // cv::ORB below works on this level alone
+      kp.size = static_cast<float>(31.0);
+    }
+    cv::Mat d;
+    if (!level_kps.empty()) {
+      const size_t before = level_kps.size();
+      orb->compute(level_img, level_kps, d);
+      SEAMESH_CHECK(level_kps.size() == static_cast<size_t>(d.rows), "ORB descriptor count");
+      (void)before;
+    }
+    const float s = static_cast<float>(pyramid_.scale[l]);
+    for (auto& kp : level_kps) {
+      kp.pt *= s;
+      kp.octave = l;
+      kp.size *= s;
+      keypoints.push_back(kp);
+    }
+    if (!d.empty()) descs.push_back(d);
+  }
+  if (!descs.empty()) cv::vconcat(descs, descriptors);
+  else descriptors = cv::Mat(0, 32, CV_8U);
+}
+
+double grid_coverage(const std::vector<cv::KeyPoint>& keypoints, cv::Size image, int cells_x, int cells_y) {
+  std::vector<char> occ(cells_x * cells_y, 0);
+  for (const auto& k : keypoints) {
+    const int ix = std::clamp(static_cast<int>(k.pt.x * cells_x / image.width), 0, cells_x - 1);
+    const int iy = std::clamp(static_cast<int>(k.pt.y * cells_y / image.height), 0, cells_y - 1);
+    occ[iy * cells_x + ix] = 1;
+  }
+  return std::count(occ.begin(), occ.end(), 1) / double(occ.size());
+}
+
+}  // namespace seamesh::tracking

@@ -1,0 +1,586 @@
+#include "seamesh/tracking/tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <set>
+#include <unordered_map>
+
+#include "seamesh/core/error.h"
+#include "seamesh/core/timer.h"
+#include "seamesh/tracking/frame.h"
+#include "seamesh/tracking/local_mapping.h"
+#include "seamesh/tracking/map.h"
+#include "seamesh/tracking/matcher.h"
+#include "seamesh/tracking/optimizer.h"
+#include "seamesh/tracking/place_recognition.h"
+
+namespace seamesh {
+
+using namespace tracking;
+
+void TrackingOptions::check() const {
+  orb.check();
+  if (!(th_depth > 0)) throw SettingsError("ThDepth must be > 0");
+  if (!(bf > 0)) throw SettingsError("Camera.bf must be > 0");
+  if (min_init_features < 10) throw SettingsError("Tracking.min_init_features must be >= 10");
+  if (min_inliers < 6) throw SettingsError("Tracking.min_inliers must be >= 6");
+  if (min_inliers_after_reloc < min_inliers) throw SettingsError("Tracking.min_inliers_after_reloc must be >= Tracking.min_inliers");
+  if (max_keyframe_gap < 1) throw SettingsError("Tracking.max_keyframe_gap must be >= 1");
+  if (min_keyframe_gap < 0 || min_keyframe_gap > max_keyframe_gap)
+    throw SettingsError("Tracking.min_keyframe_gap must be in [0, Tracking.max_keyframe_gap]");
+  if (recently_lost_frames < 0) throw SettingsError("Tracking.recently_lost_frames must be >= 0");
+  if (reloc_candidates < 1) throw SettingsError("Tracking.reloc_candidates must be >= 1");
+  if (!(search_th_last > 0) || !(search_th_local > 0)) throw SettingsError("Tracking.search_th_* must be > 0");
+  local_mapping.check();
+}
+
+TrackingOptions read_tracking_options(const Settings& s) {
+  TrackingOptions o;
+  o.orb.n_features = s.get_int_or("ORBextractor.nFeatures", o.orb.n_features, 50, 20000);
+  o.orb.scale_factor = s.get_double_or("ORBextractor.scaleFactor", o.orb.scale_factor, 1.01, 1.99);
+  o.orb.n_levels = s.get_int_or("ORBextractor.nLevels", o.orb.n_levels, 1, 16);
+  o.orb.ini_th_fast = s.get_int_or("ORBextractor.iniThFAST", o.orb.ini_th_fast, 1, 255);
+  o.orb.min_th_fast = s.get_int_or("ORBextractor.minThFAST", o.orb.min_th_fast, 1, 255);
+  o.orb.cell_px = s.get_int_or("ORBextractor.cell_px", o.orb.cell_px, 8, 256);
+  o.th_depth = s.get_double_or("ThDepth", o.th_depth, 1e-3, 1e6);
+  o.bf = s.get_double_or("Camera.bf", o.bf, 1e-3, 1e6);
+  o.min_init_features = s.get_int_or("Tracking.min_init_features", o.min_init_features, 10, 100000);
+  o.min_inliers = s.get_int_or("Tracking.min_inliers", o.min_inliers, 6, 10000);
+  o.min_inliers_after_reloc = s.get_int_or("Tracking.min_inliers_after_reloc", o.min_inliers_after_reloc, 6, 10000);
+  o.max_keyframe_gap = s.get_int_or("Tracking.max_keyframe_gap", o.max_keyframe_gap, 1, 100000);
+  o.min_keyframe_gap = s.get_int_or("Tracking.min_keyframe_gap", o.min_keyframe_gap, 0, 100000);
+  o.recently_lost_frames = s.get_int_or("Tracking.recently_lost_frames", o.recently_lost_frames, 0, 1000000);
+  o.reloc_candidates = s.get_int_or("Tracking.reloc_candidates", o.reloc_candidates, 1, 1000);
+  o.search_th_last = s.get_double_or("Tracking.search_th_last", o.search_th_last, 0.5, 100);
+  o.search_th_local = s.get_double_or("Tracking.search_th_local", o.search_th_local, 0.5, 100);
+  auto& lm = o.local_mapping;
+  lm.triangulation_neighbours = s.get_int_or("Tracking.triangulation_neighbours", lm.triangulation_neighbours, 0, 50);
+  lm.fusion_neighbours = s.get_int_or("Tracking.fusion_neighbours", lm.fusion_neighbours, 0, 50);
+  lm.ba.max_local_keyframes = s.get_int_or("Tracking.ba_keyframes", lm.ba.max_local_keyframes, 1, 100);
+  lm.ba.iterations_robust = s.get_int_or("Tracking.ba_iterations_robust", lm.ba.iterations_robust, 0, 100);
+  lm.ba.iterations_refine = s.get_int_or("Tracking.ba_iterations_refine", lm.ba.iterations_refine, 0, 100);
+  lm.redundant_ratio = s.get_double_or("Tracking.kf_cull_ratio", lm.redundant_ratio, 0.51, 1.0);
+  lm.cull_keyframes = s.get_bool_or("Tracking.cull_keyframes", lm.cull_keyframes);
+  try {
+    o.check();
+  } catch (const SettingsError& e) {
+    throw SettingsError(std::string(e.what()) + " (in " + s.source() + ")");
+  }
+  return o;
+}
+
+const char* to_string(TrackingState s) {
+  switch (s) {
+    case TrackingState::kNotInitialized: return "NOT_INITIALIZED";
+    case TrackingState::kOk: return "OK";
+    case TrackingState::kRecentlyLost: return "RECENTLY_LOST";
+    case TrackingState::kLost: return "LOST";
+  }
+  return "?";
+}
+
+struct Tracker::Impl {
+  TrackingOptions opt;
+  bool realtime;
+  OrbExtractor orb;
+  std::shared_ptr<FrameCamera> cam;
+  Map map;
+  LocalMapper mapper;
+
+  Frame last;
+  bool have_last = false;
+  KeyFrame* ref_kf = nullptr;
+  KeyFrame* last_kf = nullptr;
+  long last_kf_frame = -1000000;
+  long last_reloc_frame = -1000000;
+  std::optional<Pose> velocity;  // T_cur_last
+  int lost_frames = 0;
+  long frame_counter = 0;
+  std::vector<KeyFrame*> local_kfs;
+  std::vector<MapPointPtr> local_points;
+
+  struct Record {
+    double stamp_s;
+    KeyFrame* ref;
+    Pose T_cam_ref;
+  };
+  std::vector<Record> records;
+
+  Impl(const PinholeCamera& c, const TrackingOptions& o, bool rt)
+      : opt(o), realtime(rt), orb(o.orb), mapper(map, o.local_mapping) {
+    cam = std::make_shared<FrameCamera>(FrameCamera::make(c, o.bf, o.th_depth * o.bf / c.fx(), orb.pyramid()));
+    if (realtime) mapper.start();
+  }
+
+  bool initialize(Frame& cur, TrackResult& res);
+  void update_last_frame();
+  bool track_motion_model(Frame& cur);
+  bool track_reference_keyframe(Frame& cur);
+  bool relocalise(Frame& cur, std::string& reason);
+  bool track_local_map(Frame& cur, int& inliers);
+  bool need_keyframe(const Frame& cur, int inliers);
+  KeyFrame* create_keyframe(Frame& cur);
+  int discard_outliers(Frame& cur);
+  int count_map_matches(const Frame& cur) const;
+};
+
+namespace {
+// Keypoint indices with depth, nearest first.
+std::vector<int> by_depth(const Features& f) {
+  std::vector<int> idx;
+  for (size_t i = 0; i < f.size(); ++i)
+    if (f.depth_m[i] > 0) idx.push_back(static_cast<int>(i));
+  std::sort(idx.begin(), idx.end(), [&](int a, int b) { return f.depth_m[a] < f.depth_m[b]; });
+  return idx;
+}
+}  // namespace
+
+bool Tracker::Impl::initialize(Frame& cur, TrackResult& res) {
+  const auto idx = by_depth(cur.features);
+  if (static_cast<int>(idx.size()) < opt.min_init_features) {
+    res.reason = "not enough keypoints with depth to initialise (" + std::to_string(idx.size()) + " < " +
+                 std::to_string(opt.min_init_features) + ")";
+    return false;
+  }
+  cur.T_cam_world = Pose::Identity();
+  KeyFrame* kf = map.add_keyframe(cur);
+  for (int i : idx) {
+    MapPointPtr mp = map.add_point(kf->unproject_world(i), kf);
+    Map::add_observation(mp, kf, i);
+    mp->update_descriptor();
+    mp->update_normal_and_depth();
+    cur.points[i] = mp;
+  }
+  ref_kf = last_kf = kf;
+  last_kf_frame = cur.id;
+  res.new_keyframe = true;
+  res.keyframe_id = kf->id;
+  res.matches = res.inliers = static_cast<int>(idx.size());
+  return true;
+}
+
+void Tracker::Impl::update_last_frame() {
+  // Follow BA: the last frame's pose through its reference keyframe.
+  const Record& r = records.back();
+  if (r.ref) last.T_cam_world = r.T_cam_ref * r.ref->resolved_T_cam_world();
+  for (auto& mp : last.points) {
+    if (mp && mp->bad && mp->replaced) {
+      MapPointPtr m = mp->replaced;
+      while (m->bad && m->replaced) m = m->replaced;
+      mp = m->bad ? nullptr : m;
+    } else if (mp && mp->bad) {
+      mp = nullptr;
+    }
+  }
+  // Temporary visual-odometry points from the last frame's depth (ORB-SLAM2's
+  // UpdateLastFrame): the nearest keypoints without a map point, at least 100.
+  int n = 0;
+  for (int i : by_depth(last.features)) {
+    const bool mapped = last.points[i] && last.points[i]->in_map && !last.points[i]->observations.empty();
+    if (!mapped) {
+      auto mp = std::make_shared<MapPoint>(-1, last.unproject_world(i), nullptr, -1);
+      mp->in_map = false;
+      mp->descriptor = last.features.descriptors.row(i).clone();
+      last.points[i] = mp;
+      last.outlier[i] = 0;
+    }
+    ++n;
+    if (last.features.depth_m[i] > cam->th_depth_m && n > 100) break;
+  }
+}
+
+int Tracker::Impl::discard_outliers(Frame& cur) {
+  int n_map = 0;
+  for (size_t i = 0; i < cur.size(); ++i) {
+    if (!cur.points[i]) continue;
+    if (cur.outlier[i]) {
+      cur.points[i] = nullptr;
+      cur.outlier[i] = 0;
+    } else if (cur.points[i]->in_map && !cur.points[i]->observations.empty()) {
+      ++n_map;
+    }
+  }
+  return n_map;
+}
+
+int Tracker::Impl::count_map_matches(const Frame& cur) const {
+  int n = 0;
+  for (size_t i = 0; i < cur.size(); ++i)
+    if (cur.points[i] && !cur.outlier[i] && cur.points[i]->in_map && !cur.points[i]->bad) ++n;
+  return n;
+}
+
+bool Tracker::Impl::track_motion_model(Frame& cur) {
+  cur.T_cam_world = *velocity * last.T_cam_world;
+  std::fill(cur.points.begin(), cur.points.end(), nullptr);
+  int n = search_from_last_frame(cur, last, opt.search_th_last);
+  if (n < 20) {
+    std::fill(cur.points.begin(), cur.points.end(), nullptr);
+    n = search_from_last_frame(cur, last, 2 * opt.search_th_last);
+  }
+  if (n < 20) return false;
+  optimize_pose(cur);
+  return discard_outliers(cur) >= 10;
+}
+
+bool Tracker::Impl::track_reference_keyframe(Frame& cur) {
+  std::fill(cur.points.begin(), cur.points.end(), nullptr);
+  if (!ref_kf || ref_kf->bad) return false;
+  const int n = search_keyframe(*ref_kf, cur);
+  if (n < 15) return false;
+  cur.T_cam_world = last.T_cam_world;
+  optimize_pose(cur);
+  return discard_outliers(cur) >= 10;
+}
+
+bool Tracker::Impl::relocalise(Frame& cur, std::string& reason) {
+  const auto kfs = map.keyframes();
+  std::vector<cv::Mat> thumbs;
+  for (KeyFrame* k : kfs) thumbs.push_back(k->gray_small);
+  const auto ranked = rank_places(cur.gray_small, thumbs, opt.reloc_candidates);
+  const cv::Mat K = [&] {
+    cv::Mat m;
+    cv::eigen2cv(cam->camera.K(), m);
+    return m;
+  }();
+  int best_inliers = 0;
+  for (const auto& [ki, score] : ranked) {
+    KeyFrame* kf = kfs[ki];
+    std::fill(cur.points.begin(), cur.points.end(), nullptr);
+    std::fill(cur.outlier.begin(), cur.outlier.end(), 0);
+    if (search_keyframe(*kf, cur) < 15) continue;
+    std::vector<cv::Point3d> obj;
+    std::vector<cv::Point2d> img;
+    std::vector<int> which;
+    for (size_t i = 0; i < cur.size(); ++i)
+      if (cur.points[i]) {
+        const auto& p = cur.points[i]->p_world;
+        obj.emplace_back(p.x(), p.y(), p.z());
+        img.emplace_back(cur.features.px[i].x(), cur.features.px[i].y());
+        which.push_back(static_cast<int>(i));
+      }
+    cv::Mat rvec, tvec;
+    std::vector<int> inl;
+    cv::setRNGSeed(static_cast<int>(cur.id));
+    if (!cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, 200, 4.0f, 0.99, inl, cv::SOLVEPNP_EPNP))
+      continue;
+    if (inl.size() < 10) continue;
+    cv::Mat Rcv;
+    cv::Rodrigues(rvec, Rcv);
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    cv::cv2eigen(Rcv, R);
+    cv::cv2eigen(tvec, t);
+    cur.T_cam_world = Pose::Identity();
+    cur.T_cam_world.linear() = R;
+    cur.T_cam_world.translation() = t;
+    std::vector<char> is_in(cur.size(), 0);
+    for (int k : inl) is_in[which[k]] = 1;
+    for (int i : which)
+      if (!is_in[i]) cur.points[i] = nullptr;
+    int good = optimize_pose(cur);
+    discard_outliers(cur);
+    if (good < 10) continue;
+    if (good < opt.min_inliers_after_reloc) {
+      // More matches by projecting the candidate's neighbourhood.
+      std::vector<MapPointPtr> pts;
+      std::set<MapPoint*> uniq;
+      std::vector<KeyFrame*> around = kf->best_covisibles(10);
+      around.push_back(kf);
+      for (KeyFrame* a : around)
+        for (const auto& mp : a->points)
+          if (mp && !mp->bad && uniq.insert(mp.get()).second) pts.push_back(mp);
+      for (auto& mp : cur.points)
+        if (mp) mp->last_seen_frame = cur.id;
+      search_local_points(cur, pts, 10.0 / 3.0);
+      good = optimize_pose(cur);
+      discard_outliers(cur);
+    }
+    best_inliers = std::max(best_inliers, good);
+    if (good >= opt.min_inliers_after_reloc) {
+      last_reloc_frame = cur.id;
+      ref_kf = kf;
+      return true;
+    }
+  }
+  std::fill(cur.points.begin(), cur.points.end(), nullptr);
+  reason = "relocalisation failed: " + std::to_string(ranked.size()) + " candidate keyframes, best " +
+           std::to_string(best_inliers) + " inliers";
+  return false;
+}
+
+bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
+  // Local keyframes: those sharing points with the frame, plus their best covisibles.
+  std::unordered_map<KeyFrame*, int> counter;
+  for (size_t i = 0; i < cur.size(); ++i) {
+    const MapPointPtr& mp = cur.points[i];
+    if (!mp || mp->bad || !mp->in_map) continue;
+    for (const auto& [kf, idx] : mp->observations)
+      if (!kf->bad) ++counter[kf];
+  }
+  local_kfs.clear();
+  KeyFrame* best = nullptr;
+  int best_n = 0;
+  std::set<KeyFrame*> in;
+  for (const auto& [kf, n] : counter) {
+    local_kfs.push_back(kf);
+    in.insert(kf);
+    if (n > best_n || (n == best_n && best && kf->id > best->id)) {
+      best_n = n;
+      best = kf;
+    }
+  }
+  std::sort(local_kfs.begin(), local_kfs.end(), [](KeyFrame* a, KeyFrame* b) { return a->id < b->id; });
+  const size_t direct = local_kfs.size();
+  for (size_t i = 0; i < direct && local_kfs.size() < 80; ++i)
+    for (KeyFrame* c : local_kfs[i]->best_covisibles(10))
+      if (in.insert(c).second) local_kfs.push_back(c);
+  if (best) ref_kf = best;
+  // Local points.
+  for (size_t i = 0; i < cur.size(); ++i)
+    if (cur.points[i]) {
+      cur.points[i]->last_seen_frame = cur.id;
+      if (cur.points[i]->in_map) ++cur.points[i]->n_visible;
+    }
+  local_points.clear();
+  std::set<MapPoint*> uniq;
+  for (KeyFrame* kf : local_kfs)
+    for (const auto& mp : kf->points)
+      if (mp && !mp->bad && mp->last_seen_frame != cur.id && uniq.insert(mp.get()).second) local_points.push_back(mp);
+  const double th = cur.id - last_reloc_frame < 2 ? 5.0 : opt.search_th_local;
+  search_local_points(cur, local_points, th);
+  optimize_pose(cur);
+  inliers = 0;
+  for (size_t i = 0; i < cur.size(); ++i) {
+    const MapPointPtr& mp = cur.points[i];
+    if (!mp) continue;
+    if (!cur.outlier[i]) {
+      if (mp->in_map) {
+        ++mp->n_found;
+        if (!mp->observations.empty()) ++inliers;
+      }
+    } else {
+      cur.points[i] = nullptr;
+      cur.outlier[i] = 0;
+    }
+  }
+  if (cur.id - last_reloc_frame < opt.max_keyframe_gap && inliers < opt.min_inliers_after_reloc) return false;
+  return inliers >= opt.min_inliers;
+}
+
+bool Tracker::Impl::need_keyframe(const Frame& cur, int inliers) {
+  const int n_kfs = static_cast<int>(map.num_keyframes());
+  if (cur.id - last_reloc_frame < opt.max_keyframe_gap && n_kfs > opt.max_keyframe_gap) return false;
+  const int min_obs = n_kfs <= 2 ? 2 : 3;
+  const int ref_matches = ref_kf ? ref_kf->count_tracked_points(min_obs) : 0;
+  const bool idle = !realtime || mapper.idle();
+  int tracked_close = 0, untracked_close = 0;
+  for (size_t i = 0; i < cur.size(); ++i) {
+    const double d = cur.features.depth_m[i];
+    if (d <= 0 || d >= cam->th_depth_m) continue;
+    if (cur.points[i] && cur.points[i]->in_map && !cur.outlier[i]) ++tracked_close;
+    else ++untracked_close;
+  }
+  const bool need_close = tracked_close < 100 && untracked_close > 70;
+  const double th_ref_ratio = n_kfs < 2 ? 0.4 : 0.75;
+  const bool c1a = cur.id >= last_kf_frame + opt.max_keyframe_gap;
+  const bool c1b = cur.id >= last_kf_frame + opt.min_keyframe_gap && idle;
+  const bool c1c = inliers < 0.25 * ref_matches || need_close;
+  const bool c2 = (inliers < th_ref_ratio * ref_matches || need_close) && inliers > 15;
+  if (!((c1a || c1b || c1c) && c2)) return false;
+  if (idle) return true;
+  mapper.request_abort_ba();
+  return mapper.queued() < 3;
+}
+
+KeyFrame* Tracker::Impl::create_keyframe(Frame& cur) {
+  KeyFrame* kf = map.add_keyframe(cur);
+  for (size_t i = 0; i < cur.size(); ++i) {
+    const MapPointPtr& mp = cur.points[i];
+    if (mp && mp->in_map && !mp->bad && !cur.outlier[i] && !mp->observations.count(kf)) Map::add_observation(mp, kf, static_cast<int>(i));
+  }
+  // New points from depth: the nearest keypoints without a map point, and all
+  // the close ones (ORB-SLAM2's stereo/RGB-D keyframe creation).
+  int n = 0;
+  for (int i : by_depth(cur.features)) {
+    const bool mapped = kf->points[i] != nullptr;
+    if (!mapped) {
+      MapPointPtr mp = map.add_point(kf->unproject_world(i), kf);
+      Map::add_observation(mp, kf, i);
+      mp->update_descriptor();
+      mp->update_normal_and_depth();
+      cur.points[i] = mp;
+    }
+    ++n;
+    if (cur.features.depth_m[i] > cam->th_depth_m && n > 100) break;
+  }
+  ref_kf = last_kf = kf;
+  last_kf_frame = cur.id;
+  return kf;
+}
+
+Tracker::Tracker(const PinholeCamera& camera, const TrackingOptions& options, bool realtime) {
+  options.check();
+  impl_ = std::make_unique<Impl>(camera, options, realtime);
+}
+
+Tracker::~Tracker() { shutdown(); }
+
+void Tracker::shutdown() {
+  if (impl_) impl_->mapper.stop();
+}
+
+TrackResult Tracker::track(const RgbdFrame& frame) {
+  Impl& m = *impl_;
+  Stopwatch sw;
+  TrackResult res;
+  const std::string name = frame.name();
+  Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, name);
+  res.features = static_cast<int>(cur.size());
+  KeyFrame* new_kf = nullptr;
+  {
+    std::unique_lock<std::mutex> lock(m.map.mutex);
+    bool ok = false;
+    if (state_ == TrackingState::kNotInitialized) {
+      ok = m.initialize(cur, res);
+      if (ok) new_kf = m.map.keyframe(res.keyframe_id);
+    } else {
+      if (state_ == TrackingState::kOk) {
+        m.update_last_frame();
+        if (m.velocity && cur.id - m.last_reloc_frame >= 2) ok = m.track_motion_model(cur);
+        if (!ok) ok = m.track_reference_keyframe(cur);
+        if (!ok) res.reason = "motion model and reference keyframe both failed";
+      }
+      if (!ok && state_ != TrackingState::kOk) ok = m.relocalise(cur, res.reason);
+      if (!ok && state_ == TrackingState::kOk) {
+        // Lost this very frame: try relocalising at once.
+        std::string why;
+        ok = m.relocalise(cur, why);
+        if (!ok) res.reason += "; " + why;
+      }
+      res.matches = ok ? m.count_map_matches(cur) : 0;
+      int inliers = 0;
+      if (ok) {
+        ok = m.track_local_map(cur, inliers);
+        if (!ok) res.reason = "too few local-map inliers (" + std::to_string(inliers) + ")";
+      }
+      res.inliers = inliers;
+      if (ok && m.need_keyframe(cur, inliers)) {
+        new_kf = m.create_keyframe(cur);
+        res.new_keyframe = true;
+        res.keyframe_id = new_kf->id;
+      }
+    }
+    if (ok) {
+      if (m.have_last && state_ == TrackingState::kOk) m.velocity = cur.T_cam_world * m.last.T_cam_world.inverse();
+      else m.velocity.reset();
+      state_ = TrackingState::kOk;
+      m.lost_frames = 0;
+      res.reason.clear();
+      res.T_world_cam = cur.T_cam_world.inverse();
+      cur.has_pose = true;
+      KeyFrame* ref = m.ref_kf;
+      m.records.push_back({cur.stamp_s, ref, cur.T_cam_world * ref->resolved_T_cam_world().inverse()});
+      m.last = std::move(cur);
+      m.have_last = true;
+    } else if (state_ != TrackingState::kNotInitialized) {
+      ++m.lost_frames;
+      m.velocity.reset();
+      state_ = m.lost_frames <= m.opt.recently_lost_frames ? TrackingState::kRecentlyLost : TrackingState::kLost;
+    }
+    res.state = ok ? TrackingState::kOk : state_;
+    res.reference_keyframe_id = m.ref_kf ? m.ref_kf->id : -1;
+  }
+  res.track_ms = sw.elapsed_ms();
+  if (new_kf) {
+    if (m.realtime) {
+      m.mapper.enqueue(new_kf);
+    } else {
+      Stopwatch lm;
+      m.mapper.process(new_kf);
+      res.local_mapping_ms = lm.elapsed_ms();
+    }
+  }
+  return res;
+}
+
+std::map<int, Pose> Tracker::keyframe_poses() const {
+  std::lock_guard<std::mutex> lock(impl_->map.mutex);
+  std::map<int, Pose> out;
+  for (KeyFrame* kf : impl_->map.all_keyframes()) out[kf->id] = kf->resolved_T_cam_world().inverse();
+  return out;
+}
+
+Trajectory Tracker::keyframe_trajectory() const {
+  std::lock_guard<std::mutex> lock(impl_->map.mutex);
+  Trajectory t;
+  for (KeyFrame* kf : impl_->map.all_keyframes()) t.push_back({kf->stamp_s, kf->resolved_T_cam_world().inverse()});
+  return t;
+}
+
+Trajectory Tracker::trajectory() const {
+  std::lock_guard<std::mutex> lock(impl_->map.mutex);
+  Trajectory t;
+  for (const auto& r : impl_->records) t.push_back({r.stamp_s, (r.T_cam_ref * r.ref->resolved_T_cam_world()).inverse()});
+  return t;
+}
+
+std::optional<KeyframeInfo> Tracker::keyframe(int id) const {
+  std::lock_guard<std::mutex> lock(impl_->map.mutex);
+  KeyFrame* kf = impl_->map.keyframe(id);
+  if (!kf) return std::nullopt;
+  KeyframeInfo info;
+  info.id = kf->id;
+  info.frame_index = kf->frame_id;
+  info.stamp_s = kf->stamp_s;
+  info.T_world_kf = kf->resolved_T_cam_world().inverse();
+  info.culled = kf->bad;
+  for (const auto& mp : kf->points)
+    if (mp && !mp->bad) info.points_world.push_back(mp->p_world);
+  return info;
+}
+
+int Tracker::num_keyframes() const {
+  std::lock_guard<std::mutex> lock(impl_->map.mutex);
+  return static_cast<int>(impl_->map.num_keyframes());
+}
+
+size_t Tracker::num_map_points() const {
+  std::lock_guard<std::mutex> lock(impl_->map.mutex);
+  return impl_->map.num_points();
+}
+
+void Tracker::check_invariants() const {
+  std::lock_guard<std::mutex> lock(impl_->map.mutex);
+  const Map& map = impl_->map;
+  auto fail = [](const std::string& s) { throw Error("tracking map invariant violated: " + s); };
+  for (const auto& [id, mp] : map.points()) {
+    if (mp->bad) fail("bad point " + std::to_string(id) + " still in the map");
+    if (mp->observations.empty()) fail("point " + std::to_string(id) + " has no observation");
+    for (const auto& [kf, idx] : mp->observations) {
+      if (kf->bad) fail("point " + std::to_string(id) + " observed by culled keyframe " + std::to_string(kf->id));
+      if (idx < 0 || idx >= static_cast<int>(kf->points.size()) || kf->points[idx] != mp)
+        fail("point " + std::to_string(id) + " not in slot " + std::to_string(idx) + " of keyframe " + std::to_string(kf->id));
+    }
+  }
+  for (KeyFrame* kf : map.keyframes()) {
+    for (size_t i = 0; i < kf->points.size(); ++i) {
+      const auto& mp = kf->points[i];
+      if (!mp) continue;
+      if (mp->bad) fail("keyframe " + std::to_string(kf->id) + " holds a bad point");
+      auto it = mp->observations.find(kf);
+      if (it == mp->observations.end() || it->second != static_cast<int>(i))
+        fail("keyframe " + std::to_string(kf->id) + " slot " + std::to_string(i) + " not observed back");
+    }
+    for (const auto& [o, w] : kf->connections) {
+      auto it = o->connections.find(kf);
+      if (it == o->connections.end() || it->second != w)
+        fail("covisibility " + std::to_string(kf->id) + "-" + std::to_string(o->id) + " not symmetric");
+    }
+  }
+}
+
+}  // namespace seamesh

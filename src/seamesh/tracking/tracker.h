@@ -1,0 +1,119 @@
+#pragma once
+// RGB-D visual SLAM front end in the manner of ORB-SLAM2: ORB features,
+// tracking with a constant-velocity model (fallback: the reference keyframe),
+// tracking of the local map, Ceres pose-only optimisation, keyframes, local
+// mapping with local BA, and relocalisation against keyframes found by the
+// thumbnail place index (place_recognition.h).
+//
+// Frames: the world frame is the first initialised frame's camera frame
+// (x right, y down, z forward), metres. Poses returned are T_world_cam.
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/pose.h"
+#include "seamesh/core/rgbd_frame.h"
+#include "seamesh/core/settings.h"
+#include "seamesh/tracking/local_mapping.h"
+#include "seamesh/tracking/orb_extractor.h"
+
+namespace seamesh::tracking {
+class Map;
+class LocalMapper;
+struct Frame;
+class KeyFrame;
+}  // namespace seamesh::tracking
+
+namespace seamesh {
+
+struct TrackingOptions {
+  tracking::OrbOptions orb;                 // ORBextractor.*
+  double th_depth = 40.0;                   // ThDepth, in baselines: close points have depth < ThDepth * bf / fx
+  double bf = 40.0;                         // Camera.bf, virtual stereo baseline x fx (pixel-metres)
+  int min_init_features = 300;              // Tracking.min_init_features: keypoints with depth to start the map
+  int min_inliers = 30;                     // Tracking.min_inliers: map inliers for a frame to count as tracked
+  int min_inliers_after_reloc = 50;         // Tracking.min_inliers_after_reloc
+  int max_keyframe_gap = 30;                // Tracking.max_keyframe_gap: frames (ORB-SLAM's fps)
+  int min_keyframe_gap = 0;                 // Tracking.min_keyframe_gap
+  int recently_lost_frames = 30;            // Tracking.recently_lost_frames: RECENTLY_LOST -> LOST after this many
+  int reloc_candidates = 8;                 // Tracking.reloc_candidates: keyframes tried per relocalisation
+  double search_th_last = 7.0;              // Tracking.search_th_last: window (px at level 0) from the last frame
+  double search_th_local = 3.0;             // Tracking.search_th_local: window factor for local map points
+  tracking::LocalMappingOptions local_mapping;  // Tracking.triangulation_neighbours, fusion_neighbours, ba_*, ...
+  // Throws SettingsError naming the key of a bad value.
+  void check() const;
+};
+
+// Reads ORBextractor.*, ThDepth, Camera.bf and Tracking.* (all optional with
+// the defaults above, ranges checked). Throws SettingsError naming the key.
+TrackingOptions read_tracking_options(const Settings& s);
+
+enum class TrackingState { kNotInitialized, kOk, kRecentlyLost, kLost };
+// "NOT_INITIALIZED", "OK", "RECENTLY_LOST", "LOST".
+const char* to_string(TrackingState s);
+
+struct TrackResult {
+  TrackingState state = TrackingState::kNotInitialized;
+  std::string reason;                 // why the frame was not tracked (empty when OK)
+  std::optional<Pose> T_world_cam;    // set when state == kOk
+  bool new_keyframe = false;
+  int keyframe_id = -1;               // the new keyframe's id, or -1
+  int reference_keyframe_id = -1;
+  int features = 0, matches = 0, inliers = 0;
+  double track_ms = 0;                // extraction + tracking (+ keyframe creation)
+  double local_mapping_ms = 0;        // sequential mode: local mapping of this frame's keyframe
+};
+
+// What the mesh mapper may read of a keyframe (a snapshot, thread-safe).
+struct KeyframeInfo {
+  int id = -1;
+  long frame_index = -1;
+  double stamp_s = 0;
+  Pose T_world_kf = Pose::Identity();
+  bool culled = false;
+  std::vector<Eigen::Vector3d> points_world;  // its map points (empty once culled)
+};
+
+class Tracker {
+ public:
+  // realtime: local mapping in its own thread; false: inline and deterministic.
+  // Throws SettingsError when options do not check.
+  Tracker(const PinholeCamera& camera, const TrackingOptions& options, bool realtime = false);
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  // Tracks one frame: frame.color BGR8 (or grey), frame.depth_m CV_32F metres
+  // NaN/0 = none, registered to colour. Never throws for a frame that merely
+  // cannot be tracked (that is a state); throws seamesh::Error naming the frame
+  // for an empty image or a size different from the camera's.
+  TrackResult track(const RgbdFrame& frame);
+
+  TrackingState state() const { return state_; }
+  // T_world_kf of every keyframe made so far, culled ones included (they
+  // follow their parent), by id. Thread-safe snapshot.
+  std::map<int, Pose> keyframe_poses() const;
+  Trajectory keyframe_trajectory() const;
+  // Every tracked frame, expressed through its reference keyframe so that it
+  // reflects the latest BA (ORB-SLAM's frame trajectory). Frames not tracked are absent.
+  Trajectory trajectory() const;
+  std::optional<KeyframeInfo> keyframe(int id) const;
+  int num_keyframes() const;      // live (not culled)
+  size_t num_map_points() const;
+  // Bookkeeping invariants (observations <-> keyframe slots, covisibility
+  // symmetry, no bad point referenced). Throws seamesh::Error describing the
+  // first violation. For tests.
+  void check_invariants() const;
+  // Stops local mapping (finishing its queue). Idempotent.
+  void shutdown();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  TrackingState state_ = TrackingState::kNotInitialized;
+};
+
+}  // namespace seamesh

@@ -1,0 +1,144 @@
+// End-to-end tracking benchmark: prints the figures of issue 4 for a dataset.
+//   tracking_bench DATASET [SETTINGS.yaml] [--realtime]
+// Without a settings file the TUM fr1 camera is used. Prints median tracking
+// time per frame (ORB included), amortised local mapping time, ATE RMSE (SE(3)
+// alignment, evo's 0.01 s association) of the keyframe-relative trajectory and
+// of the online per-frame poses, lost frames, keyframes, peak RSS, and the ORB
+// extractor against cv::ORB (time, grid coverage).
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <numeric>
+#include <cstdio>
+#include <cstring>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/error.h"
+#include "seamesh/core/timer.h"
+#include "seamesh/eval/ate.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/tracking/orb_extractor.h"
+#include "seamesh/tracking/tracker.h"
+
+namespace {
+const char* kTumFr1 = R"(%YAML:1.0
+Camera.fx: 517.306408
+Camera.fy: 516.469215
+Camera.cx: 318.643040
+Camera.cy: 255.313989
+Camera.k1: 0.262383
+Camera.k2: -0.953104
+Camera.p1: -0.005358
+Camera.p2: 0.002628
+Camera.k3: 1.163314
+Camera.width: 640
+Camera.height: 480
+Camera.bf: 40.0
+ThDepth: 40.0
+DepthMapFactor: 5000.0
+ORBextractor.nFeatures: 1000
+ORBextractor.scaleFactor: 1.2
+ORBextractor.nLevels: 8
+ORBextractor.iniThFAST: 20
+ORBextractor.minThFAST: 7
+)";
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace seamesh;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s DATASET [SETTINGS.yaml] [--realtime]\n", argv[0]);
+    return 1;
+  }
+  bool realtime = false;
+  std::string settings_path;
+  for (int i = 2; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
+    else settings_path = argv[i];
+  }
+  try {
+    const Settings s = settings_path.empty() ? Settings::from_string(kTumFr1, "<tum_fr1 built-in>") : Settings::load(settings_path);
+    const PinholeCamera cam = read_camera(s);
+    const TrackingOptions opt = read_tracking_options(s);
+    auto ds = open_dataset(argv[1], read_dataset_options(s));
+    // Load every frame first so that disk reads are not timed.
+    std::vector<RgbdFrame> frames;
+    for (size_t i = 0; i < ds->size(); ++i) frames.push_back(ds->load(i));
+
+    // ORB extractor against cv::ORB.
+    {
+      tracking::OrbExtractor ours(opt.orb);
+      auto cvorb = cv::ORB::create(opt.orb.n_features, static_cast<float>(opt.orb.scale_factor), opt.orb.n_levels, 19, 0,
+                                   2, cv::ORB::HARRIS_SCORE, 31, opt.orb.ini_th_fast);
+      std::vector<double> t_ours, t_cv, cov_ours, cov_cv;
+      std::vector<double> n_ours, n_cv;
+      for (size_t i = 0; i < frames.size(); i += 5) {
+        cv::Mat g;
+        cv::cvtColor(frames[i].color, g, cv::COLOR_BGR2GRAY);
+        std::vector<cv::KeyPoint> k1, k2;
+        cv::Mat d1, d2;
+        Stopwatch a;
+        ours.extract(g, k1, d1);
+        t_ours.push_back(a.elapsed_ms());
+        Stopwatch b;
+        cvorb->detectAndCompute(g, cv::noArray(), k2, d2);
+        t_cv.push_back(b.elapsed_ms());
+        cov_ours.push_back(tracking::grid_coverage(k1, g.size(), 16, 12));
+        cov_cv.push_back(tracking::grid_coverage(k2, g.size(), 16, 12));
+        n_ours.push_back(k1.size());
+        n_cv.push_back(k2.size());
+      }
+      std::printf("orb: seamesh %.2f ms median, %.0f kps, coverage %.3f of 16x12 cells | cv::ORB %.2f ms, %.0f kps, coverage %.3f\n",
+                  median(t_ours), median(n_ours), median(cov_ours), median(t_cv), median(n_cv), median(cov_cv));
+    }
+
+    Tracker tracker(cam, opt, realtime);
+    std::vector<double> track_ms;
+    double lm_total = 0;
+    int lost = 0, not_ok = 0, kfs = 0;
+    Trajectory online;
+    Stopwatch wall;
+    for (const auto& f : frames) {
+      const TrackResult r = tracker.track(f);
+      track_ms.push_back(r.track_ms);
+      lm_total += r.local_mapping_ms;
+      if (r.state != TrackingState::kOk) {
+        ++not_ok;
+        if (r.state == TrackingState::kLost || r.state == TrackingState::kRecentlyLost) ++lost;
+        std::printf("frame %d: %s %s\n", f.index, to_string(r.state), r.reason.c_str());
+      }
+      if (r.new_keyframe) ++kfs;
+      if (r.T_world_cam) online.push_back({f.stamp_s, *r.T_world_cam});
+    }
+    tracker.shutdown();
+    const double wall_ms = wall.elapsed_ms();
+    std::printf("frames %zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu\n", frames.size(),
+                not_ok, lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
+    std::printf("tracking: median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; wall %.1f ms/frame (%s)\n",
+                median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
+                lm_total / frames.size(), wall_ms / frames.size(), realtime ? "real-time mode" : "sequential mode");
+    if (auto gt = ds->ground_truth()) {
+      AteOptions ao;
+      const AteResult a = compute_ate(tracker.trajectory(), *gt, ao);
+      const AteResult b = compute_ate(online, *gt, ao);
+      const AteResult c = compute_ate(tracker.keyframe_trajectory(), *gt, ao);
+      std::printf("ATE RMSE (SE3, 0.01 s): trajectory %.4f m (%zu poses), online %.4f m, keyframes %.4f m (%zu)\n",
+                  a.stats.rmse, a.matched, b.stats.rmse, c.stats.rmse, c.matched);
+    }
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    std::printf("peak RSS %.1f MiB (all %zu frames held in memory by the benchmark)\n", ru.ru_maxrss / 1024.0, frames.size());
+  } catch (const seamesh::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
