@@ -1,0 +1,316 @@
+#include "seamesh/report/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "seamesh/core/atomic_file.h"
+#include "seamesh/core/error.h"
+#include "seamesh/report/base64.h"
+#include "seamesh/report/svg_chart.h"
+
+namespace seamesh {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const char* const kEstColor = "#e8890c";
+const char* const kGtColor = "#1b9e5a";
+
+std::string fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
+  return buf;
+}
+
+std::string thousands(uint64_t v) {
+  std::string s = std::to_string(v), out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (i > 0 && (s.size() - i) % 3 == 0) out += ',';
+    out += s[i];
+  }
+  return out;
+}
+
+std::string opt_count(const std::optional<uint64_t>& v) { return v ? thousands(*v) : "n/a"; }
+
+std::string opt_bytes(const std::optional<uint64_t>& v) {
+  if (!v) return "n/a";
+  const double b = static_cast<double>(*v);
+  std::string human = b >= 1 << 20 ? fixed(b / (1 << 20), 2) + " MiB" : b >= 1 << 10 ? fixed(b / 1024, 1) + " KiB" : "";
+  return thousands(*v) + (human.empty() ? "" : " (" + human + ")");
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  double s = 0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+std::string missing(const std::string& why) { return "<p class=\"missing\">" + escape_xml(why) + "</p>\n"; }
+
+std::string read_png(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("report: cannot read preview " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string bytes = ss.str();
+  static const std::string kSignature = "\x89PNG\r\n\x1a\n";
+  if (bytes.compare(0, kSignature.size(), kSignature) != 0) throw IoError("report: preview is not a PNG file: " + path);
+  return bytes;
+}
+
+std::string section_timing(const ReportData& d) {
+  std::string s = "<section id=\"timing\">\n<h2>Processing time per frame</h2>\n";
+  if (d.timings.empty()) return s + missing("No per-frame timings were recorded.") + "</section>\n";
+  ChartSeries enh{"enhance", "#4e79a7", {}, {}}, trk{"tracking", "#f28e2b", {}, {}}, map{"mapping", "#59a14f", {}, {}};
+  std::vector<double> e, t, m, total;
+  for (const auto& f : d.timings) {
+    for (ChartSeries* c : {&enh, &trk, &map}) c->x.push_back(f.frame);
+    enh.y.push_back(f.enhance_ms);
+    trk.y.push_back(f.track_ms);
+    map.y.push_back(f.map_ms);
+    e.push_back(f.enhance_ms);
+    t.push_back(f.track_ms);
+    m.push_back(f.map_ms);
+    total.push_back(f.enhance_ms + f.track_ms + f.map_ms);
+  }
+  ChartOptions o;
+  o.title = "Per-frame processing time, stacked by stage (cf. paper Fig. 9)";
+  o.x_label = "frame";
+  o.y_label = "time [ms]";
+  o.width_px = 900;
+  o.height_px = 300;
+  s += stacked_area_svg(o, {enh, trk, map});
+  s += "<table class=\"num\"><thead><tr><th>stage</th><th>mean [ms]</th><th>median [ms]</th><th>max [ms]</th></tr>"
+       "</thead><tbody>\n";
+  const std::pair<const char*, std::vector<double>*> rows[] = {
+      {"enhance", &e}, {"tracking", &t}, {"mapping", &m}, {"total", &total}};
+  for (const auto& [name, v] : rows)
+    s += std::string("<tr><td>") + name + "</td><td>" + fixed(mean(*v), 2) + "</td><td>" + fixed(median(*v), 2) +
+         "</td><td>" + fixed(*std::max_element(v->begin(), v->end()), 2) + "</td></tr>\n";
+  s += "</tbody></table>\n<p class=\"note\">" + std::to_string(d.timings.size()) + " frames; median total " +
+       fixed(median(total), 2) + " ms is " + fixed(1000.0 / std::max(median(total), 1e-9), 1) +
+       " frames per second.</p>\n</section>\n";
+  return s;
+}
+
+// Time axis, x/y/z and unwrapped roll/pitch/yaw of a trajectory.
+struct TrajectorySeries {
+  std::vector<double> t, x, y, z, roll, pitch, yaw;
+};
+
+TrajectorySeries trajectory_series(const Trajectory& traj, double t0) {
+  TrajectorySeries s;
+  Eigen::Vector3d prev(kNaN, kNaN, kNaN);
+  for (const auto& p : traj) {
+    s.t.push_back(p.stamp_s - t0);
+    const Eigen::Vector3d tr = p.T_world_cam.translation();
+    s.x.push_back(tr.x());
+    s.y.push_back(tr.y());
+    s.z.push_back(tr.z());
+    Eigen::Vector3d rpy = roll_pitch_yaw_deg(p.T_world_cam.linear());
+    // Unwrap, so that a turn through +-180 degrees is a continuous curve.
+    if (std::isfinite(prev.x()))
+      for (int k = 0; k < 3; ++k) rpy[k] += 360.0 * std::round((prev[k] - rpy[k]) / 360.0);
+    prev = rpy;
+    s.roll.push_back(rpy[0]);
+    s.pitch.push_back(rpy[1]);
+    s.yaw.push_back(rpy[2]);
+  }
+  return s;
+}
+
+std::string section_trajectory(const ReportData& d) {
+  std::string s = "<section id=\"trajectory\">\n<h2>Trajectory</h2>\n";
+  if (d.estimate.empty() && d.ground_truth.empty())
+    return s + missing("No trajectory was recorded.") + "</section>\n";
+  const bool has_gt = !d.ground_truth.empty();
+  if (!has_gt) s += missing("No ground truth for this sequence: only the estimate is shown.");
+  const double t0 = !d.estimate.empty() ? d.estimate.front().stamp_s : d.ground_truth.front().stamp_s;
+  const TrajectorySeries est = trajectory_series(d.estimate, t0), gt = trajectory_series(d.ground_truth, t0);
+  auto pair_chart = [&](const std::string& title, const std::string& ylabel, const std::vector<double>& e,
+                        const std::vector<double>& g, int w) {
+    std::vector<ChartSeries> series;
+    if (!d.estimate.empty()) series.push_back({"estimate", kEstColor, est.t, e});
+    if (has_gt) series.push_back({"ground truth", kGtColor, gt.t, g, true});
+    ChartOptions o;
+    o.title = title;
+    o.x_label = "time [s]";
+    o.y_label = ylabel;
+    o.width_px = w;
+    o.height_px = 200;
+    return line_chart_svg(o, series);
+  };
+  // Top view: looking down the world y axis (y points down), x to the right, z (forward) up the page.
+  {
+    std::vector<ChartSeries> series;
+    if (!d.estimate.empty()) series.push_back({"estimate", kEstColor, est.x, est.z});
+    if (has_gt) series.push_back({"ground truth", kGtColor, gt.x, gt.z, true});
+    ChartOptions o;
+    o.title = "Top view (cf. paper Fig. 12)";
+    o.x_label = "x [m]";
+    o.y_label = "z [m]";
+    o.width_px = 520;
+    o.height_px = 420;
+    o.equal_aspect = true;
+    s += "<div class=\"row\">" + line_chart_svg(o, series) + "</div>\n";
+  }
+  s += "<div class=\"grid\">\n";
+  s += pair_chart("x", "x [m]", est.x, gt.x, 440) + pair_chart("roll", "roll [deg]", est.roll, gt.roll, 440);
+  s += pair_chart("y", "y [m]", est.y, gt.y, 440) + pair_chart("pitch", "pitch [deg]", est.pitch, gt.pitch, 440);
+  s += pair_chart("z", "z [m]", est.z, gt.z, 440) + pair_chart("yaw", "yaw [deg]", est.yaw, gt.yaw, 440);
+  s += "</div>\n<p class=\"note\">World frame of the first camera: x right, y down, z forward. Roll is about the "
+       "optical axis, pitch about the camera's x axis, yaw about its y axis.</p>\n</section>\n";
+  return s;
+}
+
+std::string section_features(const ReportData& d) {
+  std::string s = "<section id=\"features\">\n<h2>Features with and without enhancement</h2>\n";
+  const FeatureCounts& f = d.features;
+  if (f.empty()) return s + missing("Feature counts were not recorded for this run.") + "</section>\n";
+  std::vector<double> x(f.frame.begin(), f.frame.end());
+  auto check = [&](const std::vector<double>& v, const char* name) {
+    if (!v.empty() && v.size() != x.size())
+      throw Error(std::string("report: feature series ") + name + " has " + std::to_string(v.size()) +
+                  " values for " + std::to_string(x.size()) + " frames");
+  };
+  check(f.gftt_raw, "gftt_raw");
+  check(f.gftt_enhanced, "gftt_enhanced");
+  check(f.orb_raw, "orb_raw");
+  check(f.orb_enhanced, "orb_enhanced");
+  auto chart = [&](const std::string& title, const std::vector<double>& raw, const std::vector<double>& enh) {
+    std::vector<ChartSeries> series;
+    if (!raw.empty()) series.push_back({"without enhancement", "#7f7f7f", x, raw, true});
+    if (!enh.empty()) series.push_back({"with enhancement", "#1f77b4", x, enh});
+    ChartOptions o;
+    o.title = title;
+    o.x_label = "frame";
+    o.y_label = "features";
+    o.y_from_zero = true;
+    o.width_px = 440;
+    return line_chart_svg(o, series);
+  };
+  s += "<div class=\"grid\">\n";
+  if (!f.gftt_raw.empty() || !f.gftt_enhanced.empty()) s += chart("GFTT corners (cf. paper Fig. 7)", f.gftt_raw, f.gftt_enhanced);
+  if (!f.orb_raw.empty() || !f.orb_enhanced.empty()) s += chart("ORB features", f.orb_raw, f.orb_enhanced);
+  s += "</div>\n<table class=\"num\"><thead><tr><th>detector</th><th>median without</th><th>median with</th></tr>"
+       "</thead><tbody>\n";
+  s += "<tr><td>GFTT</td><td>" + fixed(median(f.gftt_raw), 0) + "</td><td>" + fixed(median(f.gftt_enhanced), 0) +
+       "</td></tr>\n<tr><td>ORB</td><td>" + fixed(median(f.orb_raw), 0) + "</td><td>" + fixed(median(f.orb_enhanced), 0) +
+       "</td></tr>\n</tbody></table>\n</section>\n";
+  return s;
+}
+
+std::string section_map_size(const ReportData& d) {
+  std::string s = "<section id=\"map-size\">\n<h2>Map size</h2>\n";
+  if (!d.map_size) return s + missing("Map size was not recorded.") + "</section>\n";
+  const MapSizeTable& m = *d.map_size;
+  s += "<table class=\"num\"><caption>Mesh against point cloud and 1&nbsp;cm voxels (cf. paper Table II)</caption>"
+       "<thead><tr><th></th><th>Mesh</th><th>Point cloud</th><th>Voxel (1 cm)</th></tr></thead><tbody>\n";
+  s += "<tr><td>points / vertices / voxels</td><td>" + opt_count(m.mesh_vertices) + "</td><td>" +
+       opt_count(m.point_cloud_points) + "</td><td>" + opt_count(m.voxels_1cm) + "</td></tr>\n";
+  s += "<tr><td>triangles</td><td>" + opt_count(m.mesh_triangles) + "</td><td>&ndash;</td><td>&ndash;</td></tr>\n";
+  s += "<tr><td>bytes</td><td>" + opt_bytes(m.mesh_bytes) + "</td><td>" + opt_bytes(m.point_cloud_bytes) + "</td><td>" +
+       opt_bytes(m.voxel_bytes) + "</td></tr>\n</tbody></table>\n</section>\n";
+  return s;
+}
+
+std::string section_ate(const ReportData& d) {
+  std::string s = "<section id=\"ate\">\n<h2>Absolute trajectory error</h2>\n";
+  if (d.ate.empty())
+    return s + missing("No ATE: the sequence has no ground truth, or it was not evaluated.") + "</section>\n";
+  s += "<table class=\"num\"><caption>ATE [m] (cf. paper Table III)</caption><thead><tr><th></th><th>Mean</th>"
+       "<th>Median</th><th>RMSE</th><th>Std</th><th>Max</th><th>poses</th></tr></thead><tbody>\n";
+  for (const auto& r : d.ate)
+    s += "<tr><td>" + escape_xml(r.name) + "</td><td>" + fixed(r.mean_m, 6) + "</td><td>" + fixed(r.median_m, 6) +
+         "</td><td>" + fixed(r.rmse_m, 6) + "</td><td>" + fixed(r.std_m, 6) + "</td><td>" + fixed(r.max_m, 6) +
+         "</td><td>" + std::to_string(r.matched) + "</td></tr>\n";
+  s += "</tbody></table>\n</section>\n";
+  return s;
+}
+
+std::string section_previews(const ReportData& d) {
+  std::string s = "<section id=\"previews\">\n<h2>Preview renders</h2>\n";
+  if (d.preview_pngs.empty()) return s + missing("No preview renders.") + "</section>\n";
+  s += "<div class=\"previews\">\n";
+  for (const auto& path : d.preview_pngs) {
+    const std::string name = path.substr(path.find_last_of('/') + 1);
+    s += "<figure><img alt=\"" + escape_xml(name) + "\" src=\"data:image/png;base64," + base64_encode(read_png(path)) +
+         "\"><figcaption>" + escape_xml(name) + "</figcaption></figure>\n";
+  }
+  s += "</div>\n</section>\n";
+  return s;
+}
+
+const char* const kStyle = R"(
+body { font: 14px/1.45 system-ui, -apple-system, "Segoe UI", sans-serif; margin: 0 auto; max-width: 960px;
+  padding: 16px 20px 40px; color: #1c2630; background: #fff; }
+h1 { margin-bottom: 2px; } h2 { border-bottom: 1px solid #d5dbe1; padding-bottom: 3px; margin-top: 32px; }
+.sub { color: #5a6b7b; margin-top: 0; }
+dl.facts { display: grid; grid-template-columns: max-content 1fr; gap: 2px 16px; }
+dl.facts dt { color: #5a6b7b; } dl.facts dd { margin: 0; }
+table { border-collapse: collapse; margin: 10px 0; }
+th, td { border: 1px solid #d5dbe1; padding: 3px 10px; }
+table.num td:not(:first-child) { text-align: right; font-variant-numeric: tabular-nums; }
+caption { caption-side: top; text-align: left; color: #5a6b7b; padding-bottom: 4px; }
+.grid { display: grid; grid-template-columns: repeat(auto-fill, minmax(440px, 1fr)); gap: 6px; }
+svg.chart { max-width: 100%; height: auto; }
+.missing { color: #8a5a00; background: #fff6e0; padding: 6px 10px; border-radius: 4px; }
+.note { color: #5a6b7b; font-size: 12px; }
+.previews { display: flex; flex-wrap: wrap; gap: 10px; }
+.previews figure { margin: 0; } .previews img { max-width: 460px; border: 1px solid #d5dbe1; }
+pre { background: #f4f6f8; padding: 8px; overflow: auto; font-size: 12px; }
+)";
+
+}  // namespace
+
+Eigen::Vector3d roll_pitch_yaw_deg(const Eigen::Matrix3d& R) {
+  // With R = Ry(yaw) Rx(pitch) Rz(roll): row 1 is [cp sr, cp cr, -sp] and
+  // column 2 is [sy cp, -sp, cy cp].
+  const double pitch = std::asin(std::clamp(-R(1, 2), -1.0, 1.0));
+  const double roll = std::atan2(R(1, 0), R(1, 1));
+  const double yaw = std::atan2(R(0, 2), R(2, 2));
+  const double k = 180.0 / M_PI;
+  return {roll * k, pitch * k, yaw * k};
+}
+
+std::string render_report_html(const ReportData& d) {
+  std::string h = "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
+                  escape_xml(d.title) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
+  h += "<h1>" + escape_xml(d.title) + "</h1>\n";
+  if (!d.dataset.empty()) h += "<p class=\"sub\">dataset: " + escape_xml(d.dataset) + "</p>\n";
+  if (!d.summary.empty()) {
+    h += "<dl class=\"facts\" id=\"summary\">\n";
+    for (const auto& [k, v] : d.summary) h += "<dt>" + escape_xml(k) + "</dt><dd>" + escape_xml(v) + "</dd>\n";
+    h += "</dl>\n";
+  }
+  h += section_timing(d);
+  h += section_trajectory(d);
+  h += section_features(d);
+  h += section_map_size(d);
+  h += section_ate(d);
+  h += section_previews(d);
+  h += "<section id=\"settings\">\n<h2>Settings</h2>\n";
+  h += d.settings_text.empty() ? missing("No settings recorded.")
+                               : "<pre>" + escape_xml(d.settings_text) + "</pre>\n";
+  h += "</section>\n</body>\n</html>\n";
+  return h;
+}
+
+void write_report_html(const std::string& path, const ReportData& data) {
+  write_file_atomic(path, render_report_html(data));
+}
+
+}  // namespace seamesh

@@ -1,0 +1,90 @@
+#pragma once
+// report.html: one self-contained, offline-readable page with the figures and
+// tables a reader of the paper expects, as inline SVG made by svg_chart.h.
+//
+// Sections (each an element with this id, always present; a section whose
+// data is missing says so instead of drawing):
+//   #timing      per-frame processing time stacked by stage      (paper Fig. 9)
+//   #trajectory  top view, x/y/z and roll/pitch/yaw over time    (paper Fig. 12)
+//   #features    feature counts with and without enhancement     (paper Fig. 7)
+//   #map-size    mesh vs point cloud vs 1 cm voxels              (paper Table II)
+//   #ate         ATE mean / median / RMSE per run                (paper Table III)
+//   #previews    preview renders of the mesh (PNG, base64-embedded)
+//   #settings    the effective settings
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "seamesh/core/pose.h"
+
+namespace seamesh {
+
+// One row of timings.csv. Milliseconds of wall time per stage.
+struct FrameTiming {
+  int frame = 0;
+  double stamp_s = 0.0;
+  double enhance_ms = 0.0;
+  double track_ms = 0.0;
+  double map_ms = 0.0;
+};
+
+// Features detected per frame on the raw and on the enhanced image. Each
+// series is optional (empty); a non-empty one has one value per `frame`.
+struct FeatureCounts {
+  std::vector<int> frame;
+  std::vector<double> gftt_raw, gftt_enhanced;
+  std::vector<double> orb_raw, orb_enhanced;
+  bool empty() const { return gftt_raw.empty() && gftt_enhanced.empty() && orb_raw.empty() && orb_enhanced.empty(); }
+};
+
+// Size of the map in three representations (paper Table II). Unknown
+// entries stay empty and print as "n/a".
+struct MapSizeTable {
+  std::optional<uint64_t> mesh_vertices, mesh_triangles, mesh_bytes;
+  std::optional<uint64_t> point_cloud_points, point_cloud_bytes;
+  std::optional<uint64_t> voxels_1cm, voxel_bytes;
+};
+
+// One row of the ATE table, metres (e.g. "without enhancement").
+struct AteRow {
+  std::string name;
+  double mean_m = 0, median_m = 0, rmse_m = 0, std_m = 0, min_m = 0, max_m = 0;
+  size_t matched = 0;  // associated poses
+};
+
+struct ReportData {
+  std::string title = "seamesh report";
+  std::string dataset;        // path or name of the input sequence
+  std::string settings_text;  // the effective settings (settings.yaml), shown verbatim
+  // Facts shown at the top, in order, e.g. {"frames", "150"}, {"keyframes", "23"}.
+  std::vector<std::pair<std::string, std::string>> summary;
+
+  std::vector<FrameTiming> timings;
+  // Estimated T_world_cam, and ground truth already aligned into the same
+  // world frame (x right, y down, z forward of the first camera). Empty
+  // ground_truth: no ground truth.
+  Trajectory estimate;
+  Trajectory ground_truth;
+  FeatureCounts features;
+  std::optional<MapSizeTable> map_size;
+  std::vector<AteRow> ate;
+  std::vector<std::string> preview_pngs;  // paths of PNG files, embedded as base64
+};
+
+// Roll, pitch and yaw in degrees of a camera rotation R_world_cam, for the
+// camera axes x right, y down, z forward: R = Ry(yaw) * Rx(pitch) * Rz(roll)
+// (yaw about the vertical, pitch about the right axis, roll about the
+// optical axis). Pitch is in [-90, 90].
+Eigen::Vector3d roll_pitch_yaw_deg(const Eigen::Matrix3d& R_world_cam);
+
+// The page as a string. Throws IoError naming a preview PNG that cannot be
+// read or is not a PNG; throws Error when a feature series does not match
+// features.frame in length.
+std::string render_report_html(const ReportData& data);
+
+// Writes render_report_html(data) to `path` atomically. Throws IoError naming the path.
+void write_report_html(const std::string& path, const ReportData& data);
+
+}  // namespace seamesh

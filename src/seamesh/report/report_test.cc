@@ -1,0 +1,186 @@
+#include "seamesh/report/report.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "seamesh/core/error.h"
+#include "seamesh/core/testing.h"
+
+namespace seamesh {
+namespace {
+
+int count(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
+  return n;
+}
+
+// The text of the element with id `id` (up to its closing </section>).
+std::string section(const std::string& html, const std::string& id) {
+  const size_t b = html.find("<section id=\"" + id + "\">");
+  if (b == std::string::npos) return "";
+  return html.substr(b, html.find("</section>", b) - b);
+}
+
+Trajectory circle(double radius, double phase) {
+  Trajectory t;
+  for (int i = 0; i < 40; ++i) {
+    const double a = i * 0.1 + phase;
+    StampedPose p;
+    p.stamp_s = 100 + i * 0.1;
+    p.T_world_cam = make_pose({radius * std::cos(a), 0.1 * i, radius * std::sin(a)},
+                              Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY())));
+    t.push_back(p);
+  }
+  return t;
+}
+
+ReportData full_data(const std::string& dir) {
+  ReportData d;
+  d.title = "Run <1> & \"friends\"";
+  d.dataset = "/data/tum_fr1_rpy";
+  d.settings_text = "Mapping.lp_px: 8\nWeird: <script>alert(1)</script>";
+  d.summary = {{"frames", "40"}, {"keyframes", "7"}};
+  for (int i = 0; i < 40; ++i) d.timings.push_back({i, 100 + i * 0.1, 2.0, 18.0 + i % 3, 11.0});
+  d.estimate = circle(1.0, 0.0);
+  d.ground_truth = circle(1.02, 0.01);
+  for (int i = 0; i < 40; ++i) {
+    d.features.frame.push_back(i);
+    d.features.gftt_raw.push_back(100 + i);
+    d.features.gftt_enhanced.push_back(300 + i);
+    d.features.orb_raw.push_back(500);
+    d.features.orb_enhanced.push_back(900);
+  }
+  d.map_size = MapSizeTable{17538, 34000, 1234567, 22833823, 365341168, 13997, std::nullopt};
+  d.ate = {{"without image enhancement", 0.038324, 0.020187, 0.055224, 0.01, 0.001, 0.2, 40},
+           {"with image enhancement", 0.018117, 0.012457, 0.024910, 0.01, 0.001, 0.1, 40}};
+  const std::string png = dir + "/preview.png";
+  cv::imwrite(png, cv::Mat(8, 8, CV_8UC3, cv::Scalar(10, 200, 30)));
+  d.preview_pngs = {png};
+  return d;
+}
+
+TEST(Report, EverySectionWithItsContent) {
+  const std::string dir = testing::make_temp_dir("report");
+  const std::string html = render_report_html(full_data(dir));
+  EXPECT_EQ(html.rfind("<!doctype html>", 0), 0u);
+  for (const char* id : {"timing", "trajectory", "features", "map-size", "ate", "previews", "settings"})
+    EXPECT_FALSE(section(html, id).empty()) << id;
+  EXPECT_EQ(count(html, "<svg"), count(html, "</svg>"));
+  EXPECT_EQ(count(section(html, "timing"), "<svg"), 1);
+  EXPECT_EQ(count(section(html, "timing"), "<polygon"), 3);  // enhance, tracking, mapping
+  EXPECT_EQ(count(section(html, "trajectory"), "<svg"), 7);  // top view + x y z + roll pitch yaw
+  EXPECT_EQ(count(section(html, "features"), "<svg"), 2);   // GFTT and ORB
+  EXPECT_EQ(section(html, "missing").size(), 0u);
+  EXPECT_EQ(html.find("class=\"missing\""), std::string::npos);
+  // No external resources: readable offline.
+  EXPECT_EQ(html.find("src=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+}
+
+TEST(Report, TablesCarryTheValues) {
+  const std::string dir = testing::make_temp_dir("report");
+  const std::string html = render_report_html(full_data(dir));
+  const std::string ate = section(html, "ate");
+  for (const char* v : {"0.038324", "0.020187", "0.055224", "0.018117", "0.012457", "0.024910"})
+    EXPECT_NE(ate.find(v), std::string::npos) << v;
+  EXPECT_NE(ate.find("with image enhancement"), std::string::npos);
+  const std::string map = section(html, "map-size");
+  for (const char* v : {"17,538", "22,833,823", "13,997", "34,000", "1,234,567"})
+    EXPECT_NE(map.find(v), std::string::npos) << v;
+  EXPECT_NE(map.find("n/a"), std::string::npos);  // voxel bytes unknown
+  const std::string timing = section(html, "timing");
+  EXPECT_NE(timing.find("<td>mapping</td><td>11.00</td>"), std::string::npos);
+  EXPECT_NE(timing.find("<td>enhance</td><td>2.00</td><td>2.00</td>"), std::string::npos);
+  const std::string features = section(html, "features");
+  EXPECT_NE(features.find("<td>ORB</td><td>500</td><td>900</td>"), std::string::npos);
+}
+
+TEST(Report, EscapesText) {
+  const std::string dir = testing::make_temp_dir("report");
+  const std::string html = render_report_html(full_data(dir));
+  EXPECT_NE(html.find("<title>Run &lt;1&gt; &amp; &quot;friends&quot;</title>"), std::string::npos);
+  EXPECT_EQ(html.find("<script>alert"), std::string::npos);
+  EXPECT_NE(html.find("&lt;script&gt;alert(1)&lt;/script&gt;"), std::string::npos);
+}
+
+TEST(Report, PreviewIsEmbeddedAsBase64) {
+  const std::string dir = testing::make_temp_dir("report");
+  const std::string html = render_report_html(full_data(dir));
+  EXPECT_NE(section(html, "previews").find("src=\"data:image/png;base64,iVBORw0KGgo"), std::string::npos);
+}
+
+TEST(Report, MissingOptionalDataIsExplained) {
+  ReportData d;
+  d.estimate = circle(1.0, 0.0);  // no ground truth, features, map size, ATE, previews, timings
+  const std::string html = render_report_html(d);
+  for (const char* id : {"timing", "features", "map-size", "ate", "previews", "settings"})
+    EXPECT_NE(section(html, id).find("class=\"missing\""), std::string::npos) << id;
+  const std::string traj = section(html, "trajectory");
+  EXPECT_NE(traj.find("No ground truth"), std::string::npos);
+  EXPECT_EQ(count(traj, "<svg"), 7);
+  EXPECT_EQ(traj.find("ground truth</text>"), std::string::npos);  // no legend entry for it
+  EXPECT_EQ(count(traj, "<polyline"), 7);
+}
+
+TEST(Report, EmptyDataStillMakesAPage) {
+  const std::string html = render_report_html(ReportData{});
+  EXPECT_NE(html.find("</html>"), std::string::npos);
+  EXPECT_EQ(html.find("<svg"), std::string::npos);
+}
+
+TEST(Report, BadPreviewNamesTheFile) {
+  const std::string dir = testing::make_temp_dir("report");
+  ReportData d;
+  d.preview_pngs = {dir + "/nope.png"};
+  try {
+    render_report_html(d);
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("nope.png"), std::string::npos);
+  }
+  std::ofstream(dir + "/fake.png") << "not a png";
+  d.preview_pngs = {dir + "/fake.png"};
+  EXPECT_THROW(render_report_html(d), IoError);
+}
+
+TEST(Report, MismatchedFeatureSeriesIsAnError) {
+  ReportData d;
+  d.features.frame = {0, 1, 2};
+  d.features.orb_raw = {1, 2};
+  EXPECT_THROW(render_report_html(d), Error);
+}
+
+TEST(Report, WriteIsAtomicAndComplete) {
+  const std::string dir = testing::make_temp_dir("report");
+  const ReportData d = full_data(dir);
+  write_report_html(dir + "/report.html", d);
+  std::ifstream in(dir + "/report.html");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), render_report_html(d));  // deterministic output
+  EXPECT_NE(ss.str().find("</html>"), std::string::npos);
+  // A parent that is a file cannot hold the report.
+  EXPECT_THROW(write_report_html(dir + "/preview.png/report.html", d), IoError);
+}
+
+TEST(RollPitchYaw, RecoversTheComposedAngles) {
+  const double roll = 0.3, pitch = -0.4, yaw = 2.5;
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d rpy = roll_pitch_yaw_deg(R);
+  EXPECT_NEAR(rpy[0], roll * 180 / M_PI, 1e-9);
+  EXPECT_NEAR(rpy[1], pitch * 180 / M_PI, 1e-9);
+  EXPECT_NEAR(rpy[2], yaw * 180 / M_PI, 1e-9);
+  EXPECT_NEAR(roll_pitch_yaw_deg(Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace seamesh

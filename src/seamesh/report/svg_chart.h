@@ -1,0 +1,45 @@
+#pragma once
+// A small SVG chart helper for report.html: axes with "nice" ticks, line
+// series, stacked areas and a legend. Output is a standalone <svg> element
+// (inline in HTML, no scripts, no external fonts).
+#include <string>
+#include <vector>
+
+namespace seamesh {
+
+struct ChartSeries {
+  std::string name;    // legend text (escaped on output)
+  std::string color;   // CSS colour, e.g. "#1f77b4"
+  std::vector<double> x, y;  // same length; non-finite y values break the line
+  bool dashed = false;
+};
+
+struct ChartOptions {
+  int width_px = 720;
+  int height_px = 260;
+  std::string title;    // drawn above the plot (escaped)
+  std::string x_label;  // e.g. "frame" (escaped)
+  std::string y_label;  // e.g. "time [ms]" (escaped)
+  // Same scale on both axes (top views of trajectories), centred on the data.
+  bool equal_aspect = false;
+  // Include y = 0 in the range (counts, times).
+  bool y_from_zero = false;
+};
+
+// Roughly `target` evenly spaced round values (1, 2 or 5 times a power of ten)
+// covering [lo, hi]. lo == hi gives a small range around the value.
+std::vector<double> nice_ticks(double lo, double hi, int target);
+
+// Escapes & < > " ' for XML/HTML text and attributes.
+std::string escape_xml(const std::string& text);
+
+// Line chart of the series. Series with no finite points are listed in the
+// legend but draw nothing; with no data at all the plot says "no data".
+std::string line_chart_svg(const ChartOptions& options, const std::vector<ChartSeries>& series);
+
+// Stacked area chart: layer k is drawn between the sum of layers < k and the
+// sum of layers <= k, over the shared x of layers[0]. Negative and
+// non-finite values count as 0. Every layer must have layers[0].x.size() y values.
+std::string stacked_area_svg(const ChartOptions& options, const std::vector<ChartSeries>& layers);
+
+}  // namespace seamesh
