@@ -1,0 +1,91 @@
+#include "seamesh/water/classic_enhancer.h"
+
+#include <algorithm>
+#include <array>
+
+namespace seamesh {
+
+ClassicEnhancer::ClassicEnhancer(const EnhanceOptions& o) : o_(o) {
+  o_.check();
+  if (o_.clahe_clip > 0) clahe_ = cv::createCLAHE(o_.clahe_clip, cv::Size(o_.clahe_tiles, o_.clahe_tiles));
+}
+
+void ClassicEnhancer::estimate(const cv::Mat& bgr) {
+  const int s = o_.estimate_stride;
+  std::array<std::array<int, 256>, 3> hist{};
+  int n = 0;
+  for (int y = s / 2; y < bgr.rows; y += s) {
+    const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y);
+    for (int x = s / 2; x < bgr.cols; x += s, ++n)
+      for (int c = 0; c < 3; ++c) ++hist[c][p[x][c]];
+  }
+  if (n == 0) return;
+  double lo[3], gain[3];
+  for (int c = 0; c < 3; ++c) {
+    const int klo = static_cast<int>(o_.stretch_quantile * n), khi = n - 1 - klo;
+    int acc = 0, vlo = 0, vhi = 255;
+    bool got_lo = false;
+    for (int v = 0; v < 256; ++v) {
+      acc += hist[c][v];
+      if (!got_lo && acc > klo) {
+        vlo = v;
+        got_lo = true;
+      }
+      if (acc > khi) {
+        vhi = v;
+        break;
+      }
+    }
+    double range = std::max(1, vhi - vlo);
+    gain[c] = std::min(o_.max_gain, 255.0 / range);
+    // A capped gain keeps the channel's midpoint, so a dim channel is lifted
+    // without pushing its top past white.
+    lo[c] = gain[c] * range < 254.0 ? 0.5 * (vlo + vhi) - 127.5 / gain[c] : vlo;
+  }
+  const double a = have_ ? o_.smoothing : 1.0;
+  for (int c = 0; c < 3; ++c) {
+    lo_[c] = (1 - a) * lo_[c] + a * lo[c];
+    gain_[c] = (1 - a) * gain_[c] + a * gain[c];
+  }
+  have_ = true;
+  lut_.create(1, 256, CV_8UC3);
+  for (int v = 0; v < 256; ++v)
+    for (int c = 0; c < 3; ++c) lut_.at<cv::Vec3b>(0, v)[c] = cv::saturate_cast<uchar>((v - lo_[c]) * gain_[c]);
+}
+
+cv::Mat ClassicEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
+  check_enhance_input(bgr, depth_m, false, "enhance classic");
+  if (frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every) {
+    estimate(bgr);
+    frames_since_ = 0;
+  } else {
+    ++frames_since_;
+  }
+  cv::Mat out;
+  cv::LUT(bgr, lut_, out);
+  if (!clahe_) return out;
+  cv::Mat Y, Y2;
+  cv::cvtColor(out, Y, cv::COLOR_BGR2GRAY);
+  clahe_->apply(Y, Y2);
+  static const std::array<float, 256> recip = [] {
+    std::array<float, 256> r{};
+    for (int i = 0; i < 256; ++i) r[i] = 1.f / std::max(i, 1);
+    return r;
+  }();
+  for (int y = 0; y < out.rows; ++y) {
+    uchar* p = out.ptr<uchar>(y);
+    const uchar* a = Y.ptr<uchar>(y);
+    const uchar* b = Y2.ptr<uchar>(y);
+    for (int x = 0; x < out.cols; ++x) {
+      // Black pixels get the new luminance as grey instead of a divide by 0.
+      float g = a[x] == 0 ? 0.f : b[x] * recip[a[x]];
+      for (int c = 0; c < 3; ++c) {
+        float v = a[x] == 0 ? b[x] : p[3 * x + c] * g;
+        p[3 * x + c] = static_cast<uchar>(std::min(255.f, v) + 0.5f);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace seamesh

@@ -1,0 +1,91 @@
+#pragma once
+// Image enhancement before tracking and texturing: one interface, several
+// back-ends chosen by name in the settings (Enhance.method) or on the CLI.
+//
+//   none          the input, unchanged (a copy)
+//   physical      depth-aware, Sea-thru style (physical_enhancer.h): needs depth
+//   classic       white balance (robust per-channel stretch) + CLAHE on luminance
+//   onnx:<file>   an ONNX image-to-image network through OpenCV DNN (onnx_enhancer.h)
+//
+// Every back-end returns an image of the input's size with the same pixel
+// geometry: tracking and texturing rely on pixel alignment with depth.
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "seamesh/core/settings.h"
+
+namespace seamesh {
+
+struct EnhanceOptions {
+  // "none", "physical", "classic" or "onnx:<model file>".
+  std::string method = "physical";
+
+  // --- shared by physical and classic: amortised estimation ---
+  // Re-estimate the water / colour statistics every this many frames (and on
+  // request_estimate()); frames in between cost one pass over the image.
+  int estimate_every = 10;
+  // Temporal smoothing: weight of a new estimate in the running estimate
+  // (1 = no smoothing). The first estimate is taken as is.
+  double smoothing = 0.3;
+  // Estimation reads every estimate_stride-th pixel in x and y (4: 160x120 of a VGA frame).
+  int estimate_stride = 4;
+
+  // --- physical ---
+  // Depth bins between the 2nd and 98th percentile of valid depth, in each of
+  // which the darkest pixels sample the backscatter.
+  int depth_bins = 10;
+  // Quantile per channel per bin taken as the dark (backscatter) sample.
+  double dark_quantile = 0.01;
+  // Transmission floor of the inversion: caps the gain at 1/min_transmission
+  // so that almost-extinct channels at range do not turn into noise.
+  double min_transmission = 0.1;
+  // Strength in [0,1] of the grey-world white balance after inversion
+  // (0 = none, 1 = full): corrects residual colour error of the fit.
+  double white_balance = 0.5;
+  // Wiener noise-to-detail ratio for the detail gain (0 = plain inversion).
+  double denoise = 0.02;
+  // Limits of the fitted attenuation coefficient, per metre of the given depth.
+  double beta_min = 0.01, beta_max = 6.0;
+
+  // --- classic ---
+  // Per-channel stretch between these quantiles and 1-quantile of the
+  // channel, to full scale; gain capped at max_gain.
+  double stretch_quantile = 0.005;
+  double max_gain = 4.0;
+  // CLAHE on luminance: clip limit and tiles per side (0 clip = no CLAHE).
+  double clahe_clip = 2.0;
+  int clahe_tiles = 8;
+
+  // Throws SettingsError-style Error naming the bad field.
+  void check() const;
+};
+
+// Reads Enhance.* keys (method, estimate_every, smoothing, estimate_stride,
+// depth_bins, dark_quantile, min_transmission, white_balance, beta_min,
+// beta_max, stretch_quantile, max_gain, clahe_clip, clahe_tiles) with the
+// defaults above. Throws SettingsError naming the key.
+EnhanceOptions read_enhance_options(const Settings& s);
+
+class Enhancer {
+ public:
+  virtual ~Enhancer();
+  virtual std::string name() const = 0;
+  virtual bool needs_depth() const = 0;
+  // bgr: CV_8UC3; depth_m: CV_32F metres, NaN (or <= 0) = invalid, same size;
+  // may be empty for methods without depth. Returns CV_8UC3 of the same size
+  // (never changes geometry). Stateful: water estimates are smoothed over
+  // time, so feed frames in sequence order. Throws Error on a type or size
+  // mismatch, or missing depth for a method that needs it.
+  virtual cv::Mat enhance(const cv::Mat& bgr, const cv::Mat& depth_m) = 0;
+  // Forces a fresh estimate on the next frame (e.g. on a keyframe).
+  virtual void request_estimate() {}
+};
+
+// Throws Error naming an unknown method or a missing ONNX file.
+std::unique_ptr<Enhancer> make_enhancer(const EnhanceOptions& options);
+
+// Checks the input image common to all back-ends; `who` names the caller.
+void check_enhance_input(const cv::Mat& bgr, const cv::Mat& depth_m, bool need_depth, const std::string& who);
+
+}  // namespace seamesh

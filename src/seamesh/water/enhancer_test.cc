@@ -1,0 +1,198 @@
+#include "seamesh/water/enhancer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "seamesh/core/error.h"
+#include "seamesh/core/testing.h"
+#include "seamesh/water/degrade.h"
+#include "seamesh/water/image_metrics.h"
+#include "seamesh/water/physical_enhancer.h"
+
+namespace seamesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+EnhanceOptions with_method(const std::string& m) {
+  EnhanceOptions o;
+  o.method = m;
+  return o;
+}
+
+std::string dnnet_model() { return testing::shared_models_dir() + "/dnnet/dnnet_uieb_n1_opset11.onnx"; }
+
+// The first `n` (colour, depth) pairs of a TUM folder, paired by list order
+// (rgb.txt and depth.txt of fr1 start within one frame of each other).
+std::vector<std::pair<cv::Mat, cv::Mat>> load_tum(const std::string& dir, int n) {
+  auto list = [&](const std::string& f) {
+    std::ifstream in(dir + "/" + f);
+    std::vector<std::pair<double, std::string>> v;
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream s(line);
+      double t;
+      std::string p;
+      s >> t >> p;
+      v.emplace_back(t, p);
+    }
+    return v;
+  };
+  auto rgb = list("rgb.txt"), depth = list("depth.txt");
+  std::vector<std::pair<cv::Mat, cv::Mat>> out;
+  for (int i = 0; i < n && i < static_cast<int>(rgb.size()); ++i) {
+    size_t best = 0;
+    for (size_t j = 0; j < depth.size(); ++j)
+      if (std::abs(depth[j].first - rgb[i].first) < std::abs(depth[best].first - rgb[i].first)) best = j;
+    cv::Mat c = cv::imread(dir + "/" + rgb[i].second, cv::IMREAD_COLOR);
+    cv::Mat d16 = cv::imread(dir + "/" + depth[best].second, cv::IMREAD_UNCHANGED), d;
+    d16.convertTo(d, CV_32F, 1.0 / 5000.0);
+    d.setTo(std::numeric_limits<float>::quiet_NaN(), d16 == 0);
+    out.emplace_back(c, d);
+  }
+  return out;
+}
+
+// A textured scene with depth rising from 1 m to 4 m across the image.
+std::pair<cv::Mat, cv::Mat> synthetic_scene(int w, int h) {
+  cv::Mat img(h, w, CV_8UC3);
+  cv::RNG rng(11);
+  rng.fill(img, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(img, img, cv::Size(9, 9), 2.0);
+  cv::normalize(img, img, 5, 250, cv::NORM_MINMAX);
+  cv::Mat depth(h, w, CV_32F);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) depth.at<float>(y, x) = 1.f + 3.f * x / (w - 1) + 0.5f * y / (h - 1);
+  return {img, depth};
+}
+
+TEST(Enhancer, FactoryRejectsUnknownMethodsAndMissingModels) {
+  try {
+    make_enhancer(with_method("sharpen"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("sharpen"), std::string::npos);
+  }
+  try {
+    make_enhancer(with_method("onnx:/nonexistent/model.onnx"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/model.onnx"), std::string::npos);
+  }
+  for (auto m : {"none", "physical", "classic"}) EXPECT_EQ(make_enhancer(with_method(m))->name(), m);
+  EXPECT_TRUE(make_enhancer(with_method("physical"))->needs_depth());
+  EXPECT_FALSE(make_enhancer(with_method("classic"))->needs_depth());
+}
+
+TEST(Enhancer, SettingsAreChecked) {
+  Settings s = Settings::from_string("%YAML:1.0\nEnhance.method: \"classic\"\nEnhance.clahe_clip: 3.5\n", "t.yaml");
+  EnhanceOptions o = read_enhance_options(s);
+  EXPECT_EQ(o.method, "classic");
+  EXPECT_DOUBLE_EQ(o.clahe_clip, 3.5);
+  EXPECT_EQ(o.estimate_every, 10);
+  Settings bad = Settings::from_string("%YAML:1.0\nEnhance.white_balance: 2.0\n", "bad.yaml");
+  try {
+    read_enhance_options(bad);
+    FAIL();
+  } catch (const SettingsError& e) {
+    EXPECT_NE(std::string(e.what()).find("Enhance.white_balance"), std::string::npos);
+  }
+}
+
+TEST(Enhancer, PreservesSizeForEveryBackend) {
+  auto [img, depth] = synthetic_scene(101, 77);
+  for (auto m : {"none", "physical", "classic"}) {
+    auto e = make_enhancer(with_method(m));
+    for (int i = 0; i < 3; ++i) {
+      cv::Mat out = e->enhance(img, depth);
+      EXPECT_EQ(out.size(), img.size()) << m;
+      EXPECT_EQ(out.type(), CV_8UC3) << m;
+    }
+  }
+}
+
+TEST(Enhancer, PhysicalRefusesImagesWithoutDepth) {
+  auto e = make_enhancer(with_method("physical"));
+  cv::Mat img(48, 64, CV_8UC3, cv::Scalar(10, 120, 60));
+  try {
+    e->enhance(img, cv::Mat());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs depth"), std::string::npos);
+  }
+  cv::Mat wrong(10, 10, CV_32F, cv::Scalar(1.f));
+  EXPECT_THROW(e->enhance(img, wrong), Error);
+}
+
+TEST(Enhancer, PhysicalRecoversSyntheticWater) {
+  auto [img, depth] = synthetic_scene(320, 240);
+  for (const char* type : {"5", "7"}) {
+    WaterParams p = water_preset(type);
+    p.range_scale = 1.5;
+    cv::Mat deg = degrade_image(img, depth, p, 1);
+    auto e = make_enhancer(with_method("physical"));
+    cv::Mat out = e->enhance(deg, depth);
+    EXPECT_GT(psnr(out, img), psnr(deg, img) + 3.0) << "type " << type;
+    EXPECT_GT(ssim(out, img), ssim(deg, img)) << "type " << type;
+  }
+}
+
+TEST(Enhancer, PhysicalEstimateIsStableOverTime) {
+  auto [img, depth] = synthetic_scene(160, 120);
+  WaterParams p = water_preset("5");
+  p.range_scale = 1.5;
+  PhysicalEnhancer e(EnhanceOptions{});
+  e.enhance(degrade_image(img, depth, p, 1), depth);
+  auto first = e.estimate();
+  for (int i = 2; i < 25; ++i) e.enhance(degrade_image(img, depth, p, i), depth);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(e.estimate().beta[c], first.beta[c], 0.2 * first.beta[c] + 0.02);
+}
+
+TEST(Enhancer, PhysicalImprovesARealDegradedTumFrame) {
+  const std::string dir = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(dir + "/rgb.txt");
+  auto frames = load_tum(dir, 2);
+  ASSERT_FALSE(frames.empty());
+  for (const char* type : {"5", "7"}) {
+    WaterParams p = water_preset(type);
+    p.range_scale = 2.5;
+    auto e = make_enhancer(with_method("physical"));
+    cv::Mat deg = degrade_image(frames[1].first, frames[1].second, p, 3);
+    cv::Mat out = e->enhance(deg, frames[1].second);
+    EXPECT_GT(psnr(out, frames[1].first), psnr(deg, frames[1].first) + 3.0) << "type " << type;
+    EXPECT_GT(ssim(out, frames[1].first), ssim(deg, frames[1].first)) << "type " << type;
+  }
+}
+
+TEST(Enhancer, OnnxRunsOnARealImageAndImprovesUieb) {
+  SEAMESH_REQUIRE_DATA(dnnet_model());
+  const std::string dir = testing::shared_data_dir() + "/underwater/uieb90";
+  SEAMESH_REQUIRE_DATA(dir + "/raw");
+  auto e = make_enhancer(with_method("onnx:" + dnnet_model()));
+  std::vector<std::string> files;
+  for (const auto& f : fs::directory_iterator(dir + "/raw")) files.push_back(f.path().filename().string());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 5u);
+  double gain = 0;
+  for (int i = 0; i < 5; ++i) {
+    cv::Mat raw = cv::imread(dir + "/raw/" + files[i]), ref = cv::imread(dir + "/reference/" + files[i]);
+    ASSERT_FALSE(raw.empty());
+    ASSERT_FALSE(ref.empty());
+    cv::Mat out = e->enhance(raw, cv::Mat());
+    ASSERT_EQ(out.size(), raw.size());
+    gain += psnr(out, ref) - psnr(raw, ref);
+  }
+  EXPECT_GT(gain / 5, 1.0);
+  // Odd sizes keep their geometry.
+  cv::Mat odd = cv::imread(dir + "/raw/" + files[0])(cv::Rect(0, 0, 61, 37)).clone();
+  EXPECT_EQ(e->enhance(odd, cv::Mat()).size(), odd.size());
+}
+
+}  // namespace
+}  // namespace seamesh
