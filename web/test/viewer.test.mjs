@@ -10,7 +10,7 @@
 // 2. `seamesh view DATA --static SITE` is opened from file:// and checked the same way.
 // Exits 77 (CTest SKIP_RETURN_CODE) when Chromium or web/node_modules is missing.
 import { spawn, spawnSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -103,13 +103,20 @@ async function centreStats(page, png) {
   }, { b64: png.toString('base64'), bg: BACKGROUND });
 }
 
+// Poses in a TUM file of the data folder (0 when absent).
+function poseCount(file) {
+  const p = join(dataDir, file);
+  if (!existsSync(p)) return 0;
+  return readFileSync(p, 'utf8').split(/\r?\n/).filter((l) => l.trim() && !l.trim().startsWith('#')).length;
+}
+
 const failures = [];
 function check(cond, what) {
   console.log(`${cond ? 'ok  ' : 'FAIL'} ${what}`);
   if (!cond) failures.push(what);
 }
 
-async function exercise(context, url, label) {
+async function exercise(context, url, label, withReport) {
   const page = await context.newPage();
   const errors = [];
   page.on('console', (m) => {
@@ -128,6 +135,12 @@ async function exercise(context, url, label) {
   check(!state.error, `${label}: viewer reports no error (${state.error || 'none'})`);
   check(state.state && state.state.mesh && state.state.triangles > 0,
     `${label}: mesh loaded (${state.state ? state.state.triangles : 0} triangles)`);
+  // What the page drew must match the files of the folder.
+  for (const [file, key] of [['trajectory.tum', 'trajectoryPoses'], ['groundtruth_aligned.tum', 'groundTruthPoses'],
+    ['keyframes.tum', 'keyframes']]) {
+    const expected = poseCount(file);
+    if (state.state) check(state.state[key] === expected, `${label}: ${key} = ${state.state[key]}, ${file} has ${expected}`);
+  }
   await page.mouse.move(1, 1);  // keep the pointer off the map
   const shot = await page.screenshot({ path: join(outDir, `${label}.png`) });
   const stats = await centreStats(page, shot);
@@ -138,6 +151,14 @@ async function exercise(context, url, label) {
     const raw = await centreStats(page, await page.screenshot({ path: join(outDir, `${label}-raw.png`) }));
     const delta = raw.mean.reduce((s, v, k) => s + Math.abs(v - stats.mean[k]), 0);
     check(delta > 5, `${label}: raw texture toggle changes the picture (mean RGB differs by ${delta.toFixed(1)})`);
+  }
+  if (state.state && state.state.report && withReport) {
+    await page.click('#toggle-report');
+    const frame = page.frameLocator('#report-frame');
+    await frame.locator('#settings').waitFor({ timeout: 10000 }).catch(() => {});
+    const n = await frame.locator('svg').count();
+    check(n > 0, `${label}: report charts shown in the page (${n} SVG charts)`);
+    await page.screenshot({ path: join(outDir, `${label}-report.png`) });
   }
   check(errors.length === 0, `${label}: no console errors${errors.length ? ':\n  ' + errors.join('\n  ') : ''}`);
   await page.close();
@@ -158,13 +179,13 @@ try {
   });
   server = await startServer(await freePort());
   console.log(`serving ${dataDir} at ${server.url}`);
-  await exercise(context, server.url, 'served');
+  await exercise(context, server.url, 'served', true);
 
   const site = join(outDir, 'static-site');
   rmSync(site, { recursive: true, force: true });
   const r = spawnSync(seamesh, ['view', dataDir, '--static', site], { encoding: 'utf8' });
   check(r.status === 0, `seamesh view --static exits 0 (${(r.stderr || '').trim()})`);
-  if (r.status === 0) await exercise(context, pathToFileURL(join(site, 'index.html')).href, 'static-file');
+  if (r.status === 0) await exercise(context, pathToFileURL(join(site, 'index.html')).href, 'static-file', false);
 } catch (e) {
   failures.push(String(e && e.stack ? e.stack : e));
   console.log('FAIL', e);

@@ -165,6 +165,27 @@ void ViewerServer::run() {
   workers_.clear();
 }
 
+bool ViewerServer::host_allowed(const std::string& request) const {
+  // A web page elsewhere could point a DNS name at 127.0.0.1 and read this
+  // server from the browser (DNS rebinding); such requests carry its name.
+  std::istringstream in(request);
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line) && line != "\r" && !line.empty()) {
+    if (line.size() < 5) continue;
+    std::string name = line.substr(0, 5);
+    for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (name != "host:") continue;
+    std::string value = line.substr(5);
+    value.erase(0, value.find_first_not_of(" \t"));
+    value.erase(value.find_last_not_of(" \t\r") + 1);
+    const std::string port = ":" + std::to_string(port_);
+    return value == options_.host + port || value == "localhost" + port || value == options_.host ||
+           value == "localhost";
+  }
+  return true;  // HTTP/1.0 clients may send no Host
+}
+
 void ViewerServer::handle_connection(int fd) {
   // A browser may open a connection it never uses (preconnect): bound the wait.
   timeval tv{5, 0};
@@ -184,8 +205,13 @@ void ViewerServer::handle_connection(int fd) {
   std::istringstream line(request.substr(0, request.find("\r\n")));
   std::string method, target, version;
   line >> method >> target >> version;
-  HttpResponse resp = version.rfind("HTTP/1.", 0) == 0 ? answer_request(options_.data_dir, method, target)
-                                                      : text_response(400, "bad request line");
+  HttpResponse resp;
+  if (version.rfind("HTTP/1.", 0) != 0)
+    resp = text_response(400, "bad request line");
+  else if (!host_allowed(request))
+    resp = text_response(403, "unexpected Host header");
+  else
+    resp = answer_request(options_.data_dir, method, target);
   std::string head = "HTTP/1.1 " + std::to_string(resp.status) + " " + status_text(resp.status) + "\r\n";
   head += "Content-Type: " + resp.content_type + "\r\n";
   head += "Content-Length: " + std::to_string(resp.body.size()) + "\r\n";

@@ -1,7 +1,8 @@
 #pragma once
 // `seamesh view DIR`: a small static HTTP server for the viewer page and the
 // files of one output folder (see viewer_site.h for the layout). It listens
-// on 127.0.0.1 only, answers GET and HEAD, and serves nothing outside DIR.
+// on 127.0.0.1 only, answers GET and HEAD, serves nothing outside DIR, and
+// refuses requests whose Host header names another site (DNS rebinding).
 #include <atomic>
 #include <memory>
 #include <mutex>
@@ -52,6 +53,8 @@ class ViewerServer {
 
  private:
   void handle_connection(int fd);
+  // False when the request names a Host other than this server's address or localhost.
+  bool host_allowed(const std::string& request) const;
 
   ViewerServerOptions options_;
   int listen_fd_ = -1;

@@ -88,7 +88,8 @@ TEST(ViewerServer, ServesOverLoopbackOnAFreePort) {
   inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
   ASSERT_EQ(::connect(idle, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
 
-  const std::string glb = http(server.port(), "GET /data/scene.glb HTTP/1.1\r\nHost: x\r\n\r\n");
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(server.port()) + "\r\n";
+  const std::string glb = http(server.port(), "GET /data/scene.glb HTTP/1.1\r\n" + host + "\r\n");
   EXPECT_EQ(glb.rfind("HTTP/1.1 200 OK\r\n", 0), 0u);
   EXPECT_NE(glb.find("Content-Type: model/gltf-binary\r\n"), std::string::npos);
   EXPECT_NE(glb.find("Content-Length: 9\r\n"), std::string::npos);
@@ -97,6 +98,12 @@ TEST(ViewerServer, ServesOverLoopbackOnAFreePort) {
   EXPECT_NE(head.find("Content-Length: 9\r\n"), std::string::npos);
   EXPECT_EQ(head.substr(head.size() - 4), "\r\n\r\n");
   EXPECT_EQ(http(server.port(), "GET /../x HTTP/1.1\r\n\r\n").rfind("HTTP/1.1 403", 0), 0u);
+  EXPECT_EQ(http(server.port(), "GET / HTTP/1.1\r\nhost: evil.example:" + std::to_string(server.port()) + "\r\n\r\n")
+                .rfind("HTTP/1.1 403", 0),
+            0u);
+  EXPECT_EQ(http(server.port(), "GET / HTTP/1.1\r\nHost: localhost:" + std::to_string(server.port()) + "\r\n\r\n")
+                .rfind("HTTP/1.1 200", 0),
+            0u);
   EXPECT_EQ(http(server.port(), "GET / FTP/9\r\n\r\n").rfind("HTTP/1.1 400", 0), 0u);
   ::close(idle);
   server.stop();
