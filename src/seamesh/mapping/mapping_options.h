@@ -1,0 +1,94 @@
+#pragma once
+// Every threshold of the mesh mapper, with its documented default.
+//
+// The paper (Dense 3D Mesh Mapping) publishes no values; the defaults below
+// were chosen by measurement on tum_fr1_rpy_150 with ground-truth poses
+// (see mapping_bench and `seamesh eval map`) and kept in physical units that
+// transfer to other RGB-D sensors (pixels of a ~500 px focal length camera,
+// metres at 0.5-5 m range). Settings keys are `Mapping.<field name>`.
+#include <string>
+
+#include "seamesh/core/settings.h"
+
+namespace seamesh {
+
+struct MappingOptions {
+  // --- Point sampling: Shi-Tomasi (GFTT) corners on the enhanced grey image.
+  // Most new points sampled per frame.
+  int gftt_max_points = 400;
+  // A corner is kept when its min-eigenvalue response exceeds this fraction
+  // of the frame's strongest response (OpenCV's qualityLevel).
+  double gftt_quality = 0.005;
+  // Minimum distance between sampled points, pixels (full resolution).
+  double gftt_min_distance_px = 10.0;
+  // Corner response computed on the image downsampled by this factor (1 or
+  // 2): 2 keeps sampling well under a millisecond at 640x480 and still finds
+  // the corners that matter at a 10 px spacing.
+  int gftt_downsample = 2;
+  // Sobel/box window of the corner response (at the downsampled scale).
+  int gftt_block_size = 3;
+
+  // --- Depth at a sample: median over a (2r+1)^2 window at the raw pixel.
+  int depth_window_radius_px = 2;
+  // Valid depth range, metres.
+  double min_depth_m = 0.1;
+  double max_depth_m = 10.0;
+  // Fraction of the window that must hold valid depth.
+  double depth_min_valid_fraction = 0.6;
+  // Depth edge: the sample is dropped when the window's depth spread
+  // (max - min) exceeds depth_edge_abs_m + depth_edge_rel * median.
+  double depth_edge_abs_m = 0.02;
+  double depth_edge_rel = 0.03;
+
+  // --- Triangle rejection (paper eq. 1-3).
+  // eq. 1: longest edge in the (undistorted) image, pixels.
+  double lp_px = 60.0;
+  // eq. 2: longest 3D edge, metres.
+  double lv_m = 0.12;
+  // eq. 3: |v_c . n| < d rejects a triangle seen at a grazing angle
+  // (0.17 = 80 degrees between the view ray and the normal).
+  double grazing_d = 0.17;
+
+  // --- Sliding window (eq. 4).
+  // Frames whose triangles are projected into the new frame (paper N = 25).
+  int window_frames = 25;
+  // New samples must be at least this far from projected window vertices, px.
+  double min_dist_to_projected_px = 10.0;
+  // eq. 4: a sample inside a projected triangle is kept only if its distance
+  // to the triangle's plane exceeds d_min_m + d_min_rel * depth.
+  double d_min_m = 0.03;
+  double d_min_rel = 0.02;
+  // A window vertex is hidden in the new frame when it lies behind the
+  // measured depth by more than occlusion_abs_m + occlusion_rel * depth.
+  double occlusion_abs_m = 0.05;
+  double occlusion_rel = 0.03;
+
+  // --- Texturing.
+  // "enhanced" (default), "raw" or "both" (two atlases with the same layout).
+  std::string texture_source = "enhanced";
+  // Atlas page width and height, texels.
+  int atlas_page_px = 2048;
+  // Texels per undistorted image pixel of the best view (1 = native
+  // resolution, what keeps marker text readable).
+  double texel_density = 1.0;
+  // Image context copied around each triangle's patch, texels, so bilinear
+  // filtering and mip-mapping at its edges never read another patch (seams).
+  int texture_margin_px = 2;
+  // View score = |cos(view angle)| * (fx / depth) * sharpness^sharpness_weight,
+  // sharpness = mean |Laplacian| of the frame. 0 ignores motion blur.
+  double sharpness_weight = 1.0;
+  // A view is a texture candidate only if the triangle's raw projection lies
+  // this far inside the image, pixels.
+  int view_border_px = 3;
+
+  // Throws SettingsError naming the field when a value is unusable.
+  void check() const;
+  bool texture_enhanced() const { return texture_source != "raw"; }
+  bool texture_raw() const { return texture_source != "enhanced"; }
+};
+
+// Reads Mapping.* keys (the field names above), defaults where absent.
+// Throws SettingsError naming the key on a bad value.
+MappingOptions read_mapping_options(const Settings& s);
+
+}  // namespace seamesh

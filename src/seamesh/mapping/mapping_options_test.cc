@@ -1,0 +1,37 @@
+#include "seamesh/mapping/mapping_options.h"
+
+#include <gtest/gtest.h>
+
+#include "seamesh/core/error.h"
+
+namespace seamesh {
+namespace {
+
+TEST(MappingOptions, DefaultsPassCheckAndKeysAreRead) {
+  EXPECT_NO_THROW(MappingOptions().check());
+  const Settings s = Settings::from_string("%YAML:1.0\nMapping.lp_px: 45\nMapping.window_frames: 10\n"
+                                           "Mapping.texture_source: \"both\"\n");
+  const MappingOptions o = read_mapping_options(s);
+  EXPECT_DOUBLE_EQ(o.lp_px, 45);
+  EXPECT_EQ(o.window_frames, 10);
+  EXPECT_TRUE(o.texture_enhanced());
+  EXPECT_TRUE(o.texture_raw());
+  EXPECT_DOUBLE_EQ(o.lv_m, MappingOptions().lv_m);
+}
+
+TEST(MappingOptions, BadValuesNameTheKey) {
+  try {
+    read_mapping_options(Settings::from_string("%YAML:1.0\nMapping.grazing_d: 1.5\n", "test.yaml"));
+    FAIL() << "no error";
+  } catch (const SettingsError& e) {
+    EXPECT_NE(std::string(e.what()).find("Mapping.grazing_d"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(read_mapping_options(Settings::from_string("%YAML:1.0\nMapping.texture_source: \"sepia\"\n")),
+               SettingsError);
+  MappingOptions o;
+  o.atlas_page_px = 64;  // cannot hold a 60 px triangle's patch with margins
+  EXPECT_THROW(o.check(), SettingsError);
+}
+
+}  // namespace
+}  // namespace seamesh

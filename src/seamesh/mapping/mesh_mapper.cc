@@ -1,0 +1,519 @@
+#include "seamesh/mapping/mesh_mapper.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <unordered_map>
+
+#include "seamesh/core/error.h"
+#include "seamesh/core/timer.h"
+#include "seamesh/mapping/delaunay.h"
+#include "seamesh/mapping/point_sampler.h"
+#include "seamesh/mapping/texture_atlas.h"
+#include "seamesh/mapping/triangle_filter.h"
+
+namespace seamesh {
+
+std::string mapping_csv_header() {
+  return "frame,stamp,time_ms,sampled,kept,rejected_2d,rejected_edge_3d,rejected_angle,vertices,triangles,"
+         "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles";
+}
+
+std::string mapping_csv_row(const MappingFrameStats& s) {
+  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{}", s.frame, s.stamp, s.time_ms,
+                     s.sampled, s.kept, s.rejected_2d, s.rejected_edge_3d, s.rejected_angle, s.vertices, s.triangles,
+                     s.rejected_depth, s.rejected_plane, s.rejected_overlap, s.new_points, s.window_vertices,
+                     s.window_triangles);
+}
+
+namespace {
+
+struct Vertex {
+  Eigen::Vector3d p_anchor;  // in the anchor keyframe's camera frame
+  Eigen::Vector3d p_world;   // cached T_world_anchor * p_anchor
+  int anchor = -1;
+  std::array<uint8_t, 3> rgb_enhanced{0, 0, 0};
+  std::array<uint8_t, 3> rgb_raw{0, 0, 0};
+  // Scratch of the current frame: which frame last listed it, and where.
+  int mark = -1;
+  int local = -1;
+};
+
+struct Face {
+  Eigen::Vector3i v;
+  int created_seq = -1;
+  int last_seen_seq = -1;  // the face is in the window while seen in the last N frames
+  // Best view so far: its sequence number, score and the vertices'
+  // undistorted pixels in it. `pending`: its patch is not in the atlas yet
+  // (it is baked when that view's image leaves the image store).
+  int best_seq = -1;
+  double best_score = -1.0;
+  std::array<Eigen::Vector2d, 3> best_px;
+  bool pending = false;
+  // The baked patch.
+  int page = -1;
+  std::array<Eigen::Vector2f, 3> uv;
+};
+
+// A recent frame's images, kept for texturing while they may be a best view.
+struct StoredFrame {
+  int seq = -1;
+  cv::Mat enhanced, raw;   // only the sources in use
+  std::vector<int> best_of; // faces that chose this frame (stale entries are skipped)
+};
+
+struct LocalVertex {
+  int id = -1;
+  Eigen::Vector3d p_cam;
+  Eigen::Vector2d px_undist, px_raw;
+  bool front = false;    // in front of the camera and not hidden behind the measured depth
+  bool in_image = false; // front, and its raw projection inside the image
+  bool visible = false;  // front, and within min_dist_to_projected_px of the image: joins the triangulation
+  bool in_view = false;  // inside the image by view_border_px (texture candidate)
+};
+
+void check_image(const cv::Mat& m, int type, const PinholeCamera& cam, const char* what, int frame) {
+  if (m.empty()) throw Error(fmt::format("mapping: frame {}: the {} image is empty", frame, what));
+  if (m.type() != type)
+    throw Error(fmt::format("mapping: frame {}: the {} image has the wrong type", frame, what));
+  if (m.cols != cam.width() || m.rows != cam.height())
+    throw Error(fmt::format("mapping: frame {}: the {} image is {}x{} but the camera is {}x{}", frame, what, m.cols,
+                            m.rows, cam.width(), cam.height()));
+}
+
+bool finite_pose(const Pose& T) { return T.matrix().allFinite(); }
+
+std::array<uint8_t, 3> rgb_at(const cv::Mat& bgr, const Eigen::Vector2d& px) {
+  const int x = std::clamp(static_cast<int>(std::lround(px.x())), 0, bgr.cols - 1);
+  const int y = std::clamp(static_cast<int>(std::lround(px.y())), 0, bgr.rows - 1);
+  const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
+  return {c[2], c[1], c[0]};
+}
+
+}  // namespace
+
+struct MeshMapper::Impl {
+  PinholeCamera camera;
+  MappingOptions opt;
+  std::vector<Vertex> vertices;
+  std::vector<Face> faces;
+  struct Anchor {
+    Pose T_world_anchor;
+    std::vector<int> vertices;
+  };
+  std::unordered_map<int, Anchor> anchors;
+  std::deque<StoredFrame> store;  // the last N frames' images
+  std::vector<int> window_faces;  // faces seen in the last N frames
+  int next_seq = 0;
+  AtlasPacker packer;
+  std::vector<cv::Mat> pages_enhanced, pages_raw;
+
+  // Per-frame scratch, kept to avoid reallocations.
+  std::vector<LocalVertex> local;
+  std::vector<std::vector<int>> bins;
+  int bins_nx = 0, bins_ny = 0;
+  static constexpr double kBinPx = 16.0;
+  static constexpr double kRebakeGain = 1.25;
+
+  Impl(const PinholeCamera& c, const MappingOptions& o) : camera(c), opt(o), packer(o.atlas_page_px) {
+    opt.check();
+    bins_nx = static_cast<int>(std::ceil(c.width() / kBinPx)) + 2;
+    bins_ny = static_cast<int>(std::ceil(c.height() / kBinPx)) + 2;
+    bins.resize(static_cast<size_t>(bins_nx) * bins_ny);
+  }
+
+  double view_score(const std::array<Eigen::Vector3d, 3>& p, double sharp) const {
+    const double zc = (p[0].z() + p[1].z() + p[2].z()) / 3.0;
+    if (zc <= 0) return -1;
+    return view_cosine(p) * camera.fx() / zc * sharp;
+  }
+
+  int bin_x(double x) const { return std::clamp(static_cast<int>(std::floor(x / kBinPx)) + 1, 0, bins_nx - 1); }
+  int bin_y(double y) const { return std::clamp(static_cast<int>(std::floor(y / kBinPx)) + 1, 0, bins_ny - 1); }
+
+  // A new triangle that covers part of a visible window face in the image
+  // and lies on that face's surface (within d_min) would duplicate it: the
+  // Delaunay of old + new points can re-cut old faces near the mesh border.
+  // Tested at the centroid and three inner points.
+  bool overlaps_window_surface(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& pc,
+                               const std::vector<int>& visible_faces) const {
+    static const double kW[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
+    for (const auto& w : kW) {
+      const Eigen::Vector2d q = w[0] * px[0] + w[1] * px[1] + w[2] * px[2];
+      const Eigen::Vector3d p = w[0] * pc[0] + w[1] * pc[1] + w[2] * pc[2];
+      const double dmin = opt.d_min_m + opt.d_min_rel * p.z();
+      for (int id : bins[static_cast<size_t>(bin_y(q.y())) * bins_nx + bin_x(q.x())]) {
+        const Face& face = faces[visible_faces[id]];
+        const LocalVertex& a = local[vertices[face.v[0]].local];
+        const LocalVertex& b = local[vertices[face.v[1]].local];
+        const LocalVertex& c = local[vertices[face.v[2]].local];
+        if (point_in_triangle(q, a.px_undist, b.px_undist, c.px_undist) &&
+            point_plane_distance(a.p_cam, b.p_cam, c.p_cam, p) <= dmin)
+          return true;
+      }
+    }
+    return false;
+  }
+
+  const StoredFrame& frame_of(int seq) const {
+    SEAMESH_CHECK(!store.empty(), "no stored frame");
+    const int k = seq - store.front().seq;
+    SEAMESH_CHECK(k >= 0 && k < static_cast<int>(store.size()), "best view left the image store");
+    return store[static_cast<size_t>(k)];
+  }
+
+  // Packs the patches of `ids` (sorted tallest first for the shelf packer)
+  // into `pk`/pages, writing UVs into `out_page`/`out_uv` via the callback.
+  template <class Store>
+  void texture_faces(const std::vector<int>& ids, AtlasPacker& pk, std::vector<cv::Mat>* pe, std::vector<cv::Mat>* pr,
+                     const Store& store, std::vector<bool>* cloned) const {
+    struct Job {
+      int id;
+      PatchRect rect;
+    };
+    std::vector<Job> jobs;
+    jobs.reserve(ids.size());
+    for (int id : ids) jobs.push_back({id, patch_rect(faces[id].best_px, opt.texel_density, opt.texture_margin_px)});
+    std::stable_sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.rect.h > b.rect.h; });
+    const int P = pk.page_px();
+    for (const Job& j : jobs) {
+      const Face& f = faces[j.id];
+      const StoredFrame& wf = frame_of(f.best_seq);
+      const AtlasPacker::Slot slot = pk.allocate(j.rect.w, j.rect.h);
+      for (auto [pages, img] : {std::pair{pe, &wf.enhanced}, std::pair{pr, &wf.raw}}) {
+        if (!pages) continue;
+        while (static_cast<int>(pages->size()) <= slot.page) pages->push_back(cv::Mat(P, P, CV_8UC3, cv::Scalar::all(0)));
+        if (cloned) {  // build_mesh works on shallow copies: deep-copy a page before its first write
+          if (cloned->size() < pages->size()) cloned->resize(pages->size(), false);
+          if (!(*cloned)[slot.page]) {
+            (*pages)[slot.page] = (*pages)[slot.page].clone();
+            (*cloned)[slot.page] = true;
+          }
+        }
+        sample_patch(*img, camera, j.rect, opt.texel_density,
+                     (*pages)[slot.page](cv::Rect(slot.x, slot.y, j.rect.w, j.rect.h)));
+      }
+      std::array<Eigen::Vector2f, 3> uv;
+      for (int k = 0; k < 3; ++k) uv[k] = patch_uv(slot, j.rect, opt.texel_density, P, f.best_px[k]);
+      store(j.id, slot.page, uv);
+    }
+  }
+
+  // The oldest stored image leaves: bake the patches of the faces whose
+  // best view it still is.
+  void evict_front() {
+    StoredFrame& sf = store.front();
+    std::vector<int> bake;
+    for (int id : sf.best_of)
+      if (faces[id].pending && faces[id].best_seq == sf.seq) bake.push_back(id);
+    texture_faces(bake, packer, opt.texture_enhanced() ? &pages_enhanced : nullptr,
+                  opt.texture_raw() ? &pages_raw : nullptr,
+                  [this](int id, int page, const std::array<Eigen::Vector2f, 3>& uv) {
+                    faces[id].page = page;
+                    faces[id].uv = uv;
+                    faces[id].pending = false;
+                  },
+                  nullptr);
+    store.pop_front();
+  }
+
+  void update_poses(const std::map<int, Pose>& poses) {
+    for (const auto& [id, T] : poses) {
+      auto it = anchors.find(id);
+      if (it == anchors.end()) continue;
+      if (!finite_pose(T)) throw Error(fmt::format("mapping: update_poses: anchor {} has a non-finite pose", id));
+      it->second.T_world_anchor = T;
+      for (int v : it->second.vertices) vertices[v].p_world = T * vertices[v].p_anchor;
+    }
+  }
+
+  MappingFrameStats integrate(const MapperInput& in) {
+    Stopwatch watch;
+    MappingFrameStats st;
+    st.frame = in.frame_index;
+    st.stamp = in.stamp_s;
+    check_image(in.color, CV_8UC3, camera, "colour", in.frame_index);
+    check_image(in.depth_m, CV_32FC1, camera, "depth", in.frame_index);
+    if (!in.color_raw.empty()) check_image(in.color_raw, CV_8UC3, camera, "raw colour", in.frame_index);
+    if (!finite_pose(in.T_world_cam) || !finite_pose(in.T_world_anchor))
+      throw Error(fmt::format("mapping: frame {}: non-finite pose", in.frame_index));
+    const cv::Mat& raw_img = in.color_raw.empty() ? in.color : in.color_raw;
+
+    // The anchor: the newest pose of a known keyframe wins (moves its vertices).
+    auto ait = anchors.find(in.anchor_id);
+    if (ait == anchors.end()) {
+      anchors[in.anchor_id].T_world_anchor = in.T_world_anchor;
+    } else if (!ait->second.T_world_anchor.matrix().isApprox(in.T_world_anchor.matrix(), 1e-12)) {
+      update_poses({{in.anchor_id, in.T_world_anchor}});
+    }
+    const Pose T_cam_world = in.T_world_cam.inverse();
+    const Pose T_anchor_world = in.T_world_anchor.inverse();
+    const int seq = next_seq++;
+
+    const CornerImage corners = compute_corner_image(in.color, opt);
+    const double sharp = opt.sharpness_weight > 0 ? std::pow(std::max(corners.sharpness, 1e-3), opt.sharpness_weight) : 1.0;
+    const int W = camera.width(), H = camera.height();
+
+    // 1. Project the window's vertices into this frame. Faces not seen for
+    // N frames leave the window: they are final (their texture is baked
+    // when their best view's image leaves the store).
+    local.clear();
+    window_faces.erase(std::remove_if(window_faces.begin(), window_faces.end(),
+                                      [&](int f) { return faces[f].last_seen_seq < seq - opt.window_frames; }),
+                       window_faces.end());
+    StoredFrame sf;
+    sf.seq = seq;
+    st.window_triangles = static_cast<int>(window_faces.size());
+    const double border = opt.view_border_px;
+    const double reach = opt.min_dist_to_projected_px;
+    for (int f : window_faces)
+      for (int k = 0; k < 3; ++k) {
+        Vertex& v = vertices[faces[f].v[k]];
+        if (v.mark == seq) continue;
+        v.mark = seq;
+        v.local = static_cast<int>(local.size());
+        LocalVertex lv;
+        lv.id = faces[f].v[k];
+        lv.p_cam = T_cam_world * v.p_world;
+        const double z = lv.p_cam.z();
+        if (z > 1e-6) {
+          lv.px_undist = camera.project_undistorted(lv.p_cam);
+          lv.px_raw = camera.project(lv.p_cam);
+          const double x = lv.px_raw.x(), y = lv.px_raw.y();
+          if (x >= 0 && y >= 0 && x <= W - 1 && y <= H - 1) {
+            const float d = in.depth_m.at<float>(static_cast<int>(std::lround(y)), static_cast<int>(std::lround(x)));
+            const bool hidden = std::isfinite(d) && d > 0 && z > d + opt.occlusion_abs_m + opt.occlusion_rel * d;
+            lv.front = lv.in_image = lv.visible = !hidden;
+            lv.in_view = lv.visible && x >= border && y >= border && x <= W - 1 - border && y <= H - 1 - border;
+          } else {
+            // Outside the image there is no depth to test occlusion against.
+            // Just outside, a vertex still blocks samples at the border and
+            // joins the mesh there; further out it only bounds its faces.
+            lv.front = true;
+            lv.visible = x >= -reach && y >= -reach && x <= W - 1 + reach && y <= H - 1 + reach;
+          }
+        }
+        local.push_back(lv);
+      }
+
+    // 2. Visible window faces: texture candidates, and binned for eq. 4.
+    for (auto& b : bins) b.clear();
+    std::vector<int> visible_faces;
+    for (int f : window_faces) {
+      Face& face = faces[f];
+      const LocalVertex& a = local[vertices[face.v[0]].local];
+      const LocalVertex& b = local[vertices[face.v[1]].local];
+      const LocalVertex& c = local[vertices[face.v[2]].local];
+      // A face partly in view still covers what it covers (eq. 4), and stays in the window.
+      if (!(a.front && b.front && c.front) || !(a.in_image || b.in_image || c.in_image)) continue;
+      face.last_seen_seq = seq;
+      if (a.in_view && b.in_view && c.in_view) {
+        // A baked patch is replaced only by a clearly better view, which
+        // bounds the atlas space spent on re-texturing.
+        const double s = view_score({a.p_cam, b.p_cam, c.p_cam}, sharp);
+        if (s > face.best_score * (face.pending ? 1.0 : kRebakeGain)) {
+          face.best_score = s;
+          face.best_seq = seq;
+          face.best_px = {a.px_undist, b.px_undist, c.px_undist};
+          face.pending = true;
+          sf.best_of.push_back(f);
+        }
+      }
+      const int id = static_cast<int>(visible_faces.size());
+      visible_faces.push_back(f);
+      const double x0 = std::min({a.px_undist.x(), b.px_undist.x(), c.px_undist.x()});
+      const double x1 = std::max({a.px_undist.x(), b.px_undist.x(), c.px_undist.x()});
+      const double y0 = std::min({a.px_undist.y(), b.px_undist.y(), c.px_undist.y()});
+      const double y1 = std::max({a.px_undist.y(), b.px_undist.y(), c.px_undist.y()});
+      if (x1 - x0 > 4 * opt.lp_px || y1 - y0 > 4 * opt.lp_px) continue;  // seen very close: too big to bin
+      for (int by = bin_y(y0); by <= bin_y(y1); ++by)
+        for (int bx = bin_x(x0); bx <= bin_x(x1); ++bx) bins[static_cast<size_t>(by) * bins_nx + bx].push_back(id);
+    }
+
+    // 3. Sample new points away from the visible window vertices.
+    std::vector<Eigen::Vector2d> occupied;
+    std::vector<int> tri_local;  // local index of each Delaunay input point that is a window vertex
+    std::vector<Eigen::Vector2d> pts2d;
+    for (int i = 0; i < static_cast<int>(local.size()); ++i)
+      if (local[i].visible) {
+        occupied.push_back(local[i].px_raw);
+        tri_local.push_back(i);
+        pts2d.push_back(local[i].px_undist);
+      }
+    st.window_vertices = static_cast<int>(tri_local.size());
+    const std::vector<Eigen::Vector2d> corners_px = select_corners(corners, occupied, opt);
+    st.sampled = static_cast<int>(corners_px.size());
+    struct NewPoint {
+      Eigen::Vector2d px_raw, px_undist;
+      Eigen::Vector3d p_cam;
+      int vertex = -1;  // global id once used by a kept face
+    };
+    std::vector<NewPoint> fresh;
+    fresh.reserve(corners_px.size());
+    for (const Eigen::Vector2d& px : corners_px) {
+      double d = 0;
+      if (robust_depth(in.depth_m, px, opt, &d) != DepthVerdict::kOk) {
+        ++st.rejected_depth;
+        continue;
+      }
+      NewPoint np;
+      np.px_raw = px;
+      np.px_undist = camera.undistort_point(px);
+      np.p_cam = camera.unproject_undistorted(np.px_undist, d);
+      // eq. 4: inside a projected triangle, keep only if off its plane.
+      bool near_plane = false;
+      const double dmin = opt.d_min_m + opt.d_min_rel * d;
+      for (int id : bins[static_cast<size_t>(bin_y(np.px_undist.y())) * bins_nx + bin_x(np.px_undist.x())]) {
+        const Face& face = faces[visible_faces[id]];
+        const LocalVertex& a = local[vertices[face.v[0]].local];
+        const LocalVertex& b = local[vertices[face.v[1]].local];
+        const LocalVertex& c = local[vertices[face.v[2]].local];
+        if (!point_in_triangle(np.px_undist, a.px_undist, b.px_undist, c.px_undist)) continue;
+        if (point_plane_distance(a.p_cam, b.p_cam, c.p_cam, np.p_cam) <= dmin) {
+          near_plane = true;
+          break;
+        }
+      }
+      if (near_plane) {
+        ++st.rejected_plane;
+        continue;
+      }
+      fresh.push_back(np);
+      pts2d.push_back(np.px_undist);
+    }
+    st.new_points = static_cast<int>(fresh.size());
+
+    // 4. Re-triangulate window vertices with the new points; keep the
+    // triangles that use a new point and pass eq. 1-3.
+    const int nw = static_cast<int>(tri_local.size());
+    if (!fresh.empty()) {
+      const std::vector<Eigen::Vector3i> tris = delaunay_triangulate(pts2d);
+      for (const Eigen::Vector3i& t : tris) {
+        if (t[0] < nw && t[1] < nw && t[2] < nw) continue;  // only old vertices: not new
+        std::array<Eigen::Vector2d, 3> px;
+        std::array<Eigen::Vector3d, 3> pc;
+        for (int k = 0; k < 3; ++k) {
+          px[k] = pts2d[t[k]];
+          pc[k] = t[k] < nw ? local[tri_local[t[k]]].p_cam : fresh[t[k] - nw].p_cam;
+        }
+        switch (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d)) {
+          case TriangleVerdict::kRejected2d: ++st.rejected_2d; continue;
+          case TriangleVerdict::kRejectedEdge3d: ++st.rejected_edge_3d; continue;
+          case TriangleVerdict::kRejectedAngle: ++st.rejected_angle; continue;
+          case TriangleVerdict::kKept: break;
+        }
+        if (overlaps_window_surface(px, pc, visible_faces)) {
+          ++st.rejected_overlap;
+          continue;
+        }
+        Eigen::Vector3i tri = t;
+        // Counter-clockwise seen from this camera: the normal faces it.
+        if ((pc[1] - pc[0]).cross(pc[2] - pc[0]).dot(pc[0]) > 0) {
+          std::swap(tri[1], tri[2]);
+          std::swap(px[1], px[2]);
+          std::swap(pc[1], pc[2]);
+        }
+        Face face;
+        for (int k = 0; k < 3; ++k) {
+          const int i = tri[k];
+          if (i < nw) {
+            face.v[k] = local[tri_local[i]].id;
+          } else {
+            NewPoint& np = fresh[i - nw];
+            if (np.vertex < 0) {
+              Vertex v;
+              v.p_world = in.T_world_cam * np.p_cam;
+              v.p_anchor = T_anchor_world * v.p_world;
+              v.anchor = in.anchor_id;
+              v.rgb_enhanced = rgb_at(in.color, np.px_raw);
+              v.rgb_raw = rgb_at(raw_img, np.px_raw);
+              np.vertex = static_cast<int>(vertices.size());
+              vertices.push_back(v);
+              anchors[in.anchor_id].vertices.push_back(np.vertex);
+            }
+            face.v[k] = np.vertex;
+          }
+        }
+        face.created_seq = face.last_seen_seq = seq;
+        face.best_seq = seq;
+        face.best_score = view_score(pc, sharp);
+        face.best_px = px;
+        face.pending = true;
+        sf.best_of.push_back(static_cast<int>(faces.size()));
+        window_faces.push_back(static_cast<int>(faces.size()));
+        faces.push_back(face);
+        ++st.kept;
+      }
+    }
+
+    // 5. Keep this frame's images while it may be a best view; bake the
+    // patches of the image that leaves.
+    if (opt.texture_enhanced()) sf.enhanced = in.color.clone();
+    if (opt.texture_raw()) sf.raw = raw_img.clone();
+    store.push_back(std::move(sf));
+    while (static_cast<int>(store.size()) > opt.window_frames) evict_front();
+
+    st.vertices = vertices.size();
+    st.triangles = faces.size();
+    st.time_ms = watch.elapsed_ms();
+    return st;
+  }
+
+  TexturedMesh build_mesh(TextureSource source) const {
+    TexturedMesh m;
+    m.positions.reserve(vertices.size());
+    m.colors.reserve(vertices.size());
+    for (const Vertex& v : vertices) {
+      m.positions.push_back(v.p_world.cast<float>());
+      m.colors.push_back(source == TextureSource::kEnhanced ? v.rgb_enhanced : v.rgb_raw);
+    }
+    m.faces.reserve(faces.size());
+    for (const Face& f : faces) m.faces.push_back(f.v);
+    const bool textured = source == TextureSource::kEnhanced ? opt.texture_enhanced() : opt.texture_raw();
+    if (!textured || faces.empty()) return m;
+    m.face_uvs.resize(faces.size());
+    m.face_page.resize(faces.size());
+    std::vector<int> pending;
+    for (size_t i = 0; i < faces.size(); ++i) {
+      if (!faces[i].pending) {
+        m.face_uvs[i] = faces[i].uv;
+        m.face_page[i] = faces[i].page;
+      } else {
+        pending.push_back(static_cast<int>(i));
+      }
+    }
+    std::vector<cv::Mat> pages = source == TextureSource::kEnhanced ? pages_enhanced : pages_raw;  // shallow
+    AtlasPacker pk = packer;
+    std::vector<bool> cloned;
+    texture_faces(pending, pk, source == TextureSource::kEnhanced ? &pages : nullptr,
+                  source == TextureSource::kRaw ? &pages : nullptr,
+                  [&m](int id, int page, const std::array<Eigen::Vector2f, 3>& uv) {
+                    m.face_uvs[id] = uv;
+                    m.face_page[id] = page;
+                  },
+                  &cloned);
+    m.pages = std::move(pages);
+    return m;
+  }
+};
+
+MeshMapper::MeshMapper(const PinholeCamera& camera, const MappingOptions& options)
+    : impl_(std::make_unique<Impl>(camera, options)) {}
+MeshMapper::~MeshMapper() = default;
+MeshMapper::MeshMapper(MeshMapper&&) noexcept = default;
+MeshMapper& MeshMapper::operator=(MeshMapper&&) noexcept = default;
+
+MappingFrameStats MeshMapper::integrate(const MapperInput& input) { return impl_->integrate(input); }
+void MeshMapper::update_poses(const std::map<int, Pose>& T_world_anchor) { impl_->update_poses(T_world_anchor); }
+TexturedMesh MeshMapper::build_mesh(TextureSource source) const { return impl_->build_mesh(source); }
+bool MeshMapper::has_texture(TextureSource source) const {
+  return source == TextureSource::kEnhanced ? impl_->opt.texture_enhanced() : impl_->opt.texture_raw();
+}
+size_t MeshMapper::num_vertices() const { return impl_->vertices.size(); }
+size_t MeshMapper::num_triangles() const { return impl_->faces.size(); }
+const MappingOptions& MeshMapper::options() const { return impl_->opt; }
+const PinholeCamera& MeshMapper::camera() const { return impl_->camera; }
+
+}  // namespace seamesh

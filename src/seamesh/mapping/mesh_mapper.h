@@ -1,0 +1,105 @@
+#pragma once
+// The mesh mapper (paper: "Dense 3D Mesh Mapping"): per frame it samples GFTT
+// corners with depth, triangulates them together with the projected vertices
+// of a sliding window of recent frames (2D Delaunay), rejects outlier
+// triangles (eq. 1-3) and samples that duplicate the surface (eq. 4), adds
+// the new triangles to the global mesh, and textures every triangle from its
+// best view while it is in the window.
+//
+// Bounded by design: the window owns the images of its last N+1 frames and
+// the triangles made in them; a triangle that leaves the window is final
+// (its texture patch is copied into the atlas then), so the per-frame cost
+// depends on the window, not on the size of the global map.
+//
+// Anchoring: every vertex is stored in the frame of the keyframe (anchor) it
+// was made in; update_poses() moves the vertices of re-optimised anchors.
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/mesh.h"
+#include "seamesh/core/pose.h"
+#include "seamesh/mapping/mapping_options.h"
+
+namespace seamesh {
+
+struct MapperInput {
+  int frame_index = -1;
+  double stamp_s = 0.0;
+  cv::Mat color;      // enhanced image, BGR8, raw (distorted) geometry; sampling and default texture
+  cv::Mat color_raw;  // the unenhanced raw image, BGR8; may be empty (then color is used for "raw")
+  cv::Mat depth_m;    // CV_32F metres, NaN = none, registered to the raw image
+  Pose T_world_cam = Pose::Identity();
+  // The keyframe the vertices of this frame are anchored to, and its pose.
+  // With external poses each frame is its own anchor (anchor_id = frame_index,
+  // T_world_anchor = T_world_cam).
+  int anchor_id = -1;
+  Pose T_world_anchor = Pose::Identity();
+};
+
+// One row of mapping.csv.
+struct MappingFrameStats {
+  int frame = -1;
+  double stamp = 0.0;
+  double time_ms = 0.0;     // wall time of integrate()
+  int sampled = 0;          // GFTT corners selected (after the min-distance rules)
+  int rejected_depth = 0;   // corners without a robust depth (invalid or depth edge)
+  int rejected_plane = 0;   // corners inside a projected triangle and within d_min of its plane (eq. 4)
+  int new_points = 0;       // corners passed on to the triangulation
+  int kept = 0;             // new triangles added to the map
+  int rejected_2d = 0;      // eq. 1
+  int rejected_edge_3d = 0; // eq. 2
+  int rejected_angle = 0;   // eq. 3
+  int rejected_overlap = 0; // would re-cover a visible window face on the same surface
+  int window_vertices = 0;  // window vertices visible in this frame
+  int window_triangles = 0; // triangles in the sliding window
+  size_t vertices = 0;      // global mesh size after this frame
+  size_t triangles = 0;
+};
+
+// Header line and one row of mapping.csv (no newline).
+std::string mapping_csv_header();
+std::string mapping_csv_row(const MappingFrameStats& s);
+
+enum class TextureSource { kEnhanced, kRaw };
+
+class MeshMapper {
+ public:
+  // Throws SettingsError when options.check() fails.
+  MeshMapper(const PinholeCamera& camera, const MappingOptions& options);
+  ~MeshMapper();
+  MeshMapper(MeshMapper&&) noexcept;
+  MeshMapper& operator=(MeshMapper&&) noexcept;
+
+  // Adds one frame. Throws seamesh::Error naming the frame when an image is
+  // empty, of the wrong type or not of the camera's size.
+  MappingFrameStats integrate(const MapperInput& input);
+
+  // New poses of anchors (keyframes) after bundle adjustment or loop closure:
+  // every vertex anchored to one of them moves rigidly with it. Unknown ids
+  // are ignored. Cost: the vertices of those anchors.
+  void update_poses(const std::map<int, Pose>& T_world_anchor);
+
+  // The whole mesh so far (final triangles and those still in the window),
+  // world frame. Texture from the enhanced or raw images; a source that was
+  // not kept (MappingOptions::texture_source) gives the mesh with vertex
+  // colours only. Window triangles are textured from their best view so far,
+  // on a copy, so the mapper can go on.
+  TexturedMesh build_mesh(TextureSource source = TextureSource::kEnhanced) const;
+
+  // Whether a texture source is kept.
+  bool has_texture(TextureSource source) const;
+  size_t num_vertices() const;
+  size_t num_triangles() const;
+  const MappingOptions& options() const;
+  const PinholeCamera& camera() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace seamesh

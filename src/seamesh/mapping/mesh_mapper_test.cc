@@ -1,0 +1,212 @@
+#include "seamesh/mapping/mesh_mapper.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "seamesh/core/error.h"
+#include "seamesh/mapping/synthetic_plane_test_util.h"
+
+namespace seamesh {
+namespace {
+
+using testutil::render_plane;
+using testutil::translation;
+
+MapperInput input_of(int i, const testutil::PlaneFrame& f, const Pose& T, int anchor = -2) {
+  MapperInput in;
+  in.frame_index = i;
+  in.stamp_s = 0.033 * i;
+  in.color = f.color;
+  in.depth_m = f.depth_m;
+  in.T_world_cam = T;
+  in.anchor_id = anchor == -2 ? i : anchor;
+  in.T_world_anchor = T;
+  return in;
+}
+
+// Bilinear texel lookup with glTF's convention (texel centres at (i + 0.5) / size).
+cv::Vec3d sample_page(const cv::Mat& page, const Eigen::Vector2f& uv) {
+  const double x = uv.x() * page.cols - 0.5, y = uv.y() * page.rows - 0.5;
+  const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, page.cols - 2);
+  const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, page.rows - 2);
+  const double ax = x - x0, ay = y - y0;
+  cv::Vec3d out;
+  for (int c = 0; c < 3; ++c)
+    out[c] = (1 - ay) * ((1 - ax) * page.at<cv::Vec3b>(y0, x0)[c] + ax * page.at<cv::Vec3b>(y0, x0 + 1)[c]) +
+             ay * ((1 - ax) * page.at<cv::Vec3b>(y0 + 1, x0)[c] + ax * page.at<cv::Vec3b>(y0 + 1, x0 + 1)[c]);
+  return out;
+}
+
+TEST(MeshMapper, SlidingWindowOnAPlaneMakesOneLayerWithoutDuplicates) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MappingOptions o;
+  MeshMapper mapper(cam, o);
+  size_t last_triangles = 0;
+  for (int i = 0; i < 10; ++i) {
+    const Pose T = translation(0.025 * i, 0.004 * i, 0);
+    const auto st = mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T));
+    EXPECT_EQ(st.triangles, last_triangles + st.kept);
+    if (i == 0) {
+      EXPECT_GT(st.kept, 200);
+    }
+    if (i > 0) {
+      EXPECT_GT(st.window_vertices, 0) << "the window mesh was not projected";
+    }
+    last_triangles = st.triangles;
+  }
+  const TexturedMesh m = mapper.build_mesh();
+  ASSERT_GT(m.num_faces(), 300u);
+  EXPECT_TRUE(m.has_texture());
+  std::set<std::array<int, 3>> seen;
+  for (const auto& f : m.faces) {
+    std::array<int, 3> k{f[0], f[1], f[2]};
+    std::sort(k.begin(), k.end());
+    EXPECT_TRUE(seen.insert(k).second) << "duplicate face";
+    EXPECT_TRUE(f[0] != f[1] && f[1] != f[2] && f[0] != f[2]);
+  }
+  for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
+  // Min distance rule: at 1 m and f = 520 the 10 px spacing is 19 mm.
+  const double min_m = o.min_dist_to_projected_px / 520.0 * 0.95;
+  int too_close = 0;
+  for (size_t i = 0; i < m.positions.size(); ++i)
+    for (size_t j = i + 1; j < m.positions.size(); ++j)
+      if ((m.positions[i] - m.positions[j]).norm() < min_m) ++too_close;
+  EXPECT_EQ(too_close, 0);
+  // eq. 4: one layer. Rasterise the faces on a 2 mm grid of the plane and
+  // count cells covered more than once.
+  const float cell = 0.002f;
+  std::map<std::pair<int, int>, int> cover;
+  for (const auto& f : m.faces) {
+    const Eigen::Vector2f a = m.positions[f[0]].head<2>(), b = m.positions[f[1]].head<2>(), c = m.positions[f[2]].head<2>();
+    const Eigen::Vector2f lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
+    for (int y = static_cast<int>(std::ceil(lo.y() / cell)); y * cell <= hi.y(); ++y)
+      for (int x = static_cast<int>(std::ceil(lo.x() / cell)); x * cell <= hi.x(); ++x) {
+        const Eigen::Vector2f p(x * cell, y * cell);
+        auto cross = [](Eigen::Vector2f u, Eigen::Vector2f v) { return u.x() * v.y() - u.y() * v.x(); };
+        const float d1 = cross(b - a, p - a), d2 = cross(c - b, p - b), d3 = cross(a - c, p - c);
+        const bool in = (d1 > 0 && d2 > 0 && d3 > 0) || (d1 < 0 && d2 < 0 && d3 < 0);
+        if (in) ++cover[{x, y}];
+      }
+  }
+  size_t multi = 0;
+  for (const auto& [k, n] : cover) multi += n > 1;
+  ASSERT_GT(cover.size(), 10000u);
+  EXPECT_LT(static_cast<double>(multi) / cover.size(), 0.03) << multi << " of " << cover.size() << " cells";
+}
+
+TEST(MeshMapper, Eq4KeepsOnlyPointsOffTheWindowSurface) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MappingOptions o;
+  o.gftt_max_points = 5000;  // the first frame samples everything it can
+  {  // Same view, surface moved by 5 mm (< d_min): nothing new.
+    MeshMapper mapper(cam, o);
+    mapper.integrate(input_of(0, render_plane(cam, Pose::Identity(), 1.0), Pose::Identity()));
+    const auto st = mapper.integrate(input_of(1, render_plane(cam, Pose::Identity(), 1.005), Pose::Identity()));
+    EXPECT_GT(st.window_vertices, 200);
+    EXPECT_GT(st.rejected_plane, 0);
+    EXPECT_LT(st.kept, 10);
+  }
+  {  // Surface 20 cm behind (> d_min): sampled again inside the projected mesh
+     // (its triangles join old and new points across 20 cm: eq. 2 drops them).
+    MeshMapper mapper(cam, o);
+    mapper.integrate(input_of(0, render_plane(cam, Pose::Identity(), 1.0), Pose::Identity()));
+    const auto st = mapper.integrate(input_of(1, render_plane(cam, Pose::Identity(), 1.2), Pose::Identity()));
+    EXPECT_GT(st.window_vertices, 200);
+    EXPECT_EQ(st.rejected_plane, 0);
+    EXPECT_GT(st.new_points, 100);
+    EXPECT_GT(st.rejected_edge_3d, 100);
+  }
+  {  // Surface 20 cm in front: the window mesh is hidden behind it, a new layer is made.
+    MeshMapper mapper(cam, o);
+    mapper.integrate(input_of(0, render_plane(cam, Pose::Identity(), 1.0), Pose::Identity()));
+    const auto st = mapper.integrate(input_of(1, render_plane(cam, Pose::Identity(), 0.8), Pose::Identity()));
+    EXPECT_LT(st.window_vertices, 50);
+    EXPECT_EQ(st.rejected_plane, 0);
+    EXPECT_GT(st.kept, 300);
+  }
+}
+
+TEST(MeshMapper, UpdatePosesMovesVerticesWithTheirAnchor) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MeshMapper mapper(cam, MappingOptions());
+  const Pose T0 = Pose::Identity(), T1 = translation(0.3, 0, 0);
+  mapper.integrate(input_of(0, render_plane(cam, T0, 1.0), T0, 0));
+  const size_t n0 = mapper.num_vertices();
+  mapper.integrate(input_of(1, render_plane(cam, T1, 1.0), T1, 1));
+  const TexturedMesh before = mapper.build_mesh();
+  ASSERT_GT(before.num_vertices(), n0);
+  // Anchor 1 is corrected: rotated 5 degrees about y and shifted.
+  Pose T1_new = T1;
+  T1_new.linear() = Eigen::AngleAxisd(5 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  T1_new.translation() += Eigen::Vector3d(0.01, -0.02, 0.03);
+  mapper.update_poses({{1, T1_new}, {99, Pose::Identity()}});
+  const TexturedMesh after = mapper.build_mesh();
+  ASSERT_EQ(after.num_vertices(), before.num_vertices());
+  const Pose delta = T1_new * T1.inverse();
+  for (size_t i = 0; i < after.num_vertices(); ++i) {
+    const Eigen::Vector3d b = before.positions[i].cast<double>(), a = after.positions[i].cast<double>();
+    const Eigen::Vector3d want = i < n0 ? b : Eigen::Vector3d(delta * b);
+    EXPECT_LT((a - want).norm(), 1e-5) << "vertex " << i;
+  }
+  EXPECT_EQ(after.num_faces(), before.num_faces());
+}
+
+TEST(MeshMapper, TextureUvsSampleTheRightColours) {
+  // Distorted camera: the texture must be consistent with the undistorted
+  // geometry. The raw texture is the inverted image, kept with "both".
+  const PinholeCamera cam = testutil::tum_fr1_camera();
+  MappingOptions o;
+  o.texture_source = "both";
+  o.window_frames = 2;  // most triangles leave the window and are final
+  MeshMapper mapper(cam, o);
+  for (int i = 0; i < 4; ++i) {
+    const Pose T = translation(0.03 * i, 0, 0.02 * i);
+    const auto f = render_plane(cam, T, 1.2);
+    MapperInput in = input_of(i, f, T);
+    in.color_raw = cv::Scalar::all(255) - f.color;
+    mapper.integrate(in);
+  }
+  for (TextureSource src : {TextureSource::kEnhanced, TextureSource::kRaw}) {
+    const TexturedMesh m = mapper.build_mesh(src);
+    ASSERT_TRUE(m.has_texture());
+    ASSERT_GT(m.num_faces(), 200u);
+    std::vector<double> err;
+    for (size_t i = 0; i < m.num_faces(); ++i) {
+      const auto& f = m.faces[i];
+      for (const Eigen::Vector3f& w : {Eigen::Vector3f(1 / 3.f, 1 / 3.f, 1 / 3.f), Eigen::Vector3f(0.6f, 0.2f, 0.2f),
+                                      Eigen::Vector3f(0.1f, 0.1f, 0.8f)}) {
+        const Eigen::Vector3f p = w[0] * m.positions[f[0]] + w[1] * m.positions[f[1]] + w[2] * m.positions[f[2]];
+        const Eigen::Vector2f uv = w[0] * m.face_uvs[i][0] + w[1] * m.face_uvs[i][1] + w[2] * m.face_uvs[i][2];
+        cv::Vec3b want = testutil::plane_texture(p.x(), p.y());
+        if (src == TextureSource::kRaw) want = cv::Vec3b(255 - want[0], 255 - want[1], 255 - want[2]);
+        const cv::Vec3d got = sample_page(m.pages[m.face_page[i]], uv);
+        for (int c = 0; c < 3; ++c) err.push_back(std::abs(got[c] - want[c]));
+      }
+    }
+    std::sort(err.begin(), err.end());
+    EXPECT_LT(err[err.size() / 2], 4.0) << "median colour error";
+    EXPECT_LT(err[err.size() * 95 / 100], 15.0) << "95th percentile colour error";
+  }
+}
+
+TEST(MeshMapper, BadFramesAreErrorsNamingTheFrame) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MeshMapper mapper(cam, MappingOptions());
+  MapperInput in;
+  in.frame_index = 7;
+  in.color = cv::Mat(240, 320, CV_8UC3, cv::Scalar::all(0));
+  in.depth_m = cv::Mat(480, 640, CV_32F, cv::Scalar::all(1));
+  try {
+    mapper.integrate(in);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 7"), std::string::npos);
+  }
+  in.color = cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0));
+  in.T_world_cam.translation().x() = std::nan("");
+  EXPECT_THROW(mapper.integrate(in), Error);
+}
+
+}  // namespace
+}  // namespace seamesh

@@ -1,0 +1,160 @@
+#include "seamesh/mapping/point_sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "seamesh/core/error.h"
+
+namespace seamesh {
+
+CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& options) {
+  if (image.empty()) throw Error("mapping: empty image given to the point sampler");
+  cv::Mat gray;
+  if (image.type() == CV_8UC3)
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else if (image.type() == CV_8UC1)
+    gray = image;
+  else
+    throw Error("mapping: the point sampler needs a BGR8 or grey 8-bit image");
+  CornerImage out;
+  out.scale = options.gftt_downsample;
+  cv::Mat small;
+  if (out.scale == 2)
+    cv::pyrDown(gray, small);
+  else
+    small = gray;
+  cv::cornerMinEigenVal(small, out.response, options.gftt_block_size, 3);
+  cv::minMaxLoc(out.response, nullptr, &out.max_response);
+  cv::Mat lap;
+  cv::Laplacian(small, lap, CV_16S, 1);
+  out.sharpness = cv::mean(cv::abs(lap))[0];
+  return out;
+}
+
+namespace {
+// Uniform grid of points for radius queries; radius <= cell size.
+class PointGrid {
+ public:
+  PointGrid(double width, double height, double cell)
+      : cell_(std::max(cell, 1.0)),
+        nx_(std::max(1, static_cast<int>(std::ceil(width / cell_)) + 2)),
+        ny_(std::max(1, static_cast<int>(std::ceil(height / cell_)) + 2)),
+        cells_(static_cast<size_t>(nx_) * ny_) {}
+  void add(const Eigen::Vector2d& p, double radius) {
+    const int k = index(p);
+    if (k >= 0) cells_[k].push_back({p, radius});
+  }
+  // True when p lies within the radius of a stored point, or within `own` of one.
+  bool blocked(const Eigen::Vector2d& p, double own) const {
+    const int cx = static_cast<int>(std::floor(p.x() / cell_)) + 1;
+    const int cy = static_cast<int>(std::floor(p.y() / cell_)) + 1;
+    for (int y = cy - 1; y <= cy + 1; ++y)
+      for (int x = cx - 1; x <= cx + 1; ++x) {
+        if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
+        for (const auto& e : cells_[static_cast<size_t>(y) * nx_ + x]) {
+          const double r = std::max(e.radius, own);
+          if ((e.p - p).squaredNorm() < r * r) return true;
+        }
+      }
+    return false;
+  }
+
+ private:
+  struct Entry {
+    Eigen::Vector2d p;
+    double radius;
+  };
+  int index(const Eigen::Vector2d& p) const {
+    const int x = static_cast<int>(std::floor(p.x() / cell_)) + 1;
+    const int y = static_cast<int>(std::floor(p.y() / cell_)) + 1;
+    if (x < 0 || y < 0 || x >= nx_ || y >= ny_) return -1;
+    return y * nx_ + x;
+  }
+  double cell_;
+  int nx_, ny_;
+  std::vector<std::vector<Entry>> cells_;
+};
+}  // namespace
+
+std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const std::vector<Eigen::Vector2d>& occupied_px,
+                                            const MappingOptions& options) {
+  std::vector<Eigen::Vector2d> out;
+  const cv::Mat& R = corners.response;
+  if (R.empty() || corners.max_response <= 0) return out;
+  const int s = corners.scale;
+  const double threshold = options.gftt_quality * corners.max_response;
+  // One candidate (the strongest) per cell of the minimum distance.
+  const double cell_full = options.gftt_min_distance_px;
+  const double cell = std::max(1.0, cell_full / s);
+  const int ncx = static_cast<int>(std::ceil(R.cols / cell));
+  const int ncy = static_cast<int>(std::ceil(R.rows / cell));
+  std::vector<float> best(static_cast<size_t>(ncx) * ncy, 0.0f);
+  std::vector<int> best_at(best.size(), -1);
+  const int border = options.gftt_block_size / 2 + 1;
+  for (int y = border; y < R.rows - border; ++y) {
+    const float* row = R.ptr<float>(y);
+    const int cy = static_cast<int>(y / cell);
+    for (int x = border; x < R.cols - border; ++x) {
+      const float v = row[x];
+      if (v < threshold) continue;
+      const size_t k = static_cast<size_t>(cy) * ncx + static_cast<int>(x / cell);
+      if (v > best[k]) {
+        best[k] = v;
+        best_at[k] = y * R.cols + x;
+      }
+    }
+  }
+  std::vector<std::pair<float, int>> cand;
+  cand.reserve(best.size());
+  for (size_t k = 0; k < best.size(); ++k)
+    if (best_at[k] >= 0) cand.emplace_back(best[k], best_at[k]);
+  // Strongest first; ties by position so the result is deterministic.
+  std::sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  const double radius_proj = options.min_dist_to_projected_px;
+  const double radius_own = options.gftt_min_distance_px;
+  PointGrid grid(R.cols * s, R.rows * s, std::max(radius_proj, radius_own));
+  for (const auto& p : occupied_px) grid.add(p, radius_proj);
+  for (const auto& [v, at] : cand) {
+    if (static_cast<int>(out.size()) >= options.gftt_max_points) break;
+    const int x = at % R.cols, y = at / R.cols;
+    // Centre of the response pixel in full-resolution pixel coordinates.
+    const Eigen::Vector2d p(s * x + 0.5 * (s - 1), s * y + 0.5 * (s - 1));
+    if (grid.blocked(p, radius_own)) continue;
+    grid.add(p, 0.0);
+    out.push_back(p);
+  }
+  return out;
+}
+
+DepthVerdict robust_depth(const cv::Mat& depth_m, const Eigen::Vector2d& px, const MappingOptions& options,
+                          double* depth_out) {
+  const int r = options.depth_window_radius_px;
+  const int cx = static_cast<int>(std::lround(px.x())), cy = static_cast<int>(std::lround(px.y()));
+  float vals[121];
+  int n = 0, total = 0;
+  for (int y = cy - r; y <= cy + r; ++y) {
+    if (y < 0 || y >= depth_m.rows) {
+      total += 2 * r + 1;
+      continue;
+    }
+    const float* row = depth_m.ptr<float>(y);
+    for (int x = cx - r; x <= cx + r; ++x) {
+      ++total;
+      if (x < 0 || x >= depth_m.cols) continue;
+      const float d = row[x];
+      if (std::isfinite(d) && d >= options.min_depth_m && d <= options.max_depth_m) vals[n++] = d;
+    }
+  }
+  if (n == 0 || n < options.depth_min_valid_fraction * total) return DepthVerdict::kInvalid;
+  std::nth_element(vals, vals + n / 2, vals + n);
+  const double med = vals[n / 2];
+  const auto [mn, mx] = std::minmax_element(vals, vals + n);
+  if (*mx - *mn > options.depth_edge_abs_m + options.depth_edge_rel * med) return DepthVerdict::kEdge;
+  *depth_out = med;
+  return DepthVerdict::kOk;
+}
+
+}  // namespace seamesh

@@ -1,0 +1,46 @@
+#pragma once
+// Point sampling for the mesh (paper: "Point Sampling"): Shi-Tomasi
+// (good-features-to-track) corners spread evenly over the image, away from
+// points that are already there, each with a robust depth.
+#include <Eigen/Core>
+#include <optional>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/mapping/mapping_options.h"
+
+namespace seamesh {
+
+// The per-frame image analysis the sampler and the texture scorer share.
+struct CornerImage {
+  cv::Mat response;   // CV_32F min-eigenvalue response at 1/scale resolution
+  int scale = 1;      // full-resolution pixels per response pixel
+  double max_response = 0.0;
+  double sharpness = 0.0;  // mean |Laplacian| of the (downsampled) grey image, >= 0
+};
+
+// Computes the corner response of a BGR8 or grey 8-bit image. Throws
+// seamesh::Error on an empty image or another type.
+CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& options);
+
+// Selects corners, strongest first, with at most options.gftt_max_points,
+// response >= gftt_quality * max_response, pairwise at least
+// gftt_min_distance_px apart and at least min_dist_to_projected_px from every
+// point of `occupied_px` (raw-image pixels of the projected window vertices).
+// One candidate per grid cell of gftt_min_distance_px keeps them spread over
+// the image. Returns raw-image pixel positions (full resolution).
+std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const std::vector<Eigen::Vector2d>& occupied_px,
+                                            const MappingOptions& options);
+
+enum class DepthVerdict { kOk, kInvalid, kEdge };
+
+// Robust depth at raw pixel `px`: the median of the valid values (finite, in
+// [min_depth_m, max_depth_m]) of a (2r+1)^2 window. kInvalid when fewer than
+// depth_min_valid_fraction of the window is valid; kEdge when the spread of
+// the valid values exceeds depth_edge_abs_m + depth_edge_rel * median (a
+// depth discontinuity, where the median may lie between two surfaces).
+DepthVerdict robust_depth(const cv::Mat& depth_m, const Eigen::Vector2d& px, const MappingOptions& options,
+                          double* depth_out);
+
+}  // namespace seamesh

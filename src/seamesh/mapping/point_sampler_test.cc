@@ -1,0 +1,65 @@
+#include "seamesh/mapping/point_sampler.h"
+
+#include <gtest/gtest.h>
+
+#include "seamesh/core/error.h"
+#include "seamesh/mapping/synthetic_plane_test_util.h"
+
+namespace seamesh {
+namespace {
+
+TEST(PointSampler, CornersAreSpreadAndAvoidOccupiedPoints) {
+  const PinholeCamera cam(640, 480, 520, 520, 320, 240);
+  const auto f = testutil::render_plane(cam, Pose::Identity(), 1.0);
+  MappingOptions o;
+  const CornerImage ci = compute_corner_image(f.color, o);
+  EXPECT_GT(ci.max_response, 0);
+  EXPECT_GT(ci.sharpness, 0);
+  const std::vector<Eigen::Vector2d> occupied = {{320, 240}, {100, 100}};
+  const auto pts = select_corners(ci, occupied, o);
+  ASSERT_GT(pts.size(), 100u);
+  EXPECT_LE(static_cast<int>(pts.size()), o.gftt_max_points);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    for (const auto& q : occupied) EXPECT_GE((pts[i] - q).norm(), o.min_dist_to_projected_px);
+    for (size_t j = i + 1; j < pts.size(); ++j) EXPECT_GE((pts[i] - pts[j]).norm(), o.gftt_min_distance_px);
+  }
+  // Spread: every quarter of the image has corners.
+  int q[4] = {0, 0, 0, 0};
+  for (const auto& p : pts) ++q[(p.x() >= 320) + 2 * (p.y() >= 240)];
+  for (int k = 0; k < 4; ++k) EXPECT_GT(q[k], static_cast<int>(pts.size()) / 8);
+}
+
+TEST(PointSampler, FlatImageHasNoCorners) {
+  cv::Mat flat(120, 160, CV_8UC3, cv::Scalar(90, 90, 90));
+  MappingOptions o;
+  EXPECT_TRUE(select_corners(compute_corner_image(flat, o), {}, o).empty());
+  EXPECT_THROW(compute_corner_image(cv::Mat(), o), Error);
+}
+
+TEST(PointSampler, RobustDepthRejectsHolesAndEdges) {
+  MappingOptions o;
+  cv::Mat d(50, 50, CV_32F, cv::Scalar(1.5f));
+  d.at<float>(10, 10) = 9.0f;  // a flying pixel, as at Kinect depth edges: treated as an edge
+  double z = 0;
+  ASSERT_EQ(robust_depth(d, {10, 10}, o, &z), DepthVerdict::kEdge);  // spread 7.5 m > edge threshold
+  d.at<float>(10, 10) = 1.51f;
+  ASSERT_EQ(robust_depth(d, {10, 10}, o, &z), DepthVerdict::kOk);
+  EXPECT_NEAR(z, 1.5, 1e-6);
+  // A depth step: left half 1 m, right half 2 m.
+  d(cv::Rect(25, 0, 25, 50)).setTo(2.0f);
+  EXPECT_EQ(robust_depth(d, {25, 20}, o, &z), DepthVerdict::kEdge);
+  EXPECT_EQ(robust_depth(d, {35, 20}, o, &z), DepthVerdict::kOk);
+  EXPECT_NEAR(z, 2.0, 1e-6);
+  // Mostly missing depth.
+  d(cv::Rect(0, 30, 50, 20)).setTo(std::nan(""));
+  EXPECT_EQ(robust_depth(d, {10, 31}, o, &z), DepthVerdict::kInvalid);
+  // Outside the image counts as missing: at the corner only 9 of 25 are inside.
+  EXPECT_EQ(robust_depth(d, {0, 0}, o, &z), DepthVerdict::kInvalid);
+  EXPECT_EQ(robust_depth(d, {3, 3}, o, &z), DepthVerdict::kOk);
+  // Out of the valid range counts as missing.
+  d.setTo(50.0f);
+  EXPECT_EQ(robust_depth(d, {20, 20}, o, &z), DepthVerdict::kInvalid);
+}
+
+}  // namespace
+}  // namespace seamesh

@@ -1,0 +1,64 @@
+#pragma once
+// Texture patches and their packing into atlas pages.
+//
+// A triangle's patch is the axis-aligned box around its projection in its
+// best view, in UNDISTORTED pixels, plus a margin of real image context
+// (so bilinear filtering and mip-maps at the patch edge read image content
+// and not a neighbouring patch: no seams bleed). Texels are resampled from
+// the raw (distorted) image through the camera's distortion, so the texture
+// is consistent with the ideal-pinhole geometry of the mesh.
+#include <Eigen/Core>
+#include <array>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+
+namespace seamesh {
+
+// Texel (i, j) of the patch shows the undistorted image point
+// (x0 + i / density, y0 + j / density).
+struct PatchRect {
+  double x0 = 0, y0 = 0;
+  int w = 0, h = 0;
+};
+
+// The patch box of a triangle with undistorted pixels px, `margin` texels of
+// context on every side.
+PatchRect patch_rect(const std::array<Eigen::Vector2d, 3>& px_undist, double texel_density, int margin);
+
+// Fills `dst` (CV_8UC3, rect.h x rect.w, may be a view into an atlas page)
+// by bilinear sampling of `raw_bgr` at the distorted position of every texel
+// (clamped to the image border). Throws seamesh::Error on a size mismatch.
+void sample_patch(const cv::Mat& raw_bgr, const PinholeCamera& camera, const PatchRect& rect, double texel_density,
+                  cv::Mat dst);
+
+// Shelf packer of rectangles into square pages. Deterministic; a rectangle
+// larger than a page is a caller error (MappingOptions::check prevents it).
+class AtlasPacker {
+ public:
+  struct Slot {
+    int page = -1;
+    int x = 0, y = 0;
+  };
+  explicit AtlasPacker(int page_px = 2048);
+  // Reserves a w x h rectangle (1 texel of gap is kept around it).
+  Slot allocate(int w, int h);
+  int page_px() const { return page_px_; }
+  int num_pages() const { return pages_; }
+  // Texels reserved so far (for statistics).
+  size_t used_texels() const { return used_; }
+
+ private:
+  int page_px_;
+  int pages_ = 0;
+  int shelf_y_ = 0, shelf_h_ = 0, cursor_x_ = 0;
+  size_t used_ = 0;
+};
+
+// UV (in [0,1], v down, texel centres at (i + 0.5) / page_px as glTF) of the
+// undistorted point px of a patch placed at `slot`.
+Eigen::Vector2f patch_uv(const AtlasPacker::Slot& slot, const PatchRect& rect, double texel_density, int page_px,
+                         const Eigen::Vector2d& px_undist);
+
+}  // namespace seamesh

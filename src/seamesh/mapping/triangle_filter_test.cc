@@ -1,0 +1,69 @@
+#include "seamesh/mapping/triangle_filter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace seamesh {
+namespace {
+
+constexpr double kLp = 60, kLv = 0.12, kD = 0.17;
+
+TEST(TriangleFilter, FrontalSmallTriangleIsKept) {
+  const std::array<Eigen::Vector2d, 3> px{{{100, 100}, {130, 100}, {100, 130}}};
+  const std::array<Eigen::Vector3d, 3> p{{{0, 0, 1}, {0.05, 0, 1}, {0, 0.05, 1}}};
+  EXPECT_EQ(classify_triangle(px, p, kLp, kLv, kD), TriangleVerdict::kKept);
+}
+
+TEST(TriangleFilter, Eq1LongImageEdgeIsRejected) {
+  const std::array<Eigen::Vector2d, 3> px{{{100, 100}, {170, 100}, {100, 130}}};
+  const std::array<Eigen::Vector3d, 3> p{{{0, 0, 1}, {0.05, 0, 1}, {0, 0.05, 1}}};
+  EXPECT_EQ(classify_triangle(px, p, kLp, kLv, kD), TriangleVerdict::kRejected2d);
+}
+
+TEST(TriangleFilter, Eq2Long3dEdgeIsRejected) {
+  // Small in the image but spanning a depth jump (foreground to background).
+  const std::array<Eigen::Vector2d, 3> px{{{100, 100}, {120, 100}, {100, 120}}};
+  const std::array<Eigen::Vector3d, 3> p{{{0, 0, 1}, {0.04, 0, 1}, {0, 0.1, 1.5}}};
+  EXPECT_EQ(classify_triangle(px, p, kLp, kLv, kD), TriangleVerdict::kRejectedEdge3d);
+}
+
+TEST(TriangleFilter, Eq3GrazingTriangleIsRejected) {
+  // A strip of floor seen almost edge-on: the normal is ~85 degrees from the ray.
+  const double a = 85.0 * M_PI / 180.0;
+  const Eigen::Vector3d c(0, 0, 1);
+  const Eigen::Vector3d e1(0.05, 0, 0);                        // along x, perpendicular to the ray
+  const Eigen::Vector3d e2(0, 0.05 * std::cos(a), 0.05 * std::sin(a));  // tilted away along the ray
+  const std::array<Eigen::Vector3d, 3> p{{c, c + e1, c + e2}};
+  const std::array<Eigen::Vector2d, 3> px{{{100, 100}, {125, 100}, {100, 102}}};
+  EXPECT_LT(view_cosine(p), kD);
+  EXPECT_EQ(classify_triangle(px, p, kLp, kLv, kD), TriangleVerdict::kRejectedAngle);
+  // The same triangle at 60 degrees is kept.
+  const double b = 30.0 * M_PI / 180.0;
+  const std::array<Eigen::Vector3d, 3> q{{c, c + e1, c + Eigen::Vector3d(0, 0.05 * std::cos(b), 0.05 * std::sin(b))}};
+  EXPECT_EQ(classify_triangle(px, q, kLp, kLv, kD), TriangleVerdict::kKept);
+  // A degenerate triangle has no normal: rejected.
+  const std::array<Eigen::Vector3d, 3> z{{c, c + e1, c + 2 * e1}};
+  EXPECT_EQ(classify_triangle(px, z, kLp, kLv, kD), TriangleVerdict::kRejectedAngle);
+}
+
+TEST(TriangleFilter, Eq4PointPlaneDistance) {
+  const Eigen::Vector3d a(0, 0, 1), b(1, 0, 1), c(0, 1, 1);
+  EXPECT_NEAR(point_plane_distance(a, b, c, {0.2, 0.3, 1.05}), 0.05, 1e-12);
+  EXPECT_NEAR(point_plane_distance(a, b, c, {5, -3, 0.9}), 0.1, 1e-12);
+  EXPECT_TRUE(std::isinf(point_plane_distance(a, b, a, {0, 0, 0})));
+}
+
+TEST(TriangleFilter, PointInTriangleBothOrientations) {
+  const Eigen::Vector2d a(0, 0), b(10, 0), c(0, 10);
+  Eigen::Vector3d w;
+  EXPECT_TRUE(point_in_triangle({2, 2}, a, b, c, &w));
+  EXPECT_NEAR(w.sum(), 1.0, 1e-12);
+  EXPECT_NEAR(w[1], 0.2, 1e-12);
+  EXPECT_TRUE(point_in_triangle({2, 2}, a, c, b));
+  EXPECT_FALSE(point_in_triangle({6, 6}, a, b, c));
+  EXPECT_TRUE(point_in_triangle({5, 5}, a, b, c));  // on the edge
+}
+
+}  // namespace
+}  // namespace seamesh
