@@ -141,7 +141,7 @@ std::string section_trajectory(const ReportData& d) {
   const double t0 = !d.estimate.empty() ? d.estimate.front().stamp_s : d.ground_truth.front().stamp_s;
   const TrajectorySeries est = trajectory_series(d.estimate, t0), gt = trajectory_series(d.ground_truth, t0);
   auto pair_chart = [&](const std::string& title, const std::string& ylabel, const std::vector<double>& e,
-                        const std::vector<double>& g, int w) {
+                        const std::vector<double>& g, double min_span) {
     std::vector<ChartSeries> series;
     if (!d.estimate.empty()) series.push_back({"estimate", kEstColor, est.t, e});
     if (has_gt) series.push_back({"ground truth", kGtColor, gt.t, g, true});
@@ -149,8 +149,9 @@ std::string section_trajectory(const ReportData& d) {
     o.title = title;
     o.x_label = "time [s]";
     o.y_label = ylabel;
-    o.width_px = w;
+    o.width_px = 440;
     o.height_px = 200;
+    o.min_y_span = min_span;
     return line_chart_svg(o, series);
   };
   // Top view: looking down the world y axis (y points down), x to the right, z (forward) up the page.
@@ -168,9 +169,10 @@ std::string section_trajectory(const ReportData& d) {
     s += "<div class=\"row\">" + line_chart_svg(o, series) + "</div>\n";
   }
   s += "<div class=\"grid\">\n";
-  s += pair_chart("x", "x [m]", est.x, gt.x, 440) + pair_chart("roll", "roll [deg]", est.roll, gt.roll, 440);
-  s += pair_chart("y", "y [m]", est.y, gt.y, 440) + pair_chart("pitch", "pitch [deg]", est.pitch, gt.pitch, 440);
-  s += pair_chart("z", "z [m]", est.z, gt.z, 440) + pair_chart("yaw", "yaw [deg]", est.yaw, gt.yaw, 440);
+  // At least 2 cm and 1 degree of range: below that the curves would only show noise.
+  s += pair_chart("x", "x [m]", est.x, gt.x, 0.02) + pair_chart("roll", "roll [deg]", est.roll, gt.roll, 1.0);
+  s += pair_chart("y", "y [m]", est.y, gt.y, 0.02) + pair_chart("pitch", "pitch [deg]", est.pitch, gt.pitch, 1.0);
+  s += pair_chart("z", "z [m]", est.z, gt.z, 0.02) + pair_chart("yaw", "yaw [deg]", est.yaw, gt.yaw, 1.0);
   s += "</div>\n<p class=\"note\">World frame of the first camera: x right, y down, z forward. Roll is about the "
        "optical axis, pitch about the camera's x axis, yaw about its y axis.</p>\n</section>\n";
   return s;

@@ -48,6 +48,10 @@ class Frame {
     ph_ = std::max(10.0, o.height_px - kTop - kBottom);
     if (!xr.valid()) xr = {0, 1};
     if (!yr.valid()) yr = {0, 1};
+    if (yr.hi - yr.lo < o.min_y_span) {
+      const double c = 0.5 * (yr.lo + yr.hi);
+      yr = {c - 0.5 * o.min_y_span, c + 0.5 * o.min_y_span};
+    }
     if (o.y_from_zero) {
       yr.lo = std::min(yr.lo, 0.0);
       yr.hi = std::max(yr.hi, 0.0);

@@ -24,6 +24,9 @@ struct ChartOptions {
   bool equal_aspect = false;
   // Include y = 0 in the range (counts, times).
   bool y_from_zero = false;
+  // Smallest y range drawn, centred on the data, so that numerical noise on a
+  // constant signal (roll of a planar motion) is not magnified into a curve.
+  double min_y_span = 0.0;
 };
 
 // Roughly `target` evenly spaced round values (1, 2 or 5 times a power of ten)

@@ -81,6 +81,16 @@ TEST(LineChart, NoDataSaysSo) {
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
 }
 
+TEST(LineChart, MinimumSpanKeepsNoiseFlat) {
+  ChartOptions o;
+  o.min_y_span = 1.0;
+  const std::string svg = line_chart_svg(o, {{"s", "#000", {0, 1, 2}, {1e-7, -1e-7, 1e-7}}});
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(svg, m, std::regex("points=\"[-0-9.]+,([-0-9.]+) [-0-9.]+,([-0-9.]+)")));
+  EXPECT_NEAR(std::stod(m[1]), std::stod(m[2]), 0.01);  // the noise stays within a hundredth of a pixel
+  EXPECT_EQ(svg.find("0.0000001"), std::string::npos);
+}
+
 TEST(StackedArea, OnePolygonPerLayerTopOfLastIsTheSum) {
   ChartOptions o;
   ChartSeries a{"a", "#f00", {0, 1, 2}, {1, 1, 1}}, b{"b", "#0f0", {}, {2, 2, 2}};

@@ -3,7 +3,7 @@
 // pipeline: a textured relief wall two metres in front of the first camera
 // (scene.glb, and scene_raw.glb with a water-tinted texture), the trajectory
 // as a GLB line strip and as TUM files, ground truth, keyframes, summary.json,
-// timings.csv, a preview and report.html.
+// timings.csv, features.csv, a preview and report.html.
 //
 // usage: make_viewer_fixture OUT_DIR
 //
@@ -26,6 +26,7 @@
 #include "seamesh/core/error.h"
 #include "seamesh/core/pose.h"
 #include "seamesh/report/report.h"
+#include "seamesh/report/report_data_io.h"
 
 namespace {
 
@@ -243,31 +244,33 @@ int main(int argc, char** argv) {
     seamesh::write_file_atomic(dir + "/trajectory.tum", tum_text(est, 1));
     seamesh::write_file_atomic(dir + "/keyframes.tum", tum_text(est, 10));
     seamesh::write_file_atomic(dir + "/groundtruth_aligned.tum", tum_text(gt, 1));
-    seamesh::write_file_atomic(dir + "/summary.json",
-                               "{\"camera\": {\"width\": 640, \"height\": 480, \"fx\": 525.0, \"fy\": 525.0, "
-                               "\"cx\": 319.5, \"cy\": 239.5},\n \"frames\": " +
-                                   std::to_string(kPoses) +
-                                   ", \"keyframes\": 6,\n \"ate\": {\"rmse\": 0.0123, \"mean\": 0.011, "
-                                   "\"median\": 0.0105}}\n");
+    seamesh::write_file_atomic(
+        dir + "/summary.json",
+        "{\"dataset\": \"synthetic fixture (make_viewer_fixture)\", \"enhance\": \"physical\",\n"
+        " \"camera\": {\"width\": 640, \"height\": 480, \"fx\": 525.0, \"fy\": 525.0, \"cx\": 319.5, \"cy\": 239.5},\n"
+        " \"frames\": " + std::to_string(kPoses) + ", \"keyframes\": 6,\n"
+        " \"ate\": {\"rmse\": 0.0123, \"mean\": 0.011, \"median\": 0.0105, \"std\": 0.004, \"min\": 0.001, "
+        "\"max\": 0.02, \"matched\": " + std::to_string(kPoses) + "},\n"
+        " \"map_size\": {\"mesh_vertices\": " + std::to_string(kGrid * kGrid) + ", \"mesh_triangles\": " +
+        std::to_string(2 * (kGrid - 1) * (kGrid - 1)) + ", \"point_cloud_points\": 18432000, \"voxels_1cm\": 43200}}\n");
     std::string csv = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms\n";
-    seamesh::ReportData report;
-    report.title = "seamesh viewer fixture";
-    report.dataset = "synthetic fixture (make_viewer_fixture)";
-    report.summary = {{"frames", std::to_string(kPoses)}, {"keyframes", "6"}};
+    std::string features = "frame,gftt_raw,gftt_enhanced,orb_raw,orb_enhanced\n";
     for (int i = 0; i < kPoses; ++i) {
-      seamesh::FrameTiming t{i, est[i].stamp_s, 3.0 + (i % 5), 15.0 + (i % 7), i % 10 == 0 ? 20.0 : 8.0};
-      report.timings.push_back(t);
-      char row[128];
-      std::snprintf(row, sizeof(row), "%d,%.6f,%.3f,%.3f,%.3f,%.3f\n", i, t.stamp_s, t.enhance_ms, t.track_ms, t.map_ms,
-                    t.enhance_ms + t.track_ms + t.map_ms);
+      const double enh = 3.0 + (i % 5), trk = 15.0 + (i % 7), map = i % 10 == 0 ? 20.0 : 8.0;
+      char row[160];
+      std::snprintf(row, sizeof(row), "%d,%.6f,%.3f,%.3f,%.3f,%.3f\n", i, est[i].stamp_s, enh, trk, map, enh + trk + map);
       csv += row;
+      std::snprintf(row, sizeof(row), "%d,%d,%d,%d,%d\n", i, 120 + (i * 7) % 40, 380 + (i * 11) % 60, 600 + (i * 5) % 90,
+                    950 + (i * 13) % 80);
+      features += row;
     }
     seamesh::write_file_atomic(dir + "/timings.csv", csv);
-    cv::imwrite(dir + "/previews/texture.png", enhanced);
-    report.estimate = est;
-    report.ground_truth = gt;
-    report.ate = {{"fixture", 0.011, 0.0105, 0.0123, 0.004, 0.001, 0.02, static_cast<size_t>(kPoses)}};
-    report.preview_pngs = {dir + "/previews/texture.png"};
+    seamesh::write_file_atomic(dir + "/features.csv", features);
+    seamesh::write_file_atomic(dir + "/settings.yaml", "%YAML:1.0\n# make_viewer_fixture: no pipeline settings\n");
+    if (!cv::imwrite(dir + "/previews/texture.png", enhanced)) throw seamesh::IoError("cannot write " + dir + "/previews/texture.png");
+    // The report is made from the files above, as `seamesh run` would.
+    seamesh::ReportData report = seamesh::read_report_data(dir);
+    report.title = "seamesh viewer fixture";
     seamesh::write_report_html(dir + "/report.html", report);
     std::cout << "viewer fixture written to " << dir << "\n";
   } catch (const std::exception& e) {

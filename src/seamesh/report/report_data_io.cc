@@ -1,0 +1,173 @@
+#include "seamesh/report/report_data_io.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "seamesh/core/error.h"
+#include "seamesh/io/text_table.h"
+#include "seamesh/io/trajectory_io.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh {
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Column index by name from a header row; throws naming the file when a required one is missing.
+std::map<std::string, size_t> header_columns(const std::vector<TextRow>& rows, const std::string& path) {
+  if (rows.empty()) throw IoError(path + ": empty file, expected a header line");
+  std::map<std::string, size_t> cols;
+  for (size_t i = 0; i < rows[0].fields.size(); ++i) cols[rows[0].fields[i]] = i;
+  return cols;
+}
+
+size_t require_column(const std::map<std::string, size_t>& cols, const std::string& name, const std::string& path) {
+  const auto it = cols.find(name);
+  if (it == cols.end()) throw IoError(path + ":1: missing column '" + name + "'");
+  return it->second;
+}
+
+double field(const TextRow& row, size_t col, const std::string& path) {
+  if (col >= row.fields.size())
+    throw IoError(path + ":" + std::to_string(row.line_number) + ": expected at least " + std::to_string(col + 1) +
+                  " columns, found " + std::to_string(row.fields.size()));
+  return parse_double_field(row.fields[col], path, row.line_number);
+}
+
+std::optional<uint64_t> opt_count(const nlohmann::json& j, const char* key, const std::string& path) {
+  if (!j.contains(key) || j[key].is_null()) return std::nullopt;
+  if (!j[key].is_number() || j[key].get<double>() < 0)
+    throw IoError(path + ": map_size." + key + " must be a non-negative number");
+  return static_cast<uint64_t>(j[key].get<double>());
+}
+
+double opt_number(const nlohmann::json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+std::vector<FrameTiming> read_timings_csv(const std::string& path) {
+  const auto rows = read_text_rows(path);
+  const auto cols = header_columns(rows, path);
+  const size_t c_frame = require_column(cols, "frame", path), c_stamp = require_column(cols, "stamp", path),
+               c_enh = require_column(cols, "enhance_ms", path), c_trk = require_column(cols, "track_ms", path),
+               c_map = require_column(cols, "map_ms", path);
+  std::vector<FrameTiming> out;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    FrameTiming t;
+    t.frame = static_cast<int>(field(rows[i], c_frame, path));
+    t.stamp_s = field(rows[i], c_stamp, path);
+    t.enhance_ms = field(rows[i], c_enh, path);
+    t.track_ms = field(rows[i], c_trk, path);
+    t.map_ms = field(rows[i], c_map, path);
+    out.push_back(t);
+  }
+  return out;
+}
+
+FeatureCounts read_features_csv(const std::string& path) {
+  const auto rows = read_text_rows(path);
+  const auto cols = header_columns(rows, path);
+  const size_t c_frame = require_column(cols, "frame", path);
+  FeatureCounts f;
+  std::vector<std::pair<size_t, std::vector<double>*>> series;
+  for (const auto& [name, target] : std::vector<std::pair<std::string, std::vector<double>*>>{
+           {"gftt_raw", &f.gftt_raw}, {"gftt_enhanced", &f.gftt_enhanced}, {"orb_raw", &f.orb_raw},
+           {"orb_enhanced", &f.orb_enhanced}}) {
+    const auto it = cols.find(name);
+    if (it != cols.end()) series.emplace_back(it->second, target);
+  }
+  if (series.empty()) throw IoError(path + ":1: no feature column (gftt_raw, gftt_enhanced, orb_raw, orb_enhanced)");
+  for (size_t i = 1; i < rows.size(); ++i) {
+    f.frame.push_back(static_cast<int>(field(rows[i], c_frame, path)));
+    for (auto& [col, target] : series) target->push_back(field(rows[i], col, path));
+  }
+  return f;
+}
+
+ReportData read_report_data(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw IoError("report: not a folder: " + dir);
+  const fs::path d(dir);
+  auto has = [&](const char* name) { return fs::is_regular_file(d / name, ec); };
+  ReportData r;
+  r.title = "seamesh report: " + d.filename().string();
+  if (d.filename().empty()) r.title = "seamesh report: " + d.parent_path().filename().string();
+  if (has("timings.csv")) r.timings = read_timings_csv((d / "timings.csv").string());
+  if (has("trajectory.tum")) r.estimate = read_tum((d / "trajectory.tum").string());
+  if (has("groundtruth_aligned.tum")) r.ground_truth = read_tum((d / "groundtruth_aligned.tum").string());
+  if (has("features.csv")) r.features = read_features_csv((d / "features.csv").string());
+  if (has("settings.yaml")) r.settings_text = slurp((d / "settings.yaml").string());
+  if (has("summary.json")) {
+    const std::string path = (d / "summary.json").string();
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(slurp(path));
+    } catch (const nlohmann::json::exception& e) {
+      throw IoError(path + ": not valid JSON: " + e.what());
+    }
+    if (!j.is_object()) throw IoError(path + ": expected a JSON object");
+    if (j.contains("dataset") && j["dataset"].is_string()) r.dataset = j["dataset"].get<std::string>();
+    for (const auto& [key, value] : j.items()) {
+      if (key == "dataset") continue;
+      if (value.is_string()) r.summary.emplace_back(key, value.get<std::string>());
+      else if (value.is_number_integer() || value.is_boolean()) r.summary.emplace_back(key, value.dump());
+      else if (value.is_number()) {
+        char buf[64];
+        std::snprintf(buf, sizeof(buf), "%.6g", value.get<double>());
+        r.summary.emplace_back(key, buf);
+      }
+    }
+    if (j.contains("ate") && j["ate"].is_object()) {
+      const auto& a = j["ate"];
+      AteRow row;
+      row.name = j.contains("enhance") && j["enhance"].is_string() ? "enhance: " + j["enhance"].get<std::string>()
+                                                                   : "this run";
+      row.rmse_m = opt_number(a, "rmse");
+      row.mean_m = opt_number(a, "mean");
+      row.median_m = opt_number(a, "median");
+      row.std_m = opt_number(a, "std");
+      row.min_m = opt_number(a, "min");
+      row.max_m = opt_number(a, "max");
+      const double matched = a.contains("matched") ? opt_number(a, "matched") : opt_number(a, "count");
+      row.matched = std::isfinite(matched) && matched > 0 ? static_cast<size_t>(matched) : 0;
+      r.ate.push_back(row);
+    }
+    if (j.contains("map_size") && j["map_size"].is_object()) {
+      const auto& m = j["map_size"];
+      MapSizeTable t;
+      t.mesh_vertices = opt_count(m, "mesh_vertices", path);
+      t.mesh_triangles = opt_count(m, "mesh_triangles", path);
+      t.mesh_bytes = opt_count(m, "mesh_bytes", path);
+      t.point_cloud_points = opt_count(m, "point_cloud_points", path);
+      t.point_cloud_bytes = opt_count(m, "point_cloud_bytes", path);
+      t.voxels_1cm = opt_count(m, "voxels_1cm", path);
+      t.voxel_bytes = opt_count(m, "voxel_bytes", path);
+      r.map_size = t;
+    }
+  }
+  if (fs::is_directory(d / "previews", ec)) {
+    for (const auto& e : fs::directory_iterator(d / "previews", ec))
+      if (e.is_regular_file() && e.path().extension() == ".png") r.preview_pngs.push_back(e.path().string());
+    std::sort(r.preview_pngs.begin(), r.preview_pngs.end());
+  }
+  return r;
+}
+
+}  // namespace seamesh
