@@ -55,7 +55,7 @@ bool send_all(int fd, const char* data, size_t size) {
 
 }  // namespace
 
-void ViewerServerOptions::Check() const {
+void ViewerServerOptions::check() const {
   std::error_code ec;
   if (!fs::is_directory(data_dir, ec)) throw Error("seamesh view: not a folder: " + data_dir);
   if (port < 0 || port > 65535) throw Error("seamesh view: --port must be in 0..65535, got " + std::to_string(port));
@@ -98,7 +98,7 @@ HttpResponse answer_request(const std::string& data_dir, const std::string& meth
 }
 
 ViewerServer::ViewerServer(const ViewerServerOptions& options) : options_(options) {
-  options_.Check();
+  options_.check();
   listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (listen_fd_ < 0) throw IoError(std::string("seamesh view: socket(): ") + std::strerror(errno));
   const int one = 1;

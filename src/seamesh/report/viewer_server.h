@@ -17,7 +17,7 @@ struct ViewerServerOptions {
   int port = 0;                   // 0: any free port, chosen by the kernel
   std::string host = "127.0.0.1"; // IPv4 address to bind; loopback by default
   // Throws Error naming the bad field (missing folder, port out of 0..65535).
-  void Check() const;
+  void check() const;
 };
 
 // One HTTP answer, before framing.

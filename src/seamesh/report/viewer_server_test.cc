@@ -121,13 +121,13 @@ TEST(ViewerServer, TakenPortIsAnIoError) {
 TEST(ViewerServerOptions, CheckNamesTheProblem) {
   ViewerServerOptions o;
   o.data_dir = "/no/such/folder";
-  EXPECT_THROW(o.Check(), Error);
+  EXPECT_THROW(o.check(), Error);
   o.data_dir = make_output_dir();
   o.port = 70000;
-  EXPECT_THROW(o.Check(), Error);
+  EXPECT_THROW(o.check(), Error);
   o.port = 0;
   o.host = "localhost-ish";
-  EXPECT_THROW(o.Check(), Error);
+  EXPECT_THROW(o.check(), Error);
 }
 
 }  // namespace
