@@ -1,0 +1,73 @@
+// `seamesh synth`: writes a synthetic underwater RGB-D sequence with exact
+// ground truth in TUM layout (see synth/sequence.h).
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+#include <memory>
+
+#include "command.h"
+#include "seamesh/core/settings.h"
+#include "seamesh/render/rasterizer.h"
+#include "seamesh/synth/sequence.h"
+#include "seamesh/synth/synth_options.h"
+
+namespace seamesh::cli {
+namespace {
+
+struct SynthArgs {
+  std::string out, settings, water, path;
+  int frames = -1, seed = -1, threads = -1, width = -1, height = -1;
+  double speed = -1, altitude = -1, fps = -1;
+  bool clean = false;
+};
+
+const Registrar kRegistrar(40, [](CLI::App& app) {
+  auto a = std::make_shared<SynthArgs>();
+  CLI::App* c = app.add_subcommand(
+      "synth", "Generate a synthetic underwater RGB-D sequence with exact ground truth (TUM layout)");
+  c->add_option("--out", a->out, "Output folder (created; a previous synth output there is replaced)")->required();
+  c->add_option("--settings", a->settings, "Settings file with Synth.* keys (the options below override it)");
+  c->add_option("--frames", a->frames, "Number of frames (default 300)");
+  c->add_option("--water", a->water, "Water type: none, or Jerlov I IA IB II III 1 3 5 7 9 (default none)");
+  c->add_option("--seed", a->seed, "Random seed of scene, motion and noise (default 1)");
+  c->add_option("--path", a->path, "Camera path: loop, lawnmower or line (default loop)");
+  c->add_option("--speed", a->speed, "Vehicle speed, m/s (default 0.5)");
+  c->add_option("--altitude", a->altitude, "Altitude above the seabed, m (default 2.5)");
+  c->add_option("--fps", a->fps, "Frame rate (default 30)");
+  c->add_option("--width", a->width, "Image width (default 640)");
+  c->add_option("--height", a->height, "Image height (default 480)");
+  c->add_option("--threads", a->threads, "Render threads (default: all cores)");
+  c->add_flag("--clean", a->clean, "With --water, also write the undegraded colour to rgb_clean/");
+  c->callback([a] {
+    Settings s = a->settings.empty() ? Settings() : Settings::load(a->settings);
+    if (a->frames >= 0) s.set("Synth.frames", (double)a->frames);
+    if (a->seed >= 0) s.set("Synth.seed", (double)a->seed);
+    if (a->threads >= 0) s.set("Synth.threads", (double)a->threads);
+    if (a->width >= 0) s.set("Synth.width", (double)a->width);
+    if (a->height >= 0) s.set("Synth.height", (double)a->height);
+    if (a->speed >= 0) s.set("Synth.speed_mps", a->speed);
+    if (a->altitude >= 0) s.set("Synth.altitude_m", a->altitude);
+    if (a->fps >= 0) s.set("Synth.fps", a->fps);
+    if (!a->water.empty()) s.set("Synth.water", a->water);
+    if (!a->path.empty()) s.set("Synth.path", a->path);
+    const SynthOptions o = read_synth_options(s);
+    spdlog::info("synth: {} frames {}x{} at {} fps, path {}, water {}, seed {} -> {}", o.frames, o.width, o.height,
+                 o.fps, o.path, o.water, o.seed, a->out);
+    const SynthSummary sum = generate_sequence(o, a->out, a->clean);
+    // A picture of the whole scene, for a first look (not part of the TUM layout).
+    {
+      const SynthSequence seq(o);
+      const RenderResult pr = render_preview(seq.scene().mesh, 960, 720);
+      write_png(a->out + "/scene_preview.png", pr.color);
+    }
+    std::cout << fmt::format(
+        "synth: wrote {} frames to {} in {:.1f} s ({:.1f} ms/frame); scene {} faces, {} markers, path {:.1f} m\n",
+        sum.frames, sum.out_dir, sum.seconds, 1000.0 * sum.seconds / std::max<size_t>(1, sum.frames), sum.scene_faces,
+        sum.markers, sum.path_length_m);
+    std::cout << fmt::format("synth: run it with: seamesh run {0} --settings {0}/settings.yaml --out OUT\n", sum.out_dir);
+  });
+});
+
+}  // namespace
+}  // namespace seamesh::cli
