@@ -128,7 +128,7 @@ void LocalMapper::triangulate(KeyFrame* kf1, LocalMappingStats& st) {
         const double s2 = pyr.scale[f->features.octave[i]] * pyr.scale[f->features.octave[i]];
         const Eigen::Vector2d pr = f->cam->camera.project_undistorted(p);
         double e2 = (pr - f->features.px[i]).squaredNorm();
-        if (f->features.u_right[i] > 0) {
+        if (f->features.depth_m[i] > 0) {
           const double er = pr.x() - f->cam->bf / p.z() - f->features.u_right[i];
           ok = e2 + er * er <= 7.8 * s2;
         } else {

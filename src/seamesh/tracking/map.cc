@@ -15,6 +15,8 @@ int hamming(const uchar* a, const uchar* b) {
   return d;
 }
 
+bool KeyFrameLess::operator()(const KeyFrame* a, const KeyFrame* b) const { return a->id < b->id; }
+
 int MapPoint::predict_level(double dist, const ScalePyramid& pyr) const {
   if (dist <= 0 || max_distance <= 0) return 0;
   const int l = static_cast<int>(std::ceil(std::log(max_distance / dist) / pyr.log_scale_factor));
@@ -168,7 +170,7 @@ void Map::replace_point(const MapPointPtr& a, const MapPointPtr& b) {
 }
 
 void Map::update_connections(KeyFrame* kf) {
-  std::map<KeyFrame*, int> counter;
+  KeyFrameIndexMap counter;
   for (const auto& mp : kf->points) {
     if (!mp || mp->bad) continue;
     for (const auto& [other, idx] : mp->observations)

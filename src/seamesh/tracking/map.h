@@ -24,6 +24,13 @@ namespace seamesh::tracking {
 
 class KeyFrame;
 
+// Orders keyframes by id, so that every map keyed by keyframe iterates in the
+// same order on every run (pointer order would make runs differ).
+struct KeyFrameLess {
+  bool operator()(const KeyFrame* a, const KeyFrame* b) const;
+};
+using KeyFrameIndexMap = std::map<KeyFrame*, int, KeyFrameLess>;
+
 class MapPoint {
  public:
   MapPoint(long id, const Eigen::Vector3d& p_world, KeyFrame* ref, int first_kf_id)
@@ -33,7 +40,7 @@ class MapPoint {
   cv::Mat descriptor;            // 1 x 32, the most central of the observations
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // mean viewing direction
   double min_distance = 0, max_distance = 0;         // scale-invariance range, metres
-  std::map<KeyFrame*, int> observations;
+  KeyFrameIndexMap observations;
   KeyFrame* ref_kf;
   int first_kf_id;
   int n_visible = 1, n_found = 1;
@@ -71,7 +78,7 @@ class KeyFrame {
   Pose resolved_T_cam_world() const;
 
   // Covisibility: weight = shared map points.
-  std::map<KeyFrame*, int> connections;
+  KeyFrameIndexMap connections;
   // Connected keyframes by weight, best first, at most n (n < 0: all).
   std::vector<KeyFrame*> best_covisibles(int n) const;
   KeyFrame* parent = nullptr;   // for culled keyframes: pose anchor

@@ -1,0 +1,166 @@
+#include "seamesh/tracking/map.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include "seamesh/tracking/matcher.h"
+
+namespace seamesh::tracking {
+namespace {
+
+// A frame with n features (random descriptors), all with depth 2 m.
+Frame make_test_frame(long id, int n, const Pose& T_cam_world, std::shared_ptr<FrameCamera> cam) {
+  Frame f;
+  f.id = id;
+  f.cam = cam;
+  f.T_cam_world = T_cam_world;
+  cv::RNG rng(static_cast<uint64_t>(id + 1));
+  f.features.descriptors = cv::Mat(n, 32, CV_8U);
+  rng.fill(f.features.descriptors, cv::RNG::UNIFORM, 0, 256);
+  for (int i = 0; i < n; ++i) {
+    f.features.px.emplace_back(50 + (i * 37) % 540, 50 + (i * 53) % 380);
+    f.features.octave.push_back(0);
+    f.features.angle_deg.push_back(0);
+    f.features.depth_m.push_back(2.0);
+    f.features.u_right.push_back(f.features.px.back().x() - 20.0);
+  }
+  f.grid.build(f.features, cam->min_x, cam->max_x, cam->min_y, cam->max_y);
+  f.points.assign(n, nullptr);
+  f.outlier.assign(n, 0);
+  return f;
+}
+
+std::shared_ptr<FrameCamera> test_camera() {
+  return std::make_shared<FrameCamera>(
+      FrameCamera::make(PinholeCamera(640, 480, 500, 500, 320, 240), 40.0, 3.0, ScalePyramid::make(8, 1.2)));
+}
+
+void expect_consistent(const Map& map) {
+  for (const auto& [id, mp] : map.points()) {
+    EXPECT_FALSE(mp->bad);
+    for (const auto& [kf, idx] : mp->observations) {
+      EXPECT_FALSE(kf->bad);
+      EXPECT_EQ(kf->points[idx], mp);
+    }
+  }
+  for (KeyFrame* kf : map.keyframes()) {
+    for (size_t i = 0; i < kf->points.size(); ++i)
+      if (kf->points[i]) {
+        ASSERT_TRUE(kf->points[i]->observations.count(kf));
+        EXPECT_EQ(kf->points[i]->observations.at(kf), static_cast<int>(i));
+      }
+    for (const auto& [o, w] : kf->connections) EXPECT_EQ(o->connections.at(kf), w);
+  }
+}
+
+TEST(Map, ObservationsConnectionsAndErasure) {
+  auto cam = test_camera();
+  Map map;
+  Pose T1 = Pose::Identity();
+  T1.translation() = Eigen::Vector3d(-0.1, 0, 0);
+  KeyFrame* a = map.add_keyframe(make_test_frame(0, 100, Pose::Identity(), cam));
+  KeyFrame* b = map.add_keyframe(make_test_frame(1, 100, T1, cam));
+  std::vector<MapPointPtr> pts;
+  for (int i = 0; i < 40; ++i) {
+    MapPointPtr mp = map.add_point(a->unproject_world(i), a);
+    Map::add_observation(mp, a, i);
+    Map::add_observation(mp, b, i + 10 < 100 ? i + 10 : i);
+    mp->update_descriptor();
+    mp->update_normal_and_depth();
+    pts.push_back(mp);
+  }
+  Map::update_connections(b);
+  EXPECT_EQ(a->connections.at(b), 40);
+  EXPECT_EQ(b->connections.at(a), 40);
+  expect_consistent(map);
+  EXPECT_GT(pts[0]->max_distance, pts[0]->min_distance);
+  EXPECT_NEAR(pts[0]->normal.norm(), 1.0, 1e-9);
+
+  map.erase_point(pts[3]);
+  EXPECT_TRUE(pts[3]->bad);
+  EXPECT_EQ(map.num_points(), 39u);
+  EXPECT_EQ(a->points[3], nullptr);
+  map.replace_point(pts[4], pts[5]);
+  EXPECT_TRUE(pts[4]->bad);
+  EXPECT_EQ(pts[4]->replaced, pts[5]);
+  EXPECT_EQ(map.num_points(), 38u);
+  expect_consistent(map);
+}
+
+TEST(Map, CulledKeyframeFollowsItsParent) {
+  auto cam = test_camera();
+  Map map;
+  KeyFrame* k0 = map.add_keyframe(make_test_frame(0, 60, Pose::Identity(), cam));
+  Pose T1 = Pose::Identity();
+  T1.translation() = Eigen::Vector3d(-0.2, 0, 0);
+  KeyFrame* k1 = map.add_keyframe(make_test_frame(1, 60, T1, cam));
+  Pose T2 = Pose::Identity();
+  T2.translation() = Eigen::Vector3d(-0.25, 0.01, 0);
+  KeyFrame* k2 = map.add_keyframe(make_test_frame(2, 60, T2, cam));
+  for (int i = 0; i < 30; ++i) {
+    MapPointPtr mp = map.add_point(k0->unproject_world(i), k0);
+    for (KeyFrame* k : {k0, k1, k2}) Map::add_observation(mp, k, i);
+  }
+  MapPointPtr only_k2 = map.add_point(k2->unproject_world(50), k2);
+  Map::add_observation(only_k2, k2, 50);
+  for (KeyFrame* k : {k0, k1, k2}) Map::update_connections(k);
+  const Pose T_k2_world = k2->T_cam_world();
+  map.cull_keyframe(k2);
+  EXPECT_TRUE(k2->bad);
+  EXPECT_EQ(map.num_keyframes(), 2u);
+  EXPECT_TRUE(only_k2->bad);  // its only observation is gone
+  EXPECT_EQ(k0->connections.count(k2), 0u);
+  expect_consistent(map);
+  ASSERT_NE(k2->parent, nullptr);
+  EXPECT_TRUE(k2->resolved_T_cam_world().isApprox(T_k2_world));
+  // Moving the parent moves the culled keyframe rigidly with it.
+  KeyFrame* parent = k2->parent;
+  Pose moved = parent->T_cam_world();
+  moved.translation() += Eigen::Vector3d(0, 0, 0.5);
+  const Pose rel = T_k2_world * parent->T_cam_world().inverse();
+  parent->set_pose(moved);
+  EXPECT_TRUE(k2->resolved_T_cam_world().isApprox(rel * moved));
+  // Keyframe 0 anchors the world and is never culled.
+  map.cull_keyframe(k0);
+  EXPECT_FALSE(k0->bad);
+}
+
+TEST(Matcher, ProjectionSearchFindsTheSamePointsInAShiftedFrame) {
+  auto cam = test_camera();
+  Frame last = make_test_frame(0, 200, Pose::Identity(), cam);
+  Map map;
+  KeyFrame* kf = map.add_keyframe(last);
+  for (int i = 0; i < 200; ++i) {
+    MapPointPtr mp = map.add_point(kf->unproject_world(i), kf);
+    Map::add_observation(mp, kf, i);
+    mp->update_descriptor();
+    mp->update_normal_and_depth();
+    last.points[i] = mp;
+  }
+  // The current frame sees the same features 4 px to the right (same descriptors).
+  Frame cur = make_test_frame(0, 200, Pose::Identity(), cam);
+  cur.id = 1;
+  for (auto& p : cur.features.px) p.x() += 4;
+  for (size_t i = 0; i < cur.size(); ++i) cur.features.u_right[i] = cur.features.px[i].x() - 20.0;
+  cur.grid.build(cur.features, cam->min_x, cam->max_x, cam->min_y, cam->max_y);
+  Pose T = Pose::Identity();
+  T.translation() = Eigen::Vector3d(4.0 * 2.0 / 500.0, 0, 0);  // a 4 px shift at 2 m
+  cur.T_cam_world = T;
+  const int n = search_from_last_frame(cur, last, 7.0);
+  EXPECT_GE(n, 190);
+  int right = 0;
+  for (size_t i = 0; i < cur.size(); ++i) right += cur.points[i] == last.points[i];
+  EXPECT_EQ(right, n);
+}
+
+TEST(Hamming, CountsDifferingBits) {
+  uchar a[32] = {0}, b[32] = {0};
+  b[0] = 0xFF;
+  b[31] = 0x01;
+  EXPECT_EQ(hamming(a, b), 9);
+  EXPECT_EQ(hamming(a, a), 0);
+}
+
+}  // namespace
+}  // namespace seamesh::tracking

@@ -64,7 +64,7 @@ int search_from_last_frame(Frame& cur, const Frame& last, double th) {
     int best = 256, best_idx = -1;
     for (int j : cand) {
       if (cur.points[j] && cur.points[j]->observations.size() > 0) continue;
-      if (cur.features.u_right[j] > 0 && std::abs(ur - cur.features.u_right[j]) > r) continue;
+      if (cur.features.depth_m[j] > 0 && std::abs(ur - cur.features.u_right[j]) > r) continue;
       const int dist = hamming(d, cur.features.descriptors.ptr<uchar>(j));
       if (dist < best) {
         best = dist;
@@ -107,7 +107,7 @@ int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, doub
     int best = 256, best2 = 256, best_lvl = -1, best_lvl2 = -1, best_idx = -1;
     for (int j : cand) {
       if (cur.points[j] && !cur.points[j]->observations.empty()) continue;
-      if (cur.features.u_right[j] > 0 && std::abs(ur - cur.features.u_right[j]) > r) continue;
+      if (cur.features.depth_m[j] > 0 && std::abs(ur - cur.features.u_right[j]) > r) continue;
       const int dd = hamming(d, cur.features.descriptors.ptr<uchar>(j));
       if (dd < best) {
         best2 = best;
@@ -188,7 +188,7 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
       const double inv_s2 = pyr.inv_sigma2[kl];
       const double eu = px.x() - kf->features.px[j].x(), ev = px.y() - kf->features.px[j].y();
       double e2 = (eu * eu + ev * ev) * inv_s2;
-      if (kf->features.u_right[j] > 0) {
+      if (kf->features.depth_m[j] > 0) {
         const double er = ur - kf->features.u_right[j];
         if (e2 + er * er * inv_s2 > 7.8) continue;
       } else if (e2 > 5.99) {

@@ -205,7 +205,7 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
   for (size_t i = 0; i < frame.size(); ++i) {
     const MapPointPtr& mp = frame.points[i];
     if (!mp || mp->bad) continue;
-    const int dim = frame.features.u_right[i] > 0 ? 3 : 2;
+    const int dim = frame.features.depth_m[i] > 0 ? 3 : 2;
     const Eigen::Vector3d z(frame.features.px[i].x(), frame.features.px[i].y(), frame.features.u_right[i]);
     const double s = std::sqrt(pyr.inv_sigma2[frame.features.octave[i]]);
     obs.push_back({static_cast<int>(i), dim, std::make_unique<PoseOnlyCost>(m, mp->p_world, z, s, dim), mp->p_world, z, s});
@@ -298,7 +298,7 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
         } else {
           ki = it->second;
         }
-        const int dim = okf->features.u_right[idx] > 0 ? 3 : 2;
+        const int dim = okf->features.depth_m[idx] > 0 ? 3 : 2;
         obs.push_back({ki, static_cast<int>(p), idx, dim,
                        Eigen::Vector3d(okf->features.px[idx].x(), okf->features.px[idx].y(), okf->features.u_right[idx]),
                        std::sqrt(okf->cam->pyramid.inv_sigma2[okf->features.octave[idx]])});

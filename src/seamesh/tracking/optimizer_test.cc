@@ -1,0 +1,142 @@
+#include "seamesh/tracking/optimizer.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "seamesh/tracking/map.h"
+
+namespace seamesh::tracking {
+namespace {
+
+Pose test_pose(double ax, double ay, double az, const Eigen::Vector3d& t) {
+  Pose T = Pose::Identity();
+  T.linear() = (Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()))
+                   .toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+const ProjectionModel kModel{517.3, 516.5, 318.6, 255.3, 40.0};
+
+TEST(Reprojection, JacobiansMatchCentralDifferences) {
+  const Pose T = test_pose(0.1, -0.2, 0.3, {0.1, -0.05, 0.2});
+  const Eigen::Vector3d p(0.3, -0.2, 1.7);
+  const Eigen::Vector3d obs(400, 200, 370);
+  for (int dim : {2, 3}) {
+    double r[3];
+    Eigen::Matrix<double, 3, 6> Jp;
+    Eigen::Matrix<double, 3, 3> Jx;
+    ASSERT_TRUE(reprojection_residual(kModel, T, p, obs, 0.8, dim, r, &Jp, &Jx));
+    const double h = 1e-6;
+    for (int k = 0; k < 6; ++k) {
+      Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+      d[k] = h;
+      double rp[3], rm[3];
+      reprojection_residual(kModel, pose_plus(T, d), p, obs, 0.8, dim, rp, nullptr, nullptr);
+      reprojection_residual(kModel, pose_plus(T, -d), p, obs, 0.8, dim, rm, nullptr, nullptr);
+      for (int i = 0; i < dim; ++i) EXPECT_NEAR(Jp(i, k), (rp[i] - rm[i]) / (2 * h), 1e-3 * (1 + std::abs(Jp(i, k))));
+    }
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d[k] = h;
+      double rp[3], rm[3];
+      reprojection_residual(kModel, T, p + d, obs, 0.8, dim, rp, nullptr, nullptr);
+      reprojection_residual(kModel, T, p - d, obs, 0.8, dim, rm, nullptr, nullptr);
+      for (int i = 0; i < dim; ++i) EXPECT_NEAR(Jx(i, k), (rp[i] - rm[i]) / (2 * h), 1e-3 * (1 + std::abs(Jx(i, k))));
+    }
+  }
+}
+
+TEST(Reprojection, BehindCameraIsRejected) {
+  double r[3];
+  EXPECT_FALSE(reprojection_residual(kModel, Pose::Identity(), {0, 0, -1}, {0, 0, 0}, 1, 3, r, nullptr, nullptr));
+}
+
+TEST(PosePlus, ZeroIsIdentityAndSmallStepsCompose) {
+  const Pose T = test_pose(0.3, 0.1, -0.2, {1, 2, 3});
+  EXPECT_TRUE(pose_plus(T, Eigen::Matrix<double, 6, 1>::Zero()).isApprox(T));
+  Eigen::Matrix<double, 6, 1> d;
+  d << 0.1, 0, 0, 0, 0, 0;
+  EXPECT_NEAR((pose_plus(T, d).translation() - T.translation()).x(), 0.1, 1e-12);
+}
+
+// A synthetic frame observing known points from a known pose.
+struct Scene {
+  std::shared_ptr<FrameCamera> cam;
+  Frame frame;
+  Pose T_true;
+};
+
+Scene make_scene(double pixel_noise, double outlier_fraction, unsigned seed, bool with_depth = true) {
+  Scene s;
+  const PinholeCamera camera(640, 480, kModel.fx, kModel.fy, kModel.cx, kModel.cy);
+  s.cam = std::make_shared<FrameCamera>(FrameCamera::make(camera, 40.0, 3.0, ScalePyramid::make(8, 1.2)));
+  s.T_true = test_pose(0.05, -0.1, 0.02, {0.1, -0.05, 0.08});
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1.5, 1.5), Z(1.0, 4.0), P(0, 1);
+  std::normal_distribution<double> N(0, pixel_noise);
+  Frame& f = s.frame;
+  f.id = 1;
+  f.cam = s.cam;
+  const int n = 300;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d p_cam(U(rng), U(rng) * 0.8, Z(rng));
+    const Eigen::Vector3d p_world = s.T_true.inverse() * p_cam;
+    Eigen::Vector2d px = camera.project_undistorted(p_cam) + Eigen::Vector2d(N(rng), N(rng));
+    double depth = with_depth ? p_cam.z() : -1;
+    if (P(rng) < outlier_fraction) px += Eigen::Vector2d(30 + 40 * P(rng), -30 - 40 * P(rng));
+    f.features.px.push_back(px);
+    f.features.octave.push_back(0);
+    f.features.angle_deg.push_back(0);
+    f.features.depth_m.push_back(depth);
+    f.features.u_right.push_back(depth > 0 ? px.x() - 40.0 / depth + N(rng) : -1);
+    f.points.push_back(std::make_shared<MapPoint>(i, p_world, nullptr, 0));
+  }
+  f.outlier.assign(n, 0);
+  f.T_cam_world = Pose::Identity();  // start far from the truth
+  return s;
+}
+
+double rotation_error_deg(const Pose& a, const Pose& b) {
+  return rotation_angle_rad((a.linear() * b.linear().transpose())) * 180 / M_PI;
+}
+
+TEST(OptimizePose, RecoversExactPoseWithoutNoise) {
+  Scene s = make_scene(0.0, 0.0, 1);
+  const int inliers = optimize_pose(s.frame);
+  EXPECT_EQ(inliers, 300);
+  EXPECT_LT((s.frame.T_cam_world.translation() - s.T_true.translation()).norm(), 1e-6);
+  EXPECT_LT(rotation_error_deg(s.frame.T_cam_world, s.T_true), 1e-5);
+}
+
+TEST(OptimizePose, RecoversPoseWithNoiseAndOutliers) {
+  Scene s = make_scene(1.0, 0.2, 2);
+  const int inliers = optimize_pose(s.frame);
+  EXPECT_GT(inliers, 200);
+  EXPECT_LT((s.frame.T_cam_world.translation() - s.T_true.translation()).norm(), 0.01);
+  EXPECT_LT(rotation_error_deg(s.frame.T_cam_world, s.T_true), 0.2);
+  // The gross outliers are flagged.
+  int flagged = 0;
+  for (char o : s.frame.outlier) flagged += o;
+  EXPECT_GT(flagged, 40);
+}
+
+TEST(OptimizePose, MonocularObservationsAlsoRecoverThePose) {
+  Scene s = make_scene(0.5, 0.1, 3, /*with_depth=*/false);
+  s.frame.T_cam_world = test_pose(0.03, -0.08, 0.0, {0.08, -0.03, 0.05});  // mono needs a closer start
+  optimize_pose(s.frame);
+  EXPECT_LT((s.frame.T_cam_world.translation() - s.T_true.translation()).norm(), 0.02);
+  EXPECT_LT(rotation_error_deg(s.frame.T_cam_world, s.T_true), 0.3);
+}
+
+TEST(OptimizePose, TooFewMatchesLeavesThePose) {
+  Scene s = make_scene(0.0, 0.0, 4);
+  for (size_t i = 2; i < s.frame.points.size(); ++i) s.frame.points[i] = nullptr;
+  EXPECT_EQ(optimize_pose(s.frame), 0);
+  EXPECT_TRUE(s.frame.T_cam_world.isApprox(Pose::Identity()));
+}
+
+}  // namespace
+}  // namespace seamesh::tracking

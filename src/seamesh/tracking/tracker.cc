@@ -440,6 +440,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   const std::string name = frame.name();
   Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, name);
   res.features = static_cast<int>(cur.size());
+  res.orb_ms = sw.elapsed_ms();
   KeyFrame* new_kf = nullptr;
   {
     std::unique_lock<std::mutex> lock(m.map.mutex);

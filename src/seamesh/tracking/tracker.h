@@ -64,6 +64,7 @@ struct TrackResult {
   int reference_keyframe_id = -1;
   int features = 0, matches = 0, inliers = 0;
   double track_ms = 0;                // extraction + tracking (+ keyframe creation)
+  double orb_ms = 0;                  // of which ORB extraction and frame set-up
   double local_mapping_ms = 0;        // sequential mode: local mapping of this frame's keyframe
 };
 

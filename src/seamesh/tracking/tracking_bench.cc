@@ -58,10 +58,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s DATASET [SETTINGS.yaml] [--realtime]\n", argv[0]);
     return 1;
   }
-  bool realtime = false;
+  bool realtime = false, verbose = false;
   std::string settings_path;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
+    else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
     else settings_path = argv[i];
   }
   try {
@@ -79,7 +80,13 @@ int main(int argc, char** argv) {
       auto cvorb = cv::ORB::create(opt.orb.n_features, static_cast<float>(opt.orb.scale_factor), opt.orb.n_levels, 19, 0,
                                    2, cv::ORB::HARRIS_SCORE, 31, opt.orb.ini_th_fast);
       std::vector<double> t_ours, t_cv, cov_ours, cov_cv;
-      std::vector<double> n_ours, n_cv;
+      std::vector<double> n_ours, n_cv, m_ours, m_cv;
+      auto good_matches = [](const cv::Mat& a, const cv::Mat& b) {
+        cv::BFMatcher bf(cv::NORM_HAMMING, true);
+        std::vector<cv::DMatch> m;
+        if (!a.empty() && !b.empty()) bf.match(a, b, m);
+        return static_cast<double>(std::count_if(m.begin(), m.end(), [](const cv::DMatch& d) { return d.distance < 50; }));
+      };
       for (size_t i = 0; i < frames.size(); i += 5) {
         cv::Mat g;
         cv::cvtColor(frames[i].color, g, cv::COLOR_BGR2GRAY);
@@ -93,22 +100,35 @@ int main(int argc, char** argv) {
         t_cv.push_back(b.elapsed_ms());
         cov_ours.push_back(tracking::grid_coverage(k1, g.size(), 16, 12));
         cov_cv.push_back(tracking::grid_coverage(k2, g.size(), 16, 12));
+        if (i + 1 < frames.size()) {
+          cv::Mat g2;
+          cv::cvtColor(frames[i + 1].color, g2, cv::COLOR_BGR2GRAY);
+          std::vector<cv::KeyPoint> k3, k4;
+          cv::Mat d3, d4;
+          ours.extract(g2, k3, d3);
+          cvorb->detectAndCompute(g2, cv::noArray(), k4, d4);
+          m_ours.push_back(good_matches(d1, d3));
+          m_cv.push_back(good_matches(d2, d4));
+        }
         n_ours.push_back(k1.size());
         n_cv.push_back(k2.size());
       }
+      std::printf("orb: consecutive-frame cross-checked matches (Hamming < 50): seamesh %.0f, cv::ORB %.0f\n", median(m_ours), median(m_cv));
       std::printf("orb: seamesh %.2f ms median, %.0f kps, coverage %.3f of 16x12 cells | cv::ORB %.2f ms, %.0f kps, coverage %.3f\n",
                   median(t_ours), median(n_ours), median(cov_ours), median(t_cv), median(n_cv), median(cov_cv));
     }
 
     Tracker tracker(cam, opt, realtime);
-    std::vector<double> track_ms;
+    std::vector<double> track_ms, orb_ms;
     double lm_total = 0;
     int lost = 0, not_ok = 0, kfs = 0;
     Trajectory online;
+    std::vector<TrackResult> results;
     Stopwatch wall;
     for (const auto& f : frames) {
       const TrackResult r = tracker.track(f);
       track_ms.push_back(r.track_ms);
+      orb_ms.push_back(r.orb_ms);
       lm_total += r.local_mapping_ms;
       if (r.state != TrackingState::kOk) {
         ++not_ok;
@@ -116,12 +136,14 @@ int main(int argc, char** argv) {
         std::printf("frame %d: %s %s\n", f.index, to_string(r.state), r.reason.c_str());
       }
       if (r.new_keyframe) ++kfs;
+      results.push_back(r);
       if (r.T_world_cam) online.push_back({f.stamp_s, *r.T_world_cam});
     }
     tracker.shutdown();
     const double wall_ms = wall.elapsed_ms();
     std::printf("frames %zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu\n", frames.size(),
                 not_ok, lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
+    std::printf("tracking: median ORB + frame set-up %.2f ms\n", median(orb_ms));
     std::printf("tracking: median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; wall %.1f ms/frame (%s)\n",
                 median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
                 lm_total / frames.size(), wall_ms / frames.size(), realtime ? "real-time mode" : "sequential mode");
@@ -130,6 +152,12 @@ int main(int argc, char** argv) {
       const AteResult a = compute_ate(tracker.trajectory(), *gt, ao);
       const AteResult b = compute_ate(online, *gt, ao);
       const AteResult c = compute_ate(tracker.keyframe_trajectory(), *gt, ao);
+      if (verbose)
+        for (size_t k = 0; k < a.pairs.size(); ++k) {
+          const TrackResult& r = results[a.pairs[k].first];
+          std::printf("  frame %zu err %.4f feats %d matches %d inliers %d kf %d ms %.1f\n", a.pairs[k].first,
+                      a.errors[k], r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms);
+        }
       std::printf("ATE RMSE (SE3, 0.01 s): trajectory %.4f m (%zu poses), online %.4f m, keyframes %.4f m (%zu)\n",
                   a.stats.rmse, a.matched, b.stats.rmse, c.stats.rmse, c.matched);
     }

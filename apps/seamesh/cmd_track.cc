@@ -1,0 +1,97 @@
+// `seamesh track DATASET --settings FILE --out DIR`: RGB-D tracking alone.
+// Writes trajectory.tum (every tracked frame, through its reference keyframe
+// after the last BA), keyframes.tum, tracking.csv (one row per frame, lost
+// frames included with their state and reason) and settings.yaml (effective).
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <sstream>
+
+#include "command.h"
+#include "seamesh/core/atomic_file.h"
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/error.h"
+#include "seamesh/core/settings.h"
+#include "seamesh/eval/ate.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/io/trajectory_io.h"
+#include "seamesh/tracking/tracker.h"
+
+namespace seamesh::cli {
+namespace {
+
+struct TrackArgs {
+  std::string dataset, settings, out;
+  bool realtime = false;
+  int max_frames = 0;
+};
+
+std::string csv_escape(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string o = "\"";
+  for (char c : s) o += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return o + "\"";
+}
+
+void run_track(const TrackArgs& a) {
+  const Settings s = Settings::load(a.settings);
+  const PinholeCamera cam = read_camera(s);
+  const TrackingOptions topt = read_tracking_options(s);
+  auto ds = open_dataset(a.dataset, read_dataset_options(s));
+  ensure_directory(a.out);
+  s.write_effective(a.out + "/settings.yaml");
+  spdlog::info("track: {} frames, camera {}, {} features, {} mode", ds->size(), cam.describe(), topt.orb.n_features,
+               a.realtime ? "real-time" : "sequential");
+  for (const auto& k : s.unused_keys()) spdlog::debug("settings key not used by tracking: {}", k);
+
+  Tracker tracker(cam, topt, a.realtime);
+  std::ostringstream csv;
+  csv << "frame,stamp,state,features,matches,inliers,keyframe,reference_keyframe,track_ms,local_mapping_ms,reason\n";
+  const size_t n = a.max_frames > 0 ? std::min<size_t>(ds->size(), a.max_frames) : ds->size();
+  int not_ok = 0;
+  std::vector<double> times;
+  for (size_t i = 0; i < n; ++i) {
+    const RgbdFrame f = ds->load(i);
+    const TrackResult r = tracker.track(f);
+    if (r.state != TrackingState::kOk) {
+      ++not_ok;
+      spdlog::warn("frame {} ({:.6f}): {}: {}", i, f.stamp_s, to_string(r.state), r.reason);
+    }
+    times.push_back(r.track_ms);
+    csv << fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{}\n", i, f.stamp_s, to_string(r.state), r.features,
+                       r.matches, r.inliers, r.keyframe_id, r.reference_keyframe_id, r.track_ms, r.local_mapping_ms,
+                       csv_escape(r.reason));
+  }
+  tracker.shutdown();
+  write_file_atomic(a.out + "/tracking.csv", csv.str());
+  const Trajectory traj = tracker.trajectory();
+  write_tum(a.out + "/trajectory.tum", traj);
+  write_tum(a.out + "/keyframes.tum", tracker.keyframe_trajectory());
+  std::sort(times.begin(), times.end());
+  spdlog::info("track: {} of {} frames tracked, {} keyframes ({} live), median {:.2f} ms/frame; wrote {}", n - not_ok,
+               n, tracker.keyframe_poses().size(), tracker.num_keyframes(), times.empty() ? 0.0 : times[times.size() / 2],
+               a.out);
+  if (auto gt = ds->ground_truth(); gt && traj.size() >= 3) {
+    try {
+      const AteResult ate = compute_ate(traj, *gt, AteOptions{});
+      spdlog::info("track: ATE RMSE {:.4f} m over {} poses (SE(3), 0.01 s association)", ate.stats.rmse, ate.matched);
+    } catch (const Error& e) {
+      spdlog::warn("track: no ATE: {}", e.what());
+    }
+  }
+}
+
+const Registrar kRegistrar(45, [](CLI::App& app) {
+  auto args = std::make_shared<TrackArgs>();
+  CLI::App* c = app.add_subcommand("track", "RGB-D SLAM tracking only: trajectory.tum, keyframes.tum, tracking.csv");
+  c->add_option("DATASET", args->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea, folder)")->required();
+  c->add_option("--settings", args->settings, "Settings file (ORB-SLAM2 style)")->required()->check(CLI::ExistingFile);
+  c->add_option("--out", args->out, "Output folder")->required();
+  c->add_flag("--realtime", args->realtime, "Local mapping in its own thread (default: sequential, deterministic)");
+  c->add_option("--max-frames", args->max_frames, "Stop after this many frames (0 = all)");
+  c->callback([args] { run_track(*args); });
+});
+
+}  // namespace
+}  // namespace seamesh::cli
