@@ -161,6 +161,14 @@ ReportData read_report_data(const std::string& dir) {
       t.voxel_bytes = opt_count(m, "voxel_bytes", path);
       r.map_size = t;
     }
+    // `seamesh run` also reports the mesh under "mesh"; its bytes are those of mesh.ply.
+    if (j.contains("mesh") && j["mesh"].is_object()) {
+      if (!r.map_size) r.map_size = MapSizeTable{};
+      if (!r.map_size->mesh_vertices) r.map_size->mesh_vertices = opt_count(j["mesh"], "vertices", path);
+      if (!r.map_size->mesh_triangles) r.map_size->mesh_triangles = opt_count(j["mesh"], "triangles", path);
+    }
+    if (r.map_size && !r.map_size->mesh_bytes && has("mesh.ply"))
+      r.map_size->mesh_bytes = static_cast<uint64_t>(fs::file_size(d / "mesh.ply", ec));
   }
   if (fs::is_directory(d / "previews", ec)) {
     for (const auto& e : fs::directory_iterator(d / "previews", ec))

@@ -10,7 +10,8 @@
 //   features.csv             header frame and any of gftt_raw,gftt_enhanced,orb_raw,orb_enhanced
 //   summary.json             "dataset" (string); "ate" {rmse,mean,median,std,min,max,matched} or null;
 //                            "map_size" {mesh_vertices,mesh_triangles,mesh_bytes,point_cloud_points,
-//                            point_cloud_bytes,voxels_1cm,voxel_bytes}; other top-level numbers,
+//                            point_cloud_bytes,voxels_1cm,voxel_bytes} (mesh entries may also come
+//                            from "mesh" {vertices,triangles} and the size of mesh.ply); other top-level numbers,
 //                            strings and booleans become the facts at the top of the report
 //   settings.yaml            shown verbatim
 //   previews/*.png           embedded, in name order

@@ -68,6 +68,20 @@ TEST(ReadReportData, ReadsEveryFile) {
   EXPECT_NE(html.find("22,833,823"), std::string::npos);
 }
 
+TEST(ReadReportData, MeshSizeFromTheMeshEntryAndMeshPly) {
+  const std::string dir = testing::make_temp_dir("report_data_mesh");
+  std::ofstream(dir + "/summary.json") << R"({"mesh": {"vertices": 120, "triangles": 200, "atlas_pages": 1},
+                                              "map_size": {"keyframes": 4, "point_cloud_points": 5000, "voxels_1cm": 700}})";
+  std::ofstream(dir + "/mesh.ply", std::ios::binary) << std::string(1234, 'x');
+  const ReportData d = read_report_data(dir);
+  ASSERT_TRUE(d.map_size.has_value());
+  EXPECT_EQ(d.map_size->mesh_vertices, 120u);
+  EXPECT_EQ(d.map_size->mesh_triangles, 200u);
+  EXPECT_EQ(d.map_size->mesh_bytes, 1234u);
+  EXPECT_EQ(d.map_size->point_cloud_points, 5000u);
+  EXPECT_EQ(d.map_size->voxels_1cm, 700u);
+}
+
 TEST(ReadReportData, NullAteAndMissingFilesAreFine) {
   const std::string dir = testing::make_temp_dir("report_data_min");
   std::ofstream(dir + "/summary.json") << R"({"frames": 5, "ate": null})";
