@@ -18,6 +18,7 @@ void MappingOptions::check() const {
   require(gftt_downsample == 1 || gftt_downsample == 2, "gftt_downsample", "must be 1 or 2");
   require(gftt_block_size >= 3 && gftt_block_size <= 15 && gftt_block_size % 2 == 1, "gftt_block_size",
           "must be odd in [3, 15]");
+  require(fill_spacing_px >= 0, "fill_spacing_px", "must be >= 0");
   require(depth_window_radius_px >= 0 && depth_window_radius_px <= 5, "depth_window_radius_px",
           "must be in [0, 5]");
   require(min_depth_m > 0 && max_depth_m > min_depth_m, "min_depth_m",
@@ -57,6 +58,7 @@ MappingOptions read_mapping_options(const Settings& s) {
   D("gftt_min_distance_px", o.gftt_min_distance_px, 1, 1000);
   I("gftt_downsample", o.gftt_downsample, 1, 2);
   I("gftt_block_size", o.gftt_block_size, 3, 15);
+  D("fill_spacing_px", o.fill_spacing_px, 0, 1000);
   I("depth_window_radius_px", o.depth_window_radius_px, 0, 5);
   D("min_depth_m", o.min_depth_m, 1e-6);
   D("max_depth_m", o.max_depth_m, 1e-6);

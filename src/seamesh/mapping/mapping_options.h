@@ -27,6 +27,10 @@ struct MappingOptions {
   int gftt_downsample = 2;
   // Sobel/box window of the corner response (at the downsampled scale).
   int gftt_block_size = 3;
+  // Fill spacing, pixels: where there are no corners (textureless walls,
+  // sand, motion blur), points are still sampled this far apart, so the
+  // surface is meshed; 0 = corners only (the paper's sampling).
+  double fill_spacing_px = 20.0;
 
   // --- Depth at a sample: median over a (2r+1)^2 window at the raw pixel.
   int depth_window_radius_px = 2;

@@ -97,7 +97,6 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
     const int cy = static_cast<int>(y / cell);
     for (int x = border; x < R.cols - border; ++x) {
       const float v = row[x];
-      if (v < threshold) continue;
       const size_t k = static_cast<size_t>(cy) * ncx + static_cast<int>(x / cell);
       if (v > best[k]) {
         best[k] = v;
@@ -105,17 +104,22 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
       }
     }
   }
-  std::vector<std::pair<float, int>> cand;
+  std::vector<std::pair<float, int>> cand, weak;
   cand.reserve(best.size());
-  for (size_t k = 0; k < best.size(); ++k)
-    if (best_at[k] >= 0) cand.emplace_back(best[k], best_at[k]);
+  for (size_t k = 0; k < best.size(); ++k) {
+    if (best_at[k] < 0) continue;
+    (best[k] >= threshold ? cand : weak).emplace_back(best[k], best_at[k]);
+  }
   // Strongest first; ties by position so the result is deterministic.
-  std::sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) {
+  const auto stronger = [](const auto& a, const auto& b) {
     return a.first != b.first ? a.first > b.first : a.second < b.second;
-  });
+  };
+  std::sort(cand.begin(), cand.end(), stronger);
+  std::sort(weak.begin(), weak.end(), stronger);
   const double radius_proj = options.min_dist_to_projected_px;
   const double radius_own = options.gftt_min_distance_px;
-  PointGrid grid(R.cols * s, R.rows * s, std::max(radius_proj, radius_own));
+  const double radius_fill = options.fill_spacing_px;
+  PointGrid grid(R.cols * s, R.rows * s, std::max({radius_proj, radius_own, radius_fill}));
   for (const auto& p : occupied_px) grid.add(p, radius_proj);
   for (const auto& [v, at] : cand) {
     if (static_cast<int>(out.size()) >= options.gftt_max_points) break;
@@ -125,6 +129,18 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
     if (grid.blocked(p, radius_own)) continue;
     grid.add(p, 0.0);
     out.push_back(p);
+  }
+  // Fill: textureless surfaces (walls, sand, a white desk) have no corners
+  // but still need vertices; the strongest weak pixel of each empty area,
+  // fill_spacing_px from everything else.
+  if (radius_fill > 0) {
+    for (const auto& [v, at] : weak) {
+      const int x = at % R.cols, y = at / R.cols;
+      const Eigen::Vector2d p(s * x + 0.5 * (s - 1), s * y + 0.5 * (s - 1));
+      if (grid.blocked(p, radius_fill)) continue;
+      grid.add(p, 0.0);
+      out.push_back(p);
+    }
   }
   return out;
 }

@@ -29,7 +29,10 @@ CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& opt
 // gftt_min_distance_px apart and at least min_dist_to_projected_px from every
 // point of `occupied_px` (raw-image pixels of the projected window vertices).
 // One candidate per grid cell of gftt_min_distance_px keeps them spread over
-// the image. Returns raw-image pixel positions (full resolution).
+// the image. Then, unless fill_spacing_px is 0, areas without corners get
+// fill points (the strongest pixel of each cell), fill_spacing_px from every
+// point and at least min_dist_to_projected_px from occupied ones.
+// Returns raw-image pixel positions (full resolution), corners first.
 std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const std::vector<Eigen::Vector2d>& occupied_px,
                                             const MappingOptions& options);
 

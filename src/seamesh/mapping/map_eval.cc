@@ -1,0 +1,124 @@
+#include "seamesh/mapping/map_eval.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+
+#include "seamesh/core/error.h"
+#include "seamesh/eval/map_size.h"
+#include "seamesh/render/rasterizer.h"
+#include "seamesh/water/image_metrics.h"
+
+namespace seamesh {
+
+namespace {
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
+                              const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
+                              double voxel_m) {
+  if (frames.size() != T_world_cam.size()) throw Error("map_size_report: frames and poses differ in length");
+  MapSizeReport r;
+  r.mesh_vertices = mesh.num_vertices();
+  r.mesh_triangles = mesh.num_faces();
+  r.mesh_geometry_bytes = r.mesh_vertices * 15 + r.mesh_triangles * 13;
+  for (const cv::Mat& page : mesh.pages) {
+    std::vector<uchar> buf;
+    if (cv::imencode(".png", page, buf)) r.mesh_texture_bytes += buf.size();
+  }
+  MapSizeCounter counter(voxel_m);
+  for (size_t i = 0; i < frames.size(); ++i) counter.add_keyframe(camera, dataset.load(frames[i]).depth_m, T_world_cam[i]);
+  r.frames = frames.size();
+  r.cloud_points = counter.points();
+  r.cloud_bytes = counter.point_bytes();
+  r.voxels = counter.voxels();
+  r.voxel_m = voxel_m;
+  return r;
+}
+
+FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
+                                 const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam) {
+  if (frames.size() != T_world_cam.size()) throw Error("evaluate_fidelity: frames and poses differ in length");
+  FidelityReport rep;
+  if (mesh.num_faces() == 0) return rep;
+  RenderOptions ro;
+  ro.color_source = RenderOptions::ColorSource::kAuto;
+  const MeshRenderer renderer(mesh, ro);
+  size_t valid_all = 0, covered_all = 0;
+  const cv::Mat inside =
+      camera.undistort_image(cv::Mat(camera.height(), camera.width(), CV_8UC1, cv::Scalar::all(255))) == 255;
+  std::vector<double> cov, psnrs, ssims, derr;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const RgbdFrame f = dataset.load(frames[i]);
+    const cv::Mat color = camera.undistort_image(f.color);
+    const cv::Mat depth = camera.undistort_image(f.depth_m);
+    const RenderResult rr = renderer.render(camera, T_world_cam[i]);
+    ViewFidelity v;
+    v.frame = static_cast<int>(frames[i]);
+    std::vector<double> errs;
+    for (int y = 0; y < depth.rows; ++y) {
+      const float* d = depth.ptr<float>(y);
+      const float* rd = rr.depth_m.ptr<float>(y);
+      const uchar* m = rr.mask.ptr<uchar>(y);
+      for (int x = 0; x < depth.cols; ++x) {
+        if (!(std::isfinite(d[x]) && d[x] >= 0.1f && d[x] <= 10.0f)) continue;
+        ++v.valid_depth;
+        if (!m[x]) continue;
+        ++v.covered_valid;
+        errs.push_back(std::abs(static_cast<double>(rd[x]) - d[x]) * 100.0);
+      }
+    }
+    v.coverage = v.valid_depth ? double(v.covered_valid) / v.valid_depth : 0.0;
+    v.median_depth_err_cm = median(errs);
+    // Colour over covered pixels that the real image also shows (the
+    // undistorted image has empty corners).
+    const cv::Mat mask = rr.mask & inside;
+    if (cv::countNonZero(mask) > 0) {
+      v.psnr_db = psnr(rr.color, color, mask);
+      v.ssim = ssim(rr.color, color, mask);
+    } else {
+      v.psnr_db = v.ssim = std::nan("");
+    }
+    valid_all += v.valid_depth;
+    covered_all += v.covered_valid;
+    cov.push_back(v.coverage);
+    if (std::isfinite(v.psnr_db)) psnrs.push_back(v.psnr_db);
+    if (std::isfinite(v.ssim)) ssims.push_back(v.ssim);
+    if (std::isfinite(v.median_depth_err_cm)) derr.push_back(v.median_depth_err_cm);
+    rep.views.push_back(v);
+  }
+  rep.median_coverage = median(cov);
+  rep.pooled_coverage = valid_all ? double(covered_all) / valid_all : 0.0;
+  rep.median_psnr_db = median(psnrs);
+  rep.median_ssim = median(ssims);
+  rep.median_depth_err_cm = median(derr);
+  return rep;
+}
+
+std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
+  std::string o;
+  o += fmt::format("Map size ({} frames)\n", s.frames);
+  o += fmt::format("  {:<34}{:>14}{:>16}\n", "representation", "primitives", "bytes");
+  o += fmt::format("  {:<34}{:>14}{:>16}\n", "mesh vertices (seamesh)", s.mesh_vertices, s.mesh_geometry_bytes);
+  o += fmt::format("  {:<34}{:>14}{:>16}\n", "mesh triangles", s.mesh_triangles, "");
+  o += fmt::format("  {:<34}{:>14}{:>16}\n", "mesh texture atlas (PNG)", "", s.mesh_texture_bytes);
+  o += fmt::format("  {:<34}{:>14}{:>16}\n", "point cloud (ORB-SLAM2 dense)", s.cloud_points, s.cloud_bytes);
+  o += fmt::format("  {:<34}{:>14}{:>16}\n", fmt::format("voxels ({:g} cm)", s.voxel_m * 100), s.voxels, s.voxels * 9);
+  o += fmt::format("  point-cloud points per mesh vertex: {:.0f}x\n", s.points_per_vertex());
+  o += fmt::format("Fidelity ({} rendered views)\n", f.views.size());
+  o += fmt::format("  coverage of valid-depth pixels  median {:.1f}%  pooled {:.1f}%\n", 100 * f.median_coverage,
+                   100 * f.pooled_coverage);
+  o += fmt::format("  median abs depth error          {:.2f} cm\n", f.median_depth_err_cm);
+  o += fmt::format("  PSNR over covered pixels        {:.2f} dB (median)\n", f.median_psnr_db);
+  o += fmt::format("  SSIM over covered pixels        {:.3f} (median)\n", f.median_ssim);
+  return o;
+}
+
+}  // namespace seamesh

@@ -1,0 +1,61 @@
+#pragma once
+// `seamesh eval map`: how big the mesh map is against a point-cloud and a
+// voxel map of the same frames (the paper's Table II), and how faithful it
+// is: the textured mesh rendered at real frames' poses against the real
+// (undistorted) image and depth.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/mesh.h"
+#include "seamesh/core/pose.h"
+#include "seamesh/io/dataset.h"
+
+namespace seamesh {
+
+struct MapSizeReport {
+  size_t mesh_vertices = 0, mesh_triangles = 0;
+  uint64_t mesh_geometry_bytes = 0;  // as binary PLY: 15 bytes a vertex, 13 a triangle
+  uint64_t mesh_texture_bytes = 0;   // the atlas pages as PNG
+  size_t frames = 0;                 // frames whose depth makes the point cloud
+  uint64_t cloud_points = 0;         // every valid depth pixel of those frames (ORB-SLAM2 dense)
+  uint64_t cloud_bytes = 0;          // 15 bytes a point (xyz float + rgb)
+  uint64_t voxels = 0;               // occupied voxels of voxel_m
+  double voxel_m = 0.01;
+  double points_per_vertex() const { return mesh_vertices ? double(cloud_points) / mesh_vertices : 0.0; }
+};
+
+// Counts the point cloud and voxels over `frames` (dataset indices with
+// their T_world_cam). Throws what Dataset::load throws.
+MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
+                              const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
+                              double voxel_m = 0.01);
+
+struct ViewFidelity {
+  int frame = -1;
+  size_t valid_depth = 0;     // pixels with valid real depth (undistorted image)
+  size_t covered_valid = 0;   // of those, covered by the rendered mesh
+  double coverage = 0;        // covered_valid / valid_depth
+  double psnr_db = 0;         // over covered pixels
+  double ssim = 0;            // over covered pixels
+  double median_depth_err_cm = 0;  // |rendered - real| over covered valid pixels
+};
+
+struct FidelityReport {
+  std::vector<ViewFidelity> views;
+  // Medians over views; coverage also pooled over all pixels.
+  double median_coverage = 0, pooled_coverage = 0, median_psnr_db = 0, median_ssim = 0;
+  double median_depth_err_cm = 0;  // median over views of the per-view medians
+};
+
+// Renders `mesh` at each pose (undistorted pinhole of `camera`) and compares
+// with frame `frames[i]` of the dataset, undistorted. Depth valid in
+// [0.1, 10] m. Throws Error when frames and poses differ in length.
+FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
+                                 const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam);
+
+// Human-readable tables of both reports.
+std::string format_map_eval(const MapSizeReport& size, const FidelityReport& fidelity);
+
+}  // namespace seamesh

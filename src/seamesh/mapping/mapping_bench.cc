@@ -1,0 +1,117 @@
+// mapping_bench: the mesh mapper on a real RGB-D sequence with ground-truth
+// poses, on one core. Prints per-frame mapping time medians (all frames,
+// first 50, last 50), the map size table and the rendering fidelity.
+//
+//   mapping_bench [DATASET] [--every K] [--holdout] [--set Mapping.key=value ...]
+//
+// DATASET defaults to ../shared/data/tum_fr1_rpy_150 (TUM fr1 camera).
+// --holdout maps only frames i % K != 0 and renders at i % K == 0, so the
+// fidelity is measured on frames the mapper never saw.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <iostream>
+#include <opencv2/core.hpp>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/error.h"
+#include "seamesh/core/settings.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/mapping/map_eval.h"
+#include "seamesh/mapping/offline_mapping.h"
+#include "seamesh/render/rasterizer.h"
+
+using namespace seamesh;
+
+namespace {
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string dataset_path = std::string(SEAMESH_BENCH_DATA_DIR) + "/tum_fr1_rpy_150";
+  int every = 5;
+  bool holdout = false;
+  size_t frames = SIZE_MAX;
+  std::string dump;
+  Settings settings;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--every" && i + 1 < argc) every = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--frames" && i + 1 < argc) frames = static_cast<size_t>(std::atoi(argv[++i]));
+    else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
+    else if (a == "--holdout") holdout = true;
+    else if (a == "--set" && i + 1 < argc) {
+      const std::string kv = argv[++i];
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) { std::cerr << "bad --set " << kv << "\n"; return 1; }
+      settings.set(kv.substr(0, eq), kv.substr(eq + 1));
+    } else dataset_path = a;
+  }
+  try {
+    cv::setNumThreads(1);  // one core, as the target is stated
+    const auto ds = open_dataset(dataset_path);
+    const auto gt = ds->ground_truth();
+    if (!gt) throw Error(dataset_path + ": no ground truth");
+    const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
+                            {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
+    const MappingOptions opt = read_mapping_options(settings);
+    OfflineMapOptions run;
+    run.last = frames;
+    if (holdout) run.use_frame = [every](size_t i) { return i % every != 0; };
+    const OfflineMapResult r = map_with_poses(*ds, cam, opt, PoseLookup(*gt), run);
+    std::vector<double> t;
+    for (const auto& s : r.stats) t.push_back(s.time_ms);
+    const size_t n = t.size();
+    const size_t k = std::min<size_t>(50, n);
+    fmt::print("mapping_bench: {} ({} frames mapped, {} skipped without pose)\n", dataset_path, n, r.skipped_no_pose);
+    fmt::print("  time per frame, median   all {:.2f} ms   first {} {:.2f} ms   last {} {:.2f} ms   max {:.2f} ms\n",
+               median(t), k, median({t.begin(), t.begin() + k}), k, median({t.end() - k, t.end()}),
+               n ? *std::max_element(t.begin(), t.end()) : 0.0);
+    MappingFrameStats sum;
+    for (const auto& s : r.stats) {
+      sum.sampled += s.sampled; sum.rejected_depth += s.rejected_depth; sum.rejected_plane += s.rejected_plane;
+      sum.new_points += s.new_points; sum.kept += s.kept; sum.rejected_2d += s.rejected_2d;
+      sum.rejected_edge_3d += s.rejected_edge_3d; sum.rejected_angle += s.rejected_angle;
+      sum.rejected_overlap += s.rejected_overlap; sum.window_vertices += s.window_vertices;
+    }
+    fmt::print("  totals: sampled {} rejected_depth {} rejected_plane {} new_points {} | triangles kept {} "
+               "rejected_2d {} rejected_edge_3d {} rejected_angle {} rejected_overlap {} | mean window vertices {}\n",
+               sum.sampled, sum.rejected_depth, sum.rejected_plane, sum.new_points, sum.kept, sum.rejected_2d,
+               sum.rejected_edge_3d, sum.rejected_angle, sum.rejected_overlap, n ? sum.window_vertices / int(n) : 0);
+    const TexturedMesh mesh = r.mapper->build_mesh(TextureSource::kEnhanced);
+    fmt::print("  mesh {} vertices, {} triangles, {} atlas pages\n", mesh.num_vertices(), mesh.num_faces(),
+               mesh.pages.size());
+    std::vector<Pose> mapped_poses;
+    for (const auto& p : r.trajectory) mapped_poses.push_back(p.T_world_cam);
+    const MapSizeReport size = map_size_report(mesh, *ds, cam, r.frames, mapped_poses);
+    // Views: every k-th frame (held out ones with --holdout).
+    std::vector<size_t> views;
+    std::vector<Pose> view_poses;
+    const PoseLookup lookup(*gt);
+    for (size_t i = 0; i < std::min(ds->size(), frames); i += every)
+      if (const auto T = lookup.at(ds->stamp_s(i), 0.02)) {
+        views.push_back(i);
+        view_poses.push_back(*T);
+      }
+    const FidelityReport fid = evaluate_fidelity(mesh, *ds, cam, views, view_poses);
+    fmt::print("{}", format_map_eval(size, fid));
+    for (const auto& v : fid.views)
+      fmt::print("    view {:>4}  coverage {:5.1f}%  psnr {:5.2f}  ssim {:.3f}  depth err {:.2f} cm\n", v.frame,
+                 100 * v.coverage, v.psnr_db, v.ssim, v.median_depth_err_cm);
+    if (!dump.empty() && !views.empty()) {  // rendered vs real of the first view, for inspection
+      const RenderResult rr = render_mesh(mesh, cam, view_poses[0]);
+      cv::Mat both;
+      cv::hconcat(rr.color, cam.undistort_image(ds->load(views[0]).color), both);
+      write_png(dump, both);
+    }
+    fmt::print("  views: {}\n", holdout ? "held out (never mapped)" : "mapped frames");
+  } catch (const std::exception& e) {
+    std::cerr << "mapping_bench: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,60 @@
+// End to end on real data: the first frames of tum_fr1_rpy_150 with
+// ground-truth poses, mapped, written, read back and rendered at held-out
+// frames. Skips when the data is absent.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "seamesh/core/testing.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/mapping/map_eval.h"
+#include "seamesh/mapping/map_outputs.h"
+#include "seamesh/mapping/mesh_writers.h"
+#include "seamesh/mapping/offline_mapping.h"
+
+namespace seamesh {
+namespace {
+
+TEST(MappingTum, MapsRealFramesFaithfully) {
+  const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+  const auto ds = open_dataset(path);
+  const auto gt = ds->ground_truth();
+  ASSERT_TRUE(gt.has_value());
+  const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
+                          {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
+  OfflineMapOptions run;
+  run.last = 40;
+  run.use_frame = [](size_t i) { return i % 10 != 5; };  // frames 5, 15, 25, 35 held out
+  const PoseLookup poses(*gt);
+  const OfflineMapResult r = map_with_poses(*ds, cam, MappingOptions(), poses, run);
+  ASSERT_EQ(r.stats.size() + r.skipped_no_pose, 36u);
+  const TexturedMesh mesh = r.mapper->build_mesh();
+  ASSERT_GT(mesh.num_faces(), 1000u);
+  ASSERT_TRUE(mesh.has_texture());
+
+  std::vector<size_t> views;
+  std::vector<Pose> view_poses;
+  for (size_t i = 5; i < 40; i += 10)
+    if (const auto T = poses.at(ds->stamp_s(i), 0.02)) {
+      views.push_back(i);
+      view_poses.push_back(*T);
+    }
+  ASSERT_FALSE(views.empty());
+  const FidelityReport fid = evaluate_fidelity(mesh, *ds, cam, views, view_poses);
+  EXPECT_GT(fid.median_coverage, 0.6);
+  EXPECT_LT(fid.median_depth_err_cm, 2.5);
+  EXPECT_GT(fid.median_psnr_db, 18.0);
+
+  const std::string out = testing::make_temp_dir("mapping_tum");
+  const MapOutputPaths p = write_map_outputs(out, *r.mapper, r.trajectory, r.stats);
+  EXPECT_EQ(p.vertices, mesh.num_vertices());
+  const GlbInfo info = read_glb_info(p.glb);
+  EXPECT_EQ(info.triangles, mesh.num_faces());
+  EXPECT_EQ(info.line_strip_points, r.trajectory.size());
+  EXPECT_TRUE(std::filesystem::exists(out + "/mesh_atlas0.png"));
+  EXPECT_TRUE(std::filesystem::exists(p.csv));
+}
+
+}  // namespace
+}  // namespace seamesh

@@ -1,0 +1,72 @@
+#include "seamesh/mapping/offline_mapping.h"
+
+#include <algorithm>
+#include <cmath>
+#include <Eigen/Geometry>
+
+namespace seamesh {
+
+PoseLookup::PoseLookup(Trajectory trajectory) : traj_(std::move(trajectory)) {
+  std::stable_sort(traj_.begin(), traj_.end(),
+                   [](const StampedPose& a, const StampedPose& b) { return a.stamp_s < b.stamp_s; });
+}
+
+std::optional<Pose> PoseLookup::at(double stamp_s, double max_dt_s) const {
+  if (traj_.empty()) return std::nullopt;
+  auto it = std::lower_bound(traj_.begin(), traj_.end(), stamp_s,
+                             [](const StampedPose& p, double s) { return p.stamp_s < s; });
+  // Between two poses both within max_dt: interpolate (slerp), which matters
+  // for fast rotations (TUM fr1: 10 ms at 50 deg/s is 4 px).
+  if (it != traj_.end() && it != traj_.begin()) {
+    const StampedPose& a = *(it - 1);
+    const StampedPose& b = *it;
+    if (stamp_s - a.stamp_s <= max_dt_s && b.stamp_s - stamp_s <= max_dt_s && b.stamp_s > a.stamp_s) {
+      const double t = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
+      const Eigen::Quaterniond qa(a.T_world_cam.rotation()), qb(b.T_world_cam.rotation());
+      Pose T = Pose::Identity();
+      T.linear() = qa.slerp(t, qb).normalized().toRotationMatrix();
+      T.translation() = (1 - t) * a.T_world_cam.translation() + t * b.T_world_cam.translation();
+      return T;
+    }
+  }
+  const StampedPose* best = nullptr;
+  if (it != traj_.end()) best = &*it;
+  if (it != traj_.begin()) {
+    const StampedPose* prev = &*(it - 1);
+    if (!best || std::abs(prev->stamp_s - stamp_s) <= std::abs(best->stamp_s - stamp_s)) best = prev;
+  }
+  if (!best || std::abs(best->stamp_s - stamp_s) > max_dt_s) return std::nullopt;
+  return best->T_world_cam;
+}
+
+OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& camera, const MappingOptions& options,
+                                const PoseLookup& poses, const OfflineMapOptions& run) {
+  OfflineMapResult r;
+  r.mapper = std::make_unique<MeshMapper>(camera, options);
+  const size_t last = std::min(run.last, dataset.size());
+  for (size_t i = run.first; i < last; ++i) {
+    if (run.use_frame && !run.use_frame(i)) continue;
+    const auto T = poses.at(dataset.stamp_s(i), run.max_pose_dt_s);
+    if (!T) {
+      ++r.skipped_no_pose;
+      continue;
+    }
+    const RgbdFrame f = dataset.load(i);
+    MapperInput in;
+    in.frame_index = static_cast<int>(i);
+    in.stamp_s = f.stamp_s;
+    in.color = run.enhance ? run.enhance(f) : f.color;
+    if (run.enhance) in.color_raw = f.color;
+    in.depth_m = f.depth_m;
+    in.T_world_cam = *T;
+    in.anchor_id = static_cast<int>(i);
+    in.T_world_anchor = *T;
+    r.stats.push_back(r.mapper->integrate(in));
+    r.trajectory.push_back({f.stamp_s, *T});
+    r.frames.push_back(i);
+    if (run.on_frame) run.on_frame(r.stats.back());
+  }
+  return r;
+}
+
+}  // namespace seamesh

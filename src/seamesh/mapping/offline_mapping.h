@@ -1,0 +1,56 @@
+#pragma once
+// Mapping a dataset with poses from elsewhere (ground truth, another SLAM
+// system): `seamesh map`, `seamesh eval map`, the benchmark and the
+// end-to-end test. Each frame is its own anchor.
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "seamesh/core/camera.h"
+#include "seamesh/core/pose.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/mapping/mesh_mapper.h"
+
+namespace seamesh {
+
+// Pose of a trajectory at a stamp: interpolated (slerp + linear) between the
+// two poses around it when both are within max_dt_s, else the nearest within
+// max_dt_s, else nullopt. Sorted once; lookups are O(log n).
+class PoseLookup {
+ public:
+  explicit PoseLookup(Trajectory trajectory);
+  std::optional<Pose> at(double stamp_s, double max_dt_s) const;
+  size_t size() const { return traj_.size(); }
+
+ private:
+  Trajectory traj_;
+};
+
+struct OfflineMapOptions {
+  double max_pose_dt_s = 0.02;        // frames without a pose this close are skipped
+  size_t first = 0, last = SIZE_MAX;  // frame range [first, last)
+  // Frames for which this returns false are not mapped (e.g. held out for
+  // evaluation). Empty: every frame.
+  std::function<bool(size_t)> use_frame;
+  // Enhanced image of a frame (the `color` the mapper samples and textures);
+  // empty: the raw image. The raw image is passed as color_raw.
+  std::function<cv::Mat(const RgbdFrame&)> enhance;
+  // Called after each mapped frame (progress, periodic writes).
+  std::function<void(const MappingFrameStats&)> on_frame;
+};
+
+struct OfflineMapResult {
+  std::unique_ptr<MeshMapper> mapper;
+  std::vector<MappingFrameStats> stats;
+  Trajectory trajectory;        // the poses of the mapped frames, in order
+  std::vector<size_t> frames;   // their dataset indices
+  size_t skipped_no_pose = 0;
+};
+
+// Maps frames [first, last) of `dataset`. Throws what the dataset and the
+// mapper throw (IoError naming a file, Error naming a frame).
+OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& camera, const MappingOptions& options,
+                                const PoseLookup& poses, const OfflineMapOptions& run = {});
+
+}  // namespace seamesh
