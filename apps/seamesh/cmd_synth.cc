@@ -8,7 +8,6 @@
 
 #include "command.h"
 #include "seamesh/core/settings.h"
-#include "seamesh/render/rasterizer.h"
 #include "seamesh/synth/sequence.h"
 #include "seamesh/synth/synth_options.h"
 
@@ -55,12 +54,6 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     spdlog::info("synth: {} frames {}x{} at {} fps, path {}, water {}, seed {} -> {}", o.frames, o.width, o.height,
                  o.fps, o.path, o.water, o.seed, a->out);
     const SynthSummary sum = generate_sequence(o, a->out, a->clean);
-    // A picture of the whole scene, for a first look (not part of the TUM layout).
-    {
-      const SynthSequence seq(o);
-      const RenderResult pr = render_preview(seq.scene().mesh, 960, 720);
-      write_png(a->out + "/scene_preview.png", pr.color);
-    }
     std::cout << fmt::format(
         "synth: wrote {} frames to {} in {:.1f} s ({:.1f} ms/frame); scene {} faces, {} markers, path {:.1f} m\n",
         sum.frames, sum.out_dir, sum.seconds, 1000.0 * sum.seconds / std::max<size_t>(1, sum.frames), sum.scene_faces,

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -228,7 +229,9 @@ void MeshRenderer::Impl::rasterize_triangle(const ScreenVertex* in, int face, in
 namespace {
 
 // Bilinear (or nearest) lookup in one level, clamp-to-edge. (u, v) in [0,1]
-// with (0,0) the top-left corner of the top-left texel.
+// with (0,0) the top-left corner of the top-left texel. Bilinear weights in
+// 8-bit fixed point: exact to 1/256, and integer arithmetic on the shading
+// path that dominates a textured render.
 inline cv::Vec3f sample_level(const cv::Mat& img, float u, float v, bool bilinear) {
   const float fx = u * img.cols - 0.5f, fy = v * img.rows - 0.5f;
   if (!bilinear) {
@@ -237,32 +240,47 @@ inline cv::Vec3f sample_level(const cv::Mat& img, float u, float v, bool bilinea
     const cv::Vec3b& c = img.at<cv::Vec3b>(y, x);
     return {(float)c[0], (float)c[1], (float)c[2]};
   }
-  const float flx = std::floor(fx), fly = std::floor(fy);
-  const float ax = fx - flx, ay = fy - fly;
-  const int xa = std::clamp((int)flx, 0, img.cols - 1), xb = std::clamp((int)flx + 1, 0, img.cols - 1);
-  const int ya = std::clamp((int)fly, 0, img.rows - 1), yb = std::clamp((int)fly + 1, 0, img.rows - 1);
-  const cv::Vec3b* ra = img.ptr<cv::Vec3b>(ya);
-  const cv::Vec3b* rb = img.ptr<cv::Vec3b>(yb);
-  cv::Vec3f out;
-  for (int c = 0; c < 3; ++c) {
-    const float top = ra[xa][c] + ax * (ra[xb][c] - ra[xa][c]);
-    const float bot = rb[xa][c] + ax * (rb[xb][c] - rb[xa][c]);
-    out[c] = top + ay * (bot - top);
-  }
-  return out;
+  // Clamp before the integer conversion so that wild UVs cannot overflow.
+  const float cfx = std::clamp(fx, -1.0f, (float)img.cols), cfy = std::clamp(fy, -1.0f, (float)img.rows);
+  const int ix = (int)std::floor(cfx), iy = (int)std::floor(cfy);
+  const int wx = (int)((cfx - ix) * 256.0f), wy = (int)((cfy - iy) * 256.0f);
+  const int xa = std::clamp(ix, 0, img.cols - 1), xb = std::clamp(ix + 1, 0, img.cols - 1);
+  const int ya = std::clamp(iy, 0, img.rows - 1), yb = std::clamp(iy + 1, 0, img.rows - 1);
+  const uint8_t* ra = img.ptr<uint8_t>(ya);
+  const uint8_t* rb = img.ptr<uint8_t>(yb);
+  const uint8_t *p00 = ra + 3 * xa, *p01 = ra + 3 * xb, *p10 = rb + 3 * xa, *p11 = rb + 3 * xb;
+  const int w00 = (256 - wx) * (256 - wy), w01 = wx * (256 - wy), w10 = (256 - wx) * wy, w11 = wx * wy;
+  constexpr float kNorm = 1.0f / 65536.0f;
+  return {(float)(p00[0] * w00 + p01[0] * w01 + p10[0] * w10 + p11[0] * w11) * kNorm,
+          (float)(p00[1] * w00 + p01[1] * w01 + p10[1] * w10 + p11[1] * w11) * kNorm,
+          (float)(p00[2] * w00 + p01[2] * w01 + p10[2] * w10 + p11[2] * w11) * kNorm};
+}
+
+// log2 to about 0.01: exponent bits plus a quadratic in the mantissa. Only
+// used to pick a mip level.
+inline float fast_log2(float x) {
+  uint32_t bits;
+  std::memcpy(&bits, &x, 4);
+  const float e = (float)((int)((bits >> 23) & 255) - 127);
+  bits = (bits & 0x007FFFFFu) | 0x3F800000u;
+  float m;
+  std::memcpy(&m, &bits, 4);  // mantissa in [1, 2)
+  return e + (-0.34484843f * m + 2.02466578f) * m - 0.67487759f;
 }
 
 }  // namespace
 
 cv::Vec3f MeshRenderer::Impl::sample(int page, float u, float v, float lod) const {
   const std::vector<cv::Mat>& pyr = pyramids[page];
-  if (!(lod > 0.0f) || pyr.size() == 1) return sample_level(pyr[0], u, v, options.bilinear);
+  if (!(lod > 0.1f) || pyr.size() == 1) return sample_level(pyr[0], u, v, options.bilinear);
   const float max_level = (float)(pyr.size() - 1);
   if (lod >= max_level) return sample_level(pyr.back(), u, v, options.bilinear);
-  const int l = (int)lod;
-  const float t = lod - l;
+  int l = (int)lod;
+  float t = lod - l;
+  // Near a level, one lookup instead of two (the blend weight is < 10 %).
+  if (t < 0.1f) return sample_level(pyr[l], u, v, options.bilinear);
+  if (t > 0.9f) return sample_level(pyr[l + 1], u, v, options.bilinear);
   const cv::Vec3f a = sample_level(pyr[l], u, v, options.bilinear);
-  if (t < 1e-3f) return a;
   const cv::Vec3f b = sample_level(pyr[l + 1], u, v, options.bilinear);
   return a + t * (b - a);
 }
@@ -399,7 +417,7 @@ RenderResult MeshRenderer::render(const PinholeCamera& camera, const Pose& T_wor
         const float v = b0 * uv[0].y() + b1 * uv[1].y() + b2 * uv[2].y();
         float lod = 0.0f;
         if (m.options.mipmaps) {
-          const float log2_pixel_m2 = std::log2(z * z / n_dot_d) - log2_fxfy;
+          const float log2_pixel_m2 = fast_log2(z * z / n_dot_d) - log2_fxfy;
           lod = 0.5f * (log2_pixel_m2 - m.log2_texel_m2[fr.face]);
         }
         bgr = m.sample(m.face_page[fr.face], u, v, lod);

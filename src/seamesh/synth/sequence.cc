@@ -152,7 +152,7 @@ void prepare_out_dir(const std::string& out_dir) {
             "synth: output folder '{}' is not empty and holds no previous synth output; choose another --out", out_dir));
       for (const char* sub : {"rgb", "depth", "rgb_clean"}) fs::remove_all(fs::path(out_dir) / sub, ec);
       for (const char* file : {"rgb.txt", "depth.txt", "associations.txt", "groundtruth.txt", "markers.csv",
-                               "water.yaml", "settings.yaml"})
+                               "water.yaml", "scene_preview.png", "settings.yaml"})
         fs::remove(fs::path(out_dir) / file, ec);
     }
   }
@@ -260,6 +260,8 @@ SynthSummary generate_sequence(const SynthOptions& options, const std::string& o
     write_water_yaml(out_dir + "/water.yaml", water_preset(options.water),
                      {fmt::format("seed: {}", options.seed), "# written by seamesh synth"});
 #endif
+  // A picture of the whole scene from above, for a first look and the README.
+  write_png(out_dir + "/scene_preview.png", render_preview(seq.scene().mesh, 960, 720).color);
   // settings.yaml last: its presence marks a complete output.
   write_file_atomic(out_dir + "/settings.yaml", settings_yaml(options, seq.scene()));
 

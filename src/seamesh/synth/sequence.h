@@ -71,6 +71,7 @@ struct SynthSummary {
 //   groundtruth.txt (`stamp tx ty tz qx qy qz qw`, T_world_cam), settings.yaml
 //   (ORB-SLAM2 format: camera, DepthMapFactor 5000, ORBextractor.*),
 //   markers.csv (each marker's label and pose), water.yaml (with a water type),
+//   scene_preview.png (the whole scene from an oblique viewpoint),
 //   and with write_clean, rgb_clean/<stamp>.png (the colour before the water).
 // Stamps carry 6 decimals. Frames are rendered on options.threads threads;
 // the bytes written do not depend on the thread count. An out_dir holding a

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
@@ -98,7 +101,8 @@ TEST(SynthSequence, WritesReadableTumLayoutDeterministically) {
   const std::string dir = testing::make_temp_dir("synth_seq");
   const SynthSummary sum = generate_sequence(o, dir);
   EXPECT_EQ(sum.frames, 40u);
-  for (const char* f : {"rgb.txt", "depth.txt", "associations.txt", "groundtruth.txt", "settings.yaml", "markers.csv"})
+  for (const char* f : {"rgb.txt", "depth.txt", "associations.txt", "groundtruth.txt", "settings.yaml", "markers.csv",
+                        "scene_preview.png"})
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
 
   // rgb.txt: comments, then increasing stamps 1/fps apart with 6 decimals.
@@ -210,6 +214,48 @@ TEST(SynthSequence, MarkersAreSeenAndTheLoopRevisitsThem) {
     if (early && late) ++revisited;
   }
   EXPECT_GE(revisited, 1);
+}
+
+TEST(SynthSequence, OrbFeaturesTrackBetweenFramesAtTheGroundTruthMotion) {
+  // The texture must give an ORB tracker (ORB-SLAM2 settings: 1000 features,
+  // 8 levels, 1.2) plenty of corners, and consecutive frames must match
+  // where the ground truth says: a match counts as correct when the keypoint
+  // of frame i, lifted with its depth and moved with the GT poses, lands
+  // within 3 px of its match in frame i+2.
+  SynthOptions o = small_options();
+  o.width = 640;
+  o.height = 480;
+  o.fx = o.fy = 525;
+  o.frames = 12;
+  const SynthSequence seq(o);
+  const PinholeCamera cam = seq.camera();
+  cv::Ptr<cv::ORB> orb = cv::ORB::create(1000, 1.2f, 8, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20);
+  cv::BFMatcher matcher(cv::NORM_HAMMING, true);
+  for (int i : {0, 8}) {
+    const RgbdFrame a = seq.frame(i), b = seq.frame(i + 2);
+    cv::Mat ga, gb, da, db;
+    cv::cvtColor(a.color, ga, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(b.color, gb, cv::COLOR_BGR2GRAY);
+    std::vector<cv::KeyPoint> ka, kb;
+    orb->detectAndCompute(ga, cv::noArray(), ka, da);
+    orb->detectAndCompute(gb, cv::noArray(), kb, db);
+    EXPECT_GT(ka.size(), 900u) << "frame " << i;
+    std::vector<cv::DMatch> matches;
+    matcher.match(da, db, matches);
+    const Pose T_b_a = seq.T_world_cam(i + 2).inverse() * seq.T_world_cam(i);
+    int with_depth = 0, correct = 0;
+    for (const auto& m : matches) {
+      const cv::Point2f pa = ka[m.queryIdx].pt, pb = kb[m.trainIdx].pt;
+      const float d = a.depth_m.at<float>((int)std::lround(pa.y), (int)std::lround(pa.x));
+      if (!(d > 0)) continue;
+      ++with_depth;
+      const Eigen::Vector2d pred = cam.project_undistorted(T_b_a * cam.unproject_undistorted({pa.x, pa.y}, d));
+      if ((pred - Eigen::Vector2d(pb.x, pb.y)).norm() < 3.0) ++correct;
+    }
+    std::cout << "ORB frame " << i << ": " << ka.size() << " kp, " << matches.size() << " matches, " << correct << " correct of " << with_depth << "\n";
+    EXPECT_GT(correct, 300) << "frame " << i << ": " << correct << " correct of " << matches.size();
+    EXPECT_GT(correct, 0.6 * with_depth) << "frame " << i;
+  }
 }
 
 #ifdef SEAMESH_HAVE_WATER

@@ -98,7 +98,14 @@ SynthOptions read_synth_options(const Settings& s) {
   o.pebbles_per_m2 = s.get_double_or("Synth.pebbles_per_m2", o.pebbles_per_m2, 0, 1000);
   o.max_depth_m = s.get_double_or("Synth.max_depth_m", o.max_depth_m, 0.5, 13);
   o.blur_sigma_px = s.get_double_or("Synth.blur_sigma_px", o.blur_sigma_px, 0, 5);
-  o.water = s.get_string_or("Synth.water", o.water);
+  // Jerlov types 1 3 5 7 9 read as numbers from YAML (`Synth.water: 5`).
+  try {
+    o.water = s.get_string_or("Synth.water", o.water);
+  } catch (const SettingsError&) {
+    const double w = s.get_double("Synth.water");
+    if (w != std::floor(w)) throw SettingsError(fmt::format("Synth.water: {} is not a water type (settings '{}')", w, s.source()));
+    o.water = std::to_string((int)w);
+  }
   o.threads = s.get_int_or("Synth.threads", o.threads, 0, 256);
   try {
     o.check();

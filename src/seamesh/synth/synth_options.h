@@ -50,7 +50,7 @@ struct SynthOptions {
 
   // Scene. The seabed covers what the path sees (up to max_depth_m away) plus
   // a margin; cell size of the height-field mesh and texel size of its texture.
-  double seabed_cell_m = 0.06;
+  double seabed_cell_m = 0.08;
   double texel_m = 0.006;
   double relief_m = 0.35;   // amplitude of the long-wavelength relief
   int rocks = 30;

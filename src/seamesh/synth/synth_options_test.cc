@@ -35,6 +35,16 @@ Synth.cx: 300.0
   EXPECT_DOUBLE_EQ(o.speed_mps, 0.5);  // defaulted
 }
 
+#ifdef SEAMESH_HAVE_WATER
+TEST(SynthOptions, NumericWaterTypeReadsAsItsName) {
+  EXPECT_EQ(read_synth_options(Settings::from_string("%YAML:1.0\nSynth.water: 5\n")).water, "5");
+  EXPECT_EQ(read_synth_options(Settings::from_string("%YAML:1.0\nSynth.water: IB\n")).water, "IB");
+  Settings s;
+  s.set("Synth.water", std::string("3"));
+  EXPECT_EQ(read_synth_options(s).water, "3");
+}
+#endif
+
 TEST(SynthOptions, BadValuesNameTheKey) {
   auto expect_key = [](const std::string& yaml, const std::string& key) {
     try {
