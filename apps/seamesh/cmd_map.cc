@@ -1,0 +1,203 @@
+// `seamesh map`: the mesh mapper alone, on a dataset with poses from
+// elsewhere (ground truth, another SLAM system), and `seamesh eval map`:
+// map size against point-cloud / voxel maps and rendering fidelity.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "command.h"
+#include "seamesh/core/atomic_file.h"
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/error.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/io/trajectory_io.h"
+#include "seamesh/mapping/map_eval.h"
+#include "seamesh/mapping/map_outputs.h"
+#include "seamesh/mapping/offline_mapping.h"
+#include "seamesh/water/enhancer.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh::cli {
+namespace {
+
+struct MapArgs {
+  std::string dataset, poses, settings, out, enhance, format, json;
+  std::vector<std::string> overrides;
+  int every = 5;
+  bool holdout = false;
+};
+
+CLI::App* eval_parent(CLI::App& app) {
+  try {
+    return app.get_subcommand("eval");
+  } catch (const CLI::OptionNotFound&) {
+    auto* e = app.add_subcommand("eval", "Evaluation: trajectories (ate, rpe), images, maps");
+    e->require_subcommand(1);
+    return e;
+  }
+}
+
+void add_common(CLI::App* c, MapArgs& a) {
+  c->add_option("DATASET", a.dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder)")->required();
+  c->add_option("--poses", a.poses, "Camera poses T_world_cam (TUM, KITTI or EuRoC file)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c->add_option("--settings", a.settings, "Settings file (Camera.*, Mapping.*, Enhance.*, DepthMapFactor)");
+  c->add_option("--enhance", a.enhance, "Enhance the images first: physical, classic, none or onnx:FILE");
+  c->add_option("--format", a.format, "Dataset layout: auto, tum, icl, flsea, folder");
+  c->add_option("--set", a.overrides, "Override a setting: KEY=VALUE (repeatable)");
+}
+
+struct Setup {
+  Settings settings;
+  std::unique_ptr<Dataset> dataset;
+  PinholeCamera camera;
+  MappingOptions mapping;
+  std::unique_ptr<Enhancer> enhancer;
+  Trajectory poses;
+};
+
+Setup prepare(const MapArgs& a) {
+  Setup s;
+  s.settings = a.settings.empty() ? Settings() : Settings::load(a.settings);
+  for (const auto& kv : a.overrides) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) throw Error("--set expects KEY=VALUE, got '" + kv + "'");
+    s.settings.set(kv.substr(0, eq), kv.substr(eq + 1));
+  }
+  if (!a.format.empty()) s.settings.set("Dataset.format", a.format);
+  s.dataset = open_dataset(a.dataset, read_dataset_options(s.settings));
+  if (s.settings.first_present({"Camera.fx", "Camera1.fx"})) {
+    s.camera = read_camera(s.settings);
+  } else if (auto cam = s.dataset->default_camera()) {
+    s.camera = *cam;
+  } else {
+    throw SettingsError(fmt::format("no camera: give --settings with Camera.fx/fy/cx/cy/width/height ({} has no "
+                                    "published camera)", a.dataset));
+  }
+  s.mapping = read_mapping_options(s.settings);
+  if (!a.enhance.empty() && a.enhance != "none") {
+    EnhanceOptions eo = read_enhance_options(s.settings);
+    eo.method = a.enhance;
+    s.enhancer = make_enhancer(eo);
+    spdlog::info("enhancement: {}", s.enhancer->name());
+  }
+  s.poses = read_trajectory(a.poses);
+  if (s.poses.empty()) throw IoError(a.poses + ": no poses");
+  spdlog::info("camera: {}", s.camera.describe());
+  spdlog::info("{} poses from {}", s.poses.size(), a.poses);
+  for (const auto& k : s.settings.unused_keys()) spdlog::warn("setting {} is not used by seamesh map", k);
+  return s;
+}
+
+OfflineMapResult run_mapping(Setup& s, const OfflineMapOptions& base) {
+  OfflineMapOptions run = base;
+  if (s.enhancer) {
+    Enhancer* e = s.enhancer.get();
+    run.enhance = [e](const RgbdFrame& f) { return e->enhance(f.color, f.depth_m); };
+  }
+  const size_t n = s.dataset->size();
+  run.on_frame = [n](const MappingFrameStats& st) {
+    if ((st.frame + 1) % 100 == 0) spdlog::info("frame {}/{}: {} vertices, {} triangles", st.frame + 1, n, st.vertices, st.triangles);
+  };
+  OfflineMapResult r = map_with_poses(*s.dataset, s.camera, s.mapping, PoseLookup(s.poses), run);
+  if (r.skipped_no_pose > 0)
+    spdlog::warn("{} frames skipped: no pose within {} s", r.skipped_no_pose, run.max_pose_dt_s);
+  if (r.stats.empty()) throw Error("no frame of the dataset has a pose within 0.02 s: check the trajectory's stamps");
+  return r;
+}
+
+double median_ms(const std::vector<MappingFrameStats>& st) {
+  std::vector<double> t;
+  for (const auto& s : st) t.push_back(s.time_ms);
+  if (t.empty()) return 0;
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
+}
+
+const Registrar kRegistrar(40, [](CLI::App& app) {
+  // ---- seamesh map
+  auto a = std::make_shared<MapArgs>();
+  CLI::App* map = app.add_subcommand("map", "Build the textured mesh map of a dataset from given poses");
+  add_common(map, *a);
+  map->add_option("--out", a->out, "Output folder")->required();
+  map->callback([a] {
+    Setup s = prepare(*a);
+    ensure_directory(a->out);
+    const OfflineMapResult r = run_mapping(s, {});
+    const MapOutputPaths p = write_map_outputs(a->out, *r.mapper, r.trajectory, r.stats);
+    s.settings.write_effective((fs::path(a->out) / "settings_effective.yaml").string());
+    std::cout << fmt::format(
+        "seamesh map: {} frames mapped, {} skipped without pose, median {:.2f} ms/frame\n"
+        "  mesh             {} vertices, {} triangles, {} atlas pages\n"
+        "  wrote            {}\n                   {}\n                   {}\n{}                   {}\n",
+        r.stats.size(), r.skipped_no_pose, median_ms(r.stats), p.vertices, p.triangles, p.pages, p.ply, p.obj, p.glb,
+        p.glb_raw.empty() ? "" : "                   " + p.glb_raw + "\n", p.csv);
+  });
+
+  // ---- seamesh eval map
+  auto e = std::make_shared<MapArgs>();
+  CLI::App* ev = eval_parent(app)->add_subcommand(
+      "map", "Map size (mesh vs point cloud vs 1 cm voxels) and fidelity (render at every k-th frame vs real)");
+  add_common(ev, *e);
+  ev->add_option("--every", e->every, "Render at every k-th frame")->capture_default_str()->check(CLI::PositiveNumber);
+  ev->add_flag("--holdout", e->holdout, "Do not map the rendered frames (fidelity on unseen views)");
+  ev->add_option("--out", e->out, "Also write the map outputs here");
+  ev->add_option("--json", e->json, "Write the figures to this JSON file");
+  ev->callback([e] {
+    Setup s = prepare(*e);
+    OfflineMapOptions run;
+    const int k = e->every;
+    if (e->holdout) run.use_frame = [k](size_t i) { return i % k != 0; };
+    const OfflineMapResult r = run_mapping(s, run);
+    const TexturedMesh mesh = r.mapper->build_mesh(r.mapper->has_texture(TextureSource::kEnhanced)
+                                                       ? TextureSource::kEnhanced
+                                                       : TextureSource::kRaw);
+    std::vector<Pose> mapped;
+    for (const auto& p : r.trajectory) mapped.push_back(p.T_world_cam);
+    const MapSizeReport size = map_size_report(mesh, *s.dataset, s.camera, r.frames, mapped);
+    const PoseLookup lookup(s.poses);
+    std::vector<size_t> views;
+    std::vector<Pose> view_poses;
+    for (size_t i = 0; i < s.dataset->size(); i += k)
+      if (const auto T = lookup.at(s.dataset->stamp_s(i), 0.02)) {
+        views.push_back(i);
+        view_poses.push_back(*T);
+      }
+    // Fidelity against the images the texture came from: enhanced ones are
+    // not in the dataset, so the comparison is with the raw images; with
+    // --enhance it measures the enhancement as well.
+    const FidelityReport fid = evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses);
+    std::cout << fmt::format("seamesh eval map: {} frames mapped ({}), median {:.2f} ms/frame\n", r.stats.size(),
+                             e->holdout ? "rendered frames held out" : "all frames", median_ms(r.stats))
+              << format_map_eval(size, fid);
+    if (!e->out.empty()) write_map_outputs(e->out, *r.mapper, r.trajectory, r.stats);
+    if (!e->json.empty()) {
+      nlohmann::json j;
+      j["frames_mapped"] = r.stats.size();
+      j["holdout"] = e->holdout;
+      j["median_map_ms"] = median_ms(r.stats);
+      j["size"] = {{"mesh_vertices", size.mesh_vertices},     {"mesh_triangles", size.mesh_triangles},
+                   {"mesh_geometry_bytes", size.mesh_geometry_bytes}, {"mesh_texture_bytes", size.mesh_texture_bytes},
+                   {"cloud_points", size.cloud_points},       {"cloud_bytes", size.cloud_bytes},
+                   {"voxels", size.voxels},                   {"voxel_m", size.voxel_m},
+                   {"points_per_vertex", size.points_per_vertex()}};
+      j["fidelity"] = {{"views", fid.views.size()},          {"median_coverage", fid.median_coverage},
+                       {"pooled_coverage", fid.pooled_coverage}, {"median_psnr_db", fid.median_psnr_db},
+                       {"median_ssim", fid.median_ssim},     {"median_depth_err_cm", fid.median_depth_err_cm}};
+      nlohmann::json per = nlohmann::json::array();
+      for (const auto& v : fid.views)
+        per.push_back({{"frame", v.frame}, {"coverage", v.coverage}, {"psnr_db", v.psnr_db}, {"ssim", v.ssim},
+                       {"median_depth_err_cm", v.median_depth_err_cm}});
+      j["fidelity"]["per_view"] = per;
+      write_file_atomic(e->json, j.dump(2) + "\n");
+    }
+  });
+});
+
+}  // namespace
+}  // namespace seamesh::cli
