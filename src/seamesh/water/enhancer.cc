@@ -23,6 +23,7 @@ void EnhanceOptions::check() const {
   if (!(dark_quantile >= 0 && dark_quantile < 0.5)) bad("dark_quantile", "must be in [0,0.5)");
   if (!(min_transmission > 0 && min_transmission <= 1)) bad("min_transmission", "must be in (0,1]");
   if (!(white_balance >= 0 && white_balance <= 1)) bad("white_balance", "must be in [0,1]");
+  if (pool_frames < 1 || pool_frames > 1000) bad("pool_frames", "must be in [1,1000]");
   if (!(denoise >= 0 && denoise <= 1)) bad("denoise", "must be in [0,1]");
   if (!(beta_min > 0 && beta_max > beta_min)) bad("beta_min", "need 0 < beta_min < beta_max");
   if (!(stretch_quantile >= 0 && stretch_quantile < 0.2)) bad("stretch_quantile", "must be in [0,0.2)");
@@ -41,6 +42,7 @@ EnhanceOptions read_enhance_options(const Settings& s) {
   o.dark_quantile = s.get_double_or("Enhance.dark_quantile", o.dark_quantile, 0.0, 0.49);
   o.min_transmission = s.get_double_or("Enhance.min_transmission", o.min_transmission, 1e-3, 1.0);
   o.white_balance = s.get_double_or("Enhance.white_balance", o.white_balance, 0.0, 1.0);
+  o.pool_frames = s.get_int_or("Enhance.pool_frames", o.pool_frames, 1, 1000);
   o.denoise = s.get_double_or("Enhance.denoise", o.denoise, 0.0, 1.0);
   o.beta_min = s.get_double_or("Enhance.beta_min", o.beta_min, 1e-4, 100.0);
   o.beta_max = s.get_double_or("Enhance.beta_max", o.beta_max, 1e-3, 100.0);

@@ -43,6 +43,8 @@ struct EnhanceOptions {
   // Strength in [0,1] of the grey-world white balance after inversion
   // (0 = none, 1 = full): corrects residual colour error of the fit.
   double white_balance = 0.5;
+  // Estimation frames whose depth-bin statistics are pooled in the fit.
+  int pool_frames = 8;
   // Wiener noise-to-detail ratio for the detail gain (0 = plain inversion).
   double denoise = 0.02;
   // Limits of the fitted attenuation coefficient, per metre of the given depth.

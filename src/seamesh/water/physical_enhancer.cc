@@ -79,7 +79,7 @@ Fit fit_fixed_beta(const std::vector<double>& z, const std::vector<double>& y, d
 
 }  // namespace
 
-WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o) {
+WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o, WaterPool* pool) {
   WaterEstimate est;
   const int s = o.estimate_stride;
   std::vector<float> zs;
@@ -138,6 +138,56 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
     }
   }
   if (bz.size() < 3) return est;
+  // Veiling-light anchor: the colour of the farthest 2 % of samples, which
+  // at range is mostly backscatter.
+  std::array<double, 3> A_far{0, 0, 0};
+  {
+    std::array<std::vector<uchar>, 3> far;
+    for (size_t i = 0; i < zs.size(); ++i)
+      if (zs[i] >= zhi)
+        for (int c = 0; c < 3; ++c) far[c].push_back(cs[i][2 - c]);
+    for (int c = 0; c < 3; ++c) {
+      auto& v = far[c];
+      if (v.empty()) continue;
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      A_far[c] = v[v.size() / 2] / 255.0;
+    }
+  }
+  if (pool) {
+    std::vector<WaterPool::Bin> mine(bz.size());
+    for (size_t k = 0; k < bz.size(); ++k) {
+      mine[k].z = bz[k];
+      mine[k].count = bw[k];
+      for (int c = 0; c < 3; ++c) {
+        mine[k].dark[c] = by[c][k];
+        mine[k].mean[c] = bm[c][k];
+      }
+    }
+    pool->frames.push_back(mine);
+    pool->far_colour.push_back(A_far);
+    while (static_cast<int>(pool->frames.size()) > o.pool_frames) {
+      pool->frames.pop_front();
+      pool->far_colour.pop_front();
+    }
+    bz.clear();
+    bw.clear();
+    for (int c = 0; c < 3; ++c) {
+      by[c].clear();
+      bm[c].clear();
+      A_far[c] = 0;
+    }
+    for (const auto& f : pool->frames)
+      for (const auto& b : f) {
+        bz.push_back(b.z);
+        bw.push_back(b.count);
+        for (int c = 0; c < 3; ++c) {
+          by[c].push_back(b.dark[c]);
+          bm[c].push_back(b.mean[c]);
+        }
+      }
+    for (const auto& fc : pool->far_colour)
+      for (int c = 0; c < 3; ++c) A_far[c] += fc[c] / pool->far_colour.size();
+  }
   double sw = 0, swz = 0, swzz = 0;
   for (size_t k = 0; k < bz.size(); ++k) {
     sw += bw[k];
@@ -162,8 +212,9 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
   };
   // Backscatter fit with beta on a log grid. Dark samples alone often leave
   // beta undetermined (backscatter saturates within a few metres), so the
-  // score adds a soft prior that the grey-world attenuation agrees: the
-  // dark-sample SSE relative to the best one, plus 2 (ln(beta_D / beta))^2.
+  // score adds two soft priors: that the grey-world attenuation agrees, and
+  // that B_inf is near the colour of the farthest samples (sd 0.05):
+  // SSE / best SSE + 2 (ln(beta_D / beta))^2 + ((B_inf - far) / 0.05)^2.
   // Where the dark samples are decisive the SSE term dominates. The chosen
   // beta is used for the attenuation too: on real scenes reflectance does
   // depend on range (near desks, far walls), which biases beta_D itself.
@@ -180,7 +231,8 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
     double best_score = std::numeric_limits<double>::infinity();
     for (const Fit& f : fits) {
       double bd = beta_d_of(c, f.A, f.beta);
-      double score = f.sse / std::max(best_sse, sse_floor) + 2.0 * std::pow(std::log(bd / f.beta), 2);
+      double score = f.sse / std::max(best_sse, sse_floor) + 2.0 * std::pow(std::log(bd / f.beta), 2) +
+                     std::pow((f.A - A_far[c]) / 0.05, 2);
       if (score < best_score) {
         best_score = score;
         est.beta[c] = f.beta;
@@ -229,7 +281,7 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
 cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   check_enhance_input(bgr, depth_m, true, "enhance physical");
   if (frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every) {
-    WaterEstimate e = estimate_water(bgr, depth_m, o_);
+    WaterEstimate e = estimate_water(bgr, depth_m, o_, &pool_);
     if (e.valid) {
       if (!est_.valid) {
         est_ = e;

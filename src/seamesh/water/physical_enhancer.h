@@ -10,7 +10,8 @@
 // is fitted: beta on a log grid, (B_inf, J_dark) by linear least squares
 // with 0 <= B_inf, J_dark <= 1. Dark samples alone often leave beta
 // undetermined (backscatter saturates within a few metres), so the fit is
-// scored with a soft prior from a second estimate, Sea-thru's separate
+// scored with soft priors: B_inf near the colour of the farthest 2 % of
+// samples (at range mostly backscatter), and agreement with Sea-thru's separate
 // attenuation beta_D: after the backscatter is removed, the mean of each
 // depth bin falls as exp(-beta_D z) when reflectance does not depend on
 // range (grey world per depth bin). One beta per channel then serves both
@@ -30,6 +31,7 @@
 // Before the first successful estimate (a frame without valid depth) the
 // image is returned unchanged.
 #include <array>
+#include <deque>
 #include <vector>
 
 #include "seamesh/water/enhancer.h"
@@ -47,10 +49,25 @@ struct WaterEstimate {
   bool valid = false;
 };
 
-// One estimate from a single frame, no smoothing. Returns valid=false when
+// The per-depth-bin statistics of one estimation frame, pooled over the last
+// EnhanceOptions::pool_frames estimates: the water changes slowly while the
+// depth content of the view changes, so pooling constrains the fit better
+// than any single frame.
+struct WaterPool {
+  struct Bin {
+    double z = 0, count = 0;
+    std::array<double, 3> dark{0, 0, 0}, mean{0, 0, 0};  // RGB, 0..1
+  };
+  std::deque<std::vector<Bin>> frames;
+  std::deque<std::array<double, 3>> far_colour;  // RGB, 0..1
+};
+
+// One estimate from a frame (pooled with `pool` when given, which is then
+// updated), no temporal smoothing. Returns valid=false when
 // the frame has too few valid depth samples (< 100 at the stride) or fewer
 // than 3 populated bins.
-WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o);
+WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o,
+                             WaterPool* pool = nullptr);
 
 class PhysicalEnhancer final : public Enhancer {
  public:
@@ -66,6 +83,7 @@ class PhysicalEnhancer final : public Enhancer {
   void rebuild_lut(double zmax_m);
   EnhanceOptions o_;
   WaterEstimate est_;
+  WaterPool pool_;
   int frames_since_ = -1;  // -1: estimate on the next frame
   struct Entry {
     float b[3];  // backscatter, BGR, in DN

@@ -1,0 +1,343 @@
+// `seamesh degrade`, `seamesh enhance` and `seamesh eval image`: the water stage.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <sstream>
+
+#include "command.h"
+#include "seamesh/core/atomic_file.h"
+#include "seamesh/core/error.h"
+#include "seamesh/core/settings.h"
+#include "seamesh/core/timer.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/water/degrade.h"
+#include "seamesh/water/enhancer.h"
+#include "seamesh/water/feature_metrics.h"
+#include "seamesh/water/image_metrics.h"
+#include "seamesh/water/water_model.h"
+
+namespace seamesh::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+CLI::App* eval_parent(CLI::App& app) {
+  try {
+    return app.get_subcommand("eval");
+  } catch (const CLI::OptionNotFound&) {
+    auto* e = app.add_subcommand("eval", "Evaluation: trajectories (ate, rpe), images, maps");
+    e->require_subcommand(1);
+    return e;
+  }
+}
+
+bool is_image_file(const fs::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), ::tolower);
+  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff" || e == ".bmp";
+}
+
+// The dataset at `path`, or nullopt when it is plain images (a file, or a
+// folder without a dataset layout).
+std::unique_ptr<Dataset> try_open_dataset(const std::string& path, const DatasetOptions& o) {
+  if (!fs::is_directory(path)) return nullptr;
+  try {
+    detect_dataset_format(path);
+  } catch (const Error&) {
+    return nullptr;
+  }
+  return open_dataset(path, o);
+}
+
+// Plain images: the file itself, or the images directly inside the folder, sorted.
+std::vector<fs::path> plain_images(const std::string& path) {
+  std::vector<fs::path> v;
+  if (fs::is_regular_file(path)) {
+    if (!is_image_file(path)) throw IoError(fmt::format("'{}' is not an image (png, jpg, tif, bmp)", path));
+    v.emplace_back(path);
+    return v;
+  }
+  if (!fs::is_directory(path)) throw IoError(fmt::format("'{}' does not exist", path));
+  for (const auto& e : fs::directory_iterator(path))
+    if (e.is_regular_file() && is_image_file(e.path())) v.push_back(e.path());
+  std::sort(v.begin(), v.end());
+  if (v.empty())
+    throw IoError(fmt::format("'{}' is neither a dataset (tum, icl, flsea, folder) nor a folder of images", path));
+  return v;
+}
+
+cv::Mat read_image(const fs::path& p) {
+  cv::Mat m = cv::imread(p.string(), cv::IMREAD_COLOR);
+  if (m.empty()) throw IoError(fmt::format("cannot read image '{}'", p.string()));
+  return m;
+}
+
+void write_image(const fs::path& p, const cv::Mat& bgr) {
+  std::vector<uchar> buf;
+  std::string ext = p.extension().string();
+  if (!cv::imencode(ext.empty() ? ".png" : ext, bgr, buf)) throw IoError(fmt::format("cannot encode '{}'", p.string()));
+  write_file_atomic(p.string(), std::string(buf.begin(), buf.end()));
+}
+
+Settings load_settings(const std::string& path) { return path.empty() ? Settings() : Settings::load(path); }
+
+uint64_t frame_seed(uint64_t seed, size_t i) { return seed * 0x9E3779B97F4A7C15ull + i; }
+
+// ---------------------------------------------------------------- degrade
+struct DegradeArgs {
+  std::string dataset, water, out, settings;
+  uint64_t seed = 1;
+  double range_scale = 1.0;
+  bool light = false, no_noise = false;
+};
+
+void run_degrade(const DegradeArgs& a) {
+  const Settings s = load_settings(a.settings);
+  WaterParams p = water_preset(a.water);
+  p.range_scale = a.range_scale;
+  p.light.enabled = a.light;
+  if (a.no_noise) p.shot_dn2_per_dn = p.read_sigma_dn = 0;
+  p.check();
+  auto ds = open_dataset(a.dataset, read_dataset_options(s));
+  if (ds->size() == 0) throw IoError(fmt::format("dataset '{}' has no frames", a.dataset));
+  DatasetMirror mirror(*ds, a.out);
+  spdlog::info("degrade: {} frames of {} ({}) with Jerlov type {}, range scale {}, seed {} -> {}", ds->size(),
+               ds->root(), ds->format(), a.water, p.range_scale, a.seed, a.out);
+  Stopwatch sw;
+  for (size_t i = 0; i < ds->size(); ++i) {
+    RgbdFrame f = ds->load(i);
+    if (f.depth_m.empty()) throw IoError(fmt::format("{} has no depth; degradation needs RGB-D", f.name()));
+    mirror.write_color(i, degrade_image(f.color, f.depth_m, p, frame_seed(a.seed, i)));
+    if ((i + 1) % 50 == 0) spdlog::info("degrade: {}/{} frames", i + 1, ds->size());
+  }
+  write_water_yaml((fs::path(a.out) / "water.yaml").string(), p,
+                   {fmt::format("seed: {}", a.seed), "frame_seed: \"seed * 0x9E3779B97F4A7C15 + frame index\"",
+                    fmt::format("jerlov_type: \"{}\"", a.water), fmt::format("source: \"{}\"", ds->root()),
+                    fmt::format("frames: {}", ds->size())});
+  spdlog::info("degrade: wrote {} frames and water.yaml in {:.1f} s", ds->size(), sw.elapsed_ms() / 1000.0);
+}
+
+// ---------------------------------------------------------------- enhance
+struct EnhanceArgs {
+  std::string input, method, out, settings;
+};
+
+void run_enhance(const EnhanceArgs& a) {
+  Settings s = load_settings(a.settings);
+  if (!a.method.empty()) s.set("Enhance.method", a.method);
+  const EnhanceOptions o = read_enhance_options(s);
+  auto enh = make_enhancer(o);
+  auto ds = try_open_dataset(a.input, read_dataset_options(s));
+  std::vector<double> ms;
+  if (ds) {
+    DatasetMirror mirror(*ds, a.out);
+    spdlog::info("enhance: {} frames of {} ({}) with '{}' -> {}", ds->size(), ds->root(), ds->format(), enh->name(),
+                 a.out);
+    for (size_t i = 0; i < ds->size(); ++i) {
+      RgbdFrame f = ds->load(i);
+      if (enh->needs_depth() && f.depth_m.empty())
+        throw Error(fmt::format("enhance: method '{}' needs depth and {} has none", o.method, f.name()));
+      Stopwatch sw;
+      cv::Mat e = enh->enhance(f.color, enh->needs_depth() ? f.depth_m : cv::Mat());
+      ms.push_back(sw.elapsed_ms());
+      mirror.write_color(i, e);
+    }
+  } else {
+    auto files = plain_images(a.input);
+    if (enh->needs_depth())
+      throw Error(fmt::format(
+          "enhance: method '{}' needs depth, but '{}' is plain images without depth; give an RGB-D dataset, or use "
+          "--method classic, onnx:<file> or none",
+          o.method, a.input));
+    ensure_directory(a.out);
+    spdlog::info("enhance: {} images from {} with '{}' -> {}", files.size(), a.input, enh->name(), a.out);
+    for (const auto& f : files) {
+      if (fs::weakly_canonical(fs::path(a.out) / f.filename()) == fs::weakly_canonical(f))
+        throw IoError(fmt::format("enhance: --out '{}' would overwrite the input '{}'", a.out, f.string()));
+      cv::Mat img = read_image(f);
+      enh->request_estimate();  // unrelated images: no temporal smoothing across them
+      Stopwatch sw;
+      cv::Mat e = enh->enhance(img, cv::Mat());
+      ms.push_back(sw.elapsed_ms());
+      write_image(fs::path(a.out) / f.filename(), e);
+    }
+  }
+  s.write_effective((fs::path(a.out) / "enhance_settings.yaml").string());
+  std::sort(ms.begin(), ms.end());
+  spdlog::info("enhance: {} images, median {:.2f} ms per image", ms.size(), ms.empty() ? 0.0 : ms[ms.size() / 2]);
+}
+
+// ---------------------------------------------------------------- eval image
+struct EvalImageArgs {
+  std::string input, reference, csv, json, settings;
+};
+
+struct Row {
+  std::string file;
+  std::optional<double> psnr, ssim, uiqm, uciqe, gftt, orb, orb_inliers;
+};
+
+std::string cell(const std::optional<double>& v, int prec) {
+  if (!v) return "";
+  if (std::isinf(*v)) return "inf";
+  return fmt::format("{:.{}f}", *v, prec);
+}
+
+void run_eval_image(const EvalImageArgs& a) {
+  const Settings s = load_settings(a.settings);
+  auto ds = try_open_dataset(a.input, read_dataset_options(s));
+  // Names (relative, used to find the reference) and a loader per image.
+  std::vector<std::string> names;
+  std::vector<fs::path> files;
+  if (ds) {
+    for (size_t i = 0; i < ds->size(); ++i) names.push_back(ds->color_relpath(i));
+  } else {
+    files = plain_images(a.input);
+    for (const auto& f : files) names.push_back(f.filename().string());
+  }
+  auto load = [&](size_t i) { return ds ? ds->load(i).color : read_image(files[i]); };
+  // Reference image of `names[i]`: REF/<relpath>, or REF/<file name> for a flat folder.
+  auto reference = [&](size_t i) -> cv::Mat {
+    if (a.reference.empty()) return {};
+    for (const fs::path& p : {fs::path(a.reference) / names[i], fs::path(a.reference) / fs::path(names[i]).filename()})
+      if (fs::is_regular_file(p)) return read_image(p);
+    return {};
+  };
+  if (!a.reference.empty() && !fs::is_directory(a.reference))
+    throw IoError(fmt::format("reference folder '{}' does not exist", a.reference));
+
+  std::vector<Row> rows(names.size());
+  cv::Mat cur = names.empty() ? cv::Mat() : load(0);
+  size_t missing_ref = 0;
+  for (size_t i = 0; i < names.size(); ++i) {
+    Row& r = rows[i];
+    r.file = names[i];
+    cv::Mat next = i + 1 < names.size() ? load(i + 1) : cv::Mat();
+    cv::Mat ref = reference(i);
+    if (!ref.empty()) {
+      if (ref.size() != cur.size())
+        throw IoError(fmt::format("reference of '{}' is {}x{}, the image {}x{}", names[i], ref.cols, ref.rows, cur.cols,
+                                  cur.rows));
+      r.psnr = psnr(cur, ref);
+      r.ssim = ssim(cur, ref);
+    } else if (!a.reference.empty()) {
+      ++missing_ref;
+    }
+    r.uiqm = uiqm(cur);
+    r.uciqe = uciqe(cur);
+    r.gftt = gftt_count(cur);
+    r.orb = orb_count(cur);
+    if (!next.empty() && next.size() == cur.size()) r.orb_inliers = orb_inlier_matches(cur, next);
+    cur = next;
+  }
+  if (missing_ref) spdlog::warn("eval image: {} of {} images have no reference in {}", missing_ref, names.size(), a.reference);
+
+  // Summary: the mean of each column over the rows where it applies (finite values).
+  Row mean;
+  mean.file = "mean";
+  auto avg = [&](std::optional<double> Row::*m) -> std::optional<double> {
+    double sum = 0;
+    size_t n = 0;
+    for (const auto& r : rows)
+      if ((r.*m) && std::isfinite(*(r.*m))) {
+        sum += *(r.*m);
+        ++n;
+      }
+    if (n == 0) return std::nullopt;
+    return sum / n;
+  };
+  mean.psnr = avg(&Row::psnr);
+  mean.ssim = avg(&Row::ssim);
+  mean.uiqm = avg(&Row::uiqm);
+  mean.uciqe = avg(&Row::uciqe);
+  mean.gftt = avg(&Row::gftt);
+  mean.orb = avg(&Row::orb);
+  mean.orb_inliers = avg(&Row::orb_inliers);
+
+  std::ostringstream csv;
+  csv << "file,psnr,ssim,uiqm,uciqe,gftt,orb,orb_inliers\n";
+  auto line = [&](const Row& r, int cp) {
+    std::string f = r.file;
+    if (f.find_first_of(",\"") != std::string::npos) {
+      std::string q = "\"";
+      for (char c : f) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+      f = q + "\"";
+    }
+    csv << f << "," << cell(r.psnr, 4) << "," << cell(r.ssim, 5) << "," << cell(r.uiqm, 4) << "," << cell(r.uciqe, 5)
+        << "," << cell(r.gftt, cp) << "," << cell(r.orb, cp) << "," << cell(r.orb_inliers, cp) << "\n";
+  };
+  for (const auto& r : rows) line(r, 0);
+  line(mean, 2);
+  write_file_atomic(a.csv, csv.str());
+  if (!a.json.empty()) {
+    auto jv = [](const std::optional<double>& v) -> nlohmann::json {
+      if (!v || !std::isfinite(*v)) return nullptr;  // JSON has no infinity: identical images give null
+      return *v;
+    };
+    auto jrow = [&](const Row& r) {
+      return nlohmann::json{{"file", r.file},         {"psnr", jv(r.psnr)}, {"ssim", jv(r.ssim)},
+                            {"uiqm", jv(r.uiqm)},     {"uciqe", jv(r.uciqe)}, {"gftt", jv(r.gftt)},
+                            {"orb", jv(r.orb)},       {"orb_inliers", jv(r.orb_inliers)}};
+    };
+    nlohmann::json j;
+    j["input"] = a.input;
+    j["reference"] = a.reference;
+    j["images"] = nlohmann::json::array();
+    for (const auto& r : rows) j["images"].push_back(jrow(r));
+    j["summary"] = jrow(mean);
+    write_file_atomic(a.json, j.dump(2) + "\n");
+  }
+  std::cout << fmt::format("{} images: mean PSNR {} SSIM {} UIQM {} UCIQE {} GFTT {} ORB {} ORB inliers {}\n",
+                           rows.size(), cell(mean.psnr, 2), cell(mean.ssim, 4), cell(mean.uiqm, 3),
+                           cell(mean.uciqe, 4), cell(mean.gftt, 1), cell(mean.orb, 1), cell(mean.orb_inliers, 1));
+}
+
+const Registrar kRegistrar(30, [](CLI::App& app) {
+  {
+    auto a = std::make_shared<DegradeArgs>();
+    std::string types;
+    for (const auto& t : jerlov_types()) types += (types.empty() ? "" : " ") + t;
+    CLI::App* c = app.add_subcommand("degrade", "Make an RGB-D dataset underwater (Jaffe-McGlamery, Jerlov presets)");
+    c->add_option("DATASET", a->dataset, "Input RGB-D dataset (tum, icl, flsea, folder)")->required();
+    c->add_option("--water", a->water, "Jerlov water type: " + types)->required();
+    c->add_option("--out", a->out, "Output folder: the same layout with degraded colour images + water.yaml")
+        ->required();
+    c->add_option("--seed", a->seed, "Noise seed")->capture_default_str();
+    c->add_option("--range-scale", a->range_scale, "Multiply depth by this to get the simulated range")
+        ->capture_default_str();
+    c->add_flag("--light", a->light, "Add an artificial light 0.3 m above the camera");
+    c->add_flag("--no-noise", a->no_noise, "No sensor noise");
+    c->add_option("--settings", a->settings, "Settings file (DepthMapFactor, Dataset.*)");
+    c->callback([a] { run_degrade(*a); });
+  }
+  {
+    auto a = std::make_shared<EnhanceArgs>();
+    CLI::App* c = app.add_subcommand("enhance", "Enhance underwater images (none, physical, classic, onnx:<file>)");
+    c->add_option("INPUT", a->input, "RGB-D dataset, image file or folder of images")->required();
+    c->add_option("--method", a->method, "none, physical (needs depth), classic or onnx:<model file>; "
+                                         "default Enhance.method of the settings, else physical");
+    c->add_option("--out", a->out, "Output folder")->required();
+    c->add_option("--settings", a->settings, "Settings file (Enhance.*, DepthMapFactor, Dataset.*)");
+    c->callback([a] { run_enhance(*a); });
+  }
+  {
+    auto a = std::make_shared<EvalImageArgs>();
+    CLI::App* c = eval_parent(app)->add_subcommand("image", "Image metrics: PSNR, SSIM, UIQM, UCIQE, GFTT, ORB");
+    c->add_option("INPUT", a->input, "Dataset or folder of images (or one image)")->required();
+    c->add_option("--reference", a->reference, "Folder of reference images with the same relative names");
+    c->add_option("--csv", a->csv, "Per-image CSV, then a summary row 'mean'")->required();
+    c->add_option("--json", a->json, "Also write the rows and summary as JSON");
+    c->add_option("--settings", a->settings, "Settings file (DepthMapFactor, Dataset.*)");
+    c->callback([a] { run_eval_image(*a); });
+  }
+});
+
+}  // namespace
+}  // namespace seamesh::cli
