@@ -75,11 +75,14 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
                                     dataset, ds->format()));
   }
   spdlog::info("camera: {}", cam.describe());
-  const PipelineOptions po = read_pipeline_options(s);
+  // `seamesh run` keeps both textures by default, for the viewer's enhanced/raw toggle.
+  Settings settings = s;
+  if (!settings.has("Mapping.texture_source")) settings.set("Mapping.texture_source", "both");
+  const PipelineOptions po = read_pipeline_options(settings);
   g_stop = false;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  RunSummary r = run_pipeline(*ds, cam, s, po, out_dir, &g_stop, compare_ate);
+  RunSummary r = run_pipeline(*ds, cam, settings, po, out_dir, &g_stop, compare_ate);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   return r;

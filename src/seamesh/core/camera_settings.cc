@@ -21,6 +21,9 @@ PinholeCamera read_camera(const Settings& s) {
   const int width = s.get_int(size_key("width"), 1, 100000);
   const int height = s.get_int(size_key("height"), 1, 100000);
   std::array<double, 5> d{opt("k1"), opt("k2"), opt("p1"), opt("p2"), opt("k3")};
+  // ORB-SLAM's colour-order flag. seamesh decodes images itself (always BGR
+  // in memory), so the flag changes nothing; it is read so it is not reported unknown.
+  s.get_bool_or("Camera.RGB", true);
   if (fx == 0 || fy == 0)
     throw SettingsError("settings '" + s.source() + "': key '" + prefix + (fx == 0 ? "fx" : "fy") +
                         "' must be non-zero");

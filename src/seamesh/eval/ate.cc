@@ -126,6 +126,22 @@ ErrorStats compute_stats(std::vector<double> e) {
   return s;
 }
 
+std::optional<Similarity> align_by_poses(const Trajectory& est, const Trajectory& ref,
+                                         const std::vector<std::pair<size_t, size_t>>& pairs) {
+  if (pairs.empty()) return std::nullopt;
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d me = Eigen::Vector3d::Zero(), mr = Eigen::Vector3d::Zero();
+  for (auto [i, j] : pairs) {
+    M += est[i].T_world_cam.linear() * ref[j].T_world_cam.linear().transpose();
+    me += est[i].T_world_cam.translation();
+    mr += ref[j].T_world_cam.translation();
+  }
+  Similarity S;
+  S.R = orthonormalize(M);
+  S.t = (me - S.R * mr) / (double)pairs.size();
+  return S;
+}
+
 Trajectory apply_similarity(const Trajectory& traj, const Similarity& S) {
   Trajectory out = traj;
   for (auto& p : out) {

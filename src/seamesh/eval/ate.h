@@ -73,6 +73,14 @@ struct RpeResult {
 // Relative pose error E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j) over the associated poses.
 RpeResult compute_rpe(const Trajectory& est, const Trajectory& ref, const RpeOptions& options);
 
+// Rigid alignment est ~ S * ref from whole poses of matched pairs (indices
+// into est, ref): R is the chordal mean of R_est R_ref^T (SVD projection),
+// t aligns the centroids. Unlike position-only Umeyama it stays well posed
+// when the camera mostly rotates in place (TUM fr1/rpy), so it is what plots
+// of orientation use. Returns nullopt for an empty pair list.
+std::optional<Similarity> align_by_poses(const Trajectory& est, const Trajectory& ref,
+                                         const std::vector<std::pair<size_t, size_t>>& pairs);
+
 // Applies a similarity to every pose: t -> s R t + t0, R -> R_align R.
 Trajectory apply_similarity(const Trajectory& traj, const Similarity& S);
 

@@ -126,6 +126,29 @@ TEST(Ate, ExactCopyUnderSimilarityHasZeroError) {
   EXPECT_GT(compute_ate(est, ref, o).stats.rmse, 0.01);
 }
 
+TEST(Ate, PoseAlignmentRecoversRigidTransformOfRotatingCamera) {
+  // A camera that only rotates in place: positions cannot fix the rotation,
+  // whole poses can.
+  Trajectory ref;
+  for (int i = 0; i < 20; ++i) {
+    StampedPose p;
+    p.stamp_s = i;
+    p.T_world_cam = make_pose(Eigen::Vector3d(0.001 * i, 0, 0),
+                              Eigen::Quaterniond(Eigen::AngleAxisd(0.05 * i, Eigen::Vector3d(1, 1, 0).normalized())));
+    ref.push_back(p);
+  }
+  Similarity truth;
+  truth.R = Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  truth.t = Eigen::Vector3d(0.3, -0.2, 0.1);
+  const Trajectory est = apply_similarity(ref, truth);
+  std::vector<std::pair<size_t, size_t>> pairs;
+  for (size_t i = 0; i < ref.size(); ++i) pairs.emplace_back(i, i);
+  const auto S = align_by_poses(est, ref, pairs);
+  ASSERT_TRUE(S);
+  EXPECT_TRUE(S->R.isApprox(truth.R, 1e-9));
+  EXPECT_TRUE(S->t.isApprox(truth.t, 1e-9));
+}
+
 TEST(Ate, StatsAreEvoDefinitions) {
   const ErrorStats s = compute_stats({1, 2, 3, 4});
   EXPECT_DOUBLE_EQ(s.mean, 2.5);

@@ -146,7 +146,7 @@ class Runner {
     in.frame_index = f.index;
     in.stamp_s = f.stamp_s;
     in.color = enhanced;
-    if (o_.raw_texture) in.color_raw = f.color;
+    in.color_raw = f.color;  // used when Mapping.texture_source is raw or both
     in.depth_m = f.depth_m;
     in.T_world_cam = *tr.T_world_cam;
     in.anchor_id = tr.reference_keyframe_id;
@@ -300,12 +300,14 @@ class Runner {
         ao.align = Alignment::kSe3;
         ao.max_dt_s = 0.01;
         summary_.ate = compute_ate(est, *gt, ao);
-        // Ground truth in the estimate's world: the inverse of the alignment.
-        const Similarity& S = summary_.ate->alignment;
+        // Ground truth in the estimate's world, for the plots and the viewer:
+        // aligned with whole poses, which stays well posed when the camera
+        // mostly rotates (the ATE figure itself keeps evo's position-only rule).
+        const Similarity S = align_by_poses(est, *gt, summary_.ate->pairs).value_or(summary_.ate->alignment);
         for (const auto& p : *gt) {
           StampedPose q = p;
-          q.T_world_cam.translation() = S.R.transpose() * (p.T_world_cam.translation() - S.t) / S.s;
-          q.T_world_cam.linear() = S.R.transpose() * p.T_world_cam.linear();
+          q.T_world_cam.translation() = S.R * p.T_world_cam.translation() + S.t;
+          q.T_world_cam.linear() = S.R * p.T_world_cam.linear();
           gt_aligned.push_back(q);
         }
         write_tum((fs::path(out_) / "groundtruth_aligned.tum").string(), gt_aligned);

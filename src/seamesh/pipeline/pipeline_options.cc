@@ -24,7 +24,6 @@ PipelineOptions read_pipeline_options(const Settings& s) {
   o.queue_capacity = s.get_int_or("Pipeline.queue_capacity", o.queue_capacity, 1, 1000);
   o.save_every_keyframes = s.get_int_or("Output.save_every_keyframes", o.save_every_keyframes, 0);
   o.feature_stats_every = s.get_int_or("Output.feature_stats_every", o.feature_stats_every, 0);
-  o.raw_texture = s.get_bool_or("Output.raw_texture", o.raw_texture);
   o.preview_width = s.get_int_or("Output.preview_width", o.preview_width, 16, 8192);
   o.preview_height = s.get_int_or("Output.preview_height", o.preview_height, 16, 8192);
   o.check();

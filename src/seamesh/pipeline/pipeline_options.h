@@ -23,9 +23,6 @@ struct PipelineOptions {
   // Count GFTT and ORB features on the raw and the enhanced image every K
   // frames for the report's feature chart (0 = off). Not part of the timings.
   int feature_stats_every = 5;
-  // Also write scene_raw.glb (texture from the unenhanced images) for the
-  // viewer's enhanced/raw toggle. Doubles the texture memory.
-  bool raw_texture = true;
   // Preview renders for the report, pixels.
   int preview_width = 800;
   int preview_height = 600;
