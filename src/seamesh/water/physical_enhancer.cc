@@ -306,51 +306,51 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   }
   if (!est_.valid) return bgr.clone();
 
-  // Block means of valid depth, holes filled by push-pull at block level.
+  // Block means of valid depth (read on a 2-pixel lattice: 16 samples per
+  // 8x8 block), holes filled by push-pull at block level.
   const int bsz = 8, W = bgr.cols, H = bgr.rows;
   const int gw = (W + bsz - 1) / bsz, gh = (H + bsz - 1) / bsz;
   cv::Mat gsum(gh, gw, CV_32F, cv::Scalar(0)), gcnt(gh, gw, CV_32F, cv::Scalar(0));
-  bool holes = false;
-  for (int y = 0; y < H; ++y) {
+  for (int y = 0; y < H; y += 2) {
     const float* d = depth_m.ptr<float>(y);
     float* s = gsum.ptr<float>(y / bsz);
     float* n = gcnt.ptr<float>(y / bsz);
-    for (int x = 0; x < W; ++x) {
+    for (int x = 0; x < W; x += 2)
       if (depth_valid(d[x])) {
         s[x / bsz] += d[x];
         n[x / bsz] += 1.f;
-      } else {
-        holes = true;
       }
+  }
+  cv::Mat grid(gh, gw, CV_32F);
+  for (int y = 0; y < gh; ++y)
+    for (int x = 0; x < gw; ++x) {
+      float n = gcnt.at<float>(y, x);
+      grid.at<float>(y, x) = n > 0 ? gsum.at<float>(y, x) / n : std::numeric_limits<float>::quiet_NaN();
     }
-  }
-  cv::Mat grid;
-  if (holes) {
-    grid.create(gh, gw, CV_32F);
-    for (int y = 0; y < gh; ++y)
-      for (int x = 0; x < gw; ++x) {
-        float n = gcnt.at<float>(y, x);
-        grid.at<float>(y, x) = n > 0 ? gsum.at<float>(y, x) / n : std::numeric_limits<float>::quiet_NaN();
-      }
-    grid = fill_invalid_depth(grid, static_cast<float>(est_.median_depth_m));
-  }
+  grid = fill_invalid_depth(grid, static_cast<float>(est_.median_depth_m));
 
   cv::Mat mu;
   if (o_.denoise > 0) cv::blur(bgr, mu, cv::Size(3, 3), cv::Point(-1, -1), cv::BORDER_REPLICATE);
   cv::Mat out(bgr.size(), CV_8UC3);
   const int nlut = static_cast<int>(lut_.size());
   const float inv = lut_inv_step_;
+  std::vector<int> kidx(W);
   for (int y = 0; y < H; ++y) {
     const float* d = depth_m.ptr<float>(y);
     const uchar* src = bgr.ptr<uchar>(y);
     const uchar* m = o_.denoise > 0 ? mu.ptr<uchar>(y) : src;
     uchar* dst = out.ptr<uchar>(y);
-    const float* g = holes ? grid.ptr<float>(y / bsz) : nullptr;
+    const float* g = grid.ptr<float>(y / bsz);
+    // LUT index per pixel first (a branch-free loop the compiler vectorises),
+    // holes patched from the block grid after.
     for (int x = 0; x < W; ++x) {
       float z = d[x];
-      if (!depth_valid(z)) z = g[x / bsz];
-      int k = std::min(nlut - 1, static_cast<int>(z * inv + 0.5f));
-      const Entry& e = lut_[k];
+      kidx[x] = (z > 0.f && z < 1e30f) ? std::min(nlut - 1, static_cast<int>(z * inv + 0.5f)) : -1;
+    }
+    for (int x = 0; x < W; ++x)
+      if (kidx[x] < 0) kidx[x] = std::min(nlut - 1, static_cast<int>(g[x / bsz] * inv + 0.5f));
+    for (int x = 0; x < W; ++x) {
+      const Entry& e = lut_[kidx[x]];
       for (int c = 0; c < 3; ++c) {
         const float mean = m[3 * x + c];
         float v = (mean - e.b[c]) * e.g[c] + (src[3 * x + c] - mean) * e.gd[c];
