@@ -21,6 +21,27 @@ void LocalMappingOptions::check() const {
   if (!(redundant_ratio > 0.5 && redundant_ratio <= 1.0)) throw SettingsError("Tracking.kf_cull_ratio must be in (0.5, 1]");
 }
 
+void LocalMappingStats::add(const LocalMappingStats& o) {
+  culled_points += o.culled_points;
+  new_points += o.new_points;
+  fused += o.fused;
+  culled_keyframes += o.culled_keyframes;
+  prepare_ms += o.prepare_ms;
+  cull_ms += o.cull_ms;
+  triangulate_ms += o.triangulate_ms;
+  fuse_ms += o.fuse_ms;
+  ba_ms += o.ba_ms;
+  kf_cull_ms += o.kf_cull_ms;
+  total_ms += o.total_ms;
+  ba.observations += o.ba.observations;
+  ba.points += o.ba.points;
+}
+
+LocalMappingStats LocalMapper::totals() const {
+  std::lock_guard<std::mutex> lock(totals_mutex_);
+  return totals_;
+}
+
 LocalMapper::LocalMapper(Map& map, const LocalMappingOptions& options) : map_(map), options_(options) {
   options_.check();
 }
@@ -41,18 +62,33 @@ LocalMappingStats LocalMapper::process(KeyFrame* kf) {
       mp->update_descriptor();
     }
     Map::update_connections(kf);
+    st.prepare_ms = sw.elapsed_ms();
+    Stopwatch s1;
     cull_recent_points(kf, st);
+    st.cull_ms = s1.elapsed_ms();
+    Stopwatch s2;
     triangulate(kf, st);
+    st.triangulate_ms = s2.elapsed_ms();
+    Stopwatch s3;
     fuse(kf, st);
+    st.fuse_ms = s3.elapsed_ms();
   }
+  Stopwatch s4;
   if (map_.num_keyframes() > 2 && options_.ba.iterations_robust + options_.ba.iterations_refine > 0)
     st.ba = local_bundle_adjustment(kf, map_, options_.ba, &abort_ba_);
+  st.ba_ms = s4.elapsed_ms();
   {
+    Stopwatch s5;
     std::lock_guard<std::mutex> lock(map_.mutex);
     if (options_.cull_keyframes) cull_keyframes(kf, st);
+    st.kf_cull_ms = s5.elapsed_ms();
   }
   st.total_ms = sw.elapsed_ms();
   total_ms_ = total_ms_ + st.total_ms;
+  {
+    std::lock_guard<std::mutex> lock(totals_mutex_);
+    totals_.add(st);
+  }
   return st;
 }
 

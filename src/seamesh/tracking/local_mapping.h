@@ -30,7 +30,9 @@ struct LocalMappingOptions {
 struct LocalMappingStats {
   int culled_points = 0, new_points = 0, fused = 0, culled_keyframes = 0;
   LocalBaStats ba;
+  double prepare_ms = 0, cull_ms = 0, triangulate_ms = 0, fuse_ms = 0, ba_ms = 0, kf_cull_ms = 0;
   double total_ms = 0;
+  void add(const LocalMappingStats& o);
 };
 
 class LocalMapper {
@@ -48,6 +50,8 @@ class LocalMapper {
   void request_abort_ba() { abort_ba_ = true; }
   void stop();                // processes what is queued, then joins
   double total_ms() const { return total_ms_; }
+  // Sums over every keyframe processed (step times, counts).
+  LocalMappingStats totals() const;
 
  private:
   void run();
@@ -61,6 +65,8 @@ class LocalMapper {
   std::vector<MapPointPtr> recent_;
   std::atomic<bool> abort_ba_{false};
   std::atomic<double> total_ms_{0};
+  mutable std::mutex totals_mutex_;
+  LocalMappingStats totals_;
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
   std::deque<KeyFrame*> queue_;

@@ -24,9 +24,11 @@ int MapPoint::predict_level(double dist, const ScalePyramid& pyr) const {
 }
 
 void MapPoint::update_descriptor() {
+  // The medoid of the most recent 20 observations: bounded cost for points
+  // seen by many keyframes, and recent views describe what the tracker sees.
   std::vector<const uchar*> d;
-  for (const auto& [kf, idx] : observations)
-    if (!kf->bad) d.push_back(kf->features.descriptors.ptr<uchar>(idx));
+  for (auto it = observations.rbegin(); it != observations.rend() && d.size() < 20; ++it)
+    if (!it->first->bad) d.push_back(it->first->features.descriptors.ptr<uchar>(it->second));
   if (d.empty()) return;
   int best = 0, best_median = 1 << 30;
   std::vector<int> dist(d.size());

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <set>
 #include <unordered_map>
@@ -24,12 +25,14 @@ bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, co
   const double v = m.fy * P.y() * iz + m.cy;
   r[0] = (u - obs.x()) * inv_sigma;
   r[1] = (v - obs.y()) * inv_sigma;
-  if (dim == 3) r[2] = (u - m.bf * iz - obs.z()) * inv_sigma;
+  static const double kw = getenv("TRK_RW") ? atof(getenv("TRK_RW")) : 1.0;
+  if (dim == 3) r[2] = (u - m.bf * iz - obs.z()) * inv_sigma * kw;
   if (!J_pose && !J_point) return true;
   Eigen::Matrix3d Jp;  // d(u, v, u_right) / dP
   Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
       -m.fx * P.x() * iz2 + m.bf * iz2;
   Jp *= inv_sigma;
+  Jp.row(2) *= kw;
   if (J_pose) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>().setIdentity();
@@ -191,7 +194,9 @@ class AbortCallback final : public ceres::IterationCallback {
 
 }  // namespace
 
-int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
+int optimize_pose(Frame& frame, const PoseOptimizationOptions& o0) {
+  PoseOptimizationOptions o = o0;
+  if (getenv("TRK_CHI")) { o.chi2_mono *= atof(getenv("TRK_CHI")); o.chi2_stereo *= atof(getenv("TRK_CHI")); }
   const ProjectionModel m = model_of(*frame.cam);
   const auto& pyr = frame.cam->pyramid;
   struct Obs {
@@ -286,23 +291,42 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
           pt_index[mp.get()] = static_cast<int>(pts.size());
           pts.push_back(mp);
         }
-    for (size_t p = 0; p < pts.size(); ++p)
+    // Fixed keyframes: those seeing the most local points, at most max_fixed.
+    {
+      std::map<int, int> shared;  // keyframe id -> local points seen
+      std::unordered_map<int, KeyFrame*> by_id;
+      for (const auto& mp : pts)
+        for (const auto& [okf, idx] : mp->observations)
+          if (!okf->bad && !kf_index.count(okf)) {
+            ++shared[okf->id];
+            by_id[okf->id] = okf;
+          }
+      std::vector<std::pair<int, int>> order;
+      for (const auto& [id, n] : shared) order.emplace_back(-n, id);
+      std::sort(order.begin(), order.end());
+      for (size_t i = 0; i < order.size() && static_cast<int>(i) < o.max_fixed_keyframes; ++i) {
+        KeyFrame* f = by_id[order[i].second];
+        kf_index[f] = static_cast<int>(kfs.size());
+        kfs.push_back(f);
+      }
+    }
+    for (size_t p = 0; p < pts.size(); ++p) {
+      // A point seen by a single keyframe of the window carries no
+      // information about the poses (it would just follow its one view): skip it.
+      int in_window = 0;
+      for (const auto& ob : pts[p]->observations) in_window += !ob.first->bad && kf_index.count(ob.first);
+      if (in_window < 2) continue;
       for (const auto& [okf, idx] : pts[p]->observations) {
         if (okf->bad) continue;
         auto it = kf_index.find(okf);
-        int ki;
-        if (it == kf_index.end()) {
-          ki = static_cast<int>(kfs.size());
-          kf_index[okf] = ki;
-          kfs.push_back(okf);
-        } else {
-          ki = it->second;
-        }
+        if (it == kf_index.end()) continue;
+        const int ki = it->second;
         const int dim = okf->features.depth_m[idx] > 0 ? 3 : 2;
         obs.push_back({ki, static_cast<int>(p), idx, dim,
                        Eigen::Vector3d(okf->features.px[idx].x(), okf->features.px[idx].y(), okf->features.u_right[idx]),
                        std::sqrt(okf->cam->pyramid.inv_sigma2[okf->features.octave[idx]])});
       }
+    }
     kf_x.resize(kfs.size());
     kf_fixed.assign(kfs.size(), 0);
     for (size_t k = 0; k < kfs.size(); ++k) {

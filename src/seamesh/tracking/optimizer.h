@@ -48,8 +48,9 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {});
 
 struct LocalBaOptions {
   int max_local_keyframes = 10;  // the new keyframe and its best covisibles
-  int iterations_robust = 5;     // with Huber, before outlier removal
-  int iterations_refine = 8;     // without the outliers
+  int max_fixed_keyframes = 10;  // fixed keyframes (most shared points first) that constrain the local points
+  int iterations_robust = 4;     // with Huber, before outlier removal
+  int iterations_refine = 6;     // without the outliers
 };
 struct LocalBaStats {
   int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;

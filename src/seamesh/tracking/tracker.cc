@@ -52,6 +52,7 @@ TrackingOptions read_tracking_options(const Settings& s) {
   o.min_inliers_after_reloc = s.get_int_or("Tracking.min_inliers_after_reloc", o.min_inliers_after_reloc, 6, 10000);
   o.max_keyframe_gap = s.get_int_or("Tracking.max_keyframe_gap", o.max_keyframe_gap, 1, 100000);
   o.min_keyframe_gap = s.get_int_or("Tracking.min_keyframe_gap", o.min_keyframe_gap, 0, 100000);
+  o.kf_ref_ratio = s.get_double_or("Tracking.kf_ref_ratio", o.kf_ref_ratio, 0.1, 1.0);
   o.recently_lost_frames = s.get_int_or("Tracking.recently_lost_frames", o.recently_lost_frames, 0, 1000000);
   o.reloc_candidates = s.get_int_or("Tracking.reloc_candidates", o.reloc_candidates, 1, 1000);
   o.search_th_last = s.get_double_or("Tracking.search_th_last", o.search_th_last, 0.5, 100);
@@ -60,6 +61,7 @@ TrackingOptions read_tracking_options(const Settings& s) {
   lm.triangulation_neighbours = s.get_int_or("Tracking.triangulation_neighbours", lm.triangulation_neighbours, 0, 50);
   lm.fusion_neighbours = s.get_int_or("Tracking.fusion_neighbours", lm.fusion_neighbours, 0, 50);
   lm.ba.max_local_keyframes = s.get_int_or("Tracking.ba_keyframes", lm.ba.max_local_keyframes, 1, 100);
+  lm.ba.max_fixed_keyframes = s.get_int_or("Tracking.ba_fixed_keyframes", lm.ba.max_fixed_keyframes, 0, 100);
   lm.ba.iterations_robust = s.get_int_or("Tracking.ba_iterations_robust", lm.ba.iterations_robust, 0, 100);
   lm.ba.iterations_refine = s.get_int_or("Tracking.ba_iterations_refine", lm.ba.iterations_refine, 0, 100);
   lm.redundant_ratio = s.get_double_or("Tracking.kf_cull_ratio", lm.redundant_ratio, 0.51, 1.0);
@@ -374,7 +376,9 @@ bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
 bool Tracker::Impl::need_keyframe(const Frame& cur, int inliers) {
   const int n_kfs = static_cast<int>(map.num_keyframes());
   if (cur.id - last_reloc_frame < opt.max_keyframe_gap && n_kfs > opt.max_keyframe_gap) return false;
-  const int min_obs = n_kfs <= 2 ? 2 : 3;
+  // ORB-SLAM2 asks for 2 (or 3) observations counting a stereo/RGB-D one
+  // twice; ours count keyframes, and nearly all are RGB-D: 1 (or 2) keyframes.
+  const int min_obs = n_kfs <= 2 ? 1 : 2;
   const int ref_matches = ref_kf ? ref_kf->count_tracked_points(min_obs) : 0;
   const bool idle = !realtime || mapper.idle();
   int tracked_close = 0, untracked_close = 0;
@@ -385,7 +389,7 @@ bool Tracker::Impl::need_keyframe(const Frame& cur, int inliers) {
     else ++untracked_close;
   }
   const bool need_close = tracked_close < 100 && untracked_close > 70;
-  const double th_ref_ratio = n_kfs < 2 ? 0.4 : 0.75;
+  const double th_ref_ratio = n_kfs < 2 ? 0.4 : opt.kf_ref_ratio;
   const bool c1a = cur.id >= last_kf_frame + opt.max_keyframe_gap;
   const bool c1b = cur.id >= last_kf_frame + opt.min_keyframe_gap && idle;
   const bool c1c = inliers < 0.25 * ref_matches || need_close;
@@ -543,6 +547,8 @@ std::optional<KeyframeInfo> Tracker::keyframe(int id) const {
     if (mp && !mp->bad) info.points_world.push_back(mp->p_world);
   return info;
 }
+
+tracking::LocalMappingStats Tracker::local_mapping_totals() const { return impl_->mapper.totals(); }
 
 int Tracker::num_keyframes() const {
   std::lock_guard<std::mutex> lock(impl_->map.mutex);

@@ -38,6 +38,7 @@ struct TrackingOptions {
   int min_inliers_after_reloc = 50;         // Tracking.min_inliers_after_reloc
   int max_keyframe_gap = 30;                // Tracking.max_keyframe_gap: frames (ORB-SLAM's fps)
   int min_keyframe_gap = 0;                 // Tracking.min_keyframe_gap
+  double kf_ref_ratio = 0.75;               // Tracking.kf_ref_ratio: new keyframe when tracked < ratio x reference's points
   int recently_lost_frames = 30;            // Tracking.recently_lost_frames: RECENTLY_LOST -> LOST after this many
   int reloc_candidates = 8;                 // Tracking.reloc_candidates: keyframes tried per relocalisation
   double search_th_last = 7.0;              // Tracking.search_th_last: window (px at level 0) from the last frame
@@ -103,6 +104,8 @@ class Tracker {
   Trajectory trajectory() const;
   std::optional<KeyframeInfo> keyframe(int id) const;
   int num_keyframes() const;      // live (not culled)
+  // Local mapping step times and counts summed over all keyframes.
+  tracking::LocalMappingStats local_mapping_totals() const;
   size_t num_map_points() const;
   // Bookkeeping invariants (observations <-> keyframe slots, covisibility
   // symmetry, no bad point referenced). Throws seamesh::Error describing the

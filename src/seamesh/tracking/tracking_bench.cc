@@ -147,6 +147,12 @@ int main(int argc, char** argv) {
     std::printf("tracking: median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; wall %.1f ms/frame (%s)\n",
                 median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
                 lm_total / frames.size(), wall_ms / frames.size(), realtime ? "real-time mode" : "sequential mode");
+    {
+      const auto lm = tracker.local_mapping_totals();
+      std::printf("local mapping totals over %d keyframes (ms): prepare %.0f, point culling %.0f, triangulation %.0f (%d points), fusion %.0f (%d), BA %.0f (%d obs), kf culling %.0f (%d culled)\n",
+                  kfs, lm.prepare_ms, lm.cull_ms, lm.triangulate_ms, lm.new_points, lm.fuse_ms, lm.fused, lm.ba_ms,
+                  lm.ba.observations, lm.kf_cull_ms, lm.culled_keyframes);
+    }
     if (auto gt = ds->ground_truth()) {
       AteOptions ao;
       const AteResult a = compute_ate(tracker.trajectory(), *gt, ao);
