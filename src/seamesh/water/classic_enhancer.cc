@@ -61,11 +61,23 @@ cv::Mat ClassicEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   } else {
     ++frames_since_;
   }
-  cv::Mat out;
-  cv::LUT(bgr, lut_, out);
+  // One pass: the stretch LUT and the luminance of its result (BT.601
+  // weights in 14-bit fixed point, as cvtColor's BGR2GRAY).
+  cv::Mat out(bgr.size(), CV_8UC3), Y(bgr.size(), CV_8UC1), Y2;
+  const cv::Vec3b* L = lut_.ptr<cv::Vec3b>(0);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uchar* s = bgr.ptr<uchar>(y);
+    uchar* o = out.ptr<uchar>(y);
+    uchar* yy = Y.ptr<uchar>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      const uchar b = L[s[3 * x]][0], g = L[s[3 * x + 1]][1], r = L[s[3 * x + 2]][2];
+      o[3 * x] = b;
+      o[3 * x + 1] = g;
+      o[3 * x + 2] = r;
+      yy[x] = static_cast<uchar>((b * 1868 + g * 9617 + r * 4899 + (1 << 13)) >> 14);
+    }
+  }
   if (!clahe_) return out;
-  cv::Mat Y, Y2;
-  cv::cvtColor(out, Y, cv::COLOR_BGR2GRAY);
   clahe_->apply(Y, Y2);
   static const std::array<float, 256> recip = [] {
     std::array<float, 256> r{};

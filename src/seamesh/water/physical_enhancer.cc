@@ -259,7 +259,7 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
 PhysicalEnhancer::PhysicalEnhancer(const EnhanceOptions& o) : o_(o) { o_.check(); }
 
 void PhysicalEnhancer::rebuild_lut(double zmax_m) {
-  const int n = 2048;
+  const int n = 1024;
   lut_.resize(n);
   const double step = zmax_m / (n - 1);
   lut_inv_step_ = static_cast<float>(1.0 / step);
@@ -270,10 +270,13 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
       double t = std::exp(-est_.beta[r] * z);
       lut_[k].b[c] = static_cast<float>(255.0 * est_.B_inf[r] * (1 - t));
       const double g = est_.wb_gain[r] / std::max(t, o_.min_transmission);
-      lut_[k].g[c] = static_cast<float>(g);
       // Wiener shrinkage of the detail (I - local mean) where the
       // transmission is low and the gain would mostly amplify noise.
-      lut_[k].gd[c] = static_cast<float>(g * t * t / (t * t + o_.denoise));
+      const double gd = o_.denoise > 0 ? g * t * t / (t * t + o_.denoise) : g;
+      // out = (mean - b) g + (I - mean) gd = I gd + mean (g - gd) - b g
+      lut_[k].gd[c] = static_cast<float>(gd);
+      lut_[k].gm[c] = static_cast<float>(g - gd);
+      lut_[k].b[c] = static_cast<float>(lut_[k].b[c] * g);
     }
   }
 }
@@ -352,8 +355,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     for (int x = 0; x < W; ++x) {
       const Entry& e = lut_[kidx[x]];
       for (int c = 0; c < 3; ++c) {
-        const float mean = m[3 * x + c];
-        float v = (mean - e.b[c]) * e.g[c] + (src[3 * x + c] - mean) * e.gd[c];
+        float v = src[3 * x + c] * e.gd[c] + m[3 * x + c] * e.gm[c] - e.b[c];
         v = std::min(255.f, std::max(0.f, v));
         dst[3 * x + c] = static_cast<uchar>(v + 0.5f);
       }

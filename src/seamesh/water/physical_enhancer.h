@@ -86,9 +86,9 @@ class PhysicalEnhancer final : public Enhancer {
   WaterPool pool_;
   int frames_since_ = -1;  // -1: estimate on the next frame
   struct Entry {
-    float b[3];  // backscatter, BGR, in DN
-    float g[3];   // gain of the local mean, BGR
-    float gd[3];  // gain of the detail, BGR
+    float b[3];   // backscatter times the mean gain, BGR, DN
+    float gd[3];  // gain of the pixel (the detail gain), BGR
+    float gm[3];  // extra gain of the 3x3 mean (mean gain - detail gain), BGR
   };
   std::vector<Entry> lut_;
   float lut_inv_step_ = 0;
