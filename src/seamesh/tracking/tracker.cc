@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <set>
+#include <ctime>
 #include <unordered_map>
 
 #include "seamesh/core/error.h"
@@ -130,6 +131,12 @@ struct Tracker::Impl {
 };
 
 namespace {
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
 // Keypoint indices with depth, nearest first.
 std::vector<int> by_depth(const Features& f) {
   std::vector<int> idx;
@@ -440,6 +447,7 @@ void Tracker::shutdown() {
 TrackResult Tracker::track(const RgbdFrame& frame) {
   Impl& m = *impl_;
   Stopwatch sw;
+  const double cpu0 = thread_cpu_ms();
   TrackResult res;
   const std::string name = frame.name();
   Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, name);
@@ -500,6 +508,8 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
     res.reference_keyframe_id = m.ref_kf ? m.ref_kf->id : -1;
   }
   res.track_ms = sw.elapsed_ms();
+  const double cpu1 = thread_cpu_ms();
+  res.track_cpu_ms = cpu1 - cpu0;
   if (new_kf) {
     if (m.realtime) {
       m.mapper.enqueue(new_kf);
@@ -507,6 +517,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       Stopwatch lm;
       m.mapper.process(new_kf);
       res.local_mapping_ms = lm.elapsed_ms();
+      res.local_mapping_cpu_ms = thread_cpu_ms() - cpu1;
     }
   }
   return res;

@@ -67,6 +67,8 @@ struct TrackResult {
   double track_ms = 0;                // extraction + tracking (+ keyframe creation)
   double orb_ms = 0;                  // of which ORB extraction and frame set-up
   double local_mapping_ms = 0;        // sequential mode: local mapping of this frame's keyframe
+  // The same two, as CPU time of the calling thread (robust to a loaded machine).
+  double track_cpu_ms = 0, local_mapping_cpu_ms = 0;
 };
 
 // What the mesh mapper may read of a keyframe (a snapshot, thread-safe).

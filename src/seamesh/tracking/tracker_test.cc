@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <set>
+
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
@@ -103,9 +107,28 @@ TEST(Tracker, TumFr1Rpy150EndToEnd) {
   EXPECT_EQ(est.size(), ds->size());
   const AteResult ate = compute_ate(est, *ds->ground_truth(), AteOptions{});
   // ORB-SLAM2 gets 0.025-0.034 m here; the target is 0.020 m.
-  EXPECT_LT(ate.stats.rmse, 0.045);
+  EXPECT_LT(ate.stats.rmse, 0.04);
   EXPECT_EQ(t.keyframe_poses().size(), seen_kf.size());
   EXPECT_TRUE(t.keyframe_poses().at(0).isApprox(Pose::Identity()));
+
+  // Relocalisation: blank frames lose tracking (a state, not an error), then
+  // an earlier view is recognised and its pose recovered.
+  RgbdFrame blank = ds->load(0);
+  blank.color.setTo(cv::Scalar(0, 0, 0));
+  blank.depth_m.setTo(std::numeric_limits<float>::quiet_NaN());
+  for (int k = 0; k < 3; ++k) {
+    blank.stamp_s += 0.033;
+    const TrackResult r = t.track(blank);
+    EXPECT_NE(r.state, TrackingState::kOk);
+    EXPECT_FALSE(r.T_world_cam.has_value());
+  }
+  const size_t again = 60;
+  const TrackResult r = t.track(ds->load(again));
+  ASSERT_EQ(r.state, TrackingState::kOk) << r.reason;
+  const Pose before = est[again].T_world_cam;
+  EXPECT_LT((r.T_world_cam->translation() - before.translation()).norm(), 0.10);
+  EXPECT_LT(rotation_angle_rad(r.T_world_cam->linear() * before.linear().transpose()), 5.0 * M_PI / 180);
+  t.check_invariants();
 }
 #endif
 

@@ -70,9 +70,9 @@ int main(int argc, char** argv) {
     const PinholeCamera cam = read_camera(s);
     const TrackingOptions opt = read_tracking_options(s);
     auto ds = open_dataset(argv[1], read_dataset_options(s));
-    // Load every frame first so that disk reads are not timed.
-    std::vector<RgbdFrame> frames;
-    for (size_t i = 0; i < ds->size(); ++i) frames.push_back(ds->load(i));
+    // Frames are streamed from disk (reads are outside the timed track()), so
+    // the peak RSS is the tracker's plus one frame.
+    const size_t n_frames = ds->size();
 
     // ORB extractor against cv::ORB.
     {
@@ -87,9 +87,9 @@ int main(int argc, char** argv) {
         if (!a.empty() && !b.empty()) bf.match(a, b, m);
         return static_cast<double>(std::count_if(m.begin(), m.end(), [](const cv::DMatch& d) { return d.distance < 50; }));
       };
-      for (size_t i = 0; i < frames.size(); i += 5) {
+      for (size_t i = 0; i < n_frames; i += 5) {
         cv::Mat g;
-        cv::cvtColor(frames[i].color, g, cv::COLOR_BGR2GRAY);
+        cv::cvtColor(ds->load(i).color, g, cv::COLOR_BGR2GRAY);
         std::vector<cv::KeyPoint> k1, k2;
         cv::Mat d1, d2;
         Stopwatch a;
@@ -100,9 +100,9 @@ int main(int argc, char** argv) {
         t_cv.push_back(b.elapsed_ms());
         cov_ours.push_back(tracking::grid_coverage(k1, g.size(), 16, 12));
         cov_cv.push_back(tracking::grid_coverage(k2, g.size(), 16, 12));
-        if (i + 1 < frames.size()) {
+        if (i + 1 < n_frames) {
           cv::Mat g2;
-          cv::cvtColor(frames[i + 1].color, g2, cv::COLOR_BGR2GRAY);
+          cv::cvtColor(ds->load(i + 1).color, g2, cv::COLOR_BGR2GRAY);
           std::vector<cv::KeyPoint> k3, k4;
           cv::Mat d3, d4;
           ours.extract(g2, k3, d3);
@@ -119,16 +119,20 @@ int main(int argc, char** argv) {
     }
 
     Tracker tracker(cam, opt, realtime);
-    std::vector<double> track_ms, orb_ms;
+    std::vector<double> track_ms, orb_ms, track_cpu;
+    double lm_cpu = 0;
     double lm_total = 0;
     int lost = 0, not_ok = 0, kfs = 0;
     Trajectory online;
     std::vector<TrackResult> results;
     Stopwatch wall;
-    for (const auto& f : frames) {
+    for (size_t i = 0; i < n_frames; ++i) {
+      const RgbdFrame f = ds->load(i);
       const TrackResult r = tracker.track(f);
       track_ms.push_back(r.track_ms);
       orb_ms.push_back(r.orb_ms);
+      track_cpu.push_back(r.track_cpu_ms);
+      lm_cpu += r.local_mapping_cpu_ms;
       lm_total += r.local_mapping_ms;
       if (r.state != TrackingState::kOk) {
         ++not_ok;
@@ -141,12 +145,14 @@ int main(int argc, char** argv) {
     }
     tracker.shutdown();
     const double wall_ms = wall.elapsed_ms();
-    std::printf("frames %zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu\n", frames.size(),
+    std::printf("frames %zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu\n", n_frames,
                 not_ok, lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
     std::printf("tracking: median ORB + frame set-up %.2f ms\n", median(orb_ms));
     std::printf("tracking: median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; wall %.1f ms/frame (%s)\n",
                 median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
-                lm_total / frames.size(), wall_ms / frames.size(), realtime ? "real-time mode" : "sequential mode");
+                lm_total / n_frames, wall_ms / n_frames, realtime ? "real-time mode" : "sequential mode");
+    std::printf("tracking CPU time: median %.2f ms/frame (ORB included); local mapping amortised %.2f ms/frame\n",
+                median(track_cpu), lm_cpu / n_frames);
     {
       const auto lm = tracker.local_mapping_totals();
       std::printf("local mapping totals over %d keyframes (ms): prepare %.0f, point culling %.0f, triangulation %.0f (%d points), fusion %.0f (%d), BA %.0f (%d obs), kf culling %.0f (%d culled)\n",
@@ -169,7 +175,7 @@ int main(int argc, char** argv) {
     }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    std::printf("peak RSS %.1f MiB (all %zu frames held in memory by the benchmark)\n", ru.ru_maxrss / 1024.0, frames.size());
+    std::printf("peak RSS %.1f MiB (frames streamed, %zu frames)\n", ru.ru_maxrss / 1024.0, n_frames);
   } catch (const seamesh::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
