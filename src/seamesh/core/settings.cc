@@ -125,9 +125,18 @@ int Settings::get_int(const std::string& key, int min, int max) const {
 std::string Settings::get_string(const std::string& key) const {
   const Value* v = find(key);
   if (!v) fail(key, "is required but missing");
-  if (v->type != Value::kString) fail(key, "must be a string");
-  record(key, "\"" + v->str + "\"");
-  return v->str;
+  std::string out;
+  if (v->type == Value::kString) {
+    out = v->str;
+  } else if (v->type == Value::kInt || v->type == Value::kReal) {
+    // A name that looks like a number (a Jerlov water type "5"): the text as
+    // written on the command line, else the number's shortest form.
+    out = v->str.empty() ? format_number(v->num) : v->str;
+  } else {
+    fail(key, "must be a string");
+  }
+  record(key, "\"" + out + "\"");
+  return out;
 }
 
 double Settings::get_double_or(const std::string& key, double def, double min, double max) const {
@@ -187,6 +196,7 @@ void Settings::set(const std::string& key, const std::string& value) {
       v.type = (d == std::floor(d) && value.find_first_of(".eE") == std::string::npos) ? Value::kInt
                                                                                           : Value::kReal;
       v.num = d;
+      v.str = value;
       values_[key] = v;
       return;
     }

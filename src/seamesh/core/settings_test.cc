@@ -87,6 +87,16 @@ TEST(Settings, EffectiveSettingsRoundTrip) {
   EXPECT_EQ(back.get_string("Enhance.method"), "physical");
 }
 
+TEST(Settings, NumericLookingStrings) {
+  Settings s = Settings::from_string("Synth.water: 5\nEnhance.method: none\n");
+  EXPECT_EQ(s.get_string("Synth.water"), "5");
+  s.set("Synth.water", "7");
+  EXPECT_EQ(s.get_string("Synth.water"), "7");
+  EXPECT_EQ(s.get_int("Synth.water"), 7);
+  s.set("Demo.type", "1e3");
+  EXPECT_EQ(s.get_string("Demo.type"), "1e3");
+}
+
 TEST(Settings, Orbslam3CameraNames) {
   const Settings s = Settings::from_string(
       "Camera1.fx: 500\nCamera1.fy: 501\nCamera1.cx: 320\nCamera1.cy: 240\nCamera.width: 640\nCamera.height: 480\n");
