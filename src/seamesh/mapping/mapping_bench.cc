@@ -63,14 +63,19 @@ int main(int argc, char** argv) {
     run.last = frames;
     if (holdout) run.use_frame = [every](size_t i) { return i % every != 0; };
     const OfflineMapResult r = map_with_poses(*ds, cam, opt, PoseLookup(*gt), run);
-    std::vector<double> t;
-    for (const auto& s : r.stats) t.push_back(s.time_ms);
+    std::vector<double> t, c;
+    for (const auto& s : r.stats) {
+      t.push_back(s.time_ms);
+      c.push_back(s.cpu_ms);
+    }
     const size_t n = t.size();
     const size_t k = std::min<size_t>(50, n);
     fmt::print("mapping_bench: {} ({} frames mapped, {} skipped without pose)\n", dataset_path, n, r.skipped_no_pose);
     fmt::print("  time per frame, median   all {:.2f} ms   first {} {:.2f} ms   last {} {:.2f} ms   max {:.2f} ms\n",
                median(t), k, median({t.begin(), t.begin() + k}), k, median({t.end() - k, t.end()}),
                n ? *std::max_element(t.begin(), t.end()) : 0.0);
+    fmt::print("  CPU time per frame, median   all {:.2f} ms   first {} {:.2f} ms   last {} {:.2f} ms\n", median(c), k,
+               median({c.begin(), c.begin() + k}), k, median({c.end() - k, c.end()}));
     MappingFrameStats sum;
     for (const auto& s : r.stats) {
       sum.sampled += s.sampled; sum.rejected_depth += s.rejected_depth; sum.rejected_plane += s.rejected_plane;

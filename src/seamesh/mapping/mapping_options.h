@@ -29,8 +29,11 @@ struct MappingOptions {
   int gftt_block_size = 3;
   // Fill spacing, pixels: where there are no corners (textureless walls,
   // sand, motion blur), points are still sampled this far apart, so the
-  // surface is meshed; 0 = corners only (the paper's sampling).
-  double fill_spacing_px = 20.0;
+  // surface is meshed; 0 = corners only (the paper's sampling). On
+  // tum_fr1_rpy_150 (GT poses) corners alone cover 14% of a frame's valid
+  // depth, 20 px fill 43%; over the sequence 16 px gives 92% median
+  // coverage (82% pooled) at 4.7k vertices, 20 px 88% (80%) at 4.0k.
+  double fill_spacing_px = 16.0;
 
   // --- Depth at a sample: median over a (2r+1)^2 window at the raw pixel.
   int depth_window_radius_px = 2;

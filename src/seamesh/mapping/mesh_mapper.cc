@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <deque>
 #include <unordered_map>
 
@@ -18,14 +19,14 @@ namespace seamesh {
 
 std::string mapping_csv_header() {
   return "frame,stamp,time_ms,sampled,kept,rejected_2d,rejected_edge_3d,rejected_angle,vertices,triangles,"
-         "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles";
+         "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles,cpu_ms";
 }
 
 std::string mapping_csv_row(const MappingFrameStats& s) {
-  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{}", s.frame, s.stamp, s.time_ms,
+  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f}", s.frame, s.stamp, s.time_ms,
                      s.sampled, s.kept, s.rejected_2d, s.rejected_edge_3d, s.rejected_angle, s.vertices, s.triangles,
                      s.rejected_depth, s.rejected_plane, s.rejected_overlap, s.new_points, s.window_vertices,
-                     s.window_triangles);
+                     s.window_triangles, s.cpu_ms);
 }
 
 namespace {
@@ -84,6 +85,14 @@ void check_image(const cv::Mat& m, int type, const PinholeCamera& cam, const cha
 }
 
 bool finite_pose(const Pose& T) { return T.matrix().allFinite(); }
+
+// CPU time of the calling thread: the per-frame cost without the time the
+// thread waits for a core on a loaded machine.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 std::array<uint8_t, 3> rgb_at(const cv::Mat& bgr, const Eigen::Vector2d& px) {
   const int x = std::clamp(static_cast<int>(std::lround(px.x())), 0, bgr.cols - 1);
@@ -231,6 +240,7 @@ struct MeshMapper::Impl {
 
   MappingFrameStats integrate(const MapperInput& in) {
     Stopwatch watch;
+    const double cpu0 = thread_cpu_ms();
     MappingFrameStats st;
     st.frame = in.frame_index;
     st.stamp = in.stamp_s;
@@ -458,6 +468,7 @@ struct MeshMapper::Impl {
     st.vertices = vertices.size();
     st.triangles = faces.size();
     st.time_ms = watch.elapsed_ms();
+    st.cpu_ms = thread_cpu_ms() - cpu0;
     return st;
   }
 

@@ -45,6 +45,7 @@ struct MappingFrameStats {
   int frame = -1;
   double stamp = 0.0;
   double time_ms = 0.0;     // wall time of integrate()
+  double cpu_ms = 0.0;      // CPU time of integrate() on its thread (robust to a loaded machine)
   int sampled = 0;          // GFTT corners selected (after the min-distance rules)
   int rejected_depth = 0;   // corners without a robust depth (invalid or depth edge)
   int rejected_plane = 0;   // corners inside a projected triangle and within d_min of its plane (eq. 4)
