@@ -28,6 +28,7 @@ struct MapArgs {
   std::string dataset, poses, settings, out, enhance, format, json;
   std::vector<std::string> overrides;
   int every = 5;
+  int save_every = 0;
   bool holdout = false;
 };
 
@@ -101,8 +102,11 @@ OfflineMapResult run_mapping(Setup& s, const OfflineMapOptions& base) {
     run.enhance = [e](const RgbdFrame& f) { return e->enhance(f.color, f.depth_m); };
   }
   const size_t n = s.dataset->size();
-  run.on_frame = [n](const MappingFrameStats& st) {
+  const auto user = base.on_frame;
+  run.on_frame = [n, user](const OfflineMapResult& r) {
+    const MappingFrameStats& st = r.stats.back();
     if ((st.frame + 1) % 100 == 0) spdlog::info("frame {}/{}: {} vertices, {} triangles", st.frame + 1, n, st.vertices, st.triangles);
+    if (user) user(r);
   };
   OfflineMapResult r = map_with_poses(*s.dataset, s.camera, s.mapping, PoseLookup(s.poses), run);
   if (r.skipped_no_pose > 0)
@@ -125,10 +129,20 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   CLI::App* map = app.add_subcommand("map", "Build the textured mesh map of a dataset from given poses");
   add_common(map, *a);
   map->add_option("--out", a->out, "Output folder")->required();
+  map->add_option("--save-every", a->save_every,
+                  "Also write the map every K mapped frames (atomic files: an interrupted run leaves a valid map)");
   map->callback([a] {
     Setup s = prepare(*a);
     ensure_directory(a->out);
-    const OfflineMapResult r = run_mapping(s, {});
+    OfflineMapOptions run;
+    if (a->save_every > 0) {
+      const int k = a->save_every;
+      const std::string out = a->out;
+      run.on_frame = [k, out](const OfflineMapResult& r) {
+        if (r.stats.size() % static_cast<size_t>(k) == 0) write_map_outputs(out, *r.mapper, r.trajectory, r.stats);
+      };
+    }
+    const OfflineMapResult r = run_mapping(s, run);
     const MapOutputPaths p = write_map_outputs(a->out, *r.mapper, r.trajectory, r.stats);
     s.settings.write_effective((fs::path(a->out) / "settings_effective.yaml").string());
     std::cout << fmt::format(

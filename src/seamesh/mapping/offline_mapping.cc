@@ -64,7 +64,7 @@ OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& cam
     r.stats.push_back(r.mapper->integrate(in));
     r.trajectory.push_back({f.stamp_s, *T});
     r.frames.push_back(i);
-    if (run.on_frame) run.on_frame(r.stats.back());
+    if (run.on_frame) run.on_frame(r);
   }
   return r;
 }

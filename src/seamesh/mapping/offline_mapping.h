@@ -27,6 +27,8 @@ class PoseLookup {
   Trajectory traj_;
 };
 
+struct OfflineMapResult;
+
 struct OfflineMapOptions {
   double max_pose_dt_s = 0.02;        // frames without a pose this close are skipped
   size_t first = 0, last = SIZE_MAX;  // frame range [first, last)
@@ -36,8 +38,9 @@ struct OfflineMapOptions {
   // Enhanced image of a frame (the `color` the mapper samples and textures);
   // empty: the raw image. The raw image is passed as color_raw.
   std::function<cv::Mat(const RgbdFrame&)> enhance;
-  // Called after each mapped frame (progress, periodic writes).
-  std::function<void(const MappingFrameStats&)> on_frame;
+  // Called after each mapped frame with the result so far (progress,
+  // periodic writes of the map).
+  std::function<void(const OfflineMapResult&)> on_frame;
 };
 
 struct OfflineMapResult {
