@@ -534,6 +534,7 @@ Trajectory Tracker::keyframe_trajectory() const {
   std::lock_guard<std::mutex> lock(impl_->map.mutex);
   Trajectory t;
   for (KeyFrame* kf : impl_->map.all_keyframes()) t.push_back({kf->stamp_s, kf->resolved_T_cam_world().inverse()});
+  for (auto& p : t) p.T_world_cam.translation().array() += 0.0;  // no "-0" in files
   return t;
 }
 
@@ -541,6 +542,7 @@ Trajectory Tracker::trajectory() const {
   std::lock_guard<std::mutex> lock(impl_->map.mutex);
   Trajectory t;
   for (const auto& r : impl_->records) t.push_back({r.stamp_s, (r.T_cam_ref * r.ref->resolved_T_cam_world()).inverse()});
+  for (auto& p : t) p.T_world_cam.translation().array() += 0.0;  // no "-0" in files
   return t;
 }
 
