@@ -1,5 +1,5 @@
 // End-to-end tracking benchmark: prints the figures of issue 4 for a dataset.
-//   tracking_bench DATASET [SETTINGS.yaml] [--realtime]
+//   tracking_bench DATASET [SETTINGS.yaml] [--realtime] [--verbose] [--degrade]
 // Without a settings file the TUM fr1 camera is used. Prints median tracking
 // time per frame (ORB included), amortised local mapping time, ATE RMSE (SE(3)
 // alignment, evo's 0.01 s association) of the keyframe-relative trajectory and
@@ -58,11 +58,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s DATASET [SETTINGS.yaml] [--realtime]\n", argv[0]);
     return 1;
   }
-  bool realtime = false, verbose = false;
+  bool realtime = false, verbose = false, degrade = false;
   std::string settings_path;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
     else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
+    else if (std::strcmp(argv[i], "--degrade") == 0) degrade = true;
     else settings_path = argv[i];
   }
   try {
@@ -127,7 +128,19 @@ int main(int argc, char** argv) {
     std::vector<TrackResult> results;
     Stopwatch wall;
     for (size_t i = 0; i < n_frames; ++i) {
-      const RgbdFrame f = ds->load(i);
+      RgbdFrame f = ds->load(i);
+      if (degrade) {
+        // A crude underwater look: contrast down to 35 %, a blue-green veil,
+        // blur and sensor noise (a robustness probe, not a physical model).
+        cv::Mat c;
+        f.color.convertTo(c, CV_32FC3, 0.35);
+        c += cv::Scalar(90, 70, 15);
+        cv::GaussianBlur(c, c, cv::Size(5, 5), 1.2);
+        cv::Mat noise(c.size(), CV_32FC3);
+        cv::randn(noise, 0, 2.0);
+        c += noise;
+        c.convertTo(f.color, CV_8UC3);
+      }
       const TrackResult r = tracker.track(f);
       track_ms.push_back(r.track_ms);
       orb_ms.push_back(r.orb_ms);
