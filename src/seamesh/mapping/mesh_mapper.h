@@ -6,10 +6,14 @@
 // the new triangles to the global mesh, and textures every triangle from its
 // best view while it is in the window.
 //
-// Bounded by design: the window owns the images of its last N+1 frames and
-// the triangles made in them; a triangle that leaves the window is final
-// (its texture patch is copied into the atlas then), so the per-frame cost
-// depends on the window, not on the size of the global map.
+// Bounded by design: the window is the set of triangles seen in the last N
+// frames (a triangle not seen for N frames leaves it and is final), and the
+// image store holds the last N frames' images. A triangle's texture comes
+// from its best view (frontal, close, sharp) while it is in the window; its
+// patch is copied into the atlas when that view's image leaves the store (a
+// later view replaces it only when it scores 25% better). So the per-frame
+// cost depends on what the camera saw recently, never on the size of the
+// global map, and no image older than N frames is kept.
 //
 // Anchoring: every vertex is stored in the frame of the keyframe (anchor) it
 // was made in; update_poses() moves the vertices of re-optimised anchors.
