@@ -4,7 +4,7 @@
 //
 //   none          the input, unchanged (a copy)
 //   physical      depth-aware, Sea-thru style (physical_enhancer.h): needs depth
-//   classic       white balance (robust per-channel stretch) + CLAHE on luminance
+//   classic       white balance (robust per-channel stretch), optional CLAHE on luminance
 //   onnx:<file>   an ONNX image-to-image network through OpenCV DNN (onnx_enhancer.h)
 //
 // Every back-end returns an image of the input's size with the same pixel
@@ -53,10 +53,14 @@ struct EnhanceOptions {
   // --- classic ---
   // Per-channel stretch between these quantiles and 1-quantile of the
   // channel, to full scale; gain capped at max_gain.
-  double stretch_quantile = 0.005;
-  double max_gain = 4.0;
+  // Measured on UIEB90 / EUVP23 (water_bench): a gain above 2 and CLAHE
+  // both move images away from the reference enhancements, so the default
+  // is the white balance alone; clahe_clip 2 raises local contrast and ORB
+  // inliers on degraded RGB-D frames at the cost of PSNR.
+  double stretch_quantile = 0.01;
+  double max_gain = 2.0;
   // CLAHE on luminance: clip limit and tiles per side (0 clip = no CLAHE).
-  double clahe_clip = 2.0;
+  double clahe_clip = 0.0;
   int clahe_tiles = 8;
 
   // Throws SettingsError-style Error naming the bad field.

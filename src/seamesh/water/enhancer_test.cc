@@ -115,6 +115,18 @@ TEST(Enhancer, PreservesSizeForEveryBackend) {
       EXPECT_EQ(out.type(), CV_8UC3) << m;
     }
   }
+  EnhanceOptions o = with_method("classic");
+  o.clahe_clip = 2.0;
+  auto e = make_enhancer(o);
+  cv::Mat out = e->enhance(img, cv::Mat());
+  EXPECT_EQ(out.size(), img.size());
+  // CLAHE raises local contrast of a flat-ish image.
+  cv::Mat flat;
+  cv::addWeighted(img, 0.2, cv::Mat(img.size(), CV_8UC3, cv::Scalar(90, 140, 60)), 0.8, 0, flat);
+  cv::Scalar m0, s0, m1, s1;
+  cv::meanStdDev(flat, m0, s0);
+  cv::meanStdDev(make_enhancer(o)->enhance(flat, cv::Mat()), m1, s1);
+  EXPECT_GT(s1[1], s0[1]);
 }
 
 TEST(Enhancer, PhysicalRefusesImagesWithoutDepth) {
