@@ -36,6 +36,7 @@ class ListDataset final : public Dataset {
     RgbdFrame f;
     f.index = (int)i;
     f.stamp_s = e.stamp_s;
+    f.depth_stamp_s = e.depth_stamp_s;
     f.color_path = (fs::path(L_.root) / e.color_rel).string();
     f.depth_path = (fs::path(L_.root) / e.depth_rel).string();
     f.color = load_color_image(f.color_path);

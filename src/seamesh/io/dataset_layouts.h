@@ -12,7 +12,8 @@
 namespace seamesh::internal {
 
 struct FrameEntry {
-  double stamp_s = 0;
+  double stamp_s = 0;        // colour image
+  double depth_stamp_s = 0;  // depth image (= stamp_s where the format has one stamp)
   std::string color_rel, depth_rel;  // relative to root
 };
 

@@ -28,6 +28,8 @@ TEST(TumDataset, ReadsRealSequence) {
   EXPECT_LE(ds->size(), 150u);
   for (size_t i = 1; i < ds->size(); ++i) EXPECT_GT(ds->stamp_s(i), ds->stamp_s(i - 1));
   const RgbdFrame f = ds->load(0);
+  // fr1/rpy frame 0: rgb 1305031229.528748, depth 1305031229.528784.
+  EXPECT_NEAR(f.depth_stamp_s - f.stamp_s, 0.000036, 1e-6);
   EXPECT_EQ(f.color.type(), CV_8UC3);
   EXPECT_EQ(f.depth_m.type(), CV_32FC1);
   EXPECT_EQ(f.color.size(), cv::Size(640, 480));

@@ -79,6 +79,7 @@ std::optional<DatasetLayout> try_flsea_layout(const std::string& root_in, const 
     } catch (const std::exception&) {
       throw IoError(fmt::format("FLSea image '{}': file name is not a timestamp (unix seconds x 1e7)", p.string()));
     }
+    e.depth_stamp_s = e.stamp_s;  // one stamp names both files
     e.color_rel = seaerra ? "seaErra/" + ts + "_SeaErra.tiff" : "imgs/" + p.filename().string();
     e.depth_rel = it->second;
     L.frames.push_back(e);
@@ -112,7 +113,8 @@ std::optional<DatasetLayout> try_folder_layout(const std::string& root, const Da
   L.root = root;
   L.depth_factor = o.depth_factor > 0 ? o.depth_factor : 1000.0;
   for (size_t i = 0; i < colors.size(); ++i)
-    L.frames.push_back({(double)i / o.fps, fs::relative(colors[i], r).string(), fs::relative(depths[i], r).string()});
+    L.frames.push_back({(double)i / o.fps, (double)i / o.fps, fs::relative(colors[i], r).string(),
+                        fs::relative(depths[i], r).string()});
   return L;
 }
 

@@ -41,6 +41,7 @@ std::vector<FrameEntry> read_associations(const std::string& path, bool depth_fi
     FrameEntry e;
     const int ci = depth_first ? 2 : 0, di = depth_first ? 0 : 2;
     e.stamp_s = parse_double_field(row.fields[ci], path, row.line_number);
+    e.depth_stamp_s = parse_double_field(row.fields[di], path, row.line_number);
     e.color_rel = row.fields[ci + 1];
     e.depth_rel = row.fields[di + 1];
     out.push_back(e);
@@ -73,7 +74,7 @@ std::optional<DatasetLayout> try_tum_layout(const std::string& root, const Datas
     const auto pairs = associate_one_to_one(ta, tb, o.max_dt_s);
     if (pairs.empty())
       throw IoError(fmt::format("'{}': no RGB and depth stamps within {} s of each other", root, o.max_dt_s));
-    for (const auto& [i, j] : pairs) L.frames.push_back({rgb[i].stamp_s, rgb[i].file, depth[j].file});
+    for (const auto& [i, j] : pairs) L.frames.push_back({rgb[i].stamp_s, depth[j].stamp_s, rgb[i].file, depth[j].file});
     if (pairs.size() < rgb.size())
       spdlog::info("{}: {} of {} RGB images have a depth image within {} s", root, pairs.size(), rgb.size(),
                    o.max_dt_s);

@@ -97,6 +97,7 @@ RgbdFrame SynthSequence::frame(size_t i, cv::Mat* clean_bgr) const {
   RgbdFrame f;
   f.index = (int)i;
   f.stamp_s = stamp_s(i);
+  f.depth_stamp_s = f.stamp_s;  // rendered together
   f.color_path = fmt::format("synth:rgb/{:.6f}.png", f.stamp_s);
   f.depth_path = fmt::format("synth:depth/{:.6f}.png", f.stamp_s);
   cv::Mat clean;
