@@ -176,16 +176,19 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     const MapSizeReport size = map_size_report(mesh, *s.dataset, s.camera, r.frames, mapped);
     const PoseLookup lookup(s.poses);
     std::vector<size_t> views;
-    std::vector<Pose> view_poses;
+    std::vector<Pose> view_poses, view_depth_poses;
     for (size_t i = 0; i < s.dataset->size(); i += k)
       if (const auto T = lookup.at(s.dataset->stamp_s(i), 0.02)) {
         views.push_back(i);
         view_poses.push_back(*T);
+        // The real depth is compared at its own stamp (as it was mapped).
+        const auto Td = lookup.at(s.dataset->load(i).depth_stamp_s, 0.02);
+        view_depth_poses.push_back(Td ? *Td : *T);
       }
     // Fidelity against the images the texture came from: enhanced ones are
     // not in the dataset, so the comparison is with the raw images; with
     // --enhance it measures the enhancement as well.
-    const FidelityReport fid = evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses);
+    const FidelityReport fid = evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses, view_depth_poses);
     std::cout << fmt::format("seamesh eval map: {} frames mapped ({}), median {:.2f} ms/frame\n", r.stats.size(),
                              e->holdout ? "rendered frames held out" : "all frames", median_ms(r.stats))
               << format_map_eval(size, fid);

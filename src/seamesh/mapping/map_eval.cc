@@ -44,13 +44,19 @@ MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, 
 }
 
 FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
-                                 const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam) {
+                                 const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
+                                 const std::vector<Pose>& T_world_cam_depth) {
   if (frames.size() != T_world_cam.size()) throw Error("evaluate_fidelity: frames and poses differ in length");
+  if (!T_world_cam_depth.empty() && T_world_cam_depth.size() != frames.size())
+    throw Error("evaluate_fidelity: frames and depth poses differ in length");
   FidelityReport rep;
   if (mesh.num_faces() == 0) return rep;
   RenderOptions ro;
   ro.color_source = RenderOptions::ColorSource::kAuto;
   const MeshRenderer renderer(mesh, ro);
+  RenderOptions ro_geometry;
+  ro_geometry.color_source = RenderOptions::ColorSource::kNone;
+  const MeshRenderer geometry(mesh, ro_geometry);
   size_t valid_all = 0, covered_all = 0;
   const cv::Mat inside =
       camera.undistort_image(cv::Mat(camera.height(), camera.width(), CV_8UC1, cv::Scalar::all(255))) == 255;
@@ -60,13 +66,16 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
     const cv::Mat color = camera.undistort_image(f.color);
     const cv::Mat depth = camera.undistort_image(f.depth_m);
     const RenderResult rr = renderer.render(camera, T_world_cam[i]);
+    const RenderResult rd_at_depth =
+        T_world_cam_depth.empty() ? RenderResult{} : geometry.render(camera, T_world_cam_depth[i]);
+    const RenderResult& rdepth = T_world_cam_depth.empty() ? rr : rd_at_depth;
     ViewFidelity v;
     v.frame = static_cast<int>(frames[i]);
     std::vector<double> errs;
     for (int y = 0; y < depth.rows; ++y) {
       const float* d = depth.ptr<float>(y);
-      const float* rd = rr.depth_m.ptr<float>(y);
-      const uchar* m = rr.mask.ptr<uchar>(y);
+      const float* rd = rdepth.depth_m.ptr<float>(y);
+      const uchar* m = rdepth.mask.ptr<uchar>(y);
       for (int x = 0; x < depth.cols; ++x) {
         if (!(std::isfinite(d[x]) && d[x] >= 0.1f && d[x] <= 10.0f)) continue;
         ++v.valid_depth;

@@ -51,9 +51,14 @@ struct FidelityReport {
 
 // Renders `mesh` at each pose (undistorted pinhole of `camera`) and compares
 // with frame `frames[i]` of the dataset, undistorted. Depth valid in
-// [0.1, 10] m. Throws Error when frames and poses differ in length.
+// [0.1, 10] m. T_world_cam are the poses at the colour images' stamps; when
+// T_world_cam_depth is given (one per frame), depth and coverage are
+// measured on a render at those poses (the depth images' stamps), so a
+// sensor that captures the two images at different times is compared with
+// each image at its own time. Throws Error when the lengths differ.
 FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
-                                 const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam);
+                                 const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
+                                 const std::vector<Pose>& T_world_cam_depth = {});
 
 // Human-readable tables of both reports.
 std::string format_map_eval(const MapSizeReport& size, const FidelityReport& fidelity);

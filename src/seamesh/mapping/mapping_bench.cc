@@ -2,11 +2,15 @@
 // poses, on one core. Prints per-frame mapping time medians (all frames,
 // first 50, last 50), the map size table and the rendering fidelity.
 //
-//   mapping_bench [DATASET] [--every K] [--holdout] [--set Mapping.key=value ...]
+//   mapping_bench [DATASET] [--every K] [--holdout] [--colour-time-only] [--gt-offset S] [--depth-offset S]
+//                 [--set Mapping.key=value ...]
 //
 // DATASET defaults to ../shared/data/tum_fr1_rpy_150 (TUM fr1 camera).
 // --holdout maps only frames i % K != 0 and renders at i % K == 0, so the
 // fidelity is measured on frames the mapper never saw.
+// By default depth is mapped and evaluated at the pose of the depth image's
+// stamp, colour at the colour stamp's; --colour-time-only uses the colour
+// pose for both (the behaviour before depth stamps were known).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -35,6 +39,8 @@ int main(int argc, char** argv) {
   std::string dataset_path = std::string(SEAMESH_BENCH_DATA_DIR) + "/tum_fr1_rpy_150";
   int every = 5;
   bool holdout = false;
+  bool colour_time_only = false;
+  double gt_offset_s = 0.0, depth_offset_s = 0.0;
   size_t frames = SIZE_MAX;
   std::string dump;
   Settings settings;
@@ -44,6 +50,9 @@ int main(int argc, char** argv) {
     else if (a == "--frames" && i + 1 < argc) frames = static_cast<size_t>(std::atoi(argv[++i]));
     else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
     else if (a == "--holdout") holdout = true;
+    else if (a == "--colour-time-only") colour_time_only = true;
+    else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
+    else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
     else if (a == "--set" && i + 1 < argc) {
       const std::string kv = argv[++i];
       const auto eq = kv.find('=');
@@ -54,13 +63,18 @@ int main(int argc, char** argv) {
   try {
     cv::setNumThreads(1);  // one core, as the target is stated
     const auto ds = open_dataset(dataset_path);
-    const auto gt = ds->ground_truth();
+    auto gt = ds->ground_truth();
     if (!gt) throw Error(dataset_path + ": no ground truth");
+    // Diagnostic: a clock offset added to the ground-truth stamps (is the
+    // sensor-to-mocap time alignment what limits fidelity?).
+    for (auto& p : *gt) p.stamp_s += gt_offset_s;
     const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
                             {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
     const MappingOptions opt = read_mapping_options(settings);
     OfflineMapOptions run;
     run.last = frames;
+    run.depth_time_poses = !colour_time_only;
+    run.depth_stamp_offset_s = depth_offset_s;
     if (holdout) run.use_frame = [every](size_t i) { return i % every != 0; };
     const OfflineMapResult r = map_with_poses(*ds, cam, opt, PoseLookup(*gt), run);
     std::vector<double> t, c;
@@ -95,14 +109,17 @@ int main(int argc, char** argv) {
     const MapSizeReport size = map_size_report(mesh, *ds, cam, r.frames, mapped_poses);
     // Views: every k-th frame (held out ones with --holdout).
     std::vector<size_t> views;
-    std::vector<Pose> view_poses;
+    std::vector<Pose> view_poses, view_depth_poses;
     const PoseLookup lookup(*gt);
     for (size_t i = 0; i < std::min(ds->size(), frames); i += every)
       if (const auto T = lookup.at(ds->stamp_s(i), 0.02)) {
         views.push_back(i);
         view_poses.push_back(*T);
+        const auto Td = lookup.at(ds->load(i).depth_stamp_s + depth_offset_s, 0.02);
+        view_depth_poses.push_back(Td ? *Td : *T);
       }
-    const FidelityReport fid = evaluate_fidelity(mesh, *ds, cam, views, view_poses);
+    const FidelityReport fid =
+        evaluate_fidelity(mesh, *ds, cam, views, view_poses, colour_time_only ? std::vector<Pose>{} : view_depth_poses);
     fmt::print("{}", format_map_eval(size, fid));
     for (const auto& v : fid.views)
       fmt::print("    view {:>4}  coverage {:5.1f}%  psnr {:5.2f}  ssim {:.3f}  depth err {:.2f} cm\n", v.frame,

@@ -67,12 +67,17 @@ struct StoredFrame {
 
 struct LocalVertex {
   int id = -1;
+  // Geometry: in the camera at the depth image's time.
   Eigen::Vector3d p_cam;
   Eigen::Vector2d px_undist, px_raw;
+  // Texture: in the camera at the colour image's time (the same as above
+  // when the frame has no separate depth pose).
+  Eigen::Vector3d p_cam_tex;
+  Eigen::Vector2d px_tex_undist;
   bool front = false;    // in front of the camera and not hidden behind the measured depth
   bool in_image = false; // front, and its raw projection inside the image
   bool visible = false;  // front, and within min_dist_to_projected_px of the image: joins the triangulation
-  bool in_view = false;  // inside the image by view_border_px (texture candidate)
+  bool in_view = false;  // front, and inside the colour image by view_border_px (texture candidate)
 };
 
 void check_image(const cv::Mat& m, int type, const PinholeCamera& cam, const char* what, int frame) {
@@ -258,7 +263,14 @@ struct MeshMapper::Impl {
     } else if (!ait->second.T_world_anchor.matrix().isApprox(in.T_world_anchor.matrix(), 1e-12)) {
       update_poses({{in.anchor_id, in.T_world_anchor}});
     }
-    const Pose T_cam_world = in.T_world_cam.inverse();
+    if (in.T_world_cam_depth && !finite_pose(*in.T_world_cam_depth))
+      throw Error(fmt::format("mapping: frame {}: non-finite depth pose", in.frame_index));
+    // Geometry (depth) and texture (colour) may be seen at different times.
+    const bool split = in.T_world_cam_depth.has_value();
+    const Pose T_world_camd = split ? *in.T_world_cam_depth : in.T_world_cam;
+    const Pose T_cam_world = T_world_camd.inverse();
+    const Pose T_camc_world = in.T_world_cam.inverse();
+    const Pose T_camc_camd = T_camc_world * T_world_camd;
     const Pose T_anchor_world = in.T_world_anchor.inverse();
     const int seq = next_seq++;
 
@@ -296,13 +308,26 @@ struct MeshMapper::Impl {
             const float d = in.depth_m.at<float>(static_cast<int>(std::lround(y)), static_cast<int>(std::lround(x)));
             const bool hidden = std::isfinite(d) && d > 0 && z > d + opt.occlusion_abs_m + opt.occlusion_rel * d;
             lv.front = lv.in_image = lv.visible = !hidden;
-            lv.in_view = lv.visible && x >= border && y >= border && x <= W - 1 - border && y <= H - 1 - border;
+            lv.in_view = lv.visible;
           } else {
             // Outside the image there is no depth to test occlusion against.
             // Just outside, a vertex still blocks samples at the border and
             // joins the mesh there; further out it only bounds its faces.
             lv.front = true;
             lv.visible = x >= -reach && y >= -reach && x <= W - 1 + reach && y <= H - 1 + reach;
+          }
+          if (!split) {
+            lv.p_cam_tex = lv.p_cam;
+            lv.px_tex_undist = lv.px_undist;
+            lv.in_view = lv.in_view && x >= border && y >= border && x <= W - 1 - border && y <= H - 1 - border;
+          } else if (lv.in_view) {
+            lv.p_cam_tex = T_camc_world * v.p_world;
+            lv.in_view = false;
+            if (lv.p_cam_tex.z() > 1e-6) {
+              lv.px_tex_undist = camera.project_undistorted(lv.p_cam_tex);
+              const Eigen::Vector2d r = camera.project(lv.p_cam_tex);
+              lv.in_view = r.x() >= border && r.y() >= border && r.x() <= W - 1 - border && r.y() <= H - 1 - border;
+            }
           }
         }
         local.push_back(lv);
@@ -322,11 +347,11 @@ struct MeshMapper::Impl {
       if (a.in_view && b.in_view && c.in_view) {
         // A baked patch is replaced only by a clearly better view, which
         // bounds the atlas space spent on re-texturing.
-        const double s = view_score({a.p_cam, b.p_cam, c.p_cam}, sharp);
+        const double s = view_score({a.p_cam_tex, b.p_cam_tex, c.p_cam_tex}, sharp);
         if (s > face.best_score * (face.pending ? 1.0 : kRebakeGain)) {
           face.best_score = s;
           face.best_seq = seq;
-          face.best_px = {a.px_undist, b.px_undist, c.px_undist};
+          face.best_px = {a.px_tex_undist, b.px_tex_undist, c.px_tex_undist};
           face.pending = true;
           sf.best_of.push_back(f);
         }
@@ -434,11 +459,12 @@ struct MeshMapper::Impl {
             NewPoint& np = fresh[i - nw];
             if (np.vertex < 0) {
               Vertex v;
-              v.p_world = in.T_world_cam * np.p_cam;
+              v.p_world = T_world_camd * np.p_cam;
               v.p_anchor = T_anchor_world * v.p_world;
               v.anchor = in.anchor_id;
-              v.rgb_enhanced = rgb_at(in.color, np.px_raw);
-              v.rgb_raw = rgb_at(raw_img, np.px_raw);
+              const Eigen::Vector2d px_c = split ? camera.project(T_camc_camd * np.p_cam) : np.px_raw;
+              v.rgb_enhanced = rgb_at(in.color, px_c);
+              v.rgb_raw = rgb_at(raw_img, px_c);
               np.vertex = static_cast<int>(vertices.size());
               vertices.push_back(v);
               anchors[in.anchor_id].vertices.push_back(np.vertex);
@@ -448,7 +474,16 @@ struct MeshMapper::Impl {
         }
         face.created_seq = face.last_seen_seq = seq;
         face.best_seq = seq;
-        face.best_score = view_score(pc, sharp);
+        if (split) {
+          std::array<Eigen::Vector3d, 3> pt;
+          for (int k = 0; k < 3; ++k) {
+            pt[k] = T_camc_camd * pc[k];
+            px[k] = pt[k].z() > 1e-6 ? camera.project_undistorted(pt[k]) : px[k];
+          }
+          face.best_score = view_score(pt, sharp);
+        } else {
+          face.best_score = view_score(pc, sharp);
+        }
         face.best_px = px;
         face.pending = true;
         sf.best_of.push_back(static_cast<int>(faces.size()));

@@ -20,6 +20,7 @@
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,7 +37,18 @@ struct MapperInput {
   cv::Mat color;      // enhanced image, BGR8, raw (distorted) geometry; sampling and default texture
   cv::Mat color_raw;  // the unenhanced raw image, BGR8; may be empty (then color is used for "raw")
   cv::Mat depth_m;    // CV_32F metres, NaN = none, registered to the raw image
-  Pose T_world_cam = Pose::Identity();
+  Pose T_world_cam = Pose::Identity();  // at the colour image's time (stamp_s)
+  // Pose at the depth image's time. Kinect-style sensors capture depth up to
+  // ~15 ms away from colour (RgbdFrame::depth_stamp_s); during a fast
+  // rotation that is several pixels, and back-projecting depth with the
+  // colour pose bends the mesh off the surface. When set, depth is
+  // back-projected and tested for occlusion with it, and colour (texture
+  // views, vertex colours) is taken with T_world_cam. Unset (default): the
+  // two images are taken as simultaneous. With external poses
+  // map_with_poses fills it from the trajectory at depth_stamp_s; the
+  // pipeline, which has colour-time poses only, may fill it with
+  // depth_time_pose() (mapping/pose_interpolation.h, constant velocity).
+  std::optional<Pose> T_world_cam_depth;
   // The keyframe the vertices of this frame are anchored to, and its pose.
   // With external poses each frame is its own anchor (anchor_id = frame_index,
   // T_world_anchor = T_world_cam).

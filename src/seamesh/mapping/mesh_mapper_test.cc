@@ -190,6 +190,55 @@ TEST(MeshMapper, TextureUvsSampleTheRightColours) {
   }
 }
 
+TEST(MeshMapper, DepthIsBackProjectedAtTheDepthPoseAndTexturedAtTheColourPose) {
+  // Colour and depth seen from poses 1.5 degrees apart (a sensor that
+  // captures them at different times during a rotation): with
+  // T_world_cam_depth the mesh lies on the plane and its texture is right;
+  // taking the two as simultaneous bends the mesh off the plane.
+  const PinholeCamera cam = testutil::tum_fr1_camera();
+  const double plane_z = 1.2;
+  auto rot_y = [](double deg, const Pose& T) {
+    Pose R = Pose::Identity();
+    R.linear() = Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    return T * R;
+  };
+  auto run = [&](bool split, double* plane_err_m, double* colour_err) {
+    MappingOptions o;
+    o.window_frames = 2;
+    MeshMapper mapper(cam, o);
+    for (int i = 0; i < 3; ++i) {
+      const Pose Tc = translation(0.03 * i, 0, 0);
+      const Pose Td = rot_y(1.5, Tc);
+      MapperInput in = input_of(i, render_plane(cam, Tc, plane_z), Tc);
+      in.depth_m = render_plane(cam, Td, plane_z).depth_m;
+      if (split) in.T_world_cam_depth = Td;
+      mapper.integrate(in);
+    }
+    const TexturedMesh m = mapper.build_mesh();
+    ASSERT_GT(m.num_faces(), 200u);
+    std::vector<double> dz, err;
+    for (const auto& p : m.positions) dz.push_back(std::abs(p.z() - plane_z));
+    for (size_t i = 0; i < m.num_faces(); ++i) {
+      const auto& f = m.faces[i];
+      const Eigen::Vector3f p = (m.positions[f[0]] + m.positions[f[1]] + m.positions[f[2]]) / 3.f;
+      const Eigen::Vector2f uv = (m.face_uvs[i][0] + m.face_uvs[i][1] + m.face_uvs[i][2]) / 3.f;
+      const cv::Vec3b want = testutil::plane_texture(p.x(), p.y());
+      const cv::Vec3d got = sample_page(m.pages[m.face_page[i]], uv);
+      for (int c = 0; c < 3; ++c) err.push_back(std::abs(got[c] - want[c]));
+    }
+    std::sort(dz.begin(), dz.end());
+    std::sort(err.begin(), err.end());
+    *plane_err_m = dz[dz.size() * 9 / 10];
+    *colour_err = err[err.size() / 2];
+  };
+  double dz_split = 0, col_split = 0, dz_same = 0, col_same = 0;
+  run(true, &dz_split, &col_split);
+  run(false, &dz_same, &col_same);
+  EXPECT_LT(dz_split, 0.002) << "90th percentile distance to the plane, m";
+  EXPECT_LT(col_split, 4.0) << "median colour error";
+  EXPECT_GT(dz_same, 3 * dz_split) << "the test does not tell the two apart";
+}
+
 TEST(MeshMapper, BadFramesAreErrorsNamingTheFrame) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MeshMapper mapper(cam, MappingOptions());

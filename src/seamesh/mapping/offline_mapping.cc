@@ -4,6 +4,8 @@
 #include <cmath>
 #include <Eigen/Geometry>
 
+#include "seamesh/mapping/pose_interpolation.h"
+
 namespace seamesh {
 
 PoseLookup::PoseLookup(Trajectory trajectory) : traj_(std::move(trajectory)) {
@@ -21,12 +23,7 @@ std::optional<Pose> PoseLookup::at(double stamp_s, double max_dt_s) const {
     const StampedPose& a = *(it - 1);
     const StampedPose& b = *it;
     if (stamp_s - a.stamp_s <= max_dt_s && b.stamp_s - stamp_s <= max_dt_s && b.stamp_s > a.stamp_s) {
-      const double t = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
-      const Eigen::Quaterniond qa(a.T_world_cam.rotation()), qb(b.T_world_cam.rotation());
-      Pose T = Pose::Identity();
-      T.linear() = qa.slerp(t, qb).normalized().toRotationMatrix();
-      T.translation() = (1 - t) * a.T_world_cam.translation() + t * b.T_world_cam.translation();
-      return T;
+      return interpolate_pose(a, b, stamp_s);
     }
   }
   const StampedPose* best = nullptr;
@@ -59,6 +56,11 @@ OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& cam
     if (run.enhance) in.color_raw = f.color;
     in.depth_m = f.depth_m;
     in.T_world_cam = *T;
+    const double depth_stamp_s = f.depth_stamp_s + run.depth_stamp_offset_s;
+    if (run.depth_time_poses && depth_stamp_s != f.stamp_s) {
+      // The depth image's own pose; without one close enough, the colour pose.
+      if (const auto Td = poses.at(depth_stamp_s, run.max_pose_dt_s)) in.T_world_cam_depth = *Td;
+    }
     in.anchor_id = static_cast<int>(i);
     in.T_world_anchor = *T;
     r.stats.push_back(r.mapper->integrate(in));

@@ -32,6 +32,13 @@ struct OfflineMapResult;
 struct OfflineMapOptions {
   double max_pose_dt_s = 0.02;        // frames without a pose this close are skipped
   size_t first = 0, last = SIZE_MAX;  // frame range [first, last)
+  // Back-project depth with the pose at the depth image's stamp
+  // (MapperInput::T_world_cam_depth) where it differs from the colour stamp.
+  bool depth_time_poses = true;
+  // Added to every depth stamp before its pose is looked up, seconds: a
+  // sensor's depth-to-colour delay that its stamps do not show. 0 = trust
+  // the stamps.
+  double depth_stamp_offset_s = 0.0;
   // Frames for which this returns false are not mapped (e.g. held out for
   // evaluation). Empty: every frame.
   std::function<bool(size_t)> use_frame;
