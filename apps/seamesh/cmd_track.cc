@@ -63,7 +63,10 @@ void run_track(const TrackArgs& a) {
                        r.matches, r.inliers, r.keyframe_id, r.reference_keyframe_id, r.track_ms, r.local_mapping_ms,
                        csv_escape(r.reason));
   }
-  tracker.shutdown();
+  tracker.shutdown();  // also the final global BA, which moves every frame through its keyframe
+  if (const auto g = tracker.global_ba_stats(); g.keyframes > 0)
+    spdlog::info("track: global BA over {} keyframes, {} points, {} observations ({} outliers), mean chi2 {:.2f}, {:.0f} ms",
+                 g.keyframes, g.points, g.observations, g.outliers, g.mean_chi2_after, g.solve_ms);
   write_file_atomic(a.out + "/tracking.csv", csv.str());
   const Trajectory traj = tracker.trajectory();
   write_tum(a.out + "/trajectory.tum", traj);

@@ -85,8 +85,28 @@ bool Frame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double&
   return true;
 }
 
+double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const Eigen::Vector2d& px_raw,
+                    const Eigen::Vector2d& px_undist, const Pose* T_depth_color) {
+  Eigen::Vector2d q = px_raw;
+  Eigen::Vector3d ray_d = Eigen::Vector3d::Zero();
+  if (T_depth_color) {
+    ray_d = T_depth_color->linear() * camera.unproject_undistorted(px_undist, 1.0);
+    if (ray_d.z() <= 1e-6) return -1;
+    q = camera.project(ray_d);  // distorted pixel of the ray in the depth image
+  }
+  if (!(q.x() > -1 && q.y() > -1 && q.x() < depth_m.cols && q.y() < depth_m.rows)) return -1;
+  const int u = std::clamp(cvRound(q.x()), 0, depth_m.cols - 1);
+  const int v = std::clamp(cvRound(q.y()), 0, depth_m.rows - 1);
+  const float d = depth_m.at<float>(v, u);
+  if (!std::isfinite(d) || d <= 0.05f) return -1;
+  if (!T_depth_color) return d;
+  const Eigen::Vector3d p_depthcam = ray_d * (d / ray_d.z());
+  const double z = (T_depth_color->inverse() * p_depthcam).z();
+  return z > 0.05 ? z : -1;
+}
+
 Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& depth_m, const OrbExtractor& orb,
-                 std::shared_ptr<const FrameCamera> cam, const std::string& name) {
+                 std::shared_ptr<const FrameCamera> cam, const std::string& name, const Pose* T_depth_color) {
   if (bgr.empty()) throw Error(name + ": empty colour image");
   if (bgr.cols != cam->camera.width() || bgr.rows != cam->camera.height())
     throw Error(name + ": image size " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
@@ -121,10 +141,8 @@ Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& dep
     F.octave[i] = kps[i].octave;
     F.angle_deg[i] = kps[i].angle;
     if (!depth_m.empty()) {
-      const int u = std::clamp(cvRound(raw.x()), 0, depth_m.cols - 1);
-      const int v = std::clamp(cvRound(raw.y()), 0, depth_m.rows - 1);
-      const float d = depth_m.at<float>(v, u);
-      if (std::isfinite(d) && d > 0.05f) {
+      const double d = lookup_depth(c, depth_m, raw, F.px[i], T_depth_color);
+      if (d > 0) {
         F.depth_m[i] = d;
         F.u_right[i] = F.px[i].x() - cam->bf / d;
       }

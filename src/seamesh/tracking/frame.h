@@ -78,7 +78,25 @@ struct Frame {
 // (median of the 3x3 valid neighbours would blur edges, so the pixel itself),
 // undistortion, grid. Throws seamesh::Error naming the frame when the image
 // is empty or its size differs from the camera's.
+//
+// T_depth_color (may be null: no correction) is the camera motion from the
+// colour exposure to the depth exposure (maps points in the camera frame at
+// the colour stamp to the camera frame at the depth stamp). RGB-D sensors
+// capture the two up to a frame interval apart; under fast rotation a
+// keypoint then sits several pixels away in the depth image, which at a depth
+// edge (where corners are) reads the wrong surface. With it, depth is read
+// where the keypoint's ray lands in the depth image (rotation only: the depth
+// is not known yet) and the point is carried back to the colour camera, whose
+// z is the keypoint depth.
 Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& depth_m, const OrbExtractor& orb,
-                 std::shared_ptr<const FrameCamera> cam, const std::string& name);
+                 std::shared_ptr<const FrameCamera> cam, const std::string& name,
+                 const Pose* T_depth_color = nullptr);
+
+// Depth of the point seen at undistorted pixel px_undist (colour camera),
+// read from a depth image registered to the raw (distorted) colour image and
+// exposed with camera motion T_depth_color (null: same instant). Returns
+// <= 0 when there is no valid depth (NaN, <= 5 cm, outside the image).
+double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const Eigen::Vector2d& px_raw,
+                    const Eigen::Vector2d& px_undist, const Pose* T_depth_color);
 
 }  // namespace seamesh::tracking

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 
 #include "seamesh/tracking/matcher.h"
@@ -160,6 +163,26 @@ TEST(Hamming, CountsDifferingBits) {
   b[31] = 0x01;
   EXPECT_EQ(hamming(a, b), 9);
   EXPECT_EQ(hamming(a, a), 0);
+}
+
+TEST(LookupDepth, ReadsTheRawPixelAndFollowsCameraMotion) {
+  const PinholeCamera camera(640, 480, 517.3, 516.5, 318.6, 255.3);
+  cv::Mat depth(480, 640, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  depth(cv::Rect(300, 200, 40, 40)).setTo(2.0f);
+  const Eigen::Vector2d px(310, 210);
+  EXPECT_DOUBLE_EQ(lookup_depth(camera, depth, px, px, nullptr), 2.0);
+  EXPECT_LT(lookup_depth(camera, depth, Eigen::Vector2d(100, 100), Eigen::Vector2d(100, 100), nullptr), 0);
+  // A rotation about y of 3 degrees moves the patch by about 27 px in the
+  // depth image: the keypoint at 310 now reads it only through the motion.
+  Pose T = Pose::Identity();
+  T.linear() = Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector2d px2(290, 210);  // ray lands near u = 290 + 27 in the depth image
+  EXPECT_LT(lookup_depth(camera, depth, px2, px2, nullptr), 0);
+  const double d = lookup_depth(camera, depth, px2, px2, &T);
+  ASSERT_GT(d, 0);
+  // The depth-camera point carried back into the colour camera: z changes by
+  // the rotation only slightly.
+  EXPECT_NEAR(d, 2.0, 0.01);
 }
 
 }  // namespace

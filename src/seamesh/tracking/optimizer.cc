@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <map>
 #include <memory>
 #include <set>
@@ -25,14 +26,12 @@ bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, co
   const double v = m.fy * P.y() * iz + m.cy;
   r[0] = (u - obs.x()) * inv_sigma;
   r[1] = (v - obs.y()) * inv_sigma;
-  static const double kw = getenv("TRK_RW") ? atof(getenv("TRK_RW")) : 1.0;
-  if (dim == 3) r[2] = (u - m.bf * iz - obs.z()) * inv_sigma * kw;
+  if (dim == 3) r[2] = (u - m.bf * iz - obs.z()) * inv_sigma;
   if (!J_pose && !J_point) return true;
   Eigen::Matrix3d Jp;  // d(u, v, u_right) / dP
   Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
       -m.fx * P.x() * iz2 + m.bf * iz2;
   Jp *= inv_sigma;
-  Jp.row(2) *= kw;
   if (J_pose) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>().setIdentity();
@@ -192,11 +191,86 @@ class AbortCallback final : public ceres::IterationCallback {
   const std::atomic<bool>* a_;
 };
 
+// One observation of a BA problem: keyframe slot, point slot, keypoint index.
+struct BaObs {
+  int kf_i, pt_i, idx, dim;
+  Eigen::Vector3d z;
+  double s;
+};
+
+// Two-stage bundle adjustment shared by local and global BA (ORB-SLAM2's
+// schedule): Huber-robust iterations, chi2 outlier classification, then
+// iterations without the loss and without the outliers, classified again.
+// Poses kf_x with kf_fixed set stay constant. `outlier` gets one flag per
+// observation (chi2 above the 95% bound, or behind the camera).
+void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::vector<std::array<double, 7>>& kf_x,
+              const std::vector<char>& kf_fixed, std::vector<std::array<double, 3>>& pt_x, int iterations_robust,
+              int iterations_refine, const std::atomic<bool>* abort, std::vector<char>& outlier) {
+  LeftSe3Manifold manifold;
+  ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
+  std::vector<std::unique_ptr<BaCost>> costs;
+  costs.reserve(obs.size());
+  for (const auto& ob : obs) costs.push_back(std::make_unique<BaCost>(model, ob.z, ob.s, ob.dim));
+  outlier.assign(obs.size(), 0);
+  AbortCallback cb(abort);
+  for (int stage = 0; stage < 2; ++stage) {
+    const int iterations = stage == 0 ? iterations_robust : iterations_refine;
+    if (iterations > 0) {
+      ceres::Problem::Options po;
+      po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+      po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+      po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+      ceres::Problem problem(po);
+      auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+      std::vector<char> kf_used(kf_x.size(), 0), pt_used(pt_x.size(), 0);
+      for (size_t i = 0; i < obs.size(); ++i) {
+        if (outlier[i]) continue;
+        const auto& ob = obs[i];
+        ceres::LossFunction* loss =
+            stage == 0 ? (ob.dim == 3 ? static_cast<ceres::LossFunction*>(&huber_stereo) : &huber_mono) : nullptr;
+        problem.AddResidualBlock(costs[i].get(), loss, kf_x[ob.kf_i].data(), pt_x[ob.pt_i].data());
+        if (!kf_used[ob.kf_i]) {
+          kf_used[ob.kf_i] = 1;
+          problem.SetManifold(kf_x[ob.kf_i].data(), &manifold);
+          if (kf_fixed[ob.kf_i]) problem.SetParameterBlockConstant(kf_x[ob.kf_i].data());
+          ordering->AddElementToGroup(kf_x[ob.kf_i].data(), 1);
+        }
+        if (!pt_used[ob.pt_i]) {
+          pt_used[ob.pt_i] = 1;
+          ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
+        }
+      }
+      ceres::Solver::Options so;
+      // Dense Schur up to a few dozen cameras; beyond that the reduced camera
+      // matrix is sparse (a long trajectory) and a sparse Schur pays off.
+      const int n_cams = static_cast<int>(std::count(kf_used.begin(), kf_used.end(), 1));
+      so.linear_solver_type = ceres::DENSE_SCHUR;
+      if (n_cams > 60 && ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
+        so.linear_solver_type = ceres::SPARSE_SCHUR;
+      so.linear_solver_ordering = ordering;
+      so.max_num_iterations = iterations;
+      so.logging_type = ceres::SILENT;
+      so.num_threads = 1;
+      if (abort) so.callbacks.push_back(&cb);
+      ceres::Solver::Summary summary;
+      ceres::Solve(so, &problem, &summary);
+    }
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const auto& ob = obs[i];
+      double r[3];
+      const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
+      const bool ok = reprojection_residual(model, params_to_pose(kf_x[ob.kf_i].data()), p, ob.z, ob.s, ob.dim, r,
+                                            nullptr, nullptr);
+      const double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
+      outlier[i] = chi2 > (ob.dim == 3 ? 7.815 : 5.991);
+    }
+    if (abort && abort->load()) break;
+  }
+}
+
 }  // namespace
 
-int optimize_pose(Frame& frame, const PoseOptimizationOptions& o0) {
-  PoseOptimizationOptions o = o0;
-  if (getenv("TRK_CHI")) { o.chi2_mono *= atof(getenv("TRK_CHI")); o.chi2_stereo *= atof(getenv("TRK_CHI")); }
+int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
   const ProjectionModel m = model_of(*frame.cam);
   const auto& pyr = frame.cam->pyramid;
   struct Obs {
@@ -263,11 +337,6 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o0) {
 
 LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOptions& o, const std::atomic<bool>* abort) {
   LocalBaStats st;
-  struct BaObs {
-    int kf_i, pt_i, idx, dim;
-    Eigen::Vector3d z;
-    double s;
-  };
   std::vector<KeyFrame*> kfs;        // local first, then fixed
   std::vector<MapPointPtr> pts;
   std::vector<BaObs> obs;
@@ -350,58 +419,8 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
   }
 
   Stopwatch sw;
-  LeftSe3Manifold manifold;
-  ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
-  std::vector<std::unique_ptr<BaCost>> costs;
-  costs.reserve(obs.size());
-  for (const auto& ob : obs) costs.push_back(std::make_unique<BaCost>(model, ob.z, ob.s, ob.dim));
-  std::vector<char> outlier(obs.size(), 0);
-  AbortCallback cb(abort);
-  for (int stage = 0; stage < 2; ++stage) {
-    ceres::Problem::Options po;
-    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    std::vector<char> kf_used(kfs.size(), 0), pt_used(pts.size(), 0);
-    for (size_t i = 0; i < obs.size(); ++i) {
-      if (outlier[i]) continue;
-      const auto& ob = obs[i];
-      ceres::LossFunction* loss = stage == 0 ? (ob.dim == 3 ? static_cast<ceres::LossFunction*>(&huber_stereo) : &huber_mono) : nullptr;
-      problem.AddResidualBlock(costs[i].get(), loss, kf_x[ob.kf_i].data(), pt_x[ob.pt_i].data());
-      if (!kf_used[ob.kf_i]) {
-        kf_used[ob.kf_i] = 1;
-        problem.SetManifold(kf_x[ob.kf_i].data(), &manifold);
-        if (kf_fixed[ob.kf_i]) problem.SetParameterBlockConstant(kf_x[ob.kf_i].data());
-        ordering->AddElementToGroup(kf_x[ob.kf_i].data(), 1);
-      }
-      if (!pt_used[ob.pt_i]) {
-        pt_used[ob.pt_i] = 1;
-        ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
-      }
-    }
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    so.linear_solver_ordering = ordering;
-    so.max_num_iterations = stage == 0 ? o.iterations_robust : o.iterations_refine;
-    so.logging_type = ceres::SILENT;
-    so.num_threads = 1;
-    if (abort) so.callbacks.push_back(&cb);
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    // Outliers by chi2 (and points behind a camera), as ORB-SLAM2 after its first pass.
-    for (size_t i = 0; i < obs.size(); ++i) {
-      const auto& ob = obs[i];
-      double r[3];
-      const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
-      const bool ok = reprojection_residual(model, params_to_pose(kf_x[ob.kf_i].data()), p, ob.z, ob.s, ob.dim, r,
-                                            nullptr, nullptr);
-      const double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
-      outlier[i] = chi2 > (ob.dim == 3 ? 7.815 : 5.991);
-    }
-    if (abort && abort->load()) break;
-  }
+  std::vector<char> outlier;
+  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, abort, outlier);
   st.solve_ms = sw.elapsed_ms();
 
   std::lock_guard<std::mutex> lock(map.mutex);
@@ -423,6 +442,74 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
     pts[p]->p_world = Eigen::Vector3d(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
     pts[p]->update_normal_and_depth();
   }
+  return st;
+}
+
+GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
+  GlobalBaStats st;
+  std::lock_guard<std::mutex> lock(map.mutex);
+  const std::vector<KeyFrame*> kfs = map.keyframes();
+  if (kfs.size() < 2) return st;
+  std::unordered_map<KeyFrame*, int> kf_index;
+  for (size_t k = 0; k < kfs.size(); ++k) kf_index[kfs[k]] = static_cast<int>(k);
+  std::vector<MapPointPtr> pts;
+  std::vector<BaObs> obs;
+  for (const auto& [id, mp] : map.points()) {
+    if (mp->bad) continue;
+    int live = 0;
+    for (const auto& ob : mp->observations) live += !ob.first->bad;
+    // A point seen once only follows its single view: no pose information.
+    if (live < 2) continue;
+    const int p = static_cast<int>(pts.size());
+    pts.push_back(mp);
+    for (const auto& [kf, idx] : mp->observations) {
+      if (kf->bad) continue;
+      const int dim = kf->features.depth_m[idx] > 0 ? 3 : 2;
+      obs.push_back({kf_index.at(kf), p, idx, dim,
+                     Eigen::Vector3d(kf->features.px[idx].x(), kf->features.px[idx].y(), kf->features.u_right[idx]),
+                     std::sqrt(kf->cam->pyramid.inv_sigma2[kf->features.octave[idx]])});
+    }
+  }
+  st.keyframes = static_cast<int>(kfs.size());
+  st.points = static_cast<int>(pts.size());
+  st.observations = static_cast<int>(obs.size());
+  if (obs.empty()) return st;
+  const ProjectionModel model = model_of(*kfs.front()->cam);
+  std::vector<std::array<double, 7>> kf_x(kfs.size());
+  std::vector<char> kf_fixed(kfs.size(), 0);
+  for (size_t k = 0; k < kfs.size(); ++k) pose_to_params(kfs[k]->T_cam_world(), kf_x[k].data());
+  kf_fixed[0] = 1;  // the oldest live keyframe (normally keyframe 0, the world anchor) fixes the gauge
+  std::vector<std::array<double, 3>> pt_x(pts.size());
+  for (size_t p = 0; p < pts.size(); ++p)
+    for (int c = 0; c < 3; ++c) pt_x[p][c] = pts[p]->p_world[c];
+  auto chi2_sum = [&](const std::vector<char>* skip) {
+    double sum = 0;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      if (skip && (*skip)[i]) continue;
+      const auto& ob = obs[i];
+      double r[3];
+      const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
+      if (reprojection_residual(model, params_to_pose(kf_x[ob.kf_i].data()), p, ob.z, ob.s, ob.dim, r, nullptr, nullptr))
+        sum += r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0);
+    }
+    return sum;
+  };
+  Stopwatch sw;
+  std::vector<char> outlier;
+  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, nullptr, outlier);
+  st.solve_ms = sw.elapsed_ms();
+  st.outliers = static_cast<int>(std::count(outlier.begin(), outlier.end(), 1));
+  // Mean chi2 of the final inliers, before and after (same set, for a fair comparison).
+  const double after = chi2_sum(&outlier);
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    if (!kf_fixed[k]) kfs[k]->set_pose(params_to_pose(kf_x[k].data()));
+  }
+  for (size_t p = 0; p < pts.size(); ++p) {
+    pts[p]->p_world = Eigen::Vector3d(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
+    pts[p]->update_normal_and_depth();
+  }
+  const size_t n_in = obs.size() - st.outliers;
+  st.mean_chi2_after = n_in ? after / n_in : 0;
   return st;
 }
 

@@ -66,4 +66,23 @@ struct LocalBaStats {
 LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOptions& options,
                                      const std::atomic<bool>* abort = nullptr);
 
+struct GlobalBaOptions {
+  int iterations_robust = 10;  // with Huber, before outlier classification
+  int iterations_refine = 10;  // without the loss and the outliers
+};
+struct GlobalBaStats {
+  int keyframes = 0, points = 0, observations = 0, outliers = 0;
+  double mean_chi2_after = 0;  // mean chi2 of the inlier observations after the solve
+  double solve_ms = 0;
+};
+
+// Bundle adjustment over every live keyframe and every map point seen by at
+// least two of them (ORB-SLAM's global BA, run once when tracking ends). The
+// oldest live keyframe is fixed (the gauge). Holds map.mutex throughout, so
+// local mapping must be stopped or idle. Outlier observations (chi2 above the
+// 95% bound after the robust stage) are left out of the refinement but kept
+// in the map. Culled keyframes follow their parents. With fewer than two
+// keyframes nothing changes.
+GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& options = {});
+
 }  // namespace seamesh::tracking

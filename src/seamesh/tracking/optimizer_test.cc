@@ -138,5 +138,94 @@ TEST(OptimizePose, TooFewMatchesLeavesThePose) {
   EXPECT_TRUE(s.frame.T_cam_world.isApprox(Pose::Identity()));
 }
 
+// A synthetic map: keyframes on an arc looking at points, true observations
+// (with noise), keyframe poses and point positions perturbed as drift would.
+struct BaScene {
+  std::shared_ptr<FrameCamera> cam;
+  Map map;
+  std::vector<Pose> T_true;
+  std::vector<KeyFrame*> kfs;
+};
+
+void make_ba_scene(BaScene& s, double pixel_noise, unsigned seed) {
+  const PinholeCamera camera(640, 480, kModel.fx, kModel.fy, kModel.cx, kModel.cy);
+  s.cam = std::make_shared<FrameCamera>(FrameCamera::make(camera, 40.0, 3.0, ScalePyramid::make(8, 1.2)));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1.5, 1.5), Z(2.0, 4.0);
+  std::normal_distribution<double> N(0, 1);
+  std::vector<Eigen::Vector3d> P;
+  for (int i = 0; i < 250; ++i) P.emplace_back(U(rng), U(rng) * 0.8, Z(rng));
+  const int n_kf = 6;
+  for (int k = 0; k < n_kf; ++k) s.T_true.push_back(test_pose(0.01 * k, 0.04 * k, -0.01 * k, {-0.08 * k, 0.01 * k, 0.02 * k}));
+  std::vector<std::vector<int>> seen(n_kf);
+  for (int k = 0; k < n_kf; ++k) {
+    Frame f;
+    f.id = k;
+    f.cam = s.cam;
+    for (size_t i = 0; i < P.size(); ++i) {
+      const Eigen::Vector3d pc = s.T_true[k] * P[i];
+      const Eigen::Vector2d px = camera.project_undistorted(pc) + pixel_noise * Eigen::Vector2d(N(rng), N(rng));
+      if (pc.z() <= 0.1 || px.x() < 0 || px.y() < 0 || px.x() >= 640 || px.y() >= 480) continue;
+      f.features.px.push_back(px);
+      f.features.octave.push_back(0);
+      f.features.angle_deg.push_back(0);
+      f.features.depth_m.push_back(pc.z());
+      f.features.u_right.push_back(px.x() - 40.0 / pc.z() + pixel_noise * N(rng));
+      seen[k].push_back(static_cast<int>(i));
+    }
+    f.features.descriptors = cv::Mat::zeros(static_cast<int>(f.features.size()), 32, CV_8U);
+    f.points.assign(f.features.size(), nullptr);
+    f.outlier.assign(f.features.size(), 0);
+    // Drift: later keyframes are further off (keyframe 0 is the exact anchor).
+    Eigen::Matrix<double, 6, 1> d;
+    d << 0.01 * k, -0.008 * k, 0.006 * k, 0.004 * k, -0.003 * k, 0.002 * k;
+    f.T_cam_world = pose_plus(s.T_true[k], d);
+    s.kfs.push_back(s.map.add_keyframe(f));
+  }
+  std::vector<MapPointPtr> mps(P.size());
+  for (int k = 0; k < n_kf; ++k)
+    for (size_t j = 0; j < seen[k].size(); ++j) {
+      const int i = seen[k][j];
+      if (!mps[i]) mps[i] = s.map.add_point(P[i] + Eigen::Vector3d(0.02, -0.01, 0.03), s.kfs[k]);
+      Map::add_observation(mps[i], s.kfs[k], static_cast<int>(j));
+    }
+}
+
+double mean_pose_error_m(const BaScene& s) {
+  double e = 0;
+  for (size_t k = 0; k < s.kfs.size(); ++k)
+    e += (s.kfs[k]->camera_center() - s.T_true[k].inverse().translation()).norm();
+  return e / s.kfs.size();
+}
+
+TEST(GlobalBa, RemovesDriftOfKeyframesAndPoints) {
+  BaScene s;
+  make_ba_scene(s, 0.5, 5);
+  const double before = mean_pose_error_m(s);
+  ASSERT_GT(before, 0.02);
+  const GlobalBaStats st = global_bundle_adjustment(s.map);
+  EXPECT_EQ(st.keyframes, 6);
+  EXPECT_GT(st.points, 200);
+  EXPECT_LT(st.outliers, st.observations / 20);
+  EXPECT_LT(st.mean_chi2_after, 3.0);  // about the noise's 3 dof, not the drift's
+  EXPECT_LT(mean_pose_error_m(s), 0.1 * before);
+  EXPECT_LT(mean_pose_error_m(s), 0.005);
+  // The anchor did not move.
+  EXPECT_TRUE(s.kfs[0]->T_cam_world().isApprox(s.T_true[0], 1e-12));
+}
+
+TEST(GlobalBa, SingleKeyframeMapIsLeftAsItIs) {
+  Map map;
+  const PinholeCamera camera(640, 480, kModel.fx, kModel.fy, kModel.cx, kModel.cy);
+  auto cam = std::make_shared<FrameCamera>(FrameCamera::make(camera, 40.0, 3.0, ScalePyramid::make(8, 1.2)));
+  Frame f;
+  f.cam = cam;
+  f.T_cam_world = test_pose(0.1, 0, 0, {0.1, 0, 0});
+  map.add_keyframe(f);
+  const GlobalBaStats st = global_bundle_adjustment(map);
+  EXPECT_EQ(st.observations, 0);
+  EXPECT_TRUE(map.keyframe(0)->T_cam_world().isApprox(f.T_cam_world));
+}
+
 }  // namespace
 }  // namespace seamesh::tracking

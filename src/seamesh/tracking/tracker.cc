@@ -36,6 +36,7 @@ void TrackingOptions::check() const {
   if (reloc_candidates < 1) throw SettingsError("Tracking.reloc_candidates must be >= 1");
   if (!(search_th_last > 0) || !(search_th_local > 0)) throw SettingsError("Tracking.search_th_* must be > 0");
   local_mapping.check();
+  if (global_ba_iterations < 0) throw SettingsError("Tracking.global_ba_iterations must be >= 0");
 }
 
 TrackingOptions read_tracking_options(const Settings& s) {
@@ -67,6 +68,8 @@ TrackingOptions read_tracking_options(const Settings& s) {
   lm.ba.iterations_refine = s.get_int_or("Tracking.ba_iterations_refine", lm.ba.iterations_refine, 0, 100);
   lm.redundant_ratio = s.get_double_or("Tracking.kf_cull_ratio", lm.redundant_ratio, 0.51, 1.0);
   lm.cull_keyframes = s.get_bool_or("Tracking.cull_keyframes", lm.cull_keyframes);
+  o.depth_time_correction = s.get_bool_or("Tracking.depth_time_correction", o.depth_time_correction);
+  o.global_ba_iterations = s.get_int_or("Tracking.global_ba_iterations", o.global_ba_iterations, 0, 1000);
   try {
     o.check();
   } catch (const SettingsError& e) {
@@ -111,6 +114,8 @@ struct Tracker::Impl {
     Pose T_cam_ref;
   };
   std::vector<Record> records;
+  bool finished = false;
+  GlobalBaStats global_ba;
 
   Impl(const PinholeCamera& c, const TrackingOptions& o, bool rt)
       : opt(o), realtime(rt), orb(o.orb), mapper(map, o.local_mapping) {
@@ -438,11 +443,22 @@ Tracker::Tracker(const PinholeCamera& camera, const TrackingOptions& options, bo
   impl_ = std::make_unique<Impl>(camera, options, realtime);
 }
 
-Tracker::~Tracker() { shutdown(); }
-
-void Tracker::shutdown() {
+Tracker::~Tracker() {
   if (impl_) impl_->mapper.stop();
 }
+
+void Tracker::shutdown() {
+  if (!impl_ || impl_->finished) return;
+  impl_->mapper.stop();
+  impl_->finished = true;
+  if (impl_->opt.global_ba_iterations > 0) {
+    GlobalBaOptions o;
+    o.iterations_robust = o.iterations_refine = impl_->opt.global_ba_iterations;
+    impl_->global_ba = global_bundle_adjustment(impl_->map, o);
+  }
+}
+
+tracking::GlobalBaStats Tracker::global_ba_stats() const { return impl_->global_ba; }
 
 TrackResult Tracker::track(const RgbdFrame& frame) {
   Impl& m = *impl_;
@@ -450,7 +466,23 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   const double cpu0 = thread_cpu_ms();
   TrackResult res;
   const std::string name = frame.name();
-  Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, name);
+  // Camera motion between the colour and the depth exposure, from the
+  // constant-velocity model (none before the motion is known).
+  std::optional<Pose> T_depth_color;
+  if (m.opt.depth_time_correction && state_ == TrackingState::kOk && m.velocity && m.have_last) {
+    const double frame_dt = frame.stamp_s - m.last.stamp_s;
+    const double dt = frame.depth_stamp_s - frame.stamp_s;
+    if (frame_dt > 1e-4 && std::abs(dt) > 1e-4 && std::abs(dt) < 2 * frame_dt) {
+      const double s = dt / frame_dt;  // V = T_cur_last per frame; V^s
+      const Eigen::AngleAxisd aa(m.velocity->linear());
+      Pose T = Pose::Identity();
+      T.linear() = Eigen::AngleAxisd(aa.angle() * s, aa.axis()).toRotationMatrix();
+      T.translation() = m.velocity->translation() * s;
+      T_depth_color = T;
+    }
+  }
+  Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, name,
+                         T_depth_color ? &*T_depth_color : nullptr);
   res.features = static_cast<int>(cur.size());
   res.orb_ms = sw.elapsed_ms();
   KeyFrame* new_kf = nullptr;

@@ -18,6 +18,7 @@
 #include "seamesh/core/rgbd_frame.h"
 #include "seamesh/core/settings.h"
 #include "seamesh/tracking/local_mapping.h"
+#include "seamesh/tracking/optimizer.h"
 #include "seamesh/tracking/orb_extractor.h"
 
 namespace seamesh::tracking {
@@ -44,6 +45,16 @@ struct TrackingOptions {
   double search_th_last = 7.0;              // Tracking.search_th_last: window (px at level 0) from the last frame
   double search_th_local = 3.0;             // Tracking.search_th_local: window factor for local map points
   tracking::LocalMappingOptions local_mapping;  // Tracking.triangulation_neighbours, fusion_neighbours, ba_*, ...
+  // Tracking.global_ba_iterations: iterations of each stage (robust, refined) of
+  // the global BA that shutdown() runs over all keyframes and points; 0: none.
+  int global_ba_iterations = 10;
+  // Tracking.depth_time_correction: read keypoint depth where the keypoint
+  // lies at the depth image's own stamp (RgbdFrame.depth_stamp_s), predicted
+  // by the motion model (see make_frame). Off by default: on tum_fr1_rpy_150
+  // (colour-depth offsets 0-11 ms) it made BA residuals slightly worse
+  // (mean inlier chi2 1.42 vs 1.36) and ATE no better, either sign, so the
+  // stamps do not seem to give the exposure offset there.
+  bool depth_time_correction = false;
   // Throws SettingsError naming the key of a bad value.
   void check() const;
 };
@@ -113,8 +124,14 @@ class Tracker {
   // symmetry, no bad point referenced). Throws seamesh::Error describing the
   // first violation. For tests.
   void check_invariants() const;
-  // Stops local mapping (finishing its queue). Idempotent.
+  // Ends the run: stops local mapping (finishing its queue), then runs the
+  // final global BA (options.global_ba_iterations > 0), which also moves the
+  // frames of trajectory() since they follow their reference keyframes.
+  // Idempotent; track() must not be called afterwards. The destructor only
+  // stops local mapping.
   void shutdown();
+  // Statistics of the final global BA (zeros before shutdown() or when off).
+  tracking::GlobalBaStats global_ba_stats() const;
 
  private:
   struct Impl;

@@ -129,6 +129,21 @@ TEST(Tracker, TumFr1Rpy150EndToEnd) {
   EXPECT_LT((r.T_world_cam->translation() - before.translation()).norm(), 0.10);
   EXPECT_LT(rotation_angle_rad(r.T_world_cam->linear() * before.linear().transpose()), 5.0 * M_PI / 180);
   t.check_invariants();
+
+  // The final global BA moves the keyframes, and the frames follow them.
+  t.shutdown();
+  const auto g = t.global_ba_stats();
+  EXPECT_EQ(g.keyframes, t.num_keyframes());
+  EXPECT_GT(g.observations, 1000);
+  EXPECT_LT(g.outliers, g.observations / 10);
+  t.check_invariants();
+  const Trajectory after = t.trajectory();
+  EXPECT_EQ(after.size(), ds->size() + 1);  // the relocalised frame too
+  const AteResult ate_after = compute_ate(after, *ds->ground_truth(), AteOptions{});
+  EXPECT_LT(ate_after.stats.rmse, 0.04);
+  EXPECT_TRUE(t.keyframe_poses().at(0).isApprox(Pose::Identity()));
+  t.shutdown();  // idempotent
+  EXPECT_EQ(t.global_ba_stats().observations, g.observations);
 }
 #endif
 

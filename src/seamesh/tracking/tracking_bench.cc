@@ -158,6 +158,11 @@ int main(int argc, char** argv) {
     }
     tracker.shutdown();
     const double wall_ms = wall.elapsed_ms();
+    {
+      const auto g = tracker.global_ba_stats();
+      std::printf("global BA: %d keyframes, %d points, %d observations, %d outliers, mean inlier chi2 %.3f, %.0f ms\n",
+                  g.keyframes, g.points, g.observations, g.outliers, g.mean_chi2_after, g.solve_ms);
+    }
     std::printf("frames %zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu\n", n_frames,
                 not_ok, lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
     std::printf("tracking: median ORB + frame set-up %.2f ms\n", median(orb_ms));
