@@ -124,15 +124,16 @@ std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOpti
 }
 
 DatasetMirror::DatasetMirror(const Dataset& src, const std::string& out_dir) : src_(src), out_dir_(out_dir) {
+  // Check before creating anything: the input must stay untouched.
   const fs::path root = fs::weakly_canonical(src.root());
-  ensure_directory(out_dir);
-  const fs::path out = fs::weakly_canonical(out_dir);
+  const fs::path out = fs::weakly_canonical(fs::absolute(out_dir));
   if (out == root) throw IoError(fmt::format("output folder '{}' is the input dataset itself", out_dir));
   {
     auto rel = out.lexically_relative(root);
     if (!rel.empty() && *rel.begin() != "..")
       throw IoError(fmt::format("output folder '{}' is inside the input dataset '{}'", out_dir, src.root()));
   }
+  ensure_directory(out_dir);
   std::set<std::string> colors;
   for (size_t i = 0; i < src.size(); ++i) colors.insert(fs::path(src.color_relpath(i)).lexically_normal().string());
   for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {

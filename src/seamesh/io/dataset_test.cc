@@ -79,6 +79,7 @@ TEST(TumDataset, MirrorWritesSameLayout) {
   const cv::Mat back = cv::imread(out + "/" + ds->color_relpath(0));
   EXPECT_EQ(back.at<cv::Vec3b>(5, 5), cv::Vec3b(10, 20, 30));
   EXPECT_THROW(DatasetMirror(*ds, tum_dir() + "/inside"), IoError);
+  EXPECT_FALSE(fs::exists(tum_dir() + "/inside"));  // refused before anything is created
 }
 
 // A small FLSea-shaped fixture: dive folder nested twice, float TIFF depth.

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Bad input: a clear message naming the file or key, a non-zero exit, no crash.
+source "$(dirname "$0")/common.sh"
+root="$(cd "$(dirname "$0")/../.." && pwd)"
+tmp="$E2E_DIR/errors"
+rm -rf "$tmp" && mkdir -p "$tmp"
+expect_error() {  # expect_error "<text the message must contain>" cmd...
+  local want=$1; shift
+  "$@" > "$tmp/out.txt" 2>&1
+  local rc=$?
+  [ $rc -eq 1 ] || { cat "$tmp/out.txt"; fail "exit $rc (want 1) for: $*"; }
+  grep -qF -- "$want" "$tmp/out.txt" || { cat "$tmp/out.txt"; fail "message lacks '$want' for: $*"; }
+}
+expect_error "/nonexistent/dataset" "$SEAMESH" run /nonexistent/dataset --out "$tmp/o1"
+mkdir -p "$tmp/empty"
+expect_error "rgb.txt" "$SEAMESH" run "$tmp/empty" --out "$tmp/o2"
+printf '%%YAML:1.0\nCamera.fx: 500\n' > "$tmp/bad.yaml"
+seq="$DATA/tum_fr1_rpy_150"
+if [ -d "$seq" ]; then
+  expect_error "Camera.fy" "$SEAMESH" run "$seq" --settings "$tmp/bad.yaml" --out "$tmp/o3"
+  expect_error "Enhance.method" "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --enhance bogus --out "$tmp/o4"
+  expect_error "Mapping.lp_px" "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --set Mapping.lp_px=-3 --out "$tmp/o5"
+fi
+printf '1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n' > "$tmp/bad.tum"
+expect_error "bad.tum:2" "$SEAMESH" eval ate "$tmp/bad.tum" "$tmp/bad.tum"
+echo "errors ok"

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# `seamesh run` on the real TUM sequence writes every output, consistently.
+source "$(dirname "$0")/common.sh"
+seq="$DATA/tum_fr1_rpy_150"
+need_data "$seq"
+root="$(cd "$(dirname "$0")/../.." && pwd)"
+out="$E2E_DIR/run_tum"
+rm -rf "$out"
+"$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --out "$out" --frames 0:80 --enhance classic \
+  > "$E2E_DIR/run_tum.log" 2>&1 || { cat "$E2E_DIR/run_tum.log"; fail "run exited non-zero"; }
+grep -v '^\[' "$E2E_DIR/run_tum.log"
+expect_files "$out" "${RUN_OUTPUTS[@]}" groundtruth_aligned.tum previews/preview_0.png
+check_tum "$out/trajectory.tum"
+check_tum "$out/keyframes.tum"
+[ "$(json_get "$out/summary.json" frames)" = 80 ] || fail "summary frames != 80"
+[ "$(wc -l < "$out/timings.csv")" = 81 ] || fail "timings.csv should have a header and 80 rows"
+head -1 "$out/timings.csv" | grep -qx "frame,stamp,enhance_ms,track_ms,map_ms,total_ms" || fail "timings.csv header"
+# The trajectory is evaluated the same way by `seamesh eval ate`.
+"$SEAMESH" -q eval ate "$out/trajectory.tum" "$seq/groundtruth.txt" --json "$out/ate.json" > /dev/null || fail "eval ate"
+python3 - "$out/ate.json" "$out/summary.json" <<'PY' || fail "ATE differs between run and eval ate, or is too large"
+import json, sys
+a = json.load(open(sys.argv[1])); s = json.load(open(sys.argv[2]))
+assert abs(a["rmse"] - s["ate"]["rmse"]) < 1e-9, (a["rmse"], s["ate"]["rmse"])
+assert a["rmse"] < 0.06, a["rmse"]
+PY
+# The effective settings read back as settings.
+"$SEAMESH" -q run "$seq" --settings "$out/settings.yaml" --out "$out/again" --frames 0:5 > /dev/null 2>&1 \
+  || fail "the written settings.yaml does not read back"
+echo "run_tum ok"
