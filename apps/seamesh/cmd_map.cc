@@ -188,7 +188,8 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     // Fidelity against the images the texture came from: enhanced ones are
     // not in the dataset, so the comparison is with the raw images; with
     // --enhance it measures the enhancement as well.
-    const FidelityReport fid = evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses, view_depth_poses);
+    const FidelityReport fid = evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses,
+                                                 run.depth_time_poses ? view_depth_poses : std::vector<Pose>{});
     std::cout << fmt::format("seamesh eval map: {} frames mapped ({}), median {:.2f} ms/frame\n", r.stats.size(),
                              e->holdout ? "rendered frames held out" : "all frames", median_ms(r.stats))
               << format_map_eval(size, fid);

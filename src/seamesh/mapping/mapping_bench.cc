@@ -2,15 +2,15 @@
 // poses, on one core. Prints per-frame mapping time medians (all frames,
 // first 50, last 50), the map size table and the rendering fidelity.
 //
-//   mapping_bench [DATASET] [--every K] [--holdout] [--colour-time-only] [--gt-offset S] [--depth-offset S]
+//   mapping_bench [DATASET] [--every K] [--holdout] [--depth-time] [--gt-offset S] [--depth-offset S]
 //                 [--set Mapping.key=value ...]
 //
 // DATASET defaults to ../shared/data/tum_fr1_rpy_150 (TUM fr1 camera).
 // --holdout maps only frames i % K != 0 and renders at i % K == 0, so the
 // fidelity is measured on frames the mapper never saw.
-// By default depth is mapped and evaluated at the pose of the depth image's
-// stamp, colour at the colour stamp's; --colour-time-only uses the colour
-// pose for both (the behaviour before depth stamps were known).
+// --depth-time maps and evaluates depth at the pose of the depth image's
+// stamp, colour at the colour stamp's (default: the colour pose for both,
+// OfflineMapOptions::depth_time_poses).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   std::string dataset_path = std::string(SEAMESH_BENCH_DATA_DIR) + "/tum_fr1_rpy_150";
   int every = 5;
   bool holdout = false;
-  bool colour_time_only = false;
+  bool colour_time_only = true;
   double gt_offset_s = 0.0, depth_offset_s = 0.0;
   size_t frames = SIZE_MAX;
   std::string dump;
@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
     else if (a == "--frames" && i + 1 < argc) frames = static_cast<size_t>(std::atoi(argv[++i]));
     else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
     else if (a == "--holdout") holdout = true;
-    else if (a == "--colour-time-only") colour_time_only = true;
+    else if (a == "--depth-time") colour_time_only = false;
     else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
     else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
     else if (a == "--set" && i + 1 < argc) {
@@ -88,8 +88,16 @@ int main(int argc, char** argv) {
     fmt::print("  time per frame, median   all {:.2f} ms   first {} {:.2f} ms   last {} {:.2f} ms   max {:.2f} ms\n",
                median(t), k, median({t.begin(), t.begin() + k}), k, median({t.end() - k, t.end()}),
                n ? *std::max_element(t.begin(), t.end()) : 0.0);
-    fmt::print("  CPU time per frame, median   all {:.2f} ms   first {} {:.2f} ms   last {} {:.2f} ms\n", median(c), k,
-               median({c.begin(), c.begin() + k}), k, median({c.end() - k, c.end()}));
+    std::vector<double> cs = c;
+    std::sort(cs.begin(), cs.end());
+    fmt::print("  CPU time per frame, median   all {:.2f} ms   first {} {:.2f} ms   last {} {:.2f} ms   p99 {:.2f} ms   "
+               "max {:.2f} ms\n",
+               median(c), k, median({c.begin(), c.begin() + k}), k, median({c.end() - k, c.end()}),
+               cs.empty() ? 0.0 : cs[cs.size() * 99 / 100], cs.empty() ? 0.0 : cs.back());
+    for (const auto& s : r.stats)  // the spikes, to see what they are
+      if (s.cpu_ms > 4 * median(c))
+        fmt::print("    slow frame {:>4}: CPU {:.1f} ms, wall {:.1f} ms, {} new triangles, {} window triangles\n", s.frame,
+                   s.cpu_ms, s.time_ms, s.kept, s.window_triangles);
     MappingFrameStats sum;
     for (const auto& s : r.stats) {
       sum.sampled += s.sampled; sum.rejected_depth += s.rejected_depth; sum.rejected_plane += s.rejected_plane;

@@ -39,6 +39,7 @@ void MappingOptions::check() const {
   require(texture_margin_px >= 0 && texture_margin_px <= 16, "texture_margin_px", "must be in [0, 16]");
   require(sharpness_weight >= 0, "sharpness_weight", "must be >= 0");
   require(view_border_px >= 0, "view_border_px", "must be >= 0");
+  require(bake_texels_per_frame >= 0, "bake_texels_per_frame", "must be >= 0");
   const double biggest_patch = lp_px * texel_density + 2.0 * texture_margin_px + 4.0;
   require(atlas_page_px >= 64 && atlas_page_px <= 16384 && atlas_page_px >= biggest_patch, "atlas_page_px",
           fmt::format("must be in [64, 16384] and hold a patch of lp_px * texel_density + margins ({:.0f})",
@@ -80,6 +81,7 @@ MappingOptions read_mapping_options(const Settings& s) {
   I("texture_margin_px", o.texture_margin_px, 0, 16);
   D("sharpness_weight", o.sharpness_weight, 0);
   I("view_border_px", o.view_border_px, 0, 1000);
+  D("bake_texels_per_frame", o.bake_texels_per_frame, 0);
   try {
     o.check();
   } catch (const SettingsError& e) {

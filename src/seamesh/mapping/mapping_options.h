@@ -84,6 +84,13 @@ struct MappingOptions {
   // View score = |cos(view angle)| * (fx / depth) * sharpness^sharpness_weight,
   // sharpness = mean |Laplacian| of the frame. 0 ignores motion blur.
   double sharpness_weight = 1.0;
+  // Texels of texture patches copied into the atlas per frame at most (0 =
+  // no limit). A frame's patches are due when it leaves the window; the
+  // first frames of a sequence own ~1000 patches (~4 M texels, 75+ ms), so
+  // the copies are spread over the next frames, and the image store holds
+  // up to 4 extra frames meanwhile (a frame more than 4 behind is copied
+  // whole).
+  double bake_texels_per_frame = 150000;
   // A view is a texture candidate only if the triangle's raw projection lies
   // this far inside the image, pixels.
   int view_border_px = 3;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <ctime>
 #include <deque>
+#include <limits>
+#include <tuple>
 #include <unordered_map>
 
 #include "seamesh/core/error.h"
@@ -63,6 +65,12 @@ struct StoredFrame {
   int seq = -1;
   cv::Mat enhanced, raw;   // only the sources in use
   std::vector<int> best_of; // faces that chose this frame (stale entries are skipped)
+  // Once out of the window the frame is "leaving": the patches it still
+  // owes (`bake`, tallest first) are copied a budget of texels per frame,
+  // and it leaves the store when they are all done.
+  bool leaving = false;
+  std::vector<int> bake;
+  size_t next_bake = 0;
 };
 
 struct LocalVertex {
@@ -123,6 +131,11 @@ struct MeshMapper::Impl {
   int next_seq = 0;
   AtlasPacker packer;
   std::vector<cv::Mat> pages_enhanced, pages_raw;
+  // Rows of each page cleared so far. A new page (12 MB at 2048^2) is not
+  // cleared at once: that, with the page faults of first touch, cost one
+  // frame ~40 ms. The shelf packer fills a page top-down, so rows are cleared
+  // just ahead of the patches written into them; build_mesh clears the rest.
+  mutable std::vector<int> cleared_enhanced, cleared_raw;
 
   // Per-frame scratch, kept to avoid reallocations.
   std::vector<LocalVertex> local;
@@ -130,6 +143,9 @@ struct MeshMapper::Impl {
   int bins_nx = 0, bins_ny = 0;
   static constexpr double kBinPx = 16.0;
   static constexpr double kRebakeGain = 1.25;
+  // At most this many leaving frames wait for their patches; beyond, the
+  // oldest is baked at once (bounds the store at window_frames + this).
+  static constexpr int kMaxLeaving = 4;
 
   Impl(const PinholeCamera& c, const MappingOptions& o) : camera(c), opt(o), packer(o.atlas_page_px) {
     opt.check();
@@ -180,9 +196,29 @@ struct MeshMapper::Impl {
 
   // Packs the patches of `ids` (sorted tallest first for the shelf packer)
   // into `pk`/pages, writing UVs into `out_page`/`out_uv` via the callback.
+  // Clears rows [cleared, rows_needed) of a lazily cleared page.
+  static void clear_rows(const cv::Mat& page, int& cleared, int rows_needed) {
+    rows_needed = std::min(rows_needed, page.rows);
+    if (rows_needed <= cleared) return;
+    cv::Mat rows = page.rowRange(cleared, rows_needed);
+    rows.setTo(cv::Scalar::all(0));
+    cleared = rows_needed;
+  }
+
+  // Clears what is left of every page (before the pages are handed out).
+  void clear_all_pages() const {
+    for (auto [pages, cleared] : {std::pair{&pages_enhanced, &cleared_enhanced}, std::pair{&pages_raw, &cleared_raw}})
+      for (size_t i = 0; i < pages->size(); ++i) clear_rows((*pages)[i], (*cleared)[i], (*pages)[i].rows);
+  }
+
+  // Packs the patches of `ids` (sorted tallest first for the shelf packer)
+  // into `pk`/pages, writing UVs via the callback. `cleared` (one per page
+  // set, or null) is the lazily cleared row count of the mapper's own pages;
+  // without it new pages are allocated cleared.
   template <class Store>
   void texture_faces(const std::vector<int>& ids, AtlasPacker& pk, std::vector<cv::Mat>* pe, std::vector<cv::Mat>* pr,
-                     const Store& store, std::vector<bool>* cloned) const {
+                     const Store& store, std::vector<bool>* cloned, std::vector<int>* cleared_e = nullptr,
+                     std::vector<int>* cleared_r = nullptr) const {
     struct Job {
       int id;
       PatchRect rect;
@@ -196,9 +232,19 @@ struct MeshMapper::Impl {
       const Face& f = faces[j.id];
       const StoredFrame& wf = frame_of(f.best_seq);
       const AtlasPacker::Slot slot = pk.allocate(j.rect.w, j.rect.h);
-      for (auto [pages, img] : {std::pair{pe, &wf.enhanced}, std::pair{pr, &wf.raw}}) {
+      for (auto [pages, img, cleared] :
+           {std::tuple{pe, &wf.enhanced, cleared_e}, std::tuple{pr, &wf.raw, cleared_r}}) {
         if (!pages) continue;
-        while (static_cast<int>(pages->size()) <= slot.page) pages->push_back(cv::Mat(P, P, CV_8UC3, cv::Scalar::all(0)));
+        while (static_cast<int>(pages->size()) <= slot.page) {
+          if (cleared) {
+            pages->push_back(cv::Mat(P, P, CV_8UC3));
+            cleared->push_back(0);
+          } else {
+            pages->push_back(cv::Mat(P, P, CV_8UC3, cv::Scalar::all(0)));
+          }
+        }
+        // Include the packer's 1-texel gap below the patch.
+        if (cleared) clear_rows((*pages)[slot.page], (*cleared)[slot.page], slot.y + j.rect.h + 1);
         if (cloned) {  // build_mesh works on shallow copies: deep-copy a page before its first write
           if (cloned->size() < pages->size()) cloned->resize(pages->size(), false);
           if (!(*cloned)[slot.page]) {
@@ -215,22 +261,48 @@ struct MeshMapper::Impl {
     }
   }
 
-  // The oldest stored image leaves: bake the patches of the faces whose
-  // best view it still is.
-  void evict_front() {
-    StoredFrame& sf = store.front();
-    std::vector<int> bake;
+  // A stored frame leaves the window: list the patches it still owes, the
+  // tallest first (what the shelf packer wants).
+  void start_leaving(StoredFrame& sf) {
+    sf.leaving = true;
+    std::vector<std::pair<int, int>> hb;  // (height, face)
     for (int id : sf.best_of)
-      if (faces[id].pending && faces[id].best_seq == sf.seq) bake.push_back(id);
-    texture_faces(bake, packer, opt.texture_enhanced() ? &pages_enhanced : nullptr,
-                  opt.texture_raw() ? &pages_raw : nullptr,
-                  [this](int id, int page, const std::array<Eigen::Vector2f, 3>& uv) {
-                    faces[id].page = page;
-                    faces[id].uv = uv;
-                    faces[id].pending = false;
-                  },
-                  nullptr);
-    store.pop_front();
+      if (faces[id].pending && faces[id].best_seq == sf.seq)
+        hb.push_back({patch_rect(faces[id].best_px, opt.texel_density, opt.texture_margin_px).h, id});
+    std::stable_sort(hb.begin(), hb.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    sf.bake.clear();
+    for (const auto& e : hb) sf.bake.push_back(e.second);
+    sf.next_bake = 0;
+  }
+
+  // Copies patches of leaving frames, oldest first, until `budget` texels
+  // are spent (the last patch may overrun it); a frame whose patches are
+  // all done leaves the store. Spreading the copies over frames keeps the
+  // per-frame time flat: the first frames of a sequence own ~1000 patches.
+  // With one_frame, stops after the first frame has left.
+  void bake_leaving(double budget, bool one_frame = false) {
+    while (!store.empty() && store.front().leaving) {
+      StoredFrame& sf = store.front();
+      std::vector<int> chunk;
+      while (sf.next_bake < sf.bake.size() && budget > 0) {
+        const int id = sf.bake[sf.next_bake++];
+        if (!faces[id].pending || faces[id].best_seq != sf.seq) continue;  // a newer view took it
+        const PatchRect r = patch_rect(faces[id].best_px, opt.texel_density, opt.texture_margin_px);
+        budget -= static_cast<double>(r.w) * r.h;
+        chunk.push_back(id);
+      }
+      texture_faces(chunk, packer, opt.texture_enhanced() ? &pages_enhanced : nullptr,
+                    opt.texture_raw() ? &pages_raw : nullptr,
+                    [this](int id, int page, const std::array<Eigen::Vector2f, 3>& uv) {
+                      faces[id].page = page;
+                      faces[id].uv = uv;
+                      faces[id].pending = false;
+                    },
+                    nullptr, &cleared_enhanced, &cleared_raw);
+      if (sf.next_bake < sf.bake.size()) return;  // budget spent
+      store.pop_front();
+      if (one_frame) return;
+    }
   }
 
   void update_poses(const std::map<int, Pose>& poses) {
@@ -498,7 +570,15 @@ struct MeshMapper::Impl {
     if (opt.texture_enhanced()) sf.enhanced = in.color.clone();
     if (opt.texture_raw()) sf.raw = raw_img.clone();
     store.push_back(std::move(sf));
-    while (static_cast<int>(store.size()) > opt.window_frames) evict_front();
+    int leaving = 0;
+    for (size_t k = 0; k < store.size(); ++k) {
+      if (static_cast<int>(store.size() - k) <= opt.window_frames) break;
+      if (!store[k].leaving) start_leaving(store[k]);
+      ++leaving;
+    }
+    // Too many frames waiting: the oldest ones are baked whole.
+    for (; leaving > kMaxLeaving; --leaving) bake_leaving(std::numeric_limits<double>::infinity(), true);
+    bake_leaving(opt.bake_texels_per_frame > 0 ? opt.bake_texels_per_frame : std::numeric_limits<double>::infinity());
 
     st.vertices = vertices.size();
     st.triangles = faces.size();
@@ -530,6 +610,7 @@ struct MeshMapper::Impl {
         pending.push_back(static_cast<int>(i));
       }
     }
+    clear_all_pages();
     std::vector<cv::Mat> pages = source == TextureSource::kEnhanced ? pages_enhanced : pages_raw;  // shallow
     AtlasPacker pk = packer;
     std::vector<bool> cloned;

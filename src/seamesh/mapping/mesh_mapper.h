@@ -10,8 +10,10 @@
 // frames (a triangle not seen for N frames leaves it and is final), and the
 // image store holds the last N frames' images. A triangle's texture comes
 // from its best view (frontal, close, sharp) while it is in the window; its
-// patch is copied into the atlas when that view's image leaves the store (a
-// later view replaces it only when it scores 25% better). So the per-frame
+// patch is copied into the atlas when that view's image leaves the window (a
+// later view replaces it only when it scores 25% better), a bounded number
+// of texels per frame (MappingOptions::bake_texels_per_frame) so no frame
+// pays for a burst of copies. So the per-frame
 // cost depends on what the camera saw recently, never on the size of the
 // global map, and no image older than N frames is kept.
 //

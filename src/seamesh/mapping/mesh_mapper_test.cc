@@ -155,10 +155,15 @@ TEST(MeshMapper, UpdatePosesMovesVerticesWithTheirAnchor) {
 TEST(MeshMapper, TextureUvsSampleTheRightColours) {
   // Distorted camera: the texture must be consistent with the undistorted
   // geometry. The raw texture is the inverted image, kept with "both".
+  // Also with patch copies spread thinly over frames (a small per-frame
+  // budget): the same texture, and the unused atlas area is black.
   const PinholeCamera cam = testutil::tum_fr1_camera();
+  for (const double budget : {0.0, 3000.0}) {
+  SCOPED_TRACE(budget);
   MappingOptions o;
   o.texture_source = "both";
   o.window_frames = 2;  // most triangles leave the window and are final
+  o.bake_texels_per_frame = budget;
   MeshMapper mapper(cam, o);
   for (int i = 0; i < 4; ++i) {
     const Pose T = translation(0.03 * i, 0, 0.02 * i);
@@ -187,6 +192,10 @@ TEST(MeshMapper, TextureUvsSampleTheRightColours) {
     std::sort(err.begin(), err.end());
     EXPECT_LT(err[err.size() / 2], 4.0) << "median colour error";
     EXPECT_LT(err[err.size() * 95 / 100], 15.0) << "95th percentile colour error";
+    // The packer fills pages top-down: the bottom rows of the last page are unused.
+    const cv::Mat& last = m.pages.back();
+    EXPECT_EQ(cv::countNonZero(last.rowRange(last.rows - 8, last.rows).reshape(1)), 0);
+  }
   }
 }
 
