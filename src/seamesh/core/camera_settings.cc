@@ -27,6 +27,9 @@ PinholeCamera read_camera(const Settings& s) {
   if (fx == 0 || fy == 0)
     throw SettingsError("settings '" + s.source() + "': key '" + prefix + (fx == 0 ? "fx" : "fy") +
                         "' must be non-zero");
+  // Written by seamesh into effective settings after the fix below; reading
+  // it back is harmless (the fix is idempotent).
+  s.get_bool_or("Camera.handedness_fixed", false);
   if (fx < 0 || fy < 0) {
     spdlog::warn(
         "settings '{}': negative focal length ({}fx={}, fy={}) describes a mirrored (left-handed) "

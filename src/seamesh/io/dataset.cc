@@ -72,7 +72,8 @@ const char* kLookedFor =
 
 void DatasetOptions::check() const {
   if (!(max_dt_s > 0)) throw SettingsError(fmt::format("Dataset.max_dt_s must be > 0, got {}", max_dt_s));
-  if (depth_factor < 0) throw SettingsError(fmt::format("DepthMapFactor must be > 0, got {}", depth_factor));
+  if (depth_factor < 0)
+    throw SettingsError(fmt::format("DepthMapFactor must be > 0 (or 0 for the format's default), got {}", depth_factor));
   if (!(fps > 0)) throw SettingsError(fmt::format("Camera.fps must be > 0, got {}", fps));
 }
 

@@ -47,7 +47,8 @@ struct DatasetOptions {
   void check() const;
 };
 
-// Reads DepthMapFactor and Dataset.* keys (format, associations, max_dt_s, fps).
+// Reads DepthMapFactor, Camera.fps and Dataset.* (format, associations,
+// max_dt_s, flsea_use_seaerra).
 DatasetOptions read_dataset_options(const Settings& s);
 
 class Dataset {
@@ -66,7 +67,8 @@ class Dataset {
   // Path of frame i's colour image relative to root(); used to write a copy
   // of the dataset with new colour images in the same layout.
   virtual std::string color_relpath(size_t i) const = 0;
-  // The camera of formats with published intrinsics (icl, flsea); nullopt otherwise.
+  // The camera of formats with one published camera (icl); nullopt otherwise
+  // (FLSea intrinsics differ per dive: settings/flsea_canyons.yaml).
   virtual std::optional<PinholeCamera> default_camera() const { return std::nullopt; }
 };
 
