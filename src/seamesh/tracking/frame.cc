@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/error.h"
@@ -105,8 +106,19 @@ double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const E
   return z > 0.05 ? z : -1;
 }
 
+Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen::Vector2d& px_undist, double row_px,
+                                        const Eigen::Vector3d& rotation_rate, double line_s) {
+  const double tau_s = (row_px - 0.5 * camera.height()) * line_s;
+  const Eigen::Vector3d phi = -rotation_rate * tau_s;  // camera at row time -> camera at the middle row
+  const double a = phi.norm();
+  if (a < 1e-12) return px_undist;
+  const Eigen::Vector3d ray = Eigen::AngleAxisd(a, phi / a) * camera.unproject_undistorted(px_undist, 1.0);
+  if (ray.z() <= 1e-6) return px_undist;
+  return camera.project_undistorted(ray);
+}
+
 Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& depth_m, const OrbExtractor& orb,
-                 std::shared_ptr<const FrameCamera> cam, const std::string& name, const Pose* T_depth_color) {
+                 std::shared_ptr<const FrameCamera> cam, const std::string& name, const CaptureMotion* motion) {
   if (bgr.empty()) throw Error(name + ": empty colour image");
   if (bgr.cols != cam->camera.width() || bgr.rows != cam->camera.height())
     throw Error(name + ": image size " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
@@ -138,10 +150,14 @@ Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& dep
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d raw(kps[i].pt.x, kps[i].pt.y);
     F.px[i] = dist ? c.undistort_point(raw) : raw;
+    const Eigen::Vector2d px_exposed = F.px[i];
+    if (motion && motion->line_s != 0)
+      F.px[i] = rolling_shutter_correct(c, F.px[i], raw.y(), motion->rotation_rate, motion->line_s);
     F.octave[i] = kps[i].octave;
     F.angle_deg[i] = kps[i].angle;
     if (!depth_m.empty()) {
-      const double d = lookup_depth(c, depth_m, raw, F.px[i], T_depth_color);
+      // The depth image is registered to the raw colour pixels as exposed.
+      const double d = lookup_depth(c, depth_m, raw, px_exposed, motion ? motion->T_depth_color : nullptr);
       if (d > 0) {
         F.depth_m[i] = d;
         F.u_right[i] = F.px[i].x() - cam->bf / d;

@@ -74,23 +74,42 @@ struct Frame {
   bool project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const;
 };
 
+// Camera motion while one RGB-D frame was captured, predicted by the
+// tracker's constant-velocity model. Both corrections need the motion, which
+// is known only once tracking runs, so the first frames get none.
+struct CaptureMotion {
+  // Colour exposure (of the middle row) -> depth exposure: maps points in the
+  // camera frame at the colour stamp to the camera frame at the depth stamp.
+  // RGB-D sensors capture the two up to a frame interval apart; under fast
+  // rotation a keypoint then sits pixels away in the depth image, which at a
+  // depth edge (where corners are) reads the wrong surface. Null: same instant.
+  const Pose* T_depth_color = nullptr;
+  // Rotation rate of the camera, rad/s, as the rotation vector per second of
+  // T_cam(t+dt)_cam(t) (points in the earlier camera frame to the later one).
+  Eigen::Vector3d rotation_rate = Eigen::Vector3d::Zero();
+  // Rolling shutter: seconds between the exposures of consecutive rows, rows
+  // read top to bottom (0: global shutter). A keypoint in row v was exposed
+  // (v - H/2) * line_s after the middle row; its ray is rotated back to the
+  // middle-row instant, the one the frame's pose and stamp stand for.
+  double line_s = 0;
+};
+
 // Builds a frame: ORB on the grey image, depth read at each raw keypoint
 // (median of the 3x3 valid neighbours would blur edges, so the pixel itself),
-// undistortion, grid. Throws seamesh::Error naming the frame when the image
-// is empty or its size differs from the camera's.
-//
-// T_depth_color (may be null: no correction) is the camera motion from the
-// colour exposure to the depth exposure (maps points in the camera frame at
-// the colour stamp to the camera frame at the depth stamp). RGB-D sensors
-// capture the two up to a frame interval apart; under fast rotation a
-// keypoint then sits several pixels away in the depth image, which at a depth
-// edge (where corners are) reads the wrong surface. With it, depth is read
-// where the keypoint's ray lands in the depth image (rotation only: the depth
-// is not known yet) and the point is carried back to the colour camera, whose
-// z is the keypoint depth.
+// undistortion, grid. `motion` (may be null: none) corrects the keypoints for
+// the rolling shutter and the depth lookup for the colour-depth offset (see
+// CaptureMotion). Throws seamesh::Error naming the frame when the image is
+// empty or its size differs from the camera's.
 Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& depth_m, const OrbExtractor& orb,
                  std::shared_ptr<const FrameCamera> cam, const std::string& name,
-                 const Pose* T_depth_color = nullptr);
+                 const CaptureMotion* motion = nullptr);
+
+// The undistorted pixel a keypoint at raw row `row_px` (undistorted position
+// px_undist) would have had if its row had been exposed with the middle row,
+// rotating its ray back by rotation_rate * (row_px - H/2) * line_s. Unchanged
+// when there is no motion or the ray would turn behind the camera.
+Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen::Vector2d& px_undist, double row_px,
+                                        const Eigen::Vector3d& rotation_rate, double line_s);
 
 // Depth of the point seen at undistorted pixel px_undist (colour camera),
 // read from a depth image registered to the raw (distorted) colour image and

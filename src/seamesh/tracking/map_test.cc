@@ -185,5 +185,28 @@ TEST(LookupDepth, ReadsTheRawPixelAndFollowsCameraMotion) {
   EXPECT_NEAR(d, 2.0, 0.01);
 }
 
+TEST(RollingShutter, RaysAreRotatedBackToTheMiddleRowInstant) {
+  const PinholeCamera camera(640, 480, 517.3, 516.5, 318.6, 255.3);
+  const Eigen::Vector3d rate(0.2, -0.8, 0.3);  // rad/s
+  const double line_s = 3e-5;
+  const Eigen::Vector3d p_mid(0.3, 0.35, 2.0);  // point in the camera frame at the middle-row instant
+  // Find the row at which the rolling shutter saw it (fixed point: row time
+  // depends on the row), then check the correction returns the middle-row pixel.
+  Eigen::Vector2d px = camera.project_undistorted(p_mid);
+  for (int it = 0; it < 20; ++it) {
+    const double tau = (px.y() - 240.0) * line_s;
+    const Eigen::Vector3d phi = rate * tau;
+    const Eigen::Vector3d p_row = Eigen::AngleAxisd(phi.norm(), phi.normalized()) * p_mid;
+    px = camera.project_undistorted(p_row);
+  }
+  const Eigen::Vector2d expect = camera.project_undistorted(p_mid);
+  ASSERT_GT((px - expect).norm(), 1.0);  // the effect is visible at this rate
+  EXPECT_LT((rolling_shutter_correct(camera, px, px.y(), rate, line_s) - expect).norm(), 1e-6);
+  // The middle row and a global shutter are left as they are.
+  const Eigen::Vector2d mid(100, 240);
+  EXPECT_LT((rolling_shutter_correct(camera, mid, 240, rate, line_s) - mid).norm(), 1e-12);
+  EXPECT_LT((rolling_shutter_correct(camera, px, px.y(), rate, 0.0) - px).norm(), 1e-12);
+}
+
 }  // namespace
 }  // namespace seamesh::tracking

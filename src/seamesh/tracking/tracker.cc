@@ -69,6 +69,7 @@ TrackingOptions read_tracking_options(const Settings& s) {
   lm.redundant_ratio = s.get_double_or("Tracking.kf_cull_ratio", lm.redundant_ratio, 0.51, 1.0);
   lm.cull_keyframes = s.get_bool_or("Tracking.cull_keyframes", lm.cull_keyframes);
   o.depth_time_correction = s.get_bool_or("Tracking.depth_time_correction", o.depth_time_correction);
+  o.rolling_shutter_line_s = s.get_double_or("Tracking.rolling_shutter_line_s", o.rolling_shutter_line_s, -1e-3, 1e-3);
   o.global_ba_iterations = s.get_int_or("Tracking.global_ba_iterations", o.global_ba_iterations, 0, 1000);
   try {
     o.check();
@@ -466,23 +467,30 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   const double cpu0 = thread_cpu_ms();
   TrackResult res;
   const std::string name = frame.name();
-  // Camera motion between the colour and the depth exposure, from the
-  // constant-velocity model (none before the motion is known).
-  std::optional<Pose> T_depth_color;
-  if (m.opt.depth_time_correction && state_ == TrackingState::kOk && m.velocity && m.have_last) {
+  // Camera motion during the capture, from the constant-velocity model (none
+  // before the motion is known).
+  Pose T_depth_color = Pose::Identity();
+  CaptureMotion motion;
+  bool have_motion = false;
+  if (state_ == TrackingState::kOk && m.velocity && m.have_last) {
     const double frame_dt = frame.stamp_s - m.last.stamp_s;
-    const double dt = frame.depth_stamp_s - frame.stamp_s;
-    if (frame_dt > 1e-4 && std::abs(dt) > 1e-4 && std::abs(dt) < 2 * frame_dt) {
-      const double s = dt / frame_dt;  // V = T_cur_last per frame; V^s
-      const Eigen::AngleAxisd aa(m.velocity->linear());
-      Pose T = Pose::Identity();
-      T.linear() = Eigen::AngleAxisd(aa.angle() * s, aa.axis()).toRotationMatrix();
-      T.translation() = m.velocity->translation() * s;
-      T_depth_color = T;
+    if (frame_dt > 1e-4 && frame_dt < 1.0) {
+      const Eigen::AngleAxisd aa(m.velocity->linear());  // V = T_cur_last, per frame
+      motion.rotation_rate = aa.axis() * (aa.angle() / frame_dt);
+      motion.line_s = m.opt.rolling_shutter_line_s;
+      have_motion = motion.line_s != 0;
+      const double dt = frame.depth_stamp_s - frame.stamp_s;
+      if (m.opt.depth_time_correction && std::abs(dt) > 1e-4 && std::abs(dt) < 2 * frame_dt) {
+        const double s = dt / frame_dt;  // V^s
+        T_depth_color.linear() = Eigen::AngleAxisd(aa.angle() * s, aa.axis()).toRotationMatrix();
+        T_depth_color.translation() = m.velocity->translation() * s;
+        motion.T_depth_color = &T_depth_color;
+        have_motion = true;
+      }
     }
   }
   Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, name,
-                         T_depth_color ? &*T_depth_color : nullptr);
+                         have_motion ? &motion : nullptr);
   res.features = static_cast<int>(cur.size());
   res.orb_ms = sw.elapsed_ms();
   KeyFrame* new_kf = nullptr;

@@ -55,6 +55,12 @@ struct TrackingOptions {
   // (mean inlier chi2 1.42 vs 1.36) and ATE no better, either sign, so the
   // stamps do not seem to give the exposure offset there.
   bool depth_time_correction = false;
+  // Tracking.rolling_shutter_line_s: the colour camera's row-to-row exposure
+  // delay, seconds (readout time / rows; 0: global shutter). Keypoints are
+  // rotated to the middle row's instant with the motion model's rotation rate.
+  // A sensor property: set it per camera. For the Kinect v1 of TUM fr1 the
+  // bench estimates 3e-5 (14 ms readout): see tracking_bench.
+  double rolling_shutter_line_s = 0.0;
   // Throws SettingsError naming the key of a bad value.
   void check() const;
 };

@@ -43,7 +43,14 @@ ORBextractor.scaleFactor: 1.2
 ORBextractor.nLevels: 8
 ORBextractor.iniThFAST: 20
 ORBextractor.minThFAST: 7
+Tracking.rolling_shutter_line_s: 3.0e-5
 )";
+// Tracking.rolling_shutter_line_s above is the Kinect v1 colour camera's row
+// delay (14 ms readout over 480 rows), estimated on tum_fr1_rpy_150 by
+// scanning the readout with the sign checked: ATE median over nFeatures
+// 900/1000/1100 was 0.026 m at 0, 0.019 at 2e-5, 0.013 at 3e-5, 0.020 at
+// 4e-5, 0.023 at 6e-5, and 0.044 at -3e-5 (rows read bottom-up). Pass a
+// settings file without the key for the global-shutter figures.
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
