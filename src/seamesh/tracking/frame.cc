@@ -117,6 +117,16 @@ Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen
   return camera.project_undistorted(ray);
 }
 
+void recorrect_rolling_shutter(Frame& f, const Eigen::Vector3d& rotation_rate, double line_s) {
+  Features& F = f.features;
+  const PinholeCamera& c = f.cam->camera;
+  for (size_t i = 0; i < F.size(); ++i) {
+    F.px[i] = rolling_shutter_correct(c, F.px_exposed[i], F.row_raw[i], rotation_rate, line_s);
+    if (F.depth_m[i] > 0) F.u_right[i] = F.px[i].x() - f.cam->bf / F.depth_m[i];
+  }
+  f.grid.build(F, f.cam->min_x, f.cam->max_x, f.cam->min_y, f.cam->max_y);
+}
+
 Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& depth_m, const OrbExtractor& orb,
                  std::shared_ptr<const FrameCamera> cam, const std::string& name, const CaptureMotion* motion) {
   if (bgr.empty()) throw Error(name + ": empty colour image");
@@ -141,6 +151,8 @@ Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& dep
   const size_t n = kps.size();
   Features& F = f.features;
   F.px.resize(n);
+  F.px_exposed.resize(n);
+  F.row_raw.resize(n);
   F.octave.resize(n);
   F.angle_deg.resize(n);
   F.depth_m.assign(n, -1.0);
@@ -151,6 +163,8 @@ Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& dep
     const Eigen::Vector2d raw(kps[i].pt.x, kps[i].pt.y);
     F.px[i] = dist ? c.undistort_point(raw) : raw;
     const Eigen::Vector2d px_exposed = F.px[i];
+    F.px_exposed[i] = px_exposed;
+    F.row_raw[i] = static_cast<float>(raw.y());
     if (motion && motion->line_s != 0)
       F.px[i] = rolling_shutter_correct(c, F.px[i], raw.y(), motion->rotation_rate, motion->line_s);
     F.octave[i] = kps[i].octave;

@@ -21,6 +21,10 @@ struct Features {
   std::vector<double> depth_m;         // <= 0: no depth
   std::vector<double> u_right;         // virtual right-camera u = u - bf / depth; < 0: none
   cv::Mat descriptors;                 // N x 32 CV_8U
+  // As exposed, before any rolling-shutter correction: the undistorted pixel
+  // and the raw row (px differs from px_exposed only with a rolling shutter).
+  std::vector<Eigen::Vector2d> px_exposed;
+  std::vector<float> row_raw;
   size_t size() const { return px.size(); }
 };
 
@@ -110,6 +114,11 @@ Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& dep
 // when there is no motion or the ray would turn behind the camera.
 Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen::Vector2d& px_undist, double row_px,
                                         const Eigen::Vector3d& rotation_rate, double line_s);
+
+// Re-applies the rolling-shutter correction of every keypoint of f with a new
+// rotation rate (rad/s, as CaptureMotion), typically the one measured once f
+// is tracked; updates px, u_right and the grid.
+void recorrect_rolling_shutter(Frame& f, const Eigen::Vector3d& rotation_rate, double line_s);
 
 // Depth of the point seen at undistorted pixel px_undist (colour camera),
 // read from a depth image registered to the raw (distorted) colour image and

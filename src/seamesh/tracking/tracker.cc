@@ -70,6 +70,7 @@ TrackingOptions read_tracking_options(const Settings& s) {
   lm.cull_keyframes = s.get_bool_or("Tracking.cull_keyframes", lm.cull_keyframes);
   o.depth_time_correction = s.get_bool_or("Tracking.depth_time_correction", o.depth_time_correction);
   o.rolling_shutter_line_s = s.get_double_or("Tracking.rolling_shutter_line_s", o.rolling_shutter_line_s, -1e-3, 1e-3);
+  o.rolling_shutter_refine = s.get_bool_or("Tracking.rolling_shutter_refine", o.rolling_shutter_refine);
   o.global_ba_iterations = s.get_int_or("Tracking.global_ba_iterations", o.global_ba_iterations, 0, 1000);
   try {
     o.check();
@@ -519,6 +520,34 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       if (ok) {
         ok = m.track_local_map(cur, inliers);
         if (!ok) res.reason = "too few local-map inliers (" + std::to_string(inliers) + ")";
+      }
+      if (ok && m.opt.rolling_shutter_line_s != 0 && m.have_last && m.opt.rolling_shutter_refine) {
+        // The motion model only predicted the rotation rate; the tracked pose
+        // measures it. Correct the keypoints with the measured rate and refine
+        // the pose once more, so the keyframe made from this frame carries
+        // the better observations into the map.
+        const double frame_dt = cur.stamp_s - m.last.stamp_s;
+        if (frame_dt > 1e-4 && frame_dt < 1.0) {
+          const Eigen::AngleAxisd aa(cur.T_cam_world.linear() * m.last.T_cam_world.linear().transpose());
+          recorrect_rolling_shutter(cur, aa.axis() * (aa.angle() / frame_dt), m.opt.rolling_shutter_line_s);
+          const Pose before = cur.T_cam_world;
+          const int n = optimize_pose(cur);
+          if (n >= m.opt.min_inliers) {
+            inliers = 0;
+            for (size_t i = 0; i < cur.size(); ++i) {
+              if (!cur.points[i]) continue;
+              if (cur.outlier[i]) {
+                cur.points[i] = nullptr;
+                cur.outlier[i] = 0;
+              } else if (cur.points[i]->in_map && !cur.points[i]->observations.empty()) {
+                ++inliers;
+              }
+            }
+          } else {
+            cur.T_cam_world = before;
+            std::fill(cur.outlier.begin(), cur.outlier.end(), 0);
+          }
+        }
       }
       res.inliers = inliers;
       if (ok && m.need_keyframe(cur, inliers)) {

@@ -61,6 +61,9 @@ struct TrackingOptions {
   // A sensor property: set it per camera. For the Kinect v1 of TUM fr1 the
   // bench estimates 3e-5 (14 ms readout): see tracking_bench.
   double rolling_shutter_line_s = 0.0;
+  // Tracking.rolling_shutter_refine: once a frame is tracked, re-correct its
+  // keypoints with the rotation rate its pose measures and refine the pose.
+  bool rolling_shutter_refine = true;
   // Throws SettingsError naming the key of a bad value.
   void check() const;
 };
