@@ -30,6 +30,8 @@ struct MapArgs {
   int every = 5;
   int save_every = 0;
   bool holdout = false;
+  bool depth_time = false;
+  double depth_delay_s = 0.0;
 };
 
 CLI::App* eval_parent(CLI::App& app) {
@@ -51,6 +53,19 @@ void add_common(CLI::App* c, MapArgs& a) {
   c->add_option("--enhance", a.enhance, "Enhance the images first: physical, classic, none or onnx:FILE");
   c->add_option("--format", a.format, "Dataset layout: auto, tum, icl, flsea, folder");
   c->add_option("--set", a.overrides, "Override a setting: KEY=VALUE (repeatable)");
+  c->add_flag("--depth-time", a.depth_time,
+              "Back-project depth with the pose at the depth image's own stamp (colour: the colour stamp's)");
+  c->add_option("--depth-delay", a.depth_delay_s,
+                "With --depth-time: the depth image was captured this many seconds before its stamp (a sensor "
+                "calibration; default 0)");
+}
+
+// The dataset-mapping options the common arguments choose.
+OfflineMapOptions offline_options(const MapArgs& a) {
+  OfflineMapOptions run;
+  run.depth_time_poses = a.depth_time;
+  run.depth_stamp_offset_s = -a.depth_delay_s;
+  return run;
 }
 
 struct Setup {
@@ -134,7 +149,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   map->callback([a] {
     Setup s = prepare(*a);
     ensure_directory(a->out);
-    OfflineMapOptions run;
+    OfflineMapOptions run = offline_options(*a);
     if (a->save_every > 0) {
       const int k = a->save_every;
       const std::string out = a->out;
@@ -164,7 +179,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   ev->add_option("--json", e->json, "Write the figures to this JSON file");
   ev->callback([e] {
     Setup s = prepare(*e);
-    OfflineMapOptions run;
+    OfflineMapOptions run = offline_options(*e);
     const int k = e->every;
     if (e->holdout) run.use_frame = [k](size_t i) { return i % k != 0; };
     const OfflineMapResult r = run_mapping(s, run);
@@ -182,7 +197,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
         views.push_back(i);
         view_poses.push_back(*T);
         // The real depth is compared at its own stamp (as it was mapped).
-        const auto Td = lookup.at(s.dataset->load(i).depth_stamp_s, 0.02);
+        const auto Td = lookup.at(s.dataset->load(i).depth_stamp_s + run.depth_stamp_offset_s, 0.02);
         view_depth_poses.push_back(Td ? *Td : *T);
       }
     // Fidelity against the images the texture came from: enhanced ones are

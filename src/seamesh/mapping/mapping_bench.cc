@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   bool holdout = false;
   bool colour_time_only = true;
   double gt_offset_s = 0.0, depth_offset_s = 0.0;
+  bool pair_test = false;
   size_t frames = SIZE_MAX;
   std::string dump;
   Settings settings;
@@ -51,6 +52,7 @@ int main(int argc, char** argv) {
     else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
     else if (a == "--holdout") holdout = true;
     else if (a == "--depth-time") colour_time_only = false;
+    else if (a == "--pair-test") pair_test = true;
     else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
     else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
     else if (a == "--set" && i + 1 < argc) {
@@ -71,6 +73,29 @@ int main(int argc, char** argv) {
     const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
                             {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
     const MappingOptions opt = read_mapping_options(settings);
+    if (pair_test) {
+      // Diagnostic: the mesh of frame j alone rendered at frame i = j + d:
+      // the consistency floor between two frames of this sequence.
+      const PoseLookup lk(*gt);
+      for (int d : {0, 1, 2, 5, 10, 25}) {
+        std::vector<double> ps, de;
+        for (size_t i = 30; i + 5 < ds->size(); i += 10) {
+          OfflineMapOptions one;
+          one.first = i - d;
+          one.last = i - d + 1;
+          const OfflineMapResult r1 = map_with_poses(*ds, cam, opt, lk, one);
+          const TexturedMesh m1 = r1.mapper->build_mesh();
+          const auto Ti = lk.at(ds->stamp_s(i), 0.02);
+          if (!Ti || m1.num_faces() == 0) continue;
+          const FidelityReport f1 = evaluate_fidelity(m1, *ds, cam, {i}, {*Ti});
+          ps.push_back(f1.median_psnr_db);
+          de.push_back(f1.median_depth_err_cm);
+        }
+        fmt::print("  pair test d={}: median PSNR {:.2f} dB, depth err {:.2f} cm ({} pairs)\n", d, median(ps), median(de),
+                   ps.size());
+      }
+      return 0;
+    }
     OfflineMapOptions run;
     run.last = frames;
     run.depth_time_poses = !colour_time_only;
