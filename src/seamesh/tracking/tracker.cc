@@ -531,7 +531,9 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
           const Eigen::AngleAxisd aa(cur.T_cam_world.linear() * m.last.T_cam_world.linear().transpose());
           recorrect_rolling_shutter(cur, aa.axis() * (aa.angle() / frame_dt), m.opt.rolling_shutter_line_s);
           const Pose before = cur.T_cam_world;
-          const int n = optimize_pose(cur);
+          PoseOptimizationOptions po;
+          po.rounds = 2;  // starts at the converged pose: one robust pass and one to re-classify
+          const int n = optimize_pose(cur, po);
           if (n >= m.opt.min_inliers) {
             inliers = 0;
             for (size_t i = 0; i < cur.size(); ++i) {
