@@ -60,7 +60,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
   size_t valid_all = 0, covered_all = 0;
   const cv::Mat inside =
       camera.undistort_image(cv::Mat(camera.height(), camera.width(), CV_8UC1, cv::Scalar::all(255))) == 255;
-  std::vector<double> cov, psnrs, ssims, derr;
+  std::vector<double> cov, psnrs, ssims, derr, psnr_gain;
   for (size_t i = 0; i < frames.size(); ++i) {
     const RgbdFrame f = dataset.load(frames[i]);
     const cv::Mat color = camera.undistort_image(f.color);
@@ -91,15 +91,22 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
     const cv::Mat mask = rr.mask & inside;
     if (cv::countNonZero(mask) > 0) {
       v.psnr_db = psnr(rr.color, color, mask);
+      const cv::Scalar mr = cv::mean(color, mask), mm = cv::mean(rr.color, mask);
+      const double sr = mr[0] + mr[1] + mr[2], sm = mm[0] + mm[1] + mm[2];
+      v.brightness_ratio = sm > 0 ? sr / sm : std::nan("");
+      cv::Mat scaled;
+      rr.color.convertTo(scaled, CV_8UC3, std::isfinite(v.brightness_ratio) ? v.brightness_ratio : 1.0);
+      v.psnr_gain_db = psnr(scaled, color, mask);
       v.ssim = ssim(rr.color, color, mask);
     } else {
-      v.psnr_db = v.ssim = std::nan("");
+      v.psnr_db = v.ssim = v.psnr_gain_db = std::nan("");
     }
     valid_all += v.valid_depth;
     covered_all += v.covered_valid;
     cov.push_back(v.coverage);
     if (std::isfinite(v.psnr_db)) psnrs.push_back(v.psnr_db);
     if (std::isfinite(v.ssim)) ssims.push_back(v.ssim);
+    if (std::isfinite(v.psnr_gain_db)) psnr_gain.push_back(v.psnr_gain_db);
     if (std::isfinite(v.median_depth_err_cm)) derr.push_back(v.median_depth_err_cm);
     rep.views.push_back(v);
   }
@@ -108,6 +115,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
   rep.median_psnr_db = median(psnrs);
   rep.median_ssim = median(ssims);
   rep.median_depth_err_cm = median(derr);
+  rep.median_psnr_gain_db = median(psnr_gain);
   return rep;
 }
 
@@ -127,6 +135,8 @@ std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
   o += fmt::format("  median abs depth error          {:.2f} cm\n", f.median_depth_err_cm);
   o += fmt::format("  PSNR over covered pixels        {:.2f} dB (median)\n", f.median_psnr_db);
   o += fmt::format("  SSIM over covered pixels        {:.3f} (median)\n", f.median_ssim);
+  o += fmt::format("  (diagnostic) PSNR after one brightness gain per view  {:.2f} dB (median)\n",
+                   f.median_psnr_gain_db);
   return o;
 }
 

@@ -40,6 +40,14 @@ struct ViewFidelity {
   double psnr_db = 0;         // over covered pixels
   double ssim = 0;            // over covered pixels
   double median_depth_err_cm = 0;  // |rendered - real| over covered valid pixels
+  // Mean brightness of the real image over the mean of the rendered one,
+  // covered pixels: far from 1 where the sensor's exposure or white balance
+  // changed between the texture's view and this one (a limit of PSNR that
+  // no geometry fixes).
+  double brightness_ratio = 1.0;
+  // PSNR with the rendered image scaled by brightness_ratio: a diagnostic of
+  // how much of the loss is exposure, not the figure of merit.
+  double psnr_gain_db = 0;
 };
 
 struct FidelityReport {
@@ -47,6 +55,7 @@ struct FidelityReport {
   // Medians over views; coverage also pooled over all pixels.
   double median_coverage = 0, pooled_coverage = 0, median_psnr_db = 0, median_ssim = 0;
   double median_depth_err_cm = 0;  // median over views of the per-view medians
+  double median_psnr_gain_db = 0;  // median of ViewFidelity::psnr_gain_db
 };
 
 // Renders `mesh` at each pose (undistorted pinhole of `camera`) and compares

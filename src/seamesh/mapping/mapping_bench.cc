@@ -155,8 +155,8 @@ int main(int argc, char** argv) {
         evaluate_fidelity(mesh, *ds, cam, views, view_poses, colour_time_only ? std::vector<Pose>{} : view_depth_poses);
     fmt::print("{}", format_map_eval(size, fid));
     for (const auto& v : fid.views)
-      fmt::print("    view {:>4}  coverage {:5.1f}%  psnr {:5.2f}  ssim {:.3f}  depth err {:.2f} cm\n", v.frame,
-                 100 * v.coverage, v.psnr_db, v.ssim, v.median_depth_err_cm);
+      fmt::print("    view {:>4}  coverage {:5.1f}%  psnr {:5.2f}  ssim {:.3f}  depth err {:.2f} cm  brightness real/rendered {:.3f}\n",
+                 v.frame, 100 * v.coverage, v.psnr_db, v.ssim, v.median_depth_err_cm, v.brightness_ratio);
     if (!dump.empty() && !views.empty()) {  // rendered vs real of the first view, for inspection
       const RenderResult rr = render_mesh(mesh, cam, view_poses[0]);
       cv::Mat both;
