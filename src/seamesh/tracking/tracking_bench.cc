@@ -1,5 +1,8 @@
 // End-to-end tracking benchmark: prints the figures of issue 4 for a dataset.
-//   tracking_bench DATASET [SETTINGS.yaml] [--realtime] [--verbose] [--degrade]
+//   tracking_bench DATASET [SETTINGS.yaml] [--realtime] [--verbose] [--degrade] [--reverse]
+// --reverse plays the frames backwards (stamps negated, ground truth too): a
+// falsification probe for time-dependent models, since a rolling shutter read
+// top to bottom is read bottom to top in reversed time (the line delay flips sign).
 // Without a settings file the TUM fr1 camera is used. Prints median tracking
 // time per frame (ORB included), amortised local mapping time, ATE RMSE (SE(3)
 // alignment, evo's 0.01 s association) of the keyframe-relative trajectory and
@@ -65,12 +68,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s DATASET [SETTINGS.yaml] [--realtime]\n", argv[0]);
     return 1;
   }
-  bool realtime = false, verbose = false, degrade = false;
+  bool realtime = false, verbose = false, degrade = false, reverse = false;
   std::string settings_path;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
     else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
     else if (std::strcmp(argv[i], "--degrade") == 0) degrade = true;
+    else if (std::strcmp(argv[i], "--reverse") == 0) reverse = true;
     else settings_path = argv[i];
   }
   try {
@@ -135,7 +139,11 @@ int main(int argc, char** argv) {
     std::vector<TrackResult> results;
     Stopwatch wall;
     for (size_t i = 0; i < n_frames; ++i) {
-      RgbdFrame f = ds->load(i);
+      RgbdFrame f = ds->load(reverse ? n_frames - 1 - i : i);
+      if (reverse) {
+        f.stamp_s = -f.stamp_s;
+        f.depth_stamp_s = -f.depth_stamp_s;
+      }
       if (degrade) {
         // A crude underwater look: contrast down to 35 %, a blue-green veil,
         // blur and sensor noise (a robustness probe, not a physical model).
@@ -184,7 +192,12 @@ int main(int argc, char** argv) {
                   kfs, lm.prepare_ms, lm.cull_ms, lm.triangulate_ms, lm.new_points, lm.fuse_ms, lm.fused, lm.ba_ms,
                   lm.ba.observations, lm.kf_cull_ms, lm.culled_keyframes);
     }
-    if (auto gt = ds->ground_truth()) {
+    auto gt = ds->ground_truth();
+    if (gt && reverse) {
+      std::reverse(gt->begin(), gt->end());
+      for (auto& p : *gt) p.stamp_s = -p.stamp_s;
+    }
+    if (gt) {
       AteOptions ao;
       const AteResult a = compute_ate(tracker.trajectory(), *gt, ao);
       const AteResult b = compute_ate(online, *gt, ao);
