@@ -13,16 +13,6 @@
 namespace seamesh::cli {
 namespace {
 
-CLI::App* eval_parent(CLI::App& app) {
-  try {
-    return app.get_subcommand("eval");
-  } catch (const CLI::OptionNotFound&) {
-    auto* e = app.add_subcommand("eval", "Evaluation: trajectories (ate, rpe), images, maps");
-    e->require_subcommand(1);
-    return e;
-  }
-}
-
 nlohmann::json stats_json(const ErrorStats& s) {
   return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std},
           {"min", s.min},   {"max", s.max},   {"sse", s.sse},       {"count", s.count}};
@@ -54,7 +44,7 @@ void add_common(CLI::App* c, TrajArgs& a) {
 }
 
 const Registrar kRegistrar(20, [](CLI::App& app) {
-  CLI::App* eval = eval_parent(app);
+  CLI::App* eval = eval_subcommand(app);
 
   auto ate_args = std::make_shared<TrajArgs>();
   auto align = std::make_shared<std::string>("se3");

@@ -34,16 +34,6 @@ struct MapArgs {
   double depth_delay_s = 0.0;
 };
 
-CLI::App* eval_parent(CLI::App& app) {
-  try {
-    return app.get_subcommand("eval");
-  } catch (const CLI::OptionNotFound&) {
-    auto* e = app.add_subcommand("eval", "Evaluation: trajectories (ate, rpe), images, maps");
-    e->require_subcommand(1);
-    return e;
-  }
-}
-
 void add_common(CLI::App* c, MapArgs& a) {
   c->add_option("DATASET", a.dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder)")->required();
   c->add_option("--poses", a.poses, "Camera poses T_world_cam (TUM, KITTI or EuRoC file)")
@@ -170,7 +160,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
 
   // ---- seamesh eval map
   auto e = std::make_shared<MapArgs>();
-  CLI::App* ev = eval_parent(app)->add_subcommand(
+  CLI::App* ev = eval_subcommand(app)->add_subcommand(
       "map", "Map size (mesh vs point cloud vs 1 cm voxels) and fidelity (render at every k-th frame vs real)");
   add_common(ev, *e);
   ev->add_option("--every", e->every, "Render at every k-th frame")->capture_default_str()->check(CLI::PositiveNumber);

@@ -28,16 +28,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-CLI::App* eval_parent(CLI::App& app) {
-  try {
-    return app.get_subcommand("eval");
-  } catch (const CLI::OptionNotFound&) {
-    auto* e = app.add_subcommand("eval", "Evaluation: trajectories (ate, rpe), images, maps");
-    e->require_subcommand(1);
-    return e;
-  }
-}
-
 bool is_image_file(const fs::path& p) {
   std::string e = p.extension().string();
   std::transform(e.begin(), e.end(), e.begin(), ::tolower);
@@ -329,7 +319,7 @@ const Registrar kRegistrar(30, [](CLI::App& app) {
   }
   {
     auto a = std::make_shared<EvalImageArgs>();
-    CLI::App* c = eval_parent(app)->add_subcommand("image", "Image metrics: PSNR, SSIM, UIQM, UCIQE, GFTT, ORB");
+    CLI::App* c = eval_subcommand(app)->add_subcommand("image", "Image metrics: PSNR, SSIM, UIQM, UCIQE, GFTT, ORB");
     c->add_option("INPUT", a->input, "Dataset or folder of images (or one image)")->required();
     c->add_option("--reference", a->reference, "Folder of reference images with the same relative names");
     c->add_option("--csv", a->csv, "Per-image CSV, then a summary row 'mean'")->required();

@@ -17,6 +17,10 @@ struct Registrar {
 // Called by main(): registers every subcommand, ordered by `order`.
 void register_all(CLI::App& app);
 
+// The `eval` parent command that several files add subcommands to (ate,
+// rpe, image, map): created by the first caller, found by the others.
+CLI::App* eval_subcommand(CLI::App& app);
+
 // Exit code for a user error (bad file, settings, input).
 constexpr int kExitUserError = 1;
 

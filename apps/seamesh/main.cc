@@ -18,6 +18,13 @@ std::vector<std::pair<int, Registration>>& registry() {
 
 Registrar::Registrar(int order, Registration r) { registry().emplace_back(order, std::move(r)); }
 
+CLI::App* eval_subcommand(CLI::App& app) {
+  for (CLI::App* sub : app.get_subcommands([](CLI::App* a) { return a->get_name() == "eval"; })) return sub;
+  CLI::App* e = app.add_subcommand("eval", "Evaluation: trajectories (ate, rpe), images, maps");
+  e->require_subcommand(1);
+  return e;
+}
+
 void register_all(CLI::App& app) {
   auto& r = registry();
   std::stable_sort(r.begin(), r.end(), [](const auto& a, const auto& b) { return a.first < b.first; });

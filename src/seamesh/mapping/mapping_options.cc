@@ -28,6 +28,7 @@ void MappingOptions::check() const {
   require(depth_edge_abs_m >= 0 && depth_edge_rel >= 0, "depth_edge_abs_m", "must be >= 0");
   require(lp_px > 0, "lp_px", "must be > 0");
   require(lv_m > 0, "lv_m", "must be > 0");
+  require(lv_rel >= 0, "lv_rel", "must be >= 0");
   require(grazing_d >= 0 && grazing_d < 1, "grazing_d", "must be in [0, 1)");
   require(window_frames >= 1 && window_frames <= 1000, "window_frames", "must be in [1, 1000]");
   require(min_dist_to_projected_px >= 0, "min_dist_to_projected_px", "must be >= 0");
@@ -68,6 +69,7 @@ MappingOptions read_mapping_options(const Settings& s) {
   D("depth_edge_rel", o.depth_edge_rel, 0);
   D("lp_px", o.lp_px, 1e-6);
   D("lv_m", o.lv_m, 1e-6);
+  D("lv_rel", o.lv_rel, 0, 10);
   D("grazing_d", o.grazing_d, 0, 0.999);
   I("window_frames", o.window_frames, 1, 1000);
   D("min_dist_to_projected_px", o.min_dist_to_projected_px, 0);

@@ -50,8 +50,13 @@ struct MappingOptions {
   // --- Triangle rejection (paper eq. 1-3).
   // eq. 1: longest edge in the (undistorted) image, pixels.
   double lp_px = 60.0;
-  // eq. 2: longest 3D edge, metres.
+  // eq. 2: longest 3D edge, metres: the limit is max(lv_m, lv_rel * z), z
+  // the depth of the triangle's centroid. The absolute part is the paper's
+  // rule near the camera; the relative part keeps it from rejecting every far
+  // triangle (a 20 px edge is 0.2 m at 5 m for fx 525), since an AUV sees the
+  // seabed 1-10 m away. lv_rel 0.08 leaves scenes within 1.5 m unchanged.
   double lv_m = 0.12;
+  double lv_rel = 0.08;
   // eq. 3: |v_c . n| < d rejects a triangle seen at a grazing angle
   // (0.17 = 80 degrees between the view ray and the normal).
   double grazing_d = 0.17;

@@ -505,7 +505,7 @@ struct MeshMapper::Impl {
           px[k] = pts2d[t[k]];
           pc[k] = t[k] < nw ? local[tri_local[t[k]]].p_cam : fresh[t[k] - nw].p_cam;
         }
-        switch (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d)) {
+        switch (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel)) {
           case TriangleVerdict::kRejected2d: ++st.rejected_2d; continue;
           case TriangleVerdict::kRejectedEdge3d: ++st.rejected_edge_3d; continue;
           case TriangleVerdict::kRejectedAngle: ++st.rejected_angle; continue;

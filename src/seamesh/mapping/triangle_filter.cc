@@ -16,13 +16,14 @@ double view_cosine(const std::array<Eigen::Vector3d, 3>& p) {
 }
 
 TriangleVerdict classify_triangle(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& p,
-                                  double lp_px, double lv_m, double grazing_d) {
+                                  double lp_px, double lv_m, double grazing_d, double lv_rel) {
   const double e2 = std::max({(px[1] - px[0]).squaredNorm(), (px[2] - px[1]).squaredNorm(),
                               (px[0] - px[2]).squaredNorm()});
   if (e2 > lp_px * lp_px) return TriangleVerdict::kRejected2d;
   const double e3 = std::max({(p[1] - p[0]).squaredNorm(), (p[2] - p[1]).squaredNorm(),
                               (p[0] - p[2]).squaredNorm()});
-  if (e3 > lv_m * lv_m) return TriangleVerdict::kRejectedEdge3d;
+  const double lv = std::max(lv_m, lv_rel * (p[0].z() + p[1].z() + p[2].z()) / 3.0);
+  if (e3 > lv * lv) return TriangleVerdict::kRejectedEdge3d;
   if (!(view_cosine(p) >= grazing_d)) return TriangleVerdict::kRejectedAngle;
   return TriangleVerdict::kKept;
 }

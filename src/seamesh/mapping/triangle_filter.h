@@ -9,14 +9,14 @@ enum class TriangleVerdict { kKept, kRejected2d, kRejectedEdge3d, kRejectedAngle
 
 // Applies, in order:
 //  eq. 1  max image edge length  > lp_px    -> kRejected2d
-//  eq. 2  max 3D edge length     > lv_m     -> kRejectedEdge3d
+//  eq. 2  max 3D edge length     > max(lv_m, lv_rel * z_centroid) -> kRejectedEdge3d
 //  eq. 3  |v_c . n| < grazing_d             -> kRejectedAngle
 // px: the vertices' undistorted pixels; p_cam: the vertices in the camera
 // frame (metres), so the camera centre is the origin and v_c is the unit ray
 // to the centroid, n the unit normal. A degenerate (zero-area) triangle has
 // no normal and is rejected by eq. 3.
 TriangleVerdict classify_triangle(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& p_cam,
-                                  double lp_px, double lv_m, double grazing_d);
+                                  double lp_px, double lv_m, double grazing_d, double lv_rel = 0.0);
 
 // |v_c . n| of eq. 3 for a triangle in the camera frame (0 when degenerate).
 double view_cosine(const std::array<Eigen::Vector3d, 3>& p_cam);

@@ -28,6 +28,21 @@ TEST(TriangleFilter, Eq2Long3dEdgeIsRejected) {
   EXPECT_EQ(classify_triangle(px, p, kLp, kLv, kD), TriangleVerdict::kRejectedEdge3d);
 }
 
+TEST(TriangleFilter, Eq2LimitGrowsWithDepthWhenRelative) {
+  // A fronto-parallel triangle with 0.25 m legs (0.35 m hypotenuse) at 5 m (about 26 px at fx 525):
+  // the absolute limit alone rejects it, the depth-relative one keeps it,
+  // and a depth jump is still rejected at that range.
+  const std::array<Eigen::Vector2d, 3> px{{{100, 100}, {130, 100}, {100, 130}}};
+  const std::array<Eigen::Vector3d, 3> far{{{0, 0, 5}, {0.25, 0, 5}, {0, 0.25, 5}}};
+  EXPECT_EQ(classify_triangle(px, far, kLp, 0.12, kD), TriangleVerdict::kRejectedEdge3d);
+  EXPECT_EQ(classify_triangle(px, far, kLp, 0.12, kD, 0.08), TriangleVerdict::kKept);
+  const std::array<Eigen::Vector3d, 3> jump{{{0, 0, 4}, {0.3, 0, 4}, {0, 0.3, 5.5}}};
+  EXPECT_EQ(classify_triangle(px, jump, kLp, 0.12, kD, 0.08), TriangleVerdict::kRejectedEdge3d);
+  // Near the camera the relative part changes nothing: max(0.12, 0.08 * 1) = 0.12.
+  const std::array<Eigen::Vector3d, 3> near{{{0, 0, 1}, {0.04, 0, 1}, {0, 0.1, 1.5}}};
+  EXPECT_EQ(classify_triangle(px, near, kLp, 0.12, kD, 0.08), TriangleVerdict::kRejectedEdge3d);
+}
+
 TEST(TriangleFilter, Eq3GrazingTriangleIsRejected) {
   // A strip of floor seen almost edge-on: the normal is ~85 degrees from the ray.
   const double a = 85.0 * M_PI / 180.0;
