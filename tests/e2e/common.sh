@@ -3,6 +3,7 @@ set -uo pipefail
 : "${SEAMESH:?path of the seamesh binary}"
 : "${E2E_DIR:?scratch folder}"
 DATA="${SEAMESH_DATA_DIR:-}"
+mkdir -p "$E2E_DIR"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 skip() { echo "SKIP: $*"; exit 77; }
 need_data() { [ -d "$1" ] || skip "test data missing: $1"; }
