@@ -76,14 +76,19 @@ Eigen::Vector3d Frame::unproject_world(int i) const {
   return T_cam_world.inverse() * p_cam;
 }
 
-bool Frame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const {
+bool FrameCamera::project(const Pose& T_cam_world, const Eigen::Vector3d& p_world, Eigen::Vector2d& px,
+                          double& u_right, double& depth) const {
   const Eigen::Vector3d p = T_cam_world * p_world;
   if (p.z() <= 1e-6) return false;
-  px = cam->camera.project_undistorted(p);
-  if (px.x() < cam->min_x || px.x() >= cam->max_x || px.y() < cam->min_y || px.y() >= cam->max_y) return false;
-  u_right = px.x() - cam->bf / p.z();
+  px = camera.project_undistorted(p);
+  if (px.x() < min_x || px.x() >= max_x || px.y() < min_y || px.y() >= max_y) return false;
+  u_right = px.x() - bf / p.z();
   depth = p.z();
   return true;
+}
+
+bool Frame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const {
+  return cam->project(T_cam_world, p_world, px, u_right, depth);
 }
 
 double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const Eigen::Vector2d& px_raw,

@@ -55,6 +55,11 @@ struct FrameCamera {
   ScalePyramid pyramid;
   double min_x = 0, max_x = 0, min_y = 0, max_y = 0;  // undistorted image bounds
   static FrameCamera make(const PinholeCamera& cam, double bf, double th_depth_m, const ScalePyramid& pyr);
+  // Projects a world point seen from T_cam_world: undistorted pixel, the
+  // virtual right-image coordinate u - bf / z and the depth z. False when the
+  // point is behind the camera or outside the image bounds.
+  bool project(const Pose& T_cam_world, const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right,
+               double& depth) const;
 };
 
 struct Frame {

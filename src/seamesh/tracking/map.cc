@@ -108,13 +108,7 @@ int KeyFrame::count_tracked_points(int min_obs) const {
 }
 
 bool KeyFrame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const {
-  const Eigen::Vector3d p = T_cam_world_ * p_world;
-  if (p.z() <= 1e-6) return false;
-  px = cam->camera.project_undistorted(p);
-  if (px.x() < cam->min_x || px.x() >= cam->max_x || px.y() < cam->min_y || px.y() >= cam->max_y) return false;
-  u_right = px.x() - cam->bf / p.z();
-  depth = p.z();
-  return true;
+  return cam->project(T_cam_world_, p_world, px, u_right, depth);
 }
 
 Eigen::Vector3d KeyFrame::unproject_world(int i) const {

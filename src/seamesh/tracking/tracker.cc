@@ -535,16 +535,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
           po.rounds = 2;  // starts at the converged pose: one robust pass and one to re-classify
           const int n = optimize_pose(cur, po);
           if (n >= m.opt.min_inliers) {
-            inliers = 0;
-            for (size_t i = 0; i < cur.size(); ++i) {
-              if (!cur.points[i]) continue;
-              if (cur.outlier[i]) {
-                cur.points[i] = nullptr;
-                cur.outlier[i] = 0;
-              } else if (cur.points[i]->in_map && !cur.points[i]->observations.empty()) {
-                ++inliers;
-              }
-            }
+            inliers = m.discard_outliers(cur);
           } else {
             cur.T_cam_world = before;
             std::fill(cur.outlier.begin(), cur.outlier.end(), 0);
