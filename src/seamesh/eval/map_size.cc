@@ -7,20 +7,18 @@ namespace seamesh {
 
 void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& depth_m, const Pose& T_world_cam) {
   ++keyframes_;
-  // Undistorted rays of every pixel, computed once per camera size.
+  // Undistorted rays of every pixel, computed on the first keyframe (one
+  // counter serves one camera).
   const int w = depth_m.cols, h = depth_m.rows;
-  static thread_local std::vector<Eigen::Vector2f> rays;
-  static thread_local int rw = 0, rh = 0;
-  static thread_local double rfx = 0;
-  if (rw != w || rh != h || rfx != camera.fx()) {
-    rays.resize((size_t)w * h);
+  if (rays_.size() != (size_t)w * h) {
+    rays_.resize((size_t)w * h);
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         const Eigen::Vector3d p = camera.unproject(Eigen::Vector2d(u, v), 1.0);
-        rays[(size_t)v * w + u] = Eigen::Vector2f((float)p.x(), (float)p.y());
+        rays_[(size_t)v * w + u] = Eigen::Vector2f((float)p.x(), (float)p.y());
       }
-    rw = w, rh = h, rfx = camera.fx();
   }
+  const std::vector<Eigen::Vector2f>& rays = rays_;
   const Eigen::Matrix3f R = T_world_cam.linear().cast<float>();
   const Eigen::Vector3f t = T_world_cam.translation().cast<float>();
   const float inv = (float)(1.0 / voxel_m_);

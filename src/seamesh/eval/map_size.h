@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <unordered_set>
+#include <vector>
 
 #include "seamesh/core/camera.h"
 #include "seamesh/core/pose.h"
@@ -16,7 +17,7 @@ class MapSizeCounter {
  public:
   explicit MapSizeCounter(double voxel_size_m = 0.01) : voxel_m_(voxel_size_m) {}
 
-  // Adds one keyframe: its valid depth pixels (depth_m CV_32F, NaN = none,
+  // Adds one keyframe of the counter's camera: its valid depth pixels (depth_m CV_32F, NaN = none,
   // registered to the raw image) back-projected with `camera` and placed in
   // the world with T_world_cam.
   void add_keyframe(const PinholeCamera& camera, const cv::Mat& depth_m, const Pose& T_world_cam);
@@ -34,6 +35,7 @@ class MapSizeCounter {
   double voxel_m_;
   uint64_t keyframes_ = 0, points_ = 0;
   std::unordered_set<uint64_t> voxels_;
+  std::vector<Eigen::Vector2f> rays_;  // per-pixel undistorted ray (x/z, y/z), row-major
 };
 
 }  // namespace seamesh
