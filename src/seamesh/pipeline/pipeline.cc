@@ -179,11 +179,15 @@ class Runner {
     else if (done % 100 == 0 || done == total) spdlog::info("{}", line);
   }
 
+  // Writes the map so far every K keyframes. Called by whichever thread owns
+  // the mapper: the main loop in sequential mode, the mapping thread in
+  // real-time mode (the tracker's getters lock its map, records_ its mutex).
   void maybe_checkpoint() {
-    if (o_.save_every_keyframes > 0 && keyframes_since_save_ >= o_.save_every_keyframes) {
-      keyframes_since_save_ = 0;
-      write_outputs(false);
-    }
+    if (o_.save_every_keyframes <= 0 || keyframes_since_save_.load() < o_.save_every_keyframes) return;
+    keyframes_since_save_ = 0;
+    write_outputs(false);
+    spdlog::info("checkpoint: map written to {} ({} keyframes, {} vertices)", out_, tracker_.num_keyframes(),
+                 mapper_.num_vertices());
   }
 
   void run_sequential(size_t first, size_t last) {
@@ -225,7 +229,10 @@ class Runner {
     });
     std::thread mapping([&] {
       try {
-        while (auto job = jobs.pop()) map_frame(*job);
+        while (auto job = jobs.pop()) {
+          map_frame(*job);
+          maybe_checkpoint();
+        }
       } catch (...) {
         mapper_error = std::current_exception();
       }
@@ -250,10 +257,10 @@ class Runner {
     if (mapper_error) std::rethrow_exception(mapper_error);
   }
 
-  void write_csvs() {
+  void write_csvs(const std::vector<FrameRecord>& records) {
     std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms\n";
     std::string k = "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms\n";
-    for (const auto& r : records_) {
+    for (const auto& r : records) {
       t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f}\n", r.frame, r.stamp_s, r.enhance_ms,
                        r.track_ms + r.local_mapping_ms, r.map_ms, r.total_ms());
       std::string reason = r.reason;
@@ -266,21 +273,29 @@ class Runner {
   }
 
   void write_outputs(bool final_write) {
-    std::lock_guard<std::mutex> lock(records_mutex_);
+    // A snapshot of the frame records: in real-time mode the tracking thread
+    // goes on while a checkpoint is written.
+    std::vector<FrameRecord> records;
+    Trajectory poses;
+    {
+      std::lock_guard<std::mutex> lock(records_mutex_);
+      records = records_;
+      poses = poses_;
+    }
     // Refined poses: every frame relative to its keyframe after local BA.
     Trajectory est = tracker_.trajectory();
-    if (est.empty()) est = poses_;
+    if (est.empty()) est = poses;
     kf_poses_ = tracker_.keyframe_poses();
     mapper_.update_poses(kf_poses_);
     write_tum((fs::path(out_) / "trajectory.tum").string(), est);
     write_tum((fs::path(out_) / "keyframes.tum").string(), tracker_.keyframe_trajectory());
-    write_csvs();
+    write_csvs(records);
     const MapOutputPaths paths = write_map_outputs(out_, mapper_, est, map_stats_);
     summary_.keyframes = tracker_.num_keyframes();
     summary_.vertices = paths.vertices;
     summary_.triangles = paths.triangles;
     std::vector<double> e, t, m, tot;
-    for (const auto& r : records_) {
+    for (const auto& r : records) {
       e.push_back(r.enhance_ms);
       t.push_back(r.track_ms + r.local_mapping_ms);
       if (r.mapped) m.push_back(r.map_ms);
@@ -317,7 +332,7 @@ class Runner {
     }
     const std::vector<std::string> previews = write_previews();
     write_summary_json(paths);
-    write_report(est, gt_aligned, paths, previews);
+    write_report(records, est, gt_aligned, paths, previews);
   }
 
   std::vector<std::string> write_previews() {
@@ -379,7 +394,7 @@ class Runner {
     write_file_atomic((fs::path(out_) / "summary.json").string(), j.dump(2) + "\n");
   }
 
-  void write_report(const Trajectory& est, const Trajectory& gt_aligned, const MapOutputPaths& paths,
+  void write_report(const std::vector<FrameRecord>& records, const Trajectory& est, const Trajectory& gt_aligned, const MapOutputPaths& paths,
                     const std::vector<std::string>& previews) {
     ReportData d;
     d.title = fmt::format("seamesh report: {}", fs::path(ds_.root()).filename().string());
@@ -392,7 +407,7 @@ class Runner {
                  {"enhancement", summary_.enhance_method},
                  {"mode", o_.realtime ? "real-time" : "sequential"},
                  {"median total ms/frame", fmt::format("{:.2f}", summary_.median_total_ms)}};
-    for (const auto& r : records_) d.timings.push_back({r.frame, r.stamp_s, r.enhance_ms, r.track_ms + r.local_mapping_ms, r.map_ms});
+    for (const auto& r : records) d.timings.push_back({r.frame, r.stamp_s, r.enhance_ms, r.track_ms + r.local_mapping_ms, r.map_ms});
     d.estimate = est;
     d.ground_truth = gt_aligned;
     d.features = features_;
@@ -432,7 +447,7 @@ class Runner {
   Trajectory poses_;
   FeatureCounts features_;
   RunSummary summary_;
-  int keyframes_since_save_ = 0;
+  std::atomic<int> keyframes_since_save_{0};
   bool tty_ = false;
 };
 
