@@ -35,6 +35,15 @@ void LocalMappingStats::add(const LocalMappingStats& o) {
   total_ms += o.total_ms;
   ba.observations += o.ba.observations;
   ba.points += o.ba.points;
+  ba.local_keyframes += o.ba.local_keyframes;
+  ba.fixed_keyframes += o.ba.fixed_keyframes;
+  ba.outliers_removed += o.ba.outliers_removed;
+  ba.iterations += o.ba.iterations;
+  ba.solve_ms += o.ba.solve_ms;
+  ba.setup_ms += o.ba.setup_ms;
+  ba.evaluate_ms += o.ba.evaluate_ms;
+  ba.linear_ms += o.ba.linear_ms;
+  ++ba_runs;
 }
 
 LocalMappingStats LocalMapper::totals() const {

@@ -32,6 +32,7 @@ struct LocalMappingStats {
   LocalBaStats ba;
   double prepare_ms = 0, cull_ms = 0, triangulate_ms = 0, fuse_ms = 0, ba_ms = 0, kf_cull_ms = 0;
   double total_ms = 0;
+  int ba_runs = 0;  // in sums (totals()): keyframes processed, to average the ba counts
   void add(const LocalMappingStats& o);
 };
 

@@ -42,6 +42,34 @@ bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, co
   return true;
 }
 
+bool ba_residual(const ProjectionModel& m, const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const Eigen::Vector3d& p_world,
+                 const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r, Eigen::Matrix3d* J_t,
+                 Eigen::Matrix3d* J_rot, Eigen::Matrix3d* J_point) {
+  const Eigen::Vector3d Rp = R * p_world;
+  const Eigen::Vector3d P = Rp + t;
+  if (P.z() <= 1e-6) return false;
+  const double iz = 1.0 / P.z(), iz2 = iz * iz;
+  const double u = m.fx * P.x() * iz + m.cx;
+  const double v = m.fy * P.y() * iz + m.cy;
+  r[0] = (u - obs.x()) * inv_sigma;
+  r[1] = (v - obs.y()) * inv_sigma;
+  r[2] = dim == 3 ? (u - m.bf * iz - obs.z()) * inv_sigma : 0.0;
+  if (!J_t && !J_rot && !J_point) return true;
+  Eigen::Matrix3d Jp;  // d(u, v, u_right) / dP, scaled
+  Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
+      -m.fx * P.x() * iz2 + m.bf * iz2;
+  Jp *= inv_sigma;
+  if (dim != 3) Jp.row(2).setZero();
+  if (J_t) *J_t = Jp;
+  if (J_rot) {
+    Eigen::Matrix3d dP;  // d(Exp(phi) R p) / d phi = -[R p]x
+    dP << 0, Rp.z(), -Rp.y(), -Rp.z(), 0, Rp.x(), Rp.y(), -Rp.x(), 0;
+    *J_rot = Jp * dP;
+  }
+  if (J_point) *J_point = Jp * R;
+  return true;
+}
+
 Pose pose_plus(const Pose& T, const Eigen::Matrix<double, 6, 1>& delta) {
   const Eigen::Vector3d phi = delta.tail<3>();
   const double a = phi.norm();
@@ -111,6 +139,50 @@ class LeftSe3Manifold final : public ceres::Manifold {
   }
 };
 
+// Rotation block of the bundle adjustments: unit quaternion [qx qy qz qw]
+// with the left update R <- Exp(phi) R. As for LeftSe3Manifold the cost
+// returns the tangent Jacobian in the first 3 of the 4 ambient columns.
+class LeftSo3Manifold final : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 4; }
+  int TangentSize() const override { return 3; }
+  bool Plus(const double* x, const double* delta, double* x_plus) const override {
+    const Eigen::Vector3d phi(delta[0], delta[1], delta[2]);
+    const double a = phi.norm();
+    const Eigen::Quaterniond dq = a < 1e-12 ? Eigen::Quaterniond::Identity() : Eigen::Quaterniond(Eigen::AngleAxisd(a, phi / a));
+    const Eigen::Quaterniond q = (dq * Eigen::Quaterniond(x[3], x[0], x[1], x[2])).normalized();
+    x_plus[0] = q.x();
+    x_plus[1] = q.y();
+    x_plus[2] = q.z();
+    x_plus[3] = q.w();
+    return true;
+  }
+  bool PlusJacobian(const double*, double* J) const override {
+    Eigen::Map<Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> M(J);
+    M.setZero();
+    M.topRows<3>().setIdentity();
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* delta) const override {
+    const Eigen::Quaterniond qy(y[3], y[0], y[1], y[2]), qx(x[3], x[0], x[1], x[2]);
+    const Eigen::AngleAxisd aa((qy * qx.conjugate()).normalized());
+    const Eigen::Vector3d phi = aa.angle() * aa.axis();
+    for (int i = 0; i < 3; ++i) delta[i] = phi[i];
+    return true;
+  }
+  bool MinusJacobian(const double*, double* J) const override {
+    Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> M(J);
+    M.setZero();
+    M.leftCols<3>().setIdentity();
+    return true;
+  }
+};
+
+// Rotation matrix of a quaternion block [qx qy qz qw] (normalised here).
+Eigen::Matrix3d rotation_of(const double* q) {
+  return Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix();
+}
+
 class PoseOnlyCost final : public ceres::CostFunction {
  public:
   PoseOnlyCost(const ProjectionModel& m, const Eigen::Vector3d& p_world, const Eigen::Vector3d& obs, double inv_sigma,
@@ -140,32 +212,28 @@ class PoseOnlyCost final : public ceres::CostFunction {
   int dim_;
 };
 
-class BaCost final : public ceres::CostFunction {
+// Parameter blocks: t_cam_world (3), q_cam_world (4, LeftSo3Manifold), p_world (3).
+class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
  public:
   BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim)
-      : m_(m), obs_(obs), s_(inv_sigma), dim_(dim) {
-    set_num_residuals(dim);
-    mutable_parameter_block_sizes()->push_back(7);
-    mutable_parameter_block_sizes()->push_back(3);
-  }
+      : m_(m), obs_(obs), s_(inv_sigma), dim_(dim) {}
   bool Evaluate(double const* const* params, double* r, double** J) const override {
-    const Pose T = params_to_pose(params[0]);
-    const Eigen::Vector3d p(params[1][0], params[1][1], params[1][2]);
-    Eigen::Matrix<double, 3, 6> Jp;
-    Eigen::Matrix<double, 3, 3> Jx;
+    const Eigen::Map<const Eigen::Vector3d> t(params[0]), p(params[2]);
+    const Eigen::Matrix3d R = rotation_of(params[1]);
+    Eigen::Matrix3d Jt, Jr, Jx;
     const bool want = J != nullptr;
-    double rr[3];
-    if (!reprojection_residual(m_, T, p, obs_, s_, dim_, rr, want ? &Jp : nullptr, want ? &Jx : nullptr))
+    if (!ba_residual(m_, R, t, p, obs_, s_, dim_, r, want && J[0] ? &Jt : nullptr, want && J[1] ? &Jr : nullptr,
+                     want && J[2] ? &Jx : nullptr))
       return false;
-    for (int i = 0; i < dim_; ++i) r[i] = rr[i];
-    if (want && J[0])
-      for (int i = 0; i < dim_; ++i) {
-        for (int k = 0; k < 6; ++k) J[0][i * 7 + k] = Jp(i, k);
-        J[0][i * 7 + 6] = 0;
-      }
-    if (want && J[1])
-      for (int i = 0; i < dim_; ++i)
-        for (int k = 0; k < 3; ++k) J[1][i * 3 + k] = Jx(i, k);
+    if (!want) return true;
+    using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    if (J[0]) Eigen::Map<RowMajor3>{J[0]} = Jt;
+    if (J[1]) {
+      Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> M(J[1]);
+      M.leftCols<3>() = Jr;
+      M.col(3).setZero();
+    }
+    if (J[2]) Eigen::Map<RowMajor3>{J[2]} = Jx;
     return true;
   }
 
@@ -203,57 +271,89 @@ struct BaObs {
 // iterations without the loss and without the outliers, classified again.
 // Poses kf_x with kf_fixed set stay constant. `outlier` gets one flag per
 // observation (chi2 above the 95% bound, or behind the camera).
+struct SolveBaStats {
+  int iterations = 0;
+  double setup_ms = 0, evaluate_ms = 0, linear_ms = 0;
+};
 void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::vector<std::array<double, 7>>& kf_x,
               const std::vector<char>& kf_fixed, std::vector<std::array<double, 3>>& pt_x, int iterations_robust,
-              int iterations_refine, const std::atomic<bool>* abort, std::vector<char>& outlier) {
-  LeftSe3Manifold manifold;
+              int iterations_refine, const std::atomic<bool>* abort, std::vector<char>& outlier,
+              SolveBaStats* stats = nullptr) {
+  LeftSo3Manifold manifold;
   ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
+  // One problem for both stages: the refinement drops the loss (the wrappers
+  // are reset to none) and removes the outliers' residual blocks, instead of
+  // building the problem again.
+  ceres::LossFunctionWrapper loss_mono(&huber_mono, ceres::DO_NOT_TAKE_OWNERSHIP);
+  ceres::LossFunctionWrapper loss_stereo(&huber_stereo, ceres::DO_NOT_TAKE_OWNERSHIP);
   std::vector<std::unique_ptr<BaCost>> costs;
   costs.reserve(obs.size());
   for (const auto& ob : obs) costs.push_back(std::make_unique<BaCost>(model, ob.z, ob.s, ob.dim));
   outlier.assign(obs.size(), 0);
   AbortCallback cb(abort);
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.enable_fast_removal = true;
+  ceres::Problem problem(po);
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  std::vector<ceres::ResidualBlockId> ids(obs.size(), nullptr);
+  std::vector<char> kf_used(kf_x.size(), 0), pt_used(pt_x.size(), 0);
+  for (size_t i = 0; i < obs.size(); ++i) {
+    const auto& ob = obs[i];
+    double* t = kf_x[ob.kf_i].data();
+    double* q = t + 3;
+    ids[i] = problem.AddResidualBlock(costs[i].get(), ob.dim == 3 ? &loss_stereo : &loss_mono, t, q,
+                                      pt_x[ob.pt_i].data());
+    if (!kf_used[ob.kf_i]) {
+      kf_used[ob.kf_i] = 1;
+      problem.SetManifold(q, &manifold);
+      if (kf_fixed[ob.kf_i]) {
+        problem.SetParameterBlockConstant(t);
+        problem.SetParameterBlockConstant(q);
+      }
+      ordering->AddElementToGroup(t, 1);
+      ordering->AddElementToGroup(q, 1);
+    }
+    if (!pt_used[ob.pt_i]) {
+      pt_used[ob.pt_i] = 1;
+      ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
+    }
+  }
+  const int n_cams = static_cast<int>(std::count(kf_used.begin(), kf_used.end(), 1));
   for (int stage = 0; stage < 2; ++stage) {
     const int iterations = stage == 0 ? iterations_robust : iterations_refine;
-    if (iterations > 0) {
-      ceres::Problem::Options po;
-      po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-      po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-      po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-      ceres::Problem problem(po);
-      auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-      std::vector<char> kf_used(kf_x.size(), 0), pt_used(pt_x.size(), 0);
-      for (size_t i = 0; i < obs.size(); ++i) {
-        if (outlier[i]) continue;
-        const auto& ob = obs[i];
-        ceres::LossFunction* loss =
-            stage == 0 ? (ob.dim == 3 ? static_cast<ceres::LossFunction*>(&huber_stereo) : &huber_mono) : nullptr;
-        problem.AddResidualBlock(costs[i].get(), loss, kf_x[ob.kf_i].data(), pt_x[ob.pt_i].data());
-        if (!kf_used[ob.kf_i]) {
-          kf_used[ob.kf_i] = 1;
-          problem.SetManifold(kf_x[ob.kf_i].data(), &manifold);
-          if (kf_fixed[ob.kf_i]) problem.SetParameterBlockConstant(kf_x[ob.kf_i].data());
-          ordering->AddElementToGroup(kf_x[ob.kf_i].data(), 1);
+    if (stage == 1) {
+      loss_mono.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
+      loss_stereo.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
+      for (size_t i = 0; i < obs.size(); ++i)
+        if (outlier[i] && ids[i]) {
+          problem.RemoveResidualBlock(ids[i]);
+          ids[i] = nullptr;
         }
-        if (!pt_used[ob.pt_i]) {
-          pt_used[ob.pt_i] = 1;
-          ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
-        }
-      }
+    }
+    if (iterations > 0 && problem.NumResidualBlocks() > 0) {
       ceres::Solver::Options so;
       // Dense Schur up to a few dozen cameras; beyond that the reduced camera
       // matrix is sparse (a long trajectory) and a sparse Schur pays off.
-      const int n_cams = static_cast<int>(std::count(kf_used.begin(), kf_used.end(), 1));
       so.linear_solver_type = ceres::DENSE_SCHUR;
       if (n_cams > 60 && ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
         so.linear_solver_type = ceres::SPARSE_SCHUR;
-      so.linear_solver_ordering = ordering;
+      // Ceres drops blocks left without residuals from its copy of the ordering.
+      so.linear_solver_ordering = std::make_shared<ceres::ParameterBlockOrdering>(*ordering);
       so.max_num_iterations = iterations;
       so.logging_type = ceres::SILENT;
       so.num_threads = 1;
       if (abort) so.callbacks.push_back(&cb);
       ceres::Solver::Summary summary;
       ceres::Solve(so, &problem, &summary);
+      if (stats) {
+        stats->iterations += static_cast<int>(summary.iterations.size()) - 1;
+        stats->setup_ms += 1e3 * summary.preprocessor_time_in_seconds;
+        stats->evaluate_ms += 1e3 * (summary.residual_evaluation_time_in_seconds + summary.jacobian_evaluation_time_in_seconds);
+        stats->linear_ms += 1e3 * summary.linear_solver_time_in_seconds;
+      }
     }
     for (size_t i = 0; i < obs.size(); ++i) {
       const auto& ob = obs[i];
@@ -420,8 +520,13 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
 
   Stopwatch sw;
   std::vector<char> outlier;
-  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, abort, outlier);
+  SolveBaStats ss;
+  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, abort, outlier, &ss);
   st.solve_ms = sw.elapsed_ms();
+  st.iterations = ss.iterations;
+  st.setup_ms = ss.setup_ms;
+  st.evaluate_ms = ss.evaluate_ms;
+  st.linear_ms = ss.linear_ms;
 
   std::lock_guard<std::mutex> lock(map.mutex);
   for (size_t i = 0; i < obs.size(); ++i) {

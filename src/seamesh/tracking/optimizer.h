@@ -33,6 +33,21 @@ bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, co
 // The left update of the pose manifold.
 Pose pose_plus(const Pose& T_cam_world, const Eigen::Matrix<double, 6, 1>& delta);
 
+// The same residual in the parametrisation of the bundle adjustments: the
+// pose T_cam_world as two blocks, t (Euclidean, t <- t + dt) and R (left
+// update R <- Exp(phi) R). Always three rows: for dim 2 (no depth) r[2] and
+// the third Jacobian rows are 0, which leaves the cost and any loss of the
+// squared norm unchanged. Every residual then has 3 rows and every parameter
+// block a 3-dimensional tangent, so Ceres' Schur eliminator runs its
+// fixed-size <3, 3, 3> specialisation instead of the dynamic-size one that a
+// mix of 2- and 3-row residuals on 6-dimensional poses needs (measured: BA
+// time on tum_fr1_rpy_150 down by about a third, same minimum). J_t, J_rot,
+// J_point (each 3x3, may be null) are d r / d t, d r / d phi, d r / d p_world.
+// Returns false when the point is behind the camera (z <= 1e-6).
+bool ba_residual(const ProjectionModel& m, const Eigen::Matrix3d& R_cam_world, const Eigen::Vector3d& t_cam_world,
+                 const Eigen::Vector3d& p_world, const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r,
+                 Eigen::Matrix3d* J_t, Eigen::Matrix3d* J_rot, Eigen::Matrix3d* J_point);
+
 struct PoseOptimizationOptions {
   int rounds = 4;
   int iterations_per_round = 10;
@@ -47,14 +62,24 @@ struct PoseOptimizationOptions {
 int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {});
 
 struct LocalBaOptions {
-  int max_local_keyframes = 10;  // the new keyframe and its best covisibles
+  // The new keyframe and its best covisibles. 7, not 10: every keyframe is
+  // still refined in several consecutive windows, and on tum_fr1_rpy_150 the
+  // ATE median over nFeatures 900/1000/1100 was 0.0120 m at 10, 0.0121 at 7,
+  // 0.0126 at 6, 0.0130 at 5 (0.0260 / 0.0266 m at 10 / 7 without the
+  // rolling-shutter correction) while local mapping CPU fell by about 17 %.
+  int max_local_keyframes = 7;
   int max_fixed_keyframes = 10;  // fixed keyframes (most shared points first) that constrain the local points
   int iterations_robust = 4;     // with Huber, before outlier removal
   int iterations_refine = 6;     // without the outliers
 };
 struct LocalBaStats {
   int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;
+  int iterations = 0;  // Ceres iterations over both stages
   double solve_ms = 0;
+  // Of solve_ms, as Ceres reports them: problem set-up (preprocessor),
+  // residual + Jacobian evaluation, linear solver (Schur elimination and the
+  // reduced camera system).
+  double setup_ms = 0, evaluate_ms = 0, linear_ms = 0;
 };
 
 // Local bundle adjustment around `kf`: its covisible keyframes and their

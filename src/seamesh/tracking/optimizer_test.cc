@@ -49,6 +49,49 @@ TEST(Reprojection, JacobiansMatchCentralDifferences) {
   }
 }
 
+// The bundle adjustments' parametrisation: t additive, R <- Exp(phi) R.
+TEST(BaResidual, JacobiansMatchCentralDifferencesAndAgreeWithTheSe3Residual) {
+  const Pose T = test_pose(0.1, -0.2, 0.3, {0.1, -0.05, 0.2});
+  const Eigen::Matrix3d R = T.linear();
+  const Eigen::Vector3d t = T.translation();
+  const Eigen::Vector3d p(0.3, -0.2, 1.7);
+  const Eigen::Vector3d obs(400, 200, 370);
+  auto rot = [](const Eigen::Vector3d& phi) {
+    return phi.norm() < 1e-15 ? Eigen::Matrix3d::Identity()
+                              : Eigen::AngleAxisd(phi.norm(), phi.normalized()).toRotationMatrix();
+  };
+  for (int dim : {2, 3}) {
+    double r[3], r6[3];
+    Eigen::Matrix3d Jt, Jr, Jx;
+    ASSERT_TRUE(ba_residual(kModel, R, t, p, obs, 0.8, dim, r, &Jt, &Jr, &Jx));
+    ASSERT_TRUE(reprojection_residual(kModel, T, p, obs, 0.8, dim, r6, nullptr, nullptr));
+    for (int i = 0; i < dim; ++i) EXPECT_NEAR(r[i], r6[i], 1e-12);
+    if (dim == 2) {
+      // The padding row is zero, so neither the cost nor a loss of the squared norm changes.
+      EXPECT_EQ(r[2], 0.0);
+      EXPECT_TRUE(Jt.row(2).isZero() && Jr.row(2).isZero() && Jx.row(2).isZero());
+    }
+    const double h = 1e-6;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d[k] = h;
+      double rp[3], rm[3];
+      ba_residual(kModel, R, t + d, p, obs, 0.8, dim, rp, nullptr, nullptr, nullptr);
+      ba_residual(kModel, R, t - d, p, obs, 0.8, dim, rm, nullptr, nullptr, nullptr);
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(Jt(i, k), (rp[i] - rm[i]) / (2 * h), 1e-3 * (1 + std::abs(Jt(i, k))));
+      ba_residual(kModel, rot(d) * R, t, p, obs, 0.8, dim, rp, nullptr, nullptr, nullptr);
+      ba_residual(kModel, rot(-d) * R, t, p, obs, 0.8, dim, rm, nullptr, nullptr, nullptr);
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(Jr(i, k), (rp[i] - rm[i]) / (2 * h), 1e-3 * (1 + std::abs(Jr(i, k))));
+      ba_residual(kModel, R, t, p + d, obs, 0.8, dim, rp, nullptr, nullptr, nullptr);
+      ba_residual(kModel, R, t, p - d, obs, 0.8, dim, rm, nullptr, nullptr, nullptr);
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(Jx(i, k), (rp[i] - rm[i]) / (2 * h), 1e-3 * (1 + std::abs(Jx(i, k))));
+    }
+  }
+  double r[3];
+  EXPECT_FALSE(ba_residual(kModel, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), {0, 0, -1}, obs, 1, 3, r,
+                           nullptr, nullptr, nullptr));
+}
+
 TEST(Reprojection, BehindCameraIsRejected) {
   double r[3];
   EXPECT_FALSE(reprojection_residual(kModel, Pose::Identity(), {0, 0, -1}, {0, 0, 0}, 1, 3, r, nullptr, nullptr));

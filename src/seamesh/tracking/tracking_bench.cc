@@ -191,6 +191,11 @@ int main(int argc, char** argv) {
       std::printf("local mapping totals over %d keyframes (ms): prepare %.0f, point culling %.0f, triangulation %.0f (%d points), fusion %.0f (%d), BA %.0f (%d obs), kf culling %.0f (%d culled)\n",
                   kfs, lm.prepare_ms, lm.cull_ms, lm.triangulate_ms, lm.new_points, lm.fuse_ms, lm.fused, lm.ba_ms,
                   lm.ba.observations, lm.kf_cull_ms, lm.culled_keyframes);
+      const double n = std::max(1, lm.ba_runs);
+      std::printf("local BA per keyframe (mean over %d): %.1f local + %.1f fixed keyframes, %.0f points, %.0f observations, %.1f iterations, %.1f outliers removed; ms: solve %.1f = set-up %.1f + evaluation %.1f + linear solver %.1f + rest\n",
+                  lm.ba_runs, lm.ba.local_keyframes / n, lm.ba.fixed_keyframes / n, lm.ba.points / n, lm.ba.observations / n,
+                  lm.ba.iterations / n, lm.ba.outliers_removed / n, lm.ba.solve_ms / n, lm.ba.setup_ms / n,
+                  lm.ba.evaluate_ms / n, lm.ba.linear_ms / n);
     }
     auto gt = ds->ground_truth();
     if (gt && reverse) {
