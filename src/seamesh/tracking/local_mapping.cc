@@ -231,7 +231,7 @@ void LocalMapper::fuse(KeyFrame* kf, LocalMappingStats& st) {
 void LocalMapper::cull_keyframes(KeyFrame* kf, LocalMappingStats& st) {
   const double th_depth = kf->cam->th_depth_m;
   for (KeyFrame* c : kf->best_covisibles(-1)) {
-    if (c->id == 0 || c->bad || c == kf) continue;
+    if (c->map_origin || c->bad || c == kf) continue;
     int n_points = 0, redundant = 0;
     for (size_t i = 0; i < c->points.size(); ++i) {
       const MapPointPtr& mp = c->points[i];

@@ -118,7 +118,11 @@ Eigen::Vector3d KeyFrame::unproject_world(int i) const {
 KeyFrame* Map::add_keyframe(const Frame& f) {
   keyframes_.push_back(std::make_shared<KeyFrame>(next_kf_id_++, f));
   ++live_;
-  return keyframes_.back().get();
+  KeyFrame* kf = keyframes_.back().get();
+  kf->map_id = current_map_id_;
+  kf->map_origin = origin_of_map_ != current_map_id_;
+  origin_of_map_ = current_map_id_;
+  return kf;
 }
 
 MapPointPtr Map::add_point(const Eigen::Vector3d& p_world, KeyFrame* ref) {
@@ -190,7 +194,7 @@ void Map::update_connections(KeyFrame* kf) {
 }
 
 void Map::cull_keyframe(KeyFrame* kf) {
-  if (kf->bad || kf->id == 0) return;
+  if (kf->bad || kf->map_origin) return;
   // Parent: the best covisible live keyframe (never a culled one, so the
   // parent chains never loop).
   KeyFrame* parent = nullptr;

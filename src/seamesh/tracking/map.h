@@ -70,6 +70,12 @@ class KeyFrame {
   std::shared_ptr<const FrameCamera> cam;
   cv::Mat gray_small;
   bool bad = false;
+  // Map segment: a new one starts when tracking re-initialises after a
+  // permanent loss (Map::start_new_map). Keyframes and points of different
+  // segments share no observation; each segment's first keyframe is its
+  // origin: never culled, always fixed in BA (the segment's gauge).
+  int map_id = 0;
+  bool map_origin = false;
 
   Pose T_cam_world() const { return T_cam_world_; }
   void set_pose(const Pose& T_cam_world) { T_cam_world_ = T_cam_world; }
@@ -118,6 +124,9 @@ class Map {
   KeyFrame* keyframe(int id) const;
   const std::map<long, MapPointPtr>& points() const { return points_; }
   int max_keyframe_id() const { return next_kf_id_ - 1; }
+  // Starts a new map segment: the next keyframe added is its origin. Returns its id.
+  int start_new_map() { return ++current_map_id_; }
+  int current_map_id() const { return current_map_id_; }
 
  private:
   std::vector<KeyFramePtr> keyframes_;  // index = id
@@ -125,6 +134,8 @@ class Map {
   int next_kf_id_ = 0;
   long next_point_id_ = 0;
   size_t live_ = 0;
+  int current_map_id_ = 0;
+  int origin_of_map_ = -1;  // the map id whose origin has been added
 };
 
 // Hamming distance of two 32-byte descriptors.

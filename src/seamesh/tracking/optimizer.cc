@@ -500,7 +500,7 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
     kf_fixed.assign(kfs.size(), 0);
     for (size_t k = 0; k < kfs.size(); ++k) {
       pose_to_params(kfs[k]->T_cam_world(), kf_x[k].data());
-      kf_fixed[k] = static_cast<int>(k) >= st.local_keyframes || kfs[k]->id == 0;
+      kf_fixed[k] = static_cast<int>(k) >= st.local_keyframes || kfs[k]->map_origin;
     }
     pt_x.resize(pts.size());
     for (size_t p = 0; p < pts.size(); ++p)
@@ -583,7 +583,13 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   std::vector<std::array<double, 7>> kf_x(kfs.size());
   std::vector<char> kf_fixed(kfs.size(), 0);
   for (size_t k = 0; k < kfs.size(); ++k) pose_to_params(kfs[k]->T_cam_world(), kf_x[k].data());
-  kf_fixed[0] = 1;  // the oldest live keyframe (normally keyframe 0, the world anchor) fixes the gauge
+  // The oldest live keyframe of each map segment (normally its origin) fixes
+  // that segment's gauge: segments share no observation.
+  {
+    std::set<int> seen;
+    for (size_t k = 0; k < kfs.size(); ++k)
+      if (seen.insert(kfs[k]->map_id).second) kf_fixed[k] = 1;
+  }
   std::vector<std::array<double, 3>> pt_x(pts.size());
   for (size_t p = 0; p < pts.size(); ++p)
     for (int c = 0; c < 3; ++c) pt_x[p][c] = pts[p]->p_world[c];

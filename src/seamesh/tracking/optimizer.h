@@ -84,7 +84,7 @@ struct LocalBaStats {
 
 // Local bundle adjustment around `kf`: its covisible keyframes and their
 // points are free, keyframes that see those points but are not covisible
-// enough are fixed (and keyframe 0, the world anchor, always). Locks
+// enough are fixed (and the origin of each map segment, always). Locks
 // map.mutex to read and to write back, not while solving; `abort` (may be
 // null) stops the solver early when the tracker has a new keyframe waiting.
 // Observations left with a chi2 above the 95% bound are erased afterwards.
@@ -103,7 +103,7 @@ struct GlobalBaStats {
 
 // Bundle adjustment over every live keyframe and every map point seen by at
 // least two of them (ORB-SLAM's global BA, run once when tracking ends). The
-// oldest live keyframe is fixed (the gauge). Holds map.mutex throughout, so
+// oldest live keyframe of each map segment is fixed (its gauge). Holds map.mutex throughout, so
 // local mapping must be stopped or idle. Outlier observations (chi2 above the
 // 95% bound after the robust stage) are left out of the refinement but kept
 // in the map. Culled keyframes follow their parents. With fewer than two

@@ -34,6 +34,7 @@ void TrackingOptions::check() const {
     throw SettingsError("Tracking.min_keyframe_gap must be in [0, Tracking.max_keyframe_gap]");
   if (recently_lost_frames < 0) throw SettingsError("Tracking.recently_lost_frames must be >= 0");
   if (reloc_candidates < 1) throw SettingsError("Tracking.reloc_candidates must be >= 1");
+  if (reinit_after_lost_frames < 0) throw SettingsError("Tracking.reinit_after_lost_frames must be >= 0");
   if (!(search_th_last > 0) || !(search_th_local > 0)) throw SettingsError("Tracking.search_th_* must be > 0");
   local_mapping.check();
   if (global_ba_iterations < 0) throw SettingsError("Tracking.global_ba_iterations must be >= 0");
@@ -57,6 +58,7 @@ TrackingOptions read_tracking_options(const Settings& s) {
   o.kf_ref_ratio = s.get_double_or("Tracking.kf_ref_ratio", o.kf_ref_ratio, 0.1, 1.0);
   o.recently_lost_frames = s.get_int_or("Tracking.recently_lost_frames", o.recently_lost_frames, 0, 1000000);
   o.reloc_candidates = s.get_int_or("Tracking.reloc_candidates", o.reloc_candidates, 1, 1000);
+  o.reinit_after_lost_frames = s.get_int_or("Tracking.reinit_after_lost_frames", o.reinit_after_lost_frames, 0, 1000000);
   o.search_th_last = s.get_double_or("Tracking.search_th_last", o.search_th_last, 0.5, 100);
   o.search_th_local = s.get_double_or("Tracking.search_th_local", o.search_th_local, 0.5, 100);
   auto& lm = o.local_mapping;
@@ -125,11 +127,19 @@ struct Tracker::Impl {
     if (realtime) mapper.start();
   }
 
-  bool initialize(Frame& cur, TrackResult& res);
+  bool initialize(Frame& cur, TrackResult& res, const Pose& T_cam_world = Pose::Identity());
+  // Starts a new map segment from cur (see TrackingOptions::reinit_after_lost_frames).
+  bool reinitialise(Frame& cur, TrackResult& res);
   void update_last_frame();
   bool track_motion_model(Frame& cur);
   bool track_reference_keyframe(Frame& cur);
   bool relocalise(Frame& cur, std::string& reason);
+  // Tries the `k` best-ranked of `kfs` in turn (PnP RANSAC, pose
+  // optimisation, more matches from the candidate's neighbourhood). Returns
+  // the verified keyframe (cur then holds pose and matches) or null; sets
+  // best_inliers and, if not null, the ranking (keyframe ids, scores).
+  KeyFrame* relocalise_in(Frame& cur, const std::vector<KeyFrame*>& kfs, int k, int& best_inliers,
+                          std::vector<std::pair<int, double>>* ranked_out);
   bool track_local_map(Frame& cur, int& inliers);
   bool need_keyframe(const Frame& cur, int inliers);
   KeyFrame* create_keyframe(Frame& cur);
@@ -154,14 +164,14 @@ std::vector<int> by_depth(const Features& f) {
 }
 }  // namespace
 
-bool Tracker::Impl::initialize(Frame& cur, TrackResult& res) {
+bool Tracker::Impl::initialize(Frame& cur, TrackResult& res, const Pose& T_cam_world) {
   const auto idx = by_depth(cur.features);
   if (static_cast<int>(idx.size()) < opt.min_init_features) {
     res.reason = "not enough keypoints with depth to initialise (" + std::to_string(idx.size()) + " < " +
                  std::to_string(opt.min_init_features) + ")";
     return false;
   }
-  cur.T_cam_world = Pose::Identity();
+  cur.T_cam_world = T_cam_world;
   KeyFrame* kf = map.add_keyframe(cur);
   for (int i : idx) {
     MapPointPtr mp = map.add_point(kf->unproject_world(i), kf);
@@ -252,17 +262,54 @@ bool Tracker::Impl::track_reference_keyframe(Frame& cur) {
   return discard_outliers(cur) >= 10;
 }
 
+bool Tracker::Impl::reinitialise(Frame& cur, TrackResult& res) {
+  // Checked before a segment is started, so that frames without enough
+  // depth (a black or blank view) do not each open an empty segment.
+  const auto idx = by_depth(cur.features);
+  if (static_cast<int>(idx.size()) < opt.min_init_features) {
+    res.reason += "; no new map: " + std::to_string(idx.size()) + " keypoints with depth < " +
+                  std::to_string(opt.min_init_features);
+    return false;
+  }
+  const int lost = lost_frames;
+  const int id = map.start_new_map();
+  // At the last tracked pose: the file stays continuous (the true motion
+  // during the gap is unknown).
+  if (!initialize(cur, res, have_last ? last.T_cam_world : Pose::Identity())) return false;
+  have_last = false;  // no motion model across the gap
+  velocity.reset();
+  res.reason = "new map " + std::to_string(id) + " after " + std::to_string(lost) + " lost frames";
+  return true;
+}
+
 bool Tracker::Impl::relocalise(Frame& cur, std::string& reason) {
-  const auto kfs = map.keyframes();
+  std::vector<KeyFrame*> kfs;
+  for (KeyFrame* k : map.keyframes())
+    if (k->map_id == map.current_map_id()) kfs.push_back(k);
+  int best_inliers = 0;
+  if (KeyFrame* kf = relocalise_in(cur, kfs, opt.reloc_candidates, best_inliers, nullptr)) {
+    last_reloc_frame = cur.id;
+    ref_kf = kf;
+    return true;
+  }
+  reason = "relocalisation failed: " + std::to_string(std::min<size_t>(kfs.size(), opt.reloc_candidates)) +
+           " candidate keyframes, best " + std::to_string(best_inliers) + " inliers";
+  return false;
+}
+
+KeyFrame* Tracker::Impl::relocalise_in(Frame& cur, const std::vector<KeyFrame*>& kfs, int k, int& best_inliers,
+                                       std::vector<std::pair<int, double>>* ranked_out) {
   std::vector<cv::Mat> thumbs;
-  for (KeyFrame* k : kfs) thumbs.push_back(k->gray_small);
-  const auto ranked = rank_places(cur.gray_small, thumbs, opt.reloc_candidates);
+  for (KeyFrame* c : kfs) thumbs.push_back(c->gray_small);
+  const auto ranked = rank_places(cur.gray_small, thumbs, k);
+  if (ranked_out)
+    for (const auto& [ki, score] : ranked) ranked_out->emplace_back(kfs[ki]->id, score);
   const cv::Mat K = [&] {
     cv::Mat m;
     cv::eigen2cv(cam->camera.K(), m);
     return m;
   }();
-  int best_inliers = 0;
+  best_inliers = 0;
   for (const auto& [ki, score] : ranked) {
     KeyFrame* kf = kfs[ki];
     std::fill(cur.points.begin(), cur.points.end(), nullptr);
@@ -316,16 +363,10 @@ bool Tracker::Impl::relocalise(Frame& cur, std::string& reason) {
       discard_outliers(cur);
     }
     best_inliers = std::max(best_inliers, good);
-    if (good >= opt.min_inliers_after_reloc) {
-      last_reloc_frame = cur.id;
-      ref_kf = kf;
-      return true;
-    }
+    if (good >= opt.min_inliers_after_reloc) return kf;
   }
   std::fill(cur.points.begin(), cur.points.end(), nullptr);
-  reason = "relocalisation failed: " + std::to_string(ranked.size()) + " candidate keyframes, best " +
-           std::to_string(best_inliers) + " inliers";
-  return false;
+  return nullptr;
 }
 
 bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
@@ -462,6 +503,24 @@ void Tracker::shutdown() {
 
 tracking::GlobalBaStats Tracker::global_ba_stats() const { return impl_->global_ba; }
 
+RelocalisationProbe Tracker::probe_relocalisation(const RgbdFrame& frame, double exclude_within_s, int candidates) {
+  Impl& m = *impl_;
+  RelocalisationProbe out;
+  // No motion is known for a lost frame: no rolling-shutter correction either.
+  Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, frame.name(),
+                         nullptr);
+  std::lock_guard<std::mutex> lock(m.map.mutex);
+  std::vector<KeyFrame*> kfs;
+  for (KeyFrame* k : m.map.keyframes())
+    if (k->map_id == m.map.current_map_id() && std::abs(k->stamp_s - frame.stamp_s) > exclude_within_s) kfs.push_back(k);
+  KeyFrame* kf = m.relocalise_in(cur, kfs, std::max(1, candidates), out.inliers, &out.ranked);
+  if (kf) {
+    out.keyframe_id = kf->id;
+    out.T_world_cam = cur.T_cam_world.inverse();
+  }
+  return out;
+}
+
 TrackResult Tracker::track(const RgbdFrame& frame) {
   Impl& m = *impl_;
   Stopwatch sw;
@@ -497,7 +556,8 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   KeyFrame* new_kf = nullptr;
   {
     std::unique_lock<std::mutex> lock(m.map.mutex);
-    bool ok = false;
+    bool ok = false, reinitialised = false;
+    std::string note;  // kept on an OK frame (a new map segment)
     if (state_ == TrackingState::kNotInitialized) {
       ok = m.initialize(cur, res);
       if (ok) new_kf = m.map.keyframe(res.keyframe_id);
@@ -509,19 +569,26 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
         if (!ok) res.reason = "motion model and reference keyframe both failed";
       }
       if (!ok && state_ != TrackingState::kOk) ok = m.relocalise(cur, res.reason);
+      if (!ok && state_ != TrackingState::kOk && m.opt.reinit_after_lost_frames > 0 &&
+          m.lost_frames >= m.opt.reinit_after_lost_frames && m.reinitialise(cur, res)) {
+        new_kf = m.map.keyframe(res.keyframe_id);
+        note = res.reason;
+        reinitialised = true;
+        ok = true;
+      }
       if (!ok && state_ == TrackingState::kOk) {
         // Lost this very frame: try relocalising at once.
         std::string why;
         ok = m.relocalise(cur, why);
         if (!ok) res.reason += "; " + why;
       }
-      res.matches = ok ? m.count_map_matches(cur) : 0;
-      int inliers = 0;
-      if (ok) {
+      if (!reinitialised) res.matches = ok ? m.count_map_matches(cur) : 0;
+      int inliers = reinitialised ? res.inliers : 0;
+      if (ok && !reinitialised) {
         ok = m.track_local_map(cur, inliers);
         if (!ok) res.reason = "too few local-map inliers (" + std::to_string(inliers) + ")";
       }
-      if (ok && m.opt.rolling_shutter_line_s != 0 && m.have_last && m.opt.rolling_shutter_refine) {
+      if (ok && !reinitialised && m.opt.rolling_shutter_line_s != 0 && m.have_last && m.opt.rolling_shutter_refine) {
         // The motion model only predicted the rotation rate; the tracked pose
         // measures it. Correct the keypoints with the measured rate and refine
         // the pose once more, so the keyframe made from this frame carries
@@ -543,7 +610,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
         }
       }
       res.inliers = inliers;
-      if (ok && m.need_keyframe(cur, inliers)) {
+      if (ok && !reinitialised && m.need_keyframe(cur, inliers)) {
         new_kf = m.create_keyframe(cur);
         res.new_keyframe = true;
         res.keyframe_id = new_kf->id;
@@ -554,7 +621,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       else m.velocity.reset();
       state_ = TrackingState::kOk;
       m.lost_frames = 0;
-      res.reason.clear();
+      res.reason = note;
       res.T_world_cam = cur.T_cam_world.inverse();
       cur.has_pose = true;
       KeyFrame* ref = m.ref_kf;
@@ -568,6 +635,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
     }
     res.state = ok ? TrackingState::kOk : state_;
     res.reference_keyframe_id = m.ref_kf ? m.ref_kf->id : -1;
+    res.map_id = m.map.current_map_id();
   }
   res.track_ms = sw.elapsed_ms();
   const double cpu1 = thread_cpu_ms();
@@ -618,6 +686,7 @@ std::optional<KeyframeInfo> Tracker::keyframe(int id) const {
   info.stamp_s = kf->stamp_s;
   info.T_world_kf = kf->resolved_T_cam_world().inverse();
   info.culled = kf->bad;
+  info.map_id = kf->map_id;
   for (const auto& mp : kf->points)
     if (mp && !mp->bad) info.points_world.push_back(mp->p_world);
   return info;

@@ -42,6 +42,15 @@ struct TrackingOptions {
   double kf_ref_ratio = 0.75;               // Tracking.kf_ref_ratio: new keyframe when tracked < ratio x reference's points
   int recently_lost_frames = 30;            // Tracking.recently_lost_frames: RECENTLY_LOST -> LOST after this many
   int reloc_candidates = 8;                 // Tracking.reloc_candidates: keyframes tried per relocalisation
+  // Tracking.reinit_after_lost_frames: after this many consecutive frames that
+  // neither tracked nor relocalised, the next frame with enough depth starts a
+  // new map segment (a new keyframe from its depth, placed at the last tracked
+  // pose so the trajectory stays continuous in the file; TrackResult.map_id
+  // and reason mark it). Relocalisation then only searches the new segment.
+  // 0: never (the run stays lost until relocalised). 60 frames = 2 s at 30 Hz,
+  // twice Tracking.recently_lost_frames: a revisit within that time still
+  // relocalises into the old map.
+  int reinit_after_lost_frames = 60;
   double search_th_last = 7.0;              // Tracking.search_th_last: window (px at level 0) from the last frame
   double search_th_local = 3.0;             // Tracking.search_th_local: window factor for local map points
   tracking::LocalMappingOptions local_mapping;  // Tracking.triangulation_neighbours, fusion_neighbours, ba_*, ...
@@ -78,11 +87,14 @@ const char* to_string(TrackingState s);
 
 struct TrackResult {
   TrackingState state = TrackingState::kNotInitialized;
-  std::string reason;                 // why the frame was not tracked (empty when OK)
+  // Why the frame was not tracked; when OK empty, or a note on the frame
+  // that started a new map segment ("new map 1 after 60 lost frames").
+  std::string reason;
   std::optional<Pose> T_world_cam;    // set when state == kOk
   bool new_keyframe = false;
   int keyframe_id = -1;               // the new keyframe's id, or -1
   int reference_keyframe_id = -1;
+  int map_id = 0;                     // the active map segment (see TrackingOptions::reinit_after_lost_frames)
   int features = 0, matches = 0, inliers = 0;
   double track_ms = 0;                // extraction + tracking (+ keyframe creation)
   double orb_ms = 0;                  // of which ORB extraction and frame set-up
@@ -98,7 +110,16 @@ struct KeyframeInfo {
   double stamp_s = 0;
   Pose T_world_kf = Pose::Identity();
   bool culled = false;
+  int map_id = 0;                             // map segment: poses of different segments are not aligned
   std::vector<Eigen::Vector3d> points_world;  // its map points (empty once culled)
+};
+
+// What Tracker::probe_relocalisation found for one frame.
+struct RelocalisationProbe {
+  std::vector<std::pair<int, double>> ranked;  // keyframe ids with thumbnail scores, best first
+  std::optional<Pose> T_world_cam;             // set when a candidate was verified
+  int keyframe_id = -1;                        // the verified candidate
+  int inliers = 0;                             // pose inliers (the best candidate's when none verified)
 };
 
 class Tracker {
@@ -139,6 +160,13 @@ class Tracker {
   // Idempotent; track() must not be called afterwards. The destructor only
   // stops local mapping.
   void shutdown();
+  // Diagnostic for benchmarks and tests: relocalises `frame` as a lost
+  // tracker would (place ranking of the active segment's live keyframes,
+  // `candidates` of them verified by PnP RANSAC and pose optimisation), but
+  // leaves out keyframes stamped within exclude_within_s of the frame and
+  // changes no tracking state. Call it with local mapping idle (sequential
+  // mode, or after shutdown()); it updates map-point visibility counters only.
+  RelocalisationProbe probe_relocalisation(const RgbdFrame& frame, double exclude_within_s, int candidates);
   // Statistics of the final global BA (zeros before shutdown() or when off).
   tracking::GlobalBaStats global_ba_stats() const;
 

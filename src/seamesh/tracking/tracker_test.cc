@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <limits>
+#include <opencv2/core.hpp>
+#include <optional>
 #include <set>
 
 #include "seamesh/core/camera_settings.h"
@@ -47,6 +49,16 @@ TEST(TrackingOptions, ReadsOrbSlamKeysAndRejectsBadValues) {
   EXPECT_DOUBLE_EQ(o.th_depth, 40.0);
   EXPECT_DOUBLE_EQ(o.rolling_shutter_line_s, 3.0e-5);
   EXPECT_EQ(o.global_ba_iterations, 10);
+  EXPECT_EQ(o.reinit_after_lost_frames, 60);
+  EXPECT_EQ(read_tracking_options(Settings::from_string("%YAML:1.0\nTracking.reinit_after_lost_frames: 0\n"))
+                .reinit_after_lost_frames,
+            0);
+  try {
+    read_tracking_options(Settings::from_string("%YAML:1.0\nTracking.reinit_after_lost_frames: -1\n", "bad.yaml"));
+    FAIL() << "no throw";
+  } catch (const SettingsError& e) {
+    EXPECT_NE(std::string(e.what()).find("Tracking.reinit_after_lost_frames"), std::string::npos);
+  }
   try {
     read_tracking_options(Settings::from_string("%YAML:1.0\nORBextractor.nLevels: 0\n", "bad.yaml"));
     FAIL() << "no throw";
@@ -148,6 +160,87 @@ TEST(Tracker, TumFr1Rpy150EndToEnd) {
   EXPECT_TRUE(t.keyframe_poses().at(0).isApprox(Pose::Identity()));
   t.shutdown();  // idempotent
   EXPECT_EQ(t.global_ba_stats().observations, g.observations);
+}
+
+// A permanent loss: after Tracking.reinit_after_lost_frames lost frames, a
+// view that cannot be relocalised (the scene mirrored left-right: same
+// geometry, other descriptors) starts map segment 1, placed at the last
+// tracked pose; the segments stay apart and both keep their gauge in the
+// final global BA.
+TEST(Tracker, NewMapSegmentAfterPermanentLoss) {
+  const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+  const Settings s = Settings::from_string(kTumFr1);
+  auto ds = open_dataset(path, read_dataset_options(s));
+  TrackingOptions opt = read_tracking_options(s);
+  opt.reinit_after_lost_frames = 3;
+  Tracker t(read_camera(s), opt, /*realtime=*/false);
+  std::optional<Pose> last_pose;
+  double stamp = 0;
+  for (size_t i = 0; i < 30; ++i) {
+    const RgbdFrame f = ds->load(i);
+    const TrackResult r = t.track(f);
+    ASSERT_EQ(r.state, TrackingState::kOk) << r.reason;
+    EXPECT_EQ(r.map_id, 0);
+    last_pose = r.T_world_cam;
+    stamp = f.stamp_s;
+  }
+  // The probe relocalises an earlier frame against keyframes made > 0.3 s from it.
+  {
+    const RgbdFrame f = ds->load(5);
+    const RelocalisationProbe pr = t.probe_relocalisation(f, 0.3, 8);
+    ASSERT_TRUE(pr.T_world_cam.has_value());
+    const Pose tracked = t.trajectory()[5].T_world_cam;
+    EXPECT_LT((pr.T_world_cam->translation() - tracked.translation()).norm(), 0.05);
+    for (const auto& [id, score] : pr.ranked) EXPECT_GT(std::abs(t.keyframe(id)->stamp_s - f.stamp_s), 0.3);
+  }
+  RgbdFrame blank = ds->load(0);
+  blank.color.setTo(cv::Scalar(0, 0, 0));
+  blank.depth_m.setTo(std::numeric_limits<float>::quiet_NaN());
+  for (int k = 0; k < 4; ++k) {
+    blank.stamp_s = (stamp += 0.033);
+    const TrackResult r = t.track(blank);
+    EXPECT_NE(r.state, TrackingState::kOk);
+    EXPECT_EQ(r.map_id, 0);  // no segment opened for frames without depth
+  }
+  int ok = 0, new_maps = 0;
+  for (size_t i = 60; i < 80; ++i) {
+    RgbdFrame f = ds->load(i);
+    cv::flip(f.color, f.color, 1);
+    cv::flip(f.depth_m, f.depth_m, 1);
+    f.stamp_s = (stamp += 0.033);
+    const TrackResult r = t.track(f);
+    if (i == 60) {
+      ASSERT_EQ(r.state, TrackingState::kOk) << r.reason;
+      EXPECT_NE(r.reason.find("new map 1 after 4 lost frames"), std::string::npos) << r.reason;
+      EXPECT_TRUE(r.new_keyframe);
+      // Continuous in the file: the new segment starts at the last tracked pose.
+      EXPECT_TRUE(r.T_world_cam->isApprox(*last_pose, 1e-9));
+      const auto kf = t.keyframe(r.keyframe_id);
+      ASSERT_TRUE(kf.has_value());
+      EXPECT_EQ(kf->map_id, 1);
+    }
+    if (r.state == TrackingState::kOk) ++ok;
+    new_maps += r.reason.find("new map") != std::string::npos;
+    EXPECT_EQ(r.map_id, 1);
+  }
+  EXPECT_EQ(new_maps, 1);
+  EXPECT_GE(ok, 18);
+  t.check_invariants();
+  const Pose origin1 = [&] {
+    for (const auto& [id, T] : t.keyframe_poses())
+      if (t.keyframe(id)->map_id == 1) return T;
+    return Pose::Identity();
+  }();
+  t.shutdown();
+  t.check_invariants();
+  EXPECT_TRUE(t.keyframe_poses().at(0).isApprox(Pose::Identity()));
+  for (const auto& [id, T] : t.keyframe_poses())
+    if (t.keyframe(id)->map_id == 1) {
+      EXPECT_TRUE(T.isApprox(origin1, 1e-9));  // the segment's origin fixes its gauge
+      break;
+    }
+  EXPECT_EQ(t.trajectory().size(), 30u + 20u - (20u - ok));
 }
 #endif
 

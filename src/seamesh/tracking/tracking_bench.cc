@@ -1,5 +1,17 @@
 // End-to-end tracking benchmark: prints the figures of issue 4 for a dataset.
 //   tracking_bench DATASET [SETTINGS.yaml] [--realtime] [--verbose] [--degrade] [--reverse]
+//                  [--place-recall [--exclude-s S]]
+// --place-recall (needs ground truth): after the run, every frame is queried
+// against the live keyframes, leaving out those stamped within S seconds of
+// it (default 0.5 s: 15 frames at 30 Hz, so a frame cannot find the keyframe
+// made from itself or its neighbours). A retrieved keyframe is correct when
+// its ground-truth pose is within 0.3 m and 20 degrees of the frame's.
+// recall@k: share of the queries with at least one correct keyframe among
+// the candidates whose top k hold a correct one. Relocalisation: the
+// tracker's own procedure (PnP RANSAC + pose optimisation over the
+// Tracking.reloc_candidates best) on the same candidates; success when the
+// pose, mapped into the ground-truth frame by the trajectory's SE(3) ATE
+// alignment, is within 0.05 m and 3 degrees of the ground truth.
 // --reverse plays the frames backwards (stamps negated, ground truth too): a
 // falsification probe for time-dependent models, since a rolling shutter read
 // top to bottom is read bottom to top in reversed time (the line delay flips sign).
@@ -11,7 +23,10 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <numeric>
+#include <optional>
 #include <cstdio>
 #include <cstring>
 #include <opencv2/features2d.hpp>
@@ -60,6 +75,107 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
+
+// Ground-truth pose nearest in time (within 0.02 s).
+std::optional<seamesh::Pose> gt_at(const seamesh::Trajectory& gt, double stamp_s) {
+  const seamesh::StampedPose* best = nullptr;
+  for (const auto& p : gt)
+    if (!best || std::abs(p.stamp_s - stamp_s) < std::abs(best->stamp_s - stamp_s)) best = &p;
+  if (!best || std::abs(best->stamp_s - stamp_s) > 0.02) return std::nullopt;
+  return best->T_world_cam;
+}
+
+double angle_deg(const Eigen::Matrix3d& R) {
+  return Eigen::AngleAxisd(R).angle() * 180.0 / M_PI;
+}
+
+// See the header comment (--place-recall) for the definitions.
+template <typename Load>
+void place_recall_report(seamesh::Tracker& tracker, Load& load, size_t n_frames, const seamesh::Trajectory& gt,
+                         double exclude_s, int k_reloc) {
+  using namespace seamesh;
+  const double ok_dist_m = 0.05, ok_angle_deg = 3.0;
+  struct Kf {
+    int id;
+    double stamp_s;
+    Pose T_gt;
+  };
+  std::vector<Kf> kfs;
+  for (const auto& [id, T] : tracker.keyframe_poses()) {
+    const auto info = tracker.keyframe(id);
+    if (!info || info->culled) continue;
+    if (const auto g = gt_at(gt, info->stamp_s)) kfs.push_back({id, info->stamp_s, *g});
+  }
+  const Trajectory tracked = tracker.trajectory();
+  // Two place thresholds: 0.3 m / 20 deg (the brief's), and a stricter 0.3 m / 10 deg.
+  const double th_deg[2] = {20.0, 10.0};
+  auto correct = [&](const Pose& a, const Pose& b, double deg) {
+    return (a.translation() - b.translation()).norm() <= 0.3 && angle_deg(a.linear().transpose() * b.linear()) <= deg;
+  };
+  const std::vector<int> ks = {1, 3, k_reloc};
+  std::vector<int> hits[2] = {std::vector<int>(ks.size(), 0), std::vector<int>(ks.size(), 0)};
+  int answerable[2] = {0, 0};
+  double chance[2] = {0, 0};
+  int queries = 0, found = 0, success = 0, wrong = 0;
+  std::vector<double> err_m, err_deg, ms;
+  for (size_t i = 0; i < n_frames; ++i) {
+    const RgbdFrame f = load(i);
+    const auto g = gt_at(gt, f.stamp_s);
+    if (!g) continue;
+    ++queries;
+    Stopwatch sw;
+    const RelocalisationProbe pr = tracker.probe_relocalisation(f, exclude_s, k_reloc);
+    ms.push_back(sw.elapsed_ms());
+    for (int t = 0; t < 2; ++t) {
+      int n_cand = 0, n_ok = 0;
+      for (const Kf& k : kfs)
+        if (std::abs(k.stamp_s - f.stamp_s) > exclude_s) {
+          ++n_cand;
+          n_ok += correct(k.T_gt, *g, th_deg[t]);
+        }
+      if (n_ok == 0) continue;
+      ++answerable[t];
+      chance[t] += double(n_ok) / n_cand;
+      for (size_t j = 0; j < ks.size(); ++j)
+        for (int r = 0; r < std::min<int>(ks[j], pr.ranked.size()); ++r) {
+          auto it = std::find_if(kfs.begin(), kfs.end(), [&](const Kf& k) { return k.id == pr.ranked[r].first; });
+          if (it != kfs.end() && correct(it->T_gt, *g, th_deg[t])) {
+            ++hits[t][j];
+            break;
+          }
+        }
+    }
+    if (pr.T_world_cam) {
+      ++found;
+      // Against the tracked pose of the same frame (same map frame, after the
+      // final BA): a GT comparison would need the trajectory alignment, whose
+      // rotation is poorly fixed by positions on a sequence that mostly rotates.
+      const StampedPose* ref = nullptr;
+      for (const auto& p : tracked)
+        if (std::abs(p.stamp_s - f.stamp_s) < 1e-6) ref = &p;
+      if (!ref) continue;
+      const double e_m = (pr.T_world_cam->translation() - ref->T_world_cam.translation()).norm();
+      const double e_deg = angle_deg(pr.T_world_cam->linear().transpose() * ref->T_world_cam.linear());
+      err_m.push_back(e_m);
+      err_deg.push_back(e_deg);
+      if (e_m <= ok_dist_m && e_deg <= ok_angle_deg) ++success;
+      else ++wrong;
+    }
+  }
+  std::printf("place recall: %d queries, %zu live keyframes; keyframes within %.2f s of the query left out\n", queries,
+              kfs.size(), exclude_s);
+  for (int t = 0; t < 2; ++t) {
+    std::printf("place recall (correct: GT within 0.30 m and %.0f deg; %d queries have one; chance of a random pick %.3f):",
+                th_deg[t], answerable[t], answerable[t] ? chance[t] / answerable[t] : 0.0);
+    for (size_t j = 0; j < ks.size(); ++j)
+      std::printf(" @%d %.3f", ks[j], answerable[t] ? double(hits[t][j]) / answerable[t] : 0.0);
+    std::printf("\n");
+  }
+  std::printf("relocalisation (%d candidates): pose found for %d/%d queries; within %.2f m and %.0f deg of the tracked "
+              "pose %d (%.3f of queries), off %d; median difference %.4f m %.2f deg; median %.1f ms per query\n",
+              k_reloc, found, queries, ok_dist_m, ok_angle_deg, success, queries ? double(success) / queries : 0.0, wrong,
+              median(err_m), median(err_deg), median(ms));
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -68,10 +184,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s DATASET [SETTINGS.yaml] [--realtime]\n", argv[0]);
     return 1;
   }
-  bool realtime = false, verbose = false, degrade = false, reverse = false;
+  bool realtime = false, verbose = false, degrade = false, reverse = false, place_recall = false;
+  double exclude_s = 0.5;
   std::string settings_path;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
+    else if (std::strcmp(argv[i], "--place-recall") == 0) place_recall = true;
+    else if (std::strcmp(argv[i], "--exclude-s") == 0 && i + 1 < argc) exclude_s = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
     else if (std::strcmp(argv[i], "--degrade") == 0) degrade = true;
     else if (std::strcmp(argv[i], "--reverse") == 0) reverse = true;
@@ -138,7 +257,7 @@ int main(int argc, char** argv) {
     Trajectory online;
     std::vector<TrackResult> results;
     Stopwatch wall;
-    for (size_t i = 0; i < n_frames; ++i) {
+    auto load = [&](size_t i) {
       RgbdFrame f = ds->load(reverse ? n_frames - 1 - i : i);
       if (reverse) {
         f.stamp_s = -f.stamp_s;
@@ -156,6 +275,10 @@ int main(int argc, char** argv) {
         c += noise;
         c.convertTo(f.color, CV_8UC3);
       }
+      return f;
+    };
+    for (size_t i = 0; i < n_frames; ++i) {
+      const RgbdFrame f = load(i);
       const TrackResult r = tracker.track(f);
       track_ms.push_back(r.track_ms);
       orb_ms.push_back(r.orb_ms);
@@ -215,6 +338,9 @@ int main(int argc, char** argv) {
         }
       std::printf("ATE RMSE (SE3, 0.01 s): trajectory %.4f m (%zu poses), online %.4f m, keyframes %.4f m (%zu)\n",
                   a.stats.rmse, a.matched, b.stats.rmse, c.stats.rmse, c.matched);
+      if (place_recall) place_recall_report(tracker, load, n_frames, *gt, exclude_s, opt.reloc_candidates);
+    } else if (place_recall) {
+      std::printf("place recall: the dataset has no ground truth\n");
     }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
