@@ -16,6 +16,7 @@
 #include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/map_outputs.h"
+#include "seamesh/mapping/mesh_readers.h"
 #include "seamesh/mapping/offline_mapping.h"
 #include "seamesh/water/enhancer.h"
 
@@ -25,7 +26,7 @@ namespace seamesh::cli {
 namespace {
 
 struct MapArgs {
-  std::string dataset, poses, settings, out, enhance, format, json;
+  std::string dataset, poses, settings, out, enhance, format, json, mesh;
   std::vector<std::string> overrides;
   int every = 5;
   int save_every = 0;
@@ -167,21 +168,47 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   ev->add_flag("--holdout", e->holdout, "Do not map the rendered frames (fidelity on unseen views)");
   ev->add_option("--out", e->out, "Also write the map outputs here");
   ev->add_option("--json", e->json, "Write the figures to this JSON file");
+  ev->add_option("--mesh", e->mesh,
+                 "Evaluate this saved mesh (mesh.obj, or mesh.ply for vertex colours) of an output folder instead of "
+                 "mapping; --poses are then the poses it was built with (e.g. the folder's trajectory.tum)")
+      ->check(CLI::ExistingFile);
   ev->callback([e] {
     Setup s = prepare(*e);
     OfflineMapOptions run = offline_options(*e);
     const int k = e->every;
+    if (e->holdout && !e->mesh.empty())
+      throw Error("--holdout maps without the rendered frames: it cannot be used with --mesh (a mesh already made)");
+    if (!e->mesh.empty() && !e->out.empty()) throw Error("--out writes a new map: it cannot be used with --mesh");
     if (e->holdout) run.use_frame = [k](size_t i) { return i % k != 0; };
-    const OfflineMapResult r = run_mapping(s, run);
-    const TexturedMesh mesh = r.mapper->build_mesh(r.mapper->has_texture(TextureSource::kEnhanced)
-                                                       ? TextureSource::kEnhanced
-                                                       : TextureSource::kRaw);
-    std::vector<Pose> mapped;
-    for (const auto& p : r.trajectory) mapped.push_back(p.T_world_cam);
-    const MapSizeReport size = map_size_report(mesh, *s.dataset, s.camera, r.frames, mapped);
     const PoseLookup lookup(s.poses);
+    OfflineMapResult r;
+    TexturedMesh mesh;
+    std::vector<size_t> cloud_frames;
+    std::vector<Pose> cloud_poses;
+    if (e->mesh.empty()) {
+      r = run_mapping(s, run);
+      mesh = r.mapper->build_mesh(r.mapper->has_texture(TextureSource::kEnhanced) ? TextureSource::kEnhanced
+                                                                                 : TextureSource::kRaw);
+      cloud_frames = r.frames;
+      for (const auto& p : r.trajectory) cloud_poses.push_back(p.T_world_cam);
+    } else {
+      mesh = read_mesh(e->mesh);
+      spdlog::info("{}: {} vertices, {} triangles, {} atlas pages", e->mesh, mesh.num_vertices(), mesh.num_faces(),
+                   mesh.pages.size());
+      // The point cloud of the same frames: every frame with a pose.
+      for (size_t i = 0; i < s.dataset->size(); ++i)
+        if (const auto T = lookup.at(s.dataset->stamp_s(i), run.max_pose_dt_s)) {
+          cloud_frames.push_back(i);
+          cloud_poses.push_back(*T);
+        }
+      if (cloud_frames.empty())
+        throw Error("no frame of the dataset has a pose within 0.02 s: check the trajectory's stamps");
+    }
+    const MapSizeReport size = map_size_report(mesh, *s.dataset, s.camera, cloud_frames, cloud_poses);
     std::vector<size_t> views;
     std::vector<Pose> view_poses, view_depth_poses;
+    std::vector<RollingShutter> view_rs;
+    const double line_s = s.mapping.rolling_shutter_line_s;
     for (size_t i = 0; i < s.dataset->size(); i += k)
       if (const auto T = lookup.at(s.dataset->stamp_s(i), 0.02)) {
         views.push_back(i);
@@ -189,19 +216,27 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
         // The real depth is compared at its own stamp (as it was mapped).
         const auto Td = lookup.at(s.dataset->load(i).depth_stamp_s + run.depth_stamp_offset_s, 0.02);
         view_depth_poses.push_back(Td ? *Td : *T);
+        // A rolling-shutter camera (Mapping.rolling_shutter_line_s) is rendered as one.
+        view_rs.push_back(rolling_shutter_at(lookup, s.dataset->stamp_s(i), s.camera, line_s));
       }
     // Fidelity against the images the texture came from: enhanced ones are
     // not in the dataset, so the comparison is with the raw images; with
     // --enhance it measures the enhancement as well.
-    const FidelityReport fid = evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses,
-                                                 run.depth_time_poses ? view_depth_poses : std::vector<Pose>{});
-    std::cout << fmt::format("seamesh eval map: {} frames mapped ({}), median {:.2f} ms/frame\n", r.stats.size(),
-                             e->holdout ? "rendered frames held out" : "all frames", median_ms(r.stats))
-              << format_map_eval(size, fid);
+    const FidelityReport fid =
+        evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses,
+                          run.depth_time_poses ? view_depth_poses : std::vector<Pose>{},
+                          line_s != 0 ? view_rs : std::vector<RollingShutter>{});
+    if (e->mesh.empty())
+      std::cout << fmt::format("seamesh eval map: {} frames mapped ({}), median {:.2f} ms/frame\n", r.stats.size(),
+                               e->holdout ? "rendered frames held out" : "all frames", median_ms(r.stats));
+    else
+      std::cout << fmt::format("seamesh eval map: {} (saved mesh), rendered at the poses of {}\n", e->mesh, e->poses);
+    std::cout << format_map_eval(size, fid);
     if (!e->out.empty()) write_map_outputs(e->out, *r.mapper, r.trajectory, r.stats);
     if (!e->json.empty()) {
       nlohmann::json j;
-      j["frames_mapped"] = r.stats.size();
+      j["frames_mapped"] = e->mesh.empty() ? r.stats.size() : cloud_frames.size();
+      if (!e->mesh.empty()) j["mesh"] = e->mesh;
       j["holdout"] = e->holdout;
       j["median_map_ms"] = median_ms(r.stats);
       j["size"] = {{"mesh_vertices", size.mesh_vertices},     {"mesh_triangles", size.mesh_triangles},

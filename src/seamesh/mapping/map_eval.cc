@@ -45,10 +45,13 @@ MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, 
 
 FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
                                  const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
-                                 const std::vector<Pose>& T_world_cam_depth) {
+                                 const std::vector<Pose>& T_world_cam_depth,
+                                 const std::vector<RollingShutter>& rolling_shutter) {
   if (frames.size() != T_world_cam.size()) throw Error("evaluate_fidelity: frames and poses differ in length");
   if (!T_world_cam_depth.empty() && T_world_cam_depth.size() != frames.size())
     throw Error("evaluate_fidelity: frames and depth poses differ in length");
+  if (!rolling_shutter.empty() && rolling_shutter.size() != frames.size())
+    throw Error("evaluate_fidelity: frames and rolling-shutter motions differ in length");
   FidelityReport rep;
   if (mesh.num_faces() == 0) return rep;
   RenderOptions ro;
@@ -65,9 +68,10 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
     const RgbdFrame f = dataset.load(frames[i]);
     const cv::Mat color = camera.undistort_image(f.color);
     const cv::Mat depth = camera.undistort_image(f.depth_m);
-    const RenderResult rr = renderer.render(camera, T_world_cam[i]);
+    const RollingShutter rs = rolling_shutter.empty() ? RollingShutter{} : rolling_shutter[i];
+    const RenderResult rr = renderer.render(camera, T_world_cam[i], rs);
     const RenderResult rd_at_depth =
-        T_world_cam_depth.empty() ? RenderResult{} : geometry.render(camera, T_world_cam_depth[i]);
+        T_world_cam_depth.empty() ? RenderResult{} : geometry.render(camera, T_world_cam_depth[i], rs);
     const RenderResult& rdepth = T_world_cam_depth.empty() ? rr : rd_at_depth;
     ViewFidelity v;
     v.frame = static_cast<int>(frames[i]);

@@ -11,6 +11,7 @@
 #include "seamesh/core/mesh.h"
 #include "seamesh/core/pose.h"
 #include "seamesh/io/dataset.h"
+#include "seamesh/render/rolling_shutter.h"
 
 namespace seamesh {
 
@@ -65,9 +66,15 @@ struct FidelityReport {
 // measured on a render at those poses (the depth images' stamps), so a
 // sensor that captures the two images at different times is compared with
 // each image at its own time. Throws Error when the lengths differ.
+//
+// rolling_shutter (empty, or one per frame): render each view as the
+// rolling-shutter camera that took the real image saw the mesh (rows of the
+// undistorted image stand for sensor rows), so a sheared real image is
+// compared with a render sheared alike.
 FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
                                  const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
-                                 const std::vector<Pose>& T_world_cam_depth = {});
+                                 const std::vector<Pose>& T_world_cam_depth = {},
+                                 const std::vector<RollingShutter>& rolling_shutter = {});
 
 // Human-readable tables of both reports.
 std::string format_map_eval(const MapSizeReport& size, const FidelityReport& fidelity);

@@ -3,7 +3,17 @@
 // first 50, last 50), the map size table and the rendering fidelity.
 //
 //   mapping_bench [DATASET] [--every K] [--holdout] [--depth-time] [--gt-offset S] [--depth-offset S]
-//                 [--set Mapping.key=value ...]
+//                 [--eval-rs S] [--set Mapping.key=value ...]
+//                 [--pair-test | --age-test | --shift-test | --vertex-colours] [--dump PNG [--dump-view I]]
+//
+// --eval-rs S renders every view as a rolling-shutter camera with S s/row
+// (velocity from the ground truth), as the real images were taken; pair it
+// with --set Mapping.rolling_shutter_line_s=S to map with the same model.
+// Diagnostics (they print where the loss of fidelity comes from):
+// --pair-test one frame's mesh rendered d frames later; --age-test error by
+// how many frames a pixel's face was made from the view, by depth agreement
+// and by error size; --shift-test PSNR after the best whole-image shift and
+// after blurring; --vertex-colours the mesh without its texture.
 //
 // DATASET defaults to ../shared/data/tum_fr1_rpy_150 (TUM fr1 camera).
 // --holdout maps only frames i % K != 0 and renders at i % K == 0, so the
@@ -24,6 +34,8 @@
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/offline_mapping.h"
 #include "seamesh/render/rasterizer.h"
+#include "seamesh/water/image_metrics.h"
+#include <opencv2/imgproc.hpp>
 
 using namespace seamesh;
 
@@ -33,6 +45,9 @@ double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
 }
+RollingShutter view_rolling_shutter(const PoseLookup& lk, double stamp_s, const PinholeCamera& cam, double line_s) {
+  return rolling_shutter_at(lk, stamp_s, cam, line_s);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -41,18 +56,25 @@ int main(int argc, char** argv) {
   bool holdout = false;
   bool colour_time_only = true;
   double gt_offset_s = 0.0, depth_offset_s = 0.0;
-  bool pair_test = false;
+  bool pair_test = false, age_test = false, shift_test = false, vertex_colours = false;
+  double eval_rs_line_s = 0.0;  // render the views as a rolling-shutter camera with this line time
   size_t frames = SIZE_MAX;
   std::string dump;
+  size_t dump_view = 0;  // index into the rendered views
   Settings settings;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--every" && i + 1 < argc) every = std::max(1, std::atoi(argv[++i]));
     else if (a == "--frames" && i + 1 < argc) frames = static_cast<size_t>(std::atoi(argv[++i]));
     else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
+    else if (a == "--dump-view" && i + 1 < argc) dump_view = static_cast<size_t>(std::atoi(argv[++i]));
     else if (a == "--holdout") holdout = true;
     else if (a == "--depth-time") colour_time_only = false;
     else if (a == "--pair-test") pair_test = true;
+    else if (a == "--age-test") age_test = true;
+    else if (a == "--shift-test") shift_test = true;
+    else if (a == "--vertex-colours") vertex_colours = true;
+    else if (a == "--eval-rs" && i + 1 < argc) eval_rs_line_s = std::atof(argv[++i]);
     else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
     else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
     else if (a == "--set" && i + 1 < argc) {
@@ -87,7 +109,9 @@ int main(int argc, char** argv) {
           const TexturedMesh m1 = r1.mapper->build_mesh();
           const auto Ti = lk.at(ds->stamp_s(i), 0.02);
           if (!Ti || m1.num_faces() == 0) continue;
-          const FidelityReport f1 = evaluate_fidelity(m1, *ds, cam, {i}, {*Ti});
+          const FidelityReport f1 =
+              evaluate_fidelity(m1, *ds, cam, {i}, {*Ti}, {},
+                                {view_rolling_shutter(lk, ds->stamp_s(i), cam, eval_rs_line_s)});
           ps.push_back(f1.median_psnr_db);
           de.push_back(f1.median_depth_err_cm);
         }
@@ -134,7 +158,12 @@ int main(int argc, char** argv) {
                "rejected_2d {} rejected_edge_3d {} rejected_angle {} rejected_overlap {} | mean window vertices {}\n",
                sum.sampled, sum.rejected_depth, sum.rejected_plane, sum.new_points, sum.kept, sum.rejected_2d,
                sum.rejected_edge_3d, sum.rejected_angle, sum.rejected_overlap, n ? sum.window_vertices / int(n) : 0);
-    const TexturedMesh mesh = r.mapper->build_mesh(TextureSource::kEnhanced);
+    TexturedMesh mesh = r.mapper->build_mesh(TextureSource::kEnhanced);
+    if (vertex_colours) {  // diagnostic: the mesh with its vertex colours only
+      mesh.pages.clear();
+      mesh.face_uvs.clear();
+      mesh.face_page.clear();
+    }
     fmt::print("  mesh {} vertices, {} triangles, {} atlas pages\n", mesh.num_vertices(), mesh.num_faces(),
                mesh.pages.size());
     std::vector<Pose> mapped_poses;
@@ -144,24 +173,168 @@ int main(int argc, char** argv) {
     std::vector<size_t> views;
     std::vector<Pose> view_poses, view_depth_poses;
     const PoseLookup lookup(*gt);
+    std::vector<RollingShutter> view_rs;
     for (size_t i = 0; i < std::min(ds->size(), frames); i += every)
       if (const auto T = lookup.at(ds->stamp_s(i), 0.02)) {
         views.push_back(i);
         view_poses.push_back(*T);
+        view_rs.push_back(view_rolling_shutter(lookup, ds->stamp_s(i), cam, eval_rs_line_s));
         const auto Td = lookup.at(ds->load(i).depth_stamp_s + depth_offset_s, 0.02);
         view_depth_poses.push_back(Td ? *Td : *T);
       }
     const FidelityReport fid =
-        evaluate_fidelity(mesh, *ds, cam, views, view_poses, colour_time_only ? std::vector<Pose>{} : view_depth_poses);
+        evaluate_fidelity(mesh, *ds, cam, views, view_poses, colour_time_only ? std::vector<Pose>{} : view_depth_poses,
+                          eval_rs_line_s != 0 ? view_rs : std::vector<RollingShutter>{});
     fmt::print("{}", format_map_eval(size, fid));
-    for (const auto& v : fid.views)
-      fmt::print("    view {:>4}  coverage {:5.1f}%  psnr {:5.2f}  ssim {:.3f}  depth err {:.2f} cm  brightness real/rendered {:.3f}\n",
-                 v.frame, 100 * v.coverage, v.psnr_db, v.ssim, v.median_depth_err_cm, v.brightness_ratio);
-    if (!dump.empty() && !views.empty()) {  // rendered vs real of the first view, for inspection
-      const RenderResult rr = render_mesh(mesh, cam, view_poses[0]);
-      cv::Mat both;
-      cv::hconcat(rr.color, cam.undistort_image(ds->load(views[0]).color), both);
-      write_png(dump, both);
+    for (size_t k = 0; k < fid.views.size(); ++k) {
+      const auto& v = fid.views[k];
+      const RollingShutter m = view_rolling_shutter(lookup, ds->stamp_s(views[k]), cam, 1.0);
+      fmt::print("    view {:>4}  coverage {:5.1f}%  psnr {:5.2f}  ssim {:.3f}  depth err {:.2f} cm  brightness real/rendered "
+                 "{:.3f}  rotation {:4.0f} deg/s  speed {:.2f} m/s\n",
+                 v.frame, 100 * v.coverage, v.psnr_db, v.ssim, v.median_depth_err_cm, v.brightness_ratio,
+                 m.omega_cam_rad_s.norm() * 180 / M_PI, m.v_cam_m_s.norm());
+    }
+    if (!dump.empty() && dump_view < views.size()) {  // rendered | real | |difference| of one view, for inspection
+      const size_t k = dump_view;
+      const RenderResult rr = MeshRenderer(mesh).render(cam, view_poses[k], eval_rs_line_s != 0 ? view_rs[k] : RollingShutter{});
+      const cv::Mat real = cam.undistort_image(ds->load(views[k]).color);
+      cv::Mat diff;
+      cv::absdiff(rr.color, real, diff);
+      diff.setTo(cv::Scalar::all(0), rr.mask == 0);
+      cv::Mat all;
+      cv::hconcat(std::vector<cv::Mat>{rr.color, real, diff}, all);
+      write_png(dump, all);
+    }
+    if (shift_test) {
+      // Diagnostic: PSNR after the best whole-image shift of the render
+      // (|dx|, |dy| <= 8 px): how much is misregistration of the view.
+      const MeshRenderer rend(mesh);
+      std::vector<double> p0, p1, sh;
+      for (size_t k = 0; k < views.size(); ++k) {
+        const RenderResult rr = rend.render(cam, view_poses[k], eval_rs_line_s != 0 ? view_rs[k] : RollingShutter{});
+        const cv::Mat real = cam.undistort_image(ds->load(views[k]).color);
+        double best = -1, at0 = 0;
+        int bx = 0, by = 0;
+        for (int dy = -8; dy <= 8; ++dy)
+          for (int dx = -8; dx <= 8; ++dx) {
+            double sse = 0;
+            size_t n = 0;
+            for (int y = 8; y < real.rows - 8; y += 2)
+              for (int x = 8; x < real.cols - 8; x += 2) {
+                if (!rr.mask.at<uint8_t>(y, x)) continue;
+                const cv::Vec3b a = rr.color.at<cv::Vec3b>(y, x), b = real.at<cv::Vec3b>(y + dy, x + dx);
+                if (b == cv::Vec3b(0, 0, 0)) continue;
+                for (int c = 0; c < 3; ++c) sse += (double(a[c]) - b[c]) * (double(a[c]) - b[c]);
+                n += 3;
+              }
+            const double ps = 10 * std::log10(255.0 * 255 / (sse / n));
+            if (dx == 0 && dy == 0) at0 = ps;
+            if (ps > best) { best = ps; bx = dx; by = dy; }
+          }
+        for (double sigma : {1.0, 2.0, 3.0}) {
+          cv::Mat b;
+          cv::GaussianBlur(rr.color, b, cv::Size(0, 0), sigma);
+          cv::Mat m = rr.mask.clone();
+          cv::erode(m, m, cv::Mat(), cv::Point(-1, -1), static_cast<int>(std::ceil(2 * sigma)));
+          const cv::Mat inside = real != 0;
+          std::vector<cv::Mat> ch;
+          cv::split(inside, ch);
+          m &= ch[0] | ch[1] | ch[2];
+          cv::Mat rb;
+          cv::GaussianBlur(real, rb, cv::Size(0, 0), sigma);
+          fmt::print("      view {:>4} sigma {}: render blurred {:.2f} dB, both blurred {:.2f} dB, eroded-mask unblurred {:.2f} dB\n",
+                     views[k], sigma, psnr(b, real, m), psnr(b, rb, m), psnr(rr.color, real, m));
+        }
+        p0.push_back(at0);
+        p1.push_back(best);
+        sh.push_back(std::hypot(bx, by));
+        fmt::print("    shift test view {:>4}: {:.2f} dB at 0, {:.2f} dB at ({}, {})\n", views[k], at0, best, bx, by);
+      }
+      fmt::print("  shift test: median PSNR {:.2f} dB unshifted, {:.2f} dB at the best shift (median |shift| {:.1f} px)\n",
+                 median(p0), median(p1), median(sh));
+    }
+    if (age_test) {
+      // Diagnostic: error by how far in time a pixel's face was made from the
+      // view (faces are numbered in creation order).
+      std::vector<int> face_frame;
+      for (const auto& st : r.stats) face_frame.insert(face_frame.end(), st.kept, st.frame);
+      const MeshRenderer rend(mesh);
+      const int edges[] = {0, 3, 10, 25, 50, 100000};
+      std::vector<double> sse(5, 0), cnt(5, 0), dcnt(5, 0), dsum(5, 0);
+      // By depth agreement: |rendered - real| < 3 cm, 3-10 cm, > 10 cm, no real depth.
+      std::vector<double> gsse(4, 0), gcnt(4, 0);
+      for (size_t k = 0; k < views.size(); ++k) {
+        const RenderResult rr = rend.render(cam, view_poses[k], eval_rs_line_s != 0 ? view_rs[k] : RollingShutter{});
+        const RgbdFrame f = ds->load(views[k]);
+        const cv::Mat real = cam.undistort_image(f.color), depth = cam.undistort_image(f.depth_m);
+        for (int y = 0; y < real.rows; ++y)
+          for (int x = 0; x < real.cols; ++x) {
+            const int fid = rr.face_id.at<int>(y, x);
+            if (fid < 0) continue;
+            const cv::Vec3b a = rr.color.at<cv::Vec3b>(y, x), b = real.at<cv::Vec3b>(y, x);
+            if (b == cv::Vec3b(0, 0, 0)) continue;
+            const int age = std::abs(face_frame[fid] - static_cast<int>(views[k]));
+            int bk = 0;
+            while (age >= edges[bk + 1]) ++bk;
+            for (int c = 0; c < 3; ++c) sse[bk] += (double(a[c]) - b[c]) * (double(a[c]) - b[c]);
+            cnt[bk] += 3;
+            const float d = depth.at<float>(y, x);
+            {
+              const double e = std::isfinite(d) && d > 0.1f ? std::abs(d - rr.depth_m.at<float>(y, x)) : -1.0;
+              const int g = e < 0 ? 3 : (e < 0.03 ? 0 : (e < 0.10 ? 1 : 2));
+              for (int c = 0; c < 3; ++c) gsse[g] += (double(a[c]) - b[c]) * (double(a[c]) - b[c]);
+              gcnt[g] += 3;
+            }
+            if (std::isfinite(d) && d > 0.1f) {
+              dsum[bk] += std::abs(d - rr.depth_m.at<float>(y, x)) > 0.03 ? 1 : 0;
+              dcnt[bk] += 1;
+            }
+          }
+      }
+      double all = 0;
+      for (double c : cnt) all += c;
+      for (int b = 0; b < 5; ++b)
+        fmt::print("  age test: faces made {:>3}-{:<6} frames from the view: {:5.1f}% of covered pixels, pooled PSNR "
+                   "{:.2f} dB, depth off > 3 cm {:.1f}%\n",
+                   edges[b], edges[b + 1], 100 * cnt[b] / all, 10 * std::log10(255.0 * 255 / (sse[b] / cnt[b])),
+                   100 * dsum[b] / dcnt[b]);
+      {
+        // Squared error by pixel error size: is the loss a few gross pixels or all of them?
+        std::vector<double> hs(6, 0), hc(6, 0);
+        const double lim[] = {10, 20, 40, 80, 160, 1e9};
+        size_t black = 0, total = 0;
+        for (size_t k = 0; k < views.size(); ++k) {
+          const RenderResult rr = rend.render(cam, view_poses[k], eval_rs_line_s != 0 ? view_rs[k] : RollingShutter{});
+          const cv::Mat real = cam.undistort_image(ds->load(views[k]).color);
+          for (int y = 0; y < real.rows; ++y)
+            for (int x = 0; x < real.cols; ++x) {
+              if (!rr.mask.at<uint8_t>(y, x)) continue;
+              const cv::Vec3b a = rr.color.at<cv::Vec3b>(y, x), b = real.at<cv::Vec3b>(y, x);
+              if (b == cv::Vec3b(0, 0, 0)) continue;
+              ++total;
+              if (a == cv::Vec3b(0, 0, 0)) ++black;
+              double e2 = 0;
+              for (int c = 0; c < 3; ++c) e2 += (double(a[c]) - b[c]) * (double(a[c]) - b[c]);
+              const double e = std::sqrt(e2 / 3);
+              int bk = 0;
+              while (e >= lim[bk]) ++bk;
+              hs[bk] += e2;
+              hc[bk] += 1;
+            }
+        }
+        double ssum = 0;
+        for (double v : hs) ssum += v;
+        for (int b = 0; b < 6; ++b)
+          fmt::print("  error test: rms pixel error < {:>4}: {:5.1f}% of pixels, {:5.1f}% of squared error\n", lim[b],
+                     100 * hc[b] / total, 100 * hs[b] / ssum);
+        fmt::print("  error test: rendered pure black {:.2f}% of covered pixels\n", 100.0 * black / total);
+      }
+      const char* gname[] = {"depth within 3 cm", "depth off 3-10 cm", "depth off > 10 cm", "no real depth"};
+      double gsum = 0;
+      for (double v : gsse) gsum += v;
+      for (int g = 0; g < 4; ++g)
+        fmt::print("  depth test: {:<18} {:5.1f}% of covered pixels, {:5.1f}% of squared error, pooled PSNR {:.2f} dB\n",
+                   gname[g], 100 * gcnt[g] / all, 100 * gsse[g] / gsum, 10 * std::log10(255.0 * 255 / (gsse[g] / gcnt[g])));
     }
     fmt::print("  views: {}\n", holdout ? "held out (never mapped)" : "mapped frames");
   } catch (const std::exception& e) {

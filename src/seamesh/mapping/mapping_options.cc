@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "seamesh/core/error.h"
 
 namespace seamesh {
@@ -34,6 +36,8 @@ void MappingOptions::check() const {
   require(min_dist_to_projected_px >= 0, "min_dist_to_projected_px", "must be >= 0");
   require(d_min_m >= 0 && d_min_rel >= 0, "d_min_m", "must be >= 0");
   require(occlusion_abs_m >= 0 && occlusion_rel >= 0, "occlusion_abs_m", "must be >= 0");
+  require(fuse_observations >= 1 && fuse_observations <= 1000, "fuse_observations", "must be in [1, 1000]");
+  require(std::abs(rolling_shutter_line_s) <= 1e-3, "rolling_shutter_line_s", "must be in [-1e-3, 1e-3] s/row");
   require(texture_source == "enhanced" || texture_source == "raw" || texture_source == "both",
           "texture_source", "must be enhanced, raw or both");
   require(texel_density > 0 && texel_density <= 4, "texel_density", "must be in (0, 4]");
@@ -77,6 +81,8 @@ MappingOptions read_mapping_options(const Settings& s) {
   D("d_min_rel", o.d_min_rel, 0);
   D("occlusion_abs_m", o.occlusion_abs_m, 0);
   D("occlusion_rel", o.occlusion_rel, 0);
+  I("fuse_observations", o.fuse_observations, 1, 1000);
+  D("rolling_shutter_line_s", o.rolling_shutter_line_s, -1e-3, 1e-3);
   o.texture_source = s.get_choice_or("Mapping.texture_source", o.texture_source, {"enhanced", "raw", "both"});
   I("atlas_page_px", o.atlas_page_px, 64, 16384);
   D("texel_density", o.texel_density, 1e-3, 4);

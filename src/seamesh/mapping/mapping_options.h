@@ -75,6 +75,24 @@ struct MappingOptions {
   double occlusion_abs_m = 0.05;
   double occlusion_rel = 0.03;
 
+  // --- Depth fusion.
+  // A window vertex seen again, with a measured depth within d_min of where
+  // it is predicted, moves to the mean of up to this many observations
+  // (each on the ray that sees it); 1 = off (a vertex stays where its first
+  // frame put it). On tum_fr1_rpy_150 (GT poses, views held out) 5 takes the
+  // median depth error from 1.69 to 1.34 cm for -0.1 dB PSNR; 10 gives
+  // 1.22 cm but -0.4 dB, 20 1.12 cm and -0.7 dB (the average of inconsistent
+  // frames is sharp in none of them).
+  int fuse_observations = 5;
+
+  // --- Rolling shutter.
+  // Row-to-row exposure delay of the camera, seconds (0: global shutter, the
+  // default; a sensor property, like Tracking.rolling_shutter_line_s). When
+  // set, and the frame carries its velocity (MapperInput::omega_cam_rad_s,
+  // v_cam_m_s), a sample is back-projected with its row's pose and a map
+  // point is projected to the row that sees it, for geometry and texture.
+  double rolling_shutter_line_s = 0.0;
+
   // --- Texturing.
   // "enhanced" (default), "raw" or "both" (two atlases with the same layout).
   std::string texture_source = "enhanced";

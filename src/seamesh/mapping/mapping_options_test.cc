@@ -17,6 +17,11 @@ TEST(MappingOptions, DefaultsPassCheckAndKeysAreRead) {
   EXPECT_TRUE(o.texture_enhanced());
   EXPECT_TRUE(o.texture_raw());
   EXPECT_DOUBLE_EQ(o.lv_m, MappingOptions().lv_m);
+  const MappingOptions r = read_mapping_options(
+      Settings::from_string("%YAML:1.0\nMapping.rolling_shutter_line_s: 3.0e-5\nMapping.fuse_observations: 8\n"));
+  EXPECT_DOUBLE_EQ(r.rolling_shutter_line_s, 3e-5);
+  EXPECT_EQ(r.fuse_observations, 8);
+  EXPECT_EQ(MappingOptions().rolling_shutter_line_s, 0.0);  // a sensor property: off unless set
 }
 
 TEST(MappingOptions, BadValuesNameTheKey) {
@@ -28,6 +33,15 @@ TEST(MappingOptions, BadValuesNameTheKey) {
   }
   EXPECT_THROW(read_mapping_options(Settings::from_string("%YAML:1.0\nMapping.texture_source: \"sepia\"\n")),
                SettingsError);
+  for (const char* bad : {"Mapping.rolling_shutter_line_s: 0.01\n", "Mapping.fuse_observations: 0\n"}) {
+    try {
+      read_mapping_options(Settings::from_string(std::string("%YAML:1.0\n") + bad, "test.yaml"));
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const SettingsError& e) {
+      const std::string key = std::string(bad).substr(0, std::string(bad).find(':'));
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
   MappingOptions o;
   o.atlas_page_px = 64;  // cannot hold a 60 px triangle's patch with margins
   EXPECT_THROW(o.check(), SettingsError);

@@ -16,6 +16,7 @@
 #include "seamesh/mapping/point_sampler.h"
 #include "seamesh/mapping/texture_atlas.h"
 #include "seamesh/mapping/triangle_filter.h"
+#include "seamesh/render/rolling_shutter.h"
 
 namespace seamesh {
 
@@ -37,6 +38,7 @@ struct Vertex {
   Eigen::Vector3d p_anchor;  // in the anchor keyframe's camera frame
   Eigen::Vector3d p_world;   // cached T_world_anchor * p_anchor
   int anchor = -1;
+  int observations = 1;  // depth observations averaged into the position (MappingOptions::fuse_observations)
   std::array<uint8_t, 3> rgb_enhanced{0, 0, 0};
   std::array<uint8_t, 3> rgb_raw{0, 0, 0};
   // Scratch of the current frame: which frame last listed it, and where.
@@ -345,6 +347,17 @@ struct MeshMapper::Impl {
     const Pose T_camc_camd = T_camc_world * T_world_camd;
     const Pose T_anchor_world = in.T_world_anchor.inverse();
     const int seq = next_seq++;
+    // Rolling shutter: every row at its own pose (both images; rows are raw rows).
+    RollingShutter rs;
+    rs.line_s = opt.rolling_shutter_line_s;
+    rs.mid_row = 0.5 * camera.height();
+    rs.height = camera.height();
+    rs.omega_cam_rad_s = in.omega_cam_rad_s;
+    rs.v_cam_m_s = in.v_cam_m_s;
+    const bool rs_on = rs.active();
+    const auto raw_row = [this](const Eigen::Vector3d& p) { return camera.project(p).y(); };
+    // A point in a camera at its pose time -> in the camera of the row that sees it.
+    const auto seen = [&](const Eigen::Vector3d& p) { return rs_on ? to_row_camera(rs, p, raw_row) : p; };
 
     const CornerImage corners = compute_corner_image(in.color, opt);
     const double sharp = opt.sharpness_weight > 0 ? std::pow(std::max(corners.sharpness, 1e-3), opt.sharpness_weight) : 1.0;
@@ -371,10 +384,11 @@ struct MeshMapper::Impl {
         LocalVertex lv;
         lv.id = faces[f].v[k];
         lv.p_cam = T_cam_world * v.p_world;
-        const double z = lv.p_cam.z();
-        if (z > 1e-6) {
-          lv.px_undist = camera.project_undistorted(lv.p_cam);
-          lv.px_raw = camera.project(lv.p_cam);
+        const Eigen::Vector3d p_row = seen(lv.p_cam);
+        const double z = p_row.z();
+        if (z > 1e-6 && lv.p_cam.z() > 1e-6) {
+          lv.px_undist = camera.project_undistorted(p_row);
+          lv.px_raw = camera.project(p_row);
           const double x = lv.px_raw.x(), y = lv.px_raw.y();
           if (x >= 0 && y >= 0 && x <= W - 1 && y <= H - 1) {
             const float d = in.depth_m.at<float>(static_cast<int>(std::lround(y)), static_cast<int>(std::lround(x)));
@@ -395,9 +409,10 @@ struct MeshMapper::Impl {
           } else if (lv.in_view) {
             lv.p_cam_tex = T_camc_world * v.p_world;
             lv.in_view = false;
-            if (lv.p_cam_tex.z() > 1e-6) {
-              lv.px_tex_undist = camera.project_undistorted(lv.p_cam_tex);
-              const Eigen::Vector2d r = camera.project(lv.p_cam_tex);
+            const Eigen::Vector3d p_tex_row = seen(lv.p_cam_tex);
+            if (lv.p_cam_tex.z() > 1e-6 && p_tex_row.z() > 1e-6) {
+              lv.px_tex_undist = camera.project_undistorted(p_tex_row);
+              const Eigen::Vector2d r = camera.project(p_tex_row);
               lv.in_view = r.x() >= border && r.y() >= border && r.x() <= W - 1 - border && r.y() <= H - 1 - border;
             }
           }
@@ -468,7 +483,8 @@ struct MeshMapper::Impl {
       NewPoint np;
       np.px_raw = px;
       np.px_undist = camera.undistort_point(px);
-      np.p_cam = camera.unproject_undistorted(np.px_undist, d);
+      np.p_cam = camera.unproject_undistorted(np.px_undist, d);  // in the camera of its row
+      if (rs_on) np.p_cam = rs.T_cam_camrow(px.y()) * np.p_cam;  // in the camera at the pose time
       // eq. 4: inside a projected triangle, keep only if off its plane.
       bool near_plane = false;
       const double dmin = opt.d_min_m + opt.d_min_rel * d;
@@ -534,7 +550,7 @@ struct MeshMapper::Impl {
               v.p_world = T_world_camd * np.p_cam;
               v.p_anchor = T_anchor_world * v.p_world;
               v.anchor = in.anchor_id;
-              const Eigen::Vector2d px_c = split ? camera.project(T_camc_camd * np.p_cam) : np.px_raw;
+              const Eigen::Vector2d px_c = split ? camera.project(seen(T_camc_camd * np.p_cam)) : np.px_raw;
               v.rgb_enhanced = rgb_at(in.color, px_c);
               v.rgb_raw = rgb_at(raw_img, px_c);
               np.vertex = static_cast<int>(vertices.size());
@@ -550,7 +566,8 @@ struct MeshMapper::Impl {
           std::array<Eigen::Vector3d, 3> pt;
           for (int k = 0; k < 3; ++k) {
             pt[k] = T_camc_camd * pc[k];
-            px[k] = pt[k].z() > 1e-6 ? camera.project_undistorted(pt[k]) : px[k];
+            const Eigen::Vector3d q = seen(pt[k]);
+            px[k] = pt[k].z() > 1e-6 && q.z() > 1e-6 ? camera.project_undistorted(q) : px[k];
           }
           face.best_score = view_score(pt, sharp);
         } else {
@@ -565,7 +582,32 @@ struct MeshMapper::Impl {
       }
     }
 
-    // 5. Keep this frame's images while it may be a best view; bake the
+    // 5. Depth fusion: a window vertex seen again, with a measured depth
+    // near where it is predicted, moves to the running mean of its
+    // observations (each on the ray that sees it), so the surface agrees with
+    // all the frames that saw it rather than with the one that made it.
+    if (opt.fuse_observations > 1) {
+      MappingOptions dopt = opt;
+      dopt.depth_window_radius_px = std::min(opt.depth_window_radius_px, 1);
+      for (LocalVertex& lv : local) {
+        if (!lv.in_image) continue;
+        Vertex& v = vertices[lv.id];
+        if (v.observations >= opt.fuse_observations) continue;
+        const Eigen::Vector3d p_row = seen(lv.p_cam);
+        double d = 0;
+        if (p_row.z() <= 1e-6 || robust_depth(in.depth_m, lv.px_raw, dopt, &d) != DepthVerdict::kOk) continue;
+        if (std::abs(d - p_row.z()) > opt.d_min_m + opt.d_min_rel * d) continue;
+        Eigen::Vector3d q = p_row * (d / p_row.z());
+        if (rs_on) q = rs.T_cam_camrow(lv.px_raw.y()) * q;
+        const Eigen::Vector3d q_world = T_world_camd * q;
+        const double w = 1.0 / (v.observations + 1);
+        v.p_world = (1 - w) * v.p_world + w * q_world;
+        v.p_anchor = anchors[v.anchor].T_world_anchor.inverse() * v.p_world;
+        ++v.observations;
+      }
+    }
+
+    // 6. Keep this frame's images while it may be a best view; bake the
     // patches of the image that leaves.
     if (opt.texture_enhanced()) sf.enhanced = in.color.clone();
     if (opt.texture_raw()) sf.raw = raw_img.clone();

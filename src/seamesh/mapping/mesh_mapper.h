@@ -51,6 +51,14 @@ struct MapperInput {
   // pipeline, which has colour-time poses only, may fill it with
   // depth_time_pose() (mapping/pose_interpolation.h, constant velocity).
   std::optional<Pose> T_world_cam_depth;
+  // The camera's body velocity during this frame (camera frame; see
+  // render/rolling_shutter.h for the convention), used only with
+  // MappingOptions::rolling_shutter_line_s != 0: each row of the colour and
+  // depth images is then taken at its own pose. With external poses
+  // map_with_poses fills it from the trajectory around stamp_s; the pipeline
+  // may fill it with camera_velocity() from the previous and current poses.
+  Eigen::Vector3d omega_cam_rad_s = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_cam_m_s = Eigen::Vector3d::Zero();
   // The keyframe the vertices of this frame are anchored to, and its pose.
   // With external poses each frame is its own anchor (anchor_id = frame_index,
   // T_world_anchor = T_world_cam).

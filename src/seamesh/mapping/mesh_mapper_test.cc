@@ -6,6 +6,7 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/mapping/synthetic_plane_test_util.h"
+#include "seamesh/render/rolling_shutter.h"
 
 namespace seamesh {
 namespace {
@@ -246,6 +247,108 @@ TEST(MeshMapper, DepthIsBackProjectedAtTheDepthPoseAndTexturedAtTheColourPose) {
   EXPECT_LT(dz_split, 0.002) << "90th percentile distance to the plane, m";
   EXPECT_LT(col_split, 4.0) << "median colour error";
   EXPECT_GT(dz_same, 3 * dz_split) << "the test does not tell the two apart";
+}
+
+// A plane seen by a rolling-shutter camera: row v exposed at the pose
+// T_world_cam * T_cam_camrow(v) (raw rows, full camera model).
+testutil::PlaneFrame render_plane_rolling(const PinholeCamera& cam, const Pose& T_world_cam, const RollingShutter& rs,
+                                          double plane_z) {
+  testutil::PlaneFrame f;
+  f.color = cv::Mat(cam.height(), cam.width(), CV_8UC3, cv::Scalar::all(0));
+  f.depth_m = cv::Mat(cam.height(), cam.width(), CV_32F, cv::Scalar::all(std::nan("")));
+  for (int v = 0; v < cam.height(); ++v) {
+    const Pose T = T_world_cam * rs.T_cam_camrow(v);
+    const Eigen::Matrix3d R = T.rotation();
+    const Eigen::Vector3d o = T.translation();
+    for (int u = 0; u < cam.width(); ++u) {
+      const Eigen::Vector3d ray_w = R * cam.unproject(Eigen::Vector2d(u, v), 1.0);
+      if (std::abs(ray_w.z()) < 1e-9) continue;
+      const double t = (plane_z - o.z()) / ray_w.z();
+      if (t <= 0) continue;
+      const Eigen::Vector3d p = o + t * ray_w;
+      f.color.at<cv::Vec3b>(v, u) = testutil::plane_texture(p.x(), p.y());
+      f.depth_m.at<float>(v, u) = static_cast<float>(t);
+    }
+  }
+  return f;
+}
+
+TEST(MeshMapper, RollingShutterRowsAreBackProjectedAndTexturedAtTheirOwnPose) {
+  // 70 deg/s and 0.2 m/s, 3e-5 s/row (the TUM Kinect): the top and bottom
+  // rows are 14 ms and ~1 degree apart. With the rolling shutter modelled
+  // the mesh lies on the plane and its texture is right; taken as a global
+  // shutter it does not.
+  const PinholeCamera cam = testutil::tum_fr1_camera();
+  const double plane_z = 1.2;
+  RollingShutter rs;
+  rs.line_s = 3e-5;
+  rs.mid_row = 0.5 * cam.height();
+  rs.height = cam.height();
+  rs.omega_cam_rad_s = Eigen::Vector3d(0.6, 1.0, 0.3);
+  rs.v_cam_m_s = Eigen::Vector3d(0.2, 0.0, 0.05);
+  auto run = [&](bool model, double* plane_err_m, double* colour_err) {
+    MappingOptions o;
+    o.window_frames = 3;
+    o.rolling_shutter_line_s = model ? rs.line_s : 0.0;
+    MeshMapper mapper(cam, o);
+    for (int i = 0; i < 4; ++i) {
+      Pose T = translation(0.02 * i, 0, 0);
+      T.linear() = Eigen::AngleAxisd(0.02 * i, rs.omega_cam_rad_s.normalized()).toRotationMatrix();
+      MapperInput in = input_of(i, render_plane_rolling(cam, T, rs, plane_z), T);
+      in.omega_cam_rad_s = rs.omega_cam_rad_s;
+      in.v_cam_m_s = rs.v_cam_m_s;
+      mapper.integrate(in);
+    }
+    const TexturedMesh m = mapper.build_mesh();
+    ASSERT_GT(m.num_faces(), 200u);
+    std::vector<double> dz, err;
+    for (const auto& p : m.positions) dz.push_back(std::abs(p.z() - plane_z));
+    for (size_t i = 0; i < m.num_faces(); ++i) {
+      const auto& f = m.faces[i];
+      const Eigen::Vector3f p = (m.positions[f[0]] + m.positions[f[1]] + m.positions[f[2]]) / 3.f;
+      const Eigen::Vector2f uv = (m.face_uvs[i][0] + m.face_uvs[i][1] + m.face_uvs[i][2]) / 3.f;
+      const cv::Vec3b want = testutil::plane_texture(p.x(), p.y());
+      const cv::Vec3d got = sample_page(m.pages[m.face_page[i]], uv);
+      for (int c = 0; c < 3; ++c) err.push_back(std::abs(got[c] - want[c]));
+    }
+    std::sort(dz.begin(), dz.end());
+    std::sort(err.begin(), err.end());
+    *plane_err_m = dz[dz.size() * 9 / 10];
+    *colour_err = err[err.size() / 2];
+  };
+  double dz_rs = 0, col_rs = 0, dz_gs = 0, col_gs = 0;
+  run(true, &dz_rs, &col_rs);
+  run(false, &dz_gs, &col_gs);
+  EXPECT_LT(dz_rs, 0.002) << "90th percentile distance to the plane, m";
+  EXPECT_LT(col_rs, 4.0) << "median colour error";
+  EXPECT_GT(dz_gs, 3 * dz_rs) << "the test does not tell the two apart";
+  EXPECT_GT(col_gs, col_rs);
+}
+
+TEST(MeshMapper, DepthFusionAveragesRepeatedObservations) {
+  // Every frame's depth is 1 cm too far or too near, alternately (a sensor's
+  // frame-to-frame depth noise): a vertex made by one frame is 1 cm off; one
+  // that fuses its next observations lands near the true plane.
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  auto run = [&](int fuse) {
+    MappingOptions o;
+    o.fuse_observations = fuse;
+    MeshMapper mapper(cam, o);
+    for (int i = 0; i < 12; ++i) {
+      const Pose T = translation(0.01 * i, 0.003 * i, 0);
+      testutil::PlaneFrame f = render_plane(cam, T, 1.0);
+      f.depth_m += (i % 2 == 0 ? 0.01 : -0.01);
+      mapper.integrate(input_of(i, f, T));
+    }
+    const TexturedMesh m = mapper.build_mesh();
+    std::vector<double> dz;
+    for (const auto& p : m.positions) dz.push_back(std::abs(p.z() - 1.0));
+    std::sort(dz.begin(), dz.end());
+    return dz[dz.size() / 2];
+  };
+  const double off = run(1), on = run(6);
+  EXPECT_NEAR(off, 0.01, 1e-3);
+  EXPECT_LT(on, 0.004) << "median distance to the plane with fusion, m";
 }
 
 TEST(MeshMapper, BadFramesAreErrorsNamingTheFrame) {

@@ -36,6 +36,18 @@ std::optional<Pose> PoseLookup::at(double stamp_s, double max_dt_s) const {
   return best->T_world_cam;
 }
 
+RollingShutter rolling_shutter_at(const PoseLookup& poses, double stamp_s, const PinholeCamera& camera, double line_s,
+                                  double max_pose_dt_s) {
+  RollingShutter rs;
+  rs.line_s = line_s;
+  rs.mid_row = 0.5 * camera.height();
+  rs.height = camera.height();
+  const double h = 0.01;
+  const auto a = poses.at(stamp_s - h, max_pose_dt_s), b = poses.at(stamp_s + h, max_pose_dt_s);
+  if (a && b) camera_velocity(*a, stamp_s - h, *b, stamp_s + h, &rs.omega_cam_rad_s, &rs.v_cam_m_s);
+  return rs;
+}
+
 OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& camera, const MappingOptions& options,
                                 const PoseLookup& poses, const OfflineMapOptions& run) {
   OfflineMapResult r;
@@ -60,6 +72,12 @@ OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& cam
     if (run.depth_time_poses && depth_stamp_s != f.stamp_s) {
       // The depth image's own pose; without one close enough, the colour pose.
       if (const auto Td = poses.at(depth_stamp_s, run.max_pose_dt_s)) in.T_world_cam_depth = *Td;
+    }
+    if (options.rolling_shutter_line_s != 0) {
+      const RollingShutter rs = rolling_shutter_at(poses, f.stamp_s, camera, options.rolling_shutter_line_s,
+                                                   run.max_pose_dt_s);
+      in.omega_cam_rad_s = rs.omega_cam_rad_s;
+      in.v_cam_m_s = rs.v_cam_m_s;
     }
     in.anchor_id = static_cast<int>(i);
     in.T_world_anchor = *T;

@@ -11,6 +11,7 @@
 #include "seamesh/core/pose.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/mapping/mesh_mapper.h"
+#include "seamesh/render/rolling_shutter.h"
 
 namespace seamesh {
 
@@ -26,6 +27,14 @@ class PoseLookup {
  private:
   Trajectory traj_;
 };
+
+// The rolling shutter of a frame at stamp_s: the body velocity is the
+// trajectory's central difference over +-10 ms (interpolated between its
+// poses; zero where it has none), rows of `camera`'s image, the middle row at
+// the pose. For the mapper (MapperInput velocities) and for rendering a view
+// as the camera saw it (evaluate_fidelity).
+RollingShutter rolling_shutter_at(const PoseLookup& poses, double stamp_s, const PinholeCamera& camera, double line_s,
+                                  double max_pose_dt_s = 0.02);
 
 struct OfflineMapResult;
 

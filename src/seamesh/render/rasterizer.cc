@@ -286,6 +286,11 @@ cv::Vec3f MeshRenderer::Impl::sample(int page, float u, float v, float lod) cons
 }
 
 RenderResult MeshRenderer::render(const PinholeCamera& camera, const Pose& T_world_cam) const {
+  return render(camera, T_world_cam, RollingShutter{});
+}
+
+RenderResult MeshRenderer::render(const PinholeCamera& camera, const Pose& T_world_cam,
+                                  const RollingShutter& rolling_shutter) const {
   const Impl& m = *impl_;
   const int W = camera.width(), H = camera.height();
   if (W <= 0 || H <= 0) throw Error(fmt::format("render: camera size {}x{} is not usable", W, H));
@@ -298,7 +303,18 @@ RenderResult MeshRenderer::render(const PinholeCamera& camera, const Pose& T_wor
   const Eigen::Vector3f t = T_cam_world.translation().cast<float>();
 
   std::vector<Eigen::Vector3f> pc(m.positions.size());
-  for (size_t i = 0; i < m.positions.size(); ++i) pc[i] = R * m.positions[i] + t;
+  if (!rolling_shutter.active()) {
+    for (size_t i = 0; i < m.positions.size(); ++i) pc[i] = R * m.positions[i] + t;
+  } else {
+    // Each vertex as seen by the row that sees it; the triangles between are
+    // drawn linearly (a mapped triangle spans a few rows: ~0.5 ms).
+    const double fyd = camera.fy(), cyd = camera.cy();
+    const auto row_of = [fyd, cyd](const Eigen::Vector3d& p) { return fyd * p.y() / p.z() + cyd; };
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+      const Eigen::Vector3d p = (R * m.positions[i] + t).cast<double>();
+      pc[i] = to_row_camera(rolling_shutter, p, row_of).cast<float>();
+    }
+  }
 
   std::vector<Fragment> buf((size_t)W * H, Fragment{0.0f, -1, 0.0f, 0.0f});
   RenderResult result;

@@ -27,6 +27,7 @@
 #include "seamesh/core/camera.h"
 #include "seamesh/core/mesh.h"
 #include "seamesh/core/pose.h"
+#include "seamesh/render/rolling_shutter.h"
 
 namespace seamesh {
 
@@ -92,6 +93,11 @@ class MeshRenderer {
   // distortion ignored) at T_world_cam (p_world = T_world_cam * p_cam).
   // Returns full-size images; an empty view gives background, NaN depth.
   RenderResult render(const PinholeCamera& camera, const Pose& T_world_cam) const;
+  // The same seen by a rolling-shutter camera (rows of the pinhole image):
+  // every vertex is placed where the row that sees it puts it, and the
+  // triangles between are drawn linearly. Depth is along the row camera's
+  // axis. An inactive `rolling_shutter` is the call above.
+  RenderResult render(const PinholeCamera& camera, const Pose& T_world_cam, const RollingShutter& rolling_shutter) const;
 
   const RenderOptions& options() const;
 
