@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -183,16 +184,42 @@ Eigen::Matrix3d rotation_of(const double* q) {
   return Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix();
 }
 
+// Rotation matrices of quaternion blocks [qx qy qz qw], converted again only
+// when a block's values change: Ceres evaluates all residuals of a pose at
+// the same values, so this is one conversion per pose and evaluation instead
+// of one per residual. One per solve; not thread-safe (the solves here run
+// on one thread).
+class RotationCache {
+ public:
+  explicit RotationCache(size_t slots) : q_(slots), R_(slots) {
+    for (auto& q : q_) q.fill(std::numeric_limits<double>::quiet_NaN());
+  }
+  const Eigen::Matrix3d& get(size_t slot, const double* q) {
+    std::array<double, 4>& c = q_[slot];
+    if (c[0] != q[0] || c[1] != q[1] || c[2] != q[2] || c[3] != q[3]) {  // NaN: never equal
+      std::copy(q, q + 4, c.begin());
+      R_[slot] = rotation_of(q);
+    }
+    return R_[slot];
+  }
+
+ private:
+  std::vector<std::array<double, 4>> q_;
+  std::vector<Eigen::Matrix3d> R_;
+};
+
 class PoseOnlyCost final : public ceres::CostFunction {
  public:
   PoseOnlyCost(const ProjectionModel& m, const Eigen::Vector3d& p_world, const Eigen::Vector3d& obs, double inv_sigma,
-               int dim)
-      : m_(m), p_(p_world), obs_(obs), s_(inv_sigma), dim_(dim) {
+               int dim, RotationCache* cache)
+      : m_(m), p_(p_world), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache) {
     set_num_residuals(dim);
     mutable_parameter_block_sizes()->push_back(7);
   }
   bool Evaluate(double const* const* params, double* r, double** J) const override {
-    const Pose T = params_to_pose(params[0]);
+    Pose T = Pose::Identity();
+    T.linear() = cache_->get(0, params[0] + 3);
+    T.translation() = Eigen::Vector3d(params[0][0], params[0][1], params[0][2]);
     Eigen::Matrix<double, 3, 6> Jp;
     double rr[3];
     if (!reprojection_residual(m_, T, p_, obs_, s_, dim_, rr, J && J[0] ? &Jp : nullptr, nullptr)) return false;
@@ -210,16 +237,18 @@ class PoseOnlyCost final : public ceres::CostFunction {
   Eigen::Vector3d p_, obs_;
   double s_;
   int dim_;
+  RotationCache* cache_;
 };
 
 // Parameter blocks: t_cam_world (3), q_cam_world (4, LeftSo3Manifold), p_world (3).
 class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
  public:
-  BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim)
-      : m_(m), obs_(obs), s_(inv_sigma), dim_(dim) {}
+  BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim, RotationCache* cache,
+         int slot)
+      : m_(m), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache), slot_(slot) {}
   bool Evaluate(double const* const* params, double* r, double** J) const override {
     const Eigen::Map<const Eigen::Vector3d> t(params[0]), p(params[2]);
-    const Eigen::Matrix3d R = rotation_of(params[1]);
+    const Eigen::Matrix3d& R = cache_->get(slot_, params[1]);
     Eigen::Matrix3d Jt, Jr, Jx;
     const bool want = J != nullptr;
     if (!ba_residual(m_, R, t, p, obs_, s_, dim_, r, want && J[0] ? &Jt : nullptr, want && J[1] ? &Jr : nullptr,
@@ -242,6 +271,8 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
   Eigen::Vector3d obs_;
   double s_;
   int dim_;
+  RotationCache* cache_;
+  int slot_;
 };
 
 ProjectionModel model_of(const FrameCamera& c) {
@@ -288,7 +319,8 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   ceres::LossFunctionWrapper loss_stereo(&huber_stereo, ceres::DO_NOT_TAKE_OWNERSHIP);
   std::vector<std::unique_ptr<BaCost>> costs;
   costs.reserve(obs.size());
-  for (const auto& ob : obs) costs.push_back(std::make_unique<BaCost>(model, ob.z, ob.s, ob.dim));
+  RotationCache rotations(kf_x.size());
+  for (const auto& ob : obs) costs.push_back(std::make_unique<BaCost>(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i));
   outlier.assign(obs.size(), 0);
   AbortCallback cb(abort);
   ceres::Problem::Options po;
@@ -380,6 +412,7 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     Eigen::Vector3d p, z;
     double s;
   };
+  RotationCache rotations(1);
   std::vector<Obs> obs;
   for (size_t i = 0; i < frame.size(); ++i) {
     const MapPointPtr& mp = frame.points[i];
@@ -387,7 +420,7 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     const int dim = frame.features.depth_m[i] > 0 ? 3 : 2;
     const Eigen::Vector3d z(frame.features.px[i].x(), frame.features.px[i].y(), frame.features.u_right[i]);
     const double s = std::sqrt(pyr.inv_sigma2[frame.features.octave[i]]);
-    obs.push_back({static_cast<int>(i), dim, std::make_unique<PoseOnlyCost>(m, mp->p_world, z, s, dim), mp->p_world, z, s});
+    obs.push_back({static_cast<int>(i), dim, std::make_unique<PoseOnlyCost>(m, mp->p_world, z, s, dim, &rotations), mp->p_world, z, s});
     frame.outlier[i] = 0;
   }
   if (obs.size() < 3) return 0;
