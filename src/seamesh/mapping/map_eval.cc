@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/error.h"
 #include "seamesh/eval/map_size.h"
@@ -63,7 +64,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
   size_t valid_all = 0, covered_all = 0;
   const cv::Mat inside =
       camera.undistort_image(cv::Mat(camera.height(), camera.width(), CV_8UC1, cv::Scalar::all(255))) == 255;
-  std::vector<double> cov, psnrs, ssims, derr, psnr_gain;
+  std::vector<double> cov, psnrs, ssims, derr, psnr_gain, psnr_eroded;
   for (size_t i = 0; i < frames.size(); ++i) {
     const RgbdFrame f = dataset.load(frames[i]);
     const cv::Mat color = camera.undistort_image(f.color);
@@ -102,8 +103,11 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
       rr.color.convertTo(scaled, CV_8UC3, std::isfinite(v.brightness_ratio) ? v.brightness_ratio : 1.0);
       v.psnr_gain_db = psnr(scaled, color, mask);
       v.ssim = ssim(rr.color, color, mask);
+      cv::Mat eroded;
+      cv::erode(mask, eroded, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+      v.psnr_eroded_db = cv::countNonZero(eroded) > 0 ? psnr(rr.color, color, eroded) : std::nan("");
     } else {
-      v.psnr_db = v.ssim = v.psnr_gain_db = std::nan("");
+      v.psnr_db = v.ssim = v.psnr_gain_db = v.psnr_eroded_db = std::nan("");
     }
     valid_all += v.valid_depth;
     covered_all += v.covered_valid;
@@ -111,6 +115,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
     if (std::isfinite(v.psnr_db)) psnrs.push_back(v.psnr_db);
     if (std::isfinite(v.ssim)) ssims.push_back(v.ssim);
     if (std::isfinite(v.psnr_gain_db)) psnr_gain.push_back(v.psnr_gain_db);
+    if (std::isfinite(v.psnr_eroded_db)) psnr_eroded.push_back(v.psnr_eroded_db);
     if (std::isfinite(v.median_depth_err_cm)) derr.push_back(v.median_depth_err_cm);
     rep.views.push_back(v);
   }
@@ -120,6 +125,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
   rep.median_ssim = median(ssims);
   rep.median_depth_err_cm = median(derr);
   rep.median_psnr_gain_db = median(psnr_gain);
+  rep.median_psnr_eroded_db = median(psnr_eroded);
   return rep;
 }
 
@@ -141,6 +147,8 @@ std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
   o += fmt::format("  SSIM over covered pixels        {:.3f} (median)\n", f.median_ssim);
   o += fmt::format("  (diagnostic) PSNR after one brightness gain per view  {:.2f} dB (median)\n",
                    f.median_psnr_gain_db);
+  o += fmt::format("  (diagnostic) PSNR without the mesh outline (mask eroded 1 px)  {:.2f} dB (median)\n",
+                   f.median_psnr_eroded_db);
   return o;
 }
 

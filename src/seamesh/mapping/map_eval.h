@@ -49,6 +49,10 @@ struct ViewFidelity {
   // PSNR with the rendered image scaled by brightness_ratio: a diagnostic of
   // how much of the loss is exposure, not the figure of merit.
   double psnr_gain_db = 0;
+  // PSNR over the covered pixels whose 3x3 neighbourhood is covered too: the
+  // pixels on the mesh's outline are only partly covered (the real pixel
+  // mixes the surface with what lies beside it). A diagnostic.
+  double psnr_eroded_db = 0;
 };
 
 struct FidelityReport {
@@ -57,6 +61,7 @@ struct FidelityReport {
   double median_coverage = 0, pooled_coverage = 0, median_psnr_db = 0, median_ssim = 0;
   double median_depth_err_cm = 0;  // median over views of the per-view medians
   double median_psnr_gain_db = 0;  // median of ViewFidelity::psnr_gain_db
+  double median_psnr_eroded_db = 0;  // median of ViewFidelity::psnr_eroded_db
 };
 
 // Renders `mesh` at each pose (undistorted pinhole of `camera`) and compares

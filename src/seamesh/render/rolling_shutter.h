@@ -51,7 +51,8 @@ struct RollingShutter {
 // rolling-shutter camera: the row r whose camera projects the point onto row
 // r, found by fixed-point iteration (a frame's rotation moves a point by a
 // few pixels, so the map is a strong contraction: ~50x per round at 70 deg/s
-// and 3e-5 s/row; it stops at 1e-4 rows or after 6 rounds).
+// and 3e-5 s/row; it stops when a round moves the row by < 0.01 (then the
+// row is right to ~2e-4) or after 4 rounds).
 // `row_of(p)` is the camera's row of a point in a row camera's frame (raw or
 // pinhole row); it is called only with p.z() > 0. Returns the point in the
 // frame of the camera at that row, whose projection is then the point's pixel.
@@ -65,12 +66,12 @@ Eigen::Vector3d to_row_camera(const RollingShutter& rs, const Eigen::Vector3d& p
   }
   double row = row_of(p_cam);
   Eigen::Vector3d p = p_cam;
-  for (int it = 0; it < 6; ++it) {
+  for (int it = 0; it < 4; ++it) {
     p = rs.T_cam_camrow(row).inverse() * p_cam;
     if (p.z() <= 1e-6) break;
     const double next = row_of(p);
-    const bool done = std::abs(next - row) < 1e-4;
-    if (!done) row = next;
+    const bool done = std::abs(next - row) < 0.01;
+    row = next;
     if (done) break;
   }
   p = rs.T_cam_camrow(row).inverse() * p_cam;
