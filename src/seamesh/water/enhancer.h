@@ -46,7 +46,14 @@ struct EnhanceOptions {
   // Estimation frames whose depth-bin statistics are pooled in the fit.
   int pool_frames = 8;
   // Wiener noise-to-detail ratio for the detail gain (0 = plain inversion).
-  double denoise = 0.02;
+  double denoise = 0.05;
+  // Forward scatter in the inversion: McGlamery's G = forward_scatter *
+  // the smallest fitted beta (0 = no forward-scatter term). G cannot be
+  // told from one view's statistics (at 2-6 m it is a brightness factor the
+  // reflectance absorbs), so it is a prior: McGlamery's G lies below the
+  // attenuation, and 0.5 is the middle of (0, 1); water_bench --diag
+  // --fs-ratio K measures the cost when the water's ratio is K instead.
+  double forward_scatter = 0.5;
   // Limits of the fitted attenuation coefficient, per metre of the given depth.
   double beta_min = 0.01, beta_max = 6.0;
 
@@ -68,9 +75,10 @@ struct EnhanceOptions {
 };
 
 // Reads Enhance.* keys (method, estimate_every, smoothing, estimate_stride,
-// depth_bins, dark_quantile, min_transmission, white_balance, beta_min,
-// beta_max, stretch_quantile, max_gain, clahe_clip, clahe_tiles) with the
-// defaults above. Throws SettingsError naming the key.
+// depth_bins, dark_quantile, min_transmission, white_balance, pool_frames,
+// denoise, forward_scatter, beta_min, beta_max, stretch_quantile, max_gain,
+// clahe_clip, clahe_tiles) with the defaults above (settings/water_example.yaml
+// lists them all). Throws SettingsError naming the key.
 EnhanceOptions read_enhance_options(const Settings& s);
 
 class Enhancer {

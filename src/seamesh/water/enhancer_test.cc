@@ -105,6 +105,33 @@ TEST(Enhancer, SettingsAreChecked) {
   }
 }
 
+TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
+  Settings s = Settings::load(std::string(SEAMESH_SETTINGS_DIR) + "/water_example.yaml");
+  const EnhanceOptions o = read_enhance_options(s), d;
+  EXPECT_TRUE(s.unused_keys().empty());
+  EXPECT_EQ(o.method, d.method);
+  EXPECT_EQ(o.estimate_every, d.estimate_every);
+  EXPECT_EQ(o.estimate_stride, d.estimate_stride);
+  EXPECT_EQ(o.depth_bins, d.depth_bins);
+  EXPECT_EQ(o.pool_frames, d.pool_frames);
+  EXPECT_EQ(o.clahe_tiles, d.clahe_tiles);
+  for (auto [a, b] : {std::pair{o.smoothing, d.smoothing}, {o.dark_quantile, d.dark_quantile},
+                      {o.min_transmission, d.min_transmission}, {o.white_balance, d.white_balance},
+                      {o.denoise, d.denoise}, {o.forward_scatter, d.forward_scatter}, {o.beta_min, d.beta_min},
+                      {o.beta_max, d.beta_max}, {o.stretch_quantile, d.stretch_quantile}, {o.max_gain, d.max_gain},
+                      {o.clahe_clip, d.clahe_clip}})
+    EXPECT_DOUBLE_EQ(a, b);
+  // Every key the reader knows is in the file (none missing from the example).
+  const std::string text = [] {
+    std::ifstream in(std::string(SEAMESH_SETTINGS_DIR) + "/water_example.yaml");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  for (const char* k : {"method", "estimate_every", "smoothing", "estimate_stride", "depth_bins", "dark_quantile",
+                        "pool_frames", "beta_min", "beta_max", "forward_scatter", "min_transmission", "denoise",
+                        "white_balance", "stretch_quantile", "max_gain", "clahe_clip", "clahe_tiles"})
+    EXPECT_NE(text.find(std::string("Enhance.") + k + ":"), std::string::npos) << k;
+}
+
 TEST(Enhancer, PreservesSizeForEveryBackend) {
   auto [img, depth] = synthetic_scene(101, 77);
   for (auto m : {"none", "physical", "classic"}) {
@@ -155,6 +182,46 @@ TEST(Enhancer, PhysicalRecoversSyntheticWater) {
     EXPECT_GT(psnr(out, img), psnr(deg, img)) << "type " << type;
     EXPECT_GT(ssim(out, img), ssim(deg, img) + 0.1) << "type " << type;
   }
+}
+
+TEST(Enhancer, DirectTransmissionCountsForwardScatter) {
+  EXPECT_DOUBLE_EQ(direct_transmission(0.4, 0.0, 3.0), std::exp(-1.2));
+  EXPECT_DOUBLE_EQ(direct_transmission(0.4, 0.2, 0.0), 1.0);
+  // Forward scatter adds exp(-bz) (exp(-Gz) - exp(-bz)) for G < beta, nothing for G >= beta.
+  EXPECT_NEAR(direct_transmission(0.4, 0.2, 3.0), std::exp(-1.2) * (1 + std::exp(-0.6) - std::exp(-1.2)), 1e-12);
+  EXPECT_DOUBLE_EQ(direct_transmission(0.4, 0.5, 3.0), std::exp(-1.2));
+}
+
+TEST(Enhancer, KnownWaterInvertsTheDegradation) {
+  // With the true water (forward scatter included) and no sensor noise the
+  // inversion undoes the degradation up to the forward-scatter blur and
+  // rounding; without the forward-scatter term it leaves the image too bright.
+  auto [img, depth] = synthetic_scene(160, 120);
+  WaterParams p = water_preset("5");
+  p.range_scale = 1.5;
+  p.shot_dn2_per_dn = p.read_sigma_dn = 0;
+  cv::Mat deg = degrade_image(img, depth, p, 1);
+  EnhanceOptions o;
+  o.denoise = 0;
+  o.min_transmission = 0.01;
+  WaterEstimate w;
+  for (int c = 0; c < 3; ++c) {
+    w.beta[c] = p.beta[c] * p.range_scale;  // per metre of the depth given
+    w.B_inf[c] = p.B_inf[c];
+  }
+  w.fs_G = p.G * p.range_scale;
+  w.median_depth_m = 2.5;
+  w.valid = true;
+  PhysicalEnhancer with_fs(o), without_fs(o);
+  with_fs.set_known_water(w);
+  w.fs_G = 0;
+  without_fs.set_known_water(w);
+  const double p_fs = psnr(with_fs.enhance(deg, depth), img), p_no = psnr(without_fs.enhance(deg, depth), img);
+  EXPECT_GT(p_fs, 30.0);
+  EXPECT_GT(p_fs, p_no + 8.0);
+  EXPECT_GT(cv::mean(without_fs.enhance(deg, depth))[1], cv::mean(img)[1] * 1.1);
+  w.valid = false;
+  EXPECT_THROW(with_fs.set_known_water(w), Error);
 }
 
 TEST(Enhancer, PhysicalEstimateIsStableOverTime) {

@@ -24,6 +24,30 @@ int gftt_count(const cv::Mat& img, const FeatureMetricOptions& o) {
   return static_cast<int>(pts.size());
 }
 
+double ideal_corner_response(double contrast_dn) {
+  // Responses scale with the square of contrast; measure a 100 DN corner.
+  cv::Mat img(32, 32, CV_8UC1, cv::Scalar(50));
+  img(cv::Rect(16, 16, 16, 16)).setTo(150);
+  cv::Mat eig;
+  cv::cornerMinEigenVal(img, eig, 3, 3);
+  double mx = 0;
+  cv::minMaxLoc(eig, nullptr, &mx);
+  return mx * (contrast_dn / 100.0) * (contrast_dn / 100.0);
+}
+
+int gftt_count_absolute(const cv::Mat& img, const FeatureMetricOptions& o) {
+  cv::Mat g = to_gray(img), eig;
+  cv::cornerMinEigenVal(g, eig, 3, 3);
+  double mx = 0;
+  cv::minMaxLoc(eig, nullptr, &mx);
+  const double thr = ideal_corner_response(o.gftt_min_contrast_dn);
+  if (mx < thr) return 0;
+  std::vector<cv::Point2f> pts;
+  // goodFeaturesToTrack thresholds at quality * max: quality = thr / max.
+  cv::goodFeaturesToTrack(g, pts, o.gftt_max_corners, thr / mx, o.gftt_min_distance_px);
+  return static_cast<int>(pts.size());
+}
+
 int orb_count(const cv::Mat& img, const FeatureMetricOptions& o) {
   std::vector<cv::KeyPoint> kp;
   cv::ORB::create(o.orb_features)->detect(to_gray(img), kp);

@@ -16,8 +16,9 @@ struct Fit {
   double beta = 0, A = 0, sse = std::numeric_limits<double>::infinity();
 };
 
-// y = A + C e^{-b z} with 0 <= A <= 1 and 0 <= J_dark = A + C <= 1, for a fixed b.
-Fit fit_fixed_beta(const std::vector<double>& z, const std::vector<double>& y, double b) {
+// Weighted least squares y = A + C e^{-b z} with 0 <= A <= 1 and
+// 0 <= J_dark = A + C <= 1, for a fixed b.
+Fit fit_fixed_beta(const std::vector<double>& z, const std::vector<double>& y, const std::vector<double>& w, double b) {
   const size_t n = z.size();
   std::vector<double> e(n);
   for (size_t i = 0; i < n; ++i) e[i] = std::exp(-b * z[i]);
@@ -25,7 +26,7 @@ Fit fit_fixed_beta(const std::vector<double>& z, const std::vector<double>& y, d
     double s = 0;
     for (size_t i = 0; i < n; ++i) {
       double r = y[i] - A - C * e[i];
-      s += r * r;
+      s += w[i] * r * r;
     }
     return s;
   };
@@ -40,44 +41,77 @@ Fit fit_fixed_beta(const std::vector<double>& z, const std::vector<double>& y, d
       best.A = A;
     }
   };
-  // Unconstrained least squares in (A, C).
-  double se = 0, see = 0, sy = 0, sey = 0;
+  double sw = 0, se = 0, see = 0, sy = 0, sey = 0, su = 0, suu = 0, suy = 0, sue = 0;
   for (size_t i = 0; i < n; ++i) {
-    se += e[i];
-    see += e[i] * e[i];
-    sy += y[i];
-    sey += e[i] * y[i];
+    const double u = 1 - e[i];
+    sw += w[i];
+    se += w[i] * e[i];
+    see += w[i] * e[i] * e[i];
+    sy += w[i] * y[i];
+    sey += w[i] * e[i] * y[i];
+    su += w[i] * u;
+    suu += w[i] * u * u;
+    suy += w[i] * u * y[i];
+    sue += w[i] * u * (y[i] - e[i]);
   }
-  double det = n * see - se * se;
-  if (std::abs(det) > 1e-12) {
-    double A = (see * sy - se * sey) / det, C = (n * sey - se * sy) / det;
+  if (sw <= 0) return best;
+  // Unconstrained least squares in (A, C).
+  double det = sw * see - se * se;
+  if (std::abs(det) > 1e-12 * sw * sw) {
+    double A = (see * sy - se * sey) / det, C = (sw * sey - se * sy) / det;
     if (A >= 0 && A <= 1 && C <= 1 - A && C >= -A) {
       best.sse = sse_of(A, C);
       best.A = A;
-      best.beta = b;
       return best;
     }
   }
-  // Boundaries: J_dark = 0 (C = -A), A = 0, A = 1, J_dark = 1.
-  consider(sy / n, 0.0);
+  // Boundaries: C = 0, A = 0, J_dark = 0 (C = -A), A = 1, J_dark = 1.
+  consider(sy / sw, 0.0);
   if (see > 1e-12) consider(0.0, sey / see);
-  double su = 0, suu = 0, suy = 0;
-  for (size_t i = 0; i < n; ++i) {
-    double u = 1 - e[i];
-    su += u;
-    suu += u * u;
-    suy += u * y[i];
-  }
   if (suu > 1e-12) consider(suy / suu, -suy / suu);
   if (see > 1e-12) consider(1.0, (sey - se) / see);
-  // J_dark = 1: y - e = A (1 - e).
-  double sue = 0;
-  for (size_t i = 0; i < n; ++i) sue += (1 - e[i]) * (y[i] - e[i]);
   if (suu > 1e-12) consider(sue / suu, 1.0 - sue / suu);
   return best;
 }
 
+// Robust version: the dark samples of a bin are contaminated upwards only
+// (a bin without truly dark objects reads backscatter plus object signal),
+// so residuals above the curve get Cauchy weights 1 / (1 + (r / s)^2) in a
+// few reweighting rounds while those below keep their weight. Returns the
+// fit with sse = the robust cost (Cauchy above, squares below).
+Fit fit_fixed_beta_robust(const std::vector<double>& z, const std::vector<double>& y, const std::vector<double>& w0,
+                          double b, double s) {
+  std::vector<double> w = w0;
+  Fit f;
+  const size_t n = z.size();
+  for (int it = 0; it < 4; ++it) {
+    f = fit_fixed_beta(z, y, w, b);
+    // C of the fit: recompute from A by least squares on the residual.
+    double num = 0, den = 0;
+    for (size_t i = 0; i < n; ++i) {
+      double e = std::exp(-b * z[i]);
+      num += w[i] * e * (y[i] - f.A);
+      den += w[i] * e * e;
+    }
+    double C = den > 0 ? std::clamp(num / den, -f.A, 1.0 - f.A) : 0.0;
+    double cost = 0;
+    for (size_t i = 0; i < n; ++i) {
+      double r = y[i] - f.A - C * std::exp(-b * z[i]);
+      double q = r / s;
+      w[i] = r > 0 ? w0[i] / (1 + q * q) : w0[i];
+      cost += w0[i] * (r > 0 ? s * s * std::log1p(q * q) : r * r);
+    }
+    f.sse = cost;
+  }
+  return f;
+}
+
 }  // namespace
+
+double direct_transmission(double beta, double G, double z) {
+  const double t = std::exp(-beta * z);
+  return G > 0 ? t * (1 + std::max(0.0, std::exp(-G * z) - t)) : t;
+}
 
 WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o, WaterPool* pool) {
   WaterEstimate est;
@@ -199,40 +233,65 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
   // mean of each bin falls as E[J_c] exp(-beta_D z) when reflectance does not
   // depend on range (grey world per depth bin): beta_D is minus the
   // count-weighted slope of log(mean) over the bin depths.
-  auto beta_d_of = [&](int c, double A, double b) {
+  // Bins where the direct signal (bin mean minus the hypothesis' backscatter)
+  // is measurable: at least min_direct (5 DN); extinct bins say nothing
+  // about the attenuation and would pull the slope to zero.
+  const double min_direct = 5.0 / 255.0;
+  auto beta_d_of = [&](int c, double A, double b, double* eff) {
+    *eff = b;
     if (zvar < 1e-9) return b;
-    double swl = 0, swzl = 0;
+    double sw4 = 0, swz4 = 0, swzz4 = 0, swl = 0, swzl = 0, swt = 0, swzt = 0;
+    int used = 0;
     for (size_t k = 0; k < bz.size(); ++k) {
-      double l = std::log(std::max(1.0 / 255.0, bm[c][k] - A * (1 - std::exp(-b * bz[k]))));
-      swl += bw[k] * l;
-      swzl += bw[k] * bz[k] * l;
+      double D = bm[c][k] - A * (1 - std::exp(-b * bz[k]));
+      if (D < min_direct) continue;
+      double l = std::log(std::max(1.0 / 255.0, D));
+      double lt = std::log(direct_transmission(b, o.forward_scatter * b, bz[k]));
+      const double w = bw[k], z = bz[k];
+      sw4 += w;
+      swz4 += w * z;
+      swzz4 += w * z * z;
+      swl += w * l;
+      swzl += w * z * l;
+      swt += w * lt;
+      swzt += w * z * lt;
+      ++used;
     }
-    double slope = (swzl / sw - (swz / sw) * (swl / sw)) / zvar;
+    if (used < 3) return std::numeric_limits<double>::quiet_NaN();
+    const double zv = swzz4 / sw4 - (swz4 / sw4) * (swz4 / sw4);
+    if (zv < 1e-6) return std::numeric_limits<double>::quiet_NaN();
+    double slope = (swzl / sw4 - (swz4 / sw4) * (swl / sw4)) / zv;
+    *eff = -(swzt / sw4 - (swz4 / sw4) * (swt / sw4)) / zv;
     return std::clamp(-slope, o.beta_min, o.beta_max);
   };
-  // Backscatter fit with beta on a log grid. Dark samples alone often leave
-  // beta undetermined (backscatter saturates within a few metres), so the
-  // score adds two soft priors: that the grey-world attenuation agrees, and
-  // that B_inf is near the colour of the farthest samples (sd 0.05):
-  // SSE / best SSE + 2 (ln(beta_D / beta))^2 + ((B_inf - far) / 0.05)^2.
-  // Where the dark samples are decisive the SSE term dominates. The chosen
-  // beta is used for the attenuation too: on real scenes reflectance does
-  // depend on range (near desks, far walls), which biases beta_D itself.
+  // Backscatter fit with beta on a log grid (robust cost of the dark
+  // samples). Dark samples alone often leave beta undetermined
+  // (backscatter saturates within a few metres), so the score adds two soft
+  // priors: that the grey-world attenuation agrees with the slope the
+  // hypothesis predicts for ln T_D over the measurable bins, and that B_inf
+  // is near the colour of the farthest samples (sd 0.05):
+  // cost / best cost + 2 (ln(beta_D / slope))^2 + ((B_inf - far) / 0.05)^2.
+  // Where the dark samples are decisive the first term dominates. The
+  // chosen beta is used for the direct signal too: on real scenes
+  // reflectance does depend on range (near desks, far walls), which biases
+  // beta_D itself.
   const int ngrid = 96;
   const double sse_floor = bz.size() * std::pow(1.0 / 255.0, 2);
+  std::vector<double> ones(bz.size(), 1.0);
   for (int c = 0; c < 3; ++c) {
     std::vector<Fit> fits(ngrid);
     double best_sse = std::numeric_limits<double>::infinity();
     for (int g = 0; g < ngrid; ++g) {
       double b = o.beta_min * std::pow(o.beta_max / o.beta_min, g / double(ngrid - 1));
-      fits[g] = fit_fixed_beta(bz, by[c], b);
+      fits[g] = fit_fixed_beta_robust(bz, by[c], ones, b, 3.0 / 255.0);
       best_sse = std::min(best_sse, fits[g].sse);
     }
     double best_score = std::numeric_limits<double>::infinity();
     for (const Fit& f : fits) {
-      double bd = beta_d_of(c, f.A, f.beta);
-      double score = f.sse / std::max(best_sse, sse_floor) + 2.0 * std::pow(std::log(bd / f.beta), 2) +
-                     std::pow((f.A - A_far[c]) / 0.05, 2);
+      double eff = f.beta;
+      double bd = beta_d_of(c, f.A, f.beta, &eff);
+      double grey = std::isfinite(bd) ? 2.0 * std::pow(std::log(bd / eff), 2) : 0.0;
+      double score = f.sse / std::max(best_sse, sse_floor) + grey + std::pow((f.A - A_far[c]) / 0.05, 2);
       if (score < best_score) {
         best_score = score;
         est.beta[c] = f.beta;
@@ -241,12 +300,14 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
       }
     }
   }
+  est.fs_G = o.forward_scatter * std::min({est.beta[0], est.beta[1], est.beta[2]});
   // Grey-world white balance on the restored samples.
   std::array<double, 3> mean{0, 0, 0};
   for (size_t i = 0; i < zs.size(); ++i)
     for (int c = 0; c < 3; ++c) {
       double t = std::exp(-est.beta[c] * zs[i]);
-      double J = (cs[i][2 - c] / 255.0 - est.B_inf[c] * (1 - t)) / std::max(t, o.min_transmission);
+      double J = (cs[i][2 - c] / 255.0 - est.B_inf[c] * (1 - t)) /
+                 std::max(direct_transmission(est.beta[c], est.fs_G, zs[i]), o.min_transmission);
       mean[c] += std::clamp(J, 0.0, 1.0);
     }
   double m = (mean[0] + mean[1] + mean[2]) / 3.0;
@@ -269,21 +330,30 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
       int r = 2 - c;
       double t = std::exp(-est_.beta[r] * z);
       lut_[k].b[c] = static_cast<float>(255.0 * est_.B_inf[r] * (1 - t));
+      t = direct_transmission(est_.beta[r], est_.fs_G, z);
       const double g = est_.wb_gain[r] / std::max(t, o_.min_transmission);
       // Wiener shrinkage of the detail (I - local mean) where the
       // transmission is low and the gain would mostly amplify noise.
       const double gd = o_.denoise > 0 ? g * t * t / (t * t + o_.denoise) : g;
       // out = (mean - b) g + (I - mean) gd = I gd + mean (g - gd) - b g
       lut_[k].gd[c] = static_cast<float>(gd);
-      lut_[k].gm[c] = static_cast<float>(g - gd);
+      lut_[k].gm[c] = static_cast<float>((g - gd) / 9.0);  // applied to the 3x3 sum
       lut_[k].b[c] = static_cast<float>(lut_[k].b[c] * g);
     }
   }
 }
 
+void PhysicalEnhancer::set_known_water(const WaterEstimate& w) {
+  if (!w.valid || !(w.median_depth_m > 0)) throw Error("enhance physical: a known water needs valid=true and median_depth_m > 0");
+  est_ = w;
+  known_ = true;
+  rebuild_lut(std::max(1.0, 4.0 * est_.median_depth_m));
+}
+
 cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   check_enhance_input(bgr, depth_m, true, "enhance physical");
-  if (frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every) {
+  if (known_) {
+  } else if (frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every) {
     WaterEstimate e = estimate_water(bgr, depth_m, o_, &pool_);
     if (e.valid) {
       if (!est_.valid) {
@@ -297,6 +367,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
           est_.wb_gain[c] = (1 - a) * est_.wb_gain[c] + a * e.wb_gain[c];
         }
         est_.median_depth_m = (1 - a) * est_.median_depth_m + a * e.median_depth_m;
+        est_.fs_G = o_.forward_scatter * std::min({est_.beta[0], est_.beta[1], est_.beta[2]});
       }
       // Depths beyond 4x the median are rare; they clamp to the last entry.
       rebuild_lut(std::max(1.0, 4.0 * est_.median_depth_m));
@@ -332,18 +403,28 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     }
   grid = fill_invalid_depth(grid, static_cast<float>(est_.median_depth_m));
 
-  cv::Mat mu;
-  if (o_.denoise > 0) cv::blur(bgr, mu, cv::Size(3, 3), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  // One pass: the 3x3 mean (replicated border) comes from running vertical
+  // sums of three rows, the LUT carries its gain divided by 9.
   cv::Mat out(bgr.size(), CV_8UC3);
   const int nlut = static_cast<int>(lut_.size());
   const float inv = lut_inv_step_;
-  std::vector<int> kidx(W);
+  const int W3 = 3 * W;
+  kidx_.resize(W);
+  vsum_.resize(W3 + 6);
   for (int y = 0; y < H; ++y) {
     const float* d = depth_m.ptr<float>(y);
     const uchar* src = bgr.ptr<uchar>(y);
-    const uchar* m = o_.denoise > 0 ? mu.ptr<uchar>(y) : src;
+    const uchar* up = bgr.ptr<uchar>(std::max(0, y - 1));
+    const uchar* dn = bgr.ptr<uchar>(std::min(H - 1, y + 1));
     uchar* dst = out.ptr<uchar>(y);
     const float* g = grid.ptr<float>(y / bsz);
+    int* kidx = kidx_.data();
+    uint16_t* vs = vsum_.data() + 3;
+    for (int i = 0; i < W3; ++i) vs[i] = static_cast<uint16_t>(up[i] + src[i] + dn[i]);
+    for (int c = 0; c < 3; ++c) {
+      vs[c - 3] = vs[c];
+      vs[W3 + c] = vs[W3 - 3 + c];
+    }
     // LUT index per pixel first (a branch-free loop the compiler vectorises),
     // holes patched from the block grid after.
     for (int x = 0; x < W; ++x) {
@@ -354,10 +435,12 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
       if (kidx[x] < 0) kidx[x] = std::min(nlut - 1, static_cast<int>(g[x / bsz] * inv + 0.5f));
     for (int x = 0; x < W; ++x) {
       const Entry& e = lut_[kidx[x]];
+      const int i = 3 * x;
       for (int c = 0; c < 3; ++c) {
-        float v = src[3 * x + c] * e.gd[c] + m[3 * x + c] * e.gm[c] - e.b[c];
+        const float m9 = static_cast<float>(vs[i + c - 3] + vs[i + c] + vs[i + c + 3]);
+        float v = src[i + c] * e.gd[c] + m9 * e.gm[c] - e.b[c];
         v = std::min(255.f, std::max(0.f, v));
-        dst[3 * x + c] = static_cast<uchar>(v + 0.5f);
+        dst[i + c] = static_cast<uchar>(v + 0.5f);
       }
     }
   }

@@ -6,17 +6,23 @@
 //    = frame index), enhances the sequence in order with every back-end, and
 //    prints medians over every eval-step-th frame: PSNR / SSIM vs the clean
 //    frame, GFTT count and ORB RANSAC inliers to the next frame, each also
-//    relative to the clean frames.
+//    relative to the clean frames, and the GFTT count above an absolute
+//    response (gftt_count_absolute, feature_metrics.h).
 // 2. Speed: median ms per 640x480 frame on one thread (cv::setNumThreads(1)),
 //    amortised estimation included.
 // 3. Real underwater images: UIQM / UCIQE on U45, PSNR / SSIM on UIEB90 and
 //    EUVP23, raw vs every back-end that works without depth.
+// --speed: section 2 alone, several passes. --diag: the physical water
+// estimate against the true parameters, over types, range scales, seeds and
+// option variants (see run_diag).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -28,6 +34,7 @@
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/feature_metrics.h"
 #include "seamesh/water/image_metrics.h"
+#include "seamesh/water/physical_enhancer.h"
 
 namespace fs = std::filesystem;
 using namespace seamesh;
@@ -39,6 +46,13 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+// CPU time of the calling thread (less sensitive than wall time to other
+// processes on a loaded machine).
+double thread_cpu_ms() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 double mean(const std::vector<double>& v) {
   double s = 0;
@@ -94,13 +108,142 @@ std::vector<std::string> images_in(const std::string& dir) {
   return v;
 }
 
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> v;
+  std::stringstream ss(s);
+  std::string x;
+  while (std::getline(ss, x, ',')) if (!x.empty()) v.push_back(x);
+  return v;
+}
+
+// --diag: the physical enhancer's final water estimate against the true
+// parameters of the degradation (read only here, for the diagnosis), and
+// PSNR / SSIM of the estimated and of the true water ("oracle": the same
+// inversion with the true beta, B_inf, forward scatter G and no white
+// balance). One row per enhancer variant (Enhance.* overrides "key=value").
+void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& types,
+              const std::vector<double>& scales, const std::vector<int>& seeds, int eval_step, bool bins,
+              double fs_ratio, const std::vector<std::string>& variants, int frame_step) {
+  std::printf("diag: estimated vs true water (beta per metre of range z = depth * scale; RGB)\n");
+  std::printf("%-4s %5s %4s %-14s | %-17s | %-17s | %-17s | %6s %6s %6s\n", "type", "scale", "seed", "variant",
+              "beta", "B_inf", "wb", "PSNR0", "PSNR", "SSIM");
+  std::map<std::string, std::vector<double>> gain;
+  auto v3 = [](const std::array<double, 3>& v, double k) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%5.3f %5.3f %5.3f", v[0] * k, v[1] * k, v[2] * k);
+    return std::string(buf);
+  };
+  for (const auto& type : types)
+    for (double rs : scales)
+      for (int seed : seeds) {
+        WaterParams p = water_preset(type);
+        p.range_scale = rs;
+        // A held-out forward scatter: G = fs_ratio * min beta (the presets use 0.5).
+        if (fs_ratio >= 0) p.G = fs_ratio * std::min({p.beta[0], p.beta[1], p.beta[2]});
+        std::vector<std::unique_ptr<PhysicalEnhancer>> enh;
+        std::vector<EnhanceOptions> opts;
+        for (const auto& v : variants) {
+          std::string y = "%YAML:1.0\n";
+          for (const auto& kv : split_list(v)) {
+            auto eq = kv.find('=');
+            if (eq != std::string::npos) y += "Enhance." + kv.substr(0, eq) + ": " + kv.substr(eq + 1) + "\n";
+          }
+          EnhanceOptions o = y.find("Enhance.") == std::string::npos ? EnhanceOptions{}
+                                                                       : read_enhance_options(Settings::from_string(y, "variant"));
+          o.method = "physical";
+          opts.push_back(o);
+          enh.push_back(std::make_unique<PhysicalEnhancer>(o));
+        }
+        PhysicalEnhancer orc(opts[0]);
+        WaterEstimate w;
+        {
+          std::vector<float> zz;
+          for (int y = 0; y < 480; y += 8)
+            for (int x = 0; x < 640; x += 8) {
+              float d = frames[0].depth_m.at<float>(y, x);
+              if (d > 0) zz.push_back(d);
+            }
+          std::nth_element(zz.begin(), zz.begin() + zz.size() / 2, zz.end());
+          w.median_depth_m = zz[zz.size() / 2];
+        }
+        for (int c = 0; c < 3; ++c) {
+          w.beta[c] = p.beta[c] * rs;
+          w.B_inf[c] = p.B_inf[c];
+        }
+        w.fs_G = p.G * rs;
+        w.valid = true;
+        orc.set_known_water(w);
+        WaterPool pool;
+        std::vector<double> p0, po, so;
+        std::vector<std::vector<double>> pe(enh.size()), se(enh.size()), ge(enh.size()), ga(enh.size());
+        std::vector<double> g0, ga0;
+        for (size_t i = 0; i < frames.size(); i += frame_step) {
+          cv::Mat deg = degrade_image(frames[i].bgr, frames[i].depth_m, p, 100000ull * seed + i);
+          std::vector<cv::Mat> outs;
+          for (auto& e : enh) outs.push_back(e->enhance(deg, frames[i].depth_m));
+          if (bins && i % 10 == 0) estimate_water(deg, frames[i].depth_m, opts[0], &pool);
+          if (i % (eval_step * frame_step)) continue;
+          cv::Mat b = orc.enhance(deg, frames[i].depth_m);
+          p0.push_back(psnr(deg, frames[i].bgr));
+          po.push_back(psnr(b, frames[i].bgr));
+          so.push_back(ssim(b, frames[i].bgr));
+          const double cg = std::max(1, gftt_count(frames[i].bgr)), ca = std::max(1, gftt_count_absolute(frames[i].bgr));
+          g0.push_back(gftt_count(deg) / cg);
+          ga0.push_back(gftt_count_absolute(deg) / ca);
+          for (size_t k = 0; k < enh.size(); ++k) {
+            pe[k].push_back(psnr(outs[k], frames[i].bgr));
+            se[k].push_back(ssim(outs[k], frames[i].bgr));
+            ge[k].push_back(gftt_count(outs[k]) / cg);
+            ga[k].push_back(gftt_count_absolute(outs[k]) / ca);
+          }
+        }
+        char cfg[64];
+        std::snprintf(cfg, sizeof cfg, "%-4s %5.2f %4d", type.c_str(), rs, seed);
+        std::printf("%s %-14s | %s | %s | %-17s | %6.2f %6.2f %6.4f | GFTT rel %5.2f abs %5.2f (degraded)\n", cfg,
+                    "true", v3(p.beta, 1).c_str(), v3(p.B_inf, 1).c_str(), "", median(p0), median(po), median(so),
+                    median(g0), median(ga0));
+        gain["oracle"].push_back(median(po) - median(p0));
+        for (size_t k = 0; k < enh.size(); ++k) {
+          const WaterEstimate& e = enh[k]->estimate();
+          std::printf("%s %-14s | %s | %s | %s | %6.2f %6.2f %6.4f | GFTT rel %5.2f abs %5.2f\n", cfg,
+                      variants[k].substr(0, 14).c_str(), v3(e.beta, 1 / rs).c_str(), v3(e.B_inf, 1).c_str(),
+                      v3(e.wb_gain, 1).c_str(), median(p0), median(pe[k]), median(se[k]), median(ge[k]), median(ga[k]));
+          gain[variants[k]].push_back(median(pe[k]) - median(p0));
+        }
+        std::fflush(stdout);
+        if (bins) {
+          std::printf("   pooled bins: z(range m)  dark RGB  | true backscatter RGB | mean RGB\n");
+          for (const auto& f : pool.frames)
+            for (const auto& b : f) {
+              double z = b.z * rs;
+              std::printf("   %6.2f  %5.3f %5.3f %5.3f | %5.3f %5.3f %5.3f | %5.3f %5.3f %5.3f\n", z, b.dark[0], b.dark[1],
+                          b.dark[2], p.B_inf[0] * (1 - std::exp(-p.beta[0] * z)),
+                          p.B_inf[1] * (1 - std::exp(-p.beta[1] * z)), p.B_inf[2] * (1 - std::exp(-p.beta[2] * z)),
+                          b.mean[0], b.mean[1], b.mean[2]);
+            }
+        }
+      }
+  std::printf("PSNR gain over degraded (min / median over configurations):\n");
+  for (auto& [k, g] : gain)
+    std::printf("  %-24s %6.2f / %6.2f dB\n", k.c_str(), *std::min_element(g.begin(), g.end()), median(g));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string data = SEAMESH_BENCH_DATA_DIR, models = SEAMESH_BENCH_MODELS_DIR;
   double range_scale = 2.0;
   int eval_step = 5;
-  bool onnx = true;
+  bool onnx = true, diag = false, bins = false;
+  double fs_ratio = -1;
+  bool speed_only = false, real = true;
+  std::string sets = "%YAML:1.0\n";
+  int frame_step = 1;
+  int speed_reps = 3;
+  std::vector<std::string> diag_types = {"3", "5", "7", "9"};
+  std::vector<double> diag_scales = {1.5, 2.0, 3.0};
+  std::vector<int> diag_seeds = {0};
+  std::vector<std::string> diag_variants = {"defaults"};
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--data" && i + 1 < argc) data = argv[++i];
@@ -108,12 +251,47 @@ int main(int argc, char** argv) {
     else if (a == "--range-scale" && i + 1 < argc) range_scale = std::stod(argv[++i]);
     else if (a == "--eval-step" && i + 1 < argc) eval_step = std::stoi(argv[++i]);
     else if (a == "--no-onnx") onnx = false;
+    else if (a == "--diag") diag = true;
+    else if (a == "--speed") speed_only = true;
+    else if (a == "--no-real") real = false;
+    else if (a == "--set" && i + 1 < argc) {
+      std::string kv = argv[++i];
+      auto eq = kv.find('=');
+      if (eq == std::string::npos) return 2;
+      sets += "Enhance." + kv.substr(0, eq) + ": " + kv.substr(eq + 1) + "\n";
+    }
+    else if (a == "--frame-step" && i + 1 < argc) frame_step = std::max(1, std::stoi(argv[++i]));
+    else if (a == "--speed-reps" && i + 1 < argc) speed_reps = std::stoi(argv[++i]);
+    else if (a == "--bins") bins = true;
+    else if (a == "--variants" && i + 1 < argc) {
+      diag_variants.clear();
+      std::stringstream ss(argv[++i]);
+      std::string x;
+      while (std::getline(ss, x, ';')) diag_variants.push_back(x);
+    } else if (a == "--fs-ratio" && i + 1 < argc) fs_ratio = std::stod(argv[++i]);
+    else if (a == "--types" && i + 1 < argc) diag_types = split_list(argv[++i]);
+    else if (a == "--scales" && i + 1 < argc) {
+      diag_scales.clear();
+      for (const auto& x : split_list(argv[++i])) diag_scales.push_back(std::stod(x));
+    } else if (a == "--seeds" && i + 1 < argc) {
+      diag_seeds.clear();
+      for (const auto& x : split_list(argv[++i])) diag_seeds.push_back(std::stoi(x));
+    }
     else {
-      std::fprintf(stderr, "usage: water_bench [--data DIR] [--models DIR] [--range-scale S] [--eval-step N] [--no-onnx]\n");
+      std::fprintf(stderr,
+                   "usage: water_bench [--data DIR] [--models DIR] [--range-scale S] [--eval-step N] [--no-onnx] [--no-real]\n"
+                   "                   [--set KEY=VALUE ...]  (Enhance.KEY overrides)\n"
+                   "       water_bench --speed [--speed-reps N] [--range-scale S]\n"
+                   "       water_bench --diag [--types 3,5,7,9] [--scales 1.5,2,3] [--seeds 0] [--eval-step N] [--frame-step N] [--bins]\n"
+                   "                   [--fs-ratio K] [--variants \"k=v,k=v;k=v\"]\n"
+                   "  --fs-ratio: degrade with G = K * min beta instead of the preset rule (0.5)\n");
       return 2;
     }
   }
   cv::setNumThreads(1);
+  // --set KEY=VALUE: Enhance.* overrides for section 1 and --speed.
+  const EnhanceOptions base =
+      sets.find("Enhance.") == std::string::npos ? EnhanceOptions{} : read_enhance_options(Settings::from_string(sets, "--set"));
   const std::string model = models + "/dnnet/dnnet_uieb_n1_opset11.onnx";
   std::vector<std::string> methods = {"none", "physical", "classic"};
   if (onnx && fs::exists(model)) methods.push_back("onnx:" + model);
@@ -122,7 +300,40 @@ int main(int argc, char** argv) {
   // ---- 1 + 2: TUM degraded ----
   std::vector<Frame> frames = load_tum(data + "/tum_fr1_rpy_150");
   std::printf("tum_fr1_rpy_150: %zu frames\n", frames.size());
-  std::map<std::string, std::vector<double>> ms;
+  if (speed_only) {
+    // Speed alone: type 5 at the range scale, every back-end without the
+    // learned one, `speed_reps` passes over the sequence.
+    if (frames.empty()) return 1;
+    WaterParams p = water_preset("5");
+    p.range_scale = range_scale;
+    std::vector<cv::Mat> deg;
+    for (size_t i = 0; i < frames.size(); ++i) deg.push_back(degrade_image(frames[i].bgr, frames[i].depth_m, p, i));
+    std::printf("speed, 640x480, 1 thread, type 5, %d passes (ms per frame: wall median / mean, thread CPU median / mean)\n",
+                speed_reps);
+    for (const char* m : {"none", "physical", "classic"}) {
+      std::vector<double> t, tc;
+      for (int r = 0; r < speed_reps; ++r) {
+        EnhanceOptions o = base;
+        o.method = m;
+        auto e = make_enhancer(o);
+        for (size_t i = 0; i < frames.size(); ++i) {
+          Stopwatch sw;
+          const double c0 = thread_cpu_ms();
+          cv::Mat out = e->enhance(deg[i], frames[i].depth_m);
+          t.push_back(sw.elapsed_ms());
+          tc.push_back(thread_cpu_ms() - c0);
+        }
+      }
+      std::printf("  %-9s wall %7.3f / %7.3f   cpu %7.3f / %7.3f\n", m, median(t), mean(t), median(tc), mean(tc));
+    }
+    return 0;
+  }
+  if (diag) {
+    if (frames.empty()) return 1;
+    run_diag(frames, diag_types, diag_scales, diag_seeds, eval_step, bins, fs_ratio, diag_variants, frame_step);
+    return 0;
+  }
+  std::map<std::string, std::vector<double>> ms, cpu_ms;
   if (!frames.empty()) {
     std::vector<double> zs;
     for (size_t i = 0; i < frames.size(); i += 10)
@@ -135,9 +346,10 @@ int main(int argc, char** argv) {
     std::printf("range scale %.2f: scene range p5 %.2f m, median %.2f m, p95 %.2f m\n", range_scale,
                 zs[zs.size() / 20], zs[zs.size() / 2], zs[zs.size() * 19 / 20]);
     // Clean reference features.
-    std::vector<double> clean_gftt(frames.size()), clean_inl(frames.size());
+    std::vector<double> clean_gftt(frames.size()), clean_inl(frames.size()), clean_abs(frames.size());
     for (size_t i = 0; i + 1 < frames.size(); i += eval_step) {
       clean_gftt[i] = gftt_count(frames[i].bgr);
+      clean_abs[i] = gftt_count_absolute(frames[i].bgr);
       clean_inl[i] = orb_inlier_matches(frames[i].bgr, frames[i + 1].bgr);
     }
     for (const char* type : {"5", "7"}) {
@@ -147,13 +359,14 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < frames.size(); ++i) deg[i] = degrade_image(frames[i].bgr, frames[i].depth_m, p, i);
       std::printf("\nJerlov type %s, %zu frames, metrics on every %d-th frame (medians; rel = / clean)\n", type,
                   frames.size(), eval_step);
-      std::printf("%-9s %8s %7s %7s %9s %8s %9s\n", "method", "PSNR", "SSIM", "GFTT", "GFTT rel", "ORBinl", "inl rel");
+      std::printf("%-9s %8s %7s %7s %9s %8s %9s %8s %8s\n", "method", "PSNR", "SSIM", "GFTT", "GFTT rel", "ORBinl",
+                  "inl rel", "GFTTabs", "abs rel");
       for (const auto& m : methods) {
-        EnhanceOptions o;
+        EnhanceOptions o = base;
         o.method = m;
         auto e = make_enhancer(o);
         const bool is_onnx = label(m) == "onnx";
-        std::vector<double> vp, vs, vg, vgr, vi, vir, t;
+        std::vector<double> vp, vs, vg, vgr, vi, vir, t, tc, va, var;
         cv::Mat prev;
         std::vector<cv::Mat> out(frames.size());
         for (size_t i = 0; i < frames.size(); ++i) {
@@ -161,24 +374,36 @@ int main(int argc, char** argv) {
           bool need = (i % eval_step == 0) || (i > 0 && (i - 1) % eval_step == 0);
           if (is_onnx && !need) continue;
           Stopwatch sw;
+          const double c0 = thread_cpu_ms();
           out[i] = e->enhance(deg[i], frames[i].depth_m);
           t.push_back(sw.elapsed_ms());
+          tc.push_back(thread_cpu_ms() - c0);
         }
         for (size_t i = 0; i + 1 < frames.size(); i += eval_step) {
           vp.push_back(psnr(out[i], frames[i].bgr));
           vs.push_back(ssim(out[i], frames[i].bgr));
           vg.push_back(gftt_count(out[i]));
           vgr.push_back(vg.back() / std::max(1.0, clean_gftt[i]));
+          va.push_back(gftt_count_absolute(out[i]));
+          var.push_back(va.back() / std::max(1.0, clean_abs[i]));
           vi.push_back(orb_inlier_matches(out[i], out[i + 1]));
           vir.push_back(vi.back() / std::max(1.0, clean_inl[i]));
         }
-        std::printf("%-9s %8.2f %7.4f %7.0f %9.3f %8.0f %9.3f   (mean PSNR %.2f, SSIM %.4f)\n", label(m).c_str(),
-                    median(vp), median(vs), median(vg), median(vgr), median(vi), median(vir), mean(vp), mean(vs));
+        std::printf("%-9s %8.2f %7.4f %7.0f %9.3f %8.0f %9.3f %8.0f %8.3f   (mean PSNR %.2f, SSIM %.4f)\n",
+                    label(m).c_str(), median(vp), median(vs), median(vg), median(vgr), median(vi), median(vir),
+                    median(va), median(var), mean(vp), mean(vs));
         auto& tt = ms[label(m)];
         tt.insert(tt.end(), t.begin(), t.end());
+        auto& ttc = cpu_ms[label(m)];
+        ttc.insert(ttc.end(), tc.begin(), tc.end());
       }
     }
-    std::printf("\nclean: GFTT median %.0f, ORB inliers median %.0f\n", median([&] {
+    std::printf("\nclean: GFTT absolute median %.0f\n", median([&] {
+                  std::vector<double> v;
+                  for (size_t i = 0; i + 1 < frames.size(); i += eval_step) v.push_back(clean_abs[i]);
+                  return v;
+                }()));
+    std::printf("clean: GFTT median %.0f, ORB inliers median %.0f\n", median([&] {
                   std::vector<double> v;
                   for (size_t i = 0; i + 1 < frames.size(); i += eval_step) v.push_back(clean_gftt[i]);
                   return v;
@@ -188,12 +413,16 @@ int main(int argc, char** argv) {
                   for (size_t i = 0; i + 1 < frames.size(); i += eval_step) v.push_back(clean_inl[i]);
                   return v;
                 }()));
-    std::printf("\nspeed, 640x480, 1 thread, amortised estimation included (median / mean ms per frame):\n");
+    std::printf(
+        "\nspeed, 640x480, 1 thread, amortised estimation included (ms per frame; wall median / mean, thread CPU "
+        "median / mean):\n");
     for (const auto& m : methods)
-      std::printf("  %-9s %8.3f / %8.3f  (%zu frames)\n", label(m).c_str(), median(ms[label(m)]),
-                  mean(ms[label(m)]), ms[label(m)].size());
+      std::printf("  %-9s wall %8.3f / %8.3f   cpu %8.3f / %8.3f  (%zu frames)\n", label(m).c_str(),
+                  median(ms[label(m)]), mean(ms[label(m)]), median(cpu_ms[label(m)]), mean(cpu_ms[label(m)]),
+                  ms[label(m)].size());
   }
 
+  if (!real) return 0;
   // ---- 3: real underwater images ----
   std::vector<std::string> flat_methods;
   for (const auto& m : methods)

@@ -1,0 +1,49 @@
+%YAML:1.0
+# seamesh image enhancement (Enhance.*), every key at its default.
+# Read by `seamesh run`, `demo`, `enhance` and by `map --enhance`; the keys go
+# into a dataset's settings file (e.g. append this block to settings/tum_fr1.yaml)
+# or the file is given alone to `seamesh enhance DATASET --settings FILE`.
+# `--enhance` / `--method` on the command line override Enhance.method.
+# Reference: src/seamesh/water/enhancer.h (EnhanceOptions) and README "### Enhancement".
+
+# Back-end: physical (depth-aware, needs depth), classic (no depth), none,
+# or onnx:FILE (an image-to-image ONNX network; reads no other Enhance.* key).
+Enhance.method: "physical"
+
+# --- shared by physical and classic: amortised estimation ---
+# Re-estimate the water / colour statistics every K frames; frames in between
+# cost one pass over the image.
+Enhance.estimate_every: 10
+# Weight of a new estimate in the running estimate, (0, 1]; 1 = no smoothing.
+Enhance.smoothing: 0.3
+# Estimation reads every n-th pixel in x and y (4: 160x120 of a VGA frame).
+Enhance.estimate_stride: 4
+
+# --- physical (Sea-thru style: backscatter from the darkest pixels per depth bin) ---
+# Depth bins between the 2nd and 98th percentile of valid depth.
+Enhance.depth_bins: 10
+# Per-channel quantile of each bin taken as the backscatter sample.
+Enhance.dark_quantile: 0.01
+# Estimation frames whose bin statistics are pooled in the fit.
+Enhance.pool_frames: 8
+# Limits of the fitted attenuation beta, per metre of the depth given.
+Enhance.beta_min: 0.01
+Enhance.beta_max: 6.0
+# McGlamery forward scatter counted in the direct-signal transmission:
+# G = forward_scatter * the smallest fitted beta; 0 = plain exp(-beta z).
+Enhance.forward_scatter: 0.5
+# Transmission floor of the inversion: the gain is at most 1 / min_transmission.
+Enhance.min_transmission: 0.1
+# Wiener noise-to-detail ratio of the detail gain (0 = plain inversion).
+Enhance.denoise: 0.05
+# Strength of the grey-world white balance after the inversion, [0, 1].
+Enhance.white_balance: 0.5
+
+# --- classic (white balance, optional CLAHE) ---
+# Each channel is stretched between this quantile and 1 - quantile.
+Enhance.stretch_quantile: 0.01
+# Cap on the per-channel stretch gain.
+Enhance.max_gain: 2.0
+# CLAHE clip limit on luminance (0 = off) and tiles per side.
+Enhance.clahe_clip: 0.0
+Enhance.clahe_tiles: 8
