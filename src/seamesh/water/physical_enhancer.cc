@@ -17,11 +17,9 @@ struct Fit {
 };
 
 // Weighted least squares y = A + C e^{-b z} with 0 <= A <= 1 and
-// 0 <= J_dark = A + C <= 1, for a fixed b.
-Fit fit_fixed_beta(const std::vector<double>& z, const std::vector<double>& y, const std::vector<double>& w, double b) {
-  const size_t n = z.size();
-  std::vector<double> e(n);
-  for (size_t i = 0; i < n; ++i) e[i] = std::exp(-b * z[i]);
+// 0 <= J_dark = A + C <= 1, for a fixed b; e[i] = exp(-b z_i).
+Fit fit_fixed_beta(const std::vector<double>& e, const std::vector<double>& y, const std::vector<double>& w, double b) {
+  const size_t n = e.size();
   auto sse_of = [&](double A, double C) {
     double s = 0;
     for (size_t i = 0; i < n; ++i) {
@@ -79,24 +77,23 @@ Fit fit_fixed_beta(const std::vector<double>& z, const std::vector<double>& y, c
 // so residuals above the curve get Cauchy weights 1 / (1 + (r / s)^2) in a
 // few reweighting rounds while those below keep their weight. Returns the
 // fit with sse = the robust cost (Cauchy above, squares below).
-Fit fit_fixed_beta_robust(const std::vector<double>& z, const std::vector<double>& y, const std::vector<double>& w0,
+Fit fit_fixed_beta_robust(const std::vector<double>& e, const std::vector<double>& y, const std::vector<double>& w0,
                           double b, double s) {
   std::vector<double> w = w0;
   Fit f;
-  const size_t n = z.size();
+  const size_t n = e.size();
   for (int it = 0; it < 4; ++it) {
-    f = fit_fixed_beta(z, y, w, b);
+    f = fit_fixed_beta(e, y, w, b);
     // C of the fit: recompute from A by least squares on the residual.
     double num = 0, den = 0;
     for (size_t i = 0; i < n; ++i) {
-      double e = std::exp(-b * z[i]);
-      num += w[i] * e * (y[i] - f.A);
-      den += w[i] * e * e;
+      num += w[i] * e[i] * (y[i] - f.A);
+      den += w[i] * e[i] * e[i];
     }
     double C = den > 0 ? std::clamp(num / den, -f.A, 1.0 - f.A) : 0.0;
     double cost = 0;
     for (size_t i = 0; i < n; ++i) {
-      double r = y[i] - f.A - C * std::exp(-b * z[i]);
+      double r = y[i] - f.A - C * e[i];
       double q = r / s;
       w[i] = r > 0 ? w0[i] / (1 + q * q) : w0[i];
       cost += w0[i] * (r > 0 ? s * s * std::log1p(q * q) : r * r);
@@ -237,16 +234,28 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
   // is measurable: at least min_direct (5 DN); extinct bins say nothing
   // about the attenuation and would pull the slope to zero.
   const double min_direct = 5.0 / 255.0;
-  auto beta_d_of = [&](int c, double A, double b, double* eff) {
+  // Per grid hypothesis g: exp(-beta z_k) and ln T_D(z_k), shared by the channels.
+  const int ngrid = 96;
+  std::vector<std::vector<double>> egrid(ngrid, std::vector<double>(bz.size())), ltgrid = egrid;
+  std::vector<double> bgrid(ngrid);
+  for (int g = 0; g < ngrid; ++g) {
+    bgrid[g] = o.beta_min * std::pow(o.beta_max / o.beta_min, g / double(ngrid - 1));
+    for (size_t k = 0; k < bz.size(); ++k) {
+      egrid[g][k] = std::exp(-bgrid[g] * bz[k]);
+      ltgrid[g][k] = std::log(direct_transmission(bgrid[g], o.forward_scatter * bgrid[g], bz[k]));
+    }
+  }
+  auto beta_d_of = [&](int c, double A, int g, double* eff) {
+    const double b = bgrid[g];
     *eff = b;
     if (zvar < 1e-9) return b;
     double sw4 = 0, swz4 = 0, swzz4 = 0, swl = 0, swzl = 0, swt = 0, swzt = 0;
     int used = 0;
     for (size_t k = 0; k < bz.size(); ++k) {
-      double D = bm[c][k] - A * (1 - std::exp(-b * bz[k]));
+      double D = bm[c][k] - A * (1 - egrid[g][k]);
       if (D < min_direct) continue;
-      double l = std::log(std::max(1.0 / 255.0, D));
-      double lt = std::log(direct_transmission(b, o.forward_scatter * b, bz[k]));
+      double l = std::log(D);
+      double lt = ltgrid[g][k];
       const double w = bw[k], z = bz[k];
       sw4 += w;
       swz4 += w * z;
@@ -275,21 +284,20 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
   // chosen beta is used for the direct signal too: on real scenes
   // reflectance does depend on range (near desks, far walls), which biases
   // beta_D itself.
-  const int ngrid = 96;
   const double sse_floor = bz.size() * std::pow(1.0 / 255.0, 2);
   std::vector<double> ones(bz.size(), 1.0);
   for (int c = 0; c < 3; ++c) {
     std::vector<Fit> fits(ngrid);
     double best_sse = std::numeric_limits<double>::infinity();
     for (int g = 0; g < ngrid; ++g) {
-      double b = o.beta_min * std::pow(o.beta_max / o.beta_min, g / double(ngrid - 1));
-      fits[g] = fit_fixed_beta_robust(bz, by[c], ones, b, 3.0 / 255.0);
+      fits[g] = fit_fixed_beta_robust(egrid[g], by[c], ones, bgrid[g], 3.0 / 255.0);
       best_sse = std::min(best_sse, fits[g].sse);
     }
     double best_score = std::numeric_limits<double>::infinity();
-    for (const Fit& f : fits) {
+    for (int g = 0; g < ngrid; ++g) {
+      const Fit& f = fits[g];
       double eff = f.beta;
-      double bd = beta_d_of(c, f.A, f.beta, &eff);
+      double bd = beta_d_of(c, f.A, g, &eff);
       double grey = std::isfinite(bd) ? 2.0 * std::pow(std::log(bd / eff), 2) : 0.0;
       double score = f.sse / std::max(best_sse, sse_floor) + grey + std::pow((f.A - A_far[c]) / 0.05, 2);
       if (score < best_score) {
@@ -411,6 +419,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   const int W3 = 3 * W;
   kidx_.resize(W);
   vsum_.resize(W3 + 6);
+  coef_.resize(3 * W3);
   for (int y = 0; y < H; ++y) {
     const float* d = depth_m.ptr<float>(y);
     const uchar* src = bgr.ptr<uchar>(y);
@@ -433,15 +442,26 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     }
     for (int x = 0; x < W; ++x)
       if (kidx[x] < 0) kidx[x] = std::min(nlut - 1, static_cast<int>(g[x / bsz] * inv + 0.5f));
+    // Gather the coefficients per pixel (scalar), then one branch-free loop
+    // over the interleaved row that the compiler vectorises.
+    float* cd = coef_.data();
+    float* cm = cd + W3;
+    float* cb = cm + W3;
     for (int x = 0; x < W; ++x) {
       const Entry& e = lut_[kidx[x]];
       const int i = 3 * x;
       for (int c = 0; c < 3; ++c) {
-        const float m9 = static_cast<float>(vs[i + c - 3] + vs[i + c] + vs[i + c + 3]);
-        float v = src[i + c] * e.gd[c] + m9 * e.gm[c] - e.b[c];
-        v = std::min(255.f, std::max(0.f, v));
-        dst[i + c] = static_cast<uchar>(v + 0.5f);
+        cd[i + c] = e.gd[c];
+        cm[i + c] = e.gm[c];
+        cb[i + c] = e.b[c] - 0.5f;  // + 0.5: round on truncation
       }
+    }
+    for (int i = 0; i < W3; ++i) {
+      const float m9 = static_cast<float>(vs[i - 3] + vs[i] + vs[i + 3]);
+      float v = static_cast<float>(src[i]) * cd[i] + m9 * cm[i] - cb[i];
+      v = v < 0.f ? 0.f : v;
+      v = v > 255.f ? 255.f : v;
+      dst[i] = static_cast<uchar>(static_cast<int>(v));
     }
   }
   return out;

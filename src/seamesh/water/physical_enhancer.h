@@ -116,6 +116,7 @@ class PhysicalEnhancer final : public Enhancer {
   };
   std::vector<int> kidx_;          // per-row scratch: LUT index of each pixel
   std::vector<uint16_t> vsum_;     // per-row scratch: 3-row vertical sums, padded
+  std::vector<float> coef_;        // per-row scratch: detail gain, sum gain, offset per sample
   std::vector<Entry> lut_;
   float lut_inv_step_ = 0;
 };
