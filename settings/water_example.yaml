@@ -35,7 +35,7 @@ Enhance.forward_scatter: 0.5
 # Transmission floor of the inversion: the gain is at most 1 / min_transmission.
 Enhance.min_transmission: 0.1
 # Wiener noise-to-detail ratio of the detail gain (0 = plain inversion).
-Enhance.denoise: 0.05
+Enhance.denoise: 0.02
 # Strength of the grey-world white balance after the inversion, [0, 1].
 Enhance.white_balance: 0.5
 

@@ -46,7 +46,11 @@ struct EnhanceOptions {
   // Estimation frames whose depth-bin statistics are pooled in the fit.
   int pool_frames = 8;
   // Wiener noise-to-detail ratio for the detail gain (0 = plain inversion).
-  double denoise = 0.05;
+  // Measured on water_bench (types 5 / 7, range scale 2): 0.1-1 raise SSIM
+  // and bring relative GFTT counts nearer the clean ones, but cost ORB
+  // inlier matches (type 7: 681 at 0.02, 619 at 0.1, 534 at 1; clean 739),
+  // which predict tracking; PSNR moves by < 0.3 dB.
+  double denoise = 0.02;
   // Forward scatter in the inversion: McGlamery's G = forward_scatter *
   // the smallest fitted beta (0 = no forward-scatter term). G cannot be
   // told from one view's statistics (at 2-6 m it is a brightness factor the
