@@ -21,6 +21,7 @@
 #include "seamesh/mapping/mesh_mapper.h"
 #include "seamesh/pipeline/bounded_queue.h"
 #include "seamesh/render/rasterizer.h"
+#include "seamesh/render/rolling_shutter.h"
 #include "seamesh/report/report.h"
 #include "seamesh/tracking/tracker.h"
 #include "seamesh/water/enhancer.h"
@@ -138,7 +139,10 @@ class Runner {
       }
       ++summary_.processed;
     }
-    if (!tr.T_world_cam || tr.reference_keyframe_id < 0) return std::nullopt;
+    if (!tr.T_world_cam || tr.reference_keyframe_id < 0) {
+      last_tracked_.reset();
+      return std::nullopt;
+    }
     MapJob job;
     job.record = index;
     job.new_keyframe = tr.new_keyframe;
@@ -150,6 +154,12 @@ class Runner {
     in.depth_m = f.depth_m;
     in.T_world_cam = *tr.T_world_cam;
     in.anchor_id = tr.reference_keyframe_id;
+    // The camera's velocity over this frame, for the mapper's rolling-shutter
+    // model (Mapping.rolling_shutter_line_s); zero after a gap.
+    if (last_tracked_)
+      camera_velocity(last_tracked_->T_world_cam, last_tracked_->stamp_s, in.T_world_cam, f.stamp_s,
+                      &in.omega_cam_rad_s, &in.v_cam_m_s);
+    last_tracked_ = StampedPose{f.stamp_s, in.T_world_cam};
     return job;
   }
 
@@ -445,6 +455,7 @@ class Runner {
   std::vector<FrameRecord> records_;
   std::vector<MappingFrameStats> map_stats_;
   Trajectory poses_;
+  std::optional<StampedPose> last_tracked_;  // tracking thread only
   FeatureCounts features_;
   RunSummary summary_;
   std::atomic<int> keyframes_since_save_{0};
