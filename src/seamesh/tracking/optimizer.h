@@ -62,12 +62,12 @@ struct PoseOptimizationOptions {
 int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {});
 
 struct LocalBaOptions {
-  // The new keyframe and its best covisibles. 7, not 10: every keyframe is
-  // still refined in several consecutive windows, and on tum_fr1_rpy_150 the
-  // ATE median over nFeatures 900/1000/1100 was 0.0120 m at 10, 0.0121 at 7,
-  // 0.0126 at 6, 0.0130 at 5 (0.0260 / 0.0266 m at 10 / 7 without the
-  // rolling-shutter correction) while local mapping CPU fell by about 17 %.
-  int max_local_keyframes = 7;
+  // The new keyframe and its best covisibles. Smaller windows are cheaper
+  // and about as accurate on tum_fr1_rpy_150 (ATE median over nFeatures
+  // 900/1000/1100: 0.0120 m at 10, 0.0121 at 7, 0.0126 at 6, 0.0130 at 5),
+  // but less robust: with tracking_bench --degrade, windows of 7 and 8 lost
+  // 1-3 frames in 4 of 6 runs, 10 in none. Hence 10.
+  int max_local_keyframes = 10;
   int max_fixed_keyframes = 10;  // fixed keyframes (most shared points first) that constrain the local points
   int iterations_robust = 4;     // with Huber, before outlier removal
   int iterations_refine = 6;     // without the outliers
