@@ -69,6 +69,7 @@ const Registrar kRegistrar(10, [](CLI::App& app) {
     std::cout << fmt::format("{:<22}{:>14}{:>14}\n", "ATE RMSE (SE3)", ate(raw), ate(enh));
     std::cout << fmt::format("{:<22}{:>14}{:>14}\n", "frames tracked", fmt::format("{}/{}", raw.tracked, raw.frames),
                              fmt::format("{}/{}", enh.tracked, enh.frames));
+    std::cout << fmt::format("{:<22}{:>14.0f}{:>14.0f}\n", "map inliers (median)", raw.median_inliers, enh.median_inliers);
     std::cout << fmt::format("{:<22}{:>14.2f}{:>14.2f}\n", "enhance ms (median)", raw.median_enhance_ms, enh.median_enhance_ms);
     std::cout << fmt::format("{:<22}{:>14.2f}{:>14.2f}\n", "track ms (median)", raw.median_track_ms, enh.median_track_ms);
     std::cout << fmt::format("{:<22}{:>14.2f}{:>14.2f}\n", "map ms (median)", raw.median_map_ms, enh.median_map_ms);

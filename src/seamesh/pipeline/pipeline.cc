@@ -304,8 +304,9 @@ class Runner {
     summary_.keyframes = tracker_.num_keyframes();
     summary_.vertices = paths.vertices;
     summary_.triangles = paths.triangles;
-    std::vector<double> e, t, m, tot;
+    std::vector<double> e, t, m, tot, inl;
     for (const auto& r : records) {
+      if (r.tracked) inl.push_back(r.inliers);
       e.push_back(r.enhance_ms);
       t.push_back(r.track_ms + r.local_mapping_ms);
       if (r.mapped) m.push_back(r.map_ms);
@@ -315,6 +316,7 @@ class Runner {
     summary_.median_track_ms = median_of(t);
     summary_.median_map_ms = median_of(m);
     summary_.median_total_ms = median_of(tot);
+    summary_.median_inliers = median_of(inl);
     if (!final_write) return;
 
     Trajectory gt_aligned;
@@ -393,6 +395,7 @@ class Runner {
                       {"track", summary_.median_track_ms},
                       {"map", summary_.median_map_ms},
                       {"total", summary_.median_total_ms}};
+    j["median_inliers"] = summary_.median_inliers;
     j["wall_s"] = summary_.wall_s;
     if (summary_.ate) {
       j["ate"] = stats_json(summary_.ate->stats);
@@ -487,6 +490,7 @@ std::string format_summary(const RunSummary& s) {
                      s.dropped ? fmt::format(", {} dropped", s.dropped) : "",
                      s.interrupted ? ", interrupted" : "");
   out += fmt::format("  keyframes        {}\n", s.keyframes);
+  out += fmt::format("  map inliers      {:.0f} median per tracked frame\n", s.median_inliers);
   out += fmt::format("  mesh             {} vertices, {} triangles\n", s.vertices, s.triangles);
   out += fmt::format("  median ms/frame  enhance {:.2f}  track {:.2f}  map {:.2f}  total {:.2f}\n", s.median_enhance_ms,
                      s.median_track_ms, s.median_map_ms, s.median_total_ms);

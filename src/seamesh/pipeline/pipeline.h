@@ -26,6 +26,7 @@ struct RunSummary {
   int keyframes = 0;
   size_t vertices = 0, triangles = 0;
   double median_enhance_ms = 0, median_track_ms = 0, median_map_ms = 0, median_total_ms = 0;
+  double median_inliers = 0;  // map inliers of the tracked frames (how well features hold)
   double wall_s = 0;
   bool interrupted = false;
   std::optional<AteResult> ate;  // when the dataset has ground truth
