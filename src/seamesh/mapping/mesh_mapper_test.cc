@@ -200,6 +200,26 @@ TEST(MeshMapper, TextureUvsSampleTheRightColours) {
   }
 }
 
+// How well a mesh of the textured plane z = plane_z matches it: the 90th
+// percentile of the vertices' distance to the plane (m) and the median
+// colour error of the face centres against the plane's texture.
+void plane_mesh_errors(const TexturedMesh& m, double plane_z, double* plane_err_m, double* colour_err) {
+  std::vector<double> dz, err;
+  for (const auto& p : m.positions) dz.push_back(std::abs(p.z() - plane_z));
+  for (size_t i = 0; i < m.num_faces(); ++i) {
+    const auto& f = m.faces[i];
+    const Eigen::Vector3f p = (m.positions[f[0]] + m.positions[f[1]] + m.positions[f[2]]) / 3.f;
+    const Eigen::Vector2f uv = (m.face_uvs[i][0] + m.face_uvs[i][1] + m.face_uvs[i][2]) / 3.f;
+    const cv::Vec3b want = testutil::plane_texture(p.x(), p.y());
+    const cv::Vec3d got = sample_page(m.pages[m.face_page[i]], uv);
+    for (int c = 0; c < 3; ++c) err.push_back(std::abs(got[c] - want[c]));
+  }
+  std::sort(dz.begin(), dz.end());
+  std::sort(err.begin(), err.end());
+  *plane_err_m = dz[dz.size() * 9 / 10];
+  *colour_err = err[err.size() / 2];
+}
+
 TEST(MeshMapper, DepthIsBackProjectedAtTheDepthPoseAndTexturedAtTheColourPose) {
   // Colour and depth seen from poses 1.5 degrees apart (a sensor that
   // captures them at different times during a rotation): with
@@ -226,20 +246,7 @@ TEST(MeshMapper, DepthIsBackProjectedAtTheDepthPoseAndTexturedAtTheColourPose) {
     }
     const TexturedMesh m = mapper.build_mesh();
     ASSERT_GT(m.num_faces(), 200u);
-    std::vector<double> dz, err;
-    for (const auto& p : m.positions) dz.push_back(std::abs(p.z() - plane_z));
-    for (size_t i = 0; i < m.num_faces(); ++i) {
-      const auto& f = m.faces[i];
-      const Eigen::Vector3f p = (m.positions[f[0]] + m.positions[f[1]] + m.positions[f[2]]) / 3.f;
-      const Eigen::Vector2f uv = (m.face_uvs[i][0] + m.face_uvs[i][1] + m.face_uvs[i][2]) / 3.f;
-      const cv::Vec3b want = testutil::plane_texture(p.x(), p.y());
-      const cv::Vec3d got = sample_page(m.pages[m.face_page[i]], uv);
-      for (int c = 0; c < 3; ++c) err.push_back(std::abs(got[c] - want[c]));
-    }
-    std::sort(dz.begin(), dz.end());
-    std::sort(err.begin(), err.end());
-    *plane_err_m = dz[dz.size() * 9 / 10];
-    *colour_err = err[err.size() / 2];
+    plane_mesh_errors(m, plane_z, plane_err_m, colour_err);
   };
   double dz_split = 0, col_split = 0, dz_same = 0, col_same = 0;
   run(true, &dz_split, &col_split);
@@ -301,20 +308,7 @@ TEST(MeshMapper, RollingShutterRowsAreBackProjectedAndTexturedAtTheirOwnPose) {
     }
     const TexturedMesh m = mapper.build_mesh();
     ASSERT_GT(m.num_faces(), 200u);
-    std::vector<double> dz, err;
-    for (const auto& p : m.positions) dz.push_back(std::abs(p.z() - plane_z));
-    for (size_t i = 0; i < m.num_faces(); ++i) {
-      const auto& f = m.faces[i];
-      const Eigen::Vector3f p = (m.positions[f[0]] + m.positions[f[1]] + m.positions[f[2]]) / 3.f;
-      const Eigen::Vector2f uv = (m.face_uvs[i][0] + m.face_uvs[i][1] + m.face_uvs[i][2]) / 3.f;
-      const cv::Vec3b want = testutil::plane_texture(p.x(), p.y());
-      const cv::Vec3d got = sample_page(m.pages[m.face_page[i]], uv);
-      for (int c = 0; c < 3; ++c) err.push_back(std::abs(got[c] - want[c]));
-    }
-    std::sort(dz.begin(), dz.end());
-    std::sort(err.begin(), err.end());
-    *plane_err_m = dz[dz.size() * 9 / 10];
-    *colour_err = err[err.size() / 2];
+    plane_mesh_errors(m, plane_z, plane_err_m, colour_err);
   };
   double dz_rs = 0, col_rs = 0, dz_gs = 0, col_gs = 0;
   run(true, &dz_rs, &col_rs);
