@@ -19,31 +19,12 @@
 namespace seamesh {
 namespace {
 
-const char* kTumFr1 = R"(%YAML:1.0
-Camera.fx: 517.306408
-Camera.fy: 516.469215
-Camera.cx: 318.643040
-Camera.cy: 255.313989
-Camera.k1: 0.262383
-Camera.k2: -0.953104
-Camera.p1: -0.005358
-Camera.p2: 0.002628
-Camera.k3: 1.163314
-Camera.width: 640
-Camera.height: 480
-Camera.bf: 40.0
-ThDepth: 40.0
-DepthMapFactor: 5000.0
-ORBextractor.nFeatures: 1000
-ORBextractor.scaleFactor: 1.2
-ORBextractor.nLevels: 8
-ORBextractor.iniThFAST: 20
-ORBextractor.minThFAST: 7
-Tracking.rolling_shutter_line_s: 3.0e-5
-)";
+// The TUM fr1 settings shipped in settings/ (read, never written): the tests
+// run the tracker exactly as users do.
+Settings tum_fr1_settings() { return Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml"); }
 
 TEST(TrackingOptions, ReadsOrbSlamKeysAndRejectsBadValues) {
-  const TrackingOptions o = read_tracking_options(Settings::from_string(kTumFr1, "tum.yaml"));
+  const TrackingOptions o = read_tracking_options(tum_fr1_settings());
   EXPECT_EQ(o.orb.n_features, 1000);
   EXPECT_DOUBLE_EQ(o.bf, 40.0);
   EXPECT_DOUBLE_EQ(o.th_depth, 40.0);
@@ -70,7 +51,7 @@ TEST(TrackingOptions, ReadsOrbSlamKeysAndRejectsBadValues) {
 }
 
 TEST(Tracker, WrongImageSizeIsAnErrorNamingTheFrame) {
-  const Settings s = Settings::from_string(kTumFr1);
+  const Settings s = tum_fr1_settings();
   Tracker t(read_camera(s), read_tracking_options(s));
   RgbdFrame f;
   f.index = 3;
@@ -85,7 +66,7 @@ TEST(Tracker, WrongImageSizeIsAnErrorNamingTheFrame) {
 }
 
 TEST(Tracker, TexturelessFramesAreNotInitialisedNotFatal) {
-  const Settings s = Settings::from_string(kTumFr1);
+  const Settings s = tum_fr1_settings();
   Tracker t(read_camera(s), read_tracking_options(s));
   RgbdFrame f;
   f.color = cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 90, 90));
@@ -103,7 +84,7 @@ TEST(Tracker, TexturelessFramesAreNotInitialisedNotFatal) {
 TEST(Tracker, TumFr1Rpy150EndToEnd) {
   const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
   SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
-  const Settings s = Settings::from_string(kTumFr1);
+  const Settings s = tum_fr1_settings();
   auto ds = open_dataset(path, read_dataset_options(s));
   Tracker t(read_camera(s), read_tracking_options(s), /*realtime=*/false);
   int not_ok = 0;
@@ -170,7 +151,7 @@ TEST(Tracker, TumFr1Rpy150EndToEnd) {
 TEST(Tracker, NewMapSegmentAfterPermanentLoss) {
   const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
   SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
-  const Settings s = Settings::from_string(kTumFr1);
+  const Settings s = tum_fr1_settings();
   auto ds = open_dataset(path, read_dataset_options(s));
   TrackingOptions opt = read_tracking_options(s);
   opt.reinit_after_lost_frames = 3;

@@ -41,29 +41,8 @@
 #include "seamesh/tracking/tracker.h"
 
 namespace {
-const char* kTumFr1 = R"(%YAML:1.0
-Camera.fx: 517.306408
-Camera.fy: 516.469215
-Camera.cx: 318.643040
-Camera.cy: 255.313989
-Camera.k1: 0.262383
-Camera.k2: -0.953104
-Camera.p1: -0.005358
-Camera.p2: 0.002628
-Camera.k3: 1.163314
-Camera.width: 640
-Camera.height: 480
-Camera.bf: 40.0
-ThDepth: 40.0
-DepthMapFactor: 5000.0
-ORBextractor.nFeatures: 1000
-ORBextractor.scaleFactor: 1.2
-ORBextractor.nLevels: 8
-ORBextractor.iniThFAST: 20
-ORBextractor.minThFAST: 7
-Tracking.rolling_shutter_line_s: 3.0e-5
-)";
-// Tracking.rolling_shutter_line_s above is the Kinect v1 colour camera's row
+// Without a SETTINGS argument the bench reads settings/tum_fr1.yaml.
+// Tracking.rolling_shutter_line_s there is the Kinect v1 colour camera's row
 // delay (14 ms readout over 480 rows), estimated on tum_fr1_rpy_150 by
 // scanning the readout with the sign checked: ATE median over nFeatures
 // 900/1000/1100 was 0.026 m at 0, 0.019 at 2e-5, 0.013 at 3e-5, 0.020 at
@@ -181,7 +160,10 @@ void place_recall_report(seamesh::Tracker& tracker, Load& load, size_t n_frames,
 int main(int argc, char** argv) {
   using namespace seamesh;
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s DATASET [SETTINGS.yaml] [--realtime]\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s DATASET [SETTINGS.yaml (default: settings/tum_fr1.yaml)] [--realtime] [--degrade] "
+                 "[--reverse] [--place-recall [--exclude-s S]] [--verbose]\n",
+                 argv[0]);
     return 1;
   }
   bool realtime = false, verbose = false, degrade = false, reverse = false, place_recall = false;
@@ -197,7 +179,7 @@ int main(int argc, char** argv) {
     else settings_path = argv[i];
   }
   try {
-    const Settings s = settings_path.empty() ? Settings::from_string(kTumFr1, "<tum_fr1 built-in>") : Settings::load(settings_path);
+    const Settings s = Settings::load(settings_path.empty() ? std::string(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml") : settings_path);
     const PinholeCamera cam = read_camera(s);
     const TrackingOptions opt = read_tracking_options(s);
     auto ds = open_dataset(argv[1], read_dataset_options(s));
