@@ -133,7 +133,6 @@ class Runner {
       records_.push_back(rec);
       if (rec.tracked) {
         ++summary_.tracked;
-        poses_.push_back({f.stamp_s, *tr.T_world_cam});
       } else if (tr.state != TrackingState::kNotInitialized) {
         ++summary_.lost;
       }
@@ -286,15 +285,13 @@ class Runner {
     // A snapshot of the frame records: in real-time mode the tracking thread
     // goes on while a checkpoint is written.
     std::vector<FrameRecord> records;
-    Trajectory poses;
     {
       std::lock_guard<std::mutex> lock(records_mutex_);
       records = records_;
-      poses = poses_;
     }
-    // Refined poses: every frame relative to its keyframe after local BA.
-    Trajectory est = tracker_.trajectory();
-    if (est.empty()) est = poses;
+    // Refined poses: every tracked frame relative to its keyframe after
+    // local BA (the tracker keeps one record per frame it returned a pose for).
+    const Trajectory est = tracker_.trajectory();
     kf_poses_ = tracker_.keyframe_poses();
     mapper_.update_poses(kf_poses_);
     write_tum((fs::path(out_) / "trajectory.tum").string(), est);
@@ -457,7 +454,6 @@ class Runner {
   std::mutex records_mutex_;
   std::vector<FrameRecord> records_;
   std::vector<MappingFrameStats> map_stats_;
-  Trajectory poses_;
   std::optional<StampedPose> last_tracked_;  // tracking thread only
   FeatureCounts features_;
   RunSummary summary_;
