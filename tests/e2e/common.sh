@@ -3,6 +3,8 @@ set -uo pipefail
 : "${SEAMESH:?path of the seamesh binary}"
 : "${E2E_DIR:?scratch folder}"
 DATA="${SEAMESH_DATA_DIR:-}"
+# The repository (settings/ and the like are read from here).
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 mkdir -p "$E2E_DIR"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 skip() { echo "SKIP: $*"; exit 77; }

@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
 # Bad input: a clear message naming the file or key, a non-zero exit, no crash.
 source "$(dirname "$0")/common.sh"
-root="$(cd "$(dirname "$0")/../.." && pwd)"
 tmp="$E2E_DIR/errors"
 rm -rf "$tmp" && mkdir -p "$tmp"
 expect_error() {  # expect_error "<text the message must contain>" cmd...

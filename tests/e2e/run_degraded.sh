@@ -3,7 +3,6 @@
 source "$(dirname "$0")/common.sh"
 seq="$DATA/tum_fr1_rpy_150"
 need_data "$seq"
-root="$(cd "$(dirname "$0")/../.." && pwd)"
 deg="$E2E_DIR/tum_type7"
 out="$E2E_DIR/run_degraded"
 rm -rf "$deg" "$out"

@@ -3,7 +3,6 @@
 source "$(dirname "$0")/common.sh"
 seq="$DATA/tum_fr1_rpy_150"
 need_data "$seq"
-root="$(cd "$(dirname "$0")/../.." && pwd)"
 out="$E2E_DIR/run_tum"
 rm -rf "$out"
 "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --out "$out" --frames 0:80 --enhance classic \
