@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <deque>
 #include <limits>
 #include <map>
 #include <memory>
@@ -241,12 +242,23 @@ class PoseOnlyCost final : public ceres::CostFunction {
 };
 
 // Parameter blocks: t_cam_world (3), q_cam_world (4, LeftSo3Manifold), p_world (3).
+// A disabled cost (an outlier, in the refinement stage) contributes a zero
+// residual and zero Jacobians: cheaper than removing its residual block,
+// which needs Ceres' fast-removal index over every block.
 class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
  public:
   BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim, RotationCache* cache,
          int slot)
       : m_(m), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache), slot_(slot) {}
+  void disable() { enabled_ = false; }
   bool Evaluate(double const* const* params, double* r, double** J) const override {
+    if (!enabled_) {
+      std::fill(r, r + 3, 0.0);
+      if (J)
+        for (int b = 0; b < 3; ++b)
+          if (J[b]) std::fill(J[b], J[b] + 3 * (b == 1 ? 4 : 3), 0.0);
+      return true;
+    }
     const Eigen::Map<const Eigen::Vector3d> t(params[0]), p(params[2]);
     const Eigen::Matrix3d& R = cache_->get(slot_, params[1]);
     Eigen::Matrix3d Jt, Jr, Jx;
@@ -273,6 +285,7 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
   int dim_;
   RotationCache* cache_;
   int slot_;
+  bool enabled_ = true;
 };
 
 ProjectionModel model_of(const FrameCamera& c) {
@@ -313,31 +326,31 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   LeftSo3Manifold manifold;
   ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
   // One problem for both stages: the refinement drops the loss (the wrappers
-  // are reset to none) and removes the outliers' residual blocks, instead of
+  // are reset to none) and disables the outliers' costs, instead of
   // building the problem again.
   ceres::LossFunctionWrapper loss_mono(&huber_mono, ceres::DO_NOT_TAKE_OWNERSHIP);
   ceres::LossFunctionWrapper loss_stereo(&huber_stereo, ceres::DO_NOT_TAKE_OWNERSHIP);
-  std::vector<std::unique_ptr<BaCost>> costs;
-  costs.reserve(obs.size());
   RotationCache rotations(kf_x.size());
-  for (const auto& ob : obs) costs.push_back(std::make_unique<BaCost>(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i));
+  std::deque<BaCost> costs;  // chunked, and stable: the problem keeps pointers into it
+  for (const auto& ob : obs) costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i);
   outlier.assign(obs.size(), 0);
   AbortCallback cb(abort);
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  po.enable_fast_removal = true;
+  // The blocks are built here from checked inputs (sizes fixed by BaCost,
+  // each parameter block added once per residual): skip Ceres' per-block
+  // checks, which cost about as much as adding the block.
+  po.disable_all_safety_checks = true;
   ceres::Problem problem(po);
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  std::vector<ceres::ResidualBlockId> ids(obs.size(), nullptr);
   std::vector<char> kf_used(kf_x.size(), 0), pt_used(pt_x.size(), 0);
   for (size_t i = 0; i < obs.size(); ++i) {
     const auto& ob = obs[i];
     double* t = kf_x[ob.kf_i].data();
     double* q = t + 3;
-    ids[i] = problem.AddResidualBlock(costs[i].get(), ob.dim == 3 ? &loss_stereo : &loss_mono, t, q,
-                                      pt_x[ob.pt_i].data());
+    problem.AddResidualBlock(&costs[i], ob.dim == 3 ? &loss_stereo : &loss_mono, t, q, pt_x[ob.pt_i].data());
     if (!kf_used[ob.kf_i]) {
       kf_used[ob.kf_i] = 1;
       problem.SetManifold(q, &manifold);
@@ -353,6 +366,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
       ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
     }
   }
+  std::vector<Pose> T(kf_x.size());
   const int n_cams = static_cast<int>(std::count(kf_used.begin(), kf_used.end(), 1));
   for (int stage = 0; stage < 2; ++stage) {
     const int iterations = stage == 0 ? iterations_robust : iterations_refine;
@@ -360,19 +374,15 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
       loss_mono.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
       loss_stereo.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
       for (size_t i = 0; i < obs.size(); ++i)
-        if (outlier[i] && ids[i]) {
-          problem.RemoveResidualBlock(ids[i]);
-          ids[i] = nullptr;
-        }
+        if (outlier[i]) costs[i].disable();
     }
-    if (iterations > 0 && problem.NumResidualBlocks() > 0) {
+    if (iterations > 0) {
       ceres::Solver::Options so;
       // Dense Schur up to a few dozen cameras; beyond that the reduced camera
       // matrix is sparse (a long trajectory) and a sparse Schur pays off.
       so.linear_solver_type = ceres::DENSE_SCHUR;
       if (n_cams > 60 && ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
         so.linear_solver_type = ceres::SPARSE_SCHUR;
-      // Ceres drops blocks left without residuals from its copy of the ordering.
       so.linear_solver_ordering = std::make_shared<ceres::ParameterBlockOrdering>(*ordering);
       so.max_num_iterations = iterations;
       so.logging_type = ceres::SILENT;
@@ -387,12 +397,13 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
         stats->linear_ms += 1e3 * summary.linear_solver_time_in_seconds;
       }
     }
+    for (size_t k = 0; k < kf_x.size(); ++k)
+      if (kf_used[k]) T[k] = params_to_pose(kf_x[k].data());
     for (size_t i = 0; i < obs.size(); ++i) {
       const auto& ob = obs[i];
       double r[3];
       const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
-      const bool ok = reprojection_residual(model, params_to_pose(kf_x[ob.kf_i].data()), p, ob.z, ob.s, ob.dim, r,
-                                            nullptr, nullptr);
+      const bool ok = reprojection_residual(model, T[ob.kf_i], p, ob.z, ob.s, ob.dim, r, nullptr, nullptr);
       const double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
       outlier[i] = chi2 > (ob.dim == 3 ? 7.815 : 5.991);
     }
