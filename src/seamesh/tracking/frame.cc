@@ -29,11 +29,18 @@ void FeatureGrid::build(const Features& f, double min_x, double max_x, double mi
 std::vector<int> FeatureGrid::in_area(const Features& f, double u, double v, double r, int min_level,
                                       int max_level) const {
   std::vector<int> out;
+  in_area(f, u, v, r, min_level, max_level, out);
+  return out;
+}
+
+void FeatureGrid::in_area(const Features& f, double u, double v, double r, int min_level, int max_level,
+                          std::vector<int>& out) const {
+  out.clear();
   const int x0 = std::max(0, static_cast<int>(std::floor((u - r - min_x_) * inv_w_)));
   const int x1 = std::min(kCols - 1, static_cast<int>(std::floor((u + r - min_x_) * inv_w_)));
   const int y0 = std::max(0, static_cast<int>(std::floor((v - r - min_y_) * inv_h_)));
   const int y1 = std::min(kRows - 1, static_cast<int>(std::floor((v + r - min_y_) * inv_h_)));
-  if (x0 > x1 || y0 > y1) return out;
+  if (x0 > x1 || y0 > y1) return;
   for (int y = y0; y <= y1; ++y)
     for (int x = x0; x <= x1; ++x)
       for (int i : cells_[y * kCols + x]) {
@@ -41,7 +48,6 @@ std::vector<int> FeatureGrid::in_area(const Features& f, double u, double v, dou
         if (max_level >= 0 && f.octave[i] > max_level) continue;
         if (std::abs(f.px[i].x() - u) <= r && std::abs(f.px[i].y() - v) <= r) out.push_back(i);
       }
-  return out;
 }
 
 FrameCamera FrameCamera::make(const PinholeCamera& cam, double bf, double th_depth_m, const ScalePyramid& pyr) {

@@ -35,6 +35,8 @@ class FeatureGrid {
   // Indices of features within radius r (a square window) of (u, v) on
   // levels [min_level, max_level] (max_level < 0: any).
   std::vector<int> in_area(const Features& f, double u, double v, double r, int min_level = -1, int max_level = -1) const;
+  // The same into `out` (cleared first), reusing its storage across calls.
+  void in_area(const Features& f, double u, double v, double r, int min_level, int max_level, std::vector<int>& out) const;
   bool inside(double u, double v) const { return u >= min_x_ && u < max_x_ && v >= min_y_ && v < max_y_; }
   double min_x() const { return min_x_; }
   double max_x() const { return max_x_; }

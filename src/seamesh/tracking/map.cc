@@ -206,7 +206,7 @@ void Map::cull_keyframe(KeyFrame* kf) {
   if (!parent) parent = keyframes_[0].get();
   for (auto& [other, w] : kf->connections) other->connections.erase(kf);
   kf->connections.clear();
-  for (const MapPointPtr mp : std::vector<MapPointPtr>(kf->points))
+  for (const MapPointPtr& mp : std::vector<MapPointPtr>(kf->points))  // a copy: erasing edits kf->points
     if (mp) {
       erase_observation(mp, kf);
       if (mp->observations.empty()) erase_point(mp);

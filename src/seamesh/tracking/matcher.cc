@@ -167,8 +167,9 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
   int n = 0;
   const auto& pyr = kf->cam->pyramid;
   const Eigen::Vector3d center = kf->camera_center();
+  std::vector<int> cand;
   for (const MapPointPtr& mp0 : points) {
-    MapPointPtr mp = mp0;
+    const MapPoint* mp = mp0.get();
     if (!mp || mp->bad || mp->observations.count(kf) || mp->descriptor.empty()) continue;
     Eigen::Vector2d px;
     double ur, z;
@@ -179,11 +180,10 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
     if (v.dot(mp->normal) < 0.5 * dist) continue;
     const int lvl = mp->predict_level(dist, pyr);
     const double r = th * pyr.scale[lvl];
-    const auto cand = kf->grid.in_area(kf->features, px.x(), px.y(), r);
+    kf->grid.in_area(kf->features, px.x(), px.y(), r, lvl - 1, lvl, cand);
     int best = 256, best_idx = -1;
     for (int j : cand) {
       const int kl = kf->features.octave[j];
-      if (kl < lvl - 1 || kl > lvl) continue;
       // Reprojection gate at 3 sigma (chi2 7.8 stereo / 6.0 mono).
       const double inv_s2 = pyr.inv_sigma2[kl];
       const double eu = px.x() - kf->features.px[j].x(), ev = px.y() - kf->features.px[j].y();
@@ -201,12 +201,13 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
       }
     }
     if (best_idx < 0 || best > kHammingLow) continue;
+    const MapPointPtr keep = mp0;  // replace_point may drop the caller's last reference
     MapPointPtr existing = kf->points[best_idx];
     if (existing && !existing->bad) {
-      if (existing->observations.size() > mp->observations.size()) map.replace_point(mp, existing);
-      else map.replace_point(existing, mp);
+      if (existing->observations.size() > keep->observations.size()) map.replace_point(keep, existing);
+      else map.replace_point(existing, keep);
     } else {
-      Map::add_observation(mp, kf, best_idx);
+      Map::add_observation(keep, kf, best_idx);
     }
     ++n;
   }
