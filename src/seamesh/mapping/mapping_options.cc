@@ -43,6 +43,8 @@ void MappingOptions::check() const {
   require(texel_density > 0 && texel_density <= 4, "texel_density", "must be in (0, 4]");
   require(texture_margin_px >= 0 && texture_margin_px <= 16, "texture_margin_px", "must be in [0, 16]");
   require(sharpness_weight >= 0, "sharpness_weight", "must be >= 0");
+  require(texture_views >= 1 && texture_views <= 32, "texture_views", "must be in [1, 32]");
+  require(texture_blend_power >= 0, "texture_blend_power", "must be >= 0");
   require(view_border_px >= 0, "view_border_px", "must be >= 0");
   require(bake_texels_per_frame >= 0, "bake_texels_per_frame", "must be >= 0");
   const double biggest_patch = lp_px * texel_density + 2.0 * texture_margin_px + 4.0;
@@ -88,6 +90,9 @@ MappingOptions read_mapping_options(const Settings& s) {
   D("texel_density", o.texel_density, 1e-3, 4);
   I("texture_margin_px", o.texture_margin_px, 0, 16);
   D("sharpness_weight", o.sharpness_weight, 0);
+  I("texture_views", o.texture_views, 1, 32);
+  D("texture_blend_power", o.texture_blend_power, 0);
+  o.exposure_compensation = s.get_bool_or("Mapping.exposure_compensation", o.exposure_compensation);
   I("view_border_px", o.view_border_px, 0, 1000);
   D("bake_texels_per_frame", o.bake_texels_per_frame, 0);
   try {

@@ -114,6 +114,28 @@ struct MappingOptions {
   // up to 4 extra frames meanwhile (a frame more than 4 behind is copied
   // whole).
   double bake_texels_per_frame = 150000;
+  // Views blended into a triangle's texture (1 = its best view only). Each
+  // texel is the running weighted mean of what up to this many views show
+  // at it (colour fusion, as in a TSDF; the least-squares colour when views
+  // disagree by noise, blur or small misregistration), weight
+  // score^texture_blend_power (score as sharpness_weight below): while a
+  // face is seen its best-scored views wait in the image store, and each is
+  // blended into its patch when its image leaves the store. On
+  // tum_fr1_rpy_150 (GT poses) 3 views take PSNR from 18.25 to 19.01 dB
+  // (held-out views 18.39 -> 18.84) and SSIM 0.614 -> 0.638 for ~+0.8 ms a
+  // frame; 4: 19.00 (18.99), 6: 19.25 (19.25), 8: 19.36 (19.29) dB at
+  // +1.5 to +3 ms, over the 4 ms budget. Weight power 0 (plain mean) or 1
+  // differ by < 0.05 dB; 1 keeps the sharpest views dominant.
+  int texture_views = 3;
+  double texture_blend_power = 1.0;
+  // Exposure compensation: each frame's colours are scaled to the map's
+  // exposure (the median ratio of the window's vertex colours to the
+  // frame's colours at those vertices) before they texture the mesh, so
+  // auto-exposure and gain changes do not show as patches of different
+  // brightness. Off by default: on tum_fr1_rpy_150 it lowers PSNR (3 views:
+  // 19.01 -> 18.9 dB, held out 18.84 -> 18.6), as each real frame is
+  // compared at its own exposure and the map is held at the first frame's.
+  bool exposure_compensation = false;
   // A view is a texture candidate only if the triangle's raw projection lies
   // this far inside the image, pixels.
   int view_border_px = 3;

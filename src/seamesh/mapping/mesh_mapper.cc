@@ -46,19 +46,31 @@ struct Vertex {
   int local = -1;
 };
 
+// A view of a face: a texture source.
+struct TexView {
+  int seq = -1;
+  double score = -1.0;       // |cos| * fx / depth * sharpness^w (MeshMapper::Impl::view_score)
+  double resolution = -1.0;  // |cos| * fx / depth: texels per metre the view can give
+  std::array<Eigen::Vector2d, 3> px;  // the vertices' undistorted pixels in it
+};
+
 struct Face {
   Eigen::Vector3i v;
   int created_seq = -1;
   int last_seen_seq = -1;  // the face is in the window while seen in the last N frames
-  // Best view so far: its sequence number, score and the vertices'
-  // undistorted pixels in it. `pending`: its patch is not in the atlas yet
-  // (it is baked when that view's image leaves the image store).
-  int best_seq = -1;
-  double best_score = -1.0;
-  std::array<Eigen::Vector2d, 3> best_px;
-  bool pending = false;
-  // The baked patch.
-  int page = -1;
+  // Views not blended into the patch yet, best score first: at most
+  // MappingOptions::texture_views - blended. Their images are all in the
+  // store: each is blended in when its image leaves it.
+  std::vector<TexView> views;
+  bool pending() const { return !views.empty(); }
+  // The patch in the atlas: laid out on the reference view `ref` (the best
+  // view of its first bake), at `slot`; `blended` views of total weight
+  // `blend_w` are averaged into it (0: no patch yet).
+  TexView ref;
+  int blended = 0;
+  double blend_w = 0.0;
+  PatchRect rect;
+  AtlasPacker::Slot slot;
   std::array<Eigen::Vector2f, 3> uv;
 };
 
@@ -66,10 +78,13 @@ struct Face {
 struct StoredFrame {
   int seq = -1;
   cv::Mat enhanced, raw;   // only the sources in use
-  std::vector<int> best_of; // faces that chose this frame (stale entries are skipped)
-  // Once out of the window the frame is "leaving": the patches it still
-  // owes (`bake`, tallest first) are copied a budget of texels per frame,
-  // and it leaves the store when they are all done.
+  // Colour scale that brings each image to the map's exposure
+  // (MappingOptions::exposure_compensation; 1 when off).
+  double gain_enhanced = 1.0, gain_raw = 1.0;
+  std::vector<int> viewers;  // faces that took this frame as a view (stale entries are skipped)
+  // Once out of the window the frame is "leaving": the faces it still owes
+  // a view (`bake`, in start_leaving's order) get it, a budget of texels per
+  // frame, and it leaves the store when they are all done.
   bool leaving = false;
   std::vector<int> bake;
   size_t next_bake = 0;
@@ -116,6 +131,13 @@ std::array<uint8_t, 3> rgb_at(const cv::Mat& bgr, const Eigen::Vector2d& px) {
   return {c[2], c[1], c[0]};
 }
 
+std::array<uint8_t, 3> scaled(const std::array<uint8_t, 3>& c, double gain) {
+  if (gain == 1.0) return c;
+  std::array<uint8_t, 3> out;
+  for (int k = 0; k < 3; ++k) out[k] = static_cast<uint8_t>(std::clamp(c[k] * gain + 0.5, 0.0, 255.0));
+  return out;
+}
+
 }  // namespace
 
 struct MeshMapper::Impl {
@@ -145,6 +167,8 @@ struct MeshMapper::Impl {
   int bins_nx = 0, bins_ny = 0;
   static constexpr double kBinPx = 16.0;
   static constexpr double kRebakeGain = 1.25;
+  static constexpr int kMinGainSamples = 30;
+  static constexpr double kMaxGain = 1.6;
   // At most this many leaving frames wait for their patches; beyond, the
   // oldest is baked at once (bounds the store at window_frames + this).
   static constexpr int kMaxLeaving = 4;
@@ -156,10 +180,14 @@ struct MeshMapper::Impl {
     bins.resize(static_cast<size_t>(bins_nx) * bins_ny);
   }
 
-  double view_score(const std::array<Eigen::Vector3d, 3>& p, double sharp) const {
+  double view_resolution(const std::array<Eigen::Vector3d, 3>& p) const {
     const double zc = (p[0].z() + p[1].z() + p[2].z()) / 3.0;
     if (zc <= 0) return -1;
-    return view_cosine(p) * camera.fx() / zc * sharp;
+    return view_cosine(p) * camera.fx() / zc;
+  }
+  double view_score(const std::array<Eigen::Vector3d, 3>& p, double sharp) const {
+    const double r = view_resolution(p);
+    return r < 0 ? -1 : r * sharp;
   }
 
   int bin_x(double x) const { return std::clamp(static_cast<int>(std::floor(x / kBinPx)) + 1, 0, bins_nx - 1); }
@@ -189,6 +217,58 @@ struct MeshMapper::Impl {
     return false;
   }
 
+  // The colour scale that brings `img` to the map's exposure: the median,
+  // over the window vertices seen in it, of (vertex colour) / (image colour),
+  // each the sum of the three channels (a gain, as auto-exposure and the
+  // sensor's gain apply; white balance is left alone). Vertex colours are
+  // themselves scaled so, which holds the map at the first frame's
+  // exposure. Dark or saturated samples say little and are skipped; with
+  // fewer than kMinGainSamples, or a gain outside [1/kMaxGain, kMaxGain]
+  // (the view changed, not the exposure), the scale is 1.
+  double exposure_gain(const cv::Mat& img, std::array<uint8_t, 3> Vertex::*rgb) const {
+    std::vector<double> r;
+    r.reserve(local.size());
+    for (const LocalVertex& lv : local) {
+      if (!lv.in_image) continue;
+      const std::array<uint8_t, 3>& m = vertices[lv.id].*rgb;
+      const std::array<uint8_t, 3> c = rgb_at(img, lv.px_raw);
+      const int sm = m[0] + m[1] + m[2], sc = c[0] + c[1] + c[2];
+      const bool saturated = std::max({m[0], m[1], m[2], c[0], c[1], c[2]}) >= 250;
+      if (sm < 60 || sc < 60 || saturated) continue;
+      r.push_back(static_cast<double>(sm) / sc);
+    }
+    if (static_cast<int>(r.size()) < kMinGainSamples) return 1.0;
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    const double g = r[r.size() / 2];
+    return g >= 1.0 / kMaxGain && g <= kMaxGain ? g : 1.0;
+  }
+
+  // Frame `sf` sees face `id` (all vertices inside the image): a texture
+  // view, kept if it is among the best-scored the face can still take. A
+  // baked patch starts again from scratch (a new reference, re-packed) only
+  // for a clearly better view, which bounds the atlas space spent on
+  // re-texturing: with one view a sharper or closer one (the texture is that
+  // view), with several a view of clearly higher resolution (the blend
+  // already averages out blur).
+  void record_view(int id, const TexView& v, StoredFrame& sf) {
+    Face& f = faces[static_cast<size_t>(id)];
+    if (f.blended > 0) {
+      const bool better = opt.texture_views == 1 ? v.score > kRebakeGain * f.ref.score
+                                                 : v.resolution > kRebakeGain * f.ref.resolution;
+      if (better) {
+        f.blended = 0;
+        f.blend_w = 0;
+      }
+    }
+    const int room = opt.texture_views - f.blended;
+    if (room <= 0 || !(v.score > 0)) return;
+    const auto it = std::find_if(f.views.begin(), f.views.end(), [&](const TexView& o) { return o.score < v.score; });
+    if (it - f.views.begin() >= room) return;
+    f.views.insert(it, v);
+    if (static_cast<int>(f.views.size()) > room) f.views.pop_back();
+    sf.viewers.push_back(id);
+  }
+
   const StoredFrame& frame_of(int seq) const {
     SEAMESH_CHECK(!store.empty(), "no stored frame");
     const int k = seq - store.front().seq;
@@ -196,8 +276,6 @@ struct MeshMapper::Impl {
     return store[static_cast<size_t>(k)];
   }
 
-  // Packs the patches of `ids` (sorted tallest first for the shelf packer)
-  // into `pk`/pages, writing UVs into `out_page`/`out_uv` via the callback.
   // Clears rows [cleared, rows_needed) of a lazily cleared page.
   static void clear_rows(const cv::Mat& page, int& cleared, int rows_needed) {
     rows_needed = std::min(rows_needed, page.rows);
@@ -213,29 +291,64 @@ struct MeshMapper::Impl {
       for (size_t i = 0; i < pages->size(); ++i) clear_rows((*pages)[i], (*cleared)[i], (*pages)[i].rows);
   }
 
-  // Packs the patches of `ids` (sorted tallest first for the shelf packer)
-  // into `pk`/pages, writing UVs via the callback. `cleared` (one per page
-  // set, or null) is the lazily cleared row count of the mapper's own pages;
-  // without it new pages are allocated cleared.
-  template <class Store>
+  // Texels a face's bake costs: its patch box (an upper bound of the
+  // texels blended) times the views blended into it.
+  double bake_cost(const Face& f, int only_seq) const {
+    const PatchRect r = f.blended > 0 ? f.rect : patch_rect(f.views.front().px, opt.texel_density, opt.texture_margin_px);
+    return static_cast<double>(r.w) * r.h * (only_seq >= 0 ? 1.0 : static_cast<double>(f.views.size()));
+  }
+
+  // What a bake did to one face: its reference view, patch and slot (new
+  // ones when it had no patch), and the views and weight it blended in.
+  struct Baked {
+    TexView ref;
+    PatchRect rect;
+    AtlasPacker::Slot slot;
+    int views = 0;
+    double weight = 0;
+  };
+
+  // Blends the pending views of faces `ids` (all of them, or only the view
+  // of frame only_seq) into their patches in `pe`/`pr` (enhanced / raw
+  // pages, null: not made); a face without a patch
+  // gets one packed by `pk`, laid out on its best pending view (new patches
+  // are packed tallest first, what the shelf packer wants). Reports each
+  // face through done(id, Baked). `cloned`: build_mesh works on shallow
+  // copies, so a page is deep-copied before its first write. `cleared` (one
+  // per page set, or null) is the lazily cleared row count of the mapper's
+  // own pages; without it new pages are allocated cleared.
+  template <class Done>
   void texture_faces(const std::vector<int>& ids, AtlasPacker& pk, std::vector<cv::Mat>* pe, std::vector<cv::Mat>* pr,
-                     const Store& store, std::vector<bool>* cloned, std::vector<int>* cleared_e = nullptr,
-                     std::vector<int>* cleared_r = nullptr) const {
+                     const Done& done, std::vector<bool>* cloned, int only_seq = -1,
+                     std::vector<int>* cleared_e = nullptr, std::vector<int>* cleared_r = nullptr) const {
     struct Job {
       int id;
-      PatchRect rect;
+      Baked b;
     };
     std::vector<Job> jobs;
     jobs.reserve(ids.size());
-    for (int id : ids) jobs.push_back({id, patch_rect(faces[id].best_px, opt.texel_density, opt.texture_margin_px)});
-    std::stable_sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.rect.h > b.rect.h; });
+    for (int id : ids) {
+      const Face& f = faces[id];
+      if (!f.pending()) continue;
+      Job j{id, {}};
+      j.b.ref = f.blended > 0 ? f.ref : f.views.front();
+      j.b.rect = f.blended > 0 ? f.rect : patch_rect(j.b.ref.px, opt.texel_density, opt.texture_margin_px);
+      jobs.push_back(j);
+    }
+    std::stable_sort(jobs.begin(), jobs.end(), [&](const Job& a, const Job& b) {
+      const bool na = faces[a.id].blended == 0, nb = faces[b.id].blended == 0;
+      return na != nb ? na : (na && a.b.rect.h > b.b.rect.h);
+    });
     const int P = pk.page_px();
-    for (const Job& j : jobs) {
+    std::vector<PatchView> views;
+    for (Job& j : jobs) {
       const Face& f = faces[j.id];
-      const StoredFrame& wf = frame_of(f.best_seq);
-      const AtlasPacker::Slot slot = pk.allocate(j.rect.w, j.rect.h);
-      for (auto [pages, img, cleared] :
-           {std::tuple{pe, &wf.enhanced, cleared_e}, std::tuple{pr, &wf.raw, cleared_r}}) {
+      const bool fresh = f.blended == 0;
+      j.b.slot = fresh ? pk.allocate(j.b.rect.w, j.b.rect.h) : f.slot;
+      const AtlasPacker::Slot& slot = j.b.slot;
+      for (auto [pages, source, gain, cleared] :
+           {std::tuple{pe, &StoredFrame::enhanced, &StoredFrame::gain_enhanced, cleared_e},
+            std::tuple{pr, &StoredFrame::raw, &StoredFrame::gain_raw, cleared_r}}) {
         if (!pages) continue;
         while (static_cast<int>(pages->size()) <= slot.page) {
           if (cleared) {
@@ -246,41 +359,74 @@ struct MeshMapper::Impl {
           }
         }
         // Include the packer's 1-texel gap below the patch.
-        if (cleared) clear_rows((*pages)[slot.page], (*cleared)[slot.page], slot.y + j.rect.h + 1);
-        if (cloned) {  // build_mesh works on shallow copies: deep-copy a page before its first write
+        if (cleared) clear_rows((*pages)[slot.page], (*cleared)[slot.page], slot.y + j.b.rect.h + 1);
+        if (cloned) {
           if (cloned->size() < pages->size()) cloned->resize(pages->size(), false);
           if (!(*cloned)[slot.page]) {
             (*pages)[slot.page] = (*pages)[slot.page].clone();
             (*cloned)[slot.page] = true;
           }
         }
-        sample_patch(*img, camera, j.rect, opt.texel_density,
-                     (*pages)[slot.page](cv::Rect(slot.x, slot.y, j.rect.w, j.rect.h)));
+        views.clear();
+        j.b.weight = 0;
+        for (const TexView& v : f.views) {
+          if (only_seq >= 0 && v.seq != only_seq) continue;
+          const double w = std::pow(v.score, opt.texture_blend_power);
+          const StoredFrame& vf = frame_of(v.seq);
+          views.push_back({&(vf.*source), v.px, w, vf.*gain});
+          j.b.weight += w;
+        }
+        blend_patch(views, j.b.ref.px, fresh ? 0.0 : f.blend_w, opt.texture_margin_px, camera, j.b.rect,
+                    opt.texel_density, (*pages)[slot.page](cv::Rect(slot.x, slot.y, j.b.rect.w, j.b.rect.h)));
       }
-      std::array<Eigen::Vector2f, 3> uv;
-      for (int k = 0; k < 3; ++k) uv[k] = patch_uv(slot, j.rect, opt.texel_density, P, f.best_px[k]);
-      store(j.id, slot.page, uv);
+      j.b.views = only_seq >= 0 ? 1 : static_cast<int>(f.views.size());
+      done(j.id, j.b);
     }
   }
 
-  // A stored frame leaves the window: list the patches it still owes, the
-  // tallest first (what the shelf packer wants).
+  // The UVs of a patch's vertices.
+  std::array<Eigen::Vector2f, 3> patch_uvs(const Baked& b) const {
+    std::array<Eigen::Vector2f, 3> uv;
+    for (int k = 0; k < 3; ++k) uv[k] = patch_uv(b.slot, b.rect, opt.texel_density, packer.page_px(), b.ref.px[k]);
+    return uv;
+  }
+
+  // A stored frame leaves the window: list the faces it still owes a bake
+  // (those with a pending view of it). Faces without a patch come first,
+  // the tallest first (what the shelf packer wants); faces with one follow
+  // in the order they lie in this frame's image, so the reads from it run
+  // through memory in order.
   void start_leaving(StoredFrame& sf) {
     sf.leaving = true;
-    std::vector<std::pair<int, int>> hb;  // (height, face)
-    for (int id : sf.best_of)
-      if (faces[id].pending && faces[id].best_seq == sf.seq)
-        hb.push_back({patch_rect(faces[id].best_px, opt.texel_density, opt.texture_margin_px).h, id});
-    std::stable_sort(hb.begin(), hb.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    struct Entry {
+      bool fresh;
+      double key;  // patch height, or the view's top row
+      int id;
+    };
+    std::vector<Entry> e;
+    for (int id : sf.viewers) {
+      const Face& f = faces[id];
+      const auto v = std::find_if(f.views.begin(), f.views.end(), [&](const TexView& v) { return v.seq == sf.seq; });
+      if (v == f.views.end()) continue;
+      if (f.blended == 0)
+        e.push_back(
+            {true, static_cast<double>(patch_rect(f.views.front().px, opt.texel_density, opt.texture_margin_px).h), id});
+      else
+        e.push_back({false, std::min({v->px[0].y(), v->px[1].y(), v->px[2].y()}), id});
+    }
+    std::stable_sort(e.begin(), e.end(), [](const Entry& a, const Entry& b) {
+      return a.fresh != b.fresh ? a.fresh : (a.fresh ? a.key > b.key : a.key < b.key);
+    });
     sf.bake.clear();
-    for (const auto& e : hb) sf.bake.push_back(e.second);
+    for (const Entry& x : e) sf.bake.push_back(x.id);
     sf.next_bake = 0;
   }
 
-  // Copies patches of leaving frames, oldest first, until `budget` texels
-  // are spent (the last patch may overrun it); a frame whose patches are
-  // all done leaves the store. Spreading the copies over frames keeps the
-  // per-frame time flat: the first frames of a sequence own ~1000 patches.
+  // Blends the views of leaving frames into their faces' patches, oldest
+  // first, until `budget` texels are spent (the last face may overrun it); a
+  // frame whose faces are all done leaves the store. Spreading the work over
+  // frames keeps the per-frame time flat: the first frames of a sequence
+  // own ~1000 patches.
   // With one_frame, stops after the first frame has left.
   void bake_leaving(double budget, bool one_frame = false) {
     while (!store.empty() && store.front().leaving) {
@@ -288,19 +434,31 @@ struct MeshMapper::Impl {
       std::vector<int> chunk;
       while (sf.next_bake < sf.bake.size() && budget > 0) {
         const int id = sf.bake[sf.next_bake++];
-        if (!faces[id].pending || faces[id].best_seq != sf.seq) continue;  // a newer view took it
-        const PatchRect r = patch_rect(faces[id].best_px, opt.texel_density, opt.texture_margin_px);
-        budget -= static_cast<double>(r.w) * r.h;
+        const Face& f = faces[id];
+        // The view may have been dropped for better ones since.
+        if (!std::any_of(f.views.begin(), f.views.end(), [&](const TexView& v) { return v.seq == sf.seq; })) continue;
+        if (std::find(chunk.begin(), chunk.end(), id) != chunk.end()) continue;
+        budget -= bake_cost(f, sf.seq);
         chunk.push_back(id);
       }
       texture_faces(chunk, packer, opt.texture_enhanced() ? &pages_enhanced : nullptr,
                     opt.texture_raw() ? &pages_raw : nullptr,
-                    [this](int id, int page, const std::array<Eigen::Vector2f, 3>& uv) {
-                      faces[id].page = page;
-                      faces[id].uv = uv;
-                      faces[id].pending = false;
+                    [this, seq = sf.seq](int id, const Baked& b) {
+                      Face& f = faces[id];
+                      if (f.blended == 0) {
+                        f.ref = b.ref;
+                        f.rect = b.rect;
+                        f.slot = b.slot;
+                        f.uv = patch_uvs(b);
+                      }
+                      f.blended += b.views;
+                      f.blend_w += b.weight;
+                      f.views.erase(std::remove_if(f.views.begin(), f.views.end(),
+                                                   [seq](const TexView& v) { return v.seq == seq; }),
+                                    f.views.end());
+                      if (f.views.empty()) f.views.shrink_to_fit();
                     },
-                    nullptr, &cleared_enhanced, &cleared_raw);
+                    nullptr, sf.seq, &cleared_enhanced, &cleared_raw);
       if (sf.next_bake < sf.bake.size()) return;  // budget spent
       store.pop_front();
       if (one_frame) return;
@@ -420,6 +578,12 @@ struct MeshMapper::Impl {
         local.push_back(lv);
       }
 
+    // Exposure: the gain of this frame against the map's colours.
+    if (opt.exposure_compensation) {
+      sf.gain_enhanced = exposure_gain(in.color, &Vertex::rgb_enhanced);
+      sf.gain_raw = opt.texture_raw() ? exposure_gain(raw_img, &Vertex::rgb_raw) : 1.0;
+    }
+
     // 2. Visible window faces: texture candidates, and binned for eq. 4.
     for (auto& b : bins) b.clear();
     std::vector<int> visible_faces;
@@ -432,16 +596,12 @@ struct MeshMapper::Impl {
       if (!(a.front && b.front && c.front) || !(a.in_image || b.in_image || c.in_image)) continue;
       face.last_seen_seq = seq;
       if (a.in_view && b.in_view && c.in_view) {
-        // A baked patch is replaced only by a clearly better view, which
-        // bounds the atlas space spent on re-texturing.
-        const double s = view_score({a.p_cam_tex, b.p_cam_tex, c.p_cam_tex}, sharp);
-        if (s > face.best_score * (face.pending ? 1.0 : kRebakeGain)) {
-          face.best_score = s;
-          face.best_seq = seq;
-          face.best_px = {a.px_tex_undist, b.px_tex_undist, c.px_tex_undist};
-          face.pending = true;
-          sf.best_of.push_back(f);
-        }
+        TexView v;
+        v.seq = seq;
+        v.resolution = view_resolution({a.p_cam_tex, b.p_cam_tex, c.p_cam_tex});
+        v.score = v.resolution < 0 ? -1 : v.resolution * sharp;
+        v.px = {a.px_tex_undist, b.px_tex_undist, c.px_tex_undist};
+        record_view(f, v, sf);
       }
       const int id = static_cast<int>(visible_faces.size());
       visible_faces.push_back(f);
@@ -551,8 +711,8 @@ struct MeshMapper::Impl {
               v.p_anchor = T_anchor_world * v.p_world;
               v.anchor = in.anchor_id;
               const Eigen::Vector2d px_c = split ? camera.project(seen(T_camc_camd * np.p_cam)) : np.px_raw;
-              v.rgb_enhanced = rgb_at(in.color, px_c);
-              v.rgb_raw = rgb_at(raw_img, px_c);
+              v.rgb_enhanced = scaled(rgb_at(in.color, px_c), sf.gain_enhanced);
+              v.rgb_raw = scaled(rgb_at(raw_img, px_c), sf.gain_raw);
               np.vertex = static_cast<int>(vertices.size());
               vertices.push_back(v);
               anchors[in.anchor_id].vertices.push_back(np.vertex);
@@ -561,7 +721,8 @@ struct MeshMapper::Impl {
           }
         }
         face.created_seq = face.last_seen_seq = seq;
-        face.best_seq = seq;
+        TexView view;
+        view.seq = seq;
         if (split) {
           std::array<Eigen::Vector3d, 3> pt;
           for (int k = 0; k < 3; ++k) {
@@ -569,15 +730,15 @@ struct MeshMapper::Impl {
             const Eigen::Vector3d q = seen(pt[k]);
             px[k] = pt[k].z() > 1e-6 && q.z() > 1e-6 ? camera.project_undistorted(q) : px[k];
           }
-          face.best_score = view_score(pt, sharp);
+          view.resolution = view_resolution(pt);
         } else {
-          face.best_score = view_score(pc, sharp);
+          view.resolution = view_resolution(pc);
         }
-        face.best_px = px;
-        face.pending = true;
-        sf.best_of.push_back(static_cast<int>(faces.size()));
+        view.score = view.resolution < 0 ? -1 : view.resolution * sharp;
+        view.px = px;
         window_faces.push_back(static_cast<int>(faces.size()));
         faces.push_back(face);
+        record_view(static_cast<int>(faces.size()) - 1, view, sf);
         ++st.kept;
       }
     }
@@ -645,12 +806,9 @@ struct MeshMapper::Impl {
     m.face_page.resize(faces.size());
     std::vector<int> pending;
     for (size_t i = 0; i < faces.size(); ++i) {
-      if (!faces[i].pending) {
-        m.face_uvs[i] = faces[i].uv;
-        m.face_page[i] = faces[i].page;
-      } else {
-        pending.push_back(static_cast<int>(i));
-      }
+      m.face_uvs[i] = faces[i].uv;
+      m.face_page[i] = faces[i].slot.page;
+      if (faces[i].pending()) pending.push_back(static_cast<int>(i));
     }
     clear_all_pages();
     std::vector<cv::Mat> pages = source == TextureSource::kEnhanced ? pages_enhanced : pages_raw;  // shallow
@@ -658,9 +816,9 @@ struct MeshMapper::Impl {
     std::vector<bool> cloned;
     texture_faces(pending, pk, source == TextureSource::kEnhanced ? &pages : nullptr,
                   source == TextureSource::kRaw ? &pages : nullptr,
-                  [&m](int id, int page, const std::array<Eigen::Vector2f, 3>& uv) {
-                    m.face_uvs[id] = uv;
-                    m.face_page[id] = page;
+                  [&](int id, const Baked& b) {
+                    m.face_uvs[id] = faces[id].blended > 0 ? faces[id].uv : patch_uvs(b);
+                    m.face_page[id] = b.slot.page;
                   },
                   &cloned);
     m.pages = std::move(pages);

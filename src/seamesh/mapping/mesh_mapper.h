@@ -4,17 +4,19 @@
 // of a sliding window of recent frames (2D Delaunay), rejects outlier
 // triangles (eq. 1-3) and samples that duplicate the surface (eq. 4), adds
 // the new triangles to the global mesh, and textures every triangle from its
-// best view while it is in the window.
+// best views while it is in the window.
 //
 // Bounded by design: the window is the set of triangles seen in the last N
 // frames (a triangle not seen for N frames leaves it and is final), and the
 // image store holds the last N frames' images. A triangle's texture comes
-// from its best view (frontal, close, sharp) while it is in the window; its
-// patch is copied into the atlas when that view's image leaves the window (a
-// later view replaces it only when it scores 25% better), a bounded number
-// of texels per frame (MappingOptions::bake_texels_per_frame) so no frame
-// pays for a burst of copies. So the per-frame
-// cost depends on what the camera saw recently, never on the size of the
+// from its best-scored views (frontal, close, sharp: MappingOptions::
+// texture_views of them) while it is in the window: each is blended into
+// the triangle's atlas patch (a running weighted mean laid out on the best
+// view) when its image leaves the window, a bounded number of texels per
+// frame (MappingOptions::bake_texels_per_frame) so no frame pays for a
+// burst of copies. A patch starts again only for a clearly better view (25%
+// higher score with one view, 25% higher resolution with several). So the
+// per-frame cost depends on what the camera saw recently, never on the size of the
 // global map, and no image older than N frames is kept.
 //
 // Anchoring: every vertex is stored in the frame of the keyframe (anchor) it

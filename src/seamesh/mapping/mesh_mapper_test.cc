@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 #include "seamesh/core/error.h"
@@ -343,6 +344,58 @@ TEST(MeshMapper, DepthFusionAveragesRepeatedObservations) {
   const double off = run(1), on = run(6);
   EXPECT_NEAR(off, 0.01, 1e-3);
   EXPECT_LT(on, 0.004) << "median distance to the plane with fusion, m";
+}
+
+// Frames of the plane z = 1 seen by a camera sliding across it, each image
+// with its own noise (4x4 pixel blocks, so bilinear sampling keeps it) and
+// exposure gain[i % gain.size()]; mapped with `o`. Returns the median colour
+// error of the face centres against the plane's texture.
+double noisy_plane_colour_error(const MappingOptions& o, double noise_sigma, const std::vector<double>& gain) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MeshMapper mapper(cam, o);
+  cv::theRNG().state = 11;
+  for (int i = 0; i < 10; ++i) {
+    const Pose T = translation(0.008 * i, 0.002 * i, 0);
+    testutil::PlaneFrame f = render_plane(cam, T, 1.0);
+    cv::Mat noise4(cam.height() / 4, cam.width() / 4, CV_32FC3), noise, c;
+    cv::randn(noise4, 0, noise_sigma);
+    cv::resize(noise4, noise, f.color.size(), 0, 0, cv::INTER_NEAREST);
+    f.color.convertTo(c, CV_32FC3);
+    cv::Mat(c + noise).convertTo(f.color, CV_8UC3, gain[static_cast<size_t>(i) % gain.size()]);
+    mapper.integrate(input_of(i, f, T));
+  }
+  double plane_err = 0, colour_err = 0;
+  plane_mesh_errors(mapper.build_mesh(), 1.0, &plane_err, &colour_err);
+  return colour_err;
+}
+
+TEST(MeshMapper, MultiViewTextureAveragesNoisyFrames) {
+  // Every frame has its own image noise: a texel from one view carries all
+  // of it; the weighted mean of four views about half.
+  MappingOptions one, four;
+  one.texture_views = 1;
+  four.texture_views = 4;
+  const double e1 = noisy_plane_colour_error(one, 16.0, {1.0});
+  const double e4 = noisy_plane_colour_error(four, 16.0, {1.0});
+  EXPECT_GT(e1, 6.0);
+  EXPECT_LT(e4, 0.75 * e1) << "median colour error, 4 views blended vs 1";
+}
+
+TEST(MeshMapper, ExposureCompensationRemovesAFramesGain) {
+  // Auto-exposure: every other frame is 0.7x as bright. Blending views of
+  // both exposures gives textures 10-15% too dark; with compensation each frame
+  // is scaled back to the map's (the first frame's) exposure.
+  // (Sharpness left out of the view score: a darker frame is also less
+  // sharp by |Laplacian|, and would seldom be picked.)
+  MappingOptions plain;
+  plain.texture_views = 6;
+  plain.sharpness_weight = 0;
+  MappingOptions comp = plain;
+  comp.exposure_compensation = true;
+  const double e_plain = noisy_plane_colour_error(plain, 0.0, {1.0, 0.7});
+  const double e_comp = noisy_plane_colour_error(comp, 0.0, {1.0, 0.7});
+  EXPECT_GT(e_plain, 8.0);
+  EXPECT_LT(e_comp, 0.5 * e_plain) << "median colour error with and without exposure compensation";
 }
 
 TEST(MeshMapper, BadFramesAreErrorsNamingTheFrame) {

@@ -33,6 +33,41 @@ PatchRect patch_rect(const std::array<Eigen::Vector2d, 3>& px_undist, double tex
 void sample_patch(const cv::Mat& raw_bgr, const PinholeCamera& camera, const PatchRect& rect, double texel_density,
                   cv::Mat dst);
 
+// One view of a triangle for a blended patch: its image, where the
+// triangle's vertices lie in it (undistorted pixels, in the same order as
+// the patch's reference vertices), its weight (> 0) and a colour scale
+// applied to its samples (exposure compensation; 1 = as is).
+struct PatchView {
+  const cv::Mat* raw_bgr = nullptr;
+  std::array<Eigen::Vector2d, 3> px_undist;
+  double weight = 1.0;
+  double gain = 1.0;
+};
+
+// Multi-view texture fusion of one patch. `rect` is laid out on a reference
+// view in which the triangle's vertices are at `ref_px_undist`; a texel is
+// carried into each view by the affine map that takes the reference
+// vertices onto that view's (exact at the vertices; inside the small
+// triangles of the mesh the perspective term is a fraction of a pixel) and
+// bilinearly sampled through the camera's distortion. A view contributes
+// only where the texel lands inside its image. Only texels within `band`
+// texels of the triangle are blended (what bilinear filtering and the first
+// mip levels read; the patch margin, MappingOptions::texture_margin_px).
+//
+// prior_weight = 0: `dst` is overwritten with the weighted mean of the
+// views; a texel not blended (outside the band, or seen by no view) takes
+// views[0]'s sample, clamped to its image as sample_patch. prior_weight > 0: `dst` holds
+// the mean of earlier views of total weight prior_weight, and each texel
+// becomes the running weighted mean (prior_weight * dst + sum w c) /
+// (prior_weight + sum w), as colour fusion in a TSDF. Views that agree
+// leave the texel as any one of them gives it; views with independent noise
+// give their weighted mean, the least-squares colour of the surface point.
+// Throws seamesh::Error on a size or type mismatch, a negative band, or
+// when views is empty.
+void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Vector2d, 3>& ref_px_undist,
+                 double prior_weight, int band, const PinholeCamera& camera, const PatchRect& rect, double texel_density,
+                 cv::Mat dst);
+
 // Shelf packer of rectangles into square pages. Deterministic; a rectangle
 // larger than a page is a caller error (MappingOptions::check prevents it).
 class AtlasPacker {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "seamesh/mapping/synthetic_plane_test_util.h"
@@ -55,6 +56,114 @@ TEST(TextureAtlas, PatchUvSamplesTheUndistortedImage) {
       const cv::Vec3b got = page.at<cv::Vec3b>(ty, tx);
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 14) << "channel " << c;
     }
+}
+
+// A triangle of the plane z = 1.2 seen by two cameras 4 cm apart, each
+// image with its own noise: the texels of one patch laid out on view A.
+struct TwoViews {
+  PinholeCamera cam = testutil::tum_fr1_camera();
+  Pose T_a = Pose::Identity(), T_b = testutil::translation(0.04, 0.01, 0.0);
+  testutil::PlaneFrame fa, fb;
+  std::array<Eigen::Vector2d, 3> px_a, px_b;
+  PatchRect rect;
+  std::vector<Eigen::Vector3d> points;  // the world point of every texel inside the triangle
+  std::vector<cv::Point> texels;
+  TwoViews(double noise_sigma) {
+    fa = testutil::render_plane(cam, T_a, 1.2);
+    fb = testutil::render_plane(cam, T_b, 1.2);
+    // Noise in blocks of 4x4 pixels, so bilinear sampling does not average it away.
+    cv::Mat na4(fa.color.rows / 4, fa.color.cols / 4, CV_16SC3), nb4 = na4.clone(), na, nb;
+    cv::theRNG().state = 7;
+    cv::randn(na4, 0, noise_sigma);
+    cv::randn(nb4, 0, noise_sigma);
+    cv::resize(na4, na, fa.color.size(), 0, 0, cv::INTER_NEAREST);
+    cv::resize(nb4, nb, fb.color.size(), 0, 0, cv::INTER_NEAREST);
+    cv::Mat a16, b16;
+    fa.color.convertTo(a16, CV_16SC3);
+    fb.color.convertTo(b16, CV_16SC3);
+    cv::Mat(a16 + na).convertTo(fa.color, CV_8UC3);
+    cv::Mat(b16 + nb).convertTo(fb.color, CV_8UC3);
+    const std::array<Eigen::Vector3d, 3> p_world{{{-0.10, -0.05, 1.2}, {0.02, -0.07, 1.2}, {-0.04, 0.06, 1.2}}};
+    for (int k = 0; k < 3; ++k) {
+      px_a[k] = cam.project_undistorted(T_a.inverse() * p_world[k]);
+      px_b[k] = cam.project_undistorted(T_b.inverse() * p_world[k]);
+    }
+    rect = patch_rect(px_a, 1.0, 2);
+    for (int j = 0; j < rect.h; ++j)
+      for (int i = 0; i < rect.w; ++i) {
+        const Eigen::Vector2d q(rect.x0 + i, rect.y0 + j);
+        // Inside the triangle, 2 px in from its edges.
+        const Eigen::Vector2d c = (px_a[0] + px_a[1] + px_a[2]) / 3.0;
+        const Eigen::Vector2d e = c + (q - c) * 1.15;
+        Eigen::Matrix2d S;
+        S << px_a[1] - px_a[0], px_a[2] - px_a[0];
+        const Eigen::Vector2d bc = S.inverse() * (e - px_a[0]);
+        if (bc.x() < 0 || bc.y() < 0 || bc.x() + bc.y() > 1) continue;
+        points.push_back(T_a * cam.unproject_undistorted(q, 1.2));
+        texels.emplace_back(i, j);
+      }
+  }
+  // RMS error of a patch against the plane's texture, over the inner texels.
+  double rms(const cv::Mat& patch) const {
+    double se = 0;
+    for (size_t k = 0; k < texels.size(); ++k) {
+      const cv::Vec3b want = testutil::plane_texture(points[k].x(), points[k].y());
+      const cv::Vec3b got = patch.at<cv::Vec3b>(texels[k]);
+      for (int c = 0; c < 3; ++c) se += (double(got[c]) - want[c]) * (double(got[c]) - want[c]);
+    }
+    return std::sqrt(se / (3.0 * texels.size()));
+  }
+};
+
+TEST(TextureAtlas, BlendingTwoNoisyViewsBeatsEither) {
+  const TwoViews t(12.0);
+  ASSERT_GT(t.texels.size(), 500u);
+  cv::Mat a(t.rect.h, t.rect.w, CV_8UC3), b = a.clone(), ab = a.clone();
+  blend_patch({{&t.fa.color, t.px_a, 1.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, a);
+  blend_patch({{&t.fb.color, t.px_b, 1.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, b);
+  blend_patch({{&t.fa.color, t.px_a, 1.0}, {&t.fb.color, t.px_b, 1.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, ab);
+  const double ea = t.rms(a), eb = t.rms(b), eab = t.rms(ab);
+  // Each view alone: the noise, less what bilinear sampling averages out.
+  EXPECT_GT(ea, 6.0);
+  EXPECT_GT(eb, 6.0);
+  // Two independent errors averaged: sqrt(ea^2 + eb^2) / 2, below either.
+  EXPECT_LT(eab, 0.85 * std::min(ea, eb)) << ea << " " << eb;
+  EXPECT_LT(eab, 1.1 * std::hypot(ea, eb) / 2) << ea << " " << eb;
+  // Without noise, view B carried onto view A's layout shows the same surface.
+  const TwoViews clean(0.0);
+  cv::Mat cb(clean.rect.h, clean.rect.w, CV_8UC3);
+  blend_patch({{&clean.fb.color, clean.px_b, 1.0}}, clean.px_a, 0.0, 2, clean.cam, clean.rect, 1.0, cb);
+  EXPECT_LT(clean.rms(cb), 3.0);
+}
+
+TEST(TextureAtlas, BlendingIntoAPatchIsARunningWeightedMean) {
+  const TwoViews t(12.0);
+  cv::Mat both(t.rect.h, t.rect.w, CV_8UC3), inc = both.clone();
+  blend_patch({{&t.fa.color, t.px_a, 3.0}, {&t.fb.color, t.px_b, 1.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, both);
+  blend_patch({{&t.fa.color, t.px_a, 3.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, inc);
+  blend_patch({{&t.fb.color, t.px_b, 1.0}}, t.px_a, 3.0, 2, t.cam, t.rect, 1.0, inc);
+  cv::Mat d;
+  cv::absdiff(both, inc, d);
+  double maxd = 0;
+  cv::minMaxLoc(d.reshape(1), nullptr, &maxd);
+  EXPECT_LE(maxd, 1.0) << "one blend of both views vs. view B blended into view A's patch";
+  // The weights count: 3:1 towards view A.
+  cv::Mat a(t.rect.h, t.rect.w, CV_8UC3), b = a.clone();
+  blend_patch({{&t.fa.color, t.px_a, 1.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, a);
+  blend_patch({{&t.fb.color, t.px_b, 1.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, b);
+  EXPECT_LT(cv::norm(both, a, cv::NORM_L2), cv::norm(both, b, cv::NORM_L2));
+}
+
+TEST(TextureAtlas, ViewGainScalesItsColours) {
+  // A frame taken at 0.8x exposure, given gain 1.25, textures as the true one.
+  const TwoViews t(0.0);
+  cv::Mat dark;
+  t.fa.color.convertTo(dark, CV_8UC3, 0.8);
+  cv::Mat plain(t.rect.h, t.rect.w, CV_8UC3), comp = plain.clone();
+  blend_patch({{&dark, t.px_a, 1.0}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, plain);
+  blend_patch({{&dark, t.px_a, 1.0, 1.25}}, t.px_a, 0.0, 2, t.cam, t.rect, 1.0, comp);
+  EXPECT_GT(t.rms(plain), 10.0);
+  EXPECT_LT(t.rms(comp), 3.0);
 }
 
 }  // namespace
