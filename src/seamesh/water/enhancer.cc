@@ -25,6 +25,9 @@ void EnhanceOptions::check() const {
   if (!(white_balance >= 0 && white_balance <= 1)) bad("white_balance", "must be in [0,1]");
   if (pool_frames < 1 || pool_frames > 1000) bad("pool_frames", "must be in [1,1000]");
   if (!(denoise >= 0 && denoise <= 1)) bad("denoise", "must be in [0,1]");
+  if (!(denoise_margin >= 1 && denoise_margin <= 100)) bad("denoise_margin", "must be in [1,100]");
+  if (!(denoise_margin_coarse >= 1 && denoise_margin_coarse <= 100))
+    bad("denoise_margin_coarse", "must be in [1,100]");
   if (!(forward_scatter >= 0 && forward_scatter <= 1)) bad("forward_scatter", "must be in [0,1]");
   if (!(beta_min > 0 && beta_max > beta_min)) bad("beta_min", "need 0 < beta_min < beta_max");
   if (!(stretch_quantile >= 0 && stretch_quantile < 0.2)) bad("stretch_quantile", "must be in [0,0.2)");
@@ -45,6 +48,8 @@ EnhanceOptions read_enhance_options(const Settings& s) {
   o.white_balance = s.get_double_or("Enhance.white_balance", o.white_balance, 0.0, 1.0);
   o.pool_frames = s.get_int_or("Enhance.pool_frames", o.pool_frames, 1, 1000);
   o.denoise = s.get_double_or("Enhance.denoise", o.denoise, 0.0, 1.0);
+  o.denoise_margin = s.get_double_or("Enhance.denoise_margin", o.denoise_margin, 1.0, 100.0);
+  o.denoise_margin_coarse = s.get_double_or("Enhance.denoise_margin_coarse", o.denoise_margin_coarse, 1.0, 100.0);
   o.forward_scatter = s.get_double_or("Enhance.forward_scatter", o.forward_scatter, 0.0, 1.0);
   o.beta_min = s.get_double_or("Enhance.beta_min", o.beta_min, 1e-4, 100.0);
   o.beta_max = s.get_double_or("Enhance.beta_max", o.beta_max, 1e-3, 100.0);

@@ -45,12 +45,30 @@ struct EnhanceOptions {
   double white_balance = 0.5;
   // Estimation frames whose depth-bin statistics are pooled in the fit.
   int pool_frames = 8;
-  // Wiener noise-to-detail ratio for the detail gain (0 = plain inversion).
-  // Measured on water_bench (types 5 / 7, range scale 2): 0.1-1 raise SSIM
-  // and bring relative GFTT counts nearer the clean ones, but cost ORB
-  // inlier matches (type 7: 681 at 0.02, 619 at 0.1, 534 at 1; clean 739),
-  // which predict tracking; PSNR moves by < 0.3 dB.
-  double denoise = 0.02;
+  // Gain-aware spatial denoise inside the inversion pass (physical_enhancer.h).
+  // The inversion multiplies sensor noise by its gain 1 / T(z) (up to
+  // 1 / min_transmission at range), and amplified noise forms corners and
+  // spoils matches. Per 2x2 block, the 7x7 local luma variance is compared
+  // with the sensor-noise variance, estimated from the image
+  // (noise_estimate.h); two detail bands (pixel - 3x3 mean, 3x3 - 5x5 mean)
+  // keep their detail in proportion to the structure found above the noise.
+  // denoise in [0, 1]: 0 = off (plain inversion, per pixel), 1 = where no
+  // structure is found the band's noise is removed; in between it keeps
+  // (1 - denoise) of the sensor's own noise power (never the amplified one).
+  double denoise = 0.75;
+  // Structure margins, in units of the sensor-noise variance of the window
+  // at high gain: a band keeps detail where the local variance exceeds
+  // 1 + (margin - 1) (1 - 1/g^2) noise variances (g: luma noise gain), so at
+  // unit gain any variance above the noise counts and at high gain only
+  // clear structure does (amplified noise costs more there). Fine band
+  // (pixel - 3x3 mean) and coarse band (3x3 - 5x5 mean). Measured with
+  // water_bench (types 5 / 7, range scale 2; README): larger margins bring
+  // GFTT counts down towards the clean ones but cost ORB inliers on type 7
+  // (fine margin 7 / 12 / 18 / 30: ORB inliers 615 / 623 / 671 / 580 at
+  // coarse margins 1.6 / 1.6 / 9 / 6); the coarse band matters for GFTT, the
+  // fine band for ORB.
+  double denoise_margin = 18.0;
+  double denoise_margin_coarse = 9.0;
   // Forward scatter in the inversion: McGlamery's G = forward_scatter *
   // the smallest fitted beta (0 = no forward-scatter term). G cannot be
   // told from one view's statistics (at 2-6 m it is a brightness factor the
@@ -80,7 +98,8 @@ struct EnhanceOptions {
 
 // Reads Enhance.* keys (method, estimate_every, smoothing, estimate_stride,
 // depth_bins, dark_quantile, min_transmission, white_balance, pool_frames,
-// denoise, forward_scatter, beta_min, beta_max, stretch_quantile, max_gain,
+// denoise, denoise_margin, denoise_margin_coarse, forward_scatter, beta_min,
+// beta_max, stretch_quantile, max_gain,
 // clahe_clip, clahe_tiles) with the defaults above (settings/water_example.yaml
 // lists them all). Throws SettingsError naming the key.
 EnhanceOptions read_enhance_options(const Settings& s);

@@ -6,7 +6,9 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 #include <sstream>
+#include <tuple>
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
@@ -117,7 +119,8 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
   EXPECT_EQ(o.clahe_tiles, d.clahe_tiles);
   for (auto [a, b] : {std::pair{o.smoothing, d.smoothing}, {o.dark_quantile, d.dark_quantile},
                       {o.min_transmission, d.min_transmission}, {o.white_balance, d.white_balance},
-                      {o.denoise, d.denoise}, {o.forward_scatter, d.forward_scatter}, {o.beta_min, d.beta_min},
+                      {o.denoise, d.denoise}, {o.denoise_margin, d.denoise_margin},
+                      {o.denoise_margin_coarse, d.denoise_margin_coarse}, {o.forward_scatter, d.forward_scatter}, {o.beta_min, d.beta_min},
                       {o.beta_max, d.beta_max}, {o.stretch_quantile, d.stretch_quantile}, {o.max_gain, d.max_gain},
                       {o.clahe_clip, d.clahe_clip}})
     EXPECT_DOUBLE_EQ(a, b);
@@ -128,6 +131,7 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
   }();
   for (const char* k : {"method", "estimate_every", "smoothing", "estimate_stride", "depth_bins", "dark_quantile",
                         "pool_frames", "beta_min", "beta_max", "forward_scatter", "min_transmission", "denoise",
+                        "denoise_margin", "denoise_margin_coarse",
                         "white_balance", "stretch_quantile", "max_gain", "clahe_clip", "clahe_tiles"})
     EXPECT_NE(text.find(std::string("Enhance.") + k + ":"), std::string::npos) << k;
 }
@@ -222,6 +226,66 @@ TEST(Enhancer, KnownWaterInvertsTheDegradation) {
   EXPECT_GT(cv::mean(without_fs.enhance(deg, depth))[1], cv::mean(img)[1] * 1.1);
   w.valid = false;
   EXPECT_THROW(with_fs.set_known_water(w), Error);
+}
+
+TEST(Enhancer, PhysicalDenoiseRemovesAmplifiedNoiseAndKeepsAStepEdge) {
+  // A grey step (left 0.3, right 0.6 of full scale) at 3 m in water of
+  // beta 0.5 / m: transmission 0.22, gain 4.5, so the inversion multiplies
+  // the sensor noise (var 0.05 I + 0.64 DN^2) by 4.5. The denoise must take
+  // most of it out of the flat halves and keep the step.
+  const int W = 160, H = 120;
+  const double beta = 0.5, z = 3.0, Binf = 0.3, t = std::exp(-beta * z);
+  cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), deg(H, W, CV_8UC3);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double J = x < W / 2 ? 0.3 : 0.6, I = 255.0 * (J * t + Binf * (1 - t));
+        deg.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uchar>(std::lround(I + std::sqrt(0.05 * I + 0.64) * n01(rng)));
+      }
+  WaterEstimate w;
+  w.beta = {beta, beta, beta};
+  w.B_inf = {Binf, Binf, Binf};
+  w.median_depth_m = z;
+  w.valid = true;
+  EnhanceOptions plain_o, den_o;
+  plain_o.denoise = 0;
+  PhysicalEnhancer plain(plain_o), den(den_o);
+  plain.set_known_water(w);
+  den.set_known_water(w);
+  cv::Mat a = plain.enhance(deg, depth), b = den.enhance(deg, depth);
+  ASSERT_TRUE(den.noise().valid);
+  // Flat halves, 8 px from the edge and the border.
+  auto stats = [&](const cv::Mat& img, int x0, int x1) {
+    cv::Mat g;
+    cv::cvtColor(img(cv::Rect(x0, 8, x1 - x0, H - 16)), g, cv::COLOR_BGR2GRAY);
+    cv::Scalar m, sd;
+    cv::meanStdDev(g, m, sd);
+    return std::pair{m[0], sd[0]};
+  };
+  for (auto [x0, x1, J] : {std::tuple{8, W / 2 - 8, 0.3}, std::tuple{W / 2 + 8, W - 8, 0.6}}) {
+    auto [ma, sa] = stats(a, x0, x1);
+    auto [mb, sb] = stats(b, x0, x1);
+    EXPECT_GT(sa, 6.0);        // the plain inversion amplifies the noise
+    EXPECT_LT(sb, 0.35 * sa);  // the denoise removes most of it
+    EXPECT_NEAR(mb, 255.0 * J, 3.0);
+    EXPECT_NEAR(ma, 255.0 * J, 3.0);
+  }
+  // The step stays sharp: over the mean row profile, the rise from 10 % to
+  // 90 % of the step takes at most 2 px (a 5x5 mean would take 4).
+  cv::Mat g, prof;
+  cv::cvtColor(b, g, cv::COLOR_BGR2GRAY);
+  cv::reduce(g(cv::Rect(0, 8, W, H - 16)), prof, 0, cv::REDUCE_AVG, CV_32F);
+  const float lo = 255.f * 0.3f, hi = 255.f * 0.6f;
+  int x10 = -1, x90 = -1;
+  for (int x = W / 2 - 8; x < W / 2 + 8; ++x) {
+    if (x10 < 0 && prof.at<float>(x) > lo + 0.1f * (hi - lo)) x10 = x;
+    if (x90 < 0 && prof.at<float>(x) > lo + 0.9f * (hi - lo)) x90 = x;
+  }
+  ASSERT_GE(x10, 0);
+  ASSERT_GE(x90, 0);
+  EXPECT_LE(x90 - x10, 2);
 }
 
 TEST(Enhancer, PhysicalEstimateIsStableOverTime) {

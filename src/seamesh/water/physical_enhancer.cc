@@ -5,12 +5,41 @@
 #include <limits>
 
 #include <opencv2/imgproc.hpp>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "seamesh/core/error.h"
 #include "seamesh/water/depth_fill.h"
+#include "seamesh/water/noise_estimate.h"
 
 namespace seamesh {
 namespace {
+
+// Half-size of the window of the local luma variance.
+constexpr int kVarRadius = 3;
+// out[6 j + k] = in[j] for k = 0..5 (a value per 2 pixels spread over
+// their interleaved channels); n inputs.
+void spread6(const float* in, int n, float* out) {
+  int j = 0;
+#if defined(__SSE2__)
+  for (; j + 4 <= n; j += 4) {
+    const __m128 w = _mm_loadu_ps(in + j);
+    float* o = out + 6 * j;
+    _mm_storeu_ps(o, _mm_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)));
+    _mm_storeu_ps(o + 4, _mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 0, 0)));
+    _mm_storeu_ps(o + 8, _mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)));
+    _mm_storeu_ps(o + 12, _mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)));
+    _mm_storeu_ps(o + 16, _mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 2, 2)));
+    _mm_storeu_ps(o + 20, _mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)));
+  }
+#endif
+  for (; j < n; ++j)
+    for (int k = 0; k < 6; ++k) out[6 * j + k] = in[j];
+}
+
+// BT.601 luma weights (cv::COLOR_BGR2GRAY) per BGR plane.
+constexpr double kLuma[3] = {0.114, 0.587, 0.299};
 
 struct Fit {
   double beta = 0, A = 0, sse = std::numeric_limits<double>::infinity();
@@ -337,17 +366,20 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
     for (int c = 0; c < 3; ++c) {  // c = BGR plane
       int r = 2 - c;
       double t = std::exp(-est_.beta[r] * z);
-      lut_[k].b[c] = static_cast<float>(255.0 * est_.B_inf[r] * (1 - t));
+      const double b = 255.0 * est_.B_inf[r] * (1 - t);
       t = direct_transmission(est_.beta[r], est_.fs_G, z);
       const double g = est_.wb_gain[r] / std::max(t, o_.min_transmission);
-      // Wiener shrinkage of the detail (I - local mean) where the
-      // transmission is low and the gain would mostly amplify noise.
-      const double gd = o_.denoise > 0 ? g * t * t / (t * t + o_.denoise) : g;
-      // out = (mean - b) g + (I - mean) gd = I gd + mean (g - gd) - b g
-      lut_[k].gd[c] = static_cast<float>(gd);
-      lut_[k].gm[c] = static_cast<float>((g - gd) / 9.0);  // applied to the 3x3 sum
-      lut_[k].b[c] = static_cast<float>(lut_[k].b[c] * g);
+      lut_[k].g[c] = static_cast<float>(g);
+      lut_[k].b[c] = static_cast<float>(b * g);
     }
+    // 1 / luma noise gain^2 for equal noise in the channels:
+    // sum k_c^2 / sum k_c^2 g_c^2 (k: luma weights).
+    double num = 0, den = 0;
+    for (int c = 0; c < 3; ++c) {
+      num += kLuma[c] * kLuma[c];
+      den += kLuma[c] * kLuma[c] * lut_[k].g[c] * lut_[k].g[c];
+    }
+    lut_[k].ig2 = static_cast<float>(std::min(1.0, num / std::max(den, 1e-12)));
   }
 }
 
@@ -360,8 +392,22 @@ void PhysicalEnhancer::set_known_water(const WaterEstimate& w) {
 
 cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   check_enhance_input(bgr, depth_m, true, "enhance physical");
+  const bool estimate_now = frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every;
+  if (o_.denoise > 0) {
+    cv::cvtColor(bgr, luma_, cv::COLOR_BGR2GRAY);
+    if (estimate_now) {
+      const NoiseModel n = estimate_noise(luma_, NoiseEstimateOptions{o_.estimate_stride, 40});
+      if (n.valid && !noise_.valid) {
+        noise_ = n;
+      } else if (n.valid) {
+        noise_.a[0] = (1 - o_.smoothing) * noise_.a[0] + o_.smoothing * n.a[0];
+        noise_.b[0] = (1 - o_.smoothing) * noise_.b[0] + o_.smoothing * n.b[0];
+      }
+    }
+  }
   if (known_) {
-  } else if (frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every) {
+    frames_since_ = estimate_now ? 0 : frames_since_ + 1;
+  } else if (estimate_now) {
     WaterEstimate e = estimate_water(bgr, depth_m, o_, &pool_);
     if (e.valid) {
       if (!est_.valid) {
@@ -411,29 +457,63 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     }
   grid = fill_invalid_depth(grid, static_cast<float>(est_.median_depth_m));
 
-  // One pass: the 3x3 mean (replicated border) comes from running vertical
-  // sums of three rows, the LUT carries its gain divided by 9.
+  // One pass. The 3x3 and 5x5 means (replicated border) come from running
+  // vertical sums of three and five rows. Per sample, with var the noise
+  // variance at the 5x5 mean level and the two detail bands
+  // d2 = mean3 - mean5 (noise var 16/225 var) and d1 = I - mean3 (8/9 var),
+  //     J = g (mean5 + w(d2) d2 + w(d1) d1) - b g,
+  //     w(d) = d^2 / (d^2 + lambda^2),  lambda^2 = 2 g^2 var_band^2 / s^2:
+  // the shrinkage of a Laplacian detail prior of scale s (clean DN) under
+  // Gaussian noise (a soft threshold sqrt(2) var g / s, in the smooth
+  // form that keeps strong detail unbiased). The threshold grows with the
+  // gain g: where the inversion amplifies noise above the detail a clean
+  // image has, the band is smoothed; edges well above the amplified noise
+  // keep their detail.
   cv::Mat out(bgr.size(), CV_8UC3);
   const int nlut = static_cast<int>(lut_.size());
   const float inv = lut_inv_step_;
-  const int W3 = 3 * W;
+  const int W3 = 3 * W, R = kVarRadius;
+  const bool on = o_.denoise > 0 && noise_.valid;
   kidx_.resize(W);
-  vsum_.resize(W3 + 6);
-  coef_.resize(3 * W3);
+  v3_.resize(W3 + 6);
+  v5_.resize(W3 + 12);
+  const int Wh = (W + 1) / 2;
+  coef_.resize(4 * W3 + 6 + 4 * W);
+  float* cg = coef_.data();  // per sample: gain
+  float* cb = cg + W3;       // per sample: backscatter times gain, - 0.5
+  float* w1e = cb + W3;      // per sample: weight of I - mean3 (+ 3 spare: odd W)
+  float* w2e = w1e + W3 + 3; // per sample: weight of mean3 - mean5
+  float* ig2 = w2e + W3 + 3; // per pixel: 1 / luma noise gain^2
+  float* ig2h = ig2 + W;     // per even pixel
+  float* w1 = ig2h + Wh;     // per even pixel
+  float* w2 = w1 + Wh;       // per even pixel
+  hsum_.resize(2 * Wh);
+  int32_t* hs = hsum_.data();   // per even pixel: window sum of luma
+  int32_t* hss = hs + Wh;       // per even pixel: window sum of luma^2
+  sy_.assign(W + 2 * R, 0);
+  syy_.assign(W + 2 * R, 0);
+  int32_t* sy = sy_.data() + R;
+  int32_t* syy = syy_.data() + R;
+  auto add_row = [&](int yy, int sign) {
+    const uchar* l = luma_.ptr<uchar>(std::clamp(yy, 0, H - 1));
+    for (int x = 0; x < W; ++x) {
+      const int32_t v = l[x];
+      sy[x] += sign * v;
+      syy[x] += sign * v * v;
+    }
+  };
+  if (on)
+    for (int yy = -R; yy <= R; ++yy) add_row(yy, 1);
+  const float na = static_cast<float>(noise_.a[0]), nb = static_cast<float>(noise_.b[0]);
+  const float floor_k = 1.f - static_cast<float>(o_.denoise);
+  const float mg1 = static_cast<float>(o_.denoise_margin) - 1.f, mg2 = static_cast<float>(o_.denoise_margin_coarse) - 1.f;
+  const float n1 = 8.f / 9.f, n2 = 16.f / 225.f, inv_area = 1.f / ((2 * R + 1) * (2 * R + 1));
   for (int y = 0; y < H; ++y) {
     const float* d = depth_m.ptr<float>(y);
     const uchar* src = bgr.ptr<uchar>(y);
-    const uchar* up = bgr.ptr<uchar>(std::max(0, y - 1));
-    const uchar* dn = bgr.ptr<uchar>(std::min(H - 1, y + 1));
     uchar* dst = out.ptr<uchar>(y);
     const float* g = grid.ptr<float>(y / bsz);
     int* kidx = kidx_.data();
-    uint16_t* vs = vsum_.data() + 3;
-    for (int i = 0; i < W3; ++i) vs[i] = static_cast<uint16_t>(up[i] + src[i] + dn[i]);
-    for (int c = 0; c < 3; ++c) {
-      vs[c - 3] = vs[c];
-      vs[W3 + c] = vs[W3 - 3 + c];
-    }
     // LUT index per pixel first (a branch-free loop the compiler vectorises),
     // holes patched from the block grid after.
     for (int x = 0; x < W; ++x) {
@@ -442,23 +522,87 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     }
     for (int x = 0; x < W; ++x)
       if (kidx[x] < 0) kidx[x] = std::min(nlut - 1, static_cast<int>(g[x / bsz] * inv + 0.5f));
-    // Gather the coefficients per pixel (scalar), then one branch-free loop
-    // over the interleaved row that the compiler vectorises.
-    float* cd = coef_.data();
-    float* cm = cd + W3;
-    float* cb = cm + W3;
+    // Gather the coefficients per pixel (scalar), then branch-free loops
+    // that the compiler vectorises.
     for (int x = 0; x < W; ++x) {
       const Entry& e = lut_[kidx[x]];
       const int i = 3 * x;
       for (int c = 0; c < 3; ++c) {
-        cd[i + c] = e.gd[c];
-        cm[i + c] = e.gm[c];
+        cg[i + c] = e.g[c];
         cb[i + c] = e.b[c] - 0.5f;  // + 0.5: round on truncation
       }
+      ig2[x] = e.ig2;
+    }
+    if (!on) {
+      for (int i = 0; i < W3; ++i) {
+        float v = cg[i] * static_cast<float>(src[i]) - cb[i];
+        v = v < 0.f ? 0.f : v;
+        v = v > 255.f ? 255.f : v;
+        dst[i] = static_cast<uchar>(static_cast<int>(v));
+      }
+      continue;
+    }
+    const uchar* up2 = bgr.ptr<uchar>(std::max(0, y - 2));
+    const uchar* up = bgr.ptr<uchar>(std::max(0, y - 1));
+    const uchar* dn = bgr.ptr<uchar>(std::min(H - 1, y + 1));
+    const uchar* dn2 = bgr.ptr<uchar>(std::min(H - 1, y + 2));
+    uint16_t* v3 = v3_.data() + 3;
+    uint16_t* v5 = v5_.data() + 6;
+    for (int i = 0; i < W3; ++i) v3[i] = static_cast<uint16_t>(up[i] + src[i] + dn[i]);
+    for (int i = 0; i < W3; ++i) v5[i] = static_cast<uint16_t>(v3[i] + up2[i] + dn2[i]);
+    for (int c = 0; c < 3; ++c) {
+      v3[c - 3] = v3[c];
+      v3[W3 + c] = v3[W3 - 3 + c];
+      v5[c - 6] = v5[c - 3] = v5[c];
+      v5[W3 + c] = v5[W3 + 3 + c] = v5[W3 - 3 + c];
+    }
+    // Band weights from the local luma variance, on the even rows and
+    // columns (the 7x7 window statistics change slowly; each value serves a
+    // 2x2 block): window sums of rows y - R .. y + R are kept up to date.
+    if ((y & 1) == 0) {
+      if (y > 0) {
+        add_row(y + R - 1, 1);
+        add_row(y + R, 1);
+      }
+      for (int c = 1; c <= R; ++c) {
+        sy[-c] = sy[0];
+        syy[-c] = syy[0];
+        sy[W - 1 + c] = sy[W - 1];
+        syy[W - 1 + c] = syy[W - 1];
+      }
+      // Horizontal window sums (an integer loop, then a float loop; both vectorise).
+      for (int j = 0; j < Wh; ++j) {
+        const int x = 2 * j;
+        int32_t ay = 0, ayy = 0;
+        for (int k = -R; k <= R; ++k) {
+          ay += sy[x + k];
+          ayy += syy[x + k];
+        }
+        hs[j] = ay;
+        hss[j] = ayy;
+        ig2h[j] = ig2[x];
+      }
+      for (int j = 0; j < Wh; ++j) {
+        const float hy = static_cast<float>(hs[j]) * inv_area, hyy = static_cast<float>(hss[j]) * inv_area;
+        const float var = hyy - hy * hy, noise = na * hy + nb, q = ig2h[j], rise = 1.f - q;
+        float S1 = var - (1.f + mg1 * rise) * noise, S2 = var - (1.f + mg2 * rise) * noise;
+        S1 = S1 > 0.f ? S1 : 0.f;
+        S2 = S2 > 0.f ? S2 : 0.f;
+        const float f = floor_k * q;
+        const float a1 = std::sqrt((S1 + n1 * noise * f) / (S1 + n1 * noise + 1e-9f));
+        const float a2 = std::sqrt((S2 + n2 * noise * f) / (S2 + n2 * noise + 1e-9f));
+        w1[j] = a1 < 1.f ? a1 : 1.f;
+        w2[j] = a2 < 1.f ? a2 : 1.f;
+      }
+      add_row(y - R, -1);
+      add_row(y - R + 1, -1);
+      spread6(w1, Wh, w1e);
+      spread6(w2, Wh, w2e);
     }
     for (int i = 0; i < W3; ++i) {
-      const float m9 = static_cast<float>(vs[i - 3] + vs[i] + vs[i + 3]);
-      float v = static_cast<float>(src[i]) * cd[i] + m9 * cm[i] - cb[i];
+      const float m3 = static_cast<float>(v3[i - 3] + v3[i] + v3[i + 3]) * (1.f / 9.f);
+      const float m5 = static_cast<float>(v5[i - 6] + v5[i - 3] + v5[i] + v5[i + 3] + v5[i + 6]) * (1.f / 25.f);
+      float v = cg[i] * (m5 + w2e[i] * (m3 - m5) + w1e[i] * (static_cast<float>(src[i]) - m3)) - cb[i];
       v = v < 0.f ? 0.f : v;
       v = v > 255.f ? 255.f : v;
       dst[i] = static_cast<uchar>(static_cast<int>(v));

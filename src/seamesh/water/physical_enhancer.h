@@ -31,11 +31,26 @@
 // restored samples.
 // Estimates are smoothed over time (beta in log space).
 //
-// Per frame: one pass with a depth-indexed LUT per channel,
-//     J = (I - B_inf (1 - exp(-beta z))) / max(T_D(z), min_transmission) * wb,
-// applied to the 3x3 local mean, while the detail (I - mean) gets the
-// Wiener-shrunk gain g T^2 / (T^2 + denoise): at low transmission the
-// inverse gain would amplify sensor noise more than signal.
+// Per frame: one pass with a depth-indexed LUT per channel, the inversion
+//     J = (I - B_inf (1 - exp(-beta z))) / max(T_D(z), min_transmission) * wb
+// with a gain-aware spatial denoise (EnhanceOptions::denoise): the gain g
+// multiplies the sensor noise too, so the image is split into the 5x5 mean
+// m5 and two detail bands, d2 = m3 - m5 and d1 = I - m3 (m3: 3x3 mean), and
+//     J = g (m5 + w2 d2 + w1 d1) - g B_inf (1 - exp(-beta z)).
+// The weights come from the 7x7 local luma variance V against the sensor
+// noise variance N of the luma (NoiseModel, estimated from the frames'
+// luma on estimation frames, smoothed like the water): the structure
+// S_b = max(0, V - (1 + (margin_b - 1)(1 - 1/G^2)) N), with G^2 the luma
+// noise gain of the pixel's depth (sum k_c^2 g_c^2 / sum k_c^2, k: luma
+// weights), and, per band with noise fraction n_b (8/9, 16/225),
+//     w_b = min(1, sqrt((S_b + n_b N (1 - denoise) / G^2) / (S_b + n_b N))),
+// the amplitude gain of a power subtraction that keeps the structure found
+// and, without structure, (1 - denoise) of the sensor's own noise (the
+// restored noise power g^2 N scaled back to N). At unit gain the margin is 1
+// (a plain local Wiener-type rule); at high gain only clear structure keeps
+// its detail. The weights are computed on every second row and column (the
+// 7x7 statistics vary slowly), so the per-sample work stays a few
+// operations. denoise = 0: the plain per-pixel inversion.
 // Invalid depth takes the valid mean of its 8x8 block, or the push-pull fill
 // of the block grid (the rule of depth_fill.h at block resolution).
 // Before the first successful estimate (a frame without valid depth) the
@@ -46,6 +61,7 @@
 #include <vector>
 
 #include "seamesh/water/enhancer.h"
+#include "seamesh/water/noise_estimate.h"
 
 namespace seamesh {
 
@@ -97,6 +113,9 @@ class PhysicalEnhancer final : public Enhancer {
   void request_estimate() override { frames_since_ = -1; }
   // The smoothed estimate in use.
   const WaterEstimate& estimate() const { return est_; }
+  // The smoothed sensor-noise estimate in use (valid=false: none yet, or
+  // denoise = 0).
+  const NoiseModel& noise() const { return noise_; }
   // Uses a known water (e.g. measured elsewhere, or the true parameters of a
   // synthetic degradation for diagnostics) and stops estimating. Needs
   // w.valid and w.median_depth_m > 0 (it sizes the depth LUT).
@@ -107,16 +126,21 @@ class PhysicalEnhancer final : public Enhancer {
   EnhanceOptions o_;
   WaterEstimate est_;
   WaterPool pool_;
+  NoiseModel noise_;
   int frames_since_ = -1;  // -1: estimate on the next frame
   bool known_ = false;
   struct Entry {
-    float b[3];   // backscatter times the mean gain, BGR, DN
-    float gd[3];  // gain of the pixel (the detail gain), BGR
-    float gm[3];  // extra gain of the 3x3 sum ((mean gain - detail gain) / 9), BGR
+    float b[3];  // backscatter times the gain, BGR, DN
+    float g[3];  // gain, BGR
+    float ig2;   // 1 / luma noise gain^2 (<= 1)
   };
-  std::vector<int> kidx_;          // per-row scratch: LUT index of each pixel
-  std::vector<uint16_t> vsum_;     // per-row scratch: 3-row vertical sums, padded
-  std::vector<float> coef_;        // per-row scratch: detail gain, sum gain, offset per sample
+  std::vector<int> kidx_;       // per-row scratch: LUT index of each pixel
+  std::vector<uint16_t> v3_, v5_;  // per-row scratch: 3- and 5-row vertical sums, padded
+  std::vector<float> coef_;     // per-row scratch: gain, offset, shrinkage, noise a, b per sample
+  std::vector<float> w_;         // per-row scratch: band weights per sample
+  cv::Mat luma_;                 // luma of the frame (local variance)
+  std::vector<int32_t> hsum_;      // per-row scratch: window sums of luma and luma^2
+  std::vector<int32_t> sy_, syy_;  // running 5-row sums of luma and luma^2, padded
   std::vector<Entry> lut_;
   float lut_inv_step_ = 0;
 };

@@ -240,6 +240,8 @@ int main(int argc, char** argv) {
   std::string sets = "%YAML:1.0\n";
   int frame_step = 1;
   int speed_reps = 3;
+  std::vector<std::string> only_methods;
+  std::string dump_dir;  // --dump DIR: writes the middle evaluated frame of every type and method
   std::vector<std::string> diag_types = {"3", "5", "7", "9"};
   std::vector<double> diag_scales = {1.5, 2.0, 3.0};
   std::vector<int> diag_seeds = {0};
@@ -254,6 +256,8 @@ int main(int argc, char** argv) {
     else if (a == "--diag") diag = true;
     else if (a == "--speed") speed_only = true;
     else if (a == "--no-real") real = false;
+    else if (a == "--methods" && i + 1 < argc) only_methods = split_list(argv[++i]);
+    else if (a == "--dump" && i + 1 < argc) dump_dir = argv[++i];
     else if (a == "--set" && i + 1 < argc) {
       std::string kv = argv[++i];
       auto eq = kv.find('=');
@@ -280,7 +284,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: water_bench [--data DIR] [--models DIR] [--range-scale S] [--eval-step N] [--no-onnx] [--no-real]\n"
-                   "                   [--set KEY=VALUE ...]  (Enhance.KEY overrides)\n"
+                   "                   [--set KEY=VALUE ...]  (Enhance.KEY overrides) [--methods none,physical,classic,onnx]\n"
                    "       water_bench --speed [--speed-reps N] [--range-scale S]\n"
                    "       water_bench --diag [--types 3,5,7,9] [--scales 1.5,2,3] [--seeds 0] [--eval-step N] [--frame-step N] [--bins]\n"
                    "                   [--fs-ratio K] [--variants \"k=v,k=v;k=v\"]\n"
@@ -296,6 +300,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> methods = {"none", "physical", "classic"};
   if (onnx && fs::exists(model)) methods.push_back("onnx:" + model);
   auto label = [](const std::string& m) { return m.rfind("onnx:", 0) == 0 ? std::string("onnx") : m; };
+  if (!only_methods.empty()) {
+    std::vector<std::string> keep;
+    for (const auto& m : methods)
+      if (std::find(only_methods.begin(), only_methods.end(), label(m)) != only_methods.end()) keep.push_back(m);
+    methods = keep;
+  }
 
   // ---- 1 + 2: TUM degraded ----
   std::vector<Frame> frames = load_tum(data + "/tum_fr1_rpy_150");
@@ -379,6 +389,12 @@ int main(int argc, char** argv) {
           t.push_back(sw.elapsed_ms());
           tc.push_back(thread_cpu_ms() - c0);
         }
+        if (!dump_dir.empty()) {
+          fs::create_directories(dump_dir);
+          const size_t mid = (frames.size() / 2) / eval_step * eval_step;
+          cv::imwrite(dump_dir + "/type" + type + "_" + label(m) + ".png", out[mid]);
+          cv::imwrite(dump_dir + "/clean.png", frames[mid].bgr);
+        }
         for (size_t i = 0; i + 1 < frames.size(); i += eval_step) {
           vp.push_back(psnr(out[i], frames[i].bgr));
           vs.push_back(ssim(out[i], frames[i].bgr));
@@ -392,6 +408,13 @@ int main(int argc, char** argv) {
         std::printf("%-9s %8.2f %7.4f %7.0f %9.3f %8.0f %9.3f %8.0f %8.3f   (mean PSNR %.2f, SSIM %.4f)\n",
                     label(m).c_str(), median(vp), median(vs), median(vg), median(vgr), median(vi), median(vir),
                     median(va), median(var), mean(vp), mean(vs));
+        if (auto* pe = dynamic_cast<PhysicalEnhancer*>(e.get()); pe && pe->noise().valid) {
+          // The degradation's luma noise for grey pixels: sum k_c^2 (shot I + read^2) + rounding.
+          const double k2 = 0.114 * 0.114 + 0.587 * 0.587 + 0.299 * 0.299;
+          const NoiseModel& n = pe->noise();
+          std::printf("          luma noise estimate var = a Y + b: a %.4f b %.3f DN^2 (degradation, grey pixels: a %.4f b %.3f)\n",
+                      n.a[0], n.b[0], k2 * p.shot_dn2_per_dn, k2 * p.read_sigma_dn * p.read_sigma_dn + 1.0 / 12);
+        }
         auto& tt = ms[label(m)];
         tt.insert(tt.end(), t.begin(), t.end());
         auto& ttc = cpu_ms[label(m)];
