@@ -183,6 +183,45 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
       hi[j] = std::min(rect.w - 1, static_cast<int>(std::floor(xb)));
     }
   }
+  if (views.size() == 1) {
+    // One view (how the mapper blends: each view as its image leaves the
+    // store): the running mean texel by texel, no accumulators.
+    const PatchView& v = views[0];
+    if (prior_weight > 0 && !(v.weight > 0)) return;
+    Eigen::Matrix<double, 2, 3> A;
+    if (!affine_from_triangles(ref_px, v.px_undist, &A)) {
+      if (prior_weight == 0) sample_patch(*v.raw_bgr, cam, rect, density, dst);
+      return;
+    }
+    grid0.build(A, cam, rect, density);
+    const cv::Mat& img = *v.raw_bgr;
+    const float W1 = img.cols - 1.0f, H1 = img.rows - 1.0f;
+    const bool fresh = prior_weight == 0;
+    // New texel = a * old + b * sample (a = 0 for a fresh patch).
+    const float a = fresh ? 0.0f : static_cast<float>(prior_weight / (prior_weight + v.weight));
+    const float b = static_cast<float>(v.gain) * (fresh ? 1.0f : 1.0f - a);
+    const float g = static_cast<float>(v.gain);
+    for (int j = 0; j < rect.h; ++j) {
+      if (!fresh && hi[j] < lo[j]) continue;
+      grid0.row(j, &row);
+      cv::Vec3b* out = dst.ptr<cv::Vec3b>(j);
+      const int i0 = fresh ? 0 : lo[j], i1 = fresh ? rect.w - 1 : hi[j];
+      for (int i = i0; i <= i1; ++i) {
+        const Eigen::Vector2f s = SourceGrid::at(row, i);
+        const bool inside = s.x() >= 0 && s.y() >= 0 && s.x() <= W1 && s.y() <= H1;
+        float c[3];
+        if (fresh) {  // every texel, clamped to the image as sample_patch
+          bilinear(img, std::clamp(s.x(), 0.0f, W1), std::clamp(s.y(), 0.0f, H1), c);
+          for (int k = 0; k < 3; ++k) out[i][k] = static_cast<uint8_t>(std::clamp(g * c[k] + 0.5f, 0.0f, 255.0f));
+        } else if (inside) {
+          bilinear(img, s.x(), s.y(), c);
+          for (int k = 0; k < 3; ++k)
+            out[i][k] = static_cast<uint8_t>(std::clamp(a * out[i][k] + b * c[k] + 0.5f, 0.0f, 255.0f));
+        }
+      }
+    }
+    return;
+  }
   acc.assign(n * 3, 0.0f);
   wsum.assign(n, 0.0f);
   bool have0 = false;  // grid0: views[0], the fallback of a fresh patch
