@@ -107,12 +107,12 @@ struct MappingOptions {
   // View score = |cos(view angle)| * (fx / depth) * sharpness^sharpness_weight,
   // sharpness = mean |Laplacian| of the frame. 0 ignores motion blur.
   double sharpness_weight = 1.0;
-  // Texels of texture patches copied into the atlas per frame at most (0 =
-  // no limit). A frame's patches are due when it leaves the window; the
-  // first frames of a sequence own ~1000 patches (~4 M texels, 75+ ms), so
-  // the copies are spread over the next frames, and the image store holds
-  // up to 4 extra frames meanwhile (a frame more than 4 behind is copied
-  // whole).
+  // Texels of texture patches sampled into the atlas per frame at most (0 =
+  // no limit; a view blended into a patch counts its whole box). A frame's
+  // views are due when it leaves the window; the first frames of a sequence
+  // own ~1000 patches (~4 M texels, 75+ ms), so the work is spread over the
+  // next frames, and the image store holds up to 4 extra frames meanwhile
+  // (a frame more than 4 behind is blended whole).
   double bake_texels_per_frame = 150000;
   // Views blended into a triangle's texture (1 = its best view only). Each
   // texel is the running weighted mean of what up to this many views show
@@ -122,10 +122,11 @@ struct MappingOptions {
   // face is seen its best-scored views wait in the image store, and each is
   // blended into its patch when its image leaves the store. On
   // tum_fr1_rpy_150 (GT poses) 3 views take PSNR from 18.25 to 19.01 dB
-  // (held-out views 18.39 -> 18.84) and SSIM 0.614 -> 0.638 for ~+0.8 ms a
-  // frame; 4: 19.00 (18.99), 6: 19.25 (19.25), 8: 19.36 (19.29) dB at
-  // +1.5 to +3 ms, over the 4 ms budget. Weight power 0 (plain mean) or 1
-  // differ by < 0.05 dB; 1 keeps the sharpest views dominant.
+  // (held-out views 18.39 -> 18.84) and SSIM 0.614 -> 0.638 for ~+0.9 ms
+  // CPU a frame (mapping_bench, loaded machine: 3.22 -> 4.13 ms); 4: 19.00
+  // (18.99), 6: 19.25 (19.25), 8: 19.36 (19.29) dB, but 6 costs ~+4 ms.
+  // Weight power 0 (plain mean) or 1 differ by < 0.05 dB; 1 keeps the
+  // sharpest views dominant.
   int texture_views = 3;
   double texture_blend_power = 1.0;
   // Exposure compensation: each frame's colours are scaled to the map's
