@@ -321,8 +321,8 @@ struct SolveBaStats {
 };
 void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::vector<std::array<double, 7>>& kf_x,
               const std::vector<char>& kf_fixed, std::vector<std::array<double, 3>>& pt_x, int iterations_robust,
-              int iterations_refine, const std::atomic<bool>* abort, std::vector<char>& outlier,
-              SolveBaStats* stats = nullptr) {
+              int iterations_refine, double refine_tolerance, const std::atomic<bool>* abort,
+              std::vector<char>& outlier, SolveBaStats* stats = nullptr) {
   LeftSo3Manifold manifold;
   ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
   // One problem for both stages: the refinement drops the loss (the wrappers
@@ -385,6 +385,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
         so.linear_solver_type = ceres::SPARSE_SCHUR;
       so.linear_solver_ordering = std::make_shared<ceres::ParameterBlockOrdering>(*ordering);
       so.max_num_iterations = iterations;
+      if (stage == 1) so.function_tolerance = refine_tolerance;
       so.logging_type = ceres::SILENT;
       so.num_threads = 1;
       if (abort) so.callbacks.push_back(&cb);
@@ -565,7 +566,8 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
   Stopwatch sw;
   std::vector<char> outlier;
   SolveBaStats ss;
-  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, abort, outlier, &ss);
+  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, o.refine_tolerance, abort, outlier,
+           &ss);
   st.solve_ms = sw.elapsed_ms();
   st.iterations = ss.iterations;
   st.setup_ms = ss.setup_ms;
@@ -651,7 +653,8 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   };
   Stopwatch sw;
   std::vector<char> outlier;
-  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, nullptr, outlier);
+  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, o.refine_tolerance, nullptr,
+           outlier);
   st.solve_ms = sw.elapsed_ms();
   st.outliers = static_cast<int>(std::count(outlier.begin(), outlier.end(), 1));
   // Mean chi2 of the final inliers, before and after (same set, for a fair comparison).

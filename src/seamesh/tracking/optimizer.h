@@ -71,6 +71,15 @@ struct LocalBaOptions {
   int max_fixed_keyframes = 10;  // fixed keyframes (most shared points first) that constrain the local points
   int iterations_robust = 4;     // with Huber, before outlier removal
   int iterations_refine = 6;     // without the outliers
+  // The refinement stops once an iteration lowers the cost by less than this
+  // fraction (Ceres' function_tolerance; its default is 1e-6). It starts at
+  // the robust stage's solution, so one iteration usually does it. On
+  // tum_fr1_rpy_150 (nFeatures 900/1000/1100, clean and tracking_bench
+  // --degrade) 1e-3 takes local BA from 5.5 to 4.5 iterations per keyframe
+  // with ATE medians 0.0120 -> 0.0120 m clean and 0.0247 -> 0.0148 m degraded,
+  // 0 frames lost; 1e-2 (3.8 iterations) gave 0.041-0.044 m on two of the
+  // three degraded runs.
+  double refine_tolerance = 1e-3;
 };
 struct LocalBaStats {
   int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;
@@ -94,6 +103,7 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
 struct GlobalBaOptions {
   int iterations_robust = 10;  // with Huber, before outlier classification
   int iterations_refine = 10;  // without the loss and the outliers
+  double refine_tolerance = 1e-6;  // as LocalBaOptions::refine_tolerance (Ceres' default: run once, at shutdown)
 };
 struct GlobalBaStats {
   int keyframes = 0, points = 0, observations = 0, outliers = 0;

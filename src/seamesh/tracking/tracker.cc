@@ -68,6 +68,7 @@ TrackingOptions read_tracking_options(const Settings& s) {
   lm.ba.max_fixed_keyframes = s.get_int_or("Tracking.ba_fixed_keyframes", lm.ba.max_fixed_keyframes, 0, 100);
   lm.ba.iterations_robust = s.get_int_or("Tracking.ba_iterations_robust", lm.ba.iterations_robust, 0, 100);
   lm.ba.iterations_refine = s.get_int_or("Tracking.ba_iterations_refine", lm.ba.iterations_refine, 0, 100);
+  lm.ba.refine_tolerance = s.get_double_or("Tracking.ba_refine_tolerance", lm.ba.refine_tolerance, 1e-12, 0.5);
   lm.redundant_ratio = s.get_double_or("Tracking.kf_cull_ratio", lm.redundant_ratio, 0.51, 1.0);
   lm.cull_keyframes = s.get_bool_or("Tracking.cull_keyframes", lm.cull_keyframes);
   o.depth_time_correction = s.get_bool_or("Tracking.depth_time_correction", o.depth_time_correction);
