@@ -126,8 +126,10 @@ struct MappingOptions {
   // CPU a frame (mapping_bench, loaded machine: 3.22 -> 4.13 ms); 4: 19.00
   // (18.99), 6: 19.25 (19.25), 8: 19.36 (19.29) dB, but 6 costs ~+4 ms.
   // Weight power 0 (plain mean) or 1 differ by < 0.05 dB; 1 keeps the
-  // sharpest views dominant.
-  int texture_views = 3;
+  // sharpest views dominant. The default is 2: 18.75 dB (held-out 18.52),
+  // SSIM 0.623, for +7-12% CPU over one view in back-to-back runs
+  // (3 views: +20-35%), which keeps the 4 ms budget with margin.
+  int texture_views = 2;
   double texture_blend_power = 1.0;
   // Exposure compensation: each frame's colours are scaled to the map's
   // exposure (the median ratio of the window's vertex colours to the
