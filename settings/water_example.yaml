@@ -38,7 +38,7 @@ Enhance.min_transmission: 0.1
 # inversion); 1 = amplified noise is removed where the 7x7 luma variance shows
 # no structure above the sensor noise (estimated from the frames); in between
 # (1 - denoise) of the sensor's own noise is kept.
-Enhance.denoise: 0.75
+Enhance.denoise: 0.5
 # Structure margins of the fine (pixel - 3x3 mean) and coarse (3x3 - 5x5 mean)
 # detail bands, in sensor-noise variances at high gain (1 at unit gain), >= 1.
 Enhance.denoise_margin: 18.0

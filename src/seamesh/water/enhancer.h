@@ -55,7 +55,11 @@ struct EnhanceOptions {
   // denoise in [0, 1]: 0 = off (plain inversion, per pixel), 1 = where no
   // structure is found the band's noise is removed; in between it keeps
   // (1 - denoise) of the sensor's own noise power (never the amplified one).
-  double denoise = 0.75;
+  // water_bench --eval-step 10 --range-scale 2 (GFTT / ORB inliers against
+  // clean): 0.75 gives type 5 1.13x / 731, type 7 1.02x / 650 (0.88 of
+  // clean); 0.5 gives type 5 1.16x / 746, type 7 1.06x / 666 (0.90). 0.5
+  // keeps more of what tracking matches, so it is the default.
+  double denoise = 0.5;
   // Structure margins, in units of the sensor-noise variance of the window
   // at high gain: a band keeps detail where the local variance exceeds
   // 1 + (margin - 1) (1 - 1/g^2) noise variances (g: luma noise gain), so at
