@@ -3,11 +3,18 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include "seamesh/core/error.h"
 
 namespace seamesh {
+
+namespace {
+// Where the undistorted pixel (ux, uy) lies in the raw image of `cam`.
+Eigen::Vector2d distorted_px(const PinholeCamera& cam, double ux, double uy) {
+  const Eigen::Vector2d d = cam.distort_normalized({(ux - cam.cx()) / cam.fx(), (uy - cam.cy()) / cam.fy()});
+  return {cam.fx() * d.x() + cam.cx(), cam.fy() * d.y() + cam.cy()};
+}
+}  // namespace
 
 PatchRect patch_rect(const std::array<Eigen::Vector2d, 3>& px, double density, int margin) {
   const double minx = std::min({px[0].x(), px[1].x(), px[2].x()});
@@ -28,7 +35,6 @@ void sample_patch(const cv::Mat& raw, const PinholeCamera& cam, const PatchRect&
   if (raw.type() != CV_8UC3 || dst.type() != CV_8UC3 || dst.cols != rect.w || dst.rows != rect.h)
     throw Error("mapping: sample_patch given images of the wrong type or size");
   const bool distorted = cam.has_distortion();
-  const double fx = cam.fx(), fy = cam.fy(), cx = cam.cx(), cy = cam.cy();
   const int W = raw.cols, H = raw.rows;
   for (int j = 0; j < rect.h; ++j) {
     cv::Vec3b* out = dst.ptr<cv::Vec3b>(j);
@@ -37,9 +43,9 @@ void sample_patch(const cv::Mat& raw, const PinholeCamera& cam, const PatchRect&
       const double ux = rect.x0 + i / density;
       double sx = ux, sy = uy;
       if (distorted) {
-        const Eigen::Vector2d d = cam.distort_normalized({(ux - cx) / fx, (uy - cy) / fy});
-        sx = fx * d.x() + cx;
-        sy = fy * d.y() + cy;
+        const Eigen::Vector2d d = distorted_px(cam, ux, uy);
+        sx = d.x();
+        sy = d.y();
       }
       sx = std::clamp(sx, 0.0, W - 1.0);
       sy = std::clamp(sy, 0.0, H - 1.0);
@@ -74,9 +80,7 @@ bool affine_from_triangles(const std::array<Eigen::Vector2d, 3>& a, const std::a
   A->col(2) = b[0] - L * a[0];
   return true;
 }
-}  // namespace
 
-namespace {
 // Where the texels of a patch lie in one view's raw image: exact on a grid
 // of kStep texels, bilinear in between (the distortion is smooth: a few
 // hundredths of a pixel off at 8 texels, at the corners of a Kinect image).
@@ -88,16 +92,15 @@ class SourceGrid {
     gh_ = (rect.h - 1) / kStep + 2;
     g_.resize(static_cast<size_t>(gw_) * gh_);
     const bool distorted = cam.has_distortion();
-    const double fx = cam.fx(), fy = cam.fy(), cx = cam.cx(), cy = cam.cy();
     for (int gj = 0; gj < gh_; ++gj)
       for (int gi = 0; gi < gw_; ++gi) {
         const double rx = rect.x0 + gi * kStep / density, ry = rect.y0 + gj * kStep / density;
         double sx = A(0, 0) * rx + A(0, 1) * ry + A(0, 2);
         double sy = A(1, 0) * rx + A(1, 1) * ry + A(1, 2);
         if (distorted) {
-          const Eigen::Vector2d d = cam.distort_normalized({(sx - cx) / fx, (sy - cy) / fy});
-          sx = fx * d.x() + cx;
-          sy = fy * d.y() + cy;
+          const Eigen::Vector2d d = distorted_px(cam, sx, sy);
+          sx = d.x();
+          sy = d.y();
         }
         g_[static_cast<size_t>(gj) * gw_ + gi] = {static_cast<float>(sx), static_cast<float>(sy)};
       }
