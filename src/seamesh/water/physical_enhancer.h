@@ -136,11 +136,10 @@ class PhysicalEnhancer final : public Enhancer {
   };
   std::vector<int> kidx_;       // per-row scratch: LUT index of each pixel
   std::vector<uint16_t> v3_, v5_;  // per-row scratch: 3- and 5-row vertical sums, padded
-  std::vector<float> coef_;     // per-row scratch: gain, offset, shrinkage, noise a, b per sample
-  std::vector<float> w_;         // per-row scratch: band weights per sample
+  std::vector<float> coef_;     // per-row scratch: gain, offset and band weights per sample, noise gain per pixel
   cv::Mat luma_;                 // luma of the frame (local variance)
   std::vector<int32_t> hsum_;      // per-row scratch: window sums of luma and luma^2
-  std::vector<int32_t> sy_, syy_;  // running 5-row sums of luma and luma^2, padded
+  std::vector<int32_t> sy_, syy_;  // running 7-row sums of luma and luma^2, padded
   std::vector<Entry> lut_;
   float lut_inv_step_ = 0;
 };
