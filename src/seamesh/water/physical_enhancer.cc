@@ -38,6 +38,119 @@ void spread6(const float* in, int n, float* out) {
     for (int k = 0; k < 6; ++k) out[6 * j + k] = in[j];
 }
 
+// sy[x] += l[x] and syy[x] += l[x]^2 (kAdd) or -= (!kAdd), x < W. In
+// 16-bit lanes where SSE2 has no 32-bit multiply (l^2 <= 65025 fits
+// unsigned).
+template <bool kAdd>
+void accumulate_row(const uchar* l, int W, int32_t* sy, int32_t* syy) {
+  int x = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  auto acc = [](int32_t* p, __m128i v) {
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(p), kAdd ? _mm_add_epi32(a, v) : _mm_sub_epi32(a, v));
+  };
+  for (; x + 16 <= W; x += 16) {
+    const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(l + x));
+    for (int h = 0; h < 2; ++h) {
+      const __m128i v = h == 0 ? _mm_unpacklo_epi8(px, zero) : _mm_unpackhi_epi8(px, zero);
+      const __m128i q = _mm_mullo_epi16(v, v);
+      const int k = x + 8 * h;
+      acc(sy + k, _mm_unpacklo_epi16(v, zero));
+      acc(sy + k + 4, _mm_unpackhi_epi16(v, zero));
+      acc(syy + k, _mm_unpacklo_epi16(q, zero));
+      acc(syy + k + 4, _mm_unpackhi_epi16(q, zero));
+    }
+  }
+#endif
+  for (; x < W; ++x) {
+    const int32_t v = l[x];
+    sy[x] += kAdd ? v : -v;
+    syy[x] += kAdd ? v * v : -v * v;
+  }
+}
+
+#if defined(__SSE2__)
+// 16 samples to bytes: each min(v, 255) truncated, negatives to 0 (the
+// scalar clamp-then-truncate).
+inline __m128i pack_u8(const __m128* v) {
+  const __m128 top = _mm_set1_ps(255.f);
+  auto t = [&](int k) { return _mm_cvttps_epi32(_mm_min_ps(v[k], top)); };
+  return _mm_packus_epi16(_mm_packs_epi32(t(0), t(1)), _mm_packs_epi32(t(2), t(3)));
+}
+#endif
+
+inline uchar to_u8(float v) {
+  v = v < 0.f ? 0.f : v;
+  v = v > 255.f ? 255.f : v;
+  return static_cast<uchar>(static_cast<int>(v));
+}
+
+// The plain inversion of n interleaved samples: dst = g src - b.
+void plain_pass(const uchar* src, const float* cg, const float* cb, int n, uchar* dst) {
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  for (; i + 16 <= n; i += 16) {
+    const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i));
+    __m128 v[4];
+    for (int h = 0; h < 2; ++h) {
+      const __m128i p16 = h == 0 ? _mm_unpacklo_epi8(px, zero) : _mm_unpackhi_epi8(px, zero);
+      for (int q = 0; q < 2; ++q) {
+        const int k = i + 8 * h + 4 * q;
+        const __m128 s = _mm_cvtepi32_ps(q == 0 ? _mm_unpacklo_epi16(p16, zero) : _mm_unpackhi_epi16(p16, zero));
+        v[2 * h + q] = _mm_sub_ps(_mm_mul_ps(_mm_loadu_ps(cg + k), s), _mm_loadu_ps(cb + k));
+      }
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst + i), pack_u8(v));
+  }
+#endif
+  for (; i < n; ++i) dst[i] = to_u8(cg[i] * static_cast<float>(src[i]) - cb[i]);
+}
+
+// The denoised inversion of n interleaved samples (3 channels):
+//     dst = g (m5 + w2 (m3 - m5) + w1 (src - m3)) - b,
+// m3 = (v3[i - 3] + v3[i] + v3[i + 3]) / 9 and m5 the same over five
+// columns of v5 (v3, v5: vertical sums of 3 and 5 rows, padded by 3 and 6
+// samples each side). The sums are exact in 16 bits (25 * 255 < 65536).
+void band_pass(const uint16_t* v3, const uint16_t* v5, const uchar* src, const float* cg, const float* cb,
+               const float* w1, const float* w2, int n, uchar* dst) {
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  const __m128 k9 = _mm_set1_ps(1.f / 9.f), k25 = _mm_set1_ps(1.f / 25.f);
+  auto ld = [](const uint16_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); };
+  for (; i + 16 <= n; i += 16) {
+    const __m128i px = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i));
+    __m128 v[4];
+    for (int h = 0; h < 2; ++h) {
+      const int j = i + 8 * h;
+      const __m128i s3 = _mm_add_epi16(_mm_add_epi16(ld(v3 + j - 3), ld(v3 + j)), ld(v3 + j + 3));
+      const __m128i s5 = _mm_add_epi16(
+          _mm_add_epi16(_mm_add_epi16(ld(v5 + j - 6), ld(v5 + j - 3)), _mm_add_epi16(ld(v5 + j), ld(v5 + j + 3))),
+          ld(v5 + j + 6));
+      const __m128i p16 = h == 0 ? _mm_unpacklo_epi8(px, zero) : _mm_unpackhi_epi8(px, zero);
+      for (int q = 0; q < 2; ++q) {
+        const int k = j + 4 * q;
+        auto widen = [&](__m128i a) {
+          return _mm_cvtepi32_ps(q == 0 ? _mm_unpacklo_epi16(a, zero) : _mm_unpackhi_epi16(a, zero));
+        };
+        const __m128 m3 = _mm_mul_ps(widen(s3), k9), m5 = _mm_mul_ps(widen(s5), k25);
+        __m128 t = _mm_add_ps(m5, _mm_mul_ps(_mm_loadu_ps(w2 + k), _mm_sub_ps(m3, m5)));
+        t = _mm_add_ps(t, _mm_mul_ps(_mm_loadu_ps(w1 + k), _mm_sub_ps(widen(p16), m3)));
+        v[2 * h + q] = _mm_sub_ps(_mm_mul_ps(_mm_loadu_ps(cg + k), t), _mm_loadu_ps(cb + k));
+      }
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst + i), pack_u8(v));
+  }
+#endif
+  for (; i < n; ++i) {
+    const float m3 = static_cast<float>(v3[i - 3] + v3[i] + v3[i + 3]) * (1.f / 9.f);
+    const float m5 = static_cast<float>(v5[i - 6] + v5[i - 3] + v5[i] + v5[i + 3] + v5[i + 6]) * (1.f / 25.f);
+    dst[i] = to_u8(cg[i] * (m5 + w2[i] * (m3 - m5) + w1[i] * (static_cast<float>(src[i]) - m3)) - cb[i]);
+  }
+}
+
 // BT.601 luma weights (cv::COLOR_BGR2GRAY) per BGR plane.
 constexpr double kLuma[3] = {0.114, 0.587, 0.299};
 
@@ -370,8 +483,9 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
       t = direct_transmission(est_.beta[r], est_.fs_G, z);
       const double g = est_.wb_gain[r] / std::max(t, o_.min_transmission);
       lut_[k].g[c] = static_cast<float>(g);
-      lut_[k].b[c] = static_cast<float>(b * g);
+      lut_[k].b[c] = static_cast<float>(b * g) - 0.5f;  // + 0.5: round on truncation
     }
+    lut_[k].b[3] = 0.f;
     // 1 / luma noise gain^2 for equal noise in the channels:
     // sum k_c^2 / sum k_c^2 g_c^2 (k: luma weights).
     double num = 0, den = 0;
@@ -379,7 +493,7 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
       num += kLuma[c] * kLuma[c];
       den += kLuma[c] * kLuma[c] * lut_[k].g[c] * lut_[k].g[c];
     }
-    lut_[k].ig2 = static_cast<float>(std::min(1.0, num / std::max(den, 1e-12)));
+    lut_[k].g[3] = static_cast<float>(std::min(1.0, num / std::max(den, 1e-12)));
   }
 }
 
@@ -471,22 +585,24 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   // keep their detail.
   cv::Mat out(bgr.size(), CV_8UC3);
   const int nlut = static_cast<int>(lut_.size());
+  const Entry* lut = lut_.data();
   const float inv = lut_inv_step_;
   const int W3 = 3 * W, R = kVarRadius;
   const bool on = o_.denoise > 0 && noise_.valid;
-  kidx_.resize(W);
+  kidx_.resize(W + gw);
   v3_.resize(W3 + 6);
   v5_.resize(W3 + 12);
   const int Wh = (W + 1) / 2;
-  coef_.resize(4 * W3 + 6 + 4 * W);
-  float* cg = coef_.data();  // per sample: gain
-  float* cb = cg + W3;       // per sample: backscatter times gain, - 0.5
-  float* w1e = cb + W3;      // per sample: weight of I - mean3 (+ 3 spare: odd W)
-  float* w2e = w1e + W3 + 3; // per sample: weight of mean3 - mean5
-  float* ig2 = w2e + W3 + 3; // per pixel: 1 / luma noise gain^2
-  float* ig2h = ig2 + W;     // per even pixel
-  float* w1 = ig2h + Wh;     // per even pixel
-  float* w2 = w1 + Wh;       // per even pixel
+  // Each per-sample row has a spare float after it (the 4-float copies of
+  // the gather) or three (spread6 of an odd width).
+  coef_.resize(4 * W3 + 8 + 3 * Wh);
+  float* cg = coef_.data();   // per sample: gain
+  float* cb = cg + W3 + 1;    // per sample: backscatter times gain, - 0.5
+  float* w1e = cb + W3 + 1;   // per sample: weight of I - mean3
+  float* w2e = w1e + W3 + 3;  // per sample: weight of mean3 - mean5
+  float* ig2h = w2e + W3 + 3; // per even pixel: 1 / luma noise gain^2
+  float* w1 = ig2h + Wh;      // per even pixel
+  float* w2 = w1 + Wh;        // per even pixel
   hsum_.resize(2 * Wh);
   int32_t* hs = hsum_.data();   // per even pixel: window sum of luma
   int32_t* hss = hs + Wh;       // per even pixel: window sum of luma^2
@@ -494,16 +610,9 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   syy_.assign(W + 2 * R, 0);
   int32_t* sy = sy_.data() + R;
   int32_t* syy = syy_.data() + R;
-  auto add_row = [&](int yy, int sign) {
-    const uchar* l = luma_.ptr<uchar>(std::clamp(yy, 0, H - 1));
-    for (int x = 0; x < W; ++x) {
-      const int32_t v = l[x];
-      sy[x] += sign * v;
-      syy[x] += sign * v * v;
-    }
-  };
+  auto row = [&](int yy) { return luma_.ptr<uchar>(std::clamp(yy, 0, H - 1)); };
   if (on)
-    for (int yy = -R; yy <= R; ++yy) add_row(yy, 1);
+    for (int yy = -R; yy <= R; ++yy) accumulate_row<true>(row(yy), W, sy, syy);
   const float na = static_cast<float>(noise_.a[0]), nb = static_cast<float>(noise_.b[0]);
   const float floor_k = 1.f - static_cast<float>(o_.denoise);
   const float mg1 = static_cast<float>(o_.denoise_margin) - 1.f, mg2 = static_cast<float>(o_.denoise_margin_coarse) - 1.f;
@@ -513,33 +622,49 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     const uchar* src = bgr.ptr<uchar>(y);
     uchar* dst = out.ptr<uchar>(y);
     const float* g = grid.ptr<float>(y / bsz);
+    // LUT index per pixel: its depth, or for a hole the filled depth of its
+    // block (branch-free; 4 pixels share a block).
     int* kidx = kidx_.data();
-    // LUT index per pixel first (a branch-free loop the compiler vectorises),
-    // holes patched from the block grid after.
-    for (int x = 0; x < W; ++x) {
-      float z = d[x];
-      kidx[x] = (z > 0.f && z < 1e30f) ? std::min(nlut - 1, static_cast<int>(z * inv + 0.5f)) : -1;
-    }
-    for (int x = 0; x < W; ++x)
-      if (kidx[x] < 0) kidx[x] = std::min(nlut - 1, static_cast<int>(g[x / bsz] * inv + 0.5f));
-    // Gather the coefficients per pixel (scalar), then branch-free loops
-    // that the compiler vectorises.
-    for (int x = 0; x < W; ++x) {
-      const Entry& e = lut_[kidx[x]];
-      const int i = 3 * x;
-      for (int c = 0; c < 3; ++c) {
-        cg[i + c] = e.g[c];
-        cb[i + c] = e.b[c] - 0.5f;  // + 0.5: round on truncation
+    int* kblock = kidx + W;
+    for (int bx = 0; bx < gw; ++bx) kblock[bx] = std::min(nlut - 1, static_cast<int>(g[bx] * inv + 0.5f));
+    int x = 0;
+#if defined(__SSE2__)
+    {
+      static_assert(bsz % 4 == 0, "4 pixels per block lookup");
+      const __m128 zero = _mm_setzero_ps();
+      const __m128 big = _mm_set1_ps(1e30f), vinv = _mm_set1_ps(inv), half = _mm_set1_ps(0.5f),
+                   last = _mm_set1_ps(static_cast<float>(nlut - 1));
+      for (; x + 4 <= W; x += 4) {
+        const __m128 z = _mm_loadu_ps(d + x);
+        const __m128i valid = _mm_castps_si128(_mm_and_ps(_mm_cmpgt_ps(z, zero), _mm_cmplt_ps(z, big)));
+        // min in float before truncation: the same index as after it.
+        const __m128i k = _mm_cvttps_epi32(_mm_min_ps(_mm_add_ps(_mm_mul_ps(z, vinv), half), last));
+        const __m128i fb = _mm_set1_epi32(kblock[x / bsz]);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(kidx + x),
+                         _mm_or_si128(_mm_and_si128(valid, k), _mm_andnot_si128(valid, fb)));
       }
-      ig2[x] = e.ig2;
+    }
+#endif
+    for (; x < W; ++x) {
+      const float z = d[x];
+      kidx[x] = depth_valid(z) ? std::min(nlut - 1, static_cast<int>(z * inv + 0.5f)) : kblock[x / bsz];
+    }
+    // Gather the coefficients per pixel: one 4-float copy each for gain and
+    // offset (the fourth float is overwritten by the next pixel).
+    for (x = 0; x < W; ++x) {
+      const Entry& e = lut[kidx[x]];
+#if defined(__SSE2__)
+      _mm_storeu_ps(cg + 3 * x, _mm_loadu_ps(e.g));
+      _mm_storeu_ps(cb + 3 * x, _mm_loadu_ps(e.b));
+#else
+      for (int c = 0; c < 3; ++c) {
+        cg[3 * x + c] = e.g[c];
+        cb[3 * x + c] = e.b[c];
+      }
+#endif
     }
     if (!on) {
-      for (int i = 0; i < W3; ++i) {
-        float v = cg[i] * static_cast<float>(src[i]) - cb[i];
-        v = v < 0.f ? 0.f : v;
-        v = v > 255.f ? 255.f : v;
-        dst[i] = static_cast<uchar>(static_cast<int>(v));
-      }
+      plain_pass(src, cg, cb, W3, dst);
       continue;
     }
     const uchar* up2 = bgr.ptr<uchar>(std::max(0, y - 2));
@@ -561,8 +686,8 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     // 2x2 block): window sums of rows y - R .. y + R are kept up to date.
     if ((y & 1) == 0) {
       if (y > 0) {
-        add_row(y + R - 1, 1);
-        add_row(y + R, 1);
+        accumulate_row<true>(row(y + R - 1), W, sy, syy);
+        accumulate_row<true>(row(y + R), W, sy, syy);
       }
       for (int c = 1; c <= R; ++c) {
         sy[-c] = sy[0];
@@ -572,15 +697,15 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
       }
       // Horizontal window sums (an integer loop, then a float loop; both vectorise).
       for (int j = 0; j < Wh; ++j) {
-        const int x = 2 * j;
+        const int x2 = 2 * j;
         int32_t ay = 0, ayy = 0;
         for (int k = -R; k <= R; ++k) {
-          ay += sy[x + k];
-          ayy += syy[x + k];
+          ay += sy[x2 + k];
+          ayy += syy[x2 + k];
         }
         hs[j] = ay;
         hss[j] = ayy;
-        ig2h[j] = ig2[x];
+        ig2h[j] = lut[kidx[x2]].g[3];
       }
       for (int j = 0; j < Wh; ++j) {
         const float hy = static_cast<float>(hs[j]) * inv_area, hyy = static_cast<float>(hss[j]) * inv_area;
@@ -594,19 +719,12 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
         w1[j] = a1 < 1.f ? a1 : 1.f;
         w2[j] = a2 < 1.f ? a2 : 1.f;
       }
-      add_row(y - R, -1);
-      add_row(y - R + 1, -1);
+      accumulate_row<false>(row(y - R), W, sy, syy);
+      accumulate_row<false>(row(y - R + 1), W, sy, syy);
       spread6(w1, Wh, w1e);
       spread6(w2, Wh, w2e);
     }
-    for (int i = 0; i < W3; ++i) {
-      const float m3 = static_cast<float>(v3[i - 3] + v3[i] + v3[i + 3]) * (1.f / 9.f);
-      const float m5 = static_cast<float>(v5[i - 6] + v5[i - 3] + v5[i] + v5[i + 3] + v5[i + 6]) * (1.f / 25.f);
-      float v = cg[i] * (m5 + w2e[i] * (m3 - m5) + w1e[i] * (static_cast<float>(src[i]) - m3)) - cb[i];
-      v = v < 0.f ? 0.f : v;
-      v = v > 255.f ? 255.f : v;
-      dst[i] = static_cast<uchar>(static_cast<int>(v));
-    }
+    band_pass(v3, v5, src, cg, cb, w1e, w2e, W3, dst);
   }
   return out;
 }

@@ -130,13 +130,16 @@ class PhysicalEnhancer final : public Enhancer {
   int frames_since_ = -1;  // -1: estimate on the next frame
   bool known_ = false;
   struct Entry {
-    float b[3];  // backscatter times the gain, BGR, DN
-    float g[3];  // gain, BGR
-    float ig2;   // 1 / luma noise gain^2 (<= 1)
+    // Gain per BGR plane, then 1 / luma noise gain^2 (<= 1); backscatter
+    // times the gain per BGR plane, minus 0.5 (rounding on truncation), then
+    // 0. Four floats each: one 16-byte copy per pixel into the interleaved
+    // rows.
+    float g[4];
+    float b[4];
   };
-  std::vector<int> kidx_;       // per-row scratch: LUT index of each pixel
+  std::vector<int> kidx_;       // per-row scratch: LUT index of each pixel, then of each depth block
   std::vector<uint16_t> v3_, v5_;  // per-row scratch: 3- and 5-row vertical sums, padded
-  std::vector<float> coef_;     // per-row scratch: gain, offset and band weights per sample, noise gain per pixel
+  std::vector<float> coef_;     // per-row scratch: gain, offset and band weights per sample
   cv::Mat luma_;                 // luma of the frame (local variance)
   std::vector<int32_t> hsum_;      // per-row scratch: window sums of luma and luma^2
   std::vector<int32_t> sy_, syy_;  // running 7-row sums of luma and luma^2, padded
