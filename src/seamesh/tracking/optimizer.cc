@@ -141,43 +141,67 @@ class LeftSe3Manifold final : public ceres::Manifold {
   }
 };
 
-// Rotation block of the bundle adjustments: unit quaternion [qx qy qz qw]
-// with the left update R <- Exp(phi) R. As for LeftSe3Manifold the cost
-// returns the tangent Jacobian in the first 3 of the 4 ambient columns.
-class LeftSo3Manifold final : public ceres::Manifold {
+}  // namespace
+
+void so3_exp(const Eigen::Vector3d& w, Eigen::Matrix3d& R, Eigen::Matrix3d* Jl) {
+  const double th2 = w.squaredNorm();
+  Eigen::Matrix3d W;
+  W << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  const Eigen::Matrix3d W2 = W * W;
+  double a, b, c;  // R = I + a W + b W^2, Jl = I + b W + c W^2
+  if (th2 < 1e-12) {  // series to the first order in th^2
+    a = 1.0 - th2 / 6.0;
+    b = 0.5 - th2 / 24.0;
+    c = 1.0 / 6.0 - th2 / 120.0;
+  } else {
+    const double th = std::sqrt(th2);
+    a = std::sin(th) / th;
+    b = (1.0 - std::cos(th)) / th2;
+    c = (th - std::sin(th)) / (th2 * th);
+  }
+  R = Eigen::Matrix3d::Identity() + a * W + b * W2;
+  if (Jl) *Jl = Eigen::Matrix3d::Identity() + b * W + c * W2;
+}
+
+namespace {
+
+// Rotation blocks of the bundle adjustments: a rotation vector w, with
+// R = Exp(w) R0 and R0 the keyframe's rotation when the solve starts. w is a
+// plain Euclidean block, so Ceres needs no manifold: it would otherwise
+// multiply every residual's rotation Jacobian by the block's plus-Jacobian
+// and call Plus on every step. Exp(w + d) = Exp(Jl(w) d) Exp(w) to first
+// order, so the Jacobian of a residual in w is its left-perturbation Jacobian
+// times the left Jacobian Jl(w) of SO(3): exact at any w, and the identity
+// at w = 0, where the solve starts.
+class RotationVectorCache {
  public:
-  int AmbientSize() const override { return 4; }
-  int TangentSize() const override { return 3; }
-  bool Plus(const double* x, const double* delta, double* x_plus) const override {
-    const Eigen::Vector3d phi(delta[0], delta[1], delta[2]);
-    const double a = phi.norm();
-    const Eigen::Quaterniond dq = a < 1e-12 ? Eigen::Quaterniond::Identity() : Eigen::Quaterniond(Eigen::AngleAxisd(a, phi / a));
-    const Eigen::Quaterniond q = (dq * Eigen::Quaterniond(x[3], x[0], x[1], x[2])).normalized();
-    x_plus[0] = q.x();
-    x_plus[1] = q.y();
-    x_plus[2] = q.z();
-    x_plus[3] = q.w();
-    return true;
+  explicit RotationVectorCache(std::vector<Eigen::Matrix3d> R0)
+      : R0_(std::move(R0)), w_(R0_.size()), R_(R0_.size()), Jl_(R0_.size()) {
+    for (auto& w : w_) w.fill(std::numeric_limits<double>::quiet_NaN());
   }
-  bool PlusJacobian(const double*, double* J) const override {
-    Eigen::Map<Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> M(J);
-    M.setZero();
-    M.topRows<3>().setIdentity();
-    return true;
+  // R = Exp(w) R0[slot] and Jl(w), converted again only when w changes
+  // (Ceres evaluates all residuals of a keyframe at the same values).
+  void get(size_t slot, const double* w, const Eigen::Matrix3d*& R, const Eigen::Matrix3d*& Jl) {
+    std::array<double, 3>& c = w_[slot];
+    if (c[0] != w[0] || c[1] != w[1] || c[2] != w[2]) {  // NaN: never equal
+      std::copy(w, w + 3, c.begin());
+      Eigen::Matrix3d E;
+      so3_exp(Eigen::Vector3d(w[0], w[1], w[2]), E, &Jl_[slot]);
+      R_[slot] = E * R0_[slot];
+    }
+    R = &R_[slot];
+    Jl = &Jl_[slot];
   }
-  bool Minus(const double* y, const double* x, double* delta) const override {
-    const Eigen::Quaterniond qy(y[3], y[0], y[1], y[2]), qx(x[3], x[0], x[1], x[2]);
-    const Eigen::AngleAxisd aa((qy * qx.conjugate()).normalized());
-    const Eigen::Vector3d phi = aa.angle() * aa.axis();
-    for (int i = 0; i < 3; ++i) delta[i] = phi[i];
-    return true;
+  Eigen::Matrix3d rotation(size_t slot, const double* w) const {
+    Eigen::Matrix3d E;
+    so3_exp(Eigen::Vector3d(w[0], w[1], w[2]), E, nullptr);
+    return E * R0_[slot];
   }
-  bool MinusJacobian(const double*, double* J) const override {
-    Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> M(J);
-    M.setZero();
-    M.leftCols<3>().setIdentity();
-    return true;
-  }
+
+ private:
+  std::vector<Eigen::Matrix3d> R0_;
+  std::vector<std::array<double, 3>> w_;
+  std::vector<Eigen::Matrix3d> R_, Jl_;
 };
 
 // Rotation matrix of a quaternion block [qx qy qz qw] (normalised here).
@@ -241,13 +265,14 @@ class PoseOnlyCost final : public ceres::CostFunction {
   RotationCache* cache_;
 };
 
-// Parameter blocks: t_cam_world (3), q_cam_world (4, LeftSo3Manifold), p_world (3).
+// Parameter blocks: t_cam_world (3), w (3, the rotation vector of
+// RotationVectorCache), p_world (3).
 // A disabled cost (an outlier, in the refinement stage) contributes a zero
 // residual and zero Jacobians: cheaper than removing its residual block,
 // which needs Ceres' fast-removal index over every block.
-class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
+class BaCost final : public ceres::SizedCostFunction<3, 3, 3, 3> {
  public:
-  BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim, RotationCache* cache,
+  BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim, RotationVectorCache* cache,
          int slot)
       : m_(m), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache), slot_(slot) {}
   void disable() { enabled_ = false; }
@@ -256,24 +281,21 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
       std::fill(r, r + 3, 0.0);
       if (J)
         for (int b = 0; b < 3; ++b)
-          if (J[b]) std::fill(J[b], J[b] + 3 * (b == 1 ? 4 : 3), 0.0);
+          if (J[b]) std::fill(J[b], J[b] + 9, 0.0);
       return true;
     }
     const Eigen::Map<const Eigen::Vector3d> t(params[0]), p(params[2]);
-    const Eigen::Matrix3d& R = cache_->get(slot_, params[1]);
+    const Eigen::Matrix3d *R, *Jl;
+    cache_->get(slot_, params[1], R, Jl);
     Eigen::Matrix3d Jt, Jr, Jx;
     const bool want = J != nullptr;
-    if (!ba_residual(m_, R, t, p, obs_, s_, dim_, r, want && J[0] ? &Jt : nullptr, want && J[1] ? &Jr : nullptr,
+    if (!ba_residual(m_, *R, t, p, obs_, s_, dim_, r, want && J[0] ? &Jt : nullptr, want && J[1] ? &Jr : nullptr,
                      want && J[2] ? &Jx : nullptr))
       return false;
     if (!want) return true;
     using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
     if (J[0]) Eigen::Map<RowMajor3>{J[0]} = Jt;
-    if (J[1]) {
-      Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> M(J[1]);
-      M.leftCols<3>() = Jr;
-      M.col(3).setZero();
-    }
+    if (J[1]) Eigen::Map<RowMajor3>{J[1]} = Jr * *Jl;
     if (J[2]) Eigen::Map<RowMajor3>{J[2]} = Jx;
     return true;
   }
@@ -283,7 +305,7 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 4, 3> {
   Eigen::Vector3d obs_;
   double s_;
   int dim_;
-  RotationCache* cache_;
+  RotationVectorCache* cache_;
   int slot_;
   bool enabled_ = true;
 };
@@ -323,14 +345,18 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
               const std::vector<char>& kf_fixed, std::vector<std::array<double, 3>>& pt_x, int iterations_robust,
               int iterations_refine, double refine_tolerance, const std::atomic<bool>* abort,
               std::vector<char>& outlier, SolveBaStats* stats = nullptr) {
-  LeftSo3Manifold manifold;
   ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
   // One problem for both stages: the refinement drops the loss (the wrappers
   // are reset to none) and disables the outliers' costs, instead of
   // building the problem again.
   ceres::LossFunctionWrapper loss_mono(&huber_mono, ceres::DO_NOT_TAKE_OWNERSHIP);
   ceres::LossFunctionWrapper loss_stereo(&huber_stereo, ceres::DO_NOT_TAKE_OWNERSHIP);
-  RotationCache rotations(kf_x.size());
+  // Rotations as rotation vectors about the starting rotations (see
+  // RotationVectorCache); written back into kf_x's quaternions at the end.
+  std::vector<Eigen::Matrix3d> R0(kf_x.size());
+  for (size_t k = 0; k < kf_x.size(); ++k) R0[k] = rotation_of(kf_x[k].data() + 3);
+  RotationVectorCache rotations(R0);
+  std::vector<std::array<double, 3>> kf_w(kf_x.size(), {0.0, 0.0, 0.0});
   std::deque<BaCost> costs;  // chunked, and stable: the problem keeps pointers into it
   for (const auto& ob : obs) costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i);
   outlier.assign(obs.size(), 0);
@@ -349,11 +375,10 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   for (size_t i = 0; i < obs.size(); ++i) {
     const auto& ob = obs[i];
     double* t = kf_x[ob.kf_i].data();
-    double* q = t + 3;
+    double* q = kf_w[ob.kf_i].data();
     problem.AddResidualBlock(&costs[i], ob.dim == 3 ? &loss_stereo : &loss_mono, t, q, pt_x[ob.pt_i].data());
     if (!kf_used[ob.kf_i]) {
       kf_used[ob.kf_i] = 1;
-      problem.SetManifold(q, &manifold);
       if (kf_fixed[ob.kf_i]) {
         problem.SetParameterBlockConstant(t);
         problem.SetParameterBlockConstant(q);
@@ -385,6 +410,10 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
         so.linear_solver_type = ceres::SPARSE_SCHUR;
       so.linear_solver_ordering = std::make_shared<ceres::ParameterBlockOrdering>(*ordering);
       so.max_num_iterations = iterations;
+      // Levenberg-Marquardt damps with diag(J^T J), which makes its steps
+      // invariant to a column scaling of J: Jacobi scaling would only
+      // rescale the columns of every Jacobian (9% of the solve in callgrind).
+      so.jacobi_scaling = false;
       if (stage == 1) so.function_tolerance = refine_tolerance;
       so.logging_type = ceres::SILENT;
       so.num_threads = 1;
@@ -399,7 +428,10 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
       }
     }
     for (size_t k = 0; k < kf_x.size(); ++k)
-      if (kf_used[k]) T[k] = params_to_pose(kf_x[k].data());
+      if (kf_used[k]) {
+        T[k].linear() = rotations.rotation(k, kf_w[k].data());
+        T[k].translation() = Eigen::Vector3d(kf_x[k][0], kf_x[k][1], kf_x[k][2]);
+      }
     for (size_t i = 0; i < obs.size(); ++i) {
       const auto& ob = obs[i];
       double r[3];
@@ -410,6 +442,14 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
     }
     if (abort && abort->load()) break;
   }
+  for (size_t k = 0; k < kf_x.size(); ++k)
+    if (kf_used[k] && !kf_fixed[k]) {
+      const Eigen::Quaterniond q(rotations.rotation(k, kf_w[k].data()));
+      kf_x[k][3] = q.x();
+      kf_x[k][4] = q.y();
+      kf_x[k][5] = q.z();
+      kf_x[k][6] = q.w();
+    }
 }
 
 }  // namespace

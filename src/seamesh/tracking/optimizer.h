@@ -33,6 +33,13 @@ bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, co
 // The left update of the pose manifold.
 Pose pose_plus(const Pose& T_cam_world, const Eigen::Matrix<double, 6, 1>& delta);
 
+// Exp of so(3) (Rodrigues) and, when Jl is not null, the left Jacobian of
+// SO(3) at w: Exp(w + d) = Exp(Jl(w) d) Exp(w) to first order in d. The
+// bundle adjustments keep each rotation as a rotation vector w about its
+// starting value R0, R = Exp(w) R0, so the Jacobian of a residual in w is its
+// left-perturbation Jacobian (J_rot of ba_residual) times Jl(w).
+void so3_exp(const Eigen::Vector3d& w, Eigen::Matrix3d& R, Eigen::Matrix3d* Jl);
+
 // The same residual in the parametrisation of the bundle adjustments: the
 // pose T_cam_world as two blocks, t (Euclidean, t <- t + dt) and R (left
 // update R <- Exp(phi) R). Always three rows: for dim 2 (no depth) r[2] and
@@ -80,6 +87,13 @@ struct LocalBaOptions {
   // 0 frames lost; 1e-2 (3.8 iterations) gave 0.041-0.044 m on two of the
   // three degraded runs.
   double refine_tolerance = 1e-3;
+  // Both stages run Ceres' Levenberg-Marquardt with the dense Schur solver
+  // (points eliminated) and without Jacobi scaling (LM damps with diag(J^T J),
+  // so its steps do not depend on a column scaling). Poses are a translation
+  // block and a rotation vector about the keyframe's starting rotation (see
+  // so3_exp): callgrind over local BA on tum_fr1_rpy_150, 8.47 -> 7.95 G
+  // instructions without the scaling and -> 7.70 G with the rotation vector
+  // instead of a quaternion manifold, same trajectory (ATE to 0.1 mm).
 };
 struct LocalBaStats {
   int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;

@@ -92,6 +92,29 @@ TEST(BaResidual, JacobiansMatchCentralDifferencesAndAgreeWithTheSe3Residual) {
                            nullptr, nullptr, nullptr));
 }
 
+TEST(So3Exp, MatchesAngleAxisAndItsLeftJacobianComposesSmallSteps) {
+  for (const Eigen::Vector3d w : {Eigen::Vector3d(0.3, -0.5, 0.2), Eigen::Vector3d(1e-8, 2e-8, -1e-8),
+                                  Eigen::Vector3d(2.5, 0.4, -1.0), Eigen::Vector3d::Zero().eval()}) {
+    Eigen::Matrix3d R, Jl;
+    so3_exp(w, R, &Jl);
+    const Eigen::Matrix3d R_ref =
+        w.norm() == 0 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    EXPECT_TRUE(R.isApprox(R_ref, 1e-12)) << w.transpose();
+    // Central differences of d -> Log(Exp(w + d) Exp(w)^T) at d = 0 give Jl(w).
+    const double h = 1e-6;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      d[k] = h;
+      Eigen::Matrix3d Rp, Rm;
+      so3_exp(w + d, Rp, nullptr);
+      so3_exp(w - d, Rm, nullptr);
+      const Eigen::AngleAxisd ap(Rp * R.transpose()), am(Rm * R.transpose());
+      const Eigen::Vector3d col = (ap.angle() * ap.axis() - am.angle() * am.axis()) / (2 * h);
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(Jl(i, k), col[i], 1e-6) << w.transpose();
+    }
+  }
+}
+
 TEST(Reprojection, BehindCameraIsRejected) {
   double r[3];
   EXPECT_FALSE(reprojection_residual(kModel, Pose::Identity(), {0, 0, -1}, {0, 0, 0}, 1, 3, r, nullptr, nullptr));
