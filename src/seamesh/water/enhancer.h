@@ -48,7 +48,7 @@ struct EnhanceOptions {
   // Gain-aware spatial denoise inside the inversion pass (physical_enhancer.h).
   // The inversion multiplies sensor noise by its gain 1 / T(z) (up to
   // 1 / min_transmission at range), and amplified noise forms corners and
-  // spoils matches. Per 2x2 block, the 7x7 local luma variance is compared
+  // spoils matches. Per 2x2 block, 7x7 local luma statistics are compared
   // with the sensor-noise variance, estimated from the image
   // (noise_estimate.h); two detail bands (pixel - 3x3 mean, 3x3 - 5x5 mean)
   // keep their detail in proportion to the structure found above the noise.
@@ -56,21 +56,33 @@ struct EnhanceOptions {
   // structure is found the band's noise is removed; in between it keeps
   // (1 - denoise) of the sensor's own noise power (never the amplified one).
   // water_bench --eval-step 10 --range-scale 2 (GFTT / ORB inliers against
-  // clean): 0.75 gives type 5 1.13x / 731, type 7 1.02x / 650 (0.88 of
-  // clean); 0.5 gives type 5 1.16x / 746, type 7 1.06x / 666 (0.90). 0.5
-  // keeps more of what tracking matches, so it is the default.
+  // clean 1165 / 739), with the coarse band weighed by its own energy:
+  // type 5 1.06x / 673, type 7 1.00x / 608 (per-frame median 0.91 of clean).
+  // (With the coarse band weighed by the 7x7 variance, before: 0.75 gave
+  // type 5 1.13x / 731, type 7 1.02x / 650 (0.88 of clean); 0.5 gave type 5
+  // 1.16x / 746, type 7 1.06x / 666 (0.91).) 0.5 keeps more of what tracking
+  // matches, so it is the default.
   double denoise = 0.5;
-  // Structure margins, in units of the sensor-noise variance of the window
-  // at high gain: a band keeps detail where the local variance exceeds
-  // 1 + (margin - 1) (1 - 1/g^2) noise variances (g: luma noise gain), so at
-  // unit gain any variance above the noise counts and at high gain only
-  // clear structure does (amplified noise costs more there). Fine band
-  // (pixel - 3x3 mean) and coarse band (3x3 - 5x5 mean). Measured with
-  // water_bench (types 5 / 7, range scale 2; README): larger margins bring
-  // GFTT counts down towards the clean ones but cost ORB inliers on type 7
-  // (fine margin 7 / 12 / 18 / 30: ORB inliers 615 / 623 / 671 / 580 at
-  // coarse margins 1.6 / 1.6 / 9 / 6); the coarse band matters for GFTT, the
-  // fine band for ORB.
+  // Structure margins, in units of the band's noise at high gain: a band
+  // keeps detail where its statistic exceeds 1 + (margin - 1) (1 - 1/g^2)
+  // times its noise (g: luma noise gain), so at unit gain anything above the
+  // noise counts and at high gain only clear structure does (amplified noise
+  // costs more there). Fine band (pixel - 3x3 mean): the 7x7 luma variance
+  // against the noise variance. Coarse band (3x3 - 5x5 mean): the band's own
+  // 7x7 energy against its noise power (16/225 of the noise variance), so
+  // smooth ramps and shading, large in variance but without energy in the
+  // band, are not structure there. The coarse band matters for GFTT, the
+  // fine band for ORB. Measured with water_bench (types 5 / 7, range scale
+  // 2; README): fine margin 7 / 12 / 18 / 30 with the variance rule for both
+  // bands gave type 7 ORB inliers 615 / 623 / 671 / 580 (coarse margins
+  // 1.6 / 1.6 / 9 / 6). With the band-energy rule, coarse margin 9 gives
+  // GFTT 1.06x / 1.00x and ORB inliers 673 / 608, coarse margin 5 gives
+  // 1.10x / 1.05x and 747 / 622. Over water_bench --diag (types 3-9, range
+  // scales 1.5-3) PSNR and SSIM stay within 0.01 dB / 0.001 and GFTT moves
+  // towards the clean count in 9 of 12 cells; where it was already below
+  // (types 7 and 9 at range scale 3 and 2) it falls 5 % further, and at range
+  // scale 3 ORB inliers fall too (type 5 634 -> 571, type 7 412 -> 389:
+  // water_bench --eval-step 10 --range-scale 3).
   double denoise_margin = 18.0;
   double denoise_margin_coarse = 9.0;
   // Forward scatter in the inversion: McGlamery's G = forward_scatter *

@@ -288,6 +288,73 @@ TEST(Enhancer, PhysicalDenoiseRemovesAmplifiedNoiseAndKeepsAStepEdge) {
   EXPECT_LE(x90 - x10, 2);
 }
 
+TEST(Enhancer, PhysicalDenoiseTakesTheCoarseBandFromItsOwnEnergy) {
+  // A grey zigzag (ramps of 20 px between 0.05 and 0.95 of full scale) at
+  // 1.4 m in water of beta 0.5 / m (gain 2), with sensor noise. A ramp
+  // carries a large 7x7 variance (about 130 DN^2 in the degraded frame,
+  // above the coarse margin times the noise) but no energy in the coarse
+  // band (3x3 minus 5x5 mean): the band's amplified noise must go while the
+  // ramps stay. The fine band's margin is set out of reach so that the
+  // coarse band alone is seen.
+  const int W = 200, H = 120, half = 20;
+  const double beta = 0.5, z = 1.4, Binf = 0.3, t = std::exp(-beta * z);
+  auto J_of = [&](int x) {
+    const int k = x % (2 * half);
+    return 0.05 + 0.9 * (k < half ? k : 2 * half - k) / half;
+  };
+  cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), deg(H, W, CV_8UC3);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double I = 255.0 * (J_of(x) * t + Binf * (1 - t));
+        deg.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uchar>(std::lround(I + std::sqrt(0.05 * I + 0.64) * n01(rng)));
+      }
+  WaterEstimate w;
+  w.beta = {beta, beta, beta};
+  w.B_inf = {Binf, Binf, Binf};
+  w.median_depth_m = z;
+  w.valid = true;
+  EnhanceOptions plain_o, den_o;
+  plain_o.denoise = 0;
+  den_o.denoise_margin = 100;
+  PhysicalEnhancer plain(plain_o), den(den_o);
+  plain.set_known_water(w);
+  den.set_known_water(w);
+  cv::Mat a = plain.enhance(deg, depth), b = den.enhance(deg, depth);
+  ASSERT_TRUE(den.noise().valid);
+  // Error against the noise-free restoration, its coarse band, on the ramps
+  // 6 px or more from a turn (the 5x5 mean and the 7x7 window clear of it)
+  // and 8 px from the border.
+  auto err = [&](const cv::Mat& img) {
+    cv::Mat g, e(H, W, CV_32F), m3, m5;
+    cv::cvtColor(img, g, cv::COLOR_BGR2GRAY);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) e.at<float>(y, x) = g.at<uchar>(y, x) - 255.f * static_cast<float>(J_of(x));
+    cv::blur(e, m3, cv::Size(3, 3));
+    cv::blur(e, m5, cv::Size(5, 5));
+    double band = 0, bias = 0;
+    int n = 0;
+    for (int y = 8; y < H - 8; ++y)
+      for (int x = 8; x < W - 8; ++x) {
+        const int k = x % half;
+        if (k < 6 || k > half - 6) continue;
+        const double d = m3.at<float>(y, x) - m5.at<float>(y, x);
+        band += d * d;
+        bias += e.at<float>(y, x);
+        ++n;
+      }
+    return std::pair{band / n, bias / n};
+  };
+  auto [band_a, bias_a] = err(a);
+  auto [band_b, bias_b] = err(b);
+  EXPECT_GT(band_a, 0.5);           // the plain inversion amplifies the band's noise (gain 2)
+  EXPECT_LT(band_b, 0.2 * band_a);  // the denoise removes most of it (weighting the band by the 7x7 variance: 0.32)
+  EXPECT_NEAR(bias_a, 0.0, 3.0);    // the ramps stay
+  EXPECT_NEAR(bias_b, 0.0, 3.0);
+}
+
 TEST(Enhancer, PhysicalEstimateIsStableOverTime) {
   auto [img, depth] = synthetic_scene(160, 120);
   WaterParams p = water_preset("5");

@@ -70,6 +70,27 @@ void accumulate_row(const uchar* l, int W, int32_t* sy, int32_t* syy) {
   }
 }
 
+// The coarse band of one luma row, squared: (mean3 - mean5)^2 per pixel
+// (3x3 and 5x5 means, replicated borders). r: the luma rows y - 2 .. y + 2
+// (clamped); s3, s5: scratch of W + 4 each (16-bit sums: 25 * 255 fits).
+void coarse_energy_row(const uchar* const* r, int W, uint16_t* s3, uint16_t* s5, float* out) {
+  uint16_t* a = s3 + 2;
+  uint16_t* b = s5 + 2;
+  const uchar *r0 = r[0], *r1 = r[1], *r2 = r[2], *r3 = r[3], *r4 = r[4];
+  // Two loops: few enough pointers for the compiler to vectorise.
+  for (int x = 0; x < W; ++x) a[x] = static_cast<uint16_t>(r1[x] + r2[x] + r3[x]);
+  for (int x = 0; x < W; ++x) b[x] = static_cast<uint16_t>(a[x] + r0[x] + r4[x]);
+  a[-2] = a[-1] = a[0];
+  b[-2] = b[-1] = b[0];
+  a[W] = a[W + 1] = a[W - 1];
+  b[W] = b[W + 1] = b[W - 1];
+  for (int x = 0; x < W; ++x) {
+    const float d = static_cast<float>(a[x - 1] + a[x] + a[x + 1]) * (1.f / 9.f) -
+                    static_cast<float>(b[x - 2] + b[x - 1] + b[x] + b[x + 1] + b[x + 2]) * (1.f / 25.f);
+    out[x] = d * d;
+  }
+}
+
 #if defined(__SSE2__)
 // 16 samples to bytes: each min(v, 255) truncated, negatives to 0 (the
 // scalar clamp-then-truncate).
@@ -571,18 +592,10 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     }
   grid = fill_invalid_depth(grid, static_cast<float>(est_.median_depth_m));
 
-  // One pass. The 3x3 and 5x5 means (replicated border) come from running
-  // vertical sums of three and five rows. Per sample, with var the noise
-  // variance at the 5x5 mean level and the two detail bands
-  // d2 = mean3 - mean5 (noise var 16/225 var) and d1 = I - mean3 (8/9 var),
-  //     J = g (mean5 + w(d2) d2 + w(d1) d1) - b g,
-  //     w(d) = d^2 / (d^2 + lambda^2),  lambda^2 = 2 g^2 var_band^2 / s^2:
-  // the shrinkage of a Laplacian detail prior of scale s (clean DN) under
-  // Gaussian noise (a soft threshold sqrt(2) var g / s, in the smooth
-  // form that keeps strong detail unbiased). The threshold grows with the
-  // gain g: where the inversion amplifies noise above the detail a clean
-  // image has, the band is smoothed; edges well above the amplified noise
-  // keep their detail.
+  // One pass, row by row (the rule is in physical_enhancer.h). The 3x3 and
+  // 5x5 means (replicated border) come from vertical sums of three and five
+  // rows; the band weights from running 7-row sums of luma and luma^2 and a
+  // ring of 7 squared coarse-band luma rows, on the even rows and columns.
   cv::Mat out(bgr.size(), CV_8UC3);
   const int nlut = static_cast<int>(lut_.size());
   const Entry* lut = lut_.data();
@@ -603,6 +616,18 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   float* ig2h = w2e + W3 + 3; // per even pixel: 1 / luma noise gain^2
   float* w1 = ig2h + Wh;      // per even pixel
   float* w2 = w1 + Wh;        // per even pixel
+  // Coarse-band energy: squared band rows y - R .. y + R in a ring of
+  // 2R + 1 rows, their vertical sum, and the window sums per even pixel.
+  const int ring_n = 2 * R + 1;
+  band_.resize(ring_n * W + (W + 2 * R) + Wh);
+  float* ring = band_.data();
+  float* e2v = ring + ring_n * W + R;  // vertical sum, padded by R
+  float* e2h = e2v + W + R;            // per even pixel: window mean of the squared band
+  bsum_.resize(2 * (W + 4));
+  uint16_t* bs3 = bsum_.data();        // scratch rows of coarse_energy_row
+  uint16_t* bs5 = bs3 + W + 4;
+  int next_band_row = -R;                       // next row of the ring to fill
+  auto slot = [&](int yy) { return ring + ((yy % ring_n + ring_n) % ring_n) * W; };
   hsum_.resize(2 * Wh);
   int32_t* hs = hsum_.data();   // per even pixel: window sum of luma
   int32_t* hss = hs + Wh;       // per even pixel: window sum of luma^2
@@ -695,6 +720,21 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
         sy[W - 1 + c] = sy[W - 1];
         syy[W - 1 + c] = syy[W - 1];
       }
+      for (; next_band_row <= y + R; ++next_band_row) {
+        const uchar* r5[5];
+        for (int k = 0; k < 5; ++k) r5[k] = row(std::clamp(next_band_row, 0, H - 1) + k - 2);
+        coarse_energy_row(r5, W, bs3, bs5, slot(next_band_row));
+      }
+      {
+        static_assert(kVarRadius == 3, "the vertical sum below spells out 7 rows");
+        const float *r0 = slot(y - 3), *r1 = slot(y - 2), *r2 = slot(y - 1), *r3 = slot(y), *r4 = slot(y + 1),
+                    *r5 = slot(y + 2), *r6 = slot(y + 3);
+        for (int x2 = 0; x2 < W; ++x2) e2v[x2] = r0[x2] + r1[x2] + r2[x2] + r3[x2] + r4[x2] + r5[x2] + r6[x2];
+        for (int c = 1; c <= R; ++c) {
+          e2v[-c] = e2v[0];
+          e2v[W - 1 + c] = e2v[W - 1];
+        }
+      }
       // Horizontal window sums (an integer loop, then a float loop; both vectorise).
       for (int j = 0; j < Wh; ++j) {
         const int x2 = 2 * j;
@@ -703,14 +743,17 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
           ay += sy[x2 + k];
           ayy += syy[x2 + k];
         }
+        float e = 0.f;
+        for (int k = -R; k <= R; ++k) e += e2v[x2 + k];
         hs[j] = ay;
         hss[j] = ayy;
+        e2h[j] = e * inv_area;
         ig2h[j] = lut[kidx[x2]].g[3];
       }
       for (int j = 0; j < Wh; ++j) {
         const float hy = static_cast<float>(hs[j]) * inv_area, hyy = static_cast<float>(hss[j]) * inv_area;
         const float var = hyy - hy * hy, noise = na * hy + nb, q = ig2h[j], rise = 1.f - q;
-        float S1 = var - (1.f + mg1 * rise) * noise, S2 = var - (1.f + mg2 * rise) * noise;
+        float S1 = var - (1.f + mg1 * rise) * noise, S2 = e2h[j] - (1.f + mg2 * rise) * n2 * noise;
         S1 = S1 > 0.f ? S1 : 0.f;
         S2 = S2 > 0.f ? S2 : 0.f;
         const float f = floor_k * q;

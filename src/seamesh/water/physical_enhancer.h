@@ -37,12 +37,19 @@
 // multiplies the sensor noise too, so the image is split into the 5x5 mean
 // m5 and two detail bands, d2 = m3 - m5 and d1 = I - m3 (m3: 3x3 mean), and
 //     J = g (m5 + w2 d2 + w1 d1) - g B_inf (1 - exp(-beta z)).
-// The weights come from the 7x7 local luma variance V against the sensor
-// noise variance N of the luma (NoiseModel, estimated from the frames'
-// luma on estimation frames, smoothed like the water): the structure
-// S_b = max(0, V - (1 + (margin_b - 1)(1 - 1/G^2)) N), with G^2 the luma
-// noise gain of the pixel's depth (sum k_c^2 g_c^2 / sum k_c^2, k: luma
-// weights), and, per band with noise fraction n_b (8/9, 16/225),
+// The weights come from 7x7 local luma statistics against the sensor noise
+// variance N of the luma (NoiseModel, estimated from the frames' luma on
+// estimation frames, smoothed like the water), with G^2 the luma noise gain
+// of the pixel's depth (sum k_c^2 g_c^2 / sum k_c^2, k: luma weights) and
+// the margin rule r_b = 1 + (margin_b - 1)(1 - 1/G^2). The fine band reads
+// the local variance V (texture at any scale in the window, what ORB
+// matches): S_1 = max(0, V - r_1 N). The coarse band reads its own energy,
+// E_2 the 7x7 mean of the squared coarse luma band (m3 - m5)^2, against its
+// own noise power n_2 N: S_2 = max(0, E_2 - r_2 n_2 N). A smooth ramp or
+// shading has a large V but no coarse-band energy, so its amplified noise
+// goes there (the weak corners it formed were what GFTT, with a threshold
+// relative to the strongest corner, counted above the clean image). Per band
+// with noise fraction n_b (8/9, 16/225),
 //     w_b = min(1, sqrt((S_b + n_b N (1 - denoise) / G^2) / (S_b + n_b N))),
 // the amplitude gain of a power subtraction that keeps the structure found
 // and, without structure, (1 - denoise) of the sensor's own noise (the
@@ -143,6 +150,8 @@ class PhysicalEnhancer final : public Enhancer {
   cv::Mat luma_;                 // luma of the frame (local variance)
   std::vector<int32_t> hsum_;      // per-row scratch: window sums of luma and luma^2
   std::vector<int32_t> sy_, syy_;  // running 7-row sums of luma and luma^2, padded
+  std::vector<float> band_;        // squared coarse luma band: 7-row ring, vertical sum, window means
+  std::vector<uint16_t> bsum_;     // per-row scratch: 3- and 5-row luma sums of the coarse band
   std::vector<Entry> lut_;
   float lut_inv_step_ = 0;
 };
