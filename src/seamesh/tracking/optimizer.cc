@@ -481,7 +481,13 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
   LeftSe3Manifold manifold;
   ceres::HuberLoss huber_mono(std::sqrt(o.chi2_mono)), huber_stereo(std::sqrt(o.chi2_stereo));
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  // Normal equations (6x6) instead of a QR of the n x 7 Jacobian, and no
+  // Jacobi scaling (LM's diag(J^T J) damping does not depend on it): the same
+  // trajectory on tum_fr1_rpy_150 (ATE to 0.1 mm, clean and --degrade,
+  // nFeatures 900/1000/1100), 9.15 -> 8.14 G instructions in optimize_pose
+  // over the 150 frames (callgrind).
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  so.jacobi_scaling = false;
   so.max_num_iterations = o.iterations_per_round;
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
