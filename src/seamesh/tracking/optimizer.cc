@@ -105,41 +105,6 @@ Pose params_to_pose(const double* x) {
   return T;
 }
 
-// SE(3) with the left update of pose_plus. The cost functions return the
-// tangent Jacobian in the first 6 of the 7 ambient columns (the 7th is zero)
-// and PlusJacobian is [I6; 0], so Ceres' product J_ambient * PlusJacobian is
-// exactly the tangent Jacobian: no quaternion-chart derivative is needed.
-class LeftSe3Manifold final : public ceres::Manifold {
- public:
-  int AmbientSize() const override { return 7; }
-  int TangentSize() const override { return 6; }
-  bool Plus(const double* x, const double* delta, double* x_plus) const override {
-    pose_to_params(pose_plus(params_to_pose(x), Eigen::Map<const Eigen::Matrix<double, 6, 1>>(delta)), x_plus);
-    return true;
-  }
-  bool PlusJacobian(const double*, double* J) const override {
-    Eigen::Map<Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> M(J);
-    M.setZero();
-    M.topRows<6>().setIdentity();
-    return true;
-  }
-  bool Minus(const double* y, const double* x, double* delta) const override {
-    const Pose Ty = params_to_pose(y), Tx = params_to_pose(x);
-    const Eigen::Matrix3d dR = Ty.linear() * Tx.linear().transpose();
-    const Eigen::AngleAxisd aa(dR);
-    const Eigen::Vector3d phi = aa.angle() * aa.axis();
-    Eigen::Map<Eigen::Matrix<double, 6, 1>> d(delta);
-    d.tail<3>() = phi;
-    d.head<3>() = Ty.translation() - dR * Tx.translation();
-    return true;
-  }
-  bool MinusJacobian(const double*, double* J) const override {
-    Eigen::Map<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> M(J);
-    M.setZero();
-    M.leftCols<6>().setIdentity();
-    return true;
-  }
-};
 
 }  // namespace
 
@@ -209,51 +174,35 @@ Eigen::Matrix3d rotation_of(const double* q) {
   return Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix();
 }
 
-// Rotation matrices of quaternion blocks [qx qy qz qw], converted again only
-// when a block's values change: Ceres evaluates all residuals of a pose at
-// the same values, so this is one conversion per pose and evaluation instead
-// of one per residual. One per solve; not thread-safe (the solves here run
-// on one thread).
-class RotationCache {
- public:
-  explicit RotationCache(size_t slots) : q_(slots), R_(slots) {
-    for (auto& q : q_) q.fill(std::numeric_limits<double>::quiet_NaN());
-  }
-  const Eigen::Matrix3d& get(size_t slot, const double* q) {
-    std::array<double, 4>& c = q_[slot];
-    if (c[0] != q[0] || c[1] != q[1] || c[2] != q[2] || c[3] != q[3]) {  // NaN: never equal
-      std::copy(q, q + 4, c.begin());
-      R_[slot] = rotation_of(q);
-    }
-    return R_[slot];
-  }
-
- private:
-  std::vector<std::array<double, 4>> q_;
-  std::vector<Eigen::Matrix3d> R_;
-};
-
+// Pose-only cost. The point is fixed, and given in the camera frame of the
+// starting pose T0 (q = T0 p_world); the pose is T(rho, w) T0 with
+// T(rho, w) q = Exp(w) q + rho: one Euclidean block [rho, w] (6), w the
+// rotation vector of a RotationVectorCache (slot 0, R0 = I), so Ceres needs
+// no manifold. Rotations turn about the camera's centre at the start, as the
+// left SE(3) update of pose_plus does. dim rows (2 without depth, 3 with).
 class PoseOnlyCost final : public ceres::CostFunction {
  public:
-  PoseOnlyCost(const ProjectionModel& m, const Eigen::Vector3d& p_world, const Eigen::Vector3d& obs, double inv_sigma,
-               int dim, RotationCache* cache)
-      : m_(m), p_(p_world), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache) {
+  PoseOnlyCost(const ProjectionModel& m, const Eigen::Vector3d& q_cam0, const Eigen::Vector3d& obs, double inv_sigma,
+               int dim, RotationVectorCache* cache)
+      : m_(m), p_(q_cam0), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache) {
     set_num_residuals(dim);
-    mutable_parameter_block_sizes()->push_back(7);
+    mutable_parameter_block_sizes()->push_back(6);
   }
   bool Evaluate(double const* const* params, double* r, double** J) const override {
-    Pose T = Pose::Identity();
-    T.linear() = cache_->get(0, params[0] + 3);
-    T.translation() = Eigen::Vector3d(params[0][0], params[0][1], params[0][2]);
-    Eigen::Matrix<double, 3, 6> Jp;
+    const Eigen::Map<const Eigen::Vector3d> t(params[0]);
+    const Eigen::Matrix3d *R, *Jl;
+    cache_->get(0, params[0] + 3, R, Jl);
+    Eigen::Matrix3d Jt, Jr;
     double rr[3];
-    if (!reprojection_residual(m_, T, p_, obs_, s_, dim_, rr, J && J[0] ? &Jp : nullptr, nullptr)) return false;
+    const bool want = J != nullptr && J[0] != nullptr;
+    if (!ba_residual(m_, *R, t, p_, obs_, s_, dim_, rr, want ? &Jt : nullptr, want ? &Jr : nullptr, nullptr))
+      return false;
     for (int i = 0; i < dim_; ++i) r[i] = rr[i];
-    if (J && J[0])
-      for (int i = 0; i < dim_; ++i) {
-        for (int k = 0; k < 6; ++k) J[0][i * 7 + k] = Jp(i, k);
-        J[0][i * 7 + 6] = 0;
-      }
+    if (!want) return true;
+    Eigen::Matrix<double, 3, 6, Eigen::RowMajor> A;
+    A.leftCols<3>() = Jt;
+    A.rightCols<3>() = Jr * *Jl;
+    std::copy(A.data(), A.data() + 6 * dim_, J[0]);
     return true;
   }
 
@@ -262,7 +211,7 @@ class PoseOnlyCost final : public ceres::CostFunction {
   Eigen::Vector3d p_, obs_;
   double s_;
   int dim_;
-  RotationCache* cache_;
+  RotationVectorCache* cache_;
 };
 
 // Parameter blocks: t_cam_world (3), w (3, the rotation vector of
@@ -464,7 +413,10 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     Eigen::Vector3d p, z;
     double s;
   };
-  RotationCache rotations(1);
+  // The pose as t (3) and a rotation vector w (3) about the starting
+  // rotation: no manifold (see RotationVectorCache).
+  const Pose T0 = frame.T_cam_world;
+  RotationVectorCache rotations({Eigen::Matrix3d::Identity()});
   std::vector<Obs> obs;
   for (size_t i = 0; i < frame.size(); ++i) {
     const MapPointPtr& mp = frame.points[i];
@@ -472,20 +424,21 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     const int dim = frame.features.depth_m[i] > 0 ? 3 : 2;
     const Eigen::Vector3d z(frame.features.px[i].x(), frame.features.px[i].y(), frame.features.u_right[i]);
     const double s = std::sqrt(pyr.inv_sigma2[frame.features.octave[i]]);
-    obs.push_back({static_cast<int>(i), dim, std::make_unique<PoseOnlyCost>(m, mp->p_world, z, s, dim, &rotations), mp->p_world, z, s});
+    obs.push_back({static_cast<int>(i), dim, std::make_unique<PoseOnlyCost>(m, T0 * mp->p_world, z, s, dim, &rotations), mp->p_world, z, s});
     frame.outlier[i] = 0;
   }
   if (obs.size() < 3) return 0;
-  double x[7];
-  pose_to_params(frame.T_cam_world, x);
-  LeftSe3Manifold manifold;
+  double x[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // rho, w
+  const double* x_t = x;
+  const double* x_w = x + 3;
+  auto pose = [&] {
+    Pose dT = Pose::Identity();
+    dT.linear() = rotations.rotation(0, x_w);
+    dT.translation() = Eigen::Vector3d(x_t[0], x_t[1], x_t[2]);
+    return Pose(dT * T0);
+  };
   ceres::HuberLoss huber_mono(std::sqrt(o.chi2_mono)), huber_stereo(std::sqrt(o.chi2_stereo));
   ceres::Solver::Options so;
-  // Normal equations (6x6) instead of a QR of the n x 7 Jacobian, and no
-  // Jacobi scaling (LM's diag(J^T J) damping does not depend on it): the same
-  // trajectory on tum_fr1_rpy_150 (ATE to 0.1 mm, clean and --degrade,
-  // nFeatures 900/1000/1100), 9.15 -> 8.14 G instructions in optimize_pose
-  // over the 150 frames (callgrind).
   so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   so.jacobi_scaling = false;
   so.max_num_iterations = o.iterations_per_round;
@@ -496,9 +449,7 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    problem.AddParameterBlock(x, 7, &manifold);
     const bool robust = round < 2;
     int used = 0;
     for (auto& ob : obs) {
@@ -510,7 +461,7 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     // Re-classify every observation, so earlier outliers can come back.
-    const Pose T = params_to_pose(x);
+    const Pose T = pose();
     inliers = 0;
     for (auto& ob : obs) {
       double r[3];
@@ -522,7 +473,12 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     }
     if (inliers < 10) break;
   }
-  frame.T_cam_world = params_to_pose(x);
+  // Re-orthonormalised (through a unit quaternion): the frame's pose seeds
+  // the next frame's prediction, and products of slightly non-orthogonal
+  // rotations would compound from frame to frame.
+  Pose T = pose();
+  T.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
+  frame.T_cam_world = T;
   return inliers;
 }
 

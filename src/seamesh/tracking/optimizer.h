@@ -66,6 +66,8 @@ struct PoseOptimizationOptions {
 // a Huber loss, re-classifying outliers by chi2 after each round (ORB-SLAM2's
 // four rounds, the loss dropped in the last). Sets frame.outlier; returns the
 // inliers. With fewer than 3 matches the pose is left as it is and 0 returned.
+// The pose is solved for as an update [rho, w] of the starting pose,
+// T = (Exp(w), rho) T0 (no Ceres manifold), and returned re-orthonormalised.
 int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {});
 
 struct LocalBaOptions {

@@ -93,7 +93,7 @@ TEST(BaResidual, JacobiansMatchCentralDifferencesAndAgreeWithTheSe3Residual) {
 }
 
 TEST(So3Exp, MatchesAngleAxisAndItsLeftJacobianComposesSmallSteps) {
-  for (const Eigen::Vector3d w : {Eigen::Vector3d(0.3, -0.5, 0.2), Eigen::Vector3d(1e-8, 2e-8, -1e-8),
+  for (const Eigen::Vector3d& w : {Eigen::Vector3d(0.3, -0.5, 0.2), Eigen::Vector3d(1e-8, 2e-8, -1e-8),
                                   Eigen::Vector3d(2.5, 0.4, -1.0), Eigen::Vector3d::Zero().eval()}) {
     Eigen::Matrix3d R, Jl;
     so3_exp(w, R, &Jl);
