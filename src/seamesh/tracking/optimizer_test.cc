@@ -189,6 +189,19 @@ TEST(OptimizePose, RecoversPoseWithNoiseAndOutliers) {
   EXPECT_GT(flagged, 40);
 }
 
+TEST(OptimizePose, ReturnsAnOrthonormalRotationFromASlightlySkewedStart) {
+  // The result seeds the next frame's prediction: a rotation that is not
+  // quite orthogonal would compound from frame to frame.
+  Scene s = make_scene(0.5, 0.0, 4);
+  s.frame.T_cam_world = s.T_true;
+  s.frame.T_cam_world.linear() *= Eigen::Matrix3d(Eigen::Vector3d(1 + 1e-4, 1 - 1e-4, 1).asDiagonal());
+  optimize_pose(s.frame);
+  const Eigen::Matrix3d R = s.frame.T_cam_world.linear();
+  EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+  EXPECT_LT(rotation_error_deg(s.frame.T_cam_world, s.T_true), 0.2);
+}
+
 TEST(OptimizePose, MonocularObservationsAlsoRecoverThePose) {
   Scene s = make_scene(0.5, 0.1, 3, /*with_depth=*/false);
   s.frame.T_cam_world = test_pose(0.03, -0.08, 0.0, {0.08, -0.03, 0.05});  // mono needs a closer start
