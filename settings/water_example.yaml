@@ -35,12 +35,14 @@ Enhance.forward_scatter: 0.5
 # Transmission floor of the inversion: the gain is at most 1 / min_transmission.
 Enhance.min_transmission: 0.1
 # Gain-aware spatial denoise in the inversion, [0, 1]: 0 = off (plain
-# inversion); 1 = amplified noise is removed where the 7x7 luma variance shows
+# inversion); 1 = amplified noise is removed where the 7x7 statistics show
 # no structure above the sensor noise (estimated from the frames); in between
 # (1 - denoise) of the sensor's own noise is kept.
 Enhance.denoise: 0.5
 # Structure margins of the fine (pixel - 3x3 mean) and coarse (3x3 - 5x5 mean)
-# detail bands, in sensor-noise variances at high gain (1 at unit gain), >= 1.
+# detail bands, at high gain (1 at unit gain), >= 1. Fine: in sensor-noise
+# variances of the 7x7 luma variance; coarse: the band's own 7x7 energy in
+# units of its noise power.
 Enhance.denoise_margin: 18.0
 Enhance.denoise_margin_coarse: 9.0
 # Strength of the grey-world white balance after the inversion, [0, 1].
