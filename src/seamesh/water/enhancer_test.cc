@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -72,6 +73,48 @@ std::pair<cv::Mat, cv::Mat> synthetic_scene(int w, int h) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) depth.at<float>(y, x) = 1.f + 3.f * x / (w - 1) + 0.5f * y / (h - 1);
   return {img, depth};
+}
+
+// A grey frame of reflectance J(x) (one value for all channels, constant
+// down each column) at range z in water of attenuation beta and veiling light
+// B_inf (no light, no forward scatter), with seeded Poisson-Gaussian sensor
+// noise (variance 0.05 I + 0.64 DN^2); and the water that made it, for
+// set_known_water.
+struct NoisyFlatWater {
+  cv::Mat degraded, depth;
+  WaterEstimate water;
+};
+NoisyFlatWater noisy_flat_water(int W, int H, double beta, double z, double B_inf,
+                                const std::function<double(int)>& J_of_x, unsigned seed) {
+  const double t = std::exp(-beta * z);
+  NoisyFlatWater f{cv::Mat(H, W, CV_8UC3), cv::Mat(H, W, CV_32F, cv::Scalar(z)), {}};
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double I = 255.0 * (J_of_x(x) * t + B_inf * (1 - t));
+        f.degraded.at<cv::Vec3b>(y, x)[c] =
+            cv::saturate_cast<uchar>(std::lround(I + std::sqrt(0.05 * I + 0.64) * n01(rng)));
+      }
+  f.water.beta = {beta, beta, beta};
+  f.water.B_inf = {B_inf, B_inf, B_inf};
+  f.water.median_depth_m = z;
+  f.water.valid = true;
+  return f;
+}
+
+// The frame inverted with its known water, plainly (denoise 0) and with the
+// denoise options `den_o`; checks that the denoise found the sensor noise.
+std::pair<cv::Mat, cv::Mat> plain_and_denoised(const NoisyFlatWater& f, const EnhanceOptions& den_o) {
+  EnhanceOptions plain_o;
+  plain_o.denoise = 0;
+  PhysicalEnhancer plain(plain_o), den(den_o);
+  plain.set_known_water(f.water);
+  den.set_known_water(f.water);
+  cv::Mat a = plain.enhance(f.degraded, f.depth), b = den.enhance(f.degraded, f.depth);
+  EXPECT_TRUE(den.noise().valid);
+  return {a, b};
 }
 
 TEST(Enhancer, FactoryRejectsUnknownMethodsAndMissingModels) {
@@ -234,28 +277,8 @@ TEST(Enhancer, PhysicalDenoiseRemovesAmplifiedNoiseAndKeepsAStepEdge) {
   // the sensor noise (var 0.05 I + 0.64 DN^2) by 4.5. The denoise must take
   // most of it out of the flat halves and keep the step.
   const int W = 160, H = 120;
-  const double beta = 0.5, z = 3.0, Binf = 0.3, t = std::exp(-beta * z);
-  cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), deg(H, W, CV_8UC3);
-  std::mt19937 rng(7);
-  std::normal_distribution<double> n01(0.0, 1.0);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x)
-      for (int c = 0; c < 3; ++c) {
-        const double J = x < W / 2 ? 0.3 : 0.6, I = 255.0 * (J * t + Binf * (1 - t));
-        deg.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uchar>(std::lround(I + std::sqrt(0.05 * I + 0.64) * n01(rng)));
-      }
-  WaterEstimate w;
-  w.beta = {beta, beta, beta};
-  w.B_inf = {Binf, Binf, Binf};
-  w.median_depth_m = z;
-  w.valid = true;
-  EnhanceOptions plain_o, den_o;
-  plain_o.denoise = 0;
-  PhysicalEnhancer plain(plain_o), den(den_o);
-  plain.set_known_water(w);
-  den.set_known_water(w);
-  cv::Mat a = plain.enhance(deg, depth), b = den.enhance(deg, depth);
-  ASSERT_TRUE(den.noise().valid);
+  const NoisyFlatWater f = noisy_flat_water(W, H, 0.5, 3.0, 0.3, [&](int x) { return x < W / 2 ? 0.3 : 0.6; }, 7);
+  const auto [a, b] = plain_and_denoised(f, EnhanceOptions{});
   // Flat halves, 8 px from the edge and the border.
   auto stats = [&](const cv::Mat& img, int x0, int x1) {
     cv::Mat g;
@@ -297,33 +320,14 @@ TEST(Enhancer, PhysicalDenoiseTakesTheCoarseBandFromItsOwnEnergy) {
   // ramps stay. The fine band's margin is set out of reach so that the
   // coarse band alone is seen.
   const int W = 200, H = 120, half = 20;
-  const double beta = 0.5, z = 1.4, Binf = 0.3, t = std::exp(-beta * z);
+  const double beta = 0.5, z = 1.4, Binf = 0.3;
   auto J_of = [&](int x) {
     const int k = x % (2 * half);
     return 0.05 + 0.9 * (k < half ? k : 2 * half - k) / half;
   };
-  cv::Mat depth(H, W, CV_32F, cv::Scalar(z)), deg(H, W, CV_8UC3);
-  std::mt19937 rng(11);
-  std::normal_distribution<double> n01(0.0, 1.0);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x)
-      for (int c = 0; c < 3; ++c) {
-        const double I = 255.0 * (J_of(x) * t + Binf * (1 - t));
-        deg.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uchar>(std::lround(I + std::sqrt(0.05 * I + 0.64) * n01(rng)));
-      }
-  WaterEstimate w;
-  w.beta = {beta, beta, beta};
-  w.B_inf = {Binf, Binf, Binf};
-  w.median_depth_m = z;
-  w.valid = true;
-  EnhanceOptions plain_o, den_o;
-  plain_o.denoise = 0;
+  EnhanceOptions den_o;
   den_o.denoise_margin = 100;
-  PhysicalEnhancer plain(plain_o), den(den_o);
-  plain.set_known_water(w);
-  den.set_known_water(w);
-  cv::Mat a = plain.enhance(deg, depth), b = den.enhance(deg, depth);
-  ASSERT_TRUE(den.noise().valid);
+  const auto [a, b] = plain_and_denoised(noisy_flat_water(W, H, beta, z, Binf, J_of, 11), den_o);
   // Error against the noise-free restoration, its coarse band, on the ramps
   // 6 px or more from a turn (the 5x5 mean and the 7x7 window clear of it)
   // and 8 px from the border.
