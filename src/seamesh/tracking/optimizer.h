@@ -96,6 +96,16 @@ struct LocalBaOptions {
   // so3_exp): callgrind over local BA on tum_fr1_rpy_150, 8.47 -> 7.95 G
   // instructions without the scaling and -> 7.70 G with the rotation vector
   // instead of a quaternion manifold, same trajectory (ATE to 0.1 mm).
+  // Each Ceres solve has a fixed cost of ~5 ms here (preprocessing, Schur
+  // structure, first evaluation), so the refinement is ~1/3 of local BA for
+  // ~1 iteration. Cheaper schedules tried (nFeatures 900/1000/1100, clean and
+  // --degrade; the defaults lose no frame in any of the six runs): no
+  // refinement lost 3 frames in 2 of 3 degraded runs (ATE up to 0.056 m),
+  // 5 robust iterations and no refinement likewise; 3 robust iterations, 3
+  // frames in 2 of 3; a robust-stage function tolerance of 1e-3 (2.4
+  // iterations) or 1e-4 (3.3) lost 2-3 frames in 2 of 3 and 1 of 3. Fewer
+  // fixed keyframes: 5 (-15 % observations) or 7 (-7 %) lost none but moved
+  // the degraded ATE median from 0.0148 to 0.0158 / 0.0152 m.
 };
 struct LocalBaStats {
   int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;
