@@ -304,7 +304,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   // RotationVectorCache); written back into kf_x's quaternions at the end.
   std::vector<Eigen::Matrix3d> R0(kf_x.size());
   for (size_t k = 0; k < kf_x.size(); ++k) R0[k] = rotation_of(kf_x[k].data() + 3);
-  RotationVectorCache rotations(R0);
+  RotationVectorCache rotations(std::move(R0));
   std::vector<std::array<double, 3>> kf_w(kf_x.size(), {0.0, 0.0, 0.0});
   std::deque<BaCost> costs;  // chunked, and stable: the problem keeps pointers into it
   for (const auto& ob : obs) costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i);
@@ -313,7 +313,6 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   // The blocks are built here from checked inputs (sizes fixed by BaCost,
   // each parameter block added once per residual): skip Ceres' per-block
   // checks, which cost about as much as adding the block.
@@ -340,7 +339,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
       ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
     }
   }
-  std::vector<Pose> T(kf_x.size());
+  std::vector<Pose> T(kf_x.size());  // the poses after each stage (the chi2 pass, then the result)
   const int n_cams = static_cast<int>(std::count(kf_used.begin(), kf_used.end(), 1));
   for (int stage = 0; stage < 2; ++stage) {
     const int iterations = stage == 0 ? iterations_robust : iterations_refine;
@@ -392,13 +391,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
     if (abort && abort->load()) break;
   }
   for (size_t k = 0; k < kf_x.size(); ++k)
-    if (kf_used[k] && !kf_fixed[k]) {
-      const Eigen::Quaterniond q(rotations.rotation(k, kf_w[k].data()));
-      kf_x[k][3] = q.x();
-      kf_x[k][4] = q.y();
-      kf_x[k][5] = q.z();
-      kf_x[k][6] = q.w();
-    }
+    if (kf_used[k] && !kf_fixed[k]) pose_to_params(T[k], kf_x[k].data());
 }
 
 }  // namespace
