@@ -7,14 +7,6 @@
 
 namespace seamesh::tracking {
 
-int hamming(const uchar* a, const uchar* b) {
-  const uint64_t* pa = reinterpret_cast<const uint64_t*>(a);
-  const uint64_t* pb = reinterpret_cast<const uint64_t*>(b);
-  int d = 0;
-  for (int i = 0; i < 4; ++i) d += __builtin_popcountll(pa[i] ^ pb[i]);
-  return d;
-}
-
 bool KeyFrameLess::operator()(const KeyFrame* a, const KeyFrame* b) const { return a->id < b->id; }
 
 int MapPoint::predict_level(double dist, const ScalePyramid& pyr) const {

@@ -10,6 +10,8 @@
 // Thread safety: every access goes through Map::mutex (coarse lock held by
 // the tracker during track() and by local mapping per step).
 #include <Eigen/Core>
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -138,7 +140,20 @@ class Map {
   int origin_of_map_ = -1;  // the map id whose origin has been added
 };
 
-// Hamming distance of two 32-byte descriptors.
-int hamming(const uchar* a, const uchar* b);
+// Hamming distance of two 32-byte descriptors. Inline: the matchers call it
+// millions of times per sequence (triangulation search, fusion, projection
+// search). The tracking library is built with -mpopcnt where the build host
+// has the instruction (CMake option SEAMESH_POPCNT), so each 64-bit word is
+// one popcnt; otherwise __builtin_popcountll is a libgcc call per word.
+inline int hamming(const uchar* a, const uchar* b) {
+  int d = 0;
+  for (int i = 0; i < 4; ++i) {
+    uint64_t x, y;
+    std::memcpy(&x, a + 8 * i, 8);
+    std::memcpy(&y, b + 8 * i, 8);
+    d += __builtin_popcountll(x ^ y);
+  }
+  return d;
+}
 
 }  // namespace seamesh::tracking

@@ -228,9 +228,23 @@ std::vector<std::pair<int, int>> search_for_triangulation(const KeyFrame& kf1, c
   Eigen::Vector2d ep(-1e9, -1e9);
   if (c1_in_2.z() > 1e-6) ep = kf2.cam->camera.project_undistorted(c1_in_2);
   const auto& pyr = kf1.cam->pyramid;
-  std::vector<int> free2;
-  for (size_t j = 0; j < kf2.points.size(); ++j)
-    if (!kf2.points[j]) free2.push_back(static_cast<int>(j));
+  // kf2's keypoints without a map point that are not near the epipole
+  // (matches there are unreliable: low parallax), with the epipolar band of
+  // each (3.84 sigma^2 of its level). Both gates are cheaper than a
+  // descriptor distance, so they come first; the matches are the same as
+  // with the distance first, since every gate only skips a candidate.
+  struct Candidate {
+    double x, y, band;
+    int j;
+  };
+  std::vector<Candidate> free2;
+  for (size_t j = 0; j < kf2.points.size(); ++j) {
+    if (kf2.points[j]) continue;
+    const double s2 = pyr.scale[kf2.features.octave[j]];
+    const Eigen::Vector2d& p2 = kf2.features.px[j];
+    if ((p2 - ep).squaredNorm() < 100 * s2) continue;
+    free2.push_back({p2.x(), p2.y(), 3.84 * s2 * s2, static_cast<int>(j)});
+  }
   std::vector<std::pair<int, int>> out;
   std::vector<int> taken(kf2.points.size(), -1);
   for (size_t i = 0; i < kf1.points.size(); ++i) {
@@ -241,18 +255,15 @@ std::vector<std::pair<int, int>> search_for_triangulation(const KeyFrame& kf1, c
     const double ln = line.head<2>().squaredNorm();
     if (ln < 1e-12) continue;
     int best = 256, best2 = 256, best_j = -1;
-    for (int j : free2) {
-      const int dd = hamming(d1, kf2.features.descriptors.ptr<uchar>(j));
+    for (const Candidate& c : free2) {
+      const double num = line.x() * c.x + line.y() * c.y + line.z();
+      if (num * num / ln >= c.band) continue;
+      const int dd = hamming(d1, kf2.features.descriptors.ptr<uchar>(c.j));
       if (dd >= best2) continue;
-      const double s2 = pyr.scale[kf2.features.octave[j]];
-      const Eigen::Vector2d& p2 = kf2.features.px[j];
-      const double num = line.x() * p2.x() + line.y() * p2.y() + line.z();
-      if (num * num / ln >= 3.84 * s2 * s2) continue;
-      if ((p2 - ep).squaredNorm() < 100 * s2) continue;
       if (dd < best) {
         best2 = best;
         best = dd;
-        best_j = j;
+        best_j = c.j;
       } else {
         best2 = dd;
       }

@@ -79,7 +79,15 @@ struct LocalBaOptions {
   int max_local_keyframes = 10;
   int max_fixed_keyframes = 10;  // fixed keyframes (most shared points first) that constrain the local points
   int iterations_robust = 4;     // with Huber, before outlier removal
-  int iterations_refine = 6;     // without the outliers
+  // Iterations without the outliers. One: with the tolerance below the
+  // refinement took one step in almost every local BA and then computed a
+  // second step only to discard it (its decrease under the tolerance).
+  // Capping it at one step skips that linear solve and cost evaluation, with
+  // the same trajectories (ATE to 0.1 mm, 0 frames lost, nFeatures
+  // 900/1000/1100, clean and --degrade); with the popcnt descriptor distance
+  // and the gate-first triangulation search, callgrind over local mapping
+  // 8.52 -> 7.50 G instructions.
+  int iterations_refine = 1;
   // The refinement stops once an iteration lowers the cost by less than this
   // fraction (Ceres' function_tolerance; its default is 1e-6). It starts at
   // the robust stage's solution, so one iteration usually does it. On
