@@ -259,6 +259,41 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 3, 3> {
   bool enabled_ = true;
 };
 
+// An observation from a fixed keyframe: its pose is data, not a parameter
+// block, so the residual block has the point as its only parameter. Ceres
+// would drop constant pose blocks from the solve anyway, but each residual
+// block still carried them through every evaluation, and each solve removed
+// them from the program and the ordering again.
+class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
+ public:
+  BaFixedCost(const ProjectionModel& m, const Eigen::Matrix3d* R, const Eigen::Vector3d* t, const Eigen::Vector3d& obs,
+              double inv_sigma, int dim)
+      : m_(m), R_(R), t_(t), obs_(obs), s_(inv_sigma), dim_(dim) {}
+  void disable() { enabled_ = false; }
+  bool Evaluate(double const* const* params, double* r, double** J) const override {
+    if (!enabled_) {
+      std::fill(r, r + 3, 0.0);
+      if (J && J[0]) std::fill(J[0], J[0] + 9, 0.0);
+      return true;
+    }
+    const Eigen::Map<const Eigen::Vector3d> p(params[0]);
+    Eigen::Matrix3d Jx;
+    const bool want = J != nullptr && J[0] != nullptr;
+    if (!ba_residual(m_, *R_, *t_, p, obs_, s_, dim_, r, nullptr, nullptr, want ? &Jx : nullptr)) return false;
+    if (want) Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{J[0]} = Jx;
+    return true;
+  }
+
+ private:
+  ProjectionModel m_;
+  const Eigen::Matrix3d* R_;
+  const Eigen::Vector3d* t_;
+  Eigen::Vector3d obs_;
+  double s_;
+  int dim_;
+  bool enabled_ = true;
+};
+
 ProjectionModel model_of(const FrameCamera& c) {
   return {c.camera.fx(), c.camera.fy(), c.camera.cx(), c.camera.cy(), c.bf};
 }
@@ -306,8 +341,30 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   for (size_t k = 0; k < kf_x.size(); ++k) R0[k] = rotation_of(kf_x[k].data() + 3);
   RotationVectorCache rotations(std::move(R0));
   std::vector<std::array<double, 3>> kf_w(kf_x.size(), {0.0, 0.0, 0.0});
-  std::deque<BaCost> costs;  // chunked, and stable: the problem keeps pointers into it
-  for (const auto& ob : obs) costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i);
+  // Fixed keyframes enter as data (BaFixedCost), with their rotation and
+  // translation here.
+  std::vector<Eigen::Matrix3d> fixed_R(kf_x.size());
+  std::vector<Eigen::Vector3d> fixed_t(kf_x.size());
+  for (size_t k = 0; k < kf_x.size(); ++k)
+    if (kf_fixed[k]) {
+      fixed_R[k] = rotation_of(kf_x[k].data() + 3);
+      fixed_t[k] = Eigen::Vector3d(kf_x[k][0], kf_x[k][1], kf_x[k][2]);
+    }
+  // chunked, and stable: the problem keeps pointers into them; slot[i] is
+  // observation i's cost in the deque of its kind.
+  std::deque<BaCost> costs;
+  std::deque<BaFixedCost> fixed_costs;
+  std::vector<int> slot(obs.size());
+  for (size_t i = 0; i < obs.size(); ++i) {
+    const auto& ob = obs[i];
+    if (kf_fixed[ob.kf_i]) {
+      slot[i] = static_cast<int>(fixed_costs.size());
+      fixed_costs.emplace_back(model, &fixed_R[ob.kf_i], &fixed_t[ob.kf_i], ob.z, ob.s, ob.dim);
+    } else {
+      slot[i] = static_cast<int>(costs.size());
+      costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i);
+    }
+  }
   outlier.assign(obs.size(), 0);
   AbortCallback cb(abort);
   ceres::Problem::Options po;
@@ -322,21 +379,23 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   std::vector<char> kf_used(kf_x.size(), 0), pt_used(pt_x.size(), 0);
   for (size_t i = 0; i < obs.size(); ++i) {
     const auto& ob = obs[i];
-    double* t = kf_x[ob.kf_i].data();
-    double* q = kf_w[ob.kf_i].data();
-    problem.AddResidualBlock(&costs[i], ob.dim == 3 ? &loss_stereo : &loss_mono, t, q, pt_x[ob.pt_i].data());
-    if (!kf_used[ob.kf_i]) {
-      kf_used[ob.kf_i] = 1;
-      if (kf_fixed[ob.kf_i]) {
-        problem.SetParameterBlockConstant(t);
-        problem.SetParameterBlockConstant(q);
+    ceres::LossFunction* loss = ob.dim == 3 ? &loss_stereo : &loss_mono;
+    double* p = pt_x[ob.pt_i].data();
+    if (kf_fixed[ob.kf_i]) {
+      problem.AddResidualBlock(&fixed_costs[slot[i]], loss, p);
+    } else {
+      double* t = kf_x[ob.kf_i].data();
+      double* q = kf_w[ob.kf_i].data();
+      problem.AddResidualBlock(&costs[slot[i]], loss, t, q, p);
+      if (!kf_used[ob.kf_i]) {
+        ordering->AddElementToGroup(t, 1);
+        ordering->AddElementToGroup(q, 1);
       }
-      ordering->AddElementToGroup(t, 1);
-      ordering->AddElementToGroup(q, 1);
     }
+    kf_used[ob.kf_i] = 1;
     if (!pt_used[ob.pt_i]) {
       pt_used[ob.pt_i] = 1;
-      ordering->AddElementToGroup(pt_x[ob.pt_i].data(), 0);
+      ordering->AddElementToGroup(p, 0);
     }
   }
   std::vector<Pose> T(kf_x.size());  // the poses after each stage (the chi2 pass, then the result)
@@ -347,7 +406,10 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
       loss_mono.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
       loss_stereo.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
       for (size_t i = 0; i < obs.size(); ++i)
-        if (outlier[i]) costs[i].disable();
+        if (outlier[i]) {
+          if (kf_fixed[obs[i].kf_i]) fixed_costs[slot[i]].disable();
+          else costs[slot[i]].disable();
+        }
     }
     if (iterations > 0) {
       ceres::Solver::Options so;
@@ -356,7 +418,9 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
       so.linear_solver_type = ceres::DENSE_SCHUR;
       if (n_cams > 60 && ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
         so.linear_solver_type = ceres::SPARSE_SCHUR;
-      so.linear_solver_ordering = std::make_shared<ceres::ParameterBlockOrdering>(*ordering);
+      // Shared by both stages: Ceres changes an ordering only to remove the
+      // constant and unused blocks from it, and this problem has none.
+      so.linear_solver_ordering = ordering;
       so.max_num_iterations = iterations;
       // Levenberg-Marquardt damps with diag(J^T J), which makes its steps
       // invariant to a column scaling of J: Jacobi scaling would only
