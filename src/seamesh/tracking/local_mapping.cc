@@ -214,11 +214,13 @@ void LocalMapper::fuse(KeyFrame* kf, LocalMappingStats& st) {
       if (mp && !mp->bad) mine.push_back(mp);
     st.fused += fuse_points(map_, t, mine, 3.0);
   }
-  std::vector<MapPointPtr> theirs;
-  std::set<MapPoint*> uniq;
+  std::vector<MapPointPtr> theirs;  // each once, in order of first sight
   for (KeyFrame* t : targets)
     for (const auto& mp : t->points)
-      if (mp && !mp->bad && uniq.insert(mp.get()).second) theirs.push_back(mp);
+      if (mp && !mp->bad && mp->fuse_mark != kf->id) {
+        mp->fuse_mark = kf->id;
+        theirs.push_back(mp);
+      }
   st.fused += fuse_points(map_, kf, theirs, 3.0);
   for (const auto& mp : kf->points)
     if (mp && !mp->bad) {

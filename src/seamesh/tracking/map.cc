@@ -7,8 +7,6 @@
 
 namespace seamesh::tracking {
 
-bool KeyFrameLess::operator()(const KeyFrame* a, const KeyFrame* b) const { return a->id < b->id; }
-
 int MapPoint::predict_level(double dist, const ScalePyramid& pyr) const {
   if (dist <= 0 || max_distance <= 0) return 0;
   const int l = static_cast<int>(std::ceil(std::log(max_distance / dist) / pyr.log_scale_factor));

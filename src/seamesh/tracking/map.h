@@ -29,7 +29,7 @@ class KeyFrame;
 // Orders keyframes by id, so that every map keyed by keyframe iterates in the
 // same order on every run (pointer order would make runs differ).
 struct KeyFrameLess {
-  bool operator()(const KeyFrame* a, const KeyFrame* b) const;
+  inline bool operator()(const KeyFrame* a, const KeyFrame* b) const;  // defined after KeyFrame
 };
 using KeyFrameIndexMap = std::map<KeyFrame*, int, KeyFrameLess>;
 
@@ -50,6 +50,7 @@ class MapPoint {
   bool bad = false;
   bool in_map = true;  // false for the tracker's temporary visual-odometry points
   std::shared_ptr<MapPoint> replaced;  // set when fused into another point
+  long fuse_mark = -1;  // local mapping's scratch: id of the keyframe whose fusion last collected it
 
   double found_ratio() const { return double(n_found) / n_visible; }
   // Predicted pyramid level at distance `dist` (ORB-SLAM's scale prediction).
@@ -100,6 +101,9 @@ class KeyFrame {
   Pose T_cam_world_ = Pose::Identity();
 };
 using KeyFramePtr = std::shared_ptr<KeyFrame>;
+
+// Inline: every lookup in a map keyed by keyframe calls it a few times.
+inline bool KeyFrameLess::operator()(const KeyFrame* a, const KeyFrame* b) const { return a->id < b->id; }
 
 class Map {
  public:

@@ -170,7 +170,9 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
   std::vector<int> cand;
   for (const MapPointPtr& mp0 : points) {
     const MapPoint* mp = mp0.get();
-    if (!mp || mp->bad || mp->observations.count(kf) || mp->descriptor.empty()) continue;
+    if (!mp || mp->bad) continue;
+    // The geometric gates first: most points fail them, and they read the
+    // point itself, where the observation lookup walks a tree.
     Eigen::Vector2d px;
     double ur, z;
     if (!kf->project(mp->p_world, px, ur, z)) continue;
@@ -178,6 +180,7 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
     const double dist = v.norm();
     if (dist < 0.8 * mp->min_distance || dist > 1.2 * mp->max_distance) continue;
     if (v.dot(mp->normal) < 0.5 * dist) continue;
+    if (mp->descriptor.empty() || mp->observations.count(kf)) continue;
     const int lvl = mp->predict_level(dist, pyr);
     const double r = th * pyr.scale[lvl];
     kf->grid.in_area(kf->features, px.x(), px.y(), r, lvl - 1, lvl, cand);
