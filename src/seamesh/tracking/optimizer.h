@@ -114,12 +114,12 @@ struct LocalBaOptions {
   // iterations) or 1e-4 (3.3) lost 2-3 frames in 2 of 3 and 1 of 3. Fewer
   // fixed keyframes: 5 (-15 % observations) or 7 (-7 %) lost none but moved
   // the degraded ATE median from 0.0148 to 0.0158 / 0.0152 m.
-  // Where the time goes now (callgrind over local mapping, 7.38 G
+  // Where the time goes now (callgrind over local mapping, 7.26 G
   // instructions for 35 keyframes): Ceres' evaluations 36 % (per residual
   // block and evaluation ~1900 instructions of Ceres' own: NaN fill and
   // check, loss correction, gradient, against ~300 for the residual and its
   // Jacobians), the Schur eliminations 33 %, preprocessing 7 %, building the
-  // problem 4 %; everything outside local BA 6 %. Each local BA evaluates
+  // problem 4 %; everything outside local BA 5 %. Each local BA evaluates
   // the Jacobians 7 times: once at the start of each stage and after each of
   // the 4 + 1 steps, the last of each stage only because Ceres evaluates
   // after every accepted step. Fixed keyframes enter as data (a point-only
