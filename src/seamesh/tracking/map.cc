@@ -16,19 +16,22 @@ int MapPoint::predict_level(double dist, const ScalePyramid& pyr) const {
 void MapPoint::update_descriptor() {
   // The medoid of the most recent 20 observations: bounded cost for points
   // seen by many keyframes, and recent views describe what the tracker sees.
-  std::vector<const uchar*> d;
-  for (auto it = observations.rbegin(); it != observations.rend() && d.size() < 20; ++it)
-    if (!it->first->bad) d.push_back(it->first->features.descriptors.ptr<uchar>(it->second));
-  if (d.empty()) return;
+  // (Fixed-size scratch: called for thousands of points per keyframe.)
+  constexpr int kMax = 20;
+  const uchar* d[kMax];
+  int n = 0;
+  for (auto it = observations.rbegin(); it != observations.rend() && n < kMax; ++it)
+    if (!it->first->bad) d[n++] = it->first->features.descriptors.ptr<uchar>(it->second);
+  if (n == 0) return;
   int best = 0, best_median = 1 << 30;
-  std::vector<int> dist(d.size());
-  for (size_t i = 0; i < d.size(); ++i) {
-    for (size_t j = 0; j < d.size(); ++j) dist[j] = hamming(d[i], d[j]);
-    std::nth_element(dist.begin(), dist.begin() + (dist.size() - 1) / 2, dist.end());
-    const int med = dist[(dist.size() - 1) / 2];
+  int dist[kMax];
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) dist[j] = hamming(d[i], d[j]);
+    std::nth_element(dist, dist + (n - 1) / 2, dist + n);
+    const int med = dist[(n - 1) / 2];
     if (med < best_median) {
       best_median = med;
-      best = static_cast<int>(i);
+      best = i;
     }
   }
   descriptor.create(1, 32, CV_8U);
