@@ -293,6 +293,34 @@ TEST(GlobalBa, RemovesDriftOfKeyframesAndPoints) {
   EXPECT_TRUE(s.kfs[0]->T_cam_world().isApprox(s.T_true[0], 1e-12));
 }
 
+TEST(LocalBa, FixedKeyframesStayPutAndAnchorTheLocalOnes) {
+  BaScene s;
+  make_ba_scene(s, 0.3, 11);
+  // A window of 3 around keyframe 5 frees it and its 2 best covisibles; the
+  // other three see the same points and are fixed. Those are put at their
+  // true poses, the free ones keep their drift (0.01-0.06 m).
+  for (KeyFrame* kf : s.kfs) Map::update_connections(kf);
+  std::vector<char> is_free(s.kfs.size(), 0);
+  is_free[5] = 1;
+  for (KeyFrame* c : s.kfs[5]->best_covisibles(2)) is_free[c->id] = 1;
+  for (size_t k = 0; k < s.kfs.size(); ++k)
+    if (!is_free[k]) s.kfs[k]->set_pose(s.T_true[k]);
+  LocalBaOptions o;
+  o.max_local_keyframes = 3;
+  const LocalBaStats st = local_bundle_adjustment(s.kfs[5], s.map, o);
+  EXPECT_EQ(st.local_keyframes, 3);
+  EXPECT_EQ(st.fixed_keyframes, 3);
+  EXPECT_GT(st.observations, 600);
+  for (size_t k = 0; k < s.kfs.size(); ++k) {
+    if (!is_free[k]) {
+      EXPECT_TRUE(s.kfs[k]->T_cam_world().isApprox(s.T_true[k], 1e-12)) << "fixed keyframe " << k << " moved";
+      continue;
+    }
+    const double e = (s.kfs[k]->camera_center() - s.T_true[k].inverse().translation()).norm();
+    EXPECT_LT(e, 0.005) << "free keyframe " << k;
+  }
+}
+
 TEST(GlobalBa, SingleKeyframeMapIsLeftAsItIs) {
   Map map;
   const PinholeCamera camera(640, 480, kModel.fx, kModel.fy, kModel.cx, kModel.cy);
