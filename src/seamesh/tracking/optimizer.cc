@@ -157,6 +157,7 @@ class RotationVectorCache {
     R = &R_[slot];
     Jl = &Jl_[slot];
   }
+  const Eigen::Matrix3d& start(size_t slot) const { return R0_[slot]; }  // R0
   Eigen::Matrix3d rotation(size_t slot, const double* w) const {
     Eigen::Matrix3d E;
     so3_exp(Eigen::Vector3d(w[0], w[1], w[2]), E, nullptr);
@@ -266,7 +267,8 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 3, 3> {
 // them from the program and the ordering again.
 class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
  public:
-  BaFixedCost(const ProjectionModel& m, const Eigen::Matrix3d* R, const Eigen::Vector3d* t, const Eigen::Vector3d& obs,
+  // R and t (3 doubles) stay valid and constant through the solve.
+  BaFixedCost(const ProjectionModel& m, const Eigen::Matrix3d* R, const double* t, const Eigen::Vector3d& obs,
               double inv_sigma, int dim)
       : m_(m), R_(R), t_(t), obs_(obs), s_(inv_sigma), dim_(dim) {}
   void disable() { enabled_ = false; }
@@ -279,7 +281,9 @@ class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
     const Eigen::Map<const Eigen::Vector3d> p(params[0]);
     Eigen::Matrix3d Jx;
     const bool want = J != nullptr && J[0] != nullptr;
-    if (!ba_residual(m_, *R_, *t_, p, obs_, s_, dim_, r, nullptr, nullptr, want ? &Jx : nullptr)) return false;
+    if (!ba_residual(m_, *R_, Eigen::Vector3d(t_[0], t_[1], t_[2]), p, obs_, s_, dim_, r, nullptr, nullptr,
+                     want ? &Jx : nullptr))
+      return false;
     if (want) Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{J[0]} = Jx;
     return true;
   }
@@ -287,7 +291,7 @@ class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
  private:
   ProjectionModel m_;
   const Eigen::Matrix3d* R_;
-  const Eigen::Vector3d* t_;
+  const double* t_;
   Eigen::Vector3d obs_;
   double s_;
   int dim_;
@@ -341,15 +345,8 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   for (size_t k = 0; k < kf_x.size(); ++k) R0[k] = rotation_of(kf_x[k].data() + 3);
   RotationVectorCache rotations(std::move(R0));
   std::vector<std::array<double, 3>> kf_w(kf_x.size(), {0.0, 0.0, 0.0});
-  // Fixed keyframes enter as data (BaFixedCost), with their rotation and
-  // translation here.
-  std::vector<Eigen::Matrix3d> fixed_R(kf_x.size());
-  std::vector<Eigen::Vector3d> fixed_t(kf_x.size());
-  for (size_t k = 0; k < kf_x.size(); ++k)
-    if (kf_fixed[k]) {
-      fixed_R[k] = rotation_of(kf_x[k].data() + 3);
-      fixed_t[k] = Eigen::Vector3d(kf_x[k][0], kf_x[k][1], kf_x[k][2]);
-    }
+  // Fixed keyframes enter as data (BaFixedCost): their starting rotation in
+  // the cache and their translation in kf_x, which the solve leaves alone.
   // chunked, and stable: the problem keeps pointers into them; slot[i] is
   // observation i's cost in the deque of its kind.
   std::deque<BaCost> costs;
@@ -359,7 +356,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
     const auto& ob = obs[i];
     if (kf_fixed[ob.kf_i]) {
       slot[i] = static_cast<int>(fixed_costs.size());
-      fixed_costs.emplace_back(model, &fixed_R[ob.kf_i], &fixed_t[ob.kf_i], ob.z, ob.s, ob.dim);
+      fixed_costs.emplace_back(model, &rotations.start(ob.kf_i), kf_x[ob.kf_i].data(), ob.z, ob.s, ob.dim);
     } else {
       slot[i] = static_cast<int>(costs.size());
       costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i);
