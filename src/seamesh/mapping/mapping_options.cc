@@ -33,6 +33,7 @@ void MappingOptions::check() const {
   require(lv_rel >= 0, "lv_rel", "must be >= 0");
   require(grazing_d >= 0 && grazing_d < 1, "grazing_d", "must be in [0, 1)");
   require(window_frames >= 1 && window_frames <= 1000, "window_frames", "must be in [1, 1000]");
+  require(revisit_cell_m >= 0.01 && revisit_cell_m <= 10, "revisit_cell_m", "must be in [0.01, 10] m");
   require(min_dist_to_projected_px >= 0, "min_dist_to_projected_px", "must be >= 0");
   require(d_min_m >= 0 && d_min_rel >= 0, "d_min_m", "must be >= 0");
   require(occlusion_abs_m >= 0 && occlusion_rel >= 0, "occlusion_abs_m", "must be >= 0");
@@ -78,6 +79,8 @@ MappingOptions read_mapping_options(const Settings& s) {
   D("lv_rel", o.lv_rel, 0, 10);
   D("grazing_d", o.grazing_d, 0, 0.999);
   I("window_frames", o.window_frames, 1, 1000);
+  o.revisit = s.get_bool_or("Mapping.revisit", o.revisit);
+  D("revisit_cell_m", o.revisit_cell_m, 0.01, 10);
   D("min_dist_to_projected_px", o.min_dist_to_projected_px, 0);
   D("d_min_m", o.d_min_m, 0);
   D("d_min_rel", o.d_min_rel, 0);

@@ -75,6 +75,17 @@ struct MappingOptions {
   double occlusion_abs_m = 0.05;
   double occlusion_rel = 0.03;
 
+  // --- Revisits. A face not seen for window_frames frames leaves the window
+  // (final) and goes into a spatial index of the final mesh (voxels of
+  // revisit_cell_m, by centroid). Each frame looks up the voxels its depth
+  // image sees (a sample every 16 px) and brings their final faces back
+  // into the window, so a surface seen again is extended and re-textured
+  // instead of meshed a second time over itself; the lookup costs what the
+  // frame sees, not the map's size. false: the paper's sliding window only
+  // (a revisited surface gets a second layer).
+  bool revisit = true;
+  double revisit_cell_m = 0.2;
+
   // --- Depth fusion.
   // A window vertex seen again, with a measured depth within d_min of where
   // it is predicted, moves to the mean of up to this many observations

@@ -22,14 +22,14 @@ namespace seamesh {
 
 std::string mapping_csv_header() {
   return "frame,stamp,time_ms,sampled,kept,rejected_2d,rejected_edge_3d,rejected_angle,vertices,triangles,"
-         "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles,cpu_ms";
+         "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles,cpu_ms,revisited";
 }
 
 std::string mapping_csv_row(const MappingFrameStats& s) {
-  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f}", s.frame, s.stamp, s.time_ms,
+  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{}", s.frame, s.stamp, s.time_ms,
                      s.sampled, s.kept, s.rejected_2d, s.rejected_edge_3d, s.rejected_angle, s.vertices, s.triangles,
                      s.rejected_depth, s.rejected_plane, s.rejected_overlap, s.new_points, s.window_vertices,
-                     s.window_triangles, s.cpu_ms);
+                     s.window_triangles, s.cpu_ms, s.revisited);
 }
 
 namespace {
@@ -58,6 +58,15 @@ struct Face {
   Eigen::Vector3i v;
   int created_seq = -1;
   int last_seen_seq = -1;  // the face is in the window while seen in the last N frames
+  bool in_window = false;
+  // In the index of final faces (MappingOptions::revisit), in voxel `cell`
+  // (a face stays listed once it has left the window; the lookup skips it
+  // while it is back in the window).
+  bool indexed = false;
+  uint64_t cell = 0;
+  // Back in the window after it had left: for this pass a clearly better
+  // score (sharper, say) restarts its patch, whatever texture_views is.
+  bool revisit_rebake = false;
   // Views not blended into the patch yet, best score first: at most
   // MappingOptions::texture_views - blended. Their images are all in the
   // store: each is blended in when its image leaves it.
@@ -148,10 +157,13 @@ struct MeshMapper::Impl {
   struct Anchor {
     Pose T_world_anchor;
     std::vector<int> vertices;
+    std::vector<int> faces;  // faces whose first vertex is anchored here (re-indexed when it moves)
   };
   std::unordered_map<int, Anchor> anchors;
   std::deque<StoredFrame> store;  // the last N frames' images
   std::vector<int> window_faces;  // faces seen in the last N frames
+  // Final faces by the voxel of their centroid (MappingOptions::revisit).
+  std::unordered_map<uint64_t, std::vector<int>> final_cells;
   int next_seq = 0;
   AtlasPacker packer;
   std::vector<cv::Mat> pages_enhanced, pages_raw;
@@ -172,6 +184,14 @@ struct MeshMapper::Impl {
   // At most this many leaving frames wait for their patches; beyond, the
   // oldest is baked at once (bounds the store at window_frames + this).
   static constexpr int kMaxLeaving = 4;
+  // Depth sample spacing of the revisit lookup, pixels.
+  static constexpr int kRevisitStepPx = 16;
+  std::vector<uint64_t> revisit_keys;  // scratch
+  struct GridRay {
+    int x, y;
+    Eigen::Vector3d ray;
+  };
+  std::vector<GridRay> revisit_rays;
 
   Impl(const PinholeCamera& c, const MappingOptions& o) : camera(c), opt(o), packer(o.atlas_page_px) {
     opt.check();
@@ -188,6 +208,94 @@ struct MeshMapper::Impl {
   double view_score(const std::array<Eigen::Vector3d, 3>& p, double sharp) const {
     const double r = view_resolution(p);
     return r < 0 ? -1 : r * sharp;
+  }
+
+  uint64_t cell_key(const Eigen::Vector3d& p) const {
+    uint64_t key = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int64_t c = static_cast<int64_t>(std::floor(p[k] / opt.revisit_cell_m)) + (int64_t{1} << 20);
+      key = (key << 21) | (static_cast<uint64_t>(std::clamp<int64_t>(c, 0, (int64_t{1} << 21) - 1)));
+    }
+    return key;
+  }
+  Eigen::Vector3d centroid(const Face& f) const {
+    return (vertices[f.v[0]].p_world + vertices[f.v[1]].p_world + vertices[f.v[2]].p_world) / 3.0;
+  }
+  // A face leaves the window: list it among the final faces (once).
+  void index_final(int id) {
+    Face& f = faces[static_cast<size_t>(id)];
+    if (f.indexed) return;
+    f.indexed = true;
+    f.cell = cell_key(centroid(f));
+    final_cells[f.cell].push_back(id);
+  }
+  // Its vertices moved (update_poses): move it to the voxel it is in now.
+  void reindex(int id) {
+    Face& f = faces[static_cast<size_t>(id)];
+    if (!f.indexed) return;
+    const uint64_t key = cell_key(centroid(f));
+    if (key == f.cell) return;
+    std::vector<int>& old = final_cells[f.cell];
+    const auto it = std::find(old.begin(), old.end(), id);
+    if (it != old.end()) {
+      *it = old.back();
+      old.pop_back();
+    }
+    if (old.empty()) final_cells.erase(f.cell);
+    f.cell = key;
+    final_cells[key].push_back(id);
+  }
+  // Whether the measured depth confirms a final face: each vertex projects
+  // into the image onto a depth within d_min of its own (the surface is
+  // still there, and the poses agree with the ones that made it).
+  bool depth_confirms(const Face& f, const cv::Mat& depth_m, const Pose& T_cam_world) const {
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d p = T_cam_world * vertices[f.v[k]].p_world;
+      if (p.z() <= 1e-6) return false;
+      const Eigen::Vector2d px = camera.project(p);
+      const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+      if (x < 0 || y < 0 || x >= depth_m.cols || y >= depth_m.rows) return false;
+      const float d = depth_m.at<float>(y, x);
+      if (!(d > 0) || std::abs(p.z() - d) > opt.d_min_m + opt.d_min_rel * d) return false;
+    }
+    return true;
+  }
+
+  // Brings back into the window the final faces in the voxels that this
+  // frame's depth image sees (a sample every kRevisitStepPx) and that its
+  // depth confirms (depth_confirms), each as if last seen N frames ago.
+  // Returns how many came back.
+  int revisit_final_faces(const cv::Mat& depth_m, const Pose& T_world_camd, int seq) {
+    if (final_cells.empty()) return 0;
+    if (revisit_rays.empty())  // the sample grid's rays at unit depth, undistorted once
+      for (int y = kRevisitStepPx / 2; y < camera.height(); y += kRevisitStepPx)
+        for (int x = kRevisitStepPx / 2; x < camera.width(); x += kRevisitStepPx)
+          revisit_rays.push_back({x, y, camera.unproject(Eigen::Vector2d(x, y), 1.0)});
+    std::vector<uint64_t>& keys = revisit_keys;
+    keys.clear();
+    for (const GridRay& r : revisit_rays) {
+      const float d = depth_m.at<float>(r.y, r.x);
+      if (!(d >= opt.min_depth_m && d <= opt.max_depth_m)) continue;
+      keys.push_back(cell_key(T_world_camd * (r.ray * d)));
+    }
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    int back = 0;
+    const Pose T_cam_world = T_world_camd.inverse();
+    for (uint64_t key : keys) {
+      const auto it = final_cells.find(key);
+      if (it == final_cells.end()) continue;
+      for (int id : it->second) {
+        Face& f = faces[static_cast<size_t>(id)];
+        if (f.in_window || !depth_confirms(f, depth_m, T_cam_world)) continue;
+        f.in_window = true;
+        f.revisit_rebake = true;
+        f.last_seen_seq = seq - opt.window_frames;
+        window_faces.push_back(id);
+        ++back;
+      }
+    }
+    return back;
   }
 
   int bin_x(double x) const { return std::clamp(static_cast<int>(std::floor(x / kBinPx)) + 1, 0, bins_nx - 1); }
@@ -253,11 +361,12 @@ struct MeshMapper::Impl {
   void record_view(int id, const TexView& v, StoredFrame& sf) {
     Face& f = faces[static_cast<size_t>(id)];
     if (f.blended > 0) {
-      const bool better = opt.texture_views == 1 ? v.score > kRebakeGain * f.ref.score
-                                                 : v.resolution > kRebakeGain * f.ref.resolution;
+      const bool better = opt.texture_views == 1 || f.revisit_rebake ? v.score > kRebakeGain * f.ref.score
+                                                                     : v.resolution > kRebakeGain * f.ref.resolution;
       if (better) {
         f.blended = 0;
         f.blend_w = 0;
+        f.revisit_rebake = false;
       }
     }
     const int room = opt.texture_views - f.blended;
@@ -472,6 +581,7 @@ struct MeshMapper::Impl {
       if (!finite_pose(T)) throw Error(fmt::format("mapping: update_poses: anchor {} has a non-finite pose", id));
       it->second.T_world_anchor = T;
       for (int v : it->second.vertices) vertices[v].p_world = T * vertices[v].p_anchor;
+      for (int f : it->second.faces) reindex(f);
     }
   }
 
@@ -526,8 +636,15 @@ struct MeshMapper::Impl {
     // when their best view's image leaves the store).
     local.clear();
     window_faces.erase(std::remove_if(window_faces.begin(), window_faces.end(),
-                                      [&](int f) { return faces[f].last_seen_seq < seq - opt.window_frames; }),
+                                      [&](int f) {
+                                        if (faces[f].last_seen_seq >= seq - opt.window_frames) return false;
+                                        faces[f].in_window = false;
+                                        faces[f].revisit_rebake = false;
+                                        if (opt.revisit) index_final(f);
+                                        return true;
+                                      }),
                        window_faces.end());
+    if (opt.revisit) st.revisited = revisit_final_faces(in.depth_m, T_world_camd, seq);
     StoredFrame sf;
     sf.seq = seq;
     st.window_triangles = static_cast<int>(window_faces.size());
@@ -721,6 +838,8 @@ struct MeshMapper::Impl {
           }
         }
         face.created_seq = face.last_seen_seq = seq;
+        face.in_window = true;
+        anchors[vertices[face.v[0]].anchor].faces.push_back(static_cast<int>(faces.size()));
         TexView view;
         view.seq = seq;
         if (split) {

@@ -19,6 +19,14 @@
 // per-frame cost depends on what the camera saw recently, never on the size of the
 // global map, and no image older than N frames is kept.
 //
+// Revisits (MappingOptions::revisit): final triangles are kept in a voxel
+// index by centroid; a frame whose depth image sees one of those voxels
+// brings their triangles back into the window, so a surface seen again (an
+// overlapping survey swath, a loop) is extended and re-textured with a
+// clearly better view instead of meshed a second time over itself. The
+// lookup costs the voxels the frame sees, not the size of the map, and
+// update_poses() moves the index with the anchors.
+//
 // Anchoring: every vertex is stored in the frame of the keyframe (anchor) it
 // was made in; update_poses() moves the vertices of re-optimised anchors.
 #include <map>
@@ -85,6 +93,7 @@ struct MappingFrameStats {
   int rejected_overlap = 0; // would re-cover a visible window face on the same surface
   int window_vertices = 0;  // window vertices visible in this frame
   int window_triangles = 0; // triangles in the sliding window
+  int revisited = 0;        // final faces brought back into the window (MappingOptions::revisit)
   size_t vertices = 0;      // global mesh size after this frame
   size_t triangles = 0;
 };

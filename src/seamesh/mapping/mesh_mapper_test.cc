@@ -40,6 +40,34 @@ cv::Vec3d sample_page(const cv::Mat& page, const Eigen::Vector2f& uv) {
   return out;
 }
 
+// How many layers cover the plane z = const: the faces rasterised on a 2 mm
+// grid of the plane (x, y), cells covered at all and more than once, within
+// x in [x0, x1].
+struct Cover {
+  size_t cells = 0, multi = 0;
+};
+Cover plane_cover(const TexturedMesh& m, float x0 = -1e9f, float x1 = 1e9f) {
+  const float cell = 0.002f;
+  std::map<std::pair<int, int>, int> cover;
+  for (const auto& f : m.faces) {
+    const Eigen::Vector2f a = m.positions[f[0]].head<2>(), b = m.positions[f[1]].head<2>(), c = m.positions[f[2]].head<2>();
+    const Eigen::Vector2f lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
+    for (int y = static_cast<int>(std::ceil(lo.y() / cell)); y * cell <= hi.y(); ++y)
+      for (int x = static_cast<int>(std::ceil(lo.x() / cell)); x * cell <= hi.x(); ++x) {
+        const Eigen::Vector2f p(x * cell, y * cell);
+        if (p.x() < x0 || p.x() > x1) continue;
+        auto cross = [](Eigen::Vector2f u, Eigen::Vector2f v) { return u.x() * v.y() - u.y() * v.x(); };
+        const float d1 = cross(b - a, p - a), d2 = cross(c - b, p - b), d3 = cross(a - c, p - c);
+        const bool in = (d1 > 0 && d2 > 0 && d3 > 0) || (d1 < 0 && d2 < 0 && d3 < 0);
+        if (in) ++cover[{x, y}];
+      }
+  }
+  Cover out;
+  out.cells = cover.size();
+  for (const auto& [k, n] : cover) out.multi += n > 1;
+  return out;
+}
+
 TEST(MeshMapper, SlidingWindowOnAPlaneMakesOneLayerWithoutDuplicates) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MappingOptions o;
@@ -75,26 +103,115 @@ TEST(MeshMapper, SlidingWindowOnAPlaneMakesOneLayerWithoutDuplicates) {
     for (size_t j = i + 1; j < m.positions.size(); ++j)
       if ((m.positions[i] - m.positions[j]).norm() < min_m) ++too_close;
   EXPECT_EQ(too_close, 0);
-  // eq. 4: one layer. Rasterise the faces on a 2 mm grid of the plane and
-  // count cells covered more than once.
-  const float cell = 0.002f;
-  std::map<std::pair<int, int>, int> cover;
-  for (const auto& f : m.faces) {
-    const Eigen::Vector2f a = m.positions[f[0]].head<2>(), b = m.positions[f[1]].head<2>(), c = m.positions[f[2]].head<2>();
-    const Eigen::Vector2f lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
-    for (int y = static_cast<int>(std::ceil(lo.y() / cell)); y * cell <= hi.y(); ++y)
-      for (int x = static_cast<int>(std::ceil(lo.x() / cell)); x * cell <= hi.x(); ++x) {
-        const Eigen::Vector2f p(x * cell, y * cell);
-        auto cross = [](Eigen::Vector2f u, Eigen::Vector2f v) { return u.x() * v.y() - u.y() * v.x(); };
-        const float d1 = cross(b - a, p - a), d2 = cross(c - b, p - b), d3 = cross(a - c, p - c);
-        const bool in = (d1 > 0 && d2 > 0 && d3 > 0) || (d1 < 0 && d2 < 0 && d3 < 0);
-        if (in) ++cover[{x, y}];
-      }
+  // eq. 4: one layer.
+  const Cover c = plane_cover(m);
+  ASSERT_GT(c.cells, 10000u);
+  EXPECT_LT(static_cast<double>(c.multi) / c.cells, 0.03) << c.multi << " of " << c.cells << " cells";
+}
+
+// A surface seen again after its faces left the window (a survey's
+// overlapping swath, a loop): with revisits the final mesh comes back into
+// the window and is extended, one layer; without, it is meshed a second time
+// over itself.
+TEST(MeshMapper, RevisitedSurfaceIsExtendedNotMeshedTwice) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  for (bool revisit : {true, false}) {
+    SCOPED_TRACE(revisit ? "revisit on" : "revisit off");
+    MappingOptions o;
+    o.revisit = revisit;
+    MeshMapper mapper(cam, o);
+    // Frames 0-9 over x in [0, 0.23], 10-39 four metres away (the first
+    // faces leave the 25-frame window), 40-49 back over the first stretch.
+    std::vector<int> kept(50, 0), back(50, 0);
+    for (int i = 0; i < 50; ++i) {
+      const double x = i < 10 ? 0.025 * i : (i < 40 ? 4.0 + 0.025 * (i - 10) : 0.025 * (i - 40));
+      const Pose T = translation(x, 0.004 * (i % 10), 0);
+      const MappingFrameStats st = mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T));
+      kept[i] = st.kept;
+      back[i] = st.revisited;
+    }
+    int first = 0, second = 0;
+    for (int i = 0; i < 10; ++i) first += kept[i];
+    for (int i = 40; i < 50; ++i) second += kept[i];
+    const TexturedMesh m = mapper.build_mesh();
+    // The first stretch, as seen from x in [0, 0.23] at 1 m: x in [-0.55, 0.8].
+    const Cover c = plane_cover(m, -0.55f, 0.8f);
+    ASSERT_GT(c.cells, 50000u);
+    const double multi = static_cast<double>(c.multi) / c.cells;
+    if (revisit) {
+      EXPECT_GT(back[40], 300) << "the first stretch's faces did not come back";
+      EXPECT_EQ(back[20], 0) << "faces 4 m away came back";
+      EXPECT_LT(multi, 0.03) << c.multi << " of " << c.cells << " cells covered twice";
+      EXPECT_LT(second, first / 5) << "the second pass meshed the surface again";
+      for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
+    } else {
+      for (int b : back) EXPECT_EQ(b, 0);
+      EXPECT_GT(multi, 0.5) << "without revisits the second pass should make a second layer";
+      EXPECT_GT(second, first / 2);
+    }
   }
-  size_t multi = 0;
-  for (const auto& [k, n] : cover) multi += n > 1;
-  ASSERT_GT(cover.size(), 10000u);
-  EXPECT_LT(static_cast<double>(multi) / cover.size(), 0.03) << multi << " of " << cover.size() << " cells";
+}
+
+// Final faces come back only where the depth confirms them: after the
+// surface (or the pose) moved by 20 cm they stay final and the view is
+// meshed anew.
+TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MappingOptions o;
+  o.window_frames = 2;
+  MeshMapper mapper(cam, o);
+  const Pose T0 = Pose::Identity();
+  mapper.integrate(input_of(0, render_plane(cam, T0, 1.0), T0));
+  const size_t n0 = mapper.num_triangles();
+  for (int i = 1; i <= 3; ++i) {
+    const Pose T = translation(10.0 * i, 0, 0);
+    mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T));
+  }
+  const MappingFrameStats moved = mapper.integrate(input_of(4, render_plane(cam, T0, 1.2), T0));
+  EXPECT_EQ(moved.revisited, 0);
+  EXPECT_GT(moved.kept, static_cast<int>(n0) / 2);
+  // The same frame with the surface where it was: they come back.
+  for (int i = 5; i <= 7; ++i) {
+    const Pose T = translation(10.0 * i, 0, 0);
+    mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T));
+  }
+  const MappingFrameStats same = mapper.integrate(input_of(8, render_plane(cam, T0, 1.0), T0));
+  EXPECT_GE(same.revisited, static_cast<int>(n0) * 9 / 10);
+}
+
+// The index of final faces follows update_poses: an anchor moved 50 m
+// brings its faces back where the camera now sees them.
+TEST(MeshMapper, RevisitFindsFacesWhereUpdatePosesMovedThem) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  std::array<int, 2> kept{}, revisited{};
+  size_t n0 = 0;
+  for (bool revisit : {true, false}) {
+    MappingOptions o;
+    o.window_frames = 2;
+    o.revisit = revisit;
+    MeshMapper mapper(cam, o);
+    const Pose T0 = Pose::Identity();
+    mapper.integrate(input_of(0, render_plane(cam, T0, 1.0), T0, 0));
+    n0 = mapper.num_triangles();
+    ASSERT_GT(n0, 200u);
+    // Three frames far away: anchor 0's faces leave the window.
+    for (int i = 1; i <= 3; ++i) {
+      const Pose T = translation(10.0 * i, 0, 0);
+      EXPECT_EQ(mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T, i)).revisited, 0);
+    }
+    // Anchor 0 was really at x = 50 m (a loop closure, say).
+    mapper.update_poses({{0, translation(50.0, 0, 0)}});
+    const Pose T = translation(50.0, 0, 0);
+    const MappingFrameStats st = mapper.integrate(input_of(4, render_plane(cam, T, 1.0), T, 4));
+    kept[revisit] = st.kept;
+    revisited[revisit] = st.revisited;
+  }
+  EXPECT_GE(revisited[true], static_cast<int>(n0) * 9 / 10);
+  EXPECT_EQ(revisited[false], 0);
+  // Without revisits the view is meshed again from scratch; with them only
+  // what the first frame left out (its border, rejected samples) is added.
+  EXPECT_GT(kept[false], static_cast<int>(n0) * 8 / 10);
+  EXPECT_LT(kept[true], kept[false] / 2) << "the moved faces were meshed again";
 }
 
 TEST(MeshMapper, Eq4KeepsOnlyPointsOffTheWindowSurface) {
