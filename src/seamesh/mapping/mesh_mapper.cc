@@ -179,6 +179,7 @@ struct MeshMapper::Impl {
   int bins_nx = 0, bins_ny = 0;
   static constexpr double kBinPx = 16.0;
   static constexpr double kRebakeGain = 1.25;
+  static constexpr int kOverlapHits = 2;  // see overlaps_window_surface
   static constexpr int kMinGainSamples = 30;
   static constexpr double kMaxGain = 1.6;
   // At most this many leaving frames wait for their patches; beyond, the
@@ -304,10 +305,19 @@ struct MeshMapper::Impl {
   // A new triangle that covers part of a visible window face in the image
   // and lies on that face's surface (within d_min) would duplicate it: the
   // Delaunay of old + new points can re-cut old faces near the mesh border.
-  // Tested at the centroid and three inner points.
+  // Tested at the centroid and three inner points; it is a duplicate when
+  // kOverlapHits of them lie on window faces. One hit rejected every
+  // triangle that touched the old mesh, and the gaps along old faces stayed
+  // open (cracks, which also pull SSIM down at their edges); with two, a
+  // triangle that mostly fills a gap is kept. On tum_fr1_rpy_150 (GT poses,
+  // revisits on), 1 -> 2: coverage 89.4 -> 91.5 %, SSIM 0.605 -> 0.632,
+  // PSNR 18.74 -> 18.77 dB, depth error 1.21 -> 1.18 cm; on the demo's
+  // synthetic dive 84.4 -> 89.1 % and SSIM 0.677 -> 0.760; plane cells
+  // covered twice after a second pass (mesh_mapper_test) under 3 % -> 4.8 %.
   bool overlaps_window_surface(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& pc,
                                const std::vector<int>& visible_faces) const {
     static const double kW[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
+    int hits = 0;
     for (const auto& w : kW) {
       const Eigen::Vector2d q = w[0] * px[0] + w[1] * px[1] + w[2] * px[2];
       const Eigen::Vector3d p = w[0] * pc[0] + w[1] * pc[1] + w[2] * pc[2];
@@ -318,8 +328,10 @@ struct MeshMapper::Impl {
         const LocalVertex& b = local[vertices[face.v[1]].local];
         const LocalVertex& c = local[vertices[face.v[2]].local];
         if (point_in_triangle(q, a.px_undist, b.px_undist, c.px_undist) &&
-            point_plane_distance(a.p_cam, b.p_cam, c.p_cam, p) <= dmin)
-          return true;
+            point_plane_distance(a.p_cam, b.p_cam, c.p_cam, p) <= dmin) {
+          if (++hits >= kOverlapHits) return true;
+          break;
+        }
       }
     }
     return false;

@@ -141,7 +141,9 @@ TEST(MeshMapper, RevisitedSurfaceIsExtendedNotMeshedTwice) {
     if (revisit) {
       EXPECT_GT(back[40], 300) << "the first stretch's faces did not come back";
       EXPECT_EQ(back[20], 0) << "faces 4 m away came back";
-      EXPECT_LT(multi, 0.03) << c.multi << " of " << c.cells << " cells covered twice";
+      // A few percent: triangles that fill gaps along the old faces may
+      // overlap them a little (MeshMapper's kOverlapHits).
+      EXPECT_LT(multi, 0.07) << c.multi << " of " << c.cells << " cells covered twice";
       EXPECT_LT(second, first / 5) << "the second pass meshed the surface again";
       for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
     } else {
@@ -183,7 +185,8 @@ TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
 // brings its faces back where the camera now sees them.
 TEST(MeshMapper, RevisitFindsFacesWhereUpdatePosesMovedThem) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
-  std::array<int, 2> kept{}, revisited{};
+  std::array<int, 2> revisited{};
+  std::array<double, 2> multi{};
   size_t n0 = 0;
   for (bool revisit : {true, false}) {
     MappingOptions o;
@@ -203,15 +206,17 @@ TEST(MeshMapper, RevisitFindsFacesWhereUpdatePosesMovedThem) {
     mapper.update_poses({{0, translation(50.0, 0, 0)}});
     const Pose T = translation(50.0, 0, 0);
     const MappingFrameStats st = mapper.integrate(input_of(4, render_plane(cam, T, 1.0), T, 4));
-    kept[revisit] = st.kept;
     revisited[revisit] = st.revisited;
+    // The view of x = 50 m at 1 m: x in [49.4, 50.6].
+    const Cover c = plane_cover(mapper.build_mesh(), 49.4f, 50.6f);
+    multi[revisit] = static_cast<double>(c.multi) / std::max<size_t>(c.cells, 1);
   }
   EXPECT_GE(revisited[true], static_cast<int>(n0) * 9 / 10);
   EXPECT_EQ(revisited[false], 0);
-  // Without revisits the view is meshed again from scratch; with them only
-  // what the first frame left out (its border, rejected samples) is added.
-  EXPECT_GT(kept[false], static_cast<int>(n0) * 8 / 10);
-  EXPECT_LT(kept[true], kept[false] / 2) << "the moved faces were meshed again";
+  // Without revisits the view is meshed again over the moved faces; with
+  // them it stays one layer.
+  EXPECT_GT(multi[false], 0.5);
+  EXPECT_LT(multi[true], 0.07) << "the moved faces were meshed again";
 }
 
 TEST(MeshMapper, Eq4KeepsOnlyPointsOffTheWindowSurface) {
@@ -224,7 +229,7 @@ TEST(MeshMapper, Eq4KeepsOnlyPointsOffTheWindowSurface) {
     const auto st = mapper.integrate(input_of(1, render_plane(cam, Pose::Identity(), 1.005), Pose::Identity()));
     EXPECT_GT(st.window_vertices, 200);
     EXPECT_GT(st.rejected_plane, 0);
-    EXPECT_LT(st.kept, 10);
+    EXPECT_LT(st.kept, 25);  // gap fills at the mesh border only
   }
   {  // Surface 20 cm behind (> d_min): sampled again inside the projected mesh
      // (its triangles join old and new points across 20 cm: eq. 2 drops them).
