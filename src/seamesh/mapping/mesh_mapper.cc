@@ -645,7 +645,8 @@ struct MeshMapper::Impl {
 
     // 1. Project the window's vertices into this frame. Faces not seen for
     // N frames leave the window: they are final (their texture is baked
-    // when their best view's image leaves the store).
+    // when their best view's image leaves the store) and, with revisits,
+    // indexed; the final faces this frame's depth confirms come back.
     local.clear();
     window_faces.erase(std::remove_if(window_faces.begin(), window_faces.end(),
                                       [&](int f) {

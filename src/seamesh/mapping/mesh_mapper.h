@@ -15,7 +15,8 @@
 // view) when its image leaves the window, a bounded number of texels per
 // frame (MappingOptions::bake_texels_per_frame) so no frame pays for a
 // burst of copies. A patch starts again only for a clearly better view (25%
-// higher score with one view, 25% higher resolution with several). So the
+// higher score with one view, 25% higher resolution with several, 25% higher
+// score again for a triangle back from a revisit). So the
 // per-frame cost depends on what the camera saw recently, never on the size of the
 // global map, and no image older than N frames is kept.
 //
