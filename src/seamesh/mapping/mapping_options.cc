@@ -80,6 +80,7 @@ MappingOptions read_mapping_options(const Settings& s) {
   D("grazing_d", o.grazing_d, 0, 0.999);
   I("window_frames", o.window_frames, 1, 1000);
   o.revisit = s.get_bool_or("Mapping.revisit", o.revisit);
+  o.fill_gaps = s.get_bool_or("Mapping.fill_gaps", o.fill_gaps);
   D("revisit_cell_m", o.revisit_cell_m, 0.01, 10);
   D("min_dist_to_projected_px", o.min_dist_to_projected_px, 0);
   D("d_min_m", o.d_min_m, 0);

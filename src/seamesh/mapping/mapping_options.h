@@ -85,6 +85,18 @@ struct MappingOptions {
   // (a revisited surface gets a second layer).
   bool revisit = true;
   double revisit_cell_m = 0.2;
+  // Gap filling: a triangle of the re-triangulation made of window vertices
+  // only (all inside the image, not a face yet) is added too when it passes
+  // eq. 1-3 and does not duplicate the window surface, so gaps left between
+  // faces made from different views close. false: only triangles with a new
+  // point are added (the paper's rule). On tum_fr1_rpy_150 (GT poses,
+  // revisits on) coverage 91.5 -> 93.4 %, SSIM 0.632 -> 0.648, PSNR 18.77
+  // -> 18.92 dB; on the demo's dive 89.1 -> 91.8 %, SSIM 0.760 -> 0.793.
+  // Off by default for its cost: +8.8 % instructions per frame (callgrind;
+  // a third testing candidate triangles, the rest texturing what it adds),
+  // which would leave the 4 ms per-frame budget without margin on this
+  // 2-core machine.
+  bool fill_gaps = false;
 
   // --- Depth fusion.
   // A window vertex seen again, with a measured depth within d_min of where

@@ -337,6 +337,19 @@ struct MeshMapper::Impl {
     return false;
   }
 
+  // Whether the triangle of window vertices a, b, c is a visible window
+  // face already (looked up in the bin of its centroid).
+  bool is_visible_face(const LocalVertex& a, const LocalVertex& b, const LocalVertex& c,
+                       const std::vector<int>& visible_faces) const {
+    const Eigen::Vector2d q = (a.px_undist + b.px_undist + c.px_undist) / 3.0;
+    for (int id : bins[static_cast<size_t>(bin_y(q.y())) * bins_nx + bin_x(q.x())]) {
+      const Eigen::Vector3i& v = faces[visible_faces[id]].v;
+      const auto has = [&v](int x) { return v[0] == x || v[1] == x || v[2] == x; };
+      if (has(a.id) && has(b.id) && has(c.id)) return true;
+    }
+    return false;
+  }
+
   // The colour scale that brings `img` to the map's exposure: the median,
   // over the window vertices seen in it, of (vertex colour) / (image colour),
   // each the sum of the three channels (a gain, as auto-exposure and the
@@ -804,7 +817,12 @@ struct MeshMapper::Impl {
     if (!fresh.empty()) {
       const std::vector<Eigen::Vector3i> tris = delaunay_triangulate(pts2d);
       for (const Eigen::Vector3i& t : tris) {
-        if (t[0] < nw && t[1] < nw && t[2] < nw) continue;  // only old vertices: not new
+        if (t[0] < nw && t[1] < nw && t[2] < nw) {  // only old vertices: new only where it fills a gap
+          if (!opt.fill_gaps) continue;
+          const LocalVertex &la = local[tri_local[t[0]]], &lb = local[tri_local[t[1]]], &lc = local[tri_local[t[2]]];
+          if (!(la.in_image && lb.in_image && lc.in_image)) continue;
+          if (is_visible_face(la, lb, lc, visible_faces)) continue;  // most of them: an existing face
+        }
         std::array<Eigen::Vector2d, 3> px;
         std::array<Eigen::Vector3d, 3> pc;
         for (int k = 0; k < 3; ++k) {

@@ -154,6 +154,30 @@ TEST(MeshMapper, RevisitedSurfaceIsExtendedNotMeshedTwice) {
   }
 }
 
+// Gap filling: a small lp_px leaves gaps in the first frame's mesh (eq. 1
+// drops its longer triangles). Seen again from twice as far, those
+// triangles are short enough, but all their vertices are window vertices,
+// and the gaps are too narrow for new points (min_dist_to_projected_px):
+// only gap filling closes them, in one layer.
+TEST(MeshMapper, GapFillingClosesGapsBetweenWindowVertices) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  std::array<Cover, 2> cover{};
+  for (bool fill : {false, true}) {
+    MappingOptions o;
+    o.fill_gaps = fill;
+    o.lp_px = 22;
+    MeshMapper mapper(cam, o);
+    mapper.integrate(input_of(0, render_plane(cam, Pose::Identity(), 1.0), Pose::Identity()));
+    const Pose back = translation(0, 0, -1.0);
+    mapper.integrate(input_of(1, render_plane(cam, back, 1.0), back));
+    // The first frame's view: x in [-0.61, 0.61] at 1 m.
+    cover[fill] = plane_cover(mapper.build_mesh(), -0.5f, 0.5f);
+  }
+  EXPECT_GT(cover[true].cells, cover[false].cells * 23 / 20)
+      << cover[true].cells << " against " << cover[false].cells << " cells";
+  EXPECT_LT(static_cast<double>(cover[true].multi) / cover[true].cells, 0.03);
+}
+
 // Final faces come back only where the depth confirms them: after the
 // surface (or the pose) moved by 20 cm they stay final and the view is
 // meshed anew.
