@@ -157,7 +157,12 @@ struct MeshMapper::Impl {
   struct Anchor {
     Pose T_world_anchor;
     std::vector<int> vertices;
-    std::vector<int> faces;  // faces whose first vertex is anchored here (re-indexed when it moves)
+    // Faces whose first vertex is anchored here, re-keyed in the index of
+    // final faces when the anchor moves. A face whose other vertices belong
+    // to other anchors is not re-keyed when only those move; its centroid
+    // moves by a fraction of their correction, which matters for the 0.2 m
+    // voxels only after large (loop-closure) corrections.
+    std::vector<int> faces;
   };
   std::unordered_map<int, Anchor> anchors;
   std::deque<StoredFrame> store;  // the last N frames' images
