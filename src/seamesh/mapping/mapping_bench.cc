@@ -153,11 +153,14 @@ int main(int argc, char** argv) {
       sum.new_points += s.new_points; sum.kept += s.kept; sum.rejected_2d += s.rejected_2d;
       sum.rejected_edge_3d += s.rejected_edge_3d; sum.rejected_angle += s.rejected_angle;
       sum.rejected_overlap += s.rejected_overlap; sum.window_vertices += s.window_vertices;
+      sum.revisited += s.revisited;
     }
     fmt::print("  totals: sampled {} rejected_depth {} rejected_plane {} new_points {} | triangles kept {} "
-               "rejected_2d {} rejected_edge_3d {} rejected_angle {} rejected_overlap {} | mean window vertices {}\n",
+               "rejected_2d {} rejected_edge_3d {} rejected_angle {} rejected_overlap {} | mean window vertices {} | "
+               "revisited {}\n",
                sum.sampled, sum.rejected_depth, sum.rejected_plane, sum.new_points, sum.kept, sum.rejected_2d,
-               sum.rejected_edge_3d, sum.rejected_angle, sum.rejected_overlap, n ? sum.window_vertices / int(n) : 0);
+               sum.rejected_edge_3d, sum.rejected_angle, sum.rejected_overlap, n ? sum.window_vertices / int(n) : 0,
+               sum.revisited);
     TexturedMesh mesh = r.mapper->build_mesh(TextureSource::kEnhanced);
     if (vertex_colours) {  // diagnostic: the mesh with its vertex colours only
       mesh.pages.clear();
