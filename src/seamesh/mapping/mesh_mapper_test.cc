@@ -179,29 +179,30 @@ TEST(MeshMapper, GapFillingClosesGapsBetweenWindowVertices) {
 }
 
 // Final faces come back only where the depth confirms them: after the
-// surface (or the pose) moved by 20 cm they stay final and the view is
-// meshed anew.
+// surface (or the pose) moved by 8 cm, within the same 0.2 m voxels, they
+// stay final and the view is meshed anew.
 TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MappingOptions o;
   o.window_frames = 2;
   MeshMapper mapper(cam, o);
   const Pose T0 = Pose::Identity();
-  mapper.integrate(input_of(0, render_plane(cam, T0, 1.0), T0));
+  // z = 1.1 and 1.18 m lie in the same voxel layer (5.5 and 5.9 cells).
+  mapper.integrate(input_of(0, render_plane(cam, T0, 1.1), T0));
   const size_t n0 = mapper.num_triangles();
   for (int i = 1; i <= 3; ++i) {
     const Pose T = translation(10.0 * i, 0, 0);
-    mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T));
+    mapper.integrate(input_of(i, render_plane(cam, T, 1.1), T));
   }
-  const MappingFrameStats moved = mapper.integrate(input_of(4, render_plane(cam, T0, 1.2), T0));
+  const MappingFrameStats moved = mapper.integrate(input_of(4, render_plane(cam, T0, 1.18), T0));
   EXPECT_EQ(moved.revisited, 0);
   EXPECT_GT(moved.kept, static_cast<int>(n0) / 2);
   // The same frame with the surface where it was: they come back.
   for (int i = 5; i <= 7; ++i) {
     const Pose T = translation(10.0 * i, 0, 0);
-    mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T));
+    mapper.integrate(input_of(i, render_plane(cam, T, 1.1), T));
   }
-  const MappingFrameStats same = mapper.integrate(input_of(8, render_plane(cam, T0, 1.0), T0));
+  const MappingFrameStats same = mapper.integrate(input_of(8, render_plane(cam, T0, 1.1), T0));
   EXPECT_GE(same.revisited, static_cast<int>(n0) * 9 / 10);
 }
 
