@@ -609,6 +609,9 @@ struct MeshMapper::Impl {
       auto it = anchors.find(id);
       if (it == anchors.end()) continue;
       if (!finite_pose(T)) throw Error(fmt::format("mapping: update_poses: anchor {} has a non-finite pose", id));
+      // Unchanged (the pipeline passes every keyframe; local BA moves a
+      // few): nothing to move, so the cost is that of the anchors that moved.
+      if (it->second.T_world_anchor.matrix() == T.matrix()) continue;
       it->second.T_world_anchor = T;
       for (int v : it->second.vertices) vertices[v].p_world = T * vertices[v].p_anchor;
       for (int f : it->second.faces) reindex(f);

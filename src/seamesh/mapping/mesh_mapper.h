@@ -119,7 +119,8 @@ class MeshMapper {
 
   // New poses of anchors (keyframes) after bundle adjustment or loop closure:
   // every vertex anchored to one of them moves rigidly with it. Unknown ids
-  // are ignored. Cost: the vertices of those anchors.
+  // are ignored, and so are unchanged poses. Cost: the vertices and faces of
+  // the anchors that moved.
   void update_poses(const std::map<int, Pose>& T_world_anchor);
 
   // The whole mesh so far (final triangles and those still in the window),
