@@ -204,6 +204,10 @@ struct MeshMapper::Impl {
     bins_nx = static_cast<int>(std::ceil(c.width() / kBinPx)) + 2;
     bins_ny = static_cast<int>(std::ceil(c.height() / kBinPx)) + 2;
     bins.resize(static_cast<size_t>(bins_nx) * bins_ny);
+    if (opt.revisit)  // the revisit lookup's sample grid: rays at unit depth, undistorted once
+      for (int y = kRevisitStepPx / 2; y < c.height(); y += kRevisitStepPx)
+        for (int x = kRevisitStepPx / 2; x < c.width(); x += kRevisitStepPx)
+          revisit_rays.push_back({x, y, c.unproject(Eigen::Vector2d(x, y), 1.0)});
   }
 
   double view_resolution(const std::array<Eigen::Vector3d, 3>& p) const {
@@ -271,12 +275,8 @@ struct MeshMapper::Impl {
   // frame's depth image sees (a sample every kRevisitStepPx) and that its
   // depth confirms (depth_confirms), each as if last seen N frames ago.
   // Returns how many came back.
-  int revisit_final_faces(const cv::Mat& depth_m, const Pose& T_world_camd, int seq) {
+  int revisit_final_faces(const cv::Mat& depth_m, const Pose& T_world_camd, const Pose& T_cam_world, int seq) {
     if (final_cells.empty()) return 0;
-    if (revisit_rays.empty())  // the sample grid's rays at unit depth, undistorted once
-      for (int y = kRevisitStepPx / 2; y < camera.height(); y += kRevisitStepPx)
-        for (int x = kRevisitStepPx / 2; x < camera.width(); x += kRevisitStepPx)
-          revisit_rays.push_back({x, y, camera.unproject(Eigen::Vector2d(x, y), 1.0)});
     std::vector<uint64_t>& keys = revisit_keys;
     keys.clear();
     for (const GridRay& r : revisit_rays) {
@@ -287,7 +287,6 @@ struct MeshMapper::Impl {
     std::sort(keys.begin(), keys.end());
     keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
     int back = 0;
-    const Pose T_cam_world = T_world_camd.inverse();
     for (uint64_t key : keys) {
       const auto it = final_cells.find(key);
       if (it == final_cells.end()) continue;
@@ -678,7 +677,7 @@ struct MeshMapper::Impl {
                                         return true;
                                       }),
                        window_faces.end());
-    if (opt.revisit) st.revisited = revisit_final_faces(in.depth_m, T_world_camd, seq);
+    if (opt.revisit) st.revisited = revisit_final_faces(in.depth_m, T_world_camd, T_cam_world, seq);
     StoredFrame sf;
     sf.seq = seq;
     st.window_triangles = static_cast<int>(window_faces.size());
