@@ -215,6 +215,17 @@ class PoseOnlyCost final : public ceres::CostFunction {
   RotationVectorCache* cache_;
 };
 
+// The two-stage schedule's switch, shared by the BA costs: during the one
+// evaluation where `classify` is set, each cost compares its own chi2 with
+// the 95 % bound of its kind and disables itself above it (or behind the
+// camera), as ORB-SLAM2 drops its outliers between the stages.
+struct BaStageSwitch {
+  bool classify = false;
+};
+inline bool ba_outlier(const double* r, int dim) {
+  return r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > (dim == 3 ? 7.815 : 5.991);
+}
+
 // Parameter blocks: t_cam_world (3), w (3, the rotation vector of
 // RotationVectorCache), p_world (3).
 // A disabled cost (an outlier, in the refinement stage) contributes a zero
@@ -223,9 +234,8 @@ class PoseOnlyCost final : public ceres::CostFunction {
 class BaCost final : public ceres::SizedCostFunction<3, 3, 3, 3> {
  public:
   BaCost(const ProjectionModel& m, const Eigen::Vector3d& obs, double inv_sigma, int dim, RotationVectorCache* cache,
-         int slot)
-      : m_(m), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache), slot_(slot) {}
-  void disable() { enabled_ = false; }
+         int slot, const BaStageSwitch* stage)
+      : m_(m), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache), slot_(slot), stage_(stage) {}
   bool Evaluate(double const* const* params, double* r, double** J) const override {
     if (!enabled_) {
       std::fill(r, r + 3, 0.0);
@@ -240,8 +250,12 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 3, 3> {
     Eigen::Matrix3d Jt, Jr, Jx;
     const bool want = J != nullptr;
     if (!ba_residual(m_, *R, t, p, obs_, s_, dim_, r, want && J[0] ? &Jt : nullptr, want && J[1] ? &Jr : nullptr,
-                     want && J[2] ? &Jx : nullptr))
-      return false;
+                     want && J[2] ? &Jx : nullptr) ||
+        (stage_->classify && ba_outlier(r, dim_))) {
+      if (!stage_->classify) return false;
+      enabled_ = false;
+      return Evaluate(params, r, J);
+    }
     if (!want) return true;
     using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
     if (J[0]) Eigen::Map<RowMajor3>{J[0]} = Jt;
@@ -257,7 +271,8 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 3, 3> {
   int dim_;
   RotationVectorCache* cache_;
   int slot_;
-  bool enabled_ = true;
+  const BaStageSwitch* stage_;
+  mutable bool enabled_ = true;  // set off by the stage switch (Ceres evaluates on one thread here)
 };
 
 // An observation from a fixed keyframe: its pose is data, not a parameter
@@ -269,9 +284,8 @@ class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
  public:
   // R and t (3 doubles) stay valid and constant through the solve.
   BaFixedCost(const ProjectionModel& m, const Eigen::Matrix3d* R, const double* t, const Eigen::Vector3d& obs,
-              double inv_sigma, int dim)
-      : m_(m), R_(R), t_(t), obs_(obs), s_(inv_sigma), dim_(dim) {}
-  void disable() { enabled_ = false; }
+              double inv_sigma, int dim, const BaStageSwitch* stage)
+      : m_(m), R_(R), t_(t), obs_(obs), s_(inv_sigma), dim_(dim), stage_(stage) {}
   bool Evaluate(double const* const* params, double* r, double** J) const override {
     if (!enabled_) {
       std::fill(r, r + 3, 0.0);
@@ -282,8 +296,12 @@ class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
     Eigen::Matrix3d Jx;
     const bool want = J != nullptr && J[0] != nullptr;
     if (!ba_residual(m_, *R_, Eigen::Vector3d(t_[0], t_[1], t_[2]), p, obs_, s_, dim_, r, nullptr, nullptr,
-                     want ? &Jx : nullptr))
-      return false;
+                     want ? &Jx : nullptr) ||
+        (stage_->classify && ba_outlier(r, dim_))) {
+      if (!stage_->classify) return false;
+      enabled_ = false;
+      return Evaluate(params, r, J);
+    }
     if (want) Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{J[0]} = Jx;
     return true;
   }
@@ -295,22 +313,95 @@ class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
   Eigen::Vector3d obs_;
   double s_;
   int dim_;
-  bool enabled_ = true;
+  const BaStageSwitch* stage_;
+  mutable bool enabled_ = true;
 };
 
 ProjectionModel model_of(const FrameCamera& c) {
   return {c.camera.fx(), c.camera.fy(), c.camera.cx(), c.camera.cy(), c.bf};
 }
 
-class AbortCallback final : public ceres::IterationCallback {
+// Runs both stages of the BA schedule in one Ceres solve. Ceres evaluates
+// the Jacobians after every accepted step, and each solve preprocesses the
+// problem again: two solves cost a preprocessing and a Jacobian evaluation
+// more than one. So at the Jacobian evaluation that starts the first
+// refinement iteration, this removes the Huber loss (the wrappers) and has
+// the costs classify themselves (BaStageSwitch); the steps from there on are
+// the refinement's. Ceres re-evaluates the cost with every Jacobian, so the
+// steps after the switch are judged against the refinement's cost. Also
+// stops the solve when `abort` is raised.
+class BaSchedule final : public ceres::EvaluationCallback, public ceres::IterationCallback {
  public:
-  explicit AbortCallback(const std::atomic<bool>* a) : a_(a) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
-    return a_ && a_->load() ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  // The parameter blocks `snapshot` copies in and out: the refinement's
+  // tolerance is applied here, not by Ceres (see operator()).
+  using Blocks = std::vector<std::pair<double*, int>>;
+  BaSchedule(int iterations_robust, int iterations_refine, double refine_tolerance, ceres::LossFunctionWrapper* mono,
+             ceres::LossFunctionWrapper* stereo, const std::atomic<bool>* abort)
+      : robust_(iterations_robust), refine_(iterations_refine), tolerance_(refine_tolerance), mono_(mono),
+        stereo_(stereo), abort_(abort) {}
+  void set_blocks(Blocks blocks) { blocks_ = std::move(blocks); }
+  void PrepareForEvaluation(bool evaluate_jacobians, bool) override {
+    // The Jacobians of iteration k are evaluated before its callback, so
+    // this evaluation belongs to iteration done_ + 1; the parameter blocks
+    // hold the robust stage's solution.
+    if (evaluate_jacobians && !switched_ && refine_ > 0 && done_ + 1 >= robust_) switch_to_refinement();
+    stage.classify = classify_next_;
+    if (classify_next_) save();
+    classify_next_ = false;
   }
+  // Needs Solver::Options::update_state_every_iteration (the parameter
+  // blocks hold the iteration's point).
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    done_ = s.iteration;
+    if (abort_ && abort_->load()) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    if (switched_ && s.iteration > switch_iteration_) {
+      // A refinement step. Ceres' function tolerance would end the solve
+      // without taking a step that lowers the cost by less than the
+      // tolerance; the robust stage keeps Ceres' own (smaller) one, so the
+      // refinement's is applied here: such a step is undone after the solve.
+      const double before = s.step_is_successful ? s.cost + s.cost_change : s.cost;
+      if (std::abs(s.cost_change) <= tolerance_ * before) {
+        restore_ = s.step_is_successful;
+        return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+      }
+      if (s.step_is_successful) save();
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  // The switch where the solve ended before reaching it (the robust stage
+  // converged, or it had no iterations): the next evaluation classifies.
+  void switch_to_refinement() {
+    switched_ = true;
+    switch_iteration_ = done_ + 1;
+    mono_->Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
+    stereo_->Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
+    classify_next_ = true;
+  }
+  // After a solve: puts back the point before an undone refinement step.
+  void finish() {
+    if (restore_)
+      for (size_t b = 0, o = 0; b < blocks_.size(); o += blocks_[b].second, ++b)
+        std::copy(saved_.begin() + o, saved_.begin() + o + blocks_[b].second, blocks_[b].first);
+    restore_ = false;
+  }
+  void restart() { done_ = -1; switch_iteration_ = 0; }  // before a second solve
+  bool switched() const { return switched_; }
+  BaStageSwitch stage;
 
  private:
-  const std::atomic<bool>* a_;
+  void save() {
+    saved_.clear();
+    for (const auto& [p, n] : blocks_) saved_.insert(saved_.end(), p, p + n);
+  }
+  int robust_, refine_;
+  double tolerance_;
+  ceres::LossFunctionWrapper *mono_, *stereo_;
+  const std::atomic<bool>* abort_;
+  Blocks blocks_;
+  std::vector<double> saved_;
+  int done_ = -1;              // the last iteration whose callback ran
+  int switch_iteration_ = 0;   // the iteration whose Jacobians were the refinement's first
+  bool switched_ = false, classify_next_ = false, restore_ = false;
 };
 
 // One observation of a BA problem: keyframe slot, point slot, keypoint index.
@@ -322,7 +413,8 @@ struct BaObs {
 
 // Two-stage bundle adjustment shared by local and global BA (ORB-SLAM2's
 // schedule): Huber-robust iterations, chi2 outlier classification, then
-// iterations without the loss and without the outliers, classified again.
+// iterations without the loss and without the outliers, classified again;
+// both stages in one Ceres solve (BaSchedule).
 // Poses kf_x with kf_fixed set stay constant. `outlier` gets one flag per
 // observation (chi2 above the 95% bound, or behind the camera).
 struct SolveBaStats {
@@ -339,6 +431,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   // building the problem again.
   ceres::LossFunctionWrapper loss_mono(&huber_mono, ceres::DO_NOT_TAKE_OWNERSHIP);
   ceres::LossFunctionWrapper loss_stereo(&huber_stereo, ceres::DO_NOT_TAKE_OWNERSHIP);
+  BaSchedule schedule(iterations_robust, iterations_refine, refine_tolerance, &loss_mono, &loss_stereo, abort);
   // Rotations as rotation vectors about the starting rotations (see
   // RotationVectorCache); written back into kf_x's quaternions at the end.
   std::vector<Eigen::Matrix3d> R0(kf_x.size());
@@ -356,15 +449,16 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
     const auto& ob = obs[i];
     if (kf_fixed[ob.kf_i]) {
       slot[i] = static_cast<int>(fixed_costs.size());
-      fixed_costs.emplace_back(model, &rotations.start(ob.kf_i), kf_x[ob.kf_i].data(), ob.z, ob.s, ob.dim);
+      fixed_costs.emplace_back(model, &rotations.start(ob.kf_i), kf_x[ob.kf_i].data(), ob.z, ob.s, ob.dim,
+                               &schedule.stage);
     } else {
       slot[i] = static_cast<int>(costs.size());
-      costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i);
+      costs.emplace_back(model, ob.z, ob.s, ob.dim, &rotations, ob.kf_i, &schedule.stage);
     }
   }
   outlier.assign(obs.size(), 0);
-  AbortCallback cb(abort);
   ceres::Problem::Options po;
+  po.evaluation_callback = &schedule;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   // The blocks are built here from checked inputs (sizes fixed by BaCost,
@@ -395,61 +489,71 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
       ordering->AddElementToGroup(p, 0);
     }
   }
-  std::vector<Pose> T(kf_x.size());  // the poses after each stage (the chi2 pass, then the result)
   const int n_cams = static_cast<int>(std::count(kf_used.begin(), kf_used.end(), 1));
-  for (int stage = 0; stage < 2; ++stage) {
-    const int iterations = stage == 0 ? iterations_robust : iterations_refine;
-    if (stage == 1) {
-      loss_mono.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
-      loss_stereo.Reset(nullptr, ceres::DO_NOT_TAKE_OWNERSHIP);
-      for (size_t i = 0; i < obs.size(); ++i)
-        if (outlier[i]) {
-          if (kf_fixed[obs[i].kf_i]) fixed_costs[slot[i]].disable();
-          else costs[slot[i]].disable();
-        }
-    }
-    if (iterations > 0) {
-      ceres::Solver::Options so;
-      // Dense Schur up to a few dozen cameras; beyond that the reduced camera
-      // matrix is sparse (a long trajectory) and a sparse Schur pays off.
-      so.linear_solver_type = ceres::DENSE_SCHUR;
-      if (n_cams > 60 && ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
-        so.linear_solver_type = ceres::SPARSE_SCHUR;
-      // Shared by both stages: Ceres changes an ordering only to remove the
-      // constant and unused blocks from it, and this problem has none.
-      so.linear_solver_ordering = ordering;
-      so.max_num_iterations = iterations;
-      // Levenberg-Marquardt damps with diag(J^T J), which makes its steps
-      // invariant to a column scaling of J: Jacobi scaling would only
-      // rescale the columns of every Jacobian (9% of the solve in callgrind).
-      so.jacobi_scaling = false;
-      if (stage == 1) so.function_tolerance = refine_tolerance;
-      so.logging_type = ceres::SILENT;
-      so.num_threads = 1;
-      if (abort) so.callbacks.push_back(&cb);
-      ceres::Solver::Summary summary;
-      ceres::Solve(so, &problem, &summary);
-      if (stats) {
-        stats->iterations += static_cast<int>(summary.iterations.size()) - 1;
-        stats->setup_ms += 1e3 * summary.preprocessor_time_in_seconds;
-        stats->evaluate_ms += 1e3 * (summary.residual_evaluation_time_in_seconds + summary.jacobian_evaluation_time_in_seconds);
-        stats->linear_ms += 1e3 * summary.linear_solver_time_in_seconds;
-      }
-    }
+  {
+    BaSchedule::Blocks blocks;
     for (size_t k = 0; k < kf_x.size(); ++k)
-      if (kf_used[k]) {
-        T[k].linear() = rotations.rotation(k, kf_w[k].data());
-        T[k].translation() = Eigen::Vector3d(kf_x[k][0], kf_x[k][1], kf_x[k][2]);
+      if (kf_used[k] && !kf_fixed[k]) {
+        blocks.emplace_back(kf_x[k].data(), 3);
+        blocks.emplace_back(kf_w[k].data(), 3);
       }
-    for (size_t i = 0; i < obs.size(); ++i) {
-      const auto& ob = obs[i];
-      double r[3];
-      const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
-      const bool ok = reprojection_residual(model, T[ob.kf_i], p, ob.z, ob.s, ob.dim, r, nullptr, nullptr);
-      const double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
-      outlier[i] = chi2 > (ob.dim == 3 ? 7.815 : 5.991);
+    for (size_t p = 0; p < pt_x.size(); ++p)
+      if (pt_used[p]) blocks.emplace_back(pt_x[p].data(), 3);
+    schedule.set_blocks(std::move(blocks));
+  }
+  auto solve = [&](int iterations, double function_tolerance) {
+    ceres::Solver::Options so;
+    // Dense Schur up to a few dozen cameras; beyond that the reduced camera
+    // matrix is sparse (a long trajectory) and a sparse Schur pays off.
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    if (n_cams > 60 && ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
+      so.linear_solver_type = ceres::SPARSE_SCHUR;
+    // Ceres changes an ordering only to remove the constant and unused
+    // blocks from it, and this problem has none.
+    so.linear_solver_ordering = ordering;
+    so.max_num_iterations = iterations;
+    // Levenberg-Marquardt damps with diag(J^T J), which makes its steps
+    // invariant to a column scaling of J: Jacobi scaling would only
+    // rescale the columns of every Jacobian (9% of the solve in callgrind).
+    so.jacobi_scaling = false;
+    so.function_tolerance = function_tolerance;
+    so.logging_type = ceres::SILENT;
+    so.num_threads = 1;
+    so.callbacks.push_back(&schedule);
+    so.update_state_every_iteration = true;  // the schedule's snapshots read the blocks
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    schedule.finish();
+    if (stats) {
+      stats->iterations += static_cast<int>(summary.iterations.size()) - 1;
+      stats->setup_ms += 1e3 * summary.preprocessor_time_in_seconds;
+      stats->evaluate_ms += 1e3 * (summary.residual_evaluation_time_in_seconds + summary.jacobian_evaluation_time_in_seconds);
+      stats->linear_ms += 1e3 * summary.linear_solver_time_in_seconds;
     }
-    if (abort && abort->load()) break;
+  };
+  // Both stages in one solve; the robust stage keeps Ceres' default
+  // function tolerance, the refinement has one step by default (see
+  // LocalBaOptions::iterations_refine).
+  if (iterations_robust + iterations_refine > 0) solve(iterations_robust + iterations_refine, 1e-6);
+  // The robust stage converged before the switch: the refinement is a solve
+  // of its own, from the classification at the robust solution.
+  if (iterations_refine > 0 && !schedule.switched() && !(abort && abort->load())) {
+    schedule.restart();
+    schedule.switch_to_refinement();
+    solve(iterations_refine, refine_tolerance);
+  }
+  std::vector<Pose> T(kf_x.size());
+  for (size_t k = 0; k < kf_x.size(); ++k)
+    if (kf_used[k]) {
+      T[k].linear() = rotations.rotation(k, kf_w[k].data());
+      T[k].translation() = Eigen::Vector3d(kf_x[k][0], kf_x[k][1], kf_x[k][2]);
+    }
+  for (size_t i = 0; i < obs.size(); ++i) {
+    const auto& ob = obs[i];
+    double r[3];
+    const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
+    outlier[i] = !reprojection_residual(model, T[ob.kf_i], p, ob.z, ob.s, ob.dim, r, nullptr, nullptr) ||
+                 ba_outlier(r, ob.dim);
   }
   for (size_t k = 0; k < kf_x.size(); ++k)
     if (kf_used[k] && !kf_fixed[k]) pose_to_params(T[k], kf_x[k].data());

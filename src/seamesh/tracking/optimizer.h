@@ -105,8 +105,9 @@ struct LocalBaOptions {
   // instructions without the scaling and -> 7.70 G with the rotation vector
   // instead of a quaternion manifold, same trajectory (ATE to 0.1 mm).
   // Each Ceres solve has a fixed cost of ~5 ms here (preprocessing, Schur
-  // structure, first evaluation), so the refinement is ~1/3 of local BA for
-  // ~1 iteration. Cheaper schedules tried (nFeatures 900/1000/1100, clean and
+  // structure, first evaluation), so a refinement solved on its own was ~1/3
+  // of local BA for ~1 iteration (hence the one solve below). Cheaper
+  // schedules tried (nFeatures 900/1000/1100, clean and
   // --degrade; the defaults lose no frame in any of the six runs): no
   // refinement lost 3 frames in 2 of 3 degraded runs (ATE up to 0.056 m),
   // 5 robust iterations and no refinement likewise; 3 robust iterations, 3
@@ -114,21 +115,33 @@ struct LocalBaOptions {
   // iterations) or 1e-4 (3.3) lost 2-3 frames in 2 of 3 and 1 of 3. Fewer
   // fixed keyframes: 5 (-15 % observations) or 7 (-7 %) lost none but moved
   // the degraded ATE median from 0.0148 to 0.0158 / 0.0152 m.
-  // Where the time goes now (callgrind over local mapping, 7.26 G
+  // Both stages run in one Ceres solve (optimizer.cc, BaSchedule): at the
+  // Jacobian evaluation that starts the refinement the Huber loss is removed
+  // and the costs classify themselves, and the refinement's tolerance is
+  // applied by undoing a step that lowers the cost by less than it. Two
+  // solves cost a second preprocessing and a second evaluation at the robust
+  // solution; callgrind over local mapping, 35 keyframes: see the README.
+  // The one difference from two solves is Levenberg-Marquardt's trust
+  // region, which carries over into the refinement step instead of starting
+  // again at 1e4; it moves the step by ~1e-7 of the cost, and the
+  // trajectories only as far as such changes move them (below).
+  // Robustness of this schedule, measured on nFeatures values that were not
+  // used to choose it (850/950/1050/1150, clean and --degrade): two solves
+  // lost 2-3 frames in 3 of the 4 degraded runs, one solve in 2 of 4; the
+  // clean ATE 0.0125-0.0252 m against 0.0124-0.0245 m. The earlier figures
+  // above were chosen on 900/1000/1100 and are the better for it.
+  // Where the time went with two solves (callgrind over local mapping, 7.26 G
   // instructions for 35 keyframes): Ceres' evaluations 36 % (per residual
   // block and evaluation ~1900 instructions of Ceres' own: NaN fill and
   // check, loss correction, gradient, against ~300 for the residual and its
   // Jacobians), the Schur eliminations 33 %, preprocessing 7 %, building the
-  // problem 4 %; everything outside local BA 5 %. Each local BA evaluates
-  // the Jacobians 7 times: once at the start of each stage and after each of
-  // the 4 + 1 steps, the last of each stage only because Ceres evaluates
-  // after every accepted step. Fixed keyframes enter as data (a point-only
-  // residual block): ~27 % of the residual blocks, and 1.6 % of the
-  // instructions saved against constant pose blocks.
+  // problem 4 %; everything outside local BA 5 %. Fixed keyframes enter as
+  // data (a point-only residual block): ~27 % of the residual blocks, and
+  // 1.6 % of the instructions saved against constant pose blocks.
 };
 struct LocalBaStats {
   int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;
-  int iterations = 0;  // Ceres iterations over both stages
+  int iterations = 0;  // Ceres iterations over both stages (one solve, or two where the robust stage converged)
   double solve_ms = 0;
   // Of solve_ms, as Ceres reports them: problem set-up (preprocessor),
   // residual + Jacobian evaluation, linear solver (Schur elimination and the
