@@ -35,7 +35,7 @@ struct TrackingOptions {
   double th_depth = 40.0;                   // ThDepth, in baselines: close points have depth < ThDepth * bf / fx
   double bf = 40.0;                         // Camera.bf, virtual stereo baseline x fx (pixel-metres)
   int min_init_features = 300;              // Tracking.min_init_features: keypoints with depth to start the map
-  int min_inliers = 30;                     // Tracking.min_inliers: map inliers for a frame to count as tracked
+  int min_inliers = 20;                     // Tracking.min_inliers: map inliers for a frame to count as tracked (see tracker.cc)
   int min_inliers_after_reloc = 50;         // Tracking.min_inliers_after_reloc
   int max_keyframe_gap = 30;                // Tracking.max_keyframe_gap: frames (ORB-SLAM's fps)
   int min_keyframe_gap = 0;                 // Tracking.min_keyframe_gap
