@@ -1,6 +1,6 @@
 // End-to-end tracking benchmark: prints the figures of issue 4 for a dataset.
 //   tracking_bench DATASET [SETTINGS.yaml] [--realtime] [--verbose] [--degrade] [--reverse]
-//                  [--place-recall [--exclude-s S]]
+//                  [--place-recall [--exclude-s S]] [--sweep LO:HI:STEP]
 // --place-recall (needs ground truth): after the run, every frame is queried
 // against the live keyframes, leaving out those stamped within S seconds of
 // it (default 0.5 s: 15 frames at 30 Hz, so a frame cannot find the keyframe
@@ -12,6 +12,11 @@
 // Tracking.reloc_candidates best) on the same candidates; success when the
 // pose, mapped into the ground-truth frame by the trajectory's SE(3) ATE
 // alignment, is within 0.05 m and 3 degrees of the ground truth.
+// --sweep LO:HI:STEP runs the sequence once per ORBextractor.nFeatures value
+// in [LO, HI] (e.g. 850:1175:25; with --degrade or --reverse as given) and
+// prints each run's ATE and frames not tracked, then the median and worst
+// ATE and how many runs lost frames: a robustness figure that a setting
+// tuned on one run cannot game.
 // --reverse plays the frames backwards (stamps negated, ground truth too): a
 // falsification probe for time-dependent models, since a rolling shutter read
 // top to bottom is read bottom to top in reversed time (the line delay flips sign).
@@ -162,12 +167,13 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: %s DATASET [SETTINGS.yaml (default: settings/tum_fr1.yaml)] [--realtime] [--degrade] "
-                 "[--reverse] [--place-recall [--exclude-s S]] [--verbose]\n",
+                 "[--reverse] [--place-recall [--exclude-s S]] [--verbose] [--sweep LO:HI:STEP]\n",
                  argv[0]);
     return 1;
   }
   bool realtime = false, verbose = false, degrade = false, reverse = false, place_recall = false;
   double exclude_s = 0.5;
+  int sweep_lo = 0, sweep_hi = 0, sweep_step = 0;
   std::string settings_path;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
@@ -176,7 +182,13 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
     else if (std::strcmp(argv[i], "--degrade") == 0) degrade = true;
     else if (std::strcmp(argv[i], "--reverse") == 0) reverse = true;
-    else settings_path = argv[i];
+    else if (std::strcmp(argv[i], "--sweep") == 0 && i + 1 < argc) {
+      if (std::sscanf(argv[++i], "%d:%d:%d", &sweep_lo, &sweep_hi, &sweep_step) != 3 || sweep_lo < 50 ||
+          sweep_hi < sweep_lo || sweep_step < 1) {
+        std::fprintf(stderr, "error: --sweep wants LO:HI:STEP nFeatures values, e.g. 850:1175:25, not '%s'\n", argv[i]);
+        return 1;
+      }
+    } else settings_path = argv[i];
   }
   try {
     const Settings s = Settings::load(settings_path.empty() ? std::string(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml") : settings_path);
@@ -231,14 +243,6 @@ int main(int argc, char** argv) {
                   median(t_ours), median(n_ours), median(cov_ours), median(t_cv), median(n_cv), median(cov_cv));
     }
 
-    Tracker tracker(cam, opt, realtime);
-    std::vector<double> track_ms, orb_ms, track_cpu;
-    double lm_cpu = 0;
-    double lm_total = 0;
-    int lost = 0, not_ok = 0, kfs = 0;
-    Trajectory online;
-    std::vector<TrackResult> results;
-    Stopwatch wall;
     auto load = [&](size_t i) {
       RgbdFrame f = ds->load(reverse ? n_frames - 1 - i : i);
       if (reverse) {
@@ -259,6 +263,48 @@ int main(int argc, char** argv) {
       }
       return f;
     };
+    if (sweep_step > 0) {
+      // Robustness sweep: the sequence once per nFeatures value (sequential
+      // mode). A setting chosen on a few values looks better on those than
+      // on the others; the median and the worst case over many show what
+      // a change does.
+      auto gt = ds->ground_truth();
+      if (!gt) throw Error(std::string(argv[1]) + ": --sweep needs ground truth");
+      if (reverse) {
+        std::reverse(gt->begin(), gt->end());
+        for (auto& p : *gt) p.stamp_s = -p.stamp_s;
+      }
+      std::vector<double> ates;
+      int runs_with_lost = 0, over = 0;
+      for (int nf = sweep_lo; nf <= sweep_hi; nf += sweep_step) {
+        TrackingOptions o = opt;
+        o.orb.n_features = nf;
+        Tracker t(cam, o, false);
+        int not_tracked = 0;
+        for (size_t i = 0; i < n_frames; ++i)
+          if (t.track(load(i)).state != TrackingState::kOk) ++not_tracked;
+        t.shutdown();
+        const AteResult a = compute_ate(t.trajectory(), *gt, AteOptions{});
+        std::printf("sweep: nFeatures %4d  ATE %.4f m (%zu poses)  not tracked %d  keyframes %d\n", nf, a.stats.rmse,
+                    a.matched, not_tracked, t.num_keyframes());
+        std::fflush(stdout);
+        ates.push_back(a.stats.rmse);
+        runs_with_lost += not_tracked > 0;
+        over += a.stats.rmse > 0.020;
+      }
+      std::printf("sweep: %zu runs%s: ATE median %.4f m, max %.4f m, %d over 0.020 m; runs with frames not tracked: %d\n",
+                  ates.size(), degrade ? " (--degrade)" : "", median(ates),
+                  ates.empty() ? 0.0 : *std::max_element(ates.begin(), ates.end()), over, runs_with_lost);
+      return 0;
+    }
+    Tracker tracker(cam, opt, realtime);
+    std::vector<double> track_ms, orb_ms, track_cpu;
+    double lm_cpu = 0;
+    double lm_total = 0;
+    int lost = 0, not_ok = 0, kfs = 0;
+    Trajectory online;
+    std::vector<TrackResult> results;
+    Stopwatch wall;
     for (size_t i = 0; i < n_frames; ++i) {
       const RgbdFrame f = load(i);
       const TrackResult r = tracker.track(f);
