@@ -280,6 +280,7 @@ int main(int argc, char** argv) {
         TrackingOptions o = opt;
         o.orb.n_features = nf;
         Tracker t(cam, o, false);
+        cv::theRNG() = cv::RNG(0xffffffff);  // --degrade's noise as a single run draws it (OpenCV's initial state)
         int not_tracked = 0;
         for (size_t i = 0; i < n_frames; ++i)
           if (t.track(load(i)).state != TrackingState::kOk) ++not_tracked;
