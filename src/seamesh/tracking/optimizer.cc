@@ -332,8 +332,8 @@ ProjectionModel model_of(const FrameCamera& c) {
 // stops the solve when `abort` is raised.
 class BaSchedule final : public ceres::EvaluationCallback, public ceres::IterationCallback {
  public:
-  // The parameter blocks `snapshot` copies in and out: the refinement's
-  // tolerance is applied here, not by Ceres (see operator()).
+  // The free parameter blocks, which save() copies and finish() puts back:
+  // the refinement's tolerance is applied here, not by Ceres (operator()).
   using Blocks = std::vector<std::pair<double*, int>>;
   BaSchedule(int iterations_robust, int iterations_refine, double refine_tolerance, ceres::LossFunctionWrapper* mono,
              ceres::LossFunctionWrapper* stereo, const std::atomic<bool>* abort)
@@ -550,7 +550,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
     }
   for (size_t i = 0; i < obs.size(); ++i) {
     const auto& ob = obs[i];
-    double r[3];
+    double r[3] = {0.0, 0.0, 0.0};  // a monocular residual leaves r[2] alone
     const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
     outlier[i] = !reprojection_residual(model, T[ob.kf_i], p, ob.z, ob.s, ob.dim, r, nullptr, nullptr) ||
                  ba_outlier(r, ob.dim);

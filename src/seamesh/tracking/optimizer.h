@@ -125,12 +125,12 @@ struct LocalBaOptions {
   // region, which carries over into the refinement step instead of starting
   // again at 1e4; it moves the step by ~1e-7 of the cost, and the
   // trajectories only as far as such changes move them (below).
-  // Robustness, over nFeatures 850-1175 in steps of 25 (14 runs, of which
-  // only 900/1000/1100 were used to choose the settings above, and look the
-  // better for it): clean ATE median 0.0141 m with two solves, 0.0134 m
-  // with one, 0 frames lost either way; --degrade with Tracking.min_inliers
-  // 30 lost 2-3 frames in 5 of 14 runs with two solves, in 7 of 14 with
-  // one (tracker.cc: with 20, in none).
+  // Robustness, tracking_bench --sweep 850:1175:25 (14 runs, of which only
+  // 900/1000/1100 were used to choose the settings above, and look the
+  // better for it): clean ATE median 0.0141 m with two solves, 0.0136 m with
+  // one, 0 frames lost either way; --degrade with Tracking.min_inliers 30
+  // lost 1-3 frames in 5 of 14 runs with two solves and in 10 of 14 with one,
+  // with 20 in none either way (ATE median 0.0273 / 0.0245 m).
   // Where the time went with two solves (callgrind over local mapping, 7.26 G
   // instructions for 35 keyframes): Ceres' evaluations 36 % (per residual
   // block and evaluation ~1900 instructions of Ceres' own: NaN fill and

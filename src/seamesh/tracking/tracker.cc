@@ -428,11 +428,11 @@ bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
   if (cur.id - last_reloc_frame < opt.max_keyframe_gap && inliers < opt.min_inliers_after_reloc) return false;
   // ORB-SLAM2 asks for 30 inliers with every sensor. Ours are RGB-D inliers
   // nearly all with depth, three residuals each (u, v and the virtual right
-  // u), left after four chi2-gated rounds: 20 hold a pose well. With 30, the
-  // tracking_bench --degrade probe lost 2-3 frames (motion blur at
-  // 130 deg/s, frames 114-116) in 7 of 14 runs over nFeatures 850-1175 (step
-  // 25); with 20, in none. Clean runs never come near either bound (the
-  // same trajectories).
+  // u), left after four chi2-gated rounds: 20 hold a pose well. With 30,
+  // tracking_bench --sweep 850:1175:25 --degrade (motion blur at 130 deg/s,
+  // frames 114-116) lost 1-3 frames in 10 of 14 runs (5 of 14 with the BA
+  // in two solves); with 20, in none (either BA), ATE median 0.0245 m
+  // (0.0273 m with two solves). Clean runs never come near either bound.
   return inliers >= opt.min_inliers;
 }
 
