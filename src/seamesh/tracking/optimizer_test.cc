@@ -293,18 +293,24 @@ TEST(GlobalBa, RemovesDriftOfKeyframesAndPoints) {
   EXPECT_TRUE(s.kfs[0]->T_cam_world().isApprox(s.T_true[0], 1e-12));
 }
 
-TEST(LocalBa, FixedKeyframesStayPutAndAnchorTheLocalOnes) {
-  BaScene s;
-  make_ba_scene(s, 0.3, 11);
-  // A window of 3 around keyframe 5 frees it and its 2 best covisibles; the
-  // other three see the same points and are fixed. Those are put at their
-  // true poses, the free ones keep their drift (0.01-0.06 m).
+// A local BA window of 3 around keyframe 5: it and its 2 best covisibles are
+// free (flagged in the result), the other three see the same points and
+// are fixed, put at their true poses; the free ones keep their drift.
+std::vector<char> window_around_last(BaScene& s) {
   for (KeyFrame* kf : s.kfs) Map::update_connections(kf);
   std::vector<char> is_free(s.kfs.size(), 0);
   is_free[5] = 1;
   for (KeyFrame* c : s.kfs[5]->best_covisibles(2)) is_free[c->id] = 1;
   for (size_t k = 0; k < s.kfs.size(); ++k)
     if (!is_free[k]) s.kfs[k]->set_pose(s.T_true[k]);
+  return is_free;
+}
+
+TEST(LocalBa, FixedKeyframesStayPutAndAnchorTheLocalOnes) {
+  BaScene s;
+  make_ba_scene(s, 0.3, 11);
+  // The free keyframes start 0.01-0.06 m off.
+  const std::vector<char> is_free = window_around_last(s);
   LocalBaOptions o;
   o.max_local_keyframes = 3;
   const LocalBaStats st = local_bundle_adjustment(s.kfs[5], s.map, o);
@@ -324,19 +330,15 @@ TEST(LocalBa, FixedKeyframesStayPutAndAnchorTheLocalOnes) {
 // The refinement stage (no loss, outliers left out) is what takes local BA
 // to the least-squares solution of the inliers: with exact inliers and gross
 // outliers one refinement step brings the poses an order of magnitude
-// closer, where the Huber stage alone is pulled off by the outliers. Both stages share one Ceres
-// solve, switched at the refinement's first evaluation (BaSchedule); without
-// the switch the refinement would be one more Huber step.
-TEST(LocalBa, RefinementDropsTheOutliersAndSolvesTheInliersExactly) {
+// closer, where the Huber stage alone is pulled off by the outliers. Both
+// stages share one Ceres solve, switched at the refinement's first
+// evaluation (BaSchedule); without the switch the refinement step would
+// still see the outliers.
+TEST(LocalBa, RefinementDropsTheOutliersAndRefitsTheInliers) {
   auto run = [](int iterations_refine, int& removed, int& corrupted) {
     BaScene s;
     make_ba_scene(s, 0.0, 17);
-    for (KeyFrame* kf : s.kfs) Map::update_connections(kf);
-    std::vector<char> is_free(s.kfs.size(), 0);
-    is_free[5] = 1;
-    for (KeyFrame* c : s.kfs[5]->best_covisibles(2)) is_free[c->id] = 1;
-    for (size_t k = 0; k < s.kfs.size(); ++k)
-      if (!is_free[k]) s.kfs[k]->set_pose(s.T_true[k]);
+    const std::vector<char> is_free = window_around_last(s);
     // Every 25th observation of every keyframe 20 px off (a mismatch).
     corrupted = 0;
     for (KeyFrame* kf : s.kfs)
