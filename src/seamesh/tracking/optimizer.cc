@@ -28,7 +28,7 @@ bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, co
   const double v = m.fy * P.y() * iz + m.cy;
   r[0] = (u - obs.x()) * inv_sigma;
   r[1] = (v - obs.y()) * inv_sigma;
-  if (dim == 3) r[2] = (u - m.bf * iz - obs.z()) * inv_sigma;
+  r[2] = dim == 3 ? (u - m.bf * iz - obs.z()) * inv_sigma : 0.0;
   if (!J_pose && !J_point) return true;
   Eigen::Matrix3d Jp;  // d(u, v, u_right) / dP
   Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
@@ -222,8 +222,12 @@ class PoseOnlyCost final : public ceres::CostFunction {
 struct BaStageSwitch {
   bool classify = false;
 };
+// 95 % bounds of chi2 with 2 and 3 dof: the bundle adjustments' Huber
+// deltas (squared) and their outlier test.
+constexpr double kBaChi2Mono = 5.991, kBaChi2Stereo = 7.815;
+// r has three rows, the third 0 for a monocular observation.
 inline bool ba_outlier(const double* r, int dim) {
-  return r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > (dim == 3 ? 7.815 : 5.991);
+  return r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > (dim == 3 ? kBaChi2Stereo : kBaChi2Mono);
 }
 
 // Parameter blocks: t_cam_world (3), w (3, the rotation vector of
@@ -425,7 +429,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
               const std::vector<char>& kf_fixed, std::vector<std::array<double, 3>>& pt_x, int iterations_robust,
               int iterations_refine, double refine_tolerance, const std::atomic<bool>* abort,
               std::vector<char>& outlier, SolveBaStats* stats = nullptr) {
-  ceres::HuberLoss huber_mono(std::sqrt(5.991)), huber_stereo(std::sqrt(7.815));
+  ceres::HuberLoss huber_mono(std::sqrt(kBaChi2Mono)), huber_stereo(std::sqrt(kBaChi2Stereo));
   // One problem for both stages: the refinement drops the loss (the wrappers
   // are reset to none) and disables the outliers' costs, instead of
   // building the problem again.
@@ -550,7 +554,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
     }
   for (size_t i = 0; i < obs.size(); ++i) {
     const auto& ob = obs[i];
-    double r[3] = {0.0, 0.0, 0.0};  // a monocular residual leaves r[2] alone
+    double r[3];
     const Eigen::Vector3d p(pt_x[ob.pt_i][0], pt_x[ob.pt_i][1], pt_x[ob.pt_i][2]);
     outlier[i] = !reprojection_residual(model, T[ob.kf_i], p, ob.z, ob.s, ob.dim, r, nullptr, nullptr) ||
                  ba_outlier(r, ob.dim);

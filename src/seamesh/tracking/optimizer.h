@@ -23,8 +23,8 @@ struct ProjectionModel {
 };
 
 // Residual of one observation. dim is 3 (stereo) or 2 (mono); obs holds
-// (u, v, u_right). J_pose (dim x 6) is d r / d (rho, phi); J_point (dim x 3) is
-// d r / d p_world. Returns false when the point is behind the camera
+// (u, v, u_right); for dim 2, r[2] is 0. J_pose (dim x 6) is d r / d (rho,
+// phi); J_point (dim x 3) is d r / d p_world. Returns false when the point is behind the camera
 // (z <= 1e-6); r is then undefined.
 bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, const Eigen::Vector3d& p_world,
                            const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r,
