@@ -263,17 +263,18 @@ int main(int argc, char** argv) {
       }
       return f;
     };
+    // The ground truth, played backwards with the frames under --reverse.
+    auto gt = ds->ground_truth();
+    if (gt && reverse) {
+      std::reverse(gt->begin(), gt->end());
+      for (auto& p : *gt) p.stamp_s = -p.stamp_s;
+    }
     if (sweep_step > 0) {
       // Robustness sweep: the sequence once per nFeatures value (sequential
       // mode). A setting chosen on a few values looks better on those than
       // on the others; the median and the worst case over many show what
       // a change does.
-      auto gt = ds->ground_truth();
       if (!gt) throw Error(std::string(argv[1]) + ": --sweep needs ground truth");
-      if (reverse) {
-        std::reverse(gt->begin(), gt->end());
-        for (auto& p : *gt) p.stamp_s = -p.stamp_s;
-      }
       std::vector<double> ates;
       int runs_with_lost = 0, over = 0;
       for (int nf = sweep_lo; nf <= sweep_hi; nf += sweep_step) {
@@ -348,11 +349,6 @@ int main(int argc, char** argv) {
                   lm.ba_runs, lm.ba.local_keyframes / n, lm.ba.fixed_keyframes / n, lm.ba.points / n, lm.ba.observations / n,
                   lm.ba.iterations / n, lm.ba.outliers_removed / n, lm.ba.solve_ms / n, lm.ba.setup_ms / n,
                   lm.ba.evaluate_ms / n, lm.ba.linear_ms / n);
-    }
-    auto gt = ds->ground_truth();
-    if (gt && reverse) {
-      std::reverse(gt->begin(), gt->end());
-      for (auto& p : *gt) p.stamp_s = -p.stamp_s;
     }
     if (gt) {
       AteOptions ao;
