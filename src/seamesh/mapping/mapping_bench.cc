@@ -2,9 +2,13 @@
 // poses, on one core. Prints per-frame mapping time medians (all frames,
 // first 50, last 50), the map size table and the rendering fidelity.
 //
-//   mapping_bench [DATASET] [--every K] [--holdout] [--depth-time] [--gt-offset S] [--depth-offset S]
-//                 [--eval-rs S] [--set Mapping.key=value ...]
-//                 [--pair-test | --age-test | --shift-test | --vertex-colours] [--dump PNG [--dump-view I]]
+//   mapping_bench [DATASET] [--poses TRAJ.tum] [--every K] [--holdout] [--depth-time] [--gt-offset S]
+//                 [--depth-offset S] [--eval-rs S] [--set Mapping.key=value ...]
+//                 [--pair-test | --age-test | --shift-test | --vertex-colours | --static-bound]
+//                 [--dump PNG [--dump-view I]]
+//
+// --poses maps and renders with a TUM trajectory (e.g. `seamesh run`'s
+// trajectory.tum) instead of the dataset's ground truth.
 //
 // --eval-rs S renders every view as a rolling-shutter camera with S s/row
 // (velocity from the ground truth), as the real images were taken; pair it
@@ -13,7 +17,10 @@
 // --pair-test one frame's mesh rendered d frames later; --age-test error by
 // how many frames a pixel's face was made from the view, by depth agreement
 // and by error size; --shift-test PSNR after the best whole-image shift and
-// after blurring; --vertex-colours the mesh without its texture.
+// after blurring; --vertex-colours the mesh without its texture;
+// --static-bound the PSNR that the best possible static texture would reach
+// at the views, on the mesh's geometry and on each view's real depth (an
+// upper bound of what texturing can give with these poses).
 //
 // DATASET defaults to ../shared/data/tum_fr1_rpy_150 (TUM fr1 camera).
 // --holdout maps only frames i % K != 0 and renders at i % K == 0, so the
@@ -25,12 +32,14 @@
 
 #include <algorithm>
 #include <iostream>
+#include <optional>
 #include <opencv2/core.hpp>
 
 #include "seamesh/core/camera.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
 #include "seamesh/io/dataset.h"
+#include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/offline_mapping.h"
 #include "seamesh/render/rasterizer.h"
@@ -56,7 +65,8 @@ int main(int argc, char** argv) {
   bool holdout = false;
   bool colour_time_only = true;
   double gt_offset_s = 0.0, depth_offset_s = 0.0;
-  bool pair_test = false, age_test = false, shift_test = false, vertex_colours = false;
+  bool pair_test = false, age_test = false, shift_test = false, vertex_colours = false, static_bound = false;
+  std::string poses_path;
   double eval_rs_line_s = 0.0;  // render the views as a rolling-shutter camera with this line time
   size_t frames = SIZE_MAX;
   std::string dump;
@@ -74,6 +84,8 @@ int main(int argc, char** argv) {
     else if (a == "--age-test") age_test = true;
     else if (a == "--shift-test") shift_test = true;
     else if (a == "--vertex-colours") vertex_colours = true;
+    else if (a == "--static-bound") static_bound = true;
+    else if (a == "--poses" && i + 1 < argc) poses_path = argv[++i];
     else if (a == "--eval-rs" && i + 1 < argc) eval_rs_line_s = std::atof(argv[++i]);
     else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
     else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
@@ -87,7 +99,7 @@ int main(int argc, char** argv) {
   try {
     cv::setNumThreads(1);  // one core, as the target is stated
     const auto ds = open_dataset(dataset_path);
-    auto gt = ds->ground_truth();
+    auto gt = poses_path.empty() ? ds->ground_truth() : std::optional<Trajectory>(read_tum(poses_path));
     if (!gt) throw Error(dataset_path + ": no ground truth");
     // Diagnostic: a clock offset added to the ground-truth stamps (is the
     // sensor-to-mocap time alignment what limits fidelity?).
@@ -255,6 +267,74 @@ int main(int argc, char** argv) {
       }
       fmt::print("  shift test: median PSNR {:.2f} dB unshifted, {:.2f} dB at the best shift (median |shift| {:.1f} px)\n",
                  median(p0), median(p1), median(sh));
+    }
+    if (static_bound) {
+      // Diagnostic: the best any static texture could do at these views.
+      // Each covered pixel of view e is a surface point X (from the mesh's
+      // rendered depth, or from the real depth); the colour that minimises
+      // the squared error over the views is the mean of what the views that
+      // see X (depth agreement within a tolerance) show at it. PSNR of view
+      // e against that mean, over the points at least two views see, bounds
+      // the PSNR of every texture on the mesh's geometry with these poses
+      // (up to texel resolution, and to the median over views not being the
+      // pooled error that the mean minimises).
+      std::vector<cv::Mat> imgs(views.size()), rdep(views.size()), real_dep(views.size());
+      const MeshRenderer geo(mesh);
+      for (size_t k = 0; k < views.size(); ++k) {
+        const RgbdFrame f = ds->load(views[k]);
+        imgs[k] = cam.undistort_image(f.color);
+        real_dep[k] = cam.undistort_image(f.depth_m);
+        rdep[k] = geo.render(cam, view_poses[k]).depth_m;
+      }
+      // The mesh's own surface point is the same point in every view that
+      // renders it (any tolerance above pixel rounding gives the same
+      // figure); with real depth, the tolerance decides which views count as
+      // seeing the same point, so the bound is given at three.
+      const std::pair<int, double> runs[] = {{0, 0.02}, {1, 0.01}, {1, 0.02}, {1, 0.05}};
+      for (const auto& [src, tol] : runs) {
+        const std::vector<cv::Mat>& dep = src == 0 ? rdep : real_dep;
+        std::vector<double> ps, frac;
+        for (size_t e = 0; e < views.size(); ++e) {
+          double sse = 0;
+          size_t n = 0, all = 0;
+          for (int y = 0; y < imgs[e].rows; y += 2)
+            for (int x = 0; x < imgs[e].cols; x += 2) {
+              const float z = dep[e].at<float>(y, x);
+              if (!(std::isfinite(z) && z > 0.1f) || !std::isfinite(rdep[e].at<float>(y, x))) continue;  // covered pixels
+              const cv::Vec3b ce = imgs[e].at<cv::Vec3b>(y, x);
+              if (ce == cv::Vec3b(0, 0, 0)) continue;
+              ++all;
+              const Eigen::Vector3d X = view_poses[e] * cam.unproject_undistorted(Eigen::Vector2d(x, y), z);
+              Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+              int seen = 0;
+              for (size_t k = 0; k < views.size(); ++k) {
+                const Eigen::Vector3d pk = view_poses[k].inverse() * X;
+                if (pk.z() < 0.1) continue;
+                const Eigen::Vector2d q = cam.project_undistorted(pk);
+                const int qx = static_cast<int>(std::lround(q.x())), qy = static_cast<int>(std::lround(q.y()));
+                if (qx < 1 || qy < 1 || qx >= imgs[k].cols - 1 || qy >= imgs[k].rows - 1) continue;
+                const float zk = dep[k].at<float>(qy, qx);
+                if (!(std::isfinite(zk) && std::abs(zk - pk.z()) < tol + tol * pk.z())) continue;
+                cv::Mat patch;
+                cv::getRectSubPix(imgs[k], cv::Size(1, 1), cv::Point2f(float(q.x()), float(q.y())), patch, CV_32F);
+                const cv::Vec3f c = patch.at<cv::Vec3f>(0, 0);
+                if (c[0] + c[1] + c[2] < 1) continue;  // the undistorted image's empty border
+                sum += Eigen::Vector3d(c[0], c[1], c[2]);
+                ++seen;
+              }
+              if (seen < 2) continue;
+              const Eigen::Vector3d m = sum / seen;
+              for (int c = 0; c < 3; ++c) sse += (m[c] - ce[c]) * (m[c] - ce[c]);
+              n += 3;
+            }
+          if (n == 0) continue;
+          ps.push_back(10 * std::log10(255.0 * 255 / (sse / n)));
+          frac.push_back(3.0 * all > 0 ? double(n) / (3.0 * all) : 0.0);
+        }
+        fmt::print("  static bound ({}, same point within {:.0f} cm + {:.0f}%): median PSNR {:.2f} dB over the points >= 2 "
+                   "views see ({:.0f}% of covered pixels)\n",
+                   src == 0 ? "mesh geometry" : "real depth", 100 * tol, 100 * tol, median(ps), 100 * median(frac));
+      }
     }
     if (age_test) {
       // Diagnostic: error by how far in time a pixel's face was made from the
