@@ -209,12 +209,17 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     std::vector<Pose> view_poses, view_depth_poses;
     std::vector<RollingShutter> view_rs;
     const double line_s = s.mapping.rolling_shutter_line_s;
+    // A map made here is rendered where it puts each view (with
+    // Mapping.refine_poses, at the refined poses); a saved one at --poses.
+    const auto view_pose = [&](double stamp) {
+      return e->mesh.empty() ? pose_in_map(r, lookup, stamp) : lookup.at(stamp, 0.02);
+    };
     for (size_t i = 0; i < s.dataset->size(); i += k)
-      if (const auto T = lookup.at(s.dataset->stamp_s(i), 0.02)) {
+      if (const auto T = view_pose(s.dataset->stamp_s(i))) {
         views.push_back(i);
         view_poses.push_back(*T);
         // The real depth is compared at its own stamp (as it was mapped).
-        const auto Td = lookup.at(s.dataset->load(i).depth_stamp_s + run.depth_stamp_offset_s, 0.02);
+        const auto Td = view_pose(s.dataset->load(i).depth_stamp_s + run.depth_stamp_offset_s);
         view_depth_poses.push_back(Td ? *Td : *T);
         // A rolling-shutter camera (Mapping.rolling_shutter_line_s) is rendered as one.
         view_rs.push_back(rolling_shutter_at(lookup, s.dataset->stamp_s(i), s.camera, line_s));

@@ -40,6 +40,7 @@
 #include "seamesh/core/settings.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
+#include "seamesh/eval/trajectory_noise.h"
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/offline_mapping.h"
 #include "seamesh/render/rasterizer.h"
@@ -65,6 +66,7 @@ int main(int argc, char** argv) {
   bool holdout = false;
   bool colour_time_only = true;
   double gt_offset_s = 0.0, depth_offset_s = 0.0;
+  double drift_mm = 0.0;  // --drift: random-walk error added to the given poses
   bool pair_test = false, age_test = false, shift_test = false, vertex_colours = false, static_bound = false;
   std::string poses_path;
   double eval_rs_line_s = 0.0;  // render the views as a rolling-shutter camera with this line time
@@ -88,6 +90,7 @@ int main(int argc, char** argv) {
     else if (a == "--poses" && i + 1 < argc) poses_path = argv[++i];
     else if (a == "--eval-rs" && i + 1 < argc) eval_rs_line_s = std::atof(argv[++i]);
     else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
+    else if (a == "--drift" && i + 1 < argc) drift_mm = std::atof(argv[++i]);
     else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
     else if (a == "--set" && i + 1 < argc) {
       const std::string kv = argv[++i];
@@ -104,6 +107,10 @@ int main(int argc, char** argv) {
     // Diagnostic: a clock offset added to the ground-truth stamps (is the
     // sensor-to-mocap time alignment what limits fidelity?).
     for (auto& p : *gt) p.stamp_s += gt_offset_s;
+    // The ground truth as read (the --drift runs are measured against it).
+    const Trajectory truth = *gt;
+    // Poses of a drifting localisation (odometry, DVL/INS).
+    if (drift_mm > 0) *gt = with_random_walk_drift(*gt, drift_mm, drift_mm / 20, 7);
     const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
                             {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
     const MappingOptions opt = read_mapping_options(settings);
@@ -138,6 +145,8 @@ int main(int argc, char** argv) {
     run.depth_stamp_offset_s = depth_offset_s;
     if (holdout) run.use_frame = [every](size_t i) { return i % every != 0; };
     const OfflineMapResult r = map_with_poses(*ds, cam, opt, PoseLookup(*gt), run);
+    const PoseLookup given(*gt);
+    const auto lookup_gt = [&given](double stamp) { return given.at(stamp, 0.02); };
     std::vector<double> t, c;
     for (const auto& s : r.stats) {
       t.push_back(s.time_ms);
@@ -173,6 +182,34 @@ int main(int argc, char** argv) {
                sum.sampled, sum.rejected_depth, sum.rejected_plane, sum.new_points, sum.kept, sum.rejected_2d,
                sum.rejected_edge_3d, sum.rejected_angle, sum.rejected_overlap, n ? sum.window_vertices / int(n) : 0,
                sum.revisited);
+    if (opt.refine_poses) {
+      std::vector<double> mm, deg;
+      size_t applied = 0;
+      for (const auto& s : r.stats) {
+        if (s.refine_points > 0) ++applied;
+        mm.push_back(s.refine_mm);
+        deg.push_back(s.refine_deg);
+      }
+      fmt::print("  pose refinement: applied on {} of {} frames, step median {:.2f} mm {:.3f} deg\n", applied,
+                 r.stats.size(), median(mm), median(deg));
+    }
+    {
+      // Position error of the given and of the mapped poses against the ground truth.
+      const PoseLookup true_lookup(truth);
+      double se_given = 0, se_mapped = 0;
+      size_t n_pos = 0;
+      for (const auto& p : r.trajectory) {
+        const auto Tt = true_lookup.at(p.stamp_s, 0.02), Tg = lookup_gt(p.stamp_s);
+        if (!Tt || !Tg) continue;
+        se_given += (Tt->translation() - Tg->translation()).squaredNorm();
+        se_mapped += (Tt->translation() - p.T_world_cam.translation()).squaredNorm();
+        ++n_pos;
+      }
+      if (opt.refine_poses || drift_mm > 0)
+        fmt::print("  position RMS against the ground truth: given poses {:.1f} mm, mapped poses {:.1f} mm\n",
+                   1000 * std::sqrt(se_given / std::max<size_t>(1, n_pos)),
+                   1000 * std::sqrt(se_mapped / std::max<size_t>(1, n_pos)));
+    }
     TexturedMesh mesh = r.mapper->build_mesh(TextureSource::kEnhanced);
     if (vertex_colours) {  // diagnostic: the mesh with its vertex colours only
       mesh.pages.clear();
@@ -189,12 +226,14 @@ int main(int argc, char** argv) {
     std::vector<Pose> view_poses, view_depth_poses;
     const PoseLookup lookup(*gt);
     std::vector<RollingShutter> view_rs;
+    if (drift_mm > 0) fmt::print("  given poses: ground truth with a random-walk drift of {} mm/sqrt(s)\n", drift_mm);
+    // Views at their poses in the map (with Mapping.refine_poses, as refined).
     for (size_t i = 0; i < std::min(ds->size(), frames); i += every)
-      if (const auto T = lookup.at(ds->stamp_s(i), 0.02)) {
+      if (const auto T = pose_in_map(r, lookup, ds->stamp_s(i))) {
         views.push_back(i);
         view_poses.push_back(*T);
         view_rs.push_back(view_rolling_shutter(lookup, ds->stamp_s(i), cam, eval_rs_line_s));
-        const auto Td = lookup.at(ds->load(i).depth_stamp_s + depth_offset_s, 0.02);
+        const auto Td = pose_in_map(r, lookup, ds->load(i).depth_stamp_s + depth_offset_s);
         view_depth_poses.push_back(Td ? *Td : *T);
       }
     const FidelityReport fid =

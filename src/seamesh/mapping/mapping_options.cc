@@ -39,6 +39,8 @@ void MappingOptions::check() const {
   require(occlusion_abs_m >= 0 && occlusion_rel >= 0, "occlusion_abs_m", "must be >= 0");
   require(fuse_observations >= 1 && fuse_observations <= 1000, "fuse_observations", "must be in [1, 1000]");
   require(std::abs(rolling_shutter_line_s) <= 1e-3, "rolling_shutter_line_s", "must be in [-1e-3, 1e-3] s/row");
+  require(refine_sigma_t_m > 0 && refine_sigma_t_m <= 10, "refine_sigma_t_m", "must be in (0, 10] m");
+  require(refine_sigma_r_deg > 0 && refine_sigma_r_deg <= 90, "refine_sigma_r_deg", "must be in (0, 90] degrees");
   require(texture_source == "enhanced" || texture_source == "raw" || texture_source == "both",
           "texture_source", "must be enhanced, raw or both");
   require(texel_density > 0 && texel_density <= 4, "texel_density", "must be in (0, 4]");
@@ -89,6 +91,9 @@ MappingOptions read_mapping_options(const Settings& s) {
   D("occlusion_rel", o.occlusion_rel, 0);
   I("fuse_observations", o.fuse_observations, 1, 1000);
   D("rolling_shutter_line_s", o.rolling_shutter_line_s, -1e-3, 1e-3);
+  o.refine_poses = s.get_bool_or("Mapping.refine_poses", o.refine_poses);
+  D("refine_sigma_t_m", o.refine_sigma_t_m, 1e-6, 10);
+  D("refine_sigma_r_deg", o.refine_sigma_r_deg, 1e-6, 90);
   o.texture_source = s.get_choice_or("Mapping.texture_source", o.texture_source, {"enhanced", "raw", "both"});
   I("atlas_page_px", o.atlas_page_px, 64, 16384);
   D("texel_density", o.texel_density, 1e-3, 4);

@@ -116,6 +116,27 @@ struct MappingOptions {
   // point is projected to the row that sees it, for geometry and texture.
   double rolling_shutter_line_s = 0.0;
 
+  // --- Pose refinement (mapping/pose_refiner.h), for external poses with
+  // their own error (DVL/INS or odometry drift). Before a frame is lifted,
+  // its given pose, corrected as the previous frame's was, is aligned to the
+  // window's vertices: point-to-plane ICP against the frame's depth plus the
+  // vertices' grey values against the image, with a prior of
+  // refine_sigma_t_m / refine_sigma_r_deg on the correction. The mapped
+  // trajectory (MappingFrameStats::T_world_cam, trajectory.tum) is then the
+  // refined one, and `eval map` renders the views there. On tum_fr1_rpy_150
+  // (mapping_bench --drift D, ground truth times a random walk of D mm and
+  // D/20 deg per sqrt(s)): D = 20 (poses 111 mm RMS off) PSNR 13.00 ->
+  // 17.81 dB, median depth error 4.03 -> 0.59 cm; D = 50 (277 mm) 10.75 ->
+  // 16.63 dB, 8.81 -> 0.62 cm. With the accurate ground truth itself it
+  // costs: 18.77 -> 17.61 dB (depth error 1.18 -> 0.60 cm), as the depth
+  // and the mocap poses disagree by a few cm, and the refined poses wander
+  // (65 mm RMS) to where the depth agrees. Off by default; +27 % instructions
+  // per frame (callgrind), about +1 ms. `seamesh run` ignores it (its poses
+  // are the tracker's).
+  bool refine_poses = false;
+  double refine_sigma_t_m = 0.02;
+  double refine_sigma_r_deg = 1.0;
+
   // --- Texturing.
   // "enhanced" (default), "raw" or "both" (two atlases with the same layout).
   std::string texture_source = "enhanced";

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "seamesh/core/testing.h"
+#include "seamesh/eval/trajectory_noise.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/map_outputs.h"
@@ -54,6 +55,47 @@ TEST(MappingTum, MapsRealFramesFaithfully) {
   EXPECT_EQ(info.line_strip_points, r.trajectory.size());
   EXPECT_TRUE(std::filesystem::exists(out + "/mesh_atlas0.png"));
   EXPECT_TRUE(std::filesystem::exists(p.csv));
+}
+
+TEST(MappingTum, PoseRefinementTakesADriftingLocalisationBackOntoTheSurface) {
+  // Poses that drift as a DVL/INS does (50 mm and 2.5 deg per sqrt(s)):
+  // without refinement each frame's surface lands centimetres beside the
+  // last ones'; aligned to the window, the frames agree again.
+  const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+  const auto ds = open_dataset(path);
+  const auto gt = ds->ground_truth();
+  ASSERT_TRUE(gt.has_value());
+  const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
+                          {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
+  const PoseLookup drifting(with_random_walk_drift(*gt, 50, 2.5, 7));
+  OfflineMapOptions run;
+  run.last = 60;
+  struct Fidelity {
+    double depth_cm, psnr_db;
+    int refined;
+  };
+  const auto map_and_render = [&](bool refine) {
+    MappingOptions o;
+    o.refine_poses = refine;
+    const OfflineMapResult r = map_with_poses(*ds, cam, o, drifting, run);
+    int refined = 0;
+    for (const auto& s : r.stats) refined += s.refine_points > 0;
+    std::vector<size_t> views;
+    std::vector<Pose> poses;
+    for (size_t i = 10; i < 60; i += 10)  // at the poses the frames were mapped with
+      if (const auto T = pose_in_map(r, drifting, ds->stamp_s(i))) {
+        views.push_back(i);
+        poses.push_back(*T);
+      }
+    const FidelityReport f = evaluate_fidelity(r.mapper->build_mesh(), *ds, cam, views, poses);
+    return Fidelity{f.median_depth_err_cm, f.median_psnr_db, refined};
+  };
+  const Fidelity off = map_and_render(false), on = map_and_render(true);
+  EXPECT_EQ(off.refined, 0);
+  EXPECT_GT(on.refined, 50);
+  EXPECT_LT(on.depth_cm, 0.5 * off.depth_cm) << "depth error " << off.depth_cm << " -> " << on.depth_cm << " cm";
+  EXPECT_GT(on.psnr_db, off.psnr_db + 2.0) << "PSNR " << off.psnr_db << " -> " << on.psnr_db << " dB";
 }
 
 }  // namespace

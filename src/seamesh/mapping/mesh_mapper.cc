@@ -1,4 +1,6 @@
 #include "seamesh/mapping/mesh_mapper.h"
+#include "seamesh/mapping/pose_refiner.h"
+#include <opencv2/imgproc.hpp>
 
 #include <fmt/format.h>
 
@@ -22,14 +24,16 @@ namespace seamesh {
 
 std::string mapping_csv_header() {
   return "frame,stamp,time_ms,sampled,kept,rejected_2d,rejected_edge_3d,rejected_angle,vertices,triangles,"
-         "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles,cpu_ms,revisited";
+         "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles,cpu_ms,revisited,"
+         "refine_points,refine_mm,refine_deg";
 }
 
 std::string mapping_csv_row(const MappingFrameStats& s) {
-  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{}", s.frame, s.stamp, s.time_ms,
-                     s.sampled, s.kept, s.rejected_2d, s.rejected_edge_3d, s.rejected_angle, s.vertices, s.triangles,
-                     s.rejected_depth, s.rejected_plane, s.rejected_overlap, s.new_points, s.window_vertices,
-                     s.window_triangles, s.cpu_ms, s.revisited);
+  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{},{},{:.2f},{:.3f}", s.frame,
+                     s.stamp, s.time_ms, s.sampled, s.kept, s.rejected_2d, s.rejected_edge_3d, s.rejected_angle,
+                     s.vertices, s.triangles, s.rejected_depth, s.rejected_plane, s.rejected_overlap, s.new_points,
+                     s.window_vertices, s.window_triangles, s.cpu_ms, s.revisited, s.refine_points, s.refine_mm,
+                     s.refine_deg);
 }
 
 namespace {
@@ -170,6 +174,9 @@ struct MeshMapper::Impl {
   // Final faces by the voxel of their centroid (MappingOptions::revisit).
   std::unordered_map<uint64_t, std::vector<int>> final_cells;
   int next_seq = 0;
+  // refine_poses: the last frame's correction of its given pose (world
+  // frame, T_refined = correction * T_given), carried to the next frame.
+  Pose correction = Pose::Identity();
   AtlasPacker packer;
   std::vector<cv::Mat> pages_enhanced, pages_raw;
   // Rows of each page cleared so far. A new page (12 MB at 2048^2) is not
@@ -617,17 +624,73 @@ struct MeshMapper::Impl {
     }
   }
 
-  MappingFrameStats integrate(const MapperInput& in) {
+  // The window's vertices with their surface normals (area-weighted face
+  // normals, each turned towards the camera centre c_world): the model that
+  // refine_poses aligns a frame to.
+  std::vector<ModelPoint> window_model(const Eigen::Vector3d& c_world) {
+    std::vector<ModelPoint> model;
+    const int tag = -2 - next_seq;  // a mark no frame uses
+    for (int f : window_faces) {
+      const Face& F = faces[f];
+      const Eigen::Vector3d& a = vertices[F.v[0]].p_world;
+      Eigen::Vector3d n = (vertices[F.v[1]].p_world - a).cross(vertices[F.v[2]].p_world - a);
+      if (n.dot(c_world - a) < 0) n = -n;
+      for (int k = 0; k < 3; ++k) {
+        Vertex& v = vertices[F.v[k]];
+        if (v.mark != tag) {
+          v.mark = tag;
+          v.local = static_cast<int>(model.size());
+          const auto& c = v.rgb_enhanced;
+          model.push_back({v.p_world, Eigen::Vector3d::Zero(), 0.299f * c[0] + 0.587f * c[1] + 0.114f * c[2]});
+        }
+        model[v.local].n_world += n;
+      }
+    }
+    for (ModelPoint& m : model) {
+      const double len = m.n_world.norm();
+      m.n_world = len > 0 ? Eigen::Vector3d(m.n_world / len) : Eigen::Vector3d::Zero();
+    }
+    return model;
+  }
+
+  MappingFrameStats integrate(const MapperInput& input) {
     Stopwatch watch;
     const double cpu0 = thread_cpu_ms();
     MappingFrameStats st;
-    st.frame = in.frame_index;
-    st.stamp = in.stamp_s;
-    check_image(in.color, CV_8UC3, camera, "colour", in.frame_index);
-    check_image(in.depth_m, CV_32FC1, camera, "depth", in.frame_index);
-    if (!in.color_raw.empty()) check_image(in.color_raw, CV_8UC3, camera, "raw colour", in.frame_index);
-    if (!finite_pose(in.T_world_cam) || !finite_pose(in.T_world_anchor))
-      throw Error(fmt::format("mapping: frame {}: non-finite pose", in.frame_index));
+    st.frame = input.frame_index;
+    st.stamp = input.stamp_s;
+    check_image(input.color, CV_8UC3, camera, "colour", input.frame_index);
+    check_image(input.depth_m, CV_32FC1, camera, "depth", input.frame_index);
+    if (!input.color_raw.empty()) check_image(input.color_raw, CV_8UC3, camera, "raw colour", input.frame_index);
+    if (!finite_pose(input.T_world_cam) || !finite_pose(input.T_world_anchor))
+      throw Error(fmt::format("mapping: frame {}: non-finite pose", input.frame_index));
+    // Pose refinement (MappingOptions::refine_poses): the given pose,
+    // corrected as the previous frame was, is aligned to the window.
+    MapperInput refined;
+    if (opt.refine_poses) {
+      refined = input;
+      // The depth image is aligned, at its own pose when it has one; the
+      // colour pose takes the same correction.
+      const Pose given_depth = input.T_world_cam_depth ? *input.T_world_cam_depth : input.T_world_cam;
+      const Pose predicted = correction * given_depth;
+      PoseRefineOptions ro;
+      ro.sigma_t_m = opt.refine_sigma_t_m;
+      ro.sigma_r_rad = opt.refine_sigma_r_deg * M_PI / 180.0;
+      cv::Mat gray;
+      cv::cvtColor(input.color, gray, cv::COLOR_BGR2GRAY);
+      const PoseRefineResult rr =
+          refine_pose_to_model(window_model(predicted.translation()), input.depth_m, camera, predicted, ro, gray);
+      correction = rr.T_world_cam * given_depth.inverse();
+      refined.T_world_cam = correction * input.T_world_cam;
+      if (input.T_world_cam_depth) refined.T_world_cam_depth = rr.T_world_cam;
+      // With external poses each frame is its own anchor at its own pose.
+      if (input.T_world_anchor.matrix() == input.T_world_cam.matrix()) refined.T_world_anchor = refined.T_world_cam;
+      st.refine_points = rr.applied ? rr.points : 0;
+      st.refine_mm = rr.applied ? 1000.0 * rr.correction_m : 0.0;
+      st.refine_deg = rr.applied ? rr.correction_rad * 180.0 / M_PI : 0.0;
+    }
+    const MapperInput& in = opt.refine_poses ? refined : input;
+    st.T_world_cam = in.T_world_cam;
     const cv::Mat& raw_img = in.color_raw.empty() ? in.color : in.color_raw;
 
     // The anchor: the newest pose of a known keyframe wins (moves its vertices).

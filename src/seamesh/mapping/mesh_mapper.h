@@ -97,6 +97,13 @@ struct MappingFrameStats {
   int revisited = 0;        // final faces brought back into the window (MappingOptions::revisit)
   size_t vertices = 0;      // global mesh size after this frame
   size_t triangles = 0;
+  // MappingOptions::refine_poses: model points used, and the correction of
+  // the predicted pose (0 when the refinement was off or refused).
+  int refine_points = 0;
+  double refine_mm = 0.0;
+  double refine_deg = 0.0;
+  // The colour-time pose the frame was mapped with (refined, or as given).
+  Pose T_world_cam = Pose::Identity();
 };
 
 // Header line and one row of mapping.csv (no newline).

@@ -82,11 +82,26 @@ OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& cam
     in.anchor_id = static_cast<int>(i);
     in.T_world_anchor = *T;
     r.stats.push_back(r.mapper->integrate(in));
-    r.trajectory.push_back({f.stamp_s, *T});
+    r.trajectory.push_back({f.stamp_s, r.stats.back().T_world_cam});  // refined with Mapping.refine_poses
     r.frames.push_back(i);
     if (run.on_frame) run.on_frame(r);
   }
   return r;
+}
+
+std::optional<Pose> pose_in_map(const OfflineMapResult& result, const PoseLookup& given, double stamp_s,
+                                double max_dt_s) {
+  const auto T = given.at(stamp_s, max_dt_s);
+  if (!T || result.trajectory.empty()) return T;
+  const auto it = std::lower_bound(result.trajectory.begin(), result.trajectory.end(), stamp_s,
+                                   [](const StampedPose& p, double s) { return p.stamp_s < s; });
+  auto best = it == result.trajectory.end() ? it - 1 : it;
+  if (it != result.trajectory.begin() && std::abs((it - 1)->stamp_s - stamp_s) < std::abs(best->stamp_s - stamp_s))
+    best = it - 1;
+  if (best->stamp_s == stamp_s) return best->T_world_cam;
+  const auto Tg = given.at(best->stamp_s, max_dt_s);
+  if (!Tg) return T;
+  return best->T_world_cam * Tg->inverse() * *T;
 }
 
 }  // namespace seamesh

@@ -66,7 +66,9 @@ struct OfflineMapOptions {
 struct OfflineMapResult {
   std::unique_ptr<MeshMapper> mapper;
   std::vector<MappingFrameStats> stats;
-  Trajectory trajectory;        // the poses of the mapped frames, in order
+  // The poses the frames were mapped with, in order: the given ones, or
+  // with Mapping.refine_poses the refined ones.
+  Trajectory trajectory;
   std::vector<size_t> frames;   // their dataset indices
   size_t skipped_no_pose = 0;
 };
@@ -75,5 +77,14 @@ struct OfflineMapResult {
 // mapper throw (IoError naming a file, Error naming a frame).
 OfflineMapResult map_with_poses(const Dataset& dataset, const PinholeCamera& camera, const MappingOptions& options,
                                 const PoseLookup& poses, const OfflineMapOptions& run = {});
+
+// The pose at stamp_s in the frame of the map: the given pose (from
+// `given`, the lookup the map was made with), corrected as the mapped frame
+// nearest in time was corrected (T_mapped * T_given^-1 of that frame), so a
+// frame that was not mapped (held out) is rendered where the map is. For a
+// mapped frame this is its mapped pose; without Mapping.refine_poses, the
+// given pose. nullopt where `given` has no pose within max_dt_s.
+std::optional<Pose> pose_in_map(const OfflineMapResult& result, const PoseLookup& given, double stamp_s,
+                                double max_dt_s = 0.02);
 
 }  // namespace seamesh

@@ -59,6 +59,21 @@ struct MapJob {
   MapperInput input;
 };
 
+// The mapper's options for `run`: Mapping.refine_poses is for external
+// poses (`seamesh map`); here the poses are the tracker's, already refined
+// against its own map, and trajectory.tum must stay the poses the mesh was
+// made with, so it is turned off.
+MappingOptions pipeline_mapping_options(const Settings& settings) {
+  MappingOptions o = read_mapping_options(settings);
+  if (o.refine_poses) {
+    spdlog::warn("settings '{}': Mapping.refine_poses is for `seamesh map` with external poses; `run` maps with the "
+                 "tracker's poses and ignores it",
+                 settings.source());
+    o.refine_poses = false;
+  }
+  return o;
+}
+
 class Runner {
  public:
   Runner(const Dataset& ds, const PinholeCamera& cam, const Settings& settings, const PipelineOptions& o,
@@ -67,7 +82,7 @@ class Runner {
         enhance_opts_(read_enhance_options(settings)),
         enhancer_(make_enhancer(enhance_opts_)),
         tracker_(cam, read_tracking_options(settings), o.realtime),
-        mapper_(cam, read_mapping_options(settings)) {
+        mapper_(cam, pipeline_mapping_options(settings)) {
     for (const auto& k : settings.unused_keys()) spdlog::warn("settings '{}': unknown key '{}' ignored", settings.source(), k);
     ensure_directory(out_);
     settings.write_effective((fs::path(out_) / "settings.yaml").string());
