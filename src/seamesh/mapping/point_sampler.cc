@@ -8,6 +8,104 @@
 
 namespace seamesh {
 
+namespace {
+inline int reflect101(int i, int n) { return i < 0 ? -i : (i >= n ? 2 * n - 2 - i : i); }
+
+// out[x] = in[x] + in[x + 1] + in[x + 2] (in: the row padded by one on each side).
+void row_sum3(const float* __restrict in, float* __restrict out, int n) {
+  for (int x = 0; x < n; ++x) out[x] = in[x] + in[x + 1] + in[x + 2];
+}
+
+// One row of the response from the row sums of three rows (the block's
+// covariance) as OpenCV's calcMinEigenVal: the smaller eigenvalue of
+// [[sxx, sxy], [sxy, syy]] with sxx, syy halved.
+void min_eigen_row(const float* __restrict xa, const float* __restrict xb, const float* __restrict xc,
+                   const float* __restrict ca, const float* __restrict cb, const float* __restrict cc,
+                   const float* __restrict ya, const float* __restrict yb, const float* __restrict yc,
+                   float* __restrict out, int n) {
+  for (int x = 0; x < n; ++x) {
+    const float sxx = 0.5f * (xa[x] + xb[x] + xc[x]);
+    const float sxy = ca[x] + cb[x] + cc[x];
+    const float syy = 0.5f * (ya[x] + yb[x] + yc[x]);
+    const float d = sxx - syy;
+    out[x] = (sxx + syy) - std::sqrt(d * d + sxy * sxy);
+  }
+}
+}  // namespace
+
+void corner_min_eigen_3x3(const cv::Mat& gray, cv::Mat& response, double* max_response, double* sharpness) {
+  if (gray.type() != CV_8UC1 || gray.cols < 2 || gray.rows < 2)
+    throw Error("mapping: corner_min_eigen_3x3 needs a grey 8-bit image of at least 2x2 pixels");
+  const int W = gray.cols, H = gray.rows;
+  // OpenCV's scaling of the derivatives (cornerEigenValsVecs: 2^(aperture-1)
+  // * block size * 255 for 8-bit input), so the response is cv::cornerMinEigenVal's.
+  const float scale = 1.0f / (4.0f * 3.0f * 255.0f);
+  // Per row: the row padded by one pixel on each side (reflect-101), the
+  // derivatives and products, and their 3-tap row sums; the row sums of all
+  // rows are kept for the vertical pass. The inner loops have no branches,
+  // so the compiler vectorises them.
+  thread_local std::vector<float> hxx, hxy, hyy, pxx, pxy, pyy;
+  thread_local std::vector<int16_t> p0, p1, p2;
+  const size_t n = static_cast<size_t>(W) * H;
+  hxx.resize(n);
+  hxy.resize(n);
+  hyy.resize(n);
+  pxx.resize(W + 2);
+  pxy.resize(W + 2);
+  pyy.resize(W + 2);
+  p0.resize(W + 2);
+  p1.resize(W + 2);
+  p2.resize(W + 2);
+  const auto pad = [&](int y, std::vector<int16_t>& row) {
+    const uint8_t* r = gray.ptr<uint8_t>(reflect101(y, H));
+    for (int x = 0; x < W; ++x) row[x + 1] = r[x];
+    row[0] = r[1];
+    row[W + 1] = r[W - 2];
+  };
+  int64_t lap_sum = 0;
+  for (int y = 0; y < H; ++y) {
+    pad(y - 1, p0);
+    pad(y, p1);
+    pad(y + 1, p2);
+    const int16_t* a = p0.data() + 1;
+    const int16_t* c = p1.data() + 1;
+    const int16_t* e = p2.data() + 1;
+    int lap_row = 0;
+    for (int x = 0; x < W; ++x) {
+      const int gx = (a[x + 1] - a[x - 1]) + 2 * (c[x + 1] - c[x - 1]) + (e[x + 1] - e[x - 1]);
+      const int gy = (e[x - 1] + 2 * e[x] + e[x + 1]) - (a[x - 1] + 2 * a[x] + a[x + 1]);
+      const float fx = static_cast<float>(gx) * scale, fy = static_cast<float>(gy) * scale;
+      pxx[x + 1] = fx * fx;
+      pxy[x + 1] = fx * fy;
+      pyy[x + 1] = fy * fy;
+      const int lap = a[x] + e[x] + c[x - 1] + c[x + 1] - 4 * c[x];
+      lap_row += std::abs(lap);
+    }
+    lap_sum += lap_row;
+    // Reflect-101 of the products at the sides (the Sobel at x = -1 is the one at x = 1).
+    pxx[0] = pxx[2];
+    pxy[0] = pxy[2];
+    pyy[0] = pyy[2];
+    pxx[W + 1] = pxx[W - 1];
+    pxy[W + 1] = pxy[W - 1];
+    pyy[W + 1] = pyy[W - 1];
+    row_sum3(pxx.data(), hxx.data() + static_cast<size_t>(y) * W, W);
+    row_sum3(pxy.data(), hxy.data() + static_cast<size_t>(y) * W, W);
+    row_sum3(pyy.data(), hyy.data() + static_cast<size_t>(y) * W, W);
+  }
+  response.create(H, W, CV_32F);
+  for (int y = 0; y < H; ++y) {
+    const size_t a = static_cast<size_t>(reflect101(y - 1, H)) * W, b = static_cast<size_t>(y) * W,
+                 c = static_cast<size_t>(reflect101(y + 1, H)) * W;
+    min_eigen_row(hxx.data() + a, hxx.data() + b, hxx.data() + c, hxy.data() + a, hxy.data() + b, hxy.data() + c,
+                  hyy.data() + a, hyy.data() + b, hyy.data() + c, response.ptr<float>(y), W);
+  }
+  double mx = 0;
+  cv::minMaxLoc(response, nullptr, &mx);
+  *max_response = mx;
+  *sharpness = static_cast<double>(lap_sum) / (static_cast<double>(W) * H);
+}
+
 CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& options) {
   if (image.empty()) throw Error("mapping: empty image given to the point sampler");
   cv::Mat gray;
@@ -24,6 +122,10 @@ CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& opt
     cv::pyrDown(gray, small);
   else
     small = gray;
+  if (options.gftt_block_size == 3) {  // the default: one fused pass
+    corner_min_eigen_3x3(small, out.response, &out.max_response, &out.sharpness);
+    return out;
+  }
   cv::cornerMinEigenVal(small, out.response, options.gftt_block_size, 3);
   cv::minMaxLoc(out.response, nullptr, &out.max_response);
   cv::Mat lap;

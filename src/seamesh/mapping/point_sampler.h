@@ -24,6 +24,14 @@ struct CornerImage {
 // seamesh::Error on an empty image or another type.
 CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& options);
 
+// cv::cornerMinEigenVal(gray, response, 3, 3) with its maximum, and the mean
+// |4-neighbour Laplacian| (cv::Laplacian, ksize 1), in one pass (the
+// default gftt_block_size; OpenCV's three separate passes over a 3-channel
+// covariance image cost three times as many instructions). Borders as
+// OpenCV's default (reflect-101); equal to OpenCV's up to float rounding.
+// Throws seamesh::Error unless gray is CV_8UC1 of at least 2x2.
+void corner_min_eigen_3x3(const cv::Mat& gray, cv::Mat& response, double* max_response, double* sharpness);
+
 // Selects corners, strongest first, with at most options.gftt_max_points,
 // response >= gftt_quality * max_response, pairwise at least
 // gftt_min_distance_px apart and at least min_dist_to_projected_px from every

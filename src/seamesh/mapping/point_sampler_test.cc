@@ -2,11 +2,50 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include "seamesh/core/error.h"
 #include "seamesh/mapping/synthetic_plane_test_util.h"
 
 namespace seamesh {
 namespace {
+
+// The fused response against OpenCV's three passes, on noise (every
+// pixel a corner of some strength), on a smooth ramp with a few steps, and
+// at odd sizes (the reflect-101 borders on every side).
+TEST(PointSampler, FusedCornerResponseIsOpenCvs) {
+  cv::RNG rng(3);
+  for (const cv::Size size : {cv::Size(320, 240), cv::Size(37, 23), cv::Size(2, 2), cv::Size(5, 3)}) {
+    for (int kind = 0; kind < 2; ++kind) {
+      cv::Mat g(size, CV_8UC1);
+      if (kind == 0) {
+        rng.fill(g, cv::RNG::UNIFORM, 0, 256);
+      } else {
+        for (int y = 0; y < g.rows; ++y)
+          for (int x = 0; x < g.cols; ++x) g.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(2 * x + y + ((x / 7 + y / 5) % 2) * 60);
+      }
+      cv::Mat ours, ref;
+      double mx = 0, sharp = 0;
+      corner_min_eigen_3x3(g, ours, &mx, &sharp);
+      cv::cornerMinEigenVal(g, ref, 3, 3);
+      double ref_max = 0;
+      cv::minMaxLoc(ref, nullptr, &ref_max);
+      cv::Mat lap;
+      cv::Laplacian(g, lap, CV_16S, 1);
+      const double ref_sharp = cv::mean(cv::abs(lap))[0];
+      ASSERT_EQ(ours.size(), ref.size());
+      ASSERT_EQ(ours.type(), CV_32F);
+      const double tol = 1e-5 * std::max(1.0, ref_max);
+      EXPECT_LE(cv::norm(ours, ref, cv::NORM_INF), tol) << size << " kind " << kind;
+      EXPECT_NEAR(mx, ref_max, tol) << size << " kind " << kind;
+      EXPECT_NEAR(sharp, ref_sharp, 1e-9 * std::max(1.0, ref_sharp)) << size << " kind " << kind;
+    }
+  }
+  cv::Mat out;
+  double a = 0, b = 0;
+  EXPECT_THROW(corner_min_eigen_3x3(cv::Mat(4, 4, CV_8UC3), out, &a, &b), Error);
+  EXPECT_THROW(corner_min_eigen_3x3(cv::Mat(1, 4, CV_8UC1), out, &a, &b), Error);
+}
 
 TEST(PointSampler, CornersAreSpreadAndAvoidOccupiedPoints) {
   const PinholeCamera cam(640, 480, 520, 520, 320, 240);
