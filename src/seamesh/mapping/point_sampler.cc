@@ -194,12 +194,15 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
   std::vector<float> best(static_cast<size_t>(ncx) * ncy, 0.0f);
   std::vector<int> best_at(best.size(), -1);
   const int border = options.gftt_block_size / 2 + 1;
+  thread_local std::vector<int> col_cell;  // x / cell, once per column
+  col_cell.resize(R.cols);
+  for (int x = 0; x < R.cols; ++x) col_cell[x] = static_cast<int>(x / cell);
   for (int y = border; y < R.rows - border; ++y) {
     const float* row = R.ptr<float>(y);
     const int cy = static_cast<int>(y / cell);
     for (int x = border; x < R.cols - border; ++x) {
       const float v = row[x];
-      const size_t k = static_cast<size_t>(cy) * ncx + static_cast<int>(x / cell);
+      const size_t k = static_cast<size_t>(cy) * ncx + col_cell[x];
       if (v > best[k]) {
         best[k] = v;
         best_at[k] = y * R.cols + x;
