@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <memory>
+#include <optional>
 
 #include "seamesh/core/testing.h"
 #include "seamesh/eval/trajectory_noise.h"
@@ -16,14 +18,24 @@
 namespace seamesh {
 namespace {
 
-TEST(MappingTum, MapsRealFramesFaithfully) {
-  const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
-  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
-  const auto ds = open_dataset(path);
-  const auto gt = ds->ground_truth();
-  ASSERT_TRUE(gt.has_value());
-  const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
-                          {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
+// tum_fr1_rpy_150 with its ground truth and the TUM fr1 camera; skips the
+// test when the data is absent.
+class MappingTum : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+    SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+    ds = open_dataset(path);
+    gt = ds->ground_truth();
+    ASSERT_TRUE(gt.has_value());
+  }
+  std::unique_ptr<Dataset> ds;
+  std::optional<Trajectory> gt;
+  const PinholeCamera cam{640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
+                          {0.262383, -0.953104, -0.005358, 0.002628, 1.163314}};
+};
+
+TEST_F(MappingTum, MapsRealFramesFaithfully) {
   OfflineMapOptions run;
   run.last = 40;
   run.use_frame = [](size_t i) { return i % 10 != 5; };  // frames 5, 15, 25, 35 held out
@@ -57,17 +69,10 @@ TEST(MappingTum, MapsRealFramesFaithfully) {
   EXPECT_TRUE(std::filesystem::exists(p.csv));
 }
 
-TEST(MappingTum, PoseRefinementTakesADriftingLocalisationBackOntoTheSurface) {
+TEST_F(MappingTum, PoseRefinementTakesADriftingLocalisationBackOntoTheSurface) {
   // Poses that drift as a DVL/INS does (50 mm and 2.5 deg per sqrt(s)):
   // without refinement each frame's surface lands centimetres beside the
   // last ones'; aligned to the window, the frames agree again.
-  const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
-  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
-  const auto ds = open_dataset(path);
-  const auto gt = ds->ground_truth();
-  ASSERT_TRUE(gt.has_value());
-  const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
-                          {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
   const PoseLookup drifting(with_random_walk_drift(*gt, 50, 2.5, 7));
   OfflineMapOptions run;
   run.last = 60;
