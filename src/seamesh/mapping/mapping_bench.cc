@@ -2,13 +2,18 @@
 // poses, on one core. Prints per-frame mapping time medians (all frames,
 // first 50, last 50), the map size table and the rendering fidelity.
 //
-//   mapping_bench [DATASET] [--poses TRAJ.tum] [--every K] [--holdout] [--depth-time] [--gt-offset S]
+//   mapping_bench [DATASET] [--poses TRAJ.tum] [--drift D [--drift-seed N]] [--every K] [--holdout]
+//                 [--depth-time] [--gt-offset S]
 //                 [--depth-offset S] [--eval-rs S] [--set Mapping.key=value ...]
 //                 [--pair-test | --age-test | --shift-test | --vertex-colours | --static-bound]
 //                 [--dump PNG [--dump-view I]]
 //
 // --poses maps and renders with a TUM trajectory (e.g. `seamesh run`'s
-// trajectory.tum) instead of the dataset's ground truth.
+// trajectory.tum) instead of the dataset's ground truth. --drift D gives the
+// mapper the poses of a drifting localisation: the ground truth times a
+// random walk of D mm and D/20 degrees per sqrt(s) (eval/trajectory_noise.h,
+// seed N, default 7); with Mapping.refine_poses the views are rendered at
+// the refined poses, and both trajectories' position error is printed.
 //
 // --eval-rs S renders every view as a rolling-shutter camera with S s/row
 // (velocity from the ground truth), as the real images were taken; pair it
@@ -67,6 +72,7 @@ int main(int argc, char** argv) {
   bool colour_time_only = true;
   double gt_offset_s = 0.0, depth_offset_s = 0.0;
   double drift_mm = 0.0;  // --drift: random-walk error added to the given poses
+  unsigned drift_seed = 7;
   bool pair_test = false, age_test = false, shift_test = false, vertex_colours = false, static_bound = false;
   std::string poses_path;
   double eval_rs_line_s = 0.0;  // render the views as a rolling-shutter camera with this line time
@@ -91,6 +97,7 @@ int main(int argc, char** argv) {
     else if (a == "--eval-rs" && i + 1 < argc) eval_rs_line_s = std::atof(argv[++i]);
     else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
     else if (a == "--drift" && i + 1 < argc) drift_mm = std::atof(argv[++i]);
+    else if (a == "--drift-seed" && i + 1 < argc) drift_seed = static_cast<unsigned>(std::atoi(argv[++i]));
     else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
     else if (a == "--set" && i + 1 < argc) {
       const std::string kv = argv[++i];
@@ -110,7 +117,7 @@ int main(int argc, char** argv) {
     // The ground truth as read (the --drift runs are measured against it).
     const Trajectory truth = *gt;
     // Poses of a drifting localisation (odometry, DVL/INS).
-    if (drift_mm > 0) *gt = with_random_walk_drift(*gt, drift_mm, drift_mm / 20, 7);
+    if (drift_mm > 0) *gt = with_random_walk_drift(*gt, drift_mm, drift_mm / 20, drift_seed);
     const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
                             {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
     const MappingOptions opt = read_mapping_options(settings);

@@ -126,11 +126,12 @@ struct MappingOptions {
   // refined one, and `eval map` renders the views there. On tum_fr1_rpy_150
   // (mapping_bench --drift D, ground truth times a random walk of D mm and
   // D/20 deg per sqrt(s)): D = 20 (poses 111 mm RMS off) PSNR 13.00 ->
-  // 17.81 dB, median depth error 4.03 -> 0.59 cm; D = 50 (277 mm) 10.75 ->
-  // 16.63 dB, 8.81 -> 0.62 cm. With the accurate ground truth itself it
-  // costs: 18.77 -> 17.61 dB (depth error 1.18 -> 0.60 cm), as the depth
-  // and the mocap poses disagree by a few cm, and the refined poses wander
-  // (65 mm RMS) to where the depth agrees. Off by default; +27 % instructions
+  // 17.38 dB, median depth error 4.03 -> 0.60 cm (seeds 1-3: 11.6-13.5 ->
+  // 17.1-17.4 dB, 3.0-6.4 -> 0.58-0.60 cm); D = 50 (277 mm) 10.75 -> 16.56
+  // dB, 8.81 -> 0.63 cm. With the accurate ground truth itself it costs:
+  // 18.77 -> 17.41 dB (depth error 1.18 -> 0.53 cm), as the depth and the
+  // mocap poses disagree by a few cm, and the refined poses wander (74 mm
+  // RMS) to where the depth agrees. Off by default; +27 % instructions
   // per frame (callgrind), about +1 ms. `seamesh run` ignores it (its poses
   // are the tracker's).
   bool refine_poses = false;

@@ -1,6 +1,4 @@
 #include "seamesh/mapping/mesh_mapper.h"
-#include "seamesh/mapping/pose_refiner.h"
-#include <opencv2/imgproc.hpp>
 
 #include <fmt/format.h>
 
@@ -9,6 +7,7 @@
 #include <ctime>
 #include <deque>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 #include <tuple>
 #include <unordered_map>
 
@@ -16,6 +15,7 @@
 #include "seamesh/core/timer.h"
 #include "seamesh/mapping/delaunay.h"
 #include "seamesh/mapping/point_sampler.h"
+#include "seamesh/mapping/pose_refiner.h"
 #include "seamesh/mapping/texture_atlas.h"
 #include "seamesh/mapping/triangle_filter.h"
 #include "seamesh/render/rolling_shutter.h"

@@ -185,7 +185,9 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
     const Eigen::Matrix3d dR = exp_so3(step.tail<3>());
     R = dR * R;
     t = dR * t + step.head<3>();
-    if (step.norm() < 1e-7) break;
+    // Converged; but not before the photometric residuals (from the second
+    // iteration on) have had their say.
+    if (step.norm() < 1e-7 && !(photometric && it == 0)) break;
   }
   Pose T_cw = Pose::Identity();
   T_cw.linear() = R;

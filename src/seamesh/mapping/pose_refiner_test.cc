@@ -128,6 +128,37 @@ TEST_F(PoseRefinerTest, OnASinglePlaneThePriorHoldsTheDirectionsTheDataLeaveFree
   EXPECT_NEAR(err.y(), 0.02, 2e-3);
 }
 
+TEST_F(PoseRefinerTest, TheImageFixesAShiftAlongAPlaneThatTheDepthCannotSee) {
+  // A textured floor: the depth fixes height, roll and pitch only; the grey
+  // values of the model points against the image fix the shift along it.
+  const std::vector<Plane> floor{{{0, 0, 1}, 0.0}};
+  const Pose T = look_at({0, 0, 1.0}, {0.3, 0.2, 0});
+  const auto texture = [](const Eigen::Vector3d& X) {
+    return 128.0 + 60.0 * std::sin(2 * M_PI * X.x() / 0.08) * std::cos(2 * M_PI * X.y() / 0.08);
+  };
+  const cv::Mat depth = cast_depth(floor, cam, T);
+  cv::Mat gray(cam.height(), cam.width(), CV_8UC1);
+  for (int y = 0; y < gray.rows; ++y)
+    for (int x = 0; x < gray.cols; ++x) {
+      const Eigen::Vector3d X = T * (cam.unproject(Eigen::Vector2d(x, y), 1.0) * depth.at<float>(y, x));
+      gray.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(texture(X));
+    }
+  auto model = sample_planes(floor, {0.3, 0.2, 0});
+  for (ModelPoint& m : model) m.intensity = static_cast<float>(texture(m.p_world));
+  const Pose start = perturbed(T, {0.01, -0.008, 0.0}, {0, 0, 1}, 0.0);
+  PoseRefineOptions o;
+  o.sigma_t_m = 1.0;
+  o.sigma_r_rad = 1.0;
+  o.iterations = 15;
+  const PoseRefineResult with_image = refine_pose_to_model(model, depth, cam, start, o, gray);
+  ASSERT_TRUE(with_image.applied);
+  EXPECT_LT((with_image.T_world_cam.translation() - T.translation()).norm(), 2e-3);
+  EXPECT_LT(rot_err_rad(with_image.T_world_cam, T), 0.1 * M_PI / 180);
+  // Without the image the data leave the shift where it was predicted.
+  const PoseRefineResult depth_only = refine_pose_to_model(model, depth, cam, start, o);
+  EXPECT_GT((depth_only.T_world_cam.translation() - T.translation()).head<2>().norm(), 5e-3);
+}
+
 TEST_F(PoseRefinerTest, RefusesACorrectionBeyondItsLimitAndKeepsThePrediction) {
   const cv::Mat depth = cast_depth(corner, cam, T_true);
   const auto model = sample_planes(corner, {0.7, 0.7, 0.3});
@@ -152,9 +183,13 @@ TEST_F(PoseRefinerTest, TooFewPairsKeepThePrediction) {
   EXPECT_TRUE(r.T_world_cam.isApprox(T_true));
 }
 
-TEST_F(PoseRefinerTest, RejectsADepthImageOfTheWrongSize) {
+TEST_F(PoseRefinerTest, RejectsImagesOfTheWrongSizeOrType) {
   const cv::Mat small(10, 10, CV_32F, cv::Scalar(1));
   EXPECT_THROW(refine_pose_to_model({}, small, cam, T_true), Error);
+  const cv::Mat depth = cast_depth(corner, cam, T_true);
+  const auto model = sample_planes(corner, {0.7, 0.7, 0.3});
+  EXPECT_THROW(refine_pose_to_model(model, depth, cam, T_true, {}, cv::Mat(10, 10, CV_8UC1)), Error);
+  EXPECT_THROW(refine_pose_to_model(model, depth, cam, T_true, {}, cv::Mat(cam.height(), cam.width(), CV_8UC3)), Error);
 }
 
 }  // namespace
