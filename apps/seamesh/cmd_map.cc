@@ -121,6 +121,16 @@ OfflineMapResult run_mapping(Setup& s, const OfflineMapOptions& base) {
   return r;
 }
 
+// The map's files (map_outputs.h) and trajectory.tum: the poses the frames
+// were mapped with (with Mapping.refine_poses the refined ones), so that
+// `eval map --mesh OUT/mesh.obj --poses OUT/trajectory.tum` renders the
+// views where the map puts them.
+MapOutputPaths write_map_folder(const std::string& out, const OfflineMapResult& r) {
+  const MapOutputPaths p = write_map_outputs(out, *r.mapper, r.trajectory, r.stats);
+  write_tum((fs::path(out) / "trajectory.tum").string(), r.trajectory);
+  return p;
+}
+
 double median_ms(const std::vector<MappingFrameStats>& st) {
   std::vector<double> t;
   for (const auto& s : st) t.push_back(s.time_ms);
@@ -145,18 +155,20 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
       const int k = a->save_every;
       const std::string out = a->out;
       run.on_frame = [k, out](const OfflineMapResult& r) {
-        if (r.stats.size() % static_cast<size_t>(k) == 0) write_map_outputs(out, *r.mapper, r.trajectory, r.stats);
+        if (r.stats.size() % static_cast<size_t>(k) == 0) write_map_folder(out, r);
       };
     }
     const OfflineMapResult r = run_mapping(s, run);
-    const MapOutputPaths p = write_map_outputs(a->out, *r.mapper, r.trajectory, r.stats);
+    const MapOutputPaths p = write_map_folder(a->out, r);
     s.settings.write_effective((fs::path(a->out) / "settings_effective.yaml").string());
     std::cout << fmt::format(
         "seamesh map: {} frames mapped, {} skipped without pose, median {:.2f} ms/frame\n"
         "  mesh             {} vertices, {} triangles, {} atlas pages\n"
-        "  wrote            {}\n                   {}\n                   {}\n{}                   {}\n",
+        "  wrote            {}\n                   {}\n                   {}\n{}                   {}\n"
+        "                   {}\n",
         r.stats.size(), r.skipped_no_pose, median_ms(r.stats), p.vertices, p.triangles, p.pages, p.ply, p.obj, p.glb,
-        p.glb_raw.empty() ? "" : "                   " + p.glb_raw + "\n", p.csv);
+        p.glb_raw.empty() ? "" : "                   " + p.glb_raw + "\n", p.csv,
+        (fs::path(a->out) / "trajectory.tum").string());
   });
 
   // ---- seamesh eval map
@@ -237,7 +249,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     else
       std::cout << fmt::format("seamesh eval map: {} (saved mesh), rendered at the poses of {}\n", e->mesh, e->poses);
     std::cout << format_map_eval(size, fid);
-    if (!e->out.empty()) write_map_outputs(e->out, *r.mapper, r.trajectory, r.stats);
+    if (!e->out.empty()) write_map_folder(e->out, r);
     if (!e->json.empty()) {
       nlohmann::json j;
       j["frames_mapped"] = e->mesh.empty() ? r.stats.size() : cloud_frames.size();
