@@ -54,6 +54,21 @@ double rotation_angle_rad(const Eigen::Matrix3d& R) {
   return std::atan2(0.5 * w.norm(), std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0));
 }
 
+Eigen::Matrix3d rotation_exp(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  if (a < 1e-12) {
+    Eigen::Matrix3d R;
+    R << 1, -w.z(), w.y(), w.z(), 1, -w.x(), -w.y(), w.x(), 1;
+    return R;
+  }
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
 Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& M) {
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d S = Eigen::Matrix3d::Identity();

@@ -35,6 +35,12 @@ Pose pose_from_kitti(const std::array<double, 12>& v);
 // Rotation angle of R in radians, in [0, pi].
 double rotation_angle_rad(const Eigen::Matrix3d& R);
 
+// The rotation by the rotation vector w (axis times angle, radians): Exp of
+// so(3). Below 1e-12 rad, its first-order form I + [w]x.
+Eigen::Matrix3d rotation_exp(const Eigen::Vector3d& w);
+// Its inverse: the rotation vector of R, angle in [0, pi].
+Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R);
+
 // Nearest rotation matrix (SVD projection), with det = +1.
 Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& M);
 

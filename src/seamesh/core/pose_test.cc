@@ -44,6 +44,20 @@ TEST(Pose, OrthonormalizeNeverReturnsAReflection) {
   EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
 }
 
+TEST(Pose, RotationExpAndLogAreInverse) {
+  const Eigen::Vector3d w(0.3, -0.2, 0.5);
+  const Eigen::Matrix3d R = rotation_exp(w);
+  EXPECT_TRUE(R.isApprox(Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix(), 1e-12));
+  EXPECT_TRUE(rotation_log(R).isApprox(w, 1e-12));
+  EXPECT_NEAR(rotation_angle_rad(R), w.norm(), 1e-12);
+  // A vanishing angle: the first-order form, still a rotation to rounding.
+  const Eigen::Vector3d tiny(1e-14, -2e-14, 3e-14);
+  const Eigen::Matrix3d Rt = rotation_exp(tiny);
+  EXPECT_NEAR((Rt - Eigen::Matrix3d::Identity()).norm(), std::sqrt(2.0) * tiny.norm(), 1e-20);
+  EXPECT_TRUE(rotation_exp(Eigen::Vector3d::Zero()).isIdentity(0.0));
+  EXPECT_TRUE(rotation_log(Eigen::Matrix3d::Identity()).isZero(1e-15));
+}
+
 TEST(Pose, RotationAngle) {
   EXPECT_NEAR(rotation_angle_rad(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix()), 0.3, 1e-12);
   EXPECT_NEAR(rotation_angle_rad(Eigen::Matrix3d::Identity()), 0.0, 1e-12);

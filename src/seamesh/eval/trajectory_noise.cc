@@ -1,6 +1,5 @@
 #include "seamesh/eval/trajectory_noise.h"
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -19,7 +18,7 @@ Trajectory with_random_walk_drift(const Trajectory& traj, double mm_per_sqrt_s, 
     const Eigen::Vector3d w(sr * unit(rng), sr * unit(rng), sr * unit(rng));
     const Eigen::Vector3d t(st * unit(rng), st * unit(rng), st * unit(rng));
     Pose step = Pose::Identity();
-    if (w.norm() > 0) step.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    step.linear() = rotation_exp(w);
     step.translation() = t;
     D = step * D;
     out[k].T_world_cam = D * out[k].T_world_cam;

@@ -13,23 +13,6 @@
 namespace seamesh {
 namespace {
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
-
-Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
-  const double a = w.norm();
-  if (a < 1e-12) return Eigen::Matrix3d::Identity() + skew(w);
-  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
-}
-
-Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
-
 // The measured surface at a raw pixel position: the depth, bilinear between
 // the four pixels around it (exact on a plane, so the pair lies on the
 // point's own ray), and the normal from central differences (pinhole
@@ -173,7 +156,7 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
     // to first order additive in the step.
     const Eigen::Matrix3d R_delta = R * T_cw_pred.linear().transpose();
     Eigen::Matrix<double, 6, 1> xi_tot;
-    xi_tot << t - R_delta * T_cw_pred.translation(), log_so3(R_delta);
+    xi_tot << t - R_delta * T_cw_pred.translation(), rotation_log(R_delta);
     // Residuals are in metres, the prior in units of its sigma: both as chi2.
     const double s2 = 1.0 / (o.huber_m * o.huber_m);
     H = (H + Hp) * s2;
@@ -182,7 +165,7 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
     g += prior_w.cwiseProduct(xi_tot);
     const Eigen::Matrix<double, 6, 1> step = -H.ldlt().solve(g);
     if (!step.allFinite()) return PoseRefineResult{T_world_cam_predicted, false, n, 0, 0, 0, 0};
-    const Eigen::Matrix3d dR = exp_so3(step.tail<3>());
+    const Eigen::Matrix3d dR = rotation_exp(step.tail<3>());
     R = dR * R;
     t = dR * t + step.head<3>();
     // Converged; but not before the photometric residuals (from the second

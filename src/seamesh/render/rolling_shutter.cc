@@ -8,9 +8,7 @@ Pose RollingShutter::T_cam_camrow(double row) const {
   Pose T = Pose::Identity();
   if (line_s == 0.0) return T;
   const double tau = row_time_s(row);
-  const Eigen::Vector3d phi = omega_cam_rad_s * tau;
-  const double a = phi.norm();
-  if (a > 1e-15) T.linear() = Eigen::AngleAxisd(a, phi / a).toRotationMatrix();
+  T.linear() = rotation_exp(omega_cam_rad_s * tau);
   T.translation() = v_cam_m_s * tau;
   return T;
 }
