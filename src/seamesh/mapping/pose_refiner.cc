@@ -99,9 +99,10 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
     for (const ModelPoint& m : model) {
       const Eigen::Vector3d p = R * m.p_world + t;
       if (p.z() < 1e-3) continue;
+      const Eigen::Vector2d u = camera.project(p);
       float d = 0;
       Eigen::Vector3d n_meas;
-      if (!surface_at(depth_m, camera, camera.project(p), o, &d, &n_meas)) continue;
+      if (!surface_at(depth_m, camera, u, o, &d, &n_meas)) continue;
       if (std::abs(p.z() - d) > o.max_gap_abs_m + o.max_gap_rel * d) continue;
       const Eigen::Vector3d nc = R * m.n_world;
       // Another surface (the model point hidden behind this one, or beside it at an edge).
@@ -120,7 +121,6 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
       if (!photometric || !std::isfinite(m.intensity)) continue;
       double I = 0;
       Eigen::Vector2d grad;
-      const Eigen::Vector2d u = camera.project(p);
       if (!gray_at(gray, u, &I, &grad)) continue;
       if (it == 0) {
         if (m.intensity > 8) ratios.push_back(I / m.intensity);

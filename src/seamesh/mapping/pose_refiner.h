@@ -13,7 +13,7 @@
 // Point-to-plane ICP with projective association: a model point p (world)
 // seen by the candidate pose at p_c = T_cam_world p, projected into the raw
 // depth image, meets the measured surface on its own ray at
-// X = (d / p_c.z) p_c (d: the measured depth at the nearest pixel); the
+// X = (d / p_c.z) p_c (d: the measured depth there, bilinear); the
 // residual is n_c . (p_c - X) with n_c the model normal in the camera. Pairs
 // further apart along the ray than max_gap_abs_m + max_gap_rel * d (another
 // surface, an occlusion), at a depth edge, or whose model normal disagrees
