@@ -63,9 +63,11 @@ void corner_min_eigen_3x3(const cv::Mat& gray, cv::Mat& response, double* max_re
     row[W + 1] = r[W - 2];
   };
   int64_t lap_sum = 0;
+  // Rows y - 1, y, y + 1 in p0, p1, p2: each row is padded once, then the
+  // buffers move up a row.
+  pad(-1, p0);
+  pad(0, p1);
   for (int y = 0; y < H; ++y) {
-    pad(y - 1, p0);
-    pad(y, p1);
     pad(y + 1, p2);
     const int16_t* a = p0.data() + 1;
     const int16_t* c = p1.data() + 1;
@@ -92,6 +94,8 @@ void corner_min_eigen_3x3(const cv::Mat& gray, cv::Mat& response, double* max_re
     row_sum3(pxx.data(), hxx.data() + static_cast<size_t>(y) * W, W);
     row_sum3(pxy.data(), hxy.data() + static_cast<size_t>(y) * W, W);
     row_sum3(pyy.data(), hyy.data() + static_cast<size_t>(y) * W, W);
+    std::swap(p0, p1);
+    std::swap(p1, p2);
   }
   response.create(H, W, CV_32F);
   for (int y = 0; y < H; ++y) {
