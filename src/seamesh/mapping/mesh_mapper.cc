@@ -7,7 +7,6 @@
 #include <ctime>
 #include <deque>
 #include <limits>
-#include <opencv2/imgproc.hpp>
 #include <tuple>
 #include <unordered_map>
 
@@ -664,6 +663,8 @@ struct MeshMapper::Impl {
     if (!input.color_raw.empty()) check_image(input.color_raw, CV_8UC3, camera, "raw colour", input.frame_index);
     if (!finite_pose(input.T_world_cam) || !finite_pose(input.T_world_anchor))
       throw Error(fmt::format("mapping: frame {}: non-finite pose", input.frame_index));
+    // The frame's corner response and grey image (the refinement's too).
+    const CornerImage corners = compute_corner_image(input.color, opt);
     // Pose refinement (MappingOptions::refine_poses): the given pose,
     // corrected as the previous frame was, is aligned to the window.
     MapperInput refined;
@@ -676,10 +677,8 @@ struct MeshMapper::Impl {
       PoseRefineOptions ro;
       ro.sigma_t_m = opt.refine_sigma_t_m;
       ro.sigma_r_rad = opt.refine_sigma_r_deg * M_PI / 180.0;
-      cv::Mat gray;
-      cv::cvtColor(input.color, gray, cv::COLOR_BGR2GRAY);
-      const PoseRefineResult rr =
-          refine_pose_to_model(window_model(predicted.translation()), input.depth_m, camera, predicted, ro, gray);
+      const PoseRefineResult rr = refine_pose_to_model(window_model(predicted.translation()), input.depth_m, camera,
+                                                       predicted, ro, corners.gray);
       correction = rr.T_world_cam * given_depth.inverse();
       refined.T_world_cam = correction * input.T_world_cam;
       if (input.T_world_cam_depth) refined.T_world_cam_depth = rr.T_world_cam;
@@ -722,7 +721,6 @@ struct MeshMapper::Impl {
     // A point in a camera at its pose time -> in the camera of the row that sees it.
     const auto seen = [&](const Eigen::Vector3d& p) { return rs_on ? to_row_camera(rs, p, raw_row) : p; };
 
-    const CornerImage corners = compute_corner_image(in.color, opt);
     const double sharp = opt.sharpness_weight > 0 ? std::pow(std::max(corners.sharpness, 1e-3), opt.sharpness_weight) : 1.0;
     const int W = camera.width(), H = camera.height();
 

@@ -120,6 +120,7 @@ CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& opt
   else
     throw Error("mapping: the point sampler needs a BGR8 or grey 8-bit image");
   CornerImage out;
+  out.gray = gray;
   out.scale = options.gftt_downsample;
   cv::Mat small;
   if (out.scale == 2)

@@ -14,6 +14,7 @@ namespace seamesh {
 
 // The per-frame image analysis the sampler and the texture scorer share.
 struct CornerImage {
+  cv::Mat gray;       // the grey image (CV_8U, full resolution) the response was computed from
   cv::Mat response;   // CV_32F min-eigenvalue response at 1/scale resolution
   int scale = 1;      // full-resolution pixels per response pixel
   double max_response = 0.0;
