@@ -151,9 +151,8 @@ int main(int argc, char** argv) {
     run.depth_time_poses = !colour_time_only;
     run.depth_stamp_offset_s = depth_offset_s;
     if (holdout) run.use_frame = [every](size_t i) { return i % every != 0; };
-    const OfflineMapResult r = map_with_poses(*ds, cam, opt, PoseLookup(*gt), run);
-    const PoseLookup given(*gt);
-    const auto lookup_gt = [&given](double stamp) { return given.at(stamp, 0.02); };
+    const PoseLookup lookup(*gt);  // the given poses
+    const OfflineMapResult r = map_with_poses(*ds, cam, opt, lookup, run);
     std::vector<double> t, c;
     for (const auto& s : r.stats) {
       t.push_back(s.time_ms);
@@ -200,22 +199,21 @@ int main(int argc, char** argv) {
       fmt::print("  pose refinement: applied on {} of {} frames, step median {:.2f} mm {:.3f} deg\n", applied,
                  r.stats.size(), median(mm), median(deg));
     }
-    {
+    if (opt.refine_poses || drift_mm > 0) {
       // Position error of the given and of the mapped poses against the ground truth.
       const PoseLookup true_lookup(truth);
       double se_given = 0, se_mapped = 0;
       size_t n_pos = 0;
       for (const auto& p : r.trajectory) {
-        const auto Tt = true_lookup.at(p.stamp_s, 0.02), Tg = lookup_gt(p.stamp_s);
+        const auto Tt = true_lookup.at(p.stamp_s, 0.02), Tg = lookup.at(p.stamp_s, 0.02);
         if (!Tt || !Tg) continue;
         se_given += (Tt->translation() - Tg->translation()).squaredNorm();
         se_mapped += (Tt->translation() - p.T_world_cam.translation()).squaredNorm();
         ++n_pos;
       }
-      if (opt.refine_poses || drift_mm > 0)
-        fmt::print("  position RMS against the ground truth: given poses {:.1f} mm, mapped poses {:.1f} mm\n",
-                   1000 * std::sqrt(se_given / std::max<size_t>(1, n_pos)),
-                   1000 * std::sqrt(se_mapped / std::max<size_t>(1, n_pos)));
+      fmt::print("  position RMS against the ground truth: given poses {:.1f} mm, mapped poses {:.1f} mm\n",
+                 1000 * std::sqrt(se_given / std::max<size_t>(1, n_pos)),
+                 1000 * std::sqrt(se_mapped / std::max<size_t>(1, n_pos)));
     }
     TexturedMesh mesh = r.mapper->build_mesh(TextureSource::kEnhanced);
     if (vertex_colours) {  // diagnostic: the mesh with its vertex colours only
@@ -231,7 +229,6 @@ int main(int argc, char** argv) {
     // Views: every k-th frame (held out ones with --holdout).
     std::vector<size_t> views;
     std::vector<Pose> view_poses, view_depth_poses;
-    const PoseLookup lookup(*gt);
     std::vector<RollingShutter> view_rs;
     if (drift_mm > 0) fmt::print("  given poses: ground truth with a random-walk drift of {} mm/sqrt(s)\n", drift_mm);
     // Views at their poses in the map (with Mapping.refine_poses, as refined).
@@ -325,12 +322,14 @@ int main(int argc, char** argv) {
       // (up to texel resolution, and to the median over views not being the
       // pooled error that the mean minimises).
       std::vector<cv::Mat> imgs(views.size()), rdep(views.size()), real_dep(views.size());
+      std::vector<Pose> T_cam_world(views.size());
       const MeshRenderer geo(mesh);
       for (size_t k = 0; k < views.size(); ++k) {
         const RgbdFrame f = ds->load(views[k]);
         imgs[k] = cam.undistort_image(f.color);
         real_dep[k] = cam.undistort_image(f.depth_m);
         rdep[k] = geo.render(cam, view_poses[k]).depth_m;
+        T_cam_world[k] = view_poses[k].inverse();
       }
       // The mesh's own surface point is the same point in every view that
       // renders it (any tolerance above pixel rounding gives the same
@@ -354,7 +353,7 @@ int main(int argc, char** argv) {
               Eigen::Vector3d sum = Eigen::Vector3d::Zero();
               int seen = 0;
               for (size_t k = 0; k < views.size(); ++k) {
-                const Eigen::Vector3d pk = view_poses[k].inverse() * X;
+                const Eigen::Vector3d pk = T_cam_world[k] * X;
                 if (pk.z() < 0.1) continue;
                 const Eigen::Vector2d q = cam.project_undistorted(pk);
                 const int qx = static_cast<int>(std::lround(q.x())), qy = static_cast<int>(std::lround(q.y()));
