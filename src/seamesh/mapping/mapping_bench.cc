@@ -37,6 +37,7 @@
 
 #include <algorithm>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <opencv2/core.hpp>
 
@@ -166,10 +167,12 @@ int main(int argc, char** argv) {
                n ? *std::max_element(t.begin(), t.end()) : 0.0);
     std::vector<double> cs = c;
     std::sort(cs.begin(), cs.end());
+    double c_sum = 0;
+    for (double v : c) c_sum += v;
     fmt::print("  CPU time per frame, median   all {:.2f} ms   first {} {:.2f} ms   last {} {:.2f} ms   p99 {:.2f} ms   "
-               "max {:.2f} ms\n",
+               "max {:.2f} ms   mean {:.2f} ms\n",
                median(c), k, median({c.begin(), c.begin() + k}), k, median({c.end() - k, c.end()}),
-               cs.empty() ? 0.0 : cs[cs.size() * 99 / 100], cs.empty() ? 0.0 : cs.back());
+               cs.empty() ? 0.0 : cs[cs.size() * 99 / 100], cs.empty() ? 0.0 : cs.back(), n ? c_sum / n : 0.0);
     for (const auto& s : r.stats)  // the spikes, to see what they are
       if (s.cpu_ms > 4 * median(c))
         fmt::print("    slow frame {:>4}: CPU {:.1f} ms, wall {:.1f} ms, {} new triangles, {} window triangles\n", s.frame,
@@ -335,11 +338,14 @@ int main(int argc, char** argv) {
       // renders it (any tolerance above pixel rounding gives the same
       // figure); with real depth, the tolerance decides which views count as
       // seeing the same point, so the bound is given at three.
-      const std::pair<int, double> runs[] = {{0, 0.02}, {1, 0.01}, {1, 0.02}, {1, 0.05}};
-      for (const auto& [src, tol] : runs) {
-        const std::vector<cv::Mat>& dep = src == 0 ? rdep : real_dep;
-        std::vector<double> ps, frac;
+      // PSNR of each view in `active` against the mean over the active views
+      // that see its points (NaN for views not active or without points).
+      auto bound_psnr = [&](const std::vector<cv::Mat>& dep, double tol, const std::vector<bool>& active,
+                            std::vector<double>* frac) {
+        std::vector<double> ps(views.size(), std::numeric_limits<double>::quiet_NaN());
+        if (frac) frac->assign(views.size(), 0.0);
         for (size_t e = 0; e < views.size(); ++e) {
+          if (!active[e]) continue;
           double sse = 0;
           size_t n = 0, all = 0;
           for (int y = 0; y < imgs[e].rows; y += 2)
@@ -353,6 +359,7 @@ int main(int argc, char** argv) {
               Eigen::Vector3d sum = Eigen::Vector3d::Zero();
               int seen = 0;
               for (size_t k = 0; k < views.size(); ++k) {
+                if (!active[k]) continue;
                 const Eigen::Vector3d pk = T_cam_world[k] * X;
                 if (pk.z() < 0.1) continue;
                 const Eigen::Vector2d q = cam.project_undistorted(pk);
@@ -373,12 +380,58 @@ int main(int argc, char** argv) {
               n += 3;
             }
           if (n == 0) continue;
-          ps.push_back(10 * std::log10(255.0 * 255 / (sse / n)));
-          frac.push_back(3.0 * all > 0 ? double(n) / (3.0 * all) : 0.0);
+          ps[e] = 10 * std::log10(255.0 * 255 / (sse / n));
+          if (frac) (*frac)[e] = 3.0 * all > 0 ? double(n) / (3.0 * all) : 0.0;
         }
+        return ps;
+      };
+      auto finite = [](const std::vector<double>& v) {
+        std::vector<double> o;
+        for (double x : v)
+          if (std::isfinite(x)) o.push_back(x);
+        return o;
+      };
+      const std::pair<int, double> runs[] = {{0, 0.02}, {1, 0.01}, {1, 0.02}, {1, 0.05}};
+      const std::vector<bool> all_views(views.size(), true);
+      std::vector<std::vector<double>> per_view;
+      for (const auto& [src, tol] : runs) {
+        const std::vector<cv::Mat>& dep = src == 0 ? rdep : real_dep;
+        std::vector<double> frac;
+        const std::vector<double> ps = bound_psnr(dep, tol, all_views, &frac);
+        per_view.push_back(ps);
         fmt::print("  static bound ({}, same point within {:.0f} cm + {:.0f}%): median PSNR {:.2f} dB over the points >= 2 "
                    "views see ({:.0f}% of covered pixels)\n",
-                   src == 0 ? "mesh geometry" : "real depth", 100 * tol, 100 * tol, median(ps), 100 * median(frac));
+                   src == 0 ? "mesh geometry" : "real depth", 100 * tol, 100 * tol, median(finite(ps)), 100 * median(frac));
+      }
+      fmt::print("    view   our mesh   bound: mesh geometry, real depth 1 / 2 / 5 cm\n");
+      for (size_t e = 0; e < views.size(); ++e)
+        fmt::print("    {:>4}   {:6.2f}   {:6.2f}   {:6.2f}   {:6.2f}   {:6.2f} dB\n", views[e], fid.views[e].psnr_db,
+                   per_view[0][e], per_view[1][e], per_view[2][e], per_view[3][e]);
+      // A median of P dB needs half the views at P dB or more each, and a
+      // texture may favour those views. Greedy search for the half that
+      // agrees best: drop the worst view under the mean over the remaining
+      // views, recompute, until half are left; the worst of that half is
+      // what such a tailored texture gives as the median.
+      for (const auto& [src, tol] : {std::pair<int, double>{0, 0.02}, std::pair<int, double>{1, 0.02}}) {
+        const std::vector<cv::Mat>& dep = src == 0 ? rdep : real_dep;
+        std::vector<bool> active = all_views;
+        size_t left = views.size();
+        std::vector<double> ps = bound_psnr(dep, tol, active, nullptr);
+        while (left > (views.size() + 1) / 2) {
+          size_t worst = views.size();
+          for (size_t e = 0; e < views.size(); ++e)
+            if (active[e] && (worst == views.size() || !(ps[e] >= ps[worst]))) worst = e;
+          active[worst] = false;
+          --left;
+          ps = bound_psnr(dep, tol, active, nullptr);
+        }
+        const std::vector<double> kept = finite(ps);
+        std::string which;
+        for (size_t e = 0; e < views.size(); ++e)
+          if (active[e]) which += fmt::format(" {}", views[e]);
+        fmt::print("  static bound for the best-agreeing half ({}, 2 cm): {} views, worst {:.2f} dB, median {:.2f} dB; views{}\n",
+                   src == 0 ? "mesh geometry" : "real depth", kept.size(),
+                   kept.empty() ? 0.0 : *std::min_element(kept.begin(), kept.end()), median(kept), which);
       }
     }
     if (age_test) {
