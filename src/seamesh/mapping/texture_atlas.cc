@@ -124,6 +124,22 @@ class SourceGrid {
   std::vector<Eigen::Vector2f> g_;
 };
 
+// Source positions of texels i0..i1 of a row whose grid nodes are `row`
+// (SourceGrid::row): linear within each cell of kStep texels, as
+// SourceGrid::at gives them one by one.
+void row_positions(const std::vector<Eigen::Vector2f>& row, int step, int i0, int i1, float* xs, float* ys) {
+  for (int i = i0; i <= i1;) {
+    const int gi = i / step;
+    const int end = std::min(i1, gi * step + step - 1);
+    const float ax = row[gi].x(), ay = row[gi].y();
+    const float dx = (row[gi + 1].x() - ax) / step, dy = (row[gi + 1].y() - ay) / step;
+    for (int b = i - gi * step; i <= end; ++i, ++b) {
+      xs[i - i0] = ax + b * dx;
+      ys[i - i0] = ay + b * dy;
+    }
+  }
+}
+
 // Bilinear sample of a BGR8 image at (sx, sy), inside [0, W-1] x [0, H-1].
 inline void bilinear(const cv::Mat& img, float sx, float sy, float out[3]) {
   const int x0 = std::min(static_cast<int>(sx), img.cols - 2), y0 = std::min(static_cast<int>(sy), img.rows - 2);
@@ -137,6 +153,74 @@ inline void bilinear(const cv::Mat& img, float sx, float sy, float out[3]) {
   }
 }
 }  // namespace
+
+namespace {
+constexpr int kSubBits = 7;  // sub-pixel bits of the bake kernel
+constexpr int kSub = 1 << kSubBits;
+// 2^-14: the kernel's samples are in units of 1 / kSub^2 grey levels.
+constexpr float kFixedToUnit = 1.0f / (kSub * kSub);
+
+// Integer position and weights of a source point inside [0, W-1] x [0, H-1].
+struct Tap {
+  int x0, y0, wx, wy;  // the top-left pixel; weights of the right / lower pixels, in [0, kSub]
+};
+inline Tap tap(const cv::Mat& img, float sx, float sy) {
+  const int ix = static_cast<int>(sx * kSub + 0.5f), iy = static_cast<int>(sy * kSub + 0.5f);  // nearest 1/kSub
+  Tap t{ix >> kSubBits, iy >> kSubBits, ix & (kSub - 1), iy & (kSub - 1)};
+  if (t.x0 > img.cols - 2) {  // on the last column: the right pixel, weighted fully
+    t.x0 = img.cols - 2;
+    t.wx = kSub;
+  }
+  if (t.y0 > img.rows - 2) {
+    t.y0 = img.rows - 2;
+    t.wy = kSub;
+  }
+  return t;
+}
+
+// Rounds a texel value to the nearest grey level in [0, 255].
+inline uint8_t to_u8(float v) {
+  v += 0.5f;
+  return static_cast<uint8_t>(v <= 0.0f ? 0.0f : (v >= 255.0f ? 255.0f : v));
+}
+
+inline void bake_texel(const cv::Mat& img, const Tap& t, bool fresh, float a, float bs, cv::Vec3b& out) {
+  const uint8_t* r0 = img.ptr<uint8_t>(t.y0) + 3 * t.x0;
+  const uint8_t* r1 = r0 + img.step[0];
+  for (int c = 0; c < 3; ++c) {
+    const int left = r0[c] * (kSub - t.wy) + r1[c] * t.wy;
+    const int right = r0[3 + c] * (kSub - t.wy) + r1[3 + c] * t.wy;
+    const float s = static_cast<float>(left * (kSub - t.wx) + right * t.wx) * bs;
+    out[c] = to_u8(fresh ? s : a * static_cast<float>(out[c]) + s);
+  }
+}
+}  // namespace
+
+void bake_row(const cv::Mat& img, const float* xs, const float* ys, int n, BakeMode mode, float a, float b,
+              cv::Vec3b* out) {
+  const float W1 = img.cols - 1.0f, H1 = img.rows - 1.0f;
+  if (mode == BakeMode::kFreshNearest) {
+    for (int i = 0; i < n; ++i) {
+      const float sx = xs[i] < 0.0f ? 0.0f : (xs[i] > W1 ? W1 : xs[i]);
+      const float sy = ys[i] < 0.0f ? 0.0f : (ys[i] > H1 ? H1 : ys[i]);
+      const uint8_t* p = img.ptr<uint8_t>(static_cast<int>(sy + 0.5f)) + 3 * static_cast<int>(sx + 0.5f);
+      for (int c = 0; c < 3; ++c) out[i][c] = to_u8(b * p[c]);
+    }
+    return;
+  }
+  const bool fresh = mode == BakeMode::kFresh;
+  const float bs = b * kFixedToUnit;
+  for (int i = 0; i < n; ++i) {
+    float sx = xs[i], sy = ys[i];
+    if (fresh) {
+      sx = sx < 0.0f ? 0.0f : (sx > W1 ? W1 : sx);
+      sy = sy < 0.0f ? 0.0f : (sy > H1 ? H1 : sy);
+    } else if (!(sx >= 0.0f && sy >= 0.0f && sx <= W1 && sy <= H1)) {
+      continue;
+    }
+    bake_texel(img, tap(img, sx, sy), fresh, a, bs, out[i]);
+  }
+}
 
 void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Vector2d, 3>& ref_px,
                  double prior_weight, int band, const PinholeCamera& cam, const PatchRect& rect, double density,
@@ -152,6 +236,7 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
   thread_local std::vector<int> lo, hi;
   thread_local std::vector<float> acc, wsum;
   thread_local std::vector<Eigen::Vector2f> row;
+  thread_local std::vector<float> xs, ys;
   thread_local SourceGrid grid0, grid;
   lo.assign(rect.h, 0);
   hi.assign(rect.h, -1);
@@ -198,35 +283,34 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
     }
     grid0.build(A, cam, rect, density);
     const cv::Mat& img = *v.raw_bgr;
-    const float W1 = img.cols - 1.0f, H1 = img.rows - 1.0f;
     const bool fresh = prior_weight == 0;
     // New texel = a * old + b * sample (a = 0 for a fresh patch).
     const float a = fresh ? 0.0f : static_cast<float>(prior_weight / (prior_weight + v.weight));
     const float b = static_cast<float>(v.gain) * (fresh ? 1.0f : 1.0f - a);
-    const float g = static_cast<float>(v.gain);
+    xs.resize(rect.w);
+    ys.resize(rect.w);
     for (int j = 0; j < rect.h; ++j) {
       if (!fresh && hi[j] < lo[j]) continue;
       grid0.row(j, &row);
       cv::Vec3b* out = dst.ptr<cv::Vec3b>(j);
-      const int i0 = fresh ? 0 : lo[j], i1 = fresh ? rect.w - 1 : hi[j];
-      for (int i = i0; i <= i1; ++i) {
-        const Eigen::Vector2f s = SourceGrid::at(row, i);
-        const bool inside = s.x() >= 0 && s.y() >= 0 && s.x() <= W1 && s.y() <= H1;
-        float c[3];
-        if (fresh) {  // every texel, clamped to the image as sample_patch
-          bilinear(img, std::clamp(s.x(), 0.0f, W1), std::clamp(s.y(), 0.0f, H1), c);
-          for (int k = 0; k < 3; ++k) out[i][k] = static_cast<uint8_t>(std::clamp(g * c[k] + 0.5f, 0.0f, 255.0f));
-        } else if (inside) {
-          bilinear(img, s.x(), s.y(), c);
-          for (int k = 0; k < 3; ++k)
-            out[i][k] = static_cast<uint8_t>(std::clamp(a * out[i][k] + b * c[k] + 0.5f, 0.0f, 255.0f));
-        }
+      if (!fresh) {
+        row_positions(row, SourceGrid::kStep, lo[j], hi[j], xs.data(), ys.data());
+        bake_row(img, xs.data(), ys.data(), hi[j] - lo[j] + 1, BakeMode::kBlend, a, b, out + lo[j]);
+        continue;
       }
+      // The whole box: bilinear within the band, the nearest pixel beyond.
+      row_positions(row, SourceGrid::kStep, 0, rect.w - 1, xs.data(), ys.data());
+      const int b0 = std::min(lo[j], rect.w), b1 = std::max(hi[j] + 1, b0);  // the band, [b0, b1)
+      bake_row(img, xs.data(), ys.data(), b0, BakeMode::kFreshNearest, 0, b, out);
+      bake_row(img, xs.data() + b0, ys.data() + b0, b1 - b0, BakeMode::kFresh, 0, b, out + b0);
+      bake_row(img, xs.data() + b1, ys.data() + b1, rect.w - b1, BakeMode::kFreshNearest, 0, b, out + b1);
     }
     return;
   }
   acc.assign(n * 3, 0.0f);
   wsum.assign(n, 0.0f);
+  xs.resize(rect.w);
+  ys.resize(rect.w);
   bool have0 = false;  // grid0: views[0], the fallback of a fresh patch
   for (size_t vi = 0; vi < views.size(); ++vi) {
     const PatchView& v = views[vi];
@@ -260,7 +344,10 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
   const float gain0 = static_cast<float>(views[0].gain);
   for (int j = 0; j < rect.h; ++j) {
     cv::Vec3b* out = dst.ptr<cv::Vec3b>(j);
-    if (prior == 0 && have0) grid0.row(j, &row);
+    if (prior == 0 && have0) {
+      grid0.row(j, &row);
+      row_positions(row, SourceGrid::kStep, 0, rect.w - 1, xs.data(), ys.data());
+    }
     for (int i = 0; i < rect.w; ++i) {
       const size_t t = static_cast<size_t>(j) * rect.w + i;
       if (wsum[t] > 0) {
@@ -268,13 +355,14 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
         for (int c = 0; c < 3; ++c)
           out[i][c] = static_cast<uint8_t>(std::clamp((prior * out[i][c] + acc[3 * t + c]) / den + 0.5f, 0.0f, 255.0f));
       } else if (prior == 0) {
-        // Not blended (outside the band, or no view sees it): views[0], clamped to its image.
-        float c[3] = {0, 0, 0};
+        // Not blended (outside the band, or no view sees it): views[0],
+        // clamped to its image, as a one-view patch takes it.
         if (have0) {
-          const Eigen::Vector2f s = SourceGrid::at(row, i);
-          bilinear(img0, std::clamp(s.x(), 0.0f, img0.cols - 1.0f), std::clamp(s.y(), 0.0f, img0.rows - 1.0f), c);
+          const BakeMode m = i < lo[j] || i > hi[j] ? BakeMode::kFreshNearest : BakeMode::kFresh;
+          bake_row(img0, &xs[i], &ys[i], 1, m, 0, gain0, &out[i]);
+        } else {
+          out[i] = cv::Vec3b(0, 0, 0);
         }
-        for (int k = 0; k < 3; ++k) out[i][k] = static_cast<uint8_t>(std::clamp(gain0 * c[k] + 0.5f, 0.0f, 255.0f));
       }
     }
   }

@@ -56,7 +56,8 @@ struct PatchView {
 //
 // prior_weight = 0: `dst` is overwritten with the weighted mean of the
 // views; a texel not blended (outside the band, or seen by no view) takes
-// views[0]'s sample, clamped to its image as sample_patch. prior_weight > 0: `dst` holds
+// views[0]'s sample, clamped to its image as sample_patch (the nearest
+// pixel outside the band, where only coarse mip levels read). prior_weight > 0: `dst` holds
 // the mean of earlier views of total weight prior_weight, and each texel
 // becomes the running weighted mean (prior_weight * dst + sum w c) /
 // (prior_weight + sum w), as colour fusion in a TSDF. Views that agree
@@ -67,6 +68,21 @@ struct PatchView {
 void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Vector2d, 3>& ref_px_undist,
                  double prior_weight, int band, const PinholeCamera& camera, const PatchRect& rect, double texel_density,
                  cv::Mat dst);
+
+// The texel kernel of blend_patch: n texels of one patch row, texel i
+// sampled at (xs[i], ys[i]) in `img` (CV_8UC3, at least 2x2).
+// kFresh: the source is clamped to the image and out[i] = b * sample, with
+// bilinear interpolation in fixed point (7 bits of sub-pixel position);
+// kFreshNearest: the same with the nearest pixel (texels outside the
+// triangle's band, which only coarse mip levels read).
+// kBlend: only texels whose source lies inside the image change, to
+// a * out[i] + b * sample (a running mean), bilinear.
+// All round to the nearest grey level and saturate to [0, 255]. Integer
+// weights: about half the instructions of float interpolation, which
+// converts twelve bytes a texel.
+enum class BakeMode { kFresh, kFreshNearest, kBlend };
+void bake_row(const cv::Mat& img, const float* xs, const float* ys, int n, BakeMode mode, float a, float b,
+              cv::Vec3b* out);
 
 // Shelf packer of rectangles into square pages. Deterministic; a rectangle
 // larger than a page is a caller error (MappingOptions::check prevents it).

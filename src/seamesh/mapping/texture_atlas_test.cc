@@ -166,5 +166,69 @@ TEST(TextureAtlas, ViewGainScalesItsColours) {
   EXPECT_LT(t.rms(comp), 3.0);
 }
 
+// Float bilinear sample of a BGR8 image (the reference of the fixed-point kernel).
+cv::Vec3f bilinear_reference(const cv::Mat& img, float x, float y) {
+  const int x0 = std::min(static_cast<int>(x), img.cols - 2), y0 = std::min(static_cast<int>(y), img.rows - 2);
+  const float ax = x - x0, ay = y - y0;
+  cv::Vec3f v;
+  for (int c = 0; c < 3; ++c) {
+    const float top = (1 - ax) * img.at<cv::Vec3b>(y0, x0)[c] + ax * img.at<cv::Vec3b>(y0, x0 + 1)[c];
+    const float bottom = (1 - ax) * img.at<cv::Vec3b>(y0 + 1, x0)[c] + ax * img.at<cv::Vec3b>(y0 + 1, x0 + 1)[c];
+    v[c] = (1 - ay) * top + ay * bottom;
+  }
+  return v;
+}
+
+TEST(TextureAtlas, BakeRowKernelMatchesBilinearSampling) {
+  // Noise (the worst case for fixed-point weights); sources everywhere,
+  // including the last row and column, outside the image and on its border.
+  std::mt19937 rng(11);
+  for (const cv::Size size : {cv::Size(37, 23), cv::Size(2, 2), cv::Size(640, 480)}) {
+    cv::Mat img(size, CV_8UC3);
+    cv::randu(img, cv::Scalar::all(0), cv::Scalar::all(256));
+    std::uniform_real_distribution<float> ux(-3.0f, size.width + 2.0f), uy(-3.0f, size.height + 2.0f);
+    const int n = 500;
+    std::vector<float> xs(n), ys(n);
+    for (int i = 0; i < n; ++i) {
+      xs[i] = ux(rng);
+      ys[i] = uy(rng);
+    }
+    xs[0] = size.width - 1.0f;  // the bottom-right pixel exactly
+    ys[0] = size.height - 1.0f;
+    xs[1] = size.width - 1.5f;  // inside the last pixel pair of the last row
+    ys[1] = size.height - 1.25f;
+    cv::Mat old(1, n, CV_8UC3);
+    cv::randu(old, cv::Scalar::all(0), cv::Scalar::all(256));
+    for (const BakeMode mode : {BakeMode::kFresh, BakeMode::kFreshNearest, BakeMode::kBlend}) {
+      const bool fresh = mode != BakeMode::kBlend;
+      for (const auto& [a, b] : {std::pair{0.0f, 1.0f}, std::pair{0.25f, 0.75f}, std::pair{0.6f, 0.7f}, std::pair{0.0f, 1.3f}}) {
+        if (fresh && a != 0.0f) continue;
+        cv::Mat fast = old.clone();
+        bake_row(img, xs.data(), ys.data(), n, mode, a, b, fast.ptr<cv::Vec3b>(0));
+        const float W1 = size.width - 1.0f, H1 = size.height - 1.0f;
+        for (int i = 0; i < n; ++i) {
+          const bool inside = xs[i] >= 0 && ys[i] >= 0 && xs[i] <= W1 && ys[i] <= H1;
+          const cv::Vec3b o = old.at<cv::Vec3b>(0, i), got = fast.at<cv::Vec3b>(0, i);
+          if (!fresh && !inside) {
+            EXPECT_EQ(got, o) << "a source outside the image leaves the texel";
+            continue;
+          }
+          const float x = std::clamp(xs[i], 0.0f, W1), y = std::clamp(ys[i], 0.0f, H1);
+          const cv::Vec3f s = mode == BakeMode::kFreshNearest
+                                  ? cv::Vec3f(img.at<cv::Vec3b>(static_cast<int>(std::lround(y)), static_cast<int>(std::lround(x))))
+                                  : bilinear_reference(img, x, y);
+          for (int c = 0; c < 3; ++c) {
+            const float want = std::clamp((fresh ? 0.0f : a * o[c]) + b * s[c], 0.0f, 255.0f);
+            // Positions to the nearest 1/128 px: on noise (up to 255 grey
+            // levels a pixel) a sample moves by up to 1 grey level per axis,
+            // and the result is rounded.
+            ASSERT_NEAR(got[c], want, 0.51 + 2.0 * b) << size << " texel " << i << " at " << xs[i] << ", " << ys[i];
+          }
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace seamesh
