@@ -113,11 +113,6 @@ class SourceGrid {
     for (int gi = 0; gi < gw_; ++gi)
       (*out)[gi] = (1 - by) * g_[static_cast<size_t>(gj) * gw_ + gi] + by * g_[static_cast<size_t>(gj + 1) * gw_ + gi];
   }
-  static Eigen::Vector2f at(const std::vector<Eigen::Vector2f>& row, int i) {
-    const int gi = i / kStep;
-    const float bx = static_cast<float>(i - gi * kStep) / kStep;
-    return (1 - bx) * row[gi] + bx * row[gi + 1];
-  }
 
  private:
   int gw_ = 0, gh_ = 0;
@@ -125,8 +120,7 @@ class SourceGrid {
 };
 
 // Source positions of texels i0..i1 of a row whose grid nodes are `row`
-// (SourceGrid::row): linear within each cell of kStep texels, as
-// SourceGrid::at gives them one by one.
+// (SourceGrid::row): linear within each cell of kStep texels.
 void row_positions(const std::vector<Eigen::Vector2f>& row, int step, int i0, int i1, float* xs, float* ys) {
   for (int i = i0; i <= i1;) {
     const int gi = i / step;
@@ -140,21 +134,6 @@ void row_positions(const std::vector<Eigen::Vector2f>& row, int step, int i0, in
   }
 }
 
-// Bilinear sample of a BGR8 image at (sx, sy), inside [0, W-1] x [0, H-1].
-inline void bilinear(const cv::Mat& img, float sx, float sy, float out[3]) {
-  const int x0 = std::min(static_cast<int>(sx), img.cols - 2), y0 = std::min(static_cast<int>(sy), img.rows - 2);
-  const float ax = sx - x0, ay = sy - y0;
-  const uint8_t* r0 = img.ptr<uint8_t>(y0) + 3 * x0;
-  const uint8_t* r1 = img.ptr<uint8_t>(y0 + 1) + 3 * x0;
-  for (int c = 0; c < 3; ++c) {
-    const float v0 = r0[c] + ax * (r0[3 + c] - r0[c]);
-    const float v1 = r1[c] + ax * (r1[3 + c] - r1[c]);
-    out[c] = v0 + ay * (v1 - v0);
-  }
-}
-}  // namespace
-
-namespace {
 constexpr int kSubBits = 7;  // sub-pixel bits of the bake kernel
 constexpr int kSub = 1 << kSubBits;
 // 2^-14: the kernel's samples are in units of 1 / kSub^2 grey levels.
@@ -184,13 +163,22 @@ inline uint8_t to_u8(float v) {
   return static_cast<uint8_t>(v <= 0.0f ? 0.0f : (v >= 255.0f ? 255.0f : v));
 }
 
-inline void bake_texel(const cv::Mat& img, const Tap& t, bool fresh, float a, float bs, cv::Vec3b& out) {
+// Bilinear sample at a tap, in units of 1 / kSub^2 grey levels.
+inline void sample(const cv::Mat& img, const Tap& t, int out[3]) {
   const uint8_t* r0 = img.ptr<uint8_t>(t.y0) + 3 * t.x0;
   const uint8_t* r1 = r0 + img.step[0];
   for (int c = 0; c < 3; ++c) {
     const int left = r0[c] * (kSub - t.wy) + r1[c] * t.wy;
     const int right = r0[3 + c] * (kSub - t.wy) + r1[3 + c] * t.wy;
-    const float s = static_cast<float>(left * (kSub - t.wx) + right * t.wx) * bs;
+    out[c] = left * (kSub - t.wx) + right * t.wx;
+  }
+}
+
+inline void bake_texel(const cv::Mat& img, const Tap& t, bool fresh, float a, float bs, cv::Vec3b& out) {
+  int v[3];
+  sample(img, t, v);
+  for (int c = 0; c < 3; ++c) {
+    const float s = static_cast<float>(v[c]) * bs;
     out[c] = to_u8(fresh ? s : a * static_cast<float>(out[c]) + s);
   }
 }
@@ -322,19 +310,18 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
     if (!(v.weight > 0)) continue;
     const cv::Mat& img = *v.raw_bgr;
     const float W1 = img.cols - 1.0f, H1 = img.rows - 1.0f;
-    const float w = static_cast<float>(v.weight), wg = static_cast<float>(v.weight * v.gain);
+    const float w = static_cast<float>(v.weight), wg = static_cast<float>(v.weight * v.gain) * kFixedToUnit;
     for (int j = 0; j < rect.h; ++j) {
       if (hi[j] < lo[j]) continue;
       g.row(j, &row);
+      row_positions(row, SourceGrid::kStep, lo[j], hi[j], xs.data(), ys.data());
       for (int i = lo[j]; i <= hi[j]; ++i) {
-        const Eigen::Vector2f s = SourceGrid::at(row, i);
-        if (!(s.x() >= 0 && s.y() >= 0 && s.x() <= W1 && s.y() <= H1)) continue;
-        float c[3];
-        bilinear(img, s.x(), s.y(), c);
+        const float sx = xs[i - lo[j]], sy = ys[i - lo[j]];
+        if (!(sx >= 0 && sy >= 0 && sx <= W1 && sy <= H1)) continue;
+        int c[3];
+        sample(img, tap(img, sx, sy), c);
         const size_t t = static_cast<size_t>(j) * rect.w + i;
-        acc[3 * t] += wg * c[0];
-        acc[3 * t + 1] += wg * c[1];
-        acc[3 * t + 2] += wg * c[2];
+        for (int k = 0; k < 3; ++k) acc[3 * t + k] += wg * static_cast<float>(c[k]);
         wsum[t] += w;
       }
     }
