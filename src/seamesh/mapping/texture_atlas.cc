@@ -189,8 +189,8 @@ void bake_row(const cv::Mat& img, const float* xs, const float* ys, int n, BakeM
   const float W1 = img.cols - 1.0f, H1 = img.rows - 1.0f;
   if (mode == BakeMode::kFreshNearest) {
     for (int i = 0; i < n; ++i) {
-      const float sx = xs[i] < 0.0f ? 0.0f : (xs[i] > W1 ? W1 : xs[i]);
-      const float sy = ys[i] < 0.0f ? 0.0f : (ys[i] > H1 ? H1 : ys[i]);
+      const float sx = !(xs[i] >= 0.0f) ? 0.0f : (xs[i] > W1 ? W1 : xs[i]);
+      const float sy = !(ys[i] >= 0.0f) ? 0.0f : (ys[i] > H1 ? H1 : ys[i]);
       const uint8_t* p = img.ptr<uint8_t>(static_cast<int>(sy + 0.5f)) + 3 * static_cast<int>(sx + 0.5f);
       for (int c = 0; c < 3; ++c) out[i][c] = to_u8(b * p[c]);
     }
@@ -201,8 +201,8 @@ void bake_row(const cv::Mat& img, const float* xs, const float* ys, int n, BakeM
   for (int i = 0; i < n; ++i) {
     float sx = xs[i], sy = ys[i];
     if (fresh) {
-      sx = sx < 0.0f ? 0.0f : (sx > W1 ? W1 : sx);
-      sy = sy < 0.0f ? 0.0f : (sy > H1 ? H1 : sy);
+      sx = !(sx >= 0.0f) ? 0.0f : (sx > W1 ? W1 : sx);  // NaN too: clamped, never cast
+      sy = !(sy >= 0.0f) ? 0.0f : (sy > H1 ? H1 : sy);
     } else if (!(sx >= 0.0f && sy >= 0.0f && sx <= W1 && sy <= H1)) {
       continue;
     }

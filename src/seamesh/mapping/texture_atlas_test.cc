@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "seamesh/mapping/synthetic_plane_test_util.h"
@@ -197,6 +199,7 @@ TEST(TextureAtlas, BakeRowKernelMatchesBilinearSampling) {
     ys[0] = size.height - 1.0f;
     xs[1] = size.width - 1.5f;  // inside the last pixel pair of the last row
     ys[1] = size.height - 1.25f;
+    xs[2] = std::numeric_limits<float>::quiet_NaN();  // clamped to column 0 (fresh), or outside (blend)
     cv::Mat old(1, n, CV_8UC3);
     cv::randu(old, cv::Scalar::all(0), cv::Scalar::all(256));
     for (const BakeMode mode : {BakeMode::kFresh, BakeMode::kFreshNearest, BakeMode::kBlend}) {
@@ -213,7 +216,7 @@ TEST(TextureAtlas, BakeRowKernelMatchesBilinearSampling) {
             EXPECT_EQ(got, o) << "a source outside the image leaves the texel";
             continue;
           }
-          const float x = std::clamp(xs[i], 0.0f, W1), y = std::clamp(ys[i], 0.0f, H1);
+          const float x = std::isnan(xs[i]) ? 0.0f : std::clamp(xs[i], 0.0f, W1), y = std::clamp(ys[i], 0.0f, H1);
           const cv::Vec3f s = mode == BakeMode::kFreshNearest
                                   ? cv::Vec3f(img.at<cv::Vec3b>(static_cast<int>(std::lround(y)), static_cast<int>(std::lround(x))))
                                   : bilinear_reference(img, x, y);
