@@ -7,6 +7,7 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/timer.h"
+#include "seamesh/tracking/chi2.h"
 #include "seamesh/tracking/matcher.h"
 
 namespace seamesh::tracking {
@@ -175,9 +176,9 @@ void LocalMapper::triangulate(KeyFrame* kf1, LocalMappingStats& st) {
         double e2 = (pr - f->features.px[i]).squaredNorm();
         if (f->features.depth_m[i] > 0) {
           const double er = pr.x() - f->cam->bf / p.z() - f->features.u_right[i];
-          ok = e2 + er * er <= 7.8 * s2;
+          ok = e2 + er * er <= kChi2Stereo95 * s2;
         } else {
-          ok = e2 <= 5.991 * s2;
+          ok = e2 <= kChi2Mono95 * s2;
         }
       }
       if (!ok) continue;

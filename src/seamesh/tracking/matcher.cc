@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include "seamesh/tracking/chi2.h"
+
 namespace seamesh::tracking {
 namespace {
 
@@ -187,14 +189,14 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
     int best = 256, best_idx = -1;
     for (int j : cand) {
       const int kl = kf->features.octave[j];
-      // Reprojection gate at 3 sigma (chi2 7.8 stereo / 6.0 mono).
+      // Reprojection gate: the 95 % chi2 bound of the observation's kind.
       const double inv_s2 = pyr.inv_sigma2[kl];
       const double eu = px.x() - kf->features.px[j].x(), ev = px.y() - kf->features.px[j].y();
       double e2 = (eu * eu + ev * ev) * inv_s2;
       if (kf->features.depth_m[j] > 0) {
         const double er = ur - kf->features.u_right[j];
-        if (e2 + er * er * inv_s2 > 7.8) continue;
-      } else if (e2 > 5.99) {
+        if (e2 + er * er * inv_s2 > kChi2Stereo95) continue;
+      } else if (e2 > kChi2Mono95) {
         continue;
       }
       const int dd = hamming(mp->descriptor.ptr<uchar>(), kf->features.descriptors.ptr<uchar>(j));

@@ -222,12 +222,11 @@ class PoseOnlyCost final : public ceres::CostFunction {
 struct BaStageSwitch {
   bool classify = false;
 };
-// 95 % bounds of chi2 with 2 and 3 dof: the bundle adjustments' Huber
-// deltas (squared) and their outlier test.
-constexpr double kBaChi2Mono = 5.991, kBaChi2Stereo = 7.815;
+// The bundle adjustments' Huber deltas (squared) and their outlier test: the
+// 95 % chi2 bounds (kChi2Mono95, kChi2Stereo95).
 // r has three rows, the third 0 for a monocular observation.
 inline bool ba_outlier(const double* r, int dim) {
-  return r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > (dim == 3 ? kBaChi2Stereo : kBaChi2Mono);
+  return r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > (dim == 3 ? kChi2Stereo95 : kChi2Mono95);
 }
 
 // Parameter blocks: t_cam_world (3), w (3, the rotation vector of
@@ -429,7 +428,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
               const std::vector<char>& kf_fixed, std::vector<std::array<double, 3>>& pt_x, int iterations_robust,
               int iterations_refine, double refine_tolerance, const std::atomic<bool>* abort,
               std::vector<char>& outlier, SolveBaStats* stats = nullptr) {
-  ceres::HuberLoss huber_mono(std::sqrt(kBaChi2Mono)), huber_stereo(std::sqrt(kBaChi2Stereo));
+  ceres::HuberLoss huber_mono(std::sqrt(kChi2Mono95)), huber_stereo(std::sqrt(kChi2Stereo95));
   // One problem for both stages: the refinement drops the loss (the wrappers
   // are reset to none) and disables the outliers' costs, instead of
   // building the problem again.

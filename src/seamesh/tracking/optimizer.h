@@ -13,6 +13,7 @@
 #include <mutex>
 
 #include "seamesh/core/pose.h"
+#include "seamesh/tracking/chi2.h"
 #include "seamesh/tracking/frame.h"
 #include "seamesh/tracking/map.h"
 
@@ -58,8 +59,8 @@ bool ba_residual(const ProjectionModel& m, const Eigen::Matrix3d& R_cam_world, c
 struct PoseOptimizationOptions {
   int rounds = 4;
   int iterations_per_round = 10;
-  double chi2_mono = 5.991;     // 95% of chi2 with 2 dof
-  double chi2_stereo = 7.815;   // 95% with 3 dof
+  double chi2_mono = kChi2Mono95;
+  double chi2_stereo = kChi2Stereo95;
 };
 
 // Optimises frame.T_cam_world over its matched points (positions fixed) with

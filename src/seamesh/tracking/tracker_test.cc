@@ -166,6 +166,7 @@ TEST(Tracker, NewMapSegmentAfterPermanentLoss) {
     last_pose = r.T_world_cam;
     stamp = f.stamp_s;
   }
+  const double last_stamp = stamp;
   // The probe relocalises an earlier frame against keyframes made > 0.3 s from it.
   {
     const RgbdFrame f = ds->load(5);
@@ -195,8 +196,14 @@ TEST(Tracker, NewMapSegmentAfterPermanentLoss) {
       ASSERT_EQ(r.state, TrackingState::kOk) << r.reason;
       EXPECT_NE(r.reason.find("new map 1 after 4 lost frames"), std::string::npos) << r.reason;
       EXPECT_TRUE(r.new_keyframe);
-      // Continuous in the file: the new segment starts at the last tracked pose.
-      EXPECT_TRUE(r.T_world_cam->isApprox(*last_pose, 1e-9));
+      // Continuous in the file: the new segment starts at the last tracked
+      // pose, where local BA has since moved it (it follows its reference
+      // keyframe), not where it was first returned.
+      Pose last_now = Pose::Identity();
+      for (const auto& p : t.trajectory())
+        if (p.stamp_s == last_stamp) last_now = p.T_world_cam;
+      EXPECT_TRUE(r.T_world_cam->isApprox(last_now, 1e-9));
+      EXPECT_LT((r.T_world_cam->translation() - last_pose->translation()).norm(), 0.03);
       const auto kf = t.keyframe(r.keyframe_id);
       ASSERT_TRUE(kf.has_value());
       EXPECT_EQ(kf->map_id, 1);
