@@ -156,14 +156,15 @@ TEST(Tracker, NewMapSegmentAfterPermanentLoss) {
   TrackingOptions opt = read_tracking_options(s);
   opt.reinit_after_lost_frames = 3;
   Tracker t(read_camera(s), opt, /*realtime=*/false);
-  std::optional<Pose> last_pose;
+  Pose last_pose = Pose::Identity();  // as track() returned it
   double stamp = 0;
   for (size_t i = 0; i < 30; ++i) {
     const RgbdFrame f = ds->load(i);
     const TrackResult r = t.track(f);
     ASSERT_EQ(r.state, TrackingState::kOk) << r.reason;
+    ASSERT_TRUE(r.T_world_cam.has_value());
     EXPECT_EQ(r.map_id, 0);
-    last_pose = r.T_world_cam;
+    last_pose = *r.T_world_cam;
     stamp = f.stamp_s;
   }
   const double last_stamp = stamp;
@@ -203,7 +204,7 @@ TEST(Tracker, NewMapSegmentAfterPermanentLoss) {
       for (const auto& p : t.trajectory())
         if (p.stamp_s == last_stamp) last_now = p.T_world_cam;
       EXPECT_TRUE(r.T_world_cam->isApprox(last_now, 1e-9));
-      EXPECT_LT((r.T_world_cam->translation() - last_pose->translation()).norm(), 0.03);
+      EXPECT_LT((r.T_world_cam->translation() - last_pose.translation()).norm(), 0.03);
       const auto kf = t.keyframe(r.keyframe_id);
       ASSERT_TRUE(kf.has_value());
       EXPECT_EQ(kf->map_id, 1);
