@@ -73,13 +73,16 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
   if (depth_m.type() != CV_32FC1 || depth_m.cols != camera.width() || depth_m.rows != camera.height())
     throw Error(fmt::format("refine_pose_to_model: the depth image must be CV_32F {}x{}", camera.width(),
                             camera.height()));
+  if (!gray.empty() && (gray.type() != CV_8UC1 || gray.size() != depth_m.size()))
+    throw Error("refine_pose_to_model: the grey image must be CV_8U of the depth image's size");
   PoseRefineResult res;
   res.T_world_cam = T_world_cam_predicted;
   if (static_cast<int>(model.size()) < o.min_points) return res;
-  if (!gray.empty() && (gray.type() != CV_8UC1 || gray.size() != depth_m.size()))
-    throw Error("refine_pose_to_model: the grey image must be CV_8U of the depth image's size");
   const bool photometric = !gray.empty() && o.photometric_sigma > 0;
   double gain = 1.0;  // the frame's exposure against the model's colours, from the first iteration's pairs
+  // Photometric residuals in units of photometric_sigma, scaled to the
+  // geometric ones' units (huber_m) before both are normalised below.
+  const double ratio_p = (o.huber_m * o.huber_m) / (o.photometric_sigma * o.photometric_sigma);
 
   const Pose T_cw_pred = T_world_cam_predicted.inverse();
   Eigen::Matrix3d R = T_cw_pred.linear();
@@ -91,9 +94,6 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero(), Hp = H;
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero(), gpv = g;
     std::vector<double> ratios;
-    // Photometric residuals in units of photometric_sigma, scaled to the
-    // geometric ones' units (huber_m) before both are normalised below.
-    const double ratio_p = (o.huber_m * o.huber_m) / (o.photometric_sigma * o.photometric_sigma);
     double sse = 0;
     int n = 0;
     for (const ModelPoint& m : model) {

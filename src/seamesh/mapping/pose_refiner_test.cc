@@ -190,6 +190,8 @@ TEST_F(PoseRefinerTest, RejectsImagesOfTheWrongSizeOrType) {
   const auto model = sample_planes(corner, {0.7, 0.7, 0.3});
   EXPECT_THROW(refine_pose_to_model(model, depth, cam, T_true, {}, cv::Mat(10, 10, CV_8UC1)), Error);
   EXPECT_THROW(refine_pose_to_model(model, depth, cam, T_true, {}, cv::Mat(cam.height(), cam.width(), CV_8UC3)), Error);
+  // Checked before anything is refined: also with a model too small to use.
+  EXPECT_THROW(refine_pose_to_model({}, depth, cam, T_true, {}, cv::Mat(10, 10, CV_8UC1)), Error);
 }
 
 }  // namespace
