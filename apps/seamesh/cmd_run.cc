@@ -22,6 +22,8 @@ struct RunArgs {
   std::string dataset, settings, out, enhance, frames, format, on_bad_frame;
   bool realtime = false;
   int save_every = -1;
+  double rate = 0;
+  int drop_every = -1;
   std::vector<std::string> overrides;
 };
 
@@ -36,6 +38,12 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
   run->add_option("--enhance", a->enhance, "Enhancement: physical, classic, none or onnx:FILE (overrides Enhance.method)");
   run->add_option("--frames", a->frames, "Frame range A:B (B exclusive; either may be empty)");
   run->add_flag("--realtime", a->realtime, "Real-time mode: threaded stages, bounded queues, frames dropped when behind");
+  run->add_option("--rate", a->rate,
+                  "Real-time mode: play the recording R times faster than recorded, standing in for a slower "
+                  "computer (overrides Pipeline.rate, default 1)")
+      ->check(CLI::Range(1e-3, 100.0));
+  run->add_option("--drop-every", a->drop_every,
+                  "Drop every K-th frame before tracking, in either mode (a test hook; overrides Pipeline.drop_every)");
   run->add_option("--save-every", a->save_every, "Also write the map every K keyframes");
   run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder");
   run->add_option("--on-bad-frame", a->on_bad_frame,
@@ -49,6 +57,8 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
     for (const auto& kv : a->overrides) apply_override(s, kv);
     if (!a->enhance.empty()) s.set("Enhance.method", a->enhance);
     if (a->realtime) s.set("Pipeline.realtime", "1");
+    if (a->rate > 0) s.set("Pipeline.rate", fmt::format("{}", a->rate));
+    if (a->drop_every >= 0) s.set("Pipeline.drop_every", std::to_string(a->drop_every));
     if (a->save_every >= 0) s.set("Output.save_every_keyframes", std::to_string(a->save_every));
     if (!a->format.empty()) s.set("Dataset.format", a->format);
     if (!a->on_bad_frame.empty()) s.set("Pipeline.on_bad_frame", a->on_bad_frame);

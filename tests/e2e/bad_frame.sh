@@ -37,7 +37,7 @@ assert s["skipped_frames"] == 0 and not s["interrupted"], s
 # Frames 0..11 went through (real-time mode may drop some of them).
 assert s["processed"] + s["dropped"] == 12, (s["processed"], s["dropped"])
 if sys.argv[3] == "sequential": assert s["processed"] == 12, s["processed"]
-assert rows == s["processed"] and s["tracked"] >= 1, (rows, s)
+assert rows == s["processed"] + s["dropped"] and s["tracked"] >= 1, (rows, s)  # dropped frames have a row too
 assert s["mesh"]["vertices"] > 0, s["mesh"]
 PY
 

@@ -17,15 +17,26 @@ check_tum "$out/keyframes.tum"
 [ "$(json_get "$out/summary.json" frames)" = 90 ] || fail "summary frames != 90"
 grep -q "checkpoint: map written" "$E2E_DIR/run_realtime.log" || fail "no checkpoint was written during the real-time run"
 ls "$out" | grep -q '\.tmp\.' && fail "temporary files left behind"
-# Every frame is accounted for: tracked through, or dropped before tracking.
+# Every frame is accounted for: a row in timings.csv, tracked through or
+# dropped before tracking with its reason.
 python3 - "$out/summary.json" "$out/timings.csv" <<'PY' || fail "frame accounting or ATE wrong"
-import json, sys
+import csv, json, sys
 s = json.load(open(sys.argv[1]))
-rows = sum(1 for _ in open(sys.argv[2])) - 1
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert len(rows) == 90, len(rows)
+assert [int(r["frame"]) for r in rows] == list(range(90)), "timings.csv rows not one per frame, in order"
 assert s["processed"] + s["dropped"] == 90, (s["processed"], s["dropped"])
-assert rows == s["processed"], (rows, s["processed"])
-# Frames may be dropped on a loaded machine, but the trajectory stays usable.
-assert s["tracked"] >= 0.8 * s["processed"], (s["tracked"], s["processed"])
-assert s["ate"] is not None and s["ate"]["rmse"] < 0.06, s["ate"]
+d = s["drops"]
+assert d["forced"] == 0 and d["tracking_behind"] == s["dropped"], d
+assert sum(r["drop"] == "tracking_behind" for r in rows) == d["tracking_behind"], d
+assert sum(r["drop"] == "mapping_behind" for r in rows) == d["mapping_behind"], d
+# At the recorded rate live mode keeps up: a pose for nearly every frame,
+# none lost, and the accuracy of the offline run (0.012 m on these frames;
+# the bound leaves room for a loaded machine).
+assert s["tracked"] >= 0.9 * 90, (s["tracked"], d)
+assert s["lost"] == 0, s["lost"]
+assert s["ate"] is not None and s["ate"]["rmse"] < 0.03, s["ate"]
+lat = s["latency_ms"]
+assert 0 < lat["median"] <= lat["p99"], lat
 PY
 echo "run_realtime ok"

@@ -13,7 +13,7 @@ check_tum "$out/trajectory.tum"
 check_tum "$out/keyframes.tum"
 [ "$(json_get "$out/summary.json" frames)" = 80 ] || fail "summary frames != 80"
 [ "$(wc -l < "$out/timings.csv")" = 81 ] || fail "timings.csv should have a header and 80 rows"
-head -1 "$out/timings.csv" | grep -qx "frame,stamp,enhance_ms,track_ms,map_ms,total_ms" || fail "timings.csv header"
+head -1 "$out/timings.csv" | grep -qx "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop" || fail "timings.csv header"
 # The trajectory is evaluated the same way by `seamesh eval ate`.
 "$SEAMESH" -q eval ate "$out/trajectory.tum" "$seq/groundtruth.txt" --json "$out/ate.json" > /dev/null || fail "eval ate"
 python3 - "$out/ate.json" "$out/summary.json" <<'PY' || fail "ATE differs between run and eval ate, or is too large"

@@ -69,6 +69,27 @@ Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
   return aa.angle() * aa.axis();
 }
 
+namespace {
+// The left Jacobian of SO(3), V(w) = I + (1 - cos a)/a^2 [w]x + (a - sin a)/a^3 [w]x^2:
+// the translation of exp(w, rho) on SE(3) is V(w) rho.
+Eigen::Matrix3d so3_left_jacobian(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  Eigen::Matrix3d W;
+  W << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  if (a < 1e-8) return Eigen::Matrix3d::Identity() + 0.5 * W;
+  return Eigen::Matrix3d::Identity() + (1 - std::cos(a)) / (a * a) * W + (a - std::sin(a)) / (a * a * a) * W * W;
+}
+}  // namespace
+
+Pose pose_power(const Pose& T, double s) {
+  const Eigen::Vector3d w = rotation_log(T.linear());
+  const Eigen::Vector3d rho = so3_left_jacobian(w).inverse() * T.translation();
+  Pose out = Pose::Identity();
+  out.linear() = rotation_exp(s * w);
+  out.translation() = so3_left_jacobian(s * w) * (s * rho);
+  return out;
+}
+
 Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& M) {
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d S = Eigen::Matrix3d::Identity();

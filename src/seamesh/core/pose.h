@@ -41,6 +41,10 @@ Eigen::Matrix3d rotation_exp(const Eigen::Vector3d& w);
 // Its inverse: the rotation vector of R, angle in [0, pi].
 Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R);
 
+// T to the power s on SE(3), exp(s log T): the motion T repeated s times at
+// a constant twist (s = 2: T * T; s = 0.5: the halfway motion). Any real s.
+Pose pose_power(const Pose& T, double s);
+
 // Nearest rotation matrix (SVD projection), with det = +1.
 Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& M);
 

@@ -63,5 +63,26 @@ TEST(Pose, RotationAngle) {
   EXPECT_NEAR(rotation_angle_rad(Eigen::Matrix3d::Identity()), 0.0, 1e-12);
 }
 
+TEST(Pose, PowerRepeatsTheMotion) {
+  Pose T = Pose::Identity();
+  T.linear() = rotation_exp(Eigen::Vector3d(0.3, -0.2, 0.5));
+  T.translation() = Eigen::Vector3d(0.1, 0.4, -0.3);
+  const auto near = [](const Pose& a, const Pose& b) { return (a.matrix() - b.matrix()).norm() < 1e-9; };
+  EXPECT_TRUE(near(pose_power(T, 1.0), T));
+  EXPECT_TRUE(near(pose_power(T, 2.0), T * T));
+  EXPECT_TRUE(near(pose_power(T, 3.0), T * T * T));
+  EXPECT_TRUE(near(pose_power(T, 0.0), Pose::Identity()));
+  EXPECT_TRUE(near(pose_power(T, -1.0), T.inverse()));
+  const Pose h = pose_power(T, 0.5);
+  EXPECT_TRUE(near(h * h, T));
+  // A pure translation scales linearly; a tiny rotation stays well defined.
+  Pose t = Pose::Identity();
+  t.translation() = Eigen::Vector3d(1, 2, 3);
+  EXPECT_TRUE((pose_power(t, 2.5).translation() - 2.5 * t.translation()).norm() < 1e-12);
+  Pose e = t;
+  e.linear() = rotation_exp(Eigen::Vector3d(1e-10, 0, 0));
+  EXPECT_TRUE(near(pose_power(e, 2.0), e * e));
+}
+
 }  // namespace
 }  // namespace seamesh

@@ -22,7 +22,9 @@ void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& de
   const Eigen::Matrix3f R = T_world_cam.linear().cast<float>();
   const Eigen::Vector3f t = T_world_cam.translation().cast<float>();
   const float inv = (float)(1.0 / voxel_m_);
-  voxels_.reserve(voxels_.size() + (size_t)w * h / 8);
+  // No reserve() here: asking for a little more room on every keyframe
+  // rehashed the whole set each time (up to 0.8 s per keyframe on a 300-frame
+  // dive); the set's own geometric growth is amortised.
   for (int v = 0; v < h; ++v) {
     const float* d = depth_m.ptr<float>(v);
     for (int u = 0; u < w; ++u) {

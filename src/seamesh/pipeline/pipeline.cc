@@ -14,6 +14,7 @@
 
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/thread_priority.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/map_size.h"
 #include "seamesh/io/trajectory_io.h"
@@ -40,6 +41,15 @@ double median_of(std::vector<double> v) {
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+// The q-quantile, linear between order statistics (numpy's default).
+double quantile_of(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double x = q * (v.size() - 1);
+  const size_t i = static_cast<size_t>(x);
+  return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
+}
+
 // Everything known about one frame once it has gone through the stages.
 struct FrameRecord {
   int frame = -1;
@@ -47,12 +57,57 @@ struct FrameRecord {
   double enhance_ms = 0, track_ms = 0, local_mapping_ms = 0, map_ms = 0;
   TrackingState state = TrackingState::kNotInitialized;
   std::string reason;
+  std::string method;  // TrackResult::method
   int features = 0, matches = 0, inliers = 0;
   int keyframe_id = -1;
+  bool processed = false;  // went through tracking (false: dropped before it)
   bool tracked = false, mapped = false;
+  // Frame arrival (the player's release, or the load in sequential mode) to
+  // the pose, ms; and the frames queued behind this one when enhancement
+  // took it.
+  double latency_ms = 0;
+  int queue_depth = 0;
+  // Why the frame, or its meshing, was dropped (kDrop*); empty: not dropped.
+  std::string drop;
   double track_gain = 1.0;  // the tracker's luma map (TrackImageMaker): gain, then offset
   double track_lo = 0.0;
   double total_ms() const { return enhance_ms + track_ms + local_mapping_ms + map_ms; }
+};
+
+// Why a frame was dropped. Before tracking: "forced" (Pipeline.drop_every)
+// or "tracking_behind" (a newer frame arrived while it waited for
+// enhancement and tracking). After tracking: "mapping_behind" (tracked, not meshed: the mesh
+// stage was behind; keyframes are never dropped there).
+constexpr const char* kDropForced = "forced";
+constexpr const char* kDropTrackingBehind = "tracking_behind";
+constexpr const char* kDropMappingBehind = "mapping_behind";
+
+using SteadyTime = std::chrono::steady_clock::time_point;
+
+double ms_since(SteadyTime t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+// A frame as the sensor delivered it, with its arrival time.
+struct Delivery {
+  RgbdFrame frame;
+  SteadyTime arrival;
+};
+
+// A frame after enhancement, ready for the tracker.
+struct Enhanced {
+  RgbdFrame frame;      // as loaded
+  cv::Mat enhanced;     // the enhancer's output (texture, feature stats)
+  cv::Mat track_color;  // the tracker's image (TrackImageMaker)
+  SteadyTime arrival;
+  double enhance_ms = 0, track_gain = 1, track_lo = 0;
+  int queue_depth = 0;  // frames waiting for enhancement behind this one
+};
+
+// A keyframe's depth and pose, for the map-size comparison.
+struct KeyframeDepth {
+  cv::Mat depth_m;
+  Pose T_world_cam;
 };
 
 // A frame that cannot be loaded or fails the checks, under the stop policy.
@@ -191,39 +246,92 @@ class Runner {
     }
   }
 
+  // Counts a frame dropped before tracking (a record with no times).
+  void record_drop(int frame, double stamp_s, const char* reason) {
+    FrameRecord rec;
+    rec.frame = frame;
+    rec.stamp_s = stamp_s;
+    rec.drop = reason;
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    records_.push_back(rec);
+  }
+
+  // Pipeline.drop_every: the forced drops of the test hook.
+  bool forced_drop(size_t i, size_t first) const {
+    return o_.drop_every > 0 && (i - first) % (size_t)o_.drop_every == (size_t)o_.drop_every - 1;
+  }
+
   // Enhance and track one frame; returns the mapping job when it has a pose.
-  std::optional<MapJob> track_frame(const RgbdFrame& f) {
+  // `arrival`: when the frame was delivered; `queue_depth`: frames waiting
+  // behind it.
+  // The enhancement stage: the enhanced image and the tracker's image.
+  Enhanced enhance_frame(Delivery d, int queue_depth) {
+    Enhanced e;
+    e.frame = std::move(d.frame);
+    e.arrival = d.arrival;
+    e.queue_depth = queue_depth;
+    Stopwatch sw;
+    e.enhanced = enhancer_->enhance(e.frame.color, e.frame.depth_m);
+    e.track_color = track_image_.make(e.frame.color, e.enhanced);
+    e.enhance_ms = sw.elapsed_ms();
+    e.track_gain = track_image_.gain();
+    e.track_lo = track_image_.lo();
+    return e;
+  }
+
+  // Feature counts for the report (Output.feature_stats_every); called by
+  // the enhancement stage only, off the tracker's path.
+  void count_features(const Enhanced& e) {
+    const RgbdFrame& f = e.frame;
+    if (o_.feature_stats_every <= 0 || (f.index % o_.feature_stats_every) != 0) return;
+    const double gr = gftt_count(f.color), ge = gftt_count(e.enhanced), orr = orb_count(f.color),
+                 oe = orb_count(e.enhanced);
+    // A checkpoint (the mesh stage's thread) may be reading them.
+    std::lock_guard<std::mutex> lock(records_mutex_);
+    features_.frame.push_back(f.index);
+    features_.gftt_raw.push_back(gr);
+    features_.gftt_enhanced.push_back(ge);
+    features_.orb_raw.push_back(orr);
+    features_.orb_enhanced.push_back(oe);
+  }
+
+  // Tracks one enhanced frame; returns the mapping job when it has a pose.
+  std::optional<MapJob> track_frame(const Enhanced& e) {
+    const RgbdFrame& f = e.frame;
+    const cv::Mat& enhanced = e.enhanced;
     FrameRecord rec;
     rec.frame = f.index;
     rec.stamp_s = f.stamp_s;
-    Stopwatch sw;
-    cv::Mat enhanced = enhancer_->enhance(f.color, f.depth_m);
+    rec.processed = true;
+    rec.queue_depth = e.queue_depth;
+    rec.enhance_ms = e.enhance_ms;
+    rec.track_gain = e.track_gain;
+    rec.track_lo = e.track_lo;
     RgbdFrame tf = f;
-    tf.color = track_image_.make(f.color, enhanced);
-    rec.enhance_ms = sw.elapsed_ms();
-    rec.track_gain = track_image_.gain();
-    rec.track_lo = track_image_.lo();
+    tf.color = e.track_color;
     const TrackResult tr = tracker_.track(tf);
+    rec.latency_ms = ms_since(e.arrival);
     rec.track_ms = tr.track_ms;
     rec.local_mapping_ms = tr.local_mapping_ms;
     rec.state = tr.state;
     rec.reason = tr.reason;
+    rec.method = tr.method;
     rec.features = tr.features;
     rec.matches = tr.matches;
     rec.inliers = tr.inliers;
     rec.keyframe_id = tr.new_keyframe ? tr.keyframe_id : -1;
     rec.tracked = tr.T_world_cam.has_value();
+    last_state_ = tr.state;
     if (tr.new_keyframe) {
-      // Keyframes feed the point-cloud / voxel comparison (not timed).
-      if (tr.T_world_cam) map_size_.add_keyframe(cam_, f.depth_m, *tr.T_world_cam);
       ++keyframes_since_save_;
-    }
-    if (o_.feature_stats_every > 0 && (f.index % o_.feature_stats_every) == 0) {
-      features_.frame.push_back(f.index);
-      features_.gftt_raw.push_back(gftt_count(f.color));
-      features_.gftt_enhanced.push_back(gftt_count(enhanced));
-      features_.orb_raw.push_back(orb_count(f.color));
-      features_.orb_enhanced.push_back(orb_count(enhanced));
+      // Keyframes feed the point-cloud / voxel comparison of the report (not
+      // timed): inline in sequential mode, on its own low-priority thread in
+      // real-time mode (it costs tens of ms per keyframe as the set grows).
+      if (tr.T_world_cam) {
+        KeyframeDepth k{f.depth_m, *tr.T_world_cam};
+        if (map_size_queue_) map_size_queue_->push(std::move(k));
+        else map_size_.add_keyframe(cam_, k.depth_m, k.T_world_cam);
+      }
     }
     size_t index;
     {
@@ -282,11 +390,7 @@ class Runner {
   // Called by the tracking thread; the mapper belongs to the mapping stage,
   // so its size is read from what that stage published.
   void progress(size_t done, size_t total, double elapsed_s) {
-    TrackingState state;
-    {
-      std::lock_guard<std::mutex> lock(records_mutex_);
-      state = records_.back().state;
-    }
+    const TrackingState state = last_state_.load();
     const double fps = elapsed_s > 0 ? done / elapsed_s : 0.0;
     const std::string line = fmt::format("frame {}/{}  {:.1f} fps  {}  keyframes {}  mesh {} vertices", done, total, fps,
                                          to_string(state), tracker_.num_keyframes(), mesh_vertices_.load());
@@ -313,9 +417,15 @@ class Runner {
         break;
       }
       try {
-        const std::optional<RgbdFrame> f = load_frame(i);
+        if (forced_drop(i, first)) {
+          record_drop((int)i, ds_.stamp_s(i), kDropForced);
+          continue;
+        }
+        std::optional<RgbdFrame> f = load_frame(i);
         if (!f) continue;
-        auto job = track_frame(*f);
+        const Enhanced e = enhance_frame(Delivery{std::move(*f), std::chrono::steady_clock::now()}, 0);
+        count_features(e);
+        auto job = track_frame(e);
         if (job) map_frame(*job);
         progress(i - first + 1, last - first, sw.elapsed_ms() / 1000.0);
         maybe_checkpoint();
@@ -326,29 +436,80 @@ class Runner {
     }
   }
 
+  // Real-time mode: player -> enhancement -> tracking -> meshing, each on its
+  // own thread (local mapping has the tracker's). Frames are dropped only
+  // where no work has been spent on them: before enhancement when a newer
+  // frame arrives (tracking_behind), and meshing of non-keyframes when the
+  // mesh stage is behind (mapping_behind). An enhanced frame always reaches
+  // the tracker.
   void run_realtime(size_t first, size_t last) {
-    BoundedQueue<RgbdFrame> frames(o_.queue_capacity);
-    BoundedQueue<MapJob> jobs(o_.queue_capacity);
-    std::atomic<size_t> dropped{0}, map_dropped{0};
+    BoundedQueue<Delivery> frames(o_.queue_capacity);
+    BoundedQueue<Enhanced> enhanced(1);
+    // A keyframe's mapping job is never dropped: the mesh is anchored to it.
+    BoundedQueue<MapJob> jobs(o_.queue_capacity, [](const MapJob& j) { return !j.new_keyframe; });
     // The player stands in for the sensor: it releases frames at their
-    // recorded rate. A bad frame under the stop policy ends its input there:
-    // the frames already delivered are still tracked and meshed.
+    // recorded rate (times Pipeline.rate). A bad frame under the stop policy
+    // ends its input there: the frames already delivered are still tracked
+    // and meshed.
     std::thread player([&] {
       size_t i = first;
       try {
         const auto t0 = std::chrono::steady_clock::now();
         const double s0 = ds_.stamp_s(first);
         for (; i < last && !stopping(); ++i) {
-          std::this_thread::sleep_until(t0 + std::chrono::duration<double>(ds_.stamp_s(i) - s0));
+          const auto release = t0 + std::chrono::duration<double>((ds_.stamp_s(i) - s0) / o_.rate);
+          if (forced_drop(i, first)) {
+            record_drop((int)i, ds_.stamp_s(i), kDropForced);
+            continue;
+          }
+          // A camera delivers decoded images: the frame is read before its
+          // release time, and arrives then.
           std::optional<RgbdFrame> f = load_frame(i);
-          if (f && frames.push(std::move(*f))) ++dropped;
+          std::this_thread::sleep_until(release);
+          const SteadyTime arrival = std::chrono::steady_clock::now();
+          if (!f) continue;
+          if (auto old = frames.push(Delivery{std::move(*f), arrival}))
+            record_drop(old->frame.index, old->frame.stamp_s, kDropTrackingBehind);
         }
       } catch (...) {
         record_failure((int)i, std::current_exception(), false);
       }
       frames.close();
     });
+    std::thread enhancement([&] {
+      int frame = -1;
+      try {
+        while (auto d = frames.pop()) {
+          if (aborting_) break;
+          frame = d->frame.index;
+          Enhanced e = enhance_frame(std::move(*d), (int)frames.size());
+          const bool stats = o_.feature_stats_every > 0 && frame % o_.feature_stats_every == 0;
+          Enhanced copy;
+          if (stats) copy = e;  // images are shared, not copied
+          if (!enhanced.push_wait(std::move(e))) break;
+          if (stats) count_features(copy);
+        }
+      } catch (...) {
+        record_failure(frame, std::current_exception(), true);
+      }
+      enhanced.close();
+    });
+    // The map-size accounting: every keyframe, never dropped, lowest priority.
+    BoundedQueue<KeyframeDepth> map_size_jobs(1, [](const KeyframeDepth&) { return false; });
+    map_size_queue_ = &map_size_jobs;
+    std::thread accounting([&] {
+      lower_this_thread_priority(15);
+      try {
+        while (auto k = map_size_jobs.pop()) map_size_.add_keyframe(cam_, k->depth_m, k->T_world_cam);
+      } catch (...) {
+        record_failure(-1, std::current_exception(), true);
+      }
+    });
     std::thread mapping([&] {
+      // The mesh stage yields the CPU to enhancement and tracking: a pose is
+      // what a vehicle waits for, a mesh update can come a frame later.
+      if (!lower_this_thread_priority(10))
+        spdlog::debug("could not lower the mesh thread's priority");
       int frame = -1;
       try {
         while (auto job = jobs.pop()) {
@@ -364,15 +525,20 @@ class Runner {
     size_t done = 0;
     int frame = -1;
     try {
-      while (auto f = frames.pop()) {
+      while (auto e = enhanced.pop()) {
         if (aborting_) break;
         if (interrupt_requested()) {
           summary_.interrupted = true;
           continue;  // drain
         }
-        frame = f->index;
-        auto job = track_frame(*f);
-        if (job && jobs.push(std::move(*job))) ++map_dropped;
+        frame = e->frame.index;
+        auto job = track_frame(*e);
+        if (job) {
+          if (auto old = jobs.push(std::move(*job))) {
+            std::lock_guard<std::mutex> lock(records_mutex_);
+            records_[old->record].drop = kDropMappingBehind;
+          }
+        }
         progress(++done, last - first, sw.elapsed_ms() / 1000.0);
       }
     } catch (...) {
@@ -380,26 +546,34 @@ class Runner {
     }
     // Nothing below throws: every thread is joined before run() goes on.
     frames.close();
+    enhanced.close();
     jobs.close();
+    map_size_jobs.close();
     player.join();
+    enhancement.join();
     mapping.join();
-    summary_.dropped = dropped;
-    summary_.map_dropped = map_dropped;
+    accounting.join();
+    map_size_queue_ = nullptr;
   }
 
+  // timings.csv has a row for every frame that arrived, dropped ones
+  // included; tracking.csv one for every frame tracking saw.
   void write_csvs(const std::vector<FrameRecord>& records) {
-    std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms\n";
+    std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop\n";
     std::string k =
         "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms,track_image,track_gain,"
-        "track_lo\n";
+        "track_lo,method\n";
     for (const auto& r : records) {
-      t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f}\n", r.frame, r.stamp_s, r.enhance_ms,
-                       r.track_ms + r.local_mapping_ms, r.map_ms, r.total_ms());
+      t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{}\n", r.frame, r.stamp_s, r.enhance_ms,
+                       r.track_ms + r.local_mapping_ms, r.map_ms, r.total_ms(), r.latency_ms, r.queue_depth,
+                       r.drop.empty() ? "none" : r.drop);
+      if (!r.processed) continue;
       std::string reason = r.reason;
       std::replace(reason.begin(), reason.end(), ',', ';');
-      k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f}\n", r.frame, r.stamp_s,
+      k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{}\n", r.frame, r.stamp_s,
                        to_string(r.state), reason, r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms,
-                       r.local_mapping_ms, track_image_.mode(), r.track_gain, r.track_lo);
+                       r.local_mapping_ms, track_image_.mode(), r.track_gain, r.track_lo,
+                       r.method.empty() ? "none" : r.method);
     }
     write_file_atomic((fs::path(out_) / "timings.csv").string(), t);
     write_file_atomic((fs::path(out_) / "tracking.csv").string(), k);
@@ -413,6 +587,8 @@ class Runner {
       std::lock_guard<std::mutex> lock(records_mutex_);
       records = records_;
     }
+    std::stable_sort(records.begin(), records.end(),
+                     [](const FrameRecord& a, const FrameRecord& b) { return a.frame < b.frame; });
     // Refined poses: every tracked frame relative to its keyframe after
     // local BA (the tracker keeps one record per frame it returned a pose for).
     const Trajectory est = tracker_.trajectory();
@@ -425,9 +601,19 @@ class Runner {
     summary_.keyframes = tracker_.num_keyframes();
     summary_.vertices = paths.vertices;
     summary_.triangles = paths.triangles;
-    std::vector<double> e, t, m, tot, inl;
+    std::vector<double> e, t, m, tot, inl, lat;
+    summary_.dropped = summary_.forced_drops = summary_.map_dropped = 0;
     for (const auto& r : records) {
-      if (r.tracked) inl.push_back(r.inliers);
+      if (r.drop == kDropMappingBehind) ++summary_.map_dropped;
+      if (!r.processed) {
+        ++summary_.dropped;
+        if (r.drop == kDropForced) ++summary_.forced_drops;
+        continue;
+      }
+      if (r.tracked) {
+        inl.push_back(r.inliers);
+        lat.push_back(r.latency_ms);
+      }
       e.push_back(r.enhance_ms);
       t.push_back(r.track_ms + r.local_mapping_ms);
       if (r.mapped) m.push_back(r.map_ms);
@@ -438,6 +624,8 @@ class Runner {
     summary_.median_map_ms = median_of(m);
     summary_.median_total_ms = median_of(tot);
     summary_.median_inliers = median_of(inl);
+    summary_.median_latency_ms = median_of(lat);
+    summary_.p99_latency_ms = quantile_of(lat, 0.99);
     if (!final_write) return;
 
     Trajectory gt_aligned;
@@ -504,8 +692,13 @@ class Runner {
     j["processed"] = summary_.processed;
     j["tracked"] = summary_.tracked;
     j["lost"] = summary_.lost;
+    j["rate"] = o_.rate;
     j["dropped"] = summary_.dropped;
     j["map_dropped"] = summary_.map_dropped;
+    j["drops"] = {{kDropForced, summary_.forced_drops},
+                  {kDropTrackingBehind, summary_.dropped - summary_.forced_drops},
+                  {kDropMappingBehind, summary_.map_dropped}};
+    j["latency_ms"] = {{"median", summary_.median_latency_ms}, {"p99", summary_.p99_latency_ms}};
     j["interrupted"] = summary_.interrupted;
     j["on_bad_frame"] = to_string(o_.on_bad_frame);
     j["skipped_frames"] = summary_.skipped;
@@ -546,12 +739,20 @@ class Runner {
                  {"skipped (bad)", std::to_string(summary_.skipped)},
                  {"keyframes", std::to_string(summary_.keyframes)},
                  {"enhancement", summary_.enhance_method},
-                 {"mode", o_.realtime ? "real-time" : "sequential"},
+                 {"mode", o_.realtime ? fmt::format("real-time at {}x the recorded rate", o_.rate) : "sequential"},
+                 {"dropped before tracking", fmt::format("{} ({} forced, {} tracking behind)", summary_.dropped,
+                                                         summary_.forced_drops, summary_.dropped - summary_.forced_drops)},
+                 {"meshing dropped (mesh stage behind)", std::to_string(summary_.map_dropped)},
+                 {"latency, arrival to pose", fmt::format("{:.1f} ms median, {:.1f} ms p99", summary_.median_latency_ms,
+                                                          summary_.p99_latency_ms)},
                  {"median total ms/frame", fmt::format("{:.2f}", summary_.median_total_ms)}};
     for (const auto& r : records) d.timings.push_back({r.frame, r.stamp_s, r.enhance_ms, r.track_ms + r.local_mapping_ms, r.map_ms});
     d.estimate = est;
     d.ground_truth = gt_aligned;
-    d.features = features_;
+    {
+      std::lock_guard<std::mutex> lock(records_mutex_);
+      d.features = features_;
+    }
     MapSizeTable t;
     t.mesh_vertices = paths.vertices;
     t.mesh_triangles = paths.triangles;
@@ -581,7 +782,8 @@ class Runner {
   TrackImageMaker track_image_;
   Tracker tracker_;
   MeshMapper mapper_;
-  MapSizeCounter map_size_;
+  MapSizeCounter map_size_;  // real-time mode: owned by the accounting thread until it is joined
+  BoundedQueue<KeyframeDepth>* map_size_queue_ = nullptr;  // real-time mode: feeds that thread
   std::map<int, Pose> kf_poses_;
   std::mutex records_mutex_;
   std::vector<FrameRecord> records_;
@@ -590,7 +792,8 @@ class Runner {
   FeatureCounts features_;
   RunSummary summary_;
   std::atomic<int> keyframes_since_save_{0};
-  std::atomic<size_t> mesh_vertices_{0};  // published by the mapping stage after each integrate
+  std::atomic<size_t> mesh_vertices_{0};
+  std::atomic<TrackingState> last_state_{TrackingState::kNotInitialized};  // for progress()  // published by the mapping stage after each integrate
   std::atomic<size_t> skipped_{0};
   std::string first_skip_message_;  // written by the one loading thread, read after it is joined
   struct Failure {
@@ -626,12 +829,15 @@ std::string format_summary(const RunSummary& s) {
   std::string out;
   out += fmt::format("  enhancement      {}\n", s.enhance_method);
   out += fmt::format("  frames           {} ({} tracked, {} lost{}{}{})\n", s.frames, s.tracked, s.lost,
-                     s.dropped ? fmt::format(", {} dropped", s.dropped) : "",
+                     s.dropped ? fmt::format(", {} dropped before tracking", s.dropped) : "",
                      s.skipped ? fmt::format(", {} skipped as bad", s.skipped) : "",
                      s.interrupted ? ", interrupted" : "");
   out += fmt::format("  keyframes        {}\n", s.keyframes);
   out += fmt::format("  map inliers      {:.0f} median per tracked frame\n", s.median_inliers);
   out += fmt::format("  mesh             {} vertices, {} triangles\n", s.vertices, s.triangles);
+  if (s.map_dropped) out += fmt::format("  meshing          {} tracked frames not meshed (mesh stage behind)\n", s.map_dropped);
+  out += fmt::format("  latency          {:.1f} ms median, {:.1f} ms p99 (frame arrival to pose)\n", s.median_latency_ms,
+                     s.p99_latency_ms);
   out += fmt::format("  median ms/frame  enhance {:.2f}  track {:.2f}  map {:.2f}  total {:.2f}\n", s.median_enhance_ms,
                      s.median_track_ms, s.median_map_ms, s.median_total_ms);
   if (s.ate)

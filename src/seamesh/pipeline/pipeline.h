@@ -27,13 +27,16 @@ struct RunSummary {
   size_t processed = 0;       // frames that went through tracking
   size_t tracked = 0;         // frames with a pose
   size_t lost = 0;            // frames without a pose after initialisation
-  size_t dropped = 0;         // real-time mode: frames dropped before tracking
-  size_t map_dropped = 0;     // real-time mode: tracked frames not meshed
+  size_t dropped = 0;         // frames dropped before tracking: forced (Pipeline.drop_every) or tracking behind
+  size_t forced_drops = 0;    // of which forced
+  size_t map_dropped = 0;     // real-time mode: tracked frames not meshed (mesh stage behind)
   size_t skipped = 0;         // bad frames skipped (Pipeline.on_bad_frame skip)
   int keyframes = 0;
   size_t vertices = 0, triangles = 0;
   double median_enhance_ms = 0, median_track_ms = 0, median_map_ms = 0, median_total_ms = 0;
-  double median_inliers = 0;  // map inliers of the tracked frames (how well features hold)
+  double median_inliers = 0;
+  // Frame arrival to pose, ms, over the tracked frames.
+  double median_latency_ms = 0, p99_latency_ms = 0;  // map inliers of the tracked frames (how well features hold)
   double wall_s = 0;
   bool interrupted = false;
   std::optional<RunError> error;  // set in summary.json when the run failed part-way

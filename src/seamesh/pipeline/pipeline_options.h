@@ -23,6 +23,15 @@ struct PipelineOptions {
   // Frames [first_frame, last_frame) of the dataset; last_frame -1 = to the end.
   int first_frame = 0;
   int last_frame = -1;
+  // Pipeline.rate: real-time mode plays the recording this many times faster
+  // than it was recorded (1 = the recorded rate). Above 1 it stands in for a
+  // computer slower than the one the run is on. Range (0, 100].
+  double rate = 1.0;
+  // Pipeline.drop_every: drop every K-th frame of the range (the K-th, 2K-th,
+  // ...) before tracking, in either mode, counted as "forced" drops. A test
+  // hook: a sequential run with the same K tracks exactly the frames a live
+  // run gets when it drops those. 0 = off.
+  int drop_every = 0;
   // Capacity of each queue between stages in real-time mode, frames.
   int queue_capacity = 2;
   // Write the map and trajectory every K keyframes as well as at the end, so

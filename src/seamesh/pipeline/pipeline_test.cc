@@ -91,6 +91,73 @@ TEST(Pipeline, TrackingFailureRealtimeStopsAndJoinsThreads) {
   expect_partial_output_after_tracking_failure(true, BadFramePolicy::kSkip);
 }
 
+// Pipeline.drop_every drops the same frames in either mode, before
+// tracking; each is counted, by reason, in summary.json and timings.csv.
+void expect_forced_drops(bool realtime) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  const Settings settings = Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml");
+  const PinholeCamera cam = read_camera(settings);
+  const auto ds = open_dataset(tum_dir());
+  PipelineOptions o;
+  o.realtime = realtime;
+  o.last_frame = 12;
+  o.drop_every = 3;
+  // Real-time: checkpoints from the mesh stage's thread while frames are
+  // tracked and their features counted (the ThreadSanitizer build runs this).
+  o.save_every_keyframes = realtime ? 1 : 0;
+  o.feature_stats_every = realtime ? 2 : 0;
+  o.preview_width = o.preview_height = 64;
+  const std::string out = testing::make_temp_dir("pipeline_drops") + "/run";
+  const RunSummary r = run_pipeline(*ds, cam, settings, o, out);
+  EXPECT_EQ(r.forced_drops, 4u);
+  const nlohmann::json s = read_json(out + "/summary.json");
+  EXPECT_EQ(s["drops"]["forced"], 4);
+  const size_t behind = s["drops"]["tracking_behind"];
+  EXPECT_EQ(s["processed"].get<size_t>() + behind, 8u) << s.dump();
+  EXPECT_EQ(s["dropped"].get<size_t>(), 4u + behind);
+  if (!realtime) {
+    EXPECT_EQ(behind, 0u);
+    EXPECT_EQ(s["drops"]["mapping_behind"], 0);
+  }
+  // timings.csv: a row per frame, in order; frames 2, 5, 8, 11 forced out.
+  std::ifstream f(out + "/timings.csv");
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line, "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop");
+  int rows = 0;
+  while (std::getline(f, line)) {
+    const int frame = std::stoi(line.substr(0, line.find(',')));
+    EXPECT_EQ(frame, rows) << line;
+    const std::string drop = line.substr(line.rfind(',') + 1);
+    if (frame % 3 == 2) EXPECT_EQ(drop, "forced") << line;
+    else EXPECT_NE(drop, "forced") << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 12);
+  // The trajectory holds only frames that were tracked, none of the forced drops.
+  EXPECT_EQ(r.tracked, s["tracked"].get<size_t>());
+  EXPECT_LE(r.tracked, 8u);
+}
+
+TEST(Pipeline, ForcedDropsSequential) { expect_forced_drops(false); }
+TEST(Pipeline, ForcedDropsRealtime) { expect_forced_drops(true); }
+
+TEST(PipelineOptions, RateAndDropEveryAreChecked) {
+  const PipelineOptions d = read_pipeline_options(Settings());
+  EXPECT_EQ(d.rate, 1.0);
+  EXPECT_EQ(d.drop_every, 0);
+  for (const char* bad : {"Pipeline.rate: 0\n", "Pipeline.rate: 200\n", "Pipeline.drop_every: 1\n",
+                          "Pipeline.drop_every: -2\n"}) {
+    try {
+      read_pipeline_options(Settings::from_string(std::string("%YAML:1.0\n") + bad, "bad.yaml"));
+      ADD_FAILURE() << bad;
+    } catch (const SettingsError& e) {
+      const std::string key = std::string(bad).substr(0, std::string(bad).find(':'));
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(PipelineOptions, OnBadFrameIsReadAndChecked) {
   EXPECT_EQ(read_pipeline_options(Settings()).on_bad_frame, BadFramePolicy::kStop);
   EXPECT_EQ(read_pipeline_options(Settings::from_string("%YAML:1.0\nPipeline.on_bad_frame: skip\n")).on_bad_frame,

@@ -68,8 +68,14 @@ std::vector<FrameTiming> read_timings_csv(const std::string& path) {
   const size_t c_frame = require_column(cols, "frame", path), c_stamp = require_column(cols, "stamp", path),
                c_enh = require_column(cols, "enhance_ms", path), c_trk = require_column(cols, "track_ms", path),
                c_map = require_column(cols, "map_ms", path);
+  // Frames dropped before tracking have a row with no times (drop column).
+  const auto c_drop = cols.find("drop");
   std::vector<FrameTiming> out;
   for (size_t i = 1; i < rows.size(); ++i) {
+    if (c_drop != cols.end() && c_drop->second < rows[i].fields.size()) {
+      const std::string& d = rows[i].fields[c_drop->second];
+      if (d == "forced" || d == "tracking_behind") continue;
+    }
     FrameTiming t;
     t.frame = static_cast<int>(field(rows[i], c_frame, path));
     t.stamp_s = field(rows[i], c_stamp, path);

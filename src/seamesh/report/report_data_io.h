@@ -4,7 +4,8 @@
 //
 // Files read (all optional unless noted; a file that exists but is malformed
 // is an error naming the file and line):
-//   timings.csv              header frame,stamp,enhance_ms,track_ms,map_ms[,total_ms]
+//   timings.csv              header frame,stamp,enhance_ms,track_ms,map_ms[,total_ms,...,drop]; rows
+//                            whose drop is forced or tracking_behind (not tracked) are left out
 //   trajectory.tum           the estimate, T_world_cam
 //   groundtruth_aligned.tum  ground truth in the estimate's world frame
 //   features.csv             header frame and any of gftt_raw,gftt_enhanced,orb_raw,orb_enhanced

@@ -30,6 +30,20 @@ std::string make_run_dir() {
   return dir;
 }
 
+// Frames dropped before tracking have a row but no times: left out.
+TEST(ReadReportData, TimingsLeaveOutFramesDroppedBeforeTracking) {
+  const std::string dir = testing::make_temp_dir("report_drops");
+  std::ofstream(dir + "/timings.csv")
+      << "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop\n"
+         "0,10.0,1.5,20.0,5.0,26.5,22.0,0,none\n1,10.1,0,0,0,0,0,0,tracking_behind\n"
+         "2,10.2,0,0,0,0,0,0,forced\n3,10.3,1.4,19.0,0,20.4,21.0,1,mapping_behind\n";
+  const auto t = read_timings_csv(dir + "/timings.csv");
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[0].frame, 0);
+  EXPECT_EQ(t[1].frame, 3);  // tracked, only its meshing dropped
+  EXPECT_DOUBLE_EQ(t[1].track_ms, 19.0);
+}
+
 TEST(ReadReportData, ReadsEveryFile) {
   const std::string dir = make_run_dir();
   const ReportData d = read_report_data(dir);

@@ -37,6 +37,7 @@ void TrackingOptions::check() const {
   if (reinit_after_lost_frames < 0) throw SettingsError("Tracking.reinit_after_lost_frames must be >= 0");
   if (!(search_th_last > 0) || !(search_th_local > 0)) throw SettingsError("Tracking.search_th_* must be > 0");
   local_mapping.check();
+  if (!(fps >= 0)) throw SettingsError("Camera.fps must be >= 0");
   if (global_ba_iterations < 0) throw SettingsError("Tracking.global_ba_iterations must be >= 0");
 }
 
@@ -74,6 +75,7 @@ TrackingOptions read_tracking_options(const Settings& s) {
   o.depth_time_correction = s.get_bool_or("Tracking.depth_time_correction", o.depth_time_correction);
   o.rolling_shutter_line_s = s.get_double_or("Tracking.rolling_shutter_line_s", o.rolling_shutter_line_s, -1e-3, 1e-3);
   o.rolling_shutter_refine = s.get_bool_or("Tracking.rolling_shutter_refine", o.rolling_shutter_refine);
+  o.fps = s.get_double_or("Camera.fps", o.fps, 0.0, 1e4);
   o.global_ba_iterations = s.get_int_or("Tracking.global_ba_iterations", o.global_ba_iterations, 0, 1000);
   try {
     o.check();
@@ -107,7 +109,11 @@ struct Tracker::Impl {
   KeyFrame* last_kf = nullptr;
   long last_kf_frame = -1000000;
   long last_reloc_frame = -1000000;
-  std::optional<Pose> velocity;  // T_cur_last
+  // The constant-velocity model: T_cur_last of the last two tracked frames,
+  // and the time between them (s), so that a gap of dropped frames is
+  // bridged by the motion over the true time, not over one frame.
+  std::optional<Pose> velocity;
+  double velocity_dt_s = 0;
   int lost_frames = 0;
   long frame_counter = 0;
   std::vector<KeyFrame*> local_kfs;
@@ -129,6 +135,21 @@ struct Tracker::Impl {
   }
 
   bool initialize(Frame& cur, TrackResult& res, const Pose& T_cam_world = Pose::Identity());
+  // The velocity's motion over (stamp - last.stamp) as a multiple of the
+  // motion it measured: 1 at the recorded rate with no drop, 2 across one
+  // dropped frame. 1 when either interval is not positive (bad stamps).
+  double motion_scale(double stamp_s) const {
+    const double dt = nominal_interval(stamp_s - last.stamp_s);
+    if (!(velocity_dt_s > 1e-6) || !(dt > 1e-6)) return 1.0;
+    return std::clamp(dt / velocity_dt_s, 0.1, 10.0);
+  }
+  // A time between two frames as a whole number of frame periods when the
+  // rate is known (Camera.fps): recorded stamps jitter (TUM's by +-4 ms at
+  // 30 Hz), the sensor's period does not. Otherwise the stamps' difference.
+  double nominal_interval(double dt) const {
+    if (!(opt.fps > 0) || !(dt > 0)) return dt;
+    return std::max(1.0, std::round(dt * opt.fps)) / opt.fps;
+  }
   // Starts a new map segment from cur (see TrackingOptions::reinit_after_lost_frames).
   bool reinitialise(Frame& cur, TrackResult& res);
   void update_last_frame();
@@ -241,7 +262,7 @@ int Tracker::Impl::count_map_matches(const Frame& cur) const {
 }
 
 bool Tracker::Impl::track_motion_model(Frame& cur) {
-  cur.T_cam_world = *velocity * last.T_cam_world;
+  cur.T_cam_world = pose_power(*velocity, motion_scale(cur.stamp_s)) * last.T_cam_world;
   std::fill(cur.points.begin(), cur.points.end(), nullptr);
   int n = search_from_last_frame(cur, last, opt.search_th_last);
   if (n < 20) {
@@ -541,17 +562,16 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   CaptureMotion motion;
   bool have_motion = false;
   if (state_ == TrackingState::kOk && m.velocity && m.have_last) {
-    const double frame_dt = frame.stamp_s - m.last.stamp_s;
-    if (frame_dt > 1e-4 && frame_dt < 1.0) {
-      const Eigen::AngleAxisd aa(m.velocity->linear());  // V = T_cur_last, per frame
-      motion.rotation_rate = aa.axis() * (aa.angle() / frame_dt);
+    const double frame_dt = m.nominal_interval(frame.stamp_s - m.last.stamp_s);
+    const double v_dt = m.velocity_dt_s;
+    if (frame_dt > 1e-4 && frame_dt < 1.0 && v_dt > 1e-4) {
+      const Eigen::AngleAxisd aa(m.velocity->linear());  // V = T_cur_last, over v_dt
+      motion.rotation_rate = aa.axis() * (aa.angle() / v_dt);
       motion.line_s = m.opt.rolling_shutter_line_s;
       have_motion = motion.line_s != 0;
       const double dt = frame.depth_stamp_s - frame.stamp_s;
       if (m.opt.depth_time_correction && std::abs(dt) > 1e-4 && std::abs(dt) < 2 * frame_dt) {
-        const double s = dt / frame_dt;  // V^s
-        T_depth_color.linear() = Eigen::AngleAxisd(aa.angle() * s, aa.axis()).toRotationMatrix();
-        T_depth_color.translation() = m.velocity->translation() * s;
+        T_depth_color = pose_power(*m.velocity, dt / v_dt);
         motion.T_depth_color = &T_depth_color;
         have_motion = true;
       }
@@ -568,19 +588,28 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
     std::string note;  // kept on an OK frame (a new map segment)
     if (state_ == TrackingState::kNotInitialized) {
       ok = m.initialize(cur, res);
-      if (ok) new_kf = m.map.keyframe(res.keyframe_id);
+      if (ok) {
+        new_kf = m.map.keyframe(res.keyframe_id);
+        res.method = "initialisation";
+      }
     } else {
       if (state_ == TrackingState::kOk) {
         m.update_last_frame();
         if (m.velocity && cur.id - m.last_reloc_frame >= 2) ok = m.track_motion_model(cur);
+        if (ok) res.method = "motion_model";
         if (!ok) ok = m.track_reference_keyframe(cur);
+        if (ok && res.method.empty()) res.method = "reference_keyframe";
         if (!ok) res.reason = "motion model and reference keyframe both failed";
       }
-      if (!ok && state_ != TrackingState::kOk) ok = m.relocalise(cur, res.reason);
+      if (!ok && state_ != TrackingState::kOk) {
+        ok = m.relocalise(cur, res.reason);
+        if (ok) res.method = "relocalisation";
+      }
       if (!ok && state_ != TrackingState::kOk && m.opt.reinit_after_lost_frames > 0 &&
           m.lost_frames >= m.opt.reinit_after_lost_frames && m.reinitialise(cur, res)) {
         new_kf = m.map.keyframe(res.keyframe_id);
         note = res.reason;
+        res.method = "new_map";
         reinitialised = true;
         ok = true;
       }
@@ -588,7 +617,8 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
         // Lost this very frame: try relocalising at once.
         std::string why;
         ok = m.relocalise(cur, why);
-        if (!ok) res.reason += "; " + why;
+        if (ok) res.method = "relocalisation";
+        else res.reason += "; " + why;
       }
       if (!reinitialised) res.matches = ok ? m.count_map_matches(cur) : 0;
       int inliers = reinitialised ? res.inliers : 0;
@@ -601,7 +631,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
         // measures it. Correct the keypoints with the measured rate and refine
         // the pose once more, so the keyframe made from this frame carries
         // the better observations into the map.
-        const double frame_dt = cur.stamp_s - m.last.stamp_s;
+        const double frame_dt = m.nominal_interval(cur.stamp_s - m.last.stamp_s);
         if (frame_dt > 1e-4 && frame_dt < 1.0) {
           const Eigen::AngleAxisd aa(cur.T_cam_world.linear() * m.last.T_cam_world.linear().transpose());
           recorrect_rolling_shutter(cur, aa.axis() * (aa.angle() / frame_dt), m.opt.rolling_shutter_line_s);
@@ -625,8 +655,12 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       }
     }
     if (ok) {
-      if (m.have_last && state_ == TrackingState::kOk) m.velocity = cur.T_cam_world * m.last.T_cam_world.inverse();
-      else m.velocity.reset();
+      if (m.have_last && state_ == TrackingState::kOk) {
+        m.velocity = cur.T_cam_world * m.last.T_cam_world.inverse();
+        m.velocity_dt_s = m.nominal_interval(cur.stamp_s - m.last.stamp_s);
+      } else {
+        m.velocity.reset();
+      }
       state_ = TrackingState::kOk;
       m.lost_frames = 0;
       res.reason = note;
@@ -641,6 +675,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       m.velocity.reset();
       state_ = m.lost_frames <= m.opt.recently_lost_frames ? TrackingState::kRecentlyLost : TrackingState::kLost;
     }
+    if (!ok) res.method.clear();
     res.state = ok ? TrackingState::kOk : state_;
     res.reference_keyframe_id = m.ref_kf ? m.ref_kf->id : -1;
     res.map_id = m.map.current_map_id();

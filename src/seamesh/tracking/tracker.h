@@ -54,6 +54,11 @@ struct TrackingOptions {
   double search_th_last = 7.0;              // Tracking.search_th_last: window (px at level 0) from the last frame
   double search_th_local = 3.0;             // Tracking.search_th_local: window factor for local map points
   tracking::LocalMappingOptions local_mapping;  // Tracking.triangulation_neighbours, fusion_neighbours, ba_*, ...
+  // Camera.fps: the sensor's frame rate, Hz (0: unknown). The motion model
+  // counts the frames between two tracked ones with it, so a gap of dropped
+  // frames is bridged by the motion over the true time, robust to stamp
+  // jitter; unknown, it uses the stamps' differences as they are.
+  double fps = 0.0;
   // Tracking.global_ba_iterations: iterations of each stage (robust, refined) of
   // the global BA that shutdown() runs over all keyframes and points; 0: none.
   int global_ba_iterations = 10;
@@ -91,6 +96,10 @@ struct TrackResult {
   // that started a new map segment ("new map 1 after 60 lost frames").
   std::string reason;
   std::optional<Pose> T_world_cam;    // set when state == kOk
+  // How the pose was found (ORB-SLAM2's tracking paths): "motion_model",
+  // "reference_keyframe", "relocalisation", "initialisation" or "new_map";
+  // empty when not tracked.
+  std::string method;
   bool new_keyframe = false;
   int keyframe_id = -1;               // the new keyframe's id, or -1
   int reference_keyframe_id = -1;

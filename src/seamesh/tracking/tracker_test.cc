@@ -7,6 +7,9 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <set>
+#include <atomic>
+#include <chrono>
+#include <thread>
 
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
@@ -141,6 +144,53 @@ TEST(Tracker, TumFr1Rpy150EndToEnd) {
   EXPECT_TRUE(t.keyframe_poses().at(0).isApprox(Pose::Identity()));
   t.shutdown();  // idempotent
   EXPECT_EQ(t.global_ba_stats().observations, g.observations);
+}
+
+// Real-time mode: local mapping in its own thread while the tracker goes on
+// and another thread reads the map as the mesh stage does (keyframe poses,
+// trajectory, keyframes). Every other frame is dropped, so the motion model
+// bridges two-frame gaps. The ThreadSanitizer build runs this test.
+TEST(Tracker, RealtimeLocalMappingWithConcurrentReaders) {
+  const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+  const Settings s = tum_fr1_settings();
+  auto ds = open_dataset(path, read_dataset_options(s));
+  Tracker t(read_camera(s), read_tracking_options(s), /*realtime=*/true);
+  std::atomic<bool> done{false};
+  std::atomic<int> reads{0};
+  std::thread reader([&] {
+    while (!done) {
+      const auto poses = t.keyframe_poses();
+      for (const auto& [id, T] : poses) {
+        const auto kf = t.keyframe(id);
+        if (kf) {
+          EXPECT_EQ(kf->id, id);
+        }
+      }
+      (void)t.trajectory();
+      (void)t.num_map_points();
+      ++reads;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  });
+  const size_t n = std::min<size_t>(ds->size(), 100);
+  int tracked = 0, by_motion_model = 0;
+  for (size_t i = 0; i < n; i += 2) {
+    const TrackResult r = t.track(ds->load(i));
+    if (r.state == TrackingState::kOk) ++tracked;
+    if (r.method == "motion_model") ++by_motion_model;
+  }
+  done = true;
+  reader.join();
+  t.shutdown();
+  t.check_invariants();
+  EXPECT_GT(reads.load(), 0);
+  EXPECT_EQ(tracked, static_cast<int>(n / 2));
+  // Across the gaps the motion model still finds the frame: the fallbacks
+  // (reference keyframe, relocalisation) are the exception.
+  EXPECT_GE(by_motion_model, static_cast<int>(0.8 * n / 2)) << by_motion_model;
+  const AteResult ate = compute_ate(t.trajectory(), *ds->ground_truth(), AteOptions{});
+  EXPECT_LT(ate.stats.rmse, 0.04);
 }
 
 // A permanent loss: after Tracking.reinit_after_lost_frames lost frames, a
