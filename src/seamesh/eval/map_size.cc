@@ -1,5 +1,6 @@
 #include "seamesh/eval/map_size.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -22,9 +23,7 @@ void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& de
   const Eigen::Matrix3f R = T_world_cam.linear().cast<float>();
   const Eigen::Vector3f t = T_world_cam.translation().cast<float>();
   const float inv = (float)(1.0 / voxel_m_);
-  // No reserve() here: asking for a little more room on every keyframe
-  // rehashed the whole set each time (up to 0.8 s per keyframe on a 300-frame
-  // dive); the set's own geometric growth is amortised.
+  scratch_.clear();
   for (int v = 0; v < h; ++v) {
     const float* d = depth_m.ptr<float>(v);
     for (int u = 0; u < w; ++u) {
@@ -37,9 +36,17 @@ void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& de
       const uint64_t ix = (uint64_t)((int64_t)std::floor(p.x() * inv) + (1 << 20)) & 0x1FFFFF;
       const uint64_t iy = (uint64_t)((int64_t)std::floor(p.y() * inv) + (1 << 20)) & 0x1FFFFF;
       const uint64_t iz = (uint64_t)((int64_t)std::floor(p.z() * inv) + (1 << 20)) & 0x1FFFFF;
-      voxels_.insert((ix << 42) | (iy << 21) | iz);
+      scratch_.push_back((ix << 42) | (iy << 21) | iz);
     }
   }
+  std::sort(scratch_.begin(), scratch_.end());
+  scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+  merged_.resize(voxels_.size() + scratch_.size());
+  merged_.erase(std::set_union(voxels_.begin(), voxels_.end(), scratch_.begin(), scratch_.end(), merged_.begin()),
+                merged_.end());
+  voxels_.swap(merged_);
+  // The swapped-out buffer is kept for the next merge; the scratch is one
+  // keyframe's worth.
 }
 
 }  // namespace seamesh

@@ -5,7 +5,6 @@
 // against the mesh.
 #include <cstdint>
 #include <opencv2/core.hpp>
-#include <unordered_set>
 #include <vector>
 
 #include "seamesh/core/camera.h"
@@ -25,6 +24,8 @@ class MapSizeCounter {
   uint64_t keyframes() const { return keyframes_; }
   uint64_t points() const { return points_; }
   uint64_t voxels() const { return voxels_.size(); }
+  // Bytes the counter holds for its voxel set (8 per voxel, in one sorted array).
+  uint64_t memory_bytes() const { return voxels_.capacity() * sizeof(uint64_t); }
   double voxel_size_m() const { return voxel_m_; }
   // Bytes of the uncompressed representations, for the table: a point is
   // xyz float + rgb uchar (15 bytes); a voxel is 3 int16 indices + rgb (9 bytes).
@@ -34,7 +35,10 @@ class MapSizeCounter {
  private:
   double voxel_m_;
   uint64_t keyframes_ = 0, points_ = 0;
-  std::unordered_set<uint64_t> voxels_;
+  // The occupied voxels' packed keys, sorted and unique: 8 bytes a voxel (a
+  // hash set took about 40, 130 MB at 600 TUM frames), merged once per keyframe.
+  std::vector<uint64_t> voxels_;
+  std::vector<uint64_t> scratch_, merged_;
   std::vector<Eigen::Vector2f> rays_;  // per-pixel undistorted ray (x/z, y/z), row-major
 };
 

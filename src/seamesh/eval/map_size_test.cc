@@ -28,6 +28,28 @@ TEST(MapSize, CountsPointsAndVoxelsOfAPlane) {
   cv::Mat d2(80, 100, CV_32FC1, cv::Scalar(0.5f));
   near.add_keyframe(cam, d2, Pose::Identity());
   EXPECT_EQ(near.voxels(), 53u * 43u);
+  // Moved by 1.5 voxels along x: the two views share all but the edge cells.
+  Pose T = Pose::Identity();
+  T.translation().x() = 0.015;
+  near.add_keyframe(cam, d2, T);
+  // x of the moved view: [-50, 49] / 95 * 0.5 m + 0.015 m -> cells -25..27; union with -27..25: -27..27.
+  EXPECT_EQ(near.voxels(), 55u * 43u);
+  EXPECT_GE(near.memory_bytes(), near.voxels() * 8);
+}
+
+// The count does not depend on the order the keyframes come in.
+TEST(MapSize, VoxelCountIsOrderFree) {
+  const PinholeCamera cam(100, 80, 95, 95, 50, 40);
+  cv::Mat a(80, 100, CV_32FC1, cv::Scalar(0.7f)), b(80, 100, CV_32FC1, cv::Scalar(0.9f));
+  Pose T = Pose::Identity();
+  T.linear() = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  MapSizeCounter ab, ba;
+  ab.add_keyframe(cam, a, Pose::Identity());
+  ab.add_keyframe(cam, b, T);
+  ba.add_keyframe(cam, b, T);
+  ba.add_keyframe(cam, a, Pose::Identity());
+  EXPECT_EQ(ab.voxels(), ba.voxels());
+  EXPECT_GT(ab.voxels(), 0u);
 }
 
 }  // namespace
