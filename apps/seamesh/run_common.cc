@@ -9,6 +9,7 @@
 
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/output_commit.h"
 #include "seamesh/io/dataset.h"
 
 namespace fs = std::filesystem;
@@ -19,8 +20,10 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 extern "C" void on_signal(int) {
-  // Second signal: give up at once.
-  if (g_stop.exchange(true)) std::_Exit(130);
+  // Second signal: give up now, except while a set of outputs is being moved
+  // into place (a few renames): then right after it, so the folder holds one
+  // complete set (seamesh/core/output_commit.h).
+  if (g_stop.exchange(true)) exit_when_no_commit(130);
 }
 
 }  // namespace

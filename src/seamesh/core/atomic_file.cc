@@ -5,8 +5,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <utility>
+#include <vector>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/output_commit.h"
 
 namespace fs = std::filesystem;
 
@@ -45,6 +48,28 @@ void ensure_directory(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw IoError(fmt::format("cannot create directory '{}': {}", dir, ec.message()));
+}
+
+void commit_staged_files(const std::string& staging, const std::string& dir) {
+  // Everything that can fail slowly (listing, creating folders) before the
+  // commit; inside it only renames.
+  std::vector<std::pair<fs::path, fs::path>> moves;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(staging, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    const fs::path rel = fs::relative(it->path(), staging);
+    if (it->is_directory()) ensure_directory((fs::path(dir) / rel).string());
+    else moves.emplace_back(it->path(), fs::path(dir) / rel);
+  }
+  if (ec) throw IoError(fmt::format("cannot list the staged outputs in '{}': {}", staging, ec.message()));
+  {
+    OutputCommit commit;
+    for (const auto& [from, to] : moves) {
+      fs::rename(from, to, ec);
+      if (ec) throw IoError(fmt::format("cannot move '{}' to '{}': {}", from.string(), to.string(), ec.message()));
+    }
+  }
+  fs::remove_all(staging, ec);
 }
 
 }  // namespace seamesh

@@ -16,4 +16,12 @@ void write_atomic_with(const std::string& path, const std::function<void(const s
 // Creates `dir` and its parents. Throws IoError.
 void ensure_directory(const std::string& dir);
 
+// Moves every file under `staging` (sub-folders kept) into `dir`, replacing
+// files of the same name, then removes `staging`: a set of outputs written
+// in full beside the folder takes its place in one burst of renames, inside
+// an OutputCommit, so a signal never leaves half of an old set and half of a
+// new one. `staging` must be on the same file system (beside `dir`).
+// Throws IoError naming the file.
+void commit_staged_files(const std::string& staging, const std::string& dir);
+
 }  // namespace seamesh

@@ -575,11 +575,24 @@ class Runner {
                        r.local_mapping_ms, track_image_.mode(), r.track_gain, r.track_lo,
                        r.method.empty() ? "none" : r.method);
     }
-    write_file_atomic((fs::path(out_) / "timings.csv").string(), t);
-    write_file_atomic((fs::path(out_) / "tracking.csv").string(), k);
+    write_file_atomic((fs::path(write_dir_) / "timings.csv").string(), t);
+    write_file_atomic((fs::path(write_dir_) / "tracking.csv").string(), k);
   }
 
+  // Every output of the run so far, written in full into a hidden folder
+  // beside the others, then moved into the output folder in one burst
+  // (commit_staged_files): a checkpoint, a second Ctrl-C or a crash leaves
+  // the previous complete set or the new one, never a mix.
   void write_outputs(bool final_write) {
+    write_dir_ = (fs::path(out_) / ".seamesh-staging").string();
+    std::error_code ec;
+    fs::remove_all(write_dir_, ec);
+    ensure_directory(write_dir_);
+    write_staged_outputs(final_write);
+    commit_staged_files(write_dir_, out_);
+  }
+
+  void write_staged_outputs(bool final_write) {
     // A snapshot of the frame records: in real-time mode the tracking thread
     // goes on while a checkpoint is written.
     std::vector<FrameRecord> records;
@@ -594,10 +607,10 @@ class Runner {
     const Trajectory est = tracker_.trajectory();
     kf_poses_ = tracker_.keyframe_poses();
     mapper_.update_poses(kf_poses_);
-    write_tum((fs::path(out_) / "trajectory.tum").string(), est);
-    write_tum((fs::path(out_) / "keyframes.tum").string(), tracker_.keyframe_trajectory());
+    write_tum((fs::path(write_dir_) / "trajectory.tum").string(), est);
+    write_tum((fs::path(write_dir_) / "keyframes.tum").string(), tracker_.keyframe_trajectory());
     write_csvs(records);
-    const MapOutputPaths paths = write_map_outputs(out_, mapper_, est, map_stats_);
+    const MapOutputPaths paths = write_map_outputs(write_dir_, mapper_, est, map_stats_);
     summary_.keyframes = tracker_.num_keyframes();
     summary_.vertices = paths.vertices;
     summary_.triangles = paths.triangles;
@@ -646,7 +659,7 @@ class Runner {
           q.T_world_cam.linear() = S.R * p.T_world_cam.linear();
           gt_aligned.push_back(q);
         }
-        write_tum((fs::path(out_) / "groundtruth_aligned.tum").string(), gt_aligned);
+        write_tum((fs::path(write_dir_) / "groundtruth_aligned.tum").string(), gt_aligned);
       } catch (const Error& ex) {
         spdlog::warn("ATE not computed: {}", ex.what());
       }
@@ -660,7 +673,7 @@ class Runner {
     std::vector<std::string> out;
     const TexturedMesh mesh = mapper_.build_mesh(TextureSource::kEnhanced);
     if (mesh.num_faces() == 0) return out;
-    ensure_directory((fs::path(out_) / "previews").string());
+    ensure_directory((fs::path(write_dir_) / "previews").string());
     const PreviewView views[2] = {PreviewView{}, [] {
                                     PreviewView v;
                                     v.azimuth_deg += 60.0;
@@ -668,7 +681,7 @@ class Runner {
                                   }()};
     for (int k = 0; k < 2; ++k) {
       const RenderResult r = render_preview(mesh, o_.preview_width, o_.preview_height, views[k]);
-      const std::string p = (fs::path(out_) / "previews" / fmt::format("preview_{}.png", k)).string();
+      const std::string p = (fs::path(write_dir_) / "previews" / fmt::format("preview_{}.png", k)).string();
       write_png(p, r.color);
       out.push_back(p);
     }
@@ -724,7 +737,7 @@ class Runner {
     } else {
       j["ate"] = nullptr;
     }
-    write_file_atomic((fs::path(out_) / "summary.json").string(), j.dump(2) + "\n");
+    write_file_atomic((fs::path(write_dir_) / "summary.json").string(), j.dump(2) + "\n");
   }
 
   void write_report(const std::vector<FrameRecord>& records, const Trajectory& est, const Trajectory& gt_aligned, const MapOutputPaths& paths,
@@ -767,7 +780,7 @@ class Runner {
     if (auto row = ate_row(summary_)) d.ate.push_back(*row);
     for (const auto& r : compare_ate_) d.ate.push_back(r);
     d.preview_pngs = previews;
-    write_report_html((fs::path(out_) / "report.html").string(), d);
+    write_report_html((fs::path(write_dir_) / "report.html").string(), d);
   }
 
   std::vector<AteRow> compare_ate_;
@@ -776,6 +789,7 @@ class Runner {
   const Settings& settings_;
   PipelineOptions o_;
   std::string out_;
+  std::string write_dir_;  // where write_outputs() writes before the commit
   const std::atomic<bool>* stop_;
   EnhanceOptions enhance_opts_;
   std::unique_ptr<Enhancer> enhancer_;
