@@ -18,6 +18,7 @@ PACKAGES=(
   nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev   # libFuzzer harnesses of the readers (tests/sanitizers/fuzz.sh)
+  time                          # peak RSS and CPU time in scripts/throughput_bench.sh
 )
 # The browser test of the viewer (optional: skipped by ctest when absent).
 if [ "${SEAMESH_NO_BROWSER:-0}" != "1" ]; then

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Throughput of the whole system (issue 24): `seamesh run` in sequential mode,
+# repeated, on a dataset. Prints per run and as medians over the runs:
+# wall time and frames per second, CPU time per frame (user + sys of the
+# process), peak RSS, and per stage (enhance, track incl. local mapping in
+# sequential mode, map, total) the median, mean and 99th percentile ms/frame
+# from timings.csv.
+#
+#   scripts/throughput_bench.sh [--data DIR] [--settings FILE] [--enhance M] [--runs 3] [--frames A:B]
+#                               [--extra "ARGS"] [--work DIR] [--seamesh BIN]
+#
+# Wall and CPU time are of the whole process: loading, every stage, and writing
+# the outputs (report and previews included). Run on an otherwise idle
+# machine; to compare two binaries, run both here back to back.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+data="$root/../shared/data/tum_fr1_rpy_150"
+settings="$root/settings/tum_fr1.yaml"
+enhance=physical
+runs=3
+frames=""
+extra_args=""
+work="$(mktemp -d -t seamesh_tpb.XXXXXX)"
+seamesh="$root/build/bin/seamesh"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --data) data="$2"; shift 2 ;;
+    --settings) settings="$2"; shift 2 ;;
+    --enhance) enhance="$2"; shift 2 ;;
+    --runs) runs="$2"; shift 2 ;;
+    --frames) frames="$2"; shift 2 ;;
+    --extra) extra_args="$2"; shift 2 ;;
+    --work) work="$2"; shift 2 ;;
+    --seamesh) seamesh="$2"; shift 2 ;;
+    *) echo "unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
+  esac
+done
+[ -d "$data" ] || { echo "no dataset at '$data' (--data DIR)" >&2; exit 2; }
+[ -x "$seamesh" ] || { echo "no seamesh binary at '$seamesh' (build first, or --seamesh BIN)" >&2; exit 2; }
+[ -x /usr/bin/time ] || { echo "needs /usr/bin/time (Debian package 'time')" >&2; exit 2; }
+args=(--enhance "$enhance")
+[ -n "$settings" ] && args+=(--settings "$settings")
+[ -n "$frames" ] && args+=(--frames "$frames")
+# shellcheck disable=SC2206
+[ -n "$extra_args" ] && args+=($extra_args)
+mkdir -p "$work"
+for i in $(seq "$runs"); do
+  out="$work/run$i"
+  rm -rf "$out"
+  /usr/bin/time -f "%e %U %S %M" -o "$out.time" "$seamesh" -q run "$data" --out "$out" "${args[@]}" > "$out.log" 2>&1 \
+    || { echo "run $i failed; see $out.log" >&2; tail -3 "$out.log" >&2; exit 1; }
+done
+python3 - "$work" "$runs" <<'PY'
+import csv, json, statistics, sys
+work, runs = sys.argv[1], int(sys.argv[2])
+def q(v, p):
+    v = sorted(v)
+    x = p * (len(v) - 1); i = int(x)
+    return v[i] + (x - i) * (v[i + 1] - v[i]) if i + 1 < len(v) else v[-1]
+rows = []
+for i in range(1, runs + 1):
+    wall, user, sys_, rss_kb = open(f"{work}/run{i}.time").read().split()
+    s = json.load(open(f"{work}/run{i}/summary.json"))
+    t = [r for r in csv.DictReader(open(f"{work}/run{i}/timings.csv")) if r["drop"] in ("none", "mapping_behind")]
+    n = len(t)
+    st = {k: [float(r[k]) for r in t] for k in ("enhance_ms", "track_ms", "map_ms", "total_ms")}
+    rows.append(dict(wall=float(wall), fps=n / float(wall), cpu=1e3 * (float(user) + float(sys_)) / n,
+                     rss=int(rss_kb) / 1024, ate=s["ate"]["rmse"] if s["ate"] else float("nan"),
+                     **{k + "_" + m: f(v) for k, v in st.items()
+                        for m, f in (("med", statistics.median), ("mean", statistics.mean), ("p99", lambda v: q(v, 0.99)))}))
+    r = rows[-1]
+    print("run %d: wall %.2f s, %.1f fps, CPU %.1f ms/frame, peak RSS %.0f MB, ATE %.4f m, total ms/frame median %.2f mean %.2f p99 %.2f"
+          % (i, r["wall"], r["fps"], r["cpu"], r["rss"], r["ate"], r["total_ms_med"], r["total_ms_mean"], r["total_ms_p99"]))
+med = lambda k: statistics.median(r[k] for r in rows)
+print()
+print("| wall (s) | fps | CPU ms/frame | peak RSS (MB) | ATE (m) |")
+print("|---|---|---|---|---|")
+print("| %.2f | %.1f | %.1f | %.0f | %.4f |" % (med("wall"), med("fps"), med("cpu"), med("rss"), med("ate")))
+print()
+print("| stage | median ms | mean ms | p99 ms |")
+print("|---|---|---|---|")
+for k in ("enhance_ms", "track_ms", "map_ms", "total_ms"):
+    print("| %s | %.2f | %.2f | %.2f |" % (k[:-3], med(k + "_med"), med(k + "_mean"), med(k + "_p99")))
+PY
