@@ -3,8 +3,8 @@
 # clang-14, -fsanitize=fuzzer,address,undefined (only the stages they link),
 # in BUILD_DIR, then runs each for SECONDS on a copy of its seed corpus with
 # its dictionary. Any finding (crash, sanitizer report, an exception other
-# than seamesh::Error, a leak) fails the run and leaves the input in
-# BUILD_DIR/findings/.
+# than seamesh::Error, a leak, an input that takes over 10 s) fails the run
+# and leaves the input in BUILD_DIR/findings/.
 #
 #   tests/sanitizers/fuzz.sh SOURCE_DIR BUILD_DIR [SECONDS per harness, default 20]
 set -euo pipefail
@@ -26,7 +26,7 @@ for h in settings trajectory lists mesh; do
   rm -rf "$work"; mkdir -p "$work"
   cp "$src/fuzz/corpus/$h/"* "$work/"
   log="$build/fuzz_$h.log"
-  if "$build/fuzz/fuzz_$h" "$work" -dict="$src/fuzz/$h.dict" -max_total_time="$seconds" -max_len=4096 \
+  if "$build/fuzz/fuzz_$h" "$work" -dict="$src/fuzz/$h.dict" -max_total_time="$seconds" -max_len=4096 -timeout=10 \
        -artifact_prefix="$build/findings/$h-" -print_final_stats=1 > "$log" 2>&1; then
     runs=$(grep -a -m1 "stat::number_of_executed_units" "$log" | awk '{print $2}')
     echo "fuzz_$h: no finding in $runs executions ($seconds s)"

@@ -57,9 +57,78 @@ Settings Settings::load(const std::string& path) {
   return from_string(ss.str(), path);
 }
 
+namespace {
+
+// OpenCV's YAML parser (4.6) can loop forever on malformed text (fuzz_settings
+// found " a: 1\ne:--\nd: ]\n"), so the text is first checked against the
+// subset settings files use: `KEY: VALUE` lines, comments, blocks under a
+// `KEY:` or `KEY: !!opencv-matrix` line, and flow lists `[...]` that may span
+// lines. Throws SettingsError naming the file and line.
+void check_settings_text(const std::string& text, const std::string& name) {
+  const size_t nul = text.find('\0');
+  if (nul != std::string::npos)
+    throw SettingsError(fmt::format("settings file '{}' is not a text file (byte {} is NUL)", name, nul));
+  int depth = 0;        // open [ / { of a flow list, across lines
+  int open_indent = -1;  // indent of the innermost `KEY:` line that opens a block; -1: none
+  std::istringstream in(text);
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    auto fail = [&](const std::string& why) {
+      throw SettingsError(fmt::format("settings file '{}' line {}: {}", name, n, why));
+    };
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    // The line without its comment, and its brackets, outside quotes.
+    std::string body;
+    char quote = 0;
+    bool escaped = false;
+    const int depth_before = depth;
+    for (char c : line) {
+      if (quote) {
+        if (escaped) escaped = false;
+        else if (quote == '"' && c == '\\') escaped = true;
+        else if (c == quote) quote = 0;
+      } else if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == '#' && (body.empty() || body.back() == ' ' || body.back() == '\t')) {
+        break;
+      } else if (c == '[' || c == '{') {
+        ++depth;
+      } else if (c == ']' || c == '}') {
+        if (--depth < 0) fail(fmt::format("'{}' closes nothing", c));
+      }
+      body += c;
+    }
+    if (quote) fail("a quoted string is not closed on its line");
+    if (depth_before > 0) continue;  // inside a flow list: any values
+    while (!body.empty() && (body.back() == ' ' || body.back() == '\t')) body.pop_back();
+    if (body.empty()) continue;
+    if (body[0] == '%') {
+      if (n == 1 && body.rfind("%YAML", 0) == 0) continue;
+      fail("a directive is only allowed on the first line (%YAML:1.0)");
+    }
+    if (body == "---" || body == "...") continue;
+    const size_t indent = body.find_first_not_of(' ');
+    if (body[indent] == '\t' || body.find('\t') < indent) fail("indented with a tab");
+    const size_t colon = body.find(':', indent);
+    // ORB-SLAM2's own files have `Viewer.PointSize:2`: no space is needed.
+    const bool key_ok = colon != std::string::npos && colon > indent &&
+                        body.find_first_of(" []{},\"'", indent) >= colon;
+    if (!key_ok) fail("expected KEY: VALUE");
+    if (indent > 0 && (open_indent < 0 || (int)indent <= open_indent))
+      fail("indented, but no line above opens a block (KEY: alone, or KEY: !!opencv-matrix)");
+    if (indent == 0) open_indent = -1;
+    const std::string value = colon + 1 < body.size() ? body.substr(body.find_first_not_of(' ', colon + 1)) : "";
+    if (value.empty() || value.rfind("!!", 0) == 0) open_indent = (int)indent;
+  }
+  if (depth > 0) throw SettingsError(fmt::format("settings file '{}': a '[' or '{{' is never closed", name));
+}
+
+}  // namespace
+
 Settings Settings::from_string(const std::string& text_in, const std::string& name) {
   Settings s;
   s.source_ = name;
+  check_settings_text(text_in, name);
   std::string text = text_in;
   // FileStorage needs the YAML directive to pick its YAML parser from memory.
   if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n" + text;

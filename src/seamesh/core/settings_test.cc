@@ -164,6 +164,38 @@ TEST(Settings, DuplicateKeyWarnsNamingKeyAndFile) {
 
 // Every string value written to settings.yaml reads back as itself: a quote
 // or a backslash made the file unreadable.
+// OpenCV's YAML parser loops forever on some malformed text (found by
+// fuzz_settings); such text is refused first, naming the line.
+TEST(Settings, MalformedTextIsRefusedBeforeTheParser) {
+  const std::pair<const char*, const char*> bad[] = {
+      {" a: 1\ne:--\nd: ]\n", "line 1"},           // the hang fuzz_settings found
+      {"A.b: 1\n  C.d: 2\n", "line 2"},             // indented under no block
+      {"A.b: [1, 2\nC.d: 3\n", "never closed"},     // flow list open at the end
+      {"A.b: 1]\n", "line 1"},                       // closes nothing
+      {"A.b: \"open\n", "line 1"},                  // quote not closed
+      {"just text\n", "line 1"},                     // no key
+      {"A.b: 1\n%YAML:1.0\n", "line 2"},            // a directive after the first line
+  };
+  for (const auto& [text, where] : bad) {
+    try {
+      Settings::from_string(text, "bad.yaml");
+      ADD_FAILURE() << text;
+    } catch (const SettingsError& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << text << " -> " << e.what();
+    }
+  }
+  EXPECT_THROW(Settings::from_string(std::string("A.b: 1\n\0", 9), "nul.yaml"), SettingsError);
+  // What settings files do hold still reads: a matrix block, a flow list over
+  // two lines, comments, quotes with '#', brackets and escapes.
+  const Settings s = Settings::from_string(
+      "%YAML:1.0\n---\n# comment\nLEFT.K: !!opencv-matrix\n   rows: 1\n   cols: 3\n   dt: d\n"
+      "   data: [1.0, 2.0,\n          3.0]\nA.s: \"a # b [c] \\\"q\\\"\"  # trailing\nA.n: 5\n",
+      "good.yaml");
+  EXPECT_EQ(s.get_int("A.n"), 5);
+  EXPECT_EQ(s.get_string("A.s"), "a # b [c] \"q\"");
+}
+
 TEST(Settings, EffectiveStringsRoundTrip) {
   const std::vector<std::string> values = {"say \"hi\"", "C:\\dir\\", "a\tb", "two\nlines", "caf\xc3\xa9",
                                            "# not a comment", "key: value", "  spaced  ", "", "'single'",
