@@ -194,6 +194,13 @@ TEST(Settings, MalformedTextIsRefusedBeforeTheParser) {
       "good.yaml");
   EXPECT_EQ(s.get_int("A.n"), 5);
   EXPECT_EQ(s.get_string("A.s"), "a # b [c] \"q\"");
+  // Nested maps, in block and in flow style, and ORB-SLAM2's `KEY:VALUE`.
+  const Settings n = Settings::from_string("Mapping:\n  lp_px: 40\n  Sub:\n    deep: 2\nEnhance: {method: none}\nViewer.PointSize:2\n",
+                                           "nested.yaml");
+  EXPECT_EQ(n.get_int("Mapping.lp_px"), 40);
+  EXPECT_EQ(n.get_int("Mapping.Sub.deep"), 2);
+  EXPECT_EQ(n.get_string("Enhance.method"), "none");
+  EXPECT_EQ(n.get_int("Viewer.PointSize"), 2);
 }
 
 TEST(Settings, EffectiveStringsRoundTrip) {
