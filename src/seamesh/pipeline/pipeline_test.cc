@@ -56,6 +56,10 @@ void expect_partial_output_after_tracking_failure(bool realtime, BadFramePolicy 
   const TrackingFault ds(open_dataset(tum_dir()), 8);
   PipelineOptions o;
   o.realtime = realtime;
+  // A quarter of the recorded rate: frames before the bad one reach the
+  // tracker even in the ThreadSanitizer build on a loaded machine (several
+  // times slower), so there are outputs to check.
+  o.rate = 0.25;
   o.last_frame = 12;
   o.feature_stats_every = 0;
   o.preview_width = o.preview_height = 64;
