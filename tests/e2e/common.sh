@@ -9,6 +9,13 @@ mkdir -p "$E2E_DIR"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 skip() { echo "SKIP: $*"; exit 77; }
 need_data() { [ -d "$1" ] || skip "test data missing: $1"; }
+# Waits up to 30 s for a run to have written the non-empty file $1 (its start).
+wait_for_file() {
+  for _ in $(seq 1 300); do
+    [ -s "$1" ] && return 0
+    sleep 0.1
+  done
+}
 expect_files() {
   local dir=$1; shift
   for f in "$@"; do [ -s "$dir/$f" ] || fail "$dir/$f missing or empty"; done

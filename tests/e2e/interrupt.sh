@@ -8,10 +8,7 @@ rm -rf "$out"
 "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --out "$out" --enhance none > "$E2E_DIR/interrupt.log" 2>&1 &
 pid=$!
 # Wait until tracking is under way, then interrupt.
-for _ in $(seq 1 300); do
-  [ -s "$out/settings.yaml" ] && break
-  sleep 0.1
-done
+wait_for_file "$out/settings.yaml"
 sleep 2
 kill -INT $pid
 wait $pid

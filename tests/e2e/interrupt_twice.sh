@@ -13,10 +13,7 @@ for delay in 0.05 0.3 0.8 1.5; do
   "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --out "$out" --enhance none --save-every 2 \
     > "$out.log" 2>&1 &
   pid=$!
-  for _ in $(seq 1 300); do
-    [ -s "$out/settings.yaml" ] && break
-    sleep 0.1
-  done
+  wait_for_file "$out/settings.yaml"
   sleep 2
   kill -INT $pid 2>/dev/null || true
   sleep "$delay"

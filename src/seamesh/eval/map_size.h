@@ -35,8 +35,8 @@ class MapSizeCounter {
  private:
   double voxel_m_;
   uint64_t keyframes_ = 0, points_ = 0;
-  // The occupied voxels' packed keys, sorted and unique: 8 bytes a voxel (a
-  // hash set took about 40, 130 MB at 600 TUM frames), merged once per keyframe.
+  // The occupied voxels' packed keys, sorted and unique: 8 bytes a voxel
+  // (a hash set takes about 40), merged once per keyframe.
   std::vector<uint64_t> voxels_;
   std::vector<uint64_t> scratch_, merged_;
   std::vector<Eigen::Vector2f> rays_;  // per-pixel undistorted ray (x/z, y/z), row-major

@@ -34,14 +34,7 @@ namespace fs = std::filesystem;
 namespace seamesh {
 namespace {
 
-double median_of(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
-
-// The q-quantile, linear between order statistics (numpy's default).
+// The q-quantile, linear between order statistics (numpy's default); 0 for none.
 double quantile_of(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -49,6 +42,9 @@ double quantile_of(std::vector<double> v, double q) {
   const size_t i = static_cast<size_t>(x);
   return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
 }
+
+// The middle value, or the mean of the two middle ones.
+double median_of(const std::vector<double>& v) { return quantile_of(v, 0.5); }
 
 // Everything known about one frame once it has gone through the stages.
 struct FrameRecord {
@@ -82,16 +78,10 @@ constexpr const char* kDropForced = "forced";
 constexpr const char* kDropTrackingBehind = "tracking_behind";
 constexpr const char* kDropMappingBehind = "mapping_behind";
 
-using SteadyTime = std::chrono::steady_clock::time_point;
-
-double ms_since(SteadyTime t) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
-
 // A frame as the sensor delivered it, with its arrival time.
 struct Delivery {
   RgbdFrame frame;
-  SteadyTime arrival;
+  Stopwatch since_arrival;
 };
 
 // A frame after enhancement, ready for the tracker.
@@ -99,7 +89,7 @@ struct Enhanced {
   RgbdFrame frame;      // as loaded
   cv::Mat enhanced;     // the enhancer's output (texture, feature stats)
   cv::Mat track_color;  // the tracker's image (TrackImageMaker)
-  SteadyTime arrival;
+  Stopwatch since_arrival;
   double enhance_ms = 0, track_gain = 1, track_lo = 0;
   int queue_depth = 0;  // frames waiting for enhancement behind this one
 };
@@ -262,13 +252,11 @@ class Runner {
   }
 
   // Enhance and track one frame; returns the mapping job when it has a pose.
-  // `arrival`: when the frame was delivered; `queue_depth`: frames waiting
-  // behind it.
   // The enhancement stage: the enhanced image and the tracker's image.
   Enhanced enhance_frame(Delivery d, int queue_depth) {
     Enhanced e;
     e.frame = std::move(d.frame);
-    e.arrival = d.arrival;
+    e.since_arrival = d.since_arrival;
     e.queue_depth = queue_depth;
     Stopwatch sw;
     e.enhanced = enhancer_->enhance(e.frame.color, e.frame.depth_m);
@@ -310,7 +298,7 @@ class Runner {
     RgbdFrame tf = f;
     tf.color = e.track_color;
     const TrackResult tr = tracker_.track(tf);
-    rec.latency_ms = ms_since(e.arrival);
+    rec.latency_ms = e.since_arrival.elapsed_ms();
     rec.track_ms = tr.track_ms;
     rec.local_mapping_ms = tr.local_mapping_ms;
     rec.state = tr.state;
@@ -423,7 +411,7 @@ class Runner {
         }
         std::optional<RgbdFrame> f = load_frame(i);
         if (!f) continue;
-        const Enhanced e = enhance_frame(Delivery{std::move(*f), std::chrono::steady_clock::now()}, 0);
+        const Enhanced e = enhance_frame(Delivery{std::move(*f), Stopwatch()}, 0);
         count_features(e);
         auto job = track_frame(e);
         if (job) map_frame(*job);
@@ -466,9 +454,8 @@ class Runner {
           // release time, and arrives then.
           std::optional<RgbdFrame> f = load_frame(i);
           std::this_thread::sleep_until(release);
-          const SteadyTime arrival = std::chrono::steady_clock::now();
           if (!f) continue;
-          if (auto old = frames.push(Delivery{std::move(*f), arrival}))
+          if (auto old = frames.push(Delivery{std::move(*f), Stopwatch()}))
             record_drop(old->frame.index, old->frame.stamp_s, kDropTrackingBehind);
         }
       } catch (...) {
