@@ -31,7 +31,7 @@ DepthMapFactor: 5000.0
 # confirmed by playing it backwards (the best value flips sign); with it the
 # tracker's ATE on fr1/rpy drops from 0.026 m to 0.015 m. 0 = global shutter.
 # Calibrate it for other cameras.
-Tracking.rolling_shutter_line_s: 3.0e-5
+Camera.rolling_shutter_line_s: 3.0e-5
 
 # ORB extractor
 ORBextractor.nFeatures: 1000

@@ -78,7 +78,7 @@ Setup prepare(const MapArgs& a) {
   }
   if (!a.format.empty()) s.settings.set("Dataset.format", a.format);
   s.dataset = open_dataset(a.dataset, read_dataset_options(s.settings));
-  if (s.settings.first_present({"Camera.fx", "Camera1.fx"})) {
+  if (has_camera(s.settings)) {
     s.camera = read_camera(s.settings);
   } else if (auto cam = s.dataset->default_camera()) {
     s.camera = *cam;

@@ -67,7 +67,7 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
   const DatasetOptions dopt = read_dataset_options(s);
   const auto ds = open_dataset(dataset, dopt);
   PinholeCamera cam;
-  if (s.first_present({"Camera.fx", "Camera1.fx"})) {
+  if (has_camera(s)) {
     cam = read_camera(s);
   } else if (ds->default_camera()) {
     cam = *ds->default_camera();

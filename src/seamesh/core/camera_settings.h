@@ -1,6 +1,9 @@
 #pragma once
 // Reads the camera from ORB-SLAM2 (`Camera.*`) or ORB-SLAM3 (`Camera1.*`) keys.
+#include <vector>
+
 #include "seamesh/core/camera.h"
+#include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
 
 namespace seamesh {
@@ -17,5 +20,20 @@ namespace seamesh {
 // |fy| is the correct pinhole model for them.
 // Throws SettingsError naming the key when one is missing or out of range.
 PinholeCamera read_camera(const Settings& s);
+
+// Whether `s` gives the camera's intrinsics (Camera.* or Camera1.*).
+bool has_camera(const Settings& s);
+
+// The sensor's timing, which every stage uses the same way.
+struct CameraTiming {
+  // Nominal frame rate, Hz; 0 = not given (the stamps alone time the frames).
+  double fps = 0.0;
+  // Row-to-row exposure delay of the colour camera, s; 0 = global shutter.
+  double rolling_shutter_line_s = 0.0;
+};
+CameraTiming read_camera_timing(const Settings& s);
+
+// The camera keys' declarations, for `seamesh settings`.
+std::vector<OptionDoc> camera_option_docs();
 
 }  // namespace seamesh

@@ -13,12 +13,12 @@
 #include "seamesh/core/error.h"
 
 namespace seamesh {
-namespace {
-
-std::string format_number(double v) {
+std::string Settings::format_number(double v) {
   if (std::isfinite(v) && v == std::floor(v) && std::abs(v) < 1e15) return fmt::format("{}", (long long)v);
   return fmt::format("{:.10g}", v);
 }
+
+namespace {
 
 // A control character other than tab, newline and carriage return cannot be
 // written so that FileStorage reads it back: its \x and octal escapes
@@ -333,6 +333,18 @@ void Settings::set(const std::string& key, double value) {
 
 void Settings::record(const std::string& key, const std::string& value_repr) const {
   effective_[key] = value_repr;
+}
+
+void Settings::warn_deprecated(const std::string& old_key, const std::string& key) const {
+  if (warned_.insert(old_key).second)
+    spdlog::warn("settings '{}': key '{}' is deprecated; use '{}'", source_, old_key, key);
+}
+
+void Settings::move_effective(const std::string& from, const std::string& to) const {
+  auto it = effective_.find(from);
+  if (it == effective_.end()) return;
+  effective_[to] = it->second;
+  effective_.erase(from);
 }
 
 std::vector<std::string> Settings::unused_keys() const {

@@ -70,6 +70,16 @@ class Settings {
   // effective settings (e.g. the camera picked from Camera1.* aliases).
   void record(const std::string& key, const std::string& value_repr) const;
 
+  // A deprecated key was read in place of `key`: warns once per key.
+  void warn_deprecated(const std::string& old_key, const std::string& key) const;
+  // The value recorded under `from` is recorded under `to` instead (the
+  // effective settings use a deprecated key's replacement).
+  void move_effective(const std::string& from, const std::string& to) const;
+
+  // A number as settings write it: integers without a decimal point, else
+  // up to 10 significant digits.
+  static std::string format_number(double v);
+
   // Keys present in the file that no getter asked for.
   std::vector<std::string> unused_keys() const;
   // `s` as a double-quoted YAML string that FileStorage reads back as `s`
@@ -96,6 +106,7 @@ class Settings {
   std::map<std::string, Value> values_;
   mutable std::set<std::string> used_;
   mutable std::map<std::string, std::string> effective_;
+  mutable std::set<std::string> warned_;
 };
 
 }  // namespace seamesh

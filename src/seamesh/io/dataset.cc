@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "seamesh/core/atomic_file.h"
+#include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/io/dataset_layouts.h"
 #include "seamesh/io/depth_image.h"
@@ -75,22 +76,39 @@ const char* kLookedFor =
 
 }  // namespace
 
-void DatasetOptions::check() const {
-  if (!(max_dt_s > 0)) throw SettingsError(fmt::format("Dataset.max_dt_s must be > 0, got {}", max_dt_s));
-  if (depth_factor < 0)
-    throw SettingsError(fmt::format("DepthMapFactor must be > 0 (or 0 for the format's default), got {}", depth_factor));
-  if (!(fps > 0)) throw SettingsError(fmt::format("Camera.fps must be > 0, got {}", fps));
+const OptionTable<DatasetOptions>& dataset_option_table() {
+  using D = DatasetOptions;
+  using R = OptionRange;
+  static const OptionTable<D> table = [] {
+    OptionTable<D> t("Camera and dataset", "");
+    t.real("DepthMapFactor", &D::depth_factor, R::closed(0, 1e7), "raw units per m",
+           "Divides 16-bit depth to get metres; 0 = the format's default (5000 for `tum` and `icl`, 1000 for "
+           "`folder`). Float depth (FLSea, float TIFF/EXR) ignores it. Check it first when the logged median "
+           "depth looks wrong.");
+    t.choice("Dataset.format", &D::format, {"auto", "tum", "icl", "flsea", "folder"},
+             "Forces the layout instead of detecting it (detection tries icl, tum, flsea, folder in that "
+             "order). Same as `--format`.");
+    t.text("Dataset.associations", &D::associations, "path",
+           "`tum` only: an ORB-SLAM2 associations file (`t_rgb rgb t_depth depth`), relative to the dataset "
+           "root or absolute, used instead of rgb.txt/depth.txt.");
+    t.real("Dataset.max_dt_s", &D::max_dt_s, R::left_open(0, 10), "s",
+           "The largest RGB-to-depth stamp difference allowed when pairing TUM rgb.txt with depth.txt.");
+    t.flag("Dataset.flsea_use_seaerra", &D::flsea_use_seaerra,
+           "FLSea: read the restored `seaErra/` images instead of `imgs/` when that folder exists.");
+    t.cross_check([](const D& o) {
+      if (!(o.fps > 0)) throw SettingsError(fmt::format("key 'Camera.fps' must be above 0, got {}", o.fps));
+    });
+    return t;
+  }();
+  return table;
 }
 
+void DatasetOptions::check() const { dataset_option_table().check(*this); }
+
 DatasetOptions read_dataset_options(const Settings& s) {
-  DatasetOptions o;
-  o.format = s.get_choice_or("Dataset.format", o.format, {"auto", "tum", "icl", "flsea", "folder"});
-  o.associations = s.get_string_or("Dataset.associations", "");
-  o.depth_factor = s.get_double_or("DepthMapFactor", 0.0, 0.0, 1e7);
-  o.max_dt_s = s.get_double_or("Dataset.max_dt_s", o.max_dt_s, 1e-6, 10.0);
-  o.flsea_use_seaerra = s.get_bool_or("Dataset.flsea_use_seaerra", o.flsea_use_seaerra);
-  o.fps = s.get_double_or("Camera.fps", o.fps, 1e-3, 1e4);
-  o.check();
+  DatasetOptions o = dataset_option_table().read(s);
+  const double fps = read_camera_timing(s).fps;
+  if (fps > 0) o.fps = fps;
   return o;
 }
 

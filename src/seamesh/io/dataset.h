@@ -25,6 +25,7 @@
 #include "seamesh/core/camera.h"
 #include "seamesh/core/pose.h"
 #include "seamesh/core/rgbd_frame.h"
+#include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
 
 namespace seamesh {
@@ -41,11 +42,15 @@ struct DatasetOptions {
   double max_dt_s = 0.02;
   // FLSea: read seaErra/ restored images instead of imgs/ when present.
   bool flsea_use_seaerra = false;
-  // Frames per second for layouts without stamps (folder).
+  // Frames per second for layouts without stamps (folder): Camera.fps when
+  // given (core/camera_settings.h).
   double fps = 30.0;
   // Throws SettingsError-style Error on a bad value.
   void check() const;
 };
+
+// The declaration of DepthMapFactor and the Dataset.* keys.
+const OptionTable<DatasetOptions>& dataset_option_table();
 
 // Reads DepthMapFactor, Camera.fps and Dataset.* (format, associations,
 // max_dt_s, flsea_use_seaerra).

@@ -4,111 +4,154 @@
 
 #include <cmath>
 
+#include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 
 namespace seamesh {
 namespace {
-void require(bool ok, const char* field, const std::string& what) {
-  if (!ok) throw SettingsError(fmt::format("Mapping.{}: {}", field, what));
+
+using M = MappingOptions;
+using R = OptionRange;
+
+OptionTable<M> make_table() {
+  OptionTable<M> t("Mapping",
+                   "Read by `run`, `demo` and `map`. Keys are `Mapping.<field>` of `mapping/mapping_options.h`. "
+                   "The defaults suit a camera with a focal length of about 500 px at 0.5-5 m range.");
+  // Point sampling.
+  t.integer("Mapping.gftt_max_points", &M::gftt_max_points, R::closed(3, 100000), "points",
+            "Most new Shi-Tomasi (GFTT) points sampled per frame.");
+  t.real("Mapping.gftt_quality", &M::gftt_quality, R::open(0, 1), "-",
+         "Minimum corner response, as a fraction of the frame's strongest (OpenCV's qualityLevel).");
+  t.real("Mapping.gftt_min_distance_px", &M::gftt_min_distance_px, R::closed(1, 1000), "px",
+         "Minimum spacing between sampled points, at full resolution.");
+  t.integer("Mapping.gftt_downsample", &M::gftt_downsample, R::closed(1, 2), "-",
+            "The corner response is computed at 1/n resolution; 1 is slower and finer.");
+  t.integer("Mapping.gftt_block_size", &M::gftt_block_size, R::closed(3, 15), "px",
+            "Window of the corner response, at the downsampled scale.")
+      .rule("odd, in [3, 15]");
+  t.real("Mapping.fill_spacing_px", &M::fill_spacing_px, R::closed(0, 1000), "px",
+         "Where there are no corners (sand, blur, bare walls) points are still sampled this far apart, so that "
+         "flat areas get a mesh; 0 keeps corners only (the paper's sampling).");
+  // Depth at a sample.
+  t.integer("Mapping.depth_window_radius_px", &M::depth_window_radius_px, R::closed(0, 5), "px",
+            "The depth at a sample is the median over a (2r+1)^2 window.");
+  t.real("Mapping.min_depth_m", &M::min_depth_m, R::above(0), "m", "Nearer depth is ignored.");
+  t.real("Mapping.max_depth_m", &M::max_depth_m, R::above(0), "m",
+         "Farther depth is ignored. Lower it for noisy far depth.")
+      .rule("above min_depth_m");
+  t.real("Mapping.depth_min_valid_fraction", &M::depth_min_valid_fraction, R::left_open(0, 1), "-",
+         "Share of the depth window that must hold valid depth.");
+  t.real("Mapping.depth_edge_abs_m", &M::depth_edge_abs_m, R::at_least(0), "m",
+         "A sample at a depth edge is dropped: where the window's depth spread exceeds abs + rel x depth.");
+  t.real("Mapping.depth_edge_rel", &M::depth_edge_rel, R::at_least(0), "-", "Relative part of the depth-edge test.");
+  // Triangle rejection, paper eq. 1-3.
+  t.real("Mapping.lp_px", &M::lp_px, R::above(0), "px",
+         "Rejects triangles whose longest image edge is longer (paper eq. 1).");
+  t.real("Mapping.lv_m", &M::lv_m, R::above(0), "m",
+         "Rejects triangles whose longest 3D edge exceeds max(lv_m, lv_rel x centroid depth) (eq. 2).");
+  t.real("Mapping.lv_rel", &M::lv_rel, R::closed(0, 10), "fraction of depth",
+         "Relative part of eq. 2, so that far seabed (1-10 m for an AUV) is not all rejected; it leaves scenes "
+         "within 1.5 m unchanged.");
+  t.real("Mapping.grazing_d", &M::grazing_d, R::right_open(0, 1), "-",
+         "Rejects triangles seen at a grazing angle, where |ray . normal| < d (0.17 is about 80 degrees) (eq. 3).");
+  // Sliding window, eq. 4.
+  t.integer("Mapping.window_frames", &M::window_frames, R::closed(1, 1000), "frames",
+            "Recent frames whose triangles are projected into the new frame (the paper's N).");
+  t.real("Mapping.min_dist_to_projected_px", &M::min_dist_to_projected_px, R::at_least(0), "px",
+         "New samples must lie at least this far from projected window vertices.");
+  t.real("Mapping.d_min_m", &M::d_min_m, R::at_least(0), "m",
+         "A sample inside a projected triangle is kept only if it lies more than d_min_m + d_min_rel x depth off "
+         "the triangle's plane (eq. 4).");
+  t.real("Mapping.d_min_rel", &M::d_min_rel, R::at_least(0), "-", "Relative part of eq. 4.");
+  t.real("Mapping.occlusion_abs_m", &M::occlusion_abs_m, R::at_least(0), "m",
+         "A window vertex counts as hidden when it lies behind the measured depth by more than abs + rel x depth.");
+  t.real("Mapping.occlusion_rel", &M::occlusion_rel, R::at_least(0), "-", "Relative part of the occlusion test.");
+  // Revisits and gap filling.
+  t.flag("Mapping.revisit", &M::revisit,
+         "A triangle not seen for window_frames frames leaves the window (final) and goes into a voxel index of "
+         "the final mesh. Each frame looks up the voxels its depth sees and brings back the final triangles whose "
+         "vertices the measured depth confirms, so a surface seen again is extended and re-textured instead of "
+         "meshed a second time over itself. false: the paper's sliding window only.");
+  t.real("Mapping.revisit_cell_m", &M::revisit_cell_m, R::closed(0.01, 10), "m",
+         "Voxel size of the index of final triangles.");
+  t.flag("Mapping.fill_gaps", &M::fill_gaps,
+         "Also add the triangles of the re-triangulation made of window vertices only, when they pass eq. 1-3 and "
+         "do not duplicate the window surface, so gaps between faces made from different views close. Off by "
+         "default for its cost (docs/results.md).");
+  // Depth fusion.
+  t.integer("Mapping.fuse_observations", &M::fuse_observations, R::closed(1, 1000), "observations",
+            "A window vertex seen again, with measured depth within d_min of where it is predicted, moves to the "
+            "mean of up to this many observations along the rays that saw it; 1 = off.");
+  // Rolling shutter.
+  t.flag("Mapping.rolling_shutter", &M::rolling_shutter,
+         "Model the camera's rolling shutter (Camera.rolling_shutter_line_s): each row is lifted and textured at "
+         "its own pose, with the camera velocity from consecutive poses (the tracker's in `run`, the "
+         "trajectory's in `map`), and `eval map` renders the views the same way. Off by default: on TUM data "
+         "it trades depth accuracy and time for texture (docs/results.md).");
+  // Pose refinement.
+  t.flag("Mapping.refine_poses", &M::refine_poses,
+         "For external poses with their own error (DVL/INS, odometry): each frame's pose, corrected as the "
+         "previous frame's was, is aligned to the window's vertices before the frame is lifted (point-to-plane "
+         "ICP on depth plus the vertices' grey values; mapping/pose_refiner.h). trajectory.tum then holds the "
+         "refined poses. `run` ignores it (its poses are the tracker's).");
+  t.real("Mapping.refine_sigma_t_m", &M::refine_sigma_t_m, R::left_open(0, 10), "m",
+         "Prior on the translation of a frame's correction beyond the previous frame's.");
+  t.real("Mapping.refine_sigma_r_deg", &M::refine_sigma_r_deg, R::left_open(0, 90), "deg", "Prior on its rotation.");
+  // Texturing.
+  t.choice("Mapping.texture_source", &M::texture_source, {"enhanced", "raw", "both"},
+           "Which images texture the mesh. `both` writes two atlases with the same layout, for the viewer's "
+           "enhanced/raw toggle; `run` and `demo` set it to `both` unless it is given.");
+  t.integer("Mapping.atlas_page_px", &M::atlas_page_px, R::closed(64, 16384), "texels",
+            "Width and height of one atlas page.")
+      .rule("in [64, 16384], at least lp_px x texel_density + 2 x texture_margin_px + 4");
+  t.real("Mapping.texel_density", &M::texel_density, R::left_open(0, 4), "texels per px",
+         "Texture resolution relative to the best view; 1 is native and keeps marker text readable.");
+  t.integer("Mapping.texture_margin_px", &M::texture_margin_px, R::closed(0, 16), "texels",
+            "Image context copied around each patch, so that filtering and mipmaps show no seams.");
+  t.real("Mapping.sharpness_weight", &M::sharpness_weight, R::at_least(0), "-",
+         "View score = |cos(view angle)| x (fx / depth) x sharpness^weight, sharpness the frame's mean "
+         "|Laplacian|; 0 ignores motion blur.");
+  t.real("Mapping.bake_texels_per_frame", &M::bake_texels_per_frame, R::at_least(0), "texels",
+         "Texels sampled into the atlas per frame at most (a view blended into a patch counts its box), so that no "
+         "frame pays for many; the image store holds up to 4 extra frames meanwhile. 0 = no limit.");
+  t.integer("Mapping.texture_views", &M::texture_views, R::closed(1, 32), "views",
+            "Views blended into each triangle's texture: its best-scored views, each a running weighted mean as "
+            "the view's image leaves the store (colour fusion, as in a TSDF); 1 = the best view only.");
+  t.real("Mapping.texture_blend_power", &M::texture_blend_power, R::at_least(0), "-",
+         "Exponent of the view score in the blend weight; 0 = plain mean.");
+  t.flag("Mapping.exposure_compensation", &M::exposure_compensation,
+         "Scales each frame's colours to the map's exposure (median ratio of the window's vertex colours to the "
+         "frame's at those vertices) before texturing, so gain changes do not show as patches.");
+  t.integer("Mapping.view_border_px", &M::view_border_px, R::closed(0, 1000), "px",
+            "A view can texture a triangle only if the triangle projects at least this far inside the image.");
+  t.cross_check([](const M& o) {
+    if (!(std::abs(o.rolling_shutter_line_s) <= 1e-3))
+      throw SettingsError("key 'Camera.rolling_shutter_line_s' must be in [-0.001, 0.001]");
+    if (o.gftt_block_size % 2 != 1) throw SettingsError("key 'Mapping.gftt_block_size' must be odd");
+    if (!(o.max_depth_m > o.min_depth_m))
+      throw SettingsError("key 'Mapping.max_depth_m' must be above Mapping.min_depth_m");
+    const double biggest_patch = o.lp_px * o.texel_density + 2.0 * o.texture_margin_px + 4.0;
+    if (o.atlas_page_px < biggest_patch)
+      throw SettingsError(fmt::format(
+          "key 'Mapping.atlas_page_px' must hold a patch of lp_px x texel_density + margins ({:.0f} texels)",
+          biggest_patch));
+  });
+  return t;
 }
+
 }  // namespace
 
-void MappingOptions::check() const {
-  require(gftt_max_points >= 3, "gftt_max_points", "must be >= 3");
-  require(gftt_quality > 0 && gftt_quality < 1, "gftt_quality", "must be in (0, 1)");
-  require(gftt_min_distance_px >= 1, "gftt_min_distance_px", "must be >= 1");
-  require(gftt_downsample == 1 || gftt_downsample == 2, "gftt_downsample", "must be 1 or 2");
-  require(gftt_block_size >= 3 && gftt_block_size <= 15 && gftt_block_size % 2 == 1, "gftt_block_size",
-          "must be odd in [3, 15]");
-  require(fill_spacing_px >= 0, "fill_spacing_px", "must be >= 0");
-  require(depth_window_radius_px >= 0 && depth_window_radius_px <= 5, "depth_window_radius_px",
-          "must be in [0, 5]");
-  require(min_depth_m > 0 && max_depth_m > min_depth_m, "min_depth_m",
-          "need 0 < min_depth_m < max_depth_m");
-  require(depth_min_valid_fraction > 0 && depth_min_valid_fraction <= 1, "depth_min_valid_fraction",
-          "must be in (0, 1]");
-  require(depth_edge_abs_m >= 0 && depth_edge_rel >= 0, "depth_edge_abs_m", "must be >= 0");
-  require(lp_px > 0, "lp_px", "must be > 0");
-  require(lv_m > 0, "lv_m", "must be > 0");
-  require(lv_rel >= 0, "lv_rel", "must be >= 0");
-  require(grazing_d >= 0 && grazing_d < 1, "grazing_d", "must be in [0, 1)");
-  require(window_frames >= 1 && window_frames <= 1000, "window_frames", "must be in [1, 1000]");
-  require(revisit_cell_m >= 0.01 && revisit_cell_m <= 10, "revisit_cell_m", "must be in [0.01, 10] m");
-  require(min_dist_to_projected_px >= 0, "min_dist_to_projected_px", "must be >= 0");
-  require(d_min_m >= 0 && d_min_rel >= 0, "d_min_m", "must be >= 0");
-  require(occlusion_abs_m >= 0 && occlusion_rel >= 0, "occlusion_abs_m", "must be >= 0");
-  require(fuse_observations >= 1 && fuse_observations <= 1000, "fuse_observations", "must be in [1, 1000]");
-  require(std::abs(rolling_shutter_line_s) <= 1e-3, "rolling_shutter_line_s", "must be in [-1e-3, 1e-3] s/row");
-  require(refine_sigma_t_m > 0 && refine_sigma_t_m <= 10, "refine_sigma_t_m", "must be in (0, 10] m");
-  require(refine_sigma_r_deg > 0 && refine_sigma_r_deg <= 90, "refine_sigma_r_deg", "must be in (0, 90] degrees");
-  require(texture_source == "enhanced" || texture_source == "raw" || texture_source == "both",
-          "texture_source", "must be enhanced, raw or both");
-  require(texel_density > 0 && texel_density <= 4, "texel_density", "must be in (0, 4]");
-  require(texture_margin_px >= 0 && texture_margin_px <= 16, "texture_margin_px", "must be in [0, 16]");
-  require(sharpness_weight >= 0, "sharpness_weight", "must be >= 0");
-  require(texture_views >= 1 && texture_views <= 32, "texture_views", "must be in [1, 32]");
-  require(texture_blend_power >= 0, "texture_blend_power", "must be >= 0");
-  require(view_border_px >= 0, "view_border_px", "must be >= 0");
-  require(bake_texels_per_frame >= 0, "bake_texels_per_frame", "must be >= 0");
-  const double biggest_patch = lp_px * texel_density + 2.0 * texture_margin_px + 4.0;
-  require(atlas_page_px >= 64 && atlas_page_px <= 16384 && atlas_page_px >= biggest_patch, "atlas_page_px",
-          fmt::format("must be in [64, 16384] and hold a patch of lp_px * texel_density + margins ({:.0f})",
-                      biggest_patch));
+const OptionTable<MappingOptions>& mapping_option_table() {
+  static const OptionTable<MappingOptions> table = make_table();
+  return table;
 }
 
+void MappingOptions::check() const { mapping_option_table().check(*this); }
+
 MappingOptions read_mapping_options(const Settings& s) {
-  MappingOptions o;
-  const auto D = [&](const char* k, double& v, double lo = -Settings::kInf, double hi = Settings::kInf) {
-    v = s.get_double_or(std::string("Mapping.") + k, v, lo, hi);
-  };
-  const auto I = [&](const char* k, int& v, int lo, int hi) {
-    v = s.get_int_or(std::string("Mapping.") + k, v, lo, hi);
-  };
-  I("gftt_max_points", o.gftt_max_points, 3, 100000);
-  D("gftt_quality", o.gftt_quality, 1e-6, 0.999);
-  D("gftt_min_distance_px", o.gftt_min_distance_px, 1, 1000);
-  I("gftt_downsample", o.gftt_downsample, 1, 2);
-  I("gftt_block_size", o.gftt_block_size, 3, 15);
-  D("fill_spacing_px", o.fill_spacing_px, 0, 1000);
-  I("depth_window_radius_px", o.depth_window_radius_px, 0, 5);
-  D("min_depth_m", o.min_depth_m, 1e-6);
-  D("max_depth_m", o.max_depth_m, 1e-6);
-  D("depth_min_valid_fraction", o.depth_min_valid_fraction, 1e-6, 1);
-  D("depth_edge_abs_m", o.depth_edge_abs_m, 0);
-  D("depth_edge_rel", o.depth_edge_rel, 0);
-  D("lp_px", o.lp_px, 1e-6);
-  D("lv_m", o.lv_m, 1e-6);
-  D("lv_rel", o.lv_rel, 0, 10);
-  D("grazing_d", o.grazing_d, 0, 0.999);
-  I("window_frames", o.window_frames, 1, 1000);
-  o.revisit = s.get_bool_or("Mapping.revisit", o.revisit);
-  o.fill_gaps = s.get_bool_or("Mapping.fill_gaps", o.fill_gaps);
-  D("revisit_cell_m", o.revisit_cell_m, 0.01, 10);
-  D("min_dist_to_projected_px", o.min_dist_to_projected_px, 0);
-  D("d_min_m", o.d_min_m, 0);
-  D("d_min_rel", o.d_min_rel, 0);
-  D("occlusion_abs_m", o.occlusion_abs_m, 0);
-  D("occlusion_rel", o.occlusion_rel, 0);
-  I("fuse_observations", o.fuse_observations, 1, 1000);
-  D("rolling_shutter_line_s", o.rolling_shutter_line_s, -1e-3, 1e-3);
-  o.refine_poses = s.get_bool_or("Mapping.refine_poses", o.refine_poses);
-  D("refine_sigma_t_m", o.refine_sigma_t_m, 1e-6, 10);
-  D("refine_sigma_r_deg", o.refine_sigma_r_deg, 1e-6, 90);
-  o.texture_source = s.get_choice_or("Mapping.texture_source", o.texture_source, {"enhanced", "raw", "both"});
-  I("atlas_page_px", o.atlas_page_px, 64, 16384);
-  D("texel_density", o.texel_density, 1e-3, 4);
-  I("texture_margin_px", o.texture_margin_px, 0, 16);
-  D("sharpness_weight", o.sharpness_weight, 0);
-  I("texture_views", o.texture_views, 1, 32);
-  D("texture_blend_power", o.texture_blend_power, 0);
-  o.exposure_compensation = s.get_bool_or("Mapping.exposure_compensation", o.exposure_compensation);
-  I("view_border_px", o.view_border_px, 0, 1000);
-  D("bake_texels_per_frame", o.bake_texels_per_frame, 0);
-  try {
-    o.check();
-  } catch (const SettingsError& e) {
-    throw SettingsError(fmt::format("{} (settings {})", e.what(), s.source()));
-  }
+  MappingOptions o = mapping_option_table().read(s);
+  const double line_s = read_camera_timing(s).rolling_shutter_line_s;
+  o.rolling_shutter_line_s = o.rolling_shutter ? line_s : 0.0;
   return o;
 }
 

@@ -17,11 +17,19 @@ TEST(MappingOptions, DefaultsPassCheckAndKeysAreRead) {
   EXPECT_TRUE(o.texture_enhanced());
   EXPECT_TRUE(o.texture_raw());
   EXPECT_DOUBLE_EQ(o.lv_m, MappingOptions().lv_m);
-  const MappingOptions r = read_mapping_options(
-      Settings::from_string("%YAML:1.0\nMapping.rolling_shutter_line_s: 3.0e-5\nMapping.fuse_observations: 8\n"));
+  const MappingOptions r = read_mapping_options(Settings::from_string(
+      "%YAML:1.0\nCamera.rolling_shutter_line_s: 3.0e-5\nMapping.rolling_shutter: 1\nMapping.fuse_observations: 8\n"));
   EXPECT_DOUBLE_EQ(r.rolling_shutter_line_s, 3e-5);
   EXPECT_EQ(r.fuse_observations, 8);
   EXPECT_EQ(MappingOptions().rolling_shutter_line_s, 0.0);  // a sensor property: off unless set
+  // The camera's one key; the mapper models it only when asked to.
+  const MappingOptions off =
+      read_mapping_options(Settings::from_string("%YAML:1.0\nCamera.rolling_shutter_line_s: 3.0e-5\n"));
+  EXPECT_EQ(off.rolling_shutter_line_s, 0.0);
+  // The old mapping key is the camera's, deprecated.
+  const MappingOptions old = read_mapping_options(
+      Settings::from_string("%YAML:1.0\nMapping.rolling_shutter_line_s: 2.0e-5\nMapping.rolling_shutter: 1\n"));
+  EXPECT_DOUBLE_EQ(old.rolling_shutter_line_s, 2e-5);
 }
 
 TEST(MappingOptions, BadValuesNameTheKey) {
@@ -33,7 +41,7 @@ TEST(MappingOptions, BadValuesNameTheKey) {
   }
   EXPECT_THROW(read_mapping_options(Settings::from_string("%YAML:1.0\nMapping.texture_source: \"sepia\"\n")),
                SettingsError);
-  for (const char* bad : {"Mapping.rolling_shutter_line_s: 0.01\n", "Mapping.fuse_observations: 0\n"}) {
+  for (const char* bad : {"Camera.rolling_shutter_line_s: 0.01\n", "Mapping.fuse_observations: 0\n"}) {
     try {
       read_mapping_options(Settings::from_string(std::string("%YAML:1.0\n") + bad, "test.yaml"));
       ADD_FAILURE() << bad << " was accepted";

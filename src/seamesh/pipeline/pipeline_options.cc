@@ -6,38 +6,68 @@
 
 namespace seamesh {
 
-void PipelineOptions::check() const {
-  if (first_frame < 0) throw SettingsError(fmt::format("Pipeline.first_frame must be >= 0, got {}", first_frame));
-  if (last_frame >= 0 && last_frame <= first_frame)
-    throw SettingsError(fmt::format("Pipeline frame range [{}, {}) is empty", first_frame, last_frame));
-  if (!(rate > 0 && rate <= 100)) throw SettingsError(fmt::format("Pipeline.rate must be in (0, 100], got {}", rate));
-  if (drop_every < 0 || drop_every == 1)
-    throw SettingsError(fmt::format("Pipeline.drop_every must be 0 (off) or >= 2, got {}", drop_every));
-  if (queue_capacity < 1) throw SettingsError("Pipeline.queue_capacity must be >= 1");
-  if (save_every_keyframes < 0) throw SettingsError("Output.save_every_keyframes must be >= 0");
-  if (feature_stats_every < 0) throw SettingsError("Output.feature_stats_every must be >= 0");
-  if (preview_width < 16 || preview_height < 16) throw SettingsError("Output.preview_width/height must be >= 16");
+const OptionTable<PipelineOptions>& pipeline_option_table() {
+  using P = PipelineOptions;
+  using R = OptionRange;
+  static const OptionTable<P> table = [] {
+    OptionTable<P> t("Pipeline and output", "Read by `run` and `demo`.");
+    t.flag("Pipeline.realtime", &P::realtime,
+           "Real-time mode, for live use: a player releases the frames at their recorded rate, and "
+           "enhancement, tracking (with local mapping in its own thread) and meshing run as stages on their own "
+           "threads. A stage that falls behind sheds work where none has been spent yet: a frame waiting for "
+           "enhancement is dropped when a newer one arrives (`tracking_behind`), and meshing of a non-keyframe "
+           "when the mesh queue is full (`mapping_behind`). Drops are counted in timings.csv and summary.json. "
+           "Off: every frame in order, deterministically. Same as `--realtime`.");
+    t.real("Pipeline.rate", &P::rate, R::left_open(0, 100), "x recorded rate",
+           "Real-time mode plays the recording this many times faster than it was recorded. Above 1 it stands "
+           "in for a slower computer. Same as `--rate`.");
+    t.integer("Pipeline.drop_every", &P::drop_every, R::at_least(0), "frames",
+              "Drops every K-th frame of the range before tracking, in either mode, counted as `forced`. A test "
+              "hook: a sequential run with the same K tracks the frames a live run gets. Same as "
+              "`--drop-every`.")
+        .rule("0 (off) or at least 2");
+    t.integer("Pipeline.first_frame", &P::first_frame, R::at_least(0), "frame index",
+              "The first dataset frame to process (`--frames A:`).");
+    t.integer("Pipeline.last_frame", &P::last_frame, R::at_least(-1), "frame index",
+              "Processing stops before this frame (exclusive; `--frames :B`); -1 = to the end.")
+        .rule("-1, or above first_frame");
+    t.integer("Pipeline.queue_capacity", &P::queue_capacity, R::closed(1, 1000), "frames",
+              "Real-time mode: the frames that may wait for enhancement, and the tracked frames that may wait "
+              "for meshing (keyframes are never dropped, so they may exceed it). Larger absorbs longer stalls "
+              "at the cost of latency.");
+    t.enumeration("Pipeline.on_bad_frame", &P::on_bad_frame,
+                  std::vector<std::pair<std::string, BadFramePolicy>>{{"stop", BadFramePolicy::kStop},
+                                                                      {"skip", BadFramePolicy::kSkip}},
+                  "A frame that cannot be loaded or checked (unreadable or corrupt image, wrong size): `stop` "
+                  "writes the complete outputs of the frames before it, records the error in summary.json and "
+                  "exits 1; `skip` warns naming the frame and file, goes on, and counts it (`skipped_frames`).");
+    t.integer("Output.save_every_keyframes", &P::save_every_keyframes, R::at_least(0), "keyframes",
+              "Also writes the map and trajectory every K keyframes, so that a crash leaves a usable map; 0 = "
+              "only at the end. Same as `--save-every`.");
+    t.integer("Output.feature_stats_every", &P::feature_stats_every, R::at_least(0), "frames",
+              "Counts GFTT/ORB features on the raw and enhanced images every K frames for the report's chart; "
+              "0 = off. Not part of the timings.");
+    t.integer("Output.preview_width", &P::preview_width, R::closed(16, 8192), "px",
+              "Width of the report's preview renders.");
+    t.integer("Output.preview_height", &P::preview_height, R::closed(16, 8192), "px",
+              "Height of the report's preview renders.");
+    t.cross_check([](const P& o) {
+      if (o.drop_every == 1)
+        throw SettingsError("key 'Pipeline.drop_every' is 1 but must be 0 (off) or at least 2");
+      if (o.last_frame >= 0 && o.last_frame <= o.first_frame)
+        throw SettingsError(fmt::format("keys 'Pipeline.first_frame' and 'Pipeline.last_frame': the frame range "
+                                        "[{}, {}) is empty",
+                                        o.first_frame, o.last_frame));
+    });
+    return t;
+  }();
+  return table;
 }
+
+void PipelineOptions::check() const { pipeline_option_table().check(*this); }
 
 const char* to_string(BadFramePolicy p) { return p == BadFramePolicy::kSkip ? "skip" : "stop"; }
 
-PipelineOptions read_pipeline_options(const Settings& s) {
-  PipelineOptions o;
-  o.realtime = s.get_bool_or("Pipeline.realtime", o.realtime);
-  o.first_frame = s.get_int_or("Pipeline.first_frame", o.first_frame, 0);
-  o.last_frame = s.get_int_or("Pipeline.last_frame", o.last_frame, -1);
-  o.rate = s.get_double_or("Pipeline.rate", o.rate, 1e-3, 100);
-  o.drop_every = s.get_int_or("Pipeline.drop_every", o.drop_every, 0);
-  o.queue_capacity = s.get_int_or("Pipeline.queue_capacity", o.queue_capacity, 1, 1000);
-  o.save_every_keyframes = s.get_int_or("Output.save_every_keyframes", o.save_every_keyframes, 0);
-  o.feature_stats_every = s.get_int_or("Output.feature_stats_every", o.feature_stats_every, 0);
-  o.preview_width = s.get_int_or("Output.preview_width", o.preview_width, 16, 8192);
-  o.preview_height = s.get_int_or("Output.preview_height", o.preview_height, 16, 8192);
-  o.on_bad_frame = s.get_choice_or("Pipeline.on_bad_frame", to_string(o.on_bad_frame), {"stop", "skip"}) == "skip"
-                       ? BadFramePolicy::kSkip
-                       : BadFramePolicy::kStop;
-  o.check();
-  return o;
-}
+PipelineOptions read_pipeline_options(const Settings& s) { return pipeline_option_table().read(s); }
 
 }  // namespace seamesh

@@ -2,6 +2,7 @@
 // Options of the whole-system run (`seamesh run`), settings keys Pipeline.* and Output.*.
 #include <string>
 
+#include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
 
 namespace seamesh {
@@ -14,41 +15,29 @@ enum class BadFramePolicy {
   kSkip,  // warn naming the frame and file, count it, go on
 };
 
+// Keys, ranges and documentation of every field: pipeline_options.cc.
 struct PipelineOptions {
-  // Real-time mode: a player thread delivers frames at their recorded rate,
-  // tracking and mapping run in their own threads joined by bounded queues,
-  // and frames are dropped (counted) when a stage falls behind. Off: every
-  // frame is processed in order, deterministically (the tests use this).
+  // Real-time mode: frames at their recorded rate through threaded stages,
+  // dropped (counted) where a stage falls behind. Off: every frame, in order.
   bool realtime = false;
   // Frames [first_frame, last_frame) of the dataset; last_frame -1 = to the end.
   int first_frame = 0;
   int last_frame = -1;
-  // Pipeline.rate: real-time mode plays the recording this many times faster
-  // than it was recorded (1 = the recorded rate). Above 1 it stands in for a
-  // computer slower than the one the run is on. Range (0, 100].
-  double rate = 1.0;
-  // Pipeline.drop_every: drop every K-th frame of the range (the K-th, 2K-th,
-  // ...) before tracking, in either mode, counted as "forced" drops. A test
-  // hook: a sequential run with the same K tracks exactly the frames a live
-  // run gets when it drops those. 0 = off.
-  int drop_every = 0;
-  // Capacity of each queue between stages in real-time mode, frames.
-  int queue_capacity = 2;
-  // Write the map and trajectory every K keyframes as well as at the end, so
-  // a crash leaves a valid map of what was built (0 = only at the end).
+  double rate = 1.0;       // real-time playback speed, x the recorded rate
+  int drop_every = 0;      // drop every K-th frame (a test hook); 0 = off
+  int queue_capacity = 2;  // frames per queue between stages (real-time mode)
   int save_every_keyframes = 0;
-  // Count GFTT and ORB features on the raw and the enhanced image every K
-  // frames for the report's feature chart (0 = off). Not part of the timings.
   int feature_stats_every = 5;
-  // Preview renders for the report, pixels.
   int preview_width = 800;
   int preview_height = 600;
-  // Pipeline.on_bad_frame: stop or skip (see BadFramePolicy).
   BadFramePolicy on_bad_frame = BadFramePolicy::kStop;
 
   // Throws SettingsError naming the key when a value is out of range.
   void check() const;
 };
+
+// The declaration of the Pipeline.* and Output.* keys.
+const OptionTable<PipelineOptions>& pipeline_option_table();
 
 PipelineOptions read_pipeline_options(const Settings& s);
 

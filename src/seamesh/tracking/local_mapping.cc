@@ -12,16 +12,6 @@
 
 namespace seamesh::tracking {
 
-void LocalMappingOptions::check() const {
-  if (triangulation_neighbours < 0 || triangulation_neighbours > 50)
-    throw SettingsError("Tracking.triangulation_neighbours must be in [0, 50]");
-  if (fusion_neighbours < 0 || fusion_neighbours > 50) throw SettingsError("Tracking.fusion_neighbours must be in [0, 50]");
-  if (ba.max_local_keyframes < 1 || ba.max_local_keyframes > 100)
-    throw SettingsError("Tracking.ba_keyframes must be in [1, 100]");
-  if (ba.iterations_robust < 0 || ba.iterations_refine < 0) throw SettingsError("Tracking.ba_iterations must be >= 0");
-  if (!(redundant_ratio > 0.5 && redundant_ratio <= 1.0)) throw SettingsError("Tracking.kf_cull_ratio must be in (0.5, 1]");
-}
-
 void LocalMappingStats::add(const LocalMappingStats& o) {
   culled_points += o.culled_points;
   new_points += o.new_points;
@@ -252,7 +242,7 @@ void LocalMapper::cull_keyframes(KeyFrame* kf, LocalMappingStats& st) {
       }
       if (others >= 3) ++redundant;
     }
-    if (n_points > 0 && redundant > options_.redundant_ratio * n_points) {
+    if (n_points > 0 && redundant > options_.cull_ratio * n_points) {
       map_.cull_keyframe(c);
       ++st.culled_keyframes;
     }

@@ -19,11 +19,13 @@
 namespace seamesh::tracking {
 
 struct LocalMappingOptions {
-  int triangulation_neighbours = 10;   // Tracking.triangulation_neighbours
-  int fusion_neighbours = 10;          // Tracking.fusion_neighbours
-  LocalBaOptions ba;                   // Tracking.ba_keyframes, ba_iterations
-  double redundant_ratio = 0.9;        // Tracking.kf_cull_ratio: share of points seen by >= 3 others
-  bool cull_keyframes = true;          // Tracking.cull_keyframes
+  // Keys Tracking.<field> and Tracking.ba_<field> (tracking_options.cc).
+  int triangulation_neighbours = 10;
+  int fusion_neighbours = 10;
+  LocalBaOptions ba;
+  double cull_ratio = 0.9;  // share of a keyframe's close points seen by >= 3 others
+  bool cull_keyframes = true;
+  // Throws SettingsError naming the key of a bad value.
   void check() const;
 };
 

@@ -13,16 +13,6 @@ constexpr int kHalfPatch = 15;   // orientation patch radius (31 px patch, as rB
 constexpr int kEdge = 19;        // keypoints keep this far from a level's border
 }  // namespace
 
-void OrbOptions::check() const {
-  if (n_features < 50 || n_features > 20000) throw SettingsError("ORBextractor.nFeatures must be in [50, 20000]");
-  if (!(scale_factor > 1.0 && scale_factor < 2.0)) throw SettingsError("ORBextractor.scaleFactor must be in (1, 2)");
-  if (n_levels < 1 || n_levels > 16) throw SettingsError("ORBextractor.nLevels must be in [1, 16]");
-  if (ini_th_fast < 1 || ini_th_fast > 255) throw SettingsError("ORBextractor.iniThFAST must be in [1, 255]");
-  if (min_th_fast < 1 || min_th_fast > ini_th_fast)
-    throw SettingsError("ORBextractor.minThFAST must be in [1, iniThFAST]");
-  if (cell_px < 8 || cell_px > 256) throw SettingsError("ORBextractor.cell_px must be in [8, 256]");
-}
-
 ScalePyramid ScalePyramid::make(int n_levels, double scale_factor) {
   ScalePyramid p;
   p.scale.resize(n_levels);

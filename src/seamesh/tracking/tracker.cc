@@ -22,69 +22,6 @@ namespace seamesh {
 
 using namespace tracking;
 
-void TrackingOptions::check() const {
-  orb.check();
-  if (!(th_depth > 0)) throw SettingsError("ThDepth must be > 0");
-  if (!(bf > 0)) throw SettingsError("Camera.bf must be > 0");
-  if (min_init_features < 10) throw SettingsError("Tracking.min_init_features must be >= 10");
-  if (min_inliers < 6) throw SettingsError("Tracking.min_inliers must be >= 6");
-  if (min_inliers_after_reloc < min_inliers) throw SettingsError("Tracking.min_inliers_after_reloc must be >= Tracking.min_inliers");
-  if (max_keyframe_gap < 1) throw SettingsError("Tracking.max_keyframe_gap must be >= 1");
-  if (min_keyframe_gap < 0 || min_keyframe_gap > max_keyframe_gap)
-    throw SettingsError("Tracking.min_keyframe_gap must be in [0, Tracking.max_keyframe_gap]");
-  if (recently_lost_frames < 0) throw SettingsError("Tracking.recently_lost_frames must be >= 0");
-  if (reloc_candidates < 1) throw SettingsError("Tracking.reloc_candidates must be >= 1");
-  if (reinit_after_lost_frames < 0) throw SettingsError("Tracking.reinit_after_lost_frames must be >= 0");
-  if (!(search_th_last > 0) || !(search_th_local > 0)) throw SettingsError("Tracking.search_th_* must be > 0");
-  local_mapping.check();
-  if (!(fps >= 0)) throw SettingsError("Camera.fps must be >= 0");
-  if (global_ba_iterations < 0) throw SettingsError("Tracking.global_ba_iterations must be >= 0");
-}
-
-TrackingOptions read_tracking_options(const Settings& s) {
-  TrackingOptions o;
-  o.orb.n_features = s.get_int_or("ORBextractor.nFeatures", o.orb.n_features, 50, 20000);
-  o.orb.scale_factor = s.get_double_or("ORBextractor.scaleFactor", o.orb.scale_factor, 1.01, 1.99);
-  o.orb.n_levels = s.get_int_or("ORBextractor.nLevels", o.orb.n_levels, 1, 16);
-  o.orb.ini_th_fast = s.get_int_or("ORBextractor.iniThFAST", o.orb.ini_th_fast, 1, 255);
-  o.orb.min_th_fast = s.get_int_or("ORBextractor.minThFAST", o.orb.min_th_fast, 1, 255);
-  o.orb.cell_px = s.get_int_or("ORBextractor.cell_px", o.orb.cell_px, 8, 256);
-  o.th_depth = s.get_double_or("ThDepth", o.th_depth, 1e-3, 1e6);
-  o.bf = s.get_double_or("Camera.bf", o.bf, 1e-3, 1e6);
-  o.min_init_features = s.get_int_or("Tracking.min_init_features", o.min_init_features, 10, 100000);
-  o.min_inliers = s.get_int_or("Tracking.min_inliers", o.min_inliers, 6, 10000);
-  o.min_inliers_after_reloc = s.get_int_or("Tracking.min_inliers_after_reloc", o.min_inliers_after_reloc, 6, 10000);
-  o.max_keyframe_gap = s.get_int_or("Tracking.max_keyframe_gap", o.max_keyframe_gap, 1, 100000);
-  o.min_keyframe_gap = s.get_int_or("Tracking.min_keyframe_gap", o.min_keyframe_gap, 0, 100000);
-  o.kf_ref_ratio = s.get_double_or("Tracking.kf_ref_ratio", o.kf_ref_ratio, 0.1, 1.0);
-  o.recently_lost_frames = s.get_int_or("Tracking.recently_lost_frames", o.recently_lost_frames, 0, 1000000);
-  o.reloc_candidates = s.get_int_or("Tracking.reloc_candidates", o.reloc_candidates, 1, 1000);
-  o.reinit_after_lost_frames = s.get_int_or("Tracking.reinit_after_lost_frames", o.reinit_after_lost_frames, 0, 1000000);
-  o.search_th_last = s.get_double_or("Tracking.search_th_last", o.search_th_last, 0.5, 100);
-  o.search_th_local = s.get_double_or("Tracking.search_th_local", o.search_th_local, 0.5, 100);
-  auto& lm = o.local_mapping;
-  lm.triangulation_neighbours = s.get_int_or("Tracking.triangulation_neighbours", lm.triangulation_neighbours, 0, 50);
-  lm.fusion_neighbours = s.get_int_or("Tracking.fusion_neighbours", lm.fusion_neighbours, 0, 50);
-  lm.ba.max_local_keyframes = s.get_int_or("Tracking.ba_keyframes", lm.ba.max_local_keyframes, 1, 100);
-  lm.ba.max_fixed_keyframes = s.get_int_or("Tracking.ba_fixed_keyframes", lm.ba.max_fixed_keyframes, 0, 100);
-  lm.ba.iterations_robust = s.get_int_or("Tracking.ba_iterations_robust", lm.ba.iterations_robust, 0, 100);
-  lm.ba.iterations_refine = s.get_int_or("Tracking.ba_iterations_refine", lm.ba.iterations_refine, 0, 100);
-  lm.ba.refine_tolerance = s.get_double_or("Tracking.ba_refine_tolerance", lm.ba.refine_tolerance, 1e-12, 0.5);
-  lm.redundant_ratio = s.get_double_or("Tracking.kf_cull_ratio", lm.redundant_ratio, 0.51, 1.0);
-  lm.cull_keyframes = s.get_bool_or("Tracking.cull_keyframes", lm.cull_keyframes);
-  o.depth_time_correction = s.get_bool_or("Tracking.depth_time_correction", o.depth_time_correction);
-  o.rolling_shutter_line_s = s.get_double_or("Tracking.rolling_shutter_line_s", o.rolling_shutter_line_s, -1e-3, 1e-3);
-  o.rolling_shutter_refine = s.get_bool_or("Tracking.rolling_shutter_refine", o.rolling_shutter_refine);
-  o.fps = s.get_double_or("Camera.fps", o.fps, 0.0, 1e4);
-  o.global_ba_iterations = s.get_int_or("Tracking.global_ba_iterations", o.global_ba_iterations, 0, 1000);
-  try {
-    o.check();
-  } catch (const SettingsError& e) {
-    throw SettingsError(std::string(e.what()) + " (in " + s.source() + ")");
-  }
-  return o;
-}
-
 const char* to_string(TrackingState s) {
   switch (s) {
     case TrackingState::kNotInitialized: return "NOT_INITIALIZED";

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "seamesh/core/camera.h"
+#include "seamesh/core/option_table.h"
 #include "seamesh/core/pose.h"
 #include "seamesh/core/rgbd_frame.h"
 #include "seamesh/core/settings.h"
@@ -30,60 +31,46 @@ class KeyFrame;
 
 namespace seamesh {
 
+// Keys and ranges of every field: tracking_options.cc (`seamesh settings`).
 struct TrackingOptions {
-  tracking::OrbOptions orb;                 // ORBextractor.*
-  double th_depth = 40.0;                   // ThDepth, in baselines: close points have depth < ThDepth * bf / fx
-  double bf = 40.0;                         // Camera.bf, virtual stereo baseline x fx (pixel-metres)
-  int min_init_features = 300;              // Tracking.min_init_features: keypoints with depth to start the map
-  int min_inliers = 20;                     // Tracking.min_inliers: map inliers for a frame to count as tracked (see tracker.cc)
-  int min_inliers_after_reloc = 50;         // Tracking.min_inliers_after_reloc
-  int max_keyframe_gap = 30;                // Tracking.max_keyframe_gap: frames (ORB-SLAM's fps)
-  int min_keyframe_gap = 0;                 // Tracking.min_keyframe_gap
-  double kf_ref_ratio = 0.75;               // Tracking.kf_ref_ratio: new keyframe when tracked < ratio x reference's points
-  int recently_lost_frames = 30;            // Tracking.recently_lost_frames: RECENTLY_LOST -> LOST after this many
-  int reloc_candidates = 8;                 // Tracking.reloc_candidates: keyframes tried per relocalisation
-  // Tracking.reinit_after_lost_frames: after this many consecutive frames that
-  // neither tracked nor relocalised, the next frame with enough depth starts a
-  // new map segment (a new keyframe from its depth, placed at the last tracked
-  // pose so the trajectory stays continuous in the file; TrackResult.map_id
-  // and reason mark it). Relocalisation then only searches the new segment.
-  // 0: never (the run stays lost until relocalised). 60 frames = 2 s at 30 Hz,
-  // twice Tracking.recently_lost_frames: a revisit within that time still
-  // relocalises into the old map.
+  tracking::OrbOptions orb;
+  double th_depth = 40.0;  // close points have depth < th_depth * bf / fx
+  double bf = 40.0;        // virtual stereo baseline x fx, pixel-metres
+  int min_init_features = 300;
+  int min_inliers = 20;
+  int min_inliers_after_reloc = 50;
+  int max_keyframe_gap = 30;
+  int min_keyframe_gap = 0;
+  double kf_ref_ratio = 0.75;
+  int recently_lost_frames = 30;
+  int reloc_candidates = 8;
+  // After this many frames that neither tracked nor relocalised, the next
+  // frame with enough depth starts a new map segment at the last tracked
+  // pose (TrackResult.map_id and reason mark it); 0: never.
   int reinit_after_lost_frames = 60;
-  double search_th_last = 7.0;              // Tracking.search_th_last: window (px at level 0) from the last frame
-  double search_th_local = 3.0;             // Tracking.search_th_local: window factor for local map points
-  tracking::LocalMappingOptions local_mapping;  // Tracking.triangulation_neighbours, fusion_neighbours, ba_*, ...
-  // Camera.fps: the sensor's frame rate, Hz (0: unknown). The motion model
-  // counts the frames between two tracked ones with it, so a gap of dropped
-  // frames is bridged by the motion over the true time, robust to stamp
-  // jitter; unknown, it uses the stamps' differences as they are.
+  double search_th_last = 7.0;
+  double search_th_local = 3.0;
+  tracking::LocalMappingOptions local_mapping;
+  // The camera's nominal rate, Hz (0: unknown, the stamps time the motion
+  // model) and rolling shutter, s per row: from Camera.* (core/camera_settings.h).
   double fps = 0.0;
-  // Tracking.global_ba_iterations: iterations of each stage (robust, refined) of
-  // the global BA that shutdown() runs over all keyframes and points; 0: none.
-  int global_ba_iterations = 10;
-  // Tracking.depth_time_correction: read keypoint depth where the keypoint
-  // lies at the depth image's own stamp (RgbdFrame.depth_stamp_s), predicted
-  // by the motion model (see make_frame). Off by default: on tum_fr1_rpy_150
-  // (colour-depth offsets 0-11 ms) it made BA residuals slightly worse
-  // (mean inlier chi2 1.42 vs 1.36) and ATE no better, either sign, so the
-  // stamps do not seem to give the exposure offset there.
-  bool depth_time_correction = false;
-  // Tracking.rolling_shutter_line_s: the colour camera's row-to-row exposure
-  // delay, seconds (readout time / rows; 0: global shutter). Keypoints are
-  // rotated to the middle row's instant with the motion model's rotation rate.
-  // A sensor property: set it per camera. For the Kinect v1 of TUM fr1 the
-  // bench estimates 3e-5 (14 ms readout): see tracking_bench.
   double rolling_shutter_line_s = 0.0;
-  // Tracking.rolling_shutter_refine: once a frame is tracked, re-correct its
-  // keypoints with the rotation rate its pose measures and refine the pose.
+  int global_ba_iterations = 10;
+  // Read keypoint depth where the keypoint lies at the depth image's own
+  // stamp (RgbdFrame.depth_stamp_s), predicted by the motion model.
+  bool depth_time_correction = false;
+  // With a rolling shutter: re-correct a tracked frame's keypoints with the
+  // rotation rate its pose measures, and refine the pose.
   bool rolling_shutter_refine = true;
   // Throws SettingsError naming the key of a bad value.
   void check() const;
 };
 
-// Reads ORBextractor.*, ThDepth, Camera.bf and Tracking.* (all optional with
-// the defaults above, ranges checked). Throws SettingsError naming the key.
+// The declaration of every tracking key.
+const OptionTable<TrackingOptions>& tracking_option_table();
+
+// Reads ORBextractor.*, ThDepth, Camera.bf, Tracking.* and the camera's
+// timing (all optional, ranges checked). Throws SettingsError naming the key.
 TrackingOptions read_tracking_options(const Settings& s);
 
 enum class TrackingState { kNotInitialized, kOk, kRecentlyLost, kLost };

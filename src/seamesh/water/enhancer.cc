@@ -1,5 +1,7 @@
 #include "seamesh/water/enhancer.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <fstream>
 #include <string>
@@ -15,74 +17,95 @@ namespace seamesh {
 Enhancer::~Enhancer() = default;
 
 namespace {
-// The choices of the string options, read by the check and the reader alike.
-const std::vector<std::string> kForwardScatterRules = {"bounded", "ratio"};
-const std::vector<std::string> kDirectAttenuationRules = {"shared", "greyworld"};
 
-bool one_of(const std::string& v, const std::vector<std::string>& choices) {
-  return std::find(choices.begin(), choices.end(), v) != choices.end();
+using E = EnhanceOptions;
+using R = OptionRange;
+
+OptionTable<E> make_table() {
+  OptionTable<E> t("Enhancement",
+                   "Read by `run`, `demo`, `enhance`, and by `map` only with `--enhance`; `--enhance` / `--method` "
+                   "override `Enhance.method`. `(physical)` and `(classic)` mark the keys only that method reads.");
+  t.text("Enhance.method", &E::method, "-",
+         "`physical` (depth-aware restoration; needs depth), `classic` (white balance and stretch), `none`, or "
+         "`onnx:FILE` (an image-to-image ONNX model, which reads no other Enhance.* key).")
+      .rule("physical, classic, none or onnx:FILE");
+  t.integer("Enhance.estimate_every", &E::estimate_every, R::at_least(1), "frames",
+            "How often the water or colour statistics are re-estimated (physical, classic). Lower adapts faster "
+            "and costs more.");
+  t.real("Enhance.smoothing", &E::smoothing, R::left_open(0, 1), "-",
+         "Weight of a new estimate in the running estimate; 1 = no temporal smoothing (physical, classic).");
+  t.integer("Enhance.estimate_stride", &E::estimate_stride, R::closed(1, 32), "px",
+            "Estimation samples every n-th pixel in x and y (physical, classic).");
+  t.integer("Enhance.depth_bins", &E::depth_bins, R::closed(3, 100), "-",
+            "Depth bins between the 2nd and 98th percentile of depth, in each of which the darkest pixels sample "
+            "the backscatter (physical).");
+  t.real("Enhance.dark_quantile", &E::dark_quantile, R::right_open(0, 0.5), "-",
+         "Per-channel quantile in each bin taken as the backscatter sample (physical).");
+  t.real("Enhance.min_transmission", &E::min_transmission, R::left_open(0, 1), "-",
+         "Transmission floor: caps the gain at 1/value, so that far, almost extinct channels do not turn into "
+         "noise (physical).");
+  t.real("Enhance.white_balance", &E::white_balance, R::closed(0, 1), "-",
+         "Strength of the grey-world white balance after the inversion; 0 = off, 1 = full (physical). Stronger "
+         "removes more of the water's cast and desaturates.");
+  t.integer("Enhance.pool_frames", &E::pool_frames, R::closed(1, 1000), "estimates",
+            "Recent estimation frames whose depth-bin statistics are pooled in the fit (physical).");
+  t.real("Enhance.denoise", &E::denoise, R::closed(0, 1), "-",
+         "Gain-aware denoise inside the inversion (physical): the inversion multiplies sensor noise by its gain "
+         "1/T(z); two detail bands keep their detail in proportion to the structure found above the sensor "
+         "noise, estimated from the frames. 0 = off; 1 = where no structure is found the band's noise is "
+         "removed; in between (1 - value) of the sensor's own noise power is kept.");
+  t.real("Enhance.denoise_margin", &E::denoise_margin, R::closed(1, 100), "noise variances",
+         "Structure margin of the fine band (pixel - 3x3 mean): detail is kept where the local luma variance "
+         "exceeds 1 + (value - 1)(1 - 1/G^2) noise variances, G the luma noise gain (physical). Larger: fewer "
+         "noise corners, and fewer weak real ones.");
+  t.real("Enhance.denoise_margin_coarse", &E::denoise_margin_coarse, R::closed(1, 100), "band noise powers",
+         "Structure margin of the coarse band (3x3 - 5x5 mean), against the band's own 7x7 energy, so smooth "
+         "ramps and shading are not structure (physical). Lower keeps more weak corners.");
+  t.choice("Enhance.forward_scatter_rule", &E::forward_scatter_rule, {"bounded", "ratio"},
+           "How forward scatter enters the direct transmission (physical). The frames cannot tell how much "
+           "there is, so `bounded` takes the geometric mean of the gains of none and of the strongest, which "
+           "bounds the error whatever the water; `ratio` uses McGlamery's G = forward_scatter x the smallest "
+           "attenuation, for a water whose forward scatter was measured elsewhere.");
+  t.real("Enhance.forward_scatter", &E::forward_scatter, R::closed(0, 1), "-",
+         "With `forward_scatter_rule: ratio` only: G as a fraction of the smallest attenuation; 0 = none.");
+  t.real("Enhance.beta_min", &E::beta_min, R::above(0), "1/m", "Lower bound of the fitted attenuation (physical).")
+      .rule("above 0, below beta_max");
+  t.real("Enhance.beta_max", &E::beta_max, R::closed(1e-3, 100), "1/m",
+         "Upper bound of the fitted attenuation (physical).");
+  t.choice("Enhance.direct_attenuation", &E::direct_attenuation, {"shared", "greyworld"},
+           "The direct signal's attenuation (physical): `shared` uses the backscatter's fitted beta, one per "
+           "channel; `greyworld` fits the slope of the depth bins' means with the backscatter removed, shrunk "
+           "towards it, which assumes reflectance does not change with range (indoor scenes break that).");
+  t.real("Enhance.stretch_quantile", &E::stretch_quantile, R::right_open(0, 0.2), "-",
+         "Each channel is stretched between this quantile and 1 minus it (classic).");
+  t.real("Enhance.max_gain", &E::max_gain, R::closed(1, 100), "-", "Cap on the per-channel stretch gain (classic).");
+  t.real("Enhance.clahe_clip", &E::clahe_clip, R::closed(0, 100), "-",
+         "CLAHE clip limit on luminance; 0 = off (classic). Raising it adds local contrast (more ORB inliers on "
+         "murky frames) at the cost of fidelity.");
+  t.integer("Enhance.clahe_tiles", &E::clahe_tiles, R::closed(1, 64), "tiles per side",
+            "The CLAHE grid (classic, with clahe_clip > 0).");
+  t.cross_check([](const E& o) {
+    const bool known = o.method == "none" || o.method == "physical" || o.method == "classic" ||
+                       (o.method.rfind("onnx:", 0) == 0 && o.method.size() > 5);
+    if (!known)
+      throw SettingsError(fmt::format("key 'Enhance.method': unknown method '{}' (use none, physical, classic "
+                                      "or onnx:FILE, e.g. onnx:model.onnx)",
+                                      o.method));
+    if (!(o.beta_max > o.beta_min)) throw SettingsError("key 'Enhance.beta_min' must be below Enhance.beta_max");
+  });
+  return t;
 }
+
 }  // namespace
 
-void EnhanceOptions::check() const {
-  auto bad = [](const std::string& k, const std::string& why) { throw SettingsError("Enhance." + k + ": " + why); };
-  if (!(method == "none" || method == "physical" || method == "classic" || method.rfind("onnx:", 0) == 0))
-    bad("method", "unknown method '" + method + "' (none, physical, classic, onnx:<file>)");
-  if (method == "onnx:") bad("method", "onnx: needs a model file, e.g. onnx:model.onnx");
-  if (estimate_every < 1) bad("estimate_every", "must be >= 1");
-  if (!(smoothing > 0 && smoothing <= 1)) bad("smoothing", "must be in (0,1]");
-  if (estimate_stride < 1 || estimate_stride > 32) bad("estimate_stride", "must be in [1,32]");
-  if (depth_bins < 3 || depth_bins > 100) bad("depth_bins", "must be in [3,100]");
-  if (!(dark_quantile >= 0 && dark_quantile < 0.5)) bad("dark_quantile", "must be in [0,0.5)");
-  if (!(min_transmission > 0 && min_transmission <= 1)) bad("min_transmission", "must be in (0,1]");
-  if (!(white_balance >= 0 && white_balance <= 1)) bad("white_balance", "must be in [0,1]");
-  if (pool_frames < 1 || pool_frames > 1000) bad("pool_frames", "must be in [1,1000]");
-  if (!(denoise >= 0 && denoise <= 1)) bad("denoise", "must be in [0,1]");
-  if (!(denoise_margin >= 1 && denoise_margin <= 100)) bad("denoise_margin", "must be in [1,100]");
-  if (!(denoise_margin_coarse >= 1 && denoise_margin_coarse <= 100))
-    bad("denoise_margin_coarse", "must be in [1,100]");
-  if (!(forward_scatter >= 0 && forward_scatter <= 1)) bad("forward_scatter", "must be in [0,1]");
-  if (!(beta_min > 0 && beta_max > beta_min)) bad("beta_min", "need 0 < beta_min < beta_max");
-  if (!one_of(forward_scatter_rule, kForwardScatterRules))
-    bad("forward_scatter_rule", "unknown rule '" + forward_scatter_rule + "' (bounded, ratio)");
-  if (!one_of(direct_attenuation, kDirectAttenuationRules))
-    bad("direct_attenuation", "unknown rule '" + direct_attenuation + "' (shared, greyworld)");
-  if (!(stretch_quantile >= 0 && stretch_quantile < 0.2)) bad("stretch_quantile", "must be in [0,0.2)");
-  if (!(max_gain >= 1)) bad("max_gain", "must be >= 1");
-  if (!(clahe_clip >= 0)) bad("clahe_clip", "must be >= 0");
-  if (clahe_tiles < 1 || clahe_tiles > 64) bad("clahe_tiles", "must be in [1,64]");
+const OptionTable<EnhanceOptions>& enhance_option_table() {
+  static const OptionTable<EnhanceOptions> table = make_table();
+  return table;
 }
 
-EnhanceOptions read_enhance_options(const Settings& s) {
-  EnhanceOptions o;
-  o.method = s.get_string_or("Enhance.method", o.method);
-  o.estimate_every = s.get_int_or("Enhance.estimate_every", o.estimate_every, 1);
-  o.smoothing = s.get_double_or("Enhance.smoothing", o.smoothing, 1e-3, 1.0);
-  o.estimate_stride = s.get_int_or("Enhance.estimate_stride", o.estimate_stride, 1, 32);
-  o.depth_bins = s.get_int_or("Enhance.depth_bins", o.depth_bins, 3, 100);
-  o.dark_quantile = s.get_double_or("Enhance.dark_quantile", o.dark_quantile, 0.0, 0.49);
-  o.min_transmission = s.get_double_or("Enhance.min_transmission", o.min_transmission, 1e-3, 1.0);
-  o.white_balance = s.get_double_or("Enhance.white_balance", o.white_balance, 0.0, 1.0);
-  o.pool_frames = s.get_int_or("Enhance.pool_frames", o.pool_frames, 1, 1000);
-  o.denoise = s.get_double_or("Enhance.denoise", o.denoise, 0.0, 1.0);
-  o.denoise_margin = s.get_double_or("Enhance.denoise_margin", o.denoise_margin, 1.0, 100.0);
-  o.denoise_margin_coarse = s.get_double_or("Enhance.denoise_margin_coarse", o.denoise_margin_coarse, 1.0, 100.0);
-  o.forward_scatter_rule = s.get_choice_or("Enhance.forward_scatter_rule", o.forward_scatter_rule, kForwardScatterRules);
-  o.forward_scatter = s.get_double_or("Enhance.forward_scatter", o.forward_scatter, 0.0, 1.0);
-  o.beta_min = s.get_double_or("Enhance.beta_min", o.beta_min, 1e-4, 100.0);
-  o.beta_max = s.get_double_or("Enhance.beta_max", o.beta_max, 1e-3, 100.0);
-  o.direct_attenuation = s.get_choice_or("Enhance.direct_attenuation", o.direct_attenuation, kDirectAttenuationRules);
-  o.stretch_quantile = s.get_double_or("Enhance.stretch_quantile", o.stretch_quantile, 0.0, 0.19);
-  o.max_gain = s.get_double_or("Enhance.max_gain", o.max_gain, 1.0, 100.0);
-  o.clahe_clip = s.get_double_or("Enhance.clahe_clip", o.clahe_clip, 0.0, 100.0);
-  o.clahe_tiles = s.get_int_or("Enhance.clahe_tiles", o.clahe_tiles, 1, 64);
-  try {
-    o.check();
-  } catch (const SettingsError& e) {
-    throw SettingsError(std::string(e.what()) + " (in " + s.source() + ")");
-  }
-  return o;
-}
+void EnhanceOptions::check() const { enhance_option_table().check(*this); }
+
+EnhanceOptions read_enhance_options(const Settings& s) { return enhance_option_table().read(s); }
 
 void check_enhance_input(const cv::Mat& bgr, const cv::Mat& depth_m, bool need_depth, const std::string& who) {
   if (bgr.empty() || bgr.type() != CV_8UC3) throw Error(who + ": colour image must be non-empty CV_8UC3");

@@ -13,40 +13,38 @@
 namespace seamesh {
 namespace {
 
-// One declaration of each range, read by the reader and the check alike.
-constexpr double kQuantileMax = 0.2, kGainMin = 1.0, kGainMax = 64.0;
-constexpr int kEveryMax = 100000;
-const std::vector<std::string> kModes = {"auto", "luma", "enhanced", "raw"};
 // Output levels the luma span is mapped to (a margin for the frames between
 // estimates, whose span may be a little wider).
 constexpr double kOutLo = 8.0, kOutHi = 247.0;
 
 }  // namespace
 
-void TrackImageOptions::check() const {
-  auto bad = [](const std::string& k, const std::string& why) { throw SettingsError("Enhance." + k + ": " + why); };
-  if (std::find(kModes.begin(), kModes.end(), mode) == kModes.end())
-    bad("track_image", "unknown mode '" + mode + "' (auto, luma, enhanced, raw)");
-  if (!(lo_quantile >= 0 && lo_quantile <= kQuantileMax)) bad("track_quantile", "must be in [0, 0.2]");
-  if (!(max_gain >= kGainMin && max_gain <= kGainMax)) bad("track_max_gain", "must be in [1, 64]");
-  if (!(smoothing > 0 && smoothing <= 1)) bad("track_smoothing", "must be in (0, 1]");
-  if (every < 1 || every > kEveryMax) bad("track_every", "must be in [1, 100000]");
+const OptionTable<TrackImageOptions>& track_image_option_table() {
+  using T = TrackImageOptions;
+  using R = OptionRange;
+  static const OptionTable<T> table = [] {
+    OptionTable<T> t("Enhancement", "");
+    t.choice("Enhance.track_image", &T::mode, {"auto", "luma", "enhanced", "raw"},
+             "The grey image the tracker gets. `enhanced`: the luminance of the enhanced image (the "
+             "texture's); `luma`: the raw luminance through one slowly moving global contrast stretch; `raw`: "
+             "the raw luminance; `auto`: `enhanced`, or `raw` when Enhance.method is `none`. tracking.csv "
+             "records it per frame.");
+    t.real("Enhance.track_quantile", &T::lo_quantile, R::closed(0, 0.2), "-",
+           "`luma` only: the luma quantile mapped to the dark end (and 1 - it to the bright end).");
+    t.real("Enhance.track_max_gain", &T::max_gain, R::closed(1, 64), "-",
+           "`luma` only: cap on its contrast gain. Higher lifts hazier frames and amplifies noise with them.");
+    t.real("Enhance.track_smoothing", &T::smoothing, R::left_open(0, 1), "-",
+           "`luma` only: weight of a new estimate in the running map (1 = none).");
+    t.integer("Enhance.track_every", &T::every, R::closed(1, 100000), "frames",
+              "`luma` only: frames between estimates of the map.");
+    return t;
+  }();
+  return table;
 }
 
-TrackImageOptions read_track_image_options(const Settings& s) {
-  TrackImageOptions o;
-  o.mode = s.get_choice_or("Enhance.track_image", o.mode, kModes);
-  o.lo_quantile = s.get_double_or("Enhance.track_quantile", o.lo_quantile, 0.0, kQuantileMax);
-  o.max_gain = s.get_double_or("Enhance.track_max_gain", o.max_gain, kGainMin, kGainMax);
-  o.smoothing = s.get_double_or("Enhance.track_smoothing", o.smoothing, 1e-3, 1.0);
-  o.every = s.get_int_or("Enhance.track_every", o.every, 1, kEveryMax);
-  try {
-    o.check();
-  } catch (const SettingsError& e) {
-    throw SettingsError(std::string(e.what()) + " (in " + s.source() + ")");
-  }
-  return o;
-}
+void TrackImageOptions::check() const { track_image_option_table().check(*this); }
+
+TrackImageOptions read_track_image_options(const Settings& s) { return track_image_option_table().read(s); }
 
 TrackImageMaker::TrackImageMaker(const TrackImageOptions& o, const std::string& enhance_method) : o_(o) {
   o_.check();

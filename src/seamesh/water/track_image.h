@@ -19,6 +19,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
 
 namespace seamesh {
@@ -37,6 +38,9 @@ struct TrackImageOptions {
   // Throws SettingsError naming the bad field (Enhance.track_*).
   void check() const;
 };
+
+// The declaration of the Enhance.track_* keys.
+const OptionTable<TrackImageOptions>& track_image_option_table();
 
 // Reads Enhance.track_image, Enhance.track_quantile, Enhance.track_max_gain,
 // Enhance.track_smoothing and Enhance.track_every. Throws SettingsError

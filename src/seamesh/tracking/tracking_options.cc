@@ -1,0 +1,159 @@
+// The declaration of every tracking setting: ORB-SLAM2's keys (ORBextractor.*,
+// ThDepth, Camera.bf) with their meaning there, and Tracking.<field>.
+#include <fmt/format.h>
+
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/error.h"
+#include "seamesh/tracking/tracker.h"
+
+namespace seamesh {
+namespace {
+
+using T = TrackingOptions;
+using R = OptionRange;
+using tracking::LocalBaOptions;
+using tracking::LocalMappingOptions;
+using tracking::OrbOptions;
+
+OptionTable<T> make_table() {
+  OptionTable<T> t("Tracking",
+                   "Read by `run`, `demo` and `track`. The ORB-SLAM2 keys (`ORBextractor.*`, `ThDepth`, "
+                   "`Camera.bf`) mean what they mean in ORB-SLAM2; the others are `Tracking.<field>` of "
+                   "`TrackingOptions` (`tracking/tracker.h`), `Tracking.ba_<field>` for the local BA's.");
+  t.integer("ORBextractor.nFeatures", field(&T::orb, &OrbOptions::n_features), R::closed(50, 20000), "keypoints",
+            "ORB features per frame over all pyramid levels. Raise it for low-texture seabeds.");
+  t.real("ORBextractor.scaleFactor", field(&T::orb, &OrbOptions::scale_factor), R::open(1, 2), "-",
+         "Scale step between pyramid levels.");
+  t.integer("ORBextractor.nLevels", field(&T::orb, &OrbOptions::n_levels), R::closed(1, 16), "-",
+            "Number of pyramid levels.");
+  t.integer("ORBextractor.iniThFAST", field(&T::orb, &OrbOptions::ini_th_fast), R::closed(1, 255), "intensity",
+            "The FAST threshold tried first.");
+  t.integer("ORBextractor.minThFAST", field(&T::orb, &OrbOptions::min_th_fast), R::closed(1, 255), "intensity",
+            "The FAST threshold in cells where iniThFAST finds no corner. Lower it for murky, low-contrast "
+            "images.")
+      .rule("in [1, iniThFAST]");
+  t.integer("ORBextractor.cell_px", field(&T::orb, &OrbOptions::cell_px), R::closed(8, 256), "px",
+            "Side of the grid cells that spread keypoints over each level.");
+  t.real("ThDepth", &T::th_depth, R::closed(1e-3, 1e6), "baselines",
+         "Points closer than ThDepth x bf / fx metres count as close (reliable depth); they drive keyframe "
+         "insertion and culling.");
+  t.real("Camera.bf", &T::bf, R::closed(1e-3, 1e6), "px m",
+         "fx times the virtual stereo baseline, used in the stereo reprojection residual and in ThDepth.");
+  t.integer("Tracking.min_init_features", &T::min_init_features, R::closed(10, 100000), "keypoints",
+            "Keypoints with valid depth that a frame needs to start the map.");
+  t.integer("Tracking.min_inliers", &T::min_inliers, R::closed(6, 10000), "matches",
+            "Map inliers a frame needs to count as tracked. ORB-SLAM2 asks for 30; RGB-D inliers nearly all "
+            "carry depth (three residuals each), and 20 loses fewer frames in murky water.");
+  t.integer("Tracking.min_inliers_after_reloc", &T::min_inliers_after_reloc, R::closed(6, 10000), "matches",
+            "Inliers needed to accept a relocalisation, and to count as tracked for max_keyframe_gap frames "
+            "after it.")
+      .rule("in [min_inliers, 10000]");
+  t.integer("Tracking.max_keyframe_gap", &T::max_keyframe_gap, R::closed(1, 100000), "frames",
+            "A keyframe is due after this many frames (ORB-SLAM uses fps). None is inserted this soon after a "
+            "relocalisation.");
+  t.integer("Tracking.min_keyframe_gap", &T::min_keyframe_gap, R::closed(0, 100000), "frames",
+            "Earliest frame after the last keyframe at which a new one may be made while local mapping is idle.")
+      .rule("in [0, max_keyframe_gap]");
+  t.real("Tracking.kf_ref_ratio", &T::kf_ref_ratio, R::closed(0.1, 1), "-",
+         "A new keyframe is made when inliers drop below ratio x the reference keyframe's tracked points (0.4 "
+         "while the map has fewer than 2 keyframes). Higher gives more keyframes.");
+  t.integer("Tracking.recently_lost_frames", &T::recently_lost_frames, R::closed(0, 1000000), "frames",
+            "Frames spent in RECENTLY_LOST before the state becomes LOST.");
+  t.integer("Tracking.reloc_candidates", &T::reloc_candidates, R::closed(1, 1000), "keyframes",
+            "Keyframes from the place index tried for each relocalisation.");
+  t.integer("Tracking.reinit_after_lost_frames", &T::reinit_after_lost_frames, R::closed(0, 1000000), "frames",
+            "After this many consecutive frames that neither tracked nor relocalised, the next frame with at "
+            "least min_init_features depth keypoints starts a new map segment at the last tracked pose "
+            "(segments are not aligned to each other). 0 = never.");
+  t.real("Tracking.search_th_last", &T::search_th_last, R::closed(0.5, 100), "px (level 0)",
+         "Search window when matching against the last frame; doubled on a retry.");
+  t.real("Tracking.search_th_local", &T::search_th_local, R::closed(0.5, 100), "factor",
+         "Search-window factor for local map points (5 right after a relocalisation).");
+  t.integer("Tracking.triangulation_neighbours", field(&T::local_mapping, &LocalMappingOptions::triangulation_neighbours),
+            R::closed(0, 50), "keyframes",
+            "Covisible keyframes used to triangulate new points; 0 turns triangulation off.");
+  t.integer("Tracking.fusion_neighbours", field(&T::local_mapping, &LocalMappingOptions::fusion_neighbours),
+            R::closed(0, 50), "keyframes", "Covisible keyframes searched for duplicate points to fuse; 0 = off.");
+  t.integer("Tracking.ba_max_local_keyframes",
+            field(&T::local_mapping, &LocalMappingOptions::ba, &LocalBaOptions::max_local_keyframes),
+            R::closed(1, 100), "keyframes", "Free keyframes in local BA: the new keyframe and its best covisibles.")
+      .deprecated("Tracking.ba_keyframes");
+  t.integer("Tracking.ba_max_fixed_keyframes",
+            field(&T::local_mapping, &LocalMappingOptions::ba, &LocalBaOptions::max_fixed_keyframes),
+            R::closed(0, 100), "keyframes", "Fixed keyframes that constrain the local points in BA.")
+      .deprecated("Tracking.ba_fixed_keyframes");
+  t.integer("Tracking.ba_iterations_robust",
+            field(&T::local_mapping, &LocalMappingOptions::ba, &LocalBaOptions::iterations_robust),
+            R::closed(0, 100), "iterations", "Local BA iterations with the Huber loss, before outliers are removed.");
+  t.integer("Tracking.ba_iterations_refine",
+            field(&T::local_mapping, &LocalMappingOptions::ba, &LocalBaOptions::iterations_refine),
+            R::closed(0, 100), "iterations",
+            "Local BA iterations after outliers are removed, in the same Ceres solve as the robust ones.");
+  t.real("Tracking.ba_refine_tolerance",
+         field(&T::local_mapping, &LocalMappingOptions::ba, &LocalBaOptions::refine_tolerance),
+         R::closed(1e-12, 0.5), "fraction",
+         "The refinement stops once an iteration lowers the cost by less than this fraction, and that last "
+         "step is undone (as Ceres' function_tolerance).");
+  t.real("Tracking.cull_ratio", field(&T::local_mapping, &LocalMappingOptions::cull_ratio), R::left_open(0.5, 1),
+         "-", "A keyframe is culled when more than this share of its close points is seen by at least 3 other "
+         "keyframes.")
+      .deprecated("Tracking.kf_cull_ratio");
+  t.flag("Tracking.cull_keyframes", field(&T::local_mapping, &LocalMappingOptions::cull_keyframes),
+         "Turns redundant-keyframe culling on or off.");
+  t.integer("Tracking.global_ba_iterations", &T::global_ba_iterations, R::closed(0, 1000), "iterations",
+            "Iterations of each stage (robust, refined) of the global BA over all keyframes and points at "
+            "shutdown; the written trajectory follows its keyframes. 0 = off.");
+  t.flag("Tracking.rolling_shutter_refine", &T::rolling_shutter_refine,
+         "With a rolling shutter (Camera.rolling_shutter_line_s): once a frame is tracked, re-correct its "
+         "keypoints with the rotation rate its own pose measures and refine the pose again.");
+  t.flag("Tracking.depth_time_correction", &T::depth_time_correction,
+         "Read keypoint depth where the keypoint lands at the depth image's own stamp, predicted by the "
+         "motion model. Off: no gain measured on TUM (docs/results.md).");
+  t.cross_check([](const T& o) {
+    if (o.orb.min_th_fast > o.orb.ini_th_fast)
+      throw SettingsError("key 'ORBextractor.minThFAST' must be at most ORBextractor.iniThFAST");
+    if (o.min_inliers_after_reloc < o.min_inliers)
+      throw SettingsError("key 'Tracking.min_inliers_after_reloc' must be at least Tracking.min_inliers");
+    if (o.min_keyframe_gap > o.max_keyframe_gap)
+      throw SettingsError("key 'Tracking.min_keyframe_gap' must be at most Tracking.max_keyframe_gap");
+    if (!(o.fps >= 0)) throw SettingsError("key 'Camera.fps' must be at least 0");
+    if (!(std::abs(o.rolling_shutter_line_s) <= 1e-3))
+      throw SettingsError("key 'Camera.rolling_shutter_line_s' must be in [-0.001, 0.001]");
+  });
+  return t;
+}
+
+}  // namespace
+
+const OptionTable<TrackingOptions>& tracking_option_table() {
+  static const OptionTable<TrackingOptions> table = make_table();
+  return table;
+}
+
+void TrackingOptions::check() const { tracking_option_table().check(*this); }
+
+TrackingOptions read_tracking_options(const Settings& s) {
+  TrackingOptions o = tracking_option_table().read(s);
+  const CameraTiming timing = read_camera_timing(s);
+  o.fps = timing.fps;
+  o.rolling_shutter_line_s = timing.rolling_shutter_line_s;
+  return o;
+}
+
+namespace tracking {
+
+// The components check their part through the one declaration.
+void OrbOptions::check() const {
+  TrackingOptions o;
+  o.orb = *this;
+  o.check();
+}
+
+void LocalMappingOptions::check() const {
+  TrackingOptions o;
+  o.local_mapping = *this;
+  o.check();
+}
+
+}  // namespace tracking
+}  // namespace seamesh
