@@ -3,33 +3,9 @@
 // CVPR 2019), estimated from the RGB-D frames themselves, inverting the
 // Jaffe-McGlamery model of water_model.h without assuming its forward scatter.
 //
-// Estimation (every estimate_every frames or on request, on a subsampled
-// frame): valid depth is split into depth_bins bins; in each bin the
-// dark_quantile of each channel samples the backscatter plus the residual of
-// the darkest objects. Per channel the model
-//     y(z) = B_inf + (J_dark - B_inf) exp(-beta z)
-// is fitted: beta on a log grid, (B_inf, J_dark) by least squares with
-// 0 <= B_inf, J_dark <= 1, robustly: a bin without dark objects reads
-// backscatter plus object signal, so residuals above the curve get Cauchy
-// weights (scale 3 DN) while those below keep theirs. Dark samples alone
-// often leave beta undetermined (backscatter saturates within a few
-// metres), so the fit is scored with soft priors: B_inf near the colour of
-// the farthest 2 % of samples (at range mostly backscatter), and agreement
-// of Sea-thru's grey-world attenuation with the hypothesis: after the
-// backscatter is removed, the mean of each depth bin falls as T_D(z) when
-// reflectance does not depend on range; only bins whose direct signal is
-// measurable (>= 5 DN) count, since extinct bins carry no slope. The direct
-// signal's attenuation beta_D is that beta (Enhance.direct_attenuation:
-// shared), or the grey-world slope shrunk towards it (greyworld). McGlamery's
-// forward scatter raises the direct transmission t = exp(-beta_D z) by a
-// factor between 1 and 2 - t that no single view identifies, so by default
-// (Enhance.forward_scatter_rule: bounded) it enters as the geometric mean of
-// the two ends, T_D(z) = t sqrt(2 - t) (bounded_direct_transmission); the
-// rule "ratio" uses
-//     T_D(z) = t (1 + max(0, exp(-G z) - t)),  G = forward_scatter * min_c beta_D,c.
-// A grey-world white balance (strength white_balance) is computed on the
-// restored samples.
-// Estimates are smoothed over time (beta in log space).
+// Estimation (water_estimation.h): every estimate_every frames or on
+// request, on a subsampled frame; estimates are smoothed over time (beta in
+// log space).
 //
 // Per frame: one pass with a depth-indexed LUT per channel, the inversion
 //     J = (I - B_inf (1 - exp(-beta z))) / max(T_D(z), min_transmission) * wb
@@ -63,68 +39,14 @@
 // interpolation of the blocks around them, read bilinearly per pixel.
 // Before the first successful estimate (a frame without valid depth) the
 // image is returned unchanged.
-#include <array>
 #include <cstdint>
-#include <deque>
 #include <vector>
 
 #include "seamesh/water/enhancer.h"
+#include "seamesh/water/water_estimation.h"
 #include "seamesh/water/noise_estimate.h"
 
 namespace seamesh {
-
-// The water as the physical enhancer sees it (RGB order, per metre of the
-// depth it was given).
-struct WaterEstimate {
-  std::array<double, 3> beta{0, 0, 0};            // attenuation of the backscatter (beta_B)
-  // Attenuation of the direct signal (beta_D; 0 in a channel: the same as
-  // beta). Akkaynak and Treibitz (CVPR 2018): it differs from beta_B.
-  std::array<double, 3> beta_D{0, 0, 0};
-  double fs_G = 0;                                // forward-scatter G of T_D (0: none)
-  // The bounded rule instead of fs_G (bounded_direct_transmission).
-  bool fs_bounded = false;
-  // The grey-world beta_D of the last estimate (diagnostic; NaN when fewer
-  // than 3 bins had a measurable direct signal).
-  std::array<double, 3> beta_greyworld{0, 0, 0};
-  std::array<double, 3> B_inf{0, 0, 0};
-  std::array<double, 3> wb_gain{1, 1, 1};
-  double median_depth_m = 0;
-  bool valid = false;
-};
-
-// The per-depth-bin statistics of one estimation frame, pooled over the last
-// EnhanceOptions::pool_frames estimates: the water changes slowly while the
-// depth content of the view changes, so pooling constrains the fit better
-// than any single frame.
-struct WaterPool {
-  struct Bin {
-    double z = 0, count = 0;
-    std::array<double, 3> dark{0, 0, 0}, mean{0, 0, 0};  // RGB, 0..1
-  };
-  std::deque<std::vector<Bin>> frames;
-  std::deque<std::array<double, 3>> far_colour;  // RGB, 0..1
-};
-
-// One estimate from a frame (pooled with `pool` when given, which is then
-// updated), no temporal smoothing. Returns valid=false when
-// the frame has too few valid depth samples (< 100 at the stride) or fewer
-// than 3 populated bins.
-// Transmission of the direct signal with McGlamery's forward scatter (a
-// blurred copy weighted by max(0, exp(-G z) - exp(-beta z))) counted in:
-// exp(-beta z) (1 + max(0, exp(-G z) - exp(-beta z))); G = 0: exp(-beta z).
-double direct_transmission(double beta, double G, double z);
-// McGlamery's forward scatter raises the direct transmission t = exp(-beta z)
-// by a factor 1 + exp(-G z) - t, between 1 (G >= beta: none) and 2 - t
-// (G = 0), and G cannot be told from the frames. The bounded rule takes the
-// geometric mean of the two ends, t sqrt(2 - t): whatever G in [0, beta] the
-// water has, the restored brightness is off by at most sqrt(2 - t) either
-// way (a factor 1.41 at most), where assuming one end could be off by 2 - t.
-double bounded_direct_transmission(double beta, double z);
-// The direct transmission of channel c (RGB) at depth z under estimate w.
-double direct_transmission(const WaterEstimate& w, int c, double z);
-
-WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o,
-                             WaterPool* pool = nullptr);
 
 class PhysicalEnhancer final : public Enhancer {
  public:

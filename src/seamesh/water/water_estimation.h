@@ -1,0 +1,121 @@
+#pragma once
+// The water as the physical enhancer (physical_enhancer.h) estimates it from
+// the RGB-D frames themselves.
+//
+// Valid depth is split into depth_bins bins; in each bin the
+// dark_quantile of each channel samples the backscatter plus the residual of
+// the darkest objects. Per channel the model
+//     y(z) = B_inf + (J_dark - B_inf) exp(-beta z)
+// is fitted: beta on a log grid, (B_inf, J_dark) by least squares with
+// 0 <= B_inf, J_dark <= 1, robustly: a bin without dark objects reads
+// backscatter plus object signal, so residuals above the curve get Cauchy
+// weights (scale 3 DN) while those below keep theirs. Dark samples alone
+// often leave beta undetermined (backscatter saturates within a few
+// metres), so the fit is scored with soft priors: B_inf near the colour of
+// the farthest 2 % of samples (at range mostly backscatter), and agreement
+// of Sea-thru's grey-world attenuation with the hypothesis: after the
+// backscatter is removed, the mean of each depth bin falls as T_D(z) when
+// reflectance does not depend on range; only bins whose direct signal is
+// measurable (>= 5 DN) count, since extinct bins carry no slope. The direct
+// signal's attenuation beta_D is that beta (Enhance.direct_attenuation:
+// shared), or the grey-world slope shrunk towards it (greyworld). McGlamery's
+// forward scatter raises the direct transmission t = exp(-beta_D z) by a
+// factor between 1 and 2 - t that no single view identifies, so by default
+// (Enhance.forward_scatter_rule: bounded) it enters as the geometric mean of
+// the two ends, T_D(z) = t sqrt(2 - t) (bounded_direct_transmission); the
+// rule "ratio" uses
+//     T_D(z) = t (1 + max(0, exp(-G z) - t)),  G = forward_scatter * min_c beta_D,c.
+// A grey-world white balance (strength white_balance) is computed on the
+// restored samples.
+//
+#include <array>
+#include <deque>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "seamesh/water/enhancer.h"
+
+namespace seamesh {
+
+// The water as the physical enhancer sees it (RGB order, per metre of the
+// depth it was given).
+struct WaterEstimate {
+  std::array<double, 3> beta{0, 0, 0};            // attenuation of the backscatter (beta_B)
+  // Attenuation of the direct signal (beta_D; 0 in a channel: the same as
+  // beta). Akkaynak and Treibitz (CVPR 2018): it differs from beta_B.
+  std::array<double, 3> beta_D{0, 0, 0};
+  double fs_G = 0;                                // forward-scatter G of T_D (0: none)
+  // The bounded rule instead of fs_G (bounded_direct_transmission).
+  bool fs_bounded = false;
+  // The grey-world beta_D of the last estimate (diagnostic; NaN when fewer
+  // than 3 bins had a measurable direct signal).
+  std::array<double, 3> beta_greyworld{0, 0, 0};
+  std::array<double, 3> B_inf{0, 0, 0};
+  std::array<double, 3> wb_gain{1, 1, 1};
+  double median_depth_m = 0;
+  bool valid = false;
+};
+
+// The per-depth-bin statistics of one estimation frame, pooled over the last
+// EnhanceOptions::pool_frames estimates: the water changes slowly while the
+// depth content of the view changes, so pooling constrains the fit better
+// than any single frame.
+struct WaterPool {
+  struct Bin {
+    double z = 0, count = 0;
+    std::array<double, 3> dark{0, 0, 0}, mean{0, 0, 0};  // RGB, 0..1
+  };
+  std::deque<std::vector<Bin>> frames;
+  std::deque<std::array<double, 3>> far_colour;  // RGB, 0..1
+};
+
+// Transmission of the direct signal with McGlamery's forward scatter (a
+// blurred copy weighted by max(0, exp(-G z) - exp(-beta z))) counted in:
+// exp(-beta z) (1 + max(0, exp(-G z) - exp(-beta z))); G = 0: exp(-beta z).
+double direct_transmission(double beta, double G, double z);
+// McGlamery's forward scatter raises the direct transmission t = exp(-beta z)
+// by a factor 1 + exp(-G z) - t, between 1 (G >= beta: none) and 2 - t
+// (G = 0), and G cannot be told from the frames. The bounded rule takes the
+// geometric mean of the two ends, t sqrt(2 - t): whatever G in [0, beta] the
+// water has, the restored brightness is off by at most sqrt(2 - t) either
+// way (a factor 1.41 at most), where assuming one end could be off by 2 - t.
+double bounded_direct_transmission(double beta, double z);
+// The direct transmission of channel c (RGB) at depth z under estimate w.
+double direct_transmission(const WaterEstimate& w, int c, double z);
+
+// One estimate from a frame (pooled with `pool` when given, which is then
+// updated), no temporal smoothing. Returns valid=false when
+// the frame has too few valid depth samples (< 100 at the stride) or fewer
+// than 3 populated bins.
+WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o,
+                             WaterPool* pool = nullptr);
+
+// One backscatter fit at a fixed attenuation: y = A + C exp(-beta z), A the
+// veiling light B_inf, sse its (weighted or robust) cost.
+struct BackscatterFit {
+  double beta = 0, A = 0, sse = std::numeric_limits<double>::infinity();
+};
+
+// Weighted least squares y = A + C e^{-b z} with 0 <= A <= 1 and
+// 0 <= J_dark = A + C <= 1, for a fixed b; e[i] = exp(-b z_i), w[i] >= 0.
+// All weights 0: sse stays infinite.
+BackscatterFit fit_fixed_beta(const std::vector<double>& e, const std::vector<double>& y, const std::vector<double>& w,
+                              double b);
+
+// Robust version: the dark samples of a bin are contaminated upwards only
+// (a bin without truly dark objects reads backscatter plus object signal),
+// so residuals above the curve get Cauchy weights 1 / (1 + (r / s)^2) in a
+// few reweighting rounds while those below keep their weight. Returns the
+// fit with sse = the robust cost (Cauchy above, squares below).
+BackscatterFit fit_fixed_beta_robust(const std::vector<double>& e, const std::vector<double>& y,
+                                     const std::vector<double>& w0, double b, double s);
+
+// The direct-signal attenuation beta_D of one channel from the depth bins
+// (depth z, weight w, mean colour 0..1), Sea-thru's grey world per depth bin,
+// shrunk in log space towards beta_B; clamped to [o.beta_min, o.beta_max].
+// Returns beta_B when fewer than 3 bins carry direct signal.
+double direct_attenuation(const std::vector<double>& z, const std::vector<double>& w, const std::vector<double>& mean,
+                          double beta_B, double B_inf, const EnhanceOptions& o);
+
+}  // namespace seamesh
