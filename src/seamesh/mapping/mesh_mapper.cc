@@ -13,9 +13,11 @@
 #include "seamesh/core/error.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/mapping/delaunay.h"
+#include "seamesh/mapping/exposure.h"
+#include "seamesh/mapping/final_face_index.h"
 #include "seamesh/mapping/point_sampler.h"
 #include "seamesh/mapping/pose_refiner.h"
-#include "seamesh/mapping/texture_atlas.h"
+#include "seamesh/mapping/texture_scheduler.h"
 #include "seamesh/mapping/triangle_filter.h"
 #include "seamesh/render/rolling_shutter.h"
 
@@ -49,57 +51,13 @@ struct Vertex {
   int local = -1;
 };
 
-// A view of a face: a texture source.
-struct TexView {
-  int seq = -1;
-  double score = -1.0;       // |cos| * fx / depth * sharpness^w (MeshMapper::Impl::view_score)
-  double resolution = -1.0;  // |cos| * fx / depth: texels per metre the view can give
-  std::array<Eigen::Vector2d, 3> px;  // the vertices' undistorted pixels in it
-};
-
+// A face's geometry and window state; its texture is in the TextureScheduler
+// under the same id.
 struct Face {
   Eigen::Vector3i v;
   int created_seq = -1;
   int last_seen_seq = -1;  // the face is in the window while seen in the last N frames
   bool in_window = false;
-  // In the index of final faces (MappingOptions::revisit), in voxel `cell`
-  // (a face stays listed once it has left the window; the lookup skips it
-  // while it is back in the window).
-  bool indexed = false;
-  uint64_t cell = 0;
-  // Back in the window after it had left: for this pass a clearly better
-  // score (sharper, say) restarts its patch, whatever texture_views is.
-  bool revisit_rebake = false;
-  // Views not blended into the patch yet, best score first: at most
-  // MappingOptions::texture_views - blended. Their images are all in the
-  // store: each is blended in when its image leaves it.
-  std::vector<TexView> views;
-  bool pending() const { return !views.empty(); }
-  // The patch in the atlas: laid out on the reference view `ref` (the best
-  // view of its first bake), at `slot`; `blended` views of total weight
-  // `blend_w` are averaged into it (0: no patch yet).
-  TexView ref;
-  int blended = 0;
-  double blend_w = 0.0;
-  PatchRect rect;
-  AtlasPacker::Slot slot;
-  std::array<Eigen::Vector2f, 3> uv;
-};
-
-// A recent frame's images, kept for texturing while they may be a best view.
-struct StoredFrame {
-  int seq = -1;
-  cv::Mat enhanced, raw;   // only the sources in use
-  // Colour scale that brings each image to the map's exposure
-  // (MappingOptions::exposure_compensation; 1 when off).
-  double gain_enhanced = 1.0, gain_raw = 1.0;
-  std::vector<int> viewers;  // faces that took this frame as a view (stale entries are skipped)
-  // Once out of the window the frame is "leaving": the faces it still owes
-  // a view (`bake`, in start_leaving's order) get it, a budget of texels per
-  // frame, and it leaves the store when they are all done.
-  bool leaving = false;
-  std::vector<int> bake;
-  size_t next_bake = 0;
 };
 
 struct LocalVertex {
@@ -150,6 +108,21 @@ std::array<uint8_t, 3> scaled(const std::array<uint8_t, 3>& c, double gain) {
   return out;
 }
 
+// A new corner with depth, a candidate vertex of this frame's triangles.
+struct NewPoint {
+  Eigen::Vector2d px_raw, px_undist;
+  Eigen::Vector3d p_cam;
+  int vertex = -1;  // global id once used by a kept face
+};
+
+// The Delaunay input of one frame: the visible window vertices first
+// (tri_local: their index in the frame's local vertices), then the new points.
+struct TriangulationInput {
+  std::vector<int> tri_local;
+  std::vector<Eigen::Vector2d> pts2d;
+  std::vector<NewPoint> fresh;
+};
+
 }  // namespace
 
 struct MeshMapper::Impl {
@@ -163,49 +136,51 @@ struct MeshMapper::Impl {
     // Faces whose first vertex is anchored here, re-keyed in the index of
     // final faces when the anchor moves. A face whose other vertices belong
     // to other anchors is not re-keyed when only those move; its centroid
-    // moves by a fraction of their correction, which matters for the 0.2 m
+    // moves by a fraction of their correction, which matters for the
     // voxels only after large (loop-closure) corrections.
     std::vector<int> faces;
   };
   std::unordered_map<int, Anchor> anchors;
-  std::deque<StoredFrame> store;  // the last N frames' images
   std::vector<int> window_faces;  // faces seen in the last N frames
-  // Final faces by the voxel of their centroid (MappingOptions::revisit).
-  std::unordered_map<uint64_t, std::vector<int>> final_cells;
+  FinalFaceIndex final_faces;     // MappingOptions::revisit
+  TextureScheduler texture;       // views, image store, bakes
   int next_seq = 0;
   // refine_poses: the last frame's correction of its given pose (world
   // frame, T_refined = correction * T_given), carried to the next frame.
   Pose correction = Pose::Identity();
-  AtlasPacker packer;
-  std::vector<cv::Mat> pages_enhanced, pages_raw;
-  // Rows of each page cleared so far. A new page (12 MB at 2048^2) is not
-  // cleared at once: that, with the page faults of first touch, cost one
-  // frame ~40 ms. The shelf packer fills a page top-down, so rows are cleared
-  // just ahead of the patches written into them; build_mesh clears the rest.
-  mutable std::vector<int> cleared_enhanced, cleared_raw;
 
   // Per-frame scratch, kept to avoid reallocations.
   std::vector<LocalVertex> local;
   std::vector<std::vector<int>> bins;
   int bins_nx = 0, bins_ny = 0;
   static constexpr double kBinPx = 16.0;
-  static constexpr double kRebakeGain = 1.25;
   static constexpr int kOverlapHits = 2;  // see overlaps_window_surface
-  static constexpr int kMinGainSamples = 30;
-  static constexpr double kMaxGain = 1.6;
-  // At most this many leaving frames wait for their patches; beyond, the
-  // oldest is baked at once (bounds the store at window_frames + this).
-  static constexpr int kMaxLeaving = 4;
   // Depth sample spacing of the revisit lookup, pixels.
   static constexpr int kRevisitStepPx = 16;
-  std::vector<uint64_t> revisit_keys;  // scratch
+  std::vector<Eigen::Vector3d> revisit_points;  // scratch
   struct GridRay {
     int x, y;
     Eigen::Vector3d ray;
   };
   std::vector<GridRay> revisit_rays;
 
-  Impl(const PinholeCamera& c, const MappingOptions& o) : camera(c), opt(o), packer(o.atlas_page_px) {
+  // One frame as integrate() sees it once its poses are set.
+  struct Frame {
+    const MapperInput* in = nullptr;
+    const cv::Mat* raw_img = nullptr;  // the raw image, or the enhanced one when there is none
+    int seq = -1;
+    // Geometry (depth) and texture (colour) may be seen at different times.
+    bool split = false;
+    Pose T_world_camd, T_cam_world, T_camc_world, T_camc_camd, T_anchor_world;
+    // Rolling shutter: every row at its own pose (both images; rows are raw rows).
+    RollingShutter rs;
+    bool rs_on = false;
+    double sharp = 1.0;  // the view score's sharpness factor
+    double gain_enhanced = 1.0, gain_raw = 1.0;  // exposure of this frame's images
+  };
+
+  Impl(const PinholeCamera& c, const MappingOptions& o)
+      : camera(c), opt(o), final_faces(o.revisit_cell_m), texture(c, o) {
     opt.check();
     bins_nx = static_cast<int>(std::ceil(c.width() / kBinPx)) + 2;
     bins_ny = static_cast<int>(std::ceil(c.height() / kBinPx)) + 2;
@@ -221,46 +196,17 @@ struct MeshMapper::Impl {
     if (zc <= 0) return -1;
     return view_cosine(p) * camera.fx() / zc;
   }
-  double view_score(const std::array<Eigen::Vector3d, 3>& p, double sharp) const {
-    const double r = view_resolution(p);
-    return r < 0 ? -1 : r * sharp;
+
+  // A point in a camera at its pose time -> in the camera of the row that sees it.
+  Eigen::Vector3d seen(const Frame& fr, const Eigen::Vector3d& p) const {
+    const auto raw_row = [this](const Eigen::Vector3d& q) { return camera.project(q).y(); };
+    return fr.rs_on ? to_row_camera(fr.rs, p, raw_row) : p;
   }
 
-  uint64_t cell_key(const Eigen::Vector3d& p) const {
-    uint64_t key = 0;
-    for (int k = 0; k < 3; ++k) {
-      const int64_t c = static_cast<int64_t>(std::floor(p[k] / opt.revisit_cell_m)) + (int64_t{1} << 20);
-      key = (key << 21) | (static_cast<uint64_t>(std::clamp<int64_t>(c, 0, (int64_t{1} << 21) - 1)));
-    }
-    return key;
-  }
   Eigen::Vector3d centroid(const Face& f) const {
     return (vertices[f.v[0]].p_world + vertices[f.v[1]].p_world + vertices[f.v[2]].p_world) / 3.0;
   }
-  // A face leaves the window: list it among the final faces (once).
-  void index_final(int id) {
-    Face& f = faces[static_cast<size_t>(id)];
-    if (f.indexed) return;
-    f.indexed = true;
-    f.cell = cell_key(centroid(f));
-    final_cells[f.cell].push_back(id);
-  }
-  // Its vertices moved (update_poses): move it to the voxel it is in now.
-  void reindex(int id) {
-    Face& f = faces[static_cast<size_t>(id)];
-    if (!f.indexed) return;
-    const uint64_t key = cell_key(centroid(f));
-    if (key == f.cell) return;
-    std::vector<int>& old = final_cells[f.cell];
-    const auto it = std::find(old.begin(), old.end(), id);
-    if (it != old.end()) {
-      *it = old.back();
-      old.pop_back();
-    }
-    if (old.empty()) final_cells.erase(f.cell);
-    f.cell = key;
-    final_cells[key].push_back(id);
-  }
+
   // Whether the measured depth confirms a final face: each vertex projects
   // into the image onto a depth within d_min of its own (the surface is
   // still there, and the poses agree with the ones that made it).
@@ -282,29 +228,22 @@ struct MeshMapper::Impl {
   // depth confirms (depth_confirms), each as if last seen N frames ago.
   // Returns how many came back.
   int revisit_final_faces(const cv::Mat& depth_m, const Pose& T_world_camd, const Pose& T_cam_world, int seq) {
-    if (final_cells.empty()) return 0;
-    std::vector<uint64_t>& keys = revisit_keys;
-    keys.clear();
+    if (final_faces.empty()) return 0;
+    revisit_points.clear();
     for (const GridRay& r : revisit_rays) {
       const float d = depth_m.at<float>(r.y, r.x);
       if (!(d >= opt.min_depth_m && d <= opt.max_depth_m)) continue;
-      keys.push_back(cell_key(T_world_camd * (r.ray * d)));
+      revisit_points.push_back(T_world_camd * (r.ray * d));
     }
-    std::sort(keys.begin(), keys.end());
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
     int back = 0;
-    for (uint64_t key : keys) {
-      const auto it = final_cells.find(key);
-      if (it == final_cells.end()) continue;
-      for (int id : it->second) {
-        Face& f = faces[static_cast<size_t>(id)];
-        if (f.in_window || !depth_confirms(f, depth_m, T_cam_world)) continue;
-        f.in_window = true;
-        f.revisit_rebake = true;
-        f.last_seen_seq = seq - opt.window_frames;
-        window_faces.push_back(id);
-        ++back;
-      }
+    for (int id : final_faces.faces_in_cells_of(revisit_points)) {
+      Face& f = faces[static_cast<size_t>(id)];
+      if (f.in_window || !depth_confirms(f, depth_m, T_cam_world)) continue;
+      f.in_window = true;
+      texture.set_revisit_rebake(id, true);
+      f.last_seen_seq = seq - opt.window_frames;
+      window_faces.push_back(id);
+      ++back;
     }
     return back;
   }
@@ -319,11 +258,8 @@ struct MeshMapper::Impl {
   // kOverlapHits of them lie on window faces. One hit rejected every
   // triangle that touched the old mesh, and the gaps along old faces stayed
   // open (cracks, which also pull SSIM down at their edges); with two, a
-  // triangle that mostly fills a gap is kept. On tum_fr1_rpy_150 (GT poses,
-  // revisits on), 1 -> 2: coverage 89.4 -> 91.5 %, SSIM 0.605 -> 0.632,
-  // PSNR 18.74 -> 18.77 dB, depth error 1.21 -> 1.18 cm; on the demo's
-  // synthetic dive 84.4 -> 89.1 % and SSIM 0.677 -> 0.760; plane cells
-  // covered twice after a second pass (mesh_mapper_test) under 3 % -> 4.8 %.
+  // triangle that mostly fills a gap is kept (docs/results.md has the
+  // figures of one against two).
   bool overlaps_window_surface(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& pc,
                                const std::vector<int>& visible_faces) const {
     static const double kW[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
@@ -360,253 +296,16 @@ struct MeshMapper::Impl {
     return false;
   }
 
-  // The colour scale that brings `img` to the map's exposure: the median,
-  // over the window vertices seen in it, of (vertex colour) / (image colour),
-  // each the sum of the three channels (a gain, as auto-exposure and the
-  // sensor's gain apply; white balance is left alone). Vertex colours are
-  // themselves scaled so, which holds the map at the first frame's
-  // exposure. Dark or saturated samples say little and are skipped; with
-  // fewer than kMinGainSamples, or a gain outside [1/kMaxGain, kMaxGain]
-  // (the view changed, not the exposure), the scale is 1.
-  double exposure_gain(const cv::Mat& img, std::array<uint8_t, 3> Vertex::*rgb) const {
-    std::vector<double> r;
-    r.reserve(local.size());
-    for (const LocalVertex& lv : local) {
-      if (!lv.in_image) continue;
-      const std::array<uint8_t, 3>& m = vertices[lv.id].*rgb;
-      const std::array<uint8_t, 3> c = rgb_at(img, lv.px_raw);
-      const int sm = m[0] + m[1] + m[2], sc = c[0] + c[1] + c[2];
-      const bool saturated = std::max({m[0], m[1], m[2], c[0], c[1], c[2]}) >= 250;
-      if (sm < 60 || sc < 60 || saturated) continue;
-      r.push_back(static_cast<double>(sm) / sc);
-    }
-    if (static_cast<int>(r.size()) < kMinGainSamples) return 1.0;
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    const double g = r[r.size() / 2];
-    return g >= 1.0 / kMaxGain && g <= kMaxGain ? g : 1.0;
-  }
 
-  // Frame `sf` sees face `id` (all vertices inside the image): a texture
-  // view, kept if it is among the best-scored the face can still take. A
-  // baked patch starts again from scratch (a new reference, re-packed) only
-  // for a clearly better view, which bounds the atlas space spent on
-  // re-texturing: with one view a sharper or closer one (the texture is that
-  // view), with several a view of clearly higher resolution (the blend
-  // already averages out blur).
-  void record_view(int id, const TexView& v, StoredFrame& sf) {
-    Face& f = faces[static_cast<size_t>(id)];
-    if (f.blended > 0) {
-      const bool better = opt.texture_views == 1 || f.revisit_rebake ? v.score > kRebakeGain * f.ref.score
-                                                                     : v.resolution > kRebakeGain * f.ref.resolution;
-      if (better) {
-        f.blended = 0;
-        f.blend_w = 0;
-        f.revisit_rebake = false;
-      }
-    }
-    const int room = opt.texture_views - f.blended;
-    if (room <= 0 || !(v.score > 0)) return;
-    const auto it = std::find_if(f.views.begin(), f.views.end(), [&](const TexView& o) { return o.score < v.score; });
-    if (it - f.views.begin() >= room) return;
-    f.views.insert(it, v);
-    if (static_cast<int>(f.views.size()) > room) f.views.pop_back();
-    sf.viewers.push_back(id);
-  }
-
-  const StoredFrame& frame_of(int seq) const {
-    SEAMESH_CHECK(!store.empty(), "no stored frame");
-    const int k = seq - store.front().seq;
-    SEAMESH_CHECK(k >= 0 && k < static_cast<int>(store.size()), "best view left the image store");
-    return store[static_cast<size_t>(k)];
-  }
-
-  // Clears rows [cleared, rows_needed) of a lazily cleared page.
-  static void clear_rows(const cv::Mat& page, int& cleared, int rows_needed) {
-    rows_needed = std::min(rows_needed, page.rows);
-    if (rows_needed <= cleared) return;
-    cv::Mat rows = page.rowRange(cleared, rows_needed);
-    rows.setTo(cv::Scalar::all(0));
-    cleared = rows_needed;
-  }
-
-  // Clears what is left of every page (before the pages are handed out).
-  void clear_all_pages() const {
-    for (auto [pages, cleared] : {std::pair{&pages_enhanced, &cleared_enhanced}, std::pair{&pages_raw, &cleared_raw}})
-      for (size_t i = 0; i < pages->size(); ++i) clear_rows((*pages)[i], (*cleared)[i], (*pages)[i].rows);
-  }
-
-  // Texels a face's bake costs: its patch box (an upper bound of the
-  // texels blended) times the views blended into it.
-  double bake_cost(const Face& f, int only_seq) const {
-    const PatchRect r = f.blended > 0 ? f.rect : patch_rect(f.views.front().px, opt.texel_density, opt.texture_margin_px);
-    return static_cast<double>(r.w) * r.h * (only_seq >= 0 ? 1.0 : static_cast<double>(f.views.size()));
-  }
-
-  // What a bake did to one face: its reference view, patch and slot (new
-  // ones when it had no patch), and the views and weight it blended in.
-  struct Baked {
-    TexView ref;
-    PatchRect rect;
-    AtlasPacker::Slot slot;
-    int views = 0;
-    double weight = 0;
-  };
-
-  // Blends the pending views of faces `ids` (all of them, or only the view
-  // of frame only_seq) into their patches in `pe`/`pr` (enhanced / raw
-  // pages, null: not made); a face without a patch
-  // gets one packed by `pk`, laid out on its best pending view (new patches
-  // are packed tallest first, what the shelf packer wants). Reports each
-  // face through done(id, Baked). `cloned`: build_mesh works on shallow
-  // copies, so a page is deep-copied before its first write. `cleared` (one
-  // per page set, or null) is the lazily cleared row count of the mapper's
-  // own pages; without it new pages are allocated cleared.
-  template <class Done>
-  void texture_faces(const std::vector<int>& ids, AtlasPacker& pk, std::vector<cv::Mat>* pe, std::vector<cv::Mat>* pr,
-                     const Done& done, std::vector<bool>* cloned, int only_seq = -1,
-                     std::vector<int>* cleared_e = nullptr, std::vector<int>* cleared_r = nullptr) const {
-    struct Job {
-      int id;
-      Baked b;
-    };
-    std::vector<Job> jobs;
-    jobs.reserve(ids.size());
-    for (int id : ids) {
-      const Face& f = faces[id];
-      if (!f.pending()) continue;
-      Job j{id, {}};
-      j.b.ref = f.blended > 0 ? f.ref : f.views.front();
-      j.b.rect = f.blended > 0 ? f.rect : patch_rect(j.b.ref.px, opt.texel_density, opt.texture_margin_px);
-      jobs.push_back(j);
-    }
-    std::stable_sort(jobs.begin(), jobs.end(), [&](const Job& a, const Job& b) {
-      const bool na = faces[a.id].blended == 0, nb = faces[b.id].blended == 0;
-      return na != nb ? na : (na && a.b.rect.h > b.b.rect.h);
-    });
-    const int P = pk.page_px();
-    std::vector<PatchView> views;
-    for (Job& j : jobs) {
-      const Face& f = faces[j.id];
-      const bool fresh = f.blended == 0;
-      j.b.slot = fresh ? pk.allocate(j.b.rect.w, j.b.rect.h) : f.slot;
-      const AtlasPacker::Slot& slot = j.b.slot;
-      for (auto [pages, source, gain, cleared] :
-           {std::tuple{pe, &StoredFrame::enhanced, &StoredFrame::gain_enhanced, cleared_e},
-            std::tuple{pr, &StoredFrame::raw, &StoredFrame::gain_raw, cleared_r}}) {
-        if (!pages) continue;
-        while (static_cast<int>(pages->size()) <= slot.page) {
-          if (cleared) {
-            pages->push_back(cv::Mat(P, P, CV_8UC3));
-            cleared->push_back(0);
-          } else {
-            pages->push_back(cv::Mat(P, P, CV_8UC3, cv::Scalar::all(0)));
-          }
-        }
-        // Include the packer's 1-texel gap below the patch.
-        if (cleared) clear_rows((*pages)[slot.page], (*cleared)[slot.page], slot.y + j.b.rect.h + 1);
-        if (cloned) {
-          if (cloned->size() < pages->size()) cloned->resize(pages->size(), false);
-          if (!(*cloned)[slot.page]) {
-            (*pages)[slot.page] = (*pages)[slot.page].clone();
-            (*cloned)[slot.page] = true;
-          }
-        }
-        views.clear();
-        j.b.weight = 0;
-        for (const TexView& v : f.views) {
-          if (only_seq >= 0 && v.seq != only_seq) continue;
-          const double w = std::pow(v.score, opt.texture_blend_power);
-          const StoredFrame& vf = frame_of(v.seq);
-          views.push_back({&(vf.*source), v.px, w, vf.*gain});
-          j.b.weight += w;
-        }
-        blend_patch(views, j.b.ref.px, fresh ? 0.0 : f.blend_w, opt.texture_margin_px, camera, j.b.rect,
-                    opt.texel_density, (*pages)[slot.page](cv::Rect(slot.x, slot.y, j.b.rect.w, j.b.rect.h)));
-      }
-      j.b.views = only_seq >= 0 ? 1 : static_cast<int>(f.views.size());
-      done(j.id, j.b);
-    }
-  }
-
-  // The UVs of a patch's vertices.
-  std::array<Eigen::Vector2f, 3> patch_uvs(const Baked& b) const {
-    std::array<Eigen::Vector2f, 3> uv;
-    for (int k = 0; k < 3; ++k) uv[k] = patch_uv(b.slot, b.rect, opt.texel_density, packer.page_px(), b.ref.px[k]);
-    return uv;
-  }
-
-  // A stored frame leaves the window: list the faces it still owes a bake
-  // (those with a pending view of it). Faces without a patch come first,
-  // the tallest first (what the shelf packer wants); faces with one follow
-  // in the order they lie in this frame's image, so the reads from it run
-  // through memory in order.
-  void start_leaving(StoredFrame& sf) {
-    sf.leaving = true;
-    struct Entry {
-      bool fresh;
-      double key;  // patch height, or the view's top row
-      int id;
-    };
-    std::vector<Entry> e;
-    for (int id : sf.viewers) {
-      const Face& f = faces[id];
-      const auto v = std::find_if(f.views.begin(), f.views.end(), [&](const TexView& v) { return v.seq == sf.seq; });
-      if (v == f.views.end()) continue;
-      if (f.blended == 0)
-        e.push_back(
-            {true, static_cast<double>(patch_rect(f.views.front().px, opt.texel_density, opt.texture_margin_px).h), id});
-      else
-        e.push_back({false, std::min({v->px[0].y(), v->px[1].y(), v->px[2].y()}), id});
-    }
-    std::stable_sort(e.begin(), e.end(), [](const Entry& a, const Entry& b) {
-      return a.fresh != b.fresh ? a.fresh : (a.fresh ? a.key > b.key : a.key < b.key);
-    });
-    sf.bake.clear();
-    for (const Entry& x : e) sf.bake.push_back(x.id);
-    sf.next_bake = 0;
-  }
-
-  // Blends the views of leaving frames into their faces' patches, oldest
-  // first, until `budget` texels are spent (the last face may overrun it); a
-  // frame whose faces are all done leaves the store. Spreading the work over
-  // frames keeps the per-frame time flat: the first frames of a sequence
-  // own ~1000 patches.
-  // With one_frame, stops after the first frame has left.
-  void bake_leaving(double budget, bool one_frame = false) {
-    while (!store.empty() && store.front().leaving) {
-      StoredFrame& sf = store.front();
-      std::vector<int> chunk;
-      while (sf.next_bake < sf.bake.size() && budget > 0) {
-        const int id = sf.bake[sf.next_bake++];
-        const Face& f = faces[id];
-        // The view may have been dropped for better ones since.
-        if (!std::any_of(f.views.begin(), f.views.end(), [&](const TexView& v) { return v.seq == sf.seq; })) continue;
-        if (std::find(chunk.begin(), chunk.end(), id) != chunk.end()) continue;
-        budget -= bake_cost(f, sf.seq);
-        chunk.push_back(id);
-      }
-      texture_faces(chunk, packer, opt.texture_enhanced() ? &pages_enhanced : nullptr,
-                    opt.texture_raw() ? &pages_raw : nullptr,
-                    [this, seq = sf.seq](int id, const Baked& b) {
-                      Face& f = faces[id];
-                      if (f.blended == 0) {
-                        f.ref = b.ref;
-                        f.rect = b.rect;
-                        f.slot = b.slot;
-                        f.uv = patch_uvs(b);
-                      }
-                      f.blended += b.views;
-                      f.blend_w += b.weight;
-                      f.views.erase(std::remove_if(f.views.begin(), f.views.end(),
-                                                   [seq](const TexView& v) { return v.seq == seq; }),
-                                    f.views.end());
-                      if (f.views.empty()) f.views.shrink_to_fit();
-                    },
-                    nullptr, sf.seq, &cleared_enhanced, &cleared_raw);
-      if (sf.next_bake < sf.bake.size()) return;  // budget spent
-      store.pop_front();
-      if (one_frame) return;
-    }
+  // The colour scale that brings `img` to the map's exposure
+  // (exposure_gain over the window vertices seen in it). Vertex colours are
+  // themselves scaled so, which holds the map at the first frame's exposure.
+  double frame_exposure_gain(const cv::Mat& img, std::array<uint8_t, 3> Vertex::*rgb) const {
+    std::vector<ColourPair> pairs;
+    pairs.reserve(local.size());
+    for (const LocalVertex& lv : local)
+      if (lv.in_image) pairs.push_back({vertices[lv.id].*rgb, rgb_at(img, lv.px_raw)});
+    return exposure_gain(pairs);
   }
 
   void update_poses(const std::map<int, Pose>& poses) {
@@ -619,7 +318,7 @@ struct MeshMapper::Impl {
       if (it->second.T_world_anchor.matrix() == T.matrix()) continue;
       it->second.T_world_anchor = T;
       for (int v : it->second.vertices) vertices[v].p_world = T * vertices[v].p_anchor;
-      for (int f : it->second.faces) reindex(f);
+      for (int f : it->second.faces) final_faces.move(f, centroid(faces[static_cast<size_t>(f)]));
     }
   }
 
@@ -652,47 +351,44 @@ struct MeshMapper::Impl {
     return model;
   }
 
-  MappingFrameStats integrate(const MapperInput& input) {
-    Stopwatch watch;
-    const double cpu0 = thread_cpu_ms();
-    MappingFrameStats st;
-    st.frame = input.frame_index;
-    st.stamp = input.stamp_s;
+
+  // Refuses a frame whose images or poses cannot be mapped.
+  void check_input(const MapperInput& input) const {
     check_image(input.color, CV_8UC3, camera, "colour", input.frame_index);
     check_image(input.depth_m, CV_32FC1, camera, "depth", input.frame_index);
     if (!input.color_raw.empty()) check_image(input.color_raw, CV_8UC3, camera, "raw colour", input.frame_index);
     if (!finite_pose(input.T_world_cam) || !finite_pose(input.T_world_anchor))
       throw Error(fmt::format("mapping: frame {}: non-finite pose", input.frame_index));
-    // The frame's corner response and grey image (the refinement's too).
-    const CornerImage corners = compute_corner_image(input.color, opt);
-    // Pose refinement (MappingOptions::refine_poses): the given pose,
-    // corrected as the previous frame was, is aligned to the window.
-    MapperInput refined;
-    if (opt.refine_poses) {
-      refined = input;
-      // The depth image is aligned, at its own pose when it has one; the
-      // colour pose takes the same correction.
-      const Pose given_depth = input.T_world_cam_depth ? *input.T_world_cam_depth : input.T_world_cam;
-      const Pose predicted = correction * given_depth;
-      PoseRefineOptions ro;
-      ro.sigma_t_m = opt.refine_sigma_t_m;
-      ro.sigma_r_rad = opt.refine_sigma_r_deg * M_PI / 180.0;
-      const PoseRefineResult rr = refine_pose_to_model(window_model(predicted.translation()), input.depth_m, camera,
-                                                       predicted, ro, corners.gray);
-      correction = rr.T_world_cam * given_depth.inverse();
-      refined.T_world_cam = correction * input.T_world_cam;
-      if (input.T_world_cam_depth) refined.T_world_cam_depth = rr.T_world_cam;
-      // With external poses each frame is its own anchor at its own pose.
-      if (input.T_world_anchor.matrix() == input.T_world_cam.matrix()) refined.T_world_anchor = refined.T_world_cam;
-      st.refine_points = rr.applied ? rr.points : 0;
-      st.refine_mm = rr.applied ? 1000.0 * rr.correction_m : 0.0;
-      st.refine_deg = rr.applied ? rr.correction_rad * 180.0 / M_PI : 0.0;
-    }
-    const MapperInput& in = opt.refine_poses ? refined : input;
-    st.T_world_cam = in.T_world_cam;
-    const cv::Mat& raw_img = in.color_raw.empty() ? in.color : in.color_raw;
+  }
 
-    // The anchor: the newest pose of a known keyframe wins (moves its vertices).
+  // Pose refinement (MappingOptions::refine_poses): the given pose,
+  // corrected as the previous frame was, is aligned to the window. Returns
+  // the input with the refined poses.
+  MapperInput refine_pose(const MapperInput& input, const CornerImage& corners, MappingFrameStats* st) {
+    MapperInput refined = input;
+    // The depth image is aligned, at its own pose when it has one; the
+    // colour pose takes the same correction.
+    const Pose given_depth = input.T_world_cam_depth ? *input.T_world_cam_depth : input.T_world_cam;
+    const Pose predicted = correction * given_depth;
+    PoseRefineOptions ro;
+    ro.sigma_t_m = opt.refine_sigma_t_m;
+    ro.sigma_r_rad = opt.refine_sigma_r_deg * M_PI / 180.0;
+    const PoseRefineResult rr =
+        refine_pose_to_model(window_model(predicted.translation()), input.depth_m, camera, predicted, ro, corners.gray);
+    correction = rr.T_world_cam * given_depth.inverse();
+    refined.T_world_cam = correction * input.T_world_cam;
+    if (input.T_world_cam_depth) refined.T_world_cam_depth = rr.T_world_cam;
+    // With external poses each frame is its own anchor at its own pose.
+    if (input.T_world_anchor.matrix() == input.T_world_cam.matrix()) refined.T_world_anchor = refined.T_world_cam;
+    st->refine_points = rr.applied ? rr.points : 0;
+    st->refine_mm = rr.applied ? 1000.0 * rr.correction_m : 0.0;
+    st->refine_deg = rr.applied ? rr.correction_rad * 180.0 / M_PI : 0.0;
+    return refined;
+  }
+
+  // The frame's anchor (the newest pose of a known keyframe wins and moves
+  // its vertices), poses, rolling shutter and sequence number.
+  Frame begin_frame(const MapperInput& in, double sharpness) {
     auto ait = anchors.find(in.anchor_id);
     if (ait == anchors.end()) {
       anchors[in.anchor_id].T_world_anchor = in.T_world_anchor;
@@ -701,49 +397,54 @@ struct MeshMapper::Impl {
     }
     if (in.T_world_cam_depth && !finite_pose(*in.T_world_cam_depth))
       throw Error(fmt::format("mapping: frame {}: non-finite depth pose", in.frame_index));
-    // Geometry (depth) and texture (colour) may be seen at different times.
-    const bool split = in.T_world_cam_depth.has_value();
-    const Pose T_world_camd = split ? *in.T_world_cam_depth : in.T_world_cam;
-    const Pose T_cam_world = T_world_camd.inverse();
-    const Pose T_camc_world = in.T_world_cam.inverse();
-    const Pose T_camc_camd = T_camc_world * T_world_camd;
-    const Pose T_anchor_world = in.T_world_anchor.inverse();
-    const int seq = next_seq++;
-    // Rolling shutter: every row at its own pose (both images; rows are raw rows).
-    RollingShutter rs;
-    rs.line_s = opt.rolling_shutter_line_s;
-    rs.mid_row = 0.5 * camera.height();
-    rs.height = camera.height();
-    rs.omega_cam_rad_s = in.omega_cam_rad_s;
-    rs.v_cam_m_s = in.v_cam_m_s;
-    const bool rs_on = rs.active();
-    const auto raw_row = [this](const Eigen::Vector3d& p) { return camera.project(p).y(); };
-    // A point in a camera at its pose time -> in the camera of the row that sees it.
-    const auto seen = [&](const Eigen::Vector3d& p) { return rs_on ? to_row_camera(rs, p, raw_row) : p; };
+    Frame fr;
+    fr.in = &in;
+    fr.raw_img = in.color_raw.empty() ? &in.color : &in.color_raw;
+    fr.split = in.T_world_cam_depth.has_value();
+    fr.T_world_camd = fr.split ? *in.T_world_cam_depth : in.T_world_cam;
+    fr.T_cam_world = fr.T_world_camd.inverse();
+    fr.T_camc_world = in.T_world_cam.inverse();
+    fr.T_camc_camd = fr.T_camc_world * fr.T_world_camd;
+    fr.T_anchor_world = in.T_world_anchor.inverse();
+    fr.seq = next_seq++;
+    fr.rs.line_s = opt.rolling_shutter_line_s;
+    fr.rs.mid_row = 0.5 * camera.height();
+    fr.rs.height = camera.height();
+    fr.rs.omega_cam_rad_s = in.omega_cam_rad_s;
+    fr.rs.v_cam_m_s = in.v_cam_m_s;
+    fr.rs_on = fr.rs.active();
+    fr.sharp = opt.sharpness_weight > 0 ? std::pow(std::max(sharpness, 1e-3), opt.sharpness_weight) : 1.0;
+    return fr;
+  }
 
-    const double sharp = opt.sharpness_weight > 0 ? std::pow(std::max(corners.sharpness, 1e-3), opt.sharpness_weight) : 1.0;
-    const int W = camera.width(), H = camera.height();
-
-    // 1. Project the window's vertices into this frame. Faces not seen for
-    // N frames leave the window: they are final (their texture is baked
-    // when their best view's image leaves the store) and, with revisits,
-    // indexed; the final faces this frame's depth confirms come back.
-    local.clear();
+  // Step 1a: faces not seen for N frames leave the window: they are final
+  // (their texture is baked when their best view's image leaves the store)
+  // and, with revisits, indexed; the final faces this frame's depth
+  // confirms come back. Returns how many came back.
+  int update_window(const Frame& fr) {
+    const int seq = fr.seq;
     window_faces.erase(std::remove_if(window_faces.begin(), window_faces.end(),
                                       [&](int f) {
                                         if (faces[f].last_seen_seq >= seq - opt.window_frames) return false;
                                         faces[f].in_window = false;
-                                        faces[f].revisit_rebake = false;
-                                        if (opt.revisit) index_final(f);
+                                        texture.set_revisit_rebake(f, false);
+                                        if (opt.revisit) final_faces.insert(f, centroid(faces[f]));
                                         return true;
                                       }),
                        window_faces.end());
-    if (opt.revisit) st.revisited = revisit_final_faces(in.depth_m, T_world_camd, T_cam_world, seq);
-    StoredFrame sf;
-    sf.seq = seq;
-    st.window_triangles = static_cast<int>(window_faces.size());
+    return opt.revisit ? revisit_final_faces(fr.in->depth_m, fr.T_world_camd, fr.T_cam_world, seq) : 0;
+  }
+
+  // Step 1b: projects the window's vertices into this frame (`local`):
+  // where they fall, whether the measured depth hides them, and whether
+  // they can give a texture view.
+  void project_window(const Frame& fr) {
+    const MapperInput& in = *fr.in;
+    const int seq = fr.seq;
+    const int W = camera.width(), H = camera.height();
     const double border = opt.view_border_px;
     const double reach = opt.min_dist_to_projected_px;
+    local.clear();
     for (int f : window_faces)
       for (int k = 0; k < 3; ++k) {
         Vertex& v = vertices[faces[f].v[k]];
@@ -752,8 +453,8 @@ struct MeshMapper::Impl {
         v.local = static_cast<int>(local.size());
         LocalVertex lv;
         lv.id = faces[f].v[k];
-        lv.p_cam = T_cam_world * v.p_world;
-        const Eigen::Vector3d p_row = seen(lv.p_cam);
+        lv.p_cam = fr.T_cam_world * v.p_world;
+        const Eigen::Vector3d p_row = seen(fr, lv.p_cam);
         const double z = p_row.z();
         if (z > 1e-6 && lv.p_cam.z() > 1e-6) {
           lv.px_undist = camera.project_undistorted(p_row);
@@ -771,14 +472,14 @@ struct MeshMapper::Impl {
             lv.front = true;
             lv.visible = x >= -reach && y >= -reach && x <= W - 1 + reach && y <= H - 1 + reach;
           }
-          if (!split) {
+          if (!fr.split) {
             lv.p_cam_tex = lv.p_cam;
             lv.px_tex_undist = lv.px_undist;
             lv.in_view = lv.in_view && x >= border && y >= border && x <= W - 1 - border && y <= H - 1 - border;
           } else if (lv.in_view) {
-            lv.p_cam_tex = T_camc_world * v.p_world;
+            lv.p_cam_tex = fr.T_camc_world * v.p_world;
             lv.in_view = false;
-            const Eigen::Vector3d p_tex_row = seen(lv.p_cam_tex);
+            const Eigen::Vector3d p_tex_row = seen(fr, lv.p_cam_tex);
             if (lv.p_cam_tex.z() > 1e-6 && p_tex_row.z() > 1e-6) {
               lv.px_tex_undist = camera.project_undistorted(p_tex_row);
               const Eigen::Vector2d r = camera.project(p_tex_row);
@@ -788,14 +489,12 @@ struct MeshMapper::Impl {
         }
         local.push_back(lv);
       }
+  }
 
-    // Exposure: the gain of this frame against the map's colours.
-    if (opt.exposure_compensation) {
-      sf.gain_enhanced = exposure_gain(in.color, &Vertex::rgb_enhanced);
-      sf.gain_raw = opt.texture_raw() ? exposure_gain(raw_img, &Vertex::rgb_raw) : 1.0;
-    }
-
-    // 2. Visible window faces: texture candidates, and binned for eq. 4.
+  // Step 2: the visible window faces: each is seen again (stays in the
+  // window), gives a texture view when it is whole in view, and is binned
+  // for eq. 4. Returns them; the bins hold indices into it.
+  std::vector<int> visible_window_faces(const Frame& fr) {
     for (auto& b : bins) b.clear();
     std::vector<int> visible_faces;
     for (int f : window_faces) {
@@ -805,14 +504,14 @@ struct MeshMapper::Impl {
       const LocalVertex& c = local[vertices[face.v[2]].local];
       // A face partly in view still covers what it covers (eq. 4), and stays in the window.
       if (!(a.front && b.front && c.front) || !(a.in_image || b.in_image || c.in_image)) continue;
-      face.last_seen_seq = seq;
+      face.last_seen_seq = fr.seq;
       if (a.in_view && b.in_view && c.in_view) {
         TexView v;
-        v.seq = seq;
+        v.seq = fr.seq;
         v.resolution = view_resolution({a.p_cam_tex, b.p_cam_tex, c.p_cam_tex});
-        v.score = v.resolution < 0 ? -1 : v.resolution * sharp;
+        v.score = v.resolution < 0 ? -1 : v.resolution * fr.sharp;
         v.px = {a.px_tex_undist, b.px_tex_undist, c.px_tex_undist};
-        record_view(f, v, sf);
+        texture.record_view(f, v);
       }
       const int id = static_cast<int>(visible_faces.size());
       visible_faces.push_back(f);
@@ -824,38 +523,38 @@ struct MeshMapper::Impl {
       for (int by = bin_y(y0); by <= bin_y(y1); ++by)
         for (int bx = bin_x(x0); bx <= bin_x(x1); ++bx) bins[static_cast<size_t>(by) * bins_nx + bx].push_back(id);
     }
+    return visible_faces;
+  }
 
-    // 3. Sample new points away from the visible window vertices.
+  // Step 3: samples new points away from the visible window vertices, with
+  // a robust depth, and not on a visible face's plane (eq. 4). Returns the
+  // Delaunay input: the visible window vertices, then the new points.
+  TriangulationInput sample_new_points(const Frame& fr, const CornerImage& corners,
+                                       const std::vector<int>& visible_faces, MappingFrameStats* st) const {
+    const MapperInput& in = *fr.in;
+    TriangulationInput t;
     std::vector<Eigen::Vector2d> occupied;
-    std::vector<int> tri_local;  // local index of each Delaunay input point that is a window vertex
-    std::vector<Eigen::Vector2d> pts2d;
     for (int i = 0; i < static_cast<int>(local.size()); ++i)
       if (local[i].visible) {
         occupied.push_back(local[i].px_raw);
-        tri_local.push_back(i);
-        pts2d.push_back(local[i].px_undist);
+        t.tri_local.push_back(i);
+        t.pts2d.push_back(local[i].px_undist);
       }
-    st.window_vertices = static_cast<int>(tri_local.size());
+    st->window_vertices = static_cast<int>(t.tri_local.size());
     const std::vector<Eigen::Vector2d> corners_px = select_corners(corners, occupied, opt);
-    st.sampled = static_cast<int>(corners_px.size());
-    struct NewPoint {
-      Eigen::Vector2d px_raw, px_undist;
-      Eigen::Vector3d p_cam;
-      int vertex = -1;  // global id once used by a kept face
-    };
-    std::vector<NewPoint> fresh;
-    fresh.reserve(corners_px.size());
+    st->sampled = static_cast<int>(corners_px.size());
+    t.fresh.reserve(corners_px.size());
     for (const Eigen::Vector2d& px : corners_px) {
       double d = 0;
       if (robust_depth(in.depth_m, px, opt, &d) != DepthVerdict::kOk) {
-        ++st.rejected_depth;
+        ++st->rejected_depth;
         continue;
       }
       NewPoint np;
       np.px_raw = px;
       np.px_undist = camera.undistort_point(px);
       np.p_cam = camera.unproject_undistorted(np.px_undist, d);  // in the camera of its row
-      if (rs_on) np.p_cam = rs.T_cam_camrow(px.y()) * np.p_cam;  // in the camera at the pose time
+      if (fr.rs_on) np.p_cam = fr.rs.T_cam_camrow(px.y()) * np.p_cam;  // in the camera at the pose time
       // eq. 4: inside a projected triangle, keep only if off its plane.
       bool near_plane = false;
       const double dmin = opt.d_min_m + opt.d_min_rel * d;
@@ -871,135 +570,176 @@ struct MeshMapper::Impl {
         }
       }
       if (near_plane) {
-        ++st.rejected_plane;
+        ++st->rejected_plane;
         continue;
       }
-      fresh.push_back(np);
-      pts2d.push_back(np.px_undist);
+      t.fresh.push_back(np);
+      t.pts2d.push_back(np.px_undist);
     }
-    st.new_points = static_cast<int>(fresh.size());
+    st->new_points = static_cast<int>(t.fresh.size());
+    return t;
+  }
+
+  // Step 4: re-triangulates the window vertices with the new points and
+  // adds the triangles that use a new point (or fill a gap) and pass eq. 1-3
+  // and the overlap test; new points used become vertices.
+  void add_new_faces(const Frame& fr, const std::vector<int>& visible_faces, TriangulationInput* t,
+                     MappingFrameStats* st) {
+    const MapperInput& in = *fr.in;
+    const int seq = fr.seq;
+    const std::vector<int>& tri_local = t->tri_local;
+    const std::vector<Eigen::Vector2d>& pts2d = t->pts2d;
+    std::vector<NewPoint>& fresh = t->fresh;
+    const int nw = static_cast<int>(tri_local.size());
+    if (fresh.empty()) return;
+    const std::vector<Eigen::Vector3i> tris = delaunay_triangulate(pts2d);
+    for (const Eigen::Vector3i& tr : tris) {
+      if (tr[0] < nw && tr[1] < nw && tr[2] < nw) {  // only old vertices: new only where it fills a gap
+        if (!opt.fill_gaps) continue;
+        const LocalVertex &la = local[tri_local[tr[0]]], &lb = local[tri_local[tr[1]]], &lc = local[tri_local[tr[2]]];
+        if (!(la.in_image && lb.in_image && lc.in_image)) continue;
+        if (is_visible_face(la, lb, lc, visible_faces)) continue;  // most of them: an existing face
+      }
+      std::array<Eigen::Vector2d, 3> px;
+      std::array<Eigen::Vector3d, 3> pc;
+      for (int k = 0; k < 3; ++k) {
+        px[k] = pts2d[tr[k]];
+        pc[k] = tr[k] < nw ? local[tri_local[tr[k]]].p_cam : fresh[tr[k] - nw].p_cam;
+      }
+      switch (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel)) {
+        case TriangleVerdict::kRejected2d: ++st->rejected_2d; continue;
+        case TriangleVerdict::kRejectedEdge3d: ++st->rejected_edge_3d; continue;
+        case TriangleVerdict::kRejectedAngle: ++st->rejected_angle; continue;
+        case TriangleVerdict::kKept: break;
+      }
+      if (overlaps_window_surface(px, pc, visible_faces)) {
+        ++st->rejected_overlap;
+        continue;
+      }
+      Eigen::Vector3i tri = tr;
+      // Counter-clockwise seen from this camera: the normal faces it.
+      if ((pc[1] - pc[0]).cross(pc[2] - pc[0]).dot(pc[0]) > 0) {
+        std::swap(tri[1], tri[2]);
+        std::swap(px[1], px[2]);
+        std::swap(pc[1], pc[2]);
+      }
+      Face face;
+      for (int k = 0; k < 3; ++k) {
+        const int i = tri[k];
+        if (i < nw) {
+          face.v[k] = local[tri_local[i]].id;
+        } else {
+          NewPoint& np = fresh[i - nw];
+          if (np.vertex < 0) {
+            Vertex v;
+            v.p_world = fr.T_world_camd * np.p_cam;
+            v.p_anchor = fr.T_anchor_world * v.p_world;
+            v.anchor = in.anchor_id;
+            const Eigen::Vector2d px_c = fr.split ? camera.project(seen(fr, fr.T_camc_camd * np.p_cam)) : np.px_raw;
+            v.rgb_enhanced = scaled(rgb_at(in.color, px_c), fr.gain_enhanced);
+            v.rgb_raw = scaled(rgb_at(*fr.raw_img, px_c), fr.gain_raw);
+            np.vertex = static_cast<int>(vertices.size());
+            vertices.push_back(v);
+            anchors[in.anchor_id].vertices.push_back(np.vertex);
+          }
+          face.v[k] = np.vertex;
+        }
+      }
+      face.created_seq = face.last_seen_seq = seq;
+      face.in_window = true;
+      anchors[vertices[face.v[0]].anchor].faces.push_back(static_cast<int>(faces.size()));
+      TexView view;
+      view.seq = seq;
+      if (fr.split) {
+        std::array<Eigen::Vector3d, 3> pt;
+        for (int k = 0; k < 3; ++k) {
+          pt[k] = fr.T_camc_camd * pc[k];
+          const Eigen::Vector3d q = seen(fr, pt[k]);
+          px[k] = pt[k].z() > 1e-6 && q.z() > 1e-6 ? camera.project_undistorted(q) : px[k];
+        }
+        view.resolution = view_resolution(pt);
+      } else {
+        view.resolution = view_resolution(pc);
+      }
+      view.score = view.resolution < 0 ? -1 : view.resolution * fr.sharp;
+      view.px = px;
+      window_faces.push_back(static_cast<int>(faces.size()));
+      faces.push_back(face);
+      texture.add_face();
+      texture.record_view(static_cast<int>(faces.size()) - 1, view);
+      ++st->kept;
+    }
+  }
+
+  // Step 5: depth fusion: a window vertex seen again, with a measured depth
+  // near where it is predicted, moves to the running mean of its
+  // observations (each on the ray that sees it), so the surface agrees with
+  // all the frames that saw it rather than with the one that made it.
+  void fuse_depth(const Frame& fr) {
+    MappingOptions dopt = opt;
+    dopt.depth_window_radius_px = std::min(opt.depth_window_radius_px, 1);
+    for (LocalVertex& lv : local) {
+      if (!lv.in_image) continue;
+      Vertex& v = vertices[lv.id];
+      if (v.observations >= opt.fuse_observations) continue;
+      const Eigen::Vector3d p_row = seen(fr, lv.p_cam);
+      double d = 0;
+      if (p_row.z() <= 1e-6 || robust_depth(fr.in->depth_m, lv.px_raw, dopt, &d) != DepthVerdict::kOk) continue;
+      if (std::abs(d - p_row.z()) > opt.d_min_m + opt.d_min_rel * d) continue;
+      Eigen::Vector3d q = p_row * (d / p_row.z());
+      if (fr.rs_on) q = fr.rs.T_cam_camrow(lv.px_raw.y()) * q;
+      const Eigen::Vector3d q_world = fr.T_world_camd * q;
+      const double w = 1.0 / (v.observations + 1);
+      v.p_world = (1 - w) * v.p_world + w * q_world;
+      v.p_anchor = anchors[v.anchor].T_world_anchor.inverse() * v.p_world;
+      ++v.observations;
+    }
+  }
+
+  MappingFrameStats integrate(const MapperInput& input) {
+    Stopwatch watch;
+    const double cpu0 = thread_cpu_ms();
+    MappingFrameStats st;
+    st.frame = input.frame_index;
+    st.stamp = input.stamp_s;
+    check_input(input);
+    // The frame's corner response and grey image (the refinement's too).
+    const CornerImage corners = compute_corner_image(input.color, opt);
+    MapperInput refined;
+    if (opt.refine_poses) refined = refine_pose(input, corners, &st);
+    const MapperInput& in = opt.refine_poses ? refined : input;
+    st.T_world_cam = in.T_world_cam;
+    Frame fr = begin_frame(in, corners.sharpness);
+
+    // 1. Project the window's vertices into this frame, after faces not
+    // seen for N frames have left the window and revisited ones came back.
+    st.revisited = update_window(fr);
+    st.window_triangles = static_cast<int>(window_faces.size());
+    project_window(fr);
+
+    // Exposure: the gain of this frame against the map's colours.
+    if (opt.exposure_compensation) {
+      fr.gain_enhanced = frame_exposure_gain(in.color, &Vertex::rgb_enhanced);
+      fr.gain_raw = opt.texture_raw() ? frame_exposure_gain(*fr.raw_img, &Vertex::rgb_raw) : 1.0;
+    }
+    texture.begin_frame(fr.seq, fr.gain_enhanced, fr.gain_raw);
+
+    // 2. Visible window faces: texture candidates, and binned for eq. 4.
+    const std::vector<int> visible_faces = visible_window_faces(fr);
+
+    // 3. Sample new points away from the visible window vertices.
+    TriangulationInput tri = sample_new_points(fr, corners, visible_faces, &st);
 
     // 4. Re-triangulate window vertices with the new points; keep the
     // triangles that use a new point and pass eq. 1-3.
-    const int nw = static_cast<int>(tri_local.size());
-    if (!fresh.empty()) {
-      const std::vector<Eigen::Vector3i> tris = delaunay_triangulate(pts2d);
-      for (const Eigen::Vector3i& t : tris) {
-        if (t[0] < nw && t[1] < nw && t[2] < nw) {  // only old vertices: new only where it fills a gap
-          if (!opt.fill_gaps) continue;
-          const LocalVertex &la = local[tri_local[t[0]]], &lb = local[tri_local[t[1]]], &lc = local[tri_local[t[2]]];
-          if (!(la.in_image && lb.in_image && lc.in_image)) continue;
-          if (is_visible_face(la, lb, lc, visible_faces)) continue;  // most of them: an existing face
-        }
-        std::array<Eigen::Vector2d, 3> px;
-        std::array<Eigen::Vector3d, 3> pc;
-        for (int k = 0; k < 3; ++k) {
-          px[k] = pts2d[t[k]];
-          pc[k] = t[k] < nw ? local[tri_local[t[k]]].p_cam : fresh[t[k] - nw].p_cam;
-        }
-        switch (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel)) {
-          case TriangleVerdict::kRejected2d: ++st.rejected_2d; continue;
-          case TriangleVerdict::kRejectedEdge3d: ++st.rejected_edge_3d; continue;
-          case TriangleVerdict::kRejectedAngle: ++st.rejected_angle; continue;
-          case TriangleVerdict::kKept: break;
-        }
-        if (overlaps_window_surface(px, pc, visible_faces)) {
-          ++st.rejected_overlap;
-          continue;
-        }
-        Eigen::Vector3i tri = t;
-        // Counter-clockwise seen from this camera: the normal faces it.
-        if ((pc[1] - pc[0]).cross(pc[2] - pc[0]).dot(pc[0]) > 0) {
-          std::swap(tri[1], tri[2]);
-          std::swap(px[1], px[2]);
-          std::swap(pc[1], pc[2]);
-        }
-        Face face;
-        for (int k = 0; k < 3; ++k) {
-          const int i = tri[k];
-          if (i < nw) {
-            face.v[k] = local[tri_local[i]].id;
-          } else {
-            NewPoint& np = fresh[i - nw];
-            if (np.vertex < 0) {
-              Vertex v;
-              v.p_world = T_world_camd * np.p_cam;
-              v.p_anchor = T_anchor_world * v.p_world;
-              v.anchor = in.anchor_id;
-              const Eigen::Vector2d px_c = split ? camera.project(seen(T_camc_camd * np.p_cam)) : np.px_raw;
-              v.rgb_enhanced = scaled(rgb_at(in.color, px_c), sf.gain_enhanced);
-              v.rgb_raw = scaled(rgb_at(raw_img, px_c), sf.gain_raw);
-              np.vertex = static_cast<int>(vertices.size());
-              vertices.push_back(v);
-              anchors[in.anchor_id].vertices.push_back(np.vertex);
-            }
-            face.v[k] = np.vertex;
-          }
-        }
-        face.created_seq = face.last_seen_seq = seq;
-        face.in_window = true;
-        anchors[vertices[face.v[0]].anchor].faces.push_back(static_cast<int>(faces.size()));
-        TexView view;
-        view.seq = seq;
-        if (split) {
-          std::array<Eigen::Vector3d, 3> pt;
-          for (int k = 0; k < 3; ++k) {
-            pt[k] = T_camc_camd * pc[k];
-            const Eigen::Vector3d q = seen(pt[k]);
-            px[k] = pt[k].z() > 1e-6 && q.z() > 1e-6 ? camera.project_undistorted(q) : px[k];
-          }
-          view.resolution = view_resolution(pt);
-        } else {
-          view.resolution = view_resolution(pc);
-        }
-        view.score = view.resolution < 0 ? -1 : view.resolution * sharp;
-        view.px = px;
-        window_faces.push_back(static_cast<int>(faces.size()));
-        faces.push_back(face);
-        record_view(static_cast<int>(faces.size()) - 1, view, sf);
-        ++st.kept;
-      }
-    }
+    add_new_faces(fr, visible_faces, &tri, &st);
 
-    // 5. Depth fusion: a window vertex seen again, with a measured depth
-    // near where it is predicted, moves to the running mean of its
-    // observations (each on the ray that sees it), so the surface agrees with
-    // all the frames that saw it rather than with the one that made it.
-    if (opt.fuse_observations > 1) {
-      MappingOptions dopt = opt;
-      dopt.depth_window_radius_px = std::min(opt.depth_window_radius_px, 1);
-      for (LocalVertex& lv : local) {
-        if (!lv.in_image) continue;
-        Vertex& v = vertices[lv.id];
-        if (v.observations >= opt.fuse_observations) continue;
-        const Eigen::Vector3d p_row = seen(lv.p_cam);
-        double d = 0;
-        if (p_row.z() <= 1e-6 || robust_depth(in.depth_m, lv.px_raw, dopt, &d) != DepthVerdict::kOk) continue;
-        if (std::abs(d - p_row.z()) > opt.d_min_m + opt.d_min_rel * d) continue;
-        Eigen::Vector3d q = p_row * (d / p_row.z());
-        if (rs_on) q = rs.T_cam_camrow(lv.px_raw.y()) * q;
-        const Eigen::Vector3d q_world = T_world_camd * q;
-        const double w = 1.0 / (v.observations + 1);
-        v.p_world = (1 - w) * v.p_world + w * q_world;
-        v.p_anchor = anchors[v.anchor].T_world_anchor.inverse() * v.p_world;
-        ++v.observations;
-      }
-    }
+    // 5. Depth fusion of the window vertices seen again.
+    if (opt.fuse_observations > 1) fuse_depth(fr);
 
     // 6. Keep this frame's images while it may be a best view; bake the
     // patches of the image that leaves.
-    if (opt.texture_enhanced()) sf.enhanced = in.color.clone();
-    if (opt.texture_raw()) sf.raw = raw_img.clone();
-    store.push_back(std::move(sf));
-    int leaving = 0;
-    for (size_t k = 0; k < store.size(); ++k) {
-      if (static_cast<int>(store.size() - k) <= opt.window_frames) break;
-      if (!store[k].leaving) start_leaving(store[k]);
-      ++leaving;
-    }
-    // Too many frames waiting: the oldest ones are baked whole.
-    for (; leaving > kMaxLeaving; --leaving) bake_leaving(std::numeric_limits<double>::infinity(), true);
-    bake_leaving(opt.bake_texels_per_frame > 0 ? opt.bake_texels_per_frame : std::numeric_limits<double>::infinity());
+    texture.end_frame(in.color, *fr.raw_img);
 
     st.vertices = vertices.size();
     st.triangles = faces.size();
@@ -1020,29 +760,11 @@ struct MeshMapper::Impl {
     for (const Face& f : faces) m.faces.push_back(f.v);
     const bool textured = source == TextureSource::kEnhanced ? opt.texture_enhanced() : opt.texture_raw();
     if (!textured || faces.empty()) return m;
-    m.face_uvs.resize(faces.size());
-    m.face_page.resize(faces.size());
-    std::vector<int> pending;
-    for (size_t i = 0; i < faces.size(); ++i) {
-      m.face_uvs[i] = faces[i].uv;
-      m.face_page[i] = faces[i].slot.page;
-      if (faces[i].pending()) pending.push_back(static_cast<int>(i));
-    }
-    clear_all_pages();
-    std::vector<cv::Mat> pages = source == TextureSource::kEnhanced ? pages_enhanced : pages_raw;  // shallow
-    AtlasPacker pk = packer;
-    std::vector<bool> cloned;
-    texture_faces(pending, pk, source == TextureSource::kEnhanced ? &pages : nullptr,
-                  source == TextureSource::kRaw ? &pages : nullptr,
-                  [&](int id, const Baked& b) {
-                    m.face_uvs[id] = faces[id].blended > 0 ? faces[id].uv : patch_uvs(b);
-                    m.face_page[id] = b.slot.page;
-                  },
-                  &cloned);
-    m.pages = std::move(pages);
+    texture.texture_mesh(source, &m);
     return m;
   }
 };
+
 
 MeshMapper::MeshMapper(const PinholeCamera& camera, const MappingOptions& options)
     : impl_(std::make_unique<Impl>(camera, options)) {}

@@ -30,6 +30,9 @@
 //
 // Anchoring: every vertex is stored in the frame of the keyframe (anchor) it
 // was made in; update_poses() moves the vertices of re-optimised anchors.
+//
+// The parts: texture_scheduler.h (views, image store, bakes),
+// final_face_index.h (the revisit index), exposure.h (exposure gain).
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -41,6 +44,7 @@
 #include "seamesh/core/mesh.h"
 #include "seamesh/core/pose.h"
 #include "seamesh/mapping/mapping_options.h"
+#include "seamesh/mapping/texture_scheduler.h"
 
 namespace seamesh {
 
@@ -52,7 +56,7 @@ struct MapperInput {
   cv::Mat depth_m;    // CV_32F metres, NaN = none, registered to the raw image
   Pose T_world_cam = Pose::Identity();  // at the colour image's time (stamp_s)
   // Pose at the depth image's time. Kinect-style sensors capture depth up to
-  // ~15 ms away from colour (RgbdFrame::depth_stamp_s); during a fast
+  // some milliseconds away from colour (RgbdFrame::depth_stamp_s); during a fast
   // rotation that is several pixels, and back-projecting depth with the
   // colour pose bends the mesh off the surface. When set, depth is
   // back-projected and tested for occlusion with it, and colour (texture
@@ -109,8 +113,6 @@ struct MappingFrameStats {
 // Header line and one row of mapping.csv (no newline).
 std::string mapping_csv_header();
 std::string mapping_csv_row(const MappingFrameStats& s);
-
-enum class TextureSource { kEnhanced, kRaw };
 
 class MeshMapper {
  public:
