@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
@@ -21,6 +20,7 @@
 #include "seamesh/mapping/map_outputs.h"
 #include "seamesh/mapping/mesh_mapper.h"
 #include "seamesh/pipeline/bounded_queue.h"
+#include "seamesh/pipeline/run_outputs.h"
 #include "seamesh/render/rasterizer.h"
 #include "seamesh/render/rolling_shutter.h"
 #include "seamesh/report/report.h"
@@ -33,50 +33,6 @@ namespace fs = std::filesystem;
 
 namespace seamesh {
 namespace {
-
-// The q-quantile, linear between order statistics (numpy's default); 0 for none.
-double quantile_of(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double x = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(x);
-  return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
-}
-
-// The middle value, or the mean of the two middle ones.
-double median_of(const std::vector<double>& v) { return quantile_of(v, 0.5); }
-
-// Everything known about one frame once it has gone through the stages.
-struct FrameRecord {
-  int frame = -1;
-  double stamp_s = 0;
-  double enhance_ms = 0, track_ms = 0, local_mapping_ms = 0, map_ms = 0;
-  TrackingState state = TrackingState::kNotInitialized;
-  std::string reason;
-  std::string method;  // TrackResult::method
-  int features = 0, matches = 0, inliers = 0;
-  int keyframe_id = -1;
-  bool processed = false;  // went through tracking (false: dropped before it)
-  bool tracked = false, mapped = false;
-  // Frame arrival (the player's release, or the load in sequential mode) to
-  // the pose, ms; and the frames queued behind this one when enhancement
-  // took it.
-  double latency_ms = 0;
-  int queue_depth = 0;
-  // Why the frame, or its meshing, was dropped (kDrop*); empty: not dropped.
-  std::string drop;
-  double track_gain = 1.0;  // the tracker's luma map (TrackImageMaker): gain, then offset
-  double track_lo = 0.0;
-  double total_ms() const { return enhance_ms + track_ms + local_mapping_ms + map_ms; }
-};
-
-// Why a frame was dropped. Before tracking: "forced" (Pipeline.drop_every)
-// or "tracking_behind" (a newer frame arrived while it waited for
-// enhancement and tracking). After tracking: "mapping_behind" (tracked, not meshed: the mesh
-// stage was behind; keyframes are never dropped there).
-constexpr const char* kDropForced = "forced";
-constexpr const char* kDropTrackingBehind = "tracking_behind";
-constexpr const char* kDropMappingBehind = "mapping_behind";
 
 // A frame as the sensor delivered it, with its arrival time.
 struct Delivery {
@@ -543,29 +499,6 @@ class Runner {
     map_size_queue_ = nullptr;
   }
 
-  // timings.csv has a row for every frame that arrived, dropped ones
-  // included; tracking.csv one for every frame tracking saw.
-  void write_csvs(const std::vector<FrameRecord>& records) {
-    std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop\n";
-    std::string k =
-        "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms,track_image,track_gain,"
-        "track_lo,method\n";
-    for (const auto& r : records) {
-      t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{}\n", r.frame, r.stamp_s, r.enhance_ms,
-                       r.track_ms + r.local_mapping_ms, r.map_ms, r.total_ms(), r.latency_ms, r.queue_depth,
-                       r.drop.empty() ? "none" : r.drop);
-      if (!r.processed) continue;
-      std::string reason = r.reason;
-      std::replace(reason.begin(), reason.end(), ',', ';');
-      k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{}\n", r.frame, r.stamp_s,
-                       to_string(r.state), reason, r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms,
-                       r.local_mapping_ms, track_image_.mode(), r.track_gain, r.track_lo,
-                       r.method.empty() ? "none" : r.method);
-    }
-    write_file_atomic((fs::path(write_dir_) / "timings.csv").string(), t);
-    write_file_atomic((fs::path(write_dir_) / "tracking.csv").string(), k);
-  }
-
   // Every output of the run so far, written in full into a hidden folder
   // beside the others, then moved into the output folder in one burst
   // (commit_staged_files): a checkpoint, a second Ctrl-C or a crash leaves
@@ -596,36 +529,13 @@ class Runner {
     mapper_.update_poses(kf_poses_);
     write_tum((fs::path(write_dir_) / "trajectory.tum").string(), est);
     write_tum((fs::path(write_dir_) / "keyframes.tum").string(), tracker_.keyframe_trajectory());
-    write_csvs(records);
+    write_timings_csv((fs::path(write_dir_) / "timings.csv").string(), records);
+    write_tracking_csv((fs::path(write_dir_) / "tracking.csv").string(), records, track_image_.mode());
     const MapOutputPaths paths = write_map_outputs(write_dir_, mapper_, est, map_stats_);
     summary_.keyframes = tracker_.num_keyframes();
     summary_.vertices = paths.vertices;
     summary_.triangles = paths.triangles;
-    std::vector<double> e, t, m, tot, inl, lat;
-    summary_.dropped = summary_.forced_drops = summary_.map_dropped = 0;
-    for (const auto& r : records) {
-      if (r.drop == kDropMappingBehind) ++summary_.map_dropped;
-      if (!r.processed) {
-        ++summary_.dropped;
-        if (r.drop == kDropForced) ++summary_.forced_drops;
-        continue;
-      }
-      if (r.tracked) {
-        inl.push_back(r.inliers);
-        lat.push_back(r.latency_ms);
-      }
-      e.push_back(r.enhance_ms);
-      t.push_back(r.track_ms + r.local_mapping_ms);
-      if (r.mapped) m.push_back(r.map_ms);
-      tot.push_back(r.total_ms());
-    }
-    summary_.median_enhance_ms = median_of(e);
-    summary_.median_track_ms = median_of(t);
-    summary_.median_map_ms = median_of(m);
-    summary_.median_total_ms = median_of(tot);
-    summary_.median_inliers = median_of(inl);
-    summary_.median_latency_ms = median_of(lat);
-    summary_.p99_latency_ms = quantile_of(lat, 0.99);
+    summarise_records(records, &summary_);
     if (!final_write) return;
 
     Trajectory gt_aligned;
@@ -651,123 +561,21 @@ class Runner {
         spdlog::warn("ATE not computed: {}", ex.what());
       }
     }
-    const std::vector<std::string> previews = write_previews();
-    write_summary_json(paths);
-    write_report(records, est, gt_aligned, paths, previews);
-  }
-
-  std::vector<std::string> write_previews() {
-    std::vector<std::string> out;
-    const TexturedMesh mesh = mapper_.build_mesh(TextureSource::kEnhanced);
-    if (mesh.num_faces() == 0) return out;
-    ensure_directory((fs::path(write_dir_) / "previews").string());
-    const PreviewView views[2] = {PreviewView{}, [] {
-                                    PreviewView v;
-                                    v.azimuth_deg += 60.0;
-                                    return v;
-                                  }()};
-    for (int k = 0; k < 2; ++k) {
-      const RenderResult r = render_preview(mesh, o_.preview_width, o_.preview_height, views[k]);
-      const std::string p = (fs::path(write_dir_) / "previews" / fmt::format("preview_{}.png", k)).string();
-      write_png(p, r.color);
-      out.push_back(p);
-    }
-    return out;
-  }
-
-  nlohmann::json stats_json(const ErrorStats& s) {
-    return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std},
-            {"min", s.min},   {"max", s.max},   {"sse", s.sse}};
-  }
-
-  void write_summary_json(const MapOutputPaths& paths) {
-    nlohmann::json j;
-    j["dataset"] = ds_.root();
-    j["format"] = ds_.format();
-    j["enhance"] = summary_.enhance_method;
-    j["mode"] = o_.realtime ? "realtime" : "sequential";
-    j["camera"] = {{"width", cam_.width()}, {"height", cam_.height()}, {"fx", cam_.fx()},
-                   {"fy", cam_.fy()},       {"cx", cam_.cx()},         {"cy", cam_.cy()}};
-    j["frames"] = summary_.frames;
-    j["processed"] = summary_.processed;
-    j["tracked"] = summary_.tracked;
-    j["lost"] = summary_.lost;
-    j["rate"] = o_.rate;
-    j["dropped"] = summary_.dropped;
-    j["map_dropped"] = summary_.map_dropped;
-    j["drops"] = {{kDropForced, summary_.forced_drops},
-                  {kDropTrackingBehind, summary_.dropped - summary_.forced_drops},
-                  {kDropMappingBehind, summary_.map_dropped}};
-    j["latency_ms"] = {{"median", summary_.median_latency_ms}, {"p99", summary_.p99_latency_ms}};
-    j["interrupted"] = summary_.interrupted;
-    j["on_bad_frame"] = to_string(o_.on_bad_frame);
-    j["skipped_frames"] = summary_.skipped;
-    if (summary_.error)
-      j["error"] = {{"frame", summary_.error->frame}, {"message", summary_.error->message}};
-    else
-      j["error"] = nullptr;
-    j["keyframes"] = summary_.keyframes;
-    j["mesh"] = {{"vertices", paths.vertices}, {"triangles", paths.triangles}, {"atlas_pages", paths.pages}};
-    j["map_size"] = {{"keyframes", map_size_.keyframes()},
-                     {"point_cloud_points", map_size_.points()},
-                     {"voxels_1cm", map_size_.voxels()}};
-    j["median_ms"] = {{"enhance", summary_.median_enhance_ms},
-                      {"track", summary_.median_track_ms},
-                      {"map", summary_.median_map_ms},
-                      {"total", summary_.median_total_ms}};
-    j["median_inliers"] = summary_.median_inliers;
-    j["wall_s"] = summary_.wall_s;
-    if (summary_.ate) {
-      j["ate"] = stats_json(summary_.ate->stats);
-      j["ate"]["matched"] = summary_.ate->matched;
-      j["ate"]["align"] = "se3";
-    } else {
-      j["ate"] = nullptr;
-    }
-    write_file_atomic((fs::path(write_dir_) / "summary.json").string(), j.dump(2) + "\n");
-  }
-
-  void write_report(const std::vector<FrameRecord>& records, const Trajectory& est, const Trajectory& gt_aligned, const MapOutputPaths& paths,
-                    const std::vector<std::string>& previews) {
-    ReportData d;
-    d.title = fmt::format("seamesh report: {}", fs::path(ds_.root()).filename().string());
-    d.dataset = ds_.root();
-    d.settings_text = settings_.effective_yaml();
-    d.summary = {{"frames", std::to_string(summary_.frames)},
-                 {"tracked", std::to_string(summary_.tracked)},
-                 {"lost", std::to_string(summary_.lost)},
-                 {"skipped (bad)", std::to_string(summary_.skipped)},
-                 {"keyframes", std::to_string(summary_.keyframes)},
-                 {"enhancement", summary_.enhance_method},
-                 {"mode", o_.realtime ? fmt::format("real-time at {}x the recorded rate", o_.rate) : "sequential"},
-                 {"dropped before tracking", fmt::format("{} ({} forced, {} tracking behind)", summary_.dropped,
-                                                         summary_.forced_drops, summary_.dropped - summary_.forced_drops)},
-                 {"meshing dropped (mesh stage behind)", std::to_string(summary_.map_dropped)},
-                 {"latency, arrival to pose", fmt::format("{:.1f} ms median, {:.1f} ms p99", summary_.median_latency_ms,
-                                                          summary_.p99_latency_ms)},
-                 {"median total ms/frame", fmt::format("{:.2f}", summary_.median_total_ms)}};
-    for (const auto& r : records) d.timings.push_back({r.frame, r.stamp_s, r.enhance_ms, r.track_ms + r.local_mapping_ms, r.map_ms});
-    d.estimate = est;
-    d.ground_truth = gt_aligned;
+    const std::vector<std::string> previews = write_previews(write_dir_, mapper_, o_.preview_width, o_.preview_height);
+    RunContext ctx;
+    ctx.dataset = &ds_;
+    ctx.camera = cam_;
+    ctx.options = o_;
+    ctx.mesh = paths;
+    ctx.map_size = &map_size_;
+    write_summary_json((fs::path(write_dir_) / "summary.json").string(), summary_, ctx);
+    FeatureCounts features;
     {
       std::lock_guard<std::mutex> lock(records_mutex_);
-      d.features = features_;
+      features = features_;
     }
-    MapSizeTable t;
-    t.mesh_vertices = paths.vertices;
-    t.mesh_triangles = paths.triangles;
-    std::error_code ec;
-    const auto bytes = fs::file_size(paths.ply, ec);
-    if (!ec) t.mesh_bytes = bytes;
-    t.point_cloud_points = map_size_.points();
-    t.point_cloud_bytes = map_size_.point_bytes();
-    t.voxels_1cm = map_size_.voxels();
-    t.voxel_bytes = map_size_.voxel_bytes();
-    d.map_size = t;
-    if (auto row = ate_row(summary_)) d.ate.push_back(*row);
-    for (const auto& r : compare_ate_) d.ate.push_back(r);
-    d.preview_pngs = previews;
-    write_report_html((fs::path(write_dir_) / "report.html").string(), d);
+    write_run_report((fs::path(write_dir_) / "report.html").string(), summary_, ctx, settings_, records, est,
+                     gt_aligned, features, compare_ate_, previews);
   }
 
   std::vector<AteRow> compare_ate_;

@@ -1,0 +1,206 @@
+#include "seamesh/pipeline/run_outputs.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "seamesh/core/atomic_file.h"
+#include "seamesh/render/rasterizer.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh {
+namespace {
+
+// The q-quantile, linear between order statistics (numpy's default); 0 for none.
+double quantile_of(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double x = q * (v.size() - 1);
+  const size_t i = static_cast<size_t>(x);
+  return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
+}
+
+// The middle value, or the mean of the two middle ones.
+double median_of(const std::vector<double>& v) { return quantile_of(v, 0.5); }
+
+nlohmann::json stats_json(const ErrorStats& s) {
+  return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std},
+          {"min", s.min},   {"max", s.max},   {"sse", s.sse}};
+}
+
+}  // namespace
+
+void write_timings_csv(const std::string& path, const std::vector<FrameRecord>& records) {
+  std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop\n";
+  for (const auto& r : records)
+    t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{}\n", r.frame, r.stamp_s, r.enhance_ms,
+                     r.track_ms + r.local_mapping_ms, r.map_ms, r.total_ms(), r.latency_ms, r.queue_depth,
+                     r.drop.empty() ? "none" : r.drop);
+  write_file_atomic(path, t);
+}
+
+void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>& records,
+                        const std::string& track_image_mode) {
+  std::string k =
+      "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms,track_image,track_gain,"
+      "track_lo,method\n";
+  for (const auto& r : records) {
+    if (!r.processed) continue;
+    std::string reason = r.reason;
+    std::replace(reason.begin(), reason.end(), ',', ';');
+    k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{}\n", r.frame, r.stamp_s,
+                     to_string(r.state), reason, r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms,
+                     r.local_mapping_ms, track_image_mode, r.track_gain, r.track_lo,
+                     r.method.empty() ? "none" : r.method);
+  }
+  write_file_atomic(path, k);
+}
+
+void summarise_records(const std::vector<FrameRecord>& records, RunSummary* s) {
+  std::vector<double> e, t, m, tot, inl, lat;
+  s->dropped = s->forced_drops = s->map_dropped = 0;
+  for (const auto& r : records) {
+    if (r.drop == kDropMappingBehind) ++s->map_dropped;
+    if (!r.processed) {
+      ++s->dropped;
+      if (r.drop == kDropForced) ++s->forced_drops;
+      continue;
+    }
+    if (r.tracked) {
+      inl.push_back(r.inliers);
+      lat.push_back(r.latency_ms);
+    }
+    e.push_back(r.enhance_ms);
+    t.push_back(r.track_ms + r.local_mapping_ms);
+    if (r.mapped) m.push_back(r.map_ms);
+    tot.push_back(r.total_ms());
+  }
+  s->median_enhance_ms = median_of(e);
+  s->median_track_ms = median_of(t);
+  s->median_map_ms = median_of(m);
+  s->median_total_ms = median_of(tot);
+  s->median_inliers = median_of(inl);
+  s->median_latency_ms = median_of(lat);
+  s->p99_latency_ms = quantile_of(lat, 0.99);
+}
+
+void write_summary_json(const std::string& path, const RunSummary& s, const RunContext& c) {
+  const PinholeCamera& cam = c.camera;
+  const PipelineOptions& o = c.options;
+  const MapOutputPaths& paths = c.mesh;
+  const MapSizeCounter& map_size = *c.map_size;
+  nlohmann::json j;
+  j["dataset"] = c.dataset->root();
+  j["format"] = c.dataset->format();
+  j["enhance"] = s.enhance_method;
+  j["mode"] = o.realtime ? "realtime" : "sequential";
+  j["camera"] = {{"width", cam.width()}, {"height", cam.height()}, {"fx", cam.fx()},
+                 {"fy", cam.fy()},       {"cx", cam.cx()},         {"cy", cam.cy()}};
+  j["frames"] = s.frames;
+  j["processed"] = s.processed;
+  j["tracked"] = s.tracked;
+  j["lost"] = s.lost;
+  j["rate"] = o.rate;
+  j["dropped"] = s.dropped;
+  j["map_dropped"] = s.map_dropped;
+  j["drops"] = {{kDropForced, s.forced_drops},
+                {kDropTrackingBehind, s.dropped - s.forced_drops},
+                {kDropMappingBehind, s.map_dropped}};
+  j["latency_ms"] = {{"median", s.median_latency_ms}, {"p99", s.p99_latency_ms}};
+  j["interrupted"] = s.interrupted;
+  j["on_bad_frame"] = to_string(o.on_bad_frame);
+  j["skipped_frames"] = s.skipped;
+  if (s.error)
+    j["error"] = {{"frame", s.error->frame}, {"message", s.error->message}};
+  else
+    j["error"] = nullptr;
+  j["keyframes"] = s.keyframes;
+  j["mesh"] = {{"vertices", paths.vertices}, {"triangles", paths.triangles}, {"atlas_pages", paths.pages}};
+  j["map_size"] = {{"keyframes", map_size.keyframes()},
+                   {"point_cloud_points", map_size.points()},
+                   {"voxels_1cm", map_size.voxels()}};
+  j["median_ms"] = {{"enhance", s.median_enhance_ms},
+                    {"track", s.median_track_ms},
+                    {"map", s.median_map_ms},
+                    {"total", s.median_total_ms}};
+  j["median_inliers"] = s.median_inliers;
+  j["wall_s"] = s.wall_s;
+  if (s.ate) {
+    j["ate"] = stats_json(s.ate->stats);
+    j["ate"]["matched"] = s.ate->matched;
+    j["ate"]["align"] = "se3";
+  } else {
+    j["ate"] = nullptr;
+  }
+  write_file_atomic(path, j.dump(2) + "\n");
+}
+
+void write_run_report(const std::string& path, const RunSummary& s, const RunContext& c, const Settings& settings,
+                      const std::vector<FrameRecord>& records, const Trajectory& estimate,
+                      const Trajectory& gt_aligned, const FeatureCounts& features,
+                      const std::vector<AteRow>& compare_ate, const std::vector<std::string>& previews) {
+  const PipelineOptions& o = c.options;
+  const MapOutputPaths& paths = c.mesh;
+  const MapSizeCounter& map_size = *c.map_size;
+  ReportData d;
+  d.title = fmt::format("seamesh report: {}", fs::path(c.dataset->root()).filename().string());
+  d.dataset = c.dataset->root();
+  d.settings_text = settings.effective_yaml();
+  d.summary = {{"frames", std::to_string(s.frames)},
+               {"tracked", std::to_string(s.tracked)},
+               {"lost", std::to_string(s.lost)},
+               {"skipped (bad)", std::to_string(s.skipped)},
+               {"keyframes", std::to_string(s.keyframes)},
+               {"enhancement", s.enhance_method},
+               {"mode", o.realtime ? fmt::format("real-time at {}x the recorded rate", o.rate) : "sequential"},
+               {"dropped before tracking",
+                fmt::format("{} ({} forced, {} tracking behind)", s.dropped, s.forced_drops, s.dropped - s.forced_drops)},
+               {"meshing dropped (mesh stage behind)", std::to_string(s.map_dropped)},
+               {"latency, arrival to pose",
+                fmt::format("{:.1f} ms median, {:.1f} ms p99", s.median_latency_ms, s.p99_latency_ms)},
+               {"median total ms/frame", fmt::format("{:.2f}", s.median_total_ms)}};
+  for (const auto& r : records)
+    d.timings.push_back({r.frame, r.stamp_s, r.enhance_ms, r.track_ms + r.local_mapping_ms, r.map_ms});
+  d.estimate = estimate;
+  d.ground_truth = gt_aligned;
+  d.features = features;
+  MapSizeTable t;
+  t.mesh_vertices = paths.vertices;
+  t.mesh_triangles = paths.triangles;
+  std::error_code ec;
+  const auto bytes = fs::file_size(paths.ply, ec);
+  if (!ec) t.mesh_bytes = bytes;
+  t.point_cloud_points = map_size.points();
+  t.point_cloud_bytes = map_size.point_bytes();
+  t.voxels_1cm = map_size.voxels();
+  t.voxel_bytes = map_size.voxel_bytes();
+  d.map_size = t;
+  if (auto row = ate_row(s)) d.ate.push_back(*row);
+  for (const auto& r : compare_ate) d.ate.push_back(r);
+  d.preview_pngs = previews;
+  write_report_html(path, d);
+}
+
+std::vector<std::string> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height) {
+  std::vector<std::string> out;
+  const TexturedMesh mesh = mapper.build_mesh(TextureSource::kEnhanced);
+  if (mesh.num_faces() == 0) return out;
+  ensure_directory((fs::path(out_dir) / "previews").string());
+  const PreviewView views[2] = {PreviewView{}, [] {
+                                  PreviewView v;
+                                  v.azimuth_deg += 60.0;
+                                  return v;
+                                }()};
+  for (int k = 0; k < 2; ++k) {
+    const RenderResult r = render_preview(mesh, width, height, views[k]);
+    const std::string p = (fs::path(out_dir) / "previews" / fmt::format("preview_{}.png", k)).string();
+    write_png(p, r.color);
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace seamesh
