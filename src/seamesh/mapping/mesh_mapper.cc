@@ -19,7 +19,7 @@
 #include "seamesh/mapping/pose_refiner.h"
 #include "seamesh/mapping/texture_scheduler.h"
 #include "seamesh/mapping/triangle_filter.h"
-#include "seamesh/render/rolling_shutter.h"
+#include "seamesh/core/rolling_shutter.h"
 
 namespace seamesh {
 

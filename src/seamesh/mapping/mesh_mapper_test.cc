@@ -7,7 +7,7 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/mapping/synthetic_plane_test_util.h"
-#include "seamesh/render/rolling_shutter.h"
+#include "seamesh/core/rolling_shutter.h"
 
 namespace seamesh {
 namespace {

@@ -11,7 +11,7 @@
 #include "seamesh/core/pose.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/mapping/mesh_mapper.h"
-#include "seamesh/render/rolling_shutter.h"
+#include "seamesh/core/rolling_shutter.h"
 
 namespace seamesh {
 

@@ -22,7 +22,7 @@
 #include "seamesh/pipeline/bounded_queue.h"
 #include "seamesh/pipeline/run_outputs.h"
 #include "seamesh/render/rasterizer.h"
-#include "seamesh/render/rolling_shutter.h"
+#include "seamesh/core/rolling_shutter.h"
 #include "seamesh/report/report.h"
 #include "seamesh/tracking/tracker.h"
 #include "seamesh/water/enhancer.h"

@@ -27,7 +27,7 @@
 #include "seamesh/core/camera.h"
 #include "seamesh/core/mesh.h"
 #include "seamesh/core/pose.h"
-#include "seamesh/render/rolling_shutter.h"
+#include "seamesh/core/rolling_shutter.h"
 
 namespace seamesh {
 

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/rolling_shutter.h"
 #include "seamesh/tracking/place_recognition.h"
 
 namespace seamesh::tracking {
@@ -119,11 +120,15 @@ double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const E
 
 Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen::Vector2d& px_undist, double row_px,
                                         const Eigen::Vector3d& rotation_rate, double line_s) {
-  const double tau_s = (row_px - 0.5 * camera.height()) * line_s;
-  const Eigen::Vector3d phi = -rotation_rate * tau_s;  // camera at row time -> camera at the middle row
-  const double a = phi.norm();
-  if (a < 1e-12) return px_undist;
-  const Eigen::Vector3d ray = Eigen::AngleAxisd(a, phi / a) * camera.unproject_undistorted(px_undist, 1.0);
+  // The one rolling-shutter model (core/rolling_shutter.h), rotation only,
+  // about the middle row. rotation_rate is the motion model's T_cur_last
+  // rate, the negative of the body rate the model takes.
+  RollingShutter rs;
+  rs.line_s = line_s;
+  rs.mid_row = 0.5 * camera.height();
+  rs.omega_cam_rad_s = -rotation_rate;
+  if ((rs.omega_cam_rad_s * rs.row_time_s(row_px)).norm() < 1e-12) return px_undist;
+  const Eigen::Vector3d ray = rs.T_cam_camrow(row_px).linear() * camera.unproject_undistorted(px_undist, 1.0);
   if (ray.z() <= 1e-6) return px_undist;
   return camera.project_undistorted(ray);
 }

@@ -117,8 +117,9 @@ Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& dep
 
 // The undistorted pixel a keypoint at raw row `row_px` (undistorted position
 // px_undist) would have had if its row had been exposed with the middle row,
-// rotating its ray back by rotation_rate * (row_px - H/2) * line_s. Unchanged
-// when there is no motion or the ray would turn behind the camera.
+// rotating its ray back by rotation_rate * (row_px - H/2) * line_s (the
+// rotation-only case of core/rolling_shutter.h, with body rate -rotation_rate).
+// Unchanged when there is no motion or the ray would turn behind the camera.
 Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen::Vector2d& px_undist, double row_px,
                                         const Eigen::Vector3d& rotation_rate, double line_s);
 

@@ -1,4 +1,4 @@
-#include "seamesh/render/rolling_shutter.h"
+#include "seamesh/core/rolling_shutter.h"
 
 #include <cmath>
 

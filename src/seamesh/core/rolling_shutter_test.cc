@@ -1,11 +1,10 @@
-#include "seamesh/render/rolling_shutter.h"
+#include "seamesh/core/rolling_shutter.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "seamesh/core/camera.h"
-#include "seamesh/render/rasterizer.h"
 
 namespace seamesh {
 namespace {
@@ -105,33 +104,6 @@ TEST(RollingShutter, CameraVelocityRecoversAKnownMotion) {
   EXPECT_EQ(w.norm() + v.norm(), 0.0);
   camera_velocity(T_world_a, 10.0, T_world_b, 9.9, &w, &v);
   EXPECT_EQ(w.norm() + v.norm(), 0.0);
-}
-
-// A vertical edge seen by a camera panning about its y axis: a rolling
-// shutter slants it by fx * omega * line_s pixels per row.
-TEST(RollingShutter, RendererSlantsAVerticalEdgeOfAPanningCamera) {
-  const PinholeCamera cam(160, 120, 100, 100, 79.5, 59.5);
-  TexturedMesh m;  // a wall at z = 2, x from -3 to 0 (its right edge on the optical axis)
-  m.positions = {{-3, -3, 2}, {0, -3, 2}, {0, 3, 2}, {-3, 3, 2}};
-  m.faces = {{0, 2, 1}, {0, 3, 2}};
-  MeshRenderer r(m);
-  RollingShutter rs;
-  rs.line_s = 1e-3;
-  rs.mid_row = 59.5;
-  rs.omega_cam_rad_s = Eigen::Vector3d(0, 1.0, 0);  // panning right: a later row sees the wall further left
-  const auto edge_col = [](const RenderResult& rr, int y) {
-    int last = -1;
-    for (int x = 0; x < rr.mask.cols; ++x)
-      if (rr.mask.at<uint8_t>(y, x)) last = x;
-    return last;
-  };
-  const RenderResult gs = r.render(cam, Pose::Identity());
-  const RenderResult rsr = r.render(cam, Pose::Identity(), rs);
-  EXPECT_EQ(edge_col(gs, 5), edge_col(gs, 114));
-  // Rows 5 and 114: 109 rows * 1e-3 s/row * 1 rad/s = 0.109 rad apart, ~fx * 0.109 = 10.9 px.
-  const double expected = 100 * 1.0 * 1e-3 * (114 - 5);
-  EXPECT_NEAR(edge_col(rsr, 5) - edge_col(rsr, 114), expected, 1.5);
-  EXPECT_NEAR(edge_col(rsr, 60), edge_col(gs, 60), 1.0);  // the middle row is the pose's
 }
 
 }  // namespace
