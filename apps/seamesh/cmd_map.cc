@@ -12,6 +12,7 @@
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/map_eval.h"
@@ -134,9 +135,7 @@ MapOutputPaths write_map_folder(const std::string& out, const OfflineMapResult& 
 double median_ms(const std::vector<MappingFrameStats>& st) {
   std::vector<double> t;
   for (const auto& s : st) t.push_back(s.time_ms);
-  if (t.empty()) return 0;
-  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-  return t[t.size() / 2];
+  return median(t);
 }
 
 const Registrar kRegistrar(40, [](CLI::App& app) {

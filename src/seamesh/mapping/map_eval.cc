@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/eval/map_size.h"
 #include "seamesh/render/rasterizer.h"
 #include "seamesh/water/image_metrics.h"
@@ -15,11 +16,8 @@
 namespace seamesh {
 
 namespace {
-double median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
+// No values is NaN (a view without covered pixels has no depth error), not stats.h's 0.
+double median_or_nan(const std::vector<double>& v) { return v.empty() ? std::nan("") : median(v); }
 }  // namespace
 
 MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
@@ -90,7 +88,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
       }
     }
     v.coverage = v.valid_depth ? double(v.covered_valid) / v.valid_depth : 0.0;
-    v.median_depth_err_cm = median(errs);
+    v.median_depth_err_cm = median_or_nan(errs);
     // Colour over covered pixels that the real image also shows (the
     // undistorted image has empty corners).
     const cv::Mat mask = rr.mask & inside;
@@ -119,13 +117,13 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
     if (std::isfinite(v.median_depth_err_cm)) derr.push_back(v.median_depth_err_cm);
     rep.views.push_back(v);
   }
-  rep.median_coverage = median(cov);
+  rep.median_coverage = median_or_nan(cov);
   rep.pooled_coverage = valid_all ? double(covered_all) / valid_all : 0.0;
-  rep.median_psnr_db = median(psnrs);
-  rep.median_ssim = median(ssims);
-  rep.median_depth_err_cm = median(derr);
-  rep.median_psnr_gain_db = median(psnr_gain);
-  rep.median_psnr_eroded_db = median(psnr_eroded);
+  rep.median_psnr_db = median_or_nan(psnrs);
+  rep.median_ssim = median_or_nan(ssims);
+  rep.median_depth_err_cm = median_or_nan(derr);
+  rep.median_psnr_gain_db = median_or_nan(psnr_gain);
+  rep.median_psnr_eroded_db = median_or_nan(psnr_eroded);
   return rep;
 }
 

@@ -9,6 +9,7 @@
 
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/report/base64.h"
 #include "seamesh/report/svg_chart.h"
 
@@ -44,12 +45,8 @@ std::string opt_bytes(const std::optional<uint64_t>& v) {
   return thousands(*v) + (human.empty() ? "" : " (" + human + ")");
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+// No values is NaN here (shown as n/a), not stats.h's 0.
+double median_or_nan(const std::vector<double>& v) { return v.empty() ? kNaN : median(v); }
 
 double mean(const std::vector<double>& v) {
   if (v.empty()) return kNaN;
@@ -98,10 +95,10 @@ std::string section_timing(const ReportData& d) {
   const std::pair<const char*, std::vector<double>*> rows[] = {
       {"enhance", &e}, {"tracking", &t}, {"mapping", &m}, {"total", &total}};
   for (const auto& [name, v] : rows)
-    s += std::string("<tr><td>") + name + "</td><td>" + fixed(mean(*v), 2) + "</td><td>" + fixed(median(*v), 2) +
+    s += std::string("<tr><td>") + name + "</td><td>" + fixed(mean(*v), 2) + "</td><td>" + fixed(median_or_nan(*v), 2) +
          "</td><td>" + fixed(*std::max_element(v->begin(), v->end()), 2) + "</td></tr>\n";
   s += "</tbody></table>\n<p class=\"note\">" + std::to_string(d.timings.size()) + " frames; median total " +
-       fixed(median(total), 2) + " ms is " + fixed(1000.0 / std::max(median(total), 1e-9), 1) +
+       fixed(median_or_nan(total), 2) + " ms is " + fixed(1000.0 / std::max(median_or_nan(total), 1e-9), 1) +
        " frames per second.</p>\n</section>\n";
   return s;
 }
@@ -209,8 +206,9 @@ std::string section_features(const ReportData& d) {
   if (!f.orb_raw.empty() || !f.orb_enhanced.empty()) s += chart("ORB features", f.orb_raw, f.orb_enhanced);
   s += "</div>\n<table class=\"num\"><thead><tr><th>detector</th><th>median without</th><th>median with</th></tr>"
        "</thead><tbody>\n";
-  s += "<tr><td>GFTT</td><td>" + fixed(median(f.gftt_raw), 0) + "</td><td>" + fixed(median(f.gftt_enhanced), 0) +
-       "</td></tr>\n<tr><td>ORB</td><td>" + fixed(median(f.orb_raw), 0) + "</td><td>" + fixed(median(f.orb_enhanced), 0) +
+  s += "<tr><td>GFTT</td><td>" + fixed(median_or_nan(f.gftt_raw), 0) + "</td><td>" +
+       fixed(median_or_nan(f.gftt_enhanced), 0) + "</td></tr>\n<tr><td>ORB</td><td>" +
+       fixed(median_or_nan(f.orb_raw), 0) + "</td><td>" + fixed(median_or_nan(f.orb_enhanced), 0) +
        "</td></tr>\n</tbody></table>\n</section>\n";
   return s;
 }

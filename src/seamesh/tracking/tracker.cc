@@ -170,12 +170,6 @@ struct Tracker::Impl {
 };
 
 namespace {
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
 // Keypoint indices with depth, nearest first.
 std::vector<int> by_depth(const Features& f) {
   std::vector<int> idx;
@@ -553,7 +547,7 @@ RelocalisationProbe Tracker::probe_relocalisation(const RgbdFrame& frame, double
 TrackResult Tracker::track(const RgbdFrame& frame) {
   Impl& m = *impl_;
   Stopwatch sw;
-  const double cpu0 = thread_cpu_ms();
+  CpuStopwatch cpu;
   TrackResult res;
   const std::string name = frame.name();
   // Camera motion during the capture, from the constant-velocity model (none
@@ -681,8 +675,8 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
     res.map_id = m.map.current_map_id();
   }
   res.track_ms = sw.elapsed_ms();
-  const double cpu1 = thread_cpu_ms();
-  res.track_cpu_ms = cpu1 - cpu0;
+  res.track_cpu_ms = cpu.elapsed_ms();
+  cpu.reset();
   if (new_kf) {
     if (m.realtime) {
       m.mapper.enqueue(new_kf);
@@ -690,7 +684,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       Stopwatch lm;
       m.mapper.process(new_kf);
       res.local_mapping_ms = lm.elapsed_ms();
-      res.local_mapping_cpu_ms = thread_cpu_ms() - cpu1;
+      res.local_mapping_cpu_ms = cpu.elapsed_ms();
     }
   }
   return res;
