@@ -17,11 +17,11 @@
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
 #include "seamesh/core/timer.h"
+#include "seamesh/eval/image_metrics.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/water/degrade.h"
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/feature_metrics.h"
-#include "seamesh/water/image_metrics.h"
 #include "seamesh/water/water_model.h"
 
 namespace seamesh::cli {

@@ -9,9 +9,9 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/stats.h"
+#include "seamesh/eval/image_metrics.h"
 #include "seamesh/eval/map_size.h"
 #include "seamesh/render/rasterizer.h"
-#include "seamesh/water/image_metrics.h"
 
 namespace seamesh {
 

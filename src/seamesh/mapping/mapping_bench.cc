@@ -46,11 +46,11 @@
 #include "seamesh/core/settings.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
+#include "seamesh/eval/image_metrics.h"
 #include "seamesh/eval/trajectory_noise.h"
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/offline_mapping.h"
 #include "seamesh/render/rasterizer.h"
-#include "seamesh/water/image_metrics.h"
 #include <opencv2/imgproc.hpp>
 
 using namespace seamesh;

@@ -13,8 +13,8 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
+#include "seamesh/eval/image_metrics.h"
 #include "seamesh/water/degrade.h"
-#include "seamesh/water/image_metrics.h"
 #include "seamesh/water/physical_enhancer.h"
 #include "seamesh/water/track_image.h"
 

@@ -30,10 +30,10 @@
 #include <vector>
 
 #include "seamesh/core/timer.h"
+#include "seamesh/eval/image_metrics.h"
 #include "seamesh/water/degrade.h"
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/feature_metrics.h"
-#include "seamesh/water/image_metrics.h"
 #include "seamesh/water/physical_enhancer.h"
 
 namespace fs = std::filesystem;

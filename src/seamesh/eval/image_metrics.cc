@@ -1,4 +1,4 @@
-#include "seamesh/water/image_metrics.h"
+#include "seamesh/eval/image_metrics.h"
 
 #include <algorithm>
 #include <cmath>
