@@ -1,39 +1,21 @@
 // mapping_bench: the mesh mapper on a real RGB-D sequence with ground-truth
-// poses, on one core. Prints per-frame mapping time medians (all frames,
-// first 50, last 50), the map size table and the rendering fidelity.
-//
-//   mapping_bench [DATASET] [--poses TRAJ.tum] [--drift D [--drift-seed N]] [--every K] [--holdout]
-//                 [--depth-time] [--gt-offset S]
-//                 [--depth-offset S] [--eval-rs S] [--set Mapping.key=value ...]
-//                 [--pair-test | --age-test | --shift-test | --vertex-colours | --static-bound]
-//                 [--dump PNG [--dump-view I]]
+// (or given) poses, on one core. Prints per-frame mapping time medians (all
+// frames, first 50, last 50), the map size table and the rendering fidelity.
+// `mapping_bench --help` lists the options.
 //
 // --poses maps and renders with a TUM trajectory (e.g. `seamesh run`'s
 // trajectory.tum) instead of the dataset's ground truth. --drift D gives the
-// mapper the poses of a drifting localisation: the ground truth times a
-// random walk of D mm and D/20 degrees per sqrt(s) (eval/trajectory_noise.h,
-// seed N, default 7); with Mapping.refine_poses the views are rendered at
-// the refined poses, and both trajectories' position error is printed.
-//
-// --eval-rs S renders every view as a rolling-shutter camera with S s/row
-// (velocity from the ground truth), as the real images were taken; pair it
-// with --set Mapping.rolling_shutter_line_s=S to map with the same model.
-// Diagnostics (they print where the loss of fidelity comes from):
-// --pair-test one frame's mesh rendered d frames later; --age-test error by
-// how many frames a pixel's face was made from the view, by depth agreement
-// and by error size; --shift-test PSNR after the best whole-image shift and
-// after blurring; --vertex-colours the mesh without its texture;
-// --static-bound the PSNR that the best possible static texture would reach
-// at the views, on the mesh's geometry and on each view's real depth (an
-// upper bound of what texturing can give with these poses).
-//
-// DATASET defaults to ../shared/data/tum_fr1_rpy_150 (TUM fr1 camera).
-// --holdout maps only frames i % K != 0 and renders at i % K == 0, so the
-// fidelity is measured on frames the mapper never saw.
-// --depth-time maps and evaluates depth at the pose of the depth image's
-// stamp, colour at the colour stamp's (default: the colour pose for both,
-// OfflineMapOptions::depth_time_poses).
+// mapper the poses of a drifting localisation; with Mapping.refine_poses the
+// views are rendered at the refined poses, and both trajectories' position
+// error is printed. --eval-rs S renders every view as a rolling-shutter
+// camera (velocity from the ground truth), as the real images were taken.
+// --static-bound is an upper bound of what texturing can give with these
+// poses: the PSNR that the best possible static texture would reach at the
+// views. --holdout measures fidelity on frames the mapper never saw.
+// --depth-time: OfflineMapOptions::depth_time_poses.
 #include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <iostream>
@@ -44,10 +26,11 @@
 #include "seamesh/core/camera.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
-#include "seamesh/io/dataset.h"
-#include "seamesh/io/trajectory_io.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/eval/image_metrics.h"
 #include "seamesh/eval/trajectory_noise.h"
+#include "seamesh/io/dataset.h"
+#include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/offline_mapping.h"
 #include "seamesh/render/rasterizer.h"
@@ -56,11 +39,6 @@
 using namespace seamesh;
 
 namespace {
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 RollingShutter view_rolling_shutter(const PoseLookup& lk, double stamp_s, const PinholeCamera& cam, double line_s) {
   return rolling_shutter_at(lk, stamp_s, cam, line_s);
 }
@@ -70,7 +48,7 @@ int main(int argc, char** argv) {
   std::string dataset_path = std::string(SEAMESH_BENCH_DATA_DIR) + "/tum_fr1_rpy_150";
   int every = 5;
   bool holdout = false;
-  bool colour_time_only = true;
+  bool depth_time = false;
   double gt_offset_s = 0.0, depth_offset_s = 0.0;
   double drift_mm = 0.0;  // --drift: random-walk error added to the given poses
   unsigned drift_seed = 7;
@@ -80,32 +58,50 @@ int main(int argc, char** argv) {
   size_t frames = SIZE_MAX;
   std::string dump;
   size_t dump_view = 0;  // index into the rendered views
+  std::vector<std::string> sets;
+
+  CLI::App app{"The mesh mapper on a real RGB-D sequence with ground-truth (or given) poses, on one core: per-frame "
+               "mapping time medians, the map size table and the rendering fidelity."};
+  app.add_option("dataset", dataset_path, "RGB-D sequence with the TUM fr1 camera")
+      ->capture_default_str();
+  app.add_option("--poses", poses_path, "Map and render with this TUM trajectory instead of the ground truth");
+  app.add_option("--drift", drift_mm,
+                 "Give the mapper the ground truth times a random walk of D mm and D/20 deg per sqrt(s) "
+                 "(eval/trajectory_noise.h)");
+  app.add_option("--drift-seed", drift_seed, "Seed of --drift's random walk")->capture_default_str();
+  app.add_option("--every", every, "Render every K-th frame as a view")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--frames", frames, "Map only the first N frames");
+  app.add_flag("--holdout", holdout, "Map only frames i % K != 0 and render at i % K == 0 (views never mapped)");
+  app.add_flag("--depth-time", depth_time,
+               "Map and evaluate depth at the pose of the depth image's stamp (default: the colour pose for both)");
+  app.add_option("--gt-offset", gt_offset_s, "Seconds added to the ground-truth stamps (time-alignment probe)");
+  app.add_option("--depth-offset", depth_offset_s, "Seconds added to the depth stamps");
+  app.add_option("--eval-rs", eval_rs_line_s,
+                 "Render the views as a rolling-shutter camera with S s/row (pair with "
+                 "--set Mapping.rolling_shutter_line_s=S)");
+  app.add_option("--set", sets, "Mapping option override KEY=VALUE (repeatable), e.g. Mapping.revisit=false")
+      ->allow_extra_args(false);
+  auto* diag = app.add_option_group("diagnostics", "Where the loss of fidelity comes from (one at a time)");
+  diag->add_flag("--pair-test", pair_test, "One frame's mesh rendered d frames later");
+  diag->add_flag("--age-test", age_test,
+                 "Error by how many frames a pixel's face was made from the view, by depth agreement and error size");
+  diag->add_flag("--shift-test", shift_test, "PSNR after the best whole-image shift and after blurring");
+  diag->add_flag("--vertex-colours", vertex_colours, "The mesh without its texture");
+  diag->add_flag("--static-bound", static_bound,
+                 "PSNR the best possible static texture would reach at the views (mesh geometry and real depth)");
+  app.add_option("--dump", dump, "Write rendered | real | |difference| of one view to this PNG");
+  app.add_option("--dump-view", dump_view, "Index of the rendered view that --dump writes")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  const bool colour_time_only = !depth_time;
   Settings settings;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--every" && i + 1 < argc) every = std::max(1, std::atoi(argv[++i]));
-    else if (a == "--frames" && i + 1 < argc) frames = static_cast<size_t>(std::atoi(argv[++i]));
-    else if (a == "--dump" && i + 1 < argc) dump = argv[++i];
-    else if (a == "--dump-view" && i + 1 < argc) dump_view = static_cast<size_t>(std::atoi(argv[++i]));
-    else if (a == "--holdout") holdout = true;
-    else if (a == "--depth-time") colour_time_only = false;
-    else if (a == "--pair-test") pair_test = true;
-    else if (a == "--age-test") age_test = true;
-    else if (a == "--shift-test") shift_test = true;
-    else if (a == "--vertex-colours") vertex_colours = true;
-    else if (a == "--static-bound") static_bound = true;
-    else if (a == "--poses" && i + 1 < argc) poses_path = argv[++i];
-    else if (a == "--eval-rs" && i + 1 < argc) eval_rs_line_s = std::atof(argv[++i]);
-    else if (a == "--gt-offset" && i + 1 < argc) gt_offset_s = std::atof(argv[++i]);
-    else if (a == "--drift" && i + 1 < argc) drift_mm = std::atof(argv[++i]);
-    else if (a == "--drift-seed" && i + 1 < argc) drift_seed = static_cast<unsigned>(std::atoi(argv[++i]));
-    else if (a == "--depth-offset" && i + 1 < argc) depth_offset_s = std::atof(argv[++i]);
-    else if (a == "--set" && i + 1 < argc) {
-      const std::string kv = argv[++i];
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) { std::cerr << "bad --set " << kv << "\n"; return 1; }
-      settings.set(kv.substr(0, eq), kv.substr(eq + 1));
-    } else dataset_path = a;
+  for (const auto& kv : sets) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) {
+      std::cerr << "mapping_bench: --set wants KEY=VALUE, not '" << kv << "'\n";
+      return 1;
+    }
+    settings.set(kv.substr(0, eq), kv.substr(eq + 1));
   }
   try {
     cv::setNumThreads(1);  // one core, as the target is stated

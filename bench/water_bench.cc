@@ -1,6 +1,6 @@
 // water_bench: quality and speed of the water stage on the shared real data.
 //
-//   water_bench [--data DIR] [--models DIR] [--range-scale S] [--eval-step N] [--no-onnx]
+// `water_bench --help` lists the options.
 //
 // 1. Degrades tum_fr1_rpy_150 with Jerlov types 5 and 7 (range scale S, seed
 //    = frame index), enhances the sequence in order with every back-end, and
@@ -18,17 +18,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/image_metrics.h"
 #include "seamesh/water/degrade.h"
@@ -41,19 +42,6 @@ using namespace seamesh;
 
 namespace {
 
-double median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-// CPU time of the calling thread (less sensitive than wall time to other
-// processes on a loaded machine).
-double thread_cpu_ms() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
 double mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
@@ -260,10 +248,10 @@ int main(int argc, char** argv) {
   std::string data = SEAMESH_BENCH_DATA_DIR, models = SEAMESH_BENCH_MODELS_DIR;
   double range_scale = 2.0;
   int eval_step = 5;
-  bool onnx = true, diag = false, bins = false;
+  bool no_onnx = false, diag = false, bins = false;
   double fs_ratio = -1;
-  bool speed_only = false, real = true;
-  std::string sets = "%YAML:1.0\n";
+  bool speed_only = false, no_real = false;
+  std::vector<std::string> set_overrides;
   int frame_step = 1;
   int speed_reps = 3;
   std::vector<std::string> only_methods;
@@ -272,53 +260,52 @@ int main(int argc, char** argv) {
   std::vector<std::string> diag_families = {"jaffe"};
   std::vector<double> diag_scales = {1.5, 2.0, 3.0};
   std::vector<int> diag_seeds = {0};
-  std::vector<std::string> diag_variants = {"defaults"};
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a == "--data" && i + 1 < argc) data = argv[++i];
-    else if (a == "--models" && i + 1 < argc) models = argv[++i];
-    else if (a == "--range-scale" && i + 1 < argc) range_scale = std::stod(argv[++i]);
-    else if (a == "--eval-step" && i + 1 < argc) eval_step = std::stoi(argv[++i]);
-    else if (a == "--no-onnx") onnx = false;
-    else if (a == "--diag") diag = true;
-    else if (a == "--speed") speed_only = true;
-    else if (a == "--no-real") real = false;
-    else if (a == "--methods" && i + 1 < argc) only_methods = split_list(argv[++i]);
-    else if (a == "--dump" && i + 1 < argc) dump_dir = argv[++i];
-    else if (a == "--set" && i + 1 < argc) {
-      std::string kv = argv[++i];
-      auto eq = kv.find('=');
-      if (eq == std::string::npos) return 2;
-      sets += "Enhance." + kv.substr(0, eq) + ": " + kv.substr(eq + 1) + "\n";
-    }
-    else if (a == "--frame-step" && i + 1 < argc) frame_step = std::max(1, std::stoi(argv[++i]));
-    else if (a == "--speed-reps" && i + 1 < argc) speed_reps = std::stoi(argv[++i]);
-    else if (a == "--bins") bins = true;
-    else if (a == "--variants" && i + 1 < argc) {
-      diag_variants.clear();
-      std::stringstream ss(argv[++i]);
-      std::string x;
-      while (std::getline(ss, x, ';')) diag_variants.push_back(x);
-    } else if (a == "--fs-ratio" && i + 1 < argc) fs_ratio = std::stod(argv[++i]);
-    else if (a == "--types" && i + 1 < argc) diag_types = split_list(argv[++i]);
-    else if (a == "--families" && i + 1 < argc) diag_families = split_list(argv[++i]);
-    else if (a == "--scales" && i + 1 < argc) {
-      diag_scales.clear();
-      for (const auto& x : split_list(argv[++i])) diag_scales.push_back(std::stod(x));
-    } else if (a == "--seeds" && i + 1 < argc) {
-      diag_seeds.clear();
-      for (const auto& x : split_list(argv[++i])) diag_seeds.push_back(std::stoi(x));
-    }
-    else {
-      std::fprintf(stderr,
-                   "usage: water_bench [--data DIR] [--models DIR] [--range-scale S] [--eval-step N] [--no-onnx] [--no-real]\n"
-                   "                   [--set KEY=VALUE ...]  (Enhance.KEY overrides) [--methods none,physical,classic,onnx]\n"
-                   "       water_bench --speed [--speed-reps N] [--range-scale S]\n"
-                   "       water_bench --diag [--families jaffe,revised,uwcnn] [--types 3,5,7,9] [--scales 1.5,2,3] [--seeds 0] [--eval-step N] [--frame-step N] [--bins]\n"
-                   "                   [--fs-ratio K] [--variants \"k=v,k=v;k=v\"]\n"
-                   "  --fs-ratio: degrade with G = K * min beta instead of the preset rule (0.5)\n");
+  std::string variants = "defaults";
+
+  CLI::App app{"Quality and speed of the water stage on the shared real data: tum_fr1_rpy_150 degraded and enhanced, "
+               "per-frame speed, and real underwater images (U45, UIEB90, EUVP23)."};
+  app.add_option("--data", data, "Folder holding tum_fr1_rpy_150/ and underwater/")->capture_default_str();
+  app.add_option("--models", models, "Folder holding dnnet/dnnet_uieb_n1_opset11.onnx")->capture_default_str();
+  app.add_option("--range-scale", range_scale, "Scene range = depth x S when degrading")->capture_default_str();
+  app.add_option("--eval-step", eval_step, "Metrics on every N-th frame")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_flag("--no-onnx", no_onnx, "Leave out the learned enhancer");
+  app.add_flag("--no-real", no_real, "Leave out the real underwater image sets");
+  app.add_option("--methods", only_methods, "Only these back-ends: none,physical,classic,onnx")->delimiter(',');
+  app.add_option("--set", set_overrides, "Enhance.KEY override KEY=VALUE (repeatable), for section 1 and --speed")
+      ->allow_extra_args(false);
+  app.add_option("--dump", dump_dir, "Write the middle evaluated frame of every type and method to DIR");
+  app.add_flag("--speed", speed_only, "Speed alone: type 5, every back-end but the learned one, several passes");
+  app.add_option("--speed-reps", speed_reps, "Passes over the sequence with --speed")->capture_default_str();
+  app.add_flag("--diag", diag, "The physical water estimate against the true parameters (see run_diag)");
+  app.add_option("--families", diag_families, "--diag: water models jaffe,revised,uwcnn")
+      ->delimiter(',')->capture_default_str();
+  app.add_option("--types", diag_types, "--diag: Jerlov types, e.g. 3,5,7,9")->delimiter(',')->capture_default_str();
+  app.add_option("--scales", diag_scales, "--diag: range scales, e.g. 1.5,2,3")->delimiter(',')->capture_default_str();
+  app.add_option("--seeds", diag_seeds, "--diag: degradation seeds")->delimiter(',')->capture_default_str();
+  app.add_option("--frame-step", frame_step, "--diag: use every N-th frame")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_flag("--bins", bins, "--diag: print the pooled backscatter bins against the truth");
+  app.add_option("--fs-ratio", fs_ratio, "--diag: degrade with G = K * min beta instead of the preset rule (0.5)");
+  app.add_option("--variants", variants,
+                 "--diag: enhancer variants \"k=v,k=v;k=v\" (Enhance.k overrides, one row each)")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  const bool onnx = !no_onnx, real = !no_real;
+  std::string sets = "%YAML:1.0\n";
+  for (const auto& kv : set_overrides) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) {
+      std::fprintf(stderr, "water_bench: --set wants KEY=VALUE, not '%s'\n", kv.c_str());
       return 2;
     }
+    sets += "Enhance." + kv.substr(0, eq) + ": " + kv.substr(eq + 1) + "\n";
+  }
+  std::vector<std::string> diag_variants;
+  {
+    std::stringstream ss(variants);
+    std::string x;
+    while (std::getline(ss, x, ';')) diag_variants.push_back(x);
   }
   cv::setNumThreads(1);
   // --set KEY=VALUE: Enhance.* overrides for section 1 and --speed.
@@ -356,10 +343,10 @@ int main(int argc, char** argv) {
         auto e = make_enhancer(o);
         for (size_t i = 0; i < frames.size(); ++i) {
           Stopwatch sw;
-          const double c0 = thread_cpu_ms();
+          CpuStopwatch cpu;
           cv::Mat out = e->enhance(deg[i], frames[i].depth_m);
           t.push_back(sw.elapsed_ms());
-          tc.push_back(thread_cpu_ms() - c0);
+          tc.push_back(cpu.elapsed_ms());
         }
       }
       std::printf("  %-9s wall %7.3f / %7.3f   cpu %7.3f / %7.3f\n", m, median(t), mean(t), median(tc), mean(tc));
@@ -412,10 +399,10 @@ int main(int argc, char** argv) {
           bool need = (i % eval_step == 0) || (i > 0 && (i - 1) % eval_step == 0);
           if (is_onnx && !need) continue;
           Stopwatch sw;
-          const double c0 = thread_cpu_ms();
+          CpuStopwatch cpu;
           out[i] = e->enhance(deg[i], frames[i].depth_m);
           t.push_back(sw.elapsed_ms());
-          tc.push_back(thread_cpu_ms() - c0);
+          tc.push_back(cpu.elapsed_ms());
         }
         if (!dump_dir.empty()) {
           fs::create_directories(dump_dir);

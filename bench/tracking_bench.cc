@@ -1,6 +1,5 @@
-// End-to-end tracking benchmark: prints the figures of issue 4 for a dataset.
-//   tracking_bench DATASET [SETTINGS.yaml] [--realtime] [--verbose] [--degrade] [--reverse]
-//                  [--place-recall [--exclude-s S]] [--sweep LO:HI:STEP]
+// tracking_bench: end-to-end tracking on a dataset; `tracking_bench --help`
+// lists the options.
 // --place-recall (needs ground truth): after the run, every frame is queried
 // against the live keyframes, leaving out those stamped within S seconds of
 // it (default 0.5 s: 15 frames at 30 Hz, so a frame cannot find the keyframe
@@ -34,11 +33,13 @@
 #include <optional>
 #include <cstdio>
 #include <cstring>
+#include <CLI/CLI.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
@@ -53,12 +54,6 @@ namespace {
 // 900/1000/1100 was 0.026 m at 0, 0.019 at 2e-5, 0.013 at 3e-5, 0.020 at
 // 4e-5, 0.023 at 6e-5, and 0.044 at -3e-5 (rows read bottom-up). Pass a
 // settings file without the key for the global-shutter figures.
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 
 // Ground-truth pose nearest in time (within 0.02 s).
 std::optional<seamesh::Pose> gt_at(const seamesh::Trajectory& gt, double stamp_s) {
@@ -164,37 +159,35 @@ void place_recall_report(seamesh::Tracker& tracker, Load& load, size_t n_frames,
 
 int main(int argc, char** argv) {
   using namespace seamesh;
-  if (argc < 2) {
-    std::fprintf(stderr,
-                 "usage: %s DATASET [SETTINGS.yaml (default: settings/tum_fr1.yaml)] [--realtime] [--degrade] "
-                 "[--reverse] [--place-recall [--exclude-s S]] [--verbose] [--sweep LO:HI:STEP]\n",
-                 argv[0]);
-    return 1;
-  }
   bool realtime = false, verbose = false, degrade = false, reverse = false, place_recall = false;
   double exclude_s = 0.5;
   int sweep_lo = 0, sweep_hi = 0, sweep_step = 0;
-  std::string settings_path;
-  for (int i = 2; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
-    else if (std::strcmp(argv[i], "--place-recall") == 0) place_recall = true;
-    else if (std::strcmp(argv[i], "--exclude-s") == 0 && i + 1 < argc) exclude_s = std::atof(argv[++i]);
-    else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
-    else if (std::strcmp(argv[i], "--degrade") == 0) degrade = true;
-    else if (std::strcmp(argv[i], "--reverse") == 0) reverse = true;
-    else if (std::strcmp(argv[i], "--sweep") == 0 && i + 1 < argc) {
-      if (std::sscanf(argv[++i], "%d:%d:%d", &sweep_lo, &sweep_hi, &sweep_step) != 3 || sweep_lo < 50 ||
-          sweep_hi < sweep_lo || sweep_step < 1) {
-        std::fprintf(stderr, "error: --sweep wants LO:HI:STEP nFeatures values, e.g. 850:1175:25, not '%s'\n", argv[i]);
-        return 1;
-      }
-    } else settings_path = argv[i];
+  std::string dataset_path, settings_path, sweep;
+  CLI::App app{"End-to-end tracking on an RGB-D sequence: tracking time per frame, local mapping, ATE, lost frames, "
+               "keyframes, peak RSS, and the ORB extractor against cv::ORB."};
+  app.add_option("dataset", dataset_path, "RGB-D sequence (with ground truth for ATE)")->required();
+  app.add_option("settings", settings_path, "Settings file (default: settings/tum_fr1.yaml)");
+  app.add_flag("--realtime", realtime, "Local mapping on its own thread (default: sequential)");
+  app.add_flag("--verbose", verbose, "Print every frame's ATE error, features, matches and inliers");
+  app.add_flag("--degrade", degrade, "A crude underwater look: contrast down, a blue-green veil, blur and noise");
+  app.add_flag("--reverse", reverse, "Play the frames backwards (stamps and ground truth negated)");
+  app.add_flag("--place-recall", place_recall,
+               "After the run, query every frame against the live keyframes: recall@k and relocalisation");
+  app.add_option("--exclude-s", exclude_s, "With --place-recall, leave out keyframes stamped within S s of the query")
+      ->capture_default_str();
+  app.add_option("--sweep", sweep, "Run once per ORBextractor.nFeatures value in LO:HI:STEP (e.g. 850:1175:25)");
+  CLI11_PARSE(app, argc, argv);
+  if (!sweep.empty() && (std::sscanf(sweep.c_str(), "%d:%d:%d", &sweep_lo, &sweep_hi, &sweep_step) != 3 ||
+                         sweep_lo < 50 || sweep_hi < sweep_lo || sweep_step < 1)) {
+    std::fprintf(stderr, "error: --sweep wants LO:HI:STEP nFeatures values, e.g. 850:1175:25, not '%s'\n",
+                 sweep.c_str());
+    return 1;
   }
   try {
     const Settings s = Settings::load(settings_path.empty() ? std::string(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml") : settings_path);
     const PinholeCamera cam = read_camera(s);
     const TrackingOptions opt = read_tracking_options(s);
-    auto ds = open_dataset(argv[1], read_dataset_options(s));
+    auto ds = open_dataset(dataset_path, read_dataset_options(s));
     // Frames are streamed from disk (reads are outside the timed track()), so
     // the peak RSS is the tracker's plus one frame.
     const size_t n_frames = ds->size();
@@ -274,7 +267,7 @@ int main(int argc, char** argv) {
       // mode). A setting chosen on a few values looks better on those than
       // on the others; the median and the worst case over many show what
       // a change does.
-      if (!gt) throw Error(std::string(argv[1]) + ": --sweep needs ground truth");
+      if (!gt) throw Error(dataset_path + ": --sweep needs ground truth");
       std::vector<double> ates;
       int runs_with_lost = 0, over = 0;
       for (int nf = sweep_lo; nf <= sweep_hi; nf += sweep_step) {
