@@ -19,7 +19,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <CLI/CLI.hpp>
@@ -32,6 +31,7 @@
 #include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/image_metrics.h"
+#include "seamesh/io/dataset.h"
 #include "seamesh/water/degrade.h"
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/feature_metrics.h"
@@ -52,34 +52,13 @@ struct Frame {
   cv::Mat bgr, depth_m;
 };
 
-std::vector<Frame> load_tum(const std::string& dir) {
-  auto list = [&](const std::string& f) {
-    std::ifstream in(dir + "/" + f);
-    std::vector<std::pair<double, std::string>> v;
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream s(line);
-      double t;
-      std::string p;
-      s >> t >> p;
-      v.emplace_back(t, p);
-    }
-    return v;
-  };
-  auto rgb = list("rgb.txt"), depth = list("depth.txt");
+// Every frame of a dataset in memory, read through io::open_dataset.
+std::vector<Frame> load_frames(const std::string& dir) {
+  const auto ds = open_dataset(dir);
   std::vector<Frame> out;
-  for (const auto& r : rgb) {
-    size_t best = 0;
-    for (size_t j = 0; j < depth.size(); ++j)
-      if (std::abs(depth[j].first - r.first) < std::abs(depth[best].first - r.first)) best = j;
-    if (depth.empty() || std::abs(depth[best].first - r.first) > 0.02) continue;
-    Frame f;
-    f.bgr = cv::imread(dir + "/" + r.second, cv::IMREAD_COLOR);
-    cv::Mat d16 = cv::imread(dir + "/" + depth[best].second, cv::IMREAD_UNCHANGED);
-    d16.convertTo(f.depth_m, CV_32F, 1.0 / 5000.0);
-    f.depth_m.setTo(std::numeric_limits<float>::quiet_NaN(), d16 == 0);
-    out.push_back(f);
+  for (size_t i = 0; i < ds->size(); ++i) {
+    RgbdFrame f = ds->load(i);
+    out.push_back({f.color, f.depth_m});
   }
   return out;
 }
@@ -323,7 +302,7 @@ int main(int argc, char** argv) {
   }
 
   // ---- 1 + 2: TUM degraded ----
-  std::vector<Frame> frames = load_tum(data + "/tum_fr1_rpy_150");
+  std::vector<Frame> frames = load_frames(data + "/tum_fr1_rpy_150");
   std::printf("tum_fr1_rpy_150: %zu frames\n", frames.size());
   if (speed_only) {
     // Speed alone: type 5 at the range scale, every back-end without the

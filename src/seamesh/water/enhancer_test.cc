@@ -8,12 +8,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
-#include <sstream>
 #include <tuple>
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
 #include "seamesh/eval/image_metrics.h"
+#include "seamesh/io/dataset.h"
 #include "seamesh/water/degrade.h"
 #include "seamesh/water/physical_enhancer.h"
 #include "seamesh/water/track_image.h"
@@ -30,38 +30,6 @@ EnhanceOptions with_method(const std::string& m) {
 }
 
 std::string dnnet_model() { return testing::shared_models_dir() + "/dnnet/dnnet_uieb_n1_opset11.onnx"; }
-
-// The first `n` (colour, depth) pairs of a TUM folder, paired by list order
-// (rgb.txt and depth.txt of fr1 start within one frame of each other).
-std::vector<std::pair<cv::Mat, cv::Mat>> load_tum(const std::string& dir, int n) {
-  auto list = [&](const std::string& f) {
-    std::ifstream in(dir + "/" + f);
-    std::vector<std::pair<double, std::string>> v;
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream s(line);
-      double t;
-      std::string p;
-      s >> t >> p;
-      v.emplace_back(t, p);
-    }
-    return v;
-  };
-  auto rgb = list("rgb.txt"), depth = list("depth.txt");
-  std::vector<std::pair<cv::Mat, cv::Mat>> out;
-  for (int i = 0; i < n && i < static_cast<int>(rgb.size()); ++i) {
-    size_t best = 0;
-    for (size_t j = 0; j < depth.size(); ++j)
-      if (std::abs(depth[j].first - rgb[i].first) < std::abs(depth[best].first - rgb[i].first)) best = j;
-    cv::Mat c = cv::imread(dir + "/" + rgb[i].second, cv::IMREAD_COLOR);
-    cv::Mat d16 = cv::imread(dir + "/" + depth[best].second, cv::IMREAD_UNCHANGED), d;
-    d16.convertTo(d, CV_32F, 1.0 / 5000.0);
-    d.setTo(std::numeric_limits<float>::quiet_NaN(), d16 == 0);
-    out.emplace_back(c, d);
-  }
-  return out;
-}
 
 // A textured scene with depth rising from 1 m to 4 m across the image.
 std::pair<cv::Mat, cv::Mat> synthetic_scene(int w, int h) {
@@ -426,16 +394,17 @@ TEST(Enhancer, PhysicalEstimateIsStableOverTime) {
 TEST(Enhancer, PhysicalImprovesARealDegradedTumFrame) {
   const std::string dir = testing::shared_data_dir() + "/tum_fr1_rpy_150";
   SEAMESH_REQUIRE_DATA(dir + "/rgb.txt");
-  auto frames = load_tum(dir, 2);
-  ASSERT_FALSE(frames.empty());
+  const auto ds = open_dataset(dir);
+  ASSERT_GE(ds->size(), 2u);
+  const RgbdFrame f = ds->load(1);
   for (const char* type : {"5", "7"}) {
     WaterParams p = water_preset(type);
     p.range_scale = 2.5;
     auto e = make_enhancer(with_method("physical"));
-    cv::Mat deg = degrade_image(frames[1].first, frames[1].second, p, 3);
-    cv::Mat out = e->enhance(deg, frames[1].second);
-    EXPECT_GT(psnr(out, frames[1].first), psnr(deg, frames[1].first) + 3.0) << "type " << type;
-    EXPECT_GT(ssim(out, frames[1].first), ssim(deg, frames[1].first)) << "type " << type;
+    cv::Mat deg = degrade_image(f.color, f.depth_m, p, 3);
+    cv::Mat out = e->enhance(deg, f.depth_m);
+    EXPECT_GT(psnr(out, f.color), psnr(deg, f.color) + 3.0) << "type " << type;
+    EXPECT_GT(ssim(out, f.color), ssim(deg, f.color)) << "type " << type;
   }
 }
 
