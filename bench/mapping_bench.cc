@@ -24,6 +24,7 @@
 #include <opencv2/core.hpp>
 
 #include "seamesh/core/camera.h"
+#include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
 #include "seamesh/core/stats.h"
@@ -62,7 +63,7 @@ int main(int argc, char** argv) {
 
   CLI::App app{"The mesh mapper on a real RGB-D sequence with ground-truth (or given) poses, on one core: per-frame "
                "mapping time medians, the map size table and the rendering fidelity."};
-  app.add_option("dataset", dataset_path, "RGB-D sequence with the TUM fr1 camera")
+  app.add_option("dataset", dataset_path, "RGB-D sequence with the TUM fr1 camera (settings/tum_fr1.yaml)")
       ->capture_default_str();
   app.add_option("--poses", poses_path, "Map and render with this TUM trajectory instead of the ground truth");
   app.add_option("--drift", drift_mm,
@@ -115,8 +116,7 @@ int main(int argc, char** argv) {
     const Trajectory truth = *gt;
     // Poses of a drifting localisation (odometry, DVL/INS).
     if (drift_mm > 0) *gt = with_random_walk_drift(*gt, drift_mm, drift_mm / 20, drift_seed);
-    const PinholeCamera cam(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
-                            {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
+    const PinholeCamera cam = read_camera(Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml"));
     const MappingOptions opt = read_mapping_options(settings);
     if (pair_test) {
       // Diagnostic: the mesh of frame j alone rendered at frame i = j + d:

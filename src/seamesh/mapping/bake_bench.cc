@@ -5,7 +5,7 @@
 //
 //   bake_bench [DATASET]
 //
-// DATASET defaults to ../shared/data/tum_fr1_rpy_150 (TUM fr1 camera); its
+// DATASET defaults to ../shared/data/tum_fr1_rpy_150 (the camera of settings/tum_fr1.yaml); its
 // first and tenth colour images are used.
 #include <fmt/format.h>
 
@@ -15,6 +15,8 @@
 #include <random>
 
 #include "seamesh/core/camera.h"
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/settings.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/mapping/texture_atlas.h"
 
@@ -26,8 +28,10 @@ int main(int argc, char** argv) {
     const auto ds = open_dataset(dataset_path);
     if (ds->size() < 10) throw std::runtime_error(dataset_path + ": fewer than 10 frames");
     const cv::Mat a = ds->load(0).color, b = ds->load(9).color;
-    const PinholeCamera cam(a.cols, a.rows, 517.306408, 516.469215, 318.643040, 255.313989,
-                            {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
+    const PinholeCamera cam = read_camera(Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml"));
+    if (a.cols != cam.width() || a.rows != cam.height())
+      throw std::runtime_error(fmt::format("{}: the images are {}x{}, the TUM fr1 camera {}x{}", dataset_path, a.cols,
+                                           a.rows, cam.width(), cam.height()));
     // Triangles of 20-60 px edges (the mapper's lp_px is 60) all over the
     // image; the second view sees them a few pixels away.
     std::mt19937 rng(5);

@@ -7,6 +7,8 @@
 #include <memory>
 #include <optional>
 
+#include "seamesh/core/camera_settings.h"
+#include "seamesh/core/settings.h"
 #include "seamesh/core/testing.h"
 #include "seamesh/eval/trajectory_noise.h"
 #include "seamesh/io/dataset.h"
@@ -18,8 +20,8 @@
 namespace seamesh {
 namespace {
 
-// tum_fr1_rpy_150 with its ground truth and the TUM fr1 camera; skips the
-// test when the data is absent.
+// tum_fr1_rpy_150 with its ground truth and the TUM fr1 camera of
+// settings/tum_fr1.yaml; skips the test when the data is absent.
 class MappingTum : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -31,8 +33,7 @@ class MappingTum : public ::testing::Test {
   }
   std::unique_ptr<Dataset> ds;
   std::optional<Trajectory> gt;
-  const PinholeCamera cam{640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
-                          {0.262383, -0.953104, -0.005358, 0.002628, 1.163314}};
+  const PinholeCamera cam = read_camera(Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml"));
 };
 
 TEST_F(MappingTum, MapsRealFramesFaithfully) {
