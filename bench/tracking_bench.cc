@@ -19,11 +19,13 @@
 // --reverse plays the frames backwards (stamps negated, ground truth too): a
 // falsification probe for time-dependent models, since a rolling shutter read
 // top to bottom is read bottom to top in reversed time (the line delay flips sign).
-// Without a settings file the TUM fr1 camera is used. Prints median tracking
-// time per frame (ORB included), amortised local mapping time, ATE RMSE (SE(3)
-// alignment, evo's 0.01 s association) of the keyframe-relative trajectory and
-// of the online per-frame poses, lost frames, keyframes, peak RSS, and the ORB
-// extractor against cv::ORB (time, grid coverage).
+// Without a settings file settings/tum_fr1.yaml is used. Prints one table:
+// median tracking time per frame (ORB included), amortised local mapping
+// time, ATE RMSE (SE(3) alignment, evo's 0.01 s association) of the
+// keyframe-relative trajectory and of the online per-frame poses, lost
+// frames, keyframes, peak RSS, and the ORB extractor against cv::ORB (time,
+// grid coverage). Frames not tracked, --verbose, --place-recall and --sweep
+// print their lines as they come.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -31,6 +33,7 @@
 #include <cstdlib>
 #include <numeric>
 #include <optional>
+#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <CLI/CLI.hpp>
@@ -67,6 +70,30 @@ std::optional<seamesh::Pose> gt_at(const seamesh::Trajectory& gt, double stamp_s
 double angle_deg(const Eigen::Matrix3d& R) {
   return Eigen::AngleAxisd(R).angle() * 180.0 / M_PI;
 }
+
+// The run's figures, printed at the end as one markdown table.
+class FigureTable {
+ public:
+  // Adds a row whose value is printf-formatted.
+  __attribute__((format(printf, 3, 4))) void add(const std::string& figure, const char* format, ...) {
+    va_list args;
+    va_start(args, format);
+    char buf[512];
+    std::vsnprintf(buf, sizeof buf, format, args);
+    va_end(args);
+    rows_.emplace_back(figure, buf);
+  }
+  void print() const {
+    size_t w = std::strlen("figure");
+    for (const auto& r : rows_) w = std::max(w, r.first.size());
+    std::printf("\n| %-*s | value |\n|%s|---|\n", static_cast<int>(w), "figure", std::string(w + 2, '-').c_str());
+    for (const auto& [figure, value] : rows_)
+      std::printf("| %-*s | %s |\n", static_cast<int>(w), figure.c_str(), value.c_str());
+  }
+
+ private:
+  std::vector<std::pair<std::string, std::string>> rows_;
+};
 
 // See the header comment (--place-recall) for the definitions.
 template <typename Load>
@@ -191,6 +218,7 @@ int main(int argc, char** argv) {
     // Frames are streamed from disk (reads are outside the timed track()), so
     // the peak RSS is the tracker's plus one frame.
     const size_t n_frames = ds->size();
+    FigureTable table;
 
     // ORB extractor against cv::ORB.
     {
@@ -231,9 +259,11 @@ int main(int argc, char** argv) {
         n_ours.push_back(k1.size());
         n_cv.push_back(k2.size());
       }
-      std::printf("orb: consecutive-frame cross-checked matches (Hamming < 50): seamesh %.0f, cv::ORB %.0f\n", median(m_ours), median(m_cv));
-      std::printf("orb: seamesh %.2f ms median, %.0f kps, coverage %.3f of 16x12 cells | cv::ORB %.2f ms, %.0f kps, coverage %.3f\n",
-                  median(t_ours), median(n_ours), median(cov_ours), median(t_cv), median(n_cv), median(cov_cv));
+      table.add("ORB: consecutive-frame cross-checked matches (Hamming < 50)", "seamesh %.0f, cv::ORB %.0f",
+                median(m_ours), median(m_cv));
+      table.add("ORB: seamesh", "%.2f ms median, %.0f kps, coverage %.3f of 16x12 cells", median(t_ours),
+                median(n_ours), median(cov_ours));
+      table.add("ORB: cv::ORB", "%.2f ms, %.0f kps, coverage %.3f", median(t_cv), median(n_cv), median(cov_cv));
     }
 
     auto load = [&](size_t i) {
@@ -321,27 +351,32 @@ int main(int argc, char** argv) {
     const double wall_ms = wall.elapsed_ms();
     {
       const auto g = tracker.global_ba_stats();
-      std::printf("global BA: %d keyframes, %d points, %d observations, %d outliers, mean inlier chi2 %.3f, %.0f ms\n",
-                  g.keyframes, g.points, g.observations, g.outliers, g.mean_chi2_after, g.solve_ms);
+      table.add("global BA", "%d keyframes, %d points, %d observations, %d outliers, mean inlier chi2 %.3f, %.0f ms",
+                g.keyframes, g.points, g.observations, g.outliers, g.mean_chi2_after, g.solve_ms);
     }
-    std::printf("frames %zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu\n", n_frames,
-                not_ok, lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
-    std::printf("tracking: median ORB + frame set-up %.2f ms\n", median(orb_ms));
-    std::printf("tracking: median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; wall %.1f ms/frame (%s)\n",
-                median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
-                lm_total / n_frames, wall_ms / n_frames, realtime ? "real-time mode" : "sequential mode");
-    std::printf("tracking CPU time: median %.2f ms/frame (ORB included); local mapping amortised %.2f ms/frame\n",
-                median(track_cpu), lm_cpu / n_frames);
+    table.add("frames", "%zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu", n_frames, not_ok,
+              lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
+    table.add("tracking: ORB + frame set-up", "median %.2f ms", median(orb_ms));
+    table.add("tracking", "median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; "
+              "wall %.1f ms/frame (%s)",
+              median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
+              lm_total / n_frames, wall_ms / n_frames, realtime ? "real-time mode" : "sequential mode");
+    table.add("tracking CPU time", "median %.2f ms/frame (ORB included); local mapping amortised %.2f ms/frame",
+              median(track_cpu), lm_cpu / n_frames);
     {
       const auto lm = tracker.local_mapping_totals();
-      std::printf("local mapping totals over %d keyframes (ms): prepare %.0f, point culling %.0f, triangulation %.0f (%d points), fusion %.0f (%d), BA %.0f (%d obs), kf culling %.0f (%d culled)\n",
-                  kfs, lm.prepare_ms, lm.cull_ms, lm.triangulate_ms, lm.new_points, lm.fuse_ms, lm.fused, lm.ba_ms,
-                  lm.ba.observations, lm.kf_cull_ms, lm.culled_keyframes);
+      table.add("local mapping totals (ms)",
+                "over %d keyframes: prepare %.0f, point culling %.0f, triangulation %.0f (%d points), "
+                "fusion %.0f (%d), BA %.0f (%d obs), kf culling %.0f (%d culled)",
+                kfs, lm.prepare_ms, lm.cull_ms, lm.triangulate_ms, lm.new_points, lm.fuse_ms, lm.fused, lm.ba_ms,
+                lm.ba.observations, lm.kf_cull_ms, lm.culled_keyframes);
       const double n = std::max(1, lm.ba_runs);
-      std::printf("local BA per keyframe (mean over %d): %.1f local + %.1f fixed keyframes, %.0f points, %.0f observations, %.1f iterations, %.1f outliers removed; ms: solve %.1f = set-up %.1f + evaluation %.1f + linear solver %.1f + rest\n",
-                  lm.ba_runs, lm.ba.local_keyframes / n, lm.ba.fixed_keyframes / n, lm.ba.points / n, lm.ba.observations / n,
-                  lm.ba.iterations / n, lm.ba.outliers_removed / n, lm.ba.solve_ms / n, lm.ba.setup_ms / n,
-                  lm.ba.evaluate_ms / n, lm.ba.linear_ms / n);
+      table.add("local BA per keyframe",
+                "mean over %d: %.1f local + %.1f fixed keyframes, %.0f points, %.0f observations, %.1f iterations, "
+                "%.1f outliers removed; ms: solve %.1f = set-up %.1f + evaluation %.1f + linear solver %.1f + rest",
+                lm.ba_runs, lm.ba.local_keyframes / n, lm.ba.fixed_keyframes / n, lm.ba.points / n,
+                lm.ba.observations / n, lm.ba.iterations / n, lm.ba.outliers_removed / n, lm.ba.solve_ms / n,
+                lm.ba.setup_ms / n, lm.ba.evaluate_ms / n, lm.ba.linear_ms / n);
     }
     if (gt) {
       AteOptions ao;
@@ -354,15 +389,16 @@ int main(int argc, char** argv) {
           std::printf("  frame %zu err %.4f feats %d matches %d inliers %d kf %d ms %.1f\n", a.pairs[k].first,
                       a.errors[k], r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms);
         }
-      std::printf("ATE RMSE (SE3, 0.01 s): trajectory %.4f m (%zu poses), online %.4f m, keyframes %.4f m (%zu)\n",
-                  a.stats.rmse, a.matched, b.stats.rmse, c.stats.rmse, c.matched);
+      table.add("ATE RMSE (SE3, 0.01 s)", "trajectory %.4f m (%zu poses), online %.4f m, keyframes %.4f m (%zu)",
+                a.stats.rmse, a.matched, b.stats.rmse, c.stats.rmse, c.matched);
       if (place_recall) place_recall_report(tracker, load, n_frames, *gt, exclude_s, opt.reloc_candidates);
     } else if (place_recall) {
       std::printf("place recall: the dataset has no ground truth\n");
     }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    std::printf("peak RSS %.1f MiB (frames streamed, %zu frames)\n", ru.ru_maxrss / 1024.0, n_frames);
+    table.add("peak RSS", "%.1f MiB (frames streamed, %zu frames)", ru.ru_maxrss / 1024.0, n_frames);
+    table.print();
   } catch (const seamesh::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
