@@ -13,6 +13,7 @@
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
@@ -71,10 +72,8 @@ void run_track(const TrackArgs& a) {
   const Trajectory traj = tracker.trajectory();
   write_tum(a.out + "/trajectory.tum", traj);
   write_tum(a.out + "/keyframes.tum", tracker.keyframe_trajectory());
-  std::sort(times.begin(), times.end());
   spdlog::info("track: {} of {} frames tracked, {} keyframes ({} live), median {:.2f} ms/frame; wrote {}", n - not_ok,
-               n, tracker.keyframe_poses().size(), tracker.num_keyframes(), times.empty() ? 0.0 : times[times.size() / 2],
-               a.out);
+               n, tracker.keyframe_poses().size(), tracker.num_keyframes(), median(times), a.out);
   if (auto gt = ds->ground_truth(); gt && traj.size() >= 3) {
     try {
       const AteResult ate = compute_ate(traj, *gt, AteOptions{});

@@ -16,6 +16,7 @@
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/image_metrics.h"
 #include "seamesh/io/dataset.h"
@@ -193,8 +194,7 @@ void run_enhance(const EnhanceArgs& a) {
     }
     s.write_effective((fs::path(a.out) / "enhance_settings.yaml").string());
   }
-  std::sort(ms.begin(), ms.end());
-  spdlog::info("enhance: {} images, median {:.2f} ms per image", ms.size(), ms.empty() ? 0.0 : ms[ms.size() / 2]);
+  spdlog::info("enhance: {} images, median {:.2f} ms per image", ms.size(), median(ms));
 }
 
 // ---------------------------------------------------------------- eval image

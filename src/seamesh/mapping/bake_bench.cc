@@ -17,6 +17,7 @@
 #include "seamesh/core/camera.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/mapping/texture_atlas.h"
 
@@ -71,10 +72,6 @@ int main(int argc, char** argv) {
       fresh_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
       blend_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
     }
-    auto median = [](std::vector<double> v) {
-      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-      return v[v.size() / 2];
-    };
     size_t texels = 0;
     for (const Tri& t : tris) texels += static_cast<size_t>(t.rect.w) * t.rect.h;
     const double f = median(fresh_ms), bl = median(blend_ms);
