@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <opencv2/imgproc.hpp>
 
 namespace seamesh::testing {
 
@@ -27,6 +28,14 @@ std::string make_temp_dir(const std::string& tag) {
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p.string();
+}
+
+cv::Mat random_texture(int w, int h, uint64_t seed, double blur_sigma) {
+  cv::Mat img(h, w, CV_8UC3);
+  cv::RNG rng(seed);
+  rng.fill(img, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(img, img, cv::Size(5, 5), blur_sigma);
+  return img;
 }
 
 }  // namespace seamesh::testing

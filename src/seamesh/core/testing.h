@@ -1,5 +1,7 @@
 #pragma once
 // Helpers for tests: where the real data lives, and temporary folders.
+#include <cstdint>
+#include <opencv2/core.hpp>
 #include <string>
 
 namespace seamesh::testing {
@@ -12,6 +14,10 @@ std::string shared_models_dir();
 bool exists(const std::string& path);
 // A fresh, empty temporary directory, unique per call.
 std::string make_temp_dir(const std::string& tag);
+// A w x h BGR image of uniform noise (cv::RNG(seed)) blurred with a 5x5
+// Gaussian of blur_sigma px: texture with corners at every scale, the same
+// for the same seed.
+cv::Mat random_texture(int w, int h, uint64_t seed, double blur_sigma);
 
 }  // namespace seamesh::testing
 

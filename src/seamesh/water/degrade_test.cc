@@ -15,13 +15,7 @@
 namespace seamesh {
 namespace {
 
-cv::Mat texture(int w, int h, uint64_t seed) {
-  cv::Mat img(h, w, CV_8UC3);
-  cv::RNG rng(seed);
-  rng.fill(img, cv::RNG::UNIFORM, 0, 256);
-  cv::GaussianBlur(img, img, cv::Size(5, 5), 1.0);
-  return img;
-}
+cv::Mat texture(int w, int h, uint64_t seed) { return testing::random_texture(w, h, seed, 1.0); }
 
 WaterParams quiet(const std::string& type) {
   WaterParams p = water_preset(type);

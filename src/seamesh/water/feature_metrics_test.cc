@@ -4,16 +4,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "seamesh/core/testing.h"
+
 namespace seamesh {
 namespace {
 
-cv::Mat texture(int w, int h, uint64_t seed) {
-  cv::Mat img(h, w, CV_8UC3);
-  cv::RNG rng(seed);
-  rng.fill(img, cv::RNG::UNIFORM, 0, 256);
-  cv::GaussianBlur(img, img, cv::Size(5, 5), 1.2);
-  return img;
-}
+cv::Mat texture(int w, int h, uint64_t seed) { return testing::random_texture(w, h, seed, 1.2); }
 
 TEST(FeatureMetrics, CountsAndMatches) {
   cv::Mat flat(120, 160, CV_8UC3, cv::Scalar(90, 90, 90));
