@@ -86,14 +86,6 @@ void check_image(const cv::Mat& m, int type, const PinholeCamera& cam, const cha
 
 bool finite_pose(const Pose& T) { return T.matrix().allFinite(); }
 
-// CPU time of the calling thread: the per-frame cost without the time the
-// thread waits for a core on a loaded machine.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
 std::array<uint8_t, 3> rgb_at(const cv::Mat& bgr, const Eigen::Vector2d& px) {
   const int x = std::clamp(static_cast<int>(std::lround(px.x())), 0, bgr.cols - 1);
   const int y = std::clamp(static_cast<int>(std::lround(px.y())), 0, bgr.rows - 1);
@@ -698,7 +690,7 @@ struct MeshMapper::Impl {
 
   MappingFrameStats integrate(const MapperInput& input) {
     Stopwatch watch;
-    const double cpu0 = thread_cpu_ms();
+    const CpuStopwatch cpu;  // the per-frame cost without waits for a core
     MappingFrameStats st;
     st.frame = input.frame_index;
     st.stamp = input.stamp_s;
@@ -744,7 +736,7 @@ struct MeshMapper::Impl {
     st.vertices = vertices.size();
     st.triangles = faces.size();
     st.time_ms = watch.elapsed_ms();
-    st.cpu_ms = thread_cpu_ms() - cpu0;
+    st.cpu_ms = cpu.elapsed_ms();
     return st;
   }
 

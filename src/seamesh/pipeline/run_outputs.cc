@@ -7,24 +7,13 @@
 #include <nlohmann/json.hpp>
 
 #include "seamesh/core/atomic_file.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/render/rasterizer.h"
 
 namespace fs = std::filesystem;
 
 namespace seamesh {
 namespace {
-
-// The q-quantile, linear between order statistics (numpy's default); 0 for none.
-double quantile_of(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double x = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(x);
-  return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
-}
-
-// The middle value, or the mean of the two middle ones.
-double median_of(const std::vector<double>& v) { return quantile_of(v, 0.5); }
 
 nlohmann::json stats_json(const ErrorStats& s) {
   return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std},
@@ -78,13 +67,13 @@ void summarise_records(const std::vector<FrameRecord>& records, RunSummary* s) {
     if (r.mapped) m.push_back(r.map_ms);
     tot.push_back(r.total_ms());
   }
-  s->median_enhance_ms = median_of(e);
-  s->median_track_ms = median_of(t);
-  s->median_map_ms = median_of(m);
-  s->median_total_ms = median_of(tot);
-  s->median_inliers = median_of(inl);
-  s->median_latency_ms = median_of(lat);
-  s->p99_latency_ms = quantile_of(lat, 0.99);
+  s->median_enhance_ms = median(e);
+  s->median_track_ms = median(t);
+  s->median_map_ms = median(m);
+  s->median_total_ms = median(tot);
+  s->median_inliers = median(inl);
+  s->median_latency_ms = median(lat);
+  s->p99_latency_ms = quantile(lat, 0.99);
 }
 
 void write_summary_json(const std::string& path, const RunSummary& s, const RunContext& c) {

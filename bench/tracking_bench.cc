@@ -1,6 +1,5 @@
-// End-to-end tracking benchmark: prints the figures of issue 4 for a dataset.
-//   tracking_bench DATASET [SETTINGS.yaml] [--realtime] [--verbose] [--degrade] [--reverse]
-//                  [--place-recall [--exclude-s S]] [--sweep LO:HI:STEP]
+// tracking_bench: end-to-end tracking on a dataset; `tracking_bench --help`
+// lists the options.
 // --place-recall (needs ground truth): after the run, every frame is queried
 // against the live keyframes, leaving out those stamped within S seconds of
 // it (default 0.5 s: 15 frames at 30 Hz, so a frame cannot find the keyframe
@@ -20,11 +19,13 @@
 // --reverse plays the frames backwards (stamps negated, ground truth too): a
 // falsification probe for time-dependent models, since a rolling shutter read
 // top to bottom is read bottom to top in reversed time (the line delay flips sign).
-// Without a settings file the TUM fr1 camera is used. Prints median tracking
-// time per frame (ORB included), amortised local mapping time, ATE RMSE (SE(3)
-// alignment, evo's 0.01 s association) of the keyframe-relative trajectory and
-// of the online per-frame poses, lost frames, keyframes, peak RSS, and the ORB
-// extractor against cv::ORB (time, grid coverage).
+// Without a settings file settings/tum_fr1.yaml is used. Prints one table:
+// median tracking time per frame (ORB included), amortised local mapping
+// time, ATE RMSE (SE(3) alignment, evo's 0.01 s association) of the
+// keyframe-relative trajectory and of the online per-frame poses, lost
+// frames, keyframes, peak RSS, and the ORB extractor against cv::ORB (time,
+// grid coverage). Frames not tracked, --verbose, --place-recall and --sweep
+// print their lines as they come.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -32,13 +33,16 @@
 #include <cstdlib>
 #include <numeric>
 #include <optional>
+#include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <CLI/CLI.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
@@ -54,12 +58,6 @@ namespace {
 // 4e-5, 0.023 at 6e-5, and 0.044 at -3e-5 (rows read bottom-up). Pass a
 // settings file without the key for the global-shutter figures.
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-
 // Ground-truth pose nearest in time (within 0.02 s).
 std::optional<seamesh::Pose> gt_at(const seamesh::Trajectory& gt, double stamp_s) {
   const seamesh::StampedPose* best = nullptr;
@@ -72,6 +70,30 @@ std::optional<seamesh::Pose> gt_at(const seamesh::Trajectory& gt, double stamp_s
 double angle_deg(const Eigen::Matrix3d& R) {
   return Eigen::AngleAxisd(R).angle() * 180.0 / M_PI;
 }
+
+// The run's figures, printed at the end as one markdown table.
+class FigureTable {
+ public:
+  // Adds a row whose value is printf-formatted.
+  __attribute__((format(printf, 3, 4))) void add(const std::string& figure, const char* format, ...) {
+    va_list args;
+    va_start(args, format);
+    char buf[512];
+    std::vsnprintf(buf, sizeof buf, format, args);
+    va_end(args);
+    rows_.emplace_back(figure, buf);
+  }
+  void print() const {
+    size_t w = std::strlen("figure");
+    for (const auto& r : rows_) w = std::max(w, r.first.size());
+    std::printf("\n| %-*s | value |\n|%s|---|\n", static_cast<int>(w), "figure", std::string(w + 2, '-').c_str());
+    for (const auto& [figure, value] : rows_)
+      std::printf("| %-*s | %s |\n", static_cast<int>(w), figure.c_str(), value.c_str());
+  }
+
+ private:
+  std::vector<std::pair<std::string, std::string>> rows_;
+};
 
 // See the header comment (--place-recall) for the definitions.
 template <typename Load>
@@ -164,40 +186,39 @@ void place_recall_report(seamesh::Tracker& tracker, Load& load, size_t n_frames,
 
 int main(int argc, char** argv) {
   using namespace seamesh;
-  if (argc < 2) {
-    std::fprintf(stderr,
-                 "usage: %s DATASET [SETTINGS.yaml (default: settings/tum_fr1.yaml)] [--realtime] [--degrade] "
-                 "[--reverse] [--place-recall [--exclude-s S]] [--verbose] [--sweep LO:HI:STEP]\n",
-                 argv[0]);
-    return 1;
-  }
   bool realtime = false, verbose = false, degrade = false, reverse = false, place_recall = false;
   double exclude_s = 0.5;
   int sweep_lo = 0, sweep_hi = 0, sweep_step = 0;
-  std::string settings_path;
-  for (int i = 2; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--realtime") == 0) realtime = true;
-    else if (std::strcmp(argv[i], "--place-recall") == 0) place_recall = true;
-    else if (std::strcmp(argv[i], "--exclude-s") == 0 && i + 1 < argc) exclude_s = std::atof(argv[++i]);
-    else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
-    else if (std::strcmp(argv[i], "--degrade") == 0) degrade = true;
-    else if (std::strcmp(argv[i], "--reverse") == 0) reverse = true;
-    else if (std::strcmp(argv[i], "--sweep") == 0 && i + 1 < argc) {
-      if (std::sscanf(argv[++i], "%d:%d:%d", &sweep_lo, &sweep_hi, &sweep_step) != 3 || sweep_lo < 50 ||
-          sweep_hi < sweep_lo || sweep_step < 1) {
-        std::fprintf(stderr, "error: --sweep wants LO:HI:STEP nFeatures values, e.g. 850:1175:25, not '%s'\n", argv[i]);
-        return 1;
-      }
-    } else settings_path = argv[i];
+  std::string dataset_path, settings_path, sweep;
+  CLI::App app{"End-to-end tracking on an RGB-D sequence: tracking time per frame, local mapping, ATE, lost frames, "
+               "keyframes, peak RSS, and the ORB extractor against cv::ORB."};
+  app.add_option("dataset", dataset_path, "RGB-D sequence (with ground truth for ATE)")->required();
+  app.add_option("settings", settings_path, "Settings file (default: settings/tum_fr1.yaml)");
+  app.add_flag("--realtime", realtime, "Local mapping on its own thread (default: sequential)");
+  app.add_flag("--verbose", verbose, "Print every frame's ATE error, features, matches and inliers");
+  app.add_flag("--degrade", degrade, "A crude underwater look: contrast down, a blue-green veil, blur and noise");
+  app.add_flag("--reverse", reverse, "Play the frames backwards (stamps and ground truth negated)");
+  app.add_flag("--place-recall", place_recall,
+               "After the run, query every frame against the live keyframes: recall@k and relocalisation");
+  app.add_option("--exclude-s", exclude_s, "With --place-recall, leave out keyframes stamped within S s of the query")
+      ->capture_default_str();
+  app.add_option("--sweep", sweep, "Run once per ORBextractor.nFeatures value in LO:HI:STEP (e.g. 850:1175:25)");
+  CLI11_PARSE(app, argc, argv);
+  if (!sweep.empty() && (std::sscanf(sweep.c_str(), "%d:%d:%d", &sweep_lo, &sweep_hi, &sweep_step) != 3 ||
+                         sweep_lo < 50 || sweep_hi < sweep_lo || sweep_step < 1)) {
+    std::fprintf(stderr, "error: --sweep wants LO:HI:STEP nFeatures values, e.g. 850:1175:25, not '%s'\n",
+                 sweep.c_str());
+    return 1;
   }
   try {
     const Settings s = Settings::load(settings_path.empty() ? std::string(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml") : settings_path);
     const PinholeCamera cam = read_camera(s);
     const TrackingOptions opt = read_tracking_options(s);
-    auto ds = open_dataset(argv[1], read_dataset_options(s));
+    auto ds = open_dataset(dataset_path, read_dataset_options(s));
     // Frames are streamed from disk (reads are outside the timed track()), so
     // the peak RSS is the tracker's plus one frame.
     const size_t n_frames = ds->size();
+    FigureTable table;
 
     // ORB extractor against cv::ORB.
     {
@@ -238,9 +259,11 @@ int main(int argc, char** argv) {
         n_ours.push_back(k1.size());
         n_cv.push_back(k2.size());
       }
-      std::printf("orb: consecutive-frame cross-checked matches (Hamming < 50): seamesh %.0f, cv::ORB %.0f\n", median(m_ours), median(m_cv));
-      std::printf("orb: seamesh %.2f ms median, %.0f kps, coverage %.3f of 16x12 cells | cv::ORB %.2f ms, %.0f kps, coverage %.3f\n",
-                  median(t_ours), median(n_ours), median(cov_ours), median(t_cv), median(n_cv), median(cov_cv));
+      table.add("ORB: consecutive-frame cross-checked matches (Hamming < 50)", "seamesh %.0f, cv::ORB %.0f",
+                median(m_ours), median(m_cv));
+      table.add("ORB: seamesh", "%.2f ms median, %.0f kps, coverage %.3f of 16x12 cells", median(t_ours),
+                median(n_ours), median(cov_ours));
+      table.add("ORB: cv::ORB", "%.2f ms, %.0f kps, coverage %.3f", median(t_cv), median(n_cv), median(cov_cv));
     }
 
     auto load = [&](size_t i) {
@@ -274,7 +297,7 @@ int main(int argc, char** argv) {
       // mode). A setting chosen on a few values looks better on those than
       // on the others; the median and the worst case over many show what
       // a change does.
-      if (!gt) throw Error(std::string(argv[1]) + ": --sweep needs ground truth");
+      if (!gt) throw Error(dataset_path + ": --sweep needs ground truth");
       std::vector<double> ates;
       int runs_with_lost = 0, over = 0;
       for (int nf = sweep_lo; nf <= sweep_hi; nf += sweep_step) {
@@ -328,27 +351,32 @@ int main(int argc, char** argv) {
     const double wall_ms = wall.elapsed_ms();
     {
       const auto g = tracker.global_ba_stats();
-      std::printf("global BA: %d keyframes, %d points, %d observations, %d outliers, mean inlier chi2 %.3f, %.0f ms\n",
-                  g.keyframes, g.points, g.observations, g.outliers, g.mean_chi2_after, g.solve_ms);
+      table.add("global BA", "%d keyframes, %d points, %d observations, %d outliers, mean inlier chi2 %.3f, %.0f ms",
+                g.keyframes, g.points, g.observations, g.outliers, g.mean_chi2_after, g.solve_ms);
     }
-    std::printf("frames %zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu\n", n_frames,
-                not_ok, lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
-    std::printf("tracking: median ORB + frame set-up %.2f ms\n", median(orb_ms));
-    std::printf("tracking: median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; wall %.1f ms/frame (%s)\n",
-                median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
-                lm_total / n_frames, wall_ms / n_frames, realtime ? "real-time mode" : "sequential mode");
-    std::printf("tracking CPU time: median %.2f ms/frame (ORB included); local mapping amortised %.2f ms/frame\n",
-                median(track_cpu), lm_cpu / n_frames);
+    table.add("frames", "%zu, not tracked %d (lost %d), keyframes made %d, live %d, map points %zu", n_frames, not_ok,
+              lost, kfs, tracker.num_keyframes(), tracker.num_map_points());
+    table.add("tracking: ORB + frame set-up", "median %.2f ms", median(orb_ms));
+    table.add("tracking", "median %.2f ms/frame (ORB included), mean %.2f; local mapping amortised %.2f ms/frame; "
+              "wall %.1f ms/frame (%s)",
+              median(track_ms), std::accumulate(track_ms.begin(), track_ms.end(), 0.0) / track_ms.size(),
+              lm_total / n_frames, wall_ms / n_frames, realtime ? "real-time mode" : "sequential mode");
+    table.add("tracking CPU time", "median %.2f ms/frame (ORB included); local mapping amortised %.2f ms/frame",
+              median(track_cpu), lm_cpu / n_frames);
     {
       const auto lm = tracker.local_mapping_totals();
-      std::printf("local mapping totals over %d keyframes (ms): prepare %.0f, point culling %.0f, triangulation %.0f (%d points), fusion %.0f (%d), BA %.0f (%d obs), kf culling %.0f (%d culled)\n",
-                  kfs, lm.prepare_ms, lm.cull_ms, lm.triangulate_ms, lm.new_points, lm.fuse_ms, lm.fused, lm.ba_ms,
-                  lm.ba.observations, lm.kf_cull_ms, lm.culled_keyframes);
+      table.add("local mapping totals (ms)",
+                "over %d keyframes: prepare %.0f, point culling %.0f, triangulation %.0f (%d points), "
+                "fusion %.0f (%d), BA %.0f (%d obs), kf culling %.0f (%d culled)",
+                kfs, lm.prepare_ms, lm.cull_ms, lm.triangulate_ms, lm.new_points, lm.fuse_ms, lm.fused, lm.ba_ms,
+                lm.ba.observations, lm.kf_cull_ms, lm.culled_keyframes);
       const double n = std::max(1, lm.ba_runs);
-      std::printf("local BA per keyframe (mean over %d): %.1f local + %.1f fixed keyframes, %.0f points, %.0f observations, %.1f iterations, %.1f outliers removed; ms: solve %.1f = set-up %.1f + evaluation %.1f + linear solver %.1f + rest\n",
-                  lm.ba_runs, lm.ba.local_keyframes / n, lm.ba.fixed_keyframes / n, lm.ba.points / n, lm.ba.observations / n,
-                  lm.ba.iterations / n, lm.ba.outliers_removed / n, lm.ba.solve_ms / n, lm.ba.setup_ms / n,
-                  lm.ba.evaluate_ms / n, lm.ba.linear_ms / n);
+      table.add("local BA per keyframe",
+                "mean over %d: %.1f local + %.1f fixed keyframes, %.0f points, %.0f observations, %.1f iterations, "
+                "%.1f outliers removed; ms: solve %.1f = set-up %.1f + evaluation %.1f + linear solver %.1f + rest",
+                lm.ba_runs, lm.ba.local_keyframes / n, lm.ba.fixed_keyframes / n, lm.ba.points / n,
+                lm.ba.observations / n, lm.ba.iterations / n, lm.ba.outliers_removed / n, lm.ba.solve_ms / n,
+                lm.ba.setup_ms / n, lm.ba.evaluate_ms / n, lm.ba.linear_ms / n);
     }
     if (gt) {
       AteOptions ao;
@@ -361,15 +389,16 @@ int main(int argc, char** argv) {
           std::printf("  frame %zu err %.4f feats %d matches %d inliers %d kf %d ms %.1f\n", a.pairs[k].first,
                       a.errors[k], r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms);
         }
-      std::printf("ATE RMSE (SE3, 0.01 s): trajectory %.4f m (%zu poses), online %.4f m, keyframes %.4f m (%zu)\n",
-                  a.stats.rmse, a.matched, b.stats.rmse, c.stats.rmse, c.matched);
+      table.add("ATE RMSE (SE3, 0.01 s)", "trajectory %.4f m (%zu poses), online %.4f m, keyframes %.4f m (%zu)",
+                a.stats.rmse, a.matched, b.stats.rmse, c.stats.rmse, c.matched);
       if (place_recall) place_recall_report(tracker, load, n_frames, *gt, exclude_s, opt.reloc_candidates);
     } else if (place_recall) {
       std::printf("place recall: the dataset has no ground truth\n");
     }
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    std::printf("peak RSS %.1f MiB (frames streamed, %zu frames)\n", ru.ru_maxrss / 1024.0, n_frames);
+    table.add("peak RSS", "%.1f MiB (frames streamed, %zu frames)", ru.ru_maxrss / 1024.0, n_frames);
+    table.print();
   } catch (const seamesh::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
