@@ -17,37 +17,21 @@
 # lost (tracking failed), and latency from frame arrival to pose (median and
 # 99th percentile). Runs one at a time: real-time figures need the machine.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-data="$root/../shared/data/tum_fr1_rpy_150"
-settings="$root/settings/tum_fr1.yaml"
+source "$(dirname "$0")/bench_args.sh"
 rates="1 1.5 2 3"
 runs=5
 methods="none physical"
-frames=""
-extra_args=""
 work="$(mktemp -d -t seamesh_rtb.XXXXXX)"
-seamesh="$root/build/bin/seamesh"
 while [ $# -gt 0 ]; do
   case "$1" in
-    --data) data="$2"; shift 2 ;;
-    --settings) settings="$2"; shift 2 ;;
-    --rates) rates="$2"; shift 2 ;;
-    --runs) runs="$2"; shift 2 ;;
-    --methods) methods="$2"; shift 2 ;;
-    --frames) frames="$2"; shift 2 ;;
-    --extra) extra_args="$2"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --seamesh) seamesh="$2"; shift 2 ;;
-    *) echo "unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
+    --rates) rates="$2" ;;
+    --methods) methods="$2" ;;
+    *) bench_common_arg "$1" "${2:-}" || { echo "unknown argument '$1' (see the header of $0)" >&2; exit 2; } ;;
   esac
+  shift 2
 done
-[ -d "$data" ] || { echo "no dataset at '$data' (--data DIR)" >&2; exit 2; }
-[ -x "$seamesh" ] || { echo "no seamesh binary at '$seamesh' (build first, or --seamesh BIN)" >&2; exit 2; }
-extra=()
-[ -n "$frames" ] && extra+=(--frames "$frames")
-[ -n "$settings" ] && extra+=(--settings "$settings")
-# shellcheck disable=SC2206
-[ -n "$extra_args" ] && extra+=($extra_args)
+bench_common_check
+extra=("${common_args[@]}")
 
 run_one() {  # label, then run arguments
   local label="$1"; shift

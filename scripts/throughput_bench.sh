@@ -13,36 +13,20 @@
 # the outputs (report and previews included). Run on an otherwise idle
 # machine; to compare two binaries, run both here back to back.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-data="$root/../shared/data/tum_fr1_rpy_150"
-settings="$root/settings/tum_fr1.yaml"
+source "$(dirname "$0")/bench_args.sh"
 enhance=physical
 runs=3
-frames=""
-extra_args=""
 work="$(mktemp -d -t seamesh_tpb.XXXXXX)"
-seamesh="$root/build/bin/seamesh"
 while [ $# -gt 0 ]; do
   case "$1" in
-    --data) data="$2"; shift 2 ;;
-    --settings) settings="$2"; shift 2 ;;
-    --enhance) enhance="$2"; shift 2 ;;
-    --runs) runs="$2"; shift 2 ;;
-    --frames) frames="$2"; shift 2 ;;
-    --extra) extra_args="$2"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --seamesh) seamesh="$2"; shift 2 ;;
-    *) echo "unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
+    --enhance) enhance="$2" ;;
+    *) bench_common_arg "$1" "${2:-}" || { echo "unknown argument '$1' (see the header of $0)" >&2; exit 2; } ;;
   esac
+  shift 2
 done
-[ -d "$data" ] || { echo "no dataset at '$data' (--data DIR)" >&2; exit 2; }
-[ -x "$seamesh" ] || { echo "no seamesh binary at '$seamesh' (build first, or --seamesh BIN)" >&2; exit 2; }
+bench_common_check
 [ -x /usr/bin/time ] || { echo "needs /usr/bin/time (Debian package 'time')" >&2; exit 2; }
-args=(--enhance "$enhance")
-[ -n "$settings" ] && args+=(--settings "$settings")
-[ -n "$frames" ] && args+=(--frames "$frames")
-# shellcheck disable=SC2206
-[ -n "$extra_args" ] && args+=($extra_args)
+args=(--enhance "$enhance" "${common_args[@]}")
 mkdir -p "$work"
 for i in $(seq "$runs"); do
   out="$work/run$i"

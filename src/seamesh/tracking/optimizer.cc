@@ -17,11 +17,12 @@
 
 namespace seamesh::tracking {
 
-bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, const Eigen::Vector3d& p_world,
-                           const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r,
-                           Eigen::Matrix<double, 3, 6>* J_pose, Eigen::Matrix<double, 3, 3>* J_point) {
-  const Eigen::Matrix3d R = T_cam_world.linear();
-  const Eigen::Vector3d P = R * p_world + T_cam_world.translation();
+namespace {
+// The (stereo) reprojection residual of a point P in the camera frame,
+// scaled by inv_sigma (r[2] = 0 unless dim == 3), and d(u, v, u_right)/dP,
+// scaled the same way, when Jp is given. False when P is not in front.
+bool stereo_residual(const ProjectionModel& m, const Eigen::Vector3d& P, const Eigen::Vector3d& obs, double inv_sigma,
+                     int dim, double* r, Eigen::Matrix3d* Jp) {
   if (P.z() <= 1e-6) return false;
   const double iz = 1.0 / P.z(), iz2 = iz * iz;
   const double u = m.fx * P.x() * iz + m.cx;
@@ -29,11 +30,23 @@ bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, co
   r[0] = (u - obs.x()) * inv_sigma;
   r[1] = (v - obs.y()) * inv_sigma;
   r[2] = dim == 3 ? (u - m.bf * iz - obs.z()) * inv_sigma : 0.0;
+  if (Jp) {
+    *Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
+        -m.fx * P.x() * iz2 + m.bf * iz2;
+    *Jp *= inv_sigma;
+  }
+  return true;
+}
+}  // namespace
+
+bool reprojection_residual(const ProjectionModel& m, const Pose& T_cam_world, const Eigen::Vector3d& p_world,
+                           const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r,
+                           Eigen::Matrix<double, 3, 6>* J_pose, Eigen::Matrix<double, 3, 3>* J_point) {
+  const Eigen::Matrix3d R = T_cam_world.linear();
+  const Eigen::Vector3d P = R * p_world + T_cam_world.translation();
+  Eigen::Matrix3d Jp;
+  if (!stereo_residual(m, P, obs, inv_sigma, dim, r, (J_pose || J_point) ? &Jp : nullptr)) return false;
   if (!J_pose && !J_point) return true;
-  Eigen::Matrix3d Jp;  // d(u, v, u_right) / dP
-  Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
-      -m.fx * P.x() * iz2 + m.bf * iz2;
-  Jp *= inv_sigma;
   if (J_pose) {
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>().setIdentity();
@@ -49,18 +62,9 @@ bool ba_residual(const ProjectionModel& m, const Eigen::Matrix3d& R, const Eigen
                  Eigen::Matrix3d* J_rot, Eigen::Matrix3d* J_point) {
   const Eigen::Vector3d Rp = R * p_world;
   const Eigen::Vector3d P = Rp + t;
-  if (P.z() <= 1e-6) return false;
-  const double iz = 1.0 / P.z(), iz2 = iz * iz;
-  const double u = m.fx * P.x() * iz + m.cx;
-  const double v = m.fy * P.y() * iz + m.cy;
-  r[0] = (u - obs.x()) * inv_sigma;
-  r[1] = (v - obs.y()) * inv_sigma;
-  r[2] = dim == 3 ? (u - m.bf * iz - obs.z()) * inv_sigma : 0.0;
+  Eigen::Matrix3d Jp;
+  if (!stereo_residual(m, P, obs, inv_sigma, dim, r, (J_t || J_rot || J_point) ? &Jp : nullptr)) return false;
   if (!J_t && !J_rot && !J_point) return true;
-  Eigen::Matrix3d Jp;  // d(u, v, u_right) / dP, scaled
-  Jp << m.fx * iz, 0, -m.fx * P.x() * iz2, 0, m.fy * iz, -m.fy * P.y() * iz2, m.fx * iz, 0,
-      -m.fx * P.x() * iz2 + m.bf * iz2;
-  Jp *= inv_sigma;
   if (dim != 3) Jp.row(2).setZero();
   if (J_t) *J_t = Jp;
   if (J_rot) {
