@@ -22,6 +22,7 @@ std::string OptionRange::text() const {
 
 std::string option_yaml_value(double v) { return Settings::format_number(v); }
 std::string option_yaml_value(int v) { return std::to_string(v); }
+std::string option_yaml_value(uint64_t v) { return std::to_string(v); }
 std::string option_yaml_value(bool v) { return v ? "true" : "false"; }
 std::string option_yaml_value(const std::string& v) { return Settings::quote(v); }
 

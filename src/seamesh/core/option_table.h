@@ -16,6 +16,7 @@
 //   }();
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -68,6 +69,7 @@ struct OptionSection {
 // The default's YAML spelling (a number's shortest form, a quoted string).
 std::string option_yaml_value(double v);
 std::string option_yaml_value(int v);
+std::string option_yaml_value(uint64_t v);
 std::string option_yaml_value(bool v);
 std::string option_yaml_value(const std::string& v);
 
@@ -115,9 +117,12 @@ class OptionTable {
   Entry& real(std::string key, F f, OptionRange r, std::string unit, std::string doc) {
     return number<double>(std::move(key), std::move(f), r, std::move(unit), std::move(doc), "real");
   }
+  // An int or uint64_t field (read as an int: up to 2^31 - 1).
   template <class F>
   Entry& integer(std::string key, F f, OptionRange r, std::string unit, std::string doc) {
-    return number<int>(std::move(key), std::move(f), r, std::move(unit), std::move(doc), "int");
+    using V = std::decay_t<decltype(std::invoke(f, std::declval<T&>()))>;
+    static_assert(std::is_same_v<V, int> || std::is_same_v<V, uint64_t>, "an integer option is an int or uint64_t");
+    return number<V>(std::move(key), std::move(f), r, std::move(unit), std::move(doc), "int");
   }
   template <class F>
   Entry& flag(std::string key, F f, std::string doc) {
@@ -251,15 +256,17 @@ class OptionTable {
       V& v = std::invoke(f, o);
       if constexpr (std::is_same_v<V, int>)
         v = s.get_int_or(k, v);
+      else if constexpr (std::is_same_v<V, uint64_t>)
+        v = static_cast<uint64_t>(s.get_int_or(k, static_cast<int>(v), 0));
       else
         v = s.get_double_or(k, v);
-      if (!r.contains(v))
+      if (!r.contains(static_cast<double>(v)))
         throw SettingsError(
             fmt::format("settings '{}': key '{}' is {} but must be {}", s.source(), k, option_yaml_value(v), r.text()));
     };
     e.problem = [f, r](T& o) -> std::optional<std::string> {
       const V v = std::invoke(f, o);
-      if (r.contains(v)) return std::nullopt;
+      if (r.contains(static_cast<double>(v))) return std::nullopt;
       return fmt::format("is {} but must be {}", option_yaml_value(v), r.text());
     };
     return e;

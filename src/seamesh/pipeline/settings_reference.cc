@@ -4,6 +4,7 @@
 #include "seamesh/io/dataset.h"
 #include "seamesh/mapping/mapping_options.h"
 #include "seamesh/pipeline/pipeline_options.h"
+#include "seamesh/synth/synth_options.h"
 #include "seamesh/tracking/tracker.h"
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/track_image.h"
@@ -25,7 +26,7 @@ std::vector<OptionSection> settings_reference() {
   for (const auto& o : track_image_option_table().section().options) enhance.options.push_back(o);
 
   return {camera, enhance, tracking_option_table().section(), mapping_option_table().section(),
-          pipeline_option_table().section()};
+          pipeline_option_table().section(), synth_option_table().section()};
 }
 
 void check_all_settings(const Settings& s) {
@@ -37,6 +38,7 @@ void check_all_settings(const Settings& s) {
   read_tracking_options(s);
   read_mapping_options(s);
   read_pipeline_options(s);
+  read_synth_options(s);
 }
 
 }  // namespace seamesh

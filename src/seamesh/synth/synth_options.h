@@ -10,6 +10,7 @@
 #include <string>
 
 #include "seamesh/core/camera.h"
+#include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
 
 namespace seamesh {
@@ -82,11 +83,11 @@ struct SynthOptions {
   double duration_s() const { return frames / fps; }
 };
 
-// Reads Synth.* keys (frames, width, height, fps, fx, fy, cx, cy, seed, path,
-// loop_laps, lawnmower_tracks, lawnmower_spacing_m, altitude_m, speed_mps,
-// pitch_deg, wobble_deg, heave_m, seabed_cell_m, texel_m, relief_m, rocks,
-// markers, pebbles_per_m2, max_depth_m, blur_sigma_px, water, threads), each
-// defaulting to the value above. Throws SettingsError naming the key.
+// The declaration of every Synth.* key (`Synth.<field>`).
+const OptionTable<SynthOptions>& synth_option_table();
+
+// Reads the Synth.* keys, each defaulting to the value above. Throws
+// SettingsError naming the key.
 SynthOptions read_synth_options(const Settings& s);
 
 }  // namespace seamesh
