@@ -169,9 +169,12 @@ struct MeshMapper::Impl {
     const MapperInput* in = nullptr;
     const cv::Mat* raw_img = nullptr;  // the raw image, or the enhanced one when there is none
     int seq = -1;
-    // Geometry (depth) and texture (colour) may be seen at different times.
+    // Geometry (depth) and texture (colour) may be seen at different times:
+    // camd is the camera at the depth stamp, camc the camera at the colour
+    // stamp, and T_color_depth = T_camc_world * T_world_camd maps points from
+    // the first into the second.
     bool split = false;
-    Pose T_world_camd, T_cam_world, T_camc_world, T_camc_camd, T_anchor_world;
+    Pose T_world_camd, T_cam_world, T_camc_world, T_color_depth, T_anchor_world;
     // Rolling shutter: every row at its own pose (both images; rows are raw rows).
     RollingShutter rs;
     bool rs_on = false;
@@ -404,7 +407,7 @@ struct MeshMapper::Impl {
     fr.T_world_camd = fr.split ? *in.T_world_cam_depth : in.T_world_cam;
     fr.T_cam_world = fr.T_world_camd.inverse();
     fr.T_camc_world = in.T_world_cam.inverse();
-    fr.T_camc_camd = fr.T_camc_world * fr.T_world_camd;
+    fr.T_color_depth = fr.T_camc_world * fr.T_world_camd;
     fr.T_anchor_world = in.T_world_anchor.inverse();
     fr.seq = next_seq++;
     fr.rs.line_s = opt.rolling_shutter_line_s;
@@ -635,7 +638,7 @@ struct MeshMapper::Impl {
             v.p_world = fr.T_world_camd * np.p_cam;
             v.p_anchor = fr.T_anchor_world * v.p_world;
             v.anchor = in.anchor_id;
-            const Eigen::Vector2d px_c = fr.split ? camera.project(seen(fr, fr.T_camc_camd * np.p_cam)) : np.px_raw;
+            const Eigen::Vector2d px_c = fr.split ? camera.project(seen(fr, fr.T_color_depth * np.p_cam)) : np.px_raw;
             v.rgb_enhanced = scaled(rgb_at(in.color, px_c), fr.gain_enhanced);
             v.rgb_raw = scaled(rgb_at(*fr.raw_img, px_c), fr.gain_raw);
             np.vertex = static_cast<int>(vertices.size());
@@ -653,7 +656,7 @@ struct MeshMapper::Impl {
       if (fr.split) {
         std::array<Eigen::Vector3d, 3> pt;
         for (int k = 0; k < 3; ++k) {
-          pt[k] = fr.T_camc_camd * pc[k];
+          pt[k] = fr.T_color_depth * pc[k];
           const Eigen::Vector3d q = seen(fr, pt[k]);
           px[k] = pt[k].z() > 1e-6 && q.z() > 1e-6 ? camera.project_undistorted(q) : px[k];
         }

@@ -84,9 +84,9 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
   // geometric ones' units (huber_m) before both are normalised below.
   const double ratio_p = (o.huber_m * o.huber_m) / (o.photometric_sigma * o.photometric_sigma);
 
-  const Pose T_cw_pred = T_world_cam_predicted.inverse();
-  Eigen::Matrix3d R = T_cw_pred.linear();
-  Eigen::Vector3d t = T_cw_pred.translation();
+  const Pose T_cam_world_predicted = T_world_cam_predicted.inverse();
+  Eigen::Matrix3d R = T_cam_world_predicted.linear();
+  Eigen::Vector3d t = T_cam_world_predicted.translation();
   Eigen::Matrix<double, 6, 1> prior_w;
   prior_w << Eigen::Vector3d::Constant(1.0 / (o.sigma_t_m * o.sigma_t_m)),
       Eigen::Vector3d::Constant(1.0 / (o.sigma_r_rad * o.sigma_r_rad));
@@ -152,11 +152,11 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
     const double rms = std::sqrt(sse / n);
     if (it == 0) res.rms_before_m = rms;
     res.rms_after_m = rms;
-    // The prior on the correction so far, (v_tot, w_tot) of T_cw = (Exp(w_tot) R_pred, Exp(w_tot) t_pred + v_tot),
+    // The prior on the correction so far, (v_tot, w_tot) of T_cam_world = (Exp(w_tot) R_pred, Exp(w_tot) t_pred + v_tot),
     // to first order additive in the step.
-    const Eigen::Matrix3d R_delta = R * T_cw_pred.linear().transpose();
+    const Eigen::Matrix3d R_delta = R * T_cam_world_predicted.linear().transpose();
     Eigen::Matrix<double, 6, 1> xi_tot;
-    xi_tot << t - R_delta * T_cw_pred.translation(), rotation_log(R_delta);
+    xi_tot << t - R_delta * T_cam_world_predicted.translation(), rotation_log(R_delta);
     // Residuals are in metres, the prior in units of its sigma: both as chi2.
     const double s2 = 1.0 / (o.huber_m * o.huber_m);
     H = (H + Hp) * s2;
