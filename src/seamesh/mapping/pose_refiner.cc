@@ -172,17 +172,17 @@ PoseRefineResult refine_pose_to_model(const std::vector<ModelPoint>& model, cons
     // iteration on) have had their say.
     if (step.norm() < 1e-7 && !(photometric && it == 0)) break;
   }
-  Pose T_cw = Pose::Identity();
-  T_cw.linear() = R;
-  T_cw.translation() = t;
-  const Pose T_wc = T_cw.inverse();
-  res.correction_m = (T_wc.translation() - T_world_cam_predicted.translation()).norm();
-  res.correction_rad = rotation_angle_rad(T_wc.linear() * T_world_cam_predicted.linear().transpose());
+  Pose T_cam_world = Pose::Identity();
+  T_cam_world.linear() = R;
+  T_cam_world.translation() = t;
+  const Pose T_world_cam = T_cam_world.inverse();
+  res.correction_m = (T_world_cam.translation() - T_world_cam_predicted.translation()).norm();
+  res.correction_rad = rotation_angle_rad(T_world_cam.linear() * T_world_cam_predicted.linear().transpose());
   if (res.correction_m > o.max_step_m || res.correction_rad > o.max_step_rad) {
     res.T_world_cam = T_world_cam_predicted;
     return res;
   }
-  res.T_world_cam = T_wc;
+  res.T_world_cam = T_world_cam;
   res.applied = true;
   return res;
 }
