@@ -22,6 +22,54 @@ namespace seamesh {
 
 using namespace tracking;
 
+namespace {
+// ORB-SLAM2's tracking thresholds (Tracking.cc), with its values unless a
+// comment says otherwise. Counts are matches or inliers of one frame.
+// Matches from the last frame for the motion model (ORB-SLAM2's 20).
+constexpr int kMinMotionModelMatches = 20;
+// The motion model's second, wider search window (ORB-SLAM2's 2 th).
+constexpr double kWideSearchFactor = 2.0;
+// Matches with a keyframe to try its pose (reference keyframe, relocalisation; ORB-SLAM2's 15).
+constexpr int kMinReferenceKfMatches = 15;
+// Map matches left after pose optimisation for a frame to count as tracked (ORB-SLAM2's 10).
+constexpr int kMinTrackedMapMatches = 10;
+// Points made from depth: the nearest ones, at least this many (ORB-SLAM2's 100).
+constexpr int kMinDepthPoints = 100;
+// Frames after a relocalisation with no motion model and a coarse local search (ORB-SLAM2's 2).
+constexpr int kRecentRelocFrames = 2;
+// The local-map search window just after a relocalisation (ORB-SLAM2's 5).
+constexpr double kRecentRelocSearchTh = 5.0;
+// Best covisibles added per local keyframe (ORB-SLAM2's 10).
+constexpr int kLocalKfCovisibles = 10;
+// Local keyframes at most (ORB-SLAM2's 80).
+constexpr size_t kMaxLocalKeyframes = 80;
+// PnP RANSAC iterations in relocalisation (ours; ORB-SLAM2's PnPsolver runs up to 300).
+constexpr int kRelocRansacIterations = 200;
+// PnP RANSAC reprojection threshold, px (ours).
+constexpr float kRelocRansacPx = 4.0f;
+// PnP RANSAC confidence (ORB-SLAM2's 0.99).
+constexpr double kRelocRansacConfidence = 0.99;
+// PnP RANSAC inliers to go on with a candidate (ORB-SLAM2's 10).
+constexpr int kRelocMinRansacInliers = 10;
+// Covisibles of a candidate whose points are projected for more matches (ours).
+constexpr int kRelocCovisibles = 10;
+// The window for those points: search_local_points scales th by 2.5 or 4 by
+// viewing angle, so 10 / 3 is about ORB-SLAM2's 10 px window.
+constexpr double kRelocSearchTh = 10.0 / 3.0;
+// A keyframe is needed when fewer close points than this are tracked (ORB-SLAM2's 100).
+constexpr int kNewKfMaxCloseTracked = 100;
+// ... and more close keypoints than this are not (ORB-SLAM2's 70).
+constexpr int kNewKfMinCloseUntracked = 70;
+// TrackingOptions::kf_ref_ratio while the map has one keyframe (ORB-SLAM2's 0.4).
+constexpr double kFirstKfRefRatio = 0.4;
+// Fewer inliers than this share of the reference keyframe's tracked points ask for a keyframe (ORB-SLAM2's 0.25).
+constexpr double kNewKfWeakRatio = 0.25;
+// A keyframe needs more inliers than this (ORB-SLAM2's 15).
+constexpr int kNewKfMinInliers = 15;
+// Real-time mode: while local mapping is busy, a keyframe only when fewer than this wait (ORB-SLAM2's 3).
+constexpr int kMaxQueuedKeyframes = 3;
+}  // namespace
+
 const char* to_string(TrackingState s) {
   switch (s) {
     case TrackingState::kNotInitialized: return "NOT_INITIALIZED";
@@ -81,8 +129,8 @@ struct Tracker::Impl {
     return std::clamp(dt / velocity_dt_s, 0.1, 10.0);
   }
   // A time between two frames as a whole number of frame periods when the
-  // rate is known (Camera.fps): recorded stamps jitter (TUM's by +-4 ms at
-  // 30 Hz), the sensor's period does not. Otherwise the stamps' difference.
+  // rate is known (Camera.fps): recorded stamps jitter (TUM's do), the
+  // sensor's period does not. Otherwise the stamps' difference.
   double nominal_interval(double dt) const {
     if (!(opt.fps > 0) || !(dt > 0)) return dt;
     return std::max(1.0, std::round(dt * opt.fps)) / opt.fps;
@@ -161,7 +209,7 @@ void Tracker::Impl::update_last_frame() {
     }
   }
   // Temporary visual-odometry points from the last frame's depth (ORB-SLAM2's
-  // UpdateLastFrame): the nearest keypoints without a map point, at least 100.
+  // UpdateLastFrame): the nearest keypoints without a map point, at least kMinDepthPoints.
   int n = 0;
   for (int i : by_depth(last.features)) {
     const bool mapped = last.points[i] && last.points[i]->in_map && !last.points[i]->observations.empty();
@@ -173,7 +221,7 @@ void Tracker::Impl::update_last_frame() {
       last.outlier[i] = 0;
     }
     ++n;
-    if (last.features.depth_m[i] > cam->th_depth_m && n > 100) break;
+    if (last.features.depth_m[i] > cam->th_depth_m && n > kMinDepthPoints) break;
   }
 }
 
@@ -202,23 +250,23 @@ bool Tracker::Impl::track_motion_model(Frame& cur) {
   cur.T_cam_world = pose_power(*velocity, motion_scale(cur.stamp_s)) * last.T_cam_world;
   std::fill(cur.points.begin(), cur.points.end(), nullptr);
   int n = search_from_last_frame(cur, last, opt.search_th_last);
-  if (n < 20) {
+  if (n < kMinMotionModelMatches) {
     std::fill(cur.points.begin(), cur.points.end(), nullptr);
-    n = search_from_last_frame(cur, last, 2 * opt.search_th_last);
+    n = search_from_last_frame(cur, last, kWideSearchFactor * opt.search_th_last);
   }
-  if (n < 20) return false;
+  if (n < kMinMotionModelMatches) return false;
   optimize_pose(cur);
-  return discard_outliers(cur) >= 10;
+  return discard_outliers(cur) >= kMinTrackedMapMatches;
 }
 
 bool Tracker::Impl::track_reference_keyframe(Frame& cur) {
   std::fill(cur.points.begin(), cur.points.end(), nullptr);
   if (!ref_kf || ref_kf->bad) return false;
   const int n = search_keyframe(*ref_kf, cur);
-  if (n < 15) return false;
+  if (n < kMinReferenceKfMatches) return false;
   cur.T_cam_world = last.T_cam_world;
   optimize_pose(cur);
-  return discard_outliers(cur) >= 10;
+  return discard_outliers(cur) >= kMinTrackedMapMatches;
 }
 
 bool Tracker::Impl::reinitialise(Frame& cur, TrackResult& res) {
@@ -273,7 +321,7 @@ KeyFrame* Tracker::Impl::relocalise_in(Frame& cur, const std::vector<KeyFrame*>&
     KeyFrame* kf = kfs[ki];
     std::fill(cur.points.begin(), cur.points.end(), nullptr);
     std::fill(cur.outlier.begin(), cur.outlier.end(), 0);
-    if (search_keyframe(*kf, cur) < 15) continue;
+    if (search_keyframe(*kf, cur) < kMinReferenceKfMatches) continue;
     std::vector<cv::Point3d> obj;
     std::vector<cv::Point2d> img;
     std::vector<int> which;
@@ -287,9 +335,10 @@ KeyFrame* Tracker::Impl::relocalise_in(Frame& cur, const std::vector<KeyFrame*>&
     cv::Mat rvec, tvec;
     std::vector<int> inl;
     cv::setRNGSeed(static_cast<int>(cur.id));
-    if (!cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, 200, 4.0f, 0.99, inl, cv::SOLVEPNP_EPNP))
+    if (!cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, kRelocRansacIterations, kRelocRansacPx,
+                            kRelocRansacConfidence, inl, cv::SOLVEPNP_EPNP))
       continue;
-    if (inl.size() < 10) continue;
+    if (static_cast<int>(inl.size()) < kRelocMinRansacInliers) continue;
     cv::Mat Rcv;
     cv::Rodrigues(rvec, Rcv);
     Eigen::Matrix3d R;
@@ -305,19 +354,19 @@ KeyFrame* Tracker::Impl::relocalise_in(Frame& cur, const std::vector<KeyFrame*>&
       if (!is_in[i]) cur.points[i] = nullptr;
     int good = optimize_pose(cur);
     discard_outliers(cur);
-    if (good < 10) continue;
+    if (good < kMinTrackedMapMatches) continue;
     if (good < opt.min_inliers_after_reloc) {
       // More matches by projecting the candidate's neighbourhood.
       std::vector<MapPointPtr> pts;
       std::set<MapPoint*> uniq;
-      std::vector<KeyFrame*> around = kf->best_covisibles(10);
+      std::vector<KeyFrame*> around = kf->best_covisibles(kRelocCovisibles);
       around.push_back(kf);
       for (KeyFrame* a : around)
         for (const auto& mp : a->points)
           if (mp && !mp->bad && uniq.insert(mp.get()).second) pts.push_back(mp);
       for (auto& mp : cur.points)
         if (mp) mp->last_seen_frame = cur.id;
-      search_local_points(cur, pts, 10.0 / 3.0);
+      search_local_points(cur, pts, kRelocSearchTh);
       good = optimize_pose(cur);
       discard_outliers(cur);
     }
@@ -351,8 +400,8 @@ bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
   }
   std::sort(local_kfs.begin(), local_kfs.end(), [](KeyFrame* a, KeyFrame* b) { return a->id < b->id; });
   const size_t direct = local_kfs.size();
-  for (size_t i = 0; i < direct && local_kfs.size() < 80; ++i)
-    for (KeyFrame* c : local_kfs[i]->best_covisibles(10))
+  for (size_t i = 0; i < direct && local_kfs.size() < kMaxLocalKeyframes; ++i)
+    for (KeyFrame* c : local_kfs[i]->best_covisibles(kLocalKfCovisibles))
       if (in.insert(c).second) local_kfs.push_back(c);
   if (best) ref_kf = best;
   // Local points.
@@ -366,7 +415,7 @@ bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
   for (KeyFrame* kf : local_kfs)
     for (const auto& mp : kf->points)
       if (mp && !mp->bad && mp->last_seen_frame != cur.id && uniq.insert(mp.get()).second) local_points.push_back(mp);
-  const double th = cur.id - last_reloc_frame < 2 ? 5.0 : opt.search_th_local;
+  const double th = cur.id - last_reloc_frame < kRecentRelocFrames ? kRecentRelocSearchTh : opt.search_th_local;
   search_local_points(cur, local_points, th);
   optimize_pose(cur);
   inliers = 0;
@@ -386,11 +435,8 @@ bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
   if (cur.id - last_reloc_frame < opt.max_keyframe_gap && inliers < opt.min_inliers_after_reloc) return false;
   // ORB-SLAM2 asks for 30 inliers with every sensor. Ours are RGB-D inliers
   // nearly all with depth, three residuals each (u, v and the virtual right
-  // u), left after four chi2-gated rounds: 20 hold a pose well. With 30,
-  // tracking_bench --sweep 850:1175:25 --degrade (motion blur at 130 deg/s,
-  // frames 114-116) lost 1-3 frames in 10 of 14 runs (5 of 14 with the BA
-  // in two solves); with 20, in none (either BA), ATE median 0.0245 m
-  // (0.0273 m with two solves). Clean runs never come near either bound.
+  // u), left after four chi2-gated rounds: 20 hold a pose well, and a bound
+  // of 30 loses frames in motion blur that 20 keeps (docs/results.md).
   return inliers >= opt.min_inliers;
 }
 
@@ -409,16 +455,16 @@ bool Tracker::Impl::need_keyframe(const Frame& cur, int inliers) {
     if (cur.points[i] && cur.points[i]->in_map && !cur.outlier[i]) ++tracked_close;
     else ++untracked_close;
   }
-  const bool need_close = tracked_close < 100 && untracked_close > 70;
-  const double th_ref_ratio = n_kfs < 2 ? 0.4 : opt.kf_ref_ratio;
+  const bool need_close = tracked_close < kNewKfMaxCloseTracked && untracked_close > kNewKfMinCloseUntracked;
+  const double th_ref_ratio = n_kfs < 2 ? kFirstKfRefRatio : opt.kf_ref_ratio;
   const bool c1a = cur.id >= last_kf_frame + opt.max_keyframe_gap;
   const bool c1b = cur.id >= last_kf_frame + opt.min_keyframe_gap && idle;
-  const bool c1c = inliers < 0.25 * ref_matches || need_close;
-  const bool c2 = (inliers < th_ref_ratio * ref_matches || need_close) && inliers > 15;
+  const bool c1c = inliers < kNewKfWeakRatio * ref_matches || need_close;
+  const bool c2 = (inliers < th_ref_ratio * ref_matches || need_close) && inliers > kNewKfMinInliers;
   if (!((c1a || c1b || c1c) && c2)) return false;
   if (idle) return true;
   mapper.request_abort_ba();
-  return mapper.queued() < 3;
+  return mapper.queued() < kMaxQueuedKeyframes;
 }
 
 KeyFrame* Tracker::Impl::create_keyframe(Frame& cur) {
@@ -440,7 +486,7 @@ KeyFrame* Tracker::Impl::create_keyframe(Frame& cur) {
       cur.points[i] = mp;
     }
     ++n;
-    if (cur.features.depth_m[i] > cam->th_depth_m && n > 100) break;
+    if (cur.features.depth_m[i] > cam->th_depth_m && n > kMinDepthPoints) break;
   }
   ref_kf = last_kf = kf;
   last_kf_frame = cur.id;
@@ -532,7 +578,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
     } else {
       if (state_ == TrackingState::kOk) {
         m.update_last_frame();
-        if (m.velocity && cur.id - m.last_reloc_frame >= 2) ok = m.track_motion_model(cur);
+        if (m.velocity && cur.id - m.last_reloc_frame >= kRecentRelocFrames) ok = m.track_motion_model(cur);
         if (ok) res.method = "motion_model";
         if (!ok) ok = m.track_reference_keyframe(cur);
         if (ok && res.method.empty()) res.method = "reference_keyframe";
