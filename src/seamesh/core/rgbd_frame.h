@@ -9,7 +9,8 @@ struct RgbdFrame {
   int index = -1;         // position in the sequence, from 0
   double stamp_s = 0.0;   // timestamp of the colour image, seconds
   // Timestamp of the depth image, seconds. Kinect-style sensors capture the
-  // two up to ~15 ms apart; equal to stamp_s where the format has one stamp.
+  // two a few milliseconds apart; equal to stamp_s where the format has one
+  // stamp.
   double depth_stamp_s = 0.0;
   cv::Mat color;          // CV_8UC3, BGR (OpenCV order), raw (distorted) image
   cv::Mat depth_m;        // CV_32FC1, metres along the optical axis, NaN = no depth,

@@ -180,7 +180,7 @@ TEST(Rpe, ConstantOffsetHasZeroRelativeError) {
 
 // Figures of evo_ape (evo 1.x) on its own test data, recomputed by a
 // line-by-line reimplementation of evo's sync/umeyama/APE code
-// (scripts/evo_reference.py) - see README "Evaluation".
+// (scripts/evo_reference.py) - see README "Evaluation" and docs/results.md.
 struct EvoCase {
   const char* est;
   const char* ref;

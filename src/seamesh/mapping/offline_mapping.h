@@ -43,10 +43,8 @@ struct OfflineMapOptions {
   size_t first = 0, last = SIZE_MAX;  // frame range [first, last)
   // Back-project depth with the pose at the depth image's stamp
   // (MapperInput::T_world_cam_depth) where it differs from the colour stamp.
-  // Off by default: on tum_fr1_rpy_150 with ground truth it measured worse
-  // (median depth error 1.73 -> 1.83 cm, PSNR 18.13 -> 18.20 dB); the
-  // stamps there are a median 6 ms apart and the sensor's true delay is
-  // not what its stamps say (mapping_bench --gt-offset/--depth-offset).
+  // Off by default: on TUM it made the depth error worse, as the sensor's
+  // true depth-to-colour delay is not what its stamps say (docs/results.md).
   bool depth_time_poses = false;
   // Added to every depth stamp before its pose is looked up, seconds: a
   // sensor's depth-to-colour delay that its stamps do not show. 0 = trust

@@ -27,8 +27,8 @@ CornerImage compute_corner_image(const cv::Mat& image, const MappingOptions& opt
 
 // cv::cornerMinEigenVal(gray, response, 3, 3) with its maximum, and the mean
 // |4-neighbour Laplacian| (cv::Laplacian, ksize 1), in one pass (the
-// default gftt_block_size; OpenCV's three separate passes over a 3-channel
-// covariance image cost three times as many instructions). Borders as
+// default gftt_block_size; cheaper than OpenCV's three separate passes over a
+// 3-channel covariance image). Borders as
 // OpenCV's default (reflect-101); equal to OpenCV's up to float rounding.
 // Throws seamesh::Error unless gray is CV_8UC1 of at least 2x2.
 void corner_min_eigen_3x3(const cv::Mat& gray, cv::Mat& response, double* max_response, double* sharpness);

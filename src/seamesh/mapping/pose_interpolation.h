@@ -1,8 +1,8 @@
 #pragma once
 // Pose at a stamp between (or just beyond) two stamped poses, for the depth
-// image's own time: Kinect-style RGB-D sensors capture colour and depth up
-// to ~15 ms apart, which during a fast rotation (TUM fr1: ~50 deg/s) moves
-// the scene by several pixels. Mapping back-projects depth with the pose at
+// image's own time: Kinect-style RGB-D sensors capture colour and depth a
+// few milliseconds apart, which during a fast rotation moves the scene by
+// several pixels. Mapping back-projects depth with the pose at
 // the depth stamp and textures with the pose at the colour stamp.
 #include "seamesh/core/pose.h"
 

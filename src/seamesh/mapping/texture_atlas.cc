@@ -82,8 +82,8 @@ bool affine_from_triangles(const std::array<Eigen::Vector2d, 3>& a, const std::a
 }
 
 // Where the texels of a patch lie in one view's raw image: exact on a grid
-// of kStep texels, bilinear in between (the distortion is smooth: a few
-// hundredths of a pixel off at 8 texels, at the corners of a Kinect image).
+// of kStep texels, bilinear in between (the distortion is smooth, so the
+// interpolated positions are off by a small fraction of a pixel).
 class SourceGrid {
  public:
   static constexpr int kStep = 8;

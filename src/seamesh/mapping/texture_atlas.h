@@ -78,8 +78,8 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
 // kBlend: only texels whose source lies inside the image change, to
 // a * out[i] + b * sample (a running mean), bilinear.
 // All round to the nearest grey level and saturate to [0, 255]. Integer
-// weights: about half the instructions of float interpolation, which
-// converts twelve bytes a texel.
+// weights: cheaper than float interpolation, which converts twelve bytes a
+// texel.
 enum class BakeMode { kFresh, kFreshNearest, kBlend };
 void bake_row(const cv::Mat& img, const float* xs, const float* ys, int n, BakeMode mode, float a, float b,
               cv::Vec3b* out);

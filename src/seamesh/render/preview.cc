@@ -125,8 +125,8 @@ void write_png(const std::string& path, const cv::Mat& image) {
     throw IoError(fmt::format("cannot write '{}': image type {} is not 8-bit 1/3/4-channel or 16-bit 1-channel",
                               path, t));
   std::vector<uchar> bytes;
-  // Level 1: PNGs of synthetic sequences are written per frame; the default
-  // level 3 costs ~2x the time for ~10% smaller files.
+  // Level 1: PNGs of synthetic sequences are written per frame, and the
+  // default level 3 takes much longer for files only a little smaller.
   if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1}))
     throw IoError(fmt::format("cannot encode '{}' as PNG", path));
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()));

@@ -307,7 +307,8 @@ RenderResult MeshRenderer::render(const PinholeCamera& camera, const Pose& T_wor
     for (size_t i = 0; i < m.positions.size(); ++i) pc[i] = R * m.positions[i] + t;
   } else {
     // Each vertex as seen by the row that sees it; the triangles between are
-    // drawn linearly (a mapped triangle spans a few rows: ~0.5 ms).
+    // drawn linearly (a mapped triangle spans a few rows, a small fraction
+    // of the readout).
     const double fyd = camera.fy(), cyd = camera.cy();
     const auto row_of = [fyd, cyd](const Eigen::Vector3d& p) { return fyd * p.y() / p.z() + cyd; };
     for (size_t i = 0; i < m.positions.size(); ++i) {

@@ -517,7 +517,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
     so.max_num_iterations = iterations;
     // Levenberg-Marquardt damps with diag(J^T J), which makes its steps
     // invariant to a column scaling of J: Jacobi scaling would only
-    // rescale the columns of every Jacobian (9% of the solve in callgrind).
+    // rescale the columns of every Jacobian, at a cost and to no effect.
     so.jacobi_scaling = false;
     so.function_tolerance = function_tolerance;
     so.logging_type = ceres::SILENT;

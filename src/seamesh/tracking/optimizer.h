@@ -48,9 +48,9 @@ void so3_exp(const Eigen::Vector3d& w, Eigen::Matrix3d& R, Eigen::Matrix3d* Jl);
 // squared norm unchanged. Every residual then has 3 rows and every parameter
 // block a 3-dimensional tangent, so Ceres' Schur eliminator runs its
 // fixed-size <3, 3, 3> specialisation instead of the dynamic-size one that a
-// mix of 2- and 3-row residuals on 6-dimensional poses needs (measured: BA
-// time on tum_fr1_rpy_150 down by about a third, same minimum). J_t, J_rot,
-// J_point (each 3x3, may be null) are d r / d t, d r / d phi, d r / d p_world.
+// mix of 2- and 3-row residuals on 6-dimensional poses needs (faster, and
+// the same minimum). J_t, J_rot, J_point (each 3x3, may be null) are
+// d r / d t, d r / d phi, d r / d p_world.
 // Returns false when the point is behind the camera (z <= 1e-6).
 bool ba_residual(const ProjectionModel& m, const Eigen::Matrix3d& R_cam_world, const Eigen::Vector3d& t_cam_world,
                  const Eigen::Vector3d& p_world, const Eigen::Vector3d& obs, double inv_sigma, int dim, double* r,
@@ -72,74 +72,45 @@ struct PoseOptimizationOptions {
 int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {});
 
 struct LocalBaOptions {
-  // The new keyframe and its best covisibles. Smaller windows are cheaper
-  // and about as accurate on tum_fr1_rpy_150 (ATE median over nFeatures
-  // 900/1000/1100: 0.0120 m at 10, 0.0121 at 7, 0.0126 at 6, 0.0130 at 5),
-  // but less robust: with tracking_bench --degrade, windows of 7 and 8 lost
-  // 1-3 frames in 4 of 6 runs, 10 in none. Hence 10.
+  // The new keyframe and its best covisibles. A smaller window is cheaper
+  // and about as accurate, but less robust to a hard stretch (motion blur):
+  // it loses frames there that a window of 10 keeps.
   int max_local_keyframes = 10;
   int max_fixed_keyframes = 10;  // fixed keyframes (most shared points first) that constrain the local points
   int iterations_robust = 4;     // with Huber, before outlier removal
   // Iterations without the outliers. One: with the tolerance below the
-  // refinement took one step in almost every local BA and then computed a
-  // second step only to discard it (its decrease under the tolerance).
-  // Capping it at one step skips that linear solve and cost evaluation, with
-  // the same trajectories (ATE to 0.1 mm, 0 frames lost, nFeatures
-  // 900/1000/1100, clean and --degrade); with the popcnt descriptor distance
-  // and the gate-first triangulation search, callgrind over local mapping
-  // 8.52 -> 7.50 G instructions.
+  // refinement nearly always takes one step and then computes a second only
+  // to discard it (its decrease under the tolerance). Capping it at one
+  // step skips that linear solve and cost evaluation; the trajectories are
+  // the same.
   int iterations_refine = 1;
   // The refinement stops once an iteration lowers the cost by less than this
   // fraction (Ceres' function_tolerance; its default is 1e-6). It starts at
-  // the robust stage's solution, so one iteration usually does it. On
-  // tum_fr1_rpy_150 (nFeatures 900/1000/1100, clean and tracking_bench
-  // --degrade) 1e-3 takes local BA from 5.5 to 4.5 iterations per keyframe
-  // with ATE medians 0.0120 -> 0.0120 m clean and 0.0247 -> 0.0148 m degraded,
-  // 0 frames lost; 1e-2 (3.8 iterations) gave 0.041-0.044 m on two of the
-  // three degraded runs.
+  // the robust stage's solution, so one iteration usually does it. 1e-3
+  // saves iterations without changing the clean trajectories and helps the
+  // degraded ones; a looser 1e-2 stops too early on degraded runs.
   double refine_tolerance = 1e-3;
   // Both stages run Ceres' Levenberg-Marquardt with the dense Schur solver
   // (points eliminated) and without Jacobi scaling (LM damps with diag(J^T J),
-  // so its steps do not depend on a column scaling). Poses are a translation
-  // block and a rotation vector about the keyframe's starting rotation (see
-  // so3_exp): callgrind over local BA on tum_fr1_rpy_150, 8.47 -> 7.95 G
-  // instructions without the scaling and -> 7.70 G with the rotation vector
-  // instead of a quaternion manifold, same trajectory (ATE to 0.1 mm).
-  // Each Ceres solve has a fixed cost of ~5 ms here (preprocessing, Schur
-  // structure, first evaluation), so a refinement solved on its own was ~1/3
-  // of local BA for ~1 iteration (hence the one solve below). Cheaper
-  // schedules tried (nFeatures 900/1000/1100, clean and
-  // --degrade; the defaults lose no frame in any of the six runs): no
-  // refinement lost 3 frames in 2 of 3 degraded runs (ATE up to 0.056 m),
-  // 5 robust iterations and no refinement likewise; 3 robust iterations, 3
-  // frames in 2 of 3; a robust-stage function tolerance of 1e-3 (2.4
-  // iterations) or 1e-4 (3.3) lost 2-3 frames in 2 of 3 and 1 of 3. Fewer
-  // fixed keyframes: 5 (-15 % observations) or 7 (-7 %) lost none but moved
-  // the degraded ATE median from 0.0148 to 0.0158 / 0.0152 m.
-  // Both stages run in one Ceres solve (optimizer.cc, BaSchedule): at the
+  // so its steps do not depend on a column scaling, and the scaling is pure
+  // cost). Poses are a translation block and a rotation vector about the
+  // keyframe's starting rotation (see so3_exp), which is cheaper than a
+  // quaternion manifold and gives the same trajectory.
+  // Each Ceres solve has a fixed cost (preprocessing, Schur structure, first
+  // evaluation) that is large against a one-iteration refinement, so both
+  // stages run in one Ceres solve (optimizer.cc, BaSchedule): at the
   // Jacobian evaluation that starts the refinement the Huber loss is removed
   // and the costs classify themselves, and the refinement's tolerance is
-  // applied by undoing a step that lowers the cost by less than it. Two
-  // solves cost a second preprocessing and a second evaluation at the robust
-  // solution; callgrind over local mapping, 35 keyframes: see the README.
+  // applied by undoing a step that lowers the cost by less than it.
   // The one difference from two solves is Levenberg-Marquardt's trust
   // region, which carries over into the refinement step instead of starting
-  // again at 1e4; it moves the step by ~1e-7 of the cost, and the
-  // trajectories only as far as such changes move them (below).
-  // Robustness, tracking_bench --sweep 850:1175:25 (14 runs, of which only
-  // 900/1000/1100 were used to choose the settings above, and look the
-  // better for it): clean ATE median 0.0141 m with two solves, 0.0136 m with
-  // one, 0 frames lost either way; --degrade with Tracking.min_inliers 30
-  // lost 1-3 frames in 5 of 14 runs with two solves and in 10 of 14 with one,
-  // with 20 in none either way (ATE median 0.0273 / 0.0245 m).
-  // Where the time went with two solves (callgrind over local mapping, 7.26 G
-  // instructions for 35 keyframes): Ceres' evaluations 36 % (per residual
-  // block and evaluation ~1900 instructions of Ceres' own: NaN fill and
-  // check, loss correction, gradient, against ~300 for the residual and its
-  // Jacobians), the Schur eliminations 33 %, preprocessing 7 %, building the
-  // problem 4 %; everything outside local BA 5 %. Fixed keyframes enter as
-  // data (a point-only residual block): ~27 % of the residual blocks, and
-  // 1.6 % of the instructions saved against constant pose blocks.
+  // again at 1e4; the step it gives differs from two solves' only slightly,
+  // and the trajectories only as far as such small changes move them.
+  // Cheaper schedules (no refinement, fewer robust iterations, a robust-stage
+  // tolerance, fewer fixed keyframes) lose frames on degraded runs or move
+  // their ATE; the measurements behind these defaults, and where the time
+  // of local BA goes, are in docs/results.md. Fixed keyframes enter as data
+  // (a point-only residual block), which is cheaper than constant pose blocks.
 };
 struct LocalBaStats {
   int local_keyframes = 0, fixed_keyframes = 0, points = 0, observations = 0, outliers_removed = 0;

@@ -5,8 +5,8 @@
 // frame's (normalised cross-correlation, over a few pixel shifts so small
 // rotations and translations still score). For the short-range relocalisation
 // a tracker needs after a brief loss (the camera sees again what a recent
-// keyframe saw) this is as good as a vocabulary, costs ~1 us per keyframe, and
-// needs no trained file to ship. Candidates are always verified geometrically.
+// keyframe saw) this is as good as a vocabulary, is cheap enough to score
+// every keyframe, and needs no trained file to ship. Candidates are always verified geometrically.
 #include <opencv2/core.hpp>
 #include <utility>
 #include <vector>
