@@ -232,7 +232,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
         // The real depth is compared at its own stamp (as it was mapped).
         const auto Td = view_pose(s.dataset->load(i).depth_stamp_s + run.depth_stamp_offset_s);
         view_depth_poses.push_back(Td ? *Td : *T);
-        // A rolling-shutter camera (Mapping.rolling_shutter_line_s) is rendered as one.
+        // A rolling-shutter camera (Mapping.rolling_shutter) is rendered as one.
         view_rs.push_back(rolling_shutter_at(lookup, s.dataset->stamp_s(i), s.camera, line_s));
       }
     // Fidelity against the images the texture came from: enhanced ones are

@@ -305,7 +305,7 @@ class Runner {
     in.T_world_cam = *tr.T_world_cam;
     in.anchor_id = tr.reference_keyframe_id;
     // The camera's velocity over this frame, for the mapper's rolling-shutter
-    // model (Mapping.rolling_shutter_line_s); zero after a gap.
+    // model (Mapping.rolling_shutter, Camera.rolling_shutter_line_s); zero after a gap.
     if (last_tracked_)
       camera_velocity(last_tracked_->T_world_cam, last_tracked_->stamp_s, in.T_world_cam, f.stamp_s,
                       &in.omega_cam_rad_s, &in.v_cam_m_s);
