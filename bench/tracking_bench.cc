@@ -50,13 +50,10 @@
 #include "seamesh/tracking/tracker.h"
 
 namespace {
-// Without a SETTINGS argument the bench reads settings/tum_fr1.yaml.
-// Tracking.rolling_shutter_line_s there is the Kinect v1 colour camera's row
-// delay (14 ms readout over 480 rows), estimated on tum_fr1_rpy_150 by
-// scanning the readout with the sign checked: ATE median over nFeatures
-// 900/1000/1100 was 0.026 m at 0, 0.019 at 2e-5, 0.013 at 3e-5, 0.020 at
-// 4e-5, 0.023 at 6e-5, and 0.044 at -3e-5 (rows read bottom-up). Pass a
-// settings file without the key for the global-shutter figures.
+// Without a SETTINGS argument the bench reads settings/tum_fr1.yaml, whose
+// Camera.rolling_shutter_line_s is the Kinect v1 colour camera's row delay
+// (how it was estimated: docs/results.md). Pass a settings file without the
+// key for the global-shutter figures.
 
 // Ground-truth pose nearest in time (within 0.02 s).
 std::optional<seamesh::Pose> gt_at(const seamesh::Trajectory& gt, double stamp_s) {
