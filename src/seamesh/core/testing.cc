@@ -30,6 +30,12 @@ std::string make_temp_dir(const std::string& tag) {
   return p.string();
 }
 
+int count_occurrences(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
+  return n;
+}
+
 cv::Mat random_texture(int w, int h, uint64_t seed, double blur_sigma) {
   cv::Mat img(h, w, CV_8UC3);
   cv::RNG rng(seed);

@@ -18,6 +18,8 @@ std::string make_temp_dir(const std::string& tag);
 // Gaussian of blur_sigma px: texture with corners at every scale, the same
 // for the same seed.
 cv::Mat random_texture(int w, int h, uint64_t seed, double blur_sigma);
+// How many times `what` occurs in `s` (overlapping occurrences count).
+int count_occurrences(const std::string& s, const std::string& what);
 
 }  // namespace seamesh::testing
 

@@ -13,11 +13,7 @@
 namespace seamesh {
 namespace {
 
-int count(const std::string& s, const std::string& what) {
-  int n = 0;
-  for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
-  return n;
-}
+using testing::count_occurrences;
 
 // The text of the element with id `id` (up to its closing </section>).
 std::string section(const std::string& html, const std::string& id) {
@@ -70,11 +66,11 @@ TEST(Report, EverySectionWithItsContent) {
   EXPECT_EQ(html.rfind("<!doctype html>", 0), 0u);
   for (const char* id : {"timing", "trajectory", "features", "map-size", "ate", "previews", "settings"})
     EXPECT_FALSE(section(html, id).empty()) << id;
-  EXPECT_EQ(count(html, "<svg"), count(html, "</svg>"));
-  EXPECT_EQ(count(section(html, "timing"), "<svg"), 1);
-  EXPECT_EQ(count(section(html, "timing"), "<polygon"), 3);  // enhance, tracking, mapping
-  EXPECT_EQ(count(section(html, "trajectory"), "<svg"), 7);  // top view + x y z + roll pitch yaw
-  EXPECT_EQ(count(section(html, "features"), "<svg"), 2);   // GFTT and ORB
+  EXPECT_EQ(count_occurrences(html, "<svg"), count_occurrences(html, "</svg>"));
+  EXPECT_EQ(count_occurrences(section(html, "timing"), "<svg"), 1);
+  EXPECT_EQ(count_occurrences(section(html, "timing"), "<polygon"), 3);  // enhance, tracking, mapping
+  EXPECT_EQ(count_occurrences(section(html, "trajectory"), "<svg"), 7);  // top view + x y z + roll pitch yaw
+  EXPECT_EQ(count_occurrences(section(html, "features"), "<svg"), 2);   // GFTT and ORB
   EXPECT_EQ(section(html, "missing").size(), 0u);
   EXPECT_EQ(html.find("class=\"missing\""), std::string::npos);
   // No external resources: readable offline.
@@ -123,9 +119,9 @@ TEST(Report, MissingOptionalDataIsExplained) {
     EXPECT_NE(section(html, id).find("class=\"missing\""), std::string::npos) << id;
   const std::string traj = section(html, "trajectory");
   EXPECT_NE(traj.find("No ground truth"), std::string::npos);
-  EXPECT_EQ(count(traj, "<svg"), 7);
+  EXPECT_EQ(count_occurrences(traj, "<svg"), 7);
   EXPECT_EQ(traj.find("ground truth</text>"), std::string::npos);  // no legend entry for it
-  EXPECT_EQ(count(traj, "<polyline"), 7);
+  EXPECT_EQ(count_occurrences(traj, "<polyline"), 7);
 }
 
 TEST(Report, EmptyDataStillMakesAPage) {

@@ -6,15 +6,12 @@
 #include <regex>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/testing.h"
 
 namespace seamesh {
 namespace {
 
-int count(const std::string& s, const std::string& what) {
-  int n = 0;
-  for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
-  return n;
-}
+using testing::count_occurrences;
 
 TEST(NiceTicks, RoundStepsCoveringTheRange) {
   const auto t = nice_ticks(0.0, 97.0, 5);
@@ -47,7 +44,7 @@ TEST(LineChart, OnePolylinePerSeriesAndLegend) {
   const std::string svg = line_chart_svg(o, {a, b});
   EXPECT_EQ(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
-  EXPECT_EQ(count(svg, "<polyline"), 2);
+  EXPECT_EQ(count_occurrences(svg, "<polyline"), 2);
   EXPECT_NE(svg.find("x &lt;vs&gt; y"), std::string::npos);
   EXPECT_NE(svg.find("est &amp; co"), std::string::npos);
   EXPECT_EQ(svg.find("est & co"), std::string::npos);
@@ -71,7 +68,7 @@ TEST(LineChart, PointsMapIntoThePlotWithYUp) {
 TEST(LineChart, NonFiniteValueSplitsTheLine) {
   const double nan = std::nan("");
   const std::string svg = line_chart_svg({}, {{"s", "#000", {0, 1, 2, 3, 4}, {1, 2, nan, 3, 4}}});
-  EXPECT_EQ(count(svg, "<polyline"), 2);
+  EXPECT_EQ(count_occurrences(svg, "<polyline"), 2);
   EXPECT_EQ(svg.find("nan"), std::string::npos);
 }
 
@@ -95,10 +92,10 @@ TEST(StackedArea, OnePolygonPerLayerTopOfLastIsTheSum) {
   ChartOptions o;
   ChartSeries a{"a", "#f00", {0, 1, 2}, {1, 1, 1}}, b{"b", "#0f0", {}, {2, 2, 2}};
   const std::string svg = stacked_area_svg(o, {a, b});
-  EXPECT_EQ(count(svg, "<polygon"), 2);
+  EXPECT_EQ(count_occurrences(svg, "<polygon"), 2);
   // Both legend entries are filled boxes in the layer colours.
   EXPECT_NE(svg.find("<g class=\"legend\"><rect"), std::string::npos);
-  EXPECT_EQ(count(svg, "fill=\"#0f0\""), 2);  // area and legend box
+  EXPECT_EQ(count_occurrences(svg, "fill=\"#0f0\""), 2);  // area and legend box
 }
 
 TEST(StackedArea, MismatchedLayerIsAnError) {
