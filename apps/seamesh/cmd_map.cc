@@ -11,6 +11,7 @@
 #include "command.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/io/dataset.h"
@@ -69,14 +70,11 @@ struct Setup {
   Trajectory poses;
 };
 
-Setup prepare(const MapArgs& a) {
+// `command`: "map" or "eval map", for the messages.
+Setup prepare(const MapArgs& a, const std::string& command) {
   Setup s;
   s.settings = a.settings.empty() ? Settings() : Settings::load(a.settings);
-  for (const auto& kv : a.overrides) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) throw Error("--set expects KEY=VALUE, got '" + kv + "'");
-    s.settings.set(kv.substr(0, eq), kv.substr(eq + 1));
-  }
+  for (const auto& kv : a.overrides) apply_set_override(s.settings, kv);
   if (!a.format.empty()) s.settings.set("Dataset.format", a.format);
   s.dataset = open_dataset(a.dataset, read_dataset_options(s.settings));
   if (has_camera(s.settings)) {
@@ -98,7 +96,7 @@ Setup prepare(const MapArgs& a) {
   if (s.poses.empty()) throw IoError(a.poses + ": no poses");
   spdlog::info("camera: {}", s.camera.describe());
   spdlog::info("{} poses from {}", s.poses.size(), a.poses);
-  for (const auto& k : s.settings.unused_keys()) spdlog::warn("setting {} is not used by seamesh map", k);
+  report_unused_keys(s.settings, command);
   return s;
 }
 
@@ -147,7 +145,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   map->add_option("--save-every", a->save_every,
                   "Also write the map every K mapped frames (atomic files: an interrupted run leaves a valid map)");
   map->callback([a] {
-    Setup s = prepare(*a);
+    Setup s = prepare(*a, "map");
     ensure_directory(a->out);
     OfflineMapOptions run = offline_options(*a);
     if (a->save_every > 0) {
@@ -184,7 +182,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                  "mapping; --poses are then the poses it was built with (e.g. the folder's trajectory.tum)")
       ->check(CLI::ExistingFile);
   ev->callback([e] {
-    Setup s = prepare(*e);
+    Setup s = prepare(*e, "eval map");
     OfflineMapOptions run = offline_options(*e);
     const int k = e->every;
     if (e->holdout && !e->mesh.empty())

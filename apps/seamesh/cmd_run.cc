@@ -9,6 +9,7 @@
 
 #include "command.h"
 #include "run_common.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/pipeline/pipeline.h"
@@ -54,7 +55,7 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
   run->add_option("--set", a->overrides, "Override a setting: KEY=VALUE (repeatable)");
   run->callback([a] {
     Settings s = load_run_settings(a->settings, a->dataset);
-    for (const auto& kv : a->overrides) apply_override(s, kv);
+    for (const auto& kv : a->overrides) apply_set_override(s, kv);
     if (!a->enhance.empty()) s.set("Enhance.method", a->enhance);
     if (a->realtime) s.set("Pipeline.realtime", "1");
     if (a->rate > 0) s.set("Pipeline.rate", fmt::format("{}", a->rate));

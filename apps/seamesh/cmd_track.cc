@@ -17,6 +17,7 @@
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/tracking/tracker.h"
 
 namespace seamesh::cli {
@@ -44,7 +45,7 @@ void run_track(const TrackArgs& a) {
   s.write_effective(a.out + "/settings.yaml");
   spdlog::info("track: {} frames, camera {}, {} features, {} mode", ds->size(), cam.describe(), topt.orb.n_features,
                a.realtime ? "real-time" : "sequential");
-  for (const auto& k : s.unused_keys()) spdlog::debug("settings key not used by tracking: {}", k);
+  report_unused_keys(s, "track");
 
   Tracker tracker(cam, topt, a.realtime);
   std::ostringstream csv;

@@ -38,11 +38,6 @@ Settings load_run_settings(const std::string& settings_path, const std::string& 
   return Settings();
 }
 
-void apply_override(Settings& s, const std::string& kv) {
-  const auto eq = kv.find('=');
-  if (eq == std::string::npos || eq == 0) throw Error(fmt::format("--set '{}': expected KEY=VALUE", kv));
-  s.set(kv.substr(0, eq), kv.substr(eq + 1));
-}
 
 void apply_frame_range(Settings& s, const std::string& range) {
   const auto colon = range.find(':');

@@ -10,8 +10,6 @@ namespace seamesh::cli {
 // The settings file given, else DATASET/settings.yaml, else empty settings
 // (the camera then comes from the dataset format, e.g. ICL-NUIM).
 Settings load_run_settings(const std::string& settings_path, const std::string& dataset);
-// KEY=VALUE. Throws Error naming the malformed argument.
-void apply_override(Settings& s, const std::string& key_value);
 // "A:B", "A:", ":B". Throws Error on anything else.
 void apply_frame_range(Settings& s, const std::string& range);
 // Opens the dataset, picks the camera (Camera.* keys, else the format's

@@ -12,6 +12,10 @@ if [ -d "$seq" ]; then
   expect_error "Camera.fy" "$SEAMESH" run "$seq" --settings "$tmp/bad.yaml" --out "$tmp/o3"
   expect_error "Enhance.method" "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --enhance bogus --out "$tmp/o4"
   expect_error "Mapping.lp_px" "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --set Mapping.lp_px=-3 --out "$tmp/o5"
+  # A typo in --set is an error naming --set and the key meant, before anything is written.
+  expect_error "did you mean 'Mapping.lp_px'" "$SEAMESH" run "$seq" --settings "$root/settings/tum_fr1.yaml" --set Mapping.lpx=40 --out "$tmp/o7"
+  [ -e "$tmp/o7" ] && fail "a run refused on its --set still created its output folder"
+  expect_error "did you mean 'Mapping.lp_px'" "$SEAMESH" map "$seq" --poses "$seq/groundtruth.txt" --settings "$root/settings/tum_fr1.yaml" --set Mapping.lpx=40 --out "$tmp/o8"
   # Images larger than the camera: the same clean exit 1 in both modes (real-time
   # mode used to abort with SIGABRT, its threads still joinable).
   for mode in "" --realtime; do

@@ -21,6 +21,7 @@
 #include "seamesh/mapping/mesh_mapper.h"
 #include "seamesh/pipeline/bounded_queue.h"
 #include "seamesh/pipeline/run_outputs.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/render/rasterizer.h"
 #include "seamesh/core/rolling_shutter.h"
 #include "seamesh/report/report.h"
@@ -104,7 +105,7 @@ class Runner {
         track_image_(read_track_image_options(settings), enhance_opts_.method),
         tracker_(cam, read_tracking_options(settings), o.realtime),
         mapper_(cam, pipeline_mapping_options(settings)) {
-    for (const auto& k : settings.unused_keys()) spdlog::warn("settings '{}': unknown key '{}' ignored", settings.source(), k);
+    report_unused_keys(settings, "run");
     ensure_directory(out_);
     settings.write_effective((fs::path(out_) / "settings.yaml").string());
     spdlog::info("effective settings written to {}", (fs::path(out_) / "settings.yaml").string());

@@ -16,4 +16,21 @@ std::vector<OptionSection> settings_reference();
 // there), as a run would: throws SettingsError naming the first bad key.
 void check_all_settings(const Settings& s);
 
+// Whether `key` means something to seamesh: a declared key, a deprecated
+// one, ORB-SLAM3's Camera1.* spelling of a camera key, or an ORB-SLAM key
+// that seamesh knowingly ignores (Viewer.*, IMU.*, Camera.type, ...).
+bool is_known_key(const std::string& key);
+
+// The declared key nearest to `key` in edit distance ("did you mean").
+std::string closest_key(const std::string& key);
+
+// The keys of `s` that `command` did not read. An unknown key is a warning
+// naming the file and the nearest declared key; a key of another command
+// (known, unused here) is listed at debug level only.
+void report_unused_keys(const Settings& s, const std::string& command);
+
+// --set KEY=VALUE. Throws Error naming --set (and the nearest key) when the
+// argument is malformed or KEY is unknown.
+void apply_set_override(Settings& s, const std::string& key_value);
+
 }  // namespace seamesh

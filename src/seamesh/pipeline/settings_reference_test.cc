@@ -5,6 +5,7 @@
 #include <set>
 
 #include "seamesh/core/error.h"
+#include "seamesh/mapping/mapping_options.h"
 #include "seamesh/tracking/tracker.h"
 
 namespace seamesh {
@@ -70,6 +71,34 @@ TEST(SettingsReference, DeprecatedTrackingKeysStillRead) {
   EXPECT_DOUBLE_EQ(o.local_mapping.cull_ratio, 0.8);
   EXPECT_NE(values_of(s).find("Tracking.ba_max_local_keyframes: 7"), std::string::npos);
   EXPECT_TRUE(s.unused_keys().empty());
+}
+
+TEST(SettingsReference, KnownKeysAndTypos) {
+  EXPECT_TRUE(is_known_key("Mapping.lp_px"));
+  EXPECT_TRUE(is_known_key("Tracking.kf_cull_ratio"));  // deprecated, still read
+  EXPECT_TRUE(is_known_key("Camera1.fx"));              // ORB-SLAM3's camera
+  EXPECT_TRUE(is_known_key("Viewer.PointSize"));        // ORB-SLAM's, ignored
+  EXPECT_FALSE(is_known_key("Mapping.lpx"));
+  EXPECT_FALSE(is_known_key("Camera1.nonsense"));
+  EXPECT_EQ(closest_key("Mapping.lpx"), "Mapping.lp_px");
+  EXPECT_EQ(closest_key("Tracking.min_inlier"), "Tracking.min_inliers");
+  EXPECT_EQ(closest_key("Completely.Different.Thing"), "");
+}
+
+TEST(SettingsReference, SetOverrideRefusesUnknownKeys) {
+  Settings s;
+  apply_set_override(s, "Mapping.lp_px=40");
+  EXPECT_DOUBLE_EQ(read_mapping_options(s).lp_px, 40);
+  try {
+    apply_set_override(s, "Mapping.lpx=40");
+    FAIL() << "an unknown key was accepted";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("--set"), std::string::npos) << m;
+    EXPECT_NE(m.find("did you mean 'Mapping.lp_px'"), std::string::npos) << m;
+  }
+  EXPECT_THROW(apply_set_override(s, "=3"), Error);
+  EXPECT_THROW(apply_set_override(s, "Mapping.lp_px"), Error);
 }
 
 }  // namespace
