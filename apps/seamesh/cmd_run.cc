@@ -69,7 +69,7 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
               << "\n"
               << format_summary(r);
     std::cout << fmt::format("  open             {}/report.html, or: seamesh view {}\n", r.out_dir, r.out_dir);
-    if (r.interrupted) throw ExitRequest{130};
+    if (r.interrupted) throw ExitRequest{kExitInterrupted};
   });
 });
 

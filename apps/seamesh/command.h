@@ -21,10 +21,12 @@ void register_all(CLI::App& app);
 // rpe, image, map): created by the first caller, found by the others.
 CLI::App* eval_subcommand(CLI::App& app);
 
-// Exit code for a user error (bad file, settings, input).
+// Exit codes of every command (README, `seamesh --help`): 0 done, 1 bad
+// input (a file, a setting, a frame or the command line itself), 2 an
+// internal error (a bug), 130 interrupted (SIGINT or SIGTERM).
 constexpr int kExitUserError = 1;
-// Exit status of an internal error (a bug): 70, EX_SOFTWARE of sysexits.h.
-constexpr int kExitInternalError = 70;
+constexpr int kExitInternalError = 2;
+constexpr int kExitInterrupted = 130;
 
 // Thrown by a subcommand callback to exit with `code` after printing nothing more.
 struct ExitRequest {

@@ -36,6 +36,8 @@ void register_all(CLI::App& app) {
 int main(int argc, char** argv) {
   CLI::App app{"seamesh: photorealistic real-time mesh mapping for underwater RGB-D"};
   app.require_subcommand(1);
+  app.footer("Exit status: 0 done, 1 bad input (a file, setting, frame or argument), 2 internal error (a bug), "
+             "130 interrupted. The global flags (-v, -q) may stand anywhere on the command line.");
   bool verbose = false, quiet = false;
   app.add_flag("-v,--verbose", verbose, "Debug logging");
   app.add_flag("-q,--quiet", quiet, "Warnings and errors only");
@@ -45,10 +47,30 @@ int main(int argc, char** argv) {
     spdlog::set_level(verbose ? spdlog::level::debug : quiet ? spdlog::level::warn : spdlog::level::info);
   });
   seamesh::cli::register_all(app);
+  // -v / -q after the subcommand (`seamesh run ... -q`) reach the main app.
+  for (CLI::App* sub : app.get_subcommands({})) {
+    sub->fallthrough();
+    for (CLI::App* subsub : sub->get_subcommands({})) subsub->fallthrough();
+  }
+  // The first word that is not a flag names the command: say so when it is none.
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') continue;
+    if (app.get_subcommands([&](CLI::App* a) { return a->get_name() == word; }).empty()) {
+      std::string names;
+      for (const CLI::App* sub : app.get_subcommands({})) names += (names.empty() ? "" : ", ") + sub->get_name();
+      std::cerr << "unknown command '" << word << "'; the commands are: " << names << "\n";
+      return seamesh::cli::kExitUserError;
+    }
+    break;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are "errors" that exit 0; every real parse error
+    // is bad input.
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : seamesh::cli::kExitUserError;
   } catch (const seamesh::cli::ExitRequest& e) {
     return e.code;
   } catch (const seamesh::Error& e) {

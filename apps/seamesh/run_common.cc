@@ -7,6 +7,7 @@
 #include <csignal>
 #include <filesystem>
 
+#include "command.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/output_commit.h"
@@ -23,7 +24,7 @@ extern "C" void on_signal(int) {
   // Second signal: give up now, except while a set of outputs is being moved
   // into place (a few renames): then right after it, so the folder holds one
   // complete set (seamesh/core/output_commit.h).
-  if (g_stop.exchange(true)) exit_when_no_commit(130);
+  if (g_stop.exchange(true)) exit_when_no_commit(kExitInterrupted);
 }
 
 }  // namespace

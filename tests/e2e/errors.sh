@@ -23,6 +23,12 @@ if [ -d "$seq" ]; then
       --settings "$root/settings/tum_fr1.yaml" --set Camera.width=320 --frames 0:10 $mode --out "$tmp/o6$mode"
   done
 fi
+# Exit codes: the command line's own errors are bad input (1), like any other.
+expect_error "unknown command 'bogus'" "$SEAMESH" bogus
+expect_error "DATASET is required" "$SEAMESH" run
+expect_error "not expected" "$SEAMESH" run "$tmp/empty" --out "$tmp/o9" --no-such-flag
+# The global flags may follow the command.
+"$SEAMESH" settings --check "$root/settings/tum_fr1.yaml" -q > "$tmp/q.txt" 2>&1 || { cat "$tmp/q.txt"; fail "-q after the command was refused"; }
 printf '1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n' > "$tmp/bad.tum"
 expect_error "bad.tum:2" "$SEAMESH" eval ate "$tmp/bad.tum" "$tmp/bad.tum"
 echo "errors ok"
