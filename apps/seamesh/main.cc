@@ -7,6 +7,7 @@
 
 #include "command.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/provenance.h"
 
 namespace seamesh::cli {
 namespace {
@@ -34,6 +35,7 @@ void register_all(CLI::App& app) {
 }  // namespace seamesh::cli
 
 int main(int argc, char** argv) {
+  seamesh::record_command_line(argc, argv);
   CLI::App app{"seamesh: photorealistic real-time mesh mapping for underwater RGB-D"};
   app.require_subcommand(1);
   app.footer("Exit status: 0 done, 1 bad input (a file, setting, frame or argument), 2 internal error (a bug), "
@@ -41,7 +43,7 @@ int main(int argc, char** argv) {
   bool verbose = false, quiet = false;
   app.add_flag("-v,--verbose", verbose, "Debug logging");
   app.add_flag("-q,--quiet", quiet, "Warnings and errors only");
-  app.set_version_flag("--version", "seamesh 0.1.0");
+  app.set_version_flag("--version", seamesh::generator_name());
   app.parse_complete_callback([&] {
     spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
     spdlog::set_level(verbose ? spdlog::level::debug : quiet ? spdlog::level::warn : spdlog::level::info);

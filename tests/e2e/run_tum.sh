@@ -13,6 +13,17 @@ check_tum "$out/trajectory.tum"
 check_tum "$out/keyframes.tum"
 [ "$(json_get "$out/summary.json" frames)" = 80 ] || fail "summary frames != 80"
 [ "$(wc -l < "$out/timings.csv")" = 81 ] || fail "timings.csv should have a header and 80 rows"
+# Provenance: which build, which command, which settings, which frames.
+python3 - "$out/summary.json" "$root/settings/tum_fr1.yaml" <<'PY' || fail "summary.json provenance"
+import json, sys
+s = json.load(open(sys.argv[1])); p = s["provenance"]
+assert p["version"] and p["git_commit"], p
+assert "run" in p["command_line"] and "--frames 0:80" in p["command_line"], p["command_line"]
+assert p["settings"] == sys.argv[2], (p["settings"], sys.argv[2])
+assert p["start_time_utc"].endswith("Z") and p["cpus"] >= 1, p
+assert s["frame_range"] == {"first": 0, "last": 80}, s["frame_range"]
+PY
+grep -q "written by seamesh " "$out/settings.yaml" || fail "settings.yaml does not say which seamesh wrote it"
 head -1 "$out/timings.csv" | grep -qx "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop" || fail "timings.csv header"
 # The trajectory is evaluated the same way by `seamesh eval ate`.
 "$SEAMESH" -q eval ate "$out/trajectory.tum" "$seq/groundtruth.txt" --json "$out/ate.json" > /dev/null || fail "eval ate"

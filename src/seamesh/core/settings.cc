@@ -11,6 +11,7 @@
 
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/provenance.h"
 
 namespace seamesh {
 std::string Settings::format_number(double v) {
@@ -355,7 +356,8 @@ std::vector<std::string> Settings::unused_keys() const {
 }
 
 std::string Settings::effective_yaml() const {
-  std::string out = "%YAML:1.0\n---\n# Effective seamesh settings (values read or defaulted).\n";
+  std::string out = "%YAML:1.0\n---\n# Effective seamesh settings (values read or defaulted), written by " +
+                    generator_name() + ".\n";
   std::string source = source_;
   for (char& c : source)
     if (c == '\n' || c == '\r') c = ' ';  // a comment ends at the line's end

@@ -14,6 +14,7 @@
 
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/provenance.h"
 #include "seamesh/mapping/mesh_writers.h"
 
 namespace seamesh {
@@ -26,7 +27,7 @@ class GlbBuilder {
   GlbBuilder() {
     model.buffers.emplace_back();
     model.asset.version = "2.0";
-    model.asset.generator = "seamesh";
+    model.asset.generator = generator_name();
   }
   // Appends bytes to the single buffer (4-byte aligned), returns a bufferView.
   int add_view(const void* data, size_t bytes, int target) {

@@ -569,6 +569,7 @@ class Runner {
     ctx.options = o_;
     ctx.mesh = paths;
     ctx.map_size = &map_size_;
+    ctx.settings_source = settings_.source();
     write_summary_json((fs::path(write_dir_) / "summary.json").string(), summary_, ctx);
     FeatureCounts features;
     {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "seamesh/core/atomic_file.h"
+#include "seamesh/core/provenance.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/render/rasterizer.h"
 
@@ -82,6 +83,12 @@ void write_summary_json(const std::string& path, const RunSummary& s, const RunC
   const MapOutputPaths& paths = c.mesh;
   const MapSizeCounter& map_size = *c.map_size;
   nlohmann::json j;
+  const Provenance& pv = provenance();
+  j["provenance"] = {{"version", pv.version},       {"git_commit", pv.git_commit},
+                     {"command_line", pv.command_line}, {"start_time_utc", pv.start_time_utc},
+                     {"host", pv.host},             {"cpus", pv.cpus},
+                     {"settings", c.settings_source}};
+  j["frame_range"] = {{"first", o.first_frame}, {"last", o.last_frame < 0 ? nlohmann::json(nullptr) : nlohmann::json(o.last_frame)}};
   j["dataset"] = c.dataset->root();
   j["format"] = c.dataset->format();
   j["enhance"] = s.enhance_method;

@@ -71,6 +71,7 @@ struct RunContext {
   PipelineOptions options;
   MapOutputPaths mesh;                    // the mesh files written (and their sizes)
   const MapSizeCounter* map_size = nullptr;  // the point-cloud and voxel comparison
+  std::string settings_source;              // the settings file the run read ("<defaults>" if none)
 };
 
 // summary.json (see README "Outputs").
