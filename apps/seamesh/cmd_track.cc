@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "run_common.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
@@ -17,6 +18,7 @@
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
+#include "seamesh/pipeline/pipeline_options.h"
 #include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/tracking/tracker.h"
 
@@ -24,7 +26,8 @@ namespace seamesh::cli {
 namespace {
 
 struct TrackArgs {
-  std::string dataset, settings, out;
+  std::string dataset, settings, out, frames, format;
+  std::vector<std::string> overrides;
   bool realtime = false;
   int max_frames = 0;
 };
@@ -37,9 +40,19 @@ std::string csv_escape(const std::string& s) {
 }
 
 void run_track(const TrackArgs& a) {
-  const Settings s = Settings::load(a.settings);
+  // The same dataset options as `run`: --settings (default DATASET/settings.yaml),
+  // --set, --format and --frames, checked before anything is written.
+  Settings s = load_run_settings(a.settings, a.dataset);
+  for (const auto& kv : a.overrides) apply_set_override(s, kv);
+  if (!a.format.empty()) s.set("Dataset.format", a.format);
+  if (a.max_frames > 0) {
+    spdlog::warn("--max-frames is deprecated; use --frames 0:{}", a.max_frames);
+    if (a.frames.empty()) s.set("Pipeline.last_frame", std::to_string(a.max_frames));
+  }
+  if (!a.frames.empty()) apply_frame_range(s, a.frames);
   const PinholeCamera cam = read_camera(s);
   const TrackingOptions topt = read_tracking_options(s);
+  const PipelineOptions range = read_pipeline_options(s);
   auto ds = open_dataset(a.dataset, read_dataset_options(s));
   ensure_directory(a.out);
   s.write_effective(a.out + "/settings.yaml");
@@ -50,10 +63,13 @@ void run_track(const TrackArgs& a) {
   Tracker tracker(cam, topt, a.realtime);
   std::ostringstream csv;
   csv << "frame,stamp,state,features,matches,inliers,keyframe,reference_keyframe,track_ms,local_mapping_ms,reason\n";
-  const size_t n = a.max_frames > 0 ? std::min<size_t>(ds->size(), a.max_frames) : ds->size();
+  const size_t first = std::min<size_t>(range.first_frame, ds->size());
+  const size_t last = range.last_frame < 0 ? ds->size() : std::min<size_t>(range.last_frame, ds->size());
+  const size_t n = last > first ? last - first : 0;
+  if (n == 0) throw Error(fmt::format("track: no frames in [{}, {}) of '{}' ({} frames)", first, last, a.dataset, ds->size()));
   int not_ok = 0;
   std::vector<double> times;
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = first; i < last; ++i) {
     const RgbdFrame f = ds->load(i);
     const TrackResult r = tracker.track(f);
     if (r.state != TrackingState::kOk) {
@@ -89,10 +105,14 @@ const Registrar kRegistrar(45, [](CLI::App& app) {
   auto args = std::make_shared<TrackArgs>();
   CLI::App* c = app.add_subcommand("track", "RGB-D SLAM tracking only: trajectory.tum, keyframes.tum, tracking.csv");
   c->add_option("DATASET", args->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea, folder)")->required();
-  c->add_option("--settings", args->settings, "Settings file (ORB-SLAM2 style)")->required()->check(CLI::ExistingFile);
+  c->add_option("--settings", args->settings, "Settings file (ORB-SLAM2 style); default: DATASET/settings.yaml")
+      ->check(CLI::ExistingFile);
   c->add_option("--out", args->out, "Output folder")->required();
+  c->add_option("--frames", args->frames, "Frame range A:B (B exclusive; either may be empty), as in run");
+  c->add_option("--format", args->format, "Dataset layout: auto, tum, icl, flsea, folder (overrides Dataset.format)");
+  c->add_option("--set", args->overrides, "Override a setting: KEY=VALUE (repeatable)");
   c->add_flag("--realtime", args->realtime, "Local mapping in its own thread (default: sequential, deterministic)");
-  c->add_option("--max-frames", args->max_frames, "Stop after this many frames (0 = all)");
+  c->add_option("--max-frames", args->max_frames, "Deprecated: --frames 0:N");
   c->callback([args] { run_track(*args); });
 });
 

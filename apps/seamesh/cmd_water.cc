@@ -355,8 +355,9 @@ const Registrar kRegistrar(30, [](CLI::App& app) {
     auto a = std::make_shared<EnhanceArgs>();
     CLI::App* c = app.add_subcommand("enhance", "Enhance underwater images (none, physical, classic, onnx:<file>)");
     c->add_option("INPUT", a->input, "RGB-D dataset, image file or folder of images")->required();
-    c->add_option("--method", a->method, "none, physical (needs depth), classic or onnx:<model file>; "
-                                         "default Enhance.method of the settings, else physical");
+    c->add_option("--enhance,--method", a->method, "none, physical (needs depth), classic or onnx:<model file>, as "
+                                                   "run's --enhance; default Enhance.method of the settings, else "
+                                                   "physical");
     c->add_option("--out", a->out, "Output folder")->required();
     c->add_option("--settings", a->settings, "Settings file (Enhance.*, DepthMapFactor, Dataset.*)");
     c->callback([a] { run_enhance(*a); });

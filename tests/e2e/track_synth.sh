@@ -35,4 +35,14 @@ check_track() {
 # straight survey line at 320x240, where fewer pixels hold the texture.
 check_track loop 0.01 --seed 1
 check_track line 0.025 --seed 2 --path line --width 320 --height 240
+
+# track takes run's dataset options: --frames A:B (the rows are those frames),
+# --set (a typo is refused), and DATASET/settings.yaml when --settings is absent.
+"$SEAMESH" -q track "$tmp/loop" --out "$tmp/range" --frames 20:80 --set Tracking.min_inliers=25 > "$tmp/range.log" 2>&1 ||
+  { cat "$tmp/range.log"; fail "track --frames 20:80 exited non-zero"; }
+awk -F, 'NR > 1 { print $1 }' "$tmp/range/tracking.csv" > "$tmp/range.frames"
+[ "$(head -1 "$tmp/range.frames")" = 20 ] && [ "$(tail -1 "$tmp/range.frames")" = 79 ] && [ "$(wc -l < "$tmp/range.frames")" = 60 ] ||
+  fail "track --frames 20:80 did not track frames 20..79"
+grep -q "Tracking.min_inliers: 25" "$tmp/range/settings.yaml" || fail "track --set did not reach the settings"
+expect_error "did you mean 'Tracking.min_inliers'" "$SEAMESH" track "$tmp/loop" --out "$tmp/typo" --set Tracking.min_inlier=25
 echo "track_synth ok"
