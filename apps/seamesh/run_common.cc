@@ -12,6 +12,7 @@
 #include "seamesh/core/error.h"
 #include "seamesh/core/output_commit.h"
 #include "seamesh/io/dataset.h"
+#include "seamesh/water/enhancer.h"
 
 namespace fs = std::filesystem;
 
@@ -74,9 +75,11 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
                                     dataset, ds->format()));
   }
   spdlog::info("camera: {}", cam.describe());
-  // `seamesh run` keeps both textures by default, for the viewer's enhanced/raw toggle.
+  // `seamesh run` keeps both textures by default, for the viewer's enhanced/raw
+  // toggle; without enhancement they would be the same, so it keeps one.
   Settings settings = s;
-  if (!settings.has("Mapping.texture_source")) settings.set("Mapping.texture_source", "both");
+  if (!settings.has("Mapping.texture_source"))
+    settings.set("Mapping.texture_source", read_enhance_options(settings).method == "none" ? "enhanced" : "both");
   const PipelineOptions po = read_pipeline_options(settings);
   g_stop = false;
   std::signal(SIGINT, on_signal);

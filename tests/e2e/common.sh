@@ -28,7 +28,8 @@ check_tum() {
 json_get() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); v=d
 for k in sys.argv[2].split('.'): v=v[k]
 print(v)" "$1" "$2"; }
-RUN_OUTPUTS=(trajectory.tum keyframes.tum mesh.ply mesh.obj mesh.mtl scene.glb scene_raw.glb timings.csv tracking.csv
+# (scene_raw.glb too when the run enhanced its images: see expect_raw_glb.)
+RUN_OUTPUTS=(trajectory.tum keyframes.tum mesh.ply mesh.obj mesh.mtl scene.glb timings.csv tracking.csv
              mapping.csv settings.yaml summary.json report.html)
 # A small TUM-layout copy of dataset $1 in $2: its first $3 frames (the
 # images, rgb.txt, depth.txt, and the ground truth up to the last stamp).
@@ -62,4 +63,13 @@ expect_error() {
   local rc=$?
   [ $rc -eq 1 ] || { cat "$tmp/out.txt"; fail "exit $rc (want 1) for: $*"; }
   grep -qF -- "$want" "$tmp/out.txt" || { cat "$tmp/out.txt"; fail "message lacks '$want' for: $*"; }
+}
+# The raw-textured GLB exists exactly when the run of $1 enhanced (method $2 not "none").
+expect_raw_glb() {
+  if [ "$2" = none ]; then
+    [ -e "$1/scene_raw.glb" ] && fail "$1: scene_raw.glb written without enhancement (a copy of scene.glb)"
+  else
+    [ -s "$1/scene_raw.glb" ] || fail "$1: scene_raw.glb missing after enhancement $2"
+  fi
+  return 0
 }

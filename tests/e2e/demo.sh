@@ -9,6 +9,7 @@ cat "$E2E_DIR/demo.log" | grep -v '^\['
 grep -q "ATE RMSE" "$E2E_DIR/demo.log" || fail "demo did not print ATE"
 for run in none physical; do
   expect_files "$out/$run" "${RUN_OUTPUTS[@]}" groundtruth_aligned.tum
+  expect_raw_glb "$out/$run" "$run"
   check_tum "$out/$run/trajectory.tum"
   [ "$(json_get "$out/$run/summary.json" tracked)" = 90 ] || fail "$run: not every frame tracked"
   python3 - "$out/$run/summary.json" <<'PY' || fail "$run: ATE too large"

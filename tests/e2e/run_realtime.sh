@@ -11,6 +11,7 @@ rm -rf "$out"
   --realtime --save-every 3 > "$E2E_DIR/run_realtime.log" 2>&1 || { cat "$E2E_DIR/run_realtime.log"; fail "run exited non-zero"; }
 grep -v '^\[' "$E2E_DIR/run_realtime.log"
 expect_files "$out" "${RUN_OUTPUTS[@]}" groundtruth_aligned.tum
+expect_raw_glb "$out" none
 check_tum "$out/trajectory.tum"
 check_tum "$out/keyframes.tum"
 [ "$(json_get "$out/summary.json" mode)" = realtime ] || fail "summary.json mode is not realtime"

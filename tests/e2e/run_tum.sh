@@ -9,6 +9,7 @@ rm -rf "$out"
   > "$E2E_DIR/run_tum.log" 2>&1 || { cat "$E2E_DIR/run_tum.log"; fail "run exited non-zero"; }
 grep -v '^\[' "$E2E_DIR/run_tum.log"
 expect_files "$out" "${RUN_OUTPUTS[@]}" groundtruth_aligned.tum previews/preview_0.png
+expect_raw_glb "$out" classic
 check_tum "$out/trajectory.tum"
 check_tum "$out/keyframes.tum"
 [ "$(json_get "$out/summary.json" frames)" = 80 ] || fail "summary frames != 80"

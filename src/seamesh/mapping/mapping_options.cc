@@ -100,7 +100,7 @@ OptionTable<M> make_table() {
   // Texturing.
   t.choice("Mapping.texture_source", &M::texture_source, {"enhanced", "raw", "both"},
            "Which images texture the mesh. `both` writes two atlases with the same layout, for the viewer's "
-           "enhanced/raw toggle; `run` and `demo` set it to `both` unless it is given.");
+           "enhanced/raw toggle; `run` and `demo` set it to `both` unless it is given, or no enhancement runs.");
   t.integer("Mapping.atlas_page_px", &M::atlas_page_px, R::closed(64, 16384), "texels",
             "Width and height of one atlas page.")
       .rule("in [64, 16384], at least lp_px x texel_density + 2 x texture_margin_px + 4");
