@@ -6,7 +6,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <sstream>
 
 #include "command.h"
 #include "run_common.h"
@@ -19,6 +18,7 @@
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
 #include "seamesh/pipeline/pipeline_options.h"
+#include "seamesh/pipeline/run_outputs.h"
 #include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/tracking/tracker.h"
 
@@ -31,13 +31,6 @@ struct TrackArgs {
   bool realtime = false;
   int max_frames = 0;
 };
-
-std::string csv_escape(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string o = "\"";
-  for (char c : s) o += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return o + "\"";
-}
 
 void run_track(const TrackArgs& a) {
   // The same dataset options as `run`: --settings (default DATASET/settings.yaml),
@@ -61,8 +54,7 @@ void run_track(const TrackArgs& a) {
   report_unused_keys(s, "track");
 
   Tracker tracker(cam, topt, a.realtime);
-  std::ostringstream csv;
-  csv << "frame,stamp,state,features,matches,inliers,keyframe,reference_keyframe,track_ms,local_mapping_ms,reason\n";
+  std::vector<FrameRecord> records;  // tracking.csv, in the same columns as run's
   const size_t first = std::min<size_t>(range.first_frame, ds->size());
   const size_t last = range.last_frame < 0 ? ds->size() : std::min<size_t>(range.last_frame, ds->size());
   const size_t n = last > first ? last - first : 0;
@@ -77,15 +69,26 @@ void run_track(const TrackArgs& a) {
       spdlog::warn("frame {} ({:.6f}): {}: {}", i, f.stamp_s, to_string(r.state), r.reason);
     }
     times.push_back(r.track_ms);
-    csv << fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{}\n", i, f.stamp_s, to_string(r.state), r.features,
-                       r.matches, r.inliers, r.keyframe_id, r.reference_keyframe_id, r.track_ms, r.local_mapping_ms,
-                       csv_escape(r.reason));
+    FrameRecord rec;
+    rec.frame = static_cast<int>(i);
+    rec.stamp_s = f.stamp_s;
+    rec.state = r.state;
+    rec.reason = r.reason;
+    rec.method = r.method;
+    rec.features = r.features;
+    rec.matches = r.matches;
+    rec.inliers = r.inliers;
+    rec.keyframe_id = r.keyframe_id;
+    rec.track_ms = r.track_ms;
+    rec.local_mapping_ms = r.local_mapping_ms;
+    rec.processed = true;
+    records.push_back(rec);
   }
   tracker.shutdown();  // also the final global BA, which moves every frame through its keyframe
   if (const auto g = tracker.global_ba_stats(); g.keyframes > 0)
     spdlog::info("track: global BA over {} keyframes, {} points, {} observations ({} outliers), mean chi2 {:.2f}, {:.0f} ms",
                  g.keyframes, g.points, g.observations, g.outliers, g.mean_chi2_after, g.solve_ms);
-  write_file_atomic(a.out + "/tracking.csv", csv.str());
+  write_tracking_csv(a.out + "/tracking.csv", records, "raw");  // the tracker converts the colour image itself
   const Trajectory traj = tracker.trajectory();
   write_tum(a.out + "/trajectory.tum", traj);
   write_tum(a.out + "/keyframes.tum", tracker.keyframe_trajectory());
