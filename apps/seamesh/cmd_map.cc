@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -157,15 +158,21 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     }
     const OfflineMapResult r = run_mapping(s, run);
     const MapOutputPaths p = write_map_folder(a->out, r);
-    s.settings.write_effective((fs::path(a->out) / "settings_effective.yaml").string());
+    s.settings.write_effective((fs::path(a->out) / "settings.yaml").string());
+    // Every file written, the OBJ's material and atlas pages included.
+    std::vector<std::string> written = {p.ply, p.obj, fs::path(p.obj).replace_extension(".mtl").string()};
+    for (size_t i = 0; i < p.pages; ++i)
+      written.push_back((fs::path(p.obj).parent_path() / fmt::format("{}_atlas{}.png", fs::path(p.obj).stem().string(), i)).string());
+    written.push_back(p.glb);
+    if (!p.glb_raw.empty()) written.push_back(p.glb_raw);
+    for (const char* f : {"mapping.csv", "trajectory.tum", "settings.yaml"})
+      written.push_back((fs::path(a->out) / f).string());
+    std::string list;
+    for (const auto& f : written) list += fmt::format("{}{}\n", list.empty() ? "  wrote            " : "                   ", f);
     std::cout << fmt::format(
         "seamesh map: {} frames mapped, {} skipped without pose, median {:.2f} ms/frame\n"
-        "  mesh             {} vertices, {} triangles, {} atlas pages\n"
-        "  wrote            {}\n                   {}\n                   {}\n{}                   {}\n"
-        "                   {}\n",
-        r.stats.size(), r.skipped_no_pose, median_ms(r.stats), p.vertices, p.triangles, p.pages, p.ply, p.obj, p.glb,
-        p.glb_raw.empty() ? "" : "                   " + p.glb_raw + "\n", p.csv,
-        (fs::path(a->out) / "trajectory.tum").string());
+        "  mesh             {} vertices, {} triangles, {} atlas pages\n{}",
+        r.stats.size(), r.skipped_no_pose, median_ms(r.stats), p.vertices, p.triangles, p.pages, list);
   });
 
   // ---- seamesh eval map
