@@ -34,7 +34,7 @@ const Registrar kRegistrar(90, [](CLI::App& app) {
       const Settings s = Settings::load(a->check);
       check_all_settings(s);
       const auto unused = s.unused_keys();
-      for (const auto& key : unused) spdlog::warn("settings '{}': key '{}' is read by no stage", a->check, key);
+      report_unused_keys(s, "settings --check");
       std::cout << fmt::format("settings '{}': every key is valid ({} not read by any stage)\n", a->check,
                                unused.size());
       return;

@@ -72,16 +72,7 @@ void run_track(const TrackArgs& a) {
     FrameRecord rec;
     rec.frame = static_cast<int>(i);
     rec.stamp_s = f.stamp_s;
-    rec.state = r.state;
-    rec.reason = r.reason;
-    rec.method = r.method;
-    rec.features = r.features;
-    rec.matches = r.matches;
-    rec.inliers = r.inliers;
-    rec.keyframe_id = r.keyframe_id;
-    rec.track_ms = r.track_ms;
-    rec.local_mapping_ms = r.local_mapping_ms;
-    rec.processed = true;
+    record_track_result(r, &rec);
     records.push_back(rec);
   }
   tracker.shutdown();  // also the final global BA, which moves every frame through its keyframe

@@ -201,20 +201,21 @@ class OptionTable {
   T read(const Settings& s, T base = T{},
          const std::function<std::string(const std::string&)>& key_for = {}) const {
     for (const Entry& e : entries_) {
-      std::string k = key_for ? key_for(e.doc.key) : e.doc.key;
-      if (!s.has(k)) {
-        for (const auto& old : e.doc.deprecated_keys) {
-          if (!s.has(old)) continue;
-          s.warn_deprecated(old, k);
-          e.read(s, old, base);
-          s.move_effective(old, k);
-          k.clear();
-          break;
-        }
-        if (k.empty()) continue;
-        if (e.is_required) s.get_string(k);  // throws: "is required but missing"
-      }
-      e.read(s, k, base);
+      const std::string key = key_for ? key_for(e.doc.key) : e.doc.key;
+      // The key as given, else the first deprecated spelling present.
+      std::string from = key;
+      if (!s.has(key))
+        for (const auto& old : e.doc.deprecated_keys)
+          if (s.has(old)) {
+            from = old;
+            break;
+          }
+      if (from != key)
+        s.warn_deprecated(from, key);
+      else if (e.is_required && !s.has(key))
+        s.get_string(key);  // throws: "is required but missing"
+      e.read(s, from, base);
+      if (from != key) s.move_effective(from, key);
     }
     try {
       check_cross(base);

@@ -247,7 +247,6 @@ class Runner {
     FrameRecord rec;
     rec.frame = f.index;
     rec.stamp_s = f.stamp_s;
-    rec.processed = true;
     rec.queue_depth = e.queue_depth;
     rec.enhance_ms = e.enhance_ms;
     rec.track_gain = e.track_gain;
@@ -256,16 +255,7 @@ class Runner {
     tf.color = e.track_color;
     const TrackResult tr = tracker_.track(tf);
     rec.latency_ms = e.since_arrival.elapsed_ms();
-    rec.track_ms = tr.track_ms;
-    rec.local_mapping_ms = tr.local_mapping_ms;
-    rec.state = tr.state;
-    rec.reason = tr.reason;
-    rec.method = tr.method;
-    rec.features = tr.features;
-    rec.matches = tr.matches;
-    rec.inliers = tr.inliers;
-    rec.keyframe_id = tr.new_keyframe ? tr.keyframe_id : -1;
-    rec.tracked = tr.T_world_cam.has_value();
+    record_track_result(tr, &rec);
     last_state_ = tr.state;
     if (tr.new_keyframe) {
       ++keyframes_since_save_;

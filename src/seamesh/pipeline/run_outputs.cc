@@ -32,6 +32,20 @@ void write_timings_csv(const std::string& path, const std::vector<FrameRecord>& 
   write_file_atomic(path, t);
 }
 
+void record_track_result(const TrackResult& r, FrameRecord* rec) {
+  rec->processed = true;
+  rec->track_ms = r.track_ms;
+  rec->local_mapping_ms = r.local_mapping_ms;
+  rec->state = r.state;
+  rec->reason = r.reason;
+  rec->method = r.method;
+  rec->features = r.features;
+  rec->matches = r.matches;
+  rec->inliers = r.inliers;
+  rec->keyframe_id = r.new_keyframe ? r.keyframe_id : -1;
+  rec->tracked = r.T_world_cam.has_value();
+}
+
 void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>& records,
                         const std::string& track_image_mode) {
   std::string k =

@@ -44,6 +44,10 @@ struct FrameRecord {
   double total_ms() const { return enhance_ms + track_ms + local_mapping_ms + map_ms; }
 };
 
+// Copies what the tracker says of a frame into its record (state, reason,
+// method, counts, times, the new keyframe) and marks it processed.
+void record_track_result(const TrackResult& r, FrameRecord* rec);
+
 // Why a frame was dropped. Before tracking: "forced" (Pipeline.drop_every)
 // or "tracking_behind" (a newer frame arrived while it waited for
 // enhancement and tracking). After tracking: "mapping_behind" (tracked, not meshed: the mesh
