@@ -28,8 +28,8 @@ DepthMapFactor: 5208.0
 
 # Rolling shutter of the Kinect colour camera: row-to-row delay, seconds
 # (3e-5 s/row = 14 ms readout for 480 rows). Estimated on fr1/rpy and
-# confirmed by playing it backwards (the best value flips sign); with it the
-# tracker's ATE on fr1/rpy drops from 0.026 m to 0.015 m. 0 = global shutter.
+# confirmed by playing it backwards (the best value flips sign); the ATE with
+# and without it is in docs/results.md. 0 = global shutter.
 # Calibrate it for other cameras.
 Camera.rolling_shutter_line_s: 3.0e-5
 
