@@ -160,9 +160,8 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     const MapOutputPaths p = write_map_folder(a->out, r);
     s.settings.write_effective((fs::path(a->out) / "settings.yaml").string());
     // Every file written, the OBJ's material and atlas pages included.
-    std::vector<std::string> written = {p.ply, p.obj, fs::path(p.obj).replace_extension(".mtl").string()};
-    for (size_t i = 0; i < p.pages; ++i)
-      written.push_back((fs::path(p.obj).parent_path() / fmt::format("{}_atlas{}.png", fs::path(p.obj).stem().string(), i)).string());
+    std::vector<std::string> written = {p.ply};
+    written.insert(written.end(), p.obj_files.begin(), p.obj_files.end());
     written.push_back(p.glb);
     if (!p.glb_raw.empty()) written.push_back(p.glb_raw);
     for (const char* f : {"mapping.csv", "trajectory.tum", "settings.yaml"})

@@ -13,7 +13,7 @@ awk '/^#/ { next } !t0 { t0 = $1 } $1 < t0 + 1.3' "$seq/groundtruth.txt" > "$out
   --set Mapping.refine_poses=true --out "$out/map" > "$E2E_DIR/map_tum.log" 2>&1 \
   || { cat "$E2E_DIR/map_tum.log"; fail "map exited non-zero"; }
 grep -v '^\[' "$E2E_DIR/map_tum.log"
-expect_files "$out/map" mesh.ply mesh.obj mesh.mtl mesh_atlas0.png scene.glb mapping.csv trajectory.tum settings.yaml
+expect_files "$out/map" mesh.ply mesh.obj mesh.mtl mesh_atlas0.jpg scene.glb mapping.csv trajectory.tum settings.yaml
 check_tum "$out/map/trajectory.tum"
 frames=$(($(wc -l < "$out/map/mapping.csv") - 1))
 [ "$frames" -ge 30 ] || fail "only $frames frames mapped"

@@ -23,9 +23,11 @@ assert "run" in p["command_line"] and "--frames 0:80" in p["command_line"], p["c
 assert p["settings"] == sys.argv[2], (p["settings"], sys.argv[2])
 assert p["start_time_utc"].endswith("Z") and p["cpus"] >= 1, p
 assert s["frame_range"] == {"first": 0, "last": 80}, s["frame_range"]
+assert s["peak_rss_mb"] > 10, s["peak_rss_mb"]
+assert s["map_size"]["voxels_1cm_estimated"] in (True, False), s["map_size"]
 PY
 grep -q "written by seamesh " "$out/settings.yaml" || fail "settings.yaml does not say which seamesh wrote it"
-head -1 "$out/timings.csv" | grep -qx "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop" || fail "timings.csv header"
+head -1 "$out/timings.csv" | grep -qx "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop,rss_mb" || fail "timings.csv header"
 # The trajectory is evaluated the same way by `seamesh eval ate`.
 "$SEAMESH" -q eval ate "$out/trajectory.tum" "$seq/groundtruth.txt" --json "$out/ate.json" > /dev/null || fail "eval ate"
 python3 - "$out/ate.json" "$out/summary.json" <<'PY' || fail "ATE differs between run and eval ate, or is too large"

@@ -4,10 +4,30 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 namespace seamesh {
+
+// How atlas pages are stored in files: JPEG (photographic texture, about a
+// tenth of PNG's bytes) or lossless PNG.
+struct AtlasEncoding {
+  enum class Format { kJpeg, kPng };
+  Format format = Format::kJpeg;
+  int jpeg_quality = 90;  // 1-100
+  const char* extension() const { return format == Format::kJpeg ? ".jpg" : ".png"; }
+  const char* mime_type() const { return format == Format::kJpeg ? "image/jpeg" : "image/png"; }
+};
+
+// An atlas page kept as its encoded file: bytes in memory, or a file on
+// disk (a final page the mapper wrote out, mapping/texture_scheduler.h).
+struct EncodedPage {
+  std::shared_ptr<const std::vector<uchar>> bytes;  // when in memory
+  std::string path;                                 // when on disk
+  bool empty() const { return !bytes && path.empty(); }
+};
 
 struct TexturedMesh {
   // Vertex positions in the world frame, metres.
@@ -23,11 +43,26 @@ struct TexturedMesh {
   // top row of the page (image convention, as glTF); the OBJ writer flips v.
   std::vector<std::array<Eigen::Vector2f, 3>> face_uvs;
   std::vector<int> face_page;
-  std::vector<cv::Mat> pages;  // atlas pages, CV_8UC3 BGR
+  // Atlas pages, CV_8UC3 BGR. A page may be held encoded instead: then
+  // pages[k] is empty and encoded_pages[k] (empty, or one per page) has it.
+  // Read pages through page_image() and page_file_bytes().
+  std::vector<cv::Mat> pages;
+  std::vector<EncodedPage> encoded_pages;
+  AtlasEncoding atlas_encoding;  // how the writers store the pages
 
   bool has_texture() const { return !pages.empty() && face_uvs.size() == faces.size(); }
   size_t num_vertices() const { return positions.size(); }
   size_t num_faces() const { return faces.size(); }
 };
+
+// Page k of m as an image (decoded when it is held encoded), at 1/reduce of
+// its size (reduce 1, 2, 4 or 8; UVs are relative, so they still apply).
+// Throws IoError when the page cannot be decoded (naming its file).
+cv::Mat page_image(const TexturedMesh& m, size_t k, int reduce = 1);
+// Page k as the bytes of its file in m.atlas_encoding's format: an encoded
+// page as it is (when it has that format), an image encoded now.
+std::vector<uchar> page_file_bytes(const TexturedMesh& m, size_t k);
+// Encodes a page image (BGR8) as `e` says; throws Error on failure.
+std::vector<uchar> encode_page(const cv::Mat& page, const AtlasEncoding& e);
 
 }  // namespace seamesh

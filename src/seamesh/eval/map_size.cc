@@ -5,6 +5,46 @@
 #include <vector>
 
 namespace seamesh {
+namespace {
+
+// splitmix64's finaliser: the voxel keys are structured, the sketch wants
+// uniform bits.
+uint64_t mix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+}  // namespace
+
+void MapSizeCounter::add_to_sketch(uint64_t key) {
+  const uint64_t h = mix64(key);
+  const size_t bucket = h >> (64 - kSketchBits);
+  const uint64_t rest = h << kSketchBits;  // the other 48 bits, at the top
+  const uint8_t rank = rest == 0 ? 64 - kSketchBits + 1 : static_cast<uint8_t>(__builtin_clzll(rest) + 1);
+  if (rank > sketch_[bucket]) sketch_[bucket] = rank;
+}
+
+uint64_t MapSizeCounter::voxels() const {
+  if (exact_) return voxels_.size();
+  // HyperLogLog (Flajolet et al. 2007) with its small-range correction.
+  constexpr double m = double(size_t{1} << kSketchBits);
+  const double alpha = 0.7213 / (1.0 + 1.079 / m);
+  double sum = 0;
+  int zeros = 0;
+  for (uint8_t r : sketch_) {
+    sum += std::ldexp(1.0, -r);
+    zeros += r == 0;
+  }
+  double e = alpha * m * m / sum;
+  if (e <= 2.5 * m && zeros > 0) e = m * std::log(m / zeros);
+  return static_cast<uint64_t>(std::llround(e));
+}
+
+uint64_t MapSizeCounter::memory_bytes() const {
+  return (voxels_.capacity() + scratch_.capacity() + merged_.capacity()) * sizeof(uint64_t) + sketch_.size();
+}
 
 void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& depth_m, const Pose& T_world_cam) {
   ++keyframes_;
@@ -41,12 +81,19 @@ void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& de
   }
   std::sort(scratch_.begin(), scratch_.end());
   scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+  for (uint64_t k : scratch_) add_to_sketch(k);
+  if (!exact_) return;
   merged_.resize(voxels_.size() + scratch_.size());
   merged_.erase(std::set_union(voxels_.begin(), voxels_.end(), scratch_.begin(), scratch_.end(), merged_.begin()),
                 merged_.end());
   voxels_.swap(merged_);
   // The swapped-out buffer is kept for the next merge; the scratch is one
   // keyframe's worth.
+  if (voxels_.size() > kExactVoxels) {
+    exact_ = false;
+    std::vector<uint64_t>().swap(voxels_);
+    std::vector<uint64_t>().swap(merged_);
+  }
 }
 
 }  // namespace seamesh

@@ -52,5 +52,40 @@ TEST(MapSize, VoxelCountIsOrderFree) {
   EXPECT_GT(ab.voxels(), 0u);
 }
 
+// Past kExactVoxels the count is the sketch's estimate: within 1.5 % of the
+// truth (about 4 standard errors), and the exact set's memory is released.
+TEST(MapSize, LargeVoxelCountsAreEstimatedInBoundedMemory) {
+  // fx = 95 at 1 m: every pixel is its own voxel; each keyframe moves 1 m
+  // along x, so all voxels are new: 1600 x 900 = 1.44 M per keyframe.
+  const PinholeCamera cam(1600, 900, 95, 95, 800, 450);
+  const cv::Mat depth(900, 1600, CV_32FC1, cv::Scalar(1.0f));
+  MapSizeCounter c(0.01);
+  uint64_t truth = 0;
+  for (int k = 0; k < 3; ++k) {
+    Pose T = Pose::Identity();
+    T.translation().x() = 20.0 * k;
+    c.add_keyframe(cam, depth, T);
+    truth += 1600u * 900u;
+  }
+  EXPECT_FALSE(c.voxels_exact());
+  EXPECT_NEAR(static_cast<double>(c.voxels()), static_cast<double>(truth), 0.015 * truth);
+  const uint64_t before = c.memory_bytes();
+  // Seeing the same place again adds no voxels to the estimate either.
+  c.add_keyframe(cam, depth, Pose::Identity());
+  EXPECT_NEAR(static_cast<double>(c.voxels()), static_cast<double>(truth), 0.015 * truth);
+  EXPECT_LE(c.memory_bytes(), before);
+  EXPECT_LT(c.memory_bytes(), 64u << 20);  // one keyframe's scratch and the sketch, no voxel map
+}
+
+// Below kExactVoxels the count is exact, and the sketch agrees with it.
+TEST(MapSize, SmallCountsStayExact) {
+  const PinholeCamera cam(100, 80, 95, 95, 50, 40);
+  const cv::Mat depth(80, 100, CV_32FC1, cv::Scalar(1.0f));
+  MapSizeCounter c(0.01);
+  c.add_keyframe(cam, depth, Pose::Identity());
+  EXPECT_TRUE(c.voxels_exact());
+  EXPECT_EQ(c.voxels(), 8000u);
+}
+
 }  // namespace
 }  // namespace seamesh

@@ -138,13 +138,16 @@ void write_glb(const std::string& path, const TexturedMesh& mesh, const GlbOptio
         }
       }
       if (xyz.empty()) continue;
-      std::vector<uchar> png;
-      if (mesh.pages[page].empty() || !cv::imencode(".png", mesh.pages[page], png))
-        throw IoError(fmt::format("write_glb {}: cannot encode atlas page {}", path, page));
+      std::vector<uchar> bytes;
+      try {
+        bytes = page_file_bytes(mesh, page);
+      } catch (const Error& e) {
+        throw IoError(fmt::format("write_glb {}: atlas page {}: {}", path, page, e.what()));
+      }
       tinygltf::Image img;
       img.name = fmt::format("atlas{}", page);
-      img.mimeType = "image/png";
-      img.bufferView = b.add_view(png.data(), png.size(), 0);
+      img.mimeType = mesh.atlas_encoding.mime_type();
+      img.bufferView = b.add_view(bytes.data(), bytes.size(), 0);
       b.model.images.push_back(img);
       tinygltf::Texture tex;
       tex.sampler = 0;

@@ -28,10 +28,7 @@ MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, 
   r.mesh_vertices = mesh.num_vertices();
   r.mesh_triangles = mesh.num_faces();
   r.mesh_geometry_bytes = r.mesh_vertices * 15 + r.mesh_triangles * 13;
-  for (const cv::Mat& page : mesh.pages) {
-    std::vector<uchar> buf;
-    if (cv::imencode(".png", page, buf)) r.mesh_texture_bytes += buf.size();
-  }
+  for (size_t k = 0; k < mesh.pages.size(); ++k) r.mesh_texture_bytes += page_file_bytes(mesh, k).size();
   MapSizeCounter counter(voxel_m);
   for (size_t i = 0; i < frames.size(); ++i) counter.add_keyframe(camera, dataset.load(frames[i]).depth_m, T_world_cam[i]);
   r.frames = frames.size();

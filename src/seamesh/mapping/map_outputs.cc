@@ -28,7 +28,7 @@ MapOutputPaths write_map_outputs(const std::string& out_dir, const MeshMapper& m
   out.ply = (dir / "mesh.ply").string();
   write_ply(out.ply, mesh);
   out.obj = (dir / "mesh.obj").string();
-  write_obj(out.obj, mesh);
+  out.obj_files = write_obj(out.obj, mesh);
   GlbOptions go;
   for (const auto& p : trajectory) go.trajectory_world.push_back(p.T_world_cam.translation());
   out.glb = (dir / "scene.glb").string();

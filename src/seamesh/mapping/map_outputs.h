@@ -1,6 +1,6 @@
 #pragma once
 // Writes the mapping outputs into a folder: mesh.ply, mesh.obj (+ mesh.mtl,
-// mesh_atlas<k>.png), scene.glb, scene_raw.glb (when the raw texture is kept
+// mesh_atlas<k>.jpg or .png, Mapping.atlas_format), scene.glb, scene_raw.glb (when the raw texture is kept
 // as well: the viewer toggles them) and mapping.csv. Every file is atomic,
 // so this is also what a periodic checkpoint calls.
 #include <string>
@@ -13,6 +13,7 @@ namespace seamesh {
 
 struct MapOutputPaths {
   std::string ply, obj, glb, glb_raw, csv;  // glb_raw empty when not written
+  std::vector<std::string> obj_files;        // the OBJ's material and atlas pages, then the OBJ
   size_t vertices = 0, triangles = 0, pages = 0;
 };
 

@@ -104,6 +104,11 @@ OptionTable<M> make_table() {
   t.integer("Mapping.atlas_page_px", &M::atlas_page_px, R::closed(64, 16384), "texels",
             "Width and height of one atlas page.")
       .rule("in [64, 16384], at least lp_px x texel_density + 2 x texture_margin_px + 4");
+  t.choice("Mapping.atlas_format", &M::atlas_format, {"jpeg", "png"},
+           "How the atlas pages are stored (mesh_atlasK.jpg or .png, and inside the GLB): JPEG takes about a tenth of "
+           "PNG's bytes on photographic texture; PNG is lossless.");
+  t.integer("Mapping.atlas_jpeg_quality", &M::atlas_jpeg_quality, R::closed(50, 100), "-",
+            "JPEG quality of the atlas pages; 90 keeps marker text sharp. Lower saves bytes.");
   t.real("Mapping.texel_density", &M::texel_density, R::left_open(0, 4), "texels per px",
          "Texture resolution relative to the best view; 1 is native and keeps marker text readable.");
   t.integer("Mapping.texture_margin_px", &M::texture_margin_px, R::closed(0, 16), "texels",
@@ -147,6 +152,13 @@ const OptionTable<MappingOptions>& mapping_option_table() {
 }
 
 void MappingOptions::check() const { mapping_option_table().check(*this); }
+
+AtlasEncoding MappingOptions::atlas_encoding() const {
+  AtlasEncoding e;
+  e.format = atlas_format == "png" ? AtlasEncoding::Format::kPng : AtlasEncoding::Format::kJpeg;
+  e.jpeg_quality = atlas_jpeg_quality;
+  return e;
+}
 
 MappingOptions read_mapping_options(const Settings& s) {
   MappingOptions o = mapping_option_table().read(s);

@@ -5,6 +5,7 @@
 // defaults were chosen is in docs/results.md.
 #include <string>
 
+#include "seamesh/core/mesh.h"
 #include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
 
@@ -65,6 +66,8 @@ struct MappingOptions {
   // Texturing.
   std::string texture_source = "enhanced";  // "enhanced", "raw" or "both"
   int atlas_page_px = 2048;
+  std::string atlas_format = "jpeg";  // "jpeg" or "png"
+  int atlas_jpeg_quality = 90;
   double texel_density = 1.0;
   int texture_margin_px = 2;
   double sharpness_weight = 1.0;
@@ -78,6 +81,7 @@ struct MappingOptions {
   void check() const;
   bool texture_enhanced() const { return texture_source != "raw"; }
   bool texture_raw() const { return texture_source != "enhanced"; }
+  AtlasEncoding atlas_encoding() const;
 };
 
 // The declaration of every Mapping.* key.

@@ -66,7 +66,7 @@ TEST_F(MappingTum, MapsRealFramesFaithfully) {
   const GlbInfo info = read_glb_info(p.glb);
   EXPECT_EQ(info.triangles, mesh.num_faces());
   EXPECT_EQ(info.line_strip_points, r.trajectory.size());
-  EXPECT_TRUE(std::filesystem::exists(out + "/mesh_atlas0.png"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/mesh_atlas0.jpg"));
   EXPECT_TRUE(std::filesystem::exists(p.csv));
 }
 

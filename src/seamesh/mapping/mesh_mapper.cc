@@ -753,6 +753,7 @@ struct MeshMapper::Impl {
     }
     m.faces.reserve(faces.size());
     for (const Face& f : faces) m.faces.push_back(f.v);
+    m.atlas_encoding = opt.atlas_encoding();
     const bool textured = source == TextureSource::kEnhanced ? opt.texture_enhanced() : opt.texture_raw();
     if (!textured || faces.empty()) return m;
     texture.texture_mesh(source, &m);
@@ -773,6 +774,9 @@ TexturedMesh MeshMapper::build_mesh(TextureSource source) const { return impl_->
 bool MeshMapper::has_texture(TextureSource source) const {
   return source == TextureSource::kEnhanced ? impl_->opt.texture_enhanced() : impl_->opt.texture_raw();
 }
+void MeshMapper::set_atlas_spill_dir(const std::string& dir) { impl_->texture.set_spill_dir(dir); }
+size_t MeshMapper::atlas_pages() const { return impl_->texture.num_pages(); }
+size_t MeshMapper::final_atlas_pages() const { return impl_->texture.final_pages(); }
 size_t MeshMapper::num_vertices() const { return impl_->vertices.size(); }
 size_t MeshMapper::num_triangles() const { return impl_->faces.size(); }
 const MappingOptions& MeshMapper::options() const { return impl_->opt; }

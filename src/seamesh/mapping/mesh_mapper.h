@@ -141,6 +141,12 @@ class MeshMapper {
 
   // Whether a texture source is kept.
   bool has_texture(TextureSource source) const;
+  // Final atlas pages leave memory (texture_scheduler.h): into files in
+  // `dir` when set (it must exist and outlive the meshes build_mesh gives,
+  // which refer to them), else kept encoded in memory.
+  void set_atlas_spill_dir(const std::string& dir);
+  size_t atlas_pages() const;
+  size_t final_atlas_pages() const;
   size_t num_vertices() const;
   size_t num_triangles() const;
   const MappingOptions& options() const;

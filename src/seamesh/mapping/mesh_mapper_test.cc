@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <filesystem>
 #include <set>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/testing.h"
 #include "seamesh/mapping/synthetic_plane_test_util.h"
 #include "seamesh/core/rolling_shutter.h"
 
@@ -345,6 +347,66 @@ TEST(MeshMapper, TextureUvsSampleTheRightColours) {
     const cv::Mat& last = m.pages.back();
     EXPECT_EQ(cv::countNonZero(last.rowRange(last.rows - 8, last.rows).reshape(1)), 0);
   }
+  }
+}
+
+// A long pass over new ground fills many atlas pages: those the window no
+// longer touches become final, leave memory (into files, or encoded bytes
+// without a folder) and still texture the mesh with the right colours.
+TEST(MeshMapper, FinalAtlasPagesLeaveMemoryAndKeepTheirTexture) {
+  const PinholeCamera cam = testutil::tum_fr1_camera();
+  const std::string dir = testing::make_temp_dir("atlas_spill");
+  for (const bool to_disk : {true, false}) {
+    SCOPED_TRACE(to_disk ? "files" : "bytes");
+    MappingOptions o;
+    o.texture_source = "both";
+    o.window_frames = 3;
+    o.atlas_page_px = 512;
+    o.atlas_format = "png";
+    MeshMapper mapper(cam, o);
+    if (to_disk) mapper.set_atlas_spill_dir(dir);
+    size_t most_in_memory = 0;
+    const int frames = to_disk ? 80 : 30;
+    for (int i = 0; i < frames; ++i) {
+      const Pose T = translation(0.04 * i, 0, 0);
+      const auto f = render_plane(cam, T, 1.2);
+      MapperInput in = input_of(i, f, T);
+      in.color_raw = cv::Scalar::all(255) - f.color;
+      mapper.integrate(in);
+      most_in_memory = std::max(most_in_memory, mapper.atlas_pages() - mapper.final_atlas_pages());
+    }
+    // About one page per 4 frames here; those in memory are the ones written
+    // in the last window_frames + a few frames.
+    ASSERT_GT(mapper.atlas_pages(), to_disk ? 16u : 6u);
+    EXPECT_GT(mapper.final_atlas_pages(), mapper.atlas_pages() / 2);
+    EXPECT_LE(most_in_memory, 6u) << "pages in memory must follow the window, not the map; pages "
+                                  << mapper.atlas_pages();
+    if (to_disk) {
+      EXPECT_TRUE(std::filesystem::exists(dir + "/atlas_enhanced_0.png"));
+      EXPECT_TRUE(std::filesystem::exists(dir + "/atlas_raw_0.png"));
+    }
+    for (TextureSource src : {TextureSource::kEnhanced, TextureSource::kRaw}) {
+      const TexturedMesh m = mapper.build_mesh(src);
+      ASSERT_TRUE(m.has_texture());
+      ASSERT_EQ(m.encoded_pages.size(), m.pages.size());
+      EXPECT_TRUE(m.pages[0].empty());
+      EXPECT_FALSE(m.encoded_pages[0].empty());
+      std::vector<cv::Mat> pages;
+      for (size_t k = 0; k < m.pages.size(); ++k) pages.push_back(page_image(m, k));
+      std::vector<double> err;
+      for (size_t i = 0; i < m.num_faces(); ++i) {
+        const auto& fc = m.faces[i];
+        const Eigen::Vector3f p = (m.positions[fc[0]] + m.positions[fc[1]] + m.positions[fc[2]]) / 3.f;
+        const Eigen::Vector2f uv = (m.face_uvs[i][0] + m.face_uvs[i][1] + m.face_uvs[i][2]) / 3.f;
+        cv::Vec3b want = testutil::plane_texture(p.x(), p.y());
+        if (src == TextureSource::kRaw) want = cv::Vec3b(255 - want[0], 255 - want[1], 255 - want[2]);
+        const cv::Vec3d got = sample_page(pages[m.face_page[i]], uv);
+        for (int c = 0; c < 3; ++c) err.push_back(std::abs(got[c] - want[c]));
+      }
+      std::sort(err.begin(), err.end());
+      EXPECT_LT(err[err.size() / 2], 4.0) << "median colour error";
+      EXPECT_LT(err[err.size() * 95 / 100], 15.0) << "95th percentile colour error";
+    }
   }
 }
 

@@ -44,6 +44,7 @@ TexturedMesh grid_mesh() {
     const float u0 = 0.05f + 0.8f * u01(rng), v0 = 0.05f + 0.8f * u01(rng);
     m.face_uvs.push_back({Eigen::Vector2f(u0, v0), Eigen::Vector2f(u0 + 0.1f, v0), Eigen::Vector2f(u0, v0 + 0.1f)});
   }
+  m.atlas_encoding.format = AtlasEncoding::Format::kPng;  // lossless: the round trips compare texels
   return m;
 }
 

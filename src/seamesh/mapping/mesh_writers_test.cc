@@ -23,6 +23,7 @@ TexturedMesh two_triangles(bool textured) {
     m.face_page = {0, 1};
     m.face_uvs = {{Eigen::Vector2f(0.1f, 0.1f), Eigen::Vector2f(0.5f, 0.1f), Eigen::Vector2f(0.1f, 0.5f)},
                   {Eigen::Vector2f(0.2f, 0.2f), Eigen::Vector2f(0.7f, 0.2f), Eigen::Vector2f(0.2f, 0.9f)}};
+    m.atlas_encoding.format = AtlasEncoding::Format::kPng;
   }
   return m;
 }
@@ -131,6 +132,65 @@ TEST(MeshWriters, GlbLoadsBackWithTinygltf) {
     std::ofstream(dir + "/junk.glb") << "not a glb";
   }
   EXPECT_THROW(read_glb_info(dir + "/junk.glb"), IoError);
+}
+
+
+// JPEG pages (the default): .jpg files named by the MTL, close to the page.
+TEST(MeshWriters, ObjWritesJpegPagesWhenAsked) {
+  const std::string dir = testing::make_temp_dir("obj_jpeg");
+  TexturedMesh m = two_triangles(true);
+  m.atlas_encoding.format = AtlasEncoding::Format::kJpeg;
+  const auto files = write_obj(dir + "/mesh.obj", m);
+  EXPECT_EQ(files.size(), 4u);
+  EXPECT_NE(slurp(dir + "/mesh.mtl").find("map_Kd mesh_atlas1.jpg"), std::string::npos);
+  const std::string bytes = slurp(dir + "/mesh_atlas0.jpg");
+  ASSERT_GT(bytes.size(), 3u);
+  EXPECT_EQ(static_cast<unsigned char>(bytes[0]), 0xFF);
+  EXPECT_EQ(static_cast<unsigned char>(bytes[1]), 0xD8);
+  const cv::Mat page = cv::imread(dir + "/mesh_atlas0.jpg");
+  ASSERT_EQ(page.size(), cv::Size(64, 64));
+  const cv::Vec3b c = page.at<cv::Vec3b>(5, 5);
+  EXPECT_NEAR(c[0], 10, 6);
+  EXPECT_NEAR(c[1], 200, 6);
+  EXPECT_NEAR(c[2], 30, 6);
+}
+
+// A page held encoded (a final page the mapper wrote out) is written as its
+// bytes are, in the OBJ's atlas and in the GLB, and decodes for rendering.
+TEST(MeshWriters, EncodedPagesAreWrittenAsTheyAre) {
+  const std::string dir = testing::make_temp_dir("obj_encoded");
+  TexturedMesh m = two_triangles(true);
+  m.atlas_encoding.format = AtlasEncoding::Format::kJpeg;
+  const std::vector<uchar> jpeg = encode_page(m.pages[1], m.atlas_encoding);
+  m.encoded_pages.resize(2);
+  m.encoded_pages[1].bytes = std::make_shared<const std::vector<uchar>>(jpeg);
+  m.pages[1] = cv::Mat();
+  write_obj(dir + "/mesh.obj", m);
+  EXPECT_EQ(slurp(dir + "/mesh_atlas1.jpg"), std::string(jpeg.begin(), jpeg.end()));
+  // The same page from a file on disk.
+  m.encoded_pages[1] = EncodedPage{nullptr, dir + "/mesh_atlas1.jpg"};
+  write_glb(dir + "/scene.glb", m);
+  const GlbInfo info = read_glb_info(dir + "/scene.glb");
+  ASSERT_EQ(info.images, 2);
+  EXPECT_EQ(info.image_sizes[1], (std::array<int, 2>{32, 32}));
+  EXPECT_EQ(page_image(m, 1).size(), cv::Size(32, 32));
+  EXPECT_EQ(page_image(m, 1, 2).size(), cv::Size(16, 16));
+  EXPECT_EQ(page_image(m, 0, 4).size(), cv::Size(16, 16));
+  // Asked for PNG, the JPEG page is re-encoded.
+  m.atlas_encoding.format = AtlasEncoding::Format::kPng;
+  const std::vector<uchar> png = page_file_bytes(m, 1);
+  ASSERT_GT(png.size(), 8u);
+  EXPECT_EQ(png[1], 'P');
+  // A page that is neither is an error, not an empty image.
+  m.encoded_pages[1] = EncodedPage{};
+  EXPECT_THROW(page_file_bytes(m, 1), Error);
+  m.encoded_pages[1] = EncodedPage{nullptr, dir + "/gone.jpg"};
+  try {
+    page_image(m, 1);
+    ADD_FAILURE() << "a missing page file was decoded";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("gone.jpg"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

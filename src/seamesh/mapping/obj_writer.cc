@@ -31,14 +31,17 @@ std::vector<std::string> write_obj(const std::string& obj_path, const TexturedMe
     const std::string mtl_name = stem + ".mtl";
     std::string mtl = "# seamesh atlas materials\n";
     for (size_t k = 0; k < mesh.pages.size(); ++k) {
-      const std::string png = fmt::format("{}_atlas{}.png", stem, k);
+      const std::string image = fmt::format("{}_atlas{}{}", stem, k, mesh.atlas_encoding.extension());
       std::vector<uchar> buf;
-      if (mesh.pages[k].empty() || !cv::imencode(".png", mesh.pages[k], buf))
-        throw IoError(fmt::format("write_obj: cannot encode atlas page {} for {}", k, obj_path));
-      const std::string png_path = (dir / png).string();
-      write_file_atomic(png_path, std::string(buf.begin(), buf.end()));
-      written.push_back(png_path);
-      mtl += fmt::format("newmtl atlas{}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nillum 1\nmap_Kd {}\n\n", k, png);
+      try {
+        buf = page_file_bytes(mesh, k);
+      } catch (const Error& e) {
+        throw IoError(fmt::format("write_obj {}: atlas page {}: {}", obj_path, k, e.what()));
+      }
+      const std::string image_path = (dir / image).string();
+      write_file_atomic(image_path, std::string(buf.begin(), buf.end()));
+      written.push_back(image_path);
+      mtl += fmt::format("newmtl atlas{}\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nillum 1\nmap_Kd {}\n\n", k, image);
     }
     const std::string mtl_path = (dir / mtl_name).string();
     write_file_atomic(mtl_path, mtl);

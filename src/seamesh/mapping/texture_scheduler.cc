@@ -6,6 +6,11 @@
 #include <tuple>
 #include <utility>
 
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
 
 namespace seamesh {
@@ -18,6 +23,7 @@ void TextureScheduler::add_face() { faces_.emplace_back(); }
 void TextureScheduler::set_revisit_rebake(int id, bool on) { faces_[static_cast<size_t>(id)].revisit_rebake = on; }
 
 void TextureScheduler::begin_frame(int seq, double gain_enhanced, double gain_raw) {
+  seq_ = seq;
   current_ = StoredFrame();
   current_.seq = seq;
   current_.gain_enhanced = gain_enhanced;
@@ -39,6 +45,55 @@ void TextureScheduler::end_frame(const cv::Mat& enhanced, const cv::Mat& raw) {
   // Too many frames waiting: the oldest ones are baked whole.
   for (; leaving > kMaxLeaving; --leaving) bake_leaving(std::numeric_limits<double>::infinity(), true);
   bake_leaving(opt_.bake_texels_per_frame > 0 ? opt_.bake_texels_per_frame : std::numeric_limits<double>::infinity());
+  release_final_pages();
+}
+
+size_t TextureScheduler::final_pages() const {
+  return static_cast<size_t>(std::count(page_final_.begin(), page_final_.end(), true));
+}
+
+EncodedPage TextureScheduler::encode_final(const cv::Mat& page, int& cleared, const char* source, int index) const {
+  clear_rows(page, cleared, page.rows);
+  const AtlasEncoding enc = opt_.atlas_encoding();
+  auto bytes = std::make_shared<const std::vector<uchar>>(encode_page(page, enc));
+  EncodedPage e;
+  if (spill_dir_.empty()) {
+    e.bytes = std::move(bytes);
+    return e;
+  }
+  e.path = (std::filesystem::path(spill_dir_) / fmt::format("atlas_{}_{}{}", source, index, enc.extension())).string();
+  write_file_atomic(e.path, std::string(bytes->begin(), bytes->end()));
+  return e;
+}
+
+// A page is final once the packer has moved past it, nothing has been baked
+// into it for longer than a frame stays in the store (so its faces' views
+// have come in), and none of its faces has a view pending. It is encoded
+// and released; record_view() then lets no view into its patches.
+void TextureScheduler::release_final_pages() {
+  const int current = packer_.num_pages() - 1;
+  const int quiet = opt_.window_frames + kMaxLeaving + 1;
+  for (int p = 0; p < current && p < static_cast<int>(page_final_.size()); ++p) {
+    if (page_final_[p] || seq_ - page_last_write_[p] <= quiet) continue;
+    const bool busy = std::any_of(page_faces_[p].begin(), page_faces_[p].end(), [&](int id) {
+      const FaceTexture& f = faces_[static_cast<size_t>(id)];
+      return f.slot.page == p && f.blended > 0 && f.pending();
+    });
+    if (busy) {
+      page_last_write_[p] = seq_;  // look again later
+      continue;
+    }
+    if (opt_.texture_enhanced()) {
+      final_enhanced_[p] = encode_final(pages_enhanced_[p], cleared_enhanced_[p], "enhanced", p);
+      pages_enhanced_[p] = cv::Mat();
+    }
+    if (opt_.texture_raw()) {
+      final_raw_[p] = encode_final(pages_raw_[p], cleared_raw_[p], "raw", p);
+      pages_raw_[p] = cv::Mat();
+    }
+    page_final_[p] = true;
+    std::vector<int>().swap(page_faces_[p]);
+  }
 }
 
 // A baked patch starts again from scratch (a new reference, re-packed) only
@@ -57,7 +112,8 @@ void TextureScheduler::record_view(int id, const TexView& v) {
       f.revisit_rebake = false;
     }
   }
-  const int room = opt_.texture_views - f.blended;
+  // A patch on a final page is not written again (only restarted, above).
+  const int room = f.blended > 0 && page_is_final(f.slot.page) ? 0 : opt_.texture_views - f.blended;
   if (room <= 0 || !(v.score > 0)) return;
   const auto it = std::find_if(f.views.begin(), f.views.end(), [&](const TexView& o) { return o.score < v.score; });
   if (it - f.views.begin() >= room) return;
@@ -145,6 +201,7 @@ void TextureScheduler::texture_faces(const std::vector<int>& ids, AtlasPacker& p
           pages->push_back(cv::Mat(P, P, CV_8UC3, cv::Scalar::all(0)));
         }
       }
+      SEAMESH_CHECK(!(*pages)[slot.page].empty(), "a bake into a final atlas page");
       // Include the packer's 1-texel gap below the patch.
       if (cleared) clear_rows((*pages)[slot.page], (*cleared)[slot.page], slot.y + j.b.rect.h + 1);
       if (cloned) {
@@ -232,11 +289,21 @@ void TextureScheduler::bake_leaving(double budget, bool one_frame) {
                   opt_.texture_raw() ? &pages_raw_ : nullptr,
                   [this, seq = sf.seq](int id, const Baked& b) {
                     FaceTexture& f = faces_[id];
+                    const size_t page = static_cast<size_t>(b.slot.page);
+                    if (page_last_write_.size() <= page) {
+                      page_last_write_.resize(page + 1, seq_);
+                      page_faces_.resize(page + 1);
+                      page_final_.resize(page + 1, false);
+                      final_enhanced_.resize(page + 1);
+                      final_raw_.resize(page + 1);
+                    }
+                    page_last_write_[page] = seq_;
                     if (f.blended == 0) {
                       f.ref = b.ref;
                       f.rect = b.rect;
                       f.slot = b.slot;
                       f.uv = patch_uvs(b);
+                      page_faces_[page].push_back(id);
                     }
                     f.blended += b.views;
                     f.blend_w += b.weight;
@@ -273,6 +340,11 @@ void TextureScheduler::texture_mesh(TextureSource source, TexturedMesh* m) const
                 },
                 &cloned);
   m->pages = std::move(pages);
+  const auto& finals = source == TextureSource::kEnhanced ? final_enhanced_ : final_raw_;
+  m->encoded_pages.assign(m->pages.size(), EncodedPage{});
+  for (size_t p = 0; p < finals.size() && p < m->pages.size(); ++p)
+    if (page_is_final(static_cast<int>(p))) m->encoded_pages[p] = finals[p];
+  m->atlas_encoding = opt_.atlas_encoding();
 }
 
 }  // namespace seamesh

@@ -12,10 +12,19 @@
 // view (kRebakeGain higher score with one view, higher resolution with
 // several, higher score again for a face back from a revisit). The store
 // holds the last window_frames frames' images, and a few leaving ones.
+//
+// Final pages leave memory: a page the packer has moved past, not written
+// for longer than the store's life and with no pending view on it, is
+// encoded once (MappingOptions::atlas_format) and released, into a file of
+// set_spill_dir()'s folder when set. A face on such a page takes no more
+// views into its patch; a clearly better view (the rule above) still
+// restarts it on a page in memory. So the pages in memory are bounded by
+// what the recent frames texture, not by the map.
 #include <Eigen/Core>
 #include <array>
 #include <deque>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "seamesh/core/camera.h"
@@ -73,6 +82,13 @@ class TextureScheduler {
   // Frames whose images are stored (the window, the current one excluded,
   // and those leaving it).
   size_t stored_frames() const { return store_.size(); }
+  // Where final pages are written (atlas_<source>_<page>.jpg|png); empty
+  // (default): they are kept encoded in memory. The folder must exist and
+  // outlive the meshes texture_mesh() gives (they refer to its files).
+  void set_spill_dir(const std::string& dir) { spill_dir_ = dir; }
+  // Atlas pages made, and how many of them are final and encoded.
+  size_t num_pages() const { return static_cast<size_t>(packer_.num_pages()); }
+  size_t final_pages() const;
   // Whether face `id` has views not blended into its patch yet, and how
   // many views its patch holds.
   bool pending(int id) const { return faces_[static_cast<size_t>(id)].pending(); }
@@ -135,6 +151,11 @@ class TextureScheduler {
   std::array<Eigen::Vector2f, 3> patch_uvs(const Baked& b) const;
   void start_leaving(StoredFrame& sf);
   void bake_leaving(double budget, bool one_frame = false);
+  bool page_is_final(int page) const {
+    return page >= 0 && page < static_cast<int>(page_final_.size()) && page_final_[static_cast<size_t>(page)];
+  }
+  void release_final_pages();
+  EncodedPage encode_final(const cv::Mat& page, int& cleared, const char* source, int index) const;
 
   PinholeCamera camera_;
   MappingOptions opt_;
@@ -148,6 +169,14 @@ class TextureScheduler {
   // packer fills a page top-down, so rows are cleared just ahead of the
   // patches written into them; texture_mesh clears the rest.
   mutable std::vector<int> cleared_enhanced_, cleared_raw_;
+  // Final pages (see the header): per page, the last frame that baked into
+  // it, the faces packed on it, whether it is final, and its encoded files.
+  int seq_ = -1;
+  std::string spill_dir_;
+  std::vector<int> page_last_write_;
+  std::vector<std::vector<int>> page_faces_;
+  std::vector<bool> page_final_;
+  std::vector<EncodedPage> final_enhanced_, final_raw_;
 };
 
 }  // namespace seamesh

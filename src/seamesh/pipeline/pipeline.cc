@@ -107,10 +107,24 @@ class Runner {
         mapper_(cam, pipeline_mapping_options(settings)) {
     report_unused_keys(settings, "run");
     ensure_directory(out_);
+    // Final atlas pages go to disk during the run (texture_scheduler.h); the
+    // outputs copy them, and the folder goes when the run is done.
+    atlas_dir_ = (fs::path(out_) / ".seamesh-atlas").string();
+    std::error_code ec;
+    fs::remove_all(atlas_dir_, ec);
+    ensure_directory(atlas_dir_);
+    mapper_.set_atlas_spill_dir(atlas_dir_);
     settings.write_effective((fs::path(out_) / "settings.yaml").string());
     spdlog::info("effective settings written to {}", (fs::path(out_) / "settings.yaml").string());
     tty_ = ::isatty(STDERR_FILENO);
   }
+
+  ~Runner() {
+    std::error_code ec;
+    fs::remove_all(atlas_dir_, ec);
+  }
+  Runner(const Runner&) = delete;
+  Runner& operator=(const Runner&) = delete;
 
   RunSummary run() {
     const size_t first = (size_t)o_.first_frame;
@@ -577,6 +591,7 @@ class Runner {
   PipelineOptions o_;
   std::string out_;
   std::string write_dir_;  // where write_outputs() writes before the commit
+  std::string atlas_dir_;  // final atlas pages during the run
   const std::atomic<bool>* stop_;
   EnhanceOptions enhance_opts_;
   std::unique_ptr<Enhancer> enhancer_;

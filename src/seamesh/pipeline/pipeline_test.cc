@@ -127,14 +127,22 @@ void expect_forced_drops(bool realtime) {
   std::ifstream f(out + "/timings.csv");
   std::string line;
   std::getline(f, line);
-  EXPECT_EQ(line, "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop");
+  EXPECT_EQ(line, "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop,rss_mb");
   int rows = 0;
   while (std::getline(f, line)) {
     const int frame = std::stoi(line.substr(0, line.find(',')));
     EXPECT_EQ(frame, rows) << line;
-    const std::string drop = line.substr(line.rfind(',') + 1);
+    std::vector<std::string> cells;
+    for (size_t a = 0, b; a <= line.size(); a = b + 1) {
+      b = std::min(line.find(',', a), line.size());
+      cells.push_back(line.substr(a, b - a));
+    }
+    ASSERT_EQ(cells.size(), 10u) << line;
+    const std::string drop = cells[8];
     if (frame % 3 == 2) EXPECT_EQ(drop, "forced") << line;
     else EXPECT_NE(drop, "forced") << line;
+    // The resident set is sampled for every tracked frame.
+    if (drop == "none") EXPECT_GT(std::stod(cells[9]), 1.0) << line;
     ++rows;
   }
   EXPECT_EQ(rows, 12);

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "seamesh/core/atomic_file.h"
+#include "seamesh/core/memory.h"
 #include "seamesh/core/provenance.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/render/rasterizer.h"
@@ -24,11 +25,11 @@ nlohmann::json stats_json(const ErrorStats& s) {
 }  // namespace
 
 void write_timings_csv(const std::string& path, const std::vector<FrameRecord>& records) {
-  std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop\n";
+  std::string t = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop,rss_mb\n";
   for (const auto& r : records)
-    t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{}\n", r.frame, r.stamp_s, r.enhance_ms,
+    t += fmt::format("{},{:.6f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{},{:.1f}\n", r.frame, r.stamp_s, r.enhance_ms,
                      r.track_ms + r.local_mapping_ms, r.map_ms, r.total_ms(), r.latency_ms, r.queue_depth,
-                     r.drop.empty() ? "none" : r.drop);
+                     r.drop.empty() ? "none" : r.drop, r.rss_mb);
   write_file_atomic(path, t);
 }
 
@@ -44,6 +45,7 @@ void record_track_result(const TrackResult& r, FrameRecord* rec) {
   rec->inliers = r.inliers;
   rec->keyframe_id = r.new_keyframe ? r.keyframe_id : -1;
   rec->tracked = r.T_world_cam.has_value();
+  rec->rss_mb = resident_set_mb();
 }
 
 void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>& records,
@@ -131,13 +133,15 @@ void write_summary_json(const std::string& path, const RunSummary& s, const RunC
   j["mesh"] = {{"vertices", paths.vertices}, {"triangles", paths.triangles}, {"atlas_pages", paths.pages}};
   j["map_size"] = {{"keyframes", map_size.keyframes()},
                    {"point_cloud_points", map_size.points()},
-                   {"voxels_1cm", map_size.voxels()}};
+                   {"voxels_1cm", map_size.voxels()},
+                   {"voxels_1cm_estimated", !map_size.voxels_exact()}};
   j["median_ms"] = {{"enhance", s.median_enhance_ms},
                     {"track", s.median_track_ms},
                     {"map", s.median_map_ms},
                     {"total", s.median_total_ms}};
   j["median_inliers"] = s.median_inliers;
   j["wall_s"] = s.wall_s;
+  j["peak_rss_mb"] = peak_resident_set_mb();
   if (s.ate) {
     j["ate"] = stats_json(s.ate->stats);
     j["ate"]["matched"] = s.ate->matched;
@@ -186,6 +190,7 @@ void write_run_report(const std::string& path, const RunSummary& s, const RunCon
   t.point_cloud_points = map_size.points();
   t.point_cloud_bytes = map_size.point_bytes();
   t.voxels_1cm = map_size.voxels();
+  t.voxels_estimated = !map_size.voxels_exact();
   t.voxel_bytes = map_size.voxel_bytes();
   d.map_size = t;
   if (auto row = ate_row(s)) d.ate.push_back(*row);

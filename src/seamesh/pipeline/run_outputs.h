@@ -41,11 +41,13 @@ struct FrameRecord {
   std::string drop;
   double track_gain = 1.0;  // the tracker's luma map (TrackImageMaker): gain, then offset
   double track_lo = 0.0;
+  double rss_mb = 0;  // the process's resident set once the frame was tracked (core/memory.h)
   double total_ms() const { return enhance_ms + track_ms + local_mapping_ms + map_ms; }
 };
 
 // Copies what the tracker says of a frame into its record (state, reason,
-// method, counts, times, the new keyframe) and marks it processed.
+// method, counts, times, the new keyframe), marks it processed and samples
+// the resident set.
 void record_track_result(const TrackResult& r, FrameRecord* rec);
 
 // Why a frame was dropped. Before tracking: "forced" (Pipeline.drop_every)

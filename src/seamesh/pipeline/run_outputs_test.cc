@@ -100,7 +100,7 @@ TEST(RunOutputs, TimingsCsvHasARowPerFrameThatReadsBack) {
   const auto rows = read_csv(path);
   ASSERT_EQ(rows.size(), 5u);
   EXPECT_EQ(rows[0], (std::vector<std::string>{"frame", "stamp", "enhance_ms", "track_ms", "map_ms", "total_ms",
-                                               "latency_ms", "queue_depth", "drop"}));
+                                               "latency_ms", "queue_depth", "drop", "rss_mb"}));
   EXPECT_EQ(rows[1][0], "0");
   EXPECT_DOUBLE_EQ(std::stod(rows[1][1]), 100.0);
   EXPECT_DOUBLE_EQ(std::stod(rows[1][3]), 11.0);  // tracking and local mapping

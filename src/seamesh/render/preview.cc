@@ -109,6 +109,9 @@ RenderOptions preview_render_options() {
   RenderOptions o;
   o.background_bgr = {58, 44, 36};
   o.headlight = 0.35;
+  // Previews show the whole map in a few hundred pixels: quarter-size pages
+  // keep their memory small on a large map.
+  o.texture_reduce = 4;
   return o;
 }
 

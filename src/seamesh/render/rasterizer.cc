@@ -19,6 +19,8 @@ void RenderOptions::check() const {
   if (!(far_m > near_m)) throw Error(fmt::format("RenderOptions.far_m ({}) must exceed near_m ({})", far_m, near_m));
   if (!(headlight >= 0.0 && headlight <= 1.0))
     throw Error(fmt::format("RenderOptions.headlight must be in [0, 1] (got {})", headlight));
+  if (texture_reduce != 1 && texture_reduce != 2 && texture_reduce != 4 && texture_reduce != 8)
+    throw Error(fmt::format("RenderOptions.texture_reduce must be 1, 2, 4 or 8 (got {})", texture_reduce));
 }
 
 namespace {
@@ -97,7 +99,8 @@ MeshRenderer::MeshRenderer(const TexturedMesh& mesh, const RenderOptions& option
       throw Error(fmt::format("textured mesh has {} faces but {} face_uvs and {} face_page entries",
                               mesh.faces.size(), mesh.face_uvs.size(), mesh.face_page.size()));
     for (size_t p = 0; p < mesh.pages.size(); ++p)
-      if (mesh.pages[p].empty() || mesh.pages[p].type() != CV_8UC3)
+      if (mesh.pages[p].empty() ? p >= mesh.encoded_pages.size() || mesh.encoded_pages[p].empty()
+                                : mesh.pages[p].type() != CV_8UC3)
         throw Error(fmt::format("texture page {} is empty or not CV_8UC3", p));
     for (size_t f = 0; f < mesh.faces.size(); ++f)
       if (mesh.face_page[f] < 0 || mesh.face_page[f] >= (int)mesh.pages.size())
@@ -109,7 +112,7 @@ MeshRenderer::MeshRenderer(const TexturedMesh& mesh, const RenderOptions& option
     m.face_page = mesh.face_page;
     m.pyramids.resize(mesh.pages.size());
     for (size_t p = 0; p < mesh.pages.size(); ++p) {
-      m.pyramids[p].push_back(mesh.pages[p]);
+      m.pyramids[p].push_back(page_image(mesh, p, options.texture_reduce));
       if (!options.mipmaps) continue;
       while (std::min(m.pyramids[p].back().cols, m.pyramids[p].back().rows) > 8) {
         cv::Mat down;
@@ -123,7 +126,7 @@ MeshRenderer::MeshRenderer(const TexturedMesh& mesh, const RenderOptions& option
       const double area3 =
           0.5 * (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]).norm();
       const auto& uv = m.face_uvs[f];
-      const cv::Mat& page = mesh.pages[m.face_page[f]];
+      const cv::Mat& page = m.pyramids[m.face_page[f]].front();
       const Eigen::Vector2f e1 = uv[1] - uv[0], e2 = uv[2] - uv[0];
       const double area_texels = 0.5 * std::abs((double)e1.x() * e2.y() - (double)e1.y() * e2.x()) * page.cols * page.rows;
       m.log2_texel_m2[f] = area_texels > 1e-9 && area3 > 0 ? (float)std::log2(area3 / area_texels)

@@ -56,6 +56,9 @@ struct RenderOptions {
   // texel-to-pixel area ratio. Avoids aliasing when a large atlas is seen
   // from afar. Pyramids are built once per MeshRenderer.
   bool mipmaps = true;
+  // The atlas pages are read at 1/texture_reduce of their size (1, 2, 4 or
+  // 8): an overview of a large map needs neither the texels nor their memory.
+  int texture_reduce = 1;
   // Headlight shading strength in [0, 1]: colour *= (1 - h) + h * |cos| of
   // the angle between the view ray and the face normal. 0 (default) keeps
   // the texture's photometry, which evaluation needs; previews use ~0.35 so

@@ -99,7 +99,25 @@ std::string section_timing(const ReportData& d) {
          "</td><td>" + fixed(*std::max_element(v->begin(), v->end()), 2) + "</td></tr>\n";
   s += "</tbody></table>\n<p class=\"note\">" + std::to_string(d.timings.size()) + " frames; median total " +
        fixed(median_or_nan(total), 2) + " ms is " + fixed(1000.0 / std::max(median_or_nan(total), 1e-9), 1) +
-       " frames per second.</p>\n</section>\n";
+       " frames per second.</p>\n";
+  // Memory over the run: what a long dive needs (a run without the column shows none).
+  ChartSeries rss{"resident set", "#e15759", {}, {}};
+  for (const auto& f : d.timings)
+    if (f.rss_mb > 0) {
+      rss.x.push_back(f.frame);
+      rss.y.push_back(f.rss_mb);
+    }
+  if (!rss.y.empty()) {
+    ChartOptions ro = o;
+    ro.title = "Memory: the process's resident set after each frame";
+    ro.y_label = "RSS [MB]";
+    ro.height_px = 220;
+    s += line_chart_svg(ro, {rss});
+    s += "<p class=\"note\">Resident set: " + fixed(rss.y.front(), 0) + " MB after the first frame, " +
+         fixed(*std::max_element(rss.y.begin(), rss.y.end()), 0) + " MB at most, " + fixed(rss.y.back(), 0) +
+         " MB after the last.</p>\n";
+  }
+  s += "</section>\n";
   return s;
 }
 
@@ -220,10 +238,15 @@ std::string section_map_size(const ReportData& d) {
   s += "<table class=\"num\"><caption>Mesh against point cloud and 1&nbsp;cm voxels (cf. paper Table II)</caption>"
        "<thead><tr><th></th><th>Mesh</th><th>Point cloud</th><th>Voxel (1 cm)</th></tr></thead><tbody>\n";
   s += "<tr><td>points / vertices / voxels</td><td>" + opt_count(m.mesh_vertices) + "</td><td>" +
-       opt_count(m.point_cloud_points) + "</td><td>" + opt_count(m.voxels_1cm) + "</td></tr>\n";
+       opt_count(m.point_cloud_points) + "</td><td>" + (m.voxels_estimated ? "&asymp;&nbsp;" : "") +
+       opt_count(m.voxels_1cm) + "</td></tr>\n";
   s += "<tr><td>triangles</td><td>" + opt_count(m.mesh_triangles) + "</td><td>&ndash;</td><td>&ndash;</td></tr>\n";
   s += "<tr><td>bytes</td><td>" + opt_bytes(m.mesh_bytes) + "</td><td>" + opt_bytes(m.point_cloud_bytes) + "</td><td>" +
-       opt_bytes(m.voxel_bytes) + "</td></tr>\n</tbody></table>\n</section>\n";
+       opt_bytes(m.voxel_bytes) + "</td></tr>\n</tbody></table>\n";
+  if (m.voxels_estimated)
+    s += "<p class=\"note\">&asymp; The voxel count is estimated (HyperLogLog, standard error about 0.4&nbsp;%): past "
+         "a million voxels the run does not hold a voxel map to count it.</p>\n";
+  s += "</section>\n";
   return s;
 }
 

@@ -28,6 +28,7 @@ struct FrameTiming {
   double enhance_ms = 0.0;
   double track_ms = 0.0;
   double map_ms = 0.0;
+  double rss_mb = 0.0;  // resident set after the frame; 0 = not recorded
 };
 
 // Features detected per frame on the raw and on the enhanced image. Each
@@ -45,6 +46,7 @@ struct MapSizeTable {
   std::optional<uint64_t> mesh_vertices, mesh_triangles, mesh_bytes;
   std::optional<uint64_t> point_cloud_points, point_cloud_bytes;
   std::optional<uint64_t> voxels_1cm, voxel_bytes;
+  bool voxels_estimated = false;  // counted by a sketch (eval/map_size.h), not exactly
 };
 
 // One row of the ATE table, metres (e.g. "without enhancement").

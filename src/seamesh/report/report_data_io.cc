@@ -70,6 +70,7 @@ std::vector<FrameTiming> read_timings_csv(const std::string& path) {
                c_map = require_column(cols, "map_ms", path);
   // Frames dropped before tracking have a row with no times (drop column).
   const auto c_drop = cols.find("drop");
+  const auto c_rss = cols.find("rss_mb");  // optional: runs before it had none
   std::vector<FrameTiming> out;
   for (size_t i = 1; i < rows.size(); ++i) {
     if (c_drop != cols.end() && c_drop->second < rows[i].fields.size()) {
@@ -82,6 +83,7 @@ std::vector<FrameTiming> read_timings_csv(const std::string& path) {
     t.enhance_ms = field(rows[i], c_enh, path);
     t.track_ms = field(rows[i], c_trk, path);
     t.map_ms = field(rows[i], c_map, path);
+    if (c_rss != cols.end()) t.rss_mb = field(rows[i], c_rss->second, path);
     out.push_back(t);
   }
   return out;
@@ -165,6 +167,8 @@ ReportData read_report_data(const std::string& dir) {
       t.point_cloud_bytes = opt_count(m, "point_cloud_bytes", path);
       t.voxels_1cm = opt_count(m, "voxels_1cm", path);
       t.voxel_bytes = opt_count(m, "voxel_bytes", path);
+      t.voxels_estimated = m.contains("voxels_1cm_estimated") && m["voxels_1cm_estimated"].is_boolean() &&
+                           m["voxels_1cm_estimated"].get<bool>();
       r.map_size = t;
     }
     // `seamesh run` also reports the mesh under "mesh"; its bytes are those of mesh.ply.
