@@ -149,6 +149,7 @@ struct Tracker::Impl {
                           std::vector<std::pair<int, double>>* ranked_out);
   bool track_local_map(Frame& cur, int& inliers);
   bool need_keyframe(const Frame& cur, int inliers);
+  bool revisits_mapped_place(const Frame& cur) const;
   KeyFrame* create_keyframe(Frame& cur);
   int discard_outliers(Frame& cur);
   int count_map_matches(const Frame& cur) const;
@@ -456,9 +457,28 @@ bool Tracker::Impl::need_keyframe(const Frame& cur, int inliers) {
   const bool c1c = inliers < kNewKfWeakRatio * ref_matches || need_close;
   const bool c2 = (inliers < th_ref_ratio * ref_matches || need_close) && inliers > kNewKfMinInliers;
   if (!((c1a || c1b || c1c) && c2)) return false;
+  if (!c1c && revisits_mapped_place(cur)) return false;
   if (idle) return true;
   mapper.request_abort_ba();
   return mapper.queued() < kMaxQueuedKeyframes;
+}
+
+// Whether a keyframe of the local map, made long enough ago that this is a
+// revisit and not the recent path, already sees the place from nearly here
+// (TrackingOptions::revisit_keyframe_*).
+bool Tracker::Impl::revisits_mapped_place(const Frame& cur) const {
+  if (!(opt.revisit_keyframe_distance_m > 0)) return false;
+  const Pose T_world_cam = cur.T_cam_world.inverse();
+  const Eigen::Vector3d c = T_world_cam.translation(), axis = T_world_cam.linear().col(2);
+  const double cos_max = std::cos(opt.revisit_keyframe_angle_deg * M_PI / 180.0);
+  for (const KeyFrame* k : local_kfs) {
+    if (k->bad || k->stamp_s > cur.stamp_s - opt.revisit_after_s) continue;
+    const Pose T_world_k = k->T_cam_world().inverse();
+    if ((T_world_k.translation() - c).norm() <= opt.revisit_keyframe_distance_m &&
+        T_world_k.linear().col(2).dot(axis) >= cos_max)
+      return true;
+  }
+  return false;
 }
 
 KeyFrame* Tracker::Impl::create_keyframe(Frame& cur) {

@@ -42,6 +42,13 @@ struct TrackingOptions {
   int max_keyframe_gap = 30;
   int min_keyframe_gap = 0;
   double kf_ref_ratio = 0.75;
+  // Revisits: no new keyframe where a keyframe made at least revisit_after_s
+  // earlier already sees the place from within this distance and viewing
+  // angle (and tracking is not weak), so that a survey flying over mapped
+  // ground does not grow the map. Distance 0: off.
+  double revisit_keyframe_distance_m = 0.1;
+  double revisit_keyframe_angle_deg = 15.0;
+  double revisit_after_s = 5.0;
   int recently_lost_frames = 30;
   int reloc_candidates = 8;
   // After this many frames that neither tracked nor relocalised, the next

@@ -146,6 +146,59 @@ TEST(Tracker, TumFr1Rpy150EndToEnd) {
   EXPECT_EQ(t.global_ba_stats().observations, g.observations);
 }
 
+// A survey flying over mapped ground: the 150 real frames forward, back and
+// forward again. With the revisit rule the later passes track the first
+// pass's keyframes instead of making their own, and the trajectory does not
+// suffer for it.
+TEST(Tracker, RevisitsReuseOldKeyframesInsteadOfMakingNew) {
+  const std::string path = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+  const Settings s = tum_fr1_settings();
+  auto ds = open_dataset(path, read_dataset_options(s));
+  const Trajectory gt_all = *ds->ground_truth();
+  // The replay order and its stamps, advanced by the original intervals.
+  std::vector<size_t> order;
+  for (size_t i = 0; i < ds->size(); ++i) order.push_back(i);
+  for (size_t i = ds->size() - 1; i-- > 0;) order.push_back(i);
+  for (size_t i = 1; i < ds->size(); ++i) order.push_back(i);
+  std::vector<double> stamp(order.size(), ds->stamp_s(0));
+  for (size_t k = 1; k < order.size(); ++k)
+    stamp[k] = stamp[k - 1] + std::abs(ds->stamp_s(order[k]) - ds->stamp_s(order[k - 1]));
+  Trajectory gt;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const double t = ds->stamp_s(order[k]);
+    const auto near = std::min_element(gt_all.begin(), gt_all.end(), [t](const StampedPose& a, const StampedPose& b) {
+      return std::abs(a.stamp_s - t) < std::abs(b.stamp_s - t);
+    });
+    gt.push_back({stamp[k], near->T_world_cam});
+  }
+  struct Outcome {
+    int later_keyframes = 0;
+    double ate_m = 0;
+  };
+  auto run = [&](double distance_m) {
+    TrackingOptions o = read_tracking_options(s);
+    o.revisit_keyframe_distance_m = distance_m;
+    o.global_ba_iterations = 0;
+    Tracker t(read_camera(s), o, /*realtime=*/false);
+    Outcome out;
+    for (size_t k = 0; k < order.size(); ++k) {
+      RgbdFrame f = ds->load(order[k]);
+      f.depth_stamp_s += stamp[k] - f.stamp_s;
+      f.stamp_s = stamp[k];
+      const TrackResult r = t.track(f);
+      if (r.new_keyframe && k >= ds->size()) ++out.later_keyframes;
+    }
+    t.check_invariants();
+    out.ate_m = compute_ate(t.trajectory(), gt, AteOptions{}).stats.rmse;
+    return out;
+  };
+  const Outcome off = run(0.0), on = run(TrackingOptions{}.revisit_keyframe_distance_m);
+  EXPECT_GT(off.later_keyframes, 40);
+  EXPECT_LE(on.later_keyframes, off.later_keyframes / 2) << "off: " << off.later_keyframes;
+  EXPECT_LE(on.ate_m, off.ate_m + 0.01) << "off: " << off.ate_m;
+}
+
 // Real-time mode: local mapping in its own thread while the tracker goes on
 // and another thread reads the map as the mesh stage does (keyframe poses,
 // trajectory, keyframes). Every other frame is dropped, so the motion model

@@ -57,6 +57,16 @@ OptionTable<T> make_table() {
   t.real("Tracking.kf_ref_ratio", &T::kf_ref_ratio, R::closed(0.1, 1), "-",
          "A new keyframe is made when inliers drop below ratio x the reference keyframe's tracked points (0.4 "
          "while the map has fewer than 2 keyframes). Higher gives more keyframes.");
+  t.real("Tracking.revisit_keyframe_distance_m", &T::revisit_keyframe_distance_m, R::at_least(0), "m",
+         "Revisits: no new keyframe is made where a keyframe of the local map taken at least revisit_after_s "
+         "earlier lies within this distance and revisit_keyframe_angle_deg, unless tracking is weak; the old "
+         "keyframe's points are tracked instead. Bounds the map on surveys that fly over mapped ground. 0 = off "
+         "(ORB-SLAM2's rule alone).");
+  t.real("Tracking.revisit_keyframe_angle_deg", &T::revisit_keyframe_angle_deg, R::closed(0, 180), "deg",
+         "The largest angle between the optical axes of the frame and of the older keyframe, for the revisit rule.");
+  t.real("Tracking.revisit_after_s", &T::revisit_after_s, R::at_least(0), "s",
+         "How long before a keyframe must have been taken for the revisit rule to count it: the path just flown is "
+         "not a revisit (the tracker needs its dense keyframes through fast motion).");
   t.integer("Tracking.recently_lost_frames", &T::recently_lost_frames, R::closed(0, 1000000), "frames",
             "Frames spent in RECENTLY_LOST before the state becomes LOST.");
   t.integer("Tracking.reloc_candidates", &T::reloc_candidates, R::closed(1, 1000), "keyframes",
