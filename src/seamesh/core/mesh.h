@@ -16,7 +16,7 @@ namespace seamesh {
 struct AtlasEncoding {
   enum class Format { kJpeg, kPng };
   Format format = Format::kJpeg;
-  int jpeg_quality = 90;  // 1-100
+  int jpeg_quality = 80;  // 1-100
   const char* extension() const { return format == Format::kJpeg ? ".jpg" : ".png"; }
   const char* mime_type() const { return format == Format::kJpeg ? "image/jpeg" : "image/png"; }
 };

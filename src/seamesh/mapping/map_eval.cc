@@ -29,6 +29,7 @@ MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, 
   r.mesh_triangles = mesh.num_faces();
   r.mesh_geometry_bytes = r.mesh_vertices * 15 + r.mesh_triangles * 13;
   for (size_t k = 0; k < mesh.pages.size(); ++k) r.mesh_texture_bytes += page_file_bytes(mesh, k).size();
+  r.mesh_texture_format = mesh.atlas_encoding.format == AtlasEncoding::Format::kJpeg ? "JPEG" : "PNG";
   MapSizeCounter counter(voxel_m);
   for (size_t i = 0; i < frames.size(); ++i) counter.add_keyframe(camera, dataset.load(frames[i]).depth_m, T_world_cam[i]);
   r.frames = frames.size();
@@ -130,7 +131,8 @@ std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
   o += fmt::format("  {:<34}{:>14}{:>16}\n", "representation", "primitives", "bytes");
   o += fmt::format("  {:<34}{:>14}{:>16}\n", "mesh vertices (seamesh)", s.mesh_vertices, s.mesh_geometry_bytes);
   o += fmt::format("  {:<34}{:>14}{:>16}\n", "mesh triangles", s.mesh_triangles, "");
-  o += fmt::format("  {:<34}{:>14}{:>16}\n", "mesh texture atlas (PNG)", "", s.mesh_texture_bytes);
+  o += fmt::format("  {:<34}{:>14}{:>16}\n", fmt::format("mesh texture atlas ({})", s.mesh_texture_format), "",
+                   s.mesh_texture_bytes);
   o += fmt::format("  {:<34}{:>14}{:>16}\n", "point cloud (ORB-SLAM2 dense)", s.cloud_points, s.cloud_bytes);
   o += fmt::format("  {:<34}{:>14}{:>16}\n", fmt::format("voxels ({:g} cm)", s.voxel_m * 100), s.voxels, s.voxels * 9);
   o += fmt::format("  point-cloud points per mesh vertex: {:.0f}x\n", s.points_per_vertex());

@@ -18,7 +18,8 @@ namespace seamesh {
 struct MapSizeReport {
   size_t mesh_vertices = 0, mesh_triangles = 0;
   uint64_t mesh_geometry_bytes = 0;  // as binary PLY: 15 bytes a vertex, 13 a triangle
-  uint64_t mesh_texture_bytes = 0;   // the atlas pages as PNG
+  uint64_t mesh_texture_bytes = 0;   // the atlas pages as their files (mesh.atlas_encoding)
+  std::string mesh_texture_format;   // "JPEG" or "PNG"
   size_t frames = 0;                 // frames whose depth makes the point cloud
   uint64_t cloud_points = 0;         // every valid depth pixel of those frames (ORB-SLAM2 dense)
   uint64_t cloud_bytes = 0;          // 15 bytes a point (xyz float + rgb)

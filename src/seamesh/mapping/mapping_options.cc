@@ -108,7 +108,8 @@ OptionTable<M> make_table() {
            "How the atlas pages are stored (mesh_atlasK.jpg or .png, and inside the GLB): JPEG takes about a tenth of "
            "PNG's bytes on photographic texture; PNG is lossless.");
   t.integer("Mapping.atlas_jpeg_quality", &M::atlas_jpeg_quality, R::closed(50, 100), "-",
-            "JPEG quality of the atlas pages; 90 keeps marker text sharp. Lower saves bytes.");
+            "JPEG quality of the atlas pages. JPEG's error at 80 is far below the map's own texture error; raise it "
+            "for close inspection of fine detail, lower it to save bytes.");
   t.real("Mapping.texel_density", &M::texel_density, R::left_open(0, 4), "texels per px",
          "Texture resolution relative to the best view; 1 is native and keeps marker text readable.");
   t.integer("Mapping.texture_margin_px", &M::texture_margin_px, R::closed(0, 16), "texels",

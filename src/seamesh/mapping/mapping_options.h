@@ -67,7 +67,7 @@ struct MappingOptions {
   std::string texture_source = "enhanced";  // "enhanced", "raw" or "both"
   int atlas_page_px = 2048;
   std::string atlas_format = "jpeg";  // "jpeg" or "png"
-  int atlas_jpeg_quality = 90;
+  int atlas_jpeg_quality = 80;
   double texel_density = 1.0;
   int texture_margin_px = 2;
   double sharpness_weight = 1.0;
