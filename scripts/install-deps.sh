@@ -19,6 +19,12 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev   # libFuzzer harnesses of the readers (tests/sanitizers/fuzz.sh)
   time                          # peak RSS and CPU time in scripts/throughput_bench.sh
+  # ROS 1 (Debian's Noetic-generation packages): bag input, seamesh_node and
+  # its end-to-end test (rosmaster, rosbag play, rostopic, rosservice).
+  librosbag-storage-dev libcv-bridge-dev libroscpp-dev libmessage-filters-dev libtf2-ros-dev
+  libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libtf2-msgs-dev libvisualization-msgs-dev
+  libstd-srvs-dev
+  ros-core python3-rosbag python3-rostopic python3-rosservice
 )
 # The browser test of the viewer (optional: skipped by ctest when absent).
 if [ "${SEAMESH_NO_BROWSER:-0}" != "1" ]; then

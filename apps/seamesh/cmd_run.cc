@@ -21,6 +21,7 @@ namespace {
 
 struct RunArgs {
   std::string dataset, settings, out, enhance, frames, format, on_bad_frame;
+  std::string rgb_topic, depth_topic, camera_info_topic, gt_topic;
   bool realtime = false;
   int save_every = -1;
   double rate = 0;
@@ -31,7 +32,8 @@ struct RunArgs {
 const Registrar kRegistrar(50, [](CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Run the whole system (enhance, track, mesh) on an RGB-D dataset");
-  run->add_option("DATASET", a->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder)")->required();
+  run->add_option("DATASET", a->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder), or a ROS 1 bag file")
+      ->required();
   run->add_option("--settings", a->settings,
                   "Settings file (ORB-SLAM2 style + seamesh sections); default: DATASET/settings.yaml, or the "
                   "format's published camera");
@@ -46,7 +48,13 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
   run->add_option("--drop-every", a->drop_every,
                   "Drop every K-th frame before tracking, in either mode (a test hook; overrides Pipeline.drop_every)");
   run->add_option("--save-every", a->save_every, "Also write the map every K keyframes");
-  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder");
+  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder, bag");
+  run->add_option("--rgb-topic", a->rgb_topic, "Bag: the colour topic (overrides Dataset.rgb_topic)");
+  run->add_option("--depth-topic", a->depth_topic, "Bag: the depth topic (overrides Dataset.depth_topic)");
+  run->add_option("--camera-info-topic", a->camera_info_topic,
+                  "Bag: the CameraInfo topic, read when the settings give no camera (overrides Dataset.camera_info_topic)");
+  run->add_option("--gt-topic", a->gt_topic,
+                  "Bag: ground truth from a PoseStamped, Odometry or /tf topic (overrides Dataset.gt_topic)");
   run->add_option("--on-bad-frame", a->on_bad_frame,
                   "A frame that cannot be loaded or fails the checks: stop (write the outputs of the frames before it, "
                   "then fail) or skip (warn, count it in the summary, go on); overrides Pipeline.on_bad_frame, "
@@ -62,6 +70,10 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
     if (a->drop_every >= 0) s.set("Pipeline.drop_every", std::to_string(a->drop_every));
     if (a->save_every >= 0) s.set("Output.save_every_keyframes", std::to_string(a->save_every));
     if (!a->format.empty()) s.set("Dataset.format", a->format);
+    if (!a->rgb_topic.empty()) s.set("Dataset.rgb_topic", a->rgb_topic);
+    if (!a->depth_topic.empty()) s.set("Dataset.depth_topic", a->depth_topic);
+    if (!a->camera_info_topic.empty()) s.set("Dataset.camera_info_topic", a->camera_info_topic);
+    if (!a->gt_topic.empty()) s.set("Dataset.gt_topic", a->gt_topic);
     if (!a->on_bad_frame.empty()) s.set("Pipeline.on_bad_frame", a->on_bad_frame);
     if (!a->frames.empty()) apply_frame_range(s, a->frames);
     const RunSummary r = run_dataset(a->dataset, s, a->out);

@@ -68,7 +68,7 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
     cam = read_camera(s);
   } else if (ds->default_camera()) {
     cam = *ds->default_camera();
-    spdlog::info("camera: the {} format's published intrinsics", ds->format());
+    spdlog::info("camera: {}", ds->format() == "bag" ? "the bag's CameraInfo" : "the " + ds->format() + " format's published intrinsics");
   } else {
     throw SettingsError(fmt::format("dataset '{}' ({} layout) needs a camera: pass --settings FILE with Camera.fx/fy/cx/cy/"
                                     "width/height (see settings/ for examples)",

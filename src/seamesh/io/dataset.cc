@@ -67,7 +67,7 @@ std::optional<DatasetLayout> try_format(const std::string& format, const std::st
   if (format == "icl") return internal::try_icl_layout(root, o);
   if (format == "flsea") return internal::try_flsea_layout(root, o);
   if (format == "folder") return internal::try_folder_layout(root, o);
-  throw Error(fmt::format("unknown dataset format '{}' (expected auto, tum, icl, flsea or folder)", format));
+  throw Error(fmt::format("unknown dataset format '{}' (expected auto, tum, icl, flsea, folder or bag)", format));
 }
 
 const char* kDetectOrder[] = {"icl", "tum", "flsea", "folder"};
@@ -85,9 +85,9 @@ const OptionTable<DatasetOptions>& dataset_option_table() {
            "Divides 16-bit depth to get metres; 0 = the format's default (5000 for `tum` and `icl`, 1000 for "
            "`folder`). Float depth (FLSea, float TIFF/EXR) ignores it. Check it first when the logged median "
            "depth looks wrong.");
-    t.choice("Dataset.format", &D::format, {"auto", "tum", "icl", "flsea", "folder"},
+    t.choice("Dataset.format", &D::format, {"auto", "tum", "icl", "flsea", "folder", "bag"},
              "Forces the layout instead of detecting it (detection tries icl, tum, flsea, folder in that "
-             "order). Same as `--format`.");
+             "order for a folder; a `.bag` file is a ROS bag). Same as `--format`.");
     t.text("Dataset.associations", &D::associations, "path",
            "`tum` only: an ORB-SLAM2 associations file (`t_rgb rgb t_depth depth`), relative to the dataset "
            "root or absolute, used instead of rgb.txt/depth.txt.");
@@ -95,6 +95,21 @@ const OptionTable<DatasetOptions>& dataset_option_table() {
            "The largest RGB-to-depth stamp difference allowed when pairing TUM rgb.txt with depth.txt.");
     t.flag("Dataset.flsea_use_seaerra", &D::flsea_use_seaerra,
            "FLSea: read the restored `seaErra/` images instead of `imgs/` when that folder exists.");
+    t.text("Dataset.rgb_topic", &D::rgb_topic, "topic",
+           "`bag` only: the colour topic (`sensor_msgs/Image` rgb8, bgr8 or mono8, or `CompressedImage`); "
+           "empty = the bag's image topic named rgb or color. Same as `--rgb-topic`.");
+    t.text("Dataset.depth_topic", &D::depth_topic, "topic",
+           "`bag` only: the depth topic (`sensor_msgs/Image` 16UC1 in mm or 32FC1 in m, or a compressedDepth "
+           "`CompressedImage`); empty = the bag's image topic named depth. Same as `--depth-topic`.");
+    t.text("Dataset.camera_info_topic", &D::camera_info_topic, "topic",
+           "`bag` only: the `sensor_msgs/CameraInfo` topic that gives the camera when the settings have no "
+           "Camera.* keys; empty = the one beside the colour topic. Same as `--camera-info-topic`.");
+    t.text("Dataset.gt_topic", &D::gt_topic, "topic",
+           "`bag` only: ground truth from a `geometry_msgs/PoseStamped` or `nav_msgs/Odometry` topic, or "
+           "`/tf`; empty = such a pose topic if the bag has one, else none. Same as `--gt-topic`.");
+    t.text("Dataset.gt_frame", &D::gt_frame, "frame",
+           "`bag` with ground truth from `/tf`: the child frame of the transforms to use (parent = world); "
+           "empty = the most frequent parent-child pair.");
     t.cross_check([](const D& o) {
       if (!(o.fps > 0)) throw SettingsError(fmt::format("key 'Camera.fps' must be above 0, got {}", o.fps));
     });
@@ -112,7 +127,55 @@ DatasetOptions read_dataset_options(const Settings& s) {
   return o;
 }
 
+namespace {
+
+std::vector<FileDatasetReader>& file_readers() {
+  static std::vector<FileDatasetReader> readers;
+  return readers;
+}
+
+// The registered reader for a file: by forced format, else by extension.
+// Throws IoError naming the file when there is none.
+const FileDatasetReader& file_reader_for(const std::string& path, const std::string& format) {
+  const std::string ext = fs::path(path).extension().string();
+  for (const auto& r : file_readers())
+    if (format == "auto" ? r.extension == ext : r.format == format) return r;
+  if (format == "bag" || ext == ".bag")
+    throw IoError(fmt::format("'{}' is a ROS bag, but this seamesh was built without ROS (configure with "
+                              "-DSEAMESH_WITH_ROS=ON after scripts/install-deps.sh)",
+                              path));
+  throw IoError(fmt::format("dataset '{}' is a file that is not a ROS bag (.bag); a dataset is a folder: "
+                            "looked for {}",
+                            path, kLookedFor));
+}
+
+// Logs the first frame's median depth and warns when it is implausible.
+void check_first_frame(const Dataset& ds) {
+  const RgbdFrame first = ds.load(0);
+  const double med = median_depth_m(first.depth_m);
+  spdlog::info("dataset '{}': {} layout, {} frames, {}x{}, first frame median depth {:.3f} m{}", ds.root(),
+               ds.format(), ds.size(), first.color.cols, first.color.rows, med,
+               ds.ground_truth() ? ", with ground truth" : "");
+  if (!std::isfinite(med))
+    spdlog::warn("dataset '{}': the first frame ({}) has no valid depth", ds.root(), first.depth_path);
+  else if (med < 0.1 || med > 20.0)
+    spdlog::warn("dataset '{}': first frame median depth {:.3f} m is outside 0.1-20 m; is DepthMapFactor right?",
+                 ds.root(), med);
+}
+
+}  // namespace
+
+void register_file_dataset_reader(FileDatasetReader reader) {
+  for (auto& r : file_readers())
+    if (r.format == reader.format) {
+      r = std::move(reader);
+      return;
+    }
+  file_readers().push_back(std::move(reader));
+}
+
 std::string detect_dataset_format(const std::string& path) {
+  if (fs::is_regular_file(path)) return file_reader_for(path, "auto").format;
   if (!fs::is_directory(path)) throw IoError(fmt::format("dataset '{}' is not a folder", path));
   DatasetOptions o;
   for (const char* f : kDetectOrder)
@@ -122,6 +185,13 @@ std::string detect_dataset_format(const std::string& path) {
 
 std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOptions& o) {
   o.check();
+  if (fs::is_regular_file(path)) {
+    std::unique_ptr<Dataset> ds = file_reader_for(path, o.format).open(path, o);
+    if (ds->size() == 0) throw IoError(fmt::format("dataset '{}' holds no frames", path));
+    check_first_frame(*ds);
+    return ds;
+  }
+  if (o.format == "bag") throw IoError(fmt::format("dataset '{}' is not a bag file (Dataset.format bag)", path));
   if (!fs::is_directory(path)) throw IoError(fmt::format("dataset '{}' is not a folder", path));
   std::optional<DatasetLayout> L;
   if (o.format == "auto") {
@@ -134,16 +204,7 @@ std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOpti
   }
   if (L->frames.empty()) throw IoError(fmt::format("dataset '{}' holds no frames", path));
   auto ds = std::make_unique<ListDataset>(std::move(*L));
-  const RgbdFrame first = ds->load(0);
-  const double med = median_depth_m(first.depth_m);
-  spdlog::info("dataset '{}': {} layout, {} frames, {}x{}, first frame median depth {:.3f} m{}", ds->root(),
-               ds->format(), ds->size(), first.color.cols, first.color.rows, med,
-               ds->ground_truth() ? ", with ground truth" : "");
-  if (!std::isfinite(med))
-    spdlog::warn("dataset '{}': the first frame ({}) has no valid depth", ds->root(), first.depth_path);
-  else if (med < 0.1 || med > 20.0)
-    spdlog::warn("dataset '{}': first frame median depth {:.3f} m is outside 0.1-20 m; is DepthMapFactor right?",
-                 ds->root(), med);
+  check_first_frame(*ds);
   return ds;
 }
 

@@ -17,6 +17,10 @@
 //   folder rgb/ (or color/) and depth/ with the same number of images, paired
 //          in sorted order; stamps = index / fps. Depth: 16-bit PNG /
 //          depth_factor, or float TIFF/EXR in metres.
+//   bag    a ROS 1 bag file, read by seamesh_rosbag (src/seamesh/rosbag/) when
+//          seamesh is built with ROS; it registers itself here
+//          (register_file_dataset_reader), so io does not depend on ROS.
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -31,7 +35,7 @@
 namespace seamesh {
 
 struct DatasetOptions {
-  // "auto", "tum", "icl", "flsea" or "folder".
+  // "auto", "tum", "icl", "flsea", "folder" or "bag".
   std::string format = "auto";
   // Optional ORB-SLAM2-style associations file (TUM layout).
   std::string associations;
@@ -45,6 +49,10 @@ struct DatasetOptions {
   // Frames per second for layouts without stamps (folder): Camera.fps when
   // given (core/camera_settings.h).
   double fps = 30.0;
+  // ROS bags: the topics to read; empty = chosen from the bag's topics and
+  // types (`seamesh bag info` says which). gt_topic may be a pose or odometry
+  // topic, or /tf (then gt_frame names the child frame of the transforms).
+  std::string rgb_topic, depth_topic, camera_info_topic, gt_topic, gt_frame;
   // Throws SettingsError-style Error on a bad value.
   void check() const;
 };
@@ -83,6 +91,18 @@ class Dataset {
 // 0.1-20 m (a wrong DepthMapFactor is the most common mistake).
 // Throws IoError naming the path when nothing usable is found.
 std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOptions& options = {});
+
+// A reader of datasets that are files rather than folders (a ROS bag), which
+// lives in a library outside io and registers itself at start-up.
+struct FileDatasetReader {
+  std::string format;     // "bag": the Dataset.format value that forces it
+  std::string extension;  // ".bag": files detected as this format
+  // Opens the file; throws IoError naming the file (or topic) on failure.
+  std::function<std::unique_ptr<Dataset>(const std::string& path, const DatasetOptions&)> open;
+};
+// Registers (or replaces, by format) a file reader. Not thread-safe: call it
+// at start-up, before any open_dataset().
+void register_file_dataset_reader(FileDatasetReader reader);
 
 // The detected format name of `path` ("tum", "icl", "flsea", "folder"), or
 // throws IoError describing what was looked for.

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# `seamesh run BAG` on a bag written from the TUM folder (TUM's bag topic
+# layout) gives the same trajectory as `seamesh run` on the folder; `bag info`
+# says which topics it uses; bad topics and files fail naming them.
+source "$(dirname "$0")/common.sh"
+: "${SEAMESH_TEST_BAG:?path of seamesh_test_bag}"
+seq="$DATA/tum_fr1_rpy_150"
+need_data "$seq"
+tmp="$E2E_DIR/bag_run"
+rm -rf "$tmp" && mkdir -p "$tmp"
+settings="$root/settings/tum_fr1.yaml"
+n=60
+"$SEAMESH_TEST_BAG" "$seq" "$settings" "$tmp/tum.bag" $n || fail "writing the test bag"
+
+"$SEAMESH" bag info "$tmp/tum.bag" > "$tmp/info.txt" || { cat "$tmp/info.txt"; fail "bag info"; }
+cat "$tmp/info.txt"
+grep -q "^/camera/rgb/image_color .*sensor_msgs/Image .* $n .*colour" "$tmp/info.txt" || fail "bag info: colour topic row"
+grep -q "^/tf .*ground truth (world -> openni_rgb_optical_frame)" "$tmp/info.txt" || fail "bag info: tf ground truth"
+grep -q "would use colour /camera/rgb/image_color, depth /camera/depth/image, camera /camera/rgb/camera_info" \
+  "$tmp/info.txt" || fail "bag info: the choice"
+
+# The same run through the folder and through the bag (camera from the settings in both).
+"$SEAMESH" run "$seq" --settings "$settings" --out "$tmp/folder" --frames 0:$n --enhance none > "$tmp/folder.log" 2>&1 \
+  || { cat "$tmp/folder.log"; fail "folder run"; }
+"$SEAMESH" run "$tmp/tum.bag" --settings "$settings" --out "$tmp/bag" --enhance none \
+  --rgb-topic /camera/rgb/image_color --depth-topic /camera/depth/image --gt-topic /tf > "$tmp/bag.log" 2>&1 \
+  || { cat "$tmp/bag.log"; fail "bag run"; }
+grep -v '^\[' "$tmp/bag.log"
+expect_files "$tmp/bag" "${RUN_OUTPUTS[@]}" groundtruth_aligned.tum
+check_tum "$tmp/bag/trajectory.tum"
+python3 - "$tmp/folder/trajectory.tum" "$tmp/bag/trajectory.tum" "$tmp/folder/summary.json" "$tmp/bag/summary.json" <<'PY' \
+  || fail "the bag and the folder give different trajectories"
+import json, sys
+def rows(p): return [list(map(float, l.split())) for l in open(p) if l.strip() and not l.startswith('#')]
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+assert len(a) == len(b) and len(a) >= 50, (len(a), len(b))
+worst = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
+assert worst < 1e-6, worst
+fa, fb = json.load(open(sys.argv[3])), json.load(open(sys.argv[4]))
+assert abs(fa["ate"]["rmse"] - fb["ate"]["rmse"]) < 1e-6, (fa["ate"], fb["ate"])
+print(f"bag = folder: {len(a)} poses, largest difference {worst:.2e}, ATE {fb['ate']['rmse']:.4f} m")
+PY
+
+# Without camera settings the camera comes from the bag's CameraInfo.
+"$SEAMESH" run "$tmp/tum.bag" --out "$tmp/bag_info_cam" --enhance none --frames 0:10 > "$tmp/cam.log" 2>&1 \
+  || { cat "$tmp/cam.log"; fail "bag run with the camera from CameraInfo"; }
+grep -q "camera: the bag's CameraInfo" "$tmp/cam.log" || fail "the camera did not come from CameraInfo"
+
+# Clear errors naming the topic or the file.
+expect_error "/camera/rgb/nope" "$SEAMESH" run "$tmp/tum.bag" --settings "$settings" --out "$tmp/x" --rgb-topic /camera/rgb/nope
+expect_error "is sensor_msgs/CameraInfo" "$SEAMESH" run "$tmp/tum.bag" --settings "$settings" --out "$tmp/x" \
+  --depth-topic /camera/rgb/camera_info
+printf 'not a bag\n' > "$tmp/junk.bag"
+expect_error "$tmp/junk.bag" "$SEAMESH" run "$tmp/junk.bag" --settings "$settings" --out "$tmp/x"
+expect_error "$tmp/junk.bag" "$SEAMESH" bag info "$tmp/junk.bag"
+echo "bag_run ok"
