@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -98,8 +99,9 @@ MappingOptions pipeline_mapping_options(const Settings& settings) {
 class Runner {
  public:
   Runner(const Dataset& ds, const PinholeCamera& cam, const Settings& settings, const PipelineOptions& o,
-         const std::string& out_dir, const std::atomic<bool>* stop, std::vector<AteRow> compare_ate)
-      : compare_ate_(std::move(compare_ate)), ds_(ds), cam_(cam), settings_(settings), o_(o), out_(out_dir), stop_(stop),
+         const std::string& out_dir, const std::atomic<bool>* stop, std::vector<AteRow> compare_ate,
+         LiveRun* live = nullptr)
+      : compare_ate_(std::move(compare_ate)), live_(live), ds_(ds), cam_(cam), settings_(settings), o_(o), out_(out_dir), stop_(stop),
         enhance_opts_(read_enhance_options(settings)),
         enhancer_(make_enhancer(enhance_opts_)),
         track_image_(read_track_image_options(settings), enhance_opts_.method),
@@ -113,16 +115,32 @@ class Runner {
   }
 
   RunSummary run() {
-    const size_t first = (size_t)o_.first_frame;
-    const size_t last = o_.last_frame < 0 ? ds_.size() : std::min(ds_.size(), (size_t)o_.last_frame);
+    // A live run has no end known in advance: it ends when its input does.
+    const size_t first = live_ ? 0 : (size_t)o_.first_frame;
+    const size_t last = live_                ? std::numeric_limits<size_t>::max()
+                        : o_.last_frame < 0 ? ds_.size()
+                                            : std::min(ds_.size(), (size_t)o_.last_frame);
     if (first >= last) throw Error(fmt::format("frame range [{}, {}) holds no frame of '{}' ({} frames)", first, last, ds_.root(), ds_.size()));
     summary_.frames = last - first;
     summary_.enhance_method = enhancer_->name();
     Stopwatch wall;
     // Both loops catch what any stage throws (record_failure), stop and join
     // the other stages, and return: the outputs are written below either way.
+    if (live_) {
+      std::lock_guard<std::mutex> lock(live_->save_mutex);
+      live_->save_now = [this] {
+        std::lock_guard<std::mutex> mapper_lock(mapper_mutex_);
+        summary_.frames = delivered_;
+        write_outputs(true);
+      };
+    }
     if (o_.realtime) run_realtime(first, last);
     else run_sequential(first, last);
+    if (live_) {
+      std::lock_guard<std::mutex> lock(live_->save_mutex);
+      live_->save_now = nullptr;
+      summary_.frames = delivered_;
+    }
     summary_.skipped = skipped_;
     if (tty_) fmt::print(stderr, "\n");
     if (failure_) {
@@ -254,6 +272,7 @@ class Runner {
     RgbdFrame tf = f;
     tf.color = e.track_color;
     const TrackResult tr = tracker_.track(tf);
+    if (live_ && live_->on_tracked) live_->on_tracked(f, enhanced, tr.T_world_cam, tr.new_keyframe);
     rec.latency_ms = e.since_arrival.elapsed_ms();
     record_track_result(tr, &rec);
     last_state_ = tr.state;
@@ -316,6 +335,7 @@ class Runner {
     job.input.T_world_anchor = it->second;
     const MappingFrameStats st = mapper_.integrate(job.input);
     mesh_vertices_ = mapper_.num_vertices();
+    if (live_ && live_->on_mapped) live_->on_mapped(mapper_);
     std::lock_guard<std::mutex> lock(records_mutex_);
     records_[job.record].map_ms = st.time_ms;
     records_[job.record].mapped = true;
@@ -387,6 +407,10 @@ class Runner {
     // ends its input there: the frames already delivered are still tracked
     // and meshed.
     std::thread player([&] {
+      if (live_) {
+        feed_live(frames);
+        return;
+      }
       size_t i = first;
       try {
         const auto t0 = std::chrono::steady_clock::now();
@@ -448,6 +472,8 @@ class Runner {
       try {
         while (auto job = jobs.pop()) {
           frame = job->input.frame_index;
+          // A live run's save_now writes the outputs from another thread.
+          std::lock_guard<std::mutex> lock(mapper_mutex_);
           map_frame(*job);
           maybe_checkpoint();
         }
@@ -473,7 +499,8 @@ class Runner {
             records_[old->record].drop = kDropMappingBehind;
           }
         }
-        progress(++done, last - first, sw.elapsed_ms() / 1000.0);
+        ++done;
+        progress(done, live_ ? done : last - first, sw.elapsed_ms() / 1000.0);
       }
     } catch (...) {
       record_failure(frame, std::current_exception(), true);
@@ -488,6 +515,23 @@ class Runner {
     mapping.join();
     accounting.join();
     map_size_queue_ = nullptr;
+  }
+
+  // The live run's player: frames as the sensor pushes them, the oldest
+  // dropped when tracking is behind, as the dataset player does.
+  void feed_live(BoundedQueue<Delivery>& frames) {
+    try {
+      while (!stopping()) {
+        std::optional<RgbdFrame> f = live_->next_frame();
+        if (!f) break;
+        ++delivered_;
+        if (auto old = frames.push(Delivery{std::move(*f), Stopwatch()}))
+          record_drop(old->frame.index, old->frame.stamp_s, kDropTrackingBehind);
+      }
+    } catch (...) {
+      record_failure(-1, std::current_exception(), false);
+    }
+    frames.close();
   }
 
   // Every output of the run so far, written in full into a hidden folder
@@ -571,6 +615,9 @@ class Runner {
   }
 
   std::vector<AteRow> compare_ate_;
+  LiveRun* live_ = nullptr;
+  std::atomic<size_t> delivered_{0};  // live run: frames the sensor delivered
+  std::mutex mapper_mutex_;           // real-time mode: the mesh stage, against a live run's save_now
   const Dataset& ds_;
   PinholeCamera cam_;
   const Settings& settings_;
@@ -615,6 +662,35 @@ RunSummary run_pipeline(const Dataset& dataset, const PinholeCamera& camera, con
                         const std::vector<AteRow>& compare_ate) {
   options.check();
   Runner runner(dataset, camera, settings, options, out_dir, stop, compare_ate);
+  RunSummary s = runner.run();
+  s.out_dir = out_dir;
+  return s;
+}
+
+namespace {
+
+// The dataset a live run reports on: no frames, no ground truth.
+class LiveDataset final : public Dataset {
+ public:
+  std::string format() const override { return "live"; }
+  std::string root() const override { return "live"; }
+  size_t size() const override { return 0; }
+  double stamp_s(size_t) const override { throw InternalError("a live run has no dataset stamps"); }
+  RgbdFrame load(size_t) const override { throw InternalError("a live run has no dataset frames"); }
+  std::optional<Trajectory> ground_truth() const override { return std::nullopt; }
+  std::string color_relpath(size_t) const override { return ""; }
+};
+
+}  // namespace
+
+RunSummary run_pipeline_live(LiveRun& live, const PinholeCamera& camera, const Settings& settings,
+                             const PipelineOptions& options, const std::string& out_dir,
+                             const std::atomic<bool>* stop) {
+  PipelineOptions o = options;
+  o.realtime = true;
+  o.check();
+  static const LiveDataset kLive;
+  Runner runner(kLive, camera, settings, o, out_dir, stop, {}, &live);
   RunSummary s = runner.run();
   s.out_dir = out_dir;
   return s;

@@ -2,6 +2,8 @@
 // The whole system: enhance -> track -> mesh, frame by frame, and the output
 // folder a user opens (see README "Outputs").
 #include <atomic>
+#include <functional>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -13,6 +15,8 @@
 #include "seamesh/report/report.h"
 
 namespace seamesh {
+
+class MeshMapper;
 
 // What stopped a run early: the frame it happened at and the message.
 struct RunError {
@@ -58,6 +62,36 @@ struct RunSummary {
 RunSummary run_pipeline(const Dataset& dataset, const PinholeCamera& camera, const Settings& settings,
                         const PipelineOptions& options, const std::string& out_dir,
                         const std::atomic<bool>* stop = nullptr, const std::vector<AteRow>& compare_ate = {});
+
+// A live run (the ROS node): frames pushed by a sensor instead of played from
+// a dataset, and observers of each result. The pipeline is the same, in
+// real-time mode, with the same bounded, drop-oldest queues.
+struct LiveRun {
+  // Blocks until the next frame (index counting from 0, stamp, BGR8 colour,
+  // metres depth of the camera's size); nullopt ends the run. Called on the
+  // player thread.
+  std::function<std::optional<RgbdFrame>()> next_frame;
+  // Called on the tracking thread right after each frame is tracked, with its
+  // enhanced image and pose (nullopt when not tracked): publish here.
+  std::function<void(const RgbdFrame& frame, const cv::Mat& enhanced, const std::optional<Pose>& T_world_cam,
+                     bool new_keyframe)>
+      on_tracked;
+  // Called on the mesh thread after each frame is meshed; the mapper must not
+  // be kept beyond the call.
+  std::function<void(const MeshMapper& mapper)> on_mapped;
+  // Set by run_pipeline_live for as long as the run lasts (empty before and
+  // after): writes the whole output folder, as at the end of a run, for the
+  // frames so far. Call it from any thread, holding save_mutex.
+  std::mutex save_mutex;
+  std::function<void()> save_now;
+};
+
+// Runs the pipeline in real-time mode on frames from `live` until
+// next_frame() returns nullopt or `stop` becomes true, then writes every
+// output into `out_dir` like run_pipeline. Throws as run_pipeline.
+RunSummary run_pipeline_live(LiveRun& live, const PinholeCamera& camera, const Settings& settings,
+                             const PipelineOptions& options, const std::string& out_dir,
+                             const std::atomic<bool>* stop = nullptr);
 
 // The report's ATE row of a run ("physical", ...), when it has an ATE.
 std::optional<AteRow> ate_row(const RunSummary& s);

@@ -1,0 +1,119 @@
+#!/usr/bin/env bash
+# seamesh_node end to end: a ROS master of its own on the loopback interface,
+# the test bag played into the node at real rate, odometry for >= 95 % of the
+# frames, within 1 cm ATE of the offline run of the same bag, and a save
+# service that writes a complete, loadable output folder. Every wait is
+# bounded; everything started here is stopped on exit.
+source "$(dirname "$0")/common.sh"
+: "${SEAMESH_NODE:?path of seamesh_node}"
+: "${SEAMESH_TEST_BAG:?path of seamesh_test_bag}"
+for tool in rosmaster rosbag rostopic rosservice; do
+  command -v $tool > /dev/null || skip "$tool missing (ros-core)"
+done
+seq="$DATA/tum_fr1_rpy_150"
+need_data "$seq"
+tmp="$E2E_DIR/ros_node"
+rm -rf "$tmp" && mkdir -p "$tmp"
+# Queues deeper than the sequence (default 2): on a loaded 2-core machine
+# rosbag play, the master and the node share the CPUs and tracking falls
+# behind in bursts; the frames then wait instead of being dropped, and the
+# test checks the node's results, not the machine's speed (latency and drops
+# under load are measured by bench/node_latency.sh, not asserted).
+settings="$tmp/settings.yaml"
+cp "$root/settings/tum_fr1.yaml" "$settings"
+printf '\nPipeline.queue_capacity: 200\n' >> "$settings"
+n=120
+"$SEAMESH_TEST_BAG" "$seq" "$settings" "$tmp/tum.bag" $n || fail "writing the test bag"
+"$SEAMESH" run "$tmp/tum.bag" --settings "$settings" --out "$tmp/offline" --enhance none > "$tmp/offline.log" 2>&1 \
+  || { cat "$tmp/offline.log"; fail "offline run of the bag"; }
+
+pids=()
+cleanup() {
+  local p
+  for p in "${pids[@]}"; do kill -INT "$p" 2> /dev/null; done
+  for _ in $(seq 1 50); do
+    local alive=0
+    for p in "${pids[@]}"; do kill -0 "$p" 2> /dev/null && alive=1; done
+    [ $alive = 0 ] && break
+    sleep 0.1
+  done
+  for p in "${pids[@]}"; do kill -KILL "$p" 2> /dev/null; done
+  return 0
+}
+trap cleanup EXIT
+# Waits up to $1 seconds for the command after it to succeed.
+wait_until() {
+  local limit=$1; shift
+  for _ in $(seq 1 $((limit * 5))); do
+    "$@" > /dev/null 2>&1 && return 0
+    sleep 0.2
+  done
+  return 1
+}
+
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_IP=127.0.0.1 ROS_HOME="$tmp/ros_home" ROS_LOG_DIR="$tmp/ros_log"
+unset ROS_HOSTNAME
+rosmaster --core -p "$port" > "$tmp/master.log" 2>&1 &
+pids+=($!)
+wait_until 30 timeout 5 rostopic list || { cat "$tmp/master.log"; fail "the ROS master did not come up on port $port"; }
+
+"$SEAMESH_NODE" __name:=seamesh _settings:="$settings" _out:="$tmp/node_out" _enhance:=none \
+  _latency_csv:="$tmp/latency.csv" rgb/image:=/camera/rgb/image_color depth/image:=/camera/depth/image \
+  rgb/camera_info:=/camera/rgb/camera_info > "$tmp/node.log" 2>&1 &
+node=$!
+pids+=($node)
+wait_until 60 grep -q "waiting for frames" "$tmp/node.log" || { cat "$tmp/node.log"; fail "the node did not start"; }
+rostopic echo -p /seamesh/odometry > "$tmp/odom.csv" 2> "$tmp/echo.log" &
+echo_pid=$!
+pids+=($echo_pid)
+subscribed() { rostopic info /seamesh/odometry | sed -n '/Subscribers/,$p' | grep -q rostopic; }
+wait_until 30 subscribed || fail "rostopic echo did not subscribe to /seamesh/odometry"
+
+timeout 120 rosbag play -q -d 1 "$tmp/tum.bag" --topics /camera/rgb/image_color /camera/depth/image /camera/rgb/camera_info \
+  > "$tmp/play.log" 2>&1 || { cat "$tmp/play.log"; fail "rosbag play"; }
+# The last frames' poses: bounded wait until the odometry count stops growing.
+prev=-1
+for _ in $(seq 1 20); do
+  cur=$(wc -l < "$tmp/odom.csv")
+  [ "$cur" = "$prev" ] && break
+  prev=$cur
+  sleep 0.5
+done
+
+timeout 120 rosservice call /seamesh/save_map > "$tmp/save.txt" 2>&1 || { cat "$tmp/save.txt"; fail "save_map"; }
+cat "$tmp/save.txt"
+grep -q "success: True" "$tmp/save.txt" || fail "save_map did not succeed"
+expect_files "$tmp/node_out" "${RUN_OUTPUTS[@]}"
+check_tum "$tmp/node_out/trajectory.tum"
+"$SEAMESH" -q eval ate "$tmp/node_out/trajectory.tum" "$tmp/offline/trajectory.tum" > /dev/null \
+  || fail "the saved trajectory does not load"
+json_get "$tmp/node_out/summary.json" processed > /dev/null || fail "the saved summary.json does not load"
+
+kill -INT $echo_pid
+kill -INT $node
+for _ in $(seq 1 300); do kill -0 $node 2> /dev/null || break; sleep 0.1; done
+kill -0 $node 2> /dev/null && fail "the node did not stop within 30 s of SIGINT"
+grep -v '^\[' "$tmp/node.log" | tail -15
+
+python3 - "$tmp/odom.csv" "$tmp/odom.tum" $n <<'PY' || fail "odometry for too few frames"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+n = int(sys.argv[3])
+with open(sys.argv[2], "w") as out:
+    for r in rows:
+        p = "field.pose.pose."
+        vals = [int(r["field.header.stamp"]) / 1e9] + [float(r[p + k]) for k in
+                ("position.x", "position.y", "position.z", "orientation.x", "orientation.y", "orientation.z", "orientation.w")]
+        out.write(" ".join(f"{v:.9f}" for v in vals) + "\n")
+print(f"odometry for {len(rows)} of {n} frames")
+assert len(rows) >= 0.95 * n, (len(rows), n)
+PY
+"$SEAMESH" -q eval ate "$tmp/odom.tum" "$tmp/offline/trajectory.tum" --json "$tmp/ate.json" > /dev/null || fail "eval ate"
+python3 - "$tmp/ate.json" <<'PY' || fail "the node's odometry is more than 1 cm ATE from the offline run"
+import json, sys
+a = json.load(open(sys.argv[1]))
+print(f"odometry vs offline run: ATE rmse {a['rmse'] * 100:.2f} cm over {a['matched']} poses")
+assert a["rmse"] < 0.01, a["rmse"]
+PY
+echo "ros_node ok"
