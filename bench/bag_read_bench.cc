@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <unistd.h>
 
+#include "seamesh/core/heap_tuning.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   app.add_option("--settings", settings_path, "Its settings (camera, DepthMapFactor)");
   app.add_option("--repeats", repeats, "Reads of the whole sequence per input");
   CLI11_PARSE(app, argc, argv);
+  seamesh::keep_frame_buffers_in_heap();
   spdlog::set_level(spdlog::level::warn);
   register_bag_reader();
   const Settings s = Settings::load(settings_path);
@@ -55,14 +57,15 @@ int main(int argc, char** argv) {
   fmt::print("{} frames of {}, {} repeats, median frames/s of load(i) over the sequence\n", folder->size(), dataset,
              repeats);
   fmt::print("{:<44} {:>10}\n", "input", "frames/s");
-  for (const auto& [name, ds] : std::vector<std::pair<std::string, const Dataset*>>{
-           {"TUM folder (png files)", folder.get()},
-           {"bag, sensor_msgs/Image rgb8 + 32FC1", bag_raw.get()},
-           {"bag, CompressedImage png + compressedDepth", bag_png.get()}}) {
-    std::vector<double> fps;
-    for (int r = 0; r < repeats; ++r) fps.push_back(read_all_fps(*ds));
-    fmt::print("{:<44} {:>10.1f}\n", name, median(fps));
-  }
+  // Interleaved, so that the load of a shared machine falls on every input alike.
+  const std::vector<std::pair<std::string, const Dataset*>> inputs{
+      {"TUM folder (png files)", folder.get()},
+      {"bag, sensor_msgs/Image rgb8 + 32FC1", bag_raw.get()},
+      {"bag, CompressedImage png + compressedDepth", bag_png.get()}};
+  std::vector<std::vector<double>> fps(inputs.size());
+  for (int r = 0; r < repeats; ++r)
+    for (size_t k = 0; k < inputs.size(); ++k) fps[k].push_back(read_all_fps(*inputs[k].second));
+  for (size_t k = 0; k < inputs.size(); ++k) fmt::print("{:<44} {:>10.1f}\n", inputs[k].first, median(fps[k]));
   std::error_code ec;
   fs::remove_all(dir, ec);
   return 0;

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "seamesh/core/heap_tuning.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/provenance.h"
 
@@ -36,6 +37,7 @@ void register_all(CLI::App& app) {
 
 int main(int argc, char** argv) {
   seamesh::record_command_line(argc, argv);
+  seamesh::keep_frame_buffers_in_heap();
   CLI::App app{"seamesh: photorealistic real-time mesh mapping for underwater RGB-D"};
   app.require_subcommand(1);
   app.footer("Exit status: 0 done, 1 bad input (a file, setting, frame or argument), 2 internal error (a bug), "

@@ -36,6 +36,7 @@
 #include <iostream>
 #include <map>
 
+#include "seamesh/core/heap_tuning.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/mesh.h"
@@ -324,6 +325,7 @@ class Node {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "seamesh");
+  seamesh::keep_frame_buffers_in_heap();
   try {
     seamesh::Node node;
     // Callbacks (images, the save service) run on their own threads while

@@ -234,6 +234,9 @@ void copy_dataset_files(const Dataset& src, const fs::path& root, const fs::path
 
 DatasetMirror::DatasetMirror(const Dataset& src, const std::string& out_dir) : src_(src), out_dir_(out_dir) {
   // Check before creating anything: the input must stay untouched.
+  if (!fs::is_directory(src.root()))
+    throw IoError(fmt::format("dataset '{}' ({}) is a file: a copy with new colour images needs a folder dataset",
+                              src.root(), src.format()));
   const fs::path root = fs::weakly_canonical(src.root());
   fs::path final_out = fs::weakly_canonical(fs::absolute(out_dir));
   if (final_out.filename().empty()) final_out = final_out.parent_path();  // "out/"

@@ -343,11 +343,13 @@ class Runner {
   }
 
   // Called by the tracking thread; the mapper belongs to the mapping stage,
-  // so its size is read from what that stage published.
+  // so its size is read from what that stage published. total 0: not known
+  // (a live run).
   void progress(size_t done, size_t total, double elapsed_s) {
     const TrackingState state = last_state_.load();
     const double fps = elapsed_s > 0 ? done / elapsed_s : 0.0;
-    const std::string line = fmt::format("frame {}/{}  {:.1f} fps  {}  keyframes {}  mesh {} vertices", done, total, fps,
+    const std::string count = total ? fmt::format("{}/{}", done, total) : std::to_string(done);
+    const std::string line = fmt::format("frame {}  {:.1f} fps  {}  keyframes {}  mesh {} vertices", count, fps,
                                          to_string(state), tracker_.num_keyframes(), mesh_vertices_.load());
     if (tty_) fmt::print(stderr, "\r{:<90}", line);
     else if (done % 100 == 0 || done == total) spdlog::info("{}", line);
@@ -500,7 +502,7 @@ class Runner {
           }
         }
         ++done;
-        progress(done, live_ ? done : last - first, sw.elapsed_ms() / 1000.0);
+        progress(done, live_ ? 0 : last - first, sw.elapsed_ms() / 1000.0);
       }
     } catch (...) {
       record_failure(frame, std::current_exception(), true);

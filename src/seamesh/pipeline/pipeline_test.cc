@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <condition_variable>
 #include <filesystem>
+#include <mutex>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
@@ -172,6 +174,64 @@ TEST(PipelineOptions, OnBadFrameIsReadAndChecked) {
   } catch (const SettingsError& e) {
     EXPECT_NE(std::string(e.what()).find("Pipeline.on_bad_frame"), std::string::npos) << e.what();
   }
+}
+
+
+// A live run (the ROS node's path): frames pushed through LiveRun, each one
+// after the previous one's pose (so none is dropped), every frame's result
+// observed on the tracking thread, the mesh observed, and a save part-way
+// that writes a complete output folder while the run goes on.
+TEST(Pipeline, LiveRunPushesFramesObservesResultsAndSaves) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  const Settings settings = Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml");
+  const PinholeCamera cam = read_camera(settings);
+  const auto ds = open_dataset(tum_dir(), read_dataset_options(settings));
+  const size_t n = 20;
+  const std::string out = testing::make_temp_dir("pipeline_live") + "/run";
+  const std::string saved = out + "/trajectory.tum";
+  LiveRun live;
+  std::mutex m;
+  std::condition_variable cv;
+  size_t pushed = 0, observed = 0, posed = 0, mapped = 0;
+  bool saved_mid_run = false;
+  live.next_frame = [&]() -> std::optional<RgbdFrame> {
+    std::unique_lock<std::mutex> lock(m);
+    cv.wait(lock, [&] { return observed == pushed; });
+    if (pushed == n / 2) {
+      lock.unlock();
+      std::lock_guard<std::mutex> save_lock(live.save_mutex);
+      EXPECT_TRUE((bool)live.save_now);
+      live.save_now();
+      saved_mid_run = fs::exists(out + "/summary.json") && fs::exists(saved);
+      lock.lock();
+    }
+    if (pushed == n) return std::nullopt;
+    return ds->load(pushed++);
+  };
+  live.on_tracked = [&](const RgbdFrame& f, const cv::Mat& enhanced, const std::optional<Pose>& T, bool) {
+    std::lock_guard<std::mutex> lock(m);
+    EXPECT_EQ((size_t)f.index, observed);
+    EXPECT_EQ(enhanced.size(), f.color.size());
+    posed += T.has_value();
+    ++observed;
+    cv.notify_all();
+  };
+  live.on_mapped = [&](const MeshMapper&) {
+    std::lock_guard<std::mutex> lock(m);
+    ++mapped;
+  };
+  Settings s = settings;
+  s.set("Enhance.method", "none");
+  const RunSummary r = run_pipeline_live(live, cam, s, read_pipeline_options(s), out);
+  EXPECT_EQ(r.frames, n);
+  EXPECT_EQ(r.processed, n);
+  EXPECT_EQ(r.dropped, 0u);
+  EXPECT_EQ(observed, n);
+  EXPECT_GE(posed, n - 1);
+  EXPECT_GT(mapped, 0u);
+  EXPECT_TRUE(saved_mid_run);
+  EXPECT_FALSE((bool)live.save_now);
+  EXPECT_EQ(read_json(out + "/summary.json")["frames"], n);
 }
 
 }  // namespace

@@ -26,9 +26,11 @@ void check_layout(const sensor_msgs::Image& msg, const std::string& topic) {
                               msg.data.size(), msg.step, msg.height));
 }
 
+// The image in `want` encoding ("" = as it is). Without a conversion the
+// result shares msg.data (no copy): the caller converts it into its own image.
 cv::Mat to_cv(const sensor_msgs::Image& msg, const std::string& topic, const std::string& want) {
   try {
-    return cv_bridge::toCvCopy(msg, want)->image;
+    return cv_bridge::toCvShare(msg, boost::shared_ptr<void const>(), want)->image;
   } catch (const cv_bridge::Exception& e) {
     throw IoError(fmt::format("topic '{}': cannot convert encoding '{}': {}", topic, msg.encoding, e.what()));
   }
@@ -74,7 +76,8 @@ cv::Mat color_from_image(const sensor_msgs::Image& msg, const std::string& topic
   if (e != enc::RGB8 && e != enc::BGR8 && e != enc::RGBA8 && e != enc::BGRA8 && e != enc::MONO8)
     throw IoError(fmt::format("topic '{}': colour encoding '{}' is not supported (rgb8, bgr8, rgba8, bgra8, mono8)",
                               topic, e));
-  return to_cv(msg, topic, enc::BGR8);
+  cv::Mat bgr = to_cv(msg, topic, enc::BGR8);
+  return e == enc::BGR8 ? bgr.clone() : bgr;  // bgr8 shares msg.data: a copy that outlives msg
 }
 
 cv::Mat depth_from_image(const sensor_msgs::Image& msg, const std::string& topic) {

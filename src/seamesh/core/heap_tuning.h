@@ -1,0 +1,12 @@
+#pragma once
+// Frame-sized buffers (a few MB per image) come from glibc's heap and are
+// reused, instead of being mapped fresh for every frame and page-faulted in
+// again: every frame allocates and frees its decoded images, and a fresh
+// mapping costs a page fault per 4 KB. Called once by each program's main().
+namespace seamesh {
+
+// Raises glibc's mmap and trim thresholds (no-op elsewhere). Peak memory is
+// unchanged; memory freed stays with the process for the next frame.
+void keep_frame_buffers_in_heap();
+
+}  // namespace seamesh
