@@ -25,7 +25,7 @@ PACKAGES=(
   libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libtf2-msgs-dev libvisualization-msgs-dev
   libstd-srvs-dev
   ros-core python3-rosbag python3-rostopic python3-rosservice python3-nav-msgs python3-geometry-msgs
-  python3-actionlib-msgs python3-std-msgs python3-std-srvs
+  python3-actionlib-msgs python3-std-msgs python3-std-srvs python3-visualization-msgs python3-tf2-msgs
 )
 # The browser test of the viewer (optional: skipped by ctest when absent).
 if [ "${SEAMESH_NO_BROWSER:-0}" != "1" ]; then

@@ -11,7 +11,9 @@
 // Parameters   ~settings (file), ~out (folder), ~map_frame ("map"),
 //              ~camera_frame ("camera"), ~mesh_period_s (1.0),
 //              ~camera_info_timeout_s (30), ~latency_csv (optional file),
-//              ~enhance (overrides Enhance.method, as `seamesh run --enhance`)
+//              ~enhance (overrides Enhance.method, as `seamesh run --enhance`),
+//              ~subscriber_queue (10: images roscpp holds per topic before it
+//              drops the oldest, and the synchroniser's queue)
 #include <geometry_msgs/TransformStamped.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
@@ -150,9 +152,12 @@ class Node {
     mesh_pub_ = pnh_.advertise<visualization_msgs::Marker>("mesh", 1, true);
     enhanced_pub_ = pnh_.advertise<ImageMsg>("enhanced", 2);
     save_srv_ = pnh_.advertiseService("save_map", &Node::save, this);
-    rgb_sub_.subscribe(nh_, "rgb/image", 10);
-    depth_sub_.subscribe(nh_, "depth/image", 10);
-    sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(10), rgb_sub_, depth_sub_);
+    int queue = 10;
+    pnh_.param("subscriber_queue", queue, 10);
+    queue = std::max(1, queue);
+    rgb_sub_.subscribe(nh_, "rgb/image", queue);
+    depth_sub_.subscribe(nh_, "depth/image", queue);
+    sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(queue), rgb_sub_, depth_sub_);
     sync_->registerCallback(&Node::on_images, this);
     path_.header.frame_id = map_frame_;
   }
