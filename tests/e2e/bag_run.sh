@@ -53,4 +53,7 @@ expect_error "is sensor_msgs/CameraInfo" "$SEAMESH" run "$tmp/tum.bag" --setting
 printf 'not a bag\n' > "$tmp/junk.bag"
 expect_error "$tmp/junk.bag" "$SEAMESH" run "$tmp/junk.bag" --settings "$settings" --out "$tmp/x"
 expect_error "$tmp/junk.bag" "$SEAMESH" bag info "$tmp/junk.bag"
+# A copy with new colour images needs a folder: refused, naming the bag.
+expect_error "is a file: a copy with new colour images needs a folder dataset" \
+  "$SEAMESH" degrade "$tmp/tum.bag" --water 3 --out "$tmp/degraded"
 echo "bag_run ok"
