@@ -78,6 +78,10 @@ Setup prepare(const MapArgs& a, const std::string& command) {
   for (const auto& kv : a.overrides) apply_set_override(s.settings, kv);
   if (!a.format.empty()) s.settings.set("Dataset.format", a.format);
   s.dataset = open_dataset(a.dataset, read_dataset_options(s.settings));
+  if (!s.dataset->has_depth())
+    throw Error(fmt::format("dataset '{}' ({} layout) is a stereo pair without depth: `seamesh map` reads depth "
+                            "from the dataset; `seamesh run` computes it from the pair",
+                            a.dataset, s.dataset->format()));
   if (has_camera(s.settings)) {
     s.camera = read_camera(s.settings);
   } else if (auto cam = s.dataset->default_camera()) {

@@ -31,7 +31,7 @@ struct RunArgs {
 const Registrar kRegistrar(50, [](CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Run the whole system (enhance, track, mesh) on an RGB-D dataset");
-  run->add_option("DATASET", a->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder)")->required();
+  run->add_option("DATASET", a->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea, plain folder, or stereo: EuRoC, left/ + right/)")->required();
   run->add_option("--settings", a->settings,
                   "Settings file (ORB-SLAM2 style + seamesh sections); default: DATASET/settings.yaml, or the "
                   "format's published camera");
@@ -46,7 +46,7 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
   run->add_option("--drop-every", a->drop_every,
                   "Drop every K-th frame before tracking, in either mode (a test hook; overrides Pipeline.drop_every)");
   run->add_option("--save-every", a->save_every, "Also write the map every K keyframes");
-  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder");
+  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder, euroc, stereo");
   run->add_option("--on-bad-frame", a->on_bad_frame,
                   "A frame that cannot be loaded or fails the checks: stop (write the outputs of the frames before it, "
                   "then fail) or skip (warn, count it in the summary, go on); overrides Pipeline.on_bad_frame, "

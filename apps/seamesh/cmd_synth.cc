@@ -17,7 +17,7 @@ namespace {
 struct SynthArgs {
   std::string out, settings, water, path;
   int frames = -1, seed = -1, threads = -1, width = -1, height = -1;
-  double speed = -1, altitude = -1, fps = -1;
+  double speed = -1, altitude = -1, fps = -1, stereo = -1;
   bool clean = false;
 };
 
@@ -37,6 +37,10 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   c->add_option("--width", a->width, "Image width (default 640)");
   c->add_option("--height", a->height, "Image height (default 480)");
   c->add_option("--threads", a->threads, "Render threads (default: all cores)");
+  c->add_option("--stereo", a->stereo,
+                "Also render a right camera BASELINE m to the right (a rectified pair): right/, exact disparity/, "
+                "and settings.yaml for stereo depth")
+      ->type_name("BASELINE");
   c->add_flag("--clean", a->clean, "With --water, also write the undegraded colour to rgb_clean/");
   c->callback([a] {
     Settings s = a->settings.empty() ? Settings() : Settings::load(a->settings);
@@ -48,11 +52,13 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     if (a->speed >= 0) s.set("Synth.speed_mps", a->speed);
     if (a->altitude >= 0) s.set("Synth.altitude_m", a->altitude);
     if (a->fps >= 0) s.set("Synth.fps", a->fps);
+    if (a->stereo >= 0) s.set("Synth.stereo_baseline_m", a->stereo);
     if (!a->water.empty()) s.set("Synth.water", a->water);
     if (!a->path.empty()) s.set("Synth.path", a->path);
     const SynthOptions o = read_synth_options(s);
-    spdlog::info("synth: {} frames {}x{} at {} fps, path {}, water {}, seed {} -> {}", o.frames, o.width, o.height,
-                 o.fps, o.path, o.water, o.seed, a->out);
+    spdlog::info("synth: {} frames {}x{} at {} fps, path {}, water {}, seed {}{} -> {}", o.frames, o.width, o.height,
+                 o.fps, o.path, o.water, o.seed,
+                 o.stereo_baseline_m > 0 ? fmt::format(", stereo baseline {} m", o.stereo_baseline_m) : "", a->out);
     const SynthSummary sum = generate_sequence(o, a->out, a->clean);
     std::cout << fmt::format(
         "synth: wrote {} frames to {} in {:.1f} s ({:.1f} ms/frame); scene {} faces, {} markers, path {:.1f} m\n",

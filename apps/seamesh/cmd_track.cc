@@ -47,6 +47,10 @@ void run_track(const TrackArgs& a) {
   const TrackingOptions topt = read_tracking_options(s);
   const PipelineOptions range = read_pipeline_options(s);
   auto ds = open_dataset(a.dataset, read_dataset_options(s));
+  if (!ds->has_depth())
+    throw Error(fmt::format("dataset '{}' ({} layout) is a stereo pair without depth: `seamesh track` reads depth "
+                            "from the dataset; `seamesh run` computes it from the pair",
+                            a.dataset, ds->format()));
   ensure_directory(a.out);
   s.write_effective(a.out + "/settings.yaml");
   spdlog::info("track: {} frames, camera {}, {} features, {} mode", ds->size(), cam.describe(), topt.orb.n_features,

@@ -15,8 +15,14 @@ struct RgbdFrame {
   cv::Mat color;          // CV_8UC3, BGR (OpenCV order), raw (distorted) image
   cv::Mat depth_m;        // CV_32FC1, metres along the optical axis, NaN = no depth,
                           // registered to `color` pixel for pixel
+  // Stereo datasets: the right image (CV_8UC3, raw like `color`), empty
+  // otherwise. depth_m is then the dataset's ground truth when it has one,
+  // all NaN when not; the pipeline computes depth from the pair
+  // (stereo/stereo_depth.h).
+  cv::Mat right;
   std::string color_path; // source files, for error messages
-  std::string depth_path;
+  std::string depth_path; // empty when the dataset has no depth
+  std::string right_path;
 
   // "frame 12 (rgb/123.png)" for messages.
   std::string name() const { return "frame " + std::to_string(index) + " (" + color_path + ")"; }

@@ -165,6 +165,11 @@ void Settings::flatten(const cv::FileNode& map, const std::string& prefix) {
       continue;
     }
     const cv::FileNode node = map[k];
+    Value mv;
+    if (node.isMap() && read_matrix(node, &mv)) {
+      values_[key] = mv;
+      continue;
+    }
     if (node.isMap()) {
       flatten(node, key);
       continue;
@@ -184,6 +189,37 @@ void Settings::flatten(const cv::FileNode& map, const std::string& prefix) {
     }
     values_[key] = v;
   }
+}
+
+bool Settings::read_matrix(const cv::FileNode& node, Value* v) {
+  const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
+  if (!rows.isInt() || !cols.isInt() || !data.isSeq()) return false;
+  v->type = Value::kMatrix;
+  v->rows = (int)rows;
+  v->cols = (int)cols;
+  v->data.clear();
+  for (const auto& e : data) {
+    if (!e.isInt() && !e.isReal()) return false;
+    v->data.push_back((double)e);
+  }
+  return true;
+}
+
+std::vector<double> Settings::get_matrix(const std::string& key, int rows, int cols) const {
+  const Value* v = find(key);
+  if (!v) fail(key, "is required but missing");
+  if (v->type != Value::kMatrix) fail(key, "must be a matrix (!!opencv-matrix with rows, cols and data)");
+  if (v->rows <= 0 || v->cols <= 0 || (size_t)v->rows * (size_t)v->cols != v->data.size())
+    fail(key, fmt::format("is a {}x{} matrix but holds {} values", v->rows, v->cols, v->data.size()));
+  if ((rows > 0 && v->rows != rows) || (cols > 0 && v->cols != cols))
+    fail(key, fmt::format("must be a {}x{} matrix, got {}x{}", rows > 0 ? std::to_string(rows) : "n",
+                          cols > 0 ? std::to_string(cols) : "n", v->rows, v->cols));
+  for (double d : v->data)
+    if (!std::isfinite(d)) fail(key, "must hold finite values");
+  std::string repr = fmt::format("{{ rows: {}, cols: {}, dt: d, data: [", v->rows, v->cols);
+  for (size_t i = 0; i < v->data.size(); ++i) repr += (i ? ", " : "") + format_number(v->data[i]);
+  record(key, repr + "] }");
+  return v->data;
 }
 
 std::optional<std::string> Settings::first_present(const std::vector<std::string>& keys) const {

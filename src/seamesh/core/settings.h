@@ -61,6 +61,10 @@ class Settings {
   // A string that must be one of `choices`.
   std::string get_choice_or(const std::string& key, const std::string& def,
                             const std::vector<std::string>& choices) const;
+  // A matrix (`KEY: !!opencv-matrix` with rows, cols and data, as ORB-SLAM2's
+  // LEFT.K), row-major. `rows`/`cols` 0 = any. Throws SettingsError naming the
+  // key when it is missing, not a matrix, of another shape or not finite.
+  std::vector<double> get_matrix(const std::string& key, int rows, int cols) const;
 
   // Overrides (from the command line) take precedence over the file.
   void set(const std::string& key, const std::string& value);
@@ -94,10 +98,14 @@ class Settings {
 
  private:
   struct Value {
-    enum Type { kInt, kReal, kString, kOther } type = kOther;
+    enum Type { kInt, kReal, kString, kMatrix, kOther } type = kOther;
     double num = 0;
     std::string str;
+    int rows = 0, cols = 0;     // kMatrix
+    std::vector<double> data;   // kMatrix, row-major
   };
+  // `node` as a matrix when it is a map with rows, cols and a numeric data list.
+  static bool read_matrix(const cv::FileNode& node, Value* v);
   const Value* find(const std::string& key) const;
   void flatten(const cv::FileNode& map, const std::string& prefix);
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;

@@ -256,3 +256,23 @@ TEST(Error, FailedInternalCheckIsNotABadInputError) {
 
 }  // namespace
 }  // namespace seamesh
+
+namespace seamesh {
+namespace {
+
+TEST(Settings, MatricesReadByShapeAndRoundTrip) {
+  const Settings s = Settings::from_string(
+      "LEFT.K: !!opencv-matrix\n   rows: 2\n   cols: 2\n   dt: d\n   data:[1.5, 0, 0,\n          2]\nA.n: 1\n", "m.yaml");
+  EXPECT_EQ(s.get_matrix("LEFT.K", 2, 2), (std::vector<double>{1.5, 0, 0, 2}));
+  EXPECT_EQ(s.get_matrix("LEFT.K", 0, 0).size(), 4u);
+  EXPECT_THROW(s.get_matrix("LEFT.K", 3, 3), SettingsError);  // wrong shape
+  EXPECT_THROW(s.get_matrix("A.n", 1, 1), SettingsError);     // not a matrix
+  EXPECT_THROW(s.get_matrix("LEFT.R", 3, 3), SettingsError);  // missing
+  EXPECT_THROW(s.get_int("LEFT.K.rows"), SettingsError);      // one key, not flattened
+  // The effective settings hold it, and read back to the same matrix.
+  const Settings back = Settings::from_string(s.effective_yaml(), "effective.yaml");
+  EXPECT_EQ(back.get_matrix("LEFT.K", 2, 2), (std::vector<double>{1.5, 0, 0, 2}));
+}
+
+}  // namespace
+}  // namespace seamesh

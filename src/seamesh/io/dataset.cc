@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
@@ -32,6 +33,8 @@ class ListDataset final : public Dataset {
   std::optional<Trajectory> ground_truth() const override { return L_.ground_truth; }
   std::string color_relpath(size_t i) const override { return entry(i).color_rel; }
   std::optional<PinholeCamera> default_camera() const override { return L_.camera; }
+  bool has_right() const override { return !L_.frames.empty() && !L_.frames[0].right_rel.empty(); }
+  bool has_depth() const override { return !L_.frames.empty() && !L_.frames[0].depth_rel.empty(); }
 
   RgbdFrame load(size_t i) const override {
     const auto& e = entry(i);
@@ -40,13 +43,19 @@ class ListDataset final : public Dataset {
     f.stamp_s = e.stamp_s;
     f.depth_stamp_s = e.depth_stamp_s;
     f.color_path = (fs::path(L_.root) / e.color_rel).string();
-    f.depth_path = (fs::path(L_.root) / e.depth_rel).string();
+    if (!e.depth_rel.empty()) f.depth_path = (fs::path(L_.root) / e.depth_rel).string();
+    if (!e.right_rel.empty()) f.right_path = (fs::path(L_.root) / e.right_rel).string();
     try {
       f.color = load_color_image(f.color_path);
-      f.depth_m = load_depth_image(f.depth_path, L_.depth_factor);
+      if (!f.right_path.empty()) f.right = load_color_image(f.right_path);
+      if (!f.depth_path.empty()) f.depth_m = load_depth_image(f.depth_path, L_.depth_factor);
+      else f.depth_m = cv::Mat(f.color.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
     } catch (const IoError& e) {
       throw IoError(fmt::format("frame {}: {}", i, e.what()));
     }
+    if (!f.right.empty() && f.right.size() != f.color.size())
+      throw IoError(fmt::format("frame {}: left '{}' is {}x{} but right '{}' is {}x{}", i, f.color_path, f.color.cols,
+                                f.color.rows, f.right_path, f.right.cols, f.right.rows));
     if (f.color.size() != f.depth_m.size())
       throw IoError(fmt::format("frame {}: colour '{}' is {}x{} but depth '{}' is {}x{}", i, f.color_path,
                                 f.color.cols, f.color.rows, f.depth_path, f.depth_m.cols, f.depth_m.rows));
@@ -67,12 +76,23 @@ std::optional<DatasetLayout> try_format(const std::string& format, const std::st
   if (format == "icl") return internal::try_icl_layout(root, o);
   if (format == "flsea") return internal::try_flsea_layout(root, o);
   if (format == "folder") return internal::try_folder_layout(root, o);
-  throw Error(fmt::format("unknown dataset format '{}' (expected auto, tum, icl, flsea or folder)", format));
+  if (format == "euroc") return internal::try_euroc_layout(root, o);
+  if (format == "stereo") return internal::try_stereo_folder_layout(root, o);
+  throw Error(fmt::format("unknown dataset format '{}' (expected auto, tum, icl, flsea, folder, euroc or stereo)",
+                          format));
 }
 
-const char* kDetectOrder[] = {"icl", "tum", "flsea", "folder"};
+// An RGB-D layout that also has right/ images is a stereo dataset too.
+std::optional<DatasetLayout> try_layout(const std::string& format, const std::string& root, const DatasetOptions& o) {
+  auto L = try_format(format, root, o);
+  if (L && (format == "tum" || format == "folder")) internal::attach_right_images(&*L);
+  return L;
+}
+
+const char* kDetectOrder[] = {"icl", "tum", "flsea", "folder", "euroc", "stereo"};
 const char* kLookedFor =
-    "rgb.txt + depth.txt (TUM), associations.txt (ICL-NUIM), imgs/ + depth/ (FLSea), rgb/ + depth/ (folder)";
+    "rgb.txt + depth.txt (TUM), associations.txt (ICL-NUIM), imgs/ + depth/ (FLSea), rgb/ + depth/ (folder), "
+    "cam0/data.csv + cam1/data.csv (EuRoC), left/ + right/ (stereo)";
 
 }  // namespace
 
@@ -85,9 +105,9 @@ const OptionTable<DatasetOptions>& dataset_option_table() {
            "Divides 16-bit depth to get metres; 0 = the format's default (5000 for `tum` and `icl`, 1000 for "
            "`folder`). Float depth (FLSea, float TIFF/EXR) ignores it. Check it first when the logged median "
            "depth looks wrong.");
-    t.choice("Dataset.format", &D::format, {"auto", "tum", "icl", "flsea", "folder"},
-             "Forces the layout instead of detecting it (detection tries icl, tum, flsea, folder in that "
-             "order). Same as `--format`.");
+    t.choice("Dataset.format", &D::format, {"auto", "tum", "icl", "flsea", "folder", "euroc", "stereo"},
+             "Forces the layout instead of detecting it (detection tries icl, tum, flsea, folder, euroc, stereo "
+             "in that order). Same as `--format`.");
     t.text("Dataset.associations", &D::associations, "path",
            "`tum` only: an ORB-SLAM2 associations file (`t_rgb rgb t_depth depth`), relative to the dataset "
            "root or absolute, used instead of rgb.txt/depth.txt.");
@@ -116,7 +136,7 @@ std::string detect_dataset_format(const std::string& path) {
   if (!fs::is_directory(path)) throw IoError(fmt::format("dataset '{}' is not a folder", path));
   DatasetOptions o;
   for (const char* f : kDetectOrder)
-    if (try_format(f, path, o)) return f;
+    if (try_layout(f, path, o)) return f;
   throw IoError(fmt::format("'{}' is not a dataset seamesh knows; looked for {}", path, kLookedFor));
 }
 
@@ -126,19 +146,24 @@ std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOpti
   std::optional<DatasetLayout> L;
   if (o.format == "auto") {
     for (const char* f : kDetectOrder)
-      if ((L = try_format(f, path, o))) break;
+      if ((L = try_layout(f, path, o))) break;
     if (!L) throw IoError(fmt::format("'{}' is not a dataset seamesh knows; looked for {}", path, kLookedFor));
   } else {
-    L = try_format(o.format, path, o);
+    L = try_layout(o.format, path, o);
     if (!L) throw IoError(fmt::format("'{}' does not have the {} layout; looked for {}", path, o.format, kLookedFor));
   }
   if (L->frames.empty()) throw IoError(fmt::format("dataset '{}' holds no frames", path));
   auto ds = std::make_unique<ListDataset>(std::move(*L));
   const RgbdFrame first = ds->load(0);
+  if (!ds->has_depth()) {
+    spdlog::info("dataset '{}': {} layout, {} stereo pairs, {}x{}{}", ds->root(), ds->format(), ds->size(),
+                 first.color.cols, first.color.rows, ds->ground_truth() ? ", with ground truth" : "");
+    return ds;
+  }
   const double med = median_depth_m(first.depth_m);
-  spdlog::info("dataset '{}': {} layout, {} frames, {}x{}, first frame median depth {:.3f} m{}", ds->root(),
-               ds->format(), ds->size(), first.color.cols, first.color.rows, med,
-               ds->ground_truth() ? ", with ground truth" : "");
+  spdlog::info("dataset '{}': {} layout, {} frames{}, {}x{}, first frame median depth {:.3f} m{}", ds->root(),
+               ds->format(), ds->size(), ds->has_right() ? " (stereo pairs with depth)" : "", first.color.cols,
+               first.color.rows, med, ds->ground_truth() ? ", with ground truth" : "");
   if (!std::isfinite(med))
     spdlog::warn("dataset '{}': the first frame ({}) has no valid depth", ds->root(), first.depth_path);
   else if (med < 0.1 || med > 20.0)

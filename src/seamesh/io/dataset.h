@@ -17,6 +17,17 @@
 //   folder rgb/ (or color/) and depth/ with the same number of images, paired
 //          in sorted order; stamps = index / fps. Depth: 16-bit PNG /
 //          depth_factor, or float TIFF/EXR in metres.
+// Stereo layouts (frames carry `right`; depth comes from the pair in the
+// pipeline):
+//   euroc  EuRoC MAV: [mav0/]cam0/data.csv + cam0/data/<t_ns>.png and the
+//          same for cam1, paired by equal stamp (ns). No depth.
+//   stereo left/ + right/ with the same number of images, paired in sorted
+//          order; optional depth/ (ground truth for `eval depth`) paired
+//          the same way, optional times.txt (one stamp per line, seconds;
+//          else index / fps) and groundtruth.txt (TUM).
+// A tum or folder layout with a right/ folder holding an image of each
+// colour image's name (seamesh synth --stereo) is an RGB-D and a stereo
+// dataset at once.
 #include <memory>
 #include <optional>
 #include <string>
@@ -31,7 +42,7 @@
 namespace seamesh {
 
 struct DatasetOptions {
-  // "auto", "tum", "icl", "flsea" or "folder".
+  // "auto", "tum", "icl", "flsea", "folder", "euroc" or "stereo".
   std::string format = "auto";
   // Optional ORB-SLAM2-style associations file (TUM layout).
   std::string associations;
@@ -76,6 +87,10 @@ class Dataset {
   // The camera of formats with one published camera (icl); nullopt otherwise
   // (FLSea intrinsics differ per dive: settings/flsea_canyons.yaml).
   virtual std::optional<PinholeCamera> default_camera() const { return std::nullopt; }
+  // Whether frames carry a right image (a stereo pair).
+  virtual bool has_right() const { return false; }
+  // Whether frames carry depth from the dataset (a sensor's or ground truth).
+  virtual bool has_depth() const { return true; }
 };
 
 // Detects (or uses options.format) and opens a dataset. Loads the first

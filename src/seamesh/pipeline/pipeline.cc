@@ -13,6 +13,7 @@
 
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/stats.h"
 #include "seamesh/core/thread_priority.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/map_size.h"
@@ -22,6 +23,7 @@
 #include "seamesh/pipeline/bounded_queue.h"
 #include "seamesh/pipeline/run_outputs.h"
 #include "seamesh/pipeline/settings_reference.h"
+#include "seamesh/pipeline/stereo_stage.h"
 #include "seamesh/render/rasterizer.h"
 #include "seamesh/core/rolling_shutter.h"
 #include "seamesh/report/report.h"
@@ -48,6 +50,7 @@ struct Enhanced {
   cv::Mat track_color;  // the tracker's image (TrackImageMaker)
   Stopwatch since_arrival;
   double enhance_ms = 0, track_gain = 1, track_lo = 0;
+  double stereo_ms = -1;  // stereo depth of the frame (part of enhance_ms); -1: none
   int queue_depth = 0;  // frames waiting for enhancement behind this one
 };
 
@@ -105,6 +108,7 @@ class Runner {
         track_image_(read_track_image_options(settings), enhance_opts_.method),
         tracker_(cam, read_tracking_options(settings), o.realtime),
         mapper_(cam, pipeline_mapping_options(settings)) {
+    stereo_ = make_stereo_stage(ds, cam, settings);
     report_unused_keys(settings, "run");
     ensure_directory(out_);
     settings.write_effective((fs::path(out_) / "settings.yaml").string());
@@ -216,6 +220,13 @@ class Runner {
     e.since_arrival = d.since_arrival;
     e.queue_depth = queue_depth;
     Stopwatch sw;
+    if (stereo_) {
+      // Depth from the pair comes first: the physical enhancement needs it.
+      StereoDepthResult sd = stereo_->compute(e.frame.color, e.frame.right);
+      e.frame.color = sd.left_rect;
+      e.frame.depth_m = sd.depth_m;
+      e.stereo_ms = sw.elapsed_ms();
+    }
     e.enhanced = enhancer_->enhance(e.frame.color, e.frame.depth_m);
     e.track_color = track_image_.make(e.frame.color, e.enhanced);
     e.enhance_ms = sw.elapsed_ms();
@@ -249,6 +260,10 @@ class Runner {
     rec.stamp_s = f.stamp_s;
     rec.queue_depth = e.queue_depth;
     rec.enhance_ms = e.enhance_ms;
+    if (e.stereo_ms >= 0) {
+      std::lock_guard<std::mutex> lock(records_mutex_);  // a checkpoint may be reading them
+      stereo_ms_.push_back(e.stereo_ms);
+    }
     rec.track_gain = e.track_gain;
     rec.track_lo = e.track_lo;
     RgbdFrame tf = f;
@@ -507,9 +522,11 @@ class Runner {
     // A snapshot of the frame records: in real-time mode the tracking thread
     // goes on while a checkpoint is written.
     std::vector<FrameRecord> records;
+    std::vector<double> stereo_ms;
     {
       std::lock_guard<std::mutex> lock(records_mutex_);
       records = records_;
+      stereo_ms = stereo_ms_;
     }
     std::stable_sort(records.begin(), records.end(),
                      [](const FrameRecord& a, const FrameRecord& b) { return a.frame < b.frame; });
@@ -527,6 +544,7 @@ class Runner {
     summary_.vertices = paths.vertices;
     summary_.triangles = paths.triangles;
     summarise_records(records, &summary_);
+    summary_.median_stereo_ms = stereo_ms.empty() ? 0.0 : median(stereo_ms);
     if (!final_write) return;
 
     Trajectory gt_aligned;
@@ -579,6 +597,8 @@ class Runner {
   std::string write_dir_;  // where write_outputs() writes before the commit
   const std::atomic<bool>* stop_;
   EnhanceOptions enhance_opts_;
+  std::unique_ptr<StereoDepth> stereo_;  // null: the dataset's depth
+  std::vector<double> stereo_ms_;        // per frame; under records_mutex_
   std::unique_ptr<Enhancer> enhancer_;
   TrackImageMaker track_image_;
   Tracker tracker_;
@@ -641,6 +661,8 @@ std::string format_summary(const RunSummary& s) {
                      s.p99_latency_ms);
   out += fmt::format("  median ms/frame  enhance {:.2f}  track {:.2f}  map {:.2f}  total {:.2f}\n", s.median_enhance_ms,
                      s.median_track_ms, s.median_map_ms, s.median_total_ms);
+  if (s.median_stereo_ms > 0)
+    out += fmt::format("  stereo depth     {:.2f} ms median per frame (part of enhance)\n", s.median_stereo_ms);
   if (s.ate)
     out += fmt::format("  ATE (SE3)        rmse {:.4f} m  mean {:.4f}  median {:.4f}  ({} poses)\n", s.ate->stats.rmse,
                        s.ate->stats.mean, s.ate->stats.median, s.ate->matched);

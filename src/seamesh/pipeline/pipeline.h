@@ -34,6 +34,7 @@ struct RunSummary {
   int keyframes = 0;
   size_t vertices = 0, triangles = 0;
   double median_enhance_ms = 0, median_track_ms = 0, median_map_ms = 0, median_total_ms = 0;
+  double median_stereo_ms = 0;  // stereo depth (part of enhance); 0 on RGB-D runs
   double median_inliers = 0;
   // Frame arrival to pose, ms, over the tracked frames.
   double median_latency_ms = 0, p99_latency_ms = 0;  // map inliers of the tracked frames (how well features hold)

@@ -136,6 +136,7 @@ void write_summary_json(const std::string& path, const RunSummary& s, const RunC
                     {"track", s.median_track_ms},
                     {"map", s.median_map_ms},
                     {"total", s.median_total_ms}};
+  if (s.median_stereo_ms > 0) j["median_ms"]["stereo_depth"] = s.median_stereo_ms;
   j["median_inliers"] = s.median_inliers;
   j["wall_s"] = s.wall_s;
   if (s.ate) {

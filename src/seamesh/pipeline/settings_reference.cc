@@ -11,6 +11,8 @@
 #include "seamesh/io/dataset.h"
 #include "seamesh/mapping/mapping_options.h"
 #include "seamesh/pipeline/pipeline_options.h"
+#include "seamesh/stereo/rectification.h"
+#include "seamesh/stereo/stereo_options.h"
 #include "seamesh/synth/synth_options.h"
 #include "seamesh/tracking/tracker.h"
 #include "seamesh/water/enhancer.h"
@@ -114,7 +116,10 @@ std::vector<OptionSection> settings_reference() {
   OptionSection enhance = enhance_option_table().section();
   for (const auto& o : track_image_option_table().section().options) enhance.options.push_back(o);
 
-  return {camera, enhance, tracking_option_table().section(), mapping_option_table().section(),
+  OptionSection stereo = stereo_option_table().section();
+  for (const auto& o : stereo_calibration_option_docs()) stereo.options.push_back(o);
+
+  return {camera, enhance, stereo, tracking_option_table().section(), mapping_option_table().section(),
           pipeline_option_table().section(), synth_option_table().section()};
 }
 
@@ -128,6 +133,8 @@ void check_all_settings(const Settings& s) {
   read_mapping_options(s);
   read_pipeline_options(s);
   read_synth_options(s);
+  read_stereo_options(s);
+  read_orbslam_stereo_calibration(s);
 }
 
 }  // namespace seamesh

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
@@ -91,7 +92,35 @@ RenderResult SynthSequence::render_exact(size_t i) const {
   return impl_->renderer->render(impl_->camera, T_world_cam(i));
 }
 
-RgbdFrame SynthSequence::frame(size_t i, cv::Mat* clean_bgr) const {
+Pose SynthSequence::T_left_right() const {
+  Pose T = Pose::Identity();
+  T.translation().x() = impl_->o.stereo_baseline_m;
+  return T;
+}
+
+namespace {
+
+// What the water does to a rendering seen from `r`'s camera; open water
+// (nothing rendered) is far away: full veiling light.
+#ifdef SEAMESH_HAVE_WATER
+cv::Mat degrade_rendering(const cv::Mat& clean, const RenderResult& r, const WaterParams& water, double max_depth_m,
+                          uint64_t seed) {
+  cv::Mat range = r.depth_m.clone();
+  range.setTo(cv::Scalar(3.0 * max_depth_m), r.mask == 0);
+  return degrade_image(clean, range, water, seed);
+}
+#endif
+
+cv::Mat blurred(const cv::Mat& color, double sigma) {
+  if (sigma <= 0) return color;
+  cv::Mat out;
+  cv::GaussianBlur(color, out, cv::Size(0, 0), sigma);
+  return out;
+}
+
+}  // namespace
+
+RgbdFrame SynthSequence::frame(size_t i, cv::Mat* clean_bgr, cv::Mat* disparity_px) const {
   const Impl& m = *impl_;
   RenderResult r = render_exact(i);
   RgbdFrame f;
@@ -100,11 +129,7 @@ RgbdFrame SynthSequence::frame(size_t i, cv::Mat* clean_bgr) const {
   f.depth_stamp_s = f.stamp_s;  // rendered together
   f.color_path = fmt::format("synth:rgb/{:.6f}.png", f.stamp_s);
   f.depth_path = fmt::format("synth:depth/{:.6f}.png", f.stamp_s);
-  cv::Mat clean;
-  if (m.o.blur_sigma_px > 0)
-    cv::GaussianBlur(r.color, clean, cv::Size(0, 0), m.o.blur_sigma_px);
-  else
-    clean = r.color;
+  const cv::Mat clean = blurred(r.color, m.o.blur_sigma_px);
   // Depth as the sensor reports it: range-limited and quantised like the PNG.
   f.depth_m = cv::Mat(r.depth_m.size(), CV_32F);
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -117,18 +142,36 @@ RgbdFrame SynthSequence::frame(size_t i, cv::Mat* clean_bgr) const {
       dst[x] = d > 0 && d <= max_d ? (float)(std::lround(d * kSynthDepthFactor) / kSynthDepthFactor) : nan;
     }
   }
+  const bool stereo = m.o.stereo_baseline_m > 0;
+  cv::Mat right_clean;
+  RenderResult rr;
+  if (stereo) {
+    rr = impl_->renderer->render(impl_->camera, T_world_cam(i) * T_left_right());
+    right_clean = blurred(rr.color, m.o.blur_sigma_px);
+    f.right_path = fmt::format("synth:right/{:.6f}.png", f.stamp_s);
+  }
   if (m.o.water == "none") {
     f.color = clean;
+    if (stereo) f.right = right_clean;
   } else {
 #ifdef SEAMESH_HAVE_WATER
-    // The water sees the true range, also beyond the sensor's; open water
-    // (nothing rendered) is far away: full veiling light.
-    cv::Mat range = r.depth_m.clone();
-    range.setTo(cv::Scalar(3.0 * m.o.max_depth_m), r.mask == 0);
-    f.color = degrade_image(clean, range, m.water, synth::Rng::mix(m.o.seed * 0x9E3779B97F4A7C15ull + i + 1));
+    // The water sees the true range, also beyond the sensor's.
+    const uint64_t seed = synth::Rng::mix(m.o.seed * 0x9E3779B97F4A7C15ull + i + 1);
+    f.color = degrade_rendering(clean, r, m.water, m.o.max_depth_m, seed);
+    if (stereo) f.right = degrade_rendering(right_clean, rr, m.water, m.o.max_depth_m, synth::Rng::mix(seed ^ 0x52494748ull));
 #else
     throw Error("synth: water degradation needs the water library, which this build lacks");
 #endif
+  }
+  if (disparity_px && stereo) {
+    const double bf = m.o.fx * m.o.stereo_baseline_m;
+    *disparity_px = cv::Mat(r.depth_m.size(), CV_32F);
+    for (int y = 0; y < r.depth_m.rows; ++y) {
+      const float* z = r.depth_m.ptr<float>(y);
+      const float* q = f.depth_m.ptr<float>(y);
+      float* d = disparity_px->ptr<float>(y);
+      for (int x = 0; x < r.depth_m.cols; ++x) d[x] = std::isnan(q[x]) ? nan : (float)(bf / z[x]);
+    }
   }
   if (clean_bgr) *clean_bgr = clean;
   return f;
@@ -137,6 +180,14 @@ RgbdFrame SynthSequence::frame(size_t i, cv::Mat* clean_bgr) const {
 namespace {
 
 std::string stamp_str(double s) { return fmt::format("{:.6f}", s); }
+
+// A CV_32FC1 image as a float TIFF, atomically.
+void write_float_tiff(const std::string& path, const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  if (image.type() != CV_32FC1 || !cv::imencode(".tiff", image, bytes))
+    throw IoError(fmt::format("cannot encode '{}' as a float TIFF", path));
+  write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
+}
 
 void prepare_out_dir(const std::string& out_dir) {
   std::error_code ec;
@@ -151,7 +202,7 @@ void prepare_out_dir(const std::string& out_dir) {
       if (!ours)
         throw IoError(fmt::format(
             "synth: output folder '{}' is not empty and holds no previous synth output; choose another --out", out_dir));
-      for (const char* sub : {"rgb", "depth", "rgb_clean"}) fs::remove_all(fs::path(out_dir) / sub, ec);
+      for (const char* sub : {"rgb", "depth", "rgb_clean", "right", "disparity"}) fs::remove_all(fs::path(out_dir) / sub, ec);
       for (const char* file : {"rgb.txt", "depth.txt", "associations.txt", "groundtruth.txt", "markers.csv",
                                "water.yaml", "scene_preview.png", "settings.yaml"})
         fs::remove(fs::path(out_dir) / file, ec);
@@ -175,7 +226,14 @@ std::string settings_yaml(const SynthOptions& o, const synth::SynthScene& scene)
                    o.cx_px(), o.cy_px());
   s << "Camera.k1: 0.0\nCamera.k2: 0.0\nCamera.p1: 0.0\nCamera.p2: 0.0\nCamera.k3: 0.0\n";
   s << fmt::format("Camera.width: {}\nCamera.height: {}\nCamera.fps: {:.6f}\n", o.width, o.height, o.fps);
-  s << "Camera.bf: 40.0\nCamera.RGB: 1\nThDepth: 40.0\n";
+  if (o.stereo_baseline_m > 0) {
+    s << fmt::format("# Stereo: right camera {} m along x (rectified); Camera.bf = fx x baseline.\n",
+                     o.stereo_baseline_m);
+    s << fmt::format("Camera.bf: {:.6f}\nStereoDepth.enable: \"on\"\n", o.fx * o.stereo_baseline_m);
+  } else {
+    s << "Camera.bf: 40.0\n";
+  }
+  s << "Camera.RGB: 1\nThDepth: 40.0\n";
   s << fmt::format("DepthMapFactor: {:.1f}\n", kSynthDepthFactor);
   s << "ORBextractor.nFeatures: 1000\nORBextractor.scaleFactor: 1.2\nORBextractor.nLevels: 8\n";
   s << "ORBextractor.iniThFAST: 20\nORBextractor.minThFAST: 7\n";
@@ -191,6 +249,11 @@ SynthSummary generate_sequence(const SynthOptions& options, const std::string& o
   prepare_out_dir(out_dir);
   const bool clean_too = write_clean && options.water != "none";
   if (clean_too) ensure_directory(out_dir + "/rgb_clean");
+  const bool stereo = options.stereo_baseline_m > 0;
+  if (stereo) {
+    ensure_directory(out_dir + "/right");
+    ensure_directory(out_dir + "/disparity");
+  }
   const size_t n = seq.size();
   std::vector<std::string> stamps(n);
   for (size_t i = 0; i < n; ++i) stamps[i] = stamp_str(seq.stamp_s(i));
@@ -205,8 +268,8 @@ SynthSummary generate_sequence(const SynthOptions& options, const std::string& o
       const size_t i = next.fetch_add(1);
       if (i >= n) return;
       try {
-        cv::Mat clean;
-        const RgbdFrame f = seq.frame(i, clean_too ? &clean : nullptr);
+        cv::Mat clean, disparity;
+        const RgbdFrame f = seq.frame(i, clean_too ? &clean : nullptr, stereo ? &disparity : nullptr);
         cv::Mat depth16(f.depth_m.size(), CV_16U);
         for (int y = 0; y < f.depth_m.rows; ++y) {
           const float* d = f.depth_m.ptr<float>(y);
@@ -217,6 +280,11 @@ SynthSummary generate_sequence(const SynthOptions& options, const std::string& o
         write_png(out_dir + "/rgb/" + stamps[i] + ".png", f.color);
         write_png(out_dir + "/depth/" + stamps[i] + ".png", depth16);
         if (clean_too) write_png(out_dir + "/rgb_clean/" + stamps[i] + ".png", clean);
+        if (stereo) {
+          write_png(out_dir + "/right/" + stamps[i] + ".png", f.right);
+          disparity.setTo(0.0f, disparity != disparity);  // NaN -> 0 = none
+          write_float_tiff(out_dir + "/disparity/" + stamps[i] + ".tiff", disparity);
+        }
       } catch (...) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();

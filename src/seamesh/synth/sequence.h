@@ -46,10 +46,15 @@ class SynthSequence {
   // quantisation (what the geometry tests compare against).
   RenderResult render_exact(size_t i) const;
   // Frame i as written to disk: colour BGR8 (degraded when options.water is
-  // set), depth_m CV_32F metres with NaN for none. When clean_bgr is given it
-  // receives the blurred colour before the water. Thread-safe; throws Error
-  // when i >= size().
-  RgbdFrame frame(size_t i, cv::Mat* clean_bgr = nullptr) const;
+  // set), depth_m CV_32F metres with NaN for none, and with a stereo
+  // baseline the right image (rendered and degraded the same way, its own
+  // noise). When clean_bgr is given it receives the blurred colour before
+  // the water; when disparity_px is given (stereo only) the exact disparity
+  // fx x baseline / z of the unquantised depth, NaN where depth_m has none.
+  // Thread-safe; throws Error when i >= size().
+  RgbdFrame frame(size_t i, cv::Mat* clean_bgr = nullptr, cv::Mat* disparity_px = nullptr) const;
+  // T_left_right of the stereo pair (identity rotation, baseline along x).
+  Pose T_left_right() const;
 
  private:
   struct Impl;
@@ -73,6 +78,11 @@ struct SynthSummary {
 //   markers.csv (each marker's label and pose), water.yaml (with a water type),
 //   scene_preview.png (the whole scene from an oblique viewpoint),
 //   and with write_clean, rgb_clean/<stamp>.png (the colour before the water).
+//   With options.stereo_baseline_m > 0 also right/<stamp>.png (the right
+//   camera) and disparity/<stamp>.tiff (float32 px, exact, 0 = none), and
+//   settings.yaml gets Camera.bf = fx x baseline and StereoDepth.enable: on
+//   (the dive runs on stereo depth; --set StereoDepth.enable=off gives the
+//   same dive with the rendered depth).
 // Stamps carry 6 decimals. Frames are rendered on options.threads threads;
 // the bytes written do not depend on the thread count. An out_dir holding a
 // previous synth output is replaced; any other non-empty folder is refused.

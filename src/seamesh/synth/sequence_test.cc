@@ -1,5 +1,6 @@
 #include "seamesh/synth/sequence.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -277,6 +278,66 @@ TEST(SynthSequence, WaterDegradesColourNotGeometry) {
   EXPECT_LT(mb[2] / (mb[0] + mb[1] + mb[2]), ma[2] / (ma[0] + ma[1] + ma[2]));
 }
 #endif
+
+}  // namespace
+}  // namespace seamesh
+
+namespace seamesh {
+namespace {
+
+TEST(SynthStereo, RightCameraMatchesTheLeftThroughTheTrueDisparity) {
+  SynthOptions o = small_options();
+  o.frames = 3;
+  o.stereo_baseline_m = 0.12;
+  o.blur_sigma_px = 0;
+  const SynthSequence seq(o);
+  cv::Mat disparity;
+  const RgbdFrame f = seq.frame(1, nullptr, &disparity);
+  ASSERT_EQ(f.right.size(), f.color.size());
+  ASSERT_EQ(disparity.type(), CV_32FC1);
+  EXPECT_GT(cv::norm(f.color, f.right, cv::NORM_L1), 0.0);
+  // disparity = fx b / z, where depth has a value; NaN where it has none.
+  size_t n = 0, same = 0;
+  for (int y = 0; y < f.color.rows; ++y)
+    for (int x = 0; x < f.color.cols; ++x) {
+      const float z = f.depth_m.at<float>(y, x), d = disparity.at<float>(y, x);
+      if (std::isnan(z)) {
+        EXPECT_TRUE(std::isnan(d));
+        continue;
+      }
+      EXPECT_NEAR(d, o.fx * 0.12 / z, 1e-3 * d);
+      // The left pixel is seen at x - d in the right image (whole pixels:
+      // most of the seabed's texture agrees within a few grey levels).
+      const int xr = (int)std::lround(x - d);
+      if (xr < 0) continue;
+      ++n;
+      const cv::Vec3b a = f.color.at<cv::Vec3b>(y, x), b = f.right.at<cv::Vec3b>(y, xr);
+      if (std::abs(a[1] - b[1]) <= 12) ++same;
+    }
+  ASSERT_GT(n, 1000u);
+  EXPECT_GT((double)same / n, 0.8);
+  // The right camera sits baseline metres along the left one's x axis.
+  EXPECT_NEAR(seq.T_left_right().translation().x(), 0.12, 1e-12);
+}
+
+TEST(SynthStereo, WritesRightImagesDisparityAndStereoSettings) {
+  SynthOptions o = small_options();
+  o.frames = 2;
+  o.stereo_baseline_m = 0.1;
+  const std::string dir = testing::make_temp_dir("synth_stereo");
+  generate_sequence(o, dir);
+  auto ds = open_dataset(dir);
+  EXPECT_TRUE(ds->has_right());
+  EXPECT_TRUE(ds->has_depth());
+  const RgbdFrame f = ds->load(1);
+  EXPECT_EQ(f.right.size(), f.color.size());
+  const cv::Mat disp = cv::imread(dir + "/disparity/" + fmt::format("{:.6f}", ds->stamp_s(1)) + ".tiff",
+                                  cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(disp.type(), CV_32FC1);
+  const Settings s = Settings::load(dir + "/settings.yaml");
+  EXPECT_NEAR(s.get_double("Camera.bf"), o.fx * 0.1, 1e-6);
+  EXPECT_EQ(s.get_string("StereoDepth.enable"), "on");
+}
 
 }  // namespace
 }  // namespace seamesh

@@ -69,6 +69,10 @@ OptionTable<S> make_table() {
   t.real("Synth.blur_sigma_px", &S::blur_sigma_px, R::closed(0, 5), "px",
          "Gaussian blur of the rendered colour (the optics' point spread, so silhouettes are not aliased); 0 = "
          "none.");
+  t.real("Synth.stereo_baseline_m", &S::stereo_baseline_m, R::closed(0, 2), "m",
+         "Renders a right camera this far along the left camera's x axis as well (an ideal rectified pair): "
+         "right/, exact disparity/ and Camera.bf = fx x baseline in settings.yaml; 0 = none. Same as "
+         "`--stereo`.");
   t.text("Synth.water", &S::water, "-",
          "`none`, or a Jerlov type (I IA IB II III 1 3 5 7 9): degrades the colour images and writes water.yaml.")
       .rule("none, I, IA, IB, II, III, 1, 3, 5, 7 or 9");

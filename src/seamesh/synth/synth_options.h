@@ -64,6 +64,10 @@ struct SynthOptions {
   // point spread so silhouettes are not aliased; 0 = none.
   double blur_sigma_px = 0.6;
 
+  // Stereo: the right camera's offset along the left camera's x axis, m
+  // (a rectified pair, bf = fx x baseline); 0 = no right camera.
+  double stereo_baseline_m = 0.0;
+
   // Water: "none" (clean) or a Jerlov type accepted by water_preset()
   // (I IA IB II III 1 3 5 7 9), applied with degrade_image().
   std::string water = "none";

@@ -1,0 +1,61 @@
+#include "seamesh/pipeline/stereo_stage.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "seamesh/core/error.h"
+#include "seamesh/stereo/rectification.h"
+#include "seamesh/tracking/tracker.h"
+
+namespace fs = std::filesystem;
+
+namespace seamesh {
+namespace {
+
+bool near(double a, double b, double rel) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
+
+std::optional<StereoCalibration> read_calibration(const StereoOptions& o, const PinholeCamera& cam, const Settings& s) {
+  if (o.calibration.empty()) return read_orbslam_stereo_calibration(s);
+  fs::path p(o.calibration);
+  if (p.is_relative() && !fs::exists(p)) p = fs::path(s.source()).parent_path() / p;
+  return read_opencv_stereo_calibration(p.string(), cv::Size(cam.width(), cam.height()));
+}
+
+}  // namespace
+
+std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeCamera& cam, const Settings& s) {
+  const StereoOptions o = read_stereo_options(s);
+  if (o.enable == "off" || (o.enable == "auto" && (!ds.has_right() || ds.has_depth()))) return nullptr;
+  if (!ds.has_right())
+    throw SettingsError(fmt::format("settings '{}': StereoDepth.enable is on but dataset '{}' ({} layout) has no right "
+                                    "images",
+                                    s.source(), ds.root(), ds.format()));
+  const auto calib = read_calibration(o, cam, s);
+  if (!s.has("Camera.bf"))
+    throw SettingsError(fmt::format("settings '{}': stereo depth needs key 'Camera.bf' (baseline x fx of the "
+                                    "rectified pair, px m, as in ORB-SLAM2's stereo settings)",
+                                    s.source()));
+  const double bf = read_tracking_options(s).bf;  // Camera.bf: the tracker's close/far logic reads it too
+  if (calib) {
+    const PinholeCamera r = calib->rectified_camera();
+    if (!near(r.fx(), cam.fx(), 1e-3) || !near(r.fy(), cam.fy(), 1e-3) || std::abs(r.cx() - cam.cx()) > 0.5 ||
+        std::abs(r.cy() - cam.cy()) > 0.5 || r.width() != cam.width() || r.height() != cam.height())
+      throw SettingsError(fmt::format(
+          "settings '{}': Camera.* must be the rectified left camera (fx {:.6f} fy {:.6f} cx {:.6f} cy {:.6f}, {}x{}), "
+          "got {}",
+          s.source(), r.fx(), r.fy(), r.cx(), r.cy(), r.width(), r.height(), cam.describe()));
+    if (s.has("Camera.bf") && !near(bf, calib->bf(), 1e-3))
+      throw SettingsError(fmt::format("settings '{}': key 'Camera.bf' is {} but the calibration's rectified pair has "
+                                      "bf {:.6f}",
+                                      s.source(), bf, calib->bf()));
+  }
+  spdlog::info("stereo depth: {} on {} pairs, bf {:.3f} px m ({}), {} disparities from {}, matching at 1/{}", o.matcher,
+               calib ? "raw (rectified once, maps cached)" : "rectified", bf,
+               "Camera.bf", o.num_disparities, o.min_disparity, o.downscale);
+  return std::make_unique<StereoDepth>(o, bf, calib);
+}
+
+}  // namespace seamesh

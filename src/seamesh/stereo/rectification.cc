@@ -1,0 +1,148 @@
+#include "seamesh/stereo/rectification.h"
+
+#include <fmt/format.h>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "seamesh/core/error.h"
+
+namespace seamesh {
+namespace {
+
+cv::Mat to_mat(const std::vector<double>& v, int rows, int cols) { return cv::Mat(v, true).reshape(1, rows).clone(); }
+
+bool valid_distortion_count(size_t n) { return n == 4 || n == 5 || n == 8 || n == 12 || n == 14; }
+
+StereoCameraCalibration read_side(const Settings& s, const std::string& side) {
+  StereoCameraCalibration c;
+  c.K = to_mat(s.get_matrix(side + ".K", 3, 3), 3, 3);
+  const std::vector<double> d = s.get_matrix(side + ".D", 0, 0);
+  if (!valid_distortion_count(d.size()))
+    throw SettingsError(fmt::format("settings '{}': key '{}.D' holds {} coefficients; expected 4, 5, 8, 12 or 14",
+                                    s.source(), side, d.size()));
+  c.D = to_mat(d, 1, (int)d.size());
+  c.R = to_mat(s.get_matrix(side + ".R", 3, 3), 3, 3);
+  c.P = to_mat(s.get_matrix(side + ".P", 3, 4), 3, 4);
+  return c;
+}
+
+}  // namespace
+
+PinholeCamera StereoCalibration::rectified_camera() const {
+  const cv::Mat& P = left.P;
+  return PinholeCamera(size.width, size.height, P.at<double>(0, 0), P.at<double>(1, 1), P.at<double>(0, 2),
+                       P.at<double>(1, 2));
+}
+
+double StereoCalibration::bf() const { return -right.P.at<double>(0, 3); }
+
+std::optional<StereoCalibration> read_orbslam_stereo_calibration(const Settings& s) {
+  if (!s.has("LEFT.K")) return std::nullopt;
+  StereoCalibration c;
+  const int w = s.get_int("LEFT.width", 1, 100000), h = s.get_int("LEFT.height", 1, 100000);
+  const int rw = s.get_int("RIGHT.width", 1, 100000), rh = s.get_int("RIGHT.height", 1, 100000);
+  if (rw != w || rh != h)
+    throw SettingsError(fmt::format("settings '{}': LEFT is {}x{} but RIGHT is {}x{}; the cameras must match",
+                                    s.source(), w, h, rw, rh));
+  c.size = cv::Size(w, h);
+  c.left = read_side(s, "LEFT");
+  c.right = read_side(s, "RIGHT");
+  if (!(c.bf() > 0))
+    throw SettingsError(fmt::format("settings '{}': key 'RIGHT.P' must hold -bf (< 0) at row 0, column 3, got {}",
+                                    s.source(), c.right.P.at<double>(0, 3)));
+  return c;
+}
+
+StereoCalibration read_opencv_stereo_calibration(const std::string& path, cv::Size size) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ))
+      throw IoError(fmt::format("stereo calibration '{}' cannot be opened", path));
+  } catch (const cv::Exception& e) {
+    throw IoError(fmt::format("stereo calibration '{}' does not parse: {}", path, e.msg));
+  }
+  auto read = [&](std::initializer_list<const char*> names, int rows, int cols, bool required) {
+    for (const char* n : names) {
+      cv::Mat m;
+      if (fs[n].empty()) continue;
+      try {
+        fs[n] >> m;
+      } catch (const cv::Exception& e) {
+        throw IoError(fmt::format("stereo calibration '{}': key '{}' is not a matrix: {}", path, n, e.msg));
+      }
+      m.convertTo(m, CV_64F);
+      if ((rows > 0 && m.rows != rows) || (cols > 0 && m.cols != cols))
+        throw IoError(fmt::format("stereo calibration '{}': key '{}' is {}x{}, expected {}x{}", path, n, m.rows,
+                                  m.cols, rows, cols));
+      return m;
+    }
+    if (required)
+      throw IoError(fmt::format("stereo calibration '{}': key '{}' is missing", path, *names.begin()));
+    return cv::Mat();
+  };
+  StereoCalibration c;
+  if (!fs["image_width"].empty() && !fs["image_height"].empty())
+    size = cv::Size((int)fs["image_width"], (int)fs["image_height"]);
+  if (size.width <= 0 || size.height <= 0)
+    throw IoError(fmt::format("stereo calibration '{}': no image size (image_width / image_height)", path));
+  c.size = size;
+  c.left.K = read({"K1", "M1", "cameraMatrix1"}, 3, 3, true);
+  c.left.D = read({"D1", "distCoeffs1"}, 0, 0, true).reshape(1, 1);
+  c.right.K = read({"K2", "M2", "cameraMatrix2"}, 3, 3, true);
+  c.right.D = read({"D2", "distCoeffs2"}, 0, 0, true).reshape(1, 1);
+  for (const cv::Mat* d : {&c.left.D, &c.right.D})
+    if (!valid_distortion_count(d->total()))
+      throw IoError(fmt::format("stereo calibration '{}': distortion holds {} coefficients", path, d->total()));
+  c.left.R = read({"R1"}, 3, 3, false);
+  c.right.R = read({"R2"}, 3, 3, false);
+  c.left.P = read({"P1"}, 3, 4, false);
+  c.right.P = read({"P2"}, 3, 4, false);
+  if (c.left.R.empty() || c.right.R.empty() || c.left.P.empty() || c.right.P.empty()) {
+    const cv::Mat R = read({"R"}, 3, 3, true), T = read({"T"}, 0, 0, true).reshape(1, 3);
+    cv::Mat Q;
+    cv::stereoRectify(c.left.K, c.left.D, c.right.K, c.right.D, size, R, T, c.left.R, c.right.R, c.left.P,
+                      c.right.P, Q, cv::CALIB_ZERO_DISPARITY, 0.0);
+  }
+  if (!(c.bf() > 0))
+    throw IoError(fmt::format("stereo calibration '{}': the right camera is not to the right of the left one "
+                              "(P2(0,3) = {}); swap the cameras",
+                              path, c.right.P.at<double>(0, 3)));
+  return c;
+}
+
+std::vector<OptionDoc> stereo_calibration_option_docs() {
+  std::vector<OptionDoc> out;
+  for (const char* side : {"LEFT", "RIGHT"}) {
+    const std::string S = side;
+    const std::string cam = S == "LEFT" ? "left" : "right";
+    out.push_back({S + ".width", "int", "", "at least 1", "px",
+                   "ORB-SLAM2 stereo rectification: the " + cam + " raw image width (with LEFT.K given).", {}});
+    out.push_back({S + ".height", "int", "", "at least 1", "px", "The " + cam + " raw image height.", {}});
+    out.push_back({S + ".K", "matrix", "", "3x3", "px", "The " + cam + " camera's raw intrinsics.", {}});
+    out.push_back({S + ".D", "matrix", "", "1x4, 5, 8, 12 or 14", "-",
+                   "The " + cam + " camera's OpenCV distortion coefficients.", {}});
+    out.push_back({S + ".R", "matrix", "", "3x3", "-", "The " + cam + " camera's rectifying rotation.", {}});
+    out.push_back({S + ".P", "matrix", "", "3x4", "px",
+                   "The " + cam + " rectified projection" +
+                       (S == "LEFT" ? "; `Camera.fx` .. `Camera.cy` must equal its intrinsics."
+                                    : "; row 0, column 3 holds -bf (`Camera.bf`)."), {}});
+  }
+  return out;
+}
+
+StereoRectifier::StereoRectifier(const StereoCalibration& c) : size_(c.size) {
+  cv::initUndistortRectifyMap(c.left.K, c.left.D, c.left.R, c.left.P, size_, CV_16SC2, lx_, ly_);
+  cv::initUndistortRectifyMap(c.right.K, c.right.D, c.right.R, c.right.P, size_, CV_16SC2, rx_, ry_);
+}
+
+void StereoRectifier::rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_rect,
+                              cv::Mat* right_rect) const {
+  if (left.size() != size_ || right.size() != size_)
+    throw Error(fmt::format("stereo pair is {}x{} / {}x{} but the calibration is for {}x{}", left.cols, left.rows,
+                            right.cols, right.rows, size_.width, size_.height));
+  cv::remap(left, *left_rect, lx_, ly_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  cv::remap(right, *right_rect, rx_, ry_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+}
+
+}  // namespace seamesh
