@@ -115,14 +115,22 @@ void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base) {
   v = {"sgbm 5 paths", base};
   v.o.matcher = "sgbm";
   variants.push_back(v);
+  // The default once more: the machine's speed drifts when it is shared.
+  variants.push_back({"default, again", base});
   fmt::print("{:<38} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}\n", "variant", "density", "> 1 px", "within 5%",
              "median m", "median px", "ms 1thr", "cpu 1thr", "ms 2thr");
+  {
+    // A first pass that is not timed: the first frames of a process run slower.
+    StereoDepth warm(base, bf);
+    for (const auto& p : pairs) warm.compute(p.left, p.right);
+  }
   for (const auto& var : variants) {
     StereoDepth sd(var.o, bf);
     DepthErrorAccumulator acc(bf);
     std::vector<double> ms[2], cpu;
     for (int t : {1, 2}) {
       cv::setNumThreads(t);
+      sd.compute(pairs[0].left, pairs[0].right);  // warm-up: first allocations and caches
       for (const auto& p : pairs) {
         Stopwatch sw;
         const double c0 = thread_cpu_ms();
