@@ -34,7 +34,7 @@ std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeC
                                     "images",
                                     s.source(), ds.root(), ds.format()));
   const auto calib = read_calibration(o, cam, s);
-  if (!s.has("Camera.bf"))
+  if (!has_camera_bf(s))
     throw SettingsError(fmt::format("settings '{}': stereo depth needs key 'Camera.bf' (baseline x fx of the "
                                     "rectified pair, px m, as in ORB-SLAM2's stereo settings)",
                                     s.source()));
@@ -47,14 +47,14 @@ std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeC
           "settings '{}': Camera.* must be the rectified left camera (fx {:.6f} fy {:.6f} cx {:.6f} cy {:.6f}, {}x{}), "
           "got {}",
           s.source(), r.fx(), r.fy(), r.cx(), r.cy(), r.width(), r.height(), cam.describe()));
-    if (s.has("Camera.bf") && !near(bf, calib->bf(), 1e-3))
+    if (!near(bf, calib->bf(), 1e-3))
       throw SettingsError(fmt::format("settings '{}': key 'Camera.bf' is {} but the calibration's rectified pair has "
                                       "bf {:.6f}",
                                       s.source(), bf, calib->bf()));
   }
-  spdlog::info("stereo depth: {} on {} pairs, bf {:.3f} px m ({}), {} disparities from {}, matching at 1/{}", o.matcher,
-               calib ? "raw (rectified once, maps cached)" : "rectified", bf,
-               "Camera.bf", o.num_disparities, o.min_disparity, o.downscale);
+  spdlog::info("stereo depth: {} on {} pairs, bf {:.3f} px m, {} disparities from {}, matching at 1/{}", o.matcher,
+               calib ? "raw (rectified once, maps cached)" : "rectified", bf, o.num_disparities, o.min_disparity,
+               o.downscale);
   return std::make_unique<StereoDepth>(o, bf, calib);
 }
 

@@ -14,16 +14,23 @@ cv::Mat to_mat(const std::vector<double>& v, int rows, int cols) { return cv::Ma
 
 bool valid_distortion_count(size_t n) { return n == 4 || n == 5 || n == 8 || n == 12 || n == 14; }
 
-StereoCameraCalibration read_side(const Settings& s, const std::string& side) {
+// ORB-SLAM2's keys of one camera, spelled once.
+struct SideKeys {
+  const char *name, *width, *height, *K, *D, *R, *P;
+};
+const SideKeys kLeft{"left", "LEFT.width", "LEFT.height", "LEFT.K", "LEFT.D", "LEFT.R", "LEFT.P"};
+const SideKeys kRight{"right", "RIGHT.width", "RIGHT.height", "RIGHT.K", "RIGHT.D", "RIGHT.R", "RIGHT.P"};
+
+StereoCameraCalibration read_side(const Settings& s, const SideKeys& k) {
   StereoCameraCalibration c;
-  c.K = to_mat(s.get_matrix(side + ".K", 3, 3), 3, 3);
-  const std::vector<double> d = s.get_matrix(side + ".D", 0, 0);
+  c.K = to_mat(s.get_matrix(k.K, 3, 3), 3, 3);
+  const std::vector<double> d = s.get_matrix(k.D, 0, 0);
   if (!valid_distortion_count(d.size()))
-    throw SettingsError(fmt::format("settings '{}': key '{}.D' holds {} coefficients; expected 4, 5, 8, 12 or 14",
-                                    s.source(), side, d.size()));
+    throw SettingsError(fmt::format("settings '{}': key '{}' holds {} coefficients; expected 4, 5, 8, 12 or 14",
+                                    s.source(), k.D, d.size()));
   c.D = to_mat(d, 1, (int)d.size());
-  c.R = to_mat(s.get_matrix(side + ".R", 3, 3), 3, 3);
-  c.P = to_mat(s.get_matrix(side + ".P", 3, 4), 3, 4);
+  c.R = to_mat(s.get_matrix(k.R, 3, 3), 3, 3);
+  c.P = to_mat(s.get_matrix(k.P, 3, 4), 3, 4);
   return c;
 }
 
@@ -38,16 +45,16 @@ PinholeCamera StereoCalibration::rectified_camera() const {
 double StereoCalibration::bf() const { return -right.P.at<double>(0, 3); }
 
 std::optional<StereoCalibration> read_orbslam_stereo_calibration(const Settings& s) {
-  if (!s.has("LEFT.K")) return std::nullopt;
+  if (!s.has(kLeft.K)) return std::nullopt;
   StereoCalibration c;
-  const int w = s.get_int("LEFT.width", 1, 100000), h = s.get_int("LEFT.height", 1, 100000);
-  const int rw = s.get_int("RIGHT.width", 1, 100000), rh = s.get_int("RIGHT.height", 1, 100000);
+  const int w = s.get_int(kLeft.width, 1, 100000), h = s.get_int(kLeft.height, 1, 100000);
+  const int rw = s.get_int(kRight.width, 1, 100000), rh = s.get_int(kRight.height, 1, 100000);
   if (rw != w || rh != h)
     throw SettingsError(fmt::format("settings '{}': LEFT is {}x{} but RIGHT is {}x{}; the cameras must match",
                                     s.source(), w, h, rw, rh));
   c.size = cv::Size(w, h);
-  c.left = read_side(s, "LEFT");
-  c.right = read_side(s, "RIGHT");
+  c.left = read_side(s, kLeft);
+  c.right = read_side(s, kRight);
   if (!(c.bf() > 0))
     throw SettingsError(fmt::format("settings '{}': key 'RIGHT.P' must hold -bf (< 0) at row 0, column 3, got {}",
                                     s.source(), c.right.P.at<double>(0, 3)));
@@ -113,20 +120,27 @@ StereoCalibration read_opencv_stereo_calibration(const std::string& path, cv::Si
 
 std::vector<OptionDoc> stereo_calibration_option_docs() {
   std::vector<OptionDoc> out;
-  for (const char* side : {"LEFT", "RIGHT"}) {
-    const std::string S = side;
-    const std::string cam = S == "LEFT" ? "left" : "right";
-    out.push_back({S + ".width", "int", "", "at least 1", "px",
-                   "ORB-SLAM2 stereo rectification: the " + cam + " raw image width (with LEFT.K given).", {}});
-    out.push_back({S + ".height", "int", "", "at least 1", "px", "The " + cam + " raw image height.", {}});
-    out.push_back({S + ".K", "matrix", "", "3x3", "px", "The " + cam + " camera's raw intrinsics.", {}});
-    out.push_back({S + ".D", "matrix", "", "1x4, 5, 8, 12 or 14", "-",
-                   "The " + cam + " camera's OpenCV distortion coefficients.", {}});
-    out.push_back({S + ".R", "matrix", "", "3x3", "-", "The " + cam + " camera's rectifying rotation.", {}});
-    out.push_back({S + ".P", "matrix", "", "3x4", "px",
-                   "The " + cam + " rectified projection" +
-                       (S == "LEFT" ? "; `Camera.fx` .. `Camera.cy` must equal its intrinsics."
-                                    : "; row 0, column 3 holds -bf (`Camera.bf`)."), {}});
+  for (const SideKeys* k : {&kLeft, &kRight}) {
+    const std::string cam = k->name;
+    auto doc = [&](const char* key, const char* kind, const char* range, const char* unit, const std::string& text) {
+      OptionDoc d;
+      d.key = key;
+      d.kind = kind;
+      d.range = range;
+      d.unit = unit;
+      d.doc = text;
+      out.push_back(d);
+    };
+    doc(k->width, "int", "at least 1", "px",
+        "ORB-SLAM2 stereo rectification (read when LEFT.K is given): the " + cam + " raw image width.");
+    doc(k->height, "int", "at least 1", "px", "The " + cam + " raw image height.");
+    doc(k->K, "matrix", "3x3", "px", "The " + cam + " camera's raw intrinsics.");
+    doc(k->D, "matrix", "1x4, 5, 8, 12 or 14", "-", "The " + cam + " camera's OpenCV distortion coefficients.");
+    doc(k->R, "matrix", "3x3", "-", "The " + cam + " camera's rectifying rotation.");
+    doc(k->P, "matrix", "3x4", "px",
+        "The " + cam + " rectified projection" +
+            (k == &kLeft ? "; `Camera.fx` .. `Camera.cy` must equal its intrinsics."
+                         : "; row 0, column 3 holds -bf (`Camera.bf`)."));
   }
   return out;
 }

@@ -56,8 +56,14 @@ StereoDepthResult StereoDepth::compute(const cv::Mat& left_in, const cv::Mat& ri
     throw Error(fmt::format("stereo depth: the pair must be two 8-bit images of one size, got {}x{} and {}x{}",
                             left_in.cols, left_in.rows, right_in.cols, right_in.rows));
   StereoDepthResult r;
-  cv::Mat left = left_in, right = right_in;
-  if (impl_->rectifier) impl_->rectifier->rectify(left_in, right_in, &left, &right);
+  // Fresh images for the rectified pair: remap must not write into the caller's.
+  cv::Mat left, right;
+  if (impl_->rectifier) {
+    impl_->rectifier->rectify(left_in, right_in, &left, &right);
+  } else {
+    left = left_in;
+    right = right_in;
+  }
   if (left.type() == CV_8UC1) cv::cvtColor(left, r.left_rect, cv::COLOR_GRAY2BGR);
   else r.left_rect = left;
   cv::Mat gl = to_grey(left), gr = to_grey(right);

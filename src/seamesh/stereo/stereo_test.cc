@@ -253,6 +253,50 @@ TEST(StereoRectifier, AlignsRowsAndGivesDisparityBfOverDepth) {
   EXPECT_THROW(rect.rectify(cv::Mat(10, 10, CV_8UC1), cv::Mat(10, 10, CV_8UC1), &Lr, &Rr), Error);
 }
 
+// A raw image of one camera of `c` that, once rectified, is `rectified`:
+// each raw pixel samples the rectified image where rectification sends it.
+cv::Mat unrectify(const cv::Mat& rectified, const StereoCameraCalibration& cam, cv::Size size) {
+  std::vector<cv::Point2f> raw, rect;
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) raw.emplace_back((float)x, (float)y);
+  cv::undistortPoints(raw, rect, cam.K, cam.D, cam.R, cam.P);
+  cv::Mat mx(size, CV_32F), my(size, CV_32F);
+  for (size_t i = 0; i < rect.size(); ++i) {
+    mx.at<float>((int)raw[i].y, (int)raw[i].x) = rect[i].x;
+    my.at<float>((int)raw[i].y, (int)raw[i].x) = rect[i].y;
+  }
+  cv::Mat out;
+  cv::remap(rectified, out, mx, my, cv::INTER_CUBIC, cv::BORDER_REFLECT);
+  return out;
+}
+
+TEST(StereoDepth, RawPairThroughOrbSlam2RectificationGivesTheRectifiedDisparity) {
+  // A rectified pair with a known slanted disparity, turned into the raw
+  // (distorted, unrectified) images of ORB-SLAM2's EuRoC cameras: the stage
+  // rectifies them back and must find that disparity.
+  const auto c = read_orbslam_stereo_calibration(Settings::load(euroc_yaml()));
+  ASSERT_TRUE(c);
+  const cv::Mat rect_left = testing::random_texture(c->size.width, c->size.height, 11, 1.2);
+  cv::Mat truth(rect_left.size(), CV_32F);
+  for (int y = 0; y < truth.rows; ++y) truth.row(y).setTo(8.0 + 16.0 * y / truth.rows);
+  const cv::Mat rect_right = right_view(rect_left, truth);
+  const cv::Mat raw_left = unrectify(rect_left, c->left, c->size), raw_right = unrectify(rect_right, c->right, c->size);
+  StereoDepth sd(options(2), c->bf(), *c);
+  const cv::Mat raw_left_copy = raw_left.clone();
+  const StereoDepthResult r = sd.compute(raw_left, raw_right);
+  ASSERT_EQ(r.left_rect.size(), c->size);
+  EXPECT_EQ(cv::norm(raw_left, raw_left_copy, cv::NORM_INF), 0.0);  // the input is left as it was
+  const ErrorStats e = compare(r.disparity_px, truth, cv::Rect(120, 40, c->size.width - 200, c->size.height - 80));
+  EXPECT_GT(e.valid, 0.85);
+  EXPECT_LT(e.median_abs, 0.4);
+  EXPECT_LT(e.bad_1px, 0.03);
+  // Without the calibration the raw pair is not row-aligned and matches far worse.
+  StereoDepth unrectified(options(2), c->bf());
+  const ErrorStats bad = compare(unrectified.compute(raw_left, raw_right).disparity_px, truth,
+                                 cv::Rect(120, 40, c->size.width - 200, c->size.height - 80));
+  EXPECT_GT(bad.median_abs, 2 * e.median_abs);
+}
+
 TEST(StereoCalibration, ReadsOpenCvStereoCalibrationAndRectifiesIt) {
   const std::string dir = testing::make_temp_dir("stereo_calib");
   const std::string path = dir + "/stereo.yaml";

@@ -72,6 +72,8 @@ const OptionTable<TrackingOptions>& tracking_option_table();
 // Reads ORBextractor.*, ThDepth, Camera.bf, Tracking.* and the camera's
 // timing (all optional, ranges checked). Throws SettingsError naming the key.
 TrackingOptions read_tracking_options(const Settings& s);
+// Whether `s` gives Camera.bf (a real stereo pair needs its own, not the default).
+bool has_camera_bf(const Settings& s);
 
 enum class TrackingState { kNotInitialized, kOk, kRecentlyLost, kLost };
 // "NOT_INITIALIZED", "OK", "RECENTLY_LOST", "LOST".

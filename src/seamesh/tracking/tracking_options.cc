@@ -140,6 +140,8 @@ TrackingOptions read_tracking_options(const Settings& s) {
   return o;
 }
 
+bool has_camera_bf(const Settings& s) { return s.has("Camera.bf"); }
+
 namespace tracking {
 
 // The components check their part through the one declaration.
