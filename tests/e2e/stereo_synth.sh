@@ -32,4 +32,18 @@ grep -q 'StereoDepth.enable: "on"' "$out/settings.yaml" || fail "the effective s
 # No Camera.bf: refused, naming the key.
 grep -v '^Camera.bf' "$dive/settings.yaml" > "$tmp/no_bf.yaml"
 expect_error "Camera.bf" "$SEAMESH" run "$dive" --settings "$tmp/no_bf.yaml" --out "$tmp/no_bf"
+
+# The same pairs as a EuRoC folder (cam0/ + cam1/, stamps in ns): read as stereo, and refused without a
+# calibration, since EuRoC's images are raw.
+euroc="$tmp/euroc/mav0"
+mkdir -p "$euroc/cam0/data" "$euroc/cam1/data"
+for cam in cam0 cam1; do echo "#timestamp [ns],filename" > "$euroc/$cam/data.csv"; done
+n=0
+for f in $(ls "$dive/rgb" | head -3); do
+  t=$((1000000000000000000 + n * 50000000)); n=$((n + 1))
+  cp "$dive/rgb/$f" "$euroc/cam0/data/$t.png"; cp "$dive/right/$f" "$euroc/cam1/data/$t.png"
+  echo "$t,$t.png" >> "$euroc/cam0/data.csv"; echo "$t,$t.png" >> "$euroc/cam1/data.csv"
+done
+grep -v '^StereoDepth' "$dive/settings.yaml" > "$tmp/euroc.yaml"
+expect_error "not rectified" "$SEAMESH" run "$tmp/euroc" --settings "$tmp/euroc.yaml" --out "$tmp/euroc_out"
 echo "stereo_synth ok"

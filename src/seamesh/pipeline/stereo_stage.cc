@@ -34,6 +34,12 @@ std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeC
                                     "images",
                                     s.source(), ds.root(), ds.format()));
   const auto calib = read_calibration(o, cam, s);
+  // EuRoC ships raw, distorted images: matching them as if rectified gives wrong depth without an error.
+  if (!calib && ds.format() == "euroc")
+    throw SettingsError(fmt::format("settings '{}': dataset '{}' is EuRoC, whose images are not rectified; give "
+                                    "ORB-SLAM2's LEFT.* / RIGHT.* keys (its Examples/Stereo/EuRoC.yaml) or "
+                                    "StereoDepth.calibration",
+                                    s.source(), ds.root()));
   if (!has_camera_bf(s))
     throw SettingsError(fmt::format("settings '{}': stereo depth needs key 'Camera.bf' (baseline x fx of the "
                                     "rectified pair, px m, as in ORB-SLAM2's stereo settings)",

@@ -15,7 +15,8 @@ namespace seamesh {
 // calibration StereoDepth.calibration or LEFT.* / RIGHT.*. Throws
 // SettingsError naming the key when Camera.bf is missing, when it or the
 // camera disagree with the calibration's rectified pair, or when stereo is
-// asked for a dataset without right images.
+// asked for a dataset without right images, or for EuRoC (raw images)
+// without a calibration.
 std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeCamera& camera, const Settings& s);
 
 }  // namespace seamesh
