@@ -17,6 +17,8 @@ struct StereoDepth::Impl {
   cv::Ptr<cv::StereoSGBM> sgbm;
   cv::Ptr<cv::CLAHE> clahe;
   std::optional<StereoRectifier> rectifier;
+  // Per-frame intermediates, kept so that each frame reuses their memory.
+  cv::Mat grey_l, grey_r, eq_l, eq_r, small_l, small_r, d16, disp;
 };
 
 namespace {
@@ -25,13 +27,6 @@ int sgbm_mode(const std::string& m) {
   if (m == "sgbm") return cv::StereoSGBM::MODE_SGBM;
   if (m == "hh") return cv::StereoSGBM::MODE_HH;
   return cv::StereoSGBM::MODE_SGBM_3WAY;
-}
-
-cv::Mat to_grey(const cv::Mat& m) {
-  if (m.type() == CV_8UC1) return m;
-  cv::Mat g;
-  cv::cvtColor(m, g, cv::COLOR_BGR2GRAY);
-  return g;
 }
 
 }  // namespace
@@ -66,13 +61,18 @@ StereoDepthResult StereoDepth::compute(const cv::Mat& left_in, const cv::Mat& ri
   }
   if (left.type() == CV_8UC1) cv::cvtColor(left, r.left_rect, cv::COLOR_GRAY2BGR);
   else r.left_rect = left;
-  cv::Mat gl = to_grey(left), gr = to_grey(right);
+  Impl& m = *impl_;
+  cv::Mat gl = left, gr = right;
+  if (left.type() == CV_8UC3) {
+    cv::cvtColor(left, m.grey_l, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(right, m.grey_r, cv::COLOR_BGR2GRAY);
+    gl = m.grey_l, gr = m.grey_r;
+  }
   const cv::Mat gl_raw = gl, gr_raw = gr;  // the refinement fits the images' own noise, not CLAHE's amplified one
-  if (impl_->clahe) {
-    cv::Mat a, b;
-    impl_->clahe->apply(gl, a);
-    impl_->clahe->apply(gr, b);
-    gl = a, gr = b;
+  if (m.clahe) {
+    m.clahe->apply(gl, m.eq_l);
+    m.clahe->apply(gr, m.eq_r);
+    gl = m.eq_l, gr = m.eq_r;
   }
   const int s = o_.downscale;
   cv::Mat ml = gl, mr = gr;
@@ -80,17 +80,21 @@ StereoDepthResult StereoDepth::compute(const cv::Mat& left_in, const cv::Mat& ri
     if (gl.cols % s || gl.rows % s)
       throw Error(fmt::format("stereo depth: StereoDepth.downscale {} needs an image size divisible by it, got {}x{}",
                               s, gl.cols, gl.rows));
-    cv::resize(gl, ml, gl.size() / s, 0, 0, cv::INTER_AREA);
-    cv::resize(gr, mr, gr.size() / s, 0, 0, cv::INTER_AREA);
+    cv::resize(gl, m.small_l, gl.size() / s, 0, 0, cv::INTER_AREA);
+    cv::resize(gr, m.small_r, gr.size() / s, 0, 0, cv::INTER_AREA);
+    ml = m.small_l, mr = m.small_r;
   }
-  cv::Mat d16;
-  impl_->sgbm->compute(ml, mr, d16);
+  cv::Mat& d16 = m.d16;
+  m.sgbm->compute(ml, mr, d16);
   if (o_.speckle_window_px > 0)
     cv::filterSpeckles(d16, (o_.min_disparity / s - 1) * 16, o_.speckle_window_px,
                        std::max(1.0, std::round(o_.speckle_range_px * 16)));
   const cv::Mat textured = texture_mask(ml, o_.block_size, o_.min_texture);
   // Disparity in full-resolution pixels; NaN where SGBM found none or the texture is too weak.
-  cv::Mat disp(d16.size(), CV_32F);
+  // At full resolution it is the result, so it must not be a kept buffer.
+  cv::Mat disp = s > 1 ? m.disp : cv::Mat();
+  disp.create(d16.size(), CV_32F);
+  if (s > 1) m.disp = disp;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const int min_valid16 = o_.min_disparity / s * 16;
   for (int y = 0; y < d16.rows; ++y) {
