@@ -37,8 +37,8 @@ std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeC
   // EuRoC ships raw, distorted images: matching them as if rectified gives wrong depth without an error.
   if (!calib && ds.format() == "euroc")
     throw SettingsError(fmt::format("settings '{}': dataset '{}' is EuRoC, whose images are not rectified; give "
-                                    "ORB-SLAM2's LEFT.* / RIGHT.* keys (its Examples/Stereo/EuRoC.yaml) or "
-                                    "StereoDepth.calibration",
+                                    "ORB-SLAM2's LEFT.* / RIGHT.* keys (its Examples/Stereo/EuRoC.yaml) or a "
+                                    "StereoDepth.calibration file",
                                     s.source(), ds.root()));
   if (!has_camera_bf(s))
     throw SettingsError(fmt::format("settings '{}': stereo depth needs key 'Camera.bf' (baseline x fx of the "
