@@ -123,6 +123,11 @@ void run_degrade(const DegradeArgs& a) {
   p.check();
   auto ds = open_dataset(a.dataset, read_dataset_options(s));
   if (ds->size() == 0) throw IoError(fmt::format("dataset '{}' has no frames", a.dataset));
+  // The copy would pair degraded left images with clean right ones.
+  if (ds->has_right())
+    throw Error(fmt::format("degrade: dataset '{}' is a stereo pair and degrade writes the colour (left) images only; "
+                            "make degraded stereo dives with `seamesh synth --stereo B --water T`",
+                            a.dataset));
   DatasetMirror mirror(*ds, a.out);
   spdlog::info("degrade: {} frames of {} ({}) with model {}, Jerlov type {}, range scale {}, seed {} -> {}",
                ds->size(), ds->root(), ds->format(), water_model_name(p.model), a.water, p.range_scale, a.seed,
@@ -158,6 +163,10 @@ void run_enhance(const EnhanceArgs& a) {
   auto ds = try_open_dataset(a.input, read_dataset_options(s));
   std::vector<double> ms;
   if (ds) {
+    if (ds->has_right())
+      spdlog::warn("enhance: dataset '{}' is a stereo pair; only the colour (left) images are enhanced, the right "
+                   "ones are copied as they are",
+                   ds->root());
     DatasetMirror mirror(*ds, a.out);
     spdlog::info("enhance: {} frames of {} ({}) with '{}' -> {}", ds->size(), ds->root(), ds->format(), enh->name(),
                  a.out);

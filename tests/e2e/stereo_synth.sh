@@ -29,6 +29,9 @@ grep -q "stereo depth" "$out.log" || { cat "$out.log"; fail "the run's summary d
   fail "fewer than 50 of 60 frames tracked on stereo depth"
 grep -q 'StereoDepth.enable: "on"' "$out/settings.yaml" || fail "the effective settings do not record StereoDepth.enable"
 
+# degrade writes left images only: refused on a stereo pair rather than pairing degraded with clean.
+expect_error "stereo pair" "$SEAMESH" degrade "$dive" --water 7 --out "$tmp/degraded"
+
 # No Camera.bf: refused, naming the key.
 grep -v '^Camera.bf' "$dive/settings.yaml" > "$tmp/no_bf.yaml"
 expect_error "Camera.bf" "$SEAMESH" run "$dive" --settings "$tmp/no_bf.yaml" --out "$tmp/no_bf"
