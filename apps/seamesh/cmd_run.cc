@@ -32,7 +32,8 @@ struct RunArgs {
 const Registrar kRegistrar(50, [](CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Run the whole system (enhance, track, mesh) on an RGB-D dataset");
-  run->add_option("DATASET", a->dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder), or a ROS 1 bag file")
+  run->add_option("DATASET", a->dataset,
+                  "Dataset folder (TUM, ICL-NUIM, FLSea, plain folder, or stereo: EuRoC, left/ + right/), or a ROS 1 bag file")
       ->required();
   run->add_option("--settings", a->settings,
                   "Settings file (ORB-SLAM2 style + seamesh sections); default: DATASET/settings.yaml, or the "
@@ -48,7 +49,7 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
   run->add_option("--drop-every", a->drop_every,
                   "Drop every K-th frame before tracking, in either mode (a test hook; overrides Pipeline.drop_every)");
   run->add_option("--save-every", a->save_every, "Also write the map every K keyframes");
-  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder, bag");
+  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder, euroc, stereo, bag");
   run->add_option("--rgb-topic", a->rgb_topic, "Bag: the colour topic (overrides Dataset.rgb_topic)");
   run->add_option("--depth-topic", a->depth_topic, "Bag: the depth topic (overrides Dataset.depth_topic)");
   run->add_option("--camera-info-topic", a->camera_info_topic,
