@@ -13,4 +13,6 @@ set_target_properties(seamesh_test_bag PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 seamesh_add_test(NAME rosbag_test
   SRCS bag_dataset_test.cc ros_image_test.cc
   DEPS seamesh_rosbag)
-target_compile_definitions(rosbag_test PRIVATE SEAMESH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(TARGET rosbag_test)  # not made with SEAMESH_BUILD_TESTS=OFF (the fuzz build)
+  target_compile_definitions(rosbag_test PRIVATE SEAMESH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
