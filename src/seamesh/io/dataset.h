@@ -134,7 +134,8 @@ std::string detect_dataset_format(const std::string& path);
 // destroyed before commit() removes its temporary folder.
 class DatasetMirror {
  public:
-  // Throws IoError when out_dir is inside src.root() or cannot be created.
+  // Throws IoError when the dataset is a file (a bag: no folder to mirror),
+  // when out_dir is inside src.root(), or when it cannot be created.
   DatasetMirror(const Dataset& src, const std::string& out_dir);
   ~DatasetMirror();
   DatasetMirror(const DatasetMirror&) = delete;
