@@ -31,12 +31,8 @@ while [ $# -gt 0 ]; do
     --block) block="$2" ;;
     --render) render="$2" ;;
     --enhance) enhance="$2" ;;
-    --data) data="$2" ;;
-    --settings) settings="$2" ;;
-    --extra) extra_args="$2" ;;
-    --work) work="$2" ;;
-    --seamesh) seamesh="$2" ;;
-    *) echo "unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
+    --runs) echo "--runs: this benchmark makes one run" >&2; exit 2 ;;
+    *) bench_common_arg "$1" "${2:-}" || { echo "unknown argument '$1' (see the header of $0)" >&2; exit 2; } ;;
   esac
   shift 2
 done

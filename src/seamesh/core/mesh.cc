@@ -12,9 +12,13 @@
 namespace seamesh {
 namespace {
 
+bool has_image(const TexturedMesh& m, size_t k) { return k < m.pages.size() && !m.pages[k].empty(); }
+
 const EncodedPage* encoded(const TexturedMesh& m, size_t k) {
-  if (k < m.pages.size() && !m.pages[k].empty()) return nullptr;
-  if (k < m.encoded_pages.size() && !m.encoded_pages[k].empty()) return &m.encoded_pages[k];
+  return k < m.encoded_pages.size() && !m.encoded_pages[k].empty() ? &m.encoded_pages[k] : nullptr;
+}
+
+[[noreturn]] void missing_page(const TexturedMesh& m, size_t k) {
   throw Error(fmt::format("atlas page {} of {} is neither an image nor an encoded file", k, m.pages.size()));
 }
 
@@ -41,13 +45,14 @@ std::vector<uchar> encode_page(const cv::Mat& page, const AtlasEncoding& e) {
 cv::Mat page_image(const TexturedMesh& m, size_t k, int reduce) {
   if (reduce != 1 && reduce != 2 && reduce != 4 && reduce != 8)
     throw Error(fmt::format("page_image: reduce must be 1, 2, 4 or 8, not {}", reduce));
-  const EncodedPage* e = encoded(m, k);
-  if (!e) {
+  if (has_image(m, k)) {
     if (reduce == 1) return m.pages[k];
     cv::Mat small;
     cv::resize(m.pages[k], small, cv::Size(m.pages[k].cols / reduce, m.pages[k].rows / reduce), 0, 0, cv::INTER_AREA);
     return small;
   }
+  const EncodedPage* e = encoded(m, k);
+  if (!e) missing_page(m, k);
   const int flag = reduce == 1 ? cv::IMREAD_COLOR
                    : reduce == 2 ? cv::IMREAD_REDUCED_COLOR_2
                    : reduce == 4 ? cv::IMREAD_REDUCED_COLOR_4
@@ -59,12 +64,22 @@ cv::Mat page_image(const TexturedMesh& m, size_t k, int reduce) {
 }
 
 std::vector<uchar> page_file_bytes(const TexturedMesh& m, size_t k) {
-  const EncodedPage* e = encoded(m, k);
-  if (!e) return encode_page(m.pages[k], m.atlas_encoding);
-  std::vector<uchar> b = e->bytes ? *e->bytes : read_bytes(e->path);
-  const bool same = m.atlas_encoding.format == AtlasEncoding::Format::kJpeg ? is_jpeg(b) : is_png(b);
-  if (same) return b;
+  if (const EncodedPage* e = encoded(m, k)) {
+    std::vector<uchar> b = e->bytes ? *e->bytes : read_bytes(e->path);
+    if (m.atlas_encoding.format == AtlasEncoding::Format::kJpeg ? is_jpeg(b) : is_png(b)) return b;
+  }
+  if (!has_image(m, k) && !encoded(m, k)) missing_page(m, k);
   return encode_page(page_image(m, k), m.atlas_encoding);
+}
+
+void encode_pages(TexturedMesh* m) {
+  m->encoded_pages.resize(m->pages.size());
+  for (size_t k = 0; k < m->pages.size(); ++k) {
+    if (m->pages[k].empty()) continue;
+    m->encoded_pages[k].bytes = std::make_shared<const std::vector<uchar>>(encode_page(m->pages[k], m->atlas_encoding));
+    m->encoded_pages[k].path.clear();
+    m->pages[k] = cv::Mat();
+  }
 }
 
 }  // namespace seamesh

@@ -60,9 +60,12 @@ struct TexturedMesh {
 // Throws IoError when the page cannot be decoded (naming its file).
 cv::Mat page_image(const TexturedMesh& m, size_t k, int reduce = 1);
 // Page k as the bytes of its file in m.atlas_encoding's format: an encoded
-// page as it is (when it has that format), an image encoded now.
+// page as it is (when it has that format), else its image encoded now.
 std::vector<uchar> page_file_bytes(const TexturedMesh& m, size_t k);
 // Encodes a page image (BGR8) as `e` says; throws Error on failure.
 std::vector<uchar> encode_page(const cv::Mat& page, const AtlasEncoding& e);
+// Encodes every page m holds as an image, once, into encoded_pages (and
+// drops the image): for a mesh that goes to several files.
+void encode_pages(TexturedMesh* m);
 
 }  // namespace seamesh

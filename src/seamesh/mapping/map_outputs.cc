@@ -21,7 +21,8 @@ MapOutputPaths write_map_outputs(const std::string& out_dir, const MeshMapper& m
   MapOutputPaths out;
   const TextureSource main_source =
       mapper.has_texture(TextureSource::kEnhanced) ? TextureSource::kEnhanced : TextureSource::kRaw;
-  const TexturedMesh mesh = mapper.build_mesh(main_source);
+  TexturedMesh mesh = mapper.build_mesh(main_source);
+  encode_pages(&mesh);  // once, for the OBJ's atlas and the GLB
   out.vertices = mesh.num_vertices();
   out.triangles = mesh.num_faces();
   out.pages = mesh.pages.size();

@@ -49,20 +49,21 @@ void TextureScheduler::end_frame(const cv::Mat& enhanced, const cv::Mat& raw) {
 }
 
 size_t TextureScheduler::final_pages() const {
-  return static_cast<size_t>(std::count(page_final_.begin(), page_final_.end(), true));
+  return static_cast<size_t>(
+      std::count_if(page_state_.begin(), page_state_.end(), [](const PageState& p) { return p.final(); }));
 }
 
 EncodedPage TextureScheduler::encode_final(const cv::Mat& page, int& cleared, const char* source, int index) const {
   clear_rows(page, cleared, page.rows);
   const AtlasEncoding enc = opt_.atlas_encoding();
-  auto bytes = std::make_shared<const std::vector<uchar>>(encode_page(page, enc));
+  std::vector<uchar> bytes = encode_page(page, enc);
   EncodedPage e;
   if (spill_dir_.empty()) {
-    e.bytes = std::move(bytes);
+    e.bytes = std::make_shared<const std::vector<uchar>>(std::move(bytes));
     return e;
   }
   e.path = (std::filesystem::path(spill_dir_) / fmt::format("atlas_{}_{}{}", source, index, enc.extension())).string();
-  write_file_atomic(e.path, std::string(bytes->begin(), bytes->end()));
+  write_file_atomic(e.path, std::string(bytes.begin(), bytes.end()));
   return e;
 }
 
@@ -73,26 +74,26 @@ EncodedPage TextureScheduler::encode_final(const cv::Mat& page, int& cleared, co
 void TextureScheduler::release_final_pages() {
   const int current = packer_.num_pages() - 1;
   const int quiet = opt_.window_frames + kMaxLeaving + 1;
-  for (int p = 0; p < current && p < static_cast<int>(page_final_.size()); ++p) {
-    if (page_final_[p] || seq_ - page_last_write_[p] <= quiet) continue;
-    const bool busy = std::any_of(page_faces_[p].begin(), page_faces_[p].end(), [&](int id) {
+  for (int p = 0; p < current && p < static_cast<int>(page_state_.size()); ++p) {
+    PageState& st = page_state_[static_cast<size_t>(p)];
+    if (st.final() || seq_ - st.last_write <= quiet) continue;
+    const bool busy = std::any_of(st.faces.begin(), st.faces.end(), [&](int id) {
       const FaceTexture& f = faces_[static_cast<size_t>(id)];
       return f.slot.page == p && f.blended > 0 && f.pending();
     });
     if (busy) {
-      page_last_write_[p] = seq_;  // look again later
+      st.last_write = seq_;  // look again later
       continue;
     }
     if (opt_.texture_enhanced()) {
-      final_enhanced_[p] = encode_final(pages_enhanced_[p], cleared_enhanced_[p], "enhanced", p);
+      st.enhanced = encode_final(pages_enhanced_[p], cleared_enhanced_[p], "enhanced", p);
       pages_enhanced_[p] = cv::Mat();
     }
     if (opt_.texture_raw()) {
-      final_raw_[p] = encode_final(pages_raw_[p], cleared_raw_[p], "raw", p);
+      st.raw = encode_final(pages_raw_[p], cleared_raw_[p], "raw", p);
       pages_raw_[p] = cv::Mat();
     }
-    page_final_[p] = true;
-    std::vector<int>().swap(page_faces_[p]);
+    std::vector<int>().swap(st.faces);
   }
 }
 
@@ -290,20 +291,14 @@ void TextureScheduler::bake_leaving(double budget, bool one_frame) {
                   [this, seq = sf.seq](int id, const Baked& b) {
                     FaceTexture& f = faces_[id];
                     const size_t page = static_cast<size_t>(b.slot.page);
-                    if (page_last_write_.size() <= page) {
-                      page_last_write_.resize(page + 1, seq_);
-                      page_faces_.resize(page + 1);
-                      page_final_.resize(page + 1, false);
-                      final_enhanced_.resize(page + 1);
-                      final_raw_.resize(page + 1);
-                    }
-                    page_last_write_[page] = seq_;
+                    if (page_state_.size() <= page) page_state_.resize(page + 1, PageState{seq_, {}, {}, {}});
+                    page_state_[page].last_write = seq_;
                     if (f.blended == 0) {
                       f.ref = b.ref;
                       f.rect = b.rect;
                       f.slot = b.slot;
                       f.uv = patch_uvs(b);
-                      page_faces_[page].push_back(id);
+                      page_state_[page].faces.push_back(id);
                     }
                     f.blended += b.views;
                     f.blend_w += b.weight;
@@ -340,10 +335,9 @@ void TextureScheduler::texture_mesh(TextureSource source, TexturedMesh* m) const
                 },
                 &cloned);
   m->pages = std::move(pages);
-  const auto& finals = source == TextureSource::kEnhanced ? final_enhanced_ : final_raw_;
   m->encoded_pages.assign(m->pages.size(), EncodedPage{});
-  for (size_t p = 0; p < finals.size() && p < m->pages.size(); ++p)
-    if (page_is_final(static_cast<int>(p))) m->encoded_pages[p] = finals[p];
+  for (size_t p = 0; p < page_state_.size() && p < m->pages.size(); ++p)
+    m->encoded_pages[p] = source == TextureSource::kEnhanced ? page_state_[p].enhanced : page_state_[p].raw;
   m->atlas_encoding = opt_.atlas_encoding();
 }
 

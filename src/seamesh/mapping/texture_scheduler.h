@@ -152,7 +152,7 @@ class TextureScheduler {
   void start_leaving(StoredFrame& sf);
   void bake_leaving(double budget, bool one_frame = false);
   bool page_is_final(int page) const {
-    return page >= 0 && page < static_cast<int>(page_final_.size()) && page_final_[static_cast<size_t>(page)];
+    return page >= 0 && page < static_cast<int>(page_state_.size()) && page_state_[static_cast<size_t>(page)].final();
   }
   void release_final_pages();
   EncodedPage encode_final(const cv::Mat& page, int& cleared, const char* source, int index) const;
@@ -170,13 +170,16 @@ class TextureScheduler {
   // patches written into them; texture_mesh clears the rest.
   mutable std::vector<int> cleared_enhanced_, cleared_raw_;
   // Final pages (see the header): per page, the last frame that baked into
-  // it, the faces packed on it, whether it is final, and its encoded files.
+  // it, the faces packed on it, and its encoded files once it is final.
+  struct PageState {
+    int last_write = -1;
+    std::vector<int> faces;
+    EncodedPage enhanced, raw;
+    bool final() const { return !enhanced.empty() || !raw.empty(); }
+  };
   int seq_ = -1;
   std::string spill_dir_;
-  std::vector<int> page_last_write_;
-  std::vector<std::vector<int>> page_faces_;
-  std::vector<bool> page_final_;
-  std::vector<EncodedPage> final_enhanced_, final_raw_;
+  std::vector<PageState> page_state_;
 };
 
 }  // namespace seamesh

@@ -468,14 +468,13 @@ bool Tracker::Impl::need_keyframe(const Frame& cur, int inliers) {
 // (TrackingOptions::revisit_keyframe_*).
 bool Tracker::Impl::revisits_mapped_place(const Frame& cur) const {
   if (!(opt.revisit_keyframe_distance_m > 0)) return false;
-  const Pose T_world_cam = cur.T_cam_world.inverse();
-  const Eigen::Vector3d c = T_world_cam.translation(), axis = T_world_cam.linear().col(2);
+  // Optical axes in the world: the third row of R_cam_world.
+  const Eigen::Vector3d c = cur.camera_center(), axis = cur.T_cam_world.linear().row(2).transpose();
   const double cos_max = std::cos(opt.revisit_keyframe_angle_deg * M_PI / 180.0);
   for (const KeyFrame* k : local_kfs) {
     if (k->bad || k->stamp_s > cur.stamp_s - opt.revisit_after_s) continue;
-    const Pose T_world_k = k->T_cam_world().inverse();
-    if ((T_world_k.translation() - c).norm() <= opt.revisit_keyframe_distance_m &&
-        T_world_k.linear().col(2).dot(axis) >= cos_max)
+    if ((k->camera_center() - c).norm() <= opt.revisit_keyframe_distance_m &&
+        k->T_cam_world().linear().row(2).transpose().dot(axis) >= cos_max)
       return true;
   }
   return false;
