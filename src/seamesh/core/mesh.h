@@ -11,8 +11,8 @@
 
 namespace seamesh {
 
-// How atlas pages are stored in files: JPEG (photographic texture, about a
-// tenth of PNG's bytes) or lossless PNG.
+// How atlas pages are stored in files: JPEG (lossy, far smaller on
+// photographic texture) or lossless PNG.
 struct AtlasEncoding {
   enum class Format { kJpeg, kPng };
   Format format = Format::kJpeg;

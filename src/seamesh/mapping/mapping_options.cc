@@ -105,8 +105,8 @@ OptionTable<M> make_table() {
             "Width and height of one atlas page.")
       .rule("in [64, 16384], at least lp_px x texel_density + 2 x texture_margin_px + 4");
   t.choice("Mapping.atlas_format", &M::atlas_format, {"jpeg", "png"},
-           "How the atlas pages are stored (mesh_atlasK.jpg or .png, and inside the GLB): JPEG takes about a tenth of "
-           "PNG's bytes on photographic texture; PNG is lossless.");
+           "How the atlas pages are stored (mesh_atlasK.jpg or .png, and inside the GLB): JPEG is lossy and far "
+           "smaller on photographic texture (docs/results.md); PNG is lossless.");
   t.integer("Mapping.atlas_jpeg_quality", &M::atlas_jpeg_quality, R::closed(50, 100), "-",
             "JPEG quality of the atlas pages. JPEG's error at 80 is far below the map's own texture error; raise it "
             "for close inspection of fine detail, lower it to save bytes.");
