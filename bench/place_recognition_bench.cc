@@ -7,8 +7,11 @@
 // keyframe is one image under its own random similarity (scale 2-3.2, so the
 // 640x480 crop holds ~1000 features, rotation +-20 degrees, shift), gain,
 // offset, blur and noise. Queries are other augmentations of the same images,
-// so they share words with many keyframes, as a revisit does. `--help` lists
-// the options.
+// so they share words with many keyframes, as a revisit does.
+// --recall DIR: retrieval on held-out images (e.g. underwater/u45, which the
+// shipped vocabulary was not trained on): a database of one augmented view
+// per image, queried with another view of each; prints recall@1. `--help`
+// lists the options.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -32,10 +35,9 @@ namespace fs = std::filesystem;
 using namespace seamesh;
 using namespace seamesh::tracking;
 
-std::vector<cv::Mat> load_images(const std::string& root) {
+std::vector<cv::Mat> load_images(const std::vector<std::string>& dirs) {
   std::vector<std::string> files;
-  for (const char* sub : {"uieb90/raw", "u45", "euvp23/raw"}) {
-    const fs::path d = fs::path(root) / "underwater" / sub;
+  for (const std::string& d : dirs) {
     if (!fs::is_directory(d)) continue;
     for (const auto& e : fs::directory_iterator(d))
       if (e.path().extension() == ".png" || e.path().extension() == ".jpg") files.push_back(e.path().string());
@@ -47,7 +49,7 @@ std::vector<cv::Mat> load_images(const std::string& root) {
     if (g.empty()) throw IoError("cannot read image '" + f + "'");
     out.push_back(g);
   }
-  if (out.empty()) throw IoError("no underwater images under '" + root + "/underwater'");
+  if (out.empty()) throw IoError("no images in '" + dirs.front() + "' and the folders beside it");
   return out;
 }
 
@@ -80,7 +82,9 @@ void print_row(const char* what, const std::vector<double>& ms) {
 int main(int argc, char** argv) {
   CLI::App app{"place_recognition_bench: KeyFrameDatabase::query and Vocabulary::transform at scale"};
   std::string data = SEAMESH_BENCH_DATA_DIR, vocab_path;
+  std::string recall_dir;
   int keyframes = 10000, queries = 300, features = 1000, threads = 2;
+  app.add_option("--recall", recall_dir, "Also: recall@1 of augmented views of the images of this folder");
   app.add_option("--data", data, "Shared data folder (holds underwater/)")->capture_default_str();
   app.add_option("--vocab", vocab_path, "Vocabulary file (default: the shipped one)");
   app.add_option("--keyframes", keyframes, "Keyframes in the database")->capture_default_str();
@@ -92,10 +96,40 @@ int main(int argc, char** argv) {
     if (vocab_path.empty()) vocab_path = default_vocabulary_path();
     if (vocab_path.empty()) throw Error("no vocabulary found; give --vocab");
     const Vocabulary voc = Vocabulary::load(vocab_path);
-    const std::vector<cv::Mat> base = load_images(data);
+    const std::string uw = data + "/underwater/";
+    const std::vector<cv::Mat> base = load_images({uw + "uieb90/raw", uw + "u45", uw + "euvp23/raw"});
     OrbOptions orb = TrackingOptions{}.orb;
     orb.n_features = features;
     const OrbExtractor extractor(orb);
+    if (!recall_dir.empty()) {
+      const std::vector<cv::Mat> held = load_images({recall_dir});
+      KeyFrameDatabase rdb;
+      std::vector<BowVector> q(held.size());
+      for (size_t i = 0; i < held.size(); ++i) {
+        std::vector<cv::KeyPoint> kps;
+        cv::Mat d;
+        extractor.extract(augment(held[i], 2 * i + 1), kps, d);
+        BowVector b;
+        voc.transform(d, b);
+        rdb.add(static_cast<int>(i), b);
+        extractor.extract(augment(held[i], 2 * i + 2), kps, d);
+        voc.transform(d, q[i]);
+      }
+      int hits = 0;
+      std::vector<double> right, best_wrong;
+      for (size_t i = 0; i < held.size(); ++i) {
+        const auto c = rdb.query(q[i], {}, 0.0, 0.0, 0);
+        hits += !c.empty() && c[0].keyframe_id == static_cast<int>(i) ? 1 : 0;
+        double r = 0, w = 0;
+        for (const auto& x : c) (x.keyframe_id == static_cast<int>(i) ? r : w) = std::max(x.keyframe_id == static_cast<int>(i) ? r : w, x.score);
+        right.push_back(r);
+        best_wrong.push_back(w);
+      }
+      std::printf("recall@1 on augmented views of %s: %d of %zu; score of the right image: median %.3f; best "
+                  "wrong one: median %.3f\n",
+                  recall_dir.c_str(), hits, held.size(), median(right), median(best_wrong));
+      if (keyframes <= 0) return 0;
+    }
     std::printf("vocabulary %s: %d words (k %d, L %d); %zu base images; %d keyframes of %d features\n",
                 vocab_path.c_str(), voc.num_words(), voc.branching(), voc.levels(), base.size(), keyframes, features);
 
