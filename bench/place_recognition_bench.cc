@@ -10,13 +10,21 @@
 // so they share words with many keyframes, as a revisit does.
 // --recall DIR: retrieval on held-out images (e.g. underwater/u45, which the
 // shipped vocabulary was not trained on): a database of one augmented view
-// per image, queried with another view of each; prints recall@1. `--help`
-// lists the options.
+// per image, queried with another view of each; prints recall@1.
+// --revisit DATASET (TUM layout with groundtruth.txt): place recognition
+// alone on a real sequence. Every frame is in the database; each frame's top
+// candidate stamped more than --window-s away is a true revisit when its
+// ground-truth pose is within 0.3 m and 20 degrees of the frame's. For each
+// score threshold: precision (true among the tops kept) and recall (true tops
+// kept among the frames that have a true revisit outside the window).
+// `--help` lists the options.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
@@ -24,6 +32,7 @@
 #include "seamesh/core/error.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
+#include "seamesh/io/trajectory_io.h"
 #include "seamesh/tracking/keyframe_database.h"
 #include "seamesh/tracking/orb_extractor.h"
 #include "seamesh/tracking/tracker.h"
@@ -73,6 +82,78 @@ cv::Mat augment(const cv::Mat& g, uint64_t seed) {
   return out;
 }
 
+// Frame files and stamps of a TUM-layout sequence (rgb.txt).
+std::vector<std::pair<double, std::string>> tum_frames(const std::string& dir) {
+  std::ifstream in(dir + "/rgb.txt");
+  if (!in) throw IoError("cannot read '" + dir + "/rgb.txt'");
+  std::vector<std::pair<double, std::string>> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    double t;
+    std::string f;
+    if (ss >> t >> f) out.emplace_back(t, dir + "/" + f);
+  }
+  return out;
+}
+
+const Pose* pose_at(const Trajectory& gt, double t) {
+  const Pose* best = nullptr;
+  double best_dt = 0.02;
+  for (const auto& p : gt)
+    if (std::abs(p.stamp_s - t) < best_dt) best_dt = std::abs(p.stamp_s - t), best = &p.T_world_cam;
+  return best;
+}
+
+bool same_view(const Pose* a, const Pose* b) {
+  if (!a || !b) return false;
+  const double angle_deg = Eigen::AngleAxisd(a->linear().transpose() * b->linear()).angle() * 180.0 / M_PI;
+  return (a->translation() - b->translation()).norm() < 0.3 && angle_deg < 20.0;
+}
+
+void revisit(const std::string& dir, double window_s, const Vocabulary& voc, const OrbExtractor& extractor) {
+  const auto frames = tum_frames(dir);
+  const Trajectory gt = read_tum(dir + "/groundtruth.txt");
+  std::vector<BowVector> bows(frames.size());
+  std::vector<const Pose*> pose(frames.size());
+  KeyFrameDatabase db;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const cv::Mat g = cv::imread(frames[i].second, cv::IMREAD_GRAYSCALE);
+    if (g.empty()) throw IoError("cannot read image '" + frames[i].second + "'");
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat d;
+    extractor.extract(g, kps, d);
+    voc.transform(d, bows[i]);
+    pose[i] = pose_at(gt, frames[i].first);
+    db.add(static_cast<int>(i), bows[i]);
+  }
+  // Per frame: its top candidate outside the window, whether it is right,
+  // and whether any frame outside the window is a true revisit.
+  std::vector<std::pair<double, bool>> tops;
+  int with_revisit = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (!pose[i]) continue;
+    bool any = false;
+    for (size_t j = 0; j < frames.size() && !any; ++j)
+      any = std::abs(frames[j].first - frames[i].first) > window_s && same_view(pose[i], pose[j]);
+    with_revisit += any ? 1 : 0;
+    const auto c = db.query(
+        bows[i], [&](int id) { return std::abs(frames[id].first - frames[i].first) > window_s; }, 0.0, 0.0, 1);
+    if (!c.empty()) tops.emplace_back(c[0].score, same_view(pose[i], pose[c[0].keyframe_id]));
+  }
+  std::printf("revisits on %s (window +-%.1f s): %zu frames, %d with a true revisit outside the window\n", dir.c_str(),
+              window_s, frames.size(), with_revisit);
+  std::printf("%10s %8s %10s %8s\n", "min score", "kept", "precision", "recall");
+  for (double th : {0.0, 0.10, 0.15, 0.20, 0.25, 0.30, 0.35, 0.40}) {
+    int kept = 0, right = 0;
+    for (const auto& [score, ok] : tops)
+      if (score >= th) ++kept, right += ok ? 1 : 0;
+    std::printf("%10.2f %8d %10.3f %8.3f\n", th, kept, kept ? double(right) / kept : 0.0,
+                with_revisit ? double(right) / with_revisit : 0.0);
+  }
+}
+
 void print_row(const char* what, const std::vector<double>& ms) {
   std::printf("%-34s median %8.3f ms   p95 %8.3f ms   (n = %zu)\n", what, median(ms), quantile(ms, 0.95), ms.size());
 }
@@ -82,7 +163,11 @@ void print_row(const char* what, const std::vector<double>& ms) {
 int main(int argc, char** argv) {
   CLI::App app{"place_recognition_bench: KeyFrameDatabase::query and Vocabulary::transform at scale"};
   std::string data = SEAMESH_BENCH_DATA_DIR, vocab_path;
-  std::string recall_dir;
+  std::string recall_dir, revisit_dir;
+  double window_s = 1.0;
+  app.add_option("--revisit", revisit_dir, "Also: precision and recall of revisits on this TUM-layout sequence");
+  app.add_option("--window-s", window_s, "--revisit: candidates must be stamped further than this away")
+      ->capture_default_str();
   int keyframes = 10000, queries = 300, features = 1000, threads = 2;
   app.add_option("--recall", recall_dir, "Also: recall@1 of augmented views of the images of this folder");
   app.add_option("--data", data, "Shared data folder (holds underwater/)")->capture_default_str();
@@ -101,6 +186,7 @@ int main(int argc, char** argv) {
     OrbOptions orb = TrackingOptions{}.orb;
     orb.n_features = features;
     const OrbExtractor extractor(orb);
+    if (!revisit_dir.empty()) revisit(revisit_dir, window_s, voc, extractor);
     if (!recall_dir.empty()) {
       const std::vector<cv::Mat> held = load_images({recall_dir});
       KeyFrameDatabase rdb;
@@ -128,8 +214,8 @@ int main(int argc, char** argv) {
       std::printf("recall@1 on augmented views of %s: %d of %zu; score of the right image: median %.3f; best "
                   "wrong one: median %.3f\n",
                   recall_dir.c_str(), hits, held.size(), median(right), median(best_wrong));
-      if (keyframes <= 0) return 0;
     }
+    if (keyframes <= 0) return 0;
     std::printf("vocabulary %s: %d words (k %d, L %d); %zu base images; %d keyframes of %d features\n",
                 vocab_path.c_str(), voc.num_words(), voc.branching(), voc.levels(), base.size(), keyframes, features);
 
@@ -166,11 +252,15 @@ int main(int argc, char** argv) {
       add_ms.push_back(sw.elapsed_ms());
     }
 
-    std::vector<double> query_ms, query_all_ms, transform_ms, results;
+    // Wall time, and the thread's CPU time (without the waits for a core on a
+    // shared machine).
+    std::vector<double> query_ms, query_cpu_ms, query_all_ms, transform_ms, results;
     for (int q = 0; q < queries; ++q) {
       const BowVector& b = bows[keyframes + q];
       Stopwatch sw;
+      CpuStopwatch cpu;
       const auto c = db.query(b, [](int id) { return id % 10 != 0; }, 0.8, 0.0, 0);
+      query_cpu_ms.push_back(cpu.elapsed_ms());
       query_ms.push_back(sw.elapsed_ms());
       results.push_back(static_cast<double>(c.size()));
       sw.reset();
@@ -189,6 +279,7 @@ int main(int argc, char** argv) {
       erase_ms.push_back(sw.elapsed_ms());
     }
     print_row("query (ratio 0.8, accept fn)", query_ms);
+    print_row("  the same, thread CPU time", query_cpu_ms);
     print_row("query (ratio 0, all candidates)", query_all_ms);
     print_row("transform + direct index", transform_ms);
     print_row("add", add_ms);

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # ThreadSanitizer on the real-time stages: the tracker with local mapping in
 # its own thread (and a concurrent reader, as the mesh stage is), and the
-# pipeline's player / enhancement / tracking / meshing threads. Builds only
-# the two test programs that run them, with -fsanitize=thread, in BUILD_DIR.
+# pipeline's player / enhancement / tracking / meshing threads, and the
+# keyframe database shared by the tracker and loop closing. Builds only
+# the test programs that run them, with -fsanitize=thread, in BUILD_DIR.
 #
 #   tests/sanitizers/tsan.sh SOURCE_DIR BUILD_DIR DATA_DIR
 set -euo pipefail
@@ -12,11 +13,12 @@ flags="-fsanitize=thread -g -O1"
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" -DSEAMESH_BUILD_BENCHMARKS=OFF -DSEAMESH_WITH_ROS=OFF \
   -DSEAMESH_SHARED_DATA_DIR="$data" > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
-cmake --build "$build" -j2 --target tracking_test pipeline_test > "$build.build.log" 2>&1 || { tail -50 "$build.build.log"; exit 1; }
+cmake --build "$build" -j2 --target tracking_test place_recognition_test pipeline_test > "$build.build.log" 2>&1 || { tail -50 "$build.build.log"; exit 1; }
 # OpenCV's own thread pool is not instrumented: one thread, so every report
 # is about seamesh's threads. Any report fails the run.
 export OPENCV_FOR_THREADS_NUM=1
 export TSAN_OPTIONS="halt_on_error=1 abort_on_error=0 exitcode=66 second_deadlock_stack=1 suppressions=$src/tests/sanitizers/tsan.supp"
 "$build/src/seamesh/tracking/tracking_test" --gtest_filter='Tracker.Realtime*'
+"$build/src/seamesh/tracking/place_recognition_test" --gtest_filter='KeyFrameDatabase.Concurrent*'
 "$build/src/seamesh/pipeline/pipeline_test" --gtest_filter='*Realtime*:BoundedQueue.*'
 echo "tsan: no data race reported"

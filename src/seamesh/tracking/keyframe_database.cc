@@ -16,8 +16,7 @@ void KeyFrameDatabase::add(int keyframe_id, const BowVector& bow) {
     slot = static_cast<uint32_t>(id_of_slot_.size());
     id_of_slot_.push_back(-1);
     bow_of_slot_.emplace_back();
-    score_.push_back(0.f);
-    common_.push_back(0);
+    acc_.emplace_back();
   }
   id_of_slot_[slot] = keyframe_id;
   bow_of_slot_[slot] = std::make_unique<BowVector>(bow);
@@ -64,8 +63,7 @@ void KeyFrameDatabase::clear() {
   bow_of_slot_.clear();
   free_slots_.clear();
   postings_.clear();
-  score_.clear();
-  common_.clear();
+  acc_.clear();
   touched_.clear();
 }
 
@@ -80,26 +78,33 @@ std::vector<PlaceCandidate> KeyFrameDatabase::query(const BowVector& q, const st
   for (const auto& [w, qx] : q.entries) {
     if (w >= postings_.size()) continue;
     for (const Posting& p : postings_[w]) {
-      if (common_[p.slot] == 0) touched_.push_back(p.slot);
-      ++common_[p.slot];
-      score_[p.slot] += std::min(qx, p.weight);
+      Accumulator& a = acc_[p.slot];
+      if (a.common == 0) touched_.push_back(p.slot);
+      ++a.common;
+      a.score += std::min(qx, p.weight);
     }
   }
-  std::vector<PlaceCandidate> out;
+  // The accepted ones' largest count first, then the candidates that pass.
+  size_t n_accepted = 0;
   int max_common = 0;
-  for (uint32_t slot : touched_) {
-    const int id = id_of_slot_[slot];
-    if (!accept || accept(id)) {
-      out.push_back(PlaceCandidate{id, common_[slot], std::clamp(static_cast<double>(score_[slot]), 0.0, 1.0)});
-      max_common = std::max(max_common, common_[slot]);
+  for (size_t i = 0; i < touched_.size(); ++i) {
+    const uint32_t slot = touched_[i];
+    if (accept && !accept(id_of_slot_[slot])) {
+      acc_[slot] = Accumulator{};
+      continue;
     }
-    common_[slot] = 0;
-    score_[slot] = 0.f;
+    max_common = std::max(max_common, acc_[slot].common);
+    touched_[n_accepted++] = slot;
   }
   const double min_common = min_common_ratio * max_common;
-  out.erase(std::remove_if(out.begin(), out.end(),
-                           [&](const PlaceCandidate& c) { return c.common_words < min_common || c.score < min_score; }),
-            out.end());
+  std::vector<PlaceCandidate> out;
+  for (size_t i = 0; i < n_accepted; ++i) {
+    const uint32_t slot = touched_[i];
+    const double score = std::clamp(static_cast<double>(acc_[slot].score), 0.0, 1.0);
+    if (acc_[slot].common >= min_common && score >= min_score)
+      out.push_back(PlaceCandidate{id_of_slot_[slot], acc_[slot].common, score});
+    acc_[slot] = Accumulator{};
+  }
   auto better = [](const PlaceCandidate& a, const PlaceCandidate& b) {
     return a.score != b.score ? a.score > b.score : a.keyframe_id < b.keyframe_id;
   };

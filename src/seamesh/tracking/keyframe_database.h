@@ -63,9 +63,13 @@ class KeyFrameDatabase {
   std::vector<std::unique_ptr<BowVector>> bow_of_slot_;
   std::vector<uint32_t> free_slots_;
   std::vector<std::vector<Posting>> postings_;         // by word id
-  // Per-query scratch, indexed by slot and reset after each query (guarded by mutex_).
-  mutable std::vector<float> score_;
-  mutable std::vector<int> common_;
+  // Per-query scratch, indexed by slot and reset after each query (guarded by
+  // mutex_); score and count side by side, one cache line per posting.
+  struct Accumulator {
+    float score = 0.f;
+    int common = 0;
+  };
+  mutable std::vector<Accumulator> acc_;
   mutable std::vector<uint32_t> touched_;
 };
 
