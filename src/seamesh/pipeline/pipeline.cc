@@ -81,6 +81,7 @@ std::string message_of(const std::exception_ptr& e) {
 struct MapJob {
   size_t record = 0;
   bool new_keyframe = false;
+  bool loop_closed = false;  // a loop closure moved keyframes since the last job
   MapperInput input;
 };
 
@@ -305,6 +306,11 @@ class Runner {
     rec.latency_ms = e.since_arrival.elapsed_ms();
     record_track_result(tr, &rec);
     last_state_ = tr.state;
+    if (const size_t n = tracker_.num_loop_events(); n > seen_loop_events_) {
+      rec.event = tracker_.loop_events().back().kind;
+      seen_loop_events_ = n;
+      loop_pending_ = true;
+    }
     if (tr.new_keyframe) {
       ++keyframes_since_save_;
       // Keyframes feed the point-cloud / voxel comparison of the report (not
@@ -335,6 +341,8 @@ class Runner {
     MapJob job;
     job.record = index;
     job.new_keyframe = tr.new_keyframe;
+    job.loop_closed = loop_pending_;
+    loop_pending_ = false;
     MapperInput& in = job.input;
     in.frame_index = f.index;
     in.stamp_s = f.stamp_s;
@@ -354,8 +362,8 @@ class Runner {
 
   // Mesh one tracked frame. Only the mapping stage touches the mapper.
   void map_frame(MapJob& job) {
-    if (job.new_keyframe || !kf_poses_.count(job.input.anchor_id)) {
-      // Local BA moves keyframes: the mesh follows its anchors.
+    if (job.new_keyframe || job.loop_closed || !kf_poses_.count(job.input.anchor_id)) {
+      // Local BA and loop closures move keyframes: the mesh follows its anchors.
       kf_poses_ = tracker_.keyframe_poses();
       mapper_.update_poses(kf_poses_);
     }
@@ -597,6 +605,31 @@ class Runner {
     mapper_.update_poses(kf_poses_);
     write_tum((fs::path(write_dir_) / "trajectory.tum").string(), est);
     write_tum((fs::path(write_dir_) / "keyframes.tum").string(), tracker_.keyframe_trajectory());
+    {
+      Trajectory online;
+      for (const auto& r : records)
+        if (r.tracked) online.push_back({r.stamp_s, r.T_world_cam_online});
+      write_tum((fs::path(write_dir_) / "trajectory_online.tum").string(), online);
+    }
+    summary_.loop_closing = tracker_.loop_closing_active();
+    summary_.loop_closures.clear();
+    // The tracker counts the frames it was given; outputs name dataset frames.
+    std::map<int, int> frame_of_keyframe;
+    for (const auto& r : records)
+      if (r.keyframe_id >= 0) frame_of_keyframe[r.keyframe_id] = r.frame;
+    for (const auto& e : tracker_.loop_events()) {
+      LoopClosureRecord c;
+      c.event = e;
+      if (auto it = frame_of_keyframe.find(e.keyframe_id); it != frame_of_keyframe.end()) c.event.frame_id = it->second;
+      if (auto it = frame_of_keyframe.find(e.matched_keyframe_id); it != frame_of_keyframe.end())
+        c.event.matched_frame_id = it->second;
+      // (+ 0.0: no "-0" in the file)
+      if (auto it = kf_poses_.find(e.keyframe_id); it != kf_poses_.end())
+        c.query_position = it->second.translation().array() + 0.0;
+      if (auto it = kf_poses_.find(e.matched_keyframe_id); it != kf_poses_.end())
+        c.match_position = it->second.translation().array() + 0.0;
+      summary_.loop_closures.push_back(c);
+    }
     write_timings_csv((fs::path(write_dir_) / "timings.csv").string(), records);
     write_tracking_csv((fs::path(write_dir_) / "tracking.csv").string(), records, track_image_.mode());
     const MapOutputPaths paths = write_map_outputs(write_dir_, mapper_, est, map_stats_);
@@ -670,6 +703,8 @@ class Runner {
   MapSizeCounter map_size_;  // real-time mode: owned by the accounting thread until it is joined
   BoundedQueue<KeyframeDepth>* map_size_queue_ = nullptr;  // real-time mode: feeds that thread
   std::map<int, Pose> kf_poses_;
+  size_t seen_loop_events_ = 0;  // tracking thread
+  bool loop_pending_ = false;    // tracking thread: a closure not yet passed to the mesh stage
   std::mutex records_mutex_;
   std::vector<FrameRecord> records_;
   std::vector<MappingFrameStats> map_stats_;

@@ -6,6 +6,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "seamesh/core/camera.h"
 #include "seamesh/core/settings.h"
@@ -13,6 +14,7 @@
 #include "seamesh/io/dataset.h"
 #include "seamesh/pipeline/pipeline_options.h"
 #include "seamesh/report/report.h"
+#include "seamesh/tracking/loop_closing.h"
 
 namespace seamesh {
 
@@ -22,6 +24,13 @@ class MeshMapper;
 struct RunError {
   int frame = -1;
   std::string message;
+};
+
+// A loop closure or map merge of the run (tracking::LoopEvent), with the two
+// keyframes' camera centres in the final world frame.
+struct LoopClosureRecord {
+  tracking::LoopEvent event;
+  Eigen::Vector3d query_position = Eigen::Vector3d::Zero(), match_position = Eigen::Vector3d::Zero();
 };
 
 struct RunSummary {
@@ -46,6 +55,8 @@ struct RunSummary {
   bool interrupted = false;
   std::optional<RunError> error;  // set in summary.json when the run failed part-way
   std::optional<AteResult> ate;  // when the dataset has ground truth
+  bool loop_closing = false;     // loop closing ran (Tracking.loop_closing and a vocabulary)
+  std::vector<LoopClosureRecord> loop_closures;
 };
 
 // Runs the pipeline over `dataset` and writes every output into `out_dir`.

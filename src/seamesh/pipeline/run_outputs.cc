@@ -45,6 +45,7 @@ void record_track_result(const TrackResult& r, FrameRecord* rec) {
   rec->inliers = r.inliers;
   rec->keyframe_id = r.new_keyframe ? r.keyframe_id : -1;
   rec->tracked = r.T_world_cam.has_value();
+  if (r.T_world_cam) rec->T_world_cam_online = *r.T_world_cam;
   rec->rss_mb = resident_set_mb();
 }
 
@@ -52,15 +53,15 @@ void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>&
                         const std::string& track_image_mode) {
   std::string k =
       "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms,track_image,track_gain,"
-      "track_lo,method\n";
+      "track_lo,method,event\n";
   for (const auto& r : records) {
     if (!r.processed) continue;
     std::string reason = r.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
-    k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{}\n", r.frame, r.stamp_s,
+    k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{},{}\n", r.frame, r.stamp_s,
                      to_string(r.state), reason, r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms,
                      r.local_mapping_ms, track_image_mode, r.track_gain, r.track_lo,
-                     r.method.empty() ? "none" : r.method);
+                     r.method.empty() ? "none" : r.method, r.event);
   }
   write_file_atomic(path, k);
 }
@@ -143,6 +144,30 @@ void write_summary_json(const std::string& path, const RunSummary& s, const RunC
   j["median_inliers"] = s.median_inliers;
   j["wall_s"] = s.wall_s;
   j["peak_rss_mb"] = peak_resident_set_mb();
+  {
+    nlohmann::json closures = nlohmann::json::array();
+    int loops = 0, merges = 0;
+    for (const auto& c : s.loop_closures) {
+      const auto& e = c.event;
+      (e.kind == "merge" ? merges : loops) += 1;
+      closures.push_back({{"kind", e.kind},
+                          {"frame", e.frame_id},
+                          {"stamp", e.stamp_s},
+                          {"keyframe", e.keyframe_id},
+                          {"matched_keyframe", e.matched_keyframe_id},
+                          {"matched_frame", e.matched_frame_id},
+                          {"inliers", e.inliers},
+                          {"correction_m", e.correction_m},
+                          {"correction_deg", e.correction_deg},
+                          {"time_ms", e.time_ms},
+                          {"global_ba_ms", e.global_ba_ms},
+                          {"keyframes_moved", e.keyframes_moved},
+                          {"points_fused", e.points_fused},
+                          {"query_position", {c.query_position.x(), c.query_position.y(), c.query_position.z()}},
+                          {"match_position", {c.match_position.x(), c.match_position.y(), c.match_position.z()}}});
+    }
+    j["loop_closing"] = {{"enabled", s.loop_closing}, {"loops", loops}, {"merges", merges}, {"closures", closures}};
+  }
   if (s.ate) {
     j["ate"] = stats_json(s.ate->stats);
     j["ate"]["matched"] = s.ate->matched;

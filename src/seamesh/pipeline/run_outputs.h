@@ -42,6 +42,10 @@ struct FrameRecord {
   double track_gain = 1.0;  // the tracker's luma map (TrackImageMaker): gain, then offset
   double track_lo = 0.0;
   double rss_mb = 0;  // the process's resident set once the frame was tracked (core/memory.h)
+  // The pose as tracked, before later BA and loop corrections (trajectory_online.tum).
+  Pose T_world_cam_online = Pose::Identity();
+  // "loop" or "merge" on the frame whose tracking saw a closure applied; empty otherwise.
+  std::string event;
   double total_ms() const { return enhance_ms + track_ms + local_mapping_ms + map_ms; }
 };
 

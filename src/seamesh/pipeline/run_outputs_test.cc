@@ -115,14 +115,17 @@ TEST(RunOutputs, TimingsCsvHasARowPerFrameThatReadsBack) {
 TEST(RunOutputs, TrackingCsvHasTheProcessedFramesOnly) {
   const std::string dir = temp_dir("tracking");
   const std::string path = dir + "/tracking.csv";
-  write_tracking_csv(path, records(), "luma");
+  auto recs = records();
+  recs[2].event = "loop";
+  write_tracking_csv(path, recs, "luma");
   const auto rows = read_csv(path);
   ASSERT_EQ(rows.size(), 4u);  // header, frames 0, 2, 3
-  ASSERT_EQ(rows[0].size(), 14u);
+  ASSERT_EQ(rows[0].size(), 15u);
+  EXPECT_EQ(rows[0][14], "event");
   EXPECT_EQ(rows[1][0], "0");
   EXPECT_EQ(rows[2][0], "2");
   EXPECT_EQ(rows[3][0], "3");
-  for (size_t i = 1; i < rows.size(); ++i) ASSERT_EQ(rows[i].size(), 14u) << "row " << i;
+  for (size_t i = 1; i < rows.size(); ++i) ASSERT_EQ(rows[i].size(), 15u) << "row " << i;
   EXPECT_EQ(rows[1][2], to_string(TrackingState::kOk));
   EXPECT_EQ(rows[1][3], "ok; with a comma");  // a comma in the reason would split the row
   EXPECT_EQ(rows[1][4], "500");
@@ -130,6 +133,8 @@ TEST(RunOutputs, TrackingCsvHasTheProcessedFramesOnly) {
   EXPECT_EQ(rows[1][10], "luma");
   EXPECT_EQ(rows[1][13], "motion");
   EXPECT_EQ(rows[2][7], "-1");
+  EXPECT_EQ(rows[1][14], "");
+  EXPECT_EQ(rows[2][14], "loop");
   fs::remove_all(dir);
 }
 

@@ -278,22 +278,41 @@ void LocalMapper::run() {
     KeyFrame* kf = nullptr;
     {
       std::unique_lock<std::mutex> lock(queue_mutex_);
-      queue_cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+      queue_cv_.wait(lock, [&] { return (stop_ && !paused_) || (!queue_.empty() && !paused_); });
       if (queue_.empty()) return;  // stop_ and nothing left
       kf = queue_.front();
       queue_.pop_front();
       busy_ = true;
     }
     process(kf);
+    if (on_processed) on_processed(kf);
     std::lock_guard<std::mutex> lock(queue_mutex_);
     busy_ = false;
+    idle_cv_.notify_all();
   }
+}
+
+void LocalMapper::pause() {
+  std::unique_lock<std::mutex> lock(queue_mutex_);
+  if (!thread_.joinable()) return;
+  paused_ = true;
+  abort_ba_ = true;
+  idle_cv_.wait(lock, [&] { return !busy_; });
+}
+
+void LocalMapper::resume() {
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    paused_ = false;
+  }
+  queue_cv_.notify_all();
 }
 
 void LocalMapper::stop() {
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     stop_ = true;
+    paused_ = false;
   }
   queue_cv_.notify_all();
   if (thread_.joinable()) thread_.join();

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -52,6 +53,16 @@ class LocalMapper {
   size_t queued() const;
   void request_abort_ba() { abort_ba_ = true; }
   void stop();                // processes what is queued, then joins
+  // Real-time mode: holds the thread before its next keyframe (asking a
+  // running local BA to stop early) and returns once no keyframe is in
+  // progress; keyframes queue meanwhile. The loop closer pauses local
+  // mapping while it corrects poses, so that a BA solved on the old poses
+  // does not write them back. Sequential mode: no-op.
+  void pause();
+  void resume();
+  // Real-time mode: called on the mapping thread after each keyframe (the
+  // loop closer's input). Set before start().
+  std::function<void(KeyFrame*)> on_processed;
   double total_ms() const { return total_ms_; }
   // Sums over every keyframe processed (step times, counts).
   LocalMappingStats totals() const;
@@ -73,7 +84,8 @@ class LocalMapper {
   mutable std::mutex queue_mutex_;
   std::condition_variable queue_cv_;
   std::deque<KeyFrame*> queue_;
-  bool busy_ = false, stop_ = false;
+  bool busy_ = false, stop_ = false, paused_ = false;
+  std::condition_variable idle_cv_;
   std::thread thread_;
 };
 

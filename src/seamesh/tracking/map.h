@@ -21,6 +21,7 @@
 
 #include "seamesh/core/pose.h"
 #include "seamesh/tracking/frame.h"
+#include "seamesh/tracking/vocabulary.h"
 
 namespace seamesh::tracking {
 
@@ -92,6 +93,12 @@ class KeyFrame {
   std::vector<KeyFrame*> best_covisibles(int n) const;
   KeyFrame* parent = nullptr;   // for culled keyframes: pose anchor
   Pose T_cam_parent = Pose::Identity();
+  // Place recognition (loop_closing.h): the descriptors' bag of words and
+  // direct index, set by the loop closer (empty before).
+  BowVector bow;
+  FeatureVector feature_vector;
+  // Loop and merge edges of the essential graph, in both directions.
+  std::set<KeyFrame*, KeyFrameLess> loop_edges;
 
   int count_tracked_points(int min_obs) const;
   bool project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double& u_right, double& depth) const;
@@ -131,8 +138,11 @@ class Map {
   const std::map<long, MapPointPtr>& points() const { return points_; }
   int max_keyframe_id() const { return next_kf_id_ - 1; }
   // Starts a new map segment: the next keyframe added is its origin. Returns its id.
-  int start_new_map() { return ++current_map_id_; }
+  int start_new_map() { return current_map_id_ = ++max_map_id_; }
   int current_map_id() const { return current_map_id_; }
+  // A map merge (loop_closing.h) moved the active segment's keyframes into
+  // segment `id`: the keyframes added next belong to it (none is its origin).
+  void continue_map(int id) { current_map_id_ = origin_of_map_ = id; }
 
  private:
   std::vector<KeyFramePtr> keyframes_;  // index = id
@@ -141,6 +151,7 @@ class Map {
   long next_point_id_ = 0;
   size_t live_ = 0;
   int current_map_id_ = 0;
+  int max_map_id_ = 0;
   int origin_of_map_ = -1;  // the map id whose origin has been added
 };
 

@@ -765,8 +765,10 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
 
 GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   GlobalBaStats st;
-  std::lock_guard<std::mutex> lock(map.mutex);
-  const std::vector<KeyFrame*> kfs = map.keyframes();
+  std::unique_lock<std::mutex> lock(map.mutex);
+  std::vector<KeyFrame*> kfs;
+  for (KeyFrame* kf : map.keyframes())
+    if (o.map_id < 0 || kf->map_id == o.map_id) kfs.push_back(kf);
   if (kfs.size() < 2) return st;
   std::unordered_map<KeyFrame*, int> kf_index;
   for (size_t k = 0; k < kfs.size(); ++k) kf_index[kfs[k]] = static_cast<int>(k);
@@ -775,13 +777,13 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   for (const auto& [id, mp] : map.points()) {
     if (mp->bad) continue;
     int live = 0;
-    for (const auto& ob : mp->observations) live += !ob.first->bad;
+    for (const auto& ob : mp->observations) live += !ob.first->bad && kf_index.count(ob.first);
     // A point seen once only follows its single view: no pose information.
     if (live < 2) continue;
     const int p = static_cast<int>(pts.size());
     pts.push_back(mp);
     for (const auto& [kf, idx] : mp->observations) {
-      if (kf->bad) continue;
+      if (kf->bad || !kf_index.count(kf)) continue;
       const int dim = kf->features.depth_m[idx] > 0 ? 3 : 2;
       obs.push_back({kf_index.at(kf), p, idx, dim,
                      Eigen::Vector3d(kf->features.px[idx].x(), kf->features.px[idx].y(), kf->features.u_right[idx]),
@@ -795,7 +797,11 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   const ProjectionModel model = model_of(*kfs.front()->cam);
   std::vector<std::array<double, 7>> kf_x(kfs.size());
   std::vector<char> kf_fixed(kfs.size(), 0);
-  for (size_t k = 0; k < kfs.size(); ++k) pose_to_params(kfs[k]->T_cam_world(), kf_x[k].data());
+  std::vector<Pose> before(kfs.size());
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    before[k] = kfs[k]->T_cam_world();
+    pose_to_params(before[k], kf_x[k].data());
+  }
   // The oldest live keyframe of each map segment (normally its origin) fixes
   // that segment's gauge: segments share no observation.
   {
@@ -804,8 +810,12 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
       if (seen.insert(kfs[k]->map_id).second) kf_fixed[k] = 1;
   }
   std::vector<std::array<double, 3>> pt_x(pts.size());
-  for (size_t p = 0; p < pts.size(); ++p)
+  std::vector<Eigen::Vector3d> pt_before(pts.size());
+  for (size_t p = 0; p < pts.size(); ++p) {
+    pt_before[p] = pts[p]->p_world;
     for (int c = 0; c < 3; ++c) pt_x[p][c] = pts[p]->p_world[c];
+  }
+  const int newest_id = kfs.back()->id;
   auto chi2_sum = [&](const std::vector<char>* skip) {
     double sum = 0;
     for (size_t i = 0; i < obs.size(); ++i) {
@@ -818,6 +828,7 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
     }
     return sum;
   };
+  if (o.unlocked) lock.unlock();
   Stopwatch sw;
   std::vector<char> outlier;
   solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, o.refine_tolerance, nullptr,
@@ -826,15 +837,147 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   st.outliers = static_cast<int>(std::count(outlier.begin(), outlier.end(), 1));
   // Mean chi2 of the final inliers, before and after (same set, for a fair comparison).
   const double after = chi2_sum(&outlier);
-  for (size_t k = 0; k < kfs.size(); ++k) {
-    if (!kf_fixed[k]) kfs[k]->set_pose(params_to_pose(kf_x[k].data()));
+  if (o.unlocked) {
+    if (o.pause_writers) o.pause_writers();
+    lock.lock();
   }
+  // World-frame motion of each solved keyframe: x -> T_wc_after * T_cw_before * x.
+  std::unordered_map<const KeyFrame*, Pose> motion;
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    if (kf_fixed[k] || kfs[k]->bad) continue;
+    const Pose T = params_to_pose(kf_x[k].data());
+    motion[kfs[k]] = T.inverse() * before[k];
+    kfs[k]->set_pose(T);
+  }
+  std::unordered_map<const MapPoint*, char> solved;
   for (size_t p = 0; p < pts.size(); ++p) {
+    if (pts[p]->bad) continue;
+    solved[pts[p].get()] = 1;
     pts[p]->p_world = Eigen::Vector3d(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
     pts[p]->update_normal_and_depth();
   }
+  if (o.unlocked) {
+    // What was made while the solve ran follows the solved keyframe it is
+    // most covisible with (or the newest solved one).
+    const Pose* newest = motion.count(map.keyframe(newest_id)) ? &motion[map.keyframe(newest_id)] : nullptr;
+    auto motion_of = [&](const KeyFrame* kf) -> const Pose* {
+      auto it = motion.find(kf);
+      if (it != motion.end()) return &it->second;
+      if (kf_index.count(const_cast<KeyFrame*>(kf))) return nullptr;  // fixed
+      for (KeyFrame* c : kf->best_covisibles(-1)) {
+        auto jt = motion.find(c);
+        if (jt != motion.end()) return &jt->second;
+      }
+      return newest;
+    };
+    for (KeyFrame* kf : map.keyframes()) {
+      if (kf_index.count(kf) || (o.map_id >= 0 && kf->map_id != o.map_id)) continue;
+      if (const Pose* M = motion_of(kf)) {
+        const Pose m = *M;
+        kf->set_pose(kf->T_cam_world() * m.inverse());
+        motion[kf] = m;
+      }
+    }
+    for (const auto& [id, mp] : map.points()) {
+      if (mp->bad || solved.count(mp.get()) || !mp->ref_kf) continue;
+      if (o.map_id >= 0 && mp->ref_kf->map_id != o.map_id) continue;
+      auto it = motion.find(mp->ref_kf);
+      if (it == motion.end()) continue;
+      mp->p_world = it->second * mp->p_world;
+      mp->update_normal_and_depth();
+    }
+  }
   const size_t n_in = obs.size() - st.outliers;
   st.mean_chi2_after = n_in ? after / n_in : 0;
+  if (o.unlocked) {
+    lock.unlock();
+    if (o.resume_writers) o.resume_writers();
+  }
+  return st;
+}
+
+namespace {
+// Residual of one pose-graph edge; parameters [t(3)], [q(4) x y z w] per node.
+struct PoseGraphCost {
+  PoseGraphCost(const Pose& T_ij, double w) : w(w) {
+    t_ij = T_ij.translation();
+    q_ij = Eigen::Quaterniond(T_ij.linear()).normalized();
+  }
+  template <typename T>
+  bool operator()(const T* ti, const T* qi, const T* tj, const T* qj, T* r) const {
+    using Q = Eigen::Quaternion<T>;
+    using V = Eigen::Matrix<T, 3, 1>;
+    const Eigen::Map<const Q> Qi(qi), Qj(qj);
+    const Eigen::Map<const V> Ti(ti), Tj(tj);
+    // T_ci_cj = T_i * T_j^-1: R = Ri Rj^T, t = ti - R tj.
+    const Q Rij = Qi * Qj.conjugate();
+    const V tij = Ti - Rij * Tj;
+    // E = T_meas^-1 * T_ci_cj.
+    const Q Qm = q_ij.cast<T>().conjugate();
+    const Q Re = Qm * Rij;
+    const V te = Qm * (tij - t_ij.cast<T>());
+    for (int k = 0; k < 3; ++k) r[k] = T(w) * te[k];
+    r[3] = T(2.0 * w) * Re.x();
+    r[4] = T(2.0 * w) * Re.y();
+    r[5] = T(2.0 * w) * Re.z();
+    if (Re.w() < T(0))
+      for (int k = 3; k < 6; ++k) r[k] = -r[k];
+    return true;
+  }
+  Eigen::Vector3d t_ij;
+  Eigen::Quaterniond q_ij;
+  double w;
+};
+}  // namespace
+
+PoseGraphStats optimize_pose_graph(std::vector<Pose>& T, const std::vector<char>& fixed,
+                                   const std::vector<PoseGraphEdge>& edges, int iterations) {
+  PoseGraphStats st;
+  st.nodes = static_cast<int>(T.size());
+  st.edges = static_cast<int>(edges.size());
+  if (T.empty() || edges.empty()) return st;
+  std::vector<std::array<double, 3>> t(T.size());
+  std::vector<std::array<double, 4>> q(T.size());
+  for (size_t k = 0; k < T.size(); ++k) {
+    const Eigen::Quaterniond r(T[k].linear());
+    for (int c = 0; c < 3; ++c) t[k][c] = T[k].translation()[c];
+    q[k] = {r.x(), r.y(), r.z(), r.w()};
+  }
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  ceres::EigenQuaternionManifold quat;
+  for (const auto& e : edges) {
+    auto* cost = new ceres::AutoDiffCostFunction<PoseGraphCost, 6, 3, 4, 3, 4>(new PoseGraphCost(e.T_i_j, e.weight));
+    problem.AddResidualBlock(cost, nullptr, t[e.i].data(), q[e.i].data(), t[e.j].data(), q[e.j].data());
+  }
+  for (size_t k = 0; k < T.size(); ++k) {
+    if (!problem.HasParameterBlock(t[k].data())) continue;
+    problem.SetManifold(q[k].data(), &quat);
+    if (fixed[k]) {
+      problem.SetParameterBlockConstant(t[k].data());
+      problem.SetParameterBlockConstant(q[k].data());
+    }
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = iterations;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary sum;
+  Stopwatch sw;
+  ceres::Solve(so, &problem, &sum);
+  st.solve_ms = sw.elapsed_ms();
+  st.iterations = static_cast<int>(sum.iterations.size());
+  st.initial_cost = sum.initial_cost;
+  st.final_cost = sum.final_cost;
+  for (size_t k = 0; k < T.size(); ++k) {
+    if (fixed[k]) continue;
+    Eigen::Quaterniond r(q[k][3], q[k][0], q[k][1], q[k][2]);
+    r.normalize();
+    T[k].linear() = r.toRotationMatrix();
+    T[k].translation() = Eigen::Vector3d(t[k][0], t[k][1], t[k][2]);
+  }
   return st;
 }
 

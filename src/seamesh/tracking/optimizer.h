@@ -10,6 +10,7 @@
 // perturbed on the left: T <- (Exp(phi) R, Exp(phi) t + rho), tangent (rho, phi).
 #include <Eigen/Core>
 #include <atomic>
+#include <functional>
 #include <mutex>
 
 #include "seamesh/core/pose.h"
@@ -135,6 +136,15 @@ struct GlobalBaOptions {
   int iterations_robust = 10;  // with Huber, before outlier classification
   int iterations_refine = 10;  // without the loss and the outliers
   double refine_tolerance = 1e-6;  // as LocalBaOptions::refine_tolerance (Ceres' default: run once, at shutdown)
+  // Only the keyframes of this map segment and their points (-1: all segments).
+  int map_id = -1;
+  // Solve on a snapshot with map.mutex released (the loop closer's BA, beside
+  // tracking): keyframes and points made meanwhile then follow the keyframe
+  // they are attached to (covisibility, or the newest solved keyframe).
+  bool unlocked = false;
+  // With `unlocked`: called before and after the solution is written back
+  // (without map.mutex held), to hold other writers (local mapping) meanwhile.
+  std::function<void()> pause_writers, resume_writers;
 };
 struct GlobalBaStats {
   int keyframes = 0, points = 0, observations = 0, outliers = 0;
@@ -150,5 +160,21 @@ struct GlobalBaStats {
 // in the map. Culled keyframes follow their parents. With fewer than two
 // keyframes nothing changes.
 GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& options = {});
+
+// Pose graph (the loop closer's essential graph): nodes are T_cam_world,
+// an edge measures T_ci_cj = T_ci_world * T_world_cj. The residual of an
+// edge is (translation, 2 x rotation vector part of the quaternion) of
+// T_ij_measured^-1 * T_ci_cj, weighted by `weight`. Fixed nodes stay.
+struct PoseGraphEdge {
+  int i = 0, j = 0;
+  Pose T_i_j = Pose::Identity();
+  double weight = 1.0;
+};
+struct PoseGraphStats {
+  int nodes = 0, edges = 0, iterations = 0;
+  double initial_cost = 0, final_cost = 0, solve_ms = 0;
+};
+PoseGraphStats optimize_pose_graph(std::vector<Pose>& T_cam_world, const std::vector<char>& fixed,
+                                   const std::vector<PoseGraphEdge>& edges, int iterations);
 
 }  // namespace seamesh::tracking

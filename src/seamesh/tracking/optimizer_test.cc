@@ -386,3 +386,77 @@ TEST(GlobalBa, SingleKeyframeMapIsLeftAsItIs) {
 
 }  // namespace
 }  // namespace seamesh::tracking
+
+namespace seamesh::tracking {
+namespace {
+
+// A square circuit of 40 poses: odometry edges measured with a small bias
+// in heading (drift), one loop edge from the last pose back to the first
+// measured exactly. The graph spreads the loop's error over the circuit.
+TEST(PoseGraph, ALoopEdgeTakesOutAccumulatedDrift) {
+  const int n = 40;
+  std::vector<Pose> truth(n);
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    Pose T_world_cam = Pose::Identity();
+    T_world_cam.linear() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    T_world_cam.translation() = Eigen::Vector3d(5 * std::sin(a), 0.1 * std::sin(3 * a), 5 * (1 - std::cos(a)));
+    truth[i] = T_world_cam.inverse();
+  }
+  const Pose bias = test_pose(0.0, 0.01, 0.0, {0.01, 0.0, 0.0});
+  std::vector<PoseGraphEdge> edges;
+  std::vector<Pose> est(n);
+  est[0] = truth[0];
+  for (int i = 1; i < n; ++i) {
+    const Pose T_prev_cur = truth[i - 1] * truth[i].inverse();
+    const Pose meas = T_prev_cur * bias;
+    edges.push_back({i - 1, i, meas, 1.0});
+    est[i] = meas.inverse() * est[i - 1];  // dead reckoning with the biased odometry
+  }
+  edges.push_back({n - 1, 0, truth[n - 1] * truth[0].inverse(), 1.0});
+  auto err = [&](const std::vector<Pose>& T) {
+    double e = 0;
+    for (int i = 0; i < n; ++i) e = std::max(e, (T[i].inverse().translation() - truth[i].inverse().translation()).norm());
+    return e;
+  };
+  const double before = err(est);
+  ASSERT_GT(before, 0.5);
+  std::vector<char> fixed(n, 0);
+  fixed[0] = 1;
+  const PoseGraphStats st = optimize_pose_graph(est, fixed, edges, 50);
+  EXPECT_EQ(st.nodes, n);
+  EXPECT_EQ(st.edges, n);
+  EXPECT_LT(st.final_cost, st.initial_cost);
+  EXPECT_LT(err(est), 0.25 * before);
+  EXPECT_TRUE(est[0].isApprox(truth[0], 1e-12));
+  for (const Pose& T : est) EXPECT_NEAR(T.linear().determinant(), 1.0, 1e-9);
+}
+
+// The loop closer's global BA solves on a snapshot with the map unlocked:
+// same solution as the locked one when nothing changes meanwhile, and the
+// hooks run around the write-back.
+TEST(GlobalBa, UnlockedSolveMatchesTheLockedOneAndCallsTheHooks) {
+  BaScene a, b;
+  make_ba_scene(a, 0.5, 9);
+  make_ba_scene(b, 0.5, 9);
+  global_bundle_adjustment(a.map);
+  GlobalBaOptions o;
+  o.unlocked = true;
+  int paused = 0, resumed = 0;
+  o.pause_writers = [&] { ++paused; };
+  o.resume_writers = [&] { ++resumed; };
+  global_bundle_adjustment(b.map, o);
+  EXPECT_EQ(paused, 1);
+  EXPECT_EQ(resumed, 1);
+  for (size_t k = 0; k < a.kfs.size(); ++k)
+    EXPECT_TRUE(a.kfs[k]->T_cam_world().isApprox(b.kfs[k]->T_cam_world(), 1e-9)) << "keyframe " << k;
+  // A segment filter that matches nothing leaves the map as it is.
+  const Pose before = b.kfs[3]->T_cam_world();
+  GlobalBaOptions none;
+  none.map_id = 7;
+  EXPECT_EQ(global_bundle_adjustment(b.map, none).keyframes, 0);
+  EXPECT_TRUE(b.kfs[3]->T_cam_world().isApprox(before, 0));
+}
+
+}  // namespace
+}  // namespace seamesh::tracking

@@ -9,6 +9,8 @@
 #include <ctime>
 #include <unordered_map>
 
+#include <spdlog/spdlog.h>
+
 #include "seamesh/core/error.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/tracking/frame.h"
@@ -17,6 +19,7 @@
 #include "seamesh/tracking/matcher.h"
 #include "seamesh/tracking/optimizer.h"
 #include "seamesh/tracking/place_recognition.h"
+#include "seamesh/tracking/relocalisation.h"
 
 namespace seamesh {
 
@@ -87,6 +90,8 @@ struct Tracker::Impl {
   std::shared_ptr<FrameCamera> cam;
   Map map;
   LocalMapper mapper;
+  std::unique_ptr<Vocabulary> vocabulary;
+  std::unique_ptr<LoopCloser> closer;  // null when loop closing is off
 
   Frame last;
   bool have_last = false;
@@ -116,7 +121,27 @@ struct Tracker::Impl {
   Impl(const PinholeCamera& c, const TrackingOptions& o, bool rt)
       : opt(o), realtime(rt), orb(o.orb), mapper(map, o.local_mapping) {
     cam = std::make_shared<FrameCamera>(FrameCamera::make(c, o.bf, o.th_depth * o.bf / c.fx(), orb.pyramid()));
-    if (realtime) mapper.start();
+    if (opt.loop.enabled) {
+      const std::string path = opt.vocabulary.empty() ? default_vocabulary_path() : opt.vocabulary;
+      if (path.empty()) {
+        spdlog::warn("loop closing is off: no ORB vocabulary was found (set Tracking.vocabulary, or "
+                     "Tracking.loop_closing: 0 to silence this)");
+      } else {
+        vocabulary = std::make_unique<Vocabulary>(Vocabulary::load(path));
+        closer = std::make_unique<LoopCloser>(map, mapper, *vocabulary, *cam, opt.loop);
+      }
+    }
+    if (realtime) {
+      if (closer) {
+        closer->start();
+        mapper.on_processed = [this](KeyFrame* kf) { closer->enqueue(kf); };
+      }
+      mapper.start();
+    }
+  }
+  void stop_threads() {
+    mapper.stop();
+    if (closer) closer->stop();
   }
 
   bool initialize(Frame& cur, TrackResult& res, const Pose& T_cam_world = Pose::Identity());
@@ -301,9 +326,26 @@ bool Tracker::Impl::relocalise(Frame& cur, std::string& reason) {
 
 KeyFrame* Tracker::Impl::relocalise_in(Frame& cur, const std::vector<KeyFrame*>& kfs, int k, int& best_inliers,
                                        std::vector<std::pair<int, double>>* ranked_out) {
-  std::vector<cv::Mat> thumbs;
-  for (KeyFrame* c : kfs) thumbs.push_back(c->gray_small);
-  const auto ranked = rank_places(cur.gray_small, thumbs, k);
+  std::vector<std::pair<int, double>> ranked;  // index into kfs, score
+  if (closer && opt.place_ranking == "bow") {
+    // The bag of words ranks the keyframes the loop closer has indexed;
+    // thumbnails fill in the ones it has not reached yet (real-time mode).
+    BowVector bow;
+    vocabulary->transform(cur.features.descriptors, bow);
+    std::unordered_map<int, int> index_of;
+    for (size_t i = 0; i < kfs.size(); ++i) index_of[kfs[i]->id] = static_cast<int>(i);
+    for (const auto& c : closer->database().query(bow, [&](int id) { return index_of.count(id) > 0; }, 0.0, 0.0, k))
+      ranked.emplace_back(index_of.at(c.keyframe_id), c.score);
+  }
+  if (static_cast<int>(ranked.size()) < k) {
+    std::vector<cv::Mat> thumbs;
+    for (KeyFrame* c : kfs) thumbs.push_back(c->gray_small);
+    for (const auto& [ki, score] : rank_places(cur.gray_small, thumbs, k)) {
+      if (static_cast<int>(ranked.size()) >= k) break;
+      if (std::none_of(ranked.begin(), ranked.end(), [&](const auto& r) { return r.first == ki; }))
+        ranked.emplace_back(ki, score);
+    }
+  }
   if (ranked_out)
     for (const auto& [ki, score] : ranked) ranked_out->emplace_back(kfs[ki]->id, score);
   const cv::Mat K = [&] {
@@ -311,60 +353,21 @@ KeyFrame* Tracker::Impl::relocalise_in(Frame& cur, const std::vector<KeyFrame*>&
     cv::eigen2cv(cam->camera.K(), m);
     return m;
   }();
+  LocaliseOptions lo;
+  lo.min_matches = kMinReferenceKfMatches;
+  lo.ransac_iterations = kRelocRansacIterations;
+  lo.ransac_px = kRelocRansacPx;
+  lo.ransac_confidence = kRelocRansacConfidence;
+  lo.min_ransac_inliers = kRelocMinRansacInliers;
+  lo.min_optimised_inliers = kMinTrackedMapMatches;
+  lo.covisibles = kRelocCovisibles;
+  lo.search_th = kRelocSearchTh;
+  lo.target_inliers = opt.min_inliers_after_reloc;
+  lo.seed = static_cast<int>(cur.id);
   best_inliers = 0;
   for (const auto& [ki, score] : ranked) {
     KeyFrame* kf = kfs[ki];
-    std::fill(cur.points.begin(), cur.points.end(), nullptr);
-    std::fill(cur.outlier.begin(), cur.outlier.end(), 0);
-    if (search_keyframe(*kf, cur) < kMinReferenceKfMatches) continue;
-    std::vector<cv::Point3d> obj;
-    std::vector<cv::Point2d> img;
-    std::vector<int> which;
-    for (size_t i = 0; i < cur.size(); ++i)
-      if (cur.points[i]) {
-        const auto& p = cur.points[i]->p_world;
-        obj.emplace_back(p.x(), p.y(), p.z());
-        img.emplace_back(cur.features.px[i].x(), cur.features.px[i].y());
-        which.push_back(static_cast<int>(i));
-      }
-    cv::Mat rvec, tvec;
-    std::vector<int> inl;
-    cv::setRNGSeed(static_cast<int>(cur.id));
-    if (!cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, kRelocRansacIterations, kRelocRansacPx,
-                            kRelocRansacConfidence, inl, cv::SOLVEPNP_EPNP))
-      continue;
-    if (static_cast<int>(inl.size()) < kRelocMinRansacInliers) continue;
-    cv::Mat Rcv;
-    cv::Rodrigues(rvec, Rcv);
-    Eigen::Matrix3d R;
-    Eigen::Vector3d t;
-    cv::cv2eigen(Rcv, R);
-    cv::cv2eigen(tvec, t);
-    cur.T_cam_world = Pose::Identity();
-    cur.T_cam_world.linear() = R;
-    cur.T_cam_world.translation() = t;
-    std::vector<char> is_in(cur.size(), 0);
-    for (int k : inl) is_in[which[k]] = 1;
-    for (int i : which)
-      if (!is_in[i]) cur.points[i] = nullptr;
-    int good = optimize_pose(cur);
-    discard_outliers(cur);
-    if (good < kMinTrackedMapMatches) continue;
-    if (good < opt.min_inliers_after_reloc) {
-      // More matches by projecting the candidate's neighbourhood.
-      std::vector<MapPointPtr> pts;
-      std::set<MapPoint*> uniq;
-      std::vector<KeyFrame*> around = kf->best_covisibles(kRelocCovisibles);
-      around.push_back(kf);
-      for (KeyFrame* a : around)
-        for (const auto& mp : a->points)
-          if (mp && !mp->bad && uniq.insert(mp.get()).second) pts.push_back(mp);
-      for (auto& mp : cur.points)
-        if (mp) mp->last_seen_frame = cur.id;
-      search_local_points(cur, pts, kRelocSearchTh);
-      good = optimize_pose(cur);
-      discard_outliers(cur);
-    }
+    const int good = localise_against(cur, *kf, K, lo);
     best_inliers = std::max(best_inliers, good);
     if (good >= opt.min_inliers_after_reloc) return kf;
   }
@@ -512,12 +515,12 @@ Tracker::Tracker(const PinholeCamera& camera, const TrackingOptions& options, bo
 }
 
 Tracker::~Tracker() {
-  if (impl_) impl_->mapper.stop();
+  if (impl_) impl_->stop_threads();
 }
 
 void Tracker::shutdown() {
   if (!impl_ || impl_->finished) return;
-  impl_->mapper.stop();
+  impl_->stop_threads();
   impl_->finished = true;
   if (impl_->opt.global_ba_iterations > 0) {
     GlobalBaOptions o;
@@ -527,6 +530,18 @@ void Tracker::shutdown() {
 }
 
 tracking::GlobalBaStats Tracker::global_ba_stats() const { return impl_->global_ba; }
+
+std::vector<tracking::LoopEvent> Tracker::loop_events() const {
+  return impl_->closer ? impl_->closer->events() : std::vector<tracking::LoopEvent>{};
+}
+
+size_t Tracker::num_loop_events() const { return impl_->closer ? impl_->closer->num_events() : 0; }
+
+bool Tracker::loop_closing_active() const { return impl_->closer != nullptr; }
+
+tracking::LoopClosingStats Tracker::loop_closing_stats() const {
+  return impl_->closer ? impl_->closer->stats() : tracking::LoopClosingStats{};
+}
 
 RelocalisationProbe Tracker::probe_relocalisation(const RgbdFrame& frame, double exclude_within_s, int candidates) {
   Impl& m = *impl_;
@@ -687,6 +702,11 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       m.mapper.process(new_kf);
       res.local_mapping_ms = lm.elapsed_ms();
       res.local_mapping_cpu_ms = cpu.elapsed_ms();
+      if (m.closer) {
+        Stopwatch lc;
+        m.closer->process(new_kf);
+        res.loop_closing_ms = lc.elapsed_ms();
+      }
     }
   }
   return res;

@@ -19,6 +19,7 @@
 #include "seamesh/core/rgbd_frame.h"
 #include "seamesh/core/settings.h"
 #include "seamesh/tracking/local_mapping.h"
+#include "seamesh/tracking/loop_closing.h"
 #include "seamesh/tracking/optimizer.h"
 #include "seamesh/tracking/orb_extractor.h"
 
@@ -51,6 +52,9 @@ struct TrackingOptions {
   double revisit_after_s = 5.0;
   int recently_lost_frames = 30;
   int reloc_candidates = 8;
+  // How relocalisation ranks keyframes: "bow" (the loop closer's keyframe
+  // database, when loop closing runs) or "thumbnail" (place_recognition.h).
+  std::string place_ranking = "bow";
   // After this many frames that neither tracked nor relocalised, the next
   // frame with enough depth starts a new map segment at the last tracked
   // pose (TrackResult.map_id and reason mark it); 0: never.
@@ -58,6 +62,8 @@ struct TrackingOptions {
   double search_th_last = 7.0;
   double search_th_local = 3.0;
   tracking::LocalMappingOptions local_mapping;
+  tracking::LoopClosingOptions loop;
+  std::string vocabulary;  // empty: tracking::default_vocabulary_path()
   // The camera's nominal rate, Hz (0: unknown, the stamps time the motion
   // model) and rolling shutter, s per row: from Camera.* (core/camera_settings.h).
   double fps = 0.0;
@@ -104,6 +110,7 @@ struct TrackResult {
   double track_ms = 0;                // extraction + tracking (+ keyframe creation)
   double orb_ms = 0;                  // of which ORB extraction and frame set-up
   double local_mapping_ms = 0;        // sequential mode: local mapping of this frame's keyframe
+  double loop_closing_ms = 0;         // sequential mode: loop detection (and any correction) of it
   // The same two, as CPU time of the calling thread (robust to a loaded machine).
   double track_cpu_ms = 0, local_mapping_cpu_ms = 0;
 };
@@ -172,6 +179,13 @@ class Tracker {
   // changes no tracking state. Call it with local mapping idle (sequential
   // mode, or after shutdown()); it updates map-point visibility counters only.
   RelocalisationProbe probe_relocalisation(const RgbdFrame& frame, double exclude_within_s, int candidates);
+  // Loop closures and map merges so far (tracking::LoopEvent), in order;
+  // empty when loop closing is off. Thread-safe.
+  std::vector<tracking::LoopEvent> loop_events() const;
+  size_t num_loop_events() const;
+  // Whether loop closing runs (on, and a vocabulary was found).
+  bool loop_closing_active() const;
+  tracking::LoopClosingStats loop_closing_stats() const;
   // Statistics of the final global BA (zeros before shutdown() or when off).
   tracking::GlobalBaStats global_ba_stats() const;
 

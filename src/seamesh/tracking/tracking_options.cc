@@ -13,6 +13,7 @@ using T = TrackingOptions;
 using R = OptionRange;
 using tracking::LocalBaOptions;
 using tracking::LocalMappingOptions;
+using tracking::LoopClosingOptions;
 using tracking::OrbOptions;
 
 OptionTable<T> make_table() {
@@ -113,6 +114,40 @@ OptionTable<T> make_table() {
   t.integer("Tracking.global_ba_iterations", &T::global_ba_iterations, R::closed(0, 1000), "iterations",
             "Iterations of each stage (robust, refined) of the global BA over all keyframes and points at "
             "shutdown; the written trajectory follows its keyframes. 0 = off.");
+  t.flag("Tracking.loop_closing", field(&T::loop, &LoopClosingOptions::enabled),
+         "Loop closing and map merging (bag-of-words place recognition, verification, pose-graph correction, "
+         "global BA). Off: odometry with local BA only, as before.");
+  t.choice("Tracking.place_ranking", &T::place_ranking, {"bow", "thumbnail"},
+         "How relocalisation ranks keyframes: bow (bag of words, with loop closing on) or thumbnail "
+         "(correlation of 40x30 grey thumbnails).");
+  t.text("Tracking.vocabulary", &T::vocabulary, "path",
+         "The ORB vocabulary file for place recognition (`seamesh vocab train`). Empty: the one that ships "
+         "with seamesh.");
+  t.integer("Tracking.loop_consistency", field(&T::loop, &LoopClosingOptions::consistency), R::closed(0, 20),
+            "keyframes",
+            "Consecutive keyframes whose candidate places must agree before a loop is verified. Lower closes "
+            "sooner and risks false loops.");
+  t.integer("Tracking.loop_min_inliers", field(&T::loop, &LoopClosingOptions::min_inliers), R::closed(20, 1000),
+            "matches",
+            "Pose inliers the keyframe needs against the matched place for the loop to be accepted. Raise it "
+            "over repetitive seabeds.");
+  t.integer("Tracking.loop_min_keyframes_between", field(&T::loop, &LoopClosingOptions::min_keyframes_between),
+            R::closed(0, 100000), "keyframes",
+            "Keyframes a map segment needs before its first loop check, and between two closures.");
+  t.integer("Tracking.loop_direct_levels_up", field(&T::loop, &LoopClosingOptions::direct_levels_up),
+            R::closed(0, 6), "levels",
+            "Level of the vocabulary's direct index above the words that groups features for matching.");
+  t.integer("Tracking.loop_pose_graph_iterations", field(&T::loop, &LoopClosingOptions::pose_graph_iterations),
+            R::closed(1, 1000), "iterations", "Iterations of the essential-graph optimisation after a closure.");
+  t.integer("Tracking.loop_strong_covisibility", field(&T::loop, &LoopClosingOptions::strong_covisibility),
+            R::closed(15, 100000), "points",
+            "Shared points that make a covisibility edge of the essential graph (besides the spanning tree and "
+            "loop edges).");
+  t.flag("Tracking.loop_global_ba", field(&T::loop, &LoopClosingOptions::global_ba),
+         "Run a global BA over the corrected map segment after each closure (in its own thread in real-time "
+         "mode).");
+  t.integer("Tracking.loop_global_ba_iterations", field(&T::loop, &LoopClosingOptions::global_ba_iterations),
+            R::closed(1, 1000), "iterations", "Iterations of each stage of the global BA after a closure.");
   t.flag("Tracking.rolling_shutter_refine", &T::rolling_shutter_refine,
          "With a rolling shutter (Camera.rolling_shutter_line_s): once a frame is tracked, re-correct its "
          "keypoints with the rotation rate its own pose measures and refine the pose again.");
@@ -164,6 +199,12 @@ void OrbOptions::check() const {
 void LocalMappingOptions::check() const {
   TrackingOptions o;
   o.local_mapping = *this;
+  o.check();
+}
+
+void LoopClosingOptions::check() const {
+  TrackingOptions o;
+  o.loop = *this;
   o.check();
 }
 

@@ -1,0 +1,129 @@
+#pragma once
+// Loop closing and map merging (ORB-SLAM2's LoopClosing, with ORB-SLAM3's
+// merge of map segments), for the RGB-D case: the scale is known, so every
+// correction is an SE(3).
+//
+// Per keyframe, after local mapping:
+//  1. Place recognition: the keyframe's bag of words (vocabulary.h) is
+//     queried against the keyframe database, leaving out its covisible
+//     neighbourhood; a candidate must score at least as well as the
+//     keyframe's worst covisible neighbour, and candidates are grouped by
+//     covisibility (the group's summed score ranks them).
+//  2. Consistency: a candidate group is kept only when groups that share a
+//     keyframe with it were candidates for `consistency` consecutive
+//     keyframes (a false match rarely repeats).
+//  3. Verification: the keyframe is localised against the candidate as a lost
+//     frame would be (PnP RANSAC on descriptor matches, pose optimisation on
+//     the RGB-D residuals, more matches from the candidate's neighbourhood);
+//     it needs `min_inliers` inliers.
+//  4. Correction: the keyframe and its covisible neighbours move by the
+//     correction, their points with them; duplicated points are fused, the
+//     new covisibility makes loop edges; then the essential graph (spanning
+//     tree, strong covisibility, loop edges) of the segment is optimised
+//     (optimizer.h) and every point follows its reference keyframe.
+//     A candidate of an older map segment merges the segments instead: the
+//     whole active segment moves rigidly into the older one first.
+//  5. Global BA (optional) over the corrected segment.
+// Threads: in real-time mode this runs in its own thread fed by local
+// mapping; the map mutex is held for the correction's bookkeeping only, and
+// the pose-graph and bundle-adjustment solves run on snapshots, so the
+// tracker goes on meanwhile. Local mapping is paused during a correction.
+// Sequential mode: process() runs inline, deterministic.
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "seamesh/tracking/keyframe_database.h"
+#include "seamesh/tracking/local_mapping.h"
+#include "seamesh/tracking/map.h"
+#include "seamesh/tracking/vocabulary.h"
+
+namespace seamesh::tracking {
+
+struct LoopClosingOptions {
+  bool enabled = true;
+  int consistency = 3;            // consecutive keyframes that must agree on a place
+  int min_inliers = 60;           // pose inliers of the verified keyframe
+  int min_keyframes_between = 10; // keyframes in the map before the first check, and after a closure
+  int direct_levels_up = 2;       // the direct index's level (vocabulary.h)
+  int pose_graph_iterations = 20;
+  int strong_covisibility = 100;  // shared points for a covisibility edge of the essential graph
+  bool global_ba = true;
+  int global_ba_iterations = 10;
+  void check() const;
+};
+
+// One closure, for the run's outputs.
+struct LoopEvent {
+  std::string kind;  // "loop" or "merge"
+  int keyframe_id = -1, matched_keyframe_id = -1;
+  long frame_id = -1, matched_frame_id = -1;  // the tracker's frame counter (the pipeline names dataset frames)
+  double stamp_s = 0;
+  int inliers = 0;
+  double correction_m = 0, correction_deg = 0;  // how far the keyframe moved
+  double time_ms = 0;                           // detection to the end of the pose-graph correction
+  double global_ba_ms = 0;
+  int map_from = 0, map_into = 0;               // merge: the segment that moved, the one it joined
+  int keyframes_moved = 0, points_fused = 0;
+};
+
+struct LoopClosingStats {
+  int keyframes = 0, queries = 0, candidates = 0, consistent = 0, verified = 0, rejected = 0;
+  double query_ms = 0, verify_ms = 0;  // summed
+};
+
+class LoopCloser {
+ public:
+  // vocabulary must outlive the closer. Throws SettingsError when options do not check.
+  LoopCloser(Map& map, LocalMapper& local_mapper, const Vocabulary& vocabulary, const FrameCamera& cam,
+             const LoopClosingOptions& options);
+  ~LoopCloser();
+
+  // Sequential mode: every step on kf, inline.
+  void process(KeyFrame* kf);
+  // Real-time mode.
+  void start();
+  void enqueue(KeyFrame* kf);
+  void stop();  // finishes the queue and any correction, then joins
+  bool idle() const;
+
+  // Closures so far, in order. Thread-safe copy.
+  std::vector<LoopEvent> events() const;
+  size_t num_events() const;
+  LoopClosingStats stats() const;
+  KeyFrameDatabase& database() { return db_; }
+
+ private:
+  struct Candidate;
+  void run();
+  std::vector<KeyFrame*> detect(KeyFrame* kf);
+  void correct(KeyFrame* kf, KeyFrame* match, const Pose& T_cam_world_corrected, const std::vector<MapPointPtr>& matched,
+               int inliers, double t0_ms);
+
+  Map& map_;
+  LocalMapper& local_mapper_;
+  const Vocabulary& voc_;
+  const FrameCamera& cam_;
+  LoopClosingOptions opt_;
+  KeyFrameDatabase db_;
+  int last_closure_kf_ = -1;
+  // Consistent groups of the previous keyframe: keyframe ids and the count.
+  std::vector<std::pair<std::vector<int>, int>> consistent_groups_;
+  mutable std::mutex events_mutex_;
+  std::vector<LoopEvent> events_;
+  LoopClosingStats stats_;
+
+  mutable std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::deque<KeyFrame*> queue_;
+  bool busy_ = false, stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace seamesh::tracking
