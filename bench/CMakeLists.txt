@@ -19,6 +19,7 @@ function(seamesh_add_driver name)
 endfunction()
 
 seamesh_add_driver(mapping_bench DEPS seamesh_mapping)
+seamesh_add_driver(merge_bench DEPS seamesh_mapping)
 seamesh_add_driver(tracking_bench DEPS seamesh_tracking seamesh_io seamesh_eval)
 seamesh_add_driver(water_bench DEPS seamesh_water seamesh_io seamesh_eval)
 if(TARGET seamesh_rosbag)

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -29,7 +30,7 @@ namespace seamesh::cli {
 namespace {
 
 struct MapArgs {
-  std::string dataset, poses, settings, out, enhance, format, json, mesh;
+  std::string dataset, poses, settings, out, enhance, format, json, mesh, frames;
   std::vector<std::string> overrides;
   int every = 5;
   int save_every = 0;
@@ -183,7 +184,12 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   CLI::App* ev = eval_subcommand(app)->add_subcommand(
       "map", "Map size (mesh vs point cloud vs 1 cm voxels) and fidelity (render at every k-th frame vs real)");
   add_common(ev, *e);
-  ev->add_option("--every", e->every, "Render at every k-th frame")->capture_default_str()->check(CLI::PositiveNumber);
+  CLI::Option* every =
+      ev->add_option("--every", e->every, "Render at every k-th frame")->capture_default_str()->check(CLI::PositiveNumber);
+  ev->add_option("--frames", e->frames,
+                 "Render at these frames instead (dataset indices, comma-separated indices and inclusive ranges, "
+                 "e.g. 0-99,400-450)")
+      ->excludes(every);
   ev->add_flag("--holdout", e->holdout, "Do not map the rendered frames (fidelity on unseen views)");
   ev->add_option("--out", e->out, "Also write the map outputs here");
   ev->add_option("--json", e->json, "Write the figures to this JSON file");
@@ -198,7 +204,14 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     if (e->holdout && !e->mesh.empty())
       throw Error("--holdout maps without the rendered frames: it cannot be used with --mesh (a mesh already made)");
     if (!e->mesh.empty() && !e->out.empty()) throw Error("--out writes a new map: it cannot be used with --mesh");
-    if (e->holdout) run.use_frame = [k](size_t i) { return i % k != 0; };
+    // The rendered frames: --frames, else every k-th.
+    std::vector<char> rendered(s.dataset->size(), 0);
+    if (!e->frames.empty()) {
+      for (size_t i : parse_frame_list(e->frames, s.dataset->size())) rendered[i] = 1;
+    } else {
+      for (size_t i = 0; i < rendered.size(); i += static_cast<size_t>(k)) rendered[i] = 1;
+    }
+    if (e->holdout) run.use_frame = [&rendered](size_t i) { return i >= rendered.size() || !rendered[i]; };
     const PoseLookup lookup(s.poses);
     OfflineMapResult r;
     TexturedMesh mesh;
@@ -233,8 +246,10 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     const auto view_pose = [&](double stamp) {
       return e->mesh.empty() ? pose_in_map(r, lookup, stamp) : lookup.at(stamp, 0.02);
     };
-    for (size_t i = 0; i < s.dataset->size(); i += k)
-      if (const auto T = view_pose(s.dataset->stamp_s(i))) {
+    for (size_t i = 0; i < s.dataset->size(); ++i)
+      if (!rendered[i]) {
+        continue;
+      } else if (const auto T = view_pose(s.dataset->stamp_s(i))) {
         views.push_back(i);
         view_poses.push_back(*T);
         // The real depth is compared at its own stamp (as it was mapped).
@@ -262,6 +277,8 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
       j["frames_mapped"] = e->mesh.empty() ? r.stats.size() : cloud_frames.size();
       if (!e->mesh.empty()) j["mesh"] = e->mesh;
       j["holdout"] = e->holdout;
+      if (!e->frames.empty()) j["frames"] = e->frames;
+      else j["every"] = k;
       j["median_map_ms"] = median_ms(r.stats);
       j["size"] = {{"mesh_vertices", size.mesh_vertices},     {"mesh_triangles", size.mesh_triangles},
                    {"mesh_geometry_bytes", size.mesh_geometry_bytes}, {"mesh_texture_bytes", size.mesh_texture_bytes},
@@ -272,9 +289,19 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                        {"pooled_coverage", fid.pooled_coverage}, {"median_psnr_db", fid.median_psnr_db},
                        {"median_ssim", fid.median_ssim},     {"median_depth_err_cm", fid.median_depth_err_cm}};
       nlohmann::json per = nlohmann::json::array();
+      // NaN (a view the mesh does not cover) is written as null.
+      const auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
       for (const auto& v : fid.views)
-        per.push_back({{"frame", v.frame}, {"coverage", v.coverage}, {"psnr_db", v.psnr_db}, {"ssim", v.ssim},
-                       {"median_depth_err_cm", v.median_depth_err_cm}});
+        per.push_back({{"frame", v.frame},
+                       {"stamp", v.stamp_s},
+                       {"valid_depth_px", v.valid_depth},
+                       {"covered_px", v.covered_valid},
+                       {"coverage", v.coverage},
+                       {"psnr_db", num(v.psnr_db)},
+                       {"ssim", num(v.ssim)},
+                       {"median_depth_err_cm", num(v.median_depth_err_cm)},
+                       {"mean_depth_err_cm", num(v.mean_depth_err_cm)},
+                       {"p90_depth_err_cm", num(v.p90_depth_err_cm)}});
       j["fidelity"]["per_view"] = per;
       write_file_atomic(e->json, j.dump(2) + "\n");
     }

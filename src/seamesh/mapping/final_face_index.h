@@ -26,6 +26,10 @@ class FinalFaceIndex {
   // unlisted face is ignored.
   void move(int id, const Eigen::Vector3d& centroid_world);
 
+  // Face `id` is no longer listed (it was removed from the map). An
+  // unlisted face is ignored.
+  void erase(int id);
+
   bool contains(int id) const;
   bool empty() const { return cells_.empty(); }
   // Number of listed faces.
@@ -35,6 +39,13 @@ class FinalFaceIndex {
   // voxel in increasing key order, each voxel's faces in the order they were
   // listed there. Each face at most once.
   std::vector<int> faces_in_cells_of(const std::vector<Eigen::Vector3d>& points_world) const;
+  // The same over the voxels within `ring` voxels (per axis) of those that
+  // hold `points_world`: (2 ring + 1)^3 voxels around each. ring >= 0.
+  std::vector<int> faces_in_cells_around(const std::vector<Eigen::Vector3d>& points_world, int ring) const;
+  // The keys of those voxels, increasing, each once; and the faces listed
+  // in voxels of given keys (as faces_in_cells_of orders them).
+  std::vector<uint64_t> keys_around(const std::vector<Eigen::Vector3d>& points_world, int ring) const;
+  std::vector<int> faces_in_keys(std::vector<uint64_t> keys) const;
 
  private:
   double cell_m_;

@@ -95,5 +95,35 @@ TEST(FinalFaceIndex, KeysSeparateNeighbouringVoxelsOnEveryAxis) {
   }
 }
 
+TEST(FinalFaceIndex, EraseUnlistsAFaceAndKeepsTheOthersInOrder) {
+  FinalFaceIndex index(1.0);
+  const Eigen::Vector3d a(0.5, 0.5, 0.5);
+  for (int id : {3, 7, 5}) index.insert(id, a);
+  index.erase(7);
+  index.erase(42);  // never listed: ignored
+  EXPECT_FALSE(index.contains(7));
+  EXPECT_EQ(index.size(), 2u);
+  EXPECT_EQ(index.faces_in_cells_of({a}), (std::vector<int>{3, 5}));
+  index.erase(3);
+  index.erase(5);
+  EXPECT_TRUE(index.empty());
+  // Erased, it can be listed again.
+  index.insert(7, a);
+  EXPECT_EQ(index.faces_in_cells_of({a}), (std::vector<int>{7}));
+}
+
+TEST(FinalFaceIndex, TheCellsAroundAPointAreItsNeighbourVoxels) {
+  FinalFaceIndex index(1.0);
+  const Eigen::Vector3d c(0.5, 0.5, 0.5);
+  int id = 0;
+  for (int dz = -2; dz <= 2; ++dz)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) index.insert(id++, c + Eigen::Vector3d(dx, dy, dz));
+  EXPECT_EQ(index.faces_in_cells_around({c}, 0).size(), 1u);
+  EXPECT_EQ(index.faces_in_cells_around({c}, 1).size(), 27u);
+  EXPECT_EQ(index.faces_in_cells_around({c, c + Eigen::Vector3d(0.2, 0.1, 0)}, 2).size(), 125u);
+  EXPECT_EQ(index.keys_around({c}, 1).size(), 27u);
+}
+
 }  // namespace
 }  // namespace seamesh

@@ -72,6 +72,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
     const RenderResult& rdepth = T_world_cam_depth.empty() ? rr : rd_at_depth;
     ViewFidelity v;
     v.frame = static_cast<int>(frames[i]);
+    v.stamp_s = dataset.stamp_s(frames[i]);
     std::vector<double> errs;
     for (int y = 0; y < depth.rows; ++y) {
       const float* d = depth.ptr<float>(y);
@@ -87,6 +88,16 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
     }
     v.coverage = v.valid_depth ? double(v.covered_valid) / v.valid_depth : 0.0;
     v.median_depth_err_cm = median_or_nan(errs);
+    if (errs.empty()) {
+      v.mean_depth_err_cm = v.p90_depth_err_cm = std::nan("");
+    } else {
+      double sum = 0;
+      for (double x : errs) sum += x;
+      v.mean_depth_err_cm = sum / static_cast<double>(errs.size());
+      const size_t k = std::min(errs.size() - 1, static_cast<size_t>(std::ceil(0.9 * errs.size())) - 1);
+      std::nth_element(errs.begin(), errs.begin() + static_cast<std::ptrdiff_t>(k), errs.end());
+      v.p90_depth_err_cm = errs[k];
+    }
     // Colour over covered pixels that the real image also shows (the
     // undistorted image has empty corners).
     const cv::Mat mask = rr.mask & inside;
@@ -123,6 +134,43 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
   rep.median_psnr_gain_db = median_or_nan(psnr_gain);
   rep.median_psnr_eroded_db = median_or_nan(psnr_eroded);
   return rep;
+}
+
+std::vector<size_t> parse_frame_list(const std::string& list, size_t num_frames) {
+  if (num_frames == 0) throw Error(fmt::format("--frames '{}': the dataset has no frames", list));
+  std::vector<size_t> out;
+  const auto bad = [&](const std::string& token, const std::string& why) {
+    return Error(fmt::format("--frames '{}': token '{}' {}", list, token, why));
+  };
+  // A non-negative decimal index, the whole of `text`.
+  const auto index = [&](const std::string& token, const std::string& text) {
+    if (text.empty() || text.size() > 12 || !std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      throw bad(token, "is not an index or a range A-B of indices");
+    const size_t i = std::stoull(text);
+    if (i >= num_frames) throw bad(token, fmt::format("is past the dataset's last frame ({})", num_frames - 1));
+    return i;
+  };
+  size_t start = 0;
+  while (start <= list.size()) {
+    size_t end = list.find(',', start);
+    if (end == std::string::npos) end = list.size();
+    std::string token = list.substr(start, end - start);
+    token.erase(0, token.find_first_not_of(" \t"));
+    token.erase(token.find_last_not_of(" \t") + 1);
+    if (token.empty()) throw bad(token, "is empty");
+    const size_t dash = token.find('-');
+    if (dash == std::string::npos) {
+      out.push_back(index(token, token));
+    } else {
+      const size_t a = index(token, token.substr(0, dash)), b = index(token, token.substr(dash + 1));
+      if (b < a) throw bad(token, "is a range that goes down");
+      for (size_t i = a; i <= b; ++i) out.push_back(i);
+    }
+    start = end + 1;
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
 std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {

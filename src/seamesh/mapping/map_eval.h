@@ -36,12 +36,15 @@ MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, 
 
 struct ViewFidelity {
   int frame = -1;
+  double stamp_s = 0;         // the frame's (colour) stamp
   size_t valid_depth = 0;     // pixels with valid real depth (undistorted image)
   size_t covered_valid = 0;   // of those, covered by the rendered mesh
   double coverage = 0;        // covered_valid / valid_depth
   double psnr_db = 0;         // over covered pixels
   double ssim = 0;            // over covered pixels
   double median_depth_err_cm = 0;  // |rendered - real| over covered valid pixels
+  double mean_depth_err_cm = 0;    // the same, mean
+  double p90_depth_err_cm = 0;     // the same, 90th percentile
   // Mean brightness of the real image over the mean of the rendered one,
   // covered pixels: far from 1 where the sensor's exposure or white balance
   // changed between the texture's view and this one (a limit of PSNR that
@@ -81,6 +84,13 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
                                  const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
                                  const std::vector<Pose>& T_world_cam_depth = {},
                                  const std::vector<RollingShutter>& rolling_shutter = {});
+
+// The dataset frames a list names, for `eval map --frames`: comma-separated
+// tokens, each an index ("12") or an inclusive range ("0-99"), indices in
+// [0, num_frames). Returns them increasing, each once. Throws Error naming
+// the bad token (not a number or range, a range going down, an index past
+// the dataset) or an empty list.
+std::vector<size_t> parse_frame_list(const std::string& list, size_t num_frames);
 
 // Human-readable tables of both reports.
 std::string format_map_eval(const MapSizeReport& size, const FidelityReport& fidelity);

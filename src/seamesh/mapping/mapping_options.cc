@@ -74,6 +74,15 @@ OptionTable<M> make_table() {
          "meshed a second time over itself. false: the paper's sliding window only.");
   t.real("Mapping.revisit_cell_m", &M::revisit_cell_m, R::closed(0.01, 10), "m",
          "Voxel size of the index of final triangles.");
+  t.real("Mapping.merge_distance_m", &M::merge_distance_m, R::left_open(0, 1), "m",
+         "After a loop closure moved keyframes, two triangles of different times (made more than window_frames "
+         "frames apart) count as one surface laid twice when one lies within this distance of the other's plane "
+         "and they overlap along its normal; the worse-textured copy is removed where the other covers it. Raise "
+         "it when the corrected poses still leave the copies further apart (noisy depth, a coarse loop "
+         "correction); lower it for thin structures whose two sides are closer than this.");
+  t.real("Mapping.merge_max_angle_deg", &M::merge_max_angle_deg, R::open(0, 90), "deg",
+         "Two triangles are copies of one surface only if their normals differ by less than this (either "
+         "orientation); lower it to keep close surfaces that meet at an angle apart.");
   t.flag("Mapping.fill_gaps", &M::fill_gaps,
          "Also add the triangles of the re-triangulation made of window vertices only, when they pass eq. 1-3 and "
          "do not duplicate the window surface, so gaps between faces made from different views close. Off by "

@@ -46,6 +46,9 @@ struct MappingOptions {
   // Revisits: final faces the frame sees come back into the window.
   bool revisit = true;
   double revisit_cell_m = 0.2;
+  // Merge of surfaces laid twice (MeshMapper::merge_duplicate_surfaces).
+  double merge_distance_m = 0.05;
+  double merge_max_angle_deg = 30.0;
   // Gap filling with triangles of window vertices only.
   bool fill_gaps = false;
 

@@ -17,6 +17,7 @@
 #include "seamesh/mapping/final_face_index.h"
 #include "seamesh/mapping/point_sampler.h"
 #include "seamesh/mapping/pose_refiner.h"
+#include "seamesh/mapping/surface_merge.h"
 #include "seamesh/mapping/texture_scheduler.h"
 #include "seamesh/mapping/triangle_filter.h"
 #include "seamesh/core/rolling_shutter.h"
@@ -58,6 +59,7 @@ struct Face {
   int created_seq = -1;
   int last_seen_seq = -1;  // the face is in the window while seen in the last N frames
   bool in_window = false;
+  bool removed = false;  // merged away (merge_duplicate_surfaces): in no list but its anchors'
 };
 
 struct LocalVertex {
@@ -125,11 +127,9 @@ struct MeshMapper::Impl {
   struct Anchor {
     Pose T_world_anchor;
     std::vector<int> vertices;
-    // Faces whose first vertex is anchored here, re-keyed in the index of
-    // final faces when the anchor moves. A face whose other vertices belong
-    // to other anchors is not re-keyed when only those move; its centroid
-    // moves by a fraction of their correction, which matters for the
-    // voxels only after large (loop-closure) corrections.
+    // Faces with a vertex anchored here (a face is listed by each of its
+    // vertices' anchors): re-keyed in the index of final faces when the
+    // anchor moves, and the faces a merge looks at.
     std::vector<int> faces;
   };
   std::unordered_map<int, Anchor> anchors;
@@ -137,6 +137,7 @@ struct MeshMapper::Impl {
   FinalFaceIndex final_faces;     // MappingOptions::revisit
   TextureScheduler texture;       // views, image store, bakes
   int next_seq = 0;
+  size_t removed_faces = 0;  // merge_duplicate_surfaces
   // refine_poses: the last frame's correction of its given pose (world
   // frame, T_refined = correction * T_given), carried to the next frame.
   Pose correction = Pose::Identity();
@@ -304,17 +305,114 @@ struct MeshMapper::Impl {
   }
 
   void update_poses(const std::map<int, Pose>& poses) {
+    for (const auto& [id, T] : poses)
+      if (anchors.count(id) && !finite_pose(T))
+        throw Error(fmt::format("mapping: update_poses: anchor {} has a non-finite pose", id));
+    // All vertices first, then each touched face once: a face with vertices
+    // of several moved anchors is re-keyed at its final centroid.
+    std::vector<int> touched;
     for (const auto& [id, T] : poses) {
       auto it = anchors.find(id);
       if (it == anchors.end()) continue;
-      if (!finite_pose(T)) throw Error(fmt::format("mapping: update_poses: anchor {} has a non-finite pose", id));
       // Unchanged (the pipeline passes every keyframe; local BA moves a
       // few): nothing to move, so the cost is that of the anchors that moved.
       if (it->second.T_world_anchor.matrix() == T.matrix()) continue;
       it->second.T_world_anchor = T;
       for (int v : it->second.vertices) vertices[v].p_world = T * vertices[v].p_anchor;
-      for (int f : it->second.faces) final_faces.move(f, centroid(faces[static_cast<size_t>(f)]));
+      if (opt.revisit) touched.insert(touched.end(), it->second.faces.begin(), it->second.faces.end());
     }
+    if (touched.empty()) return;
+    std::sort(touched.begin(), touched.end());
+    touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+    for (int f : touched) final_faces.move(f, centroid(faces[static_cast<size_t>(f)]));
+  }
+
+  // The faces a merge looks at: those with a vertex of a moved anchor, and
+  // the final and window faces in the voxels around them (the voxels a
+  // copy within merge_distance_m of them can lie in).
+  std::vector<int> merge_candidates(const std::vector<int>& moved) const {
+    std::vector<int> out;
+    if (moved.empty() || !opt.revisit) {
+      for (size_t f = 0; f < faces.size(); ++f)
+        if (!faces[f].removed) out.push_back(static_cast<int>(f));
+      return out;
+    }
+    std::vector<Eigen::Vector3d> centroids;
+    for (int id : moved) {
+      const auto it = anchors.find(id);
+      if (it == anchors.end()) continue;
+      for (int f : it->second.faces)
+        if (!faces[static_cast<size_t>(f)].removed) {
+          out.push_back(f);
+          centroids.push_back(centroid(faces[static_cast<size_t>(f)]));
+        }
+    }
+    if (out.empty()) return out;
+    // A copy's centroid lies within a face's size plus the merge distance.
+    const int ring = std::clamp(static_cast<int>(std::ceil((opt.merge_distance_m + opt.lv_m) / opt.revisit_cell_m)), 1, 3);
+    const std::vector<uint64_t> keys = final_faces.keys_around(centroids, ring);
+    const std::vector<int> near = final_faces.faces_in_keys(keys);
+    out.insert(out.end(), near.begin(), near.end());
+    for (int f : window_faces)
+      if (std::binary_search(keys.begin(), keys.end(), final_faces.cell_key(centroid(faces[static_cast<size_t>(f)]))))
+        out.push_back(f);
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+  SurfaceMergeStats merge_duplicate_surfaces(const std::vector<int>& moved) {
+    Stopwatch watch;
+    SurfaceMergeStats st;
+    const std::vector<int> cand = merge_candidates(moved);
+    st.faces_checked = static_cast<int>(cand.size());
+    std::vector<MergeFace> in;
+    in.reserve(cand.size());
+    for (int f : cand) {
+      const Face& F = faces[static_cast<size_t>(f)];
+      MergeFace m;
+      m.id = f;
+      m.v = F.v;
+      for (int k = 0; k < 3; ++k) m.p[k] = vertices[F.v[k]].p_world;
+      m.created_seq = F.created_seq;
+      m.texture_score = texture.texture_score(f);
+      in.push_back(m);
+    }
+    SurfaceMergeOptions mo;
+    mo.distance_m = opt.merge_distance_m;
+    mo.max_angle_deg = opt.merge_max_angle_deg;
+    mo.min_seq_gap = opt.window_frames;
+    const SurfaceMergePlan plan = plan_surface_merge(in, mo);
+    st.faces_duplicated = plan.duplicated;
+    bool window_changed = false;
+    for (int f : plan.remove) {
+      Face& F = faces[static_cast<size_t>(f)];
+      F.removed = true;
+      window_changed = window_changed || F.in_window;
+      F.in_window = false;
+      final_faces.erase(f);
+      texture.remove_face(f);
+    }
+    if (window_changed)
+      window_faces.erase(std::remove_if(window_faces.begin(), window_faces.end(),
+                                        [&](int f) { return faces[static_cast<size_t>(f)].removed; }),
+                         window_faces.end());
+    removed_faces += plan.remove.size();
+    st.faces_removed = static_cast<int>(plan.remove.size());
+    // The seam's faces stay in the window for a full window: the frames
+    // after a loop closure see that place again.
+    for (int f : plan.seam) {
+      Face& F = faces[static_cast<size_t>(f)];
+      if (!F.in_window) {
+        F.in_window = true;
+        window_faces.push_back(f);
+      }
+      F.last_seen_seq = std::max(F.last_seen_seq, next_seq - 1);
+      texture.set_revisit_rebake(f, true);
+    }
+    st.faces_retextured = static_cast<int>(plan.seam.size());
+    st.ms = watch.elapsed_ms();
+    return st;
   }
 
   // The window's vertices with their surface normals (area-weighted face
@@ -642,7 +740,11 @@ struct MeshMapper::Impl {
       }
       face.created_seq = face.last_seen_seq = seq;
       face.in_window = true;
-      anchors[vertices[face.v[0]].anchor].faces.push_back(static_cast<int>(faces.size()));
+      for (int k = 0; k < 3; ++k) {
+        const int a = vertices[face.v[k]].anchor;
+        if ((k < 1 || a != vertices[face.v[0]].anchor) && (k < 2 || a != vertices[face.v[1]].anchor))
+          anchors[a].faces.push_back(static_cast<int>(faces.size()));
+      }
       TexView view;
       view.seq = seq;
       if (fr.split) {
@@ -737,7 +839,7 @@ struct MeshMapper::Impl {
     texture.end_frame(in.color, *fr.raw_img);
 
     st.vertices = vertices.size();
-    st.triangles = faces.size();
+    st.triangles = faces.size() - removed_faces;
     st.time_ms = watch.elapsed_ms();
     st.cpu_ms = cpu.elapsed_ms();
     return st;
@@ -755,9 +857,44 @@ struct MeshMapper::Impl {
     for (const Face& f : faces) m.faces.push_back(f.v);
     m.atlas_encoding = opt.atlas_encoding();
     const bool textured = source == TextureSource::kEnhanced ? opt.texture_enhanced() : opt.texture_raw();
-    if (!textured || faces.empty()) return m;
-    texture.texture_mesh(source, &m);
+    if (textured && !faces.empty()) texture.texture_mesh(source, &m);
+    if (removed_faces > 0) drop_removed(&m);
     return m;
+  }
+
+  // Drops the removed faces (and their uvs) and the vertices no face uses
+  // any more from a mesh of all faces in id order.
+  void drop_removed(TexturedMesh* m) const {
+    const bool uv = m->face_uvs.size() == faces.size();
+    std::vector<int> new_index(vertices.size(), -1);
+    size_t nf = 0;
+    for (size_t f = 0; f < faces.size(); ++f) {
+      if (faces[f].removed) continue;
+      for (int k = 0; k < 3; ++k) new_index[static_cast<size_t>(faces[f].v[k])] = 0;
+      m->faces[nf] = m->faces[f];
+      if (uv) {
+        m->face_uvs[nf] = m->face_uvs[f];
+        m->face_page[nf] = m->face_page[f];
+      }
+      ++nf;
+    }
+    m->faces.resize(nf);
+    if (uv) {
+      m->face_uvs.resize(nf);
+      m->face_page.resize(nf);
+    }
+    size_t nv = 0;
+    for (size_t v = 0; v < vertices.size(); ++v) {
+      if (new_index[v] < 0) continue;
+      new_index[v] = static_cast<int>(nv);
+      m->positions[nv] = m->positions[v];
+      m->colors[nv] = m->colors[v];
+      ++nv;
+    }
+    m->positions.resize(nv);
+    m->colors.resize(nv);
+    for (Eigen::Vector3i& f : m->faces)
+      for (int k = 0; k < 3; ++k) f[k] = new_index[static_cast<size_t>(f[k])];
   }
 };
 
@@ -770,6 +907,9 @@ MeshMapper& MeshMapper::operator=(MeshMapper&&) noexcept = default;
 
 MappingFrameStats MeshMapper::integrate(const MapperInput& input) { return impl_->integrate(input); }
 void MeshMapper::update_poses(const std::map<int, Pose>& T_world_anchor) { impl_->update_poses(T_world_anchor); }
+SurfaceMergeStats MeshMapper::merge_duplicate_surfaces(const std::vector<int>& moved_anchor_ids) {
+  return impl_->merge_duplicate_surfaces(moved_anchor_ids);
+}
 TexturedMesh MeshMapper::build_mesh(TextureSource source) const { return impl_->build_mesh(source); }
 bool MeshMapper::has_texture(TextureSource source) const {
   return source == TextureSource::kEnhanced ? impl_->opt.texture_enhanced() : impl_->opt.texture_raw();
@@ -778,7 +918,7 @@ void MeshMapper::set_atlas_spill_dir(const std::string& dir) { impl_->texture.se
 size_t MeshMapper::atlas_pages() const { return impl_->texture.num_pages(); }
 size_t MeshMapper::final_atlas_pages() const { return impl_->texture.final_pages(); }
 size_t MeshMapper::num_vertices() const { return impl_->vertices.size(); }
-size_t MeshMapper::num_triangles() const { return impl_->faces.size(); }
+size_t MeshMapper::num_triangles() const { return impl_->faces.size() - impl_->removed_faces; }
 const MappingOptions& MeshMapper::options() const { return impl_->opt; }
 const PinholeCamera& MeshMapper::camera() const { return impl_->camera; }
 

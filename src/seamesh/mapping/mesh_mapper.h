@@ -30,6 +30,9 @@
 //
 // Anchoring: every vertex is stored in the frame of the keyframe (anchor) it
 // was made in; update_poses() moves the vertices of re-optimised anchors.
+// After a loop closure both copies of a surface laid twice (once before the
+// drift, once after) lie on one surface again; merge_duplicate_surfaces()
+// keeps one (surface_merge.h).
 //
 // The parts: texture_scheduler.h (views, image store, bakes),
 // final_face_index.h (the revisit index), exposure.h (exposure gain).
@@ -114,6 +117,15 @@ struct MappingFrameStats {
 std::string mapping_csv_header();
 std::string mapping_csv_row(const MappingFrameStats& s);
 
+// What merge_duplicate_surfaces() did.
+struct SurfaceMergeStats {
+  int faces_checked = 0;     // faces looked at (near the moved anchors)
+  int faces_duplicated = 0;  // of those, faces with a copy of another time
+  int faces_removed = 0;
+  int faces_retextured = 0;  // kept faces at the seam, back in the window to be re-textured and extended
+  double ms = 0;             // wall time
+};
+
 class MeshMapper {
  public:
   // Throws SettingsError when options.check() fails.
@@ -130,7 +142,24 @@ class MeshMapper {
   // every vertex anchored to one of them moves rigidly with it. Unknown ids
   // are ignored, and so are unchanged poses. Cost: the vertices and faces of
   // the anchors that moved.
+  // Every vertex of a moved anchor, and every face with such a vertex (in
+  // the index of final faces too), moves at once.
   void update_poses(const std::map<int, Pose>& T_world_anchor);
+
+  // After a loop closure moved anchors (update_poses): where two copies of
+  // one surface overlap (faces made more than window_frames frames apart,
+  // within MappingOptions::merge_distance_m of each other's plane, normals
+  // within merge_max_angle_deg, overlapping along the normal), the sheet
+  // with the better texture (view score) is kept and the other's faces that
+  // it covers are removed: from the mesh, the window, the index of final
+  // faces and the texture scheduler. The kept faces at the seam come back
+  // into the window with a revisit's re-texturing rule, so the next frames
+  // that see them re-texture them from a clearly better view and extend
+  // them. Looks at the faces with a vertex of `moved_anchor_ids` and the
+  // window and final faces in the voxels near them; empty ids (or
+  // MappingOptions::revisit off, which keeps no index): every face. Unknown
+  // ids are ignored.
+  SurfaceMergeStats merge_duplicate_surfaces(const std::vector<int>& moved_anchor_ids);
 
   // The whole mesh so far (final triangles and those still in the window),
   // world frame. Texture from the enhanced or raw images; a source that was
@@ -148,7 +177,7 @@ class MeshMapper {
   size_t atlas_pages() const;
   size_t final_atlas_pages() const;
   size_t num_vertices() const;
-  size_t num_triangles() const;
+  size_t num_triangles() const;  // not counting removed ones
   const MappingOptions& options() const;
   const PinholeCamera& camera() const;
 

@@ -607,6 +607,169 @@ TEST(MeshMapper, ExposureCompensationRemovesAFramesGain) {
   EXPECT_LT(e_comp, 0.5 * e_plain) << "median colour error with and without exposure compensation";
 }
 
+// A loop over a plane: a first pass over x in [0, 0.23], a transit 4 m
+// away (the first faces leave the window), and a second pass over the
+// first stretch whose poses have drifted (8 cm and 2 degrees), anchored to
+// their own keyframes: the revisit does not confirm the old faces, and a
+// second, offset sheet is laid. The loop closure then corrects the second
+// pass's anchors onto the truth (both sheets on z = 1) and the merge keeps
+// one: no double surface, no hole, and the mapper goes on.
+struct LoopOverPlane {
+  PinholeCamera cam{640, 480, 520, 520, 319.5, 239.5};
+  MappingOptions opt;
+  std::unique_ptr<MeshMapper> mapper;
+  std::map<int, Pose> truth;  // anchor -> its true pose
+  std::vector<int> drifted;   // the anchors of the second pass
+  Pose drift = Pose::Identity();
+
+  static Pose pose_of(int i) {
+    const double x = i < 10 ? 0.025 * i : (i < 40 ? 4.0 + 0.025 * (i - 10) : 0.025 * (i - 40));
+    return translation(x, 0.004 * (i % 10), 0);
+  }
+
+  void run(int frames = 50) {
+    mapper = std::make_unique<MeshMapper>(cam, opt);
+    drift = Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d(0.3, 1, 0).normalized());
+    drift.translation() = Eigen::Vector3d(0.05, -0.03, 0.08);
+    for (int i = 0; i < frames; ++i) {
+      const Pose T = pose_of(i);
+      const Pose T_est = i >= 40 ? Pose(drift * T) : T;
+      MapperInput in = input_of(i, render_plane(cam, T, 1.0), T_est);
+      mapper->integrate(in);
+      truth[i] = T;
+      if (i >= 40) drifted.push_back(i);
+    }
+  }
+  void close_loop() {
+    std::map<int, Pose> corrected;
+    for (int a : drifted) corrected[a] = truth[a];
+    mapper->update_poses(corrected);
+  }
+};
+
+// Checks a mesh's faces and atlas refer to what exists.
+void expect_consistent(const TexturedMesh& m) {
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GE(f[k], 0);
+      ASSERT_LT(static_cast<size_t>(f[k]), m.positions.size());
+    }
+  ASSERT_TRUE(m.has_texture());
+  ASSERT_EQ(m.face_page.size(), m.faces.size());
+  size_t untextured = 0;
+  for (size_t i = 0; i < m.faces.size(); ++i) {
+    ASSERT_GE(m.face_page[i], -1);
+    if (m.face_page[i] < 0) {  // never seen whole: vertex colours
+      ++untextured;
+      continue;
+    }
+    ASSERT_LT(static_cast<size_t>(m.face_page[i]), m.pages.size());
+    for (const auto& uv : m.face_uvs[i]) {
+      ASSERT_TRUE(uv.allFinite());
+      ASSERT_GE(uv.minCoeff(), 0.0f);
+      ASSERT_LE(uv.maxCoeff(), 1.0f);
+    }
+  }
+  EXPECT_LT(untextured, m.faces.size() / 20);
+  std::vector<bool> used(m.positions.size(), false);
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k) used[static_cast<size_t>(f[k])] = true;
+  EXPECT_EQ(std::count(used.begin(), used.end(), false), 0) << "vertices of no face";
+}
+
+TEST(MeshMapper, LoopClosureMergesTheSurfaceLaidTwice) {
+  LoopOverPlane loop;
+  loop.run();
+  // Before the correction the second sheet lies off the plane.
+  const TexturedMesh drifted = loop.mapper->build_mesh();
+  size_t off = 0;
+  for (const auto& p : drifted.positions) off += std::abs(p.z() - 1.0f) > 0.03f;
+  ASSERT_GT(off, drifted.positions.size() / 4) << "the drift did not lay a second sheet";
+
+  loop.close_loop();
+  const TexturedMesh doubled = loop.mapper->build_mesh();
+  for (const auto& p : doubled.positions) ASSERT_NEAR(p.z(), 1.0, 1e-4) << "update_poses left a vertex off the plane";
+  // The first stretch, as seen from x in [0, 0.23] at 1 m: x in [-0.55, 0.8].
+  const Cover before = plane_cover(doubled, -0.55f, 0.8f);
+  ASSERT_GT(before.cells, 50000u);
+  const double multi_before = static_cast<double>(before.multi) / before.cells;
+  EXPECT_GT(multi_before, 0.5) << "the second pass should have laid a second layer";
+
+  const size_t n_before = loop.mapper->num_triangles();
+  const SurfaceMergeStats st = loop.mapper->merge_duplicate_surfaces(loop.drifted);
+  EXPECT_GT(st.faces_removed, 100);
+  EXPECT_GT(st.faces_retextured, 0);
+  EXPECT_GE(st.faces_duplicated, st.faces_removed);
+  // The faces 4 m away are not looked at.
+  EXPECT_LT(static_cast<size_t>(st.faces_checked), n_before);
+  EXPECT_EQ(loop.mapper->num_triangles(), n_before - static_cast<size_t>(st.faces_removed));
+
+  const TexturedMesh merged = loop.mapper->build_mesh();
+  expect_consistent(merged);
+  EXPECT_EQ(merged.num_faces(), loop.mapper->num_triangles());
+  const Cover after = plane_cover(merged, -0.55f, 0.8f);
+  const double multi_after = static_cast<double>(after.multi) / after.cells;
+  // A band where the sheets meet may stay doubled; the revisit test allows 7%.
+  EXPECT_LT(multi_after, 0.07) << after.multi << " of " << after.cells << " cells covered twice";
+  EXPECT_GT(static_cast<double>(after.cells), 0.99 * before.cells) << "the merge opened a hole";
+
+  // A second merge finds nothing left to remove.
+  EXPECT_EQ(loop.mapper->merge_duplicate_surfaces({}).faces_removed, 0);
+
+  // The mapper goes on over the merged surface, with true poses.
+  for (int i = 50; i < 60; ++i) {
+    const Pose T = translation(0.3 + 0.025 * (i - 50), 0.01, 0);
+    const MappingFrameStats fs = loop.mapper->integrate(input_of(i, render_plane(loop.cam, T, 1.0), T));
+    EXPECT_EQ(fs.triangles, loop.mapper->num_triangles());
+  }
+  const TexturedMesh later = loop.mapper->build_mesh();
+  expect_consistent(later);
+  const Cover c = plane_cover(later, -0.55f, 0.8f);
+  EXPECT_LT(static_cast<double>(c.multi) / c.cells, 0.08);
+  for (const auto& p : later.positions) EXPECT_NEAR(p.z(), 1.0, 1e-3);
+}
+
+// Without the moved anchors' ids (consider every face) the merge does the same.
+TEST(MeshMapper, MergeOfAllFacesMatchesMergeNearTheMovedAnchors) {
+  std::array<int, 2> removed{};
+  for (bool all : {false, true}) {
+    LoopOverPlane loop;
+    loop.run();
+    loop.close_loop();
+    removed[all] = loop.mapper->merge_duplicate_surfaces(all ? std::vector<int>{} : loop.drifted).faces_removed;
+  }
+  EXPECT_GT(removed[false], 100);
+  EXPECT_EQ(removed[false], removed[true]);
+}
+
+// update_poses moves a face in the index of final faces when any of its
+// vertices' anchors moves, not only its first vertex's: faces of the first
+// frame that the second frame's vertices extend move with both anchors.
+TEST(MeshMapper, UpdatePosesMovesEveryFaceOfAMovedAnchorInTheIndex) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MappingOptions o;
+  o.window_frames = 2;
+  MeshMapper mapper(cam, o);
+  // Two anchors over one plane, their faces joined at the seam.
+  for (int i = 0; i < 2; ++i) {
+    const Pose T = translation(0.2 * i, 0, 0);
+    mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T, i));
+  }
+  const size_t n0 = mapper.num_triangles();
+  for (int i = 2; i <= 4; ++i) {
+    const Pose T = translation(10.0 * i, 0, 0);
+    mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T, i));
+  }
+  // Both anchors were really 50 m further.
+  mapper.update_poses({{0, translation(50.0, 0, 0)}, {1, translation(50.2, 0, 0)}});
+  int back = 0;
+  for (int i = 5; i < 7; ++i) {
+    const Pose T = translation(50.0 + 0.2 * (i - 5), 0, 0);
+    back += mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T, i)).revisited;
+  }
+  EXPECT_GE(back, static_cast<int>(n0) * 9 / 10);
+}
+
 TEST(MeshMapper, BadFramesAreErrorsNamingTheFrame) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MeshMapper mapper(cam, MappingOptions());

@@ -22,6 +22,19 @@ void TextureScheduler::add_face() { faces_.emplace_back(); }
 
 void TextureScheduler::set_revisit_rebake(int id, bool on) { faces_[static_cast<size_t>(id)].revisit_rebake = on; }
 
+void TextureScheduler::remove_face(int id) {
+  FaceTexture& f = faces_[static_cast<size_t>(id)];
+  f.removed = true;
+  f.revisit_rebake = false;
+  std::vector<TexView>().swap(f.views);
+}
+
+double TextureScheduler::texture_score(int id) const {
+  const FaceTexture& f = faces_[static_cast<size_t>(id)];
+  if (f.blended > 0) return std::max(0.0, f.ref.score);
+  return f.views.empty() ? 0.0 : std::max(0.0, f.views.front().score);
+}
+
 void TextureScheduler::begin_frame(int seq, double gain_enhanced, double gain_raw) {
   seq_ = seq;
   current_ = StoredFrame();
@@ -104,6 +117,7 @@ void TextureScheduler::release_final_pages() {
 // already averages out blur).
 void TextureScheduler::record_view(int id, const TexView& v) {
   FaceTexture& f = faces_[static_cast<size_t>(id)];
+  if (f.removed) return;
   if (f.blended > 0) {
     const bool better = opt_.texture_views == 1 || f.revisit_rebake ? v.score > kRebakeGain * f.ref.score
                                                                    : v.resolution > kRebakeGain * f.ref.resolution;

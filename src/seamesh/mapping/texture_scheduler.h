@@ -62,6 +62,16 @@ class TextureScheduler {
   // whatever texture_views is.
   void set_revisit_rebake(int id, bool on);
 
+  // Face `id` left the map (a duplicate surface merged away): its pending
+  // views are dropped, so no bake, page or stored frame waits on it, and
+  // it takes no more views. Its patch, if any, stays where it is (atlas
+  // space is not reclaimed); texture_mesh() still gives it a uv.
+  void remove_face(int id);
+  bool removed(int id) const { return faces_[static_cast<size_t>(id)].removed; }
+  // The score of face `id`'s texture: its patch's reference view, else its
+  // best pending view; 0 for an untextured face.
+  double texture_score(int id) const;
+
   // Starts frame `seq` (increasing by one per frame): the views recorded
   // until end_frame() are of it. gain_*: the colour scale that brings its
   // images to the map's exposure (1: none).
@@ -98,6 +108,7 @@ class TextureScheduler {
   struct FaceTexture {
     // Back in the window after it had left (set_revisit_rebake).
     bool revisit_rebake = false;
+    bool removed = false;  // remove_face()
     // Views not blended into the patch yet, best score first: at most
     // MappingOptions::texture_views - blended. Their images are all in the
     // store: each is blended in when its image leaves it.
