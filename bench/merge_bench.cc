@@ -2,7 +2,8 @@
 // back over its start (e.g. `seamesh synth --out D --frames 900 --path
 // loop`) with its ground-truth poses perturbed by a drift that grows
 // linearly along the sequence to --drift-m metres and --drift-deg degrees
-// (each frame its own anchor, as `seamesh map` does), then corrects every
+// (a heading error about the world's z axis, which synth makes vertical,
+// and a position error; each frame its own anchor, as `seamesh map` does), then corrects every
 // anchor onto the ground truth (update_poses, as a loop closure would) and
 // merges the surfaces laid twice. Prints the cost of both, and the share of
 // the mesh's area that is doubled (a face whose centroid lies within 3 cm
@@ -115,17 +116,17 @@ int main(int argc, char** argv) {
     const MappingOptions mo = read_mapping_options(settings);
     const std::optional<Trajectory> gt = ds->ground_truth();
     if (!gt || gt->empty()) throw Error(dataset_path + ": no ground truth");
-    // The drift: D(s) = D^s, s = 0 at the first pose and 1 at the last; a
-    // heading error about the vertical through the start and a position error.
-    Pose D = Pose::Identity();
-    D.linear() = Eigen::AngleAxisd(drift_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    D.translation() = drift_m * Eigen::Vector3d(0.6, 0.3, 0.74).normalized();
-    const Pose T0 = gt->front().T_world_cam;
+    // The drift: C(s) = C^s, s = 0 at the first pose and 1 at the last; C a
+    // heading error about the world's vertical (z, as synth writes it)
+    // through the first camera, and a position error.
+    const Eigen::Vector3d p0 = gt->front().T_world_cam.translation();
+    Pose C = Pose::Identity();
+    C.linear() = Eigen::AngleAxisd(drift_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    C.translation() = p0 - C.linear() * p0 + drift_m * Eigen::Vector3d(0.6, 0.3, 0.74).normalized();
     Trajectory drifted = *gt;
     for (size_t i = 0; i < drifted.size(); ++i) {
       const double s = drifted.size() > 1 ? double(i) / double(drifted.size() - 1) : 0.0;
-      // Drift in the first camera's frame, so "vertical" is its y axis.
-      drifted[i].T_world_cam = T0 * pose_power(D, s) * T0.inverse() * drifted[i].T_world_cam;
+      drifted[i].T_world_cam = pose_power(C, s) * drifted[i].T_world_cam;
     }
     const PoseLookup truth(*gt), drift_lookup(drifted);
 
@@ -144,16 +145,22 @@ int main(int argc, char** argv) {
       view_poses.push_back(*T);
       revisited.push_back(rev);
     }
+    // Medians over the revisited views and the others: depth error (cm) and PSNR (dB), and the views' counts.
+    struct Split {
+      double err_rev, err_other, psnr_rev, psnr_other;
+      size_t n_rev, n_other;
+    };
     const auto depth_errors = [&](const TexturedMesh& m) {
       const FidelityReport f = evaluate_fidelity(m, *ds, cam, views, view_poses);
-      std::vector<double> rev, other;
-      for (size_t k = 0; k < f.views.size(); ++k)
+      std::vector<double> rev, other, prev, pother;
+      for (size_t k = 0; k < f.views.size(); ++k) {
         if (std::isfinite(f.views[k].median_depth_err_cm))
           (revisited[k] ? rev : other).push_back(f.views[k].median_depth_err_cm);
-      return std::array<double, 4>{rev.empty() ? std::nan("") : median(rev), other.empty() ? std::nan("") : median(other),
-                                   double(rev.size()), double(other.size())};
+        if (std::isfinite(f.views[k].psnr_db)) (revisited[k] ? prev : pother).push_back(f.views[k].psnr_db);
+      }
+      const auto med = [](const std::vector<double>& v) { return v.empty() ? std::nan("") : median(v); };
+      return Split{med(rev), med(other), med(prev), med(pother), rev.size(), other.size()};
     };
-
     // The floor: the map made with the ground truth.
     OfflineMapResult exact = map_with_poses(*ds, cam, mo, truth);
     const TexturedMesh exact_mesh = exact.mapper->build_mesh();
@@ -195,12 +202,13 @@ int main(int argc, char** argv) {
                              st.faces_retextured);
     std::cout << fmt::format("  doubled area share: ground truth {:.1f}%, corrected before merge {:.1f}%, after {:.1f}%\n",
                              100 * share_exact, 100 * share_before, 100 * share_after);
-    const auto row = [](const char* what, const std::array<double, 4>& e) {
-      return fmt::format("  median depth error {:<26} revisited {:6.2f} cm ({} views), others {:6.2f} cm ({} views), "
-                         "ratio {:.2f}\n",
-                         what, e[0], e[2], e[1], e[3], e[0] / e[1]);
+    const auto row = [](const char* what, const Split& e) {
+      return fmt::format("  {:<24} depth error revisited {:5.2f} cm, others {:5.2f} cm (ratio {:.2f}); PSNR {:5.2f} / "
+                         "{:5.2f} dB ({} / {} views)\n",
+                         what, e.err_rev, e.err_other, e.err_rev / e.err_other, e.psnr_rev, e.psnr_other, e.n_rev,
+                         e.n_other);
     };
-    std::cout << row("ground truth map", err_exact) << row("drifted map", err_drifted)
+    std::cout << row("ground truth map", err_exact) << row("drifted, at true poses", err_drifted)
               << row("corrected, before merge", err_before) << row("corrected, after merge", err_after);
   } catch (const std::exception& e) {
     std::cerr << "merge_bench: " << e.what() << "\n";

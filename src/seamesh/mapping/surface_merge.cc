@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <unordered_map>
 
 #include "seamesh/core/error.h"
@@ -82,14 +81,6 @@ bool covers(const MergeFace& g, const Prepared& pg, const Eigen::Vector3d& q, do
   return true;
 }
 
-int find_root(std::vector<int>& parent, int i) {
-  while (parent[static_cast<size_t>(i)] != i) {
-    parent[static_cast<size_t>(i)] = parent[static_cast<size_t>(parent[static_cast<size_t>(i)])];
-    i = parent[static_cast<size_t>(i)];
-  }
-  return i;
-}
-
 }  // namespace
 
 SurfaceMergePlan plan_surface_merge(const std::vector<MergeFace>& faces, const SurfaceMergeOptions& o) {
@@ -143,38 +134,34 @@ SurfaceMergePlan plan_surface_merge(const std::vector<MergeFace>& faces, const S
     });
   }
 
-  // 2. Sheets: the faces with a copy, joined by shared vertices.
-  std::vector<int> parent(static_cast<size_t>(n));
-  std::iota(parent.begin(), parent.end(), 0);
-  std::unordered_map<int, int> face_of_vertex;
-  for (int i = 0; i < n; ++i) {
-    if (!dup[static_cast<size_t>(i)]) continue;
-    ++plan.duplicated;
-    for (int k = 0; k < 3; ++k) {
-      const auto [it, fresh] = face_of_vertex.emplace(faces[static_cast<size_t>(i)].v[k], i);
-      if (!fresh) parent[static_cast<size_t>(find_root(parent, i))] = find_root(parent, it->second);
-    }
-  }
+  // 2. Sheets: the faces with a copy, by the pass that made them (slices of
+  // min_seq_gap frames). Not by connectivity: where the drift grew
+  // gradually, a later pass is joined to the earlier one through the faces
+  // between them, and a sheet could not cover itself.
+  for (int i = 0; i < n; ++i) plan.duplicated += dup[static_cast<size_t>(i)];
   if (plan.duplicated == 0) return plan;
   struct Sheet {
     double score_area = 0, area = 0;
     int oldest = 0;
     std::vector<int> faces;
   };
+  const int slice = std::max(1, o.min_seq_gap);
   std::unordered_map<int, Sheet> sheets;
   for (int i = 0; i < n; ++i) {
     if (!dup[static_cast<size_t>(i)]) continue;
-    Sheet& s = sheets[find_root(parent, i)];
-    if (s.faces.empty()) s.oldest = faces[static_cast<size_t>(i)].created_seq;
+    const int seq = faces[static_cast<size_t>(i)].created_seq;
+    Sheet& s = sheets[seq >= 0 ? seq / slice : -1 - (-1 - seq) / slice];
+    if (s.faces.empty()) s.oldest = seq;
     s.faces.push_back(i);
     s.area += prep[static_cast<size_t>(i)].area;
     s.score_area += prep[static_cast<size_t>(i)].area * faces[static_cast<size_t>(i)].texture_score;
-    s.oldest = std::min(s.oldest, faces[static_cast<size_t>(i)].created_seq);
+    s.oldest = std::min(s.oldest, seq);
   }
   std::vector<std::pair<int, const Sheet*>> order;
   for (const auto& [root, s] : sheets) order.push_back({root, &s});
   std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
-    const double sa = a.second->score_area / a.second->area, sb = b.second->score_area / b.second->area;
+    const double sa = a.second->area > 0 ? a.second->score_area / a.second->area : 0;
+    const double sb = b.second->area > 0 ? b.second->score_area / b.second->area : 0;
     if (sa != sb) return sa > sb;
     return a.second->oldest != b.second->oldest ? a.second->oldest < b.second->oldest : a.first < b.first;
   });

@@ -8,13 +8,15 @@
 // apart, share no vertex, their normals differ by less than max_angle_deg
 // (either orientation), and an inner point of one lies within distance_m of
 // the other's plane and inside it along its normal. The copies fall into
-// sheets (faces joined by shared vertices); the sheets are ranked by their
-// area-weighted texture score (older first on a tie), and, best sheet
-// first, a face is removed when all its inner sample points are covered by
-// faces already kept of better sheets. So a face is removed only where
-// another covers it (no hole opens, up to slivers at the kept sheet's
-// border), and a face only partly covered stays (a band one face wide
-// where the sheets meet may stay doubled).
+// sheets by the pass that made them (slices of min_seq_gap frames of
+// created_seq: not by connectivity, as a gradually drifting pass is joined
+// to the earlier one through the faces between them); the sheets are
+// ranked by their area-weighted texture score (older first on a tie), and,
+// best sheet first, a face is removed when all its inner sample points are
+// covered by faces already kept of better sheets. So a face is removed
+// only where another covers it (no hole opens, up to slivers at the kept
+// sheet's border), and a face only partly covered stays (a band one face
+// wide where the sheets meet may stay doubled).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>

@@ -83,6 +83,18 @@ TEST(SurfaceMerge, TheBetterTexturedCopyIsKeptWhicheverIsOlder) {
   for (int id : plan.remove) EXPECT_LT(id, 1000) << "the better (newer) copy lost a face";
 }
 
+// A pass that drifted gradually is one connected mesh with the pass it
+// overlaps (faces between them share vertices): the copies are still told
+// apart, by the time they were made.
+TEST(SurfaceMerge, CopiesJoinedThroughTheMeshAreStillMerged) {
+  const std::vector<MergeFace> old_sheet = sheet(0.0, 10, 10, 0.05, 1.0, 0, 300.0, 0, 0);
+  // Its vertex ids start at the old sheet's last one: the two share a vertex.
+  const std::vector<MergeFace> new_sheet = sheet(0.0167, 10, 10, 0.05, 1.02, 500, 100.0, 120, 1000);
+  const SurfaceMergePlan plan = plan_surface_merge(join(old_sheet, new_sheet), SurfaceMergeOptions{});
+  EXPECT_GT(plan.remove.size(), 150u);
+  for (int id : plan.remove) EXPECT_GE(id, 1000);
+}
+
 TEST(SurfaceMerge, SurfacesThatAreNotCopiesStay) {
   const SurfaceMergeOptions o;  // 5 cm, 30 degrees, 25 frames
   const std::vector<MergeFace> a = sheet(0.0, 10, 10, 0.05, 1.0, 0, 100.0, 0, 0);
