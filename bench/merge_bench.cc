@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
     }
     // Medians over the revisited views and the others: depth error (cm) and PSNR (dB), and the views' counts.
     struct Split {
-      double err_rev, err_other, psnr_rev, psnr_other;
+      double err_rev, err_other, psnr_rev, psnr_other, coverage;
       size_t n_rev, n_other;
     };
     const auto depth_errors = [&](const TexturedMesh& m) {
@@ -159,7 +159,7 @@ int main(int argc, char** argv) {
         if (std::isfinite(f.views[k].psnr_db)) (revisited[k] ? prev : pother).push_back(f.views[k].psnr_db);
       }
       const auto med = [](const std::vector<double>& v) { return v.empty() ? std::nan("") : median(v); };
-      return Split{med(rev), med(other), med(prev), med(pother), rev.size(), other.size()};
+      return Split{med(rev), med(other), med(prev), med(pother), f.pooled_coverage, rev.size(), other.size()};
     };
     // The floor: the map made with the ground truth.
     OfflineMapResult exact = map_with_poses(*ds, cam, mo, truth);
@@ -204,9 +204,9 @@ int main(int argc, char** argv) {
                              100 * share_exact, 100 * share_before, 100 * share_after);
     const auto row = [](const char* what, const Split& e) {
       return fmt::format("  {:<24} depth error revisited {:5.2f} cm, others {:5.2f} cm (ratio {:.2f}); PSNR {:5.2f} / "
-                         "{:5.2f} dB ({} / {} views)\n",
+                         "{:5.2f} dB ({} / {} views); coverage {:.1f}%\n",
                          what, e.err_rev, e.err_other, e.err_rev / e.err_other, e.psnr_rev, e.psnr_other, e.n_rev,
-                         e.n_other);
+                         e.n_other, 100 * e.coverage);
     };
     std::cout << row("ground truth map", err_exact) << row("drifted, at true poses", err_drifted)
               << row("corrected, before merge", err_before) << row("corrected, after merge", err_after);

@@ -30,4 +30,18 @@ assert f["views"] >= 6, f["views"]
 assert f["median_coverage"] > 0.6, f["median_coverage"]
 assert f["median_depth_err_cm"] < 2.0, f["median_depth_err_cm"]
 PY
+# --frames: exactly the listed frames are rendered, each with its own figures; a bad token is named.
+"$SEAMESH" -q eval map "$seq" --poses "$out/map/trajectory.tum" --settings "$root/settings/tum_fr1.yaml" \
+  --mesh "$out/map/mesh.obj" --frames 0-2,20 --json "$out/eval_frames.json" > /dev/null || fail "eval map --frames"
+python3 - "$out/eval_frames.json" <<'PY' || fail "eval map --frames: wrong per-frame figures"
+import json, sys
+per = json.load(open(sys.argv[1]))["fidelity"]["per_view"]
+assert [v["frame"] for v in per] == [0, 1, 2, 20], [v["frame"] for v in per]
+for v in per:
+    for k in ("stamp", "coverage", "median_depth_err_cm", "mean_depth_err_cm", "p90_depth_err_cm"):
+        assert k in v, k
+PY
+if "$SEAMESH" -q eval map "$seq" --poses "$out/map/trajectory.tum" --settings "$root/settings/tum_fr1.yaml" \
+  --mesh "$out/map/mesh.obj" --frames 0-2,x > "$out/bad_frames.log" 2>&1; then fail "eval map accepted --frames 0-2,x"; fi
+grep -q "'x'" "$out/bad_frames.log" || fail "eval map --frames did not name the bad token"
 echo "map_tum ok"
