@@ -13,7 +13,7 @@
 // revisited frames (within --revisit-m of a camera position --revisit-gap
 // frames or more earlier) and at the others.
 //
-//   merge_bench DATASET [--settings FILE] [--drift-m 0.3] [--drift-deg 3] [--every 10]
+//   merge_bench DATASET [--settings FILE] [--drift-m 0.3] [--drift-deg 3] [--every 10] [--keep score|older]
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
   std::string dataset_path, settings_path;
   double drift_m = 0.3, drift_deg = 3.0, revisit_m = 0.5;
   int every = 10, revisit_gap = 300;
+  std::string keep;
   app.add_option("DATASET", dataset_path, "Dataset with ground truth that comes back over its start")->required();
   app.add_option("--settings", settings_path, "Settings (Camera.*, Mapping.*); default DATASET/settings.yaml");
   app.add_option("--drift-m", drift_m, "Position drift at the last frame, m")->capture_default_str();
@@ -108,12 +109,15 @@ int main(int argc, char** argv) {
   app.add_option("--revisit-m", revisit_m, "A view is revisited within this distance of an earlier camera")
       ->capture_default_str();
   app.add_option("--revisit-gap", revisit_gap, "... that many frames or more earlier")->capture_default_str();
+  app.add_option("--keep", keep, "Mapping.merge_keep: score or older (default: the settings')");
   CLI11_PARSE(app, argc, argv);
   try {
     const Settings settings = Settings::load(settings_path.empty() ? dataset_path + "/settings.yaml" : settings_path);
     const auto ds = open_dataset(dataset_path, read_dataset_options(settings));
     const PinholeCamera cam = read_camera(settings);
-    const MappingOptions mo = read_mapping_options(settings);
+    MappingOptions mo = read_mapping_options(settings);
+    if (!keep.empty()) mo.merge_keep = keep;
+    mo.check();
     const std::optional<Trajectory> gt = ds->ground_truth();
     if (!gt || gt->empty()) throw Error(dataset_path + ": no ground truth");
     // The drift: C(s) = C^s, s = 0 at the first pose and 1 at the last; C a
@@ -193,8 +197,9 @@ int main(int argc, char** argv) {
     const double share_after = doubled_share(after);
     const auto err_after = depth_errors(after);
 
-    std::cout << fmt::format("merge_bench: {} frames, {} faces ({} with ground-truth poses), drift {:.2f} m {:.1f} deg\n",
-                             r.frames.size(), faces_before, exact_mesh.num_faces(), drift_m, drift_deg);
+    std::cout << fmt::format(
+        "merge_bench: {} frames, {} faces ({} with ground-truth poses), drift {:.2f} m {:.1f} deg, keep {}\n",
+        r.frames.size(), faces_before, exact_mesh.num_faces(), drift_m, drift_deg, mo.merge_keep);
     std::cout << fmt::format("  update_poses of {} anchors    {:8.1f} ms\n", corrected.size(), update_ms);
     std::cout << fmt::format("  merge ({} moved anchors)      {:8.1f} ms: {} faces checked, {} with a copy, {} removed, "
                              "{} at the seam\n",

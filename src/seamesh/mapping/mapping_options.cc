@@ -83,6 +83,10 @@ OptionTable<M> make_table() {
   t.real("Mapping.merge_max_angle_deg", &M::merge_max_angle_deg, R::open(0, 90), "deg",
          "Two triangles are copies of one surface only if their normals differ by less than this (either "
          "orientation); lower it to keep close surfaces that meet at an angle apart.");
+  t.choice("Mapping.merge_keep", &M::merge_keep, {"score", "older"},
+           "Which copy of a surface laid twice a merge keeps: `score`, the one whose textures have the higher view "
+           "score (closer, more frontal, sharper views); `older`, the one made first. `older` suits maps whose "
+           "later passes were textured with more drift than the first (docs/results.md).");
   t.flag("Mapping.fill_gaps", &M::fill_gaps,
          "Also add the triangles of the re-triangulation made of window vertices only, when they pass eq. 1-3 and "
          "do not duplicate the window surface, so gaps between faces made from different views close. Off by "

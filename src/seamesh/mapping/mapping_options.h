@@ -49,6 +49,7 @@ struct MappingOptions {
   // Merge of surfaces laid twice (MeshMapper::merge_duplicate_surfaces).
   double merge_distance_m = 0.05;
   double merge_max_angle_deg = 30.0;
+  std::string merge_keep = "score";  // "score" or "older"
   // Gap filling with triangles of window vertices only.
   bool fill_gaps = false;
 

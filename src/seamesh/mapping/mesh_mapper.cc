@@ -338,18 +338,23 @@ struct MeshMapper::Impl {
       return out;
     }
     std::vector<Eigen::Vector3d> centroids;
+    double extent = 0;  // the largest seed face, m
     for (int id : moved) {
       const auto it = anchors.find(id);
       if (it == anchors.end()) continue;
-      for (int f : it->second.faces)
-        if (!faces[static_cast<size_t>(f)].removed) {
-          out.push_back(f);
-          centroids.push_back(centroid(faces[static_cast<size_t>(f)]));
-        }
+      for (int f : it->second.faces) {
+        const Face& F = faces[static_cast<size_t>(f)];
+        if (F.removed) continue;
+        out.push_back(f);
+        centroids.push_back(centroid(F));
+        for (int k = 0; k < 3; ++k)
+          extent = std::max(extent, (vertices[F.v[k]].p_world - vertices[F.v[(k + 1) % 3]].p_world).norm());
+      }
     }
     if (out.empty()) return out;
-    // A copy's centroid lies within a face's size plus the merge distance.
-    const int ring = std::clamp(static_cast<int>(std::ceil((opt.merge_distance_m + opt.lv_m) / opt.revisit_cell_m)), 1, 3);
+    // A copy's centroid lies within a face's size plus the merge distance
+    // (beyond 3 voxels the seeds' own neighbours cover it).
+    const int ring = std::clamp(static_cast<int>(std::ceil((opt.merge_distance_m + extent) / opt.revisit_cell_m)), 1, 3);
     const std::vector<uint64_t> keys = final_faces.keys_around(centroids, ring);
     const std::vector<int> near = final_faces.faces_in_keys(keys);
     out.insert(out.end(), near.begin(), near.end());
@@ -382,6 +387,7 @@ struct MeshMapper::Impl {
     mo.distance_m = opt.merge_distance_m;
     mo.max_angle_deg = opt.merge_max_angle_deg;
     mo.min_seq_gap = opt.window_frames;
+    mo.keep_older = opt.merge_keep == "older";
     const SurfaceMergePlan plan = plan_surface_merge(in, mo);
     st.faces_duplicated = plan.duplicated;
     bool window_changed = false;

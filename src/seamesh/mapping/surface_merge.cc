@@ -159,7 +159,8 @@ SurfaceMergePlan plan_surface_merge(const std::vector<MergeFace>& faces, const S
   }
   std::vector<std::pair<int, const Sheet*>> order;
   for (const auto& [root, s] : sheets) order.push_back({root, &s});
-  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+  std::sort(order.begin(), order.end(), [&o](const auto& a, const auto& b) {
+    if (o.keep_older && a.second->oldest != b.second->oldest) return a.second->oldest < b.second->oldest;
     const double sa = a.second->area > 0 ? a.second->score_area / a.second->area : 0;
     const double sb = b.second->area > 0 ? b.second->score_area / b.second->area : 0;
     if (sa != sb) return sa > sb;

@@ -11,7 +11,8 @@
 // sheets by the pass that made them (slices of min_seq_gap frames of
 // created_seq: not by connectivity, as a gradually drifting pass is joined
 // to the earlier one through the faces between them); the sheets are
-// ranked by their area-weighted texture score (older first on a tie), and,
+// ranked by their area-weighted texture score (older first on a tie; or by
+// age alone with keep_older), and,
 // best sheet first, a face is removed when all its inner sample points are
 // covered by faces already kept of better sheets. So a face is removed
 // only where another covers it (no hole opens, up to slivers at the kept
@@ -36,6 +37,9 @@ struct SurfaceMergeOptions {
   double distance_m = 0.05;     // > 0
   double max_angle_deg = 30.0;  // in (0, 90)
   int min_seq_gap = 25;         // faces made at most this many frames apart are never copies
+  // Which sheet is kept first: the better textured (area-weighted texture
+  // score), or the older.
+  bool keep_older = false;
 };
 
 struct SurfaceMergePlan {

@@ -81,6 +81,12 @@ TEST(SurfaceMerge, TheBetterTexturedCopyIsKeptWhicheverIsOlder) {
   const SurfaceMergePlan plan = plan_surface_merge(join(old_sheet, new_sheet), SurfaceMergeOptions{});
   ASSERT_FALSE(plan.remove.empty());
   for (int id : plan.remove) EXPECT_LT(id, 1000) << "the better (newer) copy lost a face";
+  // Keeping the older copy instead.
+  SurfaceMergeOptions older;
+  older.keep_older = true;
+  const SurfaceMergePlan kept_old = plan_surface_merge(join(old_sheet, new_sheet), older);
+  ASSERT_FALSE(kept_old.remove.empty());
+  for (int id : kept_old.remove) EXPECT_GE(id, 1000) << "the older copy lost a face";
 }
 
 // A pass that drifted gradually is one connected mesh with the pass it
