@@ -15,7 +15,7 @@ namespace seamesh::cli {
 namespace {
 
 struct SynthArgs {
-  std::string out, settings, water, path;
+  std::string out, settings, water, path, seabed;
   int frames = -1, seed = -1, threads = -1, width = -1, height = -1;
   double speed = -1, altitude = -1, fps = -1, stereo = -1;
   bool clean = false;
@@ -31,6 +31,9 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   c->add_option("--water", a->water, "Water type: none, or Jerlov I IA IB II III 1 3 5 7 9 (default none)");
   c->add_option("--seed", a->seed, "Random seed of scene, motion and noise (default 1)");
   c->add_option("--path", a->path, "Camera path: loop, lawnmower or line (default loop)");
+  c->add_option("--seabed", a->seabed,
+                "Seabed: natural, or uniform (one texture tile repeated, no rocks or markers: repeated structure) "
+                "(default natural)");
   c->add_option("--speed", a->speed, "Vehicle speed, m/s (default 0.5)");
   c->add_option("--altitude", a->altitude, "Altitude above the seabed, m (default 2.5)");
   c->add_option("--fps", a->fps, "Frame rate (default 30)");
@@ -55,9 +58,10 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     if (a->stereo >= 0) s.set("Synth.stereo_baseline_m", a->stereo);
     if (!a->water.empty()) s.set("Synth.water", a->water);
     if (!a->path.empty()) s.set("Synth.path", a->path);
+    if (!a->seabed.empty()) s.set("Synth.seabed", a->seabed);
     const SynthOptions o = read_synth_options(s);
-    spdlog::info("synth: {} frames {}x{} at {} fps, path {}, water {}, seed {}{} -> {}", o.frames, o.width, o.height,
-                 o.fps, o.path, o.water, o.seed,
+    spdlog::info("synth: {} frames {}x{} at {} fps, path {}, seabed {}, water {}, seed {}{} -> {}", o.frames, o.width,
+                 o.height, o.fps, o.path, o.seabed, o.water, o.seed,
                  o.stereo_baseline_m > 0 ? fmt::format(", stereo baseline {} m", o.stereo_baseline_m) : "", a->out);
     const SynthSummary sum = generate_sequence(o, a->out, a->clean);
     std::cout << fmt::format(

@@ -75,3 +75,21 @@ export function trajectoryBounds(trajectories) {
   }
   return min ? { min, max } : null;
 }
+
+// Loop edges of a run's summary.json: line segments (flat xyz array, world
+// frame) from each closure's query_position to its match_position, split by
+// kind ("loop" or "merge"). Closures without two finite [x, y, z] positions,
+// and summaries without "loop_closing" (runs before loop closing), give none.
+export function loopEdgeSegments(summary) {
+  const out = { loop: [], merge: [], count: 0 };
+  const closures = summary && summary.loop_closing && summary.loop_closing.closures;
+  if (!Array.isArray(closures)) return out;
+  const point = (p) => Array.isArray(p) && p.length === 3 && p.every((v) => typeof v === 'number' && Number.isFinite(v));
+  for (const c of closures) {
+    if (!c || !point(c.query_position) || !point(c.match_position)) continue;
+    const target = c.kind === 'merge' ? out.merge : out.loop;
+    target.push(...c.query_position, ...c.match_position);
+    out.count++;
+  }
+  return out;
+}

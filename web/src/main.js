@@ -9,9 +9,12 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
-import { parseTum, frustumSegments, trajectoryBounds } from './geometry.js';
+import { parseTum, frustumSegments, loopEdgeSegments, trajectoryBounds } from './geometry.js';
 
-const COLORS = { background: 0x0b1e2d, estimate: 0xffb020, groundTruth: 0x30d080, keyframe: 0x4fc3ff };
+const COLORS = {
+  background: 0x0b1e2d, estimate: 0xffb020, groundTruth: 0x30d080, keyframe: 0x4fc3ff,
+  online: 0xb08cff, loop: 0xff3b6b, merge: 0xff00ff,
+};
 
 // Our world frame is the first camera's (x right, y down, z forward); glTF is
 // Y-up with the viewer looking along -Z. scene.glb carries this same rotation
@@ -134,11 +137,32 @@ async function main() {
     ? parseTum(await loadText('groundtruth_aligned.tum'), 'groundtruth_aligned.tum')
     : [];
   const keyframes = files.has('keyframes.tum') ? parseTum(await loadText('keyframes.tum'), 'keyframes.tum') : [];
+  // The trajectory as tracked, before loop corrections (runs with loop closing).
+  const online = files.has('trajectory_online.tum')
+    ? parseTum(await loadText('trajectory_online.tum'), 'trajectory_online.tum')
+    : [];
 
   const estLine = estimate.length ? lineFromPoints(estimate.map((p) => p.t), COLORS.estimate) : null;
   const gtLine = groundTruth.length ? lineFromPoints(groundTruth.map((p) => p.t), COLORS.groundTruth) : null;
   if (estLine) world.add(estLine);
   if (gtLine) world.add(gtLine);
+  const onlineLine = online.length ? lineFromPoints(online.map((p) => p.t), COLORS.online) : null;
+  if (onlineLine) world.add(onlineLine);
+
+  // Loop edges: query keyframe to matched keyframe of each closure (summary.json).
+  const edges = loopEdgeSegments(summary);
+  const loopLines = [];
+  for (const kind of ['loop', 'merge']) {
+    if (!edges[kind].length) continue;
+    const geom = new THREE.BufferGeometry();
+    geom.setAttribute('position', new THREE.Float32BufferAttribute(edges[kind], 3));
+    // Drawn over the mesh: an edge often runs just above the surface it closes over.
+    const mat = new THREE.LineBasicMaterial({ color: COLORS[kind], depthTest: false, transparent: true });
+    const lines = new THREE.LineSegments(geom, mat);
+    lines.renderOrder = 10;
+    loopLines.push(lines);
+    world.add(lines);
+  }
 
   // Meshes.
   const meshes = {};
@@ -161,7 +185,7 @@ async function main() {
   // Bounds of everything, in glTF coordinates, to size frustums and fit the view.
   const box = new THREE.Box3();
   if (meshes.enhanced) box.expandByObject(meshes.enhanced);
-  const trajBox = trajectoryBounds([estimate, groundTruth, keyframes]);
+  const trajBox = trajectoryBounds([estimate, groundTruth, keyframes, online]);
   if (trajBox) {
     const tb = new THREE.Box3(new THREE.Vector3(...trajBox.min), new THREE.Vector3(...trajBox.max));
     box.union(tb.applyMatrix4(WORLD_TO_GLTF));
@@ -189,6 +213,8 @@ async function main() {
   const showTraj = document.getElementById('show-traj');
   const showGt = document.getElementById('show-gt');
   const showKf = document.getElementById('show-kf');
+  const showOnline = document.getElementById('show-online');
+  const showLoops = document.getElementById('show-loops');
   let textureMode = 'enhanced';
   const applyVisibility = () => {
     if (meshes.enhanced) meshes.enhanced.visible = showMesh.checked && (textureMode === 'enhanced' || !meshes.raw);
@@ -197,11 +223,15 @@ async function main() {
     if (estLine) estLine.visible = showTraj.checked;
     if (gtLine) gtLine.visible = showGt.checked;
     if (kfLines) kfLines.visible = showKf.checked;
+    if (onlineLine) onlineLine.visible = showOnline.checked;
+    for (const l of loopLines) l.visible = showLoops.checked;
   };
   showGt.disabled = !gtLine;
   showKf.disabled = !kfLines;
+  showOnline.disabled = !onlineLine;
+  showLoops.disabled = !loopLines.length;
   if (!estLine && !glbOverlays.length) showTraj.disabled = true;
-  for (const el of [showMesh, showTraj, showGt, showKf]) el.addEventListener('change', applyVisibility);
+  for (const el of [showMesh, showTraj, showGt, showKf, showOnline, showLoops]) el.addEventListener('change', applyVisibility);
   for (const el of document.querySelectorAll('input[name=texture]')) {
     el.addEventListener('change', () => {
       textureMode = el.value;
@@ -246,6 +276,10 @@ async function main() {
     addStat('mesh vertices', meshStats.vertices.toLocaleString('en'));
     addStat('mesh triangles', Math.round(meshStats.triangles).toLocaleString('en'));
   }
+  if (summary && summary.loop_closing) {
+    const lc = summary.loop_closing;
+    addStat('loop closing', lc.enabled === false ? 'off' : `${lc.loops || 0} loops, ${lc.merges || 0} merges`);
+  }
   if (summary && summary.ate && Number.isFinite(summary.ate.rmse)) addStat('ATE RMSE', `${summary.ate.rmse.toFixed(4)} m`);
   if (summary && summary.camera) addStat('image', `${summary.camera.width}\u00d7${summary.camera.height}`);
   setStatus(meshes.enhanced ? 'map loaded' : 'no scene.glb in this folder');
@@ -258,9 +292,15 @@ async function main() {
     trajectoryPoses: estimate.length,
     groundTruthPoses: groundTruth.length,
     keyframes: keyframes.length,
+    onlinePoses: online.length,
+    loopEdges: edges.count,
     report: files.has('report.html'),
   };
   window.__seameshState = state;
+  window.__seameshSetLoops = (on) => {
+    showLoops.checked = on;
+    applyVisibility();
+  };
   window.__seameshSetTexture = (mode) => {
     textureMode = mode;
     applyVisibility();

@@ -1,7 +1,7 @@
 // Unit tests of the viewer's pure helpers (node --test web/test/geometry.test.mjs; needs no packages).
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { frustumSegments, parseTum, trajectoryBounds } from '../src/geometry.js';
+import { frustumSegments, loopEdgeSegments, parseTum, trajectoryBounds } from '../src/geometry.js';
 
 const near = (a, b, eps = 1e-9) => assert.ok(Math.abs(a - b) < eps, `${a} != ${b}`);
 
@@ -40,4 +40,31 @@ test('trajectoryBounds covers every trajectory and is null when empty', () => {
   assert.equal(trajectoryBounds([[], []]), null);
   const b = trajectoryBounds([[{ t: [1, -2, 3] }], [{ t: [-1, 5, 0] }]]);
   assert.deepEqual(b, { min: [-1, -2, 0], max: [1, 5, 3] });
+});
+
+test('loopEdgeSegments: one segment per closure from query to match, split by kind', () => {
+  const summary = {
+    loop_closing: {
+      enabled: true, loops: 2, merges: 1,
+      closures: [
+        { kind: 'loop', frame: 812, query_position: [1, 2, 3], match_position: [4, 5, 6] },
+        { kind: 'merge', frame: 900, query_position: [0, 0, 0], match_position: [0, 1, 0] },
+        { kind: 'loop', frame: 950, query_position: [7, 8, 9], match_position: [1, 1, 1] },
+      ],
+    },
+  };
+  const e = loopEdgeSegments(summary);
+  assert.equal(e.count, 3);
+  assert.deepEqual(e.loop, [1, 2, 3, 4, 5, 6, 7, 8, 9, 1, 1, 1]);
+  assert.deepEqual(e.merge, [0, 0, 0, 0, 1, 0]);
+});
+
+test('loopEdgeSegments: old summaries, loop closing off and closures without positions give no edges', () => {
+  for (const s of [null, {}, { loop_closing: { enabled: false, loops: 0, merges: 0, closures: [] } },
+    { loop_closing: { closures: 'nope' } }]) {
+    assert.deepEqual(loopEdgeSegments(s), { loop: [], merge: [], count: 0 });
+  }
+  const bad = { loop_closing: { closures: [null, { kind: 'loop', query_position: [1, 2] , match_position: [0, 0, 0] },
+    { kind: 'loop', query_position: [1, 2, NaN], match_position: [0, 0, 0] }, { kind: 'loop', query_position: [1, 2, 3] }] } };
+  assert.equal(loopEdgeSegments(bad).count, 0);
 });

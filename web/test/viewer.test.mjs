@@ -103,6 +103,35 @@ async function centreStats(page, png) {
   }, { b64: png.toString('base64'), bg: BACKGROUND });
 }
 
+// Pixels of the whole screenshot in the loop-edge colour (web/src/main.js COLORS.loop, 0xff3b6b).
+async function loopColourPixels(page, png) {
+  return page.evaluate(async (b64) => {
+    const img = new Image();
+    img.src = 'data:image/png;base64,' + b64;
+    await img.decode();
+    const c = document.createElement('canvas');
+    c.width = img.width;
+    c.height = img.height;
+    const ctx = c.getContext('2d');
+    ctx.drawImage(img, 0, 0);
+    const d = ctx.getImageData(0, 0, img.width, img.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - 0xff) + Math.abs(d[i + 1] - 0x3b) + Math.abs(d[i + 2] - 0x6b) < 60) n++;
+    }
+    return n;
+  }, png.toString('base64'));
+}
+
+// Closures of summary.json with both positions (what the viewer draws as loop edges).
+function loopEdgeCount() {
+  const p = join(dataDir, 'summary.json');
+  if (!existsSync(p)) return 0;
+  const lc = JSON.parse(readFileSync(p, 'utf8')).loop_closing;
+  if (!lc || !Array.isArray(lc.closures)) return 0;
+  return lc.closures.filter((c) => c && Array.isArray(c.query_position) && Array.isArray(c.match_position)).length;
+}
+
 // Poses in a TUM file of the data folder (0 when absent).
 function poseCount(file) {
   const p = join(dataDir, file);
@@ -137,7 +166,7 @@ async function exercise(context, url, label, withReport) {
     `${label}: mesh loaded (${state.state ? state.state.triangles : 0} triangles)`);
   // What the page drew must match the files of the folder.
   for (const [file, key] of [['trajectory.tum', 'trajectoryPoses'], ['groundtruth_aligned.tum', 'groundTruthPoses'],
-    ['keyframes.tum', 'keyframes']]) {
+    ['keyframes.tum', 'keyframes'], ['trajectory_online.tum', 'onlinePoses']]) {
     const expected = poseCount(file);
     if (state.state) check(state.state[key] === expected, `${label}: ${key} = ${state.state[key]}, ${file} has ${expected}`);
   }
@@ -145,6 +174,19 @@ async function exercise(context, url, label, withReport) {
   const shot = await page.screenshot({ path: join(outDir, `${label}.png`) });
   const stats = await centreStats(page, shot);
   check(stats.fraction > 0.5, `${label}: centre region drawn (${(100 * stats.fraction).toFixed(1)}% of pixels differ from the background, mean RGB ${stats.mean.map((v) => v.toFixed(0)).join(',')})`);
+  if (state.state) {
+    const expected = loopEdgeCount();
+    check(state.state.loopEdges === expected, `${label}: loopEdges = ${state.state.loopEdges}, summary.json has ${expected}`);
+  }
+  if (state.state && state.state.loopEdges > 0) {
+    // The loop edges are drawn in their colour, and their toggle hides them.
+    const on = await loopColourPixels(page, shot);
+    await page.evaluate(() => window.__seameshSetLoops(false));
+    await page.waitForTimeout(300);
+    const off = await loopColourPixels(page, await page.screenshot({ path: join(outDir, `${label}-noloops.png`) }));
+    await page.evaluate(() => window.__seameshSetLoops(true));
+    check(on > off + 20, `${label}: loop edges drawn (${on} pixels in their colour, ${off} with the toggle off)`);
+  }
   if (state.state && state.state.rawTexture) {
     await page.check('input[name=texture][value=raw]');
     await page.waitForTimeout(300);

@@ -10,6 +10,7 @@
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/stats.h"
+#include "seamesh/eval/ate.h"
 #include "seamesh/report/base64.h"
 #include "seamesh/report/svg_chart.h"
 
@@ -19,6 +20,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const char* const kEstColor = "#e8890c";
 const char* const kGtColor = "#1b9e5a";
+const char* const kOnlineColor = "#7b5ea7";
+const char* const kLoopColor = "#d62728";
 
 std::string fixed(double v, int decimals) {
   if (!std::isfinite(v)) return "n/a";
@@ -250,6 +253,122 @@ std::string section_map_size(const ReportData& d) {
   return s;
 }
 
+// ATE (SE(3)-aligned, as the run's own) of `est` against the aligned ground
+// truth; nullopt when too few poses match in time.
+std::optional<ErrorStats> ate_against(const Trajectory& est, const Trajectory& gt) {
+  if (est.size() < 3 || gt.size() < 3) return std::nullopt;
+  try {
+    return compute_ate(est, gt, AteOptions{}).stats;
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+}
+
+// The online trajectory's ATE, when the report has ground truth and an online trajectory.
+std::optional<ErrorStats> online_ate(const ReportData& d) {
+  if (!d.loop_closing || d.ground_truth.empty()) return std::nullopt;
+  return ate_against(d.loop_closing->online, d.ground_truth);
+}
+
+// The two world axes along which the trajectories extend most, in index
+// order: a top view of a survey whatever way its first camera looked.
+std::pair<int, int> largest_extent_axes(const std::vector<const Trajectory*>& trajs) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
+  for (const Trajectory* t : trajs)
+    for (const auto& p : *t) {
+      lo = lo.cwiseMin(p.T_world_cam.translation());
+      hi = hi.cwiseMax(p.T_world_cam.translation());
+    }
+  if (!(hi.x() >= lo.x())) return {0, 2};  // nothing: the usual x/z top view
+  const Eigen::Vector3d ext = hi - lo;
+  int drop = 1;  // the axis of least extent; a tie keeps y (down, the usual top view) dropped
+  for (int k : {0, 2})
+    if (ext[k] < ext[drop]) drop = k;
+  const int a = drop == 0 ? 1 : 0, b = drop == 2 ? 1 : 2;
+  return {a, b};
+}
+
+std::string section_loop_closure(const ReportData& d) {
+  if (!d.loop_closing) return "";
+  const LoopClosingData& lc = *d.loop_closing;
+  std::string s = "<section id=\"loop-closure\">\n<h2>Loop closure</h2>\n";
+  if (!lc.enabled)
+    s += missing("Loop closing off (Tracking.loop_closing = false): no loop closed.");
+  else if (lc.closures.empty())
+    s += missing("Loop closing on: no loop closed.");
+  else
+    s += "<p>" + std::to_string(lc.loops) + (lc.loops == 1 ? " loop" : " loops") + " closed, " +
+         std::to_string(lc.merges) + (lc.merges == 1 ? " map merge" : " map merges") + ".</p>\n";
+
+  const bool has_online = !lc.online.empty();
+  const bool has_gt = !d.ground_truth.empty();
+  if (has_online || !lc.closures.empty()) {
+    const std::pair<int, int> axes = largest_extent_axes({&lc.online, &d.estimate, &d.ground_truth});
+    const int a = axes.first, b = axes.second;
+    static const char* const kAxis[3] = {"x", "y", "z"};
+    auto series = [&](const Trajectory& t, const std::string& name, const char* color, bool dashed) {
+      ChartSeries c{name, color, {}, {}, dashed};
+      for (const auto& p : t) {
+        c.x.push_back(p.T_world_cam.translation()[a]);
+        c.y.push_back(p.T_world_cam.translation()[b]);
+      }
+      return c;
+    };
+    std::vector<ChartSeries> plot;
+    if (has_online) plot.push_back(series(lc.online, "online (as tracked)", kOnlineColor, true));
+    if (!d.estimate.empty()) plot.push_back(series(d.estimate, "final (corrected)", kEstColor, false));
+    if (has_gt) plot.push_back(series(d.ground_truth, "ground truth", kGtColor, true));
+    // One segment per closure from the query to the matched keyframe; NaN breaks the line between them.
+    ChartSeries edges{"loop edges", kLoopColor, {}, {}};
+    for (const auto& c : lc.closures) {
+      if (!c.query_position || !c.match_position) continue;
+      for (const Eigen::Vector3d* p : {&*c.query_position, &*c.match_position}) {
+        edges.x.push_back((*p)[a]);
+        edges.y.push_back((*p)[b]);
+      }
+      edges.x.push_back(kNaN);
+      edges.y.push_back(kNaN);
+    }
+    if (!edges.x.empty()) plot.push_back(edges);
+    ChartOptions o;
+    o.title = "Top view: the trajectory as tracked and after loop correction";
+    o.x_label = std::string(kAxis[a]) + " [m]";
+    o.y_label = std::string(kAxis[b]) + " [m]";
+    o.width_px = 620;
+    o.height_px = 480;
+    o.equal_aspect = true;
+    s += "<div class=\"row\">" + line_chart_svg(o, plot) + "</div>\n";
+  }
+  if (!has_online) s += missing("No trajectory_online.tum: the trajectory as tracked was not recorded.");
+
+  if (has_gt && has_online) {
+    const auto fin = ate_against(d.estimate, d.ground_truth), onl = ate_against(lc.online, d.ground_truth);
+    s += "<table class=\"num\"><caption>ATE against ground truth, SE(3)-aligned [m]</caption><thead><tr><th></th>"
+         "<th>RMSE</th><th>Mean</th><th>Max</th></tr></thead><tbody>\n";
+    auto row = [](const char* name, const std::optional<ErrorStats>& st) {
+      return std::string("<tr><td>") + name + "</td><td>" + (st ? fixed(st->rmse, 6) : "n/a") + "</td><td>" +
+             (st ? fixed(st->mean, 6) : "n/a") + "</td><td>" + (st ? fixed(st->max, 6) : "n/a") + "</td></tr>\n";
+    };
+    s += row("final (corrected)", fin) + row("online (as tracked)", onl);
+    s += "</tbody></table>\n";
+  }
+
+  if (!lc.closures.empty()) {
+    auto num = [](int v) { return v >= 0 ? std::to_string(v) : std::string("n/a"); };
+    s += "<table class=\"num\" id=\"closures\"><caption>Closures</caption><thead><tr><th>kind</th><th>frame</th>"
+         "<th>keyframe</th><th>matched frame</th><th>matched keyframe</th><th>inliers</th><th>correction [m]</th>"
+         "<th>correction [deg]</th><th>time [ms]</th><th>global BA [ms]</th></tr></thead><tbody>\n";
+    for (const auto& c : lc.closures)
+      s += "<tr><td>" + escape_xml(c.kind) + "</td><td>" + num(c.frame) + "</td><td>" + num(c.keyframe) +
+           "</td><td>" + num(c.matched_frame) + "</td><td>" + num(c.matched_keyframe) + "</td><td>" +
+           num(c.inliers) + "</td><td>" + fixed(c.correction_m, 3) + "</td><td>" + fixed(c.correction_deg, 2) +
+           "</td><td>" + fixed(c.time_ms, 1) + "</td><td>" + fixed(c.global_ba_ms, 1) + "</td></tr>\n";
+    s += "</tbody></table>\n";
+  }
+  s += "</section>\n";
+  return s;
+}
+
 std::string section_ate(const ReportData& d) {
   std::string s = "<section id=\"ate\">\n<h2>Absolute trajectory error</h2>\n";
   if (d.ate.empty())
@@ -260,6 +379,11 @@ std::string section_ate(const ReportData& d) {
     s += "<tr><td>" + escape_xml(r.name) + "</td><td>" + fixed(r.mean_m, 6) + "</td><td>" + fixed(r.median_m, 6) +
          "</td><td>" + fixed(r.rmse_m, 6) + "</td><td>" + fixed(r.std_m, 6) + "</td><td>" + fixed(r.max_m, 6) +
          "</td><td>" + std::to_string(r.matched) + "</td></tr>\n";
+  // Next to the final figure, the trajectory as it was tracked (before loop corrections).
+  if (const auto onl = online_ate(d))
+    s += "<tr><td>online (as tracked, before loop corrections)</td><td>" + fixed(onl->mean, 6) + "</td><td>" +
+         fixed(onl->median, 6) + "</td><td>" + fixed(onl->rmse, 6) + "</td><td>" + fixed(onl->std, 6) + "</td><td>" +
+         fixed(onl->max, 6) + "</td><td>" + std::to_string(onl->count) + "</td></tr>\n";
   s += "</tbody></table>\n</section>\n";
   return s;
 }
@@ -324,6 +448,7 @@ std::string render_report_html(const ReportData& d) {
   h += section_features(d);
   h += section_map_size(d);
   h += section_ate(d);
+  h += section_loop_closure(d);
   h += section_previews(d);
   h += "<section id=\"settings\">\n<h2>Settings</h2>\n";
   h += d.settings_text.empty() ? missing("No settings recorded.")

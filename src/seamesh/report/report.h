@@ -9,9 +9,12 @@
 //   #features    feature counts with and without enhancement     (paper Fig. 7)
 //   #map-size    mesh vs point cloud vs 1 cm voxels              (paper Table II)
 //   #ate         ATE mean / median / RMSE per run                (paper Table III)
+//   #loop-closure  online vs corrected trajectory, loop edges and the closures
+//                (only when the run recorded loop closing, see LoopClosingData)
 //   #previews    preview renders of the mesh (PNG, base64-embedded)
 //   #settings    the effective settings
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -56,6 +59,32 @@ struct AteRow {
   size_t matched = 0;  // associated poses
 };
 
+// One loop closure or map merge of summary.json's "loop_closing.closures".
+// NaN / -1: not recorded.
+struct LoopClosureRow {
+  std::string kind;  // "loop" or "merge"
+  int frame = -1;    // the frame at which the closure was applied
+  double stamp_s = std::numeric_limits<double>::quiet_NaN();
+  int keyframe = -1, matched_keyframe = -1, matched_frame = -1;
+  int inliers = -1;
+  double correction_m = std::numeric_limits<double>::quiet_NaN();
+  double correction_deg = std::numeric_limits<double>::quiet_NaN();
+  double time_ms = std::numeric_limits<double>::quiet_NaN();
+  double global_ba_ms = std::numeric_limits<double>::quiet_NaN();
+  // Camera centres of the query and matched keyframes in the final world frame, metres.
+  std::optional<Eigen::Vector3d> query_position, match_position;
+};
+
+// What a run recorded of loop closing: summary.json's "loop_closing" and
+// trajectory_online.tum (every frame's pose as tracked, before later bundle
+// adjustments and loop corrections).
+struct LoopClosingData {
+  bool enabled = false;  // Tracking.loop_closing of the run
+  int loops = 0, merges = 0;
+  std::vector<LoopClosureRow> closures;
+  Trajectory online;  // empty: not recorded
+};
+
 struct ReportData {
   std::string title = "seamesh report";
   std::string dataset;        // path or name of the input sequence
@@ -72,6 +101,8 @@ struct ReportData {
   FeatureCounts features;
   std::optional<MapSizeTable> map_size;
   std::vector<AteRow> ate;
+  // nullopt: the run recorded nothing of loop closing (older runs); no #loop-closure section then.
+  std::optional<LoopClosingData> loop_closing;
   std::vector<std::string> preview_pngs;  // paths of PNG files, embedded as base64
 };
 

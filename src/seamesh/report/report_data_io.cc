@@ -60,7 +60,80 @@ double opt_number(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
 
+nlohmann::json parse_json_file(const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(slurp(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(path + ": not valid JSON: " + e.what());
+  }
+  if (!j.is_object()) throw IoError(path + ": expected a JSON object");
+  return j;
+}
+
+// summary.json's "loop_closing" object; `path` names the file in errors.
+LoopClosingData parse_loop_closing(const nlohmann::json& j, const std::string& path) {
+  if (!j.is_object()) throw IoError(path + ": loop_closing must be an object");
+  LoopClosingData lc;
+  auto integer = [&](const nlohmann::json& o, const char* key, const std::string& where, int fallback) {
+    if (!o.contains(key) || o[key].is_null()) return fallback;
+    if (!o[key].is_number()) throw IoError(path + ": " + where + "." + key + " must be a number");
+    return static_cast<int>(o[key].get<double>());
+  };
+  lc.enabled = !j.contains("enabled") || !j["enabled"].is_boolean() || j["enabled"].get<bool>();
+  lc.loops = integer(j, "loops", "loop_closing", 0);
+  lc.merges = integer(j, "merges", "loop_closing", 0);
+  if (!j.contains("closures") || j["closures"].is_null()) return lc;
+  if (!j["closures"].is_array()) throw IoError(path + ": loop_closing.closures must be an array");
+  for (size_t i = 0; i < j["closures"].size(); ++i) {
+    const auto& c = j["closures"][i];
+    const std::string where = "loop_closing.closures[" + std::to_string(i) + "]";
+    if (!c.is_object()) throw IoError(path + ": " + where + " must be an object");
+    LoopClosureRow r;
+    r.kind = c.contains("kind") && c["kind"].is_string() ? c["kind"].get<std::string>() : "";
+    if (r.kind != "loop" && r.kind != "merge")
+      throw IoError(path + ": " + where + ".kind must be \"loop\" or \"merge\"");
+    r.frame = integer(c, "frame", where, -1);
+    r.keyframe = integer(c, "keyframe", where, -1);
+    r.matched_keyframe = integer(c, "matched_keyframe", where, -1);
+    r.matched_frame = integer(c, "matched_frame", where, -1);
+    r.inliers = integer(c, "inliers", where, -1);
+    r.stamp_s = opt_number(c, "stamp");
+    r.correction_m = opt_number(c, "correction_m");
+    r.correction_deg = opt_number(c, "correction_deg");
+    r.time_ms = opt_number(c, "time_ms");
+    r.global_ba_ms = opt_number(c, "global_ba_ms");
+    for (const auto& [key, target] : {std::pair<const char*, std::optional<Eigen::Vector3d>*>{"query_position", &r.query_position},
+                                      {"match_position", &r.match_position}}) {
+      if (!c.contains(key) || c[key].is_null()) continue;
+      const auto& p = c[key];
+      if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() || !p[2].is_number())
+        throw IoError(path + ": " + where + "." + key + " must be three numbers [x, y, z]");
+      *target = Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+    }
+    lc.closures.push_back(r);
+  }
+  return lc;
+}
+
 }  // namespace
+
+std::optional<LoopClosingData> read_loop_closing(const std::string& dir) {
+  std::error_code ec;
+  const fs::path d(dir);
+  std::optional<LoopClosingData> out;
+  const std::string summary = (d / "summary.json").string();
+  if (fs::is_regular_file(summary, ec)) {
+    const nlohmann::json j = parse_json_file(summary);
+    if (j.contains("loop_closing") && !j["loop_closing"].is_null()) out = parse_loop_closing(j["loop_closing"], summary);
+  }
+  const fs::path online = d / "trajectory_online.tum";
+  if (fs::is_regular_file(online, ec)) {
+    if (!out) out = LoopClosingData{true, 0, 0, {}, {}};
+    out->online = read_tum(online.string());
+  }
+  return out;
+}
 
 std::vector<FrameTiming> read_timings_csv(const std::string& path) {
   const auto rows = read_text_rows(path);
@@ -124,13 +197,7 @@ ReportData read_report_data(const std::string& dir) {
   if (has("settings.yaml")) r.settings_text = slurp((d / "settings.yaml").string());
   if (has("summary.json")) {
     const std::string path = (d / "summary.json").string();
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(slurp(path));
-    } catch (const nlohmann::json::exception& e) {
-      throw IoError(path + ": not valid JSON: " + e.what());
-    }
-    if (!j.is_object()) throw IoError(path + ": expected a JSON object");
+    const nlohmann::json j = parse_json_file(path);
     if (j.contains("dataset") && j["dataset"].is_string()) r.dataset = j["dataset"].get<std::string>();
     for (const auto& [key, value] : j.items()) {
       if (key == "dataset") continue;
@@ -180,6 +247,7 @@ ReportData read_report_data(const std::string& dir) {
     if (r.map_size && !r.map_size->mesh_bytes && has("mesh.ply"))
       r.map_size->mesh_bytes = static_cast<uint64_t>(fs::file_size(d / "mesh.ply", ec));
   }
+  r.loop_closing = read_loop_closing(dir);
   if (fs::is_directory(d / "previews", ec)) {
     for (const auto& e : fs::directory_iterator(d / "previews", ec))
       if (e.is_regular_file() && e.path().extension() == ".png") r.preview_pngs.push_back(e.path().string());

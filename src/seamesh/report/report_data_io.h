@@ -14,8 +14,14 @@
 //                            point_cloud_bytes,voxels_1cm,voxel_bytes} (mesh entries may also come
 //                            from "mesh" {vertices,triangles} and the size of mesh.ply); other top-level numbers,
 //                            strings and booleans become the facts at the top of the report
+//   summary.json             "loop_closing" {enabled, loops, merges, closures: [{kind, frame, stamp,
+//                            keyframe, matched_keyframe, matched_frame, inliers, correction_m,
+//                            correction_deg, time_ms, global_ba_ms, query_position [x,y,z],
+//                            match_position [x,y,z]}]} (absent in runs before loop closing)
+//   trajectory_online.tum    every frame's pose as tracked, before later corrections
 //   settings.yaml            shown verbatim
 //   previews/*.png           embedded, in name order
+#include <optional>
 #include <string>
 
 #include "seamesh/report/report.h"
@@ -24,6 +30,14 @@ namespace seamesh {
 
 // Throws IoError when `dir` is not a folder or a present file is malformed.
 ReportData read_report_data(const std::string& dir);
+
+// The loop-closing outputs of run folder `dir`: summary.json's "loop_closing"
+// and trajectory_online.tum. nullopt when neither exists (a run before loop
+// closing); with only the trajectory, enabled is true and there are no
+// closures. Throws IoError naming the file (and the closure's index) when
+// "loop_closing" is malformed: not an object, a closure whose kind is not
+// "loop" or "merge", a position that is not three numbers.
+std::optional<LoopClosingData> read_loop_closing(const std::string& dir);
 
 // Timings from a timings.csv; throws IoError "file:line: ..." on a bad header or row.
 std::vector<FrameTiming> read_timings_csv(const std::string& path);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -104,6 +105,91 @@ TEST(ReadReportData, NullAteAndMissingFilesAreFine) {
   EXPECT_TRUE(d.timings.empty());
   EXPECT_FALSE(d.map_size.has_value());
   EXPECT_NE(render_report_html(d).find("No ATE"), std::string::npos);
+}
+
+TEST(ReadReportData, LoopClosingFromSummaryAndOnlineTrajectory) {
+  const std::string dir = make_run_dir();
+  std::ofstream(dir + "/summary.json") << R"({"frames": 3, "loop_closing": {"enabled": true, "loops": 2, "merges": 1,
+      "closures": [{"kind": "loop", "frame": 812, "stamp": 27.06, "keyframe": 143, "matched_keyframe": 3,
+                    "matched_frame": 15, "inliers": 187, "correction_m": 0.412, "correction_deg": 3.1,
+                    "time_ms": 35.2, "global_ba_ms": 410.0, "query_position": [1, 2, 3], "match_position": [1.5, 2, 3.25]},
+                   {"kind": "merge", "frame": 900, "inliers": 60}]}})";
+  std::ofstream(dir + "/trajectory_online.tum") << "10.0 0 0 0 0 0 0 1\n10.1 0.12 0 0 0 0 0 1\n";
+  const ReportData d = read_report_data(dir);
+  ASSERT_TRUE(d.loop_closing.has_value());
+  const LoopClosingData& lc = *d.loop_closing;
+  EXPECT_TRUE(lc.enabled);
+  EXPECT_EQ(lc.loops, 2);
+  EXPECT_EQ(lc.merges, 1);
+  ASSERT_EQ(lc.closures.size(), 2u);
+  const LoopClosureRow& c = lc.closures[0];
+  EXPECT_EQ(c.kind, "loop");
+  EXPECT_EQ(c.frame, 812);
+  EXPECT_DOUBLE_EQ(c.stamp_s, 27.06);
+  EXPECT_EQ(c.keyframe, 143);
+  EXPECT_EQ(c.matched_keyframe, 3);
+  EXPECT_EQ(c.matched_frame, 15);
+  EXPECT_EQ(c.inliers, 187);
+  EXPECT_DOUBLE_EQ(c.correction_m, 0.412);
+  EXPECT_DOUBLE_EQ(c.correction_deg, 3.1);
+  EXPECT_DOUBLE_EQ(c.time_ms, 35.2);
+  EXPECT_DOUBLE_EQ(c.global_ba_ms, 410.0);
+  ASSERT_TRUE(c.query_position && c.match_position);
+  EXPECT_EQ(*c.match_position, Eigen::Vector3d(1.5, 2, 3.25));
+  // A closure with fields left out reads them as not recorded.
+  EXPECT_EQ(lc.closures[1].kind, "merge");
+  EXPECT_EQ(lc.closures[1].matched_frame, -1);
+  EXPECT_FALSE(lc.closures[1].query_position.has_value());
+  EXPECT_TRUE(std::isnan(lc.closures[1].correction_m));
+  ASSERT_EQ(lc.online.size(), 2u);
+  EXPECT_DOUBLE_EQ(lc.online[1].T_world_cam.translation().x(), 0.12);
+  // loop_closing is an object: not one of the facts at the top.
+  for (const auto& [k, v] : d.summary) EXPECT_NE(k, "loop_closing");
+  EXPECT_NE(render_report_html(d).find("<section id=\"loop-closure\">"), std::string::npos);
+}
+
+TEST(ReadReportData, OldFoldersAndLoopClosingOff) {
+  const std::string dir = make_run_dir();  // no loop_closing key, no trajectory_online.tum
+  EXPECT_FALSE(read_report_data(dir).loop_closing.has_value());
+  EXPECT_FALSE(read_loop_closing(dir).has_value());
+  std::ofstream(dir + "/summary.json") << R"({"loop_closing": {"enabled": false, "loops": 0, "merges": 0, "closures": []}})";
+  auto lc = read_loop_closing(dir);
+  ASSERT_TRUE(lc.has_value());
+  EXPECT_FALSE(lc->enabled);
+  EXPECT_TRUE(lc->closures.empty());
+  EXPECT_TRUE(lc->online.empty());
+  // Only the online trajectory: loop closing ran, nothing was closed.
+  std::ofstream(dir + "/summary.json") << R"({"frames": 1})";
+  std::ofstream(dir + "/trajectory_online.tum") << "10.0 0 0 0 0 0 0 1\n";
+  lc = read_loop_closing(dir);
+  ASSERT_TRUE(lc.has_value());
+  EXPECT_TRUE(lc->enabled);
+  EXPECT_EQ(lc->online.size(), 1u);
+}
+
+TEST(ReadReportData, MalformedLoopClosingNamesTheFileAndClosure) {
+  const std::string dir = testing::make_temp_dir("report_data_loop");
+  auto expect_error = [&](const std::string& json, const std::string& what) {
+    std::ofstream(dir + "/summary.json") << json;
+    try {
+      read_report_data(dir);
+      ADD_FAILURE() << "no error for " << json;
+    } catch (const IoError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("summary.json"), std::string::npos) << m;
+      EXPECT_NE(m.find(what), std::string::npos) << m;
+    }
+  };
+  expect_error(R"({"loop_closing": [1, 2]})", "loop_closing must be an object");
+  expect_error(R"({"loop_closing": {"closures": {"kind": "loop"}}})", "closures must be an array");
+  expect_error(R"({"loop_closing": {"closures": [{"kind": "loop"}, {"kind": "relocalisation"}]}})",
+               "closures[1].kind");
+  expect_error(R"({"loop_closing": {"closures": [{"kind": "loop", "query_position": [1, 2]}]}})",
+               "closures[0].query_position");
+  expect_error(R"({"loop_closing": {"closures": [{"kind": "merge", "frame": "twelve"}]}})", "closures[0].frame");
+  std::ofstream(dir + "/summary.json") << "{}";
+  std::ofstream(dir + "/trajectory_online.tum") << "10.0 0 0\n";
+  EXPECT_THROW(read_report_data(dir), IoError);
 }
 
 TEST(ReadReportData, MalformedFilesNameTheFileAndLine) {

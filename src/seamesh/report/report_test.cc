@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -14,6 +15,8 @@ namespace seamesh {
 namespace {
 
 using testing::count_occurrences;
+
+constexpr double kNaNForTest = std::numeric_limits<double>::quiet_NaN();
 
 // The text of the element with id `id` (up to its closing </section>).
 std::string section(const std::string& html, const std::string& id) {
@@ -163,6 +166,114 @@ TEST(Report, WriteIsAtomicAndComplete) {
   EXPECT_NE(ss.str().find("</html>"), std::string::npos);
   // A parent that is a file cannot hold the report.
   EXPECT_THROW(write_report_html(dir + "/preview.png/report.html", d), IoError);
+}
+
+// A survey in the x/y plane (a camera looking down z): the online estimate
+// drifts along +x with time, the final one follows the ground truth.
+LoopClosingData loop_data(const ReportData& d) {
+  LoopClosingData lc;
+  lc.enabled = true;
+  lc.loops = 1;
+  lc.merges = 1;
+  for (size_t i = 0; i < d.estimate.size(); ++i) {
+    StampedPose p = d.estimate[i];
+    p.T_world_cam.translation().x() += 0.01 * static_cast<double>(i);
+    lc.online.push_back(p);
+  }
+  LoopClosureRow loop;
+  loop.kind = "loop";
+  loop.frame = 39;
+  loop.keyframe = 12;
+  loop.matched_keyframe = 1;
+  loop.matched_frame = 2;
+  loop.inliers = 187;
+  loop.correction_m = 0.412;
+  loop.correction_deg = 3.1;
+  loop.time_ms = 35.2;
+  loop.global_ba_ms = 410.0;
+  loop.query_position = d.estimate.back().T_world_cam.translation();
+  loop.match_position = d.estimate[2].T_world_cam.translation();
+  LoopClosureRow merge = loop;
+  merge.kind = "merge";
+  merge.frame = 30;
+  merge.inliers = 95;
+  merge.global_ba_ms = kNaNForTest;
+  lc.closures = {loop, merge};
+  return lc;
+}
+
+Trajectory planar_circle(double radius, double phase) {
+  Trajectory t = circle(radius, phase);
+  for (auto& p : t) {
+    const Eigen::Vector3d c = p.T_world_cam.translation();
+    p.T_world_cam.translation() = Eigen::Vector3d(c.x(), c.z(), 0.001 * c.y());  // x/y plane, z nearly constant
+  }
+  return t;
+}
+
+TEST(Report, LoopClosureSectionPlotsBothTrajectoriesEdgesAndTheTable) {
+  const std::string dir = testing::make_temp_dir("report");
+  ReportData d = full_data(dir);
+  d.estimate = planar_circle(1.0, 0.0);
+  d.ground_truth = planar_circle(1.02, 0.01);
+  d.loop_closing = loop_data(d);
+  const std::string html = render_report_html(d);
+  const std::string lc = section(html, "loop-closure");
+  ASSERT_FALSE(lc.empty());
+  EXPECT_EQ(count_occurrences(lc, "<svg"), 1);
+  // online, final, ground truth, and one polyline per loop edge.
+  EXPECT_EQ(count_occurrences(lc, "<polyline"), 5);
+  EXPECT_NE(lc.find("stroke=\"#d62728\""), std::string::npos);  // the edges' colour
+  // The trajectories lie in x/y: those are the plotted axes, not x/z.
+  EXPECT_NE(lc.find(">x [m]<"), std::string::npos);
+  EXPECT_NE(lc.find(">y [m]<"), std::string::npos);
+  EXPECT_EQ(lc.find(">z [m]<"), std::string::npos);
+  EXPECT_NE(lc.find("1 loop closed, 1 map merge"), std::string::npos);
+  EXPECT_NE(lc.find("<tr><td>loop</td><td>39</td><td>12</td><td>2</td><td>1</td><td>187</td><td>0.412</td>"
+                    "<td>3.10</td><td>35.2</td><td>410.0</td></tr>"),
+            std::string::npos)
+      << lc;
+  EXPECT_NE(lc.find("<td>merge</td><td>30</td>"), std::string::npos);
+  EXPECT_NE(lc.find("<td>n/a</td></tr>"), std::string::npos);  // the merge's global BA was not recorded
+  EXPECT_NE(lc.find("<td>online (as tracked)</td>"), std::string::npos);
+  EXPECT_NE(lc.find("<td>final (corrected)</td>"), std::string::npos);
+  EXPECT_EQ(lc.find("class=\"missing\""), std::string::npos);
+  // The ATE table gains the online trajectory's row next to the final one.
+  EXPECT_NE(section(html, "ate").find("online (as tracked, before loop corrections)"), std::string::npos);
+  EXPECT_EQ(count_occurrences(html, "<svg"), count_occurrences(html, "</svg>"));
+}
+
+TEST(Report, OnlineAteIsWorseThanTheFinalWhenTheOnlineEstimateDrifted) {
+  const std::string dir = testing::make_temp_dir("report");
+  ReportData d = full_data(dir);
+  d.estimate = planar_circle(1.0, 0.0);
+  d.ground_truth = d.estimate;  // the final trajectory is exact
+  d.loop_closing = loop_data(d);
+  const std::string lc = section(render_report_html(d), "loop-closure");
+  EXPECT_NE(lc.find("<tr><td>final (corrected)</td><td>0.000000</td>"), std::string::npos) << lc;
+  const size_t at = lc.find("<tr><td>online (as tracked)</td><td>");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_GT(std::stod(lc.substr(at + std::string("<tr><td>online (as tracked)</td><td>").size())), 0.01);
+}
+
+TEST(Report, LoopClosureSectionSaysWhenNoLoopClosedOrItWasOff) {
+  ReportData d;
+  d.estimate = circle(1.0, 0.0);
+  EXPECT_TRUE(section(render_report_html(d), "loop-closure").empty());  // a run before loop closing
+  d.loop_closing = LoopClosingData{};
+  d.loop_closing->enabled = false;
+  std::string lc = section(render_report_html(d), "loop-closure");
+  EXPECT_NE(lc.find("Loop closing off"), std::string::npos) << lc;
+  EXPECT_EQ(lc.find("<svg"), std::string::npos);
+  d.loop_closing->enabled = true;
+  d.loop_closing->online = circle(1.0, 0.05);
+  lc = section(render_report_html(d), "loop-closure");
+  EXPECT_NE(lc.find("no loop closed"), std::string::npos) << lc;
+  EXPECT_EQ(count_occurrences(lc, "<polyline"), 2);  // online and final, no edges
+  EXPECT_EQ(lc.find("id=\"closures\""), std::string::npos);
+  // No ground truth: no ATE table, and the ATE section is unchanged.
+  EXPECT_EQ(lc.find("ATE against ground truth"), std::string::npos);
+  EXPECT_EQ(section(render_report_html(d), "ate").find("online"), std::string::npos);
 }
 
 TEST(RollPitchYaw, RecoversTheComposedAngles) {

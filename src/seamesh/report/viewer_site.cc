@@ -41,7 +41,7 @@ std::string read_file(const fs::path& p) {
 // is only linked, so data.js stays as small as the map allows.
 bool loaded_by_page(const std::string& rel) {
   return rel == "scene.glb" || rel == "scene_raw.glb" || rel == "summary.json" || rel == "trajectory.tum" ||
-         rel == "keyframes.tum" || rel == "groundtruth_aligned.tum";
+         rel == "keyframes.tum" || rel == "groundtruth_aligned.tum" || rel == "trajectory_online.tum";
 }
 
 }  // namespace

@@ -33,7 +33,7 @@ std::vector<std::string> list_output_files(const std::string& dir);
 std::string manifest_json(const std::vector<std::string>& files);
 
 // data.js of a static folder: the manifest and base64 copies of the files the
-// page loads (scene*.glb, *.tum, summary.json) that exist in `dir`.
+// page loads (scene*.glb, the trajectories' *.tum, summary.json with its loop edges) that exist in `dir`.
 std::string static_data_js(const std::string& dir, const std::vector<std::string>& files);
 
 // Writes a self-contained viewer into `out_dir` (created): the assets,

@@ -9,6 +9,7 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
+#include "seamesh/report/base64.h"
 #include "seamesh/report/viewer_assets.h"
 
 namespace fs = std::filesystem;
@@ -109,6 +110,24 @@ TEST(StaticViewer, SelfContainedFolder) {
   EXPECT_EQ(data_js.find("\"report.html\": \""), std::string::npos);  // linked, not embedded
   EXPECT_NE(data_js.find("\"previews/a.png\""), std::string::npos);   // but listed in the manifest
   EXPECT_THROW(write_static_viewer(dir, dir), IoError);
+}
+
+// A run with loop closing: the page draws the trajectory as tracked and the
+// loop edges of summary.json, so a static folder must embed both.
+TEST(StaticViewer, EmbedsTheOnlineTrajectoryAndTheSummaryWithLoopEdges) {
+  const std::string dir = make_output_dir();
+  std::ofstream(dir + "/trajectory_online.tum") << "1 0.5 0 0 0 0 0 1\n";
+  std::ofstream(dir + "/summary.json")
+      << R"({"loop_closing": {"enabled": true, "loops": 1, "merges": 0, "closures": [{"kind": "loop",
+            "query_position": [1, 0, 0], "match_position": [0, 0, 0]}]}})";
+  const auto files = list_output_files(dir);
+  const std::string data_js = static_data_js(dir, files);
+  EXPECT_NE(data_js.find("\"trajectory_online.tum\": \""), std::string::npos);
+  EXPECT_NE(data_js.find("\"summary.json\": \""), std::string::npos);
+  // The embedded summary is the file itself: decode it back and find the closure.
+  const size_t at = data_js.find("\"summary.json\": \"") + std::string("\"summary.json\": \"").size();
+  const std::string b64 = data_js.substr(at, data_js.find('"', at) - at);
+  EXPECT_EQ(b64, base64_encode(slurp(fs::path(dir) / "summary.json")));
 }
 
 }  // namespace

@@ -49,6 +49,9 @@ SynthScene build_scene(const SynthOptions& o, const CameraPath& path, const Seab
   scene.mesh = build_seabed(relief, scene.extent, o);
   scene.seabed_faces = scene.mesh.faces.size();
 
+  // A uniform seabed has nothing that would tell one place from another.
+  if (o.seabed == "uniform") return scene;
+
   Rng rng(Rng::mix(o.seed ^ 0x0B1EC75ull));
   // Look-at point of the view at time t: where the optical axis meets the seabed plane.
   auto look_at = [&](double t) {

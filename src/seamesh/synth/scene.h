@@ -20,7 +20,8 @@ struct SynthScene {
 
 // Builds the scene for `options` seen along `path`. Deterministic in
 // options.seed. The seabed covers every ray of the path's views up to
-// 3 x max_depth_m, so no background shows below the horizon.
+// 3 x max_depth_m, so no background shows below the horizon. A "uniform"
+// seabed (options.seabed) gets no rocks or markers.
 SynthScene build_scene(const SynthOptions& options, const CameraPath& path, const SeabedRelief& relief);
 
 }  // namespace seamesh::synth

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -109,6 +111,73 @@ TEST(Scene, DeterministicInSeed) {
   EXPECT_GT(cv::norm(a.scene.mesh.pages[0](cv::Rect(0, 0, 64, 64)), other.mesh.pages[0](cv::Rect(0, 0, 64, 64)),
                      cv::NORM_L1),
             0);
+}
+
+// The page colour under world point (x, y) of the seabed page (see build_seabed's uv rule).
+cv::Vec3b page_at(const SynthScene& s, double x, double y) {
+  const cv::Mat& page = s.mesh.pages[0];
+  const int u = std::clamp((int)((x - s.extent.x0) / s.extent.width() * page.cols), 0, page.cols - 1);
+  const int v = std::clamp((int)((s.extent.y1 - y) / s.extent.depth() * page.rows), 0, page.rows - 1);
+  return page.at<cv::Vec3b>(v, u);
+}
+
+// Mean absolute difference of the page between points a whole tile apart,
+// over a grid of samples in the middle of the seabed.
+double tile_shift_difference(const SynthScene& s, double shift_x, double shift_y) {
+  double sum = 0;
+  int n = 0;
+  const double cx = 0.5 * (s.extent.x0 + s.extent.x1), cy = 0.5 * (s.extent.y0 + s.extent.y1);
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) {
+      const double x = cx - 1.5 + 0.0731 * i, y = cy - 1.5 + 0.0689 * j;
+      const cv::Vec3b a = page_at(s, x, y), b = page_at(s, x + shift_x, y + shift_y);
+      for (int c = 0; c < 3; ++c) sum += std::abs((int)a[c] - (int)b[c]);
+      n += 3;
+    }
+  return sum / n;
+}
+
+TEST(Scene, UniformSeabedRepeatsOneTileAndHasNoProps) {
+  SynthOptions o = small_options();
+  o.seabed = "uniform";
+  o.seabed_tile_m = 0.8;
+  const SeabedRelief relief(o.relief_m, 11, o.seabed_tile_m);
+  const CameraPath path(o, [&](double x, double y) { return relief.height_lowpass(x, y); });
+  const SynthScene s = build_scene(o, path, relief);
+  EXPECT_EQ(s.rock_faces, 0u);
+  EXPECT_EQ(s.marker_faces, 0u);
+  EXPECT_TRUE(s.markers.empty());
+  EXPECT_EQ(s.mesh.faces.size(), s.seabed_faces);
+  // The relief repeats with the tile, and the vehicle flies level over it.
+  for (double x : {-1.3, 0.2, 2.9})
+    for (double y : {-0.7, 0.45}) {
+      EXPECT_NEAR(relief.height(x, y), relief.height(x + 0.8, y), 1e-9);
+      EXPECT_NEAR(relief.height(x, y), relief.height(x, y - 1.6), 1e-9);
+      EXPECT_EQ(relief.height_lowpass(x, y), 0.0);
+    }
+  EXPECT_GT(std::abs(relief.height(0.2, 0.2)), 0.01);  // not flat
+  // The texture repeats: one tile away it is (nearly: texel rounding and the
+  // relief shading's interpolation) the same, while half a tile away it is not.
+  const double same = tile_shift_difference(s, 0.8, 0.0), same_y = tile_shift_difference(s, 0.0, 1.6);
+  const double other = tile_shift_difference(s, 0.4, 0.0);
+  EXPECT_LT(same, 4.0);
+  EXPECT_LT(same_y, 4.0);
+  EXPECT_GT(other, 2.0 * same + 2.0) << "same " << same << ", half a tile " << other;
+  // The natural seabed does not repeat at that distance.
+  const Built natural;
+  EXPECT_GT(tile_shift_difference(natural.scene, 0.8, 0.0), 2.0 * same + 2.0);
+}
+
+TEST(Scene, UniformSeabedIsDeterministicInTheSeed) {
+  SynthOptions o = small_options();
+  o.seabed = "uniform";
+  const SeabedRelief relief(o.relief_m, 11, o.seabed_tile_m);
+  const CameraPath path(o, [&](double x, double y) { return relief.height_lowpass(x, y); });
+  const SynthScene a = build_scene(o, path, relief), b = build_scene(o, path, relief);
+  EXPECT_EQ(cv::norm(a.mesh.pages[0], b.mesh.pages[0], cv::NORM_INF), 0.0);
+  o.seed = 2;
+  const SynthScene c = build_scene(o, path, relief);
+  EXPECT_GT(cv::norm(a.mesh.pages[0], c.mesh.pages[0], cv::NORM_L1), 0.0);
 }
 
 }  // namespace

@@ -11,10 +11,13 @@ namespace seamesh::synth {
 
 // The relief: five octaves of smooth value noise (wavelengths 6, 3, 1.5,
 // 0.75 and 0.35 m) scaled by relief_m. Defined everywhere, deterministic in
-// the seed, C2-continuous.
+// the seed, C2-continuous. With period_m > 0 (the uniform seabed) it is
+// instead a smooth bump field repeating every period_m along x and y, of
+// amplitude 0.25 x relief_m, and its low-pass is flat.
 class SeabedRelief {
  public:
-  SeabedRelief(double relief_m, uint64_t seed) : relief_m_(relief_m), seed_(seed) {}
+  SeabedRelief(double relief_m, uint64_t seed, double period_m = 0.0)
+      : relief_m_(relief_m), seed_(seed), period_m_(period_m) {}
   // Seabed height at (x, y), metres.
   double height(double x, double y) const;
   // Only the long wavelengths (6 and 3 m): what a terrain-following vehicle
@@ -26,6 +29,7 @@ class SeabedRelief {
  private:
   double relief_m_;
   uint64_t seed_;
+  double period_m_;
 };
 
 // Axis-aligned rectangle of the seabed, metres.
@@ -40,7 +44,10 @@ struct Extent {
 // one texture page of about texel_m per texel (capped at 8192 texels a side:
 // the texel grows for huge scenes). The page maps u = (x - x0) / width,
 // v = (y1 - y) / depth (a top-down map, +y up). Vertex colours are the page
-// colour under each vertex (for PLY-style rendering).
+// colour under each vertex (for PLY-style rendering). With options.seabed
+// "uniform" the page is one seamless tile of options.seabed_tile_m repeated,
+// anchored at the world origin, so two places a whole number of tiles apart
+// look the same.
 TexturedMesh build_seabed(const SeabedRelief& relief, const Extent& extent, const SynthOptions& options);
 
 }  // namespace seamesh::synth

@@ -43,7 +43,9 @@ struct SynthSequence::Impl {
 #ifdef SEAMESH_HAVE_WATER
   WaterParams water;
 #endif
-  Impl(const SynthOptions& opt) : o(opt), relief(opt.relief_m, synth::Rng::mix(opt.seed ^ 0x5EAull)) {}
+  Impl(const SynthOptions& opt)
+      : o(opt),
+        relief(opt.relief_m, synth::Rng::mix(opt.seed ^ 0x5EAull), opt.seabed == "uniform" ? opt.seabed_tile_m : 0.0) {}
 };
 
 SynthSequence::SynthSequence(const SynthOptions& options) {

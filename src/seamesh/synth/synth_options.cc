@@ -20,7 +20,7 @@ using R = OptionRange;
 OptionTable<S> make_table() {
   OptionTable<S> t("Synthetic data",
                    "Read only by `seamesh synth`. Its flags override these keys: `--frames`, `--seed`, `--threads`, "
-                   "`--width`, `--height`, `--speed`, `--altitude`, `--fps`, `--water`, `--path`. `seamesh demo` "
+                   "`--width`, `--height`, `--speed`, `--altitude`, `--fps`, `--water`, `--path`, `--seabed`. `seamesh demo` "
                    "does not read `Synth.*`; it has its own `--frames`, `--water` and `--seed` flags.");
   t.integer("Synth.frames", &S::frames, R::closed(1, 1000000), "frames", "Sequence length.");
   t.integer("Synth.width", &S::width, R::closed(16, 8192), "px", "Image width.");
@@ -53,14 +53,23 @@ OptionTable<S> make_table() {
          "Amplitude of a real vehicle's smooth roll and pitch perturbations.");
   t.real("Synth.heave_m", &S::heave_m, R::at_least(0), "m", "Amplitude of the vertical perturbation.")
       .rule("in [0, altitude_m / 2)");
+  t.choice("Synth.seabed", &S::seabed, {"natural", "uniform"},
+           "The seabed: `natural` (relief and texture that never repeat, with rocks and markers) or `uniform` "
+           "(one `seabed_tile_m` texture tile of sand ripples and pebbles repeated over a relief of the same "
+           "period, no rocks or markers). Use `uniform` to test loop detection on repeated structure, where "
+           "every place looks alike.");
+  t.real("Synth.seabed_tile_m", &S::seabed_tile_m, R::closed(0.1, 20), "m",
+         "Side of the repeated tile of the `uniform` seabed (texture and relief); unused by `natural`. "
+         "Smaller tiles repeat more often within one view.");
   t.real("Synth.seabed_cell_m", &S::seabed_cell_m, R::closed(0.01, 1), "m",
          "Cell size of the seabed height-field mesh.");
   t.real("Synth.texel_m", &S::texel_m, R::closed(0.001, 0.1), "m", "Texel size of the seabed texture.");
   t.real("Synth.relief_m", &S::relief_m, R::at_least(0), "m", "Amplitude of the long-wavelength relief.")
       .rule("in [0, 0.3 x altitude_m + 0.5]");
-  t.integer("Synth.rocks", &S::rocks, R::closed(0, 1000), "-", "Number of rocks.");
+  t.integer("Synth.rocks", &S::rocks, R::closed(0, 1000), "-", "Number of rocks (none on a `uniform` seabed).");
   t.integer("Synth.markers", &S::markers, R::closed(0, 100), "-",
-            "Boxes and plates with printed letters and digits, recorded in markers.csv.");
+            "Boxes and plates with printed letters and digits, recorded in markers.csv (none on a `uniform` "
+            "seabed).");
   t.real("Synth.pebbles_per_m2", &S::pebbles_per_m2, R::closed(0, 1000), "1/m^2",
          "Pebble density: fine texture for tracking.");
   t.real("Synth.max_depth_m", &S::max_depth_m, R::left_open(0.5, 13), "m",

@@ -49,6 +49,15 @@ struct SynthOptions {
   double wobble_deg = 1.5;
   double heave_m = 0.05;
 
+  // Seabed kind:
+  //   natural  non-repeating relief and texture, with rocks and markers
+  //   uniform  one seabed_tile_m square texture tile (sand ripples, pebbles)
+  //            repeated everywhere over an equally periodic relief, and no
+  //            rocks or markers: every place looks like every other (repeated
+  //            structure, for the precision of loop detection)
+  std::string seabed = "natural";
+  double seabed_tile_m = 1.0;
+
   // Scene. The seabed covers what the path sees (up to max_depth_m away) plus
   // a margin; cell size of the height-field mesh and texel size of its texture.
   double seabed_cell_m = 0.08;

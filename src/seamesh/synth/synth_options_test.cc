@@ -33,6 +33,14 @@ Synth.cx: 300.0
   EXPECT_EQ(o.seed, 42u);
   EXPECT_DOUBLE_EQ(o.cx_px(), 300.0);
   EXPECT_DOUBLE_EQ(o.speed_mps, 0.5);  // defaulted
+  EXPECT_EQ(o.seabed, "natural");      // defaulted
+}
+
+TEST(SynthOptions, UniformSeabedAndItsTile) {
+  const SynthOptions o =
+      read_synth_options(Settings::from_string("%YAML:1.0\nSynth.seabed: uniform\nSynth.seabed_tile_m: 0.5\n"));
+  EXPECT_EQ(o.seabed, "uniform");
+  EXPECT_DOUBLE_EQ(o.seabed_tile_m, 0.5);
 }
 
 #ifdef SEAMESH_HAVE_WATER
@@ -56,6 +64,8 @@ TEST(SynthOptions, BadValuesNameTheKey) {
   };
   expect_key("Synth.frames: 0\n", "Synth.frames");
   expect_key("Synth.path: spiral\n", "Synth.path");
+  expect_key("Synth.seabed: checkerboard\n", "Synth.seabed");
+  expect_key("Synth.seabed_tile_m: 0.01\n", "Synth.seabed_tile_m");
   expect_key("Synth.pitch_deg: 5\n", "Synth.pitch_deg");
   expect_key("Synth.water: muddy\n", "Synth.water");
   expect_key("Synth.max_depth_m: 20\n", "Synth.max_depth_m");

@@ -227,6 +227,23 @@ std::string make_glb(const cv::Mat& texture_bgr, const Trajectory& traj) {
   return out.str();
 }
 
+// One entry of summary.json's loop_closing.closures between frames `frame` and `matched`.
+std::string closure_json(const char* kind, int frame, int matched, const Trajectory& est) {
+  auto pos = [&](int i) {
+    const Eigen::Vector3d t = est[i].T_world_cam.translation();
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), "[%.6f, %.6f, %.6f]", t.x(), t.y(), t.z());
+    return std::string(buf);
+  };
+  char buf[512];
+  std::snprintf(buf, sizeof(buf),
+                "{\"kind\": \"%s\", \"frame\": %d, \"stamp\": %.6f, \"keyframe\": %d, \"matched_keyframe\": %d, "
+                "\"matched_frame\": %d, \"inliers\": 150, \"correction_m\": 0.2, \"correction_deg\": 1.5, "
+                "\"time_ms\": 30.0, \"global_ba_ms\": 200.0, \"query_position\": %s, \"match_position\": %s}",
+                kind, frame, est[frame].stamp_s, frame / 10, matched / 10, matched, pos(frame).c_str(), pos(matched).c_str());
+  return buf;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -244,6 +261,10 @@ int main(int argc, char** argv) {
     seamesh::write_file_atomic(dir + "/trajectory.tum", tum_text(est, 1));
     seamesh::write_file_atomic(dir + "/keyframes.tum", tum_text(est, 10));
     seamesh::write_file_atomic(dir + "/groundtruth_aligned.tum", tum_text(gt, 1));
+    // As tracked, before loop corrections: the estimate drifting away with time.
+    Trajectory online = est;
+    for (size_t i = 0; i < online.size(); ++i) online[i].T_world_cam.translation().y() += 0.004 * static_cast<double>(i);
+    seamesh::write_file_atomic(dir + "/trajectory_online.tum", tum_text(online, 1));
     seamesh::write_file_atomic(
         dir + "/summary.json",
         "{\"dataset\": \"synthetic fixture (make_viewer_fixture)\", \"enhance\": \"physical\",\n"
@@ -252,7 +273,9 @@ int main(int argc, char** argv) {
         " \"ate\": {\"rmse\": 0.0123, \"mean\": 0.011, \"median\": 0.0105, \"std\": 0.004, \"min\": 0.001, "
         "\"max\": 0.02, \"matched\": " + std::to_string(kPoses) + "},\n"
         " \"map_size\": {\"mesh_vertices\": " + std::to_string(kGrid * kGrid) + ", \"mesh_triangles\": " +
-        std::to_string(2 * (kGrid - 1) * (kGrid - 1)) + ", \"point_cloud_points\": 18432000, \"voxels_1cm\": 43200}}\n");
+        std::to_string(2 * (kGrid - 1) * (kGrid - 1)) + ", \"point_cloud_points\": 18432000, \"voxels_1cm\": 43200},\n"
+        " \"loop_closing\": {\"enabled\": true, \"loops\": 1, \"merges\": 1, \"closures\": [" +
+        closure_json("loop", kPoses - 1, 2, est) + ", " + closure_json("merge", 40, 12, est) + "]}}\n");
     std::string csv = "frame,stamp,enhance_ms,track_ms,map_ms,total_ms\n";
     std::string features = "frame,gftt_raw,gftt_enhanced,orb_raw,orb_enhanced\n";
     for (int i = 0; i < kPoses; ++i) {

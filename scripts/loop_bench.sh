@@ -1,0 +1,255 @@
+#!/usr/bin/env bash
+# Loop-closure benchmark (issue 21): ATE with and without loop closing on a
+# long synthetic survey that comes back over its start, false loops (the
+# precision target) on it, on a lawnmower over a uniform seabed (repeated
+# structure) and on a real sequence, and the mesh where the loop meets.
+#
+#   scripts/loop_bench.sh [--frames 2000] [--fps 10] [--speed 1.0] [--laps 2] [--water 7] [--path loop]
+#                         [--uniform-frames 900] [--real DIR] [--real-settings FILE] [--skip CASES]
+#                         [--eval-every 10] [--extra "ARGS"] [--work DIR] [--seamesh BIN]
+#
+# Cases (each a `seamesh synth` sequence, rendered once into --work, or a real one):
+#   survey   --path (loop: --laps laps) of --frames frames at --fps and --speed m/s in Jerlov --water:
+#            at the defaults 200 m of path, the second lap over the first
+#   uniform  a lawnmower of --uniform-frames frames over `--seabed uniform` (one texture tile repeated,
+#            no rocks or markers), same fps, speed and water
+#   real     --real (default ../shared/data/tum_fr1_rpy_150) with --real-settings (settings/tum_fr1.yaml)
+# --skip "uniform real" leaves cases out.
+#
+# Each case is run twice, `--set Tracking.loop_closing=false` and `=true`
+# (when this build has no such key, once, without it: the tracker of today).
+# Per run it prints the ATE RMSE (summary.json, SE(3)-aligned), the loops and
+# merges of summary.json's loop_closing, the false closures and the recall:
+#   a closure is FALSE when the ground-truth camera centres of its `frame` and
+#   `matched_frame` are more than 1.5 m apart or their optical axes more than
+#   60 degrees apart (the views cannot overlap); a REVISIT is a maximal run of
+#   frames whose centre is within 1.5 m (and 60 degrees) of a frame at least
+#   20 s earlier; recall = revisits holding a true closure / revisits.
+# For the survey it also prints the mesh target: `seamesh eval map` median
+# depth error at the revisited frames against the frames not revisited
+# (their ratio must be at most 1.2), from eval map's per-view figures
+# (`--frames LIST` when eval map has it, else every --eval-every-th frame).
+# Ends with a summary table. Run on an otherwise idle machine.
+set -euo pipefail
+source "$(dirname "$0")/bench_args.sh"
+frames_n=2000
+fps=10
+speed=1.0
+laps=2
+water=7
+path=loop
+uniform_frames=900
+real="$root/../shared/data/tum_fr1_rpy_150"
+real_settings="$root/settings/tum_fr1.yaml"
+skip=""
+eval_every=10
+work="$(mktemp -d -t seamesh_loop.XXXXXX)"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --frames) frames_n="$2" ;;
+    --fps) fps="$2" ;;
+    --speed) speed="$2" ;;
+    --laps) laps="$2" ;;
+    --water) water="$2" ;;
+    --path) path="$2" ;;
+    --uniform-frames) uniform_frames="$2" ;;
+    --real) real="$2" ;;
+    --real-settings) real_settings="$2" ;;
+    --skip) skip="$2" ;;
+    --eval-every) eval_every="$2" ;;
+    --data | --settings | --runs) echo "$1: this benchmark makes its own cases (see --real, --real-settings)" >&2; exit 2 ;;
+    *) bench_common_arg "$1" "${2:-}" || { echo "unknown argument '$1' (see the header of $0)" >&2; exit 2; } ;;
+  esac
+  shift 2
+done
+[ -x "$seamesh" ] || { echo "no seamesh binary at '$seamesh' (build first, or --seamesh BIN)" >&2; exit 2; }
+mkdir -p "$work"
+skipped() { case " $skip " in *" $1 "*) return 0 ;; *) return 1 ;; esac; }
+
+# Whether this build knows Tracking.loop_closing (the loop closer's key).
+if "$seamesh" -q settings --defaults 2>/dev/null | grep -q "Tracking.loop_closing"; then
+  modes="false true"
+else
+  modes="none"
+  echo "note: this seamesh has no Tracking.loop_closing key (loop closer not merged): one run per case, without loop closing" >&2
+fi
+# Whether eval map takes --frames LIST (per-frame evaluation).
+if "$seamesh" eval map --help 2>&1 | grep -q -- "--frames"; then eval_frames=1; else
+  eval_frames=0
+  echo "note: this seamesh's eval map has no --frames option: the mesh figures use every ${eval_every}th frame's per-view figures" >&2
+fi
+
+synth() {  # synth NAME ARGS...: renders once into $work/NAME
+  local name="$1"
+  shift
+  if [ ! -f "$work/$name/rgb.txt" ]; then
+    echo "rendering $name ..." >&2
+    "$seamesh" -q synth --out "$work/$name" "$@" >&2
+  fi
+}
+
+cases=()
+if ! skipped survey; then
+  printf '%%YAML:1.0\nSynth.loop_laps: %s\n' "$laps" > "$work/survey.yaml"
+  synth survey --settings "$work/survey.yaml" --frames "$frames_n" --fps "$fps" --speed "$speed" --water "$water" \
+    --path "$path"
+  cases+=("survey|$work/survey|$work/survey/settings.yaml")
+fi
+if ! skipped uniform; then
+  synth uniform --frames "$uniform_frames" --fps "$fps" --speed "$speed" --water "$water" --path lawnmower \
+    --seabed uniform
+  cases+=("uniform|$work/uniform|$work/uniform/settings.yaml")
+fi
+if ! skipped real; then
+  [ -d "$real" ] || { echo "no real sequence at '$real' (--real DIR, or --skip real)" >&2; exit 2; }
+  cases+=("real|$real|$real_settings")
+fi
+
+# The closures, false ones, revisits and recall of one run, as one line of key=value.
+closure_check() {  # closure_check DATA OUT
+  python3 - "$1" "$2" <<'PY'
+import bisect, csv, json, math, os, sys
+data, out = sys.argv[1], sys.argv[2]
+MAX_DIST_M, MAX_ANGLE_DEG, MIN_GAP_S = 1.5, 60.0, 20.0
+
+def quat_axis_z(qx, qy, qz, qw):  # the camera's optical axis (third column of R) in the world
+    return (2 * (qx * qz + qw * qy), 2 * (qy * qz - qw * qx), 1 - 2 * (qx * qx + qy * qy))
+
+gt = []
+for line in open(os.path.join(data, "groundtruth.txt")):
+    v = line.split()
+    if not v or v[0].startswith("#"):
+        continue
+    t, x, y, z, qx, qy, qz, qw = map(float, v[:8])
+    gt.append((t, (x, y, z), quat_axis_z(qx, qy, qz, qw)))
+gt.sort()
+stamps = [g[0] for g in gt]
+
+def gt_at(stamp):
+    i = bisect.bisect_left(stamps, stamp)
+    best = min((j for j in (i - 1, i) if 0 <= j < len(gt)), key=lambda j: abs(stamps[j] - stamp))
+    return gt[best] if abs(stamps[best] - stamp) < 0.05 else None
+
+def apart(a, b):  # (distance m, angle deg) between two gt poses
+    d = math.dist(a[1], b[1])
+    c = sum(p * q for p, q in zip(a[2], b[2]))
+    return d, math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+frame_stamp = {int(r["frame"]): float(r["stamp"]) for r in csv.DictReader(open(os.path.join(out, "timings.csv")))}
+summary = json.load(open(os.path.join(out, "summary.json")))
+lc = summary.get("loop_closing") or {}
+closures = lc.get("closures") or []
+false_n, true_frames, unknown = 0, [], 0
+for c in closures:
+    q = gt_at(c.get("stamp", frame_stamp.get(c.get("frame"), float("nan"))))
+    m = gt_at(frame_stamp.get(c.get("matched_frame"), float("nan")))
+    if q is None or m is None:
+        unknown += 1
+        continue
+    d, a = apart(q, m)
+    if d > MAX_DIST_M or a > MAX_ANGLE_DEG:
+        false_n += 1
+        print("false %s at frame %s -> %s: %.2f m, %.0f deg apart" % (c.get("kind"), c.get("frame"), c.get("matched_frame"), d, a),
+              file=sys.stderr)
+    else:
+        true_frames.append(c.get("frame"))
+
+# Revisits over the frames the run saw (every 5th, for speed), from ground truth.
+seen = sorted(f for f in frame_stamp if gt_at(frame_stamp[f]) is not None)[::5]
+poses = [(f, gt_at(frame_stamp[f])) for f in seen]
+revisited = []
+for i, (f, p) in enumerate(poses):
+    for g, r in poses[:i]:
+        if p[0] - r[0] < MIN_GAP_S:
+            break
+        d, a = apart(p, r)
+        if d <= MAX_DIST_M and a <= MAX_ANGLE_DEG:
+            revisited.append(f)
+            break
+runs = []
+for f in revisited:
+    if runs and f - runs[-1][1] <= 5 * 3:
+        runs[-1][1] = f
+    else:
+        runs.append([f, f])
+hit = sum(1 for a, b in runs if any(t is not None and a - 15 <= t <= b + 15 for t in true_frames))
+ate = (summary.get("ate") or {}).get("rmse", float("nan"))
+print("ate=%.4f loops=%d merges=%d closures=%d false=%d unchecked=%d revisits=%d recalled=%d enabled=%s revisited_frames=%s"
+      % (ate, lc.get("loops", 0), lc.get("merges", 0), len(closures), false_n, unknown, len(runs), hit,
+         lc.get("enabled", "n/a"), ",".join(str(f) for a, b in runs for f in range(a, b + 1))))
+PY
+}
+
+# The mesh target on one run: median of eval map's per-view depth errors at
+# revisited frames and at the others.
+mesh_check() {  # mesh_check DATA SETTINGS OUT REVISITED_LIST
+  local data="$1" settings="$2" out="$3" revisited="$4" json="$3/eval_map.json"
+  local sel=(--every "$eval_every")
+  if [ "$eval_frames" = 1 ]; then
+    # The revisited frames and as many others, evenly spread.
+    local list
+    list=$(python3 - "$out/timings.csv" "$revisited" <<'PY'
+import csv, sys
+frames = [int(r["frame"]) for r in csv.DictReader(open(sys.argv[1]))]
+rev = set(int(f) for f in sys.argv[2].split(",") if f)
+rev_l = sorted(rev)[::2]
+others = [f for f in frames if all(abs(f - r) > 30 for r in rev)]
+step = max(1, len(others) // max(1, len(rev_l)))
+print(",".join(str(f) for f in sorted(rev_l + others[::step])))
+PY
+)
+    sel=(--frames "$list")
+  fi
+  local mesh="$out/mesh.obj"
+  [ -f "$mesh" ] || mesh="$out/mesh.ply"
+  "$seamesh" -q eval map "$data" --settings "$settings" --poses "$out/trajectory.tum" --mesh "$mesh" \
+    "${sel[@]}" --json "$json" > "$out/eval_map.log" 2>&1 \
+    || { echo "mesh=eval-map-failed"; tail -2 "$out/eval_map.log" >&2; return 0; }
+  python3 - "$json" "$revisited" <<'PY'
+import json, statistics, sys
+j = json.load(open(sys.argv[1]))
+rev = set(int(f) for f in sys.argv[2].split(",") if f)
+per = j["fidelity"].get("per_view", [])
+near = lambda f: any(abs(f - r) <= 2 for r in rev)
+a = [v["median_depth_err_cm"] for v in per if near(v["frame"]) and v.get("median_depth_err_cm") is not None]
+b = [v["median_depth_err_cm"] for v in per if not near(v["frame"]) and v.get("median_depth_err_cm") is not None]
+med = lambda v: statistics.median(v) if v else float("nan")
+ratio = med(a) / med(b) if a and b and med(b) > 0 else float("nan")
+print("depth_revisited_cm=%.3f depth_other_cm=%.3f views_revisited=%d views_other=%d ratio=%.2f" % (med(a), med(b), len(a), len(b), ratio))
+PY
+}
+
+rows=()
+for c in "${cases[@]}"; do
+  IFS='|' read -r name data settings <<< "$c"
+  for mode in $modes; do
+    out="$work/run_${name}_${mode}"
+    rm -rf "$out"
+    args=(--settings "$settings" --out "$out")
+    [ "$mode" != none ] && args+=(--set "Tracking.loop_closing=$mode")
+    # shellcheck disable=SC2206
+    [ -n "$extra_args" ] && args+=($extra_args)
+    echo "running $name, loop closing $mode ..." >&2
+    start=$(date +%s)
+    "$seamesh" -q run "$data" "${args[@]}" > "$out.log" 2>&1 \
+      || { echo "run failed; see $out.log" >&2; tail -3 "$out.log" >&2; rows+=("$name|$mode|run failed"); continue; }
+    wall=$(( $(date +%s) - start ))
+    line=$(closure_check "$data" "$out")
+    revisited=$(sed -n 's/.*revisited_frames=\([0-9,]*\).*/\1/p' <<< "$line")
+    mesh=""
+    [ "$name" = survey ] && mesh=$(mesh_check "$data" "$settings" "$out" "$revisited")
+    echo "$name loop_closing=$mode wall=${wall}s ${line%% revisited_frames=*} $mesh"
+    rows+=("$name|$mode|${wall}|${line%% revisited_frames=*}|$mesh")
+  done
+done
+
+echo
+echo "| case | loop closing | wall (s) | ATE RMSE (m) | loops | merges | false closures | recall (revisits) | depth err revisited / other (cm) | ratio |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
+for r in "${rows[@]}"; do
+  IFS='|' read -r name mode wall line mesh <<< "$r"
+  if [ "$wall" = "run failed" ]; then echo "| $name | $mode | run failed | | | | | | | |"; continue; fi
+  get() { sed -n "s/.*\b$1=\([^ ]*\).*/\1/p" <<< "$line $mesh"; }
+  echo "| $name | $mode | $wall | $(get ate) | $(get loops) | $(get merges) | $(get false) (of $(get closures)) |" \
+       "$(get recalled) / $(get revisits) | $(get depth_revisited_cm) / $(get depth_other_cm) | $(get ratio) |"
+done
