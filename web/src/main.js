@@ -278,7 +278,8 @@ async function main() {
   }
   if (summary && summary.loop_closing) {
     const lc = summary.loop_closing;
-    addStat('loop closing', lc.enabled === false ? 'off' : `${lc.loops || 0} loops, ${lc.merges || 0} merges`);
+    const count = (n, word) => `${n} ${word}${n === 1 ? '' : 's'}`;
+    addStat('loop closing', lc.enabled === false ? 'off' : `${count(lc.loops || 0, 'loop')}, ${count(lc.merges || 0, 'merge')}`);
   }
   if (summary && summary.ate && Number.isFinite(summary.ate.rmse)) addStat('ATE RMSE', `${summary.ate.rmse.toFixed(4)} m`);
   if (summary && summary.camera) addStat('image', `${summary.camera.width}\u00d7${summary.camera.height}`);

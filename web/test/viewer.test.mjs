@@ -114,7 +114,9 @@ async function loopColourPixels(page, png) {
     c.height = img.height;
     const ctx = c.getContext('2d');
     ctx.drawImage(img, 0, 0);
-    const d = ctx.getImageData(0, 0, img.width, img.height).data;
+    // Right of the panel, whose legend swatch has the same colour.
+    const x0 = Math.ceil(document.getElementById('panel').getBoundingClientRect().right * (img.width / window.innerWidth));
+    const d = ctx.getImageData(x0, 0, img.width - x0, img.height).data;
     let n = 0;
     for (let i = 0; i < d.length; i += 4) {
       if (Math.abs(d[i] - 0xff) + Math.abs(d[i + 1] - 0x3b) + Math.abs(d[i + 2] - 0x6b) < 60) n++;
