@@ -19,12 +19,15 @@
 # Each case is run twice, `--set Tracking.loop_closing=false` and `=true`
 # (when this build has no such key, once, without it: the tracker of today).
 # Per run it prints the ATE RMSE (summary.json, SE(3)-aligned), the loops and
-# merges of summary.json's loop_closing, the false closures and the recall:
-#   a closure is FALSE when the ground-truth camera centres of its `frame` and
-#   `matched_frame` are more than 1.5 m apart or their optical axes more than
-#   60 degrees apart (the views cannot overlap); a REVISIT is a maximal run of
-#   frames whose centre is within 1.5 m (and 60 degrees) of a frame at least
-#   20 s earlier; recall = revisits holding a true closure / revisits.
+# merges of summary.json's loop_closing, the false closures and the recall,
+# all judged on the ground-truth poses of a closure's `frame` and `matched_frame`:
+#   their views OVERLAP when, on a synthetic seabed (z-up world, seabed near
+#   z = 0), at least 30 % of the first view's seabed (a 5x5 grid of rays hit
+#   with z = 0) lies in the second image; on other data (no known surface),
+#   when the camera centres are at most 1.5 m and the optical axes at most 60
+#   degrees apart. A closure whose views do not overlap is FALSE. A REVISIT is
+#   a maximal run of frames whose view overlaps a frame's at least 20 s
+#   earlier; recall = revisits holding a true closure / revisits.
 # For the survey it also prints the mesh target: `seamesh eval map` median
 # depth error at the revisited frames against the frames not revisited
 # (their ratio must be at most 1.2), from eval map's per-view figures
@@ -106,34 +109,73 @@ if ! skipped real; then
 fi
 
 # The closures, false ones, revisits and recall of one run, as one line of key=value.
-closure_check() {  # closure_check DATA OUT
-  python3 - "$1" "$2" <<'PY'
+closure_check() {  # closure_check DATA SETTINGS OUT
+  python3 - "$1" "$2" "$3" <<'PY'
 import bisect, csv, json, math, os, sys
-data, out = sys.argv[1], sys.argv[2]
-MAX_DIST_M, MAX_ANGLE_DEG, MIN_GAP_S = 1.5, 60.0, 20.0
+data, settings, out = sys.argv[1], sys.argv[2], sys.argv[3]
+MAX_DIST_M, MAX_ANGLE_DEG, MIN_GAP_S, MIN_OVERLAP = 1.5, 60.0, 20.0, 0.3
 
-def quat_axis_z(qx, qy, qz, qw):  # the camera's optical axis (third column of R) in the world
-    return (2 * (qx * qz + qw * qy), 2 * (qy * qz - qw * qx), 1 - 2 * (qx * qx + qy * qy))
+def rot(qx, qy, qz, qw):  # R_world_cam, rows
+    return ((1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)),
+            (2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)),
+            (2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)))
 
-gt = []
+gt, synthetic = [], False
 for line in open(os.path.join(data, "groundtruth.txt")):
+    synthetic |= line.startswith("#") and "seamesh synth" in line
     v = line.split()
     if not v or v[0].startswith("#"):
         continue
     t, x, y, z, qx, qy, qz, qw = map(float, v[:8])
-    gt.append((t, (x, y, z), quat_axis_z(qx, qy, qz, qw)))
+    gt.append((t, (x, y, z), rot(qx, qy, qz, qw)))
 gt.sort()
 stamps = [g[0] for g in gt]
+cam = {}
+for line in open(settings):
+    k, _, v = line.partition(":")
+    if k.strip() in ("Camera.fx", "Camera.fy", "Camera.cx", "Camera.cy", "Camera.width", "Camera.height"):
+        cam[k.strip()[7:]] = float(v.split()[0])
 
 def gt_at(stamp):
     i = bisect.bisect_left(stamps, stamp)
     best = min((j for j in (i - 1, i) if 0 <= j < len(gt)), key=lambda j: abs(stamps[j] - stamp))
     return gt[best] if abs(stamps[best] - stamp) < 0.05 else None
 
-def apart(a, b):  # (distance m, angle deg) between two gt poses
+def ground_points(p):  # a 5x5 grid of the image's rays hitting the seabed plane z = 0 (synthetic world: z up)
+    pts = []
+    for i in range(5):
+        for j in range(5):
+            u, v = cam["width"] * (i + 0.5) / 5, cam["height"] * (j + 0.5) / 5
+            d_cam = ((u - cam["cx"]) / cam["fx"], (v - cam["cy"]) / cam["fy"], 1.0)
+            d = [sum(p[2][r][k] * d_cam[k] for k in range(3)) for r in range(3)]
+            if d[2] < -1e-6:
+                s = -p[1][2] / d[2]
+                pts.append([p[1][r] + s * d[r] for r in range(3)])
+    return pts
+
+def seen_by(p, pts):  # fraction of world points inside camera p's image
+    if not pts:
+        return 0.0
+    n = 0
+    for w in pts:
+        rel = [w[r] - p[1][r] for r in range(3)]
+        c = [sum(p[2][r][k] * rel[r] for r in range(3)) for k in range(3)]  # R^T (w - t)
+        if c[2] > 0.1:
+            u, v = cam["fx"] * c[0] / c[2] + cam["cx"], cam["fy"] * c[1] / c[2] + cam["cy"]
+            n += 0 <= u < cam["width"] and 0 <= v < cam["height"]
+    return n / len(pts)
+
+def overlap(a, b):
+    """Whether the views of gt poses a and b overlap: on a synthetic seabed, at least 30 % of a's
+    view of the seabed plane lies in b's image; elsewhere (no known surface) the centres are at most
+    1.5 m and the optical axes at most 60 degrees apart. Returns (verdict, what)."""
+    if synthetic and cam:
+        f = seen_by(b, ground_points(a))
+        return f >= MIN_OVERLAP, "%.0f %% of the view shared" % (100 * f)
     d = math.dist(a[1], b[1])
-    c = sum(p * q for p, q in zip(a[2], b[2]))
-    return d, math.degrees(math.acos(max(-1.0, min(1.0, c))))
+    c = sum(a[2][r][2] * b[2][r][2] for r in range(3))
+    ang = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+    return d <= MAX_DIST_M and ang <= MAX_ANGLE_DEG, "%.2f m, %.0f deg apart" % (d, ang)
 
 frame_stamp = {int(r["frame"]): float(r["stamp"]) for r in csv.DictReader(open(os.path.join(out, "timings.csv")))}
 summary = json.load(open(os.path.join(out, "summary.json")))
@@ -146,36 +188,37 @@ for c in closures:
     if q is None or m is None:
         unknown += 1
         continue
-    d, a = apart(q, m)
-    if d > MAX_DIST_M or a > MAX_ANGLE_DEG:
-        false_n += 1
-        print("false %s at frame %s -> %s: %.2f m, %.0f deg apart" % (c.get("kind"), c.get("frame"), c.get("matched_frame"), d, a),
-              file=sys.stderr)
-    else:
+    ok, what = overlap(q, m)
+    if ok:
         true_frames.append(c.get("frame"))
+    else:
+        false_n += 1
+        print("false %s at frame %s -> %s: %s" % (c.get("kind"), c.get("frame"), c.get("matched_frame"), what), file=sys.stderr)
 
-# Revisits over the frames the run saw (every 5th, for speed), from ground truth.
-seen = sorted(f for f in frame_stamp if gt_at(frame_stamp[f]) is not None)[::5]
+# Revisits over the frames the run saw (every STEP-th, for speed), from ground truth.
+STEP = max(1, len(frame_stamp) // 400)
+seen = sorted(f for f in frame_stamp if gt_at(frame_stamp[f]) is not None)[::STEP]
 poses = [(f, gt_at(frame_stamp[f])) for f in seen]
 revisited = []
 for i, (f, p) in enumerate(poses):
     for g, r in poses[:i]:
         if p[0] - r[0] < MIN_GAP_S:
             break
-        d, a = apart(p, r)
-        if d <= MAX_DIST_M and a <= MAX_ANGLE_DEG:
+        if overlap(p, r)[0]:
             revisited.append(f)
             break
 runs = []
 for f in revisited:
-    if runs and f - runs[-1][1] <= 5 * 3:
+    if runs and f - runs[-1][1] <= 3 * STEP:
         runs[-1][1] = f
     else:
         runs.append([f, f])
-hit = sum(1 for a, b in runs if any(t is not None and a - 15 <= t <= b + 15 for t in true_frames))
+hit = sum(1 for a, b in runs if any(t is not None and a - 3 * STEP <= t <= b + 3 * STEP for t in true_frames))
 ate = (summary.get("ate") or {}).get("rmse", float("nan"))
-print("ate=%.4f loops=%d merges=%d closures=%d false=%d unchecked=%d revisits=%d recalled=%d enabled=%s revisited_frames=%s"
-      % (ate, lc.get("loops", 0), lc.get("merges", 0), len(closures), false_n, unknown, len(runs), hit,
+# Frames tracking.csv marks with a loop or merge event (its last column; absent before loop closing).
+events = sum(1 for r in csv.DictReader(open(os.path.join(out, "tracking.csv"))) if r.get("event") in ("loop", "merge"))
+print("ate=%.4f loops=%d merges=%d closures=%d events=%d false=%d unchecked=%d revisits=%d recalled=%d revisited_n=%d enabled=%s revisited_frames=%s"
+      % (ate, lc.get("loops", 0), lc.get("merges", 0), len(closures), events, false_n, unknown, len(runs), hit, len(revisited) * STEP,
          lc.get("enabled", "n/a"), ",".join(str(f) for a, b in runs for f in range(a, b + 1))))
 PY
 }
@@ -234,7 +277,7 @@ for c in "${cases[@]}"; do
     "$seamesh" -q run "$data" "${args[@]}" > "$out.log" 2>&1 \
       || { echo "run failed; see $out.log" >&2; tail -3 "$out.log" >&2; rows+=("$name|$mode|run failed"); continue; }
     wall=$(( $(date +%s) - start ))
-    line=$(closure_check "$data" "$out")
+    line=$(closure_check "$data" "$settings" "$out")
     revisited=$(sed -n 's/.*revisited_frames=\([0-9,]*\).*/\1/p' <<< "$line")
     mesh=""
     [ "$name" = survey ] && mesh=$(mesh_check "$data" "$settings" "$out" "$revisited")
