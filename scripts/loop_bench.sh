@@ -183,7 +183,8 @@ lc = summary.get("loop_closing") or {}
 closures = lc.get("closures") or []
 false_n, true_frames, unknown = 0, [], 0
 for c in closures:
-    q = gt_at(c.get("stamp", frame_stamp.get(c.get("frame"), float("nan"))))
+    stamp = c.get("stamp")
+    q = gt_at(stamp if isinstance(stamp, (int, float)) else frame_stamp.get(c.get("frame"), float("nan")))
     m = gt_at(frame_stamp.get(c.get("matched_frame"), float("nan")))
     if q is None or m is None:
         unknown += 1
