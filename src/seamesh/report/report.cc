@@ -355,14 +355,34 @@ std::string section_loop_closure(const ReportData& d) {
 
   if (!lc.closures.empty()) {
     auto num = [](int v) { return v >= 0 ? std::to_string(v) : std::string("n/a"); };
+    // With ground truth: how far apart the two frames of a closure really were
+    // (a large distance flags a false loop).
+    auto gt_center = [&](int frame) -> std::optional<Eigen::Vector3d> {
+      const auto it = std::find_if(d.timings.begin(), d.timings.end(),
+                                   [&](const FrameTiming& t) { return t.frame == frame; });
+      if (frame < 0 || it == d.timings.end()) return std::nullopt;
+      const auto near = std::min_element(
+          d.ground_truth.begin(), d.ground_truth.end(), [&](const StampedPose& a, const StampedPose& b) {
+            return std::abs(a.stamp_s - it->stamp_s) < std::abs(b.stamp_s - it->stamp_s);
+          });
+      if (near == d.ground_truth.end() || std::abs(near->stamp_s - it->stamp_s) > 0.05) return std::nullopt;
+      return Eigen::Vector3d(near->T_world_cam.translation());
+    };
     s += "<table class=\"num\" id=\"closures\"><caption>Closures</caption><thead><tr><th>kind</th><th>frame</th>"
          "<th>keyframe</th><th>matched frame</th><th>matched keyframe</th><th>inliers</th><th>correction [m]</th>"
-         "<th>correction [deg]</th><th>time [ms]</th><th>global BA [ms]</th></tr></thead><tbody>\n";
-    for (const auto& c : lc.closures)
+         "<th>correction [deg]</th><th>time [ms]</th><th>global BA [ms]</th>" +
+         std::string(has_gt ? "<th>ground-truth distance [m]</th>" : "") + "</tr></thead><tbody>\n";
+    for (const auto& c : lc.closures) {
       s += "<tr><td>" + escape_xml(c.kind) + "</td><td>" + num(c.frame) + "</td><td>" + num(c.keyframe) +
            "</td><td>" + num(c.matched_frame) + "</td><td>" + num(c.matched_keyframe) + "</td><td>" +
            num(c.inliers) + "</td><td>" + fixed(c.correction_m, 3) + "</td><td>" + fixed(c.correction_deg, 2) +
-           "</td><td>" + fixed(c.time_ms, 1) + "</td><td>" + fixed(c.global_ba_ms, 1) + "</td></tr>\n";
+           "</td><td>" + fixed(c.time_ms, 1) + "</td><td>" + fixed(c.global_ba_ms, 1) + "</td>";
+      if (has_gt) {
+        const auto q = gt_center(c.frame), m = gt_center(c.matched_frame);
+        s += "<td>" + (q && m ? fixed((*q - *m).norm(), 3) : std::string("n/a")) + "</td>";
+      }
+      s += "</tr>\n";
+    }
     s += "</tbody></table>\n";
   }
   s += "</section>\n";

@@ -103,8 +103,8 @@ LoopClosingData parse_loop_closing(const nlohmann::json& j, const std::string& p
     r.correction_deg = opt_number(c, "correction_deg");
     r.time_ms = opt_number(c, "time_ms");
     r.global_ba_ms = opt_number(c, "global_ba_ms");
-    for (const auto& [key, target] : {std::pair<const char*, std::optional<Eigen::Vector3d>*>{"query_position", &r.query_position},
-                                      {"match_position", &r.match_position}}) {
+    using Target = std::pair<const char*, std::optional<Eigen::Vector3d>*>;
+    for (const auto& [key, target] : {Target{"query_position", &r.query_position}, {"match_position", &r.match_position}}) {
       if (!c.contains(key) || c[key].is_null()) continue;
       const auto& p = c[key];
       if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() || !p[2].is_number())

@@ -229,12 +229,18 @@ TEST(Report, LoopClosureSectionPlotsBothTrajectoriesEdgesAndTheTable) {
   EXPECT_NE(lc.find(">y [m]<"), std::string::npos);
   EXPECT_EQ(lc.find(">z [m]<"), std::string::npos);
   EXPECT_NE(lc.find("1 loop closed, 1 map merge"), std::string::npos);
+  // The last column: ground-truth distance between frames 39 and 2.
+  const double gt_m =
+      (d.ground_truth[39].T_world_cam.translation() - d.ground_truth[2].T_world_cam.translation()).norm();
+  char gt_cell[32];
+  std::snprintf(gt_cell, sizeof(gt_cell), "<td>%.3f</td></tr>", gt_m);
   EXPECT_NE(lc.find("<tr><td>loop</td><td>39</td><td>12</td><td>2</td><td>1</td><td>187</td><td>0.412</td>"
-                    "<td>3.10</td><td>35.2</td><td>410.0</td></tr>"),
+                    "<td>3.10</td><td>35.2</td><td>410.0</td>" + std::string(gt_cell)),
             std::string::npos)
       << lc;
+  EXPECT_NE(lc.find("ground-truth distance [m]"), std::string::npos);
   EXPECT_NE(lc.find("<td>merge</td><td>30</td>"), std::string::npos);
-  EXPECT_NE(lc.find("<td>n/a</td></tr>"), std::string::npos);  // the merge's global BA was not recorded
+  EXPECT_NE(lc.find("<td>n/a</td><td>"), std::string::npos);  // the merge's global BA was not recorded
   EXPECT_NE(lc.find("<td>online (as tracked)</td>"), std::string::npos);
   EXPECT_NE(lc.find("<td>final (corrected)</td>"), std::string::npos);
   EXPECT_EQ(lc.find("class=\"missing\""), std::string::npos);

@@ -240,7 +240,8 @@ std::string closure_json(const char* kind, int frame, int matched, const Traject
                 "{\"kind\": \"%s\", \"frame\": %d, \"stamp\": %.6f, \"keyframe\": %d, \"matched_keyframe\": %d, "
                 "\"matched_frame\": %d, \"inliers\": 150, \"correction_m\": 0.2, \"correction_deg\": 1.5, "
                 "\"time_ms\": 30.0, \"global_ba_ms\": 200.0, \"query_position\": %s, \"match_position\": %s}",
-                kind, frame, est[frame].stamp_s, frame / 10, matched / 10, matched, pos(frame).c_str(), pos(matched).c_str());
+                kind, frame, est[frame].stamp_s, frame / 10, matched / 10, matched, pos(frame).c_str(),
+                pos(matched).c_str());
   return buf;
 }
 
