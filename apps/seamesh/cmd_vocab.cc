@@ -93,7 +93,14 @@ void run_train(const TrainArgs& a) {
   spdlog::info("vocab train: wrote '{}' ({} bytes)", a.out, fs::file_size(a.out));
 }
 
-void run_info(const std::string& path) {
+void run_info(std::string path) {
+  if (path.empty()) {
+    path = tracking::default_vocabulary_path();
+    if (path.empty())
+      throw IoError("vocab info: no vocabulary given and the shipped one (seamesh_orb.vocab) was not found "
+                    "(looked in $SEAMESH_VOCABULARY, ../share/seamesh beside the binary, the install prefix and "
+                    "the source tree)");
+  }
   const tracking::Vocabulary v = tracking::Vocabulary::load(path);
   int zero = 0;
   double max_w = 0;
@@ -128,7 +135,7 @@ const Registrar kRegistrar(47, [](CLI::App& app) {
   {
     auto path = std::make_shared<std::string>();
     CLI::App* c = vocab->add_subcommand("info", "Print a vocabulary's size and shape");
-    c->add_option("FILE", *path, "Vocabulary file")->required();
+    c->add_option("FILE", *path, "Vocabulary file (default: the shipped one)");
     c->callback([path] { run_info(*path); });
   }
 });

@@ -16,6 +16,9 @@ cmp -s "$tmp/a.vocab" "$tmp/b.vocab" || fail "the same images and seed gave diff
 "$SEAMESH" vocab info "$tmp/a.vocab" > "$tmp/info.txt" || fail "vocab info failed"
 grep -q "training images: 4" "$tmp/info.txt" || { cat "$tmp/info.txt"; fail "vocab info lacks the training images"; }
 grep -q "branching (k): 4" "$tmp/info.txt" || { cat "$tmp/info.txt"; fail "vocab info lacks k"; }
+# Without FILE: the shipped vocabulary, found from the build tree.
+"$SEAMESH" vocab info > "$tmp/shipped.txt" || { cat "$tmp/shipped.txt"; fail "vocab info found no shipped vocabulary"; }
+grep -q "seamesh_orb.vocab" "$tmp/shipped.txt" || { cat "$tmp/shipped.txt"; fail "vocab info did not show the shipped file"; }
 expect_error "/nonexistent/images" "$SEAMESH" vocab train /nonexistent/images --out "$tmp/c.vocab"
 expect_error "$tmp/info.txt" "$SEAMESH" vocab train "$tmp/info.txt" --out "$tmp/c.vocab"
 expect_error "levels" "$SEAMESH" vocab train "$tmp/imgs" --levels 0 --out "$tmp/c.vocab"

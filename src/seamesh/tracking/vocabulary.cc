@@ -278,6 +278,9 @@ Vocabulary Vocabulary::train(const std::vector<cv::Mat>& descriptors_per_image, 
     for (int r = 0; r < d.rows; ++r) rows.push_back(d.ptr<uchar>(r));
   }
   if (rows.empty()) throw Error("vocabulary training: the training images have no descriptors");
+  // With one image every word is in every image: all IDF weights would be 0.
+  if (descriptors_per_image.size() < 2)
+    throw Error("vocabulary training: needs at least 2 images (IDF weights are log(images / images with the word))");
   Vocabulary v = VocabularyBuilder(rows, o).build();
   // IDF over the training images: log(N / images holding the word).
   const int n_images = static_cast<int>(descriptors_per_image.size());
@@ -470,11 +473,13 @@ std::string default_vocabulary_path() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "seamesh" / file);
-#ifdef SEAMESH_VOCABULARY_INSTALL_DIR
-  candidates.push_back(fs::path(SEAMESH_VOCABULARY_INSTALL_DIR) / file);
-#endif
+  // A build tree's binary takes the source tree's file before an install's,
+  // which may be older.
 #ifdef SEAMESH_VOCABULARY_SOURCE_DIR
   candidates.push_back(fs::path(SEAMESH_VOCABULARY_SOURCE_DIR) / file);
+#endif
+#ifdef SEAMESH_VOCABULARY_INSTALL_DIR
+  candidates.push_back(fs::path(SEAMESH_VOCABULARY_INSTALL_DIR) / file);
 #endif
   for (const auto& c : candidates)
     if (fs::is_regular_file(c, ec)) return c.string();

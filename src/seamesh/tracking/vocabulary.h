@@ -46,7 +46,8 @@ class Vocabulary {
   // Trains on the descriptors of each training image (CV_8U, N x 32, one row
   // per feature; an empty Mat is an image without features). Deterministic
   // for a given seed and input. Throws seamesh::Error when an image's
-  // descriptors are not CV_8U N x 32, or when there are no descriptors at all.
+  // descriptors are not CV_8U N x 32, when there are no descriptors at all,
+  // or fewer than 2 images.
   static Vocabulary train(const std::vector<cv::Mat>& descriptors_per_image, const VocabularyTrainOptions& o);
   // Throws seamesh::IoError naming the file when it is missing, unreadable,
   // truncated, of the wrong magic or version, or inconsistent.
@@ -73,8 +74,10 @@ class Vocabulary {
   // The BoW vector of an image's descriptors (CV_8U N x 32, possibly empty),
   // and the direct index: features grouped by the node at depth
   // levels() - direct_levels_up on their word's path (the word itself when it
-  // is shallower; 0: the word; >= levels(): one group, the root).
-  // Throws seamesh::Error when descriptors is not CV_8U x 32.
+  // is shallower; 0: the word; >= levels(): one group, the root; negative:
+  // no direct index, `features` is left empty). Every feature is in the
+  // direct index, also those on a word of weight 0 (which the BowVector
+  // leaves out). Throws seamesh::Error when descriptors is not CV_8U x 32.
   void transform(const cv::Mat& descriptors, BowVector& bow, FeatureVector& features, int direct_levels_up) const;
   void transform(const cv::Mat& descriptors, BowVector& bow) const;
   // L1 score of two L1-normalised vectors: 1 - 0.5 * |a - b|_1, in [0, 1]
@@ -103,9 +106,9 @@ class Vocabulary {
 // The vocabulary that ships with seamesh (seamesh_orb.vocab), or the empty
 // string when none is found. Looked for in order: $SEAMESH_VOCABULARY when
 // set (used as given, even when missing, so a typo is reported by load());
-// <dir of the running binary>/../share/seamesh/ (an install); the install
-// prefix's share/seamesh/ configured at build time; the source tree's
-// data/vocabulary/ (a build tree).
+// <dir of the running binary>/../share/seamesh/ (an install); the source
+// tree's data/vocabulary/ (a build tree); the install prefix's
+// share/seamesh/ configured at build time (a binary copied elsewhere).
 std::string default_vocabulary_path();
 
 }  // namespace seamesh::tracking

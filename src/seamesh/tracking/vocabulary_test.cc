@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -146,6 +147,7 @@ TEST(Vocabulary, BadInputThrows) {
   EXPECT_THROW(o.check(), Error);
   EXPECT_THROW(Vocabulary::train({cv::Mat(5, 16, CV_8U, cv::Scalar(0))}, VocabularyTrainOptions{}), Error);
   EXPECT_THROW(Vocabulary::train({cv::Mat()}, VocabularyTrainOptions{}), Error);
+  EXPECT_THROW(Vocabulary::train(synthetic_images(1, 50, 10, 4), small_options()), Error);
   const Vocabulary v = Vocabulary::train(synthetic_images(5, 50, 10, 4), small_options());
   BowVector b;
   EXPECT_THROW(v.transform(cv::Mat(3, 32, CV_32F, cv::Scalar(0)), b), Error);
@@ -259,6 +261,15 @@ const Pose* pose_at(const Trajectory& gt, double t) {
   for (const auto& p : gt)
     if (std::abs(p.stamp_s - t) < best_dt) best_dt = std::abs(p.stamp_s - t), best = &p.T_world_cam;
   return best;
+}
+
+TEST(ShippedVocabulary, EnvironmentOverridesTheSearch) {
+  const std::string dir = testing::make_temp_dir("vocab_env");
+  setenv("SEAMESH_VOCABULARY", (dir + "/mine.vocab").c_str(), 1);
+  const std::string found = default_vocabulary_path();
+  unsetenv("SEAMESH_VOCABULARY");
+  EXPECT_EQ(found, dir + "/mine.vocab");  // as given, even though missing: load() names it
+  EXPECT_NE(default_vocabulary_path(), dir + "/mine.vocab");
 }
 
 // TUM fr1/rpy (an evaluation sequence, never used in training): keyframes
