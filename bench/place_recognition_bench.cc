@@ -154,6 +154,21 @@ void revisit(const std::string& dir, double window_s, const Vocabulary& voc, con
   }
 }
 
+// Resident set size now (VmRSS), MB.
+double rss_mb() {
+  std::ifstream in("/proc/self/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      double kb = 0;
+      in >> kb;
+      return kb / 1024.0;
+    }
+    std::getline(in, key);
+  }
+  return 0;
+}
+
 void print_row(const char* what, const std::vector<double>& ms) {
   std::printf("%-34s median %8.3f ms   p95 %8.3f ms   (n = %zu)\n", what, median(ms), quantile(ms, 0.95), ms.size());
 }
@@ -246,11 +261,13 @@ int main(int argc, char** argv) {
 
     KeyFrameDatabase db;
     std::vector<double> add_ms;
+    const double rss_before_mb = rss_mb();
     for (int i = 0; i < keyframes; ++i) {
       Stopwatch sw;
       db.add(i, bows[i]);
       add_ms.push_back(sw.elapsed_ms());
     }
+    std::printf("database of %d keyframes: resident memory +%.0f MB\n", keyframes, rss_mb() - rss_before_mb);
 
     // Wall time, and the thread's CPU time (without the waits for a core on a
     // shared machine).
