@@ -70,7 +70,7 @@ mkdir -p "$work"
 skipped() { case " $skip " in *" $1 "*) return 0 ;; *) return 1 ;; esac; }
 
 # Whether this build knows Tracking.loop_closing (the loop closer's key).
-if "$seamesh" -q settings --defaults 2>/dev/null | grep -q "Tracking.loop_closing"; then
+if "$seamesh" -q settings --defaults 2>/dev/null | grep "Tracking.loop_closing" > /dev/null; then
   modes="false true"
 else
   modes="none"

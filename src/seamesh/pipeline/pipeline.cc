@@ -364,8 +364,20 @@ class Runner {
   void map_frame(MapJob& job) {
     if (job.new_keyframe || job.loop_closed || !kf_poses_.count(job.input.anchor_id)) {
       // Local BA and loop closures move keyframes: the mesh follows its anchors.
-      kf_poses_ = tracker_.keyframe_poses();
-      mapper_.update_poses(kf_poses_);
+      std::map<int, Pose> poses = tracker_.keyframe_poses();
+      mapper_.update_poses(poses);
+      if (job.loop_closed) {
+        // Surfaces laid twice across the loop now coincide: keep one copy.
+        std::vector<int> moved;
+        for (const auto& [id, T] : poses) {
+          auto it = kf_poses_.find(id);
+          if (it == kf_poses_.end() || !it->second.isApprox(T, 1e-9)) moved.push_back(id);
+        }
+        const SurfaceMergeStats ms = mapper_.merge_duplicate_surfaces(moved);
+        spdlog::debug("loop closure: {} anchors moved, {} duplicated faces, {} removed, {} re-textured ({:.1f} ms)",
+                      moved.size(), ms.faces_duplicated, ms.faces_removed, ms.faces_retextured, ms.ms);
+      }
+      kf_poses_ = std::move(poses);
     }
     auto it = kf_poses_.find(job.input.anchor_id);
     if (it == kf_poses_.end()) return;  // anchor already culled: nothing to anchor to

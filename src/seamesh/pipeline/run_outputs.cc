@@ -11,6 +11,7 @@
 #include "seamesh/core/provenance.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/render/rasterizer.h"
+#include "seamesh/report/report_data_io.h"
 
 namespace fs = std::filesystem;
 
@@ -222,6 +223,9 @@ void write_run_report(const std::string& path, const RunSummary& s, const RunCon
   if (auto row = ate_row(s)) d.ate.push_back(*row);
   for (const auto& r : compare_ate) d.ate.push_back(r);
   d.preview_pngs = previews;
+  // Read back from summary.json and trajectory_online.tum, written before
+  // the report, as `seamesh report` reads a run folder.
+  d.loop_closing = read_loop_closing(fs::path(path).parent_path().string());
   write_report_html(path, d);
 }
 
