@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core/eigen.hpp>
+#include <optional>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
@@ -65,14 +66,17 @@ std::vector<KeyFrame*> LoopCloser::detect(KeyFrame* kf) {
   }
   if (!any) min_score = 0.0;
   Stopwatch sw;
+  std::vector<int> culled;  // keyframes culled since they were indexed: dropped from the database
   const auto cands = db_.query(
       kf->bow,
       [&](int id) {
         if (connected.count(id)) return false;
         const KeyFrame* k = map_.keyframe(id);
+        if (k && k->bad) culled.push_back(id);
         return k && !k->bad;
       },
       kMinCommonWordsRatio, min_score);
+  for (int id : culled) db_.erase(id);
   stats_.query_ms += sw.elapsed_ms();
   ++stats_.queries;
   stats_.candidates += static_cast<int>(cands.size());
@@ -141,6 +145,23 @@ std::vector<KeyFrame*> LoopCloser::detect(KeyFrame* kf) {
   return out;
 }
 
+bool LoopCloser::plausible(KeyFrame* kf, KeyFrame* match, const Pose& T_new) const {
+  if (!(opt_.max_drift > 0) || match->map_id != kf->map_id) return true;  // a merge: no path between them
+  std::lock_guard<std::mutex> lock(map_.mutex);
+  // The path flown between the two keyframes, through every keyframe made
+  // in between (culled ones too: they keep their place on the path).
+  double path_m = 0;
+  std::optional<Eigen::Vector3d> prev;
+  for (KeyFrame* k : map_.all_keyframes()) {
+    if (k->id < match->id || k->id > kf->id || k->map_id != kf->map_id) continue;
+    const Eigen::Vector3d c = k->resolved_T_cam_world().inverse().translation();
+    if (prev) path_m += (c - *prev).norm();
+    prev = c;
+  }
+  const double correction_m = (T_new.inverse().translation() - kf->camera_center()).norm();
+  return correction_m <= opt_.max_drift * path_m + opt_.max_drift_floor_m;
+}
+
 void LoopCloser::process(KeyFrame* kf) {
   if (!opt_.enabled) return;
   Stopwatch sw;
@@ -182,6 +203,10 @@ void LoopCloser::process(KeyFrame* kf) {
     stats_.verify_ms += vw.elapsed_ms();
     if (inliers < opt_.min_inliers) {
       ++stats_.rejected;
+      continue;
+    }
+    if (!plausible(kf, cand, q.T_cam_world)) {
+      ++stats_.implausible;
       continue;
     }
     ++stats_.verified;

@@ -56,6 +56,12 @@ struct LoopClosingOptions {
   int strong_covisibility = 100;  // shared points for a covisibility edge of the essential graph
   bool global_ba = true;
   int global_ba_iterations = 10;
+  // A loop is refused when it moves the keyframe further than this share of
+  // the path flown since the matched keyframe, plus max_drift_floor_m: over
+  // repeated structure (a uniform seabed) a verified match can be a copy of
+  // the place metres away, a correction odometry cannot have drifted. 0: off.
+  double max_drift = 0.05;
+  double max_drift_floor_m = 0.05;
   void check() const;
 };
 
@@ -75,6 +81,7 @@ struct LoopEvent {
 
 struct LoopClosingStats {
   int keyframes = 0, queries = 0, candidates = 0, consistent = 0, verified = 0, rejected = 0;
+  int implausible = 0;  // verified, but refused by LoopClosingOptions::max_drift
   double query_ms = 0, verify_ms = 0;  // summed
 };
 
@@ -103,6 +110,7 @@ class LoopCloser {
   struct Candidate;
   void run();
   std::vector<KeyFrame*> detect(KeyFrame* kf);
+  bool plausible(KeyFrame* kf, KeyFrame* match, const Pose& T_cam_world_corrected) const;
   void correct(KeyFrame* kf, KeyFrame* match, const Pose& T_cam_world_corrected, const std::vector<MapPointPtr>& matched,
                int inliers, double t0_ms);
 

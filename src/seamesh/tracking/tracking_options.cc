@@ -143,6 +143,13 @@ OptionTable<T> make_table() {
             R::closed(15, 100000), "points",
             "Shared points that make a covisibility edge of the essential graph (besides the spanning tree and "
             "loop edges).");
+  t.real("Tracking.loop_max_drift", field(&T::loop, &LoopClosingOptions::max_drift), R::closed(0, 1), "fraction",
+         "A loop is refused when its correction exceeds this share of the path flown since the matched "
+         "keyframe (plus loop_max_drift_floor_m): odometry drifts a few percent at most, and over repeated "
+         "structure a verified match can be a copy of the place metres away. Raise it for odometry known to "
+         "drift more; 0: off.");
+  t.real("Tracking.loop_max_drift_floor_m", field(&T::loop, &LoopClosingOptions::max_drift_floor_m),
+         R::closed(0, 100), "m", "The correction always allowed, whatever the path (see loop_max_drift).");
   t.flag("Tracking.loop_global_ba", field(&T::loop, &LoopClosingOptions::global_ba),
          "Run a global BA over the corrected map segment after each closure (in its own thread in real-time "
          "mode).");
