@@ -193,6 +193,10 @@ int main(int argc, char** argv) {
     }
     const size_t faces_before = r.mapper->num_triangles();
     const SurfaceMergeStats st = r.mapper->merge_duplicate_surfaces(moved);
+    // The cost of a local correction: a merge near the last 100 anchors only.
+    std::vector<int> last(moved.end() - std::min<std::ptrdiff_t>(100, static_cast<std::ptrdiff_t>(moved.size())),
+                          moved.end());
+    const SurfaceMergeStats local = r.mapper->merge_duplicate_surfaces(last);
     const TexturedMesh after = r.mapper->build_mesh();
     const double share_after = doubled_share(after);
     const auto err_after = depth_errors(after);
@@ -205,6 +209,8 @@ int main(int argc, char** argv) {
                              "{} at the seam\n",
                              moved.size(), st.ms, st.faces_checked, st.faces_duplicated, st.faces_removed,
                              st.faces_retextured);
+    std::cout << fmt::format("  merge again near the last {} anchors {:6.1f} ms: {} faces checked, {} removed\n",
+                             last.size(), local.ms, local.faces_checked, local.faces_removed);
     std::cout << fmt::format("  doubled area share: ground truth {:.1f}%, corrected before merge {:.1f}%, after {:.1f}%\n",
                              100 * share_exact, 100 * share_before, 100 * share_after);
     const auto row = [](const char* what, const Split& e) {
