@@ -146,17 +146,49 @@ std::vector<KeyFrame*> LoopCloser::detect(KeyFrame* kf) {
 }
 
 bool LoopCloser::plausible(KeyFrame* kf, KeyFrame* match, const Pose& T_new) const {
-  if (!(opt_.max_drift > 0) || match->map_id != kf->map_id) return true;  // a merge: no path between them
+  if (!(opt_.max_drift > 0)) return true;
   std::lock_guard<std::mutex> lock(map_.mutex);
-  // The path flown between the two keyframes, through every keyframe made
-  // in between (culled ones too: they keep their place on the path).
+  // The path flown between the two keyframes, through every keyframe made in
+  // between (culled ones too: they keep their place on the path). A merge
+  // adds the old segment's path from the match to its end, the new one's
+  // from its origin, and the gap between the two at the speed flown before it.
+  auto path = [&](int map_id, int from_id, int to_id, const KeyFrame** first, const KeyFrame** last) {
+    double m = 0;
+    const KeyFrame* prev = nullptr;
+    for (KeyFrame* k : map_.all_keyframes()) {
+      if (k->id < from_id || k->id > to_id || k->map_id != map_id) continue;
+      if (prev) m += (k->resolved_T_cam_world().inverse().translation() - prev->resolved_T_cam_world().inverse().translation()).norm();
+      if (!prev && first) *first = k;
+      prev = k;
+    }
+    if (last) *last = prev;
+    return m;
+  };
   double path_m = 0;
-  std::optional<Eigen::Vector3d> prev;
-  for (KeyFrame* k : map_.all_keyframes()) {
-    if (k->id < match->id || k->id > kf->id || k->map_id != kf->map_id) continue;
-    const Eigen::Vector3d c = k->resolved_T_cam_world().inverse().translation();
-    if (prev) path_m += (c - *prev).norm();
-    prev = c;
+  if (match->map_id == kf->map_id) {
+    path_m = path(kf->map_id, match->id, kf->id, nullptr, nullptr);
+  } else {
+    const KeyFrame *old_last = nullptr, *new_first = nullptr;
+    path_m = path(match->map_id, match->id, kf->id, nullptr, &old_last);
+    path_m += path(kf->map_id, 0, kf->id, &new_first, nullptr);
+    if (!old_last || !new_first) return false;
+    // Speed over the old segment's last keyframes (up to 10).
+    const KeyFrame* from = nullptr;
+    int n = 0;
+    const std::vector<KeyFrame*> all = map_.all_keyframes();
+    for (auto it = all.rbegin(); it != all.rend(); ++it) {
+      const KeyFrame* k = *it;
+      if (k->map_id != match->map_id || k->id > old_last->id) continue;
+      from = k;
+      if (++n >= 10) break;
+    }
+    double speed = 0;
+    if (from && old_last->stamp_s > from->stamp_s)
+      speed = path(match->map_id, from->id, old_last->id, nullptr, nullptr) / (old_last->stamp_s - from->stamp_s);
+    // The motion over the gap is unknown: allowed in full at that speed.
+    const double gap_m = speed * std::max(0.0, new_first->stamp_s - old_last->stamp_s);
+    const double correction_m = (T_new.inverse().translation() - kf->camera_center()).norm();
+    return correction_m <= opt_.max_drift * path_m + gap_m + opt_.max_drift_floor_m;
   }
   const double correction_m = (T_new.inverse().translation() - kf->camera_center()).norm();
   return correction_m <= opt_.max_drift * path_m + opt_.max_drift_floor_m;
@@ -197,6 +229,7 @@ void LoopCloser::process(KeyFrame* kf) {
       lo.min_matches = kMinMatches;
       lo.target_inliers = opt_.min_inliers;
       lo.always_extend = true;
+      lo.count_visible = false;
       lo.seed = kf->id;
       inliers = localise_against(q, *cand, K, lo);
     }

@@ -59,7 +59,9 @@ struct LoopClosingOptions {
   // A loop is refused when it moves the keyframe further than this share of
   // the path flown since the matched keyframe, plus max_drift_floor_m: over
   // repeated structure (a uniform seabed) a verified match can be a copy of
-  // the place metres away, a correction odometry cannot have drifted. 0: off.
+  // the place metres away, a correction odometry cannot have drifted. For a
+  // merge the path runs through both segments, and the gap between them is
+  // allowed in full at the speed flown before it. 0: off.
   double max_drift = 0.05;
   double max_drift_floor_m = 0.05;
   void check() const;

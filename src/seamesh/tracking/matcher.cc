@@ -87,7 +87,7 @@ int search_from_last_frame(Frame& cur, const Frame& last, double th) {
   return n;
 }
 
-int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, double th) {
+int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, double th, bool count_visible) {
   int n = 0;
   const auto& pyr = cur.cam->pyramid;
   const Eigen::Vector3d center = cur.camera_center();
@@ -101,7 +101,7 @@ int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, doub
     if (dist < 0.8 * mp->min_distance || dist > 1.2 * mp->max_distance) continue;
     const double cos_view = v.dot(mp->normal) / dist;
     if (cos_view < 0.5) continue;
-    ++mp->n_visible;
+    if (count_visible) ++mp->n_visible;
     const int lvl = mp->predict_level(dist, pyr);
     const double r = th * (cos_view > 0.998 ? 2.5 : 4.0) * pyr.scale[lvl];
     const auto cand = cur.grid.in_area(cur.features, px.x(), px.y(), r, lvl - 1, lvl);

@@ -20,9 +20,11 @@ int search_from_last_frame(Frame& cur, const Frame& last, double th);
 
 // Projects local map points (not yet matched in cur) into cur and matches in a
 // window th * (2.5 or 4 by viewing angle) * scale(predicted level), with a
-// 0.8 ratio test. Increments n_visible of points in the frustum. Returns the
-// number of new matches.
-int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, double th);
+// 0.8 ratio test. Increments n_visible of points in the frustum (unless
+// count_visible is false: a search that is not a tracked frame, such as loop
+// verification, must not lower the points' found ratio). Returns the number
+// of new matches.
+int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, double th, bool count_visible = true);
 
 // Unguided matching of kf's map-pointed keypoints against every keypoint of
 // cur (ratio 0.7, Hamming <= kHammingLow, rotation check). Fills cur.points

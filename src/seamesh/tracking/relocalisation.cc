@@ -79,7 +79,7 @@ int localise_against(Frame& cur, const KeyFrame& kf, const cv::Mat& K, const Loc
         if (mp && !mp->bad && uniq.insert(mp.get()).second) pts.push_back(mp);
     for (auto& mp : cur.points)
       if (mp) mp->last_seen_frame = cur.id;
-    search_local_points(cur, pts, o.search_th);
+    search_local_points(cur, pts, o.search_th, o.count_visible);
     good = optimize_pose(cur);
     drop_outliers(cur);
   }

@@ -25,6 +25,9 @@ struct LocaliseOptions {
   double search_th = 10.0 / 3.0;
   int target_inliers = 50;
   bool always_extend = false;
+  // Count the neighbourhood's points in the frustum as visible (relocalising
+  // a frame, which is a view); off for loop verification (search_local_points).
+  bool count_visible = true;
   int seed = 0;                     // RANSAC seed (runs repeat)
 };
 
