@@ -9,7 +9,6 @@
 
 namespace seamesh::tracking {
 
-namespace {
 int drop_outliers(Frame& cur) {
   int n = 0;
   for (size_t i = 0; i < cur.size(); ++i) {
@@ -23,7 +22,6 @@ int drop_outliers(Frame& cur) {
   }
   return n;
 }
-}  // namespace
 
 int localise_against(Frame& cur, const KeyFrame& kf, const cv::Mat& K, const LocaliseOptions& o) {
   std::fill(cur.points.begin(), cur.points.end(), nullptr);

@@ -37,6 +37,10 @@ struct LocaliseOptions {
 // The caller holds the map mutex.
 int localise_against(Frame& cur, const KeyFrame& kf, const cv::Mat& K, const LocaliseOptions& o);
 
+// Unmatches the keypoints the last pose optimisation flagged as outliers;
+// returns the matches left that are map points with observations.
+int drop_outliers(Frame& cur);
+
 // A Frame holding kf's features and pose, with no matches (to localise a
 // keyframe as a frame).
 Frame frame_of_keyframe(const KeyFrame& kf);

@@ -245,19 +245,7 @@ void Tracker::Impl::update_last_frame() {
   }
 }
 
-int Tracker::Impl::discard_outliers(Frame& cur) {
-  int n_map = 0;
-  for (size_t i = 0; i < cur.size(); ++i) {
-    if (!cur.points[i]) continue;
-    if (cur.outlier[i]) {
-      cur.points[i] = nullptr;
-      cur.outlier[i] = 0;
-    } else if (cur.points[i]->in_map && !cur.points[i]->observations.empty()) {
-      ++n_map;
-    }
-  }
-  return n_map;
-}
+int Tracker::Impl::discard_outliers(Frame& cur) { return drop_outliers(cur); }
 
 int Tracker::Impl::count_map_matches(const Frame& cur) const {
   int n = 0;
