@@ -164,34 +164,29 @@ bool LoopCloser::plausible(KeyFrame* kf, KeyFrame* match, const Pose& T_new) con
     if (last) *last = prev;
     return m;
   };
-  double path_m = 0;
-  if (match->map_id == kf->map_id) {
-    path_m = path(kf->map_id, match->id, kf->id, nullptr, nullptr);
-  } else {
-    const KeyFrame *old_last = nullptr, *new_first = nullptr;
-    path_m = path(match->map_id, match->id, kf->id, nullptr, &old_last);
-    path_m += path(kf->map_id, 0, kf->id, &new_first, nullptr);
-    if (!old_last || !new_first) return false;
-    // Speed over the old segment's last keyframes (up to 10).
-    const KeyFrame* from = nullptr;
-    int n = 0;
-    const std::vector<KeyFrame*> all = map_.all_keyframes();
-    for (auto it = all.rbegin(); it != all.rend(); ++it) {
-      const KeyFrame* k = *it;
-      if (k->map_id != match->map_id || k->id > old_last->id) continue;
-      from = k;
-      if (++n >= 10) break;
-    }
-    double speed = 0;
-    if (from && old_last->stamp_s > from->stamp_s)
-      speed = path(match->map_id, from->id, old_last->id, nullptr, nullptr) / (old_last->stamp_s - from->stamp_s);
-    // The motion over the gap is unknown: allowed in full at that speed.
-    const double gap_m = speed * std::max(0.0, new_first->stamp_s - old_last->stamp_s);
-    const double correction_m = (T_new.inverse().translation() - kf->camera_center()).norm();
-    return correction_m <= opt_.max_drift * path_m + gap_m + opt_.max_drift_floor_m;
-  }
   const double correction_m = (T_new.inverse().translation() - kf->camera_center()).norm();
-  return correction_m <= opt_.max_drift * path_m + opt_.max_drift_floor_m;
+  if (match->map_id == kf->map_id)
+    return correction_m <= opt_.max_drift * path(kf->map_id, match->id, kf->id, nullptr, nullptr) + opt_.max_drift_floor_m;
+  const KeyFrame *old_last = nullptr, *new_first = nullptr;
+  double path_m = path(match->map_id, match->id, kf->id, nullptr, &old_last);
+  path_m += path(kf->map_id, 0, kf->id, &new_first, nullptr);
+  if (!old_last || !new_first) return false;
+  // Speed over the old segment's last keyframes (up to 10).
+  const KeyFrame* from = nullptr;
+  int n = 0;
+  const std::vector<KeyFrame*> all = map_.all_keyframes();
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {
+    const KeyFrame* k = *it;
+    if (k->map_id != match->map_id || k->id > old_last->id) continue;
+    from = k;
+    if (++n >= 10) break;
+  }
+  double speed = 0;
+  if (from && old_last->stamp_s > from->stamp_s)
+    speed = path(match->map_id, from->id, old_last->id, nullptr, nullptr) / (old_last->stamp_s - from->stamp_s);
+  // The motion over the gap is unknown: allowed in full at that speed.
+  const double gap_m = speed * std::max(0.0, new_first->stamp_s - old_last->stamp_s);
+  return correction_m <= opt_.max_drift * path_m + gap_m + opt_.max_drift_floor_m;
 }
 
 void LoopCloser::process(KeyFrame* kf) {
@@ -396,9 +391,8 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
         if (!c->bad && index.count(c)) add(k, c, c == match && k == kf);
     }
   }
-  PoseGraphStats pg;
   std::vector<Pose> solved = snap;
-  pg = optimize_pose_graph(solved, fixed, edges, opt_.pose_graph_iterations);
+  optimize_pose_graph(solved, fixed, edges, opt_.pose_graph_iterations);
   {
     std::lock_guard<std::mutex> lock(map_.mutex);
     std::unordered_map<const KeyFrame*, Pose> motion;  // x -> M x, world frame
@@ -439,7 +433,6 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
     global_bundle_adjustment(map_, go);
     ev.global_ba_ms = gw.elapsed_ms();
   }
-  (void)pg;
   std::lock_guard<std::mutex> lock(events_mutex_);
   events_.push_back(ev);
 }
