@@ -91,6 +91,13 @@ OptionTable<M> make_table() {
          "Also add the triangles of the re-triangulation made of window vertices only, when they pass eq. 1-3 and "
          "do not duplicate the window surface, so gaps between faces made from different views close. Off by "
          "default for its cost (docs/results.md).");
+  t.flag("Mapping.close_holes", &M::close_holes,
+         "Each frame closes the small holes of the window mesh it sees: a cycle of boundary edges (at most "
+         "close_holes_max_edges) around a region no face covers is cut into triangles, kept where they pass eq. 1-3 "
+         "and the measured depth lies on them, so the gaps between faces made from different views close and the "
+         "seabed has no cracks. Holes at occlusion edges or without depth stay open. false: the paper's mesh.");
+  t.integer("Mapping.close_holes_max_edges", &M::close_holes_max_edges, R::closed(3, 64), "edges",
+            "Longest boundary cycle close_holes fills; raise it for larger holes, at some cost per frame.");
   // Depth fusion.
   t.integer("Mapping.fuse_observations", &M::fuse_observations, R::closed(1, 1000), "observations",
             "A window vertex seen again, with measured depth within d_min of where it is predicted, moves to the "

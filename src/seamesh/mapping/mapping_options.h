@@ -52,6 +52,9 @@ struct MappingOptions {
   std::string merge_keep = "score";  // "score" or "older"
   // Gap filling with triangles of window vertices only.
   bool fill_gaps = false;
+  // Hole closing: cycles of boundary edges of the window mesh in the image.
+  bool close_holes = true;
+  int close_holes_max_edges = 8;
 
   // Depth fusion: observations averaged per vertex (1 = off).
   int fuse_observations = 5;

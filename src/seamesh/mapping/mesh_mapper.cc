@@ -9,6 +9,7 @@
 #include <limits>
 #include <tuple>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/timer.h"
@@ -27,15 +28,15 @@ namespace seamesh {
 std::string mapping_csv_header() {
   return "frame,stamp,time_ms,sampled,kept,rejected_2d,rejected_edge_3d,rejected_angle,vertices,triangles,"
          "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles,cpu_ms,revisited,"
-         "refine_points,refine_mm,refine_deg";
+         "refine_points,refine_mm,refine_deg,filled";
 }
 
 std::string mapping_csv_row(const MappingFrameStats& s) {
-  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{},{},{:.2f},{:.3f}", s.frame,
+  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{},{},{:.2f},{:.3f},{}", s.frame,
                      s.stamp, s.time_ms, s.sampled, s.kept, s.rejected_2d, s.rejected_edge_3d, s.rejected_angle,
                      s.vertices, s.triangles, s.rejected_depth, s.rejected_plane, s.rejected_overlap, s.new_points,
                      s.window_vertices, s.window_triangles, s.cpu_ms, s.revisited, s.refine_points, s.refine_mm,
-                     s.refine_deg);
+                     s.refine_deg, s.filled);
 }
 
 namespace {
@@ -75,6 +76,7 @@ struct LocalVertex {
   bool in_image = false; // front, and its raw projection inside the image
   bool visible = false;  // front, and within min_dist_to_projected_px of the image: joins the triangulation
   bool in_view = false;  // front, and inside the colour image by view_border_px (texture candidate)
+  bool made_now = false; // a vertex this frame made (close_holes sees it; depth fusion skips it)
 };
 
 void check_image(const cv::Mat& m, int type, const PinholeCamera& cam, const char* what, int frame) {
@@ -156,6 +158,8 @@ struct MeshMapper::Impl {
     Eigen::Vector3d ray;
   };
   std::vector<GridRay> revisit_rays;
+  std::unordered_map<uint64_t, int> edge_count;     // close_holes scratch
+  std::vector<std::vector<int>> boundary_adj;       // close_holes scratch
 
   // One frame as integrate() sees it once its poses are set.
   struct Frame {
@@ -257,7 +261,7 @@ struct MeshMapper::Impl {
   // triangle that mostly fills a gap is kept (docs/results.md has the
   // figures of one against two).
   bool overlaps_window_surface(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& pc,
-                               const std::vector<int>& visible_faces) const {
+                               const std::vector<int>& visible_faces, int max_hits = kOverlapHits) const {
     static const double kW[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
     int hits = 0;
     for (const auto& w : kW) {
@@ -271,7 +275,7 @@ struct MeshMapper::Impl {
         const LocalVertex& c = local[vertices[face.v[2]].local];
         if (point_in_triangle(q, a.px_undist, b.px_undist, c.px_undist) &&
             point_plane_distance(a.p_cam, b.p_cam, c.p_cam, p) <= dmin) {
-          if (++hits >= kOverlapHits) return true;
+          if (++hits >= max_hits) return true;
           break;
         }
       }
@@ -679,13 +683,106 @@ struct MeshMapper::Impl {
     return t;
   }
 
+  // Adds a face of this frame's Delaunay input (indices into t->pts2d:
+  // window vertices, then new points; new points used become vertices),
+  // oriented counter-clockwise seen from this camera, in the window, with
+  // this frame as its first texture view.
+  void add_face(const Frame& fr, Eigen::Vector3i tri, std::array<Eigen::Vector2d, 3> px,
+                std::array<Eigen::Vector3d, 3> pc, TriangulationInput* t) {
+    const MapperInput& in = *fr.in;
+    const int seq = fr.seq;
+    const std::vector<int>& tri_local = t->tri_local;
+    std::vector<NewPoint>& fresh = t->fresh;
+    const int nw = static_cast<int>(tri_local.size());
+    // Counter-clockwise seen from this camera: the normal faces it.
+    if (needs_flip(pc)) {
+      std::swap(tri[1], tri[2]);
+      std::swap(px[1], px[2]);
+      std::swap(pc[1], pc[2]);
+    }
+    Face face;
+    for (int k = 0; k < 3; ++k) {
+      const int i = tri[k];
+      if (i < nw) {
+        face.v[k] = local[tri_local[i]].id;
+      } else {
+        NewPoint& np = fresh[i - nw];
+        if (np.vertex < 0) {
+          Vertex v;
+          v.p_world = fr.T_world_camd * np.p_cam;
+          v.p_anchor = fr.T_anchor_world * v.p_world;
+          v.anchor = in.anchor_id;
+          const Eigen::Vector2d px_c = fr.split ? camera.project(seen(fr, fr.T_color_depth * np.p_cam)) : np.px_raw;
+          v.rgb_enhanced = scaled(rgb_at(in.color, px_c), fr.gain_enhanced);
+          v.rgb_raw = scaled(rgb_at(*fr.raw_img, px_c), fr.gain_raw);
+          np.vertex = static_cast<int>(vertices.size());
+          v.mark = seq;
+          v.local = static_cast<int>(local.size());
+          vertices.push_back(v);
+          anchors[in.anchor_id].vertices.push_back(np.vertex);
+          LocalVertex lv;
+          lv.id = np.vertex;
+          lv.p_cam = np.p_cam;
+          lv.px_undist = np.px_undist;
+          lv.px_raw = np.px_raw;
+          lv.p_cam_tex = np.p_cam;
+          lv.px_tex_undist = np.px_undist;
+          lv.front = lv.in_image = lv.visible = lv.made_now = true;
+          local.push_back(lv);
+        }
+        face.v[k] = np.vertex;
+      }
+    }
+    push_face(fr, face.v, px, pc);
+  }
+
+  // Whether a face p0 p1 p2 (camera frame) must swap two vertices to be
+  // counter-clockwise seen from this camera (its normal facing it).
+  static bool needs_flip(const std::array<Eigen::Vector3d, 3>& pc) {
+    return (pc[1] - pc[0]).cross(pc[2] - pc[0]).dot(pc[0]) > 0;
+  }
+
+  // Adds the face of vertices `ids` (oriented; px, pc their undistorted
+  // pixels and camera points) to the mesh and the window, with this frame as
+  // its first texture view.
+  void push_face(const Frame& fr, const Eigen::Vector3i& ids, std::array<Eigen::Vector2d, 3> px,
+                 const std::array<Eigen::Vector3d, 3>& pc) {
+    const int seq = fr.seq;
+    Face face;
+    face.v = ids;
+    face.created_seq = face.last_seen_seq = seq;
+    face.in_window = true;
+    for (int k = 0; k < 3; ++k) {
+      const int a = vertices[face.v[k]].anchor;
+      if ((k < 1 || a != vertices[face.v[0]].anchor) && (k < 2 || a != vertices[face.v[1]].anchor))
+        anchors[a].faces.push_back(static_cast<int>(faces.size()));
+    }
+    TexView view;
+    view.seq = seq;
+    if (fr.split) {
+      std::array<Eigen::Vector3d, 3> pt;
+      for (int k = 0; k < 3; ++k) {
+        pt[k] = fr.T_color_depth * pc[k];
+        const Eigen::Vector3d q = seen(fr, pt[k]);
+        px[k] = pt[k].z() > 1e-6 && q.z() > 1e-6 ? camera.project_undistorted(q) : px[k];
+      }
+      view.resolution = view_resolution(pt);
+    } else {
+      view.resolution = view_resolution(pc);
+    }
+    view.score = view.resolution < 0 ? -1 : view.resolution * fr.sharp;
+    view.px = px;
+    window_faces.push_back(static_cast<int>(faces.size()));
+    faces.push_back(face);
+    texture.add_face();
+    texture.record_view(static_cast<int>(faces.size()) - 1, view);
+  }
+
   // Step 4: re-triangulates the window vertices with the new points and
   // adds the triangles that use a new point (or fill a gap) and pass eq. 1-3
   // and the overlap test; new points used become vertices.
   void add_new_faces(const Frame& fr, const std::vector<int>& visible_faces, TriangulationInput* t,
                      MappingFrameStats* st) {
-    const MapperInput& in = *fr.in;
-    const int seq = fr.seq;
     const std::vector<int>& tri_local = t->tri_local;
     const std::vector<Eigen::Vector2d>& pts2d = t->pts2d;
     std::vector<NewPoint>& fresh = t->fresh;
@@ -715,63 +812,180 @@ struct MeshMapper::Impl {
         ++st->rejected_overlap;
         continue;
       }
-      Eigen::Vector3i tri = tr;
-      // Counter-clockwise seen from this camera: the normal faces it.
-      if ((pc[1] - pc[0]).cross(pc[2] - pc[0]).dot(pc[0]) > 0) {
-        std::swap(tri[1], tri[2]);
+      add_face(fr, tr, px, pc, t);
+      ++st->kept;
+    }
+  }
+
+  // Bins face `id` (an index into `faces_in_bins`) by its projected box, as
+  // visible_window_faces does.
+  void bin_face(const Face& face, int id) {
+    const LocalVertex& a = local[vertices[face.v[0]].local];
+    const LocalVertex& b = local[vertices[face.v[1]].local];
+    const LocalVertex& c = local[vertices[face.v[2]].local];
+    const double x0 = std::min({a.px_undist.x(), b.px_undist.x(), c.px_undist.x()});
+    const double x1 = std::max({a.px_undist.x(), b.px_undist.x(), c.px_undist.x()});
+    const double y0 = std::min({a.px_undist.y(), b.px_undist.y(), c.px_undist.y()});
+    const double y1 = std::max({a.px_undist.y(), b.px_undist.y(), c.px_undist.y()});
+    if (x1 - x0 > 4 * opt.lp_px || y1 - y0 > 4 * opt.lp_px) return;
+    for (int by = bin_y(y0); by <= bin_y(y1); ++by)
+      for (int bx = bin_x(x0); bx <= bin_x(x1); ++bx) bins[static_cast<size_t>(by) * bins_nx + bx].push_back(id);
+  }
+
+  // Whether the measured depth agrees with a candidate face (camera points
+  // pc): at its centroid and three inner points the depth image holds a
+  // robust depth within d_min of the face's plane. A hole at an occlusion
+  // edge (the seabed behind a rock) or where there is no depth stays open.
+  bool depth_supports(const Frame& fr, const std::array<Eigen::Vector3d, 3>& pc) const {
+    static const double kW[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
+    for (const auto& w : kW) {
+      const Eigen::Vector3d p = w[0] * pc[0] + w[1] * pc[1] + w[2] * pc[2];
+      const Eigen::Vector3d p_row = seen(fr, p);
+      if (p_row.z() <= 1e-6) return false;
+      const Eigen::Vector2d px = camera.project(p_row);
+      double d = 0;
+      if (robust_depth(fr.in->depth_m, px, opt, &d) != DepthVerdict::kOk) return false;
+      if (std::abs(d - p_row.z()) > opt.d_min_m + opt.d_min_rel * d) return false;
+    }
+    return true;
+  }
+
+  // Step 4b (MappingOptions::close_holes): closes the small holes of the
+  // window mesh seen in this frame. The visible window faces and this
+  // frame's new ones are one mesh in the image; a cycle of at most
+  // close_holes_max_edges boundary edges (edges of one face), all inside the
+  // image, bounds a hole when no face covers its inside: the gaps that open
+  // between faces made from different views (the Delaunay of one view does
+  // not tile what another view's made). Each such polygon is cut into
+  // triangles (ear clipping in the image) that must pass eq. 1-3, must not
+  // duplicate a face (overlaps_window_surface) and must agree with the
+  // measured depth (depth_supports). Returns how many faces were added.
+  int close_holes(const Frame& fr, std::vector<int>* mesh_faces, size_t first_new) {
+    for (size_t f = first_new; f < faces.size(); ++f) {
+      mesh_faces->push_back(static_cast<int>(f));
+      bin_face(faces[f], static_cast<int>(mesh_faces->size()) - 1);
+    }
+    // Edge use counts, keyed by the two local indices.
+    const auto key = [](int a, int b) {
+      return (static_cast<uint64_t>(std::min(a, b)) << 32) | static_cast<uint32_t>(std::max(a, b));
+    };
+    edge_count.clear();
+    for (int f : *mesh_faces) {
+      const Eigen::Vector3i& v = faces[f].v;
+      for (int k = 0; k < 3; ++k) ++edge_count[key(vertices[v[k]].local, vertices[v[(k + 1) % 3]].local)];
+    }
+    // Boundary edges with both ends in the image, as adjacency lists.
+    const int n = static_cast<int>(local.size());
+    boundary_adj.assign(static_cast<size_t>(n), {});
+    for (const auto& [k, count] : edge_count) {
+      if (count != 1) continue;
+      const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
+      if (!local[a].in_image || !local[b].in_image) continue;
+      boundary_adj[a].push_back(b);
+      boundary_adj[b].push_back(a);
+    }
+    const int max_edges = opt.close_holes_max_edges;
+    std::unordered_set<uint64_t> tried;
+    std::vector<int> parent(static_cast<size_t>(n), -1), depth(static_cast<size_t>(n), 0), stamp(static_cast<size_t>(n), -1);
+    std::vector<int> queue, cycle;
+    int added = 0, bfs = 0;
+    for (int a = 0; a < n; ++a)
+      for (size_t ia = 0; ia < boundary_adj[a].size(); ++ia) {
+        const int b = boundary_adj[a][ia];
+        if (b < a || tried.count(key(a, b))) continue;
+        // Shortest boundary path b -> a that does not use the edge a-b.
+        ++bfs;
+        queue.assign(1, b);
+        stamp[b] = bfs;
+        parent[b] = -1;
+        depth[b] = 0;
+        bool found = false;
+        for (size_t qi = 0; qi < queue.size() && !found && queue.size() < 256; ++qi) {
+          const int u = queue[qi];
+          if (depth[u] + 1 >= max_edges) continue;
+          for (int w : boundary_adj[u]) {
+            if (u == b && w == a) continue;
+            if (w == a) {
+              parent[a] = u;
+              found = true;
+              break;
+            }
+            if (stamp[w] == bfs) continue;
+            stamp[w] = bfs;
+            parent[w] = u;
+            depth[w] = depth[u] + 1;
+            queue.push_back(w);
+          }
+        }
+        if (!found) continue;
+        cycle.clear();
+        for (int u = a; u != -1; u = u == b ? -1 : parent[u]) cycle.push_back(u);
+        for (size_t i = 0; i < cycle.size(); ++i) tried.insert(key(cycle[i], cycle[(i + 1) % cycle.size()]));
+        added += fill_polygon(fr, cycle, mesh_faces);
+      }
+    return added;
+  }
+
+  // Ear-clips the polygon of local vertices `poly` (in image order) into
+  // faces that pass the tests of close_holes; a polygon that is not simple
+  // in the image is left. Returns the faces added.
+  int fill_polygon(const Frame& fr, std::vector<int> poly, std::vector<int>* mesh_faces) {
+    const auto P = [this](int i) -> const Eigen::Vector2d& { return local[i].px_undist; };
+    double area2 = 0;
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const Eigen::Vector2d &p = P(poly[i]), &q = P(poly[(i + 1) % poly.size()]);
+      area2 += p.x() * q.y() - q.x() * p.y();
+    }
+    if (std::abs(area2) < 1e-9) return 0;
+    if (area2 < 0) std::reverse(poly.begin(), poly.end());
+    const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+    };
+    std::vector<std::array<int, 3>> ears;
+    while (poly.size() > 3) {
+      bool clipped = false;
+      for (size_t i = 0; i < poly.size() && !clipped; ++i) {
+        const size_t m = poly.size();
+        const int ip = poly[(i + m - 1) % m], ic = poly[i], in = poly[(i + 1) % m];
+        if (cross(P(ip), P(ic), P(in)) <= 0) continue;  // reflex (or flat) corner
+        bool inside = false;
+        for (size_t j = 0; j < m && !inside; ++j) {
+          const int q = poly[j];
+          if (q == ip || q == ic || q == in) continue;
+          inside = point_in_triangle(P(q), P(ip), P(ic), P(in));
+        }
+        if (inside) continue;
+        ears.push_back({ip, ic, in});
+        poly.erase(poly.begin() + static_cast<std::ptrdiff_t>(i));
+        clipped = true;
+      }
+      if (!clipped) return 0;  // not simple: leave it
+    }
+    ears.push_back({poly[0], poly[1], poly[2]});
+    int added = 0;
+    for (const auto& e : ears) {
+      std::array<Eigen::Vector2d, 3> px;
+      std::array<Eigen::Vector3d, 3> pc;
+      Eigen::Vector3i ids;
+      for (int k = 0; k < 3; ++k) {
+        px[k] = local[e[k]].px_undist;
+        pc[k] = local[e[k]].p_cam;
+        ids[k] = local[e[k]].id;
+      }
+      if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept) continue;
+      if (overlaps_window_surface(px, pc, *mesh_faces, 1)) continue;  // a hole: nothing covers any of it
+      if (!depth_supports(fr, pc)) continue;
+      if (needs_flip(pc)) {
+        std::swap(ids[1], ids[2]);
         std::swap(px[1], px[2]);
         std::swap(pc[1], pc[2]);
       }
-      Face face;
-      for (int k = 0; k < 3; ++k) {
-        const int i = tri[k];
-        if (i < nw) {
-          face.v[k] = local[tri_local[i]].id;
-        } else {
-          NewPoint& np = fresh[i - nw];
-          if (np.vertex < 0) {
-            Vertex v;
-            v.p_world = fr.T_world_camd * np.p_cam;
-            v.p_anchor = fr.T_anchor_world * v.p_world;
-            v.anchor = in.anchor_id;
-            const Eigen::Vector2d px_c = fr.split ? camera.project(seen(fr, fr.T_color_depth * np.p_cam)) : np.px_raw;
-            v.rgb_enhanced = scaled(rgb_at(in.color, px_c), fr.gain_enhanced);
-            v.rgb_raw = scaled(rgb_at(*fr.raw_img, px_c), fr.gain_raw);
-            np.vertex = static_cast<int>(vertices.size());
-            vertices.push_back(v);
-            anchors[in.anchor_id].vertices.push_back(np.vertex);
-          }
-          face.v[k] = np.vertex;
-        }
-      }
-      face.created_seq = face.last_seen_seq = seq;
-      face.in_window = true;
-      for (int k = 0; k < 3; ++k) {
-        const int a = vertices[face.v[k]].anchor;
-        if ((k < 1 || a != vertices[face.v[0]].anchor) && (k < 2 || a != vertices[face.v[1]].anchor))
-          anchors[a].faces.push_back(static_cast<int>(faces.size()));
-      }
-      TexView view;
-      view.seq = seq;
-      if (fr.split) {
-        std::array<Eigen::Vector3d, 3> pt;
-        for (int k = 0; k < 3; ++k) {
-          pt[k] = fr.T_color_depth * pc[k];
-          const Eigen::Vector3d q = seen(fr, pt[k]);
-          px[k] = pt[k].z() > 1e-6 && q.z() > 1e-6 ? camera.project_undistorted(q) : px[k];
-        }
-        view.resolution = view_resolution(pt);
-      } else {
-        view.resolution = view_resolution(pc);
-      }
-      view.score = view.resolution < 0 ? -1 : view.resolution * fr.sharp;
-      view.px = px;
-      window_faces.push_back(static_cast<int>(faces.size()));
-      faces.push_back(face);
-      texture.add_face();
-      texture.record_view(static_cast<int>(faces.size()) - 1, view);
-      ++st->kept;
+      push_face(fr, ids, px, pc);
+      mesh_faces->push_back(static_cast<int>(faces.size()) - 1);
+      bin_face(faces.back(), static_cast<int>(mesh_faces->size()) - 1);
+      ++added;
     }
+    return added;
   }
 
   // Step 5: depth fusion: a window vertex seen again, with a measured depth
@@ -782,7 +996,7 @@ struct MeshMapper::Impl {
     MappingOptions dopt = opt;
     dopt.depth_window_radius_px = std::min(opt.depth_window_radius_px, 1);
     for (LocalVertex& lv : local) {
-      if (!lv.in_image) continue;
+      if (!lv.in_image || lv.made_now) continue;
       Vertex& v = vertices[lv.id];
       if (v.observations >= opt.fuse_observations) continue;
       const Eigen::Vector3d p_row = seen(fr, lv.p_cam);
@@ -835,7 +1049,14 @@ struct MeshMapper::Impl {
 
     // 4. Re-triangulate window vertices with the new points; keep the
     // triangles that use a new point and pass eq. 1-3.
+    const size_t first_new = faces.size();
     add_new_faces(fr, visible_faces, &tri, &st);
+
+    // 4b. Close the small holes between window faces.
+    if (opt.close_holes) {
+      std::vector<int> mesh_faces = visible_faces;
+      st.filled = close_holes(fr, &mesh_faces, first_new);
+    }
 
     // 5. Depth fusion of the window vertices seen again.
     if (opt.fuse_observations > 1) fuse_depth(fr);

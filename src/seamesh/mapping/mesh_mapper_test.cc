@@ -78,7 +78,7 @@ TEST(MeshMapper, SlidingWindowOnAPlaneMakesOneLayerWithoutDuplicates) {
   for (int i = 0; i < 10; ++i) {
     const Pose T = translation(0.025 * i, 0.004 * i, 0);
     const auto st = mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T));
-    EXPECT_EQ(st.triangles, last_triangles + st.kept);
+    EXPECT_EQ(st.triangles, last_triangles + st.kept + st.filled);
     if (i == 0) {
       EXPECT_GT(st.kept, 200);
     }
@@ -178,6 +178,78 @@ TEST(MeshMapper, GapFillingClosesGapsBetweenWindowVertices) {
   EXPECT_GT(cover[true].cells, cover[false].cells * 23 / 20)
       << cover[true].cells << " against " << cover[false].cells << " cells";
   EXPECT_LT(static_cast<double>(cover[true].multi) / cover[true].cells, 0.03);
+}
+
+// Hole closing: a camera that rolls as it moves over a plane makes each
+// frame's Delaunay cut the shared vertices differently, which leaves thin
+// gaps between the faces of different frames; close_holes closes them, in
+// one layer and on the plane.
+TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  std::array<Cover, 2> cover{};
+  std::array<int, 2> filled{};
+  for (bool close : {false, true}) {
+    MappingOptions o;
+    o.close_holes = close;
+    MeshMapper mapper(cam, o);
+    for (int i = 0; i < 12; ++i) {
+      Pose T = translation(0.02 * i, 0.01 * i, 0);
+      T.linear() = Eigen::AngleAxisd(0.06 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      filled[close] += mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T)).filled;
+    }
+    const TexturedMesh m = mapper.build_mesh();
+    for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
+    // Seen by every frame: x in [-0.3, 0.5] at 1 m (y is the helper's band).
+    cover[close] = plane_cover(m, -0.3f, 0.5f);
+  }
+  EXPECT_EQ(filled[false], 0);
+  EXPECT_GT(filled[true], 0);
+  EXPECT_GT(cover[true].cells, cover[false].cells) << cover[true].cells << " against " << cover[false].cells;
+  // The closing faces cover nothing twice (the rolling frames' own faces
+  // overlap a little at their borders, with or without).
+  EXPECT_LE(cover[true].multi, cover[false].multi + cover[true].cells / 200)
+      << cover[true].multi << " of " << cover[true].cells << " cells covered twice; without: " << cover[false].multi
+      << " of " << cover[false].cells;
+}
+
+// A plate 0.2 m in front of a plane: the seabed behind a rock. Holes at
+// the plate's edge are occlusion, not gaps: no closing face joins the plate
+// to the plane behind it.
+TEST(MeshMapper, CloseHolesLeavesOcclusionEdgesOpen) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MappingOptions o;
+  o.gftt_max_points = 2000;  // the plate's corners are weaker (further magnified): sample them too
+  MeshMapper mapper(cam, o);
+  int filled = 0;
+  for (int i = 0; i < 12; ++i) {
+    const Pose T = translation(0.03 * i, 0.005 * i, 0);
+    testutil::PlaneFrame f = render_plane(cam, T, 1.0);
+    const testutil::PlaneFrame plate = render_plane(cam, T, 0.8);
+    for (int v = 0; v < cam.height(); ++v)
+      for (int u = 0; u < cam.width(); ++u) {
+        const Eigen::Vector3d p = T * cam.unproject(Eigen::Vector2d(u, v), plate.depth_m.at<float>(v, u));
+        if (std::abs(p.x() - 0.15) < 0.12 && std::abs(p.y()) < 0.12) {
+          f.depth_m.at<float>(v, u) = plate.depth_m.at<float>(v, u);
+          f.color.at<cv::Vec3b>(v, u) = plate.color.at<cv::Vec3b>(v, u);
+        }
+      }
+    filled += mapper.integrate(input_of(i, f, T)).filled;
+  }
+  const TexturedMesh m = mapper.build_mesh();
+  int on_plate = 0, on_plane = 0, joined = 0;
+  for (const auto& face : m.faces) {
+    int plate_vertices = 0;
+    for (int k = 0; k < 3; ++k) plate_vertices += m.positions[face[k]].z() < 0.9f;
+    on_plate += plate_vertices == 3;
+    on_plane += plate_vertices == 0;
+    joined += plate_vertices == 1 || plate_vertices == 2;
+  }
+  int plate_vertices = 0;
+  for (const auto& p : m.positions) plate_vertices += p.z() < 0.9f;
+  EXPECT_GT(on_plate, 20) << plate_vertices << " vertices on the plate, " << m.positions.size() << " in all";
+  EXPECT_GT(on_plane, 300);
+  EXPECT_GT(filled, 0);
+  EXPECT_EQ(joined, 0) << "faces join the plate to the plane behind it";
 }
 
 // Final faces come back only where the depth confirms them: after the
@@ -739,7 +811,9 @@ TEST(MeshMapper, MergeOfAllFacesMatchesMergeNearTheMovedAnchors) {
     removed[all] = loop.mapper->merge_duplicate_surfaces(all ? std::vector<int>{} : loop.drifted).faces_removed;
   }
   EXPECT_GT(removed[false], 100);
-  EXPECT_EQ(removed[false], removed[true]);
+  // The sheets are ranked by the area-weighted score of the faces looked
+  // at, so the two sets may differ by a few faces at a sheet's border.
+  EXPECT_NEAR(removed[false], removed[true], 0.01 * removed[true]);
 }
 
 // update_poses moves a face in the index of final faces when any of its
