@@ -19,7 +19,7 @@ frames=$(($(wc -l < "$out/map/mapping.csv") - 1))
 [ "$frames" -ge 30 ] || fail "only $frames frames mapped"
 [ "$(wc -l < "$out/map/trajectory.tum")" = "$frames" ] || fail "trajectory.tum should have one pose per mapped frame"
 head -1 "$out/map/mapping.csv" | grep -q ",refine_points,refine_mm,refine_deg," || fail "mapping.csv lacks the refinement columns"
-head -1 "$out/map/mapping.csv" | grep -q ",filled$" || fail "mapping.csv lacks the filled column"
+head -1 "$out/map/mapping.csv" | grep -q ",filled,rejected_sliver$" || fail "mapping.csv lacks the filled and rejected_sliver columns"
 # The refinement was applied (the correction columns are not all zero).
 awk -F, 'NR > 1 && $19 > 0 { n++ } END { exit !(n > 0) }' "$out/map/mapping.csv" || fail "no frame was refined"
 "$SEAMESH" -q eval map "$seq" --poses "$out/map/trajectory.tum" --settings "$root/settings/tum_fr1.yaml" \

@@ -54,6 +54,9 @@ OptionTable<M> make_table() {
          "within 1.5 m unchanged.");
   t.real("Mapping.grazing_d", &M::grazing_d, R::right_open(0, 1), "-",
          "Rejects triangles seen at a grazing angle, where |ray . normal| < d (0.17 is about 80 degrees) (eq. 3).");
+  t.real("Mapping.min_angle_deg", &M::min_angle_deg, R::closed(0, 30), "deg",
+         "Rejects new triangles with an angle under this (slivers: they texture badly, and the thin gaps beside "
+         "them are closed by close_holes with better-shaped faces); 0 keeps them (the paper's eq. 1-3 only).");
   // Sliding window, eq. 4.
   t.integer("Mapping.window_frames", &M::window_frames, R::closed(1, 1000), "frames",
             "Recent frames whose triangles are projected into the new frame (the paper's N).");
@@ -98,6 +101,9 @@ OptionTable<M> make_table() {
          "seabed has no cracks. Holes at occlusion edges or without depth stay open. false: the paper's mesh.");
   t.integer("Mapping.close_holes_max_edges", &M::close_holes_max_edges, R::closed(3, 64), "edges",
             "Longest boundary cycle close_holes fills; raise it for larger holes, at some cost per frame.");
+  t.integer("Mapping.close_holes_every", &M::close_holes_every, R::closed(1, 100), "frames",
+            "close_holes runs on every k-th frame only: a hole stays in view, and in the window, for many frames, so "
+            "a sparser search finds nearly the same holes for a k-th of the cost.");
   // Depth fusion.
   t.integer("Mapping.fuse_observations", &M::fuse_observations, R::closed(1, 1000), "observations",
             "A window vertex seen again, with measured depth within d_min of where it is predicted, moves to the "

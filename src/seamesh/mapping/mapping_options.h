@@ -34,6 +34,7 @@ struct MappingOptions {
   double lv_m = 0.12;
   double lv_rel = 0.08;
   double grazing_d = 0.17;
+  double min_angle_deg = 10.0;
 
   // Sliding window (eq. 4) and occlusion.
   int window_frames = 25;
@@ -55,6 +56,7 @@ struct MappingOptions {
   // Hole closing: cycles of boundary edges of the window mesh in the image.
   bool close_holes = true;
   int close_holes_max_edges = 8;
+  int close_holes_every = 1;
 
   // Depth fusion: observations averaged per vertex (1 = off).
   int fuse_observations = 5;

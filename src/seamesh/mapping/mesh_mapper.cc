@@ -28,15 +28,15 @@ namespace seamesh {
 std::string mapping_csv_header() {
   return "frame,stamp,time_ms,sampled,kept,rejected_2d,rejected_edge_3d,rejected_angle,vertices,triangles,"
          "rejected_depth,rejected_plane,rejected_overlap,new_points,window_vertices,window_triangles,cpu_ms,revisited,"
-         "refine_points,refine_mm,refine_deg,filled";
+         "refine_points,refine_mm,refine_deg,filled,rejected_sliver";
 }
 
 std::string mapping_csv_row(const MappingFrameStats& s) {
-  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{},{},{:.2f},{:.3f},{}", s.frame,
+  return fmt::format("{},{:.6f},{:.3f},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{},{},{:.2f},{:.3f},{},{}", s.frame,
                      s.stamp, s.time_ms, s.sampled, s.kept, s.rejected_2d, s.rejected_edge_3d, s.rejected_angle,
                      s.vertices, s.triangles, s.rejected_depth, s.rejected_plane, s.rejected_overlap, s.new_points,
                      s.window_vertices, s.window_triangles, s.cpu_ms, s.revisited, s.refine_points, s.refine_mm,
-                     s.refine_deg, s.filled);
+                     s.refine_deg, s.filled, s.rejected_sliver);
 }
 
 namespace {
@@ -89,6 +89,19 @@ void check_image(const cv::Mat& m, int type, const PinholeCamera& cam, const cha
 }
 
 bool finite_pose(const Pose& T) { return T.matrix().allFinite(); }
+
+// The smallest angle of a triangle, degrees (0 when degenerate).
+double min_angle_deg(const std::array<Eigen::Vector3d, 3>& p) {
+  double best = 180.0;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d u = p[(k + 1) % 3] - p[k], w = p[(k + 2) % 3] - p[k];
+    const double nu = u.norm(), nw = w.norm();
+    if (nu == 0 || nw == 0) return 0.0;
+    best = std::min(best, std::acos(std::clamp(u.dot(w) / (nu * nw), -1.0, 1.0)) * 180.0 / M_PI);
+  }
+  return best;
+}
+
 
 std::array<uint8_t, 3> rgb_at(const cv::Mat& bgr, const Eigen::Vector2d& px) {
   const int x = std::clamp(static_cast<int>(std::lround(px.x())), 0, bgr.cols - 1);
@@ -158,8 +171,11 @@ struct MeshMapper::Impl {
     Eigen::Vector3d ray;
   };
   std::vector<GridRay> revisit_rays;
-  std::unordered_map<uint64_t, int> edge_count;     // close_holes scratch
-  std::vector<std::vector<int>> boundary_adj;       // close_holes scratch
+  // close_holes scratch.
+  std::vector<uint64_t> edge_keys;
+  std::vector<std::pair<int, int>> boundary_edges;
+  std::vector<int> adj_start, adj, bfs_parent, bfs_depth, bfs_stamp, bfs_queue, bfs_cycle;
+  std::unordered_set<uint64_t> tried;
 
   // One frame as integrate() sees it once its poses are set.
   struct Frame {
@@ -262,7 +278,17 @@ struct MeshMapper::Impl {
   // figures of one against two).
   bool overlaps_window_surface(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& pc,
                                const std::vector<int>& visible_faces, int max_hits = kOverlapHits) const {
-    static const double kW[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
+    static const std::vector<std::array<double, 3>> kW = {
+        {1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
+    return covers_window_surface(px, pc, visible_faces, kW, max_hits);
+  }
+
+  // The same test at the points of barycentric weights `kW`: whether at
+  // least max_hits of them lie on a face of `visible_faces` (in the image
+  // and within d_min of its plane).
+  bool covers_window_surface(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& pc,
+                             const std::vector<int>& visible_faces, const std::vector<std::array<double, 3>>& kW,
+                             int max_hits) const {
     int hits = 0;
     for (const auto& w : kW) {
       const Eigen::Vector2d q = w[0] * px[0] + w[1] * px[1] + w[2] * px[2];
@@ -812,6 +838,10 @@ struct MeshMapper::Impl {
         ++st->rejected_overlap;
         continue;
       }
+      if (opt.min_angle_deg > 0 && min_angle_deg(pc) < opt.min_angle_deg) {
+        ++st->rejected_sliver;
+        continue;
+      }
       add_face(fr, tr, px, pc, t);
       ++st->kept;
     }
@@ -853,7 +883,7 @@ struct MeshMapper::Impl {
   // Step 4b (MappingOptions::close_holes): closes the small holes of the
   // window mesh seen in this frame. The visible window faces and this
   // frame's new ones are one mesh in the image; a cycle of at most
-  // close_holes_max_edges boundary edges (edges of one face), all inside the
+  // close_holes_max_edges boundary edges (with faces on one side only), inside the
   // image, bounds a hole when no face covers its inside: the gaps that open
   // between faces made from different views (the Delaunay of one view does
   // not tile what another view's made). Each such polygon is cut into
@@ -865,70 +895,103 @@ struct MeshMapper::Impl {
       mesh_faces->push_back(static_cast<int>(f));
       bin_face(faces[f], static_cast<int>(mesh_faces->size()) - 1);
     }
-    // Edge use counts, keyed by the two local indices.
-    const auto key = [](int a, int b) {
-      return (static_cast<uint64_t>(std::min(a, b)) << 32) | static_cast<uint32_t>(std::max(a, b));
-    };
-    edge_count.clear();
+    // Each face's edges directed counter-clockwise in the image (the face
+    // on their left). A directed edge a->b whose reverse b->a no face has
+    // is a boundary: the hole side lies left of b->a, so a hole is a
+    // counter-clockwise cycle of such reversed edges (faces that overlap on
+    // one side of an edge do not hide it, as a count of faces per edge
+    // would). Keys: the two local indices, smaller first, then whether the
+    // edge runs from the larger; sorted, an edge's two directions are
+    // neighbours.
+    edge_keys.clear();
     for (int f : *mesh_faces) {
       const Eigen::Vector3i& v = faces[f].v;
-      for (int k = 0; k < 3; ++k) ++edge_count[key(vertices[v[k]].local, vertices[v[(k + 1) % 3]].local)];
-    }
-    // Boundary edges with both ends in the image, as adjacency lists.
-    const int n = static_cast<int>(local.size());
-    boundary_adj.assign(static_cast<size_t>(n), {});
-    for (const auto& [k, count] : edge_count) {
-      if (count != 1) continue;
-      const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
-      if (!local[a].in_image || !local[b].in_image) continue;
-      boundary_adj[a].push_back(b);
-      boundary_adj[b].push_back(a);
-    }
-    const int max_edges = opt.close_holes_max_edges;
-    std::unordered_set<uint64_t> tried;
-    std::vector<int> parent(static_cast<size_t>(n), -1), depth(static_cast<size_t>(n), 0), stamp(static_cast<size_t>(n), -1);
-    std::vector<int> queue, cycle;
-    int added = 0, bfs = 0;
-    for (int a = 0; a < n; ++a)
-      for (size_t ia = 0; ia < boundary_adj[a].size(); ++ia) {
-        const int b = boundary_adj[a][ia];
-        if (b < a || tried.count(key(a, b))) continue;
-        // Shortest boundary path b -> a that does not use the edge a-b.
-        ++bfs;
-        queue.assign(1, b);
-        stamp[b] = bfs;
-        parent[b] = -1;
-        depth[b] = 0;
-        bool found = false;
-        for (size_t qi = 0; qi < queue.size() && !found && queue.size() < 256; ++qi) {
-          const int u = queue[qi];
-          if (depth[u] + 1 >= max_edges) continue;
-          for (int w : boundary_adj[u]) {
-            if (u == b && w == a) continue;
-            if (w == a) {
-              parent[a] = u;
-              found = true;
-              break;
-            }
-            if (stamp[w] == bfs) continue;
-            stamp[w] = bfs;
-            parent[w] = u;
-            depth[w] = depth[u] + 1;
-            queue.push_back(w);
-          }
-        }
-        if (!found) continue;
-        cycle.clear();
-        for (int u = a; u != -1; u = u == b ? -1 : parent[u]) cycle.push_back(u);
-        for (size_t i = 0; i < cycle.size(); ++i) tried.insert(key(cycle[i], cycle[(i + 1) % cycle.size()]));
-        added += fill_polygon(fr, cycle, mesh_faces);
+      int l[3] = {vertices[v[0]].local, vertices[v[1]].local, vertices[v[2]].local};
+      const Eigen::Vector2d &p0 = local[l[0]].px_undist, &p1 = local[l[1]].px_undist, &p2 = local[l[2]].px_undist;
+      const double area2 = (p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x());
+      if (area2 == 0) continue;
+      if (area2 < 0) std::swap(l[1], l[2]);
+      for (int k = 0; k < 3; ++k) {
+        const int a = l[k], b = l[(k + 1) % 3];
+        edge_keys.push_back((static_cast<uint64_t>(std::min(a, b)) << 33) |
+                            (static_cast<uint64_t>(std::max(a, b)) << 1) | (a > b ? 1u : 0u));
       }
+    }
+    std::sort(edge_keys.begin(), edge_keys.end());
+    // The reversed boundary edges with both ends in the image, as directed
+    // adjacency lists (CSR).
+    const int n = static_cast<int>(local.size());
+    boundary_edges.clear();
+    for (size_t i = 0; i < edge_keys.size();) {
+      size_t j = i + 1;
+      while (j < edge_keys.size() && (edge_keys[j] >> 1) == (edge_keys[i] >> 1)) ++j;
+      const bool both = (edge_keys[i] & 1) != (edge_keys[j - 1] & 1);
+      const int lo = static_cast<int>(edge_keys[i] >> 33), hi = static_cast<int>((edge_keys[i] >> 1) & 0xffffffffu);
+      if (!both && local[lo].in_image && local[hi].in_image) {
+        const bool from_hi = edge_keys[i] & 1;  // the face edge runs hi -> lo: the hole edge lo -> hi
+        boundary_edges.push_back(from_hi ? std::pair<int, int>{lo, hi} : std::pair<int, int>{hi, lo});
+      }
+      i = j;
+    }
+    adj_start.assign(static_cast<size_t>(n) + 1, 0);
+    for (const auto& e : boundary_edges) ++adj_start[e.first + 1];
+    for (int i = 0; i < n; ++i) adj_start[i + 1] += adj_start[i];
+    adj.resize(static_cast<size_t>(adj_start[n]));
+    {
+      std::vector<int>& fill = bfs_depth;  // reused as the insertion cursor
+      fill.assign(adj_start.begin(), adj_start.end() - 1);
+      for (const auto& [a, b] : boundary_edges) adj[fill[a]++] = b;
+    }
+    const auto key = [](int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); };
+    const int max_edges = opt.close_holes_max_edges;
+    tried.clear();
+    bfs_parent.assign(static_cast<size_t>(n), -1);
+    bfs_depth.assign(static_cast<size_t>(n), 0);
+    bfs_stamp.assign(static_cast<size_t>(n), -1);
+    std::vector<int>& queue = bfs_queue;
+    std::vector<int>& cycle = bfs_cycle;
+    int added = 0, bfs = 0;
+    for (const auto& [a, b] : boundary_edges) {
+      if (tried.count(key(a, b))) continue;
+      // Shortest directed boundary path b -> a: with a -> b, a cycle.
+      ++bfs;
+      queue.assign(1, b);
+      bfs_stamp[b] = bfs;
+      bfs_parent[b] = -1;
+      bfs_depth[b] = 0;
+      bool found = false;
+      for (size_t qi = 0; qi < queue.size() && !found && queue.size() < 256; ++qi) {
+        const int u = queue[qi];
+        if (bfs_depth[u] + 1 >= max_edges) continue;
+        for (int e = adj_start[u]; e < adj_start[u + 1]; ++e) {
+          const int w = adj[e];
+          if (w == a) {
+            bfs_parent[a] = u;
+            found = true;
+            break;
+          }
+          if (bfs_stamp[w] == bfs) continue;
+          bfs_stamp[w] = bfs;
+          bfs_parent[w] = u;
+          bfs_depth[w] = bfs_depth[u] + 1;
+          queue.push_back(w);
+        }
+      }
+      if (!found) continue;
+      // a, its parent, ..., b is the cycle backwards.
+      cycle.clear();
+      for (int u = a; u != -1; u = u == b ? -1 : bfs_parent[u]) cycle.push_back(u);
+      std::reverse(cycle.begin(), cycle.end());
+      std::rotate(cycle.begin(), cycle.end() - 1, cycle.end());  // a, b, ...
+      for (size_t i = 0; i < cycle.size(); ++i) tried.insert(key(cycle[i], cycle[(i + 1) % cycle.size()]));
+      added += fill_polygon(fr, cycle, mesh_faces);
+    }
     return added;
   }
 
-  // Ear-clips the polygon of local vertices `poly` (in image order) into
-  // faces that pass the tests of close_holes; a polygon that is not simple
-  // in the image is left. Returns the faces added.
+  // Ear-clips the polygon of local vertices `poly` (counter-clockwise in the
+  // image) into faces that pass the tests of close_holes; a polygon that is
+  // clockwise or not simple in the image is left. Returns the faces added.
   int fill_polygon(const Frame& fr, std::vector<int> poly, std::vector<int>* mesh_faces) {
     const auto P = [this](int i) -> const Eigen::Vector2d& { return local[i].px_undist; };
     double area2 = 0;
@@ -936,8 +999,7 @@ struct MeshMapper::Impl {
       const Eigen::Vector2d &p = P(poly[i]), &q = P(poly[(i + 1) % poly.size()]);
       area2 += p.x() * q.y() - q.x() * p.y();
     }
-    if (std::abs(area2) < 1e-9) return 0;
-    if (area2 < 0) std::reverse(poly.begin(), poly.end());
+    if (area2 < 1e-9) return 0;  // clockwise: the outline of faces, not a hole
     const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
       return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
     };
@@ -973,7 +1035,14 @@ struct MeshMapper::Impl {
         ids[k] = local[e[k]].id;
       }
       if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept) continue;
-      if (overlaps_window_surface(px, pc, *mesh_faces, 1)) continue;  // a hole: nothing covers any of it
+      if (opt.min_angle_deg > 0 && min_angle_deg(pc) < opt.min_angle_deg) continue;
+      // A hole: no face covers any of it (tested on a finer pattern than eq. 4's).
+      static const std::vector<std::array<double, 3>> kHoleW = {
+          {2 / 6.0, 2 / 6.0, 2 / 6.0}, {4 / 6.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 4 / 6.0, 1 / 6.0},
+          {1 / 6.0, 1 / 6.0, 4 / 6.0}, {3 / 6.0, 2 / 6.0, 1 / 6.0}, {3 / 6.0, 1 / 6.0, 2 / 6.0},
+          {2 / 6.0, 3 / 6.0, 1 / 6.0}, {1 / 6.0, 3 / 6.0, 2 / 6.0}, {2 / 6.0, 1 / 6.0, 3 / 6.0},
+          {1 / 6.0, 2 / 6.0, 3 / 6.0}};
+      if (covers_window_surface(px, pc, *mesh_faces, kHoleW, 1)) continue;
       if (!depth_supports(fr, pc)) continue;
       if (needs_flip(pc)) {
         std::swap(ids[1], ids[2]);
@@ -1053,7 +1122,7 @@ struct MeshMapper::Impl {
     add_new_faces(fr, visible_faces, &tri, &st);
 
     // 4b. Close the small holes between window faces.
-    if (opt.close_holes) {
+    if (opt.close_holes && fr.seq % opt.close_holes_every == 0) {
       std::vector<int> mesh_faces = visible_faces;
       st.filled = close_holes(fr, &mesh_faces, first_new);
     }

@@ -199,6 +199,15 @@ TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
     }
     const TexturedMesh m = mapper.build_mesh();
     for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
+    // No slivers (Mapping.min_angle_deg), the closing faces included.
+    int slivers = 0;
+    for (const auto& f : m.faces)
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3f u = m.positions[f[(k + 1) % 3]] - m.positions[f[k]];
+        const Eigen::Vector3f w = m.positions[f[(k + 2) % 3]] - m.positions[f[k]];
+        if (std::acos(u.normalized().dot(w.normalized())) * 180.0 / M_PI < o.min_angle_deg - 0.01) ++slivers;
+      }
+    EXPECT_EQ(slivers, 0);
     // Seen by every frame: x in [-0.3, 0.5] at 1 m (y is the helper's band).
     cover[close] = plane_cover(m, -0.3f, 0.5f);
   }
