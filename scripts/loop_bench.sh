@@ -31,7 +31,8 @@
 # For the survey it also prints the mesh target: `seamesh eval map` median
 # depth error at the revisited frames against the frames not revisited
 # (their ratio must be at most 1.2), from eval map's per-view figures
-# (`--frames LIST` when eval map has it, else every --eval-every-th frame).
+# (`--render-frames LIST`, or the older `--frames LIST`, when eval map has
+# it, else every --eval-every-th frame).
 # Ends with a summary table. Run on an otherwise idle machine.
 set -euo pipefail
 source "$(dirname "$0")/bench_args.sh"
@@ -76,8 +77,11 @@ else
   modes="none"
   echo "note: this seamesh has no Tracking.loop_closing key (loop closer not merged): one run per case, without loop closing" >&2
 fi
-# Whether eval map takes --frames LIST (per-frame evaluation).
-if "$seamesh" eval map --help 2>&1 | grep -q -- "--frames"; then eval_frames=1; else
+# Whether eval map takes --render-frames LIST (per-frame evaluation; older
+# builds named it --frames).
+frames_opt=--render-frames
+"$seamesh" eval map --help 2>&1 | grep -q -- "--render-frames" || frames_opt=--frames
+if "$seamesh" eval map --help 2>&1 | grep -q -- "$frames_opt"; then eval_frames=1; else
   eval_frames=0
   echo "note: this seamesh's eval map has no --frames option: the mesh figures use every ${eval_every}th frame's per-view figures" >&2
 fi
@@ -242,7 +246,7 @@ step = max(1, len(others) // max(1, len(rev_l)))
 print(",".join(str(f) for f in sorted(rev_l + others[::step])))
 PY
 )
-    sel=(--frames "$list")
+    sel=("$frames_opt" "$list")
   fi
   local mesh="$out/mesh.obj"
   [ -f "$mesh" ] || mesh="$out/mesh.ply"

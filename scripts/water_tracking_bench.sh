@@ -44,7 +44,7 @@ echo "work folder: $work"
 # One run: prints "family type seed method ate tracked frames".
 one() {
   local fam=$1 type=$2 seed=$3 method=$4 deg="$work/deg_${1}_${2}_s${3}" out="$work/run_${1}_${2}_s${3}_${4}"
-  "$seamesh" -q run "$deg" --settings "$settings" --out "$out" --enhance "$method" > "$out.log" 2>&1 ||
+  "$seamesh" -q run "$deg" --settings "$settings" --out "$out" --overwrite --enhance "$method" > "$out.log" 2>&1 ||
     { echo "$fam $type $seed $method FAILED"; return; }
   local ate tracked frames
   ate=$(tr -d ' \n' < "$out/summary.json" | sed -n 's/.*"ate":{[^}]*"rmse":\([0-9.eE+-]*\).*/\1/p')
@@ -59,7 +59,7 @@ for fam in $families; do
   for type in $types; do
     for seed in $seeds; do
       "$seamesh" -q degrade "$data" --water "$type" --model "$fam" --range-scale "$scale" --seed "$seed" \
-        --out "$work/deg_${fam}_${type}_s${seed}" > /dev/null
+        --out "$work/deg_${fam}_${type}_s${seed}" --overwrite > /dev/null
       n=0
       for m in $methods; do
         one "$fam" "$type" "$seed" "$m" >> "$results" &

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "dataset_args.h"
 #include "run_common.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/timer.h"
@@ -19,7 +20,8 @@ namespace {
 
 struct DemoArgs {
   std::string out = "seamesh_demo";
-  int frames = 300;
+  std::string frames = "0:300";
+  bool overwrite = false;
   std::string water = "9";
   uint64_t seed = 1;
   std::string enhance = "physical";
@@ -30,7 +32,12 @@ const Registrar kRegistrar(10, [](CLI::App& app) {
   CLI::App* demo = app.add_subcommand(
       "demo", "Generate a synthetic underwater dive and map it with and without enhancement (no download needed)");
   demo->add_option("--out", a->out, "Output folder")->capture_default_str();
-  demo->add_option("--frames", a->frames, "Frames of the synthetic sequence")->capture_default_str()->check(CLI::Range(30, 100000));
+  demo->add_flag("--overwrite", a->overwrite, "Clear a non-empty --out first (without it, one is refused)");
+  demo->add_option("--frames", a->frames,
+                   "Frame range A:B mapped (B exclusive); the synthetic dive has B frames (30 to 100000); a "
+                   "single number N is 0:N")
+      ->type_name("A:B")
+      ->capture_default_str();
   demo->add_option("--water", a->water, "Jerlov water type of the degradation (I IA IB II III 1 3 5 7 9)")->capture_default_str();
   demo->add_option("--seed", a->seed, "Random seed of the scene, path and noise")->capture_default_str();
   demo->add_option("--enhance", a->enhance, "Enhancement compared against none")->capture_default_str();
@@ -38,12 +45,26 @@ const Registrar kRegistrar(10, [](CLI::App& app) {
     Stopwatch total;
     const fs::path out(a->out);
     const std::string data_dir = (out / fmt::format("dive_water{}", a->water)).string();
+    check_out_folder(a->out, a->overwrite);
+    // --frames: the range mapped, its end the length of the dive.
+    const std::string range = a->frames.find(':') == std::string::npos ? "0:" + a->frames : a->frames;
+    Settings frames_only;
+    apply_frame_range(frames_only, range);
+    if (!frames_only.has("Pipeline.last_frame"))
+      throw Error(fmt::format("demo --frames '{}': give the end B (the dive's length)", a->frames));
+    const int dive_frames = std::stoi(frames_only.get_string("Pipeline.last_frame"));
+    if (dive_frames < 30 || dive_frames > 100000)
+      throw Error(fmt::format("demo --frames '{}': the dive needs 30 to 100000 frames, not {}", a->frames, dive_frames));
+    const std::string first_frame = frames_only.has("Pipeline.first_frame") ? frames_only.get_string("Pipeline.first_frame") : "0";
+    if (std::stoi(first_frame) >= dive_frames)
+      throw Error(fmt::format("demo --frames '{}': the range holds no frame", a->frames));
 
     SynthOptions so;
-    so.frames = a->frames;
+    so.frames = dive_frames;
     so.seed = a->seed;
     so.water = a->water;
     so.check();
+    prepare_out_folder(a->out, a->overwrite);
     std::cout << fmt::format("seamesh demo: 1/3 generating a {}-frame synthetic dive in Jerlov water type {} -> {}\n",
                              so.frames, so.water, data_dir);
     Stopwatch sw;
@@ -53,11 +74,13 @@ const Registrar kRegistrar(10, [](CLI::App& app) {
     std::cout << "seamesh demo: 2/3 mapping without enhancement\n";
     Settings s_raw = load_run_settings("", data_dir);
     s_raw.set("Enhance.method", "none");
+    s_raw.set("Pipeline.first_frame", first_frame);
     const RunSummary raw = run_dataset(data_dir, s_raw, (out / "none").string());
 
     std::cout << fmt::format("seamesh demo: 3/3 mapping with '{}' enhancement\n", a->enhance);
     Settings s_enh = load_run_settings("", data_dir);
     s_enh.set("Enhance.method", a->enhance);
+    s_enh.set("Pipeline.first_frame", first_frame);
     std::vector<AteRow> compare;
     if (auto row = ate_row(raw)) compare.push_back(*row);
     const RunSummary enh = run_dataset(data_dir, s_enh, (out / a->enhance).string(), compare);

@@ -32,8 +32,18 @@ void print_stats(const std::string& title, const ErrorStats& s) {
 }
 
 struct TrajArgs {
-  std::string est, ref, format = "auto", json;
+  std::string est, ref, format = "auto", format_old, json;
   double max_dt = 0.01;
+  // The trajectory format: --traj-format, or the deprecated --format (which
+  // names the dataset layout in the commands that read a dataset).
+  TrajectoryFormat trajectory_format() const {
+    if (!format_old.empty()) {
+      spdlog::warn("eval: --format is deprecated here: use --traj-format {} (--format is the dataset layout "
+                   "elsewhere)", format_old);
+      return parse_trajectory_format(format_old);
+    }
+    return parse_trajectory_format(format);
+  }
 };
 
 // compute_ate / compute_rpe see poses, not files: name both files in their
@@ -50,7 +60,8 @@ auto naming_files(const char* what, const TrajArgs& a, F&& f) {
 void add_common(CLI::App* c, TrajArgs& a) {
   c->add_option("EST", a.est, "Estimated trajectory (TUM, KITTI or EuRoC CSV)")->required()->check(CLI::ExistingFile);
   c->add_option("GT", a.ref, "Reference trajectory")->required()->check(CLI::ExistingFile);
-  c->add_option("--format", a.format, "Trajectory format: auto, tum, kitti, euroc")->capture_default_str();
+  c->add_option("--traj-format", a.format, "Trajectory format: auto, tum, kitti, euroc")->capture_default_str();
+  c->add_option("--format", a.format_old, "Deprecated: --traj-format");
   c->add_option("--max-dt", a.max_dt, "Maximum stamp difference for association, s")->capture_default_str();
   c->add_option("--json", a.json, "Also write the figures to this JSON file");
 }
@@ -66,7 +77,7 @@ const Registrar kRegistrar(20, [](CLI::App& app) {
   ate->add_option("--align", *align, "Alignment: se3, sim3 or none")->capture_default_str();
   ate->add_option("--save-aligned", *save_aligned, "Write the aligned estimate (TUM) here");
   ate->callback([ate_args, align, save_aligned] {
-    const auto fmt_ = parse_trajectory_format(ate_args->format);
+    const auto fmt_ = ate_args->trajectory_format();
     const Trajectory est = read_trajectory(ate_args->est, fmt_);
     const Trajectory ref = read_trajectory(ate_args->ref, fmt_);
     AteOptions o;
@@ -100,7 +111,7 @@ const Registrar kRegistrar(20, [](CLI::App& app) {
   rpe->add_option("--delta-unit", rpe_opts->delta_unit, "frames or m")->capture_default_str();
   rpe->add_flag("--all-pairs", rpe_opts->all_pairs, "Use every pair delta apart");
   rpe->callback([rpe_args, rpe_opts] {
-    const auto fmt_ = parse_trajectory_format(rpe_args->format);
+    const auto fmt_ = rpe_args->trajectory_format();
     const Trajectory est = read_trajectory(rpe_args->est, fmt_);
     const Trajectory ref = read_trajectory(rpe_args->ref, fmt_);
     RpeOptions o = *rpe_opts;

@@ -7,6 +7,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "command.h"
+#include "dataset_args.h"
 #include "run_common.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
@@ -24,8 +25,8 @@ namespace seamesh::cli {
 namespace {
 
 struct DepthArgs {
-  std::string dataset, settings, frames, json, enhance;
-  std::vector<std::string> overrides;
+  DatasetArgs d;  // DATASET and the shared dataset options
+  std::string json, enhance;
   int every = 1, threads = 0;
 };
 
@@ -34,11 +35,9 @@ const Registrar kRegistrar(21, [](CLI::App& app) {
   auto a = std::make_shared<DepthArgs>();
   CLI::App* c = eval->add_subcommand(
       "depth", "Stereo depth against the dataset's true depth: pixels off by > 1 px disparity and > 5 % of depth");
-  c->add_option("DATASET", a->dataset, "A stereo dataset with depth (seamesh synth --stereo, or stereo with depth/)")
+  c->add_option("DATASET", a->d.dataset, "A stereo dataset with depth (seamesh synth --stereo, or stereo with depth/)")
       ->required();
-  c->add_option("--settings", a->settings, "Settings file (Camera.*, Camera.bf, StereoDepth.*); default DATASET/settings.yaml");
-  c->add_option("--set", a->overrides, "Override a setting: KEY=VALUE (repeatable)");
-  c->add_option("--frames", a->frames, "Frame range A:B (B exclusive)");
+  add_dataset_options(c, a->d, kOptSettings | kOptSet | kOptFormat | kOptFrames);
   c->add_option("--every", a->every, "Evaluate every K-th frame")->check(CLI::PositiveNumber)->capture_default_str();
   c->add_option("--enhance", a->enhance,
                 "Enhance both images first with this depth-free method (classic, none, onnx:FILE), one enhancer per "
@@ -46,13 +45,11 @@ const Registrar kRegistrar(21, [](CLI::App& app) {
   c->add_option("--threads", a->threads, "OpenCV threads for the matcher (0 = OpenCV's default)")->capture_default_str();
   c->add_option("--json", a->json, "Also write the figures to this JSON file");
   c->callback([a] {
-    Settings s = load_run_settings(a->settings, a->dataset);
-    for (const auto& kv : a->overrides) apply_set_override(s, kv);
+    Settings s = dataset_settings(a->d);
     s.set("StereoDepth.enable", "on");
-    if (!a->frames.empty()) apply_frame_range(s, a->frames);
-    const auto ds = open_dataset(a->dataset, read_dataset_options(s));
+    const auto ds = open_dataset(a->d.dataset, read_dataset_options(s));
     if (!ds->has_right() || !ds->has_depth())
-      throw Error(fmt::format("eval depth: dataset '{}' ({} layout) needs right images and true depth", a->dataset,
+      throw Error(fmt::format("eval depth: dataset '{}' ({} layout) needs right images and true depth", a->d.dataset,
                               ds->format()));
     const PinholeCamera cam = read_camera(s);
     const auto stereo = make_stereo_stage(*ds, cam, s);
@@ -83,9 +80,9 @@ const Registrar kRegistrar(21, [](CLI::App& app) {
       ms.push_back(sw.elapsed_ms());
       acc.add(r.depth_m, f.depth_m);
     }
-    if (ms.empty()) throw Error(fmt::format("eval depth: frame range [{}, {}) of '{}' holds no frame", first, last, a->dataset));
+    if (ms.empty()) throw Error(fmt::format("eval depth: frame range [{}, {}) of '{}' holds no frame", first, last, a->d.dataset));
     const DepthErrorStats st = acc.stats();
-    std::cout << fmt::format("eval depth: {} frames of {} ({}), bf {:.3f} px m\n", ms.size(), a->dataset,
+    std::cout << fmt::format("eval depth: {} frames of {} ({}), bf {:.3f} px m\n", ms.size(), a->d.dataset,
                              a->enhance.empty() ? "pair as loaded" : "enhanced: " + a->enhance, stereo->bf());
     std::cout << fmt::format("  density          {:.1f} % of the pixels with true depth have an estimate\n",
                              100 * st.density);
@@ -96,7 +93,7 @@ const Registrar kRegistrar(21, [](CLI::App& app) {
     std::cout << fmt::format("  stereo depth     {:.2f} ms median per frame ({} OpenCV threads)\n", median(ms),
                              cv::getNumThreads());
     if (!a->json.empty()) {
-      nlohmann::json j = {{"dataset", a->dataset},        {"frames", ms.size()},
+      nlohmann::json j = {{"dataset", a->d.dataset},        {"frames", ms.size()},
                           {"density", st.density},        {"bad_1px", st.bad_1px},
                           {"bad_5pct", st.bad_5pct},      {"median_abs_m", st.median_abs_m},
                           {"median_disp_px", st.median_disp_px}, {"median_ms", median(ms)},

@@ -8,14 +8,19 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "dataset_args.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
+#include "seamesh/pipeline/progress.h"
+#include "seamesh/pipeline/provenance_json.h"
 #include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/stats.h"
+#include "seamesh/core/timer.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/map_eval.h"
@@ -30,24 +35,22 @@ namespace seamesh::cli {
 namespace {
 
 struct MapArgs {
-  std::string dataset, poses, settings, out, enhance, format, json, mesh, frames;
-  std::vector<std::string> overrides;
+  DatasetArgs d;  // DATASET and the shared dataset options
+  std::string poses, json, mesh, render_frames;
   int every = 5;
-  int save_every = 0;
+  int save_every_frames = 0, save_every_old = 0;
   bool holdout = false;
   bool depth_time = false;
   double depth_delay_s = 0.0;
 };
 
-void add_common(CLI::App* c, MapArgs& a) {
-  c->add_option("DATASET", a.dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder)")->required();
+void add_common(CLI::App* c, MapArgs& a, const DatasetOptionText& out_text) {
+  c->add_option("DATASET", a.d.dataset, "Dataset folder (TUM, ICL-NUIM, FLSea or plain folder)")->required();
   c->add_option("--poses", a.poses, "Camera poses T_world_cam (TUM, KITTI or EuRoC file)")
       ->required()
       ->check(CLI::ExistingFile);
-  c->add_option("--settings", a.settings, "Settings file (Camera.*, Mapping.*, Enhance.*, DepthMapFactor)");
-  c->add_option("--enhance", a.enhance, "Enhance the images first: physical, classic, none or onnx:FILE");
-  c->add_option("--format", a.format, "Dataset layout: auto, tum, icl, flsea, folder");
-  c->add_option("--set", a.overrides, "Override a setting: KEY=VALUE (repeatable)");
+  // --enhance: without it the images are mapped as they are, whatever Enhance.method says.
+  add_dataset_options(c, a.d, kOptAll, out_text);
   c->add_flag("--depth-time", a.depth_time,
               "Back-project depth with the pose at the depth image's own stamp (colour: the colour stamp's)");
   c->add_option("--depth-delay", a.depth_delay_s,
@@ -70,31 +73,31 @@ struct Setup {
   MappingOptions mapping;
   std::unique_ptr<Enhancer> enhancer;
   Trajectory poses;
+  size_t first = 0, last = 0;  // the frame range, [first, last)
 };
 
 // `command`: "map" or "eval map", for the messages.
 Setup prepare(const MapArgs& a, const std::string& command) {
   Setup s;
-  s.settings = a.settings.empty() ? Settings() : Settings::load(a.settings);
-  for (const auto& kv : a.overrides) apply_set_override(s.settings, kv);
-  if (!a.format.empty()) s.settings.set("Dataset.format", a.format);
-  s.dataset = open_dataset(a.dataset, read_dataset_options(s.settings));
+  s.settings = dataset_settings(a.d);
+  s.dataset = open_dataset(a.d.dataset, read_dataset_options(s.settings));
+  std::tie(s.first, s.last) = frame_range(s.settings, s.dataset->size(), command, a.d.dataset);
   if (!s.dataset->has_depth())
     throw Error(fmt::format("dataset '{}' ({} layout) is a stereo pair without depth: `seamesh map` reads depth "
                             "from the dataset; `seamesh run` computes it from the pair",
-                            a.dataset, s.dataset->format()));
+                            a.d.dataset, s.dataset->format()));
   if (has_camera(s.settings)) {
     s.camera = read_camera(s.settings);
   } else if (auto cam = s.dataset->default_camera()) {
     s.camera = *cam;
   } else {
     throw SettingsError(fmt::format("no camera: give --settings with Camera.fx/fy/cx/cy/width/height ({} has no "
-                                    "published camera)", a.dataset));
+                                    "published camera)", a.d.dataset));
   }
   s.mapping = read_mapping_options(s.settings);
-  if (!a.enhance.empty() && a.enhance != "none") {
+  if (!a.d.enhance.empty() && a.d.enhance != "none") {
     EnhanceOptions eo = read_enhance_options(s.settings);
-    eo.method = a.enhance;
+    eo.method = a.d.enhance;
     s.enhancer = make_enhancer(eo);
     spdlog::info("enhancement: {}", s.enhancer->name());
   }
@@ -106,20 +109,24 @@ Setup prepare(const MapArgs& a, const std::string& command) {
   return s;
 }
 
-OfflineMapResult run_mapping(Setup& s, const OfflineMapOptions& base) {
+OfflineMapResult run_mapping(Setup& s, const OfflineMapOptions& base, const std::string& command) {
   OfflineMapOptions run = base;
+  run.first = s.first;
+  run.last = s.last;
   if (s.enhancer) {
     Enhancer* e = s.enhancer.get();
     run.enhance = [e](const RgbdFrame& f) { return e->enhance(f.color, f.depth_m); };
   }
-  const size_t n = s.dataset->size();
+  const size_t first = s.first;
   const auto user = base.on_frame;
-  run.on_frame = [n, user](const OfflineMapResult& r) {
+  Progress progress(command, s.last - s.first);
+  run.on_frame = [first, user, &progress](const OfflineMapResult& r) {
     const MappingFrameStats& st = r.stats.back();
-    if ((st.frame + 1) % 100 == 0) spdlog::info("frame {}/{}: {} vertices, {} triangles", st.frame + 1, n, st.vertices, st.triangles);
+    progress.update(st.frame + 1 - first, fmt::format("mesh {} vertices, {} triangles", st.vertices, st.triangles));
     if (user) user(r);
   };
   OfflineMapResult r = map_with_poses(*s.dataset, s.camera, s.mapping, PoseLookup(s.poses), run);
+  progress.finish();
   if (r.skipped_no_pose > 0)
     spdlog::warn("{} frames skipped: no pose within {} s", r.skipped_no_pose, run.max_pose_dt_s);
   if (r.stats.empty()) throw Error("no frame of the dataset has a pose within 0.02 s: check the trajectory's stamps");
@@ -142,35 +149,67 @@ double median_ms(const std::vector<MappingFrameStats>& st) {
   return median(t);
 }
 
+// summary.json of `seamesh map`: run's provenance block and the counts that
+// apply to mapping alone.
+void write_map_summary(const std::string& path, const MapArgs& a, const Setup& s, const OfflineMapResult& r,
+                       const MapOutputPaths& p, double wall_s) {
+  nlohmann::json j;
+  j["command"] = "map";
+  j["provenance"] = provenance_json(s.settings.source());
+  j["frame_range"] = {{"first", s.first}, {"last", s.last}};
+  j["dataset"] = s.dataset->root();
+  j["format"] = s.dataset->format();
+  j["poses"] = a.poses;
+  j["enhance"] = s.enhancer ? s.enhancer->name() : "none";
+  j["camera"] = {{"width", s.camera.width()}, {"height", s.camera.height()}, {"fx", s.camera.fx()},
+                 {"fy", s.camera.fy()},       {"cx", s.camera.cx()},         {"cy", s.camera.cy()}};
+  j["frames"] = s.last - s.first;
+  j["mapped"] = r.stats.size();
+  j["skipped_no_pose"] = r.skipped_no_pose;
+  j["mesh"] = {{"vertices", p.vertices}, {"triangles", p.triangles}, {"atlas_pages", p.pages}};
+  j["median_ms"] = {{"map", median_ms(r.stats)}};
+  j["wall_s"] = wall_s;
+  write_file_atomic(path, j.dump(2) + "\n");
+}
+
 const Registrar kRegistrar(40, [](CLI::App& app) {
   // ---- seamesh map
   auto a = std::make_shared<MapArgs>();
   CLI::App* map = app.add_subcommand("map", "Build the textured mesh map of a dataset from given poses");
-  add_common(map, *a);
-  map->add_option("--out", a->out, "Output folder")->required();
-  map->add_option("--save-every", a->save_every,
+  add_common(map, *a, DatasetOptionText{});
+  map->add_option("--save-every-frames", a->save_every_frames,
                   "Also write the map every K mapped frames (atomic files: an interrupted run leaves a valid map)");
+  map->add_option("--save-every", a->save_every_old, "Deprecated: --save-every-frames (run's --save-every counts keyframes)");
   map->callback([a] {
+    check_out_folder(a->d.out, a->d.overwrite, a->d.dataset);
+    if (a->save_every_old > 0) {
+      spdlog::warn("map: --save-every is deprecated (it counts mapped frames, run's counts keyframes); use "
+                   "--save-every-frames {}", a->save_every_old);
+      if (a->save_every_frames <= 0) a->save_every_frames = a->save_every_old;
+    }
+    Stopwatch wall;
     Setup s = prepare(*a, "map");
-    ensure_directory(a->out);
+    check_all_settings(Settings(s.settings));
+    const std::string out = a->d.out;
+    prepare_out_folder(out, a->d.overwrite, a->d.dataset);
     OfflineMapOptions run = offline_options(*a);
-    if (a->save_every > 0) {
-      const int k = a->save_every;
-      const std::string out = a->out;
+    if (a->save_every_frames > 0) {
+      const int k = a->save_every_frames;
       run.on_frame = [k, out](const OfflineMapResult& r) {
         if (r.stats.size() % static_cast<size_t>(k) == 0) write_map_folder(out, r);
       };
     }
-    const OfflineMapResult r = run_mapping(s, run);
-    const MapOutputPaths p = write_map_folder(a->out, r);
-    s.settings.write_effective((fs::path(a->out) / "settings.yaml").string());
+    const OfflineMapResult r = run_mapping(s, run, "map");
+    const MapOutputPaths p = write_map_folder(out, r);
+    s.settings.write_effective((fs::path(out) / "settings.yaml").string());
+    write_map_summary((fs::path(out) / "summary.json").string(), *a, s, r, p, wall.elapsed_ms() / 1000.0);
     // Every file written, the OBJ's material and atlas pages included.
     std::vector<std::string> written = {p.ply};
     written.insert(written.end(), p.obj_files.begin(), p.obj_files.end());
     written.push_back(p.glb);
     if (!p.glb_raw.empty()) written.push_back(p.glb_raw);
-    for (const char* f : {"mapping.csv", "trajectory.tum", "settings.yaml"})
-      written.push_back((fs::path(a->out) / f).string());
+    for (const char* f : {"mapping.csv", "trajectory.tum", "settings.yaml", "summary.json"})
+      written.push_back((fs::path(out) / f).string());
     std::string list;
     for (const auto& f : written) list += fmt::format("{}{}\n", list.empty() ? "  wrote            " : "                   ", f);
     std::cout << fmt::format(
@@ -183,33 +222,46 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   auto e = std::make_shared<MapArgs>();
   CLI::App* ev = eval_subcommand(app)->add_subcommand(
       "map", "Map size (mesh vs point cloud vs 1 cm voxels) and fidelity (render at every k-th frame vs real)");
-  add_common(ev, *e);
+  DatasetOptionText ev_out;
+  ev_out.out = "Also write the map outputs here";
+  ev_out.out_required = false;
+  add_common(ev, *e, ev_out);
   CLI::Option* every =
       ev->add_option("--every", e->every, "Render at every k-th frame")->capture_default_str()->check(CLI::PositiveNumber);
-  ev->add_option("--frames", e->frames,
+  ev->add_option("--render-frames", e->render_frames,
                  "Render at these frames instead (dataset indices, comma-separated indices and inclusive ranges, "
-                 "e.g. 0-99,400-450)")
+                 "e.g. 0-99,400-450; a --frames value without ':' is read as this, deprecated)")
       ->excludes(every);
   ev->add_flag("--holdout", e->holdout, "Do not map the rendered frames (fidelity on unseen views)");
-  ev->add_option("--out", e->out, "Also write the map outputs here");
   ev->add_option("--json", e->json, "Write the figures to this JSON file");
   ev->add_option("--mesh", e->mesh,
                  "Evaluate this saved mesh (mesh.obj, or mesh.ply for vertex colours) of an output folder instead of "
                  "mapping; --poses are then the poses it was built with (e.g. the folder's trajectory.tum)")
       ->check(CLI::ExistingFile);
-  ev->callback([e] {
+  ev->callback([e, every] {
+    // The old --frames LIST (rendered frames) is told from the range A:B by its missing ':'.
+    if (!e->d.frames.empty() && e->d.frames.find(':') == std::string::npos) {
+      if (!e->render_frames.empty()) throw Error("eval map: --frames without ':' is the old --render-frames; give one");
+      spdlog::warn("eval map: --frames {} (a frame list) is deprecated: use --render-frames {} (--frames A:B is the "
+                   "range mapped, as in every command)", e->d.frames, e->d.frames);
+      e->render_frames = e->d.frames;
+      e->d.frames.clear();
+    }
+    if (!e->render_frames.empty() && every->count() > 0)
+      throw Error("eval map: --render-frames and --every exclude each other");
+    check_out_folder(e->d.out, e->d.overwrite, e->d.dataset);
     Setup s = prepare(*e, "eval map");
     OfflineMapOptions run = offline_options(*e);
     const int k = e->every;
     if (e->holdout && !e->mesh.empty())
       throw Error("--holdout maps without the rendered frames: it cannot be used with --mesh (a mesh already made)");
-    if (!e->mesh.empty() && !e->out.empty()) throw Error("--out writes a new map: it cannot be used with --mesh");
-    // The rendered frames: --frames, else every k-th.
+    if (!e->mesh.empty() && !e->d.out.empty()) throw Error("--out writes a new map: it cannot be used with --mesh");
+    // The rendered frames: --render-frames, else every k-th of the range.
     std::vector<char> rendered(s.dataset->size(), 0);
-    if (!e->frames.empty()) {
-      for (size_t i : parse_frame_list(e->frames, s.dataset->size())) rendered[i] = 1;
+    if (!e->render_frames.empty()) {
+      for (size_t i : parse_frame_list(e->render_frames, s.dataset->size())) rendered[i] = 1;
     } else {
-      for (size_t i = 0; i < rendered.size(); i += static_cast<size_t>(k)) rendered[i] = 1;
+      for (size_t i = s.first; i < s.last; i += static_cast<size_t>(k)) rendered[i] = 1;
     }
     if (e->holdout) run.use_frame = [&rendered](size_t i) { return i >= rendered.size() || !rendered[i]; };
     const PoseLookup lookup(s.poses);
@@ -218,7 +270,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     std::vector<size_t> cloud_frames;
     std::vector<Pose> cloud_poses;
     if (e->mesh.empty()) {
-      r = run_mapping(s, run);
+      r = run_mapping(s, run, "eval map");
       mesh = r.mapper->build_mesh(r.mapper->has_texture(TextureSource::kEnhanced) ? TextureSource::kEnhanced
                                                                                  : TextureSource::kRaw);
       cloud_frames = r.frames;
@@ -228,7 +280,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
       spdlog::info("{}: {} vertices, {} triangles, {} atlas pages", e->mesh, mesh.num_vertices(), mesh.num_faces(),
                    mesh.pages.size());
       // The point cloud of the same frames: every frame with a pose.
-      for (size_t i = 0; i < s.dataset->size(); ++i)
+      for (size_t i = s.first; i < s.last; ++i)
         if (const auto T = lookup.at(s.dataset->stamp_s(i), run.max_pose_dt_s)) {
           cloud_frames.push_back(i);
           cloud_poses.push_back(*T);
@@ -271,13 +323,16 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     else
       std::cout << fmt::format("seamesh eval map: {} (saved mesh), rendered at the poses of {}\n", e->mesh, e->poses);
     std::cout << format_map_eval(size, fid);
-    if (!e->out.empty()) write_map_folder(e->out, r);
+    if (!e->d.out.empty()) {
+      prepare_out_folder(e->d.out, e->d.overwrite, e->d.dataset);
+      write_map_folder(e->d.out, r);
+    }
     if (!e->json.empty()) {
       nlohmann::json j;
       j["frames_mapped"] = e->mesh.empty() ? r.stats.size() : cloud_frames.size();
       if (!e->mesh.empty()) j["mesh"] = e->mesh;
       j["holdout"] = e->holdout;
-      if (!e->frames.empty()) j["frames"] = e->frames;
+      if (!e->render_frames.empty()) j["frames"] = e->render_frames;
       else j["every"] = k;
       j["median_map_ms"] = median_ms(r.stats);
       j["size"] = {{"mesh_vertices", size.mesh_vertices},     {"mesh_triangles", size.mesh_triangles},

@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "dataset_args.h"
 #include "run_common.h"
 #include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/core/camera_settings.h"
@@ -20,27 +21,22 @@ namespace seamesh::cli {
 namespace {
 
 struct RunArgs {
-  std::string dataset, settings, out, enhance, frames, format, on_bad_frame;
+  DatasetArgs d;  // DATASET and the shared dataset options
+  std::string on_bad_frame;
   std::string rgb_topic, depth_topic, camera_info_topic, gt_topic;
   bool realtime = false;
   int save_every = -1;
   double rate = 0;
   int drop_every = -1;
-  std::vector<std::string> overrides;
 };
 
 const Registrar kRegistrar(50, [](CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Run the whole system (enhance, track, mesh) on an RGB-D dataset");
-  run->add_option("DATASET", a->dataset,
+  run->add_option("DATASET", a->d.dataset,
                   "Dataset folder (TUM, ICL-NUIM, FLSea, plain folder, or stereo: EuRoC, left/ + right/), or a ROS 1 bag file")
       ->required();
-  run->add_option("--settings", a->settings,
-                  "Settings file (ORB-SLAM2 style + seamesh sections); default: DATASET/settings.yaml, or the "
-                  "format's published camera");
-  run->add_option("--out", a->out, "Output folder")->required();
-  run->add_option("--enhance", a->enhance, "Enhancement: physical, classic, none or onnx:FILE (overrides Enhance.method)");
-  run->add_option("--frames", a->frames, "Frame range A:B (B exclusive; either may be empty)");
+  add_dataset_options(run, a->d, kOptAll);
   run->add_flag("--realtime", a->realtime, "Real-time mode: threaded stages, bounded queues, frames dropped when behind");
   run->add_option("--rate", a->rate,
                   "Real-time mode: play the recording R times faster than recorded, standing in for a slower "
@@ -48,8 +44,9 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
       ->check(CLI::Range(1e-3, 100.0));
   run->add_option("--drop-every", a->drop_every,
                   "Drop every K-th frame before tracking, in either mode (a test hook; overrides Pipeline.drop_every)");
-  run->add_option("--save-every", a->save_every, "Also write the map every K keyframes");
-  run->add_option("--format", a->format, "Dataset layout: auto, tum, icl, flsea, folder, euroc, stereo, bag");
+  run->add_option("--save-every", a->save_every,
+                  "Also write the map every K keyframes (overrides Output.save_every_keyframes; map's "
+                  "--save-every-frames counts frames, as it has no keyframes)");
   run->add_option("--rgb-topic", a->rgb_topic, "Bag: the colour topic (overrides Dataset.rgb_topic)");
   run->add_option("--depth-topic", a->depth_topic, "Bag: the depth topic (overrides Dataset.depth_topic)");
   run->add_option("--camera-info-topic", a->camera_info_topic,
@@ -61,23 +58,19 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
                   "then fail) or skip (warn, count it in the summary, go on); overrides Pipeline.on_bad_frame, "
                   "default stop")
       ->check(CLI::IsMember(std::vector<std::string>{"stop", "skip"}));
-  run->add_option("--set", a->overrides, "Override a setting: KEY=VALUE (repeatable)");
   run->callback([a] {
-    Settings s = load_run_settings(a->settings, a->dataset);
-    for (const auto& kv : a->overrides) apply_set_override(s, kv);
-    if (!a->enhance.empty()) s.set("Enhance.method", a->enhance);
+    check_out_folder(a->d.out, a->d.overwrite, a->d.dataset);
+    Settings s = dataset_settings(a->d);
     if (a->realtime) s.set("Pipeline.realtime", "1");
     if (a->rate > 0) s.set("Pipeline.rate", fmt::format("{}", a->rate));
     if (a->drop_every >= 0) s.set("Pipeline.drop_every", std::to_string(a->drop_every));
     if (a->save_every >= 0) s.set("Output.save_every_keyframes", std::to_string(a->save_every));
-    if (!a->format.empty()) s.set("Dataset.format", a->format);
     if (!a->rgb_topic.empty()) s.set("Dataset.rgb_topic", a->rgb_topic);
     if (!a->depth_topic.empty()) s.set("Dataset.depth_topic", a->depth_topic);
     if (!a->camera_info_topic.empty()) s.set("Dataset.camera_info_topic", a->camera_info_topic);
     if (!a->gt_topic.empty()) s.set("Dataset.gt_topic", a->gt_topic);
     if (!a->on_bad_frame.empty()) s.set("Pipeline.on_bad_frame", a->on_bad_frame);
-    if (!a->frames.empty()) apply_frame_range(s, a->frames);
-    const RunSummary r = run_dataset(a->dataset, s, a->out);
+    const RunSummary r = run_dataset(a->d.dataset, s, a->d.out, {}, a->d.overwrite);
     std::cout << "seamesh run: " << (r.interrupted ? "interrupted, partial output" : "done") << " -> " << r.out_dir
               << "\n"
               << format_summary(r);

@@ -7,16 +7,39 @@
 #include <memory>
 
 #include "command.h"
+#include "dataset_args.h"
+#include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/synth/sequence.h"
 #include "seamesh/synth/synth_options.h"
 
 namespace seamesh::cli {
 namespace {
 
+// synth --frames: "N", "0:N" or ":N" (the frames made). Throws Error otherwise.
+int synth_frame_count(const std::string& v) {
+  const auto colon = v.find(':');
+  const std::string a = colon == std::string::npos ? "0" : v.substr(0, colon);
+  const std::string b = colon == std::string::npos ? v : v.substr(colon + 1);
+  try {
+    size_t pa = 0, pb = 0;
+    const int first = a.empty() ? 0 : std::stoi(a, &pa);
+    const int n = std::stoi(b, &pb);
+    if ((!a.empty() && pa != a.size()) || pb != b.size() || n <= 0) throw std::invalid_argument("bad");
+    if (first != 0)
+      throw Error(fmt::format("synth --frames '{}': synth makes a sequence from frame 0; give 0:N or --num-frames N, "
+                              "then select frames with the other commands' --frames A:B", v));
+    return n;
+  } catch (const std::logic_error&) {
+    throw Error(fmt::format("synth --frames '{}': expected 0:N or N, a positive number of frames", v));
+  }
+}
+
 struct SynthArgs {
-  std::string out, settings, water, path, seabed;
-  int frames = -1, seed = -1, threads = -1, width = -1, height = -1;
+  DatasetArgs d;  // --settings, --set, --out, --overwrite (no input dataset)
+  std::string water, path, seabed, frames;
+  int num_frames = -1, seed = -1, threads = -1, width = -1, height = -1;
   double speed = -1, altitude = -1, fps = -1, stereo = -1;
   bool clean = false;
 };
@@ -25,9 +48,15 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   auto a = std::make_shared<SynthArgs>();
   CLI::App* c = app.add_subcommand(
       "synth", "Generate a synthetic underwater RGB-D sequence with exact ground truth (TUM layout)");
-  c->add_option("--out", a->out, "Output folder (created; a previous synth output there is replaced)")->required();
-  c->add_option("--settings", a->settings, "Settings file with Synth.* keys (the options below override it)");
-  c->add_option("--frames", a->frames, "Number of frames (default 300)");
+  DatasetOptionText out_text;
+  out_text.out = "Output folder (created; a non-empty one needs --overwrite)";
+  add_dataset_options(c, a->d, kOptSettings | kOptSet | kOptOut, out_text);
+  CLI::Option* num = c->add_option("--num-frames", a->num_frames, "Number of frames to make (default 300)");
+  c->add_option("--frames", a->frames,
+                "The frames to make, 0:N (or N): synth makes a sequence, so its range must start at 0, where the "
+                "other commands' --frames A:B selects from one")
+      ->type_name("0:N")
+      ->excludes(num);
   c->add_option("--water", a->water, "Water type: none, or Jerlov I IA IB II III 1 3 5 7 9 (default none)");
   c->add_option("--seed", a->seed, "Random seed of scene, motion and noise (default 1)");
   c->add_option("--path", a->path, "Camera path: loop, lawnmower or line (default loop)");
@@ -46,8 +75,11 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
       ->type_name("BASELINE");
   c->add_flag("--clean", a->clean, "With --water, also write the undegraded colour to rgb_clean/");
   c->callback([a] {
-    Settings s = a->settings.empty() ? Settings() : Settings::load(a->settings);
-    if (a->frames >= 0) s.set("Synth.frames", (double)a->frames);
+    check_out_folder(a->d.out, a->d.overwrite);
+    Settings s = a->d.settings.empty() ? Settings() : Settings::load(a->d.settings);
+    for (const auto& kv : a->d.overrides) apply_set_override(s, kv);
+    if (!a->frames.empty()) a->num_frames = synth_frame_count(a->frames);
+    if (a->num_frames >= 0) s.set("Synth.frames", (double)a->num_frames);
     if (a->seed >= 0) s.set("Synth.seed", (double)a->seed);
     if (a->threads >= 0) s.set("Synth.threads", (double)a->threads);
     if (a->width >= 0) s.set("Synth.width", (double)a->width);
@@ -60,10 +92,12 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     if (!a->path.empty()) s.set("Synth.path", a->path);
     if (!a->seabed.empty()) s.set("Synth.seabed", a->seabed);
     const SynthOptions o = read_synth_options(s);
+    report_unused_keys(s, "synth");
+    prepare_out_folder(a->d.out, a->d.overwrite);
     spdlog::info("synth: {} frames {}x{} at {} fps, path {}, seabed {}, water {}, seed {}{} -> {}", o.frames, o.width,
                  o.height, o.fps, o.path, o.seabed, o.water, o.seed,
-                 o.stereo_baseline_m > 0 ? fmt::format(", stereo baseline {} m", o.stereo_baseline_m) : "", a->out);
-    const SynthSummary sum = generate_sequence(o, a->out, a->clean);
+                 o.stereo_baseline_m > 0 ? fmt::format(", stereo baseline {} m", o.stereo_baseline_m) : "", a->d.out);
+    const SynthSummary sum = generate_sequence(o, a->d.out, a->clean);
     std::cout << fmt::format(
         "synth: wrote {} frames to {} in {:.1f} s ({:.1f} ms/frame); scene {} faces, {} markers, path {:.1f} m\n",
         sum.frames, sum.out_dir, sum.seconds, 1000.0 * sum.seconds / std::max<size_t>(1, sum.frames), sum.scene_faces,

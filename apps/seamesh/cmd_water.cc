@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "dataset_args.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
@@ -20,6 +21,8 @@
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/image_metrics.h"
 #include "seamesh/io/dataset.h"
+#include "seamesh/pipeline/progress.h"
+#include "seamesh/pipeline/provenance_json.h"
 #include "seamesh/water/degrade.h"
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/feature_metrics.h"
@@ -78,19 +81,35 @@ void write_image(const fs::path& p, const cv::Mat& bgr) {
   write_file_atomic(p.string(), std::string(buf.begin(), buf.end()));
 }
 
-Settings load_settings(const std::string& path) { return path.empty() ? Settings() : Settings::load(path); }
-
 uint64_t frame_seed(uint64_t seed, size_t i) { return seed * 0x9E3779B97F4A7C15ull + i; }
 
-// Writes every frame of `ds` into `mirror` with write_frame(i), then puts the
-// copy under its final name. A frame that fails stops there: the temporary
-// copy is removed and --out is left as it was.
-void mirror_frames(const char* command, const Dataset& ds, DatasetMirror& mirror,
-                   const std::function<void(size_t)>& write_frame, const std::function<void()>& finish) {
+// Writes frames [first, last) of `ds` into `mirror` with write_frame(i) and
+// copies the colour images of the others as they are, then clears --out
+// (with --overwrite) and puts the copy under its final name. A frame that
+// fails stops there: the temporary copy is removed and --out is left as it
+// was.
+void mirror_frames(const char* command, const Dataset& ds, DatasetMirror& mirror, const DatasetArgs& args,
+                   size_t first, size_t last, const std::function<void(size_t)>& write_frame,
+                   const std::function<void()>& finish) {
   size_t i = 0;
+  Progress progress(command, last - first);
   try {
-    for (; i < ds.size(); ++i) write_frame(i);
+    for (; i < ds.size(); ++i) {
+      if (i >= first && i < last) {
+        write_frame(i);
+        progress.update(i - first + 1);
+        continue;
+      }
+      const fs::path to = fs::path(mirror.work_dir()) / ds.color_relpath(i);
+      fs::create_directories(to.parent_path());
+      fs::copy_file(fs::path(ds.root()) / ds.color_relpath(i), to, fs::copy_options::overwrite_existing);
+    }
+    progress.finish();
     finish();
+    prepare_out_folder(args.out, args.overwrite, args.dataset);
+  } catch (const fs::filesystem_error& e) {
+    spdlog::error("{}: stopped at frame {} of {}; nothing was written to '{}'", command, i, ds.size(), mirror.out_dir());
+    throw IoError(fmt::format("{}: cannot copy frame {}'s colour image: {}", command, i, e.what()));
   } catch (...) {
     spdlog::error("{}: stopped at frame {} of {}; nothing was written to '{}'", command, i, ds.size(), mirror.out_dir());
     throw;
@@ -98,9 +117,15 @@ void mirror_frames(const char* command, const Dataset& ds, DatasetMirror& mirror
   mirror.commit();
 }
 
+// The images [first, last) of --frames among `n` plain images.
+std::pair<size_t, size_t> image_range(const Settings& s, size_t n, const std::string& command, const std::string& input) {
+  return frame_range(s, n, command, input);
+}
+
 // ---------------------------------------------------------------- degrade
 struct DegradeArgs {
-  std::string dataset, water, out, settings;
+  DatasetArgs d;  // DATASET and the shared dataset options
+  std::string water;
   std::string model = "jaffe";
   uint64_t seed = 1;
   double range_scale = 1.0;
@@ -109,7 +134,8 @@ struct DegradeArgs {
 };
 
 void run_degrade(const DegradeArgs& a) {
-  const Settings s = load_settings(a.settings);
+  check_out_folder(a.d.out, a.d.overwrite, a.d.dataset);
+  const Settings s = dataset_settings(a.d);
   WaterParams p = water_preset(a.water);
   p.model = water_model_from_name(a.model);
   if (a.global_light) {
@@ -121,57 +147,66 @@ void run_degrade(const DegradeArgs& a) {
   p.light.enabled = a.light;
   if (a.no_noise) p.shot_dn2_per_dn = p.read_sigma_dn = 0;
   p.check();
-  auto ds = open_dataset(a.dataset, read_dataset_options(s));
-  if (ds->size() == 0) throw IoError(fmt::format("dataset '{}' has no frames", a.dataset));
+  auto ds = open_dataset(a.d.dataset, read_dataset_options(s));
+  if (ds->size() == 0) throw IoError(fmt::format("dataset '{}' has no frames", a.d.dataset));
+  const auto [first, last] = frame_range(s, ds->size(), "degrade", a.d.dataset);
   // The copy would pair degraded left images with clean right ones.
   if (ds->has_right())
     throw Error(fmt::format("degrade: dataset '{}' is a stereo pair and degrade writes the colour (left) images only; "
                             "make degraded stereo dives with `seamesh synth --stereo B --water T`",
-                            a.dataset));
-  DatasetMirror mirror(*ds, a.out);
-  spdlog::info("degrade: {} frames of {} ({}) with model {}, Jerlov type {}, range scale {}, seed {} -> {}",
-               ds->size(), ds->root(), ds->format(), water_model_name(p.model), a.water, p.range_scale, a.seed,
-               a.out);
+                            a.d.dataset));
+  DatasetMirror mirror(*ds, a.d.out);
+  spdlog::info("degrade: frames [{}, {}) of {} ({}) with model {}, Jerlov type {}, range scale {}, seed {} -> {}",
+               first, last, ds->root(), ds->format(), water_model_name(p.model), a.water, p.range_scale, a.seed,
+               a.d.out);
   Stopwatch sw;
   mirror_frames(
-      "degrade", *ds, mirror,
+      "degrade", *ds, mirror, a.d, first, last,
       [&](size_t i) {
         RgbdFrame f = ds->load(i);
         if (f.depth_m.empty()) throw IoError(fmt::format("{} has no depth; degradation needs RGB-D", f.name()));
         mirror.write_color(i, degrade_image(f.color, f.depth_m, p, frame_seed(a.seed, i)));
-        if ((i + 1) % 50 == 0) spdlog::info("degrade: {}/{} frames", i + 1, ds->size());
       },
       [&] {
         write_water_yaml((fs::path(mirror.work_dir()) / "water.yaml").string(), p,
                          {fmt::format("seed: {}", a.seed), "frame_seed: \"seed * 0x9E3779B97F4A7C15 + frame index\"",
                           fmt::format("jerlov_type: \"{}\"", a.water), fmt::format("source: \"{}\"", ds->root()),
-                          fmt::format("frames: {}", ds->size())});
+                          fmt::format("frames: {}", ds->size()), fmt::format("degraded_frames: \"{}:{}\"", first, last)});
       });
-  spdlog::info("degrade: wrote {} frames and water.yaml in {:.1f} s", ds->size(), sw.elapsed_ms() / 1000.0);
+  spdlog::info("degrade: wrote {} frames ({} degraded) and water.yaml in {:.1f} s", ds->size(), last - first,
+               sw.elapsed_ms() / 1000.0);
 }
 
 // ---------------------------------------------------------------- enhance
 struct EnhanceArgs {
-  std::string input, method, out, settings;
+  DatasetArgs d;  // INPUT and the shared dataset options
+  std::string method_old;
 };
 
-void run_enhance(const EnhanceArgs& a) {
-  Settings s = load_settings(a.settings);
-  if (!a.method.empty()) s.set("Enhance.method", a.method);
+void run_enhance(EnhanceArgs& a) {
+  if (!a.method_old.empty()) {
+    spdlog::warn("enhance: --method is deprecated: use --enhance {} (as in run)", a.method_old);
+    if (a.d.enhance.empty()) a.d.enhance = a.method_old;
+  }
+  check_out_folder(a.d.out, a.d.overwrite, a.d.dataset);
+  Settings s = dataset_settings(a.d);
   const EnhanceOptions o = read_enhance_options(s);
   auto enh = make_enhancer(o);
-  auto ds = try_open_dataset(a.input, read_dataset_options(s));
+  const std::string& input = a.d.dataset;
+  const std::string& out = a.d.out;
+  auto ds = try_open_dataset(input, read_dataset_options(s));
   std::vector<double> ms;
   if (ds) {
     if (ds->has_right())
       spdlog::warn("enhance: dataset '{}' is a stereo pair; only the colour (left) images are enhanced, the right "
                    "ones are copied as they are",
                    ds->root());
-    DatasetMirror mirror(*ds, a.out);
-    spdlog::info("enhance: {} frames of {} ({}) with '{}' -> {}", ds->size(), ds->root(), ds->format(), enh->name(),
-                 a.out);
+    const auto [first, last] = frame_range(s, ds->size(), "enhance", input);
+    DatasetMirror mirror(*ds, out);
+    spdlog::info("enhance: frames [{}, {}) of {} ({}) with '{}' -> {}", first, last, ds->root(), ds->format(),
+                 enh->name(), out);
     mirror_frames(
-        "enhance", *ds, mirror,
+        "enhance", *ds, mirror, a.d, first, last,
         [&](size_t i) {
           RgbdFrame f = ds->load(i);
           if (enh->needs_depth() && f.depth_m.empty())
@@ -183,32 +218,39 @@ void run_enhance(const EnhanceArgs& a) {
         },
         [&] { s.write_effective((fs::path(mirror.work_dir()) / "enhance_settings.yaml").string()); });
   } else {
-    auto files = plain_images(a.input);
+    auto files = plain_images(input);
     if (enh->needs_depth())
       throw Error(fmt::format(
           "enhance: method '{}' needs depth, but '{}' is plain images without depth; give an RGB-D dataset, or use "
-          "--method classic, onnx:<file> or none",
-          o.method, a.input));
-    ensure_directory(a.out);
-    spdlog::info("enhance: {} images from {} with '{}' -> {}", files.size(), a.input, enh->name(), a.out);
+          "--enhance classic, onnx:<file> or none",
+          o.method, input));
+    const auto [first, last] = image_range(s, files.size(), "enhance", input);
+    files = std::vector<fs::path>(files.begin() + first, files.begin() + last);
+    for (const auto& f : files)
+      if (fs::weakly_canonical(fs::path(out) / f.filename()) == fs::weakly_canonical(f))
+        throw IoError(fmt::format("enhance: --out '{}' would overwrite the input '{}'", out, f.string()));
+    prepare_out_folder(out, a.d.overwrite, fs::is_directory(input) ? input : "");
+    spdlog::info("enhance: {} images from {} with '{}' -> {}", files.size(), input, enh->name(), out);
+    Progress progress("enhance", files.size(), "images");
     for (const auto& f : files) {
-      if (fs::weakly_canonical(fs::path(a.out) / f.filename()) == fs::weakly_canonical(f))
-        throw IoError(fmt::format("enhance: --out '{}' would overwrite the input '{}'", a.out, f.string()));
       cv::Mat img = read_image(f);
       enh->request_estimate();  // unrelated images: no temporal smoothing across them
       Stopwatch sw;
       cv::Mat e = enh->enhance(img, cv::Mat());
       ms.push_back(sw.elapsed_ms());
-      write_image(fs::path(a.out) / f.filename(), e);
+      write_image(fs::path(out) / f.filename(), e);
+      progress.update(ms.size());
     }
-    s.write_effective((fs::path(a.out) / "enhance_settings.yaml").string());
+    progress.finish();
+    s.write_effective((fs::path(out) / "enhance_settings.yaml").string());
   }
   spdlog::info("enhance: {} images, median {:.2f} ms per image", ms.size(), median(ms));
 }
 
 // ---------------------------------------------------------------- eval image
 struct EvalImageArgs {
-  std::string input, reference, csv, json, settings;
+  DatasetArgs d;  // INPUT and the shared dataset options
+  std::string reference, csv, json;
 };
 
 struct Row {
@@ -223,18 +265,26 @@ std::string cell(const std::optional<double>& v, int prec) {
 }
 
 void run_eval_image(const EvalImageArgs& a) {
-  const Settings s = load_settings(a.settings);
-  auto ds = try_open_dataset(a.input, read_dataset_options(s));
-  // Names (relative, used to find the reference) and a loader per image.
+  if (a.csv.empty() && a.d.out.empty()) throw Error("eval image: give --csv FILE or --out DIR (or both)");
+  check_out_folder(a.d.out, a.d.overwrite, a.d.dataset);
+  const Settings s = dataset_settings(a.d);
+  const std::string& input = a.d.dataset;
+  auto ds = try_open_dataset(input, read_dataset_options(s));
+  // Names (relative, used to find the reference) and a loader per image, over --frames.
   std::vector<std::string> names;
   std::vector<fs::path> files;
+  size_t first = 0;
   if (ds) {
-    for (size_t i = 0; i < ds->size(); ++i) names.push_back(ds->color_relpath(i));
+    const auto range = frame_range(s, ds->size(), "eval image", input);
+    first = range.first;
+    for (size_t i = range.first; i < range.second; ++i) names.push_back(ds->color_relpath(i));
   } else {
-    files = plain_images(a.input);
+    files = plain_images(input);
+    const auto [b, e] = image_range(s, files.size(), "eval image", input);
+    files = std::vector<fs::path>(files.begin() + b, files.begin() + e);
     for (const auto& f : files) names.push_back(f.filename().string());
   }
-  auto load = [&](size_t i) { return ds ? ds->load(i).color : read_image(files[i]); };
+  auto load = [&](size_t i) { return ds ? ds->load(first + i).color : read_image(files[i]); };
   // Reference image of `names[i]`: REF/<relpath>, or REF/<file name> for a flat folder.
   auto reference = [&](size_t i) -> cv::Mat {
     if (a.reference.empty()) return {};
@@ -248,6 +298,7 @@ void run_eval_image(const EvalImageArgs& a) {
   std::vector<Row> rows(names.size());
   cv::Mat cur = names.empty() ? cv::Mat() : load(0);
   size_t missing_ref = 0;
+  Progress progress("eval image", names.size(), "images");
   for (size_t i = 0; i < names.size(); ++i) {
     Row& r = rows[i];
     r.file = names[i];
@@ -268,7 +319,9 @@ void run_eval_image(const EvalImageArgs& a) {
     r.orb = orb_count(cur);
     if (!next.empty() && next.size() == cur.size()) r.orb_inliers = orb_inlier_matches(cur, next);
     cur = next;
+    progress.update(i + 1);
   }
+  progress.finish();
   if (missing_ref) spdlog::warn("eval image: {} of {} images have no reference in {}", missing_ref, names.size(), a.reference);
 
   // Summary: the mean of each column over the rows where it applies (finite values).
@@ -307,8 +360,13 @@ void run_eval_image(const EvalImageArgs& a) {
   };
   for (const auto& r : rows) line(r, 0);
   line(mean, 2);
-  write_file_atomic(a.csv, csv.str());
-  if (!a.json.empty()) {
+  if (!a.csv.empty()) write_file_atomic(a.csv, csv.str());
+  if (!a.d.out.empty()) {
+    prepare_out_folder(a.d.out, a.d.overwrite, input);
+    write_file_atomic((fs::path(a.d.out) / "image_metrics.csv").string(), csv.str());
+    s.write_effective((fs::path(a.d.out) / "settings.yaml").string());
+  }
+  if (!a.json.empty() || !a.d.out.empty()) {
     auto jv = [](const std::optional<double>& v) -> nlohmann::json {
       if (!v || !std::isfinite(*v)) return nullptr;  // JSON has no infinity: identical images give null
       return *v;
@@ -319,12 +377,17 @@ void run_eval_image(const EvalImageArgs& a) {
                             {"orb", jv(r.orb)},       {"orb_inliers", jv(r.orb_inliers)}};
     };
     nlohmann::json j;
-    j["input"] = a.input;
+    j["input"] = input;
     j["reference"] = a.reference;
     j["images"] = nlohmann::json::array();
     for (const auto& r : rows) j["images"].push_back(jrow(r));
     j["summary"] = jrow(mean);
-    write_file_atomic(a.json, j.dump(2) + "\n");
+    if (!a.json.empty()) write_file_atomic(a.json, j.dump(2) + "\n");
+    if (!a.d.out.empty()) {
+      j["command"] = "eval image";
+      j["provenance"] = provenance_json(s.source());
+      write_file_atomic((fs::path(a.d.out) / "summary.json").string(), j.dump(2) + "\n");
+    }
   }
   std::cout << fmt::format("{} images: mean PSNR {} SSIM {} UIQM {} UCIQE {} GFTT {} ORB {} ORB inliers {}\n",
                            rows.size(), cell(mean.psnr, 2), cell(mean.ssim, 4), cell(mean.uiqm, 3),
@@ -340,7 +403,7 @@ const Registrar kRegistrar(30, [](CLI::App& app) {
     for (const auto& m : water_model_names()) models += (models.empty() ? "" : ", ") + m;
     CLI::App* c = app.add_subcommand(
         "degrade", "Make an RGB-D dataset underwater (Jerlov presets; jaffe, revised or uwcnn image formation)");
-    c->add_option("DATASET", a->dataset, "Input RGB-D dataset (tum, icl, flsea, folder)")->required();
+    c->add_option("DATASET", a->d.dataset, "Input RGB-D dataset (tum, icl, flsea, folder)")->required();
     c->add_option("--water", a->water, "Jerlov water type: " + types)->required();
     c->add_option("--model", a->model,
                   "Image formation: " + models +
@@ -350,35 +413,39 @@ const Registrar kRegistrar(30, [](CLI::App& app) {
     c->add_option("--global-light", a->global_light,
                   fmt::format("uwcnn only: the homogeneous global light A in [0,1] (default {})",
                               WaterParams().global_light));
-    c->add_option("--out", a->out, "Output folder: the same layout with degraded colour images + water.yaml")
-        ->required();
+    DatasetOptionText out_text;
+    out_text.out = "Output folder: the same layout with degraded colour images (those outside --frames copied as "
+                   "they are) + water.yaml";
+    add_dataset_options(c, a->d, kOptSettings | kOptSet | kOptFormat | kOptFrames | kOptOut, out_text);
     c->add_option("--seed", a->seed, "Noise seed")->capture_default_str();
     c->add_option("--range-scale", a->range_scale, "Multiply depth by this to get the simulated range")
         ->capture_default_str();
     c->add_flag("--light", a->light, "Add an artificial light 0.3 m above the camera");
     c->add_flag("--no-noise", a->no_noise, "No sensor noise");
-    c->add_option("--settings", a->settings, "Settings file (DepthMapFactor, Dataset.*)");
     c->callback([a] { run_degrade(*a); });
   }
   {
     auto a = std::make_shared<EnhanceArgs>();
     CLI::App* c = app.add_subcommand("enhance", "Enhance underwater images (none, physical, classic, onnx:<file>)");
-    c->add_option("INPUT", a->input, "RGB-D dataset, image file or folder of images")->required();
-    c->add_option("--enhance,--method", a->method, "none, physical (needs depth), classic or onnx:<model file>, as "
-                                                   "run's --enhance; default Enhance.method of the settings, else "
-                                                   "physical");
-    c->add_option("--out", a->out, "Output folder")->required();
-    c->add_option("--settings", a->settings, "Settings file (Enhance.*, DepthMapFactor, Dataset.*)");
+    c->add_option("INPUT", a->d.dataset, "RGB-D dataset, image file or folder of images")->required();
+    DatasetOptionText out_text;
+    out_text.out = "Output folder: a dataset's copy with enhanced colour images (those outside --frames copied as "
+                   "they are), or the enhanced images; + enhance_settings.yaml";
+    add_dataset_options(c, a->d, kOptAll, out_text);
+    c->add_option("--method", a->method_old, "Deprecated: --enhance");
     c->callback([a] { run_enhance(*a); });
   }
   {
     auto a = std::make_shared<EvalImageArgs>();
     CLI::App* c = eval_subcommand(app)->add_subcommand("image", "Image metrics: PSNR, SSIM, UIQM, UCIQE, GFTT, ORB");
-    c->add_option("INPUT", a->input, "Dataset or folder of images (or one image)")->required();
+    c->add_option("INPUT", a->d.dataset, "Dataset or folder of images (or one image)")->required();
     c->add_option("--reference", a->reference, "Folder of reference images with the same relative names");
-    c->add_option("--csv", a->csv, "Per-image CSV, then a summary row 'mean'")->required();
+    c->add_option("--csv", a->csv, "Per-image CSV, then a summary row 'mean'");
     c->add_option("--json", a->json, "Also write the rows and summary as JSON");
-    c->add_option("--settings", a->settings, "Settings file (DepthMapFactor, Dataset.*)");
+    DatasetOptionText out_text;
+    out_text.out = "Output folder: image_metrics.csv (as --csv), summary.json (as --json) and settings.yaml";
+    out_text.out_required = false;
+    add_dataset_options(c, a->d, kOptSettings | kOptSet | kOptFormat | kOptFrames | kOptOut, out_text);
     c->callback([a] { run_eval_image(*a); });
   }
 });

@@ -8,10 +8,12 @@
 #include <filesystem>
 
 #include "command.h"
+#include "dataset_args.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/output_commit.h"
 #include "seamesh/io/dataset.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/water/enhancer.h"
 
 namespace fs = std::filesystem;
@@ -60,7 +62,7 @@ void apply_frame_range(Settings& s, const std::string& range) {
 }
 
 RunSummary run_dataset(const std::string& dataset, const Settings& s, const std::string& out_dir,
-                       const std::vector<AteRow>& compare_ate) {
+                       const std::vector<AteRow>& compare_ate, bool overwrite) {
   const DatasetOptions dopt = read_dataset_options(s);
   const auto ds = open_dataset(dataset, dopt);
   PinholeCamera cam;
@@ -81,6 +83,10 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
   if (!settings.has("Mapping.texture_source"))
     settings.set("Mapping.texture_source", read_enhance_options(settings).method == "none" ? "enhanced" : "both");
   const PipelineOptions po = read_pipeline_options(settings);
+  // Every setting is checked (on a copy: the original still tells which keys
+  // the run used) before the output folder is touched.
+  check_all_settings(Settings(settings));
+  prepare_out_folder(out_dir, overwrite, dataset);
   g_stop = false;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

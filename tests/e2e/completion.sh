@@ -20,5 +20,8 @@ check "Mapping.lp_px=" seamesh run data --set Mapping.lp
 check "ate" seamesh eval a
 check "--align" seamesh eval ate est.tum --al
 check "--frames" seamesh track data --settings x.yaml --fr
+check "--overwrite" seamesh map data --ov
+check "--traj-format" seamesh eval rpe est.tum --tr
+check "--num-frames" seamesh synth --nu
 check "" seamesh run data --settings x
 echo "completion ok"

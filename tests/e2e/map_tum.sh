@@ -30,10 +30,11 @@ assert f["views"] >= 6, f["views"]
 assert f["median_coverage"] > 0.6, f["median_coverage"]
 assert f["median_depth_err_cm"] < 2.0, f["median_depth_err_cm"]
 PY
-# --frames: exactly the listed frames are rendered, each with its own figures; a bad token is named.
+# --render-frames: exactly the listed frames are rendered, each with its own
+# figures; a bad token is named (also through the deprecated --frames LIST).
 "$SEAMESH" -q eval map "$seq" --poses "$out/map/trajectory.tum" --settings "$root/settings/tum_fr1.yaml" \
-  --mesh "$out/map/mesh.obj" --frames 0-2,20 --json "$out/eval_frames.json" > /dev/null || fail "eval map --frames"
-python3 - "$out/eval_frames.json" <<'PY' || fail "eval map --frames: wrong per-frame figures"
+  --mesh "$out/map/mesh.obj" --render-frames 0-2,20 --json "$out/eval_frames.json" > /dev/null || fail "eval map --render-frames"
+python3 - "$out/eval_frames.json" <<'PY' || fail "eval map --render-frames: wrong per-frame figures"
 import json, sys
 per = json.load(open(sys.argv[1]))["fidelity"]["per_view"]
 assert [v["frame"] for v in per] == [0, 1, 2, 20], [v["frame"] for v in per]

@@ -20,10 +20,13 @@ expect_failure() {  # expect_failure NAME OUT cmd...
   return 0
 }
 expect_failure degrade "$tmp/out/degraded" "$SEAMESH" degrade "$tmp/data" --water 7 --out "$tmp/out/degraded"
-expect_failure enhance "$tmp/out/enhanced" "$SEAMESH" enhance "$tmp/data" --method classic --out "$tmp/out/enhanced"
-# An existing --out keeps what it held, and gets no list of missing images.
+expect_failure enhance "$tmp/out/enhanced" "$SEAMESH" enhance "$tmp/data" --enhance classic --out "$tmp/out/enhanced"
+# An existing --out keeps what it held, and gets no list of missing images:
+# without --overwrite it is refused; with it, it is cleared only once every
+# frame has been written, so a failed degrade leaves it as it was.
 mkdir -p "$tmp/out/existing" && echo mine > "$tmp/out/existing/notes.txt"
-"$SEAMESH" degrade "$tmp/data" --water 7 --out "$tmp/out/existing" > "$tmp/existing.log" 2>&1 && fail "degrade into an existing folder succeeded"
+expect_error "--overwrite" "$SEAMESH" degrade "$tmp/data" --water 7 --out "$tmp/out/existing"
+"$SEAMESH" degrade "$tmp/data" --water 7 --out "$tmp/out/existing" --overwrite > "$tmp/existing.log" 2>&1 && fail "degrade into an existing folder succeeded"
 [ "$(ls -A "$tmp/out/existing")" = notes.txt ] || { ls -A "$tmp/out/existing"; fail "the existing folder was changed by a failed degrade"; }
 # The same commands succeed once the frame is good again, and the dataset is whole.
 cp "$(tum_rgb_path "$seq" 12)" "$bad"

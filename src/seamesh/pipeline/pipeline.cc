@@ -22,6 +22,7 @@
 #include "seamesh/mapping/map_outputs.h"
 #include "seamesh/mapping/mesh_mapper.h"
 #include "seamesh/pipeline/bounded_queue.h"
+#include "seamesh/pipeline/progress.h"
 #include "seamesh/pipeline/run_outputs.h"
 #include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/pipeline/stereo_stage.h"
@@ -123,7 +124,6 @@ class Runner {
     mapper_.set_atlas_spill_dir(atlas_dir_);
     settings.write_effective((fs::path(out_) / "settings.yaml").string());
     spdlog::info("effective settings written to {}", (fs::path(out_) / "settings.yaml").string());
-    tty_ = ::isatty(STDERR_FILENO);
   }
 
   ~Runner() {
@@ -142,6 +142,7 @@ class Runner {
     if (first >= last) throw Error(fmt::format("frame range [{}, {}) holds no frame of '{}' ({} frames)", first, last, ds_.root(), ds_.size()));
     summary_.frames = last - first;
     summary_.enhance_method = enhancer_->name();
+    progress_ = std::make_unique<Progress>("frame", live_ ? 0 : last - first);
     Stopwatch wall;
     // Both loops catch what any stage throws (record_failure), stop and join
     // the other stages, and return: the outputs are written below either way.
@@ -161,7 +162,7 @@ class Runner {
       summary_.frames = delivered_;
     }
     summary_.skipped = skipped_;
-    if (tty_) fmt::print(stderr, "\n");
+    progress_->finish();
     if (failure_) {
       summary_.wall_s = wall.elapsed_ms() / 1000.0;
       finish_failed();
@@ -392,16 +393,11 @@ class Runner {
   }
 
   // Called by the tracking thread; the mapper belongs to the mapping stage,
-  // so its size is read from what that stage published. total 0: not known
-  // (a live run).
-  void progress(size_t done, size_t total, double elapsed_s) {
+  // so its size is read from what that stage published.
+  void progress(size_t done) {
     const TrackingState state = last_state_.load();
-    const double fps = elapsed_s > 0 ? done / elapsed_s : 0.0;
-    const std::string count = total ? fmt::format("{}/{}", done, total) : std::to_string(done);
-    const std::string line = fmt::format("frame {}  {:.1f} fps  {}  keyframes {}  mesh {} vertices", count, fps,
-                                         to_string(state), tracker_.num_keyframes(), mesh_vertices_.load());
-    if (tty_) fmt::print(stderr, "\r{:<90}", line);
-    else if (done % 100 == 0 || done == total) spdlog::info("{}", line);
+    progress_->update(done, fmt::format("{}  keyframes {}  mesh {} vertices", to_string(state),
+                                        tracker_.num_keyframes(), mesh_vertices_.load()));
   }
 
   // Writes the map so far every K keyframes. Called by whichever thread owns
@@ -416,7 +412,6 @@ class Runner {
   }
 
   void run_sequential(size_t first, size_t last) {
-    Stopwatch sw;
     for (size_t i = first; i < last; ++i) {
       if (interrupt_requested()) {
         summary_.interrupted = true;
@@ -433,7 +428,7 @@ class Runner {
         count_features(e);
         auto job = track_frame(e);
         if (job) map_frame(*job);
-        progress(i - first + 1, last - first, sw.elapsed_ms() / 1000.0);
+        progress(i - first + 1);
         maybe_checkpoint();
       } catch (...) {
         record_failure((int)i, std::current_exception(), true);
@@ -532,7 +527,6 @@ class Runner {
         record_failure(frame, std::current_exception(), true);
       }
     });
-    Stopwatch sw;
     size_t done = 0;
     int frame = -1;
     try {
@@ -551,7 +545,7 @@ class Runner {
           }
         }
         ++done;
-        progress(done, live_ ? 0 : last - first, sw.elapsed_ms() / 1000.0);
+        progress(done);
       }
     } catch (...) {
       record_failure(frame, std::current_exception(), true);
@@ -736,7 +730,7 @@ class Runner {
   std::mutex failure_mutex_;
   std::optional<Failure> failure_;  // the first failure of any stage
   std::atomic<bool> aborting_{false};
-  bool tty_ = false;
+  std::unique_ptr<Progress> progress_;  // run(): the frames of the range
 };
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "seamesh/pipeline/run_outputs.h"
 
+#include "seamesh/pipeline/provenance_json.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -95,17 +97,20 @@ void summarise_records(const std::vector<FrameRecord>& records, RunSummary* s) {
   s->p99_latency_ms = quantile(lat, 0.99);
 }
 
+nlohmann::json provenance_json(const std::string& settings_source) {
+  const Provenance& pv = provenance();
+  return {{"version", pv.version},     {"git_commit", pv.git_commit}, {"command_line", pv.command_line},
+          {"start_time_utc", pv.start_time_utc}, {"host", pv.host}, {"cpus", pv.cpus},
+          {"settings", settings_source}};
+}
+
 void write_summary_json(const std::string& path, const RunSummary& s, const RunContext& c) {
   const PinholeCamera& cam = c.camera;
   const PipelineOptions& o = c.options;
   const MapOutputPaths& paths = c.mesh;
   const MapSizeCounter& map_size = *c.map_size;
   nlohmann::json j;
-  const Provenance& pv = provenance();
-  j["provenance"] = {{"version", pv.version},       {"git_commit", pv.git_commit},
-                     {"command_line", pv.command_line}, {"start_time_utc", pv.start_time_utc},
-                     {"host", pv.host},             {"cpus", pv.cpus},
-                     {"settings", c.settings_source}};
+  j["provenance"] = provenance_json(c.settings_source);
   j["frame_range"] = {{"first", o.first_frame}, {"last", o.last_frame < 0 ? nlohmann::json(nullptr) : nlohmann::json(o.last_frame)}};
   j["dataset"] = c.dataset->root();
   j["format"] = c.dataset->format();
