@@ -17,7 +17,10 @@
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/pipeline/progress.h"
 #include "seamesh/pipeline/provenance_json.h"
+#include "seamesh/pipeline/pipeline_options.h"
+#include "seamesh/pipeline/run_outputs.h"
 #include "seamesh/pipeline/settings_reference.h"
+#include "seamesh/report/report.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
@@ -172,6 +175,28 @@ void write_map_summary(const std::string& path, const MapArgs& a, const Setup& s
   write_file_atomic(path, j.dump(2) + "\n");
 }
 
+// report.html of `seamesh map`: the summary, meshing times, the poses and preview renders.
+// Returns the previews written.
+std::vector<std::string> write_map_report(const std::string& path, const Setup& s, const OfflineMapResult& r,
+                                          const MapOutputPaths& p, const std::string& out) {
+  ReportData d;
+  d.title = fmt::format("seamesh map: {}", fs::path(s.dataset->root()).filename().string());
+  d.dataset = s.dataset->root();
+  d.settings_text = s.settings.effective_yaml();
+  d.summary = {{"frames", std::to_string(s.last - s.first)},
+               {"mapped", std::to_string(r.stats.size())},
+               {"skipped (no pose)", std::to_string(r.skipped_no_pose)},
+               {"enhancement", s.enhancer ? s.enhancer->name() : "none"},
+               {"mesh", fmt::format("{} vertices, {} triangles, {} atlas pages", p.vertices, p.triangles, p.pages)},
+               {"median map ms/frame", fmt::format("{:.2f}", median_ms(r.stats))}};
+  for (const auto& st : r.stats) d.timings.push_back({st.frame, st.stamp, 0.0, 0.0, st.time_ms, 0.0});
+  d.estimate = r.trajectory;
+  const PipelineOptions po = read_pipeline_options(s.settings);
+  d.preview_pngs = write_previews(out, *r.mapper, po.preview_width, po.preview_height);
+  write_report_html(path, d);
+  return d.preview_pngs;
+}
+
 const Registrar kRegistrar(40, [](CLI::App& app) {
   // ---- seamesh map
   auto a = std::make_shared<MapArgs>();
@@ -203,13 +228,15 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     const MapOutputPaths p = write_map_folder(out, r);
     s.settings.write_effective((fs::path(out) / "settings.yaml").string());
     write_map_summary((fs::path(out) / "summary.json").string(), *a, s, r, p, wall.elapsed_ms() / 1000.0);
+    const std::vector<std::string> previews = write_map_report((fs::path(out) / "report.html").string(), s, r, p, out);
     // Every file written, the OBJ's material and atlas pages included.
     std::vector<std::string> written = {p.ply};
     written.insert(written.end(), p.obj_files.begin(), p.obj_files.end());
     written.push_back(p.glb);
     if (!p.glb_raw.empty()) written.push_back(p.glb_raw);
-    for (const char* f : {"mapping.csv", "trajectory.tum", "settings.yaml", "summary.json"})
+    for (const char* f : {"mapping.csv", "trajectory.tum", "settings.yaml", "summary.json", "report.html"})
       written.push_back((fs::path(out) / f).string());
+    written.insert(written.end(), previews.begin(), previews.end());
     std::string list;
     for (const auto& f : written) list += fmt::format("{}{}\n", list.empty() ? "  wrote            " : "                   ", f);
     std::cout << fmt::format(

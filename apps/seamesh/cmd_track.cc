@@ -1,12 +1,13 @@
 // `seamesh track DATASET --out DIR`: RGB-D tracking alone. Writes
 // trajectory.tum (every tracked frame, through its reference keyframe after
 // the last BA), keyframes.tum, tracking.csv (one row per frame, lost frames
-// included with their state and reason), settings.yaml (effective) and
-// summary.json.
+// included with their state and reason), settings.yaml (effective),
+// summary.json and report.html.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -27,6 +28,7 @@
 #include "seamesh/pipeline/provenance_json.h"
 #include "seamesh/pipeline/run_outputs.h"
 #include "seamesh/pipeline/settings_reference.h"
+#include "seamesh/report/report.h"
 #include "seamesh/tracking/tracker.h"
 
 namespace seamesh::cli {
@@ -96,9 +98,11 @@ void run_track(const TrackArgs& a) {
   spdlog::info("track: {} of {} frames tracked, {} keyframes ({} live), median {:.2f} ms/frame; wrote {}", n - not_ok,
                n, tracker.keyframe_poses().size(), tracker.num_keyframes(), median(times), out);
   std::optional<AteResult> ate;
+  Trajectory gt_aligned;
   if (auto gt = ds->ground_truth(); gt && traj.size() >= 3) {
     try {
       ate = compute_ate(traj, *gt, AteOptions{});
+      gt_aligned = ground_truth_in_estimate_world(traj, *gt, *ate);
       spdlog::info("track: ATE RMSE {:.4f} m over {} poses (SE(3), 0.01 s association)", ate->stats.rmse, ate->matched);
     } catch (const Error& e) {
       spdlog::warn("track: no ATE: {}", e.what());
@@ -127,6 +131,25 @@ void run_track(const TrackArgs& a) {
   else
     j["ate"] = nullptr;
   write_file_atomic(out + "/summary.json", j.dump(2) + "\n");
+
+  // report.html: the summary, tracking times, and the trajectory against the ground truth.
+  ReportData d;
+  d.title = fmt::format("seamesh track: {}", std::filesystem::path(ds->root()).filename().string());
+  d.dataset = ds->root();
+  d.settings_text = s.effective_yaml();
+  d.summary = {{"frames", std::to_string(n)},
+               {"tracked", std::to_string(n - not_ok)},
+               {"keyframes", std::to_string(tracker.num_keyframes())},
+               {"mode", a.realtime ? "real-time (local mapping threaded)" : "sequential"},
+               {"median track ms/frame", fmt::format("{:.2f}", median(times))}};
+  for (const auto& r : records) d.timings.push_back({r.frame, r.stamp_s, 0.0, r.track_ms + r.local_mapping_ms, 0.0, r.rss_mb});
+  d.estimate = traj;
+  d.ground_truth = gt_aligned;
+  if (ate) {
+    const auto& st = ate->stats;
+    d.ate.push_back(AteRow{"track", st.mean, st.median, st.rmse, st.std, st.min, st.max, ate->matched});
+  }
+  write_report_html(out + "/report.html", d);
 }
 
 const Registrar kRegistrar(45, [](CLI::App& app) {

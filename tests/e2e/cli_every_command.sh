@@ -3,7 +3,7 @@
 # shared dataset options where they apply; a non-empty --out is refused
 # (exit 1, naming --overwrite, the folder untouched) and --overwrite clears
 # it; bad arguments exit 1 and create nothing; and the outputs have the
-# shared names (settings.yaml, summary.json).
+# shared names (settings.yaml, summary.json, report.html).
 source "$(dirname "$0")/common.sh"
 tmp="$E2E_DIR/cli_every_command"
 rm -rf "$tmp" && mkdir -p "$tmp"
@@ -22,8 +22,8 @@ shared="--settings --set --format --frames --out --overwrite"
 declare -a names helps args outputs
 add() { names+=("$1"); helps+=("$2"); args+=("$3"); outputs+=("$4"); }
 add "run" "$shared --enhance" "$seq --out OUT --enhance none" "settings.yaml summary.json report.html trajectory.tum"
-add "track" "$shared" "$seq --out OUT" "settings.yaml summary.json trajectory.tum tracking.csv"
-add "map" "$shared --enhance" "$seq --poses $seq/groundtruth.txt --out OUT" "settings.yaml summary.json mesh.ply trajectory.tum"
+add "track" "$shared" "$seq --out OUT" "settings.yaml summary.json report.html trajectory.tum tracking.csv"
+add "map" "$shared --enhance" "$seq --poses $seq/groundtruth.txt --out OUT" "settings.yaml summary.json report.html mesh.ply trajectory.tum"
 add "eval map" "$shared --enhance" "$seq --poses $seq/groundtruth.txt --every 4 --out OUT" "mesh.ply trajectory.tum"
 add "degrade" "$shared" "$seq --water 5 --out OUT" "water.yaml rgb.txt depth.txt"
 add "enhance" "$shared --enhance" "$seq --enhance classic --out OUT" "enhance_settings.yaml rgb.txt"

@@ -654,16 +654,7 @@ class Runner {
         ao.align = Alignment::kSe3;
         ao.max_dt_s = 0.01;
         summary_.ate = compute_ate(est, *gt, ao);
-        // Ground truth in the estimate's world, for the plots and the viewer:
-        // aligned with whole poses, which stays well posed when the camera
-        // mostly rotates (the ATE figure itself keeps evo's position-only rule).
-        const Similarity S = align_by_poses(est, *gt, summary_.ate->pairs).value_or(summary_.ate->alignment);
-        for (const auto& p : *gt) {
-          StampedPose q = p;
-          q.T_world_cam.translation() = S.R * p.T_world_cam.translation() + S.t;
-          q.T_world_cam.linear() = S.R * p.T_world_cam.linear();
-          gt_aligned.push_back(q);
-        }
+        gt_aligned = ground_truth_in_estimate_world(est, *gt, *summary_.ate);
         write_tum((fs::path(write_dir_) / "groundtruth_aligned.tum").string(), gt_aligned);
       } catch (const Error& ex) {
         spdlog::warn("ATE not computed: {}", ex.what());

@@ -97,6 +97,18 @@ void summarise_records(const std::vector<FrameRecord>& records, RunSummary* s) {
   s->p99_latency_ms = quantile(lat, 0.99);
 }
 
+Trajectory ground_truth_in_estimate_world(const Trajectory& estimate, const Trajectory& gt, const AteResult& ate) {
+  const Similarity S = align_by_poses(estimate, gt, ate.pairs).value_or(ate.alignment);
+  Trajectory out;
+  for (const auto& p : gt) {
+    StampedPose q = p;
+    q.T_world_cam.translation() = S.R * p.T_world_cam.translation() + S.t;
+    q.T_world_cam.linear() = S.R * p.T_world_cam.linear();
+    out.push_back(q);
+  }
+  return out;
+}
+
 nlohmann::json provenance_json(const std::string& settings_source) {
   const Provenance& pv = provenance();
   return {{"version", pv.version},     {"git_commit", pv.git_commit}, {"command_line", pv.command_line},

@@ -84,6 +84,12 @@ struct RunContext {
   std::string settings_source;              // the settings file the run read ("<defaults>" if none)
 };
 
+// The ground truth in the estimate's world, for the plots and the viewer:
+// aligned with whole poses over the ATE's pairs, which stays well posed when
+// the camera mostly rotates (the ATE figure itself keeps evo's position-only
+// rule); with too few pairs, the ATE's own alignment.
+Trajectory ground_truth_in_estimate_world(const Trajectory& estimate, const Trajectory& gt, const AteResult& ate);
+
 // summary.json (see README "Outputs").
 void write_summary_json(const std::string& path, const RunSummary& s, const RunContext& c);
 
