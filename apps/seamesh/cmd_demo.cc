@@ -9,7 +9,9 @@
 #include "command.h"
 #include "dataset_args.h"
 #include "run_common.h"
+#include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/provenance.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/synth/synthesizer.h"
 
@@ -17,6 +19,8 @@ namespace fs = std::filesystem;
 
 namespace seamesh::cli {
 namespace {
+
+constexpr const char* kDemoMarker = ".seamesh-demo";
 
 struct DemoArgs {
   std::string out = "seamesh_demo";
@@ -31,8 +35,9 @@ const Registrar kRegistrar(10, [](CLI::App& app) {
   auto a = std::make_shared<DemoArgs>();
   CLI::App* demo = app.add_subcommand(
       "demo", "Generate a synthetic underwater dive and map it with and without enhancement (no download needed)");
-  demo->add_option("--out", a->out, "Output folder")->capture_default_str();
-  demo->add_flag("--overwrite", a->overwrite, "Clear a non-empty --out first (without it, one is refused)");
+  demo->add_option("--out", a->out, "Output folder (a previous demo's is replaced)")->capture_default_str();
+  demo->add_flag("--overwrite", a->overwrite,
+                 "Clear a non-empty --out first (without it, one is refused unless it holds a previous demo)");
   demo->add_option("--frames", a->frames,
                    "Frame range A:B mapped (B exclusive); the synthetic dive has B frames (30 to 100000); a "
                    "single number N is 0:N")
@@ -45,7 +50,11 @@ const Registrar kRegistrar(10, [](CLI::App& app) {
     Stopwatch total;
     const fs::path out(a->out);
     const std::string data_dir = (out / fmt::format("dive_water{}", a->water)).string();
-    check_out_folder(a->out, a->overwrite);
+    // The README's first command ends with `seamesh demo`: running it again
+    // replaces the previous demo (marked by kDemoMarker), and nothing else.
+    const bool previous_demo = fs::exists(out / kDemoMarker);
+    const bool overwrite = a->overwrite || previous_demo;
+    check_out_folder(a->out, overwrite);
     // --frames: the range mapped, its end the length of the dive.
     const std::string range = a->frames.find(':') == std::string::npos ? "0:" + a->frames : a->frames;
     Settings frames_only;
@@ -64,7 +73,9 @@ const Registrar kRegistrar(10, [](CLI::App& app) {
     so.seed = a->seed;
     so.water = a->water;
     so.check();
-    prepare_out_folder(a->out, a->overwrite);
+    if (previous_demo && !a->overwrite) spdlog::info("demo: replacing the previous demo in {}", a->out);
+    prepare_out_folder(a->out, overwrite);
+    write_file_atomic((out / kDemoMarker).string(), generator_name() + "\n");
     std::cout << fmt::format("seamesh demo: 1/3 generating a {}-frame synthetic dive in Jerlov water type {} -> {}\n",
                              so.frames, so.water, data_dir);
     Stopwatch sw;

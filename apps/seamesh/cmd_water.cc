@@ -117,11 +117,6 @@ void mirror_frames(const char* command, const Dataset& ds, DatasetMirror& mirror
   mirror.commit();
 }
 
-// The images [first, last) of --frames among `n` plain images.
-std::pair<size_t, size_t> image_range(const Settings& s, size_t n, const std::string& command, const std::string& input) {
-  return frame_range(s, n, command, input);
-}
-
 // ---------------------------------------------------------------- degrade
 struct DegradeArgs {
   DatasetArgs d;  // DATASET and the shared dataset options
@@ -224,7 +219,7 @@ void run_enhance(EnhanceArgs& a) {
           "enhance: method '{}' needs depth, but '{}' is plain images without depth; give an RGB-D dataset, or use "
           "--enhance classic, onnx:<file> or none",
           o.method, input));
-    const auto [first, last] = image_range(s, files.size(), "enhance", input);
+    const auto [first, last] = frame_range(s, files.size(), "enhance", input);
     files = std::vector<fs::path>(files.begin() + first, files.begin() + last);
     for (const auto& f : files)
       if (fs::weakly_canonical(fs::path(out) / f.filename()) == fs::weakly_canonical(f))
@@ -280,7 +275,7 @@ void run_eval_image(const EvalImageArgs& a) {
     for (size_t i = range.first; i < range.second; ++i) names.push_back(ds->color_relpath(i));
   } else {
     files = plain_images(input);
-    const auto [b, e] = image_range(s, files.size(), "eval image", input);
+    const auto [b, e] = frame_range(s, files.size(), "eval image", input);
     files = std::vector<fs::path>(files.begin() + b, files.begin() + e);
     for (const auto& f : files) names.push_back(f.filename().string());
   }

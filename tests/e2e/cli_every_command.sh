@@ -90,9 +90,20 @@ done
 [ "$(json_get "$tmp/range_map/summary.json" frames)" = 7 ] || fail "map --frames 2:9 did not take 7 frames"
 "$SEAMESH" -q eval image "$seq" --frames 2:5 --out "$tmp/range_image" || fail "eval image --frames 2:5"
 [ "$(grep -vc '^file\|^mean' "$tmp/range_image/image_metrics.csv")" = 3 ] || fail "eval image --frames 2:5 did not rate 3 images"
+# degrade --frames: those frames degraded, the others copied byte for byte.
+"$SEAMESH" -q degrade "$seq" --water 7 --frames 0:2 --out "$tmp/range_degrade" || fail "degrade --frames 0:2"
+f0=$(grep -v '^#' "$seq/rgb.txt" | sed -n 1p | cut -d' ' -f2)
+f5=$(grep -v '^#' "$seq/rgb.txt" | sed -n 6p | cut -d' ' -f2)
+cmp -s "$seq/$f0" "$tmp/range_degrade/$f0" && fail "degrade --frames 0:2 left frame 0 as it was"
+cmp -s "$seq/$f5" "$tmp/range_degrade/$f5" || fail "degrade --frames 0:2 changed frame 5"
 # demo: the range's end is the dive's length; a range without frames is refused before anything is made.
 expect_error "--frames" "$SEAMESH" demo --frames 50:40 --out "$tmp/demo_bad"
 [ ! -e "$tmp/demo_bad" ] || fail "demo with a bad --frames created its folder"
+# demo replaces a previous demo's folder (marked .seamesh-demo) without --overwrite, and nothing else.
+mkdir -p "$tmp/demo_old" && echo x > "$tmp/demo_old/notes.txt"
+expect_error "--overwrite" "$SEAMESH" demo --frames 50:40 --out "$tmp/demo_old"
+touch "$tmp/demo_old/.seamesh-demo"
+expect_error "the range holds no frame" "$SEAMESH" demo --frames 50:40 --out "$tmp/demo_old"
 # --overwrite never clears the dataset, or a folder holding it.
 expect_error "dataset" "$SEAMESH" run "$seq" --out "$tmp" --overwrite --enhance none
 [ -s "$seq/rgb.txt" ] || fail "--overwrite removed the dataset"
