@@ -214,7 +214,6 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     }
     Stopwatch wall;
     Setup s = prepare(*a, "map");
-    check_all_settings(Settings(s.settings));
     const std::string out = a->d.out;
     prepare_out_folder(out, a->d.overwrite, a->d.dataset);
     OfflineMapOptions run = offline_options(*a);

@@ -49,6 +49,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
   CLI::App* c = app.add_subcommand(
       "synth", "Generate a synthetic underwater RGB-D sequence with exact ground truth (TUM layout)");
   DatasetOptionText out_text;
+  out_text.settings = "Settings file with Synth.* keys (the options below override it)";
   out_text.out = "Output folder (created; a non-empty one needs --overwrite)";
   add_dataset_options(c, a->d, kOptSettings | kOptSet | kOptOut, out_text);
   CLI::Option* num = c->add_option("--num-frames", a->num_frames, "Number of frames to make (default 300)");
@@ -91,6 +92,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     if (!a->water.empty()) s.set("Synth.water", a->water);
     if (!a->path.empty()) s.set("Synth.path", a->path);
     if (!a->seabed.empty()) s.set("Synth.seabed", a->seabed);
+    check_all_settings(Settings(s));
     const SynthOptions o = read_synth_options(s);
     report_unused_keys(s, "synth");
     prepare_out_folder(a->d.out, a->d.overwrite);

@@ -35,8 +35,7 @@ fs::path canonical_or_empty(const std::string& p) {
 
 void add_dataset_options(CLI::App* c, DatasetArgs& a, unsigned which, const DatasetOptionText& text) {
   if (which & kOptSettings)
-    c->add_option("--settings", a.settings,
-                  "Settings file (ORB-SLAM2 style + seamesh sections); default: DATASET/settings.yaml when present");
+    c->add_option("--settings", a.settings, text.settings);
   if (which & kOptSet)
     c->add_option("--set", a.overrides, "Override a setting: KEY=VALUE (repeatable; an unknown key is an error)");
   if (which & kOptFormat)
@@ -61,6 +60,9 @@ Settings dataset_settings(const DatasetArgs& a) {
   if (!a.format.empty()) s.set("Dataset.format", a.format);
   if (!a.enhance.empty()) s.set("Enhance.method", a.enhance);
   if (!a.frames.empty()) apply_frame_range(s, a.frames);
+  // Every key, as `run` reads them (on a copy: the original still tells which
+  // keys the command used), so that a bad value fails before anything is written.
+  check_all_settings(Settings(s));
   return s;
 }
 

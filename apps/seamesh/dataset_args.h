@@ -28,8 +28,10 @@ struct DatasetArgs {
   bool overwrite = false;
 };
 
-// Per-command wording: what --out holds, and whether it is required.
+// Per-command wording: what --settings and --out hold, and whether --out is required.
 struct DatasetOptionText {
+  std::string settings =
+      "Settings file (ORB-SLAM2 style + seamesh sections); default: DATASET/settings.yaml when present";
   std::string out = "Output folder";
   bool out_required = true;
 };
@@ -39,8 +41,9 @@ void add_dataset_options(CLI::App* c, DatasetArgs& a, unsigned which, const Data
 
 // The settings the options give: --settings (default DATASET/settings.yaml
 // when present), then each --set, --format (Dataset.format), --enhance
-// (Enhance.method) and --frames (Pipeline.first_frame/last_frame). Throws
-// Error naming the option on a bad value.
+// (Enhance.method) and --frames (Pipeline.first_frame/last_frame), with
+// every key checked as `run` checks them. Throws Error naming the option or
+// key on a bad value.
 Settings dataset_settings(const DatasetArgs& a);
 
 // [first, last) of a dataset of `size` frames from Pipeline.first_frame /

@@ -51,8 +51,8 @@ for i in "${!names[@]}"; do
   done
   grep -q "^Exit status\|Exit status" "$tmp/help.txt" || true
   [ -n "${args[$i]}" ] || continue
-  # Bad arguments: exit 1, and no output folder.
-  for bad in "--frames 5:x" "--set No.such_key=1" "--no-such-flag"; do
+  # Bad arguments (and a setting out of its range): exit 1, and no output folder.
+  for bad in "--frames 5:x" "--set No.such_key=1" "--set Tracking.min_inliers=-5" "--no-such-flag"; do
     out=$(folder "$cmd" bad)
     [ "$cmd" = synth ] && [ "$bad" = "--frames 5:x" ] && bad="--frames x"
     run_cmd "$tmp/bad.txt" "$cmd" "${args[$i]//OUT/$out} $bad"
