@@ -142,6 +142,15 @@ std::optional<Similarity> align_by_poses(const Trajectory& est, const Trajectory
   return S;
 }
 
+Trajectory crop_to_span(const Trajectory& ref, const std::vector<double>& stamps, double max_dt_s) {
+  Trajectory out;
+  if (stamps.empty()) return out;
+  const auto [lo, hi] = std::minmax_element(stamps.begin(), stamps.end());
+  for (const auto& p : ref)
+    if (p.stamp_s >= *lo - max_dt_s && p.stamp_s <= *hi + max_dt_s) out.push_back(p);
+  return out;
+}
+
 Trajectory apply_similarity(const Trajectory& traj, const Similarity& S) {
   Trajectory out = traj;
   for (auto& p : out) {
@@ -237,8 +246,24 @@ RpeResult compute_rpe(const Trajectory& est, const Trajectory& ref, const RpeOpt
       }
       for (size_t k = 0; k + 1 < keep.size(); ++k) ids.emplace_back(keep[k], keep[k + 1]);
     }
+  } else if (o.delta_unit == "s") {
+    // Reference stamps are sorted by association; the nearest stamp to s_i + delta.
+    std::vector<double> st;
+    for (auto [i, j] : m) st.push_back(ref[j].stamp_s);
+    const double tol = 0.05 * o.delta;
+    for (size_t i = 0; i + 1 < st.size(); ++i) {
+      const double want = st[i] + o.delta;
+      size_t best = i + 1;
+      for (size_t j = i + 1; j < st.size() && st[j] <= want + tol; ++j)
+        if (std::abs(st[j] - want) < std::abs(st[best] - want)) best = j;
+      if (std::abs(st[best] - want) <= tol) ids.emplace_back(i, best);
+      if (!o.all_pairs && std::abs(st[best] - want) <= tol) {
+        // Sliding start without all_pairs: the next pair starts where this one ended.
+        i = best - 1;
+      }
+    }
   } else {
-    throw Error(fmt::format("unknown RPE delta unit '{}' (expected frames or m)", o.delta_unit));
+    throw Error(fmt::format("unknown RPE delta unit '{}' (expected frames, m or s)", o.delta_unit));
   }
   if (ids.empty()) throw Error("RPE: no pose pairs at that delta; use a smaller --delta");
   std::vector<double> et, er;

@@ -57,7 +57,10 @@ AteResult compute_ate(const Trajectory& est, const Trajectory& ref, const AteOpt
 
 struct RpeOptions {
   // Delta between the poses of each pair: in frames (unit "frames") or in
-  // metres of travelled path (unit "m"), as evo_rpe --delta / --delta_unit.
+  // metres of travelled path (unit "m"), as evo_rpe --delta / --delta_unit;
+  // or in seconds (unit "s"), as the TUM benchmark's evaluate_rpe.py: each
+  // pose paired with the one nearest delta seconds later, kept when within
+  // 5 % of delta of it.
   double delta = 1.0;
   std::string delta_unit = "frames";
   double max_dt_s = 0.01;
@@ -72,6 +75,11 @@ struct RpeResult {
 };
 // Relative pose error E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j) over the associated poses.
 RpeResult compute_rpe(const Trajectory& est, const Trajectory& ref, const RpeOptions& options);
+
+// The poses of `ref` whose stamps lie within max_dt_s of the span of
+// `stamps` (the first to the last), in their order: the ground truth of a
+// run over part of a sequence. Empty stamps give an empty trajectory.
+Trajectory crop_to_span(const Trajectory& ref, const std::vector<double>& stamps, double max_dt_s);
 
 // Rigid alignment est ~ S * ref from whole poses of matched pairs (indices
 // into est, ref): R is the chordal mean of R_est R_ref^T (SVD projection),

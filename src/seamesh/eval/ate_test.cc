@@ -178,6 +178,37 @@ TEST(Rpe, ConstantOffsetHasZeroRelativeError) {
   EXPECT_LT(r.rot_deg.max, 1e-6);
 }
 
+TEST(Rpe, DeltaInSecondsPairsPosesOneSecondApart) {
+  // Stamps 0.1 s apart: 1 s is 10 poses, so 30 poses give pairs (0,10), (10,20).
+  const Trajectory ref = random_walk(30, 7);
+  Trajectory est = ref;
+  // A step of 0.2 m along x between poses 14 and 15 of the estimate: the
+  // pair (10, 20) sees it, the pair (0, 10) does not.
+  for (size_t i = 15; i < est.size(); ++i) est[i].T_world_cam.translation().x() += 0.2;
+  RpeOptions o;
+  o.delta = 1.0;
+  o.delta_unit = "s";
+  const RpeResult r = compute_rpe(est, ref, o);
+  ASSERT_EQ(r.pairs, 2u);
+  EXPECT_NEAR(r.trans_m.min, 0.0, 1e-9);
+  EXPECT_NEAR(r.trans_m.max, 0.2, 1e-9);
+  o.all_pairs = true;
+  EXPECT_EQ(compute_rpe(est, ref, o).pairs, 20u);  // every start 0..19
+  o.delta = 10.0;  // longer than the sequence
+  EXPECT_THROW(compute_rpe(est, ref, o), Error);
+}
+
+TEST(CropToSpan, KeepsTheReferenceWithinTheRunsStampsAndTolerance) {
+  const Trajectory ref = random_walk(50, 8);  // stamps 100.0 .. 104.9
+  const Trajectory crop = crop_to_span(ref, {101.005, 102.0, 101.5}, 0.01);
+  ASSERT_FALSE(crop.empty());
+  EXPECT_NEAR(crop.front().stamp_s, 101.0, 1e-9);  // within 0.01 s before the first stamp
+  EXPECT_NEAR(crop.back().stamp_s, 102.0, 1e-9);
+  EXPECT_EQ(crop.size(), 11u);
+  EXPECT_TRUE(crop_to_span(ref, {}, 0.01).empty());
+  EXPECT_TRUE(crop_to_span(ref, {200.0}, 0.01).empty());
+}
+
 // Figures of evo_ape (evo 1.x) on its own test data, recomputed by a
 // line-by-line reimplementation of evo's sync/umeyama/APE code
 // (scripts/evo_reference.py) - see README "Evaluation" and docs/results.md.

@@ -38,6 +38,19 @@ namespace fs = std::filesystem;
 namespace seamesh {
 namespace {
 
+// RPE of the run at one delta, or nothing when too few poses are that far apart.
+std::optional<RpeResult> rpe_or_none(const Trajectory& est, const Trajectory& gt, double delta, const char* unit) {
+  RpeOptions o;
+  o.delta = delta;
+  o.delta_unit = unit;
+  try {
+    return compute_rpe(est, gt, o);
+  } catch (const Error& ex) {
+    spdlog::info("RPE at {} {} not computed: {}", delta, unit, ex.what());
+    return std::nullopt;
+  }
+}
+
 // A frame as the sensor delivered it, with its arrival time.
 struct Delivery {
   RgbdFrame frame;
@@ -659,12 +672,19 @@ class Runner {
         AteOptions ao;
         ao.align = Alignment::kSe3;
         ao.max_dt_s = 0.01;
-        summary_.ate = compute_ate(est, *gt, ao);
+        // Only the ground truth of the frames this run processed (--frames A:B).
+        std::vector<double> run_stamps;
+        for (const auto& r : records)
+          if (r.processed) run_stamps.push_back(r.stamp_s);
+        const Trajectory gt_run = crop_to_span(*gt, run_stamps, ao.max_dt_s);
+        summary_.ate = compute_ate(est, gt_run, ao);
+        summary_.rpe_1_frame = rpe_or_none(est, gt_run, 1.0, "frames");
+        summary_.rpe_1_s = rpe_or_none(est, gt_run, 1.0, "s");
         // Ground truth in the estimate's world, for the plots and the viewer:
         // aligned with whole poses, which stays well posed when the camera
         // mostly rotates (the ATE figure itself keeps evo's position-only rule).
         const Similarity S = align_by_poses(est, *gt, summary_.ate->pairs).value_or(summary_.ate->alignment);
-        for (const auto& p : *gt) {
+        for (const auto& p : gt_run) {
           StampedPose q = p;
           q.T_world_cam.translation() = S.R * p.T_world_cam.translation() + S.t;
           q.T_world_cam.linear() = S.R * p.T_world_cam.linear();
@@ -675,7 +695,8 @@ class Runner {
         spdlog::warn("ATE not computed: {}", ex.what());
       }
     }
-    const std::vector<std::string> previews = write_previews(write_dir_, mapper_, o_.preview_width, o_.preview_height);
+    const std::vector<PreviewImage> previews = write_previews(write_dir_, mapper_, o_.preview_width, o_.preview_height,
+                                                              tracker_.keyframe_trajectory(), est);
     RunContext ctx;
     ctx.dataset = &ds_;
     ctx.camera = cam_;

@@ -23,6 +23,21 @@ nlohmann::json stats_json(const ErrorStats& s) {
           {"min", s.min},   {"max", s.max},   {"sse", s.sse}};
 }
 
+RpeRow rpe_row(const std::string& delta, const RpeResult& r) {
+  RpeRow row;
+  row.delta = delta;
+  row.trans_rmse_m = r.trans_m.rmse;
+  row.trans_mean_m = r.trans_m.mean;
+  row.trans_median_m = r.trans_m.median;
+  row.trans_max_m = r.trans_m.max;
+  row.rot_rmse_deg = r.rot_deg.rmse;
+  row.rot_mean_deg = r.rot_deg.mean;
+  row.rot_median_deg = r.rot_deg.median;
+  row.rot_max_deg = r.rot_deg.max;
+  row.pairs = r.pairs;
+  return row;
+}
+
 }  // namespace
 
 void write_timings_csv(const std::string& path, const std::vector<FrameRecord>& records) {
@@ -176,13 +191,19 @@ void write_summary_json(const std::string& path, const RunSummary& s, const RunC
   } else {
     j["ate"] = nullptr;
   }
+  // "rpe": per delta, translation (m) and rotation (deg) stats and the pair count; null when not computed.
+  auto rpe_json = [](const std::optional<RpeResult>& r) -> nlohmann::json {
+    if (!r) return nullptr;
+    return {{"trans_m", stats_json(r->trans_m)}, {"rot_deg", stats_json(r->rot_deg)}, {"pairs", r->pairs}};
+  };
+  j["rpe"] = {{"delta_1_frame", rpe_json(s.rpe_1_frame)}, {"delta_1_s", rpe_json(s.rpe_1_s)}};
   write_file_atomic(path, j.dump(2) + "\n");
 }
 
 void write_run_report(const std::string& path, const RunSummary& s, const RunContext& c, const Settings& settings,
                       const std::vector<FrameRecord>& records, const Trajectory& estimate,
                       const Trajectory& gt_aligned, const FeatureCounts& features,
-                      const std::vector<AteRow>& compare_ate, const std::vector<std::string>& previews) {
+                      const std::vector<AteRow>& compare_ate, const std::vector<PreviewImage>& previews) {
   const PipelineOptions& o = c.options;
   const MapOutputPaths& paths = c.mesh;
   const MapSizeCounter& map_size = *c.map_size;
@@ -222,28 +243,47 @@ void write_run_report(const std::string& path, const RunSummary& s, const RunCon
   d.map_size = t;
   if (auto row = ate_row(s)) d.ate.push_back(*row);
   for (const auto& r : compare_ate) d.ate.push_back(r);
-  d.preview_pngs = previews;
+  for (const auto& [name, r] : {std::pair{"1 frame", &s.rpe_1_frame}, std::pair{"1 s", &s.rpe_1_s}})
+    if (*r) d.rpe.push_back(rpe_row(name, **r));
+  for (const auto& p : previews) {
+    d.preview_pngs.push_back(p.path);
+    d.preview_captions.push_back(p.caption);
+  }
   // Read back from summary.json and trajectory_online.tum, written before
   // the report, as `seamesh report` reads a run folder.
   d.loop_closing = read_loop_closing(fs::path(path).parent_path().string());
   write_report_html(path, d);
 }
 
-std::vector<std::string> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height) {
-  std::vector<std::string> out;
+std::vector<PreviewImage> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height,
+                                         const Trajectory& keyframes, const Trajectory& trajectory) {
+  std::vector<PreviewImage> out;
   const TexturedMesh mesh = mapper.build_mesh(TextureSource::kEnhanced);
   if (mesh.num_faces() == 0) return out;
   ensure_directory((fs::path(out_dir) / "previews").string());
-  const PreviewView views[2] = {PreviewView{}, [] {
-                                  PreviewView v;
-                                  v.azimuth_deg += 60.0;
-                                  return v;
-                                }()};
+  // (a) the first keyframe's orientation, set back until the mesh fits (an
+  // oblique orbit when no keyframe is known); (b) straight down, framed to the mesh.
+  const PreviewCamera views[2] = {
+      keyframes.empty() ? choose_preview_camera(mesh, width, height)
+                        : frame_mesh_camera(mesh, keyframes.front().T_world_cam.linear(), width, height),
+      preview_camera_from_above(mesh, width, height)};
+  const char* const labels[2] = {"first keyframe's view", "from above"};
+  const char* const captions[2] = {
+      "From the first keyframe's orientation, set back to frame the whole mesh; orange: the camera path (ring: start)",
+      "From above, framed to the mesh; orange: the camera path (ring: start)"};
+  std::vector<Eigen::Vector3d> path;
+  for (const auto& p : trajectory.empty() ? keyframes : trajectory) path.push_back(p.T_world_cam.translation());
+  const MeshRenderer renderer(mesh, preview_render_options());
+  const Eigen::Vector3d centre = mesh_center(mesh);
   for (int k = 0; k < 2; ++k) {
-    const RenderResult r = render_preview(mesh, width, height, views[k]);
+    RenderResult r = renderer.render(views[k].camera, views[k].T_world_cam);
+    draw_trajectory(&r.color, views[k], path, {12, 137, 232});
+    const double depth_m = (views[k].T_world_cam.inverse() * centre).z();
+    const double bar_m = draw_caption(&r.color, views[k], depth_m, labels[k]);
     const std::string p = (fs::path(out_dir) / "previews" / fmt::format("preview_{}.png", k)).string();
     write_png(p, r.color);
-    out.push_back(p);
+    out.push_back({p, bar_m > 0 ? fmt::format("{}; scale bar {:g} m at the mesh's centre", captions[k], bar_m)
+                                : std::string(captions[k])});
   }
   return out;
 }

@@ -87,16 +87,26 @@ struct RunContext {
 // summary.json (see README "Outputs").
 void write_summary_json(const std::string& path, const RunSummary& s, const RunContext& c);
 
+// A preview render written for the report, and what it shows.
+struct PreviewImage {
+  std::string path;
+  std::string caption;
+};
+
 // report.html: the summary, timings, trajectories (ground truth aligned to
 // the estimate, may be empty), features, map size and ATE rows (the run's
 // own first, then compare_ate).
 void write_run_report(const std::string& path, const RunSummary& s, const RunContext& c, const Settings& settings,
                       const std::vector<FrameRecord>& records, const Trajectory& estimate,
                       const Trajectory& gt_aligned, const FeatureCounts& features,
-                      const std::vector<AteRow>& compare_ate, const std::vector<std::string>& previews);
+                      const std::vector<AteRow>& compare_ate, const std::vector<PreviewImage>& previews);
 
-// Two preview renders of the enhanced-texture mesh (previews/preview_{0,1}.png
-// under out_dir); none for an empty mesh. Returns the paths written.
-std::vector<std::string> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height);
+// Two preview renders of the enhanced-texture mesh under out_dir, each with
+// `trajectory` (or, when empty, the keyframes) drawn, a scale bar and a label:
+// previews/preview_0.png from the first keyframe's orientation set back to
+// frame the mesh (an oblique orbit without keyframes), previews/preview_1.png
+// from above, framed to the mesh. None for an empty mesh. Returns what it wrote.
+std::vector<PreviewImage> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height,
+                                         const Trajectory& keyframes = {}, const Trajectory& trajectory = {});
 
 }  // namespace seamesh

@@ -23,6 +23,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "seamesh/core/camera.h"
 #include "seamesh/core/mesh.h"
@@ -139,6 +140,38 @@ struct PreviewCamera {
 // oblique viewpoint `view`, far enough for the whole mesh to fit. Throws
 // seamesh::Error on an empty mesh or width/height <= 0.
 PreviewCamera choose_preview_camera(const TexturedMesh& mesh, int width, int height, const PreviewView& view = {});
+
+// A camera of orientation R_world_cam (orthonormalised) placed as near the
+// mesh as it can be with every finite vertex in view and the mesh spanning
+// 1/margin of the image along its tighter axis, centred (closed form: see
+// preview.cc). Throws seamesh::Error on an empty mesh, width/height <= 0,
+// hfov_deg outside (1, 170) or margin < 1.
+PreviewCamera frame_mesh_camera(const TexturedMesh& mesh, const Eigen::Matrix3d& R_world_cam, int width, int height,
+                                double hfov_deg = 50.0, double margin = 1.1);
+
+// frame_mesh_camera() looking straight down the mesh's up axis (PreviewView),
+// image right along its longest horizontal extent. Same failures.
+PreviewCamera preview_camera_from_above(const TexturedMesh& mesh, int width, int height, double hfov_deg = 50.0,
+                                        double margin = 1.1);
+
+// Centre of the bounding box of the mesh's finite vertices. Throws on an empty mesh.
+Eigen::Vector3d mesh_center(const TexturedMesh& mesh);
+
+// Draws the camera centres (world frame, metres) as a polyline projected
+// into `bgr` (CV_8UC3) from pc, with a ring at the first visible one; a centre
+// behind the preview camera breaks the line. Drawn over the mesh (no
+// occlusion). Returns the number of centres projected.
+int draw_trajectory(cv::Mat* bgr, const PreviewCamera& pc, const std::vector<Eigen::Vector3d>& centres_world,
+                    const std::array<uint8_t, 3>& color_bgr);
+
+// Length of a scale bar, metres: the largest 1, 2 or 5 x 10^k that is at
+// most a fifth of width_px at metres_per_pixel. 0 for a non-positive scale.
+double scale_bar_length_m(double metres_per_pixel, int width_px);
+
+// Draws a darkened strip along the bottom of `bgr` (CV_8UC3) with a scale
+// bar, true at depth_m in front of pc (metres), and `caption`. Returns the
+// bar's length in metres (0: none drawn).
+double draw_caption(cv::Mat* bgr, const PreviewCamera& pc, double depth_m, const std::string& caption);
 
 // Render options for previews: dark blue-grey background, headlight 0.35.
 RenderOptions preview_render_options();

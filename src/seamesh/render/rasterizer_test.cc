@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "seamesh/core/error.h"
@@ -346,6 +347,92 @@ TEST(Preview, FramesTheWholeMeshFromAbove) {
   EXPECT_GT(cv::countNonZero(r.mask), 320 * 240 / 10);
   EXPECT_THROW(choose_preview_camera(TexturedMesh{}, 320, 240), Error);
 }
+
+// The floor of FramesTheWholeMeshFromAbove, w x h metres centred on (cx, cy).
+TexturedMesh floor_mesh(double w, double h, double cx, double cy) {
+  TexturedMesh m;
+  const int nx = 41, ny = 21;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      m.positions.push_back({(float)(cx + w * (i / 40.0 - 0.5)), (float)(cy + h * (j / 20.0 - 0.5)),
+                             0.05f * std::sin(3.0f * i * 0.1f)});
+      m.colors.push_back({(uint8_t)(i * 6), (uint8_t)(j * 12), 100});
+    }
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i;
+      m.faces.push_back({a, a + 1, a + nx + 1});
+      m.faces.push_back({a, a + nx + 1, a + nx});
+    }
+  return m;
+}
+
+// Bounding box of the covered pixels as fractions of the image: width, height.
+std::pair<double, double> covered_fraction(const cv::Mat& mask) {
+  const cv::Rect box = cv::boundingRect(mask);
+  return {box.width / (double)mask.cols, box.height / (double)mask.rows};
+}
+
+TEST(Preview, FromAboveFillsTheImageAlongTheTighterAxis) {
+  // Far off the origin, as a survey's mesh is: framing must follow the mesh.
+  const TexturedMesh m = floor_mesh(8.0, 2.0, 30.0, -12.0);
+  const PreviewCamera pc = preview_camera_from_above(m, 800, 600);
+  EXPECT_LT(pc.T_world_cam.linear().col(2).z(), -0.99);  // straight down
+  const RenderResult r = MeshRenderer(m).render(pc.camera, pc.T_world_cam);
+  const auto [fw, fh] = covered_fraction(r.mask);
+  // margin 1.1: the long side spans about 1/1.1 of the width, and nothing is cut.
+  EXPECT_GT(fw, 0.85);
+  EXPECT_LT(fw, 0.95);
+  EXPECT_GT(fh, 0.15);
+  EXPECT_EQ(cv::countNonZero(r.mask.col(0)) + cv::countNonZero(r.mask.col(799)), 0);
+  // The old fixed orbit leaves most of the frame empty for such a strip.
+  const RenderResult orbit = render_preview(m, 800, 600);
+  EXPECT_GT(fw, covered_fraction(orbit.mask).first + 0.2);
+}
+
+TEST(Preview, FramedFromAKeyframesOrientationKeepsItAndShowsTheWholeMesh) {
+  const TexturedMesh m = floor_mesh(4.0, 3.0, 2.0, 1.0);
+  // A camera looking forward-down at 50 degrees onto the z-up floor.
+  Eigen::Matrix3d R;
+  const double t = 50.0 * M_PI / 180.0;
+  R.col(0) = Eigen::Vector3d(1, 0, 0);
+  R.col(2) = Eigen::Vector3d(0, std::cos(t), -std::sin(t));
+  R.col(1) = R.col(2).cross(R.col(0));
+  const PreviewCamera pc = frame_mesh_camera(m, R, 800, 600);
+  EXPECT_LT((pc.T_world_cam.linear() - R).norm(), 1e-9);
+  const RenderResult r = MeshRenderer(m).render(pc.camera, pc.T_world_cam);
+  const auto [fw, fh] = covered_fraction(r.mask);
+  EXPECT_GT(std::max(fw, fh), 0.85);  // the tighter axis is filled
+  EXPECT_LE(std::max(fw, fh), 0.95);
+  for (int k : {0, 599}) EXPECT_EQ(cv::countNonZero(r.mask.row(k)), 0);
+  for (int k : {0, 799}) EXPECT_EQ(cv::countNonZero(r.mask.col(k)), 0);
+  // A view clearly different from the one from above.
+  const PreviewCamera top = preview_camera_from_above(m, 800, 600);
+  EXPECT_LT(pc.T_world_cam.linear().col(2).dot(top.T_world_cam.linear().col(2)), std::cos(30.0 * M_PI / 180.0));
+  EXPECT_THROW(frame_mesh_camera(m, R, 800, 600, 50.0, 0.5), Error);
+  EXPECT_THROW(frame_mesh_camera(TexturedMesh{}, R, 800, 600), Error);
+}
+
+TEST(Preview, TrajectoryAndScaleBarAreDrawn) {
+  const TexturedMesh m = floor_mesh(4.0, 2.0, 0.0, 0.0);
+  const PreviewCamera pc = preview_camera_from_above(m, 400, 300);
+  cv::Mat img(300, 400, CV_8UC3, cv::Scalar(0, 0, 0));
+  // A path 1 m above the floor, and a point behind the camera that breaks it.
+  std::vector<Eigen::Vector3d> path = {{-1, 0, 1}, {0, 0, 1}, {1, 0.5, 1}, {0, 0, 1e3}, {1.5, 0.5, 1}};
+  EXPECT_EQ(draw_trajectory(&img, pc, path, {0, 0, 255}), 4);
+  std::vector<cv::Mat> ch;
+  cv::split(img, ch);
+  EXPECT_GT(cv::countNonZero(ch[2]), 100);  // red line pixels
+  // Scale bar: 1, 2 or 5 x 10^k, at most a fifth of the width.
+  EXPECT_NEAR(scale_bar_length_m(0.01, 400), 0.5, 1e-12);  // 4 m across: 0.8 m -> 0.5 m
+  EXPECT_NEAR(scale_bar_length_m(0.001, 1000), 0.2, 1e-12);
+  EXPECT_DOUBLE_EQ(scale_bar_length_m(0.0, 400), 0.0);
+  const double depth = (pc.T_world_cam.inverse() * Eigen::Vector3d(0, 0, 0)).z();
+  const double bar = draw_caption(&img, pc, depth, "from above");
+  EXPECT_GT(bar, 0.0);
+  EXPECT_LE(bar / (depth / pc.camera.fx()), 0.2 * 400 + 1e-6);
+}
+
 
 TEST(WritePng, RoundTripsColourAndSixteenBitDepth) {
   const std::string dir = testing::make_temp_dir("render_png");

@@ -92,14 +92,22 @@ std::string section_timing(const ReportData& d) {
   o.y_label = "time [ms]";
   o.width_px = 900;
   o.height_px = 300;
-  s += stacked_area_svg(o, {enh, trk, map});
+  // A stage that took no time in any frame (no enhancement) is neither drawn nor listed.
+  auto ran = [](const std::vector<double>& v) { return std::any_of(v.begin(), v.end(), [](double x) { return x > 0; }); };
+  std::vector<ChartSeries> layers;
+  for (const ChartSeries* c : {&enh, &trk, &map})
+    if (ran(c->y)) layers.push_back(*c);
+  if (layers.empty()) layers.push_back(trk);
+  s += stacked_area_svg(o, layers);
   s += "<table class=\"num\"><thead><tr><th>stage</th><th>mean [ms]</th><th>median [ms]</th><th>max [ms]</th></tr>"
        "</thead><tbody>\n";
   const std::pair<const char*, std::vector<double>*> rows[] = {
       {"enhance", &e}, {"tracking", &t}, {"mapping", &m}, {"total", &total}};
-  for (const auto& [name, v] : rows)
+  for (const auto& [name, v] : rows) {
+    if (v == &e && !ran(e)) continue;
     s += std::string("<tr><td>") + name + "</td><td>" + fixed(mean(*v), 2) + "</td><td>" + fixed(median_or_nan(*v), 2) +
          "</td><td>" + fixed(*std::max_element(v->begin(), v->end()), 2) + "</td></tr>\n";
+  }
   s += "</tbody></table>\n<p class=\"note\">" + std::to_string(d.timings.size()) + " frames; median total " +
        fixed(median_or_nan(total), 2) + " ms is " + fixed(1000.0 / std::max(median_or_nan(total), 1e-9), 1) +
        " frames per second.</p>\n";
@@ -150,14 +158,14 @@ TrajectorySeries trajectory_series(const Trajectory& traj, double t0) {
   return s;
 }
 
-std::string section_trajectory(const ReportData& d) {
+std::string section_trajectory(const ReportData& d, const Trajectory& ground_truth) {
   std::string s = "<section id=\"trajectory\">\n<h2>Trajectory</h2>\n";
-  if (d.estimate.empty() && d.ground_truth.empty())
+  if (d.estimate.empty() && ground_truth.empty())
     return s + missing("No trajectory was recorded.") + "</section>\n";
-  const bool has_gt = !d.ground_truth.empty();
-  if (!has_gt) s += missing("No ground truth for this sequence: only the estimate is shown.");
-  const double t0 = !d.estimate.empty() ? d.estimate.front().stamp_s : d.ground_truth.front().stamp_s;
-  const TrajectorySeries est = trajectory_series(d.estimate, t0), gt = trajectory_series(d.ground_truth, t0);
+  const bool has_gt = !ground_truth.empty();
+  if (!has_gt) s += missing("No ground truth for this run: only the estimate is shown.");
+  const double t0 = !d.estimate.empty() ? d.estimate.front().stamp_s : ground_truth.front().stamp_s;
+  const TrajectorySeries est = trajectory_series(d.estimate, t0), gt = trajectory_series(ground_truth, t0);
   auto pair_chart = [&](const std::string& title, const std::string& ylabel, const std::vector<double>& e,
                         const std::vector<double>& g, double min_span) {
     std::vector<ChartSeries> series;
@@ -170,7 +178,7 @@ std::string section_trajectory(const ReportData& d) {
     o.width_px = 440;
     o.height_px = 200;
     o.min_y_span = min_span;
-    return line_chart_svg(o, series);
+    return chart_worth_drawing(series) ? line_chart_svg(o, series) : std::string();
   };
   // Top view: looking down the world y axis (y points down), x to the right, z (forward) up the page.
   {
@@ -210,10 +218,18 @@ std::string section_features(const ReportData& d) {
   check(f.gftt_enhanced, "gftt_enhanced");
   check(f.orb_raw, "orb_raw");
   check(f.orb_enhanced, "orb_enhanced");
-  auto chart = [&](const std::string& title, const std::vector<double>& raw, const std::vector<double>& enh) {
+  auto series_of = [&](const std::vector<double>& raw, const std::vector<double>& enh) {
     std::vector<ChartSeries> series;
     if (!raw.empty()) series.push_back({"without enhancement", "#7f7f7f", x, raw, true});
     if (!enh.empty()) series.push_back({"with enhancement", "#1f77b4", x, enh});
+    return series;
+  };
+  const bool gftt = chart_worth_drawing(series_of(f.gftt_raw, f.gftt_enhanced)),
+             orb = chart_worth_drawing(series_of(f.orb_raw, f.orb_enhanced));
+  // Identical counts with and without (nothing enhanced) compare nothing: no section.
+  if (!gftt && !orb) return "";
+  auto chart = [&](const std::string& title, const std::vector<double>& raw, const std::vector<double>& enh) {
+    const std::vector<ChartSeries> series = series_of(raw, enh);
     ChartOptions o;
     o.title = title;
     o.x_label = "frame";
@@ -223,8 +239,8 @@ std::string section_features(const ReportData& d) {
     return line_chart_svg(o, series);
   };
   s += "<div class=\"grid\">\n";
-  if (!f.gftt_raw.empty() || !f.gftt_enhanced.empty()) s += chart("GFTT corners (cf. paper Fig. 7)", f.gftt_raw, f.gftt_enhanced);
-  if (!f.orb_raw.empty() || !f.orb_enhanced.empty()) s += chart("ORB features", f.orb_raw, f.orb_enhanced);
+  if (gftt) s += chart("GFTT corners (cf. paper Fig. 7)", f.gftt_raw, f.gftt_enhanced);
+  if (orb) s += chart("ORB features", f.orb_raw, f.orb_enhanced);
   s += "</div>\n<table class=\"num\"><thead><tr><th>detector</th><th>median without</th><th>median with</th></tr>"
        "</thead><tbody>\n";
   s += "<tr><td>GFTT</td><td>" + fixed(median_or_nan(f.gftt_raw), 0) + "</td><td>" +
@@ -389,7 +405,68 @@ std::string section_loop_closure(const ReportData& d) {
   return s;
 }
 
-std::string section_ate(const ReportData& d) {
+// The per-pose error over time and the top view coloured by it (evo_ape --plot).
+std::string ate_plots(const ReportData& d, const Trajectory& ground_truth) {
+  const std::optional<PoseErrors> pe = pose_errors(d.estimate, ground_truth);
+  if (!pe) return "";
+  std::string s = "<div class=\"grid\">\n";
+  {
+    ChartOptions o;
+    o.title = "ATE over time (translation, SE(3)-aligned)";
+    o.x_label = "time [s]";
+    o.y_label = "ATE [m]";
+    o.width_px = 440;
+    o.height_px = 260;
+    o.y_from_zero = true;
+    std::vector<ChartSeries> series{{"translational error", kEstColor, pe->t_s, pe->error_m}};
+    s += line_chart_svg(o, series);
+  }
+  {
+    ColoredSeries c;
+    c.name = "estimate";
+    c.value = pe->error_m;
+    c.value_label = "ATE [m]";
+    for (const auto& p : pe->position) {
+      c.x.push_back(p.x());
+      c.y.push_back(p.z());
+    }
+    ChartSeries gt{"ground truth", "#9aa3ab", {}, {}, true};
+    for (const auto& p : ground_truth) {
+      gt.x.push_back(p.T_world_cam.translation().x());
+      gt.y.push_back(p.T_world_cam.translation().z());
+    }
+    ChartOptions o;
+    o.title = "Top view coloured by ATE";
+    o.x_label = "x [m]";
+    o.y_label = "z [m]";
+    o.width_px = 440;
+    o.height_px = 360;
+    o.equal_aspect = true;
+    s += colored_line_chart_svg(o, {gt}, c);
+  }
+  s += "</div>\n";
+  return s;
+}
+
+std::string section_rpe(const ReportData& d) {
+  if (d.rpe.empty()) return "";
+  std::string s = "<section id=\"rpe\">\n<h2>Relative pose error</h2>\n";
+  s += "<table class=\"num\"><caption>RPE over pose pairs delta apart (evo_rpe, no alignment)</caption><thead><tr>"
+       "<th>delta</th><th>trans. RMSE [m]</th><th>trans. mean [m]</th><th>trans. median [m]</th><th>trans. max [m]</th>"
+       "<th>rot. RMSE [deg]</th><th>rot. mean [deg]</th><th>rot. median [deg]</th><th>rot. max [deg]</th>"
+       "<th>pairs</th></tr></thead><tbody>\n";
+  for (const auto& r : d.rpe)
+    s += "<tr><td>" + escape_xml(r.delta) + "</td><td>" + fixed(r.trans_rmse_m, 6) + "</td><td>" +
+         fixed(r.trans_mean_m, 6) + "</td><td>" + fixed(r.trans_median_m, 6) + "</td><td>" + fixed(r.trans_max_m, 6) +
+         "</td><td>" + fixed(r.rot_rmse_deg, 4) + "</td><td>" + fixed(r.rot_mean_deg, 4) + "</td><td>" +
+         fixed(r.rot_median_deg, 4) + "</td><td>" + fixed(r.rot_max_deg, 4) + "</td><td>" + std::to_string(r.pairs) +
+         "</td></tr>\n";
+  s += "</tbody></table>\n<p class=\"note\">1 frame: consecutive matched poses (drift per frame). 1 s: poses one "
+       "second apart (the TUM benchmark's delta), drift per second.</p>\n</section>\n";
+  return s;
+}
+
+std::string section_ate(const ReportData& d, const Trajectory& ground_truth) {
   std::string s = "<section id=\"ate\">\n<h2>Absolute trajectory error</h2>\n";
   if (d.ate.empty())
     return s + missing("No ATE: the sequence has no ground truth, or it was not evaluated.") + "</section>\n";
@@ -404,7 +481,9 @@ std::string section_ate(const ReportData& d) {
     s += "<tr><td>online (as tracked, before loop corrections)</td><td>" + fixed(onl->mean, 6) + "</td><td>" +
          fixed(onl->median, 6) + "</td><td>" + fixed(onl->rmse, 6) + "</td><td>" + fixed(onl->std, 6) + "</td><td>" +
          fixed(onl->max, 6) + "</td><td>" + std::to_string(onl->count) + "</td></tr>\n";
-  s += "</tbody></table>\n</section>\n";
+  s += "</tbody></table>\n";
+  s += ate_plots(d, ground_truth);
+  s += "</section>\n";
   return s;
 }
 
@@ -412,10 +491,13 @@ std::string section_previews(const ReportData& d) {
   std::string s = "<section id=\"previews\">\n<h2>Preview renders</h2>\n";
   if (d.preview_pngs.empty()) return s + missing("No preview renders.") + "</section>\n";
   s += "<div class=\"previews\">\n";
-  for (const auto& path : d.preview_pngs) {
+  for (size_t k = 0; k < d.preview_pngs.size(); ++k) {
+    const std::string& path = d.preview_pngs[k];
     const std::string name = path.substr(path.find_last_of('/') + 1);
+    const std::string caption =
+        k < d.preview_captions.size() && !d.preview_captions[k].empty() ? d.preview_captions[k] : name;
     s += "<figure><img alt=\"" + escape_xml(name) + "\" src=\"data:image/png;base64," + base64_encode(read_png(path)) +
-         "\"><figcaption>" + escape_xml(name) + "</figcaption></figure>\n";
+         "\"><figcaption>" + escape_xml(caption) + "</figcaption></figure>\n";
   }
   s += "</div>\n</section>\n";
   return s;
@@ -453,6 +535,53 @@ Eigen::Vector3d roll_pitch_yaw_deg(const Eigen::Matrix3d& R) {
   return {roll * k, pitch * k, yaw * k};
 }
 
+bool chart_worth_drawing(const std::vector<ChartSeries>& series) {
+  bool any = false;
+  for (const auto& c : series)
+    for (size_t i = 0; i < std::min(c.x.size(), c.y.size()) && !any; ++i)
+      any = std::isfinite(c.x[i]) && std::isfinite(c.y[i]);
+  if (!any) return false;
+  if (series.size() < 2) return true;
+  for (size_t k = 1; k < series.size(); ++k)
+    if (series[k].x != series[0].x || series[k].y != series[0].y) return true;
+  return false;
+}
+
+Trajectory ground_truth_of_run(const ReportData& d, double max_dt_s) {
+  std::vector<double> stamps;
+  for (const auto& t : d.timings) stamps.push_back(t.stamp_s);
+  if (stamps.empty())
+    for (const auto& p : d.estimate) stamps.push_back(p.stamp_s);
+  if (stamps.empty()) return d.ground_truth;  // nothing says what the run covered
+  return crop_to_span(d.ground_truth, stamps, max_dt_s);
+}
+
+std::optional<PoseErrors> pose_errors(const Trajectory& est, const Trajectory& gt) {
+  if (est.size() < 3 || gt.size() < 3) return std::nullopt;
+  AteResult r;
+  try {
+    r = compute_ate(est, gt, AteOptions{});
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+  std::vector<size_t> order(r.pairs.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return est[r.pairs[a].first].stamp_s < est[r.pairs[b].first].stamp_s; });
+  PoseErrors pe;
+  const double t0 = std::min_element(est.begin(), est.end(), [](const StampedPose& a, const StampedPose& b) {
+                      return a.stamp_s < b.stamp_s;
+                    })->stamp_s;
+  const Similarity& S = r.alignment;
+  for (size_t k : order) {
+    const StampedPose& p = est[r.pairs[k].first];
+    pe.t_s.push_back(p.stamp_s - t0);
+    pe.position.push_back(S.R * (S.s * p.T_world_cam.translation()) + S.t);
+    pe.error_m.push_back(r.errors[k]);
+  }
+  return pe;
+}
+
 std::string render_report_html(const ReportData& d) {
   std::string h = "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
                   escape_xml(d.title) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
@@ -463,11 +592,13 @@ std::string render_report_html(const ReportData& d) {
     for (const auto& [k, v] : d.summary) h += "<dt>" + escape_xml(k) + "</dt><dd>" + escape_xml(v) + "</dd>\n";
     h += "</dl>\n";
   }
+  const Trajectory gt = ground_truth_of_run(d);
   h += section_timing(d);
-  h += section_trajectory(d);
+  h += section_trajectory(d, gt);
   h += section_features(d);
   h += section_map_size(d);
-  h += section_ate(d);
+  h += section_ate(d, gt);
+  h += section_rpe(d);
   h += section_loop_closure(d);
   h += section_previews(d);
   h += "<section id=\"settings\">\n<h2>Settings</h2>\n";

@@ -1,14 +1,20 @@
 #pragma once
 // report.html: one self-contained, offline-readable page with the figures and
 // tables a reader of the paper expects, as inline SVG made by svg_chart.h.
+// The page fits the run: a chart whose series are all empty, or identical
+// (features with and without enhancement when nothing was enhanced), is left
+// out, and ground truth is shown over the run's span only.
 //
-// Sections (each an element with this id, always present; a section whose
-// data is missing says so instead of drawing):
+// Sections (each an element with this id; a section whose data is missing
+// says so instead of drawing, unless noted):
 //   #timing      per-frame processing time stacked by stage      (paper Fig. 9)
 //   #trajectory  top view, x/y/z and roll/pitch/yaw over time    (paper Fig. 12)
-//   #features    feature counts with and without enhancement     (paper Fig. 7)
+//   #features    feature counts with and without enhancement     (paper Fig. 7);
+//                left out when the two are identical (no enhancement)
 //   #map-size    mesh vs point cloud vs 1 cm voxels              (paper Table II)
-//   #ate         ATE mean / median / RMSE per run                (paper Table III)
+//   #ate         ATE mean / median / RMSE per run                (paper Table III),
+//                the error over time and the top view coloured by it (as evo_ape --plot)
+//   #rpe         relative pose error per delta (only with ReportData::rpe)
 //   #loop-closure  online vs corrected trajectory, loop edges and the closures
 //                (only when the run recorded loop closing, see LoopClosingData)
 //   #previews    preview renders of the mesh (PNG, base64-embedded)
@@ -21,6 +27,7 @@
 #include <vector>
 
 #include "seamesh/core/pose.h"
+#include "seamesh/report/svg_chart.h"
 
 namespace seamesh {
 
@@ -57,6 +64,16 @@ struct AteRow {
   std::string name;
   double mean_m = 0, median_m = 0, rmse_m = 0, std_m = 0, min_m = 0, max_m = 0;
   size_t matched = 0;  // associated poses
+};
+
+// One row of the RPE table (evo_rpe's rules, eval/ate.h compute_rpe):
+// translation in metres and rotation angle in degrees of the relative error
+// over pose pairs `delta` apart.
+struct RpeRow {
+  std::string delta;  // e.g. "1 frame", "1 s"
+  double trans_rmse_m = 0, trans_mean_m = 0, trans_median_m = 0, trans_max_m = 0;
+  double rot_rmse_deg = 0, rot_mean_deg = 0, rot_median_deg = 0, rot_max_deg = 0;
+  size_t pairs = 0;
 };
 
 // One loop closure or map merge of summary.json's "loop_closing.closures".
@@ -101,10 +118,33 @@ struct ReportData {
   FeatureCounts features;
   std::optional<MapSizeTable> map_size;
   std::vector<AteRow> ate;
+  std::vector<RpeRow> rpe;  // empty: no #rpe section
   // nullopt: the run recorded nothing of loop closing (older runs); no #loop-closure section then.
   std::optional<LoopClosingData> loop_closing;
   std::vector<std::string> preview_pngs;  // paths of PNG files, embedded as base64
+  // Caption per preview, in the order of preview_pngs; missing or empty: the file name.
+  std::vector<std::string> preview_captions;
 };
+
+// Whether a chart of `series` shows anything: false when no series has a
+// finite point, or when there are two or more series and all are identical
+// (same x and y), which compares nothing.
+bool chart_worth_drawing(const std::vector<ChartSeries>& series);
+
+// The ground truth over the run's span: the poses of data.ground_truth within
+// `max_dt_s` (evo's matching tolerance) of the stamps of the processed frames
+// (data.timings), or of the estimate when no timings were recorded.
+Trajectory ground_truth_of_run(const ReportData& data, double max_dt_s = 0.01);
+
+// Translational error of each estimated pose matched to the ground truth
+// after SE(3) alignment (evo_ape -a, as the run's ATE), in time order.
+// nullopt when fewer than 3 poses match in time.
+struct PoseErrors {
+  std::vector<double> t_s;                  // stamp minus the first estimated stamp
+  std::vector<Eigen::Vector3d> position;    // the aligned estimate, in the ground truth's frame, metres
+  std::vector<double> error_m;
+};
+std::optional<PoseErrors> pose_errors(const Trajectory& estimate, const Trajectory& ground_truth);
 
 // Roll, pitch and yaw in degrees of a camera rotation R_world_cam, for the
 // camera axes x right, y down, z forward: R = Ry(yaw) * Rx(pitch) * Rz(roll)

@@ -224,6 +224,27 @@ ReportData read_report_data(const std::string& dir) {
       row.matched = std::isfinite(matched) && matched > 0 ? static_cast<size_t>(matched) : 0;
       r.ate.push_back(row);
     }
+    if (j.contains("rpe") && j["rpe"].is_object()) {
+      for (const auto& [key, name] : {std::pair{"delta_1_frame", "1 frame"}, std::pair{"delta_1_s", "1 s"}}) {
+        if (!j["rpe"].contains(key) || !j["rpe"][key].is_object()) continue;
+        const auto& e = j["rpe"][key];
+        if (!e.contains("trans_m") || !e["trans_m"].is_object() || !e.contains("rot_deg") || !e["rot_deg"].is_object())
+          throw IoError(path + ": rpe." + key + " needs objects trans_m and rot_deg");
+        RpeRow row;
+        row.delta = name;
+        row.trans_rmse_m = opt_number(e["trans_m"], "rmse");
+        row.trans_mean_m = opt_number(e["trans_m"], "mean");
+        row.trans_median_m = opt_number(e["trans_m"], "median");
+        row.trans_max_m = opt_number(e["trans_m"], "max");
+        row.rot_rmse_deg = opt_number(e["rot_deg"], "rmse");
+        row.rot_mean_deg = opt_number(e["rot_deg"], "mean");
+        row.rot_median_deg = opt_number(e["rot_deg"], "median");
+        row.rot_max_deg = opt_number(e["rot_deg"], "max");
+        const double pairs = opt_number(e, "pairs");
+        row.pairs = std::isfinite(pairs) && pairs > 0 ? static_cast<size_t>(pairs) : 0;
+        r.rpe.push_back(row);
+      }
+    }
     if (j.contains("map_size") && j["map_size"].is_object()) {
       const auto& m = j["map_size"];
       MapSizeTable t;

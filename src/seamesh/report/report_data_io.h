@@ -14,6 +14,8 @@
 //                            point_cloud_bytes,voxels_1cm,voxel_bytes} (mesh entries may also come
 //                            from "mesh" {vertices,triangles} and the size of mesh.ply); other top-level numbers,
 //                            strings and booleans become the facts at the top of the report
+//   summary.json             "rpe" {delta_1_frame, delta_1_s}: each null or {trans_m {rmse,mean,median,max},
+//                            rot_deg {...}, pairs}
 //   summary.json             "loop_closing" {enabled, loops, merges, closures: [{kind, frame, stamp,
 //                            keyframe, matched_keyframe, matched_frame, inliers, correction_m,
 //                            correction_deg, time_ms, global_ba_ms, query_position [x,y,z],

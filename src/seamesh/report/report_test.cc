@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -72,7 +73,9 @@ TEST(Report, EverySectionWithItsContent) {
   EXPECT_EQ(count_occurrences(html, "<svg"), count_occurrences(html, "</svg>"));
   EXPECT_EQ(count_occurrences(section(html, "timing"), "<svg"), 1);
   EXPECT_EQ(count_occurrences(section(html, "timing"), "<polygon"), 3);  // enhance, tracking, mapping
-  EXPECT_EQ(count_occurrences(section(html, "trajectory"), "<svg"), 7);  // top view + x y z + roll pitch yaw
+  // Top view + x, z and yaw: the fixture's estimate has the ground truth's y,
+  // roll and pitch exactly, and charts of identical series are left out.
+  EXPECT_EQ(count_occurrences(section(html, "trajectory"), "<svg"), 4);
   EXPECT_EQ(count_occurrences(section(html, "features"), "<svg"), 2);   // GFTT and ORB
   EXPECT_EQ(section(html, "missing").size(), 0u);
   EXPECT_EQ(html.find("class=\"missing\""), std::string::npos);
@@ -125,6 +128,120 @@ TEST(Report, MissingOptionalDataIsExplained) {
   EXPECT_EQ(count_occurrences(traj, "<svg"), 7);
   EXPECT_EQ(traj.find("ground truth</text>"), std::string::npos);  // no legend entry for it
   EXPECT_EQ(count_occurrences(traj, "<polyline"), 7);
+}
+
+TEST(ChartWorthDrawing, EmptyOrIdenticalSeriesCompareNothing) {
+  const ChartSeries a{"a", "#000", {0, 1, 2}, {5, 6, 7}}, b{"b", "#111", {0, 1, 2}, {5, 6, 7}},
+      c{"c", "#222", {0, 1, 2}, {5, 6, 8}}, empty{"e", "#333", {}, {}},
+      nan{"n", "#444", {0, 1}, {kNaNForTest, kNaNForTest}};
+  EXPECT_TRUE(chart_worth_drawing({a}));
+  EXPECT_TRUE(chart_worth_drawing({a, c}));
+  EXPECT_TRUE(chart_worth_drawing({a, b, c}));
+  EXPECT_FALSE(chart_worth_drawing({a, b}));  // identical: nothing to compare
+  EXPECT_FALSE(chart_worth_drawing({}));
+  EXPECT_FALSE(chart_worth_drawing({empty}));
+  EXPECT_FALSE(chart_worth_drawing({empty, nan}));
+}
+
+TEST(Report, WithoutEnhancementTheComparisonChartsAndTheEnhanceStageAreLeftOut) {
+  const std::string dir = testing::make_temp_dir("report");
+  ReportData d = full_data(dir);
+  // --enhance none: the enhanced image is the raw one, and enhancement takes no time.
+  d.features.gftt_enhanced = d.features.gftt_raw;
+  d.features.orb_enhanced = d.features.orb_raw;
+  for (auto& t : d.timings) t.enhance_ms = 0;
+  const std::string html = render_report_html(d);
+  EXPECT_EQ(html.find("id=\"features\""), std::string::npos);
+  EXPECT_EQ(html.find("Features with and without enhancement"), std::string::npos);  // no empty heading
+  EXPECT_EQ(html.find("with enhancement</text>"), std::string::npos);
+  const std::string timing = section(html, "timing");
+  EXPECT_EQ(count_occurrences(timing, "<polygon"), 2);  // tracking, mapping
+  EXPECT_EQ(timing.find("<td>enhance</td>"), std::string::npos);
+  EXPECT_NE(timing.find("<td>tracking</td>"), std::string::npos);
+  // One detector differing still draws that one chart only.
+  d.features.orb_enhanced[3] += 1;
+  EXPECT_EQ(count_occurrences(section(render_report_html(d), "features"), "<svg"), 1);
+}
+
+TEST(Report, GroundTruthIsCroppedToTheStampsOfTheRun) {
+  ReportData d;
+  // Ground truth over 0..20 s at 10 Hz; the run processed 5.0..6.0 s.
+  for (int i = 0; i <= 200; ++i) {
+    StampedPose p;
+    p.stamp_s = i * 0.1;
+    p.T_world_cam = make_pose({0.01 * i * i, 0.0, 0.1 * i}, Eigen::Quaterniond::Identity());
+    d.ground_truth.push_back(p);
+  }
+  for (int i = 50; i <= 60; ++i) {
+    d.timings.push_back({i, i * 0.1, 0, 10, 10});
+    d.estimate.push_back(d.ground_truth[i]);
+  }
+  Trajectory gt = ground_truth_of_run(d);
+  ASSERT_EQ(gt.size(), 11u);
+  EXPECT_NEAR(gt.front().stamp_s, 5.0, 1e-9);
+  EXPECT_NEAR(gt.back().stamp_s, 6.0, 1e-9);
+  // The timings, not the estimate, give the span: a lost last frame still counts.
+  d.timings.push_back({61, 6.1, 0, 10, 10});
+  EXPECT_EQ(ground_truth_of_run(d).size(), 12u);
+  // No timings: the estimate's stamps.
+  d.timings.clear();
+  EXPECT_EQ(ground_truth_of_run(d).size(), 11u);
+  // The top view draws only the cropped ground truth: its dashed polyline has 11 points.
+  const std::string traj = section(render_report_html(d), "trajectory");
+  const size_t dashed = traj.find("stroke-dasharray=\"5 3\" points=\"");
+  ASSERT_NE(dashed, std::string::npos);
+  const std::string pts = traj.substr(dashed, traj.find("\"/>", dashed) - dashed);
+  EXPECT_EQ(count_occurrences(pts, ","), 11);
+}
+
+TEST(Report, PoseErrorsFollowTheEstimateInTimeAndPeakWhereItErred) {
+  const Trajectory gt = circle(1.0, 0.0);
+  Trajectory est = gt;
+  est[17].T_world_cam.translation() += Eigen::Vector3d(0.0, 0.4, 0.0);
+  std::reverse(est.begin(), est.end());  // order of the file does not matter
+  const auto pe = pose_errors(est, gt);
+  ASSERT_TRUE(pe.has_value());
+  ASSERT_EQ(pe->error_m.size(), gt.size());
+  EXPECT_TRUE(std::is_sorted(pe->t_s.begin(), pe->t_s.end()));
+  EXPECT_NEAR(pe->t_s.front(), 0.0, 1e-9);
+  const size_t worst = std::max_element(pe->error_m.begin(), pe->error_m.end()) - pe->error_m.begin();
+  EXPECT_EQ(worst, 17u);
+  EXPECT_GT(pe->error_m[17], 0.3);
+  EXPECT_FALSE(pose_errors(est, {}).has_value());
+}
+
+TEST(Report, AteSectionPlotsTheErrorOverTimeAndColouredTopViewAndRpeTable) {
+  const std::string dir = testing::make_temp_dir("report");
+  ReportData d = full_data(dir);
+  RpeRow r;
+  r.delta = "1 frame";
+  r.trans_rmse_m = 0.012345;
+  r.rot_rmse_deg = 0.5;
+  r.pairs = 39;
+  d.rpe = {r};
+  const std::string html = render_report_html(d);
+  const std::string ate = section(html, "ate");
+  EXPECT_NE(ate.find("ATE over time"), std::string::npos);
+  EXPECT_NE(ate.find("Top view coloured by ATE"), std::string::npos);
+  EXPECT_NE(ate.find("class=\"colorbar\""), std::string::npos);
+  EXPECT_EQ(count_occurrences(ate, "<svg"), 2);
+  const std::string rpe = section(html, "rpe");
+  EXPECT_NE(rpe.find("<td>1 frame</td><td>0.012345</td>"), std::string::npos) << rpe;
+  EXPECT_NE(rpe.find("<td>0.5000</td>"), std::string::npos);
+  EXPECT_NE(rpe.find("<td>39</td>"), std::string::npos);
+  d.rpe.clear();
+  EXPECT_EQ(render_report_html(d).find("id=\"rpe\""), std::string::npos);
+  // Without ground truth there is nothing to plot the error of.
+  d.ground_truth.clear();
+  EXPECT_EQ(count_occurrences(section(render_report_html(d), "ate"), "<svg"), 0);
+}
+
+TEST(Report, PreviewCaptionsReplaceTheFileName) {
+  const std::string dir = testing::make_temp_dir("report");
+  ReportData d = full_data(dir);
+  d.preview_captions = {"From above & framed"};
+  const std::string p = section(render_report_html(d), "previews");
+  EXPECT_NE(p.find("<figcaption>From above &amp; framed</figcaption>"), std::string::npos);
 }
 
 TEST(Report, EmptyDataStillMakesAPage) {

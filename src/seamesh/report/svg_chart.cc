@@ -222,6 +222,81 @@ std::string line_chart_svg(const ChartOptions& options, const std::vector<ChartS
   return out;
 }
 
+std::string jet_color(double t) {
+  t = std::isfinite(t) ? std::clamp(t, 0.0, 1.0) : 0.0;
+  // Piecewise-linear jet: each channel a trapezoid over t.
+  auto channel = [&](double centre) { return std::clamp(1.5 - std::abs(4.0 * t - centre), 0.0, 1.0); };
+  char buf[8];
+  std::snprintf(buf, sizeof(buf), "#%02x%02x%02x", static_cast<int>(std::lround(255 * channel(3.0))),
+                static_cast<int>(std::lround(255 * channel(2.0))), static_cast<int>(std::lround(255 * channel(1.0))));
+  return buf;
+}
+
+std::string colored_line_chart_svg(const ChartOptions& options, const std::vector<ChartSeries>& background,
+                                   const ColoredSeries& c) {
+  SEAMESH_CHECK(c.x.size() == c.y.size() && c.x.size() == c.value.size(),
+                "coloured series '" + c.name + "' has x, y and value of different lengths");
+  Range xr, yr, vr;
+  bool any = false;
+  for (const auto& s : background) {
+    SEAMESH_CHECK(s.x.size() == s.y.size(), "series '" + s.name + "' has x and y of different lengths");
+    for (size_t i = 0; i < s.x.size(); ++i)
+      if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) {
+        xr.add(s.x[i]);
+        yr.add(s.y[i]);
+        any = true;
+      }
+  }
+  auto finite = [&](size_t i) { return std::isfinite(c.x[i]) && std::isfinite(c.y[i]) && std::isfinite(c.value[i]); };
+  for (size_t i = 0; i < c.x.size(); ++i)
+    if (finite(i)) {
+      xr.add(c.x[i]);
+      yr.add(c.y[i]);
+      vr.add(c.value[i]);
+      any = true;
+    }
+  Frame f(options, xr, yr);
+  std::string out = f.open();
+  for (const auto& s : background) {
+    std::string pts;
+    for (size_t i = 0; i < s.x.size(); ++i) {
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+      pts += (pts.empty() ? "" : " ") + num(f.px(s.x[i])) + "," + num(f.py(s.y[i]));
+    }
+    if (!pts.empty())
+      out += "<polyline fill=\"none\" stroke=\"" + escape_xml(s.color) + "\" stroke-width=\"1.2\"" +
+             (s.dashed ? " stroke-dasharray=\"5 3\"" : "") + " points=\"" + pts + "\"/>\n";
+  }
+  const double vspan = vr.valid() ? std::max(vr.hi - vr.lo, 1e-12) : 1.0;
+  for (size_t i = 0; i + 1 < c.x.size(); ++i) {
+    if (!finite(i) || !finite(i + 1)) continue;
+    const double t = (0.5 * (c.value[i] + c.value[i + 1]) - vr.lo) / vspan;
+    out += "<line x1=\"" + num(f.px(c.x[i])) + "\" y1=\"" + num(f.py(c.y[i])) + "\" x2=\"" + num(f.px(c.x[i + 1])) +
+           "\" y2=\"" + num(f.py(c.y[i + 1])) + "\" stroke=\"" + jet_color(t) + "\" stroke-width=\"2.5\"/>\n";
+  }
+  // The colour bar, right-aligned in the legend row: ten steps from the smallest to the largest value.
+  if (vr.valid()) {
+    const double w = 12, x0 = options.width_px - kRight - 10 * w - 40;
+    out += "<g class=\"colorbar\">";
+    for (int k = 0; k < 10; ++k)
+      out += "<rect x=\"" + num(x0 + k * w) + "\" y=\"24\" width=\"" + num(w) + "\" height=\"10\" fill=\"" +
+             jet_color((k + 0.5) / 10.0) + "\"/>";
+    char lo[32], hi[32];
+    std::snprintf(lo, sizeof(lo), "%.3g", vr.lo);
+    std::snprintf(hi, sizeof(hi), "%.3g", vr.hi);
+    out += "<text x=\"" + num(x0 - 3) + "\" y=\"33\" text-anchor=\"end\">" + lo + "</text><text x=\"" +
+           num(x0 + 10 * w + 3) + "\" y=\"33\">" + hi + "</text>";
+    if (!c.value_label.empty())
+      out += "<text x=\"" + num(x0 + 5 * w) + "\" y=\"44\" text-anchor=\"middle\">" + escape_xml(c.value_label) +
+             "</text>";
+    out += "</g>\n";
+  }
+  std::vector<ChartSeries> legend = background;
+  if (!c.name.empty()) legend.push_back({c.name, jet_color(0.5), {}, {}});
+  out += f.close(legend, false, !any);
+  return out;
+}
+
 std::string stacked_area_svg(const ChartOptions& options, const std::vector<ChartSeries>& layers) {
   const size_t n = layers.empty() ? 0 : layers[0].x.size();
   for (const auto& l : layers)

@@ -45,4 +45,23 @@ std::string line_chart_svg(const ChartOptions& options, const std::vector<ChartS
 // non-finite values count as 0. Every layer must have layers[0].x.size() y values.
 std::string stacked_area_svg(const ChartOptions& options, const std::vector<ChartSeries>& layers);
 
+// A line whose colour follows a value per point (evo_ape --plot's trajectory
+// coloured by error): each segment takes the colour of the mean of its end
+// values on the jet map from value_min (blue) to value_max (red).
+struct ColoredSeries {
+  std::string name;                 // legend text
+  std::vector<double> x, y, value;  // same length; a non-finite point breaks the line
+  std::string value_label;          // e.g. "ATE [m]", shown by the colour bar
+};
+
+// The jet colour map as "#rrggbb" of t in [0, 1] (clamped): blue, cyan,
+// yellow, red.
+std::string jet_color(double t);
+
+// Line chart of `background` (drawn first, as line_chart_svg) and `colored`
+// on top, with a colour bar from the smallest to the largest finite value.
+// Throws Error when colored's x, y and value differ in length.
+std::string colored_line_chart_svg(const ChartOptions& options, const std::vector<ChartSeries>& background,
+                                   const ColoredSeries& colored);
+
 }  // namespace seamesh

@@ -115,5 +115,29 @@ TEST(LineChart, EqualAspectUsesTheSameScaleOnBothAxes) {
   EXPECT_NEAR(dy / dx, 0.1, 0.01);
 }
 
+TEST(JetColor, BlueThroughGreenToRed) {
+  EXPECT_EQ(jet_color(0.0), "#000080");
+  EXPECT_EQ(jet_color(0.5), "#80ff80");
+  EXPECT_EQ(jet_color(1.0), "#800000");
+  EXPECT_EQ(jet_color(-3.0), jet_color(0.0));  // clamped
+  EXPECT_EQ(jet_color(7.0), jet_color(1.0));
+}
+
+TEST(ColoredLine, SegmentsTakeTheColourOfTheirValues) {
+  ColoredSeries c{"estimate", {0, 1, 2, 3}, {0, 1, 0, 1}, {0.0, 0.0, 1.0, 1.0}, "ATE [m]"};
+  const std::string svg = colored_line_chart_svg({}, {{"ground truth", "#888", {0, 3}, {0, 0}, true}}, c);
+  // Three segments: values 0-0 (blue end), 0-1 (middle), 1-1 (red end).
+  EXPECT_EQ(count_occurrences(svg, "stroke-width=\"2.5\""), 3) << svg;
+  for (const char* colour : {"#000080", "#80ff80", "#800000"})
+    EXPECT_NE(svg.find(std::string("stroke=\"") + colour + "\" stroke-width=\"2.5\""), std::string::npos) << colour;
+  EXPECT_NE(svg.find("class=\"colorbar\""), std::string::npos);
+  EXPECT_NE(svg.find("ATE [m]"), std::string::npos);
+}
+
+TEST(ColoredLine, MismatchedValuesAreAnError) {
+  ColoredSeries c{"e", {0, 1}, {0, 1}, {0.0}, ""};
+  EXPECT_THROW(colored_line_chart_svg({}, {}, c), InternalError);
+}
+
 }  // namespace
 }  // namespace seamesh
