@@ -18,5 +18,11 @@ d = json.load(open(sys.argv[1]))
 assert d["ate"] is not None and d["ate"]["rmse"] < 0.05, d["ate"]
 assert d["mesh"]["vertices"] > 500, d["mesh"]
 PY
+  # The two previews are different views (from the first keyframe, from above), not two near-identical orbits.
+  python3 - "$out/$run/previews" <<'PY' || fail "$run: previews"
+import sys
+a, b = (open(sys.argv[1] + "/preview_%d.png" % k, "rb").read() for k in (0, 1))
+assert a != b, "the two previews are the same image"
+PY
 done
 echo "demo ok"

@@ -40,4 +40,13 @@ assert s["ate"] is not None and s["ate"]["rmse"] < 0.03, s["ate"]
 lat = s["latency_ms"]
 assert 0 < lat["median"] <= lat["p99"], lat
 PY
+# --enhance none: the report compares nothing with enhancement, and keeps the rest.
+python3 - "$out/report.html" <<'PY' || fail "report.html of a run without enhancement"
+import sys
+html = open(sys.argv[1]).read()
+assert 'id="features"' not in html and "with enhancement" not in html, "enhancement comparison left in"
+assert "<td>enhance</td>" not in html, "enhance stage listed though nothing was enhanced"
+for needle in ('id="timing"', 'id="trajectory"', 'id="ate"', 'id="rpe"', "ATE over time"):
+    assert needle in html, needle
+PY
 echo "run_realtime ok"

@@ -26,6 +26,25 @@ assert s["frame_range"] == {"first": 0, "last": 80}, s["frame_range"]
 assert s["peak_rss_mb"] > 10, s["peak_rss_mb"]
 assert s["map_size"]["voxels_1cm_estimated"] in (True, False), s["map_size"]
 PY
+# The report fits the run: ground truth of frames 0..79 only, RPE, ATE over
+# time, the enhancement comparison (classic differs from raw), two framed previews.
+python3 - "$out" "$seq" <<'PY' || fail "report does not fit the run"
+import json, sys
+out, seq = sys.argv[1], sys.argv[2]
+stamps = [float(l.split()[0]) for l in open(seq + "/rgb.txt") if l.strip() and not l.startswith("#")][:80]
+gt = [float(l.split()[0]) for l in open(out + "/groundtruth_aligned.tum") if l.strip() and not l.startswith("#")]
+assert gt and min(gt) >= stamps[0] - 0.0100001 and max(gt) <= stamps[-1] + 0.0100001, (min(gt), max(gt), stamps[0], stamps[-1])
+s = json.load(open(out + "/summary.json"))
+for k in ("delta_1_frame", "delta_1_s"):
+    r = s["rpe"][k]
+    assert r is not None and r["pairs"] > 0 and r["trans_m"]["rmse"] > 0 and r["rot_deg"]["rmse"] > 0, (k, r)
+html = open(out + "/report.html").read()
+for needle in ('id="rpe"', "ATE over time", "Top view coloured by ATE", 'id="features"', "with enhancement</text>",
+               "From above, framed to the mesh", "first keyframe"):
+    assert needle in html, needle
+a, b = (open(out + "/previews/preview_%d.png" % k, "rb").read() for k in (0, 1))
+assert a != b, "the two previews are the same image"
+PY
 grep -q "written by seamesh " "$out/settings.yaml" || fail "settings.yaml does not say which seamesh wrote it"
 head -1 "$out/timings.csv" | grep -qx "frame,stamp,enhance_ms,track_ms,map_ms,total_ms,latency_ms,queue_depth,drop,rss_mb" || fail "timings.csv header"
 # The trajectory is evaluated the same way by `seamesh eval ate`.

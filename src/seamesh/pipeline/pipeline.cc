@@ -46,7 +46,7 @@ std::optional<RpeResult> rpe_or_none(const Trajectory& est, const Trajectory& gt
   try {
     return compute_rpe(est, gt, o);
   } catch (const Error& ex) {
-    spdlog::info("RPE at {} {} not computed: {}", delta, unit, ex.what());
+    spdlog::info("RPE at {} {} left out of the report: {}", delta, unit, ex.what());
     return std::nullopt;
   }
 }

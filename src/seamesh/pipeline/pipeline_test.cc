@@ -7,11 +7,13 @@
 #include <mutex>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
+#include "seamesh/io/trajectory_io.h"
 
 namespace fs = std::filesystem;
 
@@ -155,6 +157,49 @@ void expect_forced_drops(bool realtime) {
 
 TEST(Pipeline, ForcedDropsSequential) { expect_forced_drops(false); }
 TEST(Pipeline, ForcedDropsRealtime) { expect_forced_drops(true); }
+
+// A run over part of the sequence (--frames 20:40) evaluates against the
+// ground truth of those frames only, reports RPE at 1 frame and 1 s, and
+// leaves out the feature charts when nothing was enhanced.
+TEST(Pipeline, ReportFitsAPartialRunWithoutEnhancement) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  Settings settings = Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml");
+  settings.set("Enhance.method", "none");
+  const PinholeCamera cam = read_camera(settings);
+  const auto ds = open_dataset(tum_dir());
+  PipelineOptions o;
+  o.first_frame = 20;
+  o.last_frame = 60;
+  o.feature_stats_every = 5;
+  o.preview_width = 160;
+  o.preview_height = 120;
+  const std::string out = testing::make_temp_dir("pipeline_partial") + "/run";
+  const RunSummary r = run_pipeline(*ds, cam, settings, o, out);
+  ASSERT_TRUE(r.ate.has_value());
+  EXPECT_LE(r.ate->matched, 40u);
+  const Trajectory gt = read_tum(out + "/groundtruth_aligned.tum");
+  ASSERT_FALSE(gt.empty());
+  EXPECT_GE(gt.front().stamp_s, ds->stamp_s(20) - 0.01 - 1e-9);
+  EXPECT_LE(gt.back().stamp_s, ds->stamp_s(59) + 0.01 + 1e-9);
+  EXPECT_LT(gt.size(), ds->ground_truth()->size() / 2);
+  const nlohmann::json s = read_json(out + "/summary.json");
+  ASSERT_TRUE(s["rpe"]["delta_1_frame"].is_object()) << s["rpe"].dump();
+  EXPECT_GT(s["rpe"]["delta_1_frame"]["pairs"].get<int>(), 20);
+  EXPECT_GT(s["rpe"]["delta_1_frame"]["trans_m"]["rmse"].get<double>(), 0.0);
+  ASSERT_TRUE(s["rpe"]["delta_1_s"].is_object()) << s["rpe"].dump();
+  EXPECT_GE(s["rpe"]["delta_1_s"]["pairs"].get<int>(), 1);
+  EXPECT_TRUE(s["ate"].is_object());  // the old key stays
+  std::ifstream f(out + "/report.html");
+  const std::string html((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(html.find("id=\"rpe\""), std::string::npos);
+  EXPECT_EQ(html.find("id=\"features\""), std::string::npos);
+  EXPECT_NE(html.find("ATE over time"), std::string::npos);
+  // Two previews, clearly different views.
+  const cv::Mat a = cv::imread(out + "/previews/preview_0.png"), b = cv::imread(out + "/previews/preview_1.png");
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  EXPECT_GT(cv::norm(a, b, cv::NORM_L1) / a.total(), 10.0);
+}
 
 TEST(PipelineOptions, RateAndDropEveryAreChecked) {
   const PipelineOptions d = read_pipeline_options(Settings());
