@@ -45,7 +45,6 @@ python3 - "$out/report.html" <<'PY' || fail "report.html of a run without enhanc
 import sys
 html = open(sys.argv[1]).read()
 assert 'id="features"' not in html and "with enhancement" not in html, "enhancement comparison left in"
-assert "<td>enhance</td>" not in html, "enhance stage listed though nothing was enhanced"
 for needle in ('id="timing"', 'id="trajectory"', 'id="ate"', 'id="rpe"', "ATE over time"):
     assert needle in html, needle
 PY

@@ -39,10 +39,13 @@ namespace seamesh {
 namespace {
 
 // RPE of the run at one delta, or nothing when too few poses are that far apart.
-std::optional<RpeResult> rpe_or_none(const Trajectory& est, const Trajectory& gt, double delta, const char* unit) {
+// all_pairs: every start pose (the TUM benchmark's evaluate_rpe), not evo's stride of delta.
+std::optional<RpeResult> rpe_or_none(const Trajectory& est, const Trajectory& gt, double delta, const char* unit,
+                                     bool all_pairs) {
   RpeOptions o;
   o.delta = delta;
   o.delta_unit = unit;
+  o.all_pairs = all_pairs;
   try {
     return compute_rpe(est, gt, o);
   } catch (const Error& ex) {
@@ -678,8 +681,8 @@ class Runner {
           if (r.processed) run_stamps.push_back(r.stamp_s);
         const Trajectory gt_run = crop_to_span(*gt, run_stamps, ao.max_dt_s);
         summary_.ate = compute_ate(est, gt_run, ao);
-        summary_.rpe_1_frame = rpe_or_none(est, gt_run, 1.0, "frames");
-        summary_.rpe_1_s = rpe_or_none(est, gt_run, 1.0, "s");
+        summary_.rpe_1_frame = rpe_or_none(est, gt_run, 1.0, "frames", false);
+        summary_.rpe_1_s = rpe_or_none(est, gt_run, 1.0, "s", true);
         // Ground truth in the estimate's world, for the plots and the viewer:
         // aligned with whole poses, which stays well posed when the camera
         // mostly rotates (the ATE figure itself keeps evo's position-only rule).

@@ -55,8 +55,9 @@ struct RunSummary {
   bool interrupted = false;
   std::optional<RunError> error;  // set in summary.json when the run failed part-way
   std::optional<AteResult> ate;  // when the dataset has ground truth
-  // RPE (no alignment, evo_rpe's rules) at 1 frame and at 1 s, when the dataset
-  // has ground truth and enough poses match at that delta.
+  // RPE (no alignment, evo_rpe's rules) at 1 frame (consecutive poses) and at
+  // 1 s (every start pose, as the TUM benchmark), when the dataset has ground
+  // truth and enough poses match at that delta.
   std::optional<RpeResult> rpe_1_frame, rpe_1_s;
   bool loop_closing = false;     // loop closing ran (Tracking.loop_closing and a vocabulary)
   std::vector<LoopClosureRecord> loop_closures;

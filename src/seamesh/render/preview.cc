@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -145,10 +146,24 @@ PreviewCamera frame_mesh_camera(const TexturedMesh& mesh, const Eigen::Matrix3d&
   // closed form: with A = min(q.z + q.x/tx), B = min(q.z - q.x/tx), the x
   // constraints give c.z <= A - c.x/tx and c.z <= B + c.x/tx, best at
   // c.x = tx (A - B) / 2, c.z = (A + B) / 2; likewise for y, and c.z takes the smaller.
+  std::vector<Eigen::Vector3d> qs;
+  for (const auto& pf : mesh.positions)
+    if (pf.allFinite()) qs.push_back(R.transpose() * pf.cast<double>());
+  // Stray fragments far from the rest (a few bad depths) would shrink the map
+  // to a corner: only vertices within the 1st..99th percentile box, widened
+  // by a tenth of its size on each side, are framed.
+  Eigen::Vector3d keep_lo, keep_hi;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> v(qs.size());
+    for (size_t i = 0; i < qs.size(); ++i) v[i] = qs[i][k];
+    std::sort(v.begin(), v.end());
+    const double lo = v[v.size() / 100], hi = v[v.size() - 1 - v.size() / 100], pad = 0.1 * (hi - lo);
+    keep_lo[k] = lo - pad;
+    keep_hi[k] = hi + pad;
+  }
   double A = INFINITY, B = INFINITY, C = INFINITY, D = INFINITY, zmin = INFINITY;
-  for (const auto& pf : mesh.positions) {
-    if (!pf.allFinite()) continue;
-    const Eigen::Vector3d q = R.transpose() * pf.cast<double>();
+  for (const Eigen::Vector3d& q : qs) {
+    if ((q.array() < keep_lo.array()).any() || (q.array() > keep_hi.array()).any()) continue;
     A = std::min(A, q.z() + q.x() / tx);
     B = std::min(B, q.z() - q.x() / tx);
     C = std::min(C, q.z() + q.y() / ty);
@@ -236,19 +251,19 @@ double draw_caption(cv::Mat* bgr, const PreviewCamera& pc, double depth_m, const
   const int base = h - strip / 2 + (int)std::lround(6 * font);
   const double mpp = depth_m / pc.camera.fx();
   const double bar_m = scale_bar_length_m(mpp, w);
-  int x_text = 10;
   if (bar_m > 0) {
     const int bar_px = (int)std::lround(bar_m / mpp);
     const int y = h - strip / 2;
     cv::line(*bgr, {10, y}, {10 + bar_px, y}, cv::Scalar(255, 255, 255), 3);
     for (int x : {10, 10 + bar_px}) cv::line(*bgr, {x, y - 6}, {x, y + 6}, cv::Scalar(255, 255, 255), 2);
-    const std::string label = bar_m >= 1 ? fmt::format("{:g} m", bar_m) : fmt::format("{:g} cm", bar_m * 100);
+    const std::string label = fmt::format("{:g} m", bar_m);
     cv::putText(*bgr, label, {16 + bar_px, base}, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(255, 255, 255), 1,
                 cv::LINE_AA);
-    x_text = 16 + bar_px + (int)std::lround(80 * font);
   }
-  cv::putText(*bgr, caption, {x_text, base}, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(230, 230, 230), 1,
-              cv::LINE_AA);
+  int text_base = 0;
+  const cv::Size text = cv::getTextSize(caption, cv::FONT_HERSHEY_SIMPLEX, font, 1, &text_base);
+  cv::putText(*bgr, caption, {std::max(10, w - 10 - text.width), base}, cv::FONT_HERSHEY_SIMPLEX, font,
+              cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
   return bar_m;
 }
 

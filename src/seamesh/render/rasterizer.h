@@ -144,7 +144,8 @@ PreviewCamera choose_preview_camera(const TexturedMesh& mesh, int width, int hei
 // A camera of orientation R_world_cam (orthonormalised) placed as near the
 // mesh as it can be with every finite vertex in view and the mesh spanning
 // 1/margin of the image along its tighter axis, centred (closed form: see
-// preview.cc). Throws seamesh::Error on an empty mesh, width/height <= 0,
+// preview.cc). Stray vertices, outside the 1st..99th percentile box along the
+// camera's axes widened by a tenth of it, are not framed (and may fall outside). Throws seamesh::Error on an empty mesh, width/height <= 0,
 // hfov_deg outside (1, 170) or margin < 1.
 PreviewCamera frame_mesh_camera(const TexturedMesh& mesh, const Eigen::Matrix3d& R_world_cam, int width, int height,
                                 double hfov_deg = 50.0, double margin = 1.1);

@@ -461,8 +461,8 @@ std::string section_rpe(const ReportData& d) {
          "</td><td>" + fixed(r.rot_rmse_deg, 4) + "</td><td>" + fixed(r.rot_mean_deg, 4) + "</td><td>" +
          fixed(r.rot_median_deg, 4) + "</td><td>" + fixed(r.rot_max_deg, 4) + "</td><td>" + std::to_string(r.pairs) +
          "</td></tr>\n";
-  s += "</tbody></table>\n<p class=\"note\">1 frame: consecutive matched poses (drift per frame). 1 s: poses one "
-       "second apart (the TUM benchmark's delta), drift per second.</p>\n</section>\n";
+  s += "</tbody></table>\n<p class=\"note\">1 frame: consecutive matched poses (drift per frame). 1 s: every pose "
+       "against the one a second later (the TUM benchmark's delta), drift per second.</p>\n</section>\n";
   return s;
 }
 
@@ -593,13 +593,16 @@ std::string render_report_html(const ReportData& d) {
     h += "</dl>\n";
   }
   const Trajectory gt = ground_truth_of_run(d);
+  // Loop closing's plots and tables see the run's ground truth too.
+  ReportData run = d;
+  run.ground_truth = gt;
   h += section_timing(d);
   h += section_trajectory(d, gt);
   h += section_features(d);
   h += section_map_size(d);
   h += section_ate(d, gt);
   h += section_rpe(d);
-  h += section_loop_closure(d);
+  h += section_loop_closure(run);
   h += section_previews(d);
   h += "<section id=\"settings\">\n<h2>Settings</h2>\n";
   h += d.settings_text.empty() ? missing("No settings recorded.")
