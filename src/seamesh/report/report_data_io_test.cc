@@ -97,6 +97,27 @@ TEST(ReadReportData, MeshSizeFromTheMeshEntryAndMeshPly) {
   EXPECT_EQ(d.map_size->voxels_1cm, 700u);
 }
 
+TEST(ReadReportData, RpeRowsFromSummary) {
+  const std::string dir = testing::make_temp_dir("report_data_rpe");
+  std::ofstream(dir + "/summary.json") << R"({"rpe": {
+    "delta_1_frame": {"trans_m": {"rmse": 0.01, "mean": 0.009, "median": 0.008, "max": 0.03},
+                      "rot_deg": {"rmse": 0.7, "mean": 0.6, "median": 0.5, "max": 1.8}, "pairs": 59},
+    "delta_1_s": null}})";
+  const ReportData d = read_report_data(dir);
+  ASSERT_EQ(d.rpe.size(), 1u);
+  EXPECT_EQ(d.rpe[0].delta, "1 frame");
+  EXPECT_DOUBLE_EQ(d.rpe[0].trans_rmse_m, 0.01);
+  EXPECT_DOUBLE_EQ(d.rpe[0].rot_max_deg, 1.8);
+  EXPECT_EQ(d.rpe[0].pairs, 59u);
+  std::ofstream(dir + "/summary.json") << R"({"rpe": {"delta_1_s": {"pairs": 3}}})";
+  try {
+    read_report_data(dir);
+    ADD_FAILURE() << "no error for an rpe entry without trans_m";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("rpe.delta_1_s"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ReadReportData, NullAteAndMissingFilesAreFine) {
   const std::string dir = testing::make_temp_dir("report_data_min");
   std::ofstream(dir + "/summary.json") << R"({"frames": 5, "ate": null})";
