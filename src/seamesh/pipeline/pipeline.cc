@@ -707,6 +707,7 @@ class Runner {
     ctx.mesh = paths;
     ctx.map_size = &map_size_;
     ctx.settings_source = settings_.source();
+    ctx.previews = previews;
     write_summary_json((fs::path(write_dir_) / "summary.json").string(), summary_, ctx);
     FeatureCounts features;
     {

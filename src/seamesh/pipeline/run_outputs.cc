@@ -197,6 +197,9 @@ void write_summary_json(const std::string& path, const RunSummary& s, const RunC
     return {{"trans_m", stats_json(r->trans_m)}, {"rot_deg", stats_json(r->rot_deg)}, {"pairs", r->pairs}};
   };
   j["rpe"] = {{"delta_1_frame", rpe_json(s.rpe_1_frame)}, {"delta_1_s", rpe_json(s.rpe_1_s)}};
+  j["previews"] = nlohmann::json::array();
+  for (const auto& p : c.previews)
+    j["previews"].push_back({{"file", "previews/" + fs::path(p.path).filename().string()}, {"caption", p.caption}});
   write_file_atomic(path, j.dump(2) + "\n");
 }
 

@@ -74,6 +74,12 @@ void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>&
 // meshed ones, inliers and latency over the tracked ones; 0 for none).
 void summarise_records(const std::vector<FrameRecord>& records, RunSummary* s);
 
+// A preview render written for the report, and what it shows.
+struct PreviewImage {
+  std::string path;
+  std::string caption;
+};
+
 // What a run's files say about where it ran and what it made, beside its summary.
 struct RunContext {
   const Dataset* dataset = nullptr;
@@ -82,16 +88,11 @@ struct RunContext {
   MapOutputPaths mesh;                    // the mesh files written (and their sizes)
   const MapSizeCounter* map_size = nullptr;  // the point-cloud and voxel comparison
   std::string settings_source;              // the settings file the run read ("<defaults>" if none)
+  std::vector<PreviewImage> previews;       // summary.json's "previews" (file relative to the folder, caption)
 };
 
 // summary.json (see README "Outputs").
 void write_summary_json(const std::string& path, const RunSummary& s, const RunContext& c);
-
-// A preview render written for the report, and what it shows.
-struct PreviewImage {
-  std::string path;
-  std::string caption;
-};
 
 // report.html: the summary, timings, trajectories (ground truth aligned to
 // the estimate, may be empty), features, map size and ATE rows (the run's

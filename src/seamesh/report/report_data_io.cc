@@ -274,6 +274,19 @@ ReportData read_report_data(const std::string& dir) {
       if (e.is_regular_file() && e.path().extension() == ".png") r.preview_pngs.push_back(e.path().string());
     std::sort(r.preview_pngs.begin(), r.preview_pngs.end());
   }
+  // Captions from summary.json's "previews" [{file, caption}], matched by file name.
+  if (has("summary.json")) {
+    const nlohmann::json j = parse_json_file((d / "summary.json").string());
+    if (j.contains("previews") && j["previews"].is_array())
+      for (const auto& png : r.preview_pngs) {
+        std::string caption;
+        for (const auto& e : j["previews"])
+          if (e.is_object() && e.contains("file") && e["file"].is_string() && e.contains("caption") &&
+              e["caption"].is_string() && fs::path(e["file"].get<std::string>()).filename() == fs::path(png).filename())
+            caption = e["caption"].get<std::string>();
+        r.preview_captions.push_back(caption);
+      }
+  }
   return r;
 }
 

@@ -22,7 +22,7 @@
 //                            match_position [x,y,z]}]} (absent in runs before loop closing)
 //   trajectory_online.tum    every frame's pose as tracked, before later corrections
 //   settings.yaml            shown verbatim
-//   previews/*.png           embedded, in name order
+//   previews/*.png           embedded, in name order, captioned by summary.json's "previews" [{file, caption}]
 #include <optional>
 #include <string>
 

@@ -118,6 +118,20 @@ TEST(ReadReportData, RpeRowsFromSummary) {
   }
 }
 
+TEST(ReadReportData, PreviewCaptionsFromSummary) {
+  const std::string dir = testing::make_temp_dir("report_data_captions");
+  std::filesystem::create_directories(dir + "/previews");
+  for (const char* n : {"preview_0.png", "preview_1.png"})
+    cv::imwrite(dir + "/previews/" + n, cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3)));
+  std::ofstream(dir + "/summary.json") << R"({"previews": [{"file": "previews/preview_1.png", "caption": "from above"}]})";
+  const ReportData d = read_report_data(dir);
+  ASSERT_EQ(d.preview_pngs.size(), 2u);
+  ASSERT_EQ(d.preview_captions.size(), 2u);
+  EXPECT_EQ(d.preview_captions[0], "");  // not listed: the file name is shown
+  EXPECT_EQ(d.preview_captions[1], "from above");
+  EXPECT_NE(render_report_html(d).find("<figcaption>from above</figcaption>"), std::string::npos);
+}
+
 TEST(ReadReportData, NullAteAndMissingFilesAreFine) {
   const std::string dir = testing::make_temp_dir("report_data_min");
   std::ofstream(dir + "/summary.json") << R"({"frames": 5, "ate": null})";
