@@ -274,25 +274,24 @@ std::string colored_line_chart_svg(const ChartOptions& options, const std::vecto
     out += "<line x1=\"" + num(f.px(c.x[i])) + "\" y1=\"" + num(f.py(c.y[i])) + "\" x2=\"" + num(f.px(c.x[i + 1])) +
            "\" y2=\"" + num(f.py(c.y[i + 1])) + "\" stroke=\"" + jet_color(t) + "\" stroke-width=\"2.5\"/>\n";
   }
-  // The colour bar, right-aligned in the legend row: ten steps from the smallest to the largest value.
+  // The colour bar, right-aligned in the title row: ten steps from the smallest to the largest value.
   if (vr.valid()) {
-    const double w = 12, x0 = options.width_px - kRight - 10 * w - 40;
+    const double w = 8, x0 = options.width_px - kRight - 10 * w - 36;
     out += "<g class=\"colorbar\">";
     for (int k = 0; k < 10; ++k)
-      out += "<rect x=\"" + num(x0 + k * w) + "\" y=\"24\" width=\"" + num(w) + "\" height=\"10\" fill=\"" +
+      out += "<rect x=\"" + num(x0 + k * w) + "\" y=\"6\" width=\"" + num(w) + "\" height=\"10\" fill=\"" +
              jet_color((k + 0.5) / 10.0) + "\"/>";
     char lo[32], hi[32];
     std::snprintf(lo, sizeof(lo), "%.3g", vr.lo);
     std::snprintf(hi, sizeof(hi), "%.3g", vr.hi);
-    out += "<text x=\"" + num(x0 - 3) + "\" y=\"33\" text-anchor=\"end\">" + lo + "</text><text x=\"" +
-           num(x0 + 10 * w + 3) + "\" y=\"33\">" + hi + "</text>";
-    if (!c.value_label.empty())
-      out += "<text x=\"" + num(x0 + 5 * w) + "\" y=\"44\" text-anchor=\"middle\">" + escape_xml(c.value_label) +
-             "</text>";
+    out += "<text x=\"" + num(x0 - 3) + "\" y=\"15\" text-anchor=\"end\">" + lo + "</text><text x=\"" +
+           num(x0 + 10 * w + 3) + "\" y=\"15\">" + hi + "</text>";
     out += "</g>\n";
   }
   std::vector<ChartSeries> legend = background;
-  if (!c.name.empty()) legend.push_back({c.name, jet_color(0.5), {}, {}});
+  if (!c.name.empty())
+    legend.push_back(
+        {c.name + (c.value_label.empty() ? "" : ", colour: " + c.value_label), jet_color(0.5), {}, {}});
   out += f.close(legend, false, !any);
   return out;
 }

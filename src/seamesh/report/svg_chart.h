@@ -51,7 +51,7 @@ std::string stacked_area_svg(const ChartOptions& options, const std::vector<Char
 struct ColoredSeries {
   std::string name;                 // legend text
   std::vector<double> x, y, value;  // same length; a non-finite point breaks the line
-  std::string value_label;          // e.g. "ATE [m]", shown by the colour bar
+  std::string value_label;          // e.g. "ATE [m]", named in the legend entry
 };
 
 // The jet colour map as "#rrggbb" of t in [0, 1] (clamped): blue, cyan,
@@ -59,7 +59,8 @@ struct ColoredSeries {
 std::string jet_color(double t);
 
 // Line chart of `background` (drawn first, as line_chart_svg) and `colored`
-// on top, with a colour bar from the smallest to the largest finite value.
+// on top, with a colour bar from the smallest to the largest finite value
+// (right of the title).
 // Throws Error when colored's x, y and value differ in length.
 std::string colored_line_chart_svg(const ChartOptions& options, const std::vector<ChartSeries>& background,
                                    const ColoredSeries& colored);
