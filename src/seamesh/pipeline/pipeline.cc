@@ -39,6 +39,22 @@ namespace fs = std::filesystem;
 namespace seamesh {
 namespace {
 
+// RPE of the run at one delta, or nothing when too few poses are that far apart.
+// all_pairs: every start pose (the TUM benchmark's evaluate_rpe), not evo's stride of delta.
+std::optional<RpeResult> rpe_or_none(const Trajectory& est, const Trajectory& gt, double delta, const char* unit,
+                                     bool all_pairs) {
+  RpeOptions o;
+  o.delta = delta;
+  o.delta_unit = unit;
+  o.all_pairs = all_pairs;
+  try {
+    return compute_rpe(est, gt, o);
+  } catch (const Error& ex) {
+    spdlog::info("RPE at {} {} left out of the report: {}", delta, unit, ex.what());
+    return std::nullopt;
+  }
+}
+
 // A frame as the sensor delivered it, with its arrival time.
 struct Delivery {
   RgbdFrame frame;
@@ -653,14 +669,22 @@ class Runner {
         AteOptions ao;
         ao.align = Alignment::kSe3;
         ao.max_dt_s = 0.01;
-        summary_.ate = compute_ate(est, *gt, ao);
-        gt_aligned = ground_truth_in_estimate_world(est, *gt, *summary_.ate);
+        // Only the ground truth of the frames this run processed (--frames A:B).
+        std::vector<double> run_stamps;
+        for (const auto& r : records)
+          if (r.processed) run_stamps.push_back(r.stamp_s);
+        const Trajectory gt_run = crop_to_span(*gt, run_stamps, ao.max_dt_s);
+        summary_.ate = compute_ate(est, gt_run, ao);
+        summary_.rpe_1_frame = rpe_or_none(est, gt_run, 1.0, "frames", false);
+        summary_.rpe_1_s = rpe_or_none(est, gt_run, 1.0, "s", true);
+        gt_aligned = ground_truth_in_estimate_world(est, gt_run, *summary_.ate);
         write_tum((fs::path(write_dir_) / "groundtruth_aligned.tum").string(), gt_aligned);
       } catch (const Error& ex) {
         spdlog::warn("ATE not computed: {}", ex.what());
       }
     }
-    const std::vector<std::string> previews = write_previews(write_dir_, mapper_, o_.preview_width, o_.preview_height);
+    const std::vector<PreviewImage> previews = write_previews(write_dir_, mapper_, o_.preview_width, o_.preview_height,
+                                                              tracker_.keyframe_trajectory(), est);
     RunContext ctx;
     ctx.dataset = &ds_;
     ctx.camera = cam_;
@@ -668,6 +692,7 @@ class Runner {
     ctx.mesh = paths;
     ctx.map_size = &map_size_;
     ctx.settings_source = settings_.source();
+    ctx.previews = previews;
     write_summary_json((fs::path(write_dir_) / "summary.json").string(), summary_, ctx);
     FeatureCounts features;
     {

@@ -74,6 +74,12 @@ void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>&
 // meshed ones, inliers and latency over the tracked ones; 0 for none).
 void summarise_records(const std::vector<FrameRecord>& records, RunSummary* s);
 
+// A preview render written for the report, and what it shows.
+struct PreviewImage {
+  std::string path;
+  std::string caption;
+};
+
 // What a run's files say about where it ran and what it made, beside its summary.
 struct RunContext {
   const Dataset* dataset = nullptr;
@@ -82,6 +88,7 @@ struct RunContext {
   MapOutputPaths mesh;                    // the mesh files written (and their sizes)
   const MapSizeCounter* map_size = nullptr;  // the point-cloud and voxel comparison
   std::string settings_source;              // the settings file the run read ("<defaults>" if none)
+  std::vector<PreviewImage> previews;       // summary.json's "previews" (file relative to the folder, caption)
 };
 
 // The ground truth in the estimate's world, for the plots and the viewer:
@@ -99,10 +106,14 @@ void write_summary_json(const std::string& path, const RunSummary& s, const RunC
 void write_run_report(const std::string& path, const RunSummary& s, const RunContext& c, const Settings& settings,
                       const std::vector<FrameRecord>& records, const Trajectory& estimate,
                       const Trajectory& gt_aligned, const FeatureCounts& features,
-                      const std::vector<AteRow>& compare_ate, const std::vector<std::string>& previews);
+                      const std::vector<AteRow>& compare_ate, const std::vector<PreviewImage>& previews);
 
-// Two preview renders of the enhanced-texture mesh (previews/preview_{0,1}.png
-// under out_dir); none for an empty mesh. Returns the paths written.
-std::vector<std::string> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height);
+// Two preview renders of the enhanced-texture mesh under out_dir, each with
+// `trajectory` (or, when empty, the keyframes) drawn, a scale bar and a label:
+// previews/preview_0.png from the first keyframe's orientation set back to
+// frame the mesh (an oblique orbit without keyframes), previews/preview_1.png
+// from above, framed to the mesh. None for an empty mesh. Returns what it wrote.
+std::vector<PreviewImage> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height,
+                                         const Trajectory& keyframes = {}, const Trajectory& trajectory = {});
 
 }  // namespace seamesh

@@ -224,6 +224,27 @@ ReportData read_report_data(const std::string& dir) {
       row.matched = std::isfinite(matched) && matched > 0 ? static_cast<size_t>(matched) : 0;
       r.ate.push_back(row);
     }
+    if (j.contains("rpe") && j["rpe"].is_object()) {
+      for (const auto& [key, name] : {std::pair{"delta_1_frame", "1 frame"}, std::pair{"delta_1_s", "1 s"}}) {
+        if (!j["rpe"].contains(key) || !j["rpe"][key].is_object()) continue;
+        const auto& e = j["rpe"][key];
+        if (!e.contains("trans_m") || !e["trans_m"].is_object() || !e.contains("rot_deg") || !e["rot_deg"].is_object())
+          throw IoError(path + ": rpe." + key + " needs objects trans_m and rot_deg");
+        RpeRow row;
+        row.delta = name;
+        row.trans_rmse_m = opt_number(e["trans_m"], "rmse");
+        row.trans_mean_m = opt_number(e["trans_m"], "mean");
+        row.trans_median_m = opt_number(e["trans_m"], "median");
+        row.trans_max_m = opt_number(e["trans_m"], "max");
+        row.rot_rmse_deg = opt_number(e["rot_deg"], "rmse");
+        row.rot_mean_deg = opt_number(e["rot_deg"], "mean");
+        row.rot_median_deg = opt_number(e["rot_deg"], "median");
+        row.rot_max_deg = opt_number(e["rot_deg"], "max");
+        const double pairs = opt_number(e, "pairs");
+        row.pairs = std::isfinite(pairs) && pairs > 0 ? static_cast<size_t>(pairs) : 0;
+        r.rpe.push_back(row);
+      }
+    }
     if (j.contains("map_size") && j["map_size"].is_object()) {
       const auto& m = j["map_size"];
       MapSizeTable t;
@@ -252,6 +273,19 @@ ReportData read_report_data(const std::string& dir) {
     for (const auto& e : fs::directory_iterator(d / "previews", ec))
       if (e.is_regular_file() && e.path().extension() == ".png") r.preview_pngs.push_back(e.path().string());
     std::sort(r.preview_pngs.begin(), r.preview_pngs.end());
+  }
+  // Captions from summary.json's "previews" [{file, caption}], matched by file name.
+  if (has("summary.json")) {
+    const nlohmann::json j = parse_json_file((d / "summary.json").string());
+    if (j.contains("previews") && j["previews"].is_array())
+      for (const auto& png : r.preview_pngs) {
+        std::string caption;
+        for (const auto& e : j["previews"])
+          if (e.is_object() && e.contains("file") && e["file"].is_string() && e.contains("caption") &&
+              e["caption"].is_string() && fs::path(e["file"].get<std::string>()).filename() == fs::path(png).filename())
+            caption = e["caption"].get<std::string>();
+        r.preview_captions.push_back(caption);
+      }
   }
   return r;
 }

@@ -14,13 +14,15 @@
 //                            point_cloud_bytes,voxels_1cm,voxel_bytes} (mesh entries may also come
 //                            from "mesh" {vertices,triangles} and the size of mesh.ply); other top-level numbers,
 //                            strings and booleans become the facts at the top of the report
+//   summary.json             "rpe" {delta_1_frame, delta_1_s}: each null or {trans_m {rmse,mean,median,max},
+//                            rot_deg {...}, pairs}
 //   summary.json             "loop_closing" {enabled, loops, merges, closures: [{kind, frame, stamp,
 //                            keyframe, matched_keyframe, matched_frame, inliers, correction_m,
 //                            correction_deg, time_ms, global_ba_ms, query_position [x,y,z],
 //                            match_position [x,y,z]}]} (absent in runs before loop closing)
 //   trajectory_online.tum    every frame's pose as tracked, before later corrections
 //   settings.yaml            shown verbatim
-//   previews/*.png           embedded, in name order
+//   previews/*.png           embedded, in name order, captioned by summary.json's "previews" [{file, caption}]
 #include <optional>
 #include <string>
 

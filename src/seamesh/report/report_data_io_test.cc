@@ -97,6 +97,41 @@ TEST(ReadReportData, MeshSizeFromTheMeshEntryAndMeshPly) {
   EXPECT_EQ(d.map_size->voxels_1cm, 700u);
 }
 
+TEST(ReadReportData, RpeRowsFromSummary) {
+  const std::string dir = testing::make_temp_dir("report_data_rpe");
+  std::ofstream(dir + "/summary.json") << R"({"rpe": {
+    "delta_1_frame": {"trans_m": {"rmse": 0.01, "mean": 0.009, "median": 0.008, "max": 0.03},
+                      "rot_deg": {"rmse": 0.7, "mean": 0.6, "median": 0.5, "max": 1.8}, "pairs": 59},
+    "delta_1_s": null}})";
+  const ReportData d = read_report_data(dir);
+  ASSERT_EQ(d.rpe.size(), 1u);
+  EXPECT_EQ(d.rpe[0].delta, "1 frame");
+  EXPECT_DOUBLE_EQ(d.rpe[0].trans_rmse_m, 0.01);
+  EXPECT_DOUBLE_EQ(d.rpe[0].rot_max_deg, 1.8);
+  EXPECT_EQ(d.rpe[0].pairs, 59u);
+  std::ofstream(dir + "/summary.json") << R"({"rpe": {"delta_1_s": {"pairs": 3}}})";
+  try {
+    read_report_data(dir);
+    ADD_FAILURE() << "no error for an rpe entry without trans_m";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("rpe.delta_1_s"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ReadReportData, PreviewCaptionsFromSummary) {
+  const std::string dir = testing::make_temp_dir("report_data_captions");
+  std::filesystem::create_directories(dir + "/previews");
+  for (const char* n : {"preview_0.png", "preview_1.png"})
+    cv::imwrite(dir + "/previews/" + n, cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3)));
+  std::ofstream(dir + "/summary.json") << R"({"previews": [{"file": "previews/preview_1.png", "caption": "from above"}]})";
+  const ReportData d = read_report_data(dir);
+  ASSERT_EQ(d.preview_pngs.size(), 2u);
+  ASSERT_EQ(d.preview_captions.size(), 2u);
+  EXPECT_EQ(d.preview_captions[0], "");  // not listed: the file name is shown
+  EXPECT_EQ(d.preview_captions[1], "from above");
+  EXPECT_NE(render_report_html(d).find("<figcaption>from above</figcaption>"), std::string::npos);
+}
+
 TEST(ReadReportData, NullAteAndMissingFilesAreFine) {
   const std::string dir = testing::make_temp_dir("report_data_min");
   std::ofstream(dir + "/summary.json") << R"({"frames": 5, "ate": null})";
