@@ -16,10 +16,12 @@
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/mesh_readers.h"
 #include "seamesh/pipeline/settings_reference.h"
+#include "seamesh/render/marker_ocr.h"
 #include "seamesh/render/rasterizer.h"
 #include "seamesh/render/view_poses.h"
 
@@ -29,14 +31,14 @@ namespace seamesh::cli {
 namespace {
 
 struct RenderArgs {
-  std::string input, poses, pose, from, at, up, markers, seen_by, settings, out;
+  std::string input, poses, pose, from, at, up, markers, seen_by, map_trajectory, settings, out;
   std::vector<std::string> overrides;
   double distance_m = 1.2, seen_range_m = 5.0, seen_angle_deg = 60.0, headlight = 0.0;
 };
 
 // The files a render output folder holds (anything else makes --out refused).
 const std::set<std::string> kOutputEntries = {"rgb", "depth", "poses.tum", "rgb.txt", "depth.txt",
-                                              "associations.txt", "settings.yaml", "markers.csv"};
+                                              "associations.txt", "settings.yaml", "markers.csv", "ocr"};
 
 // The mesh file of INPUT: the file itself, or a `seamesh run` / `map`
 // folder's textured mesh.obj (mesh.ply, vertex colours, when it has none).
@@ -115,6 +117,7 @@ void run_render(const RenderArgs& a) {
   if (!a.from.empty() != !a.at.empty()) throw Error("--from and --look-at go together");
   if (!a.up.empty() && a.from.empty()) throw Error("--up goes with --from/--look-at");
   if (!a.seen_by.empty() && a.markers.empty()) throw Error("--seen-by goes with --markers");
+  if (!a.map_trajectory.empty() && a.seen_by.empty()) throw Error("--map-trajectory needs --seen-by (the ground truth)");
   if (!a.poses.empty()) {
     for (const auto& p : read_tum(a.poses)) views.push_back({p.stamp_s, p.T_world_cam});
     if (views.empty()) throw IoError(a.poses + ": no poses");
@@ -128,6 +131,23 @@ void run_render(const RenderArgs& a) {
     markers = read_markers_csv(a.markers);
     if (markers.empty()) throw IoError(a.markers + ": no markers");
     for (size_t i = 0; i < markers.size(); ++i) views.push_back({(double)i, frontal_marker_pose(markers[i], a.distance_m)});
+  }
+  // A map in its own frame (`seamesh run`: the first camera's): the marker
+  // views are moved into it by the rigid alignment of its trajectory to the
+  // ground truth (map ~ S^-1 gt).
+  std::vector<Pose> frontal_in_markers_frame;
+  for (const View& v : views) frontal_in_markers_frame.push_back(v.T_world_cam);
+  if (!a.map_trajectory.empty()) {
+    AteOptions ao;
+    ao.align = Alignment::kSe3;
+    ao.max_dt_s = 0.02;
+    const AteResult ate = compute_ate(read_trajectory(a.map_trajectory), read_trajectory(a.seen_by), ao);
+    Pose S = Pose::Identity();
+    S.linear() = ate.alignment.R;
+    S.translation() = ate.alignment.t;
+    for (View& v : views) v.T_world_cam = S.inverse() * v.T_world_cam;
+    spdlog::info("marker views moved into the frame of {}: SE(3) alignment to {}, ATE rmse {:.3f} m over {} poses",
+                 a.map_trajectory, a.seen_by, ate.stats.rmse, ate.matched);
   }
   // Which markers the dive saw: the whole face in some frame of --seen-by.
   std::vector<size_t> seen_frames(markers.size(), 0);
@@ -155,6 +175,7 @@ void run_render(const RenderArgs& a) {
   fs::remove_all(stage);
   ensure_directory(stage + "/rgb");
   ensure_directory(stage + "/depth");
+  if (!markers.empty()) ensure_directory(stage + "/ocr");
   std::string rgb_txt = "# color images\n# file: 'seamesh render'\n# timestamp filename\n";
   std::string depth_txt = "# depth maps\n# file: 'seamesh render'\n# timestamp filename\n";
   std::string assoc;
@@ -167,6 +188,11 @@ void run_render(const RenderArgs& a) {
     write_png(stage + "/rgb/" + name, r.color);
     write_png(stage + "/depth/" + name, depth_to_u16(r.depth_m, factor, overflow));
     if (cv::countNonZero(r.mask) == 0) ++empty_views;
+    if (!markers.empty()) {
+      // The face is where the frontal view in the markers' frame puts it.
+      const cv::Rect face = marker_face_rect(markers[i], camera, frontal_in_markers_frame[i]);
+      if (face.area() > 0) write_png(stage + "/ocr/" + name, marker_text_for_ocr(r.color(face)));
+    }
     rgb_txt += fmt::format("{} rgb/{}\n", stamp, name);
     depth_txt += fmt::format("{} depth/{}\n", stamp, name);
     assoc += fmt::format("{} rgb/{} {} depth/{}\n", stamp, name, stamp, name);
@@ -216,11 +242,15 @@ const Registrar kRegistrar(45, [](CLI::App& app) {
   c->add_option("--up", a->up,
                 "With --from/--look-at: world direction \"x y z\" shown up (default +z, else -y when looking along z)");
   c->add_option("--markers", a->markers,
-                "A `seamesh synth` markers.csv: one frontal view of each marker's labelled face (see --distance)");
+                "A `seamesh synth` markers.csv: one frontal view of each marker's labelled face (see --distance), and in "
+                "OUT/ocr/ its text band binarised for a text recogniser");
   c->add_option("--distance", a->distance_m, "With --markers: camera distance to the face, m")->capture_default_str();
   c->add_option("--seen-by", a->seen_by,
                 "With --markers: the dive's trajectory; OUT/markers.csv says which markers it saw (whole face in "
                 "some frame, see --seen-range/--seen-angle)");
+  c->add_option("--map-trajectory", a->map_trajectory,
+                "With --seen-by: the map's own trajectory (e.g. a `seamesh run` folder's trajectory.tum) when the "
+                "map is not in the markers' frame: the views are moved into it by SE(3) alignment to --seen-by");
   c->add_option("--seen-range", a->seen_range_m, "With --seen-by: farthest corner depth that counts as seen, m")
       ->capture_default_str();
   c->add_option("--seen-angle", a->seen_angle_deg,

@@ -10,12 +10,15 @@
 #include "seamesh/core/settings.h"
 #include "seamesh/synth/sequence.h"
 #include "seamesh/synth/synth_options.h"
+#ifdef SEAMESH_HAVE_MAPPING
+#include "seamesh/mapping/mesh_writers.h"
+#endif
 
 namespace seamesh::cli {
 namespace {
 
 struct SynthArgs {
-  std::string out, settings, water, path, seabed;
+  std::string out, settings, water, path, seabed, scene_mesh;
   int frames = -1, seed = -1, threads = -1, width = -1, height = -1;
   double speed = -1, altitude = -1, fps = -1, stereo = -1;
   bool clean = false;
@@ -45,6 +48,11 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                 "and settings.yaml for stereo depth")
       ->type_name("BASELINE");
   c->add_flag("--clean", a->clean, "With --water, also write the undegraded colour to rgb_clean/");
+#ifdef SEAMESH_HAVE_MAPPING
+  c->add_option("--scene-mesh", a->scene_mesh,
+                "Also write the ground-truth scene (world frame of groundtruth.txt) as this textured OBJ, e.g. for "
+                "`seamesh render` of what the camera saw");
+#endif
   c->callback([a] {
     Settings s = a->settings.empty() ? Settings() : Settings::load(a->settings);
     if (a->frames >= 0) s.set("Synth.frames", (double)a->frames);
@@ -64,6 +72,14 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                  o.height, o.fps, o.path, o.seabed, o.water, o.seed,
                  o.stereo_baseline_m > 0 ? fmt::format(", stereo baseline {} m", o.stereo_baseline_m) : "", a->out);
     const SynthSummary sum = generate_sequence(o, a->out, a->clean);
+#ifdef SEAMESH_HAVE_MAPPING
+    if (!a->scene_mesh.empty()) {
+      // The scene is rebuilt from the same options (deterministic in the seed).
+      const SynthSequence seq(o);
+      write_obj(a->scene_mesh, seq.scene().mesh);
+      std::cout << fmt::format("synth: scene mesh {} ({} faces)\n", a->scene_mesh, seq.scene().mesh.faces.size());
+    }
+#endif
     std::cout << fmt::format(
         "synth: wrote {} frames to {} in {:.1f} s ({:.1f} ms/frame); scene {} faces, {} markers, path {:.1f} m\n",
         sum.frames, sum.out_dir, sum.seconds, 1000.0 * sum.seconds / std::max<size_t>(1, sum.frames), sum.scene_faces,
