@@ -6,7 +6,7 @@
 
 namespace seamesh {
 namespace {
-double kOcrBandHeightPx = 180.0;
+constexpr double kOcrBandHeightPx = 180.0;
 }  // namespace
 
 cv::Rect marker_face_rect(const MarkerFace& marker, const PinholeCamera& camera, const Pose& T_world_cam) {
