@@ -15,10 +15,11 @@
 #   run    the whole `seamesh run` (its default enhancement), views moved into its frame by SE(3) alignment
 # Seen: the whole labelled face inside some frame of the dive, within 5 m
 # and 60 degrees of its normal (`seamesh render --seen-by`; occlusion not
-# checked). Read: the label is a word of tesseract's output on OUT/ocr/NNNNNN.png,
-# page segmentation mode 11 (sparse text: the label and the smaller code line
-# under it are two lines of different size, which a uniform-block mode 6 often
-# drops), whitelist = the label alphabet (synth/scene.cc's letters and the digits).
+# checked). Read: the label is a word of tesseract's output on OUT/ocr/NNNNNN.png
+# (the face's label line alone, binarised: render/marker_ocr.h), page
+# segmentation mode 7 (one text line: that is what the cut holds; the modes
+# that look for a layout, 3/4/11, drop a short line now and then), whitelist
+# = the label alphabet (synth/scene.cc's letters and the digits 0-9).
 # Output lines: `RESULT seed water case read seen recall_pct`. Exit 3 when tesseract is missing.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -58,7 +59,7 @@ ocr_recall() {
     seen=$((seen + 1))
     text=""
     [ -f "$dir/ocr/$(printf %06d "$idx").png" ] &&
-      text=$(tesseract "$dir/ocr/$(printf %06d "$idx").png" - --psm 11 -c tessedit_char_whitelist=$whitelist 2> /dev/null | tr '\n' ' ')
+      text=$(tesseract "$dir/ocr/$(printf %06d "$idx").png" - --psm 7 -c tessedit_char_whitelist=$whitelist 2> /dev/null | tr '\n' ' ')
     if printf ' %s ' "$text" | grep -q " $label "; then read=$((read + 1)); fi
     echo "  $(basename "$dir") marker $idx $label: read '$(echo $text)'" >&2
   done < "$dir/markers.csv"

@@ -6,7 +6,7 @@
 
 namespace seamesh {
 namespace {
-constexpr double kOcrBandHeightPx = 180.0;
+constexpr double kOcrBandHeightPx = 100.0;
 }  // namespace
 
 cv::Rect marker_face_rect(const MarkerFace& marker, const PinholeCamera& camera, const Pose& T_world_cam) {
@@ -30,7 +30,7 @@ cv::Mat marker_text_for_ocr(const cv::Mat& face_bgr) {
   if (face_bgr.empty()) return {};
   const int w = face_bgr.cols, h = face_bgr.rows;
   const cv::Rect band((int)std::lround(0.12 * w), (int)std::lround(0.12 * h), (int)std::lround(0.76 * w),
-                      (int)std::lround(0.83 * h));
+                      (int)std::lround(0.63 * h));
   cv::Mat grey, bin;
   const cv::Mat cut = face_bgr(band & cv::Rect(0, 0, w, h));
   if (cut.channels() == 3)
