@@ -19,6 +19,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev   # libFuzzer harnesses of the readers (tests/sanitizers/fuzz.sh)
   time                          # peak RSS and CPU time in scripts/throughput_bench.sh
+  tesseract-ocr                 # marker legibility check (tests/e2e/marker_ocr.sh, scripts/marker_bench.sh)
   # ROS 1 (Debian's Noetic-generation packages): bag input, seamesh_node and
   # its end-to-end test (rosmaster, rosbag play, rostopic, rosservice).
   librosbag-storage-dev libcv-bridge-dev libroscpp-dev libmessage-filters-dev libtf2-ros-dev
