@@ -69,6 +69,18 @@ grep -qF "mesh: $tmp/mapdir/mesh.ply" "$tmp/log.txt" || { cat "$tmp/log.txt"; fa
   --out "$tmp/out" > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --pose exited non-zero"; }
 [ "$(px "$tmp/out/depth/000000.png" 32 24)" = 2000 ] || fail "DepthMapFactor 1000: want 2000"
 
+# --markers: a frontal view per marker at --distance; --seen-by says which the poses saw.
+printf 'kind,label,code,x,y,z,nx,ny,nz,right_x,right_y,right_z,width_m,height_m\n' > "$tmp/markers.csv"
+printf 'plate,K7,123,0,0,2,0,0,-1,1,0,0,1.0,0.5\nplate,A1,456,0,0,2,0,0,1,1,0,0,1.0,0.5\n' >> "$tmp/markers.csv"
+"$SEAMESH" render "$tmp/quad.ply" --markers "$tmp/markers.csv" --distance 1.5 --seen-by "$tmp/poses.tum" \
+  --settings "$tmp/settings.yaml" --out "$tmp/out" > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --markers exited non-zero"; }
+[ "$(px "$tmp/out/depth/000000.png" 32 24)" = 7500 ] || fail "frontal marker view: want 1.5 m x 5000"
+expect_files "$tmp/out" ocr/000000.png markers.csv
+# The first faces the poses (seen by both), the second faces away (never seen).
+[ "$(tail -n +2 "$tmp/out/markers.csv" | cut -d, -f3,5,6 | tr '\n' ';')" = "K7,1,2;A1,0,0;" ] ||
+  { cat "$tmp/out/markers.csv"; fail "markers.csv: wrong seen flags"; }
+grep -q "1 of 2 seen" "$tmp/log.txt" || { cat "$tmp/log.txt"; fail "the summary does not say how many markers were seen"; }
+
 # Bad input: exit 1, the message names the problem, nothing written.
 bad() {
   local want=$1; shift
