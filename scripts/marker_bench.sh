@@ -5,7 +5,9 @@
 # the dive saw.
 #
 #   scripts/marker_bench.sh [--frames 300] [--seeds "1 2"] [--water "none 7"] [--cases "scene map run"]
-#                           [--path loop] [--distance 1.2] [--work DIR] [--seamesh BIN]
+#                           [--path loop] [--distance 1.2] [--work DIR] [--seamesh BIN] [--reuse]
+#
+# --reuse: keep the dives, maps and runs already in --work (only render and read again).
 #
 # Cases (per seed and water):
 #   scene  the ground-truth synthetic scene (`synth --scene-mesh`): an upper
@@ -31,6 +33,7 @@ path=loop
 distance=1.2
 work="$(mktemp -d -t seamesh_markers.XXXXXX)"
 seamesh="$root/build/bin/seamesh"
+reuse=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --frames) frames="$2"; shift 2 ;;
@@ -41,6 +44,7 @@ while [ $# -gt 0 ]; do
     --distance) distance="$2"; shift 2 ;;
     --work) work="$2"; shift 2 ;;
     --seamesh) seamesh="$2"; shift 2 ;;
+    --reuse) reuse=1; shift ;;
     *) echo "unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
   esac
 done
@@ -79,6 +83,7 @@ for seed in $seeds; do
     d="$work/s${seed}_w${water}"
     scene_opt=()
     [ $first = 1 ] && [[ " $cases " == *" scene "* ]] && scene_opt=(--scene-mesh "$d/scene/scene.obj")
+    [ $reuse = 1 ] && [ -s "$d/dive/settings.yaml" ] && { [ ${#scene_opt[@]} = 0 ] || [ -s "$d/scene/scene.obj" ]; } ||
     "$seamesh" -q synth --out "$d/dive" --frames "$frames" --seed "$seed" --path "$path" --water "$water" "${scene_opt[@]}" > "$d.synth.log" 2>&1 ||
       { cat "$d.synth.log"; exit 1; }
     dive="$d/dive"
@@ -94,12 +99,14 @@ for seed in $seeds; do
     if [[ " $cases " == *" map "* ]]; then
       enhance=none
       [ "$water" != none ] && enhance=physical
+      [ $reuse = 1 ] && [ -s "$d/map/mesh.obj" ] ||
       "$seamesh" -q map "$dive" --poses "$dive/groundtruth.txt" --settings "$dive/settings.yaml" --enhance "$enhance" \
         --out "$d/map" > "$d/map.log" 2>&1 || { cat "$d/map.log"; exit 1; }
       render "$d/map" "$d/r_map"
       report "$seed" "$water" map "$d/r_map"
     fi
     if [[ " $cases " == *" run "* ]]; then
+      [ $reuse = 1 ] && [ -s "$d/run/mesh.obj" ] ||
       "$seamesh" -q run "$dive" --settings "$dive/settings.yaml" --out "$d/run" > "$d/run.log" 2>&1 || { cat "$d/run.log"; exit 1; }
       render "$d/run" "$d/r_run" --map-trajectory "$d/run/trajectory.tum"
       report "$seed" "$water" run "$d/r_run"

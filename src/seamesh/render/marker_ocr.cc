@@ -29,10 +29,19 @@ cv::Rect marker_face_rect(const MarkerFace& marker, const PinholeCamera& camera,
 cv::Mat marker_text_for_ocr(const cv::Mat& face_bgr) {
   if (face_bgr.empty()) return {};
   const int w = face_bgr.cols, h = face_bgr.rows;
+  // The checker corners (2x2 squares m/11 to m/11 + m/6 in from each side, m
+  // the shorter side) are painted out first: a glyph that touches one would
+  // otherwise be taken for a blob at the cut's edge.
+  cv::Mat face = face_bgr.clone();
+  const int m = std::min(w, h);
+  const int c0 = (int)std::floor(0.085 * m), c1 = (int)std::ceil(0.265 * m);
+  const cv::Scalar white = face.channels() == 3 ? cv::Scalar(255, 255, 255) : cv::Scalar(255);
+  for (const int x : {c0, w - c1})
+    for (const int y : {c0, h - c1}) cv::rectangle(face, cv::Rect(x, y, c1 - c0, c1 - c0), white, cv::FILLED);
   const cv::Rect band((int)std::lround(0.12 * w), (int)std::lround(0.12 * h), (int)std::lround(0.76 * w),
                       (int)std::lround(0.63 * h));
   cv::Mat grey, bin;
-  const cv::Mat cut = face_bgr(band & cv::Rect(0, 0, w, h));
+  const cv::Mat cut = face(band & cv::Rect(0, 0, w, h));
   if (cut.channels() == 3)
     cv::cvtColor(cut, grey, cv::COLOR_BGR2GRAY);
   else

@@ -15,15 +15,16 @@ namespace seamesh {
 // corner is behind the camera.
 cv::Rect marker_face_rect(const MarkerFace& marker, const PinholeCamera& camera, const Pose& T_world_cam);
 
-// Cuts the label line out of `face_bgr` (the face's rectangle of a frontal
-// render): x in [0.12, 0.88] and y in [0.12, 0.75] of the face, which leaves
-// out the printed frame and the smaller code line and clips the checker
-// corners (synth/props.cc prints the label within x 0.16-0.84, y 0.23-0.69,
-// the code at y 0.77-0.91). Then grey, scaled to a fixed height (tesseract
-// reads glyphs of a few tens of pixels best), Otsu threshold, dark blobs
-// touching the cut's edge (frame and checker remnants) whitened, and a white
-// margin of a quarter of the height added. Returns CV_8UC1 black on white;
-// an empty input gives an empty result.
+// Paints the checker corners out of `face_bgr` (the face's rectangle of a
+// frontal render) and cuts its label line out: x in [0.12, 0.88] and y in
+// [0.12, 0.75] of the face, which leaves out the printed frame and the
+// smaller code line (synth/props.cc prints the label within x 0.16-0.84,
+// y 0.23-0.69, the code at y 0.77-0.91, the checkers m/11 to m/11 + m/6 in
+// from each side). Then grey, scaled to a fixed height (tesseract reads
+// glyphs of a few tens of pixels best), Otsu threshold, dark blobs touching
+// the cut's edge (frame remnants) whitened, and a white margin of a quarter
+// of the height added. Returns CV_8UC1 black on white; an empty input gives
+// an empty result.
 cv::Mat marker_text_for_ocr(const cv::Mat& face_bgr);
 
 }  // namespace seamesh
