@@ -192,7 +192,10 @@ std::vector<std::string> write_map_report(const std::string& path, const Setup& 
   for (const auto& st : r.stats) d.timings.push_back({st.frame, st.stamp, 0.0, 0.0, st.time_ms, 0.0});
   d.estimate = r.trajectory;
   const PipelineOptions po = read_pipeline_options(s.settings);
-  d.preview_pngs = write_previews(out, *r.mapper, po.preview_width, po.preview_height);
+  for (const PreviewImage& pv : write_previews(out, *r.mapper, po.preview_width, po.preview_height, {}, r.trajectory)) {
+    d.preview_pngs.push_back(pv.path);
+    d.preview_captions.push_back(pv.caption);
+  }
   write_report_html(path, d);
   return d.preview_pngs;
 }
