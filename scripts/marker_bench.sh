@@ -90,7 +90,7 @@ for seed in $seeds; do
     render() {  # mesh out [extra]
       local mesh=$1 out=$2; shift 2
       "$seamesh" -q render "$mesh" --markers "$dive/markers.csv" --seen-by "$dive/groundtruth.txt" --distance "$distance" \
-        --settings "$dive/settings.yaml" --out "$out" "$@" > "$out.log" 2>&1 || { cat "$out.log"; exit 1; }
+        --settings "$dive/settings.yaml" --out "$out" --overwrite "$@" > "$out.log" 2>&1 || { cat "$out.log"; exit 1; }
     }
     if [ ${#scene_opt[@]} -gt 0 ]; then
       render "$d/scene/scene.obj" "$d/r_scene"

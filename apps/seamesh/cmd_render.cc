@@ -12,6 +12,7 @@
 #include <set>
 
 #include "command.h"
+#include "dataset_args.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
@@ -32,13 +33,10 @@ namespace {
 
 struct RenderArgs {
   std::string input, poses, pose, from, at, up, markers, seen_by, map_trajectory, settings, out;
+  bool overwrite = false;
   std::vector<std::string> overrides;
   double distance_m = 1.2, seen_range_m = 5.0, seen_angle_deg = 60.0, headlight = 0.0;
 };
-
-// The files a render output folder holds (anything else makes --out refused).
-const std::set<std::string> kOutputEntries = {"rgb", "depth", "poses.tum", "rgb.txt", "depth.txt",
-                                              "associations.txt", "settings.yaml", "markers.csv", "ocr"};
 
 // The mesh file of INPUT: the file itself, or a `seamesh run` / `map`
 // folder's textured mesh.obj (mesh.ply, vertex colours, when it has none).
@@ -58,16 +56,6 @@ std::string mesh_path_of(const std::string& input) {
   }
   throw IoError(fmt::format("{}: folder holds neither mesh.obj nor mesh.ply (is it a `seamesh run` or `seamesh map` "
                             "output?)", input));
-}
-
-// --out is new, empty, or a previous render's output (replaced).
-void check_out_folder(const std::string& out) {
-  if (!fs::exists(out)) return;
-  if (!fs::is_directory(out)) throw IoError(fmt::format("--out {}: exists and is not a folder", out));
-  for (const auto& e : fs::directory_iterator(out))
-    if (!kOutputEntries.count(e.path().filename().string()))
-      throw IoError(fmt::format("--out {}: not empty and not a `seamesh render` output (it holds {}): refusing to "
-                                "replace it", out, e.path().filename().string()));
 }
 
 struct View {
@@ -99,6 +87,7 @@ void run_render(const RenderArgs& a) {
   // Everything is read and checked before anything is written.
   Settings s = Settings::load(a.settings);
   for (const auto& kv : a.overrides) apply_set_override(s, kv);
+  check_all_settings(Settings(s));  // every key in range, as the other commands check them
   if (!has_camera(s))
     throw SettingsError(fmt::format("{}: no camera (Camera.fx/fy/cx/cy/width/height): `seamesh render` takes the "
                                     "image size and intrinsics from it", a.settings));
@@ -157,7 +146,7 @@ void run_render(const RenderArgs& a) {
       for (const auto& p : dive)
         seen_frames[m] += marker_in_view(markers[m], camera, p.T_world_cam, a.seen_range_m, a.seen_angle_deg);
   }
-  check_out_folder(a.out);
+  check_out_folder(a.out, a.overwrite, a.input);  // never the folder that holds the mesh
   const std::string mesh_file = mesh_path_of(a.input);
   spdlog::info("mesh: {}", mesh_file);
   const TexturedMesh mesh = read_mesh(mesh_file);
@@ -263,7 +252,8 @@ const Registrar kRegistrar(45, [](CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   c->add_option("--set", a->overrides, "Override a setting: KEY=VALUE (repeatable)");
-  c->add_option("--out", a->out, "Output folder (a previous render there is replaced)")->required();
+  c->add_option("--out", a->out, "Output folder (an existing non-empty one is refused unless --overwrite)")->required();
+  c->add_flag("--overwrite", a->overwrite, "Clear a non-empty --out first (without it, one is refused)");
   c->callback([a] { run_render(*a); });
 });
 

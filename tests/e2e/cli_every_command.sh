@@ -9,7 +9,8 @@ tmp="$E2E_DIR/cli_every_command"
 rm -rf "$tmp" && mkdir -p "$tmp"
 
 # A dive of 12 small frames, and its ground truth as the poses of `map`.
-"$SEAMESH" -q synth --out "$tmp/seq" --num-frames 12 --width 160 --height 120 --seed 2 > "$tmp/synth.log" 2>&1 ||
+"$SEAMESH" -q synth --out "$tmp/seq" --num-frames 12 --width 160 --height 120 --seed 2 --scene-mesh "$tmp/scene.obj" \
+  > "$tmp/synth.log" 2>&1 ||
   { cat "$tmp/synth.log"; fail "synth of the test dive failed"; }
 seq="$tmp/seq"
 expect_files "$seq" rgb.txt depth.txt groundtruth.txt settings.yaml
@@ -28,6 +29,7 @@ add "eval map" "$shared --enhance" "$seq --poses $seq/groundtruth.txt --every 4 
 add "degrade" "$shared" "$seq --water 5 --out OUT" "water.yaml rgb.txt depth.txt"
 add "enhance" "$shared --enhance" "$seq --enhance classic --out OUT" "enhance_settings.yaml rgb.txt"
 add "eval image" "$shared" "$tmp/images --out OUT" "summary.json settings.yaml image_metrics.csv"
+add "render" "--settings --set --out --overwrite" "$tmp/scene.obj --poses $seq/groundtruth.txt --settings $seq/settings.yaml --out OUT" "settings.yaml poses.tum rgb.txt depth.txt"
 add "eval depth" "--settings --set --format --frames" "" ""
 add "synth" "--settings --set --frames --out --overwrite" "--num-frames 3 --width 64 --height 48 --out OUT" "settings.yaml rgb.txt groundtruth.txt"
 add "demo" "--frames --out --overwrite" "" ""

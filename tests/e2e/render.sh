@@ -60,20 +60,20 @@ check_tum "$tmp/out/poses.tum"
 
 # --from/--look-at: 3 m in front of the square, looking at it; an output folder: its mesh named in the log.
 "$SEAMESH" render "$tmp/mapdir" --from "0 0 -1" --look-at "0 0 2" --up "0 -1 0" --settings "$tmp/settings.yaml" \
-  --out "$tmp/out" > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --from/--look-at exited non-zero"; }
+  --out "$tmp/out" --overwrite > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --from/--look-at exited non-zero"; }
 grep -qF "mesh: $tmp/mapdir/mesh.ply" "$tmp/log.txt" || { cat "$tmp/log.txt"; fail "the log does not say which mesh file"; }
 [ "$(px "$tmp/out/depth/000000.png" 32 24)" = 15000 ] || fail "look-at depth: want 3 m x 5000"
 [ -e "$tmp/out/rgb/000001.png" ] && fail "the previous render's images were not replaced"
 # --pose, and --set overriding the depth scale.
 "$SEAMESH" render "$tmp/quad.ply" --pose "0 0 0 0 0 0 1" --settings "$tmp/settings.yaml" --set DepthMapFactor=1000 \
-  --out "$tmp/out" > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --pose exited non-zero"; }
+  --out "$tmp/out" --overwrite > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --pose exited non-zero"; }
 [ "$(px "$tmp/out/depth/000000.png" 32 24)" = 2000 ] || fail "DepthMapFactor 1000: want 2000"
 
 # --markers: a frontal view per marker at --distance; --seen-by says which the poses saw.
 printf 'kind,label,code,x,y,z,nx,ny,nz,right_x,right_y,right_z,width_m,height_m\n' > "$tmp/markers.csv"
 printf 'plate,K7,123,0,0,2,0,0,-1,1,0,0,1.0,0.5\nplate,A1,456,0,0,2,0,0,1,1,0,0,1.0,0.5\n' >> "$tmp/markers.csv"
 "$SEAMESH" render "$tmp/quad.ply" --markers "$tmp/markers.csv" --distance 1.5 --seen-by "$tmp/poses.tum" \
-  --settings "$tmp/settings.yaml" --out "$tmp/out" > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --markers exited non-zero"; }
+  --settings "$tmp/settings.yaml" --out "$tmp/out" --overwrite > "$tmp/log.txt" 2>&1 || { cat "$tmp/log.txt"; fail "render --markers exited non-zero"; }
 [ "$(px "$tmp/out/depth/000000.png" 32 24)" = 7500 ] || fail "frontal marker view: want 1.5 m x 5000"
 expect_files "$tmp/out" ocr/000000.png markers.csv
 # The first faces the poses (seen by both), the second faces away (never seen).
@@ -104,9 +104,9 @@ bad "give exactly one of" "$tmp/quad.ply" --pose "0 0 0 0 0 0 1" --from "0 0 0" 
 bad "are the same" "$tmp/quad.ply" --from "0 0 1" --look-at "0 0 1"
 printf 'a\nb\n' > "$tmp/broken.ply"
 bad "broken.ply" "$tmp/broken.ply" --pose "0 0 0 0 0 0 1"
-# An --out that holds something else is refused, and left as it was.
+# A non-empty --out is refused without --overwrite, and left as it was.
 mkdir -p "$tmp/keep" && echo precious > "$tmp/keep/notes.txt"
-expect_error "not a \`seamesh render\` output" "$SEAMESH" render "$tmp/quad.ply" --pose "0 0 0 0 0 0 1" \
+expect_error "pass --overwrite" "$SEAMESH" render "$tmp/quad.ply" --pose "0 0 0 0 0 0 1" \
   --settings "$tmp/settings.yaml" --out "$tmp/keep"
 [ "$(cat "$tmp/keep/notes.txt")" = precious ] || fail "--out folder was modified"
 printf '%%YAML:1.0\nDepthMapFactor: 5000.0\n' > "$tmp/nocam.yaml"
