@@ -90,18 +90,10 @@ void check_image(const cv::Mat& m, int type, const PinholeCamera& cam, const cha
 
 bool finite_pose(const Pose& T) { return T.matrix().allFinite(); }
 
-// The smallest angle of a triangle, degrees (0 when degenerate).
-double min_angle_deg(const std::array<Eigen::Vector3d, 3>& p) {
-  double best = 180.0;
-  for (int k = 0; k < 3; ++k) {
-    const Eigen::Vector3d u = p[(k + 1) % 3] - p[k], w = p[(k + 2) % 3] - p[k];
-    const double nu = u.norm(), nw = w.norm();
-    if (nu == 0 || nw == 0) return 0.0;
-    best = std::min(best, std::acos(std::clamp(u.dot(w) / (nu * nw), -1.0, 1.0)) * 180.0 / M_PI);
-  }
-  return best;
-}
-
+// Barycentric weights of a triangle's centroid and three inner points: where
+// the overlap test (eq. 4) and the depth test of a closing face look.
+const std::vector<std::array<double, 3>> kInnerPoints = {
+    {1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
 
 std::array<uint8_t, 3> rgb_at(const cv::Mat& bgr, const Eigen::Vector2d& px) {
   const int x = std::clamp(static_cast<int>(std::lround(px.x())), 0, bgr.cols - 1);
@@ -278,9 +270,7 @@ struct MeshMapper::Impl {
   // figures of one against two).
   bool overlaps_window_surface(const std::array<Eigen::Vector2d, 3>& px, const std::array<Eigen::Vector3d, 3>& pc,
                                const std::vector<int>& visible_faces, int max_hits = kOverlapHits) const {
-    static const std::vector<std::array<double, 3>> kW = {
-        {1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
-    return covers_window_surface(px, pc, visible_faces, kW, max_hits);
+    return covers_window_surface(px, pc, visible_faces, kInnerPoints, max_hits);
   }
 
   // The same test at the points of barycentric weights `kW`: whether at
@@ -642,15 +632,8 @@ struct MeshMapper::Impl {
         v.px = {a.px_tex_undist, b.px_tex_undist, c.px_tex_undist};
         texture.record_view(f, v);
       }
-      const int id = static_cast<int>(visible_faces.size());
       visible_faces.push_back(f);
-      const double x0 = std::min({a.px_undist.x(), b.px_undist.x(), c.px_undist.x()});
-      const double x1 = std::max({a.px_undist.x(), b.px_undist.x(), c.px_undist.x()});
-      const double y0 = std::min({a.px_undist.y(), b.px_undist.y(), c.px_undist.y()});
-      const double y1 = std::max({a.px_undist.y(), b.px_undist.y(), c.px_undist.y()});
-      if (x1 - x0 > 4 * opt.lp_px || y1 - y0 > 4 * opt.lp_px) continue;  // seen very close: too big to bin
-      for (int by = bin_y(y0); by <= bin_y(y1); ++by)
-        for (int bx = bin_x(x0); bx <= bin_x(x1); ++bx) bins[static_cast<size_t>(by) * bins_nx + bx].push_back(id);
+      bin_face(face, static_cast<int>(visible_faces.size()) - 1);
     }
     return visible_faces;
   }
@@ -713,19 +696,13 @@ struct MeshMapper::Impl {
   // window vertices, then new points; new points used become vertices),
   // oriented counter-clockwise seen from this camera, in the window, with
   // this frame as its first texture view.
-  void add_face(const Frame& fr, Eigen::Vector3i tri, std::array<Eigen::Vector2d, 3> px,
-                std::array<Eigen::Vector3d, 3> pc, TriangulationInput* t) {
+  void add_face(const Frame& fr, const Eigen::Vector3i& tri, const std::array<Eigen::Vector2d, 3>& px,
+                const std::array<Eigen::Vector3d, 3>& pc, TriangulationInput* t) {
     const MapperInput& in = *fr.in;
     const int seq = fr.seq;
     const std::vector<int>& tri_local = t->tri_local;
     std::vector<NewPoint>& fresh = t->fresh;
     const int nw = static_cast<int>(tri_local.size());
-    // Counter-clockwise seen from this camera: the normal faces it.
-    if (needs_flip(pc)) {
-      std::swap(tri[1], tri[2]);
-      std::swap(px[1], px[2]);
-      std::swap(pc[1], pc[2]);
-    }
     Face face;
     for (int k = 0; k < 3; ++k) {
       const int i = tri[k];
@@ -762,17 +739,17 @@ struct MeshMapper::Impl {
     push_face(fr, face.v, px, pc);
   }
 
-  // Whether a face p0 p1 p2 (camera frame) must swap two vertices to be
-  // counter-clockwise seen from this camera (its normal facing it).
-  static bool needs_flip(const std::array<Eigen::Vector3d, 3>& pc) {
-    return (pc[1] - pc[0]).cross(pc[2] - pc[0]).dot(pc[0]) > 0;
-  }
-
-  // Adds the face of vertices `ids` (oriented; px, pc their undistorted
-  // pixels and camera points) to the mesh and the window, with this frame as
-  // its first texture view.
-  void push_face(const Frame& fr, const Eigen::Vector3i& ids, std::array<Eigen::Vector2d, 3> px,
-                 const std::array<Eigen::Vector3d, 3>& pc) {
+  // Adds the face of vertices `ids` (px, pc their undistorted pixels and
+  // camera points) to the mesh and the window, counter-clockwise seen from
+  // this camera (its normal facing it), with this frame as its first texture
+  // view.
+  void push_face(const Frame& fr, Eigen::Vector3i ids, std::array<Eigen::Vector2d, 3> px,
+                 std::array<Eigen::Vector3d, 3> pc) {
+    if ((pc[1] - pc[0]).cross(pc[2] - pc[0]).dot(pc[0]) > 0) {
+      std::swap(ids[1], ids[2]);
+      std::swap(px[1], px[2]);
+      std::swap(pc[1], pc[2]);
+    }
     const int seq = fr.seq;
     Face face;
     face.v = ids;
@@ -847,8 +824,9 @@ struct MeshMapper::Impl {
     }
   }
 
-  // Bins face `id` (an index into `faces_in_bins`) by its projected box, as
-  // visible_window_faces does.
+  // Bins face `id` (its index in the list the bins refer to: visible_faces,
+  // then close_holes' faces) by its projected box; a face seen very close is
+  // too big to bin.
   void bin_face(const Face& face, int id) {
     const LocalVertex& a = local[vertices[face.v[0]].local];
     const LocalVertex& b = local[vertices[face.v[1]].local];
@@ -867,8 +845,7 @@ struct MeshMapper::Impl {
   // robust depth within d_min of the face's plane. A hole at an occlusion
   // edge (the seabed behind a rock) or where there is no depth stays open.
   bool depth_supports(const Frame& fr, const std::array<Eigen::Vector3d, 3>& pc) const {
-    static const double kW[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
-    for (const auto& w : kW) {
+    for (const auto& w : kInnerPoints) {
       const Eigen::Vector3d p = w[0] * pc[0] + w[1] * pc[1] + w[2] * pc[2];
       const Eigen::Vector3d p_row = seen(fr, p);
       if (p_row.z() <= 1e-6) return false;
@@ -887,9 +864,9 @@ struct MeshMapper::Impl {
   // image, bounds a hole when no face covers its inside: the gaps that open
   // between faces made from different views (the Delaunay of one view does
   // not tile what another view's made). Each such polygon is cut into
-  // triangles (ear clipping in the image) that must pass eq. 1-3, must not
-  // duplicate a face (overlaps_window_surface) and must agree with the
-  // measured depth (depth_supports). Returns how many faces were added.
+  // triangles (ear clipping in the image) that must pass eq. 1-3 and the
+  // sliver rule, must cover nothing already covered (covers_window_surface)
+  // and must agree with the measured depth (depth_supports). Returns how many faces were added.
   int close_holes(const Frame& fr, std::vector<int>* mesh_faces, size_t first_new) {
     for (size_t f = first_new; f < faces.size(); ++f) {
       mesh_faces->push_back(static_cast<int>(f));
@@ -1044,11 +1021,6 @@ struct MeshMapper::Impl {
           {1 / 6.0, 2 / 6.0, 3 / 6.0}};
       if (covers_window_surface(px, pc, *mesh_faces, kHoleW, 1)) continue;
       if (!depth_supports(fr, pc)) continue;
-      if (needs_flip(pc)) {
-        std::swap(ids[1], ids[2]);
-        std::swap(px[1], px[2]);
-        std::swap(pc[1], pc[2]);
-      }
       push_face(fr, ids, px, pc);
       mesh_faces->push_back(static_cast<int>(faces.size()) - 1);
       bin_face(faces.back(), static_cast<int>(mesh_faces->size()) - 1);

@@ -47,4 +47,15 @@ bool point_in_triangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const
   return l1 >= 0 && l2 >= 0 && l3 >= 0;
 }
 
+double min_angle_deg(const std::array<Eigen::Vector3d, 3>& p) {
+  double best = 180.0;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d u = p[(k + 1) % 3] - p[k], w = p[(k + 2) % 3] - p[k];
+    const double nu = u.norm(), nw = w.norm();
+    if (nu == 0 || nw == 0) return 0.0;
+    best = std::min(best, std::acos(std::clamp(u.dot(w) / (nu * nw), -1.0, 1.0)) * 180.0 / M_PI);
+  }
+  return best;
+}
+
 }  // namespace seamesh

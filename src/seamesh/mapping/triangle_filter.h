@@ -21,6 +21,10 @@ TriangleVerdict classify_triangle(const std::array<Eigen::Vector2d, 3>& px, cons
 // |v_c . n| of eq. 3 for a triangle in the camera frame (0 when degenerate).
 double view_cosine(const std::array<Eigen::Vector3d, 3>& p_cam);
 
+// The smallest angle of a triangle, degrees (0 when degenerate): slivers
+// (MappingOptions::min_angle_deg).
+double min_angle_deg(const std::array<Eigen::Vector3d, 3>& p);
+
 // eq. 4: distance from `p` to the plane through v1 v2 v3 (absolute, metres).
 // Returns +inf for a degenerate triangle (no plane: the point is "far").
 double point_plane_distance(const Eigen::Vector3d& v1, const Eigen::Vector3d& v2, const Eigen::Vector3d& v3,

@@ -80,5 +80,14 @@ TEST(TriangleFilter, PointInTriangleBothOrientations) {
   EXPECT_TRUE(point_in_triangle({5, 5}, a, b, c));  // on the edge
 }
 
+TEST(TriangleFilter, MinAngleOfRightIsoscelesEquilateralAndDegenerate) {
+  EXPECT_NEAR(min_angle_deg({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1, 0, 1), Eigen::Vector3d(0, 1, 1)}), 45.0, 1e-9);
+  EXPECT_NEAR(min_angle_deg({Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0.5, std::sqrt(0.75), 0)}),
+              60.0, 1e-9);
+  // A sliver: the third vertex 1 mm off the 1 m edge's middle.
+  EXPECT_LT(min_angle_deg({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1, 0, 1), Eigen::Vector3d(0.5, 0.001, 1)}), 0.2);
+  EXPECT_EQ(min_angle_deg({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1, 0, 1)}), 0.0);
+}
+
 }  // namespace
 }  // namespace seamesh
