@@ -20,5 +20,5 @@ export OPENCV_FOR_THREADS_NUM=1
 export TSAN_OPTIONS="halt_on_error=1 abort_on_error=0 exitcode=66 second_deadlock_stack=1 suppressions=$src/tests/sanitizers/tsan.supp"
 "$build/src/seamesh/tracking/tracking_test" --gtest_filter='Tracker.Realtime*'
 "$build/src/seamesh/tracking/place_recognition_test" --gtest_filter='KeyFrameDatabase.Concurrent*'
-"$build/src/seamesh/pipeline/pipeline_test" --gtest_filter='*Realtime*:BoundedQueue.*'
+"$build/src/seamesh/pipeline/pipeline_test" --gtest_filter='*Realtime*:BoundedQueue.*:Pipeline.Overlapped*'
 echo "tsan: no data race reported"

@@ -1,6 +1,7 @@
 #include "seamesh/eval/map_size.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -64,6 +65,12 @@ void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& de
   const Eigen::Vector3f t = T_world_cam.translation().cast<float>();
   const float inv = (float)(1.0 / voxel_m_);
   scratch_.clear();
+  // Neighbouring pixels mostly fall in the same voxel: a small direct-mapped
+  // cache of keys already taken drops most repeats before the sort (exact:
+  // it only ever drops a key it holds).
+  constexpr int kCacheBits = 12;
+  std::array<uint64_t, size_t{1} << kCacheBits> seen;
+  seen.fill(~uint64_t{0});  // not a key: keys use 63 bits
   for (int v = 0; v < h; ++v) {
     const float* d = depth_m.ptr<float>(v);
     for (int u = 0; u < w; ++u) {
@@ -76,7 +83,11 @@ void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& de
       const uint64_t ix = (uint64_t)((int64_t)std::floor(p.x() * inv) + (1 << 20)) & 0x1FFFFF;
       const uint64_t iy = (uint64_t)((int64_t)std::floor(p.y() * inv) + (1 << 20)) & 0x1FFFFF;
       const uint64_t iz = (uint64_t)((int64_t)std::floor(p.z() * inv) + (1 << 20)) & 0x1FFFFF;
-      scratch_.push_back((ix << 42) | (iy << 21) | iz);
+      const uint64_t key = (ix << 42) | (iy << 21) | iz;
+      uint64_t& slot = seen[(key * 0x9E3779B97F4A7C15ull) >> (64 - kCacheBits)];
+      if (slot == key) continue;
+      slot = key;
+      scratch_.push_back(key);
     }
   }
   std::sort(scratch_.begin(), scratch_.end());

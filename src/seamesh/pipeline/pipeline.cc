@@ -99,6 +99,10 @@ struct MapJob {
   size_t record = 0;
   bool new_keyframe = false;
   bool loop_closed = false;  // a loop closure moved keyframes since the last job
+  // The keyframe poses the mesh follows from this frame on, taken by the
+  // tracking stage right after the frame (sequential modes); empty: the mesh
+  // stage reads them itself when it needs them (real-time mode).
+  std::optional<std::map<int, Pose>> kf_poses;
   MapperInput input;
 };
 
@@ -379,9 +383,10 @@ class Runner {
 
   // Mesh one tracked frame. Only the mapping stage touches the mapper.
   void map_frame(MapJob& job) {
-    if (job.new_keyframe || job.loop_closed || !kf_poses_.count(job.input.anchor_id)) {
+    if (!job.kf_poses && needs_keyframe_poses(job, kf_poses_)) job.kf_poses = tracker_.keyframe_poses();
+    if (job.kf_poses) {
       // Local BA and loop closures move keyframes: the mesh follows its anchors.
-      std::map<int, Pose> poses = tracker_.keyframe_poses();
+      std::map<int, Pose> poses = std::move(*job.kf_poses);
       mapper_.update_poses(poses);
       if (job.loop_closed) {
         // Surfaces laid twice across the loop now coincide: keep one copy.
@@ -408,6 +413,21 @@ class Runner {
     map_stats_.push_back(st);
   }
 
+  // A new keyframe, a closure or an anchor the mesh has no pose for: the
+  // mesh stage must take the keyframe poses again before this frame.
+  static bool needs_keyframe_poses(const MapJob& job, const std::map<int, Pose>& known) {
+    return job.new_keyframe || job.loop_closed || !known.count(job.input.anchor_id);
+  }
+
+  // Overlapped sequential mode: the tracking stage takes the keyframe poses
+  // the mesh stage needs right after the frame, as the one-thread run reads
+  // them, so that the mesh does not depend on how far tracking has run ahead.
+  void attach_keyframe_poses(MapJob& job) {
+    if (!needs_keyframe_poses(job, snapshot_poses_)) return;
+    snapshot_poses_ = tracker_.keyframe_poses();
+    job.kf_poses = snapshot_poses_;
+  }
+
   // Called by the tracking thread; the mapper belongs to the mapping stage,
   // so its size is read from what that stage published.
   void progress(size_t done) {
@@ -428,6 +448,12 @@ class Runner {
   }
 
   void run_sequential(size_t first, size_t last) {
+    if (o_.overlap && !live_) run_overlapped(first, last);
+    else run_serial(first, last);
+  }
+
+  // Every stage of every frame on this thread, in order.
+  void run_serial(size_t first, size_t last) {
     for (size_t i = first; i < last; ++i) {
       if (interrupt_requested()) {
         summary_.interrupted = true;
@@ -451,6 +477,93 @@ class Runner {
         break;
       }
     }
+  }
+
+  // Sequential mode with Pipeline.overlap: loading and enhancement, tracking
+  // (local mapping and loop closing inline) and meshing on three threads,
+  // plus the map-size accounting on a fourth. Each stage takes the frames in
+  // order through queues that wait instead of dropping, and the mesh stage
+  // gets the keyframe poses the tracker had right after each frame, so every
+  // stage sees what it sees in run_serial and the outputs are the same.
+  void run_overlapped(size_t first, size_t last) {
+    BoundedQueue<Enhanced> enhanced((size_t)o_.queue_capacity);
+    BoundedQueue<MapJob> jobs((size_t)o_.queue_capacity);
+    BoundedQueue<KeyframeDepth> map_size_jobs(1, [](const KeyframeDepth&) { return false; });
+    map_size_queue_ = &map_size_jobs;
+    snapshot_poses_.clear();
+    // A failure here ends the input, as a bad frame ends the one-thread run:
+    // the frames before it are still tracked and meshed.
+    std::thread loader([&] {
+      size_t i = first;
+      try {
+        for (; i < last && !stopping(); ++i) {
+          if (forced_drop(i, first)) {
+            record_drop((int)i, ds_.stamp_s(i), kDropForced);
+            continue;
+          }
+          std::optional<RgbdFrame> f = load_frame(i);
+          if (!f) continue;
+          Enhanced e = enhance_frame(Delivery{std::move(*f), Stopwatch()}, 0);
+          const bool stats = o_.feature_stats_every > 0 && e.frame.index % o_.feature_stats_every == 0;
+          Enhanced copy;
+          if (stats) copy = e;  // images are shared, not copied
+          if (!enhanced.push_wait(std::move(e))) break;
+          if (stats) count_features(copy);
+        }
+      } catch (...) {
+        record_failure((int)i, std::current_exception(), false);
+      }
+      enhanced.close();
+    });
+    std::thread accounting([&] {
+      try {
+        while (auto k = map_size_jobs.pop()) map_size_.add_keyframe(cam_, k->depth_m, k->T_world_cam);
+      } catch (...) {
+        record_failure(-1, std::current_exception(), true);
+      }
+    });
+    // The mesh stage drains its queue after a tracking failure, as the
+    // one-thread run has meshed every frame before the failing one.
+    std::thread mapping([&] {
+      int frame = -1;
+      try {
+        while (auto job = jobs.pop()) {
+          frame = job->input.frame_index;
+          map_frame(*job);
+          maybe_checkpoint();
+        }
+      } catch (...) {
+        record_failure(frame, std::current_exception(), true);
+        jobs.close();  // the tracking stage must not wait on a queue nobody reads
+      }
+    });
+    int frame = -1;
+    try {
+      while (auto e = enhanced.pop()) {
+        if (aborting_) break;
+        if (interrupt_requested()) {
+          summary_.interrupted = true;
+          break;
+        }
+        frame = e->frame.index;
+        auto job = track_frame(*e);
+        if (job) {
+          attach_keyframe_poses(*job);
+          if (!jobs.push_wait(std::move(*job))) break;
+        }
+        progress(e->frame.index - first + 1);
+      }
+    } catch (...) {
+      record_failure(frame, std::current_exception(), true);
+    }
+    // Nothing below throws: every thread is joined before run() goes on.
+    enhanced.close();
+    jobs.close();
+    map_size_jobs.close();
+    loader.join();
+    mapping.join();
+    accounting.join();
+    map_size_queue_ = nullptr;
   }
 
   // Real-time mode: player -> enhancement -> tracking -> meshing, each on its
@@ -623,7 +736,9 @@ class Runner {
     // Refined poses: every tracked frame relative to its keyframe after
     // local BA (the tracker keeps one record per frame it returned a pose for).
     const Trajectory est = tracker_.trajectory();
-    kf_poses_ = tracker_.keyframe_poses();
+    // A checkpoint of the overlapped sequential mode keeps the poses the mesh
+    // stage has: taking newer ones would change the mesh that follows.
+    if (final_write || o_.realtime || !o_.overlap) kf_poses_ = tracker_.keyframe_poses();
     mapper_.update_poses(kf_poses_);
     write_tum((fs::path(write_dir_) / "trajectory.tum").string(), est);
     write_tum((fs::path(write_dir_) / "keyframes.tum").string(), tracker_.keyframe_trajectory());
@@ -724,7 +839,8 @@ class Runner {
   MeshMapper mapper_;
   MapSizeCounter map_size_;  // real-time mode: owned by the accounting thread until it is joined
   BoundedQueue<KeyframeDepth>* map_size_queue_ = nullptr;  // real-time mode: feeds that thread
-  std::map<int, Pose> kf_poses_;
+  std::map<int, Pose> kf_poses_;       // the mesh stage's keyframe poses
+  std::map<int, Pose> snapshot_poses_;  // overlapped mode, tracking stage: the last ones attached to a job
   size_t seen_loop_events_ = 0;  // tracking thread
   bool loop_pending_ = false;    // tracking thread: a closure not yet passed to the mesh stage
   std::mutex records_mutex_;

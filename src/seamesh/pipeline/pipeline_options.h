@@ -20,6 +20,9 @@ struct PipelineOptions {
   // Real-time mode: frames at their recorded rate through threaded stages,
   // dropped (counted) where a stage falls behind. Off: every frame, in order.
   bool realtime = false;
+  // Sequential mode: loading and enhancement, tracking and meshing overlap on
+  // three threads, each stage in frame order; the outputs are the same.
+  bool overlap = true;
   // Frames [first_frame, last_frame) of the dataset; last_frame -1 = to the end.
   int first_frame = 0;
   int last_frame = -1;
@@ -27,7 +30,7 @@ struct PipelineOptions {
   int drop_every = 0;      // drop every K-th frame (a test hook); 0 = off
   int queue_capacity = 2;  // frames per queue between stages (real-time mode)
   int save_every_keyframes = 0;
-  int feature_stats_every = 5;
+  int feature_stats_every = 15;
   int preview_width = 800;
   int preview_height = 600;
   BadFramePolicy on_bad_frame = BadFramePolicy::kStop;

@@ -201,6 +201,42 @@ TEST(Pipeline, ReportFitsAPartialRunWithoutEnhancement) {
   EXPECT_GT(cv::norm(a, b, cv::NORM_L1) / a.total(), 10.0);
 }
 
+std::string file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  EXPECT_TRUE(f.good()) << path;
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+// Pipeline.overlap runs the stages of the sequential mode on their own
+// threads; every stage sees what it sees on one thread, so the trajectory
+// and the mesh are the same byte for byte, also with checkpoints written
+// part-way by the mesh stage while tracking runs ahead.
+TEST(Pipeline, OverlappedStagesGiveTheOneThreadOutputs) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  const Settings settings = Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml");
+  const PinholeCamera cam = read_camera(settings);
+  const auto ds = open_dataset(tum_dir());
+  const std::string root = testing::make_temp_dir("pipeline_overlap");
+  RunSummary runs[2];
+  for (int overlap = 0; overlap < 2; ++overlap) {
+    PipelineOptions o;
+    o.overlap = overlap == 1;
+    o.last_frame = 40;
+    o.feature_stats_every = 10;
+    o.save_every_keyframes = overlap == 1 ? 2 : 0;
+    o.preview_width = o.preview_height = 64;
+    runs[overlap] = run_pipeline(*ds, cam, settings, o, root + "/run" + std::to_string(overlap));
+  }
+  EXPECT_EQ(runs[0].tracked, runs[1].tracked);
+  EXPECT_GT(runs[1].keyframes, 3);
+  EXPECT_EQ(runs[0].keyframes, runs[1].keyframes);
+  for (const char* f : {"trajectory.tum", "keyframes.tum", "trajectory_online.tum", "mesh.ply"})
+    EXPECT_EQ(file_bytes(root + "/run0/" + f), file_bytes(root + "/run1/" + f)) << f;
+  const nlohmann::json a = read_json(root + "/run0/summary.json"), b = read_json(root + "/run1/summary.json");
+  EXPECT_EQ(a["map_size"], b["map_size"]);
+  EXPECT_GT(a["map_size"]["voxels_1cm"].get<double>(), 0.0) << a["map_size"].dump();
+}
+
 TEST(PipelineOptions, RateAndDropEveryAreChecked) {
   const PipelineOptions d = read_pipeline_options(Settings());
   EXPECT_EQ(d.rate, 1.0);
