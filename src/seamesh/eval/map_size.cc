@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iterator>
 #include <vector>
 
 namespace seamesh {
@@ -94,9 +95,9 @@ void MapSizeCounter::add_keyframe(const PinholeCamera& camera, const cv::Mat& de
   scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
   for (uint64_t k : scratch_) add_to_sketch(k);
   if (!exact_) return;
-  merged_.resize(voxels_.size() + scratch_.size());
-  merged_.erase(std::set_union(voxels_.begin(), voxels_.end(), scratch_.begin(), scratch_.end(), merged_.begin()),
-                merged_.end());
+  merged_.clear();
+  merged_.reserve(voxels_.size() + scratch_.size());
+  std::set_union(voxels_.begin(), voxels_.end(), scratch_.begin(), scratch_.end(), std::back_inserter(merged_));
   voxels_.swap(merged_);
   // The swapped-out buffer is kept for the next merge; the scratch is one
   // keyframe's worth.

@@ -568,6 +568,104 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
 
 }  // namespace
 
+namespace {
+
+// The pose-only problem's Levenberg-Marquardt, with the step control and
+// stopping rules of Ceres' default trust-region solver (initial radius 1e4,
+// damping by diag(J^T J), the same tolerances), but on a fixed 6x6 system
+// built in one pass: Ceres' per-solve set-up cost more than the solve.
+// Huber residuals are scaled by sqrt(rho'), as Ceres' corrector does where
+// rho'' <= 0 (all of Huber's range).
+class PoseLm {
+ public:
+  struct Residual {
+    const PoseOnlyCost* cost;
+    double huber = 0;  // Huber delta; 0: plain least squares
+  };
+
+  PoseLm(const std::vector<Residual>& residuals, int max_iterations)
+      : res_(residuals), max_iterations_(max_iterations) {}
+
+  // Minimises from x in place; returns false (x unchanged) when the starting
+  // point cannot be evaluated (a point behind the camera), as Ceres does.
+  bool solve(double* x) {
+    Eigen::Matrix<double, 6, 6> H;
+    Eigen::Matrix<double, 6, 1> g;
+    double cost;
+    if (!evaluate(x, &cost, &H, &g)) return false;
+    double radius = 1e4, decrease = 2.0;
+    for (int it = 0; it < max_iterations_; ++it) {
+      if (g.cwiseAbs().maxCoeff() <= 1e-10) break;  // gradient tolerance
+      Eigen::Matrix<double, 6, 6> A = H;
+      for (int k = 0; k < 6; ++k) A(k, k) += std::clamp(H(k, k), 1e-6, 1e32) / radius;
+      const Eigen::Matrix<double, 6, 1> dx = -A.ldlt().solve(g);
+      // The model's predicted decrease, from the scaled linearisation.
+      const double model_decrease = -(g.dot(dx) + 0.5 * dx.dot(H * dx));
+      double x_new[6];
+      for (int k = 0; k < 6; ++k) x_new[k] = x[k] + dx[k];
+      double new_cost;
+      Eigen::Matrix<double, 6, 6> H_new;
+      Eigen::Matrix<double, 6, 1> g_new;
+      const bool valid = dx.allFinite() && model_decrease > 0 && evaluate(x_new, &new_cost, &H_new, &g_new);
+      if (valid && (cost - new_cost) / model_decrease > 1e-3) {
+        const double rho = (cost - new_cost) / model_decrease;
+        const double x_norm = Eigen::Map<const Eigen::Matrix<double, 6, 1>>(x).norm();
+        const double change = cost - new_cost;
+        std::copy(x_new, x_new + 6, x);
+        radius = std::min(1e16, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
+        decrease = 2.0;
+        const double old_cost = cost;
+        cost = new_cost;
+        H = H_new;
+        g = g_new;
+        if (std::abs(change) <= 1e-6 * old_cost) break;          // function tolerance
+        if (dx.norm() <= 1e-8 * (x_norm + 1e-8)) break;           // parameter tolerance
+      } else {
+        radius /= decrease;
+        decrease *= 2.0;
+        if (radius < 1e-32) break;
+      }
+    }
+    return true;
+  }
+
+ private:
+  // Cost 0.5 sum rho(|r|^2), and the normal equations of the scaled residuals.
+  bool evaluate(const double* x, double* cost, Eigen::Matrix<double, 6, 6>* H, Eigen::Matrix<double, 6, 1>* g) const {
+    *cost = 0;
+    H->setZero();
+    g->setZero();
+    const double* params[1] = {x};
+    double r[3];
+    double J[18];
+    double* jac[1] = {J};
+    for (const Residual& e : res_) {
+      const int dim = e.cost->num_residuals();
+      if (!e.cost->Evaluate(params, r, jac)) return false;
+      double sq = 0;
+      for (int i = 0; i < dim; ++i) sq += r[i] * r[i];
+      double w = 1.0;
+      if (e.huber > 0 && sq > e.huber * e.huber) {
+        const double n = std::sqrt(sq);
+        *cost += 0.5 * (2.0 * e.huber * n - e.huber * e.huber);
+        w = e.huber / n;
+      } else {
+        *cost += 0.5 * sq;
+      }
+      const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> Jm(J, dim, 6);
+      const Eigen::Map<const Eigen::VectorXd> rv(r, dim);
+      H->noalias() += w * Jm.transpose() * Jm;
+      g->noalias() += w * Jm.transpose() * rv;
+    }
+    return true;
+  }
+
+  const std::vector<Residual>& res_;
+  int max_iterations_;
+};
+
+}  // namespace
+
 int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
   const ProjectionModel m = model_of(*frame.cam);
   const auto& pyr = frame.cam->pyramid;
@@ -602,29 +700,19 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     dT.translation() = Eigen::Vector3d(x_t[0], x_t[1], x_t[2]);
     return Pose(dT * T0);
   };
-  ceres::HuberLoss huber_mono(std::sqrt(o.chi2_mono)), huber_stereo(std::sqrt(o.chi2_stereo));
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  so.jacobi_scaling = false;
-  so.max_num_iterations = o.iterations_per_round;
-  so.logging_type = ceres::SILENT;
-  so.num_threads = 1;
+  const double huber_mono = std::sqrt(o.chi2_mono), huber_stereo = std::sqrt(o.chi2_stereo);
   int inliers = 0;
+  std::vector<PoseLm::Residual> residuals;
+  residuals.reserve(obs.size());
   for (int round = 0; round < o.rounds; ++round) {
-    ceres::Problem::Options po;
-    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
     const bool robust = round < 2;
-    int used = 0;
+    residuals.clear();
     for (auto& ob : obs) {
       if (frame.outlier[ob.idx]) continue;
-      problem.AddResidualBlock(ob.cost.get(), robust ? (ob.dim == 3 ? &huber_stereo : &huber_mono) : nullptr, x);
-      ++used;
+      residuals.push_back({ob.cost.get(), robust ? (ob.dim == 3 ? huber_stereo : huber_mono) : 0.0});
     }
-    if (used < 3) break;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
+    if (residuals.size() < 3) break;
+    PoseLm(residuals, o.iterations_per_round).solve(x);
     // Re-classify every observation, so earlier outliers can come back.
     const Pose T = pose();
     inliers = 0;
