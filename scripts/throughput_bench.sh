@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Throughput of the whole system (issue 24): `seamesh run` in sequential mode,
-# repeated, on a dataset. Prints per run and as medians over the runs:
-# wall time and frames per second, CPU time per frame (user + sys of the
-# process), peak RSS, and per stage (enhance, track incl. local mapping in
-# sequential mode, map, total) the median, mean and 99th percentile ms/frame
-# from timings.csv.
+# Throughput of the whole system (issue 24): `seamesh run`, sequential unless
+# --extra "--realtime", repeated, on a dataset. Prints per run and as medians
+# over the runs: wall time and frames per second, CPU time per frame (user +
+# sys of the process) and the cores it kept busy (CPU / wall), peak RSS, the
+# frames dropped, the latency from arrival to pose, and per stage (enhance,
+# track incl. local mapping in sequential mode, map, total) the median, mean
+# and 99th percentile ms/frame from timings.csv, with the tracker's time split
+# into tracking alone and local mapping (tracking.csv).
 #
 #   scripts/throughput_bench.sh [--data DIR] [--settings FILE] [--enhance M] [--runs 3] [--frames A:B]
 #                               [--extra "ARGS"] [--work DIR] [--seamesh BIN]
@@ -48,21 +50,32 @@ for i in range(1, runs + 1):
     t = [r for r in csv.DictReader(open(f"{work}/run{i}/timings.csv")) if r["drop"] in ("none", "mapping_behind")]
     n = len(t)
     st = {k: [float(r[k]) for r in t] for k in ("enhance_ms", "track_ms", "map_ms", "total_ms")}
+    # tracking.csv splits the tracker's time: the frame's tracking alone, and
+    # the local mapping that sequential mode runs inline after it.
+    tr = [r for r in csv.DictReader(open(f"{work}/run{i}/tracking.csv")) if r.get("track_ms", "") not in ("", "nan")]
+    st["tracking_only_ms"] = [float(r["track_ms"]) for r in tr]
+    st["local_mapping_ms"] = [float(r["local_mapping_ms"]) for r in tr]
+    lat = [float(r["latency_ms"]) for r in t]
     rows.append(dict(wall=float(wall), fps=n / float(wall), cpu=1e3 * (float(user) + float(sys_)) / n,
+                     cores=(float(user) + float(sys_)) / float(wall), dropped=s.get("dropped", 0),
+                     lat_med=statistics.median(lat), lat_p99=q(lat, 0.99),
                      rss=int(rss_kb) / 1024, ate=s["ate"]["rmse"] if s["ate"] else float("nan"),
                      **{k + "_" + m: f(v) for k, v in st.items()
                         for m, f in (("med", statistics.median), ("mean", statistics.mean), ("p99", lambda v: q(v, 0.99)))}))
     r = rows[-1]
-    print("run %d: wall %.2f s, %.1f fps, CPU %.1f ms/frame, peak RSS %.0f MB, ATE %.4f m, total ms/frame median %.2f mean %.2f p99 %.2f"
-          % (i, r["wall"], r["fps"], r["cpu"], r["rss"], r["ate"], r["total_ms_med"], r["total_ms_mean"], r["total_ms_p99"]))
+    print("run %d: wall %.2f s, %.1f fps, CPU %.1f ms/frame (%.2f cores), peak RSS %.0f MB, ATE %.4f m, dropped %d, "
+          "total ms/frame median %.2f mean %.2f p99 %.2f"
+          % (i, r["wall"], r["fps"], r["cpu"], r["cores"], r["rss"], r["ate"], r["dropped"], r["total_ms_med"],
+             r["total_ms_mean"], r["total_ms_p99"]))
 med = lambda k: statistics.median(r[k] for r in rows)
 print()
-print("| wall (s) | fps | CPU ms/frame | peak RSS (MB) | ATE (m) |")
-print("|---|---|---|---|---|")
-print("| %.2f | %.1f | %.1f | %.0f | %.4f |" % (med("wall"), med("fps"), med("cpu"), med("rss"), med("ate")))
+print("| wall (s) | fps | CPU ms/frame | cores | peak RSS (MB) | ATE (m) | dropped | latency median / p99 (ms) |")
+print("|---|---|---|---|---|---|---|---|")
+print("| %.2f | %.1f | %.1f | %.2f | %.0f | %.4f | %g | %.1f / %.1f |" % (med("wall"), med("fps"), med("cpu"), med("cores"),
+      med("rss"), med("ate"), med("dropped"), med("lat_med"), med("lat_p99")))
 print()
 print("| stage | median ms | mean ms | p99 ms |")
 print("|---|---|---|---|")
-for k in ("enhance_ms", "track_ms", "map_ms", "total_ms"):
+for k in ("enhance_ms", "tracking_only_ms", "local_mapping_ms", "track_ms", "map_ms", "total_ms"):
     print("| %s | %.2f | %.2f | %.2f |" % (k[:-3], med(k + "_med"), med(k + "_mean"), med(k + "_p99")))
 PY
