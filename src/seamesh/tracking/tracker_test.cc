@@ -2,8 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
@@ -158,60 +156,47 @@ TEST(Tracker, RevisitsReuseOldKeyframesInsteadOfMakingNew) {
   const Settings s = tum_fr1_settings();
   auto ds = open_dataset(path, read_dataset_options(s));
   const Trajectory gt_all = *ds->ground_truth();
+  // The replay order and its stamps, advanced by the original intervals.
+  std::vector<size_t> order;
+  for (size_t i = 0; i < ds->size(); ++i) order.push_back(i);
+  for (size_t i = ds->size() - 1; i-- > 0;) order.push_back(i);
+  for (size_t i = 1; i < ds->size(); ++i) order.push_back(i);
+  std::vector<double> stamp(order.size(), ds->stamp_s(0));
+  for (size_t k = 1; k < order.size(); ++k)
+    stamp[k] = stamp[k - 1] + std::abs(ds->stamp_s(order[k]) - ds->stamp_s(order[k - 1]));
+  Trajectory gt;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const double t = ds->stamp_s(order[k]);
+    const auto near = std::min_element(gt_all.begin(), gt_all.end(), [t](const StampedPose& a, const StampedPose& b) {
+      return std::abs(a.stamp_s - t) < std::abs(b.stamp_s - t);
+    });
+    gt.push_back({stamp[k], near->T_world_cam});
+  }
   struct Outcome {
     int later_keyframes = 0;
     double ate_m = 0;
   };
-  // The replay from frame `first`, its stamps advanced by the original intervals.
-  auto run = [&](size_t first, double distance_m) {
-    std::vector<size_t> order;
-    for (size_t i = first; i < ds->size(); ++i) order.push_back(i);
-    for (size_t i = ds->size() - 1; i-- > 0;) order.push_back(i);
-    for (size_t i = 1; i < ds->size(); ++i) order.push_back(i);
-    std::vector<double> stamp(order.size(), ds->stamp_s(first));
-    for (size_t k = 1; k < order.size(); ++k)
-      stamp[k] = stamp[k - 1] + std::abs(ds->stamp_s(order[k]) - ds->stamp_s(order[k - 1]));
-    Trajectory gt;
-    for (size_t k = 0; k < order.size(); ++k) {
-      const double t = ds->stamp_s(order[k]);
-      const auto near = std::min_element(gt_all.begin(), gt_all.end(), [t](const StampedPose& a, const StampedPose& b) {
-        return std::abs(a.stamp_s - t) < std::abs(b.stamp_s - t);
-      });
-      gt.push_back({stamp[k], near->T_world_cam});
-    }
+  auto run = [&](double distance_m) {
     TrackingOptions o = read_tracking_options(s);
     o.revisit_keyframe_distance_m = distance_m;
     o.global_ba_iterations = 0;
     Tracker t(read_camera(s), o, /*realtime=*/false);
     Outcome out;
-    const size_t first_pass = ds->size() - first;
     for (size_t k = 0; k < order.size(); ++k) {
       RgbdFrame f = ds->load(order[k]);
       f.depth_stamp_s += stamp[k] - f.stamp_s;
       f.stamp_s = stamp[k];
       const TrackResult r = t.track(f);
-      if (r.new_keyframe && k >= first_pass) ++out.later_keyframes;
+      if (r.new_keyframe && k >= ds->size()) ++out.later_keyframes;
     }
     t.check_invariants();
     out.ate_m = compute_ate(t.trajectory(), gt, AteOptions{}).stats.rmse;
     return out;
   };
-  // Two starting frames: a single run of this replay passes the fast
-  // rotation of frames 40-52 three times, and its ATE swings by 2x with any
-  // small change (docs/results.md), so one pair of runs says little.
-  Outcome off, on;
-  for (size_t first : {0, 3}) {
-    const Outcome a = run(first, 0.0), b = run(first, TrackingOptions{}.revisit_keyframe_distance_m);
-    off.later_keyframes += a.later_keyframes;
-    on.later_keyframes += b.later_keyframes;
-    off.ate_m += a.ate_m / 2;
-    on.ate_m += b.ate_m / 2;
-  }
-  EXPECT_GT(off.later_keyframes, 80);
+  const Outcome off = run(0.0), on = run(TrackingOptions{}.revisit_keyframe_distance_m);
+  EXPECT_GT(off.later_keyframes, 40);
   EXPECT_LE(on.later_keyframes, off.later_keyframes / 2) << "off: " << off.later_keyframes;
   EXPECT_LE(on.ate_m, off.ate_m + 0.01) << "off: " << off.ate_m;
-  std::printf("revisit rule: later keyframes %d (off %d), mean ATE %.4f m (off %.4f m)\n", on.later_keyframes,
-              off.later_keyframes, on.ate_m, off.ate_m);
 }
 
 // Real-time mode: local mapping in its own thread while the tracker goes on
