@@ -64,31 +64,44 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
     }
     const int W = level_img.cols, H = level_img.rows;
     if (W < 2 * kEdge + 8 || H < 2 * kEdge + 8) break;
-    // FAST at ini_th_fast over the level; cells left without a corner take
-    // those of min_th_fast (ORB-SLAM's low-contrast fallback). One pass at the
-    // lower threshold finds both: a corner's score does not depend on the
-    // threshold, and a neighbour that suppresses a strong corner is itself
-    // strong, so the strong corners are those a pass at ini_th_fast keeps.
+    // FAST at ini_th_fast over the level; cells left without a corner are
+    // searched again at min_th_fast (ORB-SLAM's low-contrast fallback).
     const int cx = std::max(1, (W - 2 * kEdge) / options_.cell_px);
     const int cy = std::max(1, (H - 2 * kEdge) / options_.cell_px);
     const double cw = double(W - 2 * kEdge) / cx, ch = double(H - 2 * kEdge) / cy;
-    std::vector<std::vector<cv::KeyPoint>> cells(cx * cy), weak(cx * cy);
-    {
-      std::vector<cv::KeyPoint> all;
-      cv::Mat roi = level_img(cv::Rect(kEdge - 3, kEdge - 3, W - 2 * kEdge + 6, H - 2 * kEdge + 6));
-      const int strong = options_.ini_th_fast;
-      cv::FAST(roi, all, std::min(strong, options_.min_th_fast), true, cv::FastFeatureDetector::TYPE_9_16);
-      for (auto& kp : all) {
-        kp.pt.x += kEdge - 3;
-        kp.pt.y += kEdge - 3;
+    std::vector<std::vector<cv::KeyPoint>> cells(cx * cy);
+    auto bin = [&](std::vector<cv::KeyPoint>& found, int ox, int oy, int only_cell) {
+      for (auto& kp : found) {
+        kp.pt.x += ox;
+        kp.pt.y += oy;
         if (kp.pt.x < kEdge || kp.pt.y < kEdge || kp.pt.x >= W - kEdge || kp.pt.y >= H - kEdge) continue;
         const int ix = std::min(cx - 1, static_cast<int>((kp.pt.x - kEdge) / cw));
         const int iy = std::min(cy - 1, static_cast<int>((kp.pt.y - kEdge) / ch));
-        (kp.response >= strong ? cells : weak)[iy * cx + ix].push_back(kp);
+        if (only_cell >= 0 && iy * cx + ix != only_cell) continue;
+        cells[iy * cx + ix].push_back(kp);
       }
+    };
+    {
+      std::vector<cv::KeyPoint> all;
+      cv::Mat roi = level_img(cv::Rect(kEdge - 3, kEdge - 3, W - 2 * kEdge + 6, H - 2 * kEdge + 6));
+      cv::FAST(roi, all, options_.ini_th_fast, true, cv::FastFeatureDetector::TYPE_9_16);
+      bin(all, kEdge - 3, kEdge - 3, -1);
     }
-    for (size_t c = 0; c < cells.size(); ++c)
-      if (cells[c].empty()) cells[c].swap(weak[c]);
+    for (int iy = 0; iy < cy; ++iy)
+      for (int ix = 0; ix < cx; ++ix) {
+        const int c = iy * cx + ix;
+        if (!cells[c].empty()) continue;
+        // The cell plus the 3-pixel margin FAST needs, clipped to the level.
+        const int x0 = std::max(0, static_cast<int>(kEdge + ix * cw) - 3);
+        const int y0 = std::max(0, static_cast<int>(kEdge + iy * ch) - 3);
+        const int x1 = std::min(W, static_cast<int>(kEdge + (ix + 1) * cw) + 4);
+        const int y1 = std::min(H, static_cast<int>(kEdge + (iy + 1) * ch) + 4);
+        if (x1 - x0 < 7 || y1 - y0 < 7) continue;
+        std::vector<cv::KeyPoint> low;
+        cv::FAST(level_img(cv::Rect(x0, y0, x1 - x0, y1 - y0)), low, options_.min_th_fast, true,
+                 cv::FastFeatureDetector::TYPE_9_16);
+        bin(low, x0, y0, c);
+      }
     size_t available = 0;
     for (auto& c : cells) {
       std::sort(c.begin(), c.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
