@@ -14,7 +14,7 @@ void write_mapping_csv(const std::string& path, const std::vector<MappingFrameSt
 }
 
 MapOutputPaths write_map_outputs(const std::string& out_dir, const MeshMapper& mapper, const Trajectory& trajectory,
-                                 const std::vector<MappingFrameStats>& stats) {
+                                 const std::vector<MappingFrameStats>& stats, TexturedMesh* mesh_out) {
   namespace fs = std::filesystem;
   ensure_directory(out_dir);
   const fs::path dir(out_dir);
@@ -40,6 +40,7 @@ MapOutputPaths write_map_outputs(const std::string& out_dir, const MeshMapper& m
   }
   out.csv = (dir / "mapping.csv").string();
   write_mapping_csv(out.csv, stats);
+  if (mesh_out) *mesh_out = std::move(mesh);
   return out;
 }
 

@@ -18,9 +18,11 @@ struct MapOutputPaths {
 };
 
 // `trajectory` (camera poses, world frame) becomes the GLB's line strip.
+// `mesh` (optional) receives the main mesh as written, pages encoded, so
+// that the caller's previews need not build it again.
 // Throws IoError naming the file that could not be written.
 MapOutputPaths write_map_outputs(const std::string& out_dir, const MeshMapper& mapper, const Trajectory& trajectory,
-                                 const std::vector<MappingFrameStats>& stats);
+                                 const std::vector<MappingFrameStats>& stats, TexturedMesh* mesh = nullptr);
 
 // mapping.csv alone (header + one row per frame).
 void write_mapping_csv(const std::string& path, const std::vector<MappingFrameStats>& stats);

@@ -484,7 +484,9 @@ class Runner {
   // plus the map-size accounting on a fourth. Each stage takes the frames in
   // order through queues that wait instead of dropping, and the mesh stage
   // gets the keyframe poses the tracker had right after each frame, so every
-  // stage sees what it sees in run_serial and the outputs are the same.
+  // stage sees what it sees in run_serial and the outputs are the same (to
+  // rounding: heap addresses, and the alignment Eigen's sums start from,
+  // differ between runs on one thread too).
   void run_overlapped(size_t first, size_t last) {
     BoundedQueue<Enhanced> enhanced((size_t)o_.queue_capacity);
     BoundedQueue<MapJob> jobs((size_t)o_.queue_capacity);
@@ -769,7 +771,8 @@ class Runner {
     }
     write_timings_csv((fs::path(write_dir_) / "timings.csv").string(), records);
     write_tracking_csv((fs::path(write_dir_) / "tracking.csv").string(), records, track_image_.mode());
-    const MapOutputPaths paths = write_map_outputs(write_dir_, mapper_, est, map_stats_);
+    TexturedMesh mesh;  // the main mesh as written, for the previews
+    const MapOutputPaths paths = write_map_outputs(write_dir_, mapper_, est, map_stats_, final_write ? &mesh : nullptr);
     summary_.keyframes = tracker_.num_keyframes();
     summary_.vertices = paths.vertices;
     summary_.triangles = paths.triangles;
@@ -798,7 +801,7 @@ class Runner {
         spdlog::warn("ATE not computed: {}", ex.what());
       }
     }
-    const std::vector<PreviewImage> previews = write_previews(write_dir_, mapper_, o_.preview_width, o_.preview_height,
+    const std::vector<PreviewImage> previews = write_previews(write_dir_, mesh, o_.preview_width, o_.preview_height,
                                                               tracker_.keyframe_trajectory(), est);
     RunContext ctx;
     ctx.dataset = &ds_;

@@ -21,8 +21,8 @@ const OptionTable<PipelineOptions>& pipeline_option_table() {
     t.flag("Pipeline.overlap", &P::overlap,
            "Sequential mode: loading and enhancement, tracking (with local mapping inline) and meshing run on "
            "three threads, each stage taking the frames in order through queues that wait instead of dropping. "
-           "The outputs are those of the one-thread run, in less wall time. Off: one thread does everything, "
-           "frame by frame (for profiling one stage, or on a one-core machine).");
+           "The outputs are those of the one-thread run (to rounding), in less wall time. Off: one thread does "
+           "everything, frame by frame (for profiling one stage, or on a one-core machine).");
     t.real("Pipeline.rate", &P::rate, R::left_open(0, 100), "x recorded rate",
            "Real-time mode plays the recording this many times faster than it was recorded. Above 1 it stands "
            "in for a slower computer. Same as `--rate`.");

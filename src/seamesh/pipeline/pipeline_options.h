@@ -21,7 +21,7 @@ struct PipelineOptions {
   // dropped (counted) where a stage falls behind. Off: every frame, in order.
   bool realtime = false;
   // Sequential mode: loading and enhancement, tracking and meshing overlap on
-  // three threads, each stage in frame order; the outputs are the same.
+  // three threads, each stage in frame order; the outputs are the same (to rounding).
   bool overlap = true;
   // Frames [first_frame, last_frame) of the dataset; last_frame -1 = to the end.
   int first_frame = 0;

@@ -14,6 +14,7 @@
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
 #include "seamesh/io/trajectory_io.h"
+#include "seamesh/mapping/mesh_readers.h"
 
 namespace fs = std::filesystem;
 
@@ -201,16 +202,12 @@ TEST(Pipeline, ReportFitsAPartialRunWithoutEnhancement) {
   EXPECT_GT(cv::norm(a, b, cv::NORM_L1) / a.total(), 10.0);
 }
 
-std::string file_bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  EXPECT_TRUE(f.good()) << path;
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
-
 // Pipeline.overlap runs the stages of the sequential mode on their own
 // threads; every stage sees what it sees on one thread, so the trajectory
-// and the mesh are the same byte for byte, also with checkpoints written
-// part-way by the mesh stage while tracking runs ahead.
+// and the mesh are the same, also with checkpoints written part-way by the
+// mesh stage while tracking runs ahead. Same to rounding: heap addresses,
+// and with them the alignment Eigen's reductions start from, differ from
+// run to run (on one thread too, under address randomisation).
 TEST(Pipeline, OverlappedStagesGiveTheOneThreadOutputs) {
   SEAMESH_REQUIRE_DATA(tum_dir());
   const Settings settings = Settings::load(SEAMESH_SETTINGS_DIR "/tum_fr1.yaml");
@@ -230,8 +227,20 @@ TEST(Pipeline, OverlappedStagesGiveTheOneThreadOutputs) {
   EXPECT_EQ(runs[0].tracked, runs[1].tracked);
   EXPECT_GT(runs[1].keyframes, 3);
   EXPECT_EQ(runs[0].keyframes, runs[1].keyframes);
-  for (const char* f : {"trajectory.tum", "keyframes.tum", "trajectory_online.tum", "mesh.ply"})
-    EXPECT_EQ(file_bytes(root + "/run0/" + f), file_bytes(root + "/run1/" + f)) << f;
+  for (const char* f : {"trajectory.tum", "keyframes.tum", "trajectory_online.tum"}) {
+    const Trajectory a = read_tum(root + "/run0/" + f), b = read_tum(root + "/run1/" + f);
+    ASSERT_EQ(a.size(), b.size()) << f;
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].stamp_s, b[i].stamp_s) << f;
+      EXPECT_LT((a[i].T_world_cam.matrix() - b[i].T_world_cam.matrix()).cwiseAbs().maxCoeff(), 1e-6) << f << " " << i;
+    }
+  }
+  const TexturedMesh ma = read_ply(root + "/run0/mesh.ply"), mb = read_ply(root + "/run1/mesh.ply");
+  ASSERT_EQ(ma.num_vertices(), mb.num_vertices());
+  EXPECT_EQ(ma.num_faces(), mb.num_faces());
+  EXPECT_GT(ma.num_faces(), 100u);
+  for (size_t i = 0; i < ma.num_vertices(); ++i)
+    EXPECT_LT((ma.positions[i] - mb.positions[i]).cwiseAbs().maxCoeff(), 1e-5f) << i;
   const nlohmann::json a = read_json(root + "/run0/summary.json"), b = read_json(root + "/run1/summary.json");
   EXPECT_EQ(a["map_size"], b["map_size"]);
   EXPECT_GT(a["map_size"]["voxels_1cm"].get<double>(), 0.0) << a["map_size"].dump();

@@ -277,8 +277,12 @@ void write_run_report(const std::string& path, const RunSummary& s, const RunCon
 
 std::vector<PreviewImage> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height,
                                          const Trajectory& keyframes, const Trajectory& trajectory) {
+  return write_previews(out_dir, mapper.build_mesh(TextureSource::kEnhanced), width, height, keyframes, trajectory);
+}
+
+std::vector<PreviewImage> write_previews(const std::string& out_dir, const TexturedMesh& mesh, int width, int height,
+                                         const Trajectory& keyframes, const Trajectory& trajectory) {
   std::vector<PreviewImage> out;
-  const TexturedMesh mesh = mapper.build_mesh(TextureSource::kEnhanced);
   if (mesh.num_faces() == 0) return out;
   ensure_directory((fs::path(out_dir) / "previews").string());
   // (a) the first keyframe's orientation, set back until the mesh fits (an

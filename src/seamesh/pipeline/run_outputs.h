@@ -115,5 +115,8 @@ void write_run_report(const std::string& path, const RunSummary& s, const RunCon
 // from above, framed to the mesh. None for an empty mesh. Returns what it wrote.
 std::vector<PreviewImage> write_previews(const std::string& out_dir, const MeshMapper& mapper, int width, int height,
                                          const Trajectory& keyframes = {}, const Trajectory& trajectory = {});
+// The same of a mesh already built (write_map_outputs' main mesh).
+std::vector<PreviewImage> write_previews(const std::string& out_dir, const TexturedMesh& mesh, int width, int height,
+                                         const Trajectory& keyframes = {}, const Trajectory& trajectory = {});
 
 }  // namespace seamesh
