@@ -3,7 +3,10 @@
 // in real-time mode with its bounded, drop-oldest queues.
 //
 // Subscribes   rgb/image, depth/image (sensor_msgs/Image, synchronised by
-//              stamp), rgb/camera_info (the camera when ~settings has none)
+//              stamp), or with ~transport compressed rgb/image/compressed and
+//              depth/image/compressedDepth (sensor_msgs/CompressedImage: jpeg
+//              or png colour, compressedDepth or png depth, as image_transport
+//              publishes them); rgb/camera_info (the camera when ~settings has none)
 // Publishes    ~odometry (nav_msgs/Odometry), tf map -> camera, ~keyframes
 //              (nav_msgs/Path), ~mesh (visualization_msgs/Marker TRIANGLE_LIST
 //              with vertex colours), ~enhanced (sensor_msgs/Image)
@@ -13,7 +16,8 @@
 //              ~camera_info_timeout_s (30), ~latency_csv (optional file),
 //              ~enhance (overrides Enhance.method, as `seamesh run --enhance`),
 //              ~subscriber_queue (10: images roscpp holds per topic before it
-//              drops the oldest, and the synchroniser's queue)
+//              drops the oldest, and the synchroniser's queue),
+//              ~transport ("raw" or "compressed": which topics and types above)
 #include <geometry_msgs/TransformStamped.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
@@ -23,6 +27,7 @@
 #include <ros/ros.h>
 #include <ros/topic.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <spdlog/spdlog.h>
 #include <std_srvs/Trigger.h>
@@ -53,7 +58,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using ImageMsg = sensor_msgs::Image;
+using CompressedMsg = sensor_msgs::CompressedImage;
 using SyncPolicy = message_filters::sync_policies::ApproximateTime<ImageMsg, ImageMsg>;
+using CompressedSyncPolicy = message_filters::sync_policies::ApproximateTime<CompressedMsg, CompressedMsg>;
 
 // Frames from the ROS callbacks to the pipeline's player. Bounded, drop
 // oldest: a callback never waits for the pipeline.
@@ -155,10 +162,27 @@ class Node {
     int queue = 10;
     pnh_.param("subscriber_queue", queue, 10);
     queue = std::max(1, queue);
-    rgb_sub_.subscribe(nh_, "rgb/image", queue);
-    depth_sub_.subscribe(nh_, "depth/image", queue);
-    sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(queue), rgb_sub_, depth_sub_);
-    sync_->registerCallback(&Node::on_images, this);
+    std::string transport;
+    pnh_.param<std::string>("transport", transport, "raw");
+    if (transport == "raw") {
+      rgb_sub_.subscribe(nh_, "rgb/image", queue);
+      depth_sub_.subscribe(nh_, "depth/image", queue);
+      rgb_topic_ = rgb_sub_.getTopic();
+      depth_topic_ = depth_sub_.getTopic();
+      sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(queue), rgb_sub_, depth_sub_);
+      sync_->registerCallback(&Node::on_images, this);
+    } else if (transport == "compressed") {
+      rgb_compressed_sub_.subscribe(nh_, "rgb/image/compressed", queue);
+      depth_compressed_sub_.subscribe(nh_, "depth/image/compressedDepth", queue);
+      rgb_topic_ = rgb_compressed_sub_.getTopic();
+      depth_topic_ = depth_compressed_sub_.getTopic();
+      compressed_sync_ = std::make_unique<message_filters::Synchronizer<CompressedSyncPolicy>>(
+          CompressedSyncPolicy(queue), rgb_compressed_sub_, depth_compressed_sub_);
+      compressed_sync_->registerCallback(&Node::on_compressed_images, this);
+    } else {
+      throw Error(fmt::format("parameter '{}' is '{}'; expected raw or compressed", pnh_.resolveName("transport"),
+                              transport));
+    }
     path_.header.frame_id = map_frame_;
   }
 
@@ -184,7 +208,7 @@ class Node {
     live_.on_tracked = [this](const RgbdFrame& f, const cv::Mat& enhanced, const std::optional<Pose>& T,
                               bool keyframe) { publish_pose(f, enhanced, T, keyframe); };
     live_.on_mapped = [this](const MeshMapper& mapper) { publish_mesh(mapper); };
-    ROS_INFO("seamesh: waiting for frames on %s and %s", rgb_sub_.getTopic().c_str(), depth_sub_.getTopic().c_str());
+    ROS_INFO("seamesh: waiting for frames on %s and %s", rgb_topic_.c_str(), depth_topic_.c_str());
     const RunSummary r = run_pipeline_live(live_, camera_, settings_, options_, out_);
     std::cout << "seamesh_node: done -> " << r.out_dir << "\n" << format_summary(r);
     report_latency();
@@ -197,21 +221,42 @@ class Node {
     if (!camera_known_) return;  // still waiting for CameraInfo
     RgbdFrame f;
     try {
-      f.color = ros_io::color_from_image(*rgb, rgb_sub_.getTopic());
-      f.depth_m = ros_io::depth_from_image(*depth, depth_sub_.getTopic());
+      f.color = ros_io::color_from_image(*rgb, rgb_topic_);
+      f.depth_m = ros_io::depth_from_image(*depth, depth_topic_);
     } catch (const Error& e) {
       ROS_ERROR_THROTTLE(5, "seamesh: frame skipped: %s", e.what());
       return;
     }
+    deliver(std::move(f), rgb->header.stamp.toSec(), depth->header.stamp.toSec(), arrival);
+  }
+
+  // ~transport compressed: decoded here, on the callback's thread (the
+  // pipeline's player stands for a camera that delivers decoded images).
+  void on_compressed_images(const sensor_msgs::CompressedImageConstPtr& rgb,
+                            const sensor_msgs::CompressedImageConstPtr& depth) {
+    const Clock::time_point arrival = Clock::now();
+    if (!camera_known_) return;
+    RgbdFrame f;
+    try {
+      f.color = ros_io::color_from_compressed(*rgb, rgb_topic_);
+      f.depth_m = ros_io::depth_from_compressed(*depth, depth_topic_);
+    } catch (const Error& e) {
+      ROS_ERROR_THROTTLE(5, "seamesh: frame skipped: %s", e.what());
+      return;
+    }
+    deliver(std::move(f), rgb->header.stamp.toSec(), depth->header.stamp.toSec(), arrival);
+  }
+
+  void deliver(RgbdFrame f, double rgb_stamp_s, double depth_stamp_s, Clock::time_point arrival) {
     if (f.color.cols != camera_.width() || f.color.rows != camera_.height() || f.depth_m.size() != f.color.size()) {
       ROS_ERROR_THROTTLE(5, "seamesh: frame skipped: colour %dx%d, depth %dx%d, camera %dx%d", f.color.cols,
                          f.color.rows, f.depth_m.cols, f.depth_m.rows, camera_.width(), camera_.height());
       return;
     }
-    f.stamp_s = rgb->header.stamp.toSec();
-    f.depth_stamp_s = depth->header.stamp.toSec();
-    f.color_path = rgb_sub_.getTopic();
-    f.depth_path = depth_sub_.getTopic();
+    f.stamp_s = rgb_stamp_s;
+    f.depth_stamp_s = depth_stamp_s;
+    f.color_path = rgb_topic_;
+    f.depth_path = depth_topic_;
     {
       std::lock_guard<std::mutex> lock(arrival_mutex_);
       f.index = next_index_++;
@@ -317,6 +362,9 @@ class Node {
   tf2_ros::TransformBroadcaster tf_;
   message_filters::Subscriber<ImageMsg> rgb_sub_, depth_sub_;
   std::unique_ptr<message_filters::Synchronizer<SyncPolicy>> sync_;
+  message_filters::Subscriber<CompressedMsg> rgb_compressed_sub_, depth_compressed_sub_;
+  std::unique_ptr<message_filters::Synchronizer<CompressedSyncPolicy>> compressed_sync_;
+  std::string rgb_topic_, depth_topic_;  // the subscribed topics, for messages
   nav_msgs::Path path_;  // tracking thread only
   Clock::time_point last_mesh_{};
   std::mutex arrival_mutex_;

@@ -5,6 +5,8 @@
 # service that writes a complete, loadable output folder. Every wait is
 # bounded; everything started here is stopped on exit. Also: the mesh marker
 # (TRIANGLE_LIST), tf map -> camera and the keyframe path arrive.
+# SEAMESH_NODE_TRANSPORT=compressed: the bag holds JPEG colour and
+# compressedDepth depth, and the node subscribes with ~transport compressed.
 source "$(dirname "$0")/common.sh"
 : "${SEAMESH_NODE:?path of seamesh_node}"
 : "${SEAMESH_TEST_BAG:?path of seamesh_test_bag}"
@@ -13,7 +15,7 @@ for tool in rosmaster rosbag rostopic rosservice; do
 done
 seq="$DATA/tum_fr1_rpy_150"
 need_data "$seq"
-tmp="$E2E_DIR/ros_node"
+tmp="$E2E_DIR/ros_node_${SEAMESH_NODE_TRANSPORT:-raw}"
 rm -rf "$tmp" && mkdir -p "$tmp"
 # Queues deeper than the sequence (default 2, and 10 for the subscribers): on a loaded 2-core machine
 # rosbag play, the master and the node share the CPUs and tracking falls
@@ -24,7 +26,14 @@ settings="$tmp/settings.yaml"
 cp "$root/settings/tum_fr1.yaml" "$settings"
 printf '\nPipeline.queue_capacity: 200\n' >> "$settings"
 n=120
-"$SEAMESH_TEST_BAG" "$seq" "$settings" "$tmp/tum.bag" $n || fail "writing the test bag"
+transport="${SEAMESH_NODE_TRANSPORT:-raw}"
+bag_encodings=()
+node_topics=(rgb/image:=/camera/rgb/image_color depth/image:=/camera/depth/image)
+if [ "$transport" = compressed ]; then
+  bag_encodings=(jpeg compressedDepth)
+  node_topics=(rgb/image/compressed:=/camera/rgb/image_color depth/image/compressedDepth:=/camera/depth/image)
+fi
+"$SEAMESH_TEST_BAG" "$seq" "$settings" "$tmp/tum.bag" $n "${bag_encodings[@]}" || fail "writing the test bag"
 "$SEAMESH" run "$tmp/tum.bag" --settings "$settings" --out "$tmp/offline" --enhance none > "$tmp/offline.log" 2>&1 \
   || { cat "$tmp/offline.log"; fail "offline run of the bag"; }
 
@@ -60,7 +69,7 @@ pids+=($!)
 wait_until 30 timeout 5 rostopic list || { cat "$tmp/master.log"; fail "the ROS master did not come up on port $port"; }
 
 "$SEAMESH_NODE" __name:=seamesh _settings:="$settings" _out:="$tmp/node_out" _enhance:=none _subscriber_queue:=200 \
-  _latency_csv:="$tmp/latency.csv" rgb/image:=/camera/rgb/image_color depth/image:=/camera/depth/image \
+  _latency_csv:="$tmp/latency.csv" _transport:="$transport" "${node_topics[@]}" \
   rgb/camera_info:=/camera/rgb/camera_info > "$tmp/node.log" 2>&1 &
 node=$!
 pids+=($node)
