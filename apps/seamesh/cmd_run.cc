@@ -23,7 +23,7 @@ namespace {
 struct RunArgs {
   DatasetArgs d;  // DATASET and the shared dataset options
   std::string on_bad_frame;
-  std::string rgb_topic, depth_topic, camera_info_topic, gt_topic;
+  std::string rgb_topic, depth_topic, right_topic, camera_info_topic, gt_topic;
   bool realtime = false;
   int save_every = -1;
   double rate = 0;
@@ -49,6 +49,7 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
                   "--save-every-frames counts frames, as it has no keyframes)");
   run->add_option("--rgb-topic", a->rgb_topic, "Bag: the colour topic (overrides Dataset.rgb_topic)");
   run->add_option("--depth-topic", a->depth_topic, "Bag: the depth topic (overrides Dataset.depth_topic)");
+  run->add_option("--right-topic", a->right_topic, "Bag, stereo: the right image topic (overrides Dataset.right_topic)");
   run->add_option("--camera-info-topic", a->camera_info_topic,
                   "Bag: the CameraInfo topic, read when the settings give no camera (overrides Dataset.camera_info_topic)");
   run->add_option("--gt-topic", a->gt_topic,
@@ -67,6 +68,7 @@ const Registrar kRegistrar(50, [](CLI::App& app) {
     if (a->save_every >= 0) s.set("Output.save_every_keyframes", std::to_string(a->save_every));
     if (!a->rgb_topic.empty()) s.set("Dataset.rgb_topic", a->rgb_topic);
     if (!a->depth_topic.empty()) s.set("Dataset.depth_topic", a->depth_topic);
+    if (!a->right_topic.empty()) s.set("Dataset.right_topic", a->right_topic);
     if (!a->camera_info_topic.empty()) s.set("Dataset.camera_info_topic", a->camera_info_topic);
     if (!a->gt_topic.empty()) s.set("Dataset.gt_topic", a->gt_topic);
     if (!a->on_bad_frame.empty()) s.set("Pipeline.on_bad_frame", a->on_bad_frame);

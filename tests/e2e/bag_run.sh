@@ -56,4 +56,27 @@ expect_error "$tmp/junk.bag" "$SEAMESH" bag info "$tmp/junk.bag"
 # A copy with new colour images needs a folder: refused, naming the bag.
 expect_error "is a file: a copy with new colour images needs a folder dataset" \
   "$SEAMESH" degrade "$tmp/tum.bag" --water 3 --out "$tmp/degraded"
+# A stereo bag (left, right, no depth): depth comes from the pair, and the
+# run equals the same pair read from the folder (whose settings force the
+# stereo stage on).
+"$SEAMESH" -q synth --out "$tmp/stereo_dive" --stereo 0.12 --frames 30 > "$tmp/synth.log" 2>&1 \
+  || { cat "$tmp/synth.log"; fail "synth --stereo"; }
+"$SEAMESH_TEST_BAG" "$tmp/stereo_dive" "$tmp/stereo_dive/settings.yaml" "$tmp/stereo.bag" 30 rgb8 none \
+  || fail "writing the stereo bag"
+"$SEAMESH" bag info "$tmp/stereo.bag" | grep -q "depth from the stereo pair, right /camera/right/image_color" \
+  || fail "bag info does not show the stereo pair"
+for src in stereo_dive stereo.bag; do
+  "$SEAMESH" -q run "$tmp/$src" --settings "$tmp/stereo_dive/settings.yaml" --out "$tmp/run_$src" > "$tmp/$src.log" 2>&1 || { cat "$tmp/$src.log"; fail "run $src"; }
+done
+python3 - "$tmp/run_stereo_dive/trajectory.tum" "$tmp/run_stereo.bag/trajectory.tum" <<'PY' \
+  || fail "the stereo bag and the stereo folder give different trajectories"
+import sys
+def rows(p): return [list(map(float, l.split())) for l in open(p) if l.strip() and not l.startswith('#')]
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+assert len(a) == len(b) and len(a) >= 25, (len(a), len(b))
+worst = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
+assert worst < 1e-6, worst
+print(f"stereo bag = stereo folder: {len(a)} poses, largest difference {worst:.2e}")
+PY
+grep -q "stereo depth" "$tmp/stereo.bag.log" || { cat "$tmp/stereo.bag.log"; fail "the stereo bag's run made no stereo depth"; }
 echo "bag_run ok"

@@ -121,6 +121,10 @@ const OptionTable<DatasetOptions>& dataset_option_table() {
     t.text("Dataset.depth_topic", &D::depth_topic, "topic",
            "`bag` only: the depth topic (`sensor_msgs/Image` 16UC1 in mm or 32FC1 in m, or a compressedDepth "
            "`CompressedImage`); empty = the bag's image topic named depth. Same as `--depth-topic`.");
+    t.text("Dataset.right_topic", &D::right_topic, "topic",
+           "`bag` only: the right image of a stereo pair (`sensor_msgs/Image` or `CompressedImage`, rectified or "
+           "with StereoDepth calibration); the colour topic is then the left image and a depth topic is "
+           "optional. Empty = an image topic named right, if the bag has one. Same as `--right-topic`.");
     t.text("Dataset.camera_info_topic", &D::camera_info_topic, "topic",
            "`bag` only: the `sensor_msgs/CameraInfo` topic that gives the camera when the settings have no "
            "Camera.* keys; empty = the one beside the colour topic. Same as `--camera-info-topic`.");

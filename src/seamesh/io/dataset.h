@@ -63,7 +63,8 @@ struct DatasetOptions {
   // ROS bags: the topics to read; empty = chosen from the bag's topics and
   // types (`seamesh bag info` says which). gt_topic may be a pose or odometry
   // topic, or /tf (then gt_frame names the child frame of the transforms).
-  std::string rgb_topic, depth_topic, camera_info_topic, gt_topic, gt_frame;
+  // right_topic: the right image of a stereo pair (depth then optional).
+  std::string rgb_topic, depth_topic, right_topic, camera_info_topic, gt_topic, gt_frame;
   // Throws SettingsError-style Error on a bad value.
   void check() const;
 };

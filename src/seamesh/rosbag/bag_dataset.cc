@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <filesystem>
 #include <geometry_msgs/PoseStamped.h>
+#include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <nav_msgs/Odometry.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
@@ -197,18 +199,33 @@ class BagDataset final : public Dataset {
     const std::vector<BagTopic> topics = list_topics(*bag_);
     topics_ = choose_bag_topics(path, topics, o);
     rgb_compressed_ = find_topic(topics, topics_.rgb)->type == kCompressed;
-    depth_compressed_ = find_topic(topics, topics_.depth)->type == kCompressed;
-    const std::vector<ImageRef> rgb = index_images(*bag_, topics_.rgb), depth = index_images(*bag_, topics_.depth);
-    std::vector<double> ta, tb;
+    const std::vector<ImageRef> rgb = index_images(*bag_, topics_.rgb);
+    std::vector<double> ta;
     for (const auto& r : rgb) ta.push_back(r.stamp_s);
-    for (const auto& d : depth) tb.push_back(d.stamp_s);
-    for (const auto& [i, j] : associate_one_to_one(ta, tb, o.max_dt_s)) frames_.push_back({rgb[i], depth[j]});
+    // Colour frames paired with each other topic; a frame needs all of them.
+    std::vector<std::optional<ImageRef>> depth_of(rgb.size()), right_of(rgb.size());
+    auto pair_with = [&](const std::string& topic, std::vector<std::optional<ImageRef>>* of) {
+      const std::vector<ImageRef> other = index_images(*bag_, topic);
+      std::vector<double> tb;
+      for (const auto& d : other) tb.push_back(d.stamp_s);
+      for (const auto& [i, j] : associate_one_to_one(ta, tb, o.max_dt_s)) (*of)[i].emplace(other[j]);
+      return other.size();
+    };
+    const size_t n_depth = topics_.depth.empty() ? 0 : pair_with(topics_.depth, &depth_of);
+    const size_t n_right = topics_.right.empty() ? 0 : pair_with(topics_.right, &right_of);
+    if (!topics_.depth.empty()) depth_compressed_ = find_topic(topics, topics_.depth)->type == kCompressed;
+    if (!topics_.right.empty()) right_compressed_ = find_topic(topics, topics_.right)->type == kCompressed;
+    for (size_t i = 0; i < rgb.size(); ++i)
+      if ((topics_.depth.empty() || depth_of[i]) && (topics_.right.empty() || right_of[i]))
+        frames_.push_back({rgb[i], depth_of[i], right_of[i]});
+    const std::string others = (topics_.depth.empty() ? "" : fmt::format("depth on '{}' ({} messages)", topics_.depth, n_depth)) +
+                               (topics_.depth.empty() || topics_.right.empty() ? "" : " and ") +
+                               (topics_.right.empty() ? "" : fmt::format("right on '{}' ({} messages)", topics_.right, n_right));
     if (frames_.empty())
-      throw IoError(fmt::format("bag '{}': no colour message on '{}' ({}) has a depth message on '{}' ({}) within "
-                                "Dataset.max_dt_s = {} s",
-                                path, topics_.rgb, rgb.size(), topics_.depth, depth.size(), o.max_dt_s));
-    spdlog::info("bag '{}': {} frames from {} ({} messages) and {} ({})", path, frames_.size(), topics_.rgb,
-                 rgb.size(), topics_.depth, depth.size());
+      throw IoError(fmt::format("bag '{}': no colour message on '{}' ({}) has {} within Dataset.max_dt_s = {} s", path,
+                                topics_.rgb, rgb.size(), others, o.max_dt_s));
+    spdlog::info("bag '{}': {} frames from {} ({} messages) with {}", path, frames_.size(), topics_.rgb, rgb.size(),
+                 others);
     if (!topics_.camera_info.empty()) read_camera_info();
     if (!topics_.gt.empty()) {
       Trajectory gt = read_ground_truth(path, *bag_, topics, topics_.gt, o.gt_frame);
@@ -223,27 +240,39 @@ class BagDataset final : public Dataset {
   std::optional<Trajectory> ground_truth() const override { return gt_; }
   std::optional<PinholeCamera> default_camera() const override { return camera_; }
   std::string color_relpath(size_t i) const override { return fmt::format("rgb/{:.6f}.png", stamp_s(i)); }
+  bool has_right() const override { return !topics_.right.empty(); }
+  bool has_depth() const override { return !topics_.depth.empty(); }
 
   RgbdFrame load(size_t i) const override {
     const Entry& e = entry(i);
     RgbdFrame f;
     f.index = (int)i;
     f.stamp_s = e.rgb.stamp_s;
-    f.depth_stamp_s = e.depth.stamp_s;
+    f.depth_stamp_s = e.depth ? e.depth->stamp_s : e.rgb.stamp_s;
     f.color_path = fmt::format("{}:{}@{:.6f}", path_, topics_.rgb, e.rgb.stamp_s);
-    f.depth_path = fmt::format("{}:{}@{:.6f}", path_, topics_.depth, e.depth.stamp_s);
+    if (e.depth) f.depth_path = fmt::format("{}:{}@{:.6f}", path_, topics_.depth, e.depth->stamp_s);
+    if (e.right) f.right_path = fmt::format("{}:{}@{:.6f}", path_, topics_.right, e.right->stamp_s);
     try {
       // rosbag::Bag reads through one file handle.
       std::lock_guard<std::mutex> lock(mutex_);
       f.color = rgb_compressed_ ? ros_io::color_from_compressed(*instantiate<sensor_msgs::CompressedImage>(e.rgb),
                                                                 topics_.rgb)
                                 : ros_io::color_from_image(*instantiate<sensor_msgs::Image>(e.rgb), topics_.rgb);
-      f.depth_m = depth_compressed_
-                      ? ros_io::depth_from_compressed(*instantiate<sensor_msgs::CompressedImage>(e.depth), topics_.depth)
-                      : ros_io::depth_from_image(*instantiate<sensor_msgs::Image>(e.depth), topics_.depth);
+      if (e.depth)
+        f.depth_m = depth_compressed_ ? ros_io::depth_from_compressed(
+                                            *instantiate<sensor_msgs::CompressedImage>(*e.depth), topics_.depth)
+                                      : ros_io::depth_from_image(*instantiate<sensor_msgs::Image>(*e.depth), topics_.depth);
+      else f.depth_m = cv::Mat(f.color.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+      if (e.right)
+        f.right = right_compressed_
+                      ? ros_io::color_from_compressed(*instantiate<sensor_msgs::CompressedImage>(*e.right), topics_.right)
+                      : ros_io::color_from_image(*instantiate<sensor_msgs::Image>(*e.right), topics_.right);
     } catch (const IoError& ex) {
       throw IoError(fmt::format("frame {}: bag '{}': {}", i, path_, ex.what()));
     }
+    if (!f.right.empty() && f.right.size() != f.color.size())
+      throw IoError(fmt::format("frame {}: bag '{}': left on '{}' is {}x{} but right on '{}' is {}x{}", i, path_,
+                                topics_.rgb, f.color.cols, f.color.rows, topics_.right, f.right.cols, f.right.rows));
     if (f.color.size() != f.depth_m.size())
       throw IoError(fmt::format("frame {}: bag '{}': colour on '{}' is {}x{} but depth on '{}' is {}x{}", i, path_,
                                 topics_.rgb, f.color.cols, f.color.rows, topics_.depth, f.depth_m.cols,
@@ -253,7 +282,8 @@ class BagDataset final : public Dataset {
 
  private:
   struct Entry {
-    ImageRef rgb, depth;
+    ImageRef rgb;
+    std::optional<ImageRef> depth, right;  // each present when its topic is read
   };
 
   template <class M>
@@ -290,7 +320,7 @@ class BagDataset final : public Dataset {
   std::string path_;
   std::unique_ptr<rosbag::Bag> bag_;
   BagTopicChoice topics_;
-  bool rgb_compressed_ = false, depth_compressed_ = false;
+  bool rgb_compressed_ = false, depth_compressed_ = false, right_compressed_ = false;
   std::vector<Entry> frames_;
   std::optional<Trajectory> gt_;
   std::optional<PinholeCamera> camera_;
@@ -304,7 +334,7 @@ BagTopicChoice choose_bag_topics(const std::string& path, const std::vector<BagT
   BagTopicChoice c;
   const std::vector<std::string> images{kImage, kCompressed};
   if (!o.rgb_topic.empty()) check_given(path, topics, c.rgb = o.rgb_topic, "Dataset.rgb_topic, --rgb-topic", images);
-  else c.rgb = guess_image(topics, {"rgb", "color", "colour", "image_color"}, {"depth"});
+  else c.rgb = guess_image(topics, {"rgb", "color", "colour", "image_color", "left"}, {"depth", "right"});
   if (c.rgb.empty())
     throw IoError(fmt::format("bag '{}': no colour topic found (an image topic named rgb or color); pass --rgb-topic. "
                               "Image topics: {}",
@@ -312,9 +342,16 @@ BagTopicChoice choose_bag_topics(const std::string& path, const std::vector<BagT
   if (!o.depth_topic.empty())
     check_given(path, topics, c.depth = o.depth_topic, "Dataset.depth_topic, --depth-topic", images);
   else c.depth = guess_image(topics, {"depth"}, {});
-  if (c.depth.empty())
-    throw IoError(fmt::format("bag '{}': no depth topic found (an image topic named depth); pass --depth-topic. "
-                              "Image topics: {}",
+  // A right image is guessed only for a bag without depth: an RGB-D bag
+  // keeps its frames as they are.
+  if (!o.right_topic.empty())
+    check_given(path, topics, c.right = o.right_topic, "Dataset.right_topic, --right-topic", images);
+  else if (c.depth.empty()) c.right = guess_image(topics, {"right"}, {"depth"});
+  if (!c.right.empty() && c.right == c.rgb)
+    throw IoError(fmt::format("bag '{}': left and right are the same topic '{}'", path, c.rgb));
+  if (c.depth.empty() && c.right.empty())
+    throw IoError(fmt::format("bag '{}': no depth topic found (an image topic named depth) and no right image "
+                              "(one named right); pass --depth-topic or --right-topic. Image topics: {}",
                               path, list_of(topics, true)));
   if (c.depth == c.rgb) throw IoError(fmt::format("bag '{}': colour and depth are the same topic '{}'", path, c.rgb));
   if (!o.camera_info_topic.empty()) {
@@ -372,8 +409,9 @@ std::string format_bag_info(const BagInfo& info) {
   s += fmt::format("{:<{}}  {:<30}  {:>7}  {:>9}  {}\n", "topic", w, "type", "count", "rate", "used as");
   const BagTopicChoice& c = info.chosen;
   for (const auto& t : info.topics) {
-    std::string use = t.name == c.rgb           ? "colour"
+    std::string use = t.name == c.rgb           ? (c.right.empty() ? "colour" : "colour (left)")
                       : t.name == c.depth       ? "depth"
+                      : t.name == c.right       ? "right"
                       : t.name == c.camera_info ? "camera"
                       : t.name == c.gt          ? "ground truth"
                                                 : "";
@@ -382,7 +420,9 @@ std::string format_bag_info(const BagInfo& info) {
   }
   if (!info.choice_error.empty()) s += "cannot run on it as it is: " + info.choice_error + "\n";
   else
-    s += fmt::format("would use colour {}, depth {}, camera {}, ground truth {}\n", c.rgb, c.depth,
+    s += fmt::format("would use colour {}, depth {}{}, camera {}, ground truth {}\n", c.rgb,
+                     c.depth.empty() ? "from the stereo pair" : c.depth,
+                     c.right.empty() ? "" : ", right " + c.right,
                      c.camera_info.empty() ? "from the settings (no CameraInfo)" : c.camera_info,
                      c.gt.empty() ? "none" : c.gt);
   return s;

@@ -21,12 +21,13 @@ struct BagTopic {
 
 // The topics a run reads; empty = none (camera_info, gt only).
 struct BagTopicChoice {
-  std::string rgb, depth, camera_info, gt;
+  std::string rgb, depth, right, camera_info, gt;  // depth may be empty when right is not
 };
 
 // Picks the topics: the ones given in `o` (Dataset.*_topic), each checked to
 // exist with a usable type, else guessed from names and types (colour: an
-// image topic named rgb, color or image_color; depth: one named depth;
+// image topic named rgb, color, image_color or left; depth: one named depth;
+// right (a stereo pair; guessed only when there is no depth): one named right;
 // camera info: the CameraInfo beside the colour topic; ground truth: a
 // PoseStamped or Odometry topic, else /tf). Throws IoError naming the bag
 // `path` and the topic when a given topic is missing or of the wrong type, or

@@ -124,6 +124,68 @@ TEST(BagDataset, OtherEncodings) {
   }
 }
 
+// The same frames with a right image (a shifted texture) beside each.
+class StereoDataset final : public Dataset {
+ public:
+  explicit StereoDataset(size_t n) : rgbd_(n) {}
+  std::string format() const override { return "synthetic-stereo"; }
+  std::string root() const override { return "synthetic-stereo"; }
+  size_t size() const override { return rgbd_.size(); }
+  double stamp_s(size_t i) const override { return rgbd_.stamp_s(i); }
+  std::optional<Trajectory> ground_truth() const override { return rgbd_.ground_truth(); }
+  std::string color_relpath(size_t i) const override { return rgbd_.color_relpath(i); }
+  bool has_right() const override { return true; }
+  RgbdFrame load(size_t i) const override {
+    RgbdFrame f = rgbd_.load(i);
+    f.right = testing::random_texture(40, 30, 500 + i, 1.0);
+    return f;
+  }
+
+ private:
+  SyntheticDataset rgbd_;
+};
+
+// A stereo bag: the colour topic is the left image, the right topic is
+// found by its name, and without a depth topic the frames carry none (the
+// stereo stage makes it). With a depth topic, right is read only when named.
+TEST(BagDataset, StereoPairsWithAndWithoutDepth) {
+  register_bag_reader();
+  const StereoDataset src(4);
+  TestBagOptions o;
+  o.depth_encoding = "none";
+  const std::string path = testing::make_temp_dir("bag_stereo") + "/stereo.bag";
+  write_test_bag(src, kCam, path, o);
+  const auto ds = open_dataset(path);
+  ASSERT_EQ(ds->size(), 4u);
+  EXPECT_TRUE(ds->has_right());
+  EXPECT_FALSE(ds->has_depth());
+  for (size_t i = 0; i < ds->size(); ++i) {
+    const RgbdFrame a = ds->load(i), b = src.load(i);
+    EXPECT_TRUE(same(a.color, b.color)) << i;
+    EXPECT_TRUE(same(a.right, b.right)) << i;
+    EXPECT_NE(a.right_path.find("/camera/right/image_color"), std::string::npos) << a.right_path;
+    ASSERT_EQ(a.depth_m.size(), a.color.size());
+    EXPECT_EQ(cv::countNonZero(a.depth_m == a.depth_m), 0);  // all NaN: no depth
+  }
+  EXPECT_NE(format_bag_info(describe_bag(path)).find("right /camera/right/image_color"), std::string::npos)
+      << format_bag_info(describe_bag(path));
+  // With depth, the right topic is read only when named.
+  o.depth_encoding = "32FC1";
+  const std::string both = testing::make_temp_dir("bag_stereo_depth") + "/both.bag";
+  write_test_bag(src, kCam, both, o);
+  EXPECT_FALSE(open_dataset(both)->has_right());
+  DatasetOptions named;
+  named.right_topic = "/camera/right/image_color";
+  const auto ds2 = open_dataset(both, named);
+  EXPECT_TRUE(ds2->has_right());
+  EXPECT_TRUE(ds2->has_depth());
+  EXPECT_TRUE(same(ds2->load(2).right, src.load(2).right));
+  EXPECT_TRUE(same(ds2->load(2).depth_m, src.load(2).depth_m));
+  // A named right topic that the bag lacks is refused, naming it.
+  named.right_topic = "/nope";
+  EXPECT_NE(io_error_of(both, named).find("/nope"), std::string::npos);
+}
+
 TEST(BagDataset, NoCameraInfoNoGroundTruth) {
   register_bag_reader();
   TestBagOptions o;

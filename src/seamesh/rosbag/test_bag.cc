@@ -17,6 +17,7 @@ namespace {
 
 constexpr const char* kRgbTopic = "/camera/rgb/image_color";
 constexpr const char* kDepthTopic = "/camera/depth/image";
+constexpr const char* kRightTopic = "/camera/right/image_color";
 constexpr const char* kInfoTopic = "/camera/rgb/camera_info";
 constexpr const char* kOptical = "openni_rgb_optical_frame";
 
@@ -64,7 +65,14 @@ void write_frame(rosbag::Bag& bag, const RgbdFrame& f, const TestBagOptions& o) 
     bag.write(kRgbTopic, t_rgb, compressed(f.color, "." + o.rgb_encoding, "bgr8; " + o.rgb_encoding + " compressed bgr8",
                                            kOptical, f.stamp_s));
   else bag.write(kRgbTopic, t_rgb, ros_io::image_from_bgr(f.color, o.rgb_encoding, kOptical, f.stamp_s));
-  if (o.depth_encoding == "32FC1") {
+  if (!f.right.empty()) {
+    if (o.rgb_encoding == "jpeg" || o.rgb_encoding == "png")
+      bag.write(kRightTopic, t_rgb, compressed(f.right, "." + o.rgb_encoding, "bgr8; " + o.rgb_encoding + " compressed bgr8",
+                                               kOptical, f.stamp_s));
+    else bag.write(kRightTopic, t_rgb, ros_io::image_from_bgr(f.right, o.rgb_encoding, kOptical, f.stamp_s));
+  }
+  if (o.depth_encoding == "none") {
+  } else if (o.depth_encoding == "32FC1") {
     bag.write(kDepthTopic, t_depth, ros_io::image_from_depth_m(f.depth_m, kOptical, f.depth_stamp_s));
   } else if (o.depth_encoding == "16UC1") {
     sensor_msgs::Image msg = ros_io::image_from_depth_m(f.depth_m, kOptical, f.depth_stamp_s);
