@@ -90,7 +90,8 @@ std::vector<std::string> split_list(const std::string& s) {
 // balance). One row per enhancer variant (Enhance.* overrides "key=value").
 void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& families,
               const std::vector<std::string>& types, const std::vector<double>& scales, const std::vector<int>& seeds,
-              int eval_step, bool bins, double fs_ratio, const std::vector<std::string>& variants, int frame_step) {
+              int eval_step, bool bins, double fs_ratio, const std::vector<std::string>& variants, int frame_step,
+              double psf_angle, const std::vector<double>& veil) {
   std::printf("diag: estimated vs true water (beta per metre of range z = depth * scale; RGB; the truth of\n"
               "revised is its beta_B, of uwcnn its homogeneous global light)\n");
   std::printf("%-7s %-4s %5s %4s %-14s | %-17s | %-17s | %-17s | %-17s | %6s %6s %6s %6s\n", "family", "type", "scale",
@@ -113,6 +114,8 @@ void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& 
         p.range_scale = rs;
         // A held-out forward scatter: G = fs_ratio * min beta (the presets use 0.5).
         if (fs_ratio >= 0) p.G = fs_ratio * std::min({p.beta[0], p.beta[1], p.beta[2]});
+        if (psf_angle >= 0) p.psf_angle_rad = psf_angle;
+        if (veil.size() == 3) p.veil = {veil[0], veil[1], veil[2]};
         std::vector<std::unique_ptr<PhysicalEnhancer>> enh;
         std::vector<EnhanceOptions> opts;
         for (const auto& v : variants) {
@@ -141,14 +144,14 @@ void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& 
         }
         for (int c = 0; c < 3; ++c) {
           w.beta[c] = p.beta[c] * rs;
-          w.B_inf[c] = p.model == WaterModel::kUwcnn ? p.global_light : p.B_inf[c];
+          w.B_inf[c] = veiling_light(p)[c];
         }
         w.fs_G = p.model == WaterModel::kJaffe ? p.G * rs : 0.0;
         w.valid = true;
         orc.set_known_water(w);
         WaterPool pool;
         std::vector<double> p0, po, so, s0;
-        std::vector<std::vector<double>> pe(enh.size()), se(enh.size()), ge(enh.size()), ga(enh.size());
+        std::vector<std::vector<double>> pe(enh.size()), se(enh.size()), ge(enh.size()), ga(enh.size()), br(enh.size());
         std::vector<double> g0, ga0;
         for (size_t i = 0; i < frames.size(); i += frame_step) {
           cv::Mat deg = degrade_image(frames[i].bgr, frames[i].depth_m, p, 100000ull * seed + i);
@@ -166,6 +169,8 @@ void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& 
           ga0.push_back(gftt_count_absolute(deg) / ca);
           for (size_t k = 0; k < enh.size(); ++k) {
             pe[k].push_back(psnr(outs[k], frames[i].bgr));
+            br[k].push_back(cv::mean(outs[k]).dot(cv::Scalar(1, 1, 1)) /
+                            std::max(1.0, cv::mean(frames[i].bgr).dot(cv::Scalar(1, 1, 1))));
             se[k].push_back(ssim(outs[k], frames[i].bgr));
             ge[k].push_back(gftt_count(outs[k]) / cg);
             ga[k].push_back(gftt_count_absolute(outs[k]) / ca);
@@ -179,10 +184,12 @@ void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& 
         gain["oracle"].push_back(median(po) - median(p0));
         for (size_t k = 0; k < enh.size(); ++k) {
           const WaterEstimate& e = enh[k]->estimate();
-          std::printf("%s %-14s | %s | %s | %s | %s | %6.2f %6.2f %6.4f %6.4f | GFTT rel %5.2f abs %5.2f\n", cfg,
+          std::printf("%s %-14s | %s | %s | %s | %s | %6.2f %6.2f %6.4f %6.4f | GFTT rel %5.2f abs %5.2f | "
+                      "brightness / clean %.2f | evidence %.1f %.1f %.1f weight %.2f\n", cfg,
                       variants[k].substr(0, 14).c_str(), v3(e.beta, 1 / rs).c_str(), v3(e.beta_D, 1 / rs).c_str(),
                       v3(e.B_inf, 1).c_str(), v3(e.wb_gain, 1).c_str(), median(p0), median(pe[k]), median(s0),
-                      median(se[k]), median(ge[k]), median(ga[k]));
+                      median(se[k]), median(ge[k]), median(ga[k]), median(br[k]), e.evidence[0], e.evidence[1],
+                      e.evidence[2], e.water_weight);
           gain[variants[k]].push_back(median(pe[k]) - median(p0));
           ssim_gain[variants[k]].push_back(median(se[k]) - median(s0));
         }
@@ -221,6 +228,30 @@ void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& 
   for (const auto& r : table) std::printf("%s\n", r.c_str());
 }
 
+// --clean: the physical enhancer on frames without water, in order; prints
+// its final estimate and the medians of PSNR / SSIM of the output against
+// its own input (identity: infinite PSNR, SSIM 1).
+void run_clean(const std::vector<Frame>& frames, const std::string& label, const EnhanceOptions& base) {
+  EnhanceOptions o = base;
+  o.method = "physical";
+  PhysicalEnhancer e(o);
+  std::vector<double> p, s, str;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    cv::Mat out = e.enhance(frames[i].bgr, frames[i].depth_m);
+    if (i % 5) continue;
+    p.push_back(std::min(99.0, psnr(out, frames[i].bgr)));
+    s.push_back(ssim(out, frames[i].bgr));
+    str.push_back(e.estimate().strength);
+  }
+  const WaterEstimate& w = e.estimate();
+  std::printf("clean %s (%zu frames): PSNR output vs input median %.2f dB (min %.2f), SSIM median %.4f; water strength "
+              "median %.3f; final estimate beta %.3f %.3f %.3f B_inf %.3f %.3f %.3f wb %.3f %.3f %.3f evidence %.2f "
+              "%.2f %.2f weight %.2f\n",
+              label.c_str(), frames.size(), median(p), *std::min_element(p.begin(), p.end()), median(s), median(str),
+              w.beta[0], w.beta[1], w.beta[2], w.B_inf[0], w.B_inf[1], w.B_inf[2], w.wb_gain[0], w.wb_gain[1],
+              w.wb_gain[2], w.evidence[0], w.evidence[1], w.evidence[2], w.water_weight);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -229,7 +260,7 @@ int main(int argc, char** argv) {
   int eval_step = 5;
   bool no_onnx = false, diag = false, bins = false;
   double fs_ratio = -1;
-  bool speed_only = false, no_real = false;
+  bool speed_only = false, no_real = false, clean = false;
   std::vector<std::string> set_overrides;
   int frame_step = 1;
   int speed_reps = 3;
@@ -240,6 +271,8 @@ int main(int argc, char** argv) {
   std::vector<double> diag_scales = {1.5, 2.0, 3.0};
   std::vector<int> diag_seeds = {0};
   std::string variants = "defaults";
+  double psf_angle = -1;
+  std::vector<double> psf_veil;
 
   CLI::App app{"Quality and speed of the water stage on the shared real data: tum_fr1_rpy_150 degraded and enhanced, "
                "per-frame speed, and real underwater images (U45, UIEB90, EUVP23)."};
@@ -256,8 +289,11 @@ int main(int argc, char** argv) {
   app.add_option("--dump", dump_dir, "Write the middle evaluated frame of every type and method to DIR");
   app.add_flag("--speed", speed_only, "Speed alone: type 5, every back-end but the learned one, several passes");
   app.add_option("--speed-reps", speed_reps, "Passes over the sequence with --speed")->capture_default_str();
+  app.add_flag("--clean", clean, "The physical enhancer on the clean frames (and --clean-dir DATASET): output vs input");
+  std::vector<std::string> clean_dirs;
+  app.add_option("--clean-dir", clean_dirs, "--clean: further clean RGB-D datasets")->delimiter(',');
   app.add_flag("--diag", diag, "The physical water estimate against the true parameters (see run_diag)");
-  app.add_option("--families", diag_families, "--diag: water models jaffe,revised,uwcnn")
+  app.add_option("--families", diag_families, "--diag: water models jaffe,revised,uwcnn,psf")
       ->delimiter(',')->capture_default_str();
   app.add_option("--types", diag_types, "--diag: Jerlov types, e.g. 3,5,7,9")->delimiter(',')->capture_default_str();
   app.add_option("--scales", diag_scales, "--diag: range scales, e.g. 1.5,2,3")->delimiter(',')->capture_default_str();
@@ -266,6 +302,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_flag("--bins", bins, "--diag: print the pooled backscatter bins against the truth");
   app.add_option("--fs-ratio", fs_ratio, "--diag: degrade with G = K * min beta instead of the preset rule (0.5)");
+  app.add_option("--psf-angle", psf_angle, "--diag, family psf: the small-angle scattering angle (rad) instead of the default");
+  app.add_option("--veil", psf_veil, "--diag, family psf: the veiling light R,G,B instead of the derived one")
+      ->delimiter(',')->expected(3);
   app.add_option("--variants", variants,
                  "--diag: enhancer variants \"k=v,k=v;k=v\" (Enhance.k overrides, one row each)")
       ->capture_default_str();
@@ -332,9 +371,15 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+  if (clean) {
+    run_clean(frames, "tum_fr1_rpy_150", base);
+    for (const auto& d : clean_dirs) run_clean(load_frames(d), d, base);
+    return 0;
+  }
   if (diag) {
     if (frames.empty()) return 1;
-    run_diag(frames, diag_families, diag_types, diag_scales, diag_seeds, eval_step, bins, fs_ratio, diag_variants, frame_step);
+    run_diag(frames, diag_families, diag_types, diag_scales, diag_seeds, eval_step, bins, fs_ratio, diag_variants, frame_step,
+             psf_angle, psf_veil);
     return 0;
   }
   std::map<std::string, std::vector<double>> ms, cpu_ms;

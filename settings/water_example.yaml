@@ -39,8 +39,15 @@ Enhance.forward_scatter: 0.0
 # greyworld (slope of the bin means over depth; assumes reflectance does not
 # change with range).
 Enhance.direct_attenuation: "shared"
-# Transmission floor of the inversion: the gain is at most 1 / min_transmission.
+# The transmission where the inversion stops trusting the measurement: the
+# Wiener knee (gain at most 1 / (2 min_transmission)), or with clamp a floor.
 Enhance.min_transmission: 0.1
+# Nearly extinct channels: wiener (towards the scene's mean colour) or clamp.
+Enhance.inversion: clamp
+# No restoration below this backscatter significance (rise of the fitted
+# backscatter over the depth span / scatter of the darkest samples); full at
+# twice it. 0 = always restore.
+Enhance.water_evidence: 1.0
 # Gain-aware spatial denoise in the inversion, [0, 1]: 0 = off (plain
 # inversion); 1 = amplified noise is removed where the 7x7 statistics show
 # no structure above the sensor noise (estimated from the frames); in between

@@ -125,6 +125,8 @@ struct DegradeArgs {
   uint64_t seed = 1;
   double range_scale = 1.0;
   std::optional<double> global_light;
+  std::optional<double> psf_angle, ambient_depth;
+  std::vector<double> veil;
   bool light = false, no_noise = false;
 };
 
@@ -137,6 +139,15 @@ void run_degrade(const DegradeArgs& a) {
     if (p.model != WaterModel::kUwcnn)
       throw Error(fmt::format("degrade: --global-light applies to --model uwcnn only, not '{}'", a.model));
     p.global_light = *a.global_light;
+  }
+  if ((a.psf_angle || a.ambient_depth || !a.veil.empty()) && p.model != WaterModel::kPsf)
+    throw Error(fmt::format("degrade: --psf-angle, --ambient-depth and --veil apply to --model psf only, not '{}'",
+                            a.model));
+  if (a.psf_angle) p.psf_angle_rad = *a.psf_angle;
+  if (a.ambient_depth) p.ambient_depth_m = *a.ambient_depth;
+  if (!a.veil.empty()) {
+    if (a.veil.size() != 3) throw Error(fmt::format("degrade: --veil wants three values R,G,B, got {}", a.veil.size()));
+    for (int c = 0; c < 3; ++c) p.veil[c] = a.veil[c];
   }
   p.range_scale = a.range_scale;
   p.light.enabled = a.light;
@@ -397,17 +408,26 @@ const Registrar kRegistrar(30, [](CLI::App& app) {
     std::string models;
     for (const auto& m : water_model_names()) models += (models.empty() ? "" : ", ") + m;
     CLI::App* c = app.add_subcommand(
-        "degrade", "Make an RGB-D dataset underwater (Jerlov presets; jaffe, revised or uwcnn image formation)");
+        "degrade", "Make an RGB-D dataset underwater (Jerlov presets; jaffe, revised, uwcnn or psf image formation)");
     c->add_option("DATASET", a->d.dataset, "Input RGB-D dataset (tum, icl, flsea, folder)")->required();
     c->add_option("--water", a->water, "Jerlov water type: " + types)->required();
     c->add_option("--model", a->model,
                   "Image formation: " + models +
-                      " (Jaffe-McGlamery; Akkaynak-Treibitz 2018 revised, spectral; UWCNN synthesis; "
-                      "docs/water_models.md)")
+                      " (Jaffe-McGlamery; Akkaynak-Treibitz 2018 revised, spectral; UWCNN synthesis; blurred "
+                      "direct signal with its own veil; docs/water_models.md)")
         ->capture_default_str();
     c->add_option("--global-light", a->global_light,
                   fmt::format("uwcnn only: the homogeneous global light A in [0,1] (default {})",
                               WaterParams().global_light));
+    c->add_option("--psf-angle", a->psf_angle,
+                  fmt::format("psf only: rms small-angle scattering angle in radians, in [0,0.1] (default {})",
+                              WaterParams().psf_angle_rad));
+    c->add_option("--ambient-depth", a->ambient_depth,
+                  fmt::format("psf only: metres of water the ambient light crosses, which sets the veil's colour "
+                              "(default {})",
+                              WaterParams().ambient_depth_m));
+    c->add_option("--veil", a->veil, "psf only: the veiling light R,G,B in [0,1] instead of the derived one")
+        ->delimiter(',');
     DatasetOptionText out_text;
     out_text.out = "Output folder: the same layout with degraded colour images (those outside --frames copied as "
                    "they are) + water.yaml";

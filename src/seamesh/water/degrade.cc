@@ -8,6 +8,7 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/water/depth_fill.h"
+#include "seamesh/water/psf_water.h"
 #include "seamesh/water/spectral_water.h"
 #include "seamesh/water/uwcnn_water.h"
 
@@ -167,6 +168,7 @@ cv::Mat degrade_image(const cv::Mat& bgr, const cv::Mat& depth_m, const WaterPar
     case WaterModel::kJaffe: out = jaffe_formation(J, z, lightf, p); break;
     case WaterModel::kRevised: out = revised_formation(J, z, lightf, p); break;
     case WaterModel::kUwcnn: out = uwcnn_formation(J, z, lightf, p); break;
+    case WaterModel::kPsf: out = psf_formation(J, z, lightf, p); break;
   }
   SEAMESH_CHECK(out.size() == 3, "every water model gives three planes");
   return add_noise_and_quantise(out, p, seed);

@@ -9,6 +9,7 @@
 #include "seamesh/core/error.h"
 #include "seamesh/core/testing.h"
 #include "seamesh/water/depth_fill.h"
+#include "seamesh/water/psf_water.h"
 #include "seamesh/water/spectral_water.h"
 #include "seamesh/water/water_model.h"
 
@@ -151,7 +152,7 @@ TEST(Degrade, LightDimsFarSurfaces) {
 // ------------------------------------------------------------ model families
 
 TEST(WaterModel, NamesRoundTripAndUnknownNameThrows) {
-  ASSERT_EQ(water_model_names().size(), 3u);
+  ASSERT_EQ(water_model_names().size(), 4u);
   for (const auto& n : water_model_names()) EXPECT_EQ(water_model_name(water_model_from_name(n)), n);
   EXPECT_EQ(water_preset("5").model, WaterModel::kJaffe);  // the default family
   try {
@@ -160,7 +161,7 @@ TEST(WaterModel, NamesRoundTripAndUnknownNameThrows) {
   } catch (const Error& e) {
     std::string m = e.what();
     EXPECT_NE(m.find("'foo'"), std::string::npos) << m;
-    EXPECT_NE(m.find("jaffe, revised, uwcnn"), std::string::npos) << m;
+    EXPECT_NE(m.find("jaffe, revised, uwcnn, psf"), std::string::npos) << m;
   }
   WaterParams p = water_preset("5");
   p.model = static_cast<WaterModel>(7);
@@ -197,8 +198,8 @@ WaterParams quiet_model(const std::string& type, WaterModel m) {
 
 // The veiling light each family tends to at infinite range, BGR in DN.
 cv::Scalar veil_dn(const WaterParams& p) {
-  if (p.model == WaterModel::kUwcnn) return cv::Scalar::all(p.global_light * 255);
-  return cv::Scalar(p.B_inf[2] * 255, p.B_inf[1] * 255, p.B_inf[0] * 255);
+  const std::array<double, 3> v = veiling_light(p);
+  return cv::Scalar(v[2] * 255, v[1] * 255, v[0] * 255);
 }
 
 class DegradeFamily : public ::testing::TestWithParam<WaterModel> {};
@@ -261,7 +262,8 @@ TEST_P(DegradeFamily, LightAndNoiseApply) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Families, DegradeFamily,
-                         ::testing::Values(WaterModel::kJaffe, WaterModel::kRevised, WaterModel::kUwcnn),
+                         ::testing::Values(WaterModel::kJaffe, WaterModel::kRevised, WaterModel::kUwcnn,
+                                           WaterModel::kPsf),
                          [](const ::testing::TestParamInfo<WaterModel>& i) { return water_model_name(i.param); });
 
 TEST(DegradeUwcnn, MatchesTheClosedForm) {
@@ -333,6 +335,76 @@ TEST(DegradeRevised, SpectrumFollowsTheBandValues) {
   // Log-linear: the geometric mean half-way between G and R.
   EXPECT_NEAR(spectral::attenuation_per_m(beta, 587.5), std::sqrt(0.5 * 0.2), 1e-12);
   EXPECT_EQ(spectral::wavelengths_nm().size(), 31u);
+}
+
+}  // namespace
+}  // namespace seamesh
+
+namespace seamesh {
+namespace {
+
+// psf: a flat surface is not changed by a unit-sum PSF, so it follows the
+// closed form J t + V (1 - t) exactly, with the family's own veil.
+TEST(DegradePsf, FlatSurfaceFollowsTheClosedForm) {
+  cv::Mat img(40, 50, CV_8UC3, cv::Scalar(60, 140, 220));
+  WaterParams p = quiet_model("7", WaterModel::kPsf);
+  p.range_scale = 2.0;
+  const std::array<double, 3> V = veiling_light(p);
+  for (float d : {0.5f, 1.5f, 3.f}) {
+    cv::Mat out = degrade_image(img, cv::Mat(img.size(), CV_32F, cv::Scalar(d)), p, 0);
+    for (int c = 0; c < 3; ++c) {  // RGB
+      const double t = std::exp(-p.beta[c] * d * 2.0), J = img.at<cv::Vec3b>(20, 25)[2 - c] / 255.0;
+      EXPECT_NEAR(out.at<cv::Vec3b>(20, 25)[2 - c], 255 * (J * t + V[c] * (1 - t)), 0.5 + 1e-3) << d << " m, " << c;
+    }
+  }
+}
+
+// The veil is the family's own: jaffe's B_inf table does not reach it, and
+// the derived colour follows scatter_albedo exp(-beta ambient_depth_m).
+TEST(DegradePsf, VeilIsItsOwn) {
+  WaterParams p = quiet_model("5", WaterModel::kPsf);
+  const std::array<double, 3> V = veiling_light(p);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(V[c], p.scatter_albedo[c] * std::exp(-p.beta[c] * p.ambient_depth_m), 1e-12);
+  cv::Mat img = texture(48, 36, 21);
+  cv::Mat depth(img.size(), CV_32F, cv::Scalar(2.f));
+  cv::Mat a = degrade_image(img, depth, p, 0);
+  p.B_inf = {0.9, 0.9, 0.9};
+  p.G = 0;
+  EXPECT_EQ(cv::norm(a, degrade_image(img, depth, p, 0), cv::NORM_INF), 0.0);
+  p.veil = {0.6, 0.7, 0.5};
+  EXPECT_EQ(veiling_light(p)[1], 0.7);
+  EXPECT_GT(cv::norm(a, degrade_image(img, depth, p, 0), cv::NORM_INF), 10.0);
+  p.veil = {0.6, 1.7, 0.5};
+  EXPECT_THROW(p.check(), Error);
+}
+
+// The blur: sigma grows as sqrt(range), and the texture's contrast falls
+// faster than the attenuation alone (no gain: the mean follows t).
+TEST(DegradePsf, BlurGrowsWithRangeWithoutGain) {
+  WaterParams p = quiet_model("9", WaterModel::kPsf);
+  p.psf_angle_rad = 0.02;
+  EXPECT_NEAR(psf_sigma_px(p, 1, 4.0, 500) / psf_sigma_px(p, 1, 1.0, 500), 2.0, 1e-9);
+  EXPECT_EQ(psf_sigma_px(p, 1, 0.0, 500), 0.0);
+  cv::Mat img = texture(96, 72, 22);
+  cv::Mat grey;
+  double prev_ratio = 1e9;
+  for (float z : {0.5f, 2.f, 4.f}) {
+    cv::Mat out = degrade_image(img, cv::Mat(img.size(), CV_32F, cv::Scalar(z)), p, 0);
+    std::vector<cv::Mat> po, pi;
+    cv::split(out, po);
+    cv::split(img, pi);
+    // Green plane: detail (std dev) over attenuation, against the clean one.
+    cv::Scalar mo, so, mi, si;
+    cv::meanStdDev(po[1], mo, so);
+    cv::meanStdDev(pi[1], mi, si);
+    const double t = std::exp(-p.beta[1] * z), V = veiling_light(p)[1] * 255;
+    EXPECT_NEAR(mo[0], mi[0] * t + V * (1 - t), 1.0) << z;  // energy kept
+    const double ratio = so[0] / (si[0] * t);
+    EXPECT_LT(ratio, prev_ratio) << z;
+    prev_ratio = ratio;
+  }
+  EXPECT_LT(prev_ratio, 0.8);
 }
 
 }  // namespace

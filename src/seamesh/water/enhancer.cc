@@ -42,8 +42,19 @@ OptionTable<E> make_table() {
   t.real("Enhance.dark_quantile", &E::dark_quantile, R::right_open(0, 0.5), "-",
          "Per-channel quantile in each bin taken as the backscatter sample (physical).");
   t.real("Enhance.min_transmission", &E::min_transmission, R::left_open(0, 1), "-",
-         "Transmission floor: caps the gain at 1/value, so that far, almost extinct channels do not turn into "
-         "noise (physical).");
+         "Transmission at which the inversion stops trusting the measurement (physical): with `inversion: "
+         "wiener` the knee where measurement and the scene's mean weigh equally (gain at most 1 / (2 value)); "
+         "with `clamp` a floor that caps the gain at 1/value. Higher: less noise, less restoration at range.");
+  t.choice("Enhance.inversion", &E::inversion, {"wiener", "clamp"},
+           "How the inversion treats nearly extinct channels (physical). `wiener` weighs the measurement against "
+           "the scene's mean colour by their reliability (gain t / (t^2 + min_transmission^2), t the direct "
+           "transmission), so a far channel tends to the scene's mean instead of to black or to amplified noise; "
+           "`clamp` divides by max(t, min_transmission).");
+  t.real("Enhance.water_evidence", &E::water_evidence, R::closed(0, 100), "dark-sample scatters",
+         "Negligible water is left alone (physical): the rise of the fitted backscatter over the scene's depth "
+         "span, divided by the scatter of the darkest samples below the curve, must exceed this for any "
+         "restoration; the restoration then grows linearly to full at twice the value. 0 = always restore. "
+         "Lower it for very clear water at short range.");
   t.real("Enhance.white_balance", &E::white_balance, R::closed(0, 1), "-",
          "Strength of the grey-world white balance after the inversion; 0 = off, 1 = full (physical). Stronger "
          "removes more of the water's cast and desaturates.");

@@ -33,6 +33,11 @@ struct EnhanceOptions {
   int depth_bins = 10;
   double dark_quantile = 0.01;
   double min_transmission = 0.1;
+  // "wiener" (linear least-squares estimate against the scene's mean colour)
+  // or "clamp" (divide by max(t, min_transmission)); water_estimation.h.
+  std::string inversion = "clamp";
+  // Backscatter significance below which no water is assumed (identity).
+  double water_evidence = 1.0;
   double white_balance = 0.35;
   int pool_frames = 8;
   // Gain-aware spatial denoise inside the inversion (physical_enhancer.h).

@@ -75,9 +75,13 @@ NoisyFlatWater noisy_flat_water(int W, int H, double beta, double z, double B_in
 
 // The frame inverted with its known water, plainly (denoise 0) and with the
 // denoise options `den_o`; checks that the denoise found the sensor noise.
-std::pair<cv::Mat, cv::Mat> plain_and_denoised(const NoisyFlatWater& f, const EnhanceOptions& den_o) {
+// Both with the clamped inversion: these tests are about the denoise, and
+// the Wiener shrink towards the scene's mean would move the flat levels.
+std::pair<cv::Mat, cv::Mat> plain_and_denoised(const NoisyFlatWater& f, EnhanceOptions den_o) {
+  den_o.inversion = "clamp";
   EnhanceOptions plain_o;
   plain_o.denoise = 0;
+  plain_o.inversion = "clamp";
   PhysicalEnhancer plain(plain_o), den(den_o);
   plain.set_known_water(f.water);
   den.set_known_water(f.water);
@@ -150,7 +154,7 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   for (const char* k : {"method", "estimate_every", "smoothing", "estimate_stride", "depth_bins", "dark_quantile",
-                        "pool_frames", "beta_min", "beta_max", "forward_scatter", "forward_scatter_rule", "direct_attenuation", "min_transmission", "denoise",
+                        "pool_frames", "beta_min", "beta_max", "forward_scatter", "forward_scatter_rule", "direct_attenuation", "min_transmission", "inversion", "denoise",
                         "denoise_margin", "denoise_margin_coarse",
                         "white_balance", "stretch_quantile", "max_gain", "clahe_clip", "clahe_tiles"})
     EXPECT_NE(text.find(std::string("Enhance.") + k + ":"), std::string::npos) << k;
@@ -272,6 +276,7 @@ TEST(Enhancer, KnownWaterInvertsTheDegradation) {
   EnhanceOptions o;
   o.denoise = 0;
   o.min_transmission = 0.01;
+  o.inversion = "clamp";
   WaterEstimate w;
   for (int c = 0; c < 3; ++c) {
     w.beta[c] = p.beta[c] * p.range_scale;  // per metre of the depth given
@@ -290,6 +295,25 @@ TEST(Enhancer, KnownWaterInvertsTheDegradation) {
   EXPECT_GT(cv::mean(without_fs.enhance(deg, depth))[1], cv::mean(img)[1] * 1.1);
   w.valid = false;
   EXPECT_THROW(with_fs.set_known_water(w), Error);
+}
+
+// The Wiener inversion: the plain one where the channel is well measured,
+// the scene's mean where it is extinct, and a bounded gain in between.
+TEST(Enhancer, WienerInversionTendsToTheMeanAtExtinction) {
+  EnhanceOptions o;
+  o.inversion = "wiener";
+  const double t0 = o.min_transmission, mu = 0.4, J = 0.7, B = 0.3;
+  for (double t : {0.9, 0.6}) {
+    const Inversion v = inversion_at(t, B, mu, o);
+    EXPECT_NEAR(v.gain * (t * J + B) - v.offset, J, 0.03 * J / (t * t)) << t;
+  }
+  const Inversion far = inversion_at(1e-4, B, mu, o);
+  EXPECT_NEAR(far.gain * (1e-4 * J + B) - far.offset, mu, 1e-3);
+  for (double t = 1e-3; t < 1; t *= 1.3) EXPECT_LE(inversion_at(t, B, mu, o).gain, 1 / (2 * t0) + 1e-9) << t;
+  o.inversion = "clamp";
+  const Inversion c = inversion_at(0.05, B, mu, o);
+  EXPECT_DOUBLE_EQ(c.gain, 1 / t0);
+  EXPECT_DOUBLE_EQ(c.offset, B / t0);
 }
 
 TEST(Enhancer, PhysicalDenoiseRemovesAmplifiedNoiseAndKeepsAStepEdge) {

@@ -188,12 +188,13 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
     double z = k * step;
     for (int c = 0; c < 3; ++c) {  // c = BGR plane
       int r = 2 - c;
-      double t = std::exp(-est_.beta[r] * z);
-      const double b = 255.0 * est_.B_inf[r] * (1 - t);
-      t = direct_transmission(est_, r, z);
-      const double g = est_.wb_gain[r] / std::max(t, o_.min_transmission);
+      const double B = est_.B_inf[r] * (1 - std::exp(-est_.beta[r] * z));
+      const Inversion v = inversion_at(direct_transmission(est_, r, z), B, est_.prior_mean[r], o_);
+      // Blended towards the identity by the water weight (no water found: 0).
+      const double w = est_.water_weight, wb = 1 + w * (est_.wb_gain[r] - 1);
+      const double g = wb * (1 + w * (v.gain - 1));
       lut_[k].g[c] = static_cast<float>(g);
-      lut_[k].b[c] = static_cast<float>(b * g) - 0.5f;  // + 0.5: round on truncation
+      lut_[k].b[c] = static_cast<float>(255.0 * wb * w * v.offset) - 0.5f;  // + 0.5: round on truncation
     }
     lut_[k].b[3] = 0.f;
     // 1 / luma noise gain^2 for equal noise in the channels:
@@ -210,6 +211,7 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
 void PhysicalEnhancer::set_known_water(const WaterEstimate& w) {
   if (!w.valid || !(w.median_depth_m > 0)) throw Error("enhance physical: a known water needs valid=true and median_depth_m > 0");
   est_ = w;
+  est_.water_weight = 1;  // a known water is restored in full
   for (int c = 0; c < 3; ++c)
     if (!(est_.beta_D[c] > 0)) est_.beta_D[c] = est_.beta[c];
   known_ = true;
@@ -246,8 +248,12 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
           est_.beta_greyworld[c] = e.beta_greyworld[c];
           est_.B_inf[c] = (1 - a) * est_.B_inf[c] + a * e.B_inf[c];
           est_.wb_gain[c] = (1 - a) * est_.wb_gain[c] + a * e.wb_gain[c];
+          est_.prior_mean[c] = (1 - a) * est_.prior_mean[c] + a * e.prior_mean[c];
         }
         est_.median_depth_m = (1 - a) * est_.median_depth_m + a * e.median_depth_m;
+        est_.strength = water_strength(est_);
+        for (int c = 0; c < 3; ++c) est_.evidence[c] = (1 - a) * est_.evidence[c] + a * e.evidence[c];
+        est_.water_weight = water_weight(est_, o_);
         if (!est_.fs_bounded) est_.fs_G = o_.forward_scatter * std::min({est_.beta_D[0], est_.beta_D[1], est_.beta_D[2]});
       }
       // Depths beyond 4x the median are rare; they clamp to the last entry.

@@ -8,11 +8,13 @@
 // log space).
 //
 // Per frame: one pass with a depth-indexed LUT per channel, the inversion
-//     J = (I - B_inf (1 - exp(-beta z))) / max(T_D(z), min_transmission) * wb
+//     J = wb (g(z) I - o(z)),  g, o from inversion_at (water_estimation.h): by
+// default the Wiener estimate k (I - B_inf (1 - exp(-beta z))) + (1 - k T_D) mu,
+// k = T_D / (T_D^2 + min_transmission^2), mu the scene's mean colour
 // with a gain-aware spatial denoise (EnhanceOptions::denoise): the gain g
 // multiplies the sensor noise too, so the image is split into the 5x5 mean
 // m5 and two detail bands, d2 = m3 - m5 and d1 = I - m3 (m3: 3x3 mean), and
-//     J = g (m5 + w2 d2 + w1 d1) - g B_inf (1 - exp(-beta z)).
+//     J = g (m5 + w2 d2 + w1 d1) - o.
 // The weights come from 7x7 local luma statistics against the sensor noise
 // variance N of the luma (NoiseModel, estimated from the frames' luma on
 // estimation frames, smoothed like the water), with G^2 the luma noise gain

@@ -147,6 +147,57 @@ double direct_transmission(const WaterEstimate& w, int c, double z) {
   return w.fs_bounded ? bounded_direct_transmission(w.beta_D[c], z) : direct_transmission(w.beta_D[c], w.fs_G, z);
 }
 
+Inversion inversion_at(double t, double backscatter, double mu, const EnhanceOptions& o) {
+  Inversion v;
+  const double t0 = o.min_transmission;
+  if (o.inversion == "clamp") {
+    v.gain = 1.0 / std::max(t, t0);
+    v.offset = backscatter * v.gain;
+  } else {
+    const double k = t / (t * t + t0 * t0);
+    v.gain = k;
+    v.offset = k * backscatter - (1 - k * t) * mu;
+  }
+  return v;
+}
+
+double backscatter_evidence(const std::vector<double>& z, const std::vector<double>& dark, double beta, double B_inf) {
+  if (z.size() < 3) return 0;
+  const auto [zlo, zhi] = std::minmax_element(z.begin(), z.end());
+  std::vector<double> e(z.size());
+  double num = 0, den = 0;
+  for (size_t k = 0; k < z.size(); ++k) {
+    e[k] = std::exp(-beta * z[k]);
+    num += e[k] * (dark[k] - B_inf);
+    den += e[k] * e[k];
+  }
+  const double C = den > 0 ? std::clamp(num / den, -B_inf, 1.0 - B_inf) : 0.0;
+  double s2 = 0;
+  int n = 0;
+  for (size_t k = 0; k < z.size(); ++k) {
+    const double r = dark[k] - B_inf - C * e[k];
+    if (r < 0) {
+      s2 += r * r;
+      ++n;
+    }
+  }
+  const double scatter = std::max(1.0 / 255.0, n > 0 ? std::sqrt(s2 / n) : 0.0);
+  const double rise = B_inf * (std::exp(-beta * *zlo) - std::exp(-beta * *zhi));
+  return rise / scatter;
+}
+
+double water_weight(const WaterEstimate& w, const EnhanceOptions& o) {
+  const double e = std::max({w.evidence[0], w.evidence[1], w.evidence[2]});
+  if (o.water_evidence <= 0) return 1.0;
+  return std::clamp((e - o.water_evidence) / o.water_evidence, 0.0, 1.0);
+}
+
+double water_strength(const WaterEstimate& w) {
+  double t = 0;
+  for (int c = 0; c < 3; ++c) t += std::exp(-w.beta[c] * w.median_depth_m) / 3.0;
+  return 1.0 - t;
+}
+
 WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const EnhanceOptions& o, WaterPool* pool) {
   WaterEstimate est;
   const int s = o.estimate_stride;
@@ -348,21 +399,37 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
     }
     est.beta_D[c] = o.direct_attenuation == "greyworld" ? direct_attenuation(bz, bw, bm[c], est.beta[c], est.B_inf[c], o)
                                                          : est.beta[c];
+    est.evidence[c] = backscatter_evidence(bz, by[c], est.beta[c], est.B_inf[c]);
   }
+  est.water_weight = water_weight(est, o);
   est.fs_bounded = fs_bounded;
   est.fs_G = est.fs_bounded ? 0.0 : o.forward_scatter * std::min({est.beta_D[0], est.beta_D[1], est.beta_D[2]});
+  // The scene's mean colour: the plain inversion of the samples, weighted
+  // by their Wiener reliability t^2 / (t^2 + t0^2) (extinct samples say
+  // nothing about it).
+  for (int c = 0; c < 3; ++c) {
+    double sw = 0, swj = 0;
+    for (size_t i = 0; i < zs.size(); ++i) {
+      const double t = direct_transmission(est, c, zs[i]);
+      const double B = est.B_inf[c] * (1 - std::exp(-est.beta[c] * zs[i]));
+      const double w = t * t / (t * t + o.min_transmission * o.min_transmission);
+      sw += w;
+      swj += w * std::clamp((cs[i][2 - c] / 255.0 - B) / std::max(t, 1e-6), 0.0, 1.0);
+    }
+    est.prior_mean[c] = sw > 1e-9 ? swj / sw : 0.5;
+  }
   // Grey-world white balance on the restored samples.
   std::array<double, 3> mean{0, 0, 0};
   for (size_t i = 0; i < zs.size(); ++i)
     for (int c = 0; c < 3; ++c) {
-      double t = std::exp(-est.beta[c] * zs[i]);
-      double J = (cs[i][2 - c] / 255.0 - est.B_inf[c] * (1 - t)) /
-                 std::max(direct_transmission(est, c, zs[i]), o.min_transmission);
-      mean[c] += std::clamp(J, 0.0, 1.0);
+      const Inversion v = inversion_at(direct_transmission(est, c, zs[i]),
+                                       est.B_inf[c] * (1 - std::exp(-est.beta[c] * zs[i])), est.prior_mean[c], o);
+      mean[c] += std::clamp(v.gain * cs[i][2 - c] / 255.0 - v.offset, 0.0, 1.0);
     }
   double m = (mean[0] + mean[1] + mean[2]) / 3.0;
   for (int c = 0; c < 3; ++c)
     est.wb_gain[c] = mean[c] > 1e-6 ? std::pow(m / mean[c], o.white_balance) : 1.0;
+  est.strength = water_strength(est);
   est.valid = true;
   return est;
 }

@@ -25,8 +25,9 @@
 // the two ends, T_D(z) = t sqrt(2 - t) (bounded_direct_transmission); the
 // rule "ratio" uses
 //     T_D(z) = t (1 + max(0, exp(-G z) - t)),  G = forward_scatter * min_c beta_D,c.
-// A grey-world white balance (strength white_balance) is computed on the
-// restored samples.
+// A grey-world white balance (strength white_balance) and the scene's mean
+// colour (the Wiener prior, inversion_at) are computed on the restored
+// samples.
 //
 #include <array>
 #include <deque>
@@ -53,7 +54,21 @@ struct WaterEstimate {
   std::array<double, 3> beta_greyworld{0, 0, 0};
   std::array<double, 3> B_inf{0, 0, 0};
   std::array<double, 3> wb_gain{1, 1, 1};
+  // The scene's mean reflectance per channel (RGB, 0..1), the value a nearly
+  // extinct channel is restored to by the Wiener inversion: the mean of the
+  // restored samples weighted by their reliability.
+  std::array<double, 3> prior_mean{0.5, 0.5, 0.5};
   double median_depth_m = 0;
+  // How much water the estimate holds: 1 - the mean over channels of the
+  // backscatter transmission exp(-beta z) at the median depth (0: none).
+  double strength = 0;
+  // Per channel (RGB): the rise of the fitted backscatter over the depth
+  // span of the pooled bins, in units of the dark samples' scatter below
+  // the curve (backscatter_evidence).
+  std::array<double, 3> evidence{0, 0, 0};
+  // How much of the restoration is applied, 0 (identity: no water found) to
+  // 1 (water_weight).
+  double water_weight = 1;
   bool valid = false;
 };
 
@@ -83,6 +98,39 @@ double direct_transmission(double beta, double G, double z);
 double bounded_direct_transmission(double beta, double z);
 // The direct transmission of channel c (RGB) at depth z under estimate w.
 double direct_transmission(const WaterEstimate& w, int c, double z);
+
+// The inversion of one channel at one range as the affine map
+// J = gain I - offset (I, J in 0..1, before white balance), for direct
+// transmission t, backscatter B at that range and the scene's mean mu.
+// o.inversion "clamp": gain 1 / max(t, t0), offset B gain. "wiener": the
+// linear least-squares estimate of J from I = t J + B + n with J of mean mu
+// and variance s^2 and noise of variance n^2, t0 = n / s = min_transmission:
+// gain k = t / (t^2 + t0^2), J = k (I - B) + (1 - k t) mu. Where t >> t0 it is
+// the plain inversion; towards extinction it tends to mu instead of
+// amplifying noise, with a gain at most 1 / (2 t0).
+struct Inversion {
+  double gain = 1, offset = 0;
+};
+Inversion inversion_at(double t, double backscatter, double mu, const EnhanceOptions& o);
+
+// The significance of the backscatter in one channel: the fitted curve
+// B_inf (1 - exp(-beta z)) rises between the nearest and the farthest bin
+// by B_inf (exp(-beta z_lo) - exp(-beta z_hi)); the dark samples scatter
+// about it, and only their part below the curve is free of object signal
+// (the fit's one-sided contamination model), so the rise is divided by the
+// rms of the negative residuals (at least 1 DN). Water lifts the floor of
+// every pixel smoothly with range: a large ratio. In air the darkest pixel
+// of a depth bin is whatever dark object happens to lie there: any trend is
+// small against its scatter.
+double backscatter_evidence(const std::vector<double>& z, const std::vector<double>& dark, double beta, double B_inf);
+
+// The share of the restoration to apply: 0 below o.water_evidence (the
+// largest channel's evidence), rising linearly to 1 at twice it; 1 when
+// o.water_evidence is 0 (always restore).
+double water_weight(const WaterEstimate& w, const EnhanceOptions& o);
+
+// WaterEstimate::strength of w's beta and median depth.
+double water_strength(const WaterEstimate& w);
 
 // One estimate from a frame (pooled with `pool` when given, which is then
 // updated), no temporal smoothing. Returns valid=false when

@@ -43,6 +43,7 @@ const ModelInfo kModels[] = {
     {WaterModel::kJaffe, "jaffe", "Jaffe-McGlamery degradation parameters"},
     {WaterModel::kRevised, "revised", "Akkaynak-Treibitz revised model (spectral) degradation parameters"},
     {WaterModel::kUwcnn, "uwcnn", "UWCNN synthesis (homogeneous global light) degradation parameters"},
+    {WaterModel::kPsf, "psf", "Blurred direct signal (range-dependent PSF, own veiling light) degradation parameters"},
 };
 
 // Throws Error for a value outside the enum (a cast from a bad integer).
@@ -85,7 +86,31 @@ void WaterParams::check() const {
   if (!(shot_dn2_per_dn >= 0) || !(read_sigma_dn >= 0)) throw Error("water: noise parameters must be >= 0");
   if (!(range_scale > 0 && range_scale <= 100)) throw Error("water: range_scale must be in (0,100]");
   if (!(fallback_depth_m > 0)) throw Error("water: fallback_depth_m must be > 0");
+  if (!(psf_angle_rad >= 0 && psf_angle_rad <= 0.1)) throw Error("water: psf_angle_rad must be in [0,0.1]");
+  if (!(ambient_depth_m >= 0 && ambient_depth_m <= 100)) throw Error("water: ambient_depth_m must be in [0,100]");
+  const bool derived = veil[0] < 0 && veil[1] < 0 && veil[2] < 0;
+  for (int c = 0; c < 3; ++c) {
+    if (!(scatter_albedo[c] >= 0 && scatter_albedo[c] <= 1))
+      throw Error("water: scatter_albedo[" + std::to_string(c) + "] must be in [0,1]");
+    if (!derived && !(veil[c] >= 0 && veil[c] <= 1))
+      throw Error("water: veil[" + std::to_string(c) + "] must be in [0,1] (or all negative: derived)");
+  }
   if (light.enabled && !(light.reference_m > 0)) throw Error("water: light.reference_m must be > 0");
+}
+
+std::array<double, 3> veiling_light(const WaterParams& p) {
+  switch (p.model) {
+    case WaterModel::kUwcnn: return {p.global_light, p.global_light, p.global_light};
+    case WaterModel::kPsf: {
+      if (p.veil[0] >= 0 || p.veil[1] >= 0 || p.veil[2] >= 0) return p.veil;
+      std::array<double, 3> v{};
+      for (int c = 0; c < 3; ++c) v[c] = p.scatter_albedo[c] * std::exp(-p.beta[c] * p.ambient_depth_m);
+      return v;
+    }
+    case WaterModel::kJaffe:
+    case WaterModel::kRevised: break;
+  }
+  return p.B_inf;
 }
 
 const std::vector<std::string>& jerlov_types() {
@@ -135,6 +160,13 @@ std::string water_params_yaml(const WaterParams& p, const std::vector<std::strin
   v3("Water.B_inf", p.B_inf);
   if (p.model == WaterModel::kUwcnn) o << "Water.global_light: " << p.global_light << "\n";
   if (p.model == WaterModel::kRevised) v3("Water.beta_B_per_m", spectral::backscatter_beta(p.beta));
+  if (p.model == WaterModel::kPsf) {
+    o << "Water.psf.angle_rad: " << p.psf_angle_rad << "\n";
+    v3("Water.psf.scatter_albedo", p.scatter_albedo);
+    o << "Water.psf.ambient_depth_m: " << p.ambient_depth_m << "\n";
+    v3("Water.psf.veil", veiling_light(p));
+    o << "# psf reads neither Water.B_inf nor Water.G_per_m nor Water.psf_sigma_px_per_m.\n";
+  }
   o << "Water.G_per_m: " << p.G << "\n";
   o << "Water.psf_sigma_px_per_m: " << p.psf_sigma_px_per_m << "\n";
   o << "Water.shot_dn2_per_dn: " << p.shot_dn2_per_dn << "\n";

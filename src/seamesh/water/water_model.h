@@ -1,10 +1,13 @@
 #pragma once
 // Underwater image formation: the model families, the Jerlov water presets
-// and the water.yaml record written beside a degraded dataset. Three
+// and the water.yaml record written beside a degraded dataset. Four
 // families (WaterModel; docs/water_models.md has each formula and source):
 //   jaffe    Jaffe-McGlamery with McGlamery forward scatter (below; degrade.cc)
 //   revised  Akkaynak and Treibitz 2018, spectral (spectral_water.h)
 //   uwcnn    the UWCNN synthesis, homogeneous global light (uwcnn_water.h)
+//   psf      attenuated direct signal convolved with a unit-energy,
+//            range-dependent PSF, no forward-scatter gain, and a veiling light
+//            of its own (psf_water.h)
 //
 // Jaffe-McGlamery, per colour channel c, with z the distance from the camera
 // in metres (the frame's depth_m times range_scale; we use depth along the
@@ -27,9 +30,9 @@
 
 namespace seamesh {
 
-enum class WaterModel { kJaffe, kRevised, kUwcnn };
+enum class WaterModel { kJaffe, kRevised, kUwcnn, kPsf };
 
-// The names of the families, in enum order: jaffe, revised, uwcnn.
+// The names of the families, in enum order: jaffe, revised, uwcnn, psf.
 const std::vector<std::string>& water_model_names();
 std::string water_model_name(WaterModel m);
 // Throws Error naming `name` and listing the valid names.
@@ -48,7 +51,9 @@ struct WaterLight {
 
 // Which fields each family reads: all read beta, light, the noise,
 // range_scale and fallback_depth_m; jaffe also B_inf, G and
-// psf_sigma_px_per_m; revised also B_inf; uwcnn also global_light.
+// psf_sigma_px_per_m; revised also B_inf; uwcnn also global_light; psf also
+// psf_angle_rad, scatter_albedo, ambient_depth_m and veil (not B_inf, G or
+// psf_sigma_px_per_m).
 struct WaterParams {
   std::string name = "custom";
   WaterModel model = WaterModel::kJaffe;
@@ -65,6 +70,18 @@ struct WaterParams {
   double G = 0.15;
   // PSF width growth: sigma in pixels per metre of range.
   double psf_sigma_px_per_m = 0.25;
+  // psf: rms angle of one small-angle scattering event (radians); the
+  // Gaussian PSF's angular sigma is psf_angle_rad sqrt(b_c z / 3),
+  // b_c = scatter_albedo_c beta_c (psf_water.h).
+  double psf_angle_rad = 0.004;
+  // psf: single-scattering albedo b/c per channel (RGB): the share of the
+  // attenuation that is scattering. Coastal water: red mostly absorbed.
+  std::array<double, 3> scatter_albedo = {0.45, 0.75, 0.65};
+  // psf: depth of the water column above the scene lit by the sun (m); the
+  // veil is scatter_albedo_c exp(-beta_c ambient_depth_m) unless `veil` is set.
+  double ambient_depth_m = 2.0;
+  // psf: veiling light override (RGB in [0,1]); all negative = derived.
+  std::array<double, 3> veil = {-1, -1, -1};
   WaterLight light;
   // Sensor noise in 8-bit digital numbers (DN): shot noise variance
   // shot_dn2_per_dn * signal, plus Gaussian read noise of read_sigma_dn.
@@ -83,6 +100,10 @@ struct WaterParams {
   void check() const;
 };
 
+// The light each family's image tends to at infinite range (RGB, [0,1]):
+// B_inf for jaffe and revised, global_light for uwcnn, the psf veil.
+std::array<double, 3> veiling_light(const WaterParams& p);
+
 // The Jerlov water types with a preset: I IA IB II III 1 3 5 7 9.
 const std::vector<std::string>& jerlov_types();
 
@@ -93,7 +114,8 @@ const std::vector<std::string>& jerlov_types();
 WaterParams water_preset(const std::string& jerlov_type);
 
 // Every parameter as %YAML:1.0 text (flat Water.* keys: Water.model always,
-// Water.global_light for uwcnn, Water.beta_B_per_m for revised), and the atomic
+// Water.global_light for uwcnn, Water.beta_B_per_m for revised, Water.psf.*
+// for psf), and the atomic
 // write of it to `path` (throws IoError). `extra` lines (e.g. "seed: 1")
 // are appended verbatim.
 std::string water_params_yaml(const WaterParams& p, const std::vector<std::string>& extra = {});
