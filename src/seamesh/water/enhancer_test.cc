@@ -432,6 +432,45 @@ TEST(Enhancer, PhysicalImprovesARealDegradedTumFrame) {
   }
 }
 
+// Negligible water leaves the image alone: on real frames taken in air the
+// backscatter the fit finds is no more significant than the scatter of the
+// darkest samples, so the restoration's weight is 0 and the output is the
+// input (up to rounding).
+TEST(Enhancer, PhysicalIsTheIdentityOnCleanRealFrames) {
+  const std::string dir = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(dir + "/rgb.txt");
+  const auto ds = open_dataset(dir);
+  ASSERT_GE(ds->size(), 90u);
+  PhysicalEnhancer e(with_method("physical"));
+  for (size_t i = 0; i < 90; ++i) {
+    const RgbdFrame f = ds->load(i);
+    const cv::Mat out = e.enhance(f.color, f.depth_m);
+    if (i % 15) continue;
+    ASSERT_TRUE(e.estimate().valid) << "frame " << i;
+    EXPECT_LT(e.estimate().water_weight, 0.05) << "frame " << i;
+    EXPECT_GT(psnr(out, f.color), 45.0) << "frame " << i;
+    EXPECT_GT(ssim(out, f.color), 0.995) << "frame " << i;
+  }
+}
+
+// The same gate does not switch real water off: every family at type 7.
+TEST(Enhancer, PhysicalRestoresEveryFamilyOnADegradedRealFrame) {
+  const std::string dir = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(dir + "/rgb.txt");
+  const auto ds = open_dataset(dir);
+  const RgbdFrame f = ds->load(1);
+  for (const auto& model : water_model_names()) {
+    WaterParams p = water_preset("7");
+    p.model = water_model_from_name(model);
+    p.range_scale = 2.0;
+    PhysicalEnhancer e(with_method("physical"));
+    const cv::Mat deg = degrade_image(f.color, f.depth_m, p, 3);
+    const cv::Mat out = e.enhance(deg, f.depth_m);
+    EXPECT_GT(e.estimate().water_weight, 0.95) << model;
+    EXPECT_GT(psnr(out, f.color), psnr(deg, f.color) + 3.0) << model;
+  }
+}
+
 TEST(Enhancer, OnnxRunsOnARealImageAndImprovesUieb) {
   SEAMESH_REQUIRE_DATA(dnnet_model());
   const std::string dir = testing::shared_data_dir() + "/underwater/uieb90";
