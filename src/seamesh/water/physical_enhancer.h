@@ -39,8 +39,11 @@
 // Invalid depth takes a smooth fill: the 8x8 block means of valid depth,
 // holes filled by push-pull (depth_fill.h) and relaxed towards the harmonic
 // interpolation of the blocks around them, read bilinearly per pixel.
-// Before the first successful estimate (a frame without valid depth) the
-// image is returned unchanged.
+// Negligible water: the LUT is blended towards the identity by the
+// estimate's water_weight (water_estimation.h: the backscatter's
+// significance against the darkest samples' scatter), so frames taken in air
+// come back unchanged. Before the first successful estimate (a frame without
+// valid depth) the image is returned unchanged.
 #include <cstdint>
 #include <vector>
 
