@@ -448,8 +448,8 @@ TEST(Enhancer, PhysicalIsTheIdentityOnCleanRealFrames) {
     if (i % 15) continue;
     ASSERT_TRUE(e.estimate().valid) << "frame " << i;
     EXPECT_LT(e.estimate().water_weight, 0.05) << "frame " << i;
-    EXPECT_GT(psnr(out, f.color), 45.0) << "frame " << i;
-    EXPECT_GT(ssim(out, f.color), 0.995) << "frame " << i;
+    EXPECT_LE(cv::norm(out, f.color, cv::NORM_INF), 1.0) << "frame " << i;
+    EXPECT_GT(ssim(out, f.color), 0.999) << "frame " << i;
   }
 }
 

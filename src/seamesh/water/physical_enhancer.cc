@@ -265,7 +265,8 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   } else {
     ++frames_since_;
   }
-  if (!est_.valid) return bgr.clone();
+  // No water found: the input itself (the denoise would still touch it).
+  if (!est_.valid || est_.water_weight <= 0) return bgr.clone();
 
   // Block means of valid depth (read on a 2-pixel lattice: 16 samples per
   // 8x8 block), holes filled by push-pull at block level.
