@@ -5,10 +5,11 @@
 #
 #   scripts/water_tracking_bench.sh [--data DIR] [--families "jaffe revised uwcnn"] [--types "5 7 9"]
 #                                   [--seeds "1 2 3"] [--range-scale 2] [--methods "none physical classic"]
-#                                   [--work DIR] [--seamesh BIN] [--jobs 2]
+#                                   [--work DIR] [--seamesh BIN] [--jobs 2] [--set KEY=VALUE]...
 #
 # Prints one row per family, type and seed (ATE RMSE after SE(3) alignment, and
-# tracked / frames), then the median ATE per family, type and method. Each run
+# tracked / frames), then the median ATE per family, type and method. --set
+# passes a settings override to every run (e.g. Enhance.forward_scatter_rule=ratio). Each run
 # is a real `seamesh run` over the whole sequence (about 10 s of 2-core time).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -21,6 +22,7 @@ methods="none physical classic"
 work="$(mktemp -d -t seamesh_wtb.XXXXXX)"
 seamesh="$root/build/bin/seamesh"
 jobs=2
+sets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --data) data="$2"; shift 2 ;;
@@ -32,6 +34,7 @@ while [ $# -gt 0 ]; do
     --work) work="$2"; shift 2 ;;
     --seamesh) seamesh="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
     *) echo "unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
   esac
 done
@@ -44,7 +47,8 @@ echo "work folder: $work"
 # One run: prints "family type seed method ate tracked frames".
 one() {
   local fam=$1 type=$2 seed=$3 method=$4 deg="$work/deg_${1}_${2}_s${3}" out="$work/run_${1}_${2}_s${3}_${4}"
-  "$seamesh" -q run "$deg" --settings "$settings" --out "$out" --overwrite --enhance "$method" > "$out.log" 2>&1 ||
+  "$seamesh" -q run "$deg" --settings "$settings" --out "$out" --overwrite --enhance "$method" ${sets[@]+"${sets[@]}"} \
+    > "$out.log" 2>&1 ||
     { echo "$fam $type $seed $method FAILED"; return; }
   local ate tracked frames
   ate=$(tr -d ' \n' < "$out/summary.json" | sed -n 's/.*"ate":{[^}]*"rmse":\([0-9.eE+-]*\).*/\1/p')
