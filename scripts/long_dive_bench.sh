@@ -8,12 +8,16 @@
 # flat-cost figures).
 #
 #   scripts/long_dive_bench.sh [--frames 10000] [--block 1000] [--data DIR --settings FILE]
-#                              [--render 1500] [--enhance M] [--extra "ARGS"] [--work DIR] [--seamesh BIN]
+#                              [--render 1500] [--path survey] [--passes 2] [--enhance M] [--extra "ARGS"]
+#                              [--work DIR] [--seamesh BIN]
 #
-# Without --data, a lawnmower dive of --render frames is rendered by
-# `seamesh synth` (640x480, clear water) and replayed back and forth to
-# --frames frames (scripts/replay_dataset.py): rendering 10,000 frames would
-# take longer than running them. With --data (a TUM-layout folder, e.g.
+# Without --data, a dive of --render frames is rendered by `seamesh synth`
+# (640x480, clear water; --path survey: --passes lawnmowers over one area,
+# flown back and forth, each odd pass on the lines between the tracks; or
+# --path lawnmower, one pass) and replayed back and forth to --frames frames
+# (scripts/replay_dataset.py): rendering 10,000 frames would take longer
+# than running them. --render equal to --frames renders the whole dive (no
+# replay). With --data (a TUM-layout folder, e.g.
 # ../shared/data/tum_fr1_rpy_150) the real frames are replayed the same way.
 # Run on an otherwise idle machine.
 set -euo pipefail
@@ -23,6 +27,8 @@ settings=""
 total=10000
 block=1000
 render=1500
+path=survey
+passes=2
 enhance=none
 work="$(mktemp -d -t seamesh_ldb.XXXXXX)"
 while [ $# -gt 0 ]; do
@@ -30,6 +36,8 @@ while [ $# -gt 0 ]; do
     --frames) total="$2" ;;
     --block) block="$2" ;;
     --render) render="$2" ;;
+    --path) path="$2" ;;
+    --passes) passes="$2" ;;
     --enhance) enhance="$2" ;;
     --runs) echo "--runs: this benchmark makes one run" >&2; exit 2 ;;
     *) bench_common_arg "$1" "${2:-}" || { echo "unknown argument '$1' (see the header of $0)" >&2; exit 2; } ;;
@@ -42,8 +50,10 @@ mkdir -p "$work"
 if [ -z "$data" ]; then
   data="$work/dive"
   if [ ! -f "$data/rgb.txt" ]; then
-    echo "rendering a $render-frame lawnmower dive into $data ..." >&2
-    "$seamesh" -q synth --out "$data" --frames "$render" --path lawnmower >&2
+    synth_args=(--path "$path")
+    [ "$path" = survey ] && synth_args+=(--passes "$passes")
+    echo "rendering a $render-frame $path dive (${synth_args[*]}) into $data ..." >&2
+    "$seamesh" -q synth --out "$data" --frames "$render" "${synth_args[@]}" >&2
   fi
   [ -n "$settings" ] || settings="$data/settings.yaml"
 fi

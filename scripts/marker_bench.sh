@@ -6,8 +6,10 @@
 #
 #   scripts/marker_bench.sh [--frames 300] [--seeds "1 2"] [--water "none 7"] [--cases "scene map run"]
 #                           [--path loop] [--distance 1.2] [--work DIR] [--seamesh BIN] [--reuse]
+#                           [--map-args "ARGS"]
 #
 # --reuse: keep the dives, maps and runs already in --work (only render and read again).
+# --map-args: extra arguments of `seamesh map` and `seamesh run`, e.g. "--set Mapping.atlas_jpeg_quality=70".
 #
 # Cases (per seed and water):
 #   scene  the ground-truth synthetic scene (`synth --scene-mesh`): an upper
@@ -34,6 +36,7 @@ distance=1.2
 work="$(mktemp -d -t seamesh_markers.XXXXXX)"
 seamesh="$root/build/bin/seamesh"
 reuse=0
+map_args=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --frames) frames="$2"; shift 2 ;;
@@ -45,6 +48,7 @@ while [ $# -gt 0 ]; do
     --work) work="$2"; shift 2 ;;
     --seamesh) seamesh="$2"; shift 2 ;;
     --reuse) reuse=1; shift ;;
+    --map-args) map_args="$2"; shift 2 ;;
     *) echo "unknown argument '$1' (see the header of $0)" >&2; exit 2 ;;
   esac
 done
@@ -100,14 +104,16 @@ for seed in $seeds; do
       enhance=none
       [ "$water" != none ] && enhance=physical
       [ $reuse = 1 ] && [ -s "$d/map/mesh.obj" ] ||
+      # shellcheck disable=SC2086
       "$seamesh" -q map "$dive" --poses "$dive/groundtruth.txt" --settings "$dive/settings.yaml" --enhance "$enhance" \
-        --out "$d/map" > "$d/map.log" 2>&1 || { cat "$d/map.log"; exit 1; }
+        --out "$d/map" $map_args > "$d/map.log" 2>&1 || { cat "$d/map.log"; exit 1; }
       render "$d/map" "$d/r_map"
       report "$seed" "$water" map "$d/r_map"
     fi
     if [[ " $cases " == *" run "* ]]; then
       [ $reuse = 1 ] && [ -s "$d/run/mesh.obj" ] ||
-      "$seamesh" -q run "$dive" --settings "$dive/settings.yaml" --out "$d/run" > "$d/run.log" 2>&1 || { cat "$d/run.log"; exit 1; }
+      # shellcheck disable=SC2086
+      "$seamesh" -q run "$dive" --settings "$dive/settings.yaml" --out "$d/run" $map_args > "$d/run.log" 2>&1 || { cat "$d/run.log"; exit 1; }
       render "$d/run" "$d/r_run" --map-trajectory "$d/run/trajectory.tum"
       report "$seed" "$water" run "$d/r_run"
     fi

@@ -42,7 +42,7 @@ int synth_frame_count(const std::string& v) {
 struct SynthArgs {
   DatasetArgs d;  // --settings, --set, --out, --overwrite (no input dataset)
   std::string water, path, seabed, frames, scene_mesh;
-  int num_frames = -1, seed = -1, threads = -1, width = -1, height = -1;
+  int num_frames = -1, seed = -1, threads = -1, width = -1, height = -1, passes = -1;
   double speed = -1, altitude = -1, fps = -1, stereo = -1;
   bool clean = false;
 };
@@ -63,7 +63,10 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
       ->excludes(num);
   c->add_option("--water", a->water, "Water type: none, or Jerlov I IA IB II III 1 3 5 7 9 (default none)");
   c->add_option("--seed", a->seed, "Random seed of scene, motion and noise (default 1)");
-  c->add_option("--path", a->path, "Camera path: loop, lawnmower or line (default loop)");
+  c->add_option("--path", a->path,
+                "Camera path: loop, lawnmower, line, or survey (--passes lawnmowers over one area, back and forth) "
+                "(default loop)");
+  c->add_option("--passes", a->passes, "Passes of --path survey over its area (Synth.survey_passes, default 3)");
   c->add_option("--seabed", a->seabed,
                 "Seabed: natural, or uniform (one texture tile repeated, no rocks or markers: repeated structure) "
                 "(default natural)");
@@ -99,6 +102,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     if (a->stereo >= 0) s.set("Synth.stereo_baseline_m", a->stereo);
     if (!a->water.empty()) s.set("Synth.water", a->water);
     if (!a->path.empty()) s.set("Synth.path", a->path);
+    if (a->passes >= 0) s.set("Synth.survey_passes", (double)a->passes);
     if (!a->seabed.empty()) s.set("Synth.seabed", a->seabed);
     check_all_settings(Settings(s));
     const SynthOptions o = read_synth_options(s);

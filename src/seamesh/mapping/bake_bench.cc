@@ -1,7 +1,8 @@
 // bake_bench: the texture bake kernel (blend_patch, one view at a time, as
 // the mapper bakes) on real TUM images. Prints the median time over 15
 // rounds of baking a few thousand triangle patches fresh from one frame and
-// then blending a second frame into them.
+// then blending a second frame into them, and of fill_gutters on the full
+// page (with the page's JPEG bytes before and after the fill).
 //
 //   bake_bench [DATASET]
 //
@@ -16,6 +17,7 @@
 
 #include "seamesh/core/camera.h"
 #include "seamesh/core/camera_settings.h"
+#include "seamesh/core/mesh.h"
 #include "seamesh/core/settings.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/io/dataset.h"
@@ -78,6 +80,19 @@ int main(int argc, char** argv) {
     fmt::print("bake_bench: {} patches, {} box texels (one 2048 px page)\n", tris.size(), texels);
     fmt::print("  fresh patches (whole box)      median {:.2f} ms   {:.1f} ns per texel\n", f, 1e6 * f / texels);
     fmt::print("  blend into them (the band)     median {:.2f} ms\n", bl);
+    std::vector<cv::Rect> boxes;
+    for (const Tri& t : tris) boxes.push_back({t.slot.x, t.slot.y, t.rect.w, t.rect.h});
+    std::vector<double> fill_ms;
+    cv::Mat filled;
+    for (int round = 0; round < 5; ++round) {
+      filled = page.clone();
+      const auto t0 = clock::now();
+      fill_gutters(filled, boxes);
+      fill_ms.push_back(std::chrono::duration<double, std::milli>(clock::now() - t0).count());
+    }
+    const AtlasEncoding jpeg;
+    fmt::print("  fill_gutters (whole page)      median {:.2f} ms   JPEG {} bytes black, {} filled (quality {})\n",
+               median(fill_ms), encode_page(page, jpeg).size(), encode_page(filled, jpeg).size(), jpeg.jpeg_quality);
   } catch (const std::exception& e) {
     std::cerr << "bake_bench: " << e.what() << "\n";
     return 1;

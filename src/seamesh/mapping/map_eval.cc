@@ -184,6 +184,9 @@ std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
   o += fmt::format("  {:<34}{:>14}{:>16}\n", "point cloud (ORB-SLAM2 dense)", s.cloud_points, s.cloud_bytes);
   o += fmt::format("  {:<34}{:>14}{:>16}\n", fmt::format("voxels ({:g} cm)", s.voxel_m * 100), s.voxels, s.voxels * 9);
   o += fmt::format("  point-cloud points per mesh vertex: {:.0f}x\n", s.points_per_vertex());
+  if (s.mesh_geometry_bytes > 0 && s.mesh_texture_bytes > 0)
+    o += fmt::format("  atlas bytes per mesh geometry byte: {:.2f}x\n",
+                     static_cast<double>(s.mesh_texture_bytes) / static_cast<double>(s.mesh_geometry_bytes));
   o += fmt::format("Fidelity ({} rendered views)\n", f.views.size());
   o += fmt::format("  coverage of valid-depth pixels  median {:.1f}%  pooled {:.1f}%\n", 100 * f.median_coverage,
                    100 * f.pooled_coverage);

@@ -136,8 +136,15 @@ OptionTable<M> make_table() {
   t.integer("Mapping.atlas_jpeg_quality", &M::atlas_jpeg_quality, R::closed(50, 100), "-",
             "JPEG quality of the atlas pages. JPEG's error at 80 is far below the map's own texture error; raise it "
             "for close inspection of fine detail, lower it to save bytes.");
+  t.flag("Mapping.atlas_fill_gutters", &M::atlas_fill_gutters,
+         "Fills the atlas texels that no face uses (gaps between patches, patches of re-textured faces, empty rows) "
+         "with the colours of the patches around them before a page is encoded: far fewer JPEG bytes, and mipmaps "
+         "that do not darken patch borders. false leaves them black.");
   t.real("Mapping.texel_density", &M::texel_density, R::left_open(0, 4), "texels per px",
-         "Texture resolution relative to the best view; 1 is native and keeps marker text readable.");
+         "Texels per pixel of a face's best view (its patch is laid out on that view's pixel grid, so a face gets at "
+         "most texel_density^2 texels per image pixel it covers there, plus the margin); 1 is native and keeps "
+         "marker text readable. Lower it only where the atlas must shrink: finer texels than the views resolve "
+         "add bytes, not detail.");
   t.integer("Mapping.texture_margin_px", &M::texture_margin_px, R::closed(0, 16), "texels",
             "Image context copied around each patch, so that filtering and mipmaps show no seams.");
   t.real("Mapping.sharpness_weight", &M::sharpness_weight, R::at_least(0), "-",

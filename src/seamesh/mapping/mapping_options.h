@@ -77,6 +77,7 @@ struct MappingOptions {
   int atlas_page_px = 2048;
   std::string atlas_format = "jpeg";  // "jpeg" or "png"
   int atlas_jpeg_quality = 80;
+  bool atlas_fill_gutters = true;
   double texel_density = 1.0;
   int texture_margin_px = 2;
   double sharpness_weight = 1.0;

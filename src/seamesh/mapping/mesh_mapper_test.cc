@@ -388,11 +388,13 @@ TEST(MeshMapper, TextureUvsSampleTheRightColours) {
   // Distorted camera: the texture must be consistent with the undistorted
   // geometry. The raw texture is the inverted image, kept with "both".
   // Also with patch copies spread thinly over frames (a small per-frame
-  // budget): the same texture, and the unused atlas area is black.
+  // budget): the same texture, and the unused atlas area is black (gutters
+  // left unfilled, so that the lazily cleared rows are seen).
   const PinholeCamera cam = testutil::tum_fr1_camera();
   for (const double budget : {0.0, 3000.0}) {
   SCOPED_TRACE(budget);
   MappingOptions o;
+  o.atlas_fill_gutters = false;
   o.texture_source = "both";
   o.window_frames = 2;  // most triangles leave the window and are final
   o.bake_texels_per_frame = budget;

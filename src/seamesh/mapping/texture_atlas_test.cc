@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <cmath>
 #include <limits>
 #include <random>
 
+#include "seamesh/core/error.h"
 #include "seamesh/mapping/synthetic_plane_test_util.h"
 
 namespace seamesh {
@@ -30,6 +32,56 @@ TEST(TextureAtlas, PackerNeverOverlapsAndOpensPages) {
     placed.emplace_back(slot, s);
   }
   EXPECT_GT(pk.num_pages(), 1);
+}
+
+// A page of noisy patches on black: the fill keeps every patch texel,
+// leaves no texel outside black, continues the patches' colours (a gutter
+// texel next to a patch is close to it), and the filled page encodes to
+// fewer JPEG bytes than the black one.
+TEST(TextureAtlas, FillGuttersKeepsPatchesAndContinuesTheirColours) {
+  cv::Mat page(256, 256, CV_8UC3, cv::Scalar::all(0));
+  std::mt19937 rng(5);
+  std::vector<cv::Rect> patches;
+  for (int k = 0; k < 12; ++k) {
+    const cv::Rect r(20 * (k % 4) * 3 + 3, 60 * (k / 4) + 5, 30 + k, 25 + 2 * k);
+    const cv::Scalar base(40 + 15 * k, 200 - 10 * k, 90 + 7 * k);
+    cv::Mat noise(r.size(), CV_8UC3);
+    cv::randn(noise, cv::Scalar::all(0), cv::Scalar::all(12));
+    page(r).setTo(base);
+    page(r) += noise;
+    patches.push_back(r);
+  }
+  const cv::Mat before = page.clone();
+  std::vector<uchar> black_jpeg, filled_jpeg;
+  cv::imencode(".jpg", page, black_jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
+  fill_gutters(page, patches);
+  cv::Mat inside(page.size(), CV_8U, cv::Scalar(0));
+  for (const cv::Rect& r : patches) inside(r).setTo(255);
+  for (int y = 0; y < page.rows; ++y)
+    for (int x = 0; x < page.cols; ++x) {
+      const cv::Vec3b a = page.at<cv::Vec3b>(y, x), b = before.at<cv::Vec3b>(y, x);
+      if (inside.at<uchar>(y, x)) {
+        ASSERT_EQ(a, b) << "patch texel (" << x << ", " << y << ") changed";
+      } else {
+        ASSERT_GT(a[0] + a[1] + a[2], 60) << "gutter texel (" << x << ", " << y << ") left dark";
+      }
+    }
+  // Just right of each patch: within 25 grey levels of the patch's mean.
+  for (const cv::Rect& r : patches) {
+    if (r.br().x >= page.cols || inside.at<uchar>(r.y + r.height / 2, r.br().x)) continue;
+    const cv::Scalar mean = cv::mean(before(r));
+    const cv::Vec3b g = page.at<cv::Vec3b>(r.y + r.height / 2, r.br().x);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(g[c], mean[c], 25) << "beside patch at " << r.x << ", " << r.y;
+  }
+  cv::imencode(".jpg", page, filled_jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
+  EXPECT_LT(filled_jpeg.size(), black_jpeg.size());
+  // No patch: nothing to continue, the page is left alone.
+  cv::Mat empty(32, 32, CV_8UC3, cv::Scalar(1, 2, 3));
+  const cv::Mat empty_before = empty.clone();
+  fill_gutters(empty, {});
+  EXPECT_EQ(cv::norm(empty, empty_before, cv::NORM_INF), 0.0);
+  cv::Mat grey(8, 8, CV_8UC1);
+  EXPECT_THROW(fill_gutters(grey, {cv::Rect(0, 0, 2, 2)}), Error);
 }
 
 TEST(TextureAtlas, PatchUvSamplesTheUndistortedImage) {

@@ -66,8 +66,10 @@ size_t TextureScheduler::final_pages() const {
       std::count_if(page_state_.begin(), page_state_.end(), [](const PageState& p) { return p.final(); }));
 }
 
-EncodedPage TextureScheduler::encode_final(const cv::Mat& page, int& cleared, const char* source, int index) const {
+EncodedPage TextureScheduler::encode_final(cv::Mat& page, int& cleared, const std::vector<cv::Rect>& patches,
+                                           const char* source, int index) const {
   clear_rows(page, cleared, page.rows);
+  if (opt_.atlas_fill_gutters) fill_gutters(page, patches);
   const AtlasEncoding enc = opt_.atlas_encoding();
   std::vector<uchar> bytes = encode_page(page, enc);
   EncodedPage e;
@@ -98,12 +100,17 @@ void TextureScheduler::release_final_pages() {
       st.last_write = seq_;  // look again later
       continue;
     }
+    std::vector<cv::Rect> live;
+    for (int id : st.faces) {
+      const FaceTexture& f = faces_[static_cast<size_t>(id)];
+      if (f.slot.page == p && f.blended > 0) live.push_back(patch_box(f.slot, f.rect));
+    }
     if (opt_.texture_enhanced()) {
-      st.enhanced = encode_final(pages_enhanced_[p], cleared_enhanced_[p], "enhanced", p);
+      st.enhanced = encode_final(pages_enhanced_[p], cleared_enhanced_[p], live, "enhanced", p);
       pages_enhanced_[p] = cv::Mat();
     }
     if (opt_.texture_raw()) {
-      st.raw = encode_final(pages_raw_[p], cleared_raw_[p], "raw", p);
+      st.raw = encode_final(pages_raw_[p], cleared_raw_[p], live, "raw", p);
       pages_raw_[p] = cv::Mat();
     }
     std::vector<int>().swap(st.faces);
@@ -243,6 +250,10 @@ void TextureScheduler::texture_faces(const std::vector<int>& ids, AtlasPacker& p
   }
 }
 
+cv::Rect TextureScheduler::patch_box(const AtlasPacker::Slot& slot, const PatchRect& rect) {
+  return {slot.x, slot.y, rect.w, rect.h};
+}
+
 // The UVs of a patch's vertices.
 std::array<Eigen::Vector2f, 3> TextureScheduler::patch_uvs(const Baked& b) const {
   std::array<Eigen::Vector2f, 3> uv;
@@ -341,13 +352,32 @@ void TextureScheduler::texture_mesh(TextureSource source, TexturedMesh* m) const
   std::vector<cv::Mat> pages = source == TextureSource::kEnhanced ? pages_enhanced_ : pages_raw_;  // shallow
   AtlasPacker pk = packer_;
   std::vector<bool> cloned;
+  // The patches the mesh uses, per page (the others are dead: their faces
+  // were re-textured elsewhere).
+  std::vector<std::vector<cv::Rect>> live(static_cast<size_t>(pk.num_pages()));
+  auto add_live = [&live](const AtlasPacker::Slot& slot, const PatchRect& rect) {
+    if (slot.page < 0) return;
+    if (live.size() <= static_cast<size_t>(slot.page)) live.resize(static_cast<size_t>(slot.page) + 1);
+    live[static_cast<size_t>(slot.page)].push_back(patch_box(slot, rect));
+  };
+  for (const FaceTexture& f : faces_)
+    if (f.blended > 0) add_live(f.slot, f.rect);
   texture_faces(pending, pk, source == TextureSource::kEnhanced ? &pages : nullptr,
                 source == TextureSource::kRaw ? &pages : nullptr,
                 [&](int id, const Baked& b) {
                   m->face_uvs[id] = faces_[id].blended > 0 ? faces_[id].uv : patch_uvs(b);
                   m->face_page[id] = b.slot.page;
+                  if (faces_[id].blended == 0) add_live(b.slot, b.rect);
                 },
                 &cloned);
+  // Gutters filled on the pages still in memory (final ones were filled
+  // when they were encoded), on copies.
+  cloned.resize(pages.size(), false);
+  for (size_t p = 0; p < pages.size() && opt_.atlas_fill_gutters; ++p) {
+    if (pages[p].empty() || p >= live.size()) continue;
+    if (!cloned[p]) pages[p] = pages[p].clone();
+    fill_gutters(pages[p], live[p]);
+  }
   m->pages = std::move(pages);
   m->encoded_pages.assign(m->pages.size(), EncodedPage{});
   for (size_t p = 0; p < page_state_.size() && p < m->pages.size(); ++p)

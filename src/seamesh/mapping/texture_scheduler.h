@@ -19,7 +19,10 @@
 // set_spill_dir()'s folder when set. A face on such a page takes no more
 // views into its patch; a clearly better view (the rule above) still
 // restarts it on a page in memory. So the pages in memory are bounded by
-// what the recent frames texture, not by the map.
+// what the recent frames texture, not by the map. The texels no live patch
+// uses are filled from the patches around them (fill_gutters,
+// MappingOptions::atlas_fill_gutters) when a page is encoded and in the
+// pages texture_mesh() gives.
 #include <Eigen/Core>
 #include <array>
 #include <deque>
@@ -166,7 +169,12 @@ class TextureScheduler {
     return page >= 0 && page < static_cast<int>(page_state_.size()) && page_state_[static_cast<size_t>(page)].final();
   }
   void release_final_pages();
-  EncodedPage encode_final(const cv::Mat& page, int& cleared, const char* source, int index) const;
+  // Fills the gutters of a final page around its live patches, encodes it
+  // and writes it out (set_spill_dir) or keeps it in memory.
+  EncodedPage encode_final(cv::Mat& page, int& cleared, const std::vector<cv::Rect>& patches, const char* source,
+                           int index) const;
+  // Where a patch lies on its page.
+  static cv::Rect patch_box(const AtlasPacker::Slot& slot, const PatchRect& rect);
 
   PinholeCamera camera_;
   MappingOptions opt_;

@@ -123,6 +123,46 @@ TEST(TextureScheduler, APatchStartsAgainOnlyForAClearlyBetterView) {
   EXPECT_EQ(texel_at_centroid(m, 0), cv::Vec3b(50, 50, 50));  // frame 3's colour
 }
 
+// A face re-textured from a clearly better view leaves its first patch
+// dead. With Mapping.atlas_fill_gutters the page's unused texels (the dead
+// patch, the gaps, the empty rows) take the live patch's colour; without,
+// the dead patch stays and the rest is black. The live patch is the same.
+TEST(TextureScheduler, UnusedAtlasTexelsAreFilledFromTheLivePatches) {
+  for (const bool fill : {false, true}) {
+    SCOPED_TRACE(fill ? "filled" : "black");
+    MappingOptions o = options(1, 1);
+    o.atlas_fill_gutters = fill;
+    TextureScheduler ts(kCam, o);
+    ts.add_face();
+    const std::vector<cv::Vec3b> colours = {{200, 30, 30}, {90, 90, 90}, {130, 130, 130}, {20, 180, 60}};
+    play(&ts, 0, 1, colours, [](int) { return 2.0; });
+    play(&ts, 1, 1, colours, [](int) { return 0.0; });
+    TexturedMesh first;
+    ts.texture_mesh(TextureSource::kEnhanced, &first);
+    ASSERT_EQ(texel_at_centroid(first, 0), cv::Vec3b(200, 30, 30));
+    play(&ts, 2, 1, colours, [](int) { return 0.0; });
+    play(&ts, 3, 1, colours, [](int) { return 2.0 * TextureScheduler::kRebakeGain * 1.01; });
+    play(&ts, 4, 2, colours, [](int) { return 0.0; });
+    TexturedMesh m;
+    ts.texture_mesh(TextureSource::kEnhanced, &m);
+    ASSERT_EQ(m.pages.size(), 1u);
+    EXPECT_EQ(texel_at_centroid(m, 0), cv::Vec3b(20, 180, 60));
+    // Where the first patch was, and a texel far from both patches.
+    const auto& uv = first.face_uvs[0];
+    const Eigen::Vector2f c = (uv[0] + uv[1] + uv[2]) / 3.0f;
+    const cv::Mat& page = m.pages[0];
+    const cv::Vec3b at_dead = page.at<cv::Vec3b>(static_cast<int>(c.y() * page.rows), static_cast<int>(c.x() * page.cols));
+    const cv::Vec3b far = page.at<cv::Vec3b>(page.rows - 1, page.cols - 1);
+    if (fill) {
+      EXPECT_EQ(at_dead, cv::Vec3b(20, 180, 60));
+      EXPECT_EQ(far, cv::Vec3b(20, 180, 60));
+    } else {
+      EXPECT_EQ(at_dead, cv::Vec3b(200, 30, 30));
+      EXPECT_EQ(far, cv::Vec3b(0, 0, 0));
+    }
+  }
+}
+
 TEST(TextureScheduler, StoreStaysBoundedWhenBakesAreSlow) {
   MappingOptions o = options(1, 2);
   o.bake_texels_per_frame = 1;  // one face per frame

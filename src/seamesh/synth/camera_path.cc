@@ -27,15 +27,18 @@ CameraPath::CameraPath(const SynthOptions& options, std::function<double(double,
     // is kept at or above speed / kMaxYawRate (then the loop does not close
     // within the sequence).
     loop_radius_m_ = std::max(length_m_ / (kTwoPi * o_.loop_laps), o_.speed_mps / kMaxYawRateRadS);
-  } else if (o_.path == "lawnmower") {
-    const int n = o_.lawnmower_tracks;
-    const double rho = 0.5 * o_.lawnmower_spacing_m;
-    track_m_ = (length_m_ - (n - 1) * M_PI * rho) / n;
+  } else if (o_.path == "lawnmower" || o_.path == "survey") {
+    tracks_ = tracks(o_);
+    const size_t n = tracks_.y.size();
+    double turns_m = 0;
+    for (size_t k = 0; k + 1 < n; ++k) turns_m += M_PI * 0.5 * std::abs(tracks_.y[k + 1] - tracks_.y[k]);
+    track_m_ = (length_m_ - turns_m) / static_cast<double>(n);
     if (track_m_ < 0.5)
       throw SettingsError(fmt::format(
-          "Synth.path: a lawnmower of {} tracks {} m apart needs more than {:.1f} m of path, but frames / fps * "
-          "speed_mps gives {:.1f} m: raise Synth.frames or Synth.speed_mps, or lower Synth.lawnmower_tracks",
-          n, o_.lawnmower_spacing_m, (n - 1) * M_PI * rho + 0.5 * n, length_m_));
+          "Synth.path: a {} of {} tracks {} m apart needs more than {:.1f} m of path, but frames / fps * "
+          "speed_mps gives {:.1f} m: raise Synth.frames or Synth.speed_mps, or lower Synth.lawnmower_tracks{}",
+          o_.path, n, o_.lawnmower_spacing_m, turns_m + 0.5 * static_cast<double>(n), length_m_,
+          o_.path == "survey" ? " or Synth.survey_passes" : ""));
   }
   Rng rng(Rng::mix(o_.seed ^ 0xA5A5F00Dull));
   for (double& p : phase_) p = rng.uniform(0, kTwoPi);
@@ -59,37 +62,65 @@ void CameraPath::planar(double s, double& x, double& y, double& heading) const {
     heading = 0;
     return;
   }
-  // Lawnmower: track, turn, track, ... Beyond the end the last track extends.
-  const int n = o_.lawnmower_tracks;
-  const double sp = o_.lawnmower_spacing_m, rho = 0.5 * sp, turn = M_PI * rho;
+  // Lawnmower and survey: track, turn, track, ... Beyond the end the last
+  // track extends.
+  const size_t n = tracks_.y.size();
   double rem = std::max(0.0, s);
-  for (int k = 0; k < n; ++k) {
-    const bool even = k % 2 == 0;
-    const bool last = k == n - 1;
-    if (rem <= track_m_ || last) {
+  for (size_t k = 0; k < n; ++k) {
+    const bool even = k % 2 == 0;  // flown along +x
+    if (rem <= track_m_ || k + 1 == n) {
       x = even ? rem : track_m_ - rem;
-      y = k * sp;
+      y = tracks_.y[k];
       heading = even ? 0.0 : M_PI;
       return;
     }
     rem -= track_m_;
+    const double dy = tracks_.y[k + 1] - tracks_.y[k];
+    const double rho = 0.5 * std::abs(dy), turn = M_PI * rho;
     if (rem <= turn) {
-      const double cy = k * sp + rho;
-      if (even) {  // counter-clockwise around (track, cy)
-        const double a = -M_PI / 2 + rem / rho;
-        x = track_m_ + rho * std::cos(a);
-        y = cy + rho * std::sin(a);
-        heading = a + M_PI / 2;
-      } else {  // clockwise around (0, cy)
-        const double a = -M_PI / 2 - rem / rho;
-        x = rho * std::cos(a);
-        y = cy + rho * std::sin(a);
-        heading = a - M_PI / 2;
-      }
+      // Counter-clockwise when the track along +x turns to +y, or the track
+      // along -x to -y; the angle a is that of the vehicle seen from the centre.
+      const double sigma = even == (dy > 0) ? 1.0 : -1.0;
+      const double heading0 = even ? 0.0 : M_PI;
+      const double a0 = heading0 - sigma * M_PI / 2;
+      const double cx = (even ? track_m_ : 0.0) - rho * std::cos(a0);
+      const double cy = tracks_.y[k] - rho * std::sin(a0);
+      const double a = a0 + sigma * rem / rho;
+      x = cx + rho * std::cos(a);
+      y = cy + rho * std::sin(a);
+      heading = a + sigma * M_PI / 2;
       return;
     }
     rem -= turn;
   }
+}
+
+CameraPath::Tracks CameraPath::tracks(const SynthOptions& o) {
+  Tracks t;
+  const int n = o.lawnmower_tracks;
+  const double sp = o.lawnmower_spacing_m;
+  const int passes = o.path == "survey" ? o.survey_passes : 1;
+  for (int p = 0; p < passes; ++p) {
+    if (p % 2 == 0) {
+      for (int k = 0; k < n; ++k) t.y.push_back(k * sp);
+    } else {  // back, halfway between the tracks
+      for (int k = n - 2; k >= 0; --k) t.y.push_back((k + 0.5) * sp);
+    }
+    t.pass.resize(t.y.size(), p);
+  }
+  return t;
+}
+
+int CameraPath::pass_at(double s) const {
+  if (tracks_.y.empty()) return 0;
+  const size_t n = tracks_.y.size();
+  double rem = std::max(0.0, s);
+  for (size_t k = 0; k < n; ++k) {
+    if (rem <= track_m_ || k + 1 == n) return tracks_.pass[k];
+    rem -= track_m_ + M_PI * 0.5 * std::abs(tracks_.y[k + 1] - tracks_.y[k]);
+    if (rem <= 0) return tracks_.pass[k + 1];
+  }
+  return tracks_.pass.back();
 }
 
 Pose CameraPath::T_world_cam(double t) const {

@@ -49,7 +49,8 @@ TEST_P(CameraPathTest, SmoothAtAltitudeLookingForwardDown) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Paths, CameraPathTest,
-                         ::testing::Values(PathCase{"loop", 300}, PathCase{"lawnmower", 900}, PathCase{"line", 150}),
+                         ::testing::Values(PathCase{"loop", 300}, PathCase{"lawnmower", 900}, PathCase{"line", 150},
+                                           PathCase{"survey", 2400}),
                          [](const auto& info) { return info.param.path; });
 
 TEST(CameraPath, LoopRevisitsItsStart) {
@@ -75,6 +76,56 @@ TEST(CameraPath, LawnmowerTooShortIsASettingsError) {
   o.path = "lawnmower";
   o.frames = 100;  // 1.7 m of path cannot hold 3 tracks and 2 turns
   EXPECT_THROW(CameraPath(o, [](double, double) { return 0.0; }), SettingsError);
+}
+
+// The survey flies K lawnmowers over one area: every point of the area is
+// within half a track spacing of each pass's tracks, the passes follow one
+// another, and the path is continuous in position and heading.
+TEST(CameraPath, SurveyCoversTheAreaOncePerPassContinuously) {
+  SynthOptions o;
+  o.path = "survey";
+  o.survey_passes = 4;
+  o.frames = 3600;
+  const CameraPath path(o, [](double, double) { return 0.0; });
+  const CameraPath::Tracks tracks = CameraPath::tracks(o);
+  ASSERT_EQ(tracks.y.size(), 3u + 2u + 3u + 2u);
+  const double sp = o.lawnmower_spacing_m, track = path.track_length_m();
+  ASSERT_GT(track, 1.0);
+  const double ds = 0.002;
+  std::vector<std::vector<Eigen::Vector2d>> by_pass(static_cast<size_t>(o.survey_passes));
+  double px = 0, py = 0, ph = 0;
+  path.planar(0, px, py, ph);
+  int prev_pass = 0;
+  for (double s = 0; s <= path.length_m(); s += ds) {
+    double x, y, h;
+    path.planar(s, x, y, h);
+    ASSERT_LE(std::hypot(x - px, y - py), ds * (1 + 1e-6)) << "jump at s = " << s;
+    // The tightest turn (between passes) has radius sp / 4.
+    ASSERT_LE(std::abs(std::remainder(h - ph, 2 * M_PI)), ds / (sp / 4) * (1 + 1e-6)) << "heading jump at s = " << s;
+    const int p = path.pass_at(s);
+    ASSERT_TRUE(p == prev_pass || p == prev_pass + 1) << "pass " << p << " after " << prev_pass << " at s = " << s;
+    prev_pass = p;
+    by_pass[static_cast<size_t>(p)].emplace_back(x, y);
+    px = x, py = y, ph = h;
+  }
+  EXPECT_EQ(prev_pass, o.survey_passes - 1);
+  const double y_max = (o.lawnmower_tracks - 1) * sp;
+  for (size_t p = 0; p < by_pass.size(); ++p) {
+    ASSERT_FALSE(by_pass[p].empty());
+    for (double gx = 0; gx <= track; gx += 0.25)
+      for (double gy = 0; gy <= y_max; gy += 0.25) {
+        double best = 1e9;
+        for (const auto& q : by_pass[p]) best = std::min(best, std::hypot(q.x() - gx, q.y() - gy));
+        ASSERT_LE(best, 0.5 * sp + 0.01) << "pass " << p << " misses (" << gx << ", " << gy << ")";
+      }
+  }
+}
+
+TEST(CameraPath, SurveyNeedsTwoTracks) {
+  SynthOptions o;
+  o.path = "survey";
+  o.lawnmower_tracks = 1;
+  EXPECT_THROW(o.check(), SettingsError);
 }
 
 TEST(CameraPath, DeterministicInSeed) {

@@ -20,7 +20,7 @@ using R = OptionRange;
 OptionTable<S> make_table() {
   OptionTable<S> t("Synthetic data",
                    "Read only by `seamesh synth`. Its flags override these keys: `--frames`, `--seed`, `--threads`, "
-                   "`--width`, `--height`, `--speed`, `--altitude`, `--fps`, `--water`, `--path`, `--seabed`. `seamesh demo` "
+                   "`--width`, `--height`, `--speed`, `--altitude`, `--fps`, `--water`, `--path`, `--passes`, `--seabed`. `seamesh demo` "
                    "does not read `Synth.*`; it has its own `--frames`, `--water` and `--seed` flags.");
   t.integer("Synth.frames", &S::frames, R::closed(1, 1000000), "frames", "Sequence length.");
   t.integer("Synth.width", &S::width, R::closed(16, 8192), "px", "Image width.");
@@ -35,15 +35,20 @@ OptionTable<S> make_table() {
       .rule("below height");
   t.integer("Synth.seed", &S::seed, R::closed(0, 2147483647), "-",
             "Seeds everything random: scene, path perturbations and water noise.");
-  t.choice("Synth.path", &S::path, {"loop", "lawnmower", "line"},
+  t.choice("Synth.path", &S::path, {"loop", "lawnmower", "line", "survey"},
            "The camera path: a closed, slightly elliptic circuit, parallel survey tracks joined by half-circle "
-           "turns, or a straight transect along +x.");
+           "turns, a straight transect along +x, or a long survey: `survey_passes` lawnmowers over the same "
+           "area, flown back and forth (each odd pass flies back on the lines halfway between the tracks).");
   t.real("Synth.loop_laps", &S::loop_laps, R::left_open(0, 100), "laps",
          "Laps of the loop; past 1 the path revisits its start (a loop closure).");
   t.integer("Synth.lawnmower_tracks", &S::lawnmower_tracks, R::closed(1, 100), "tracks",
             "Parallel tracks of the lawnmower path.");
   t.real("Synth.lawnmower_spacing_m", &S::lawnmower_spacing_m, R::closed(0.2, 50), "m",
          "Distance between lawnmower tracks.");
+  t.integer("Synth.survey_passes", &S::survey_passes, R::closed(1, 1000), "passes",
+            "Passes of the `survey` path over its area (lawnmower_tracks tracks each, lawnmower_tracks - 1 on odd "
+            "passes); raise it for a longer dive that revisits mapped ground (loop closure, bounded memory).")
+      .rule("in [1, 1000]; the survey path needs lawnmower_tracks >= 2");
   t.real("Synth.altitude_m", &S::altitude_m, R::closed(0.3, 20), "m",
          "Camera height above the local seabed (terrain following of the relief's long wavelengths).");
   t.real("Synth.speed_mps", &S::speed_mps, R::left_open(0, 5), "m/s", "Speed along the path.");
@@ -96,6 +101,9 @@ OptionTable<S> make_table() {
       throw SettingsError(fmt::format(
           "key 'Synth.relief_m' must be at most 0.3 x altitude_m + 0.5 so the camera stays clear (got {})",
           o.relief_m));
+    if (o.path == "survey" && o.lawnmower_tracks < 2)
+      throw SettingsError(fmt::format(
+          "key 'Synth.lawnmower_tracks' must be at least 2 for the survey path (got {})", o.lawnmower_tracks));
     if (o.water != "none") {
 #ifdef SEAMESH_HAVE_WATER
       const auto& types = jerlov_types();

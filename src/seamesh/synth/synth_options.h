@@ -33,10 +33,13 @@ struct SynthOptions {
   //              (default 1.15: the last 15 % revisits the start: a loop closure)
   //   lawnmower  lawnmower_tracks parallel tracks joined by half-circle turns
   //   line       a straight transect along +x
+  //   survey     survey_passes lawnmowers over one area, back and forth: odd
+  //              passes fly back on the lines halfway between the tracks
   std::string path = "loop";
   double loop_laps = 1.15;
   int lawnmower_tracks = 3;
   double lawnmower_spacing_m = 2.0;  // distance between tracks
+  int survey_passes = 3;
   // Height of the camera above the local seabed (terrain following of the
   // relief's long wavelengths), metres; the AUVs of the paper's FLSea dives fly 1.5-4 m.
   double altitude_m = 2.5;
