@@ -356,90 +356,94 @@ void blend_patch(const std::vector<PatchView>& views, const std::array<Eigen::Ve
   }
 }
 
-void fill_gutters(cv::Mat& page, const std::vector<cv::Rect>& patches) {
-  if (page.type() != CV_8UC3) throw Error("mapping: fill_gutters wants a BGR8 page");
-  if (page.empty()) return;
-  const cv::Rect whole(0, 0, page.cols, page.rows);
-  cv::Mat known(page.size(), CV_8U, cv::Scalar(0));
-  bool any = false;
-  for (const cv::Rect& r : patches) {
-    const cv::Rect c = r & whole;
-    if (c.area() == 0) continue;
-    known(c).setTo(255);
-    any = true;
-  }
-  if (!any) return;
-  // Level 0: colour premultiplied by the weight (1 known, 0 not) and the weight.
-  std::vector<cv::Mat> levels;
-  {
-    cv::Mat bgr, w, wbgr;
-    page.convertTo(bgr, CV_32FC3);
-    known.convertTo(w, CV_32F, 1.0 / 255.0);
-    cv::Mat planes[4];
-    cv::split(bgr, planes);
-    for (int c = 0; c < 3; ++c) planes[c] = planes[c].mul(w);
-    planes[3] = w;
-    cv::Mat l0;
-    cv::merge(planes, 4, l0);
-    // Grown first by kGrow texels, each the mean of its known 3x3
-    // neighbours: the texels next to a patch continue it, not a blend of
-    // far patches.
-    constexpr int kGrow = 4;
-    cv::Mat sum;
-    for (int it = 0; it < kGrow; ++it) {
-      cv::boxFilter(l0, sum, -1, cv::Size(3, 3), cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
-      for (int y = 0; y < l0.rows; ++y) {
-        cv::Vec4f* o = l0.ptr<cv::Vec4f>(y);
-        const cv::Vec4f* n = sum.ptr<cv::Vec4f>(y);
-        for (int x = 0; x < l0.cols; ++x)
-          if (o[x][3] == 0.0f && n[x][3] > 0.0f) {
-            const float k = 1.0f / n[x][3];
-            o[x] = cv::Vec4f(n[x][0] * k, n[x][1] * k, n[x][2] * k, 1.0f);
-          }
-      }
-    }
-    levels.push_back(l0);
-  }
-  // Pull: box averages of both (the weight becomes the known share).
+namespace {
+// Pull-push on a grid of premultiplied colours (BGR x weight, weight):
+// every cell ends with a colour, its own mean where it has weight, else
+// drawn bilinearly from ever coarser averages.
+cv::Mat pull_push(const cv::Mat& grid) {
+  std::vector<cv::Mat> levels{grid};
   while (levels.back().cols > 1 || levels.back().rows > 1) {
     const cv::Mat& f = levels.back();
     cv::Mat c;
     cv::resize(f, c, cv::Size(std::max(1, f.cols / 2), std::max(1, f.rows / 2)), 0, 0, cv::INTER_AREA);
     levels.push_back(c);
   }
-  // Push: from the coarsest level down, a texel keeps its own mean colour in
-  // proportion to its known share and takes the coarser level's for the rest.
-  auto normalised = [](const cv::Vec4f& v, const cv::Vec3f& fallback) {
+  // A cell keeps its own mean in proportion to its weight (up to 1) and
+  // takes the coarser level's colour for the rest; the coarsest has its own.
+  auto mix = [](const cv::Vec4f& v, const cv::Vec3f& coarser) {
     const float w = v[3];
-    if (w <= 1e-12f) return fallback;
+    if (w <= 1e-12f) return coarser;
     const float k = std::min(1.0f, w);
-    return cv::Vec3f(v[0] / w, v[1] / w, v[2] / w) * k + fallback * (1.0f - k);
+    return cv::Vec3f(v[0] / w, v[1] / w, v[2] / w) * k + coarser * (1.0f - k);
   };
-  cv::Mat coarse(levels.back().size(), CV_32FC3);
-  // The coarsest level (1 x 1 or a row) holds known texels wherever its weight is not 0.
-  for (int y = 0; y < coarse.rows; ++y)
-    for (int x = 0; x < coarse.cols; ++x) {
+  cv::Mat cur(levels.back().size(), CV_32FC3);
+  for (int y = 0; y < cur.rows; ++y)
+    for (int x = 0; x < cur.cols; ++x) {
       const cv::Vec4f v = levels.back().at<cv::Vec4f>(y, x);
-      coarse.at<cv::Vec3f>(y, x) = v[3] > 1e-12f ? cv::Vec3f(v[0] / v[3], v[1] / v[3], v[2] / v[3]) : cv::Vec3f(0, 0, 0);
+      cur.at<cv::Vec3f>(y, x) = v[3] > 1e-12f ? cv::Vec3f(v[0] / v[3], v[1] / v[3], v[2] / v[3]) : cv::Vec3f(0, 0, 0);
     }
   for (int l = static_cast<int>(levels.size()) - 2; l >= 0; --l) {
     const cv::Mat& f = levels[static_cast<size_t>(l)];
     cv::Mat up;
-    cv::resize(coarse, up, f.size(), 0, 0, cv::INTER_LINEAR);
-    cv::Mat cur(f.size(), CV_32FC3);
+    cv::resize(cur, up, f.size(), 0, 0, cv::INTER_LINEAR);
+    cv::Mat next(f.size(), CV_32FC3);
     for (int y = 0; y < f.rows; ++y) {
       const cv::Vec4f* in = f.ptr<cv::Vec4f>(y);
       const cv::Vec3f* u = up.ptr<cv::Vec3f>(y);
-      cv::Vec3f* out = cur.ptr<cv::Vec3f>(y);
-      for (int x = 0; x < f.cols; ++x) out[x] = normalised(in[x], u[x]);
+      cv::Vec3f* out = next.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < f.cols; ++x) out[x] = mix(in[x], u[x]);
     }
-    coarse = cur;
+    cur = next;
   }
-  cv::Mat filled;
-  coarse.convertTo(filled, CV_8UC3);
-  cv::Mat unknown;
-  cv::bitwise_not(known, unknown);
-  filled.copyTo(page, unknown);
+  return cur;
+}
+}  // namespace
+
+void fill_gutters(cv::Mat& page, const std::vector<cv::Rect>& patches) {
+  if (page.type() != CV_8UC3) throw Error("mapping: fill_gutters wants a BGR8 page");
+  if (page.empty()) return;
+  const cv::Rect whole(0, 0, page.cols, page.rows);
+  bool any = false;
+  cv::Mat state(page.size(), CV_8U, cv::Scalar(0));  // 1: a patch texel, 0: to fill
+  for (const cv::Rect& r : patches) {
+    const cv::Rect c = r & whole;
+    if (c.area() == 0) continue;
+    state(c).setTo(1);
+    any = true;
+  }
+  if (!any) return;
+  // Pull-push on blocks of kBlock texels (their mean colours), drawn back
+  // bilinearly: smooth, so JPEG spends little on it (repeating the border
+  // texels outwards instead costs more bytes than black).
+  constexpr int kBlock = 4;
+  const int gw = (page.cols + kBlock - 1) / kBlock, gh = (page.rows + kBlock - 1) / kBlock;
+  cv::Mat grid(gh, gw, CV_32FC4, cv::Scalar::all(0));
+  for (int y = 0; y < page.rows; ++y) {
+    const uint8_t* st = state.ptr<uint8_t>(y);
+    const cv::Vec3b* row = page.ptr<cv::Vec3b>(y);
+    cv::Vec4f* cell = grid.ptr<cv::Vec4f>(y / kBlock);
+    for (int x = 0; x < page.cols; ++x)
+      if (st[x] != 0) cell[x / kBlock] += cv::Vec4f(row[x][0], row[x][1], row[x][2], 1.0f);
+  }
+  grid /= static_cast<double>(kBlock * kBlock);  // weight: the block's known share
+  const cv::Mat fill = pull_push(grid);
+  for (int y = 0; y < page.rows; ++y) {
+    const uint8_t* st = state.ptr<uint8_t>(y);
+    cv::Vec3b* row = page.ptr<cv::Vec3b>(y);
+    const float gy = std::clamp((y + 0.5f) / kBlock - 0.5f, 0.0f, gh - 1.0f);
+    const int y0 = std::min(static_cast<int>(gy), gh - 1), y1 = std::min(y0 + 1, gh - 1);
+    const float by = gy - y0;
+    const cv::Vec3f* r0 = fill.ptr<cv::Vec3f>(y0);
+    const cv::Vec3f* r1 = fill.ptr<cv::Vec3f>(y1);
+    for (int x = 0; x < page.cols; ++x) {
+      if (st[x] != 0) continue;
+      const float gx = std::clamp((x + 0.5f) / kBlock - 0.5f, 0.0f, gw - 1.0f);
+      const int x0 = std::min(static_cast<int>(gx), gw - 1), x1 = std::min(x0 + 1, gw - 1);
+      const float bx = gx - x0;
+      const cv::Vec3f v = (r0[x0] * (1 - bx) + r0[x1] * bx) * (1 - by) + (r1[x0] * (1 - bx) + r1[x1] * bx) * by;
+      for (int c = 0; c < 3; ++c) row[x][c] = static_cast<uint8_t>(std::clamp(v[c] + 0.5f, 0.0f, 255.0f));
+    }
+  }
 }
 
 AtlasPacker::AtlasPacker(int page_px) : page_px_(page_px) {

@@ -85,14 +85,13 @@ void bake_row(const cv::Mat& img, const float* xs, const float* ys, int n, BakeM
               cv::Vec3b* out);
 
 // Fills every texel of `page` (CV_8UC3) outside the `patches` rectangles
-// (clipped to the page): the patches are first grown by a few texels (each
-// new texel the mean of its known neighbours), then pull-push fills the
-// rest: the colours averaged over ever coarser blocks of 2^k texels and
-// drawn back, bilinearly, into the empty space. Texels inside a patch are left as they are. An atlas page
-// is mostly gutters, dead patches (faces re-textured elsewhere) and empty
-// rows; filled, they cost JPEG few bytes (no sharp patch borders against
-// black), and every mip level blends a patch's border with colours like its
-// own. With no patch the page is left unchanged.
+// (clipped to the page) by pull-push: the patches' mean colours over blocks
+// of 4 texels, then over ever coarser blocks, drawn back bilinearly into the
+// empty space. Texels inside a patch are left as they are. An atlas page is
+// mostly gutters, dead patches (faces re-textured elsewhere) and empty rows;
+// filled, they cost JPEG few bytes, and the mip levels of a patch border
+// blend it with colours like its own, not black. With no patch the page is
+// left unchanged.
 void fill_gutters(cv::Mat& page, const std::vector<cv::Rect>& patches);
 
 // Shelf packer of rectangles into square pages. Deterministic; a rectangle
