@@ -48,10 +48,15 @@ done
 [ -x /usr/bin/time ] || { echo "needs /usr/bin/time (Debian package 'time')" >&2; exit 2; }
 mkdir -p "$work"
 if [ -z "$data" ]; then
-  data="$work/dive"
+  # One folder per dive, so a --work kept from another path or length is not reused for this one.
+  synth_args=(--path "$path")
+  name="$path"
+  if [ "$path" = survey ]; then
+    synth_args+=(--passes "$passes")
+    name="$path$passes"
+  fi
+  data="$work/dive_${name}_$render"
   if [ ! -f "$data/rgb.txt" ]; then
-    synth_args=(--path "$path")
-    [ "$path" = survey ] && synth_args+=(--passes "$passes")
     echo "rendering a $render-frame $path dive (${synth_args[*]}) into $data ..." >&2
     "$seamesh" -q synth --out "$data" --frames "$render" "${synth_args[@]}" >&2
   fi
