@@ -412,32 +412,33 @@ void fill_gutters(cv::Mat& page, const std::vector<cv::Rect>& patches) {
     any = true;
   }
   if (!any) return;
-  // Pull-push on blocks of kBlock texels (their mean colours), drawn back
+  // Pull-push on blocks of `block` texels (their mean colours), drawn back
   // bilinearly: smooth, so JPEG spends little on it (repeating the border
-  // texels outwards instead costs more bytes than black).
-  constexpr int kBlock = 4;
-  const int gw = (page.cols + kBlock - 1) / kBlock, gh = (page.rows + kBlock - 1) / kBlock;
+  // texels outwards instead costs more bytes than black). Blocks of 4
+  // texels, larger on pages over 2048 so that the grid stays 512 x 512.
+  const int block = std::max(4, (std::max(page.cols, page.rows) + 511) / 512);
+  const int gw = (page.cols + block - 1) / block, gh = (page.rows + block - 1) / block;
   cv::Mat grid(gh, gw, CV_32FC4, cv::Scalar::all(0));
   for (int y = 0; y < page.rows; ++y) {
     const uint8_t* st = state.ptr<uint8_t>(y);
     const cv::Vec3b* row = page.ptr<cv::Vec3b>(y);
-    cv::Vec4f* cell = grid.ptr<cv::Vec4f>(y / kBlock);
+    cv::Vec4f* cell = grid.ptr<cv::Vec4f>(y / block);
     for (int x = 0; x < page.cols; ++x)
-      if (st[x] != 0) cell[x / kBlock] += cv::Vec4f(row[x][0], row[x][1], row[x][2], 1.0f);
+      if (st[x] != 0) cell[x / block] += cv::Vec4f(row[x][0], row[x][1], row[x][2], 1.0f);
   }
-  grid /= static_cast<double>(kBlock * kBlock);  // weight: the block's known share
+  grid /= static_cast<double>(block * block);  // weight: the block's known share
   const cv::Mat fill = pull_push(grid);
   for (int y = 0; y < page.rows; ++y) {
     const uint8_t* st = state.ptr<uint8_t>(y);
     cv::Vec3b* row = page.ptr<cv::Vec3b>(y);
-    const float gy = std::clamp((y + 0.5f) / kBlock - 0.5f, 0.0f, gh - 1.0f);
+    const float gy = std::clamp((y + 0.5f) / block - 0.5f, 0.0f, gh - 1.0f);
     const int y0 = std::min(static_cast<int>(gy), gh - 1), y1 = std::min(y0 + 1, gh - 1);
     const float by = gy - y0;
     const cv::Vec3f* r0 = fill.ptr<cv::Vec3f>(y0);
     const cv::Vec3f* r1 = fill.ptr<cv::Vec3f>(y1);
     for (int x = 0; x < page.cols; ++x) {
       if (st[x] != 0) continue;
-      const float gx = std::clamp((x + 0.5f) / kBlock - 0.5f, 0.0f, gw - 1.0f);
+      const float gx = std::clamp((x + 0.5f) / block - 0.5f, 0.0f, gw - 1.0f);
       const int x0 = std::min(static_cast<int>(gx), gw - 1), x1 = std::min(x0 + 1, gw - 1);
       const float bx = gx - x0;
       const cv::Vec3f v = (r0[x0] * (1 - bx) + r0[x1] * bx) * (1 - by) + (r1[x0] * (1 - bx) + r1[x1] * bx) * by;

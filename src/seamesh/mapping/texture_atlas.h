@@ -86,12 +86,12 @@ void bake_row(const cv::Mat& img, const float* xs, const float* ys, int n, BakeM
 
 // Fills every texel of `page` (CV_8UC3) outside the `patches` rectangles
 // (clipped to the page) by pull-push: the patches' mean colours over blocks
-// of 4 texels, then over ever coarser blocks, drawn back bilinearly into the
-// empty space. Texels inside a patch are left as they are. An atlas page is
-// mostly gutters, dead patches (faces re-textured elsewhere) and empty rows;
-// filled, they cost JPEG few bytes, and the mip levels of a patch border
-// blend it with colours like its own, not black. With no patch the page is
-// left unchanged.
+// of 4 texels (a 512 x 512 grid on larger pages), then over ever coarser
+// blocks, drawn back bilinearly into the empty space. Texels inside a patch
+// are left as they are. An atlas page is mostly gutters, dead patches (faces
+// re-textured elsewhere) and empty rows; filled, they cost JPEG few bytes,
+// and the mip levels of a patch border blend it with colours like its own,
+// not black. With no patch the page is left unchanged.
 void fill_gutters(cv::Mat& page, const std::vector<cv::Rect>& patches);
 
 // Shelf packer of rectangles into square pages. Deterministic; a rectangle

@@ -82,6 +82,17 @@ TEST(TextureAtlas, FillGuttersKeepsPatchesAndContinuesTheirColours) {
   EXPECT_EQ(cv::norm(empty, empty_before, cv::NORM_INF), 0.0);
   cv::Mat grey(8, 8, CV_8UC1);
   EXPECT_THROW(fill_gutters(grey, {cv::Rect(0, 0, 2, 2)}), Error);
+  // A page wider than 2048 (coarser blocks): still every gutter filled, the
+  // patch (and a patch half outside the page) kept.
+  cv::Mat wide(24, 3000, CV_8UC3, cv::Scalar::all(0));
+  wide(cv::Rect(2900, 4, 50, 10)).setTo(cv::Scalar(10, 120, 230));
+  wide(cv::Rect(0, 0, 7, 24)).setTo(cv::Scalar(200, 100, 50));
+  fill_gutters(wide, {cv::Rect(2900, 4, 50, 10), cv::Rect(-5, 0, 12, 24)});
+  EXPECT_EQ(wide.at<cv::Vec3b>(8, 2920), cv::Vec3b(10, 120, 230));
+  EXPECT_EQ(wide.at<cv::Vec3b>(8, 3), cv::Vec3b(200, 100, 50));
+  cv::Mat dark;
+  cv::inRange(wide, cv::Scalar::all(0), cv::Scalar::all(5), dark);
+  EXPECT_EQ(cv::countNonZero(dark), 0);
 }
 
 TEST(TextureAtlas, PatchUvSamplesTheUndistortedImage) {
