@@ -13,6 +13,7 @@ void keep_frame_buffers_in_heap() {
   // above any VGA-to-HD frame buffer.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_ARENA_MAX, 1);
 #endif
 }
 

@@ -6,7 +6,10 @@
 namespace seamesh {
 
 // Raises glibc's mmap and trim thresholds (no-op elsewhere). Peak memory is
-// unchanged; memory freed stays with the process for the next frame.
+// unchanged; memory freed stays with the process for the next frame. One
+// heap arena for all threads: the pipeline's stages free each other's
+// frames, and every further arena would keep freed frames of its own
+// (small allocations still come from each thread's cache, without the lock).
 void keep_frame_buffers_in_heap();
 
 }  // namespace seamesh
