@@ -7,6 +7,7 @@
 #   scripts/loop_bench.sh [--frames 2000] [--fps 10] [--speed 1.0] [--laps 2] [--water 7] [--path loop]
 #                         [--uniform-frames 900] [--real DIR] [--real-settings FILE] [--skip CASES]
 #                         [--eval-every 10] [--extra "ARGS"] [--work DIR] [--seamesh BIN]
+#                         [--modes "false true"] [--realtime] [--window 50]
 #
 # Cases (each a `seamesh synth` sequence, rendered once into --work, or a real one):
 #   survey   --path (loop: --laps laps) of --frames frames at --fps and --speed m/s in Jerlov --water:
@@ -33,6 +34,19 @@
 # (their ratio must be at most 1.2), from eval map's per-view figures
 # (`--render-frames LIST`, or the older `--frames LIST`, when eval map has
 # it, else every --eval-every-th frame).
+# --modes picks the Tracking.loop_closing values run (default both).
+#
+# --realtime runs `seamesh run --realtime` (the closer in its own thread,
+# beside tracking; the real-time target: during a closure no frame's
+# tracking time exceeds 2x the median). Per run it then also prints, from
+# tracking.csv and summary.json, the median track_ms over the run, the
+# largest track_ms during each closure (from --window frames before the
+# closure's frame to --window frames after its global BA ended, or after the
+# frame tracking.csv's event column marks, which is when the run saw the
+# closure finish), and their ratio (target: at most 2); as a control for a
+# loaded machine, the largest track_ms over as many frames just before that
+# span, against the median; and the closer's own figure, the longest it held
+# the map lock at a stretch, wall and CPU time (from the run's log).
 # Ends with a summary table. Run on an otherwise idle machine.
 set -euo pipefail
 source "$(dirname "$0")/bench_args.sh"
@@ -47,9 +61,15 @@ real="$root/../shared/data/tum_fr1_rpy_150"
 real_settings="$root/settings/tum_fr1.yaml"
 skip=""
 eval_every=10
+modes_arg=""
+realtime=0
+window=50
 work="$(mktemp -d -t seamesh_loop.XXXXXX)"
 while [ $# -gt 0 ]; do
   case "$1" in
+    --realtime) realtime=1; shift; continue ;;
+    --modes) modes_arg="$2" ;;
+    --window) window="$2" ;;
     --frames) frames_n="$2" ;;
     --fps) fps="$2" ;;
     --speed) speed="$2" ;;
@@ -72,7 +92,7 @@ skipped() { case " $skip " in *" $1 "*) return 0 ;; *) return 1 ;; esac; }
 
 # Whether this build knows Tracking.loop_closing (the loop closer's key).
 if "$seamesh" -q settings --defaults 2>/dev/null | grep "Tracking.loop_closing" > /dev/null; then
-  modes="false true"
+  modes="${modes_arg:-false true}"
 else
   modes="none"
   echo "note: this seamesh has no Tracking.loop_closing key (loop closer not merged): one run per case, without loop closing" >&2
@@ -267,6 +287,47 @@ print("depth_revisited_cm=%.3f depth_other_cm=%.3f views_revisited=%d views_othe
 PY
 }
 
+# Real-time mode: tracking time around each closure against the median.
+realtime_check() {  # realtime_check OUT LOG WINDOW
+  python3 - "$1" "$2" "$3" <<'PY'
+import csv, json, math, os, re, statistics, sys
+out, log_path, window = sys.argv[1], sys.argv[2], int(sys.argv[3])
+rows = list(csv.DictReader(open(os.path.join(out, "tracking.csv"))))
+ms = {int(r["frame"]): float(r["track_ms"]) for r in rows if r.get("track_ms") not in (None, "")}
+stamps = sorted(float(r["stamp"]) for r in rows)
+dt = statistics.median(b - a for a, b in zip(stamps, stamps[1:])) if len(stamps) > 1 else 0.1
+med = statistics.median(ms.values()) if ms else float("nan")
+closures = (json.load(open(os.path.join(out, "summary.json"))).get("loop_closing") or {}).get("closures") or []
+marked = [int(r["frame"]) for r in rows if r.get("event") in ("loop", "merge")]
+last = max(ms) if ms else 0
+worst, at, control, per = 0.0, -1, 0.0, []
+for c in closures:
+    # The span of the correction: WINDOW frames before the closure's keyframe
+    # to WINDOW frames after its global BA ended (time_ms + global_ba_ms later),
+    # or after the frame tracking.csv marks (whichever is later).
+    start = c["frame"] - window
+    end = c["frame"] + int(math.ceil((c.get("time_ms", 0) + c.get("global_ba_ms", 0)) / 1000.0 / dt)) + window
+    end = max([end] + [m + window for m in marked if m >= c["frame"]])
+    span = {f: v for f, v in ms.items() if start <= f <= end}
+    f = max(span, key=span.get) if span else -1
+    # A control: the same number of frames just before the span.
+    before = [v for g, v in ms.items() if start - (end - start) <= g < start]
+    per.append("%d-%d:%.1f@%d" % (start, min(end, last), span.get(f, float("nan")), f))
+    if span and span[f] > worst:
+        worst, at = span[f], f
+    control = max([control] + before)
+log = open(log_path).read()
+holds = re.findall(r"held the map lock at most ([0-9.]+) ms at a stretch \(([^;]*); at most ([0-9.]+) ms of CPU", log)
+ratio = worst / med if closures and med > 0 else float("nan")
+print("track_ms_median=%.2f closures_rt=%d max_near_ms=%.1f max_near_frame=%d ratio_rt=%.2f control_max_ms=%.1f control_ratio=%.2f"
+      " spans=%s longest_lock_ms=%s longest_lock_cpu_ms=%s"
+      % (med, len(closures), worst, at, ratio, control, control / med if med > 0 else float("nan"), ",".join(per) or "-",
+         ",".join(h[0] for h in holds) or "-", ",".join(h[2] for h in holds) or "-"))
+for h in holds:
+    print("closer: held the map lock at most %s ms (%s), %s ms of CPU time" % h, file=sys.stderr)
+PY
+}
+
 rows=()
 for c in "${cases[@]}"; do
   IFS='|' read -r name data settings <<< "$c"
@@ -275,23 +336,40 @@ for c in "${cases[@]}"; do
     rm -rf "$out"
     args=(--settings "$settings" --out "$out")
     [ "$mode" != none ] && args+=(--set "Tracking.loop_closing=$mode")
+    [ "$realtime" = 1 ] && args+=(--realtime)
     # shellcheck disable=SC2206
     [ -n "$extra_args" ] && args+=($extra_args)
     echo "running $name, loop closing $mode ..." >&2
     start=$(date +%s)
-    "$seamesh" -q run "$data" "${args[@]}" > "$out.log" 2>&1 \
+    quiet=-q
+    [ "$realtime" = 1 ] && quiet=""  # the closer's log line (its longest hold of the map lock)
+    # shellcheck disable=SC2086
+    "$seamesh" $quiet run "$data" "${args[@]}" > "$out.log" 2>&1 \
       || { echo "run failed; see $out.log" >&2; tail -3 "$out.log" >&2; rows+=("$name|$mode|run failed"); continue; }
     wall=$(( $(date +%s) - start ))
     line=$(closure_check "$data" "$settings" "$out")
     revisited=$(sed -n 's/.*revisited_frames=\([0-9,]*\).*/\1/p' <<< "$line")
     mesh=""
-    [ "$name" = survey ] && mesh=$(mesh_check "$data" "$settings" "$out" "$revisited")
+    [ "$name" = survey ] && [ "$realtime" = 0 ] && mesh=$(mesh_check "$data" "$settings" "$out" "$revisited")
+    [ "$realtime" = 1 ] && mesh=$(realtime_check "$out" "$out.log" "$window")
     echo "$name loop_closing=$mode wall=${wall}s ${line%% revisited_frames=*} $mesh"
     rows+=("$name|$mode|${wall}|${line%% revisited_frames=*}|$mesh")
   done
 done
 
 echo
+if [ "$realtime" = 1 ]; then
+  echo "| case | loop closing | wall (s) | ATE RMSE (m) | loops | merges | median track_ms | max during a closure (frame) | ratio (target <= 2) | control: max just before / median | closer's longest map-lock hold, wall / CPU (ms) |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|"
+  for r in "${rows[@]}"; do
+    IFS='|' read -r name mode wall line mesh <<< "$r"
+    if [ "$wall" = "run failed" ]; then echo "| $name | $mode | run failed | | | | | | | | |"; continue; fi
+    get() { sed -n "s/.*\b$1=\([^ ]*\).*/\1/p" <<< "$line $mesh"; }
+    echo "| $name | $mode | $wall | $(get ate) | $(get loops) | $(get merges) | $(get track_ms_median) |" \
+         "$(get max_near_ms) ($(get max_near_frame)) | $(get ratio_rt) | $(get control_ratio) | $(get longest_lock_ms) / $(get longest_lock_cpu_ms) |"
+  done
+  exit 0
+fi
 echo "| case | loop closing | wall (s) | ATE RMSE (m) | loops | merges | false closures | recall (revisits) | depth err revisited / other (cm) | ratio |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
 for r in "${rows[@]}"; do

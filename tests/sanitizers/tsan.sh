@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # ThreadSanitizer on the real-time stages: the tracker with local mapping in
 # its own thread (and a concurrent reader, as the mesh stage is), and the
-# pipeline's player / enhancement / tracking / meshing threads, and the
-# keyframe database shared by the tracker and loop closing. Builds only
-# the test programs that run them, with -fsanitize=thread, in BUILD_DIR.
+# pipeline's player / enhancement / tracking / meshing threads, the keyframe
+# database shared by the tracker and loop closing, and, given a seamesh
+# binary to render its sequence with (SEAMESH: the Release build's), a loop
+# closed in real time beside tracking (realtime_loop.sh). Builds only the
+# test programs that run them, with -fsanitize=thread, in BUILD_DIR.
 #
-#   tests/sanitizers/tsan.sh SOURCE_DIR BUILD_DIR DATA_DIR
+#   tests/sanitizers/tsan.sh SOURCE_DIR BUILD_DIR DATA_DIR [SEAMESH]
 set -euo pipefail
-src="$1"; build="$2"; data="$3"
+src="$1"; build="$2"; data="$3"; seamesh="${4:-}"
 [ -d "$data/tum_fr1_rpy_150" ] || { echo "SKIP: no $data/tum_fr1_rpy_150 (the tests run on it)"; exit 77; }
 flags="-fsanitize=thread -g -O1"
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
@@ -21,4 +23,9 @@ export TSAN_OPTIONS="halt_on_error=1 abort_on_error=0 exitcode=66 second_deadloc
 "$build/src/seamesh/tracking/tracking_test" --gtest_filter='Tracker.Realtime*'
 "$build/src/seamesh/tracking/place_recognition_test" --gtest_filter='KeyFrameDatabase.Concurrent*'
 "$build/src/seamesh/pipeline/pipeline_test" --gtest_filter='*Realtime*:BoundedQueue.*'
+if [ -n "$seamesh" ]; then
+  bash "$src/tests/sanitizers/realtime_loop.sh" "$seamesh" "$build/src/seamesh/tracking/tracking_test" "$build"
+else
+  echo "tsan: no seamesh binary given: the real-time loop closure is not run"
+fi
 echo "tsan: no data race reported"

@@ -5,6 +5,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <optional>
 #include <set>
+#include <spdlog/spdlog.h>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -34,6 +35,123 @@ constexpr int kMinMatches = 20;
 double rotation_deg(const Pose& T) {
   return Eigen::AngleAxisd(T.linear()).angle() * 180.0 / M_PI;
 }
+
+// Map points snapshot per slice of the essential graph's points.
+constexpr int kSnapshotSlicePoints = 1000;
+
+// The map points that follow the essential graph's nodes (through their
+// reference keyframe, or its live parent): snapshot on the lock in slices
+// (add), their new position, normal and distance range computed off the lock
+// (solve), written back in one slice (apply). A point whose observers are
+// not all nodes, or that the tracker changed since the snapshot, is moved
+// and recomputed on the lock instead. Either way the values are those of
+// moving the point and calling update_normal_and_depth() after every pose
+// is set.
+class PointFollowers {
+ public:
+  long first_new_point_id = 0;  // points from this id on were made after the snapshot started
+
+  // Room for `points` points with `observations` observations in all (so
+  // that no slice copies a grown vector).
+  void reserve(size_t points, size_t observations) {
+    entries_.reserve(points);
+    obs_.reserve(observations);
+  }
+  // Snapshots up to max_points points with ids in [from_id, end_id); returns the id to go on from.
+  long add(const Map& map, const std::vector<int>& node_of, long from_id, long end_id, int max_points) {
+    auto node_at = [&](const KeyFrame* k) { return k && k->id < static_cast<int>(node_of.size()) ? node_of[k->id] : -1; };
+    auto it = map.points().lower_bound(from_id);
+    for (int n = 0; it != map.points().end() && it->first < end_id && n < max_points; ++it, ++n) {
+      const MapPointPtr& mp = it->second;
+      if (mp->bad || !mp->ref_kf) continue;
+      const KeyFrame* r = mp->ref_kf;
+      while (r && r->bad && r->parent) r = r->parent;
+      if (!r || r->bad) continue;
+      const int node = node_at(r);
+      if (node < 0) continue;
+      Entry e;
+      e.mp = mp;
+      e.ref = mp->ref_kf;
+      e.pyramid = &mp->ref_kf->cam->pyramid;
+      e.node = node;
+      e.p = mp->p_world;
+      e.n_obs = mp->observations.size();
+      e.obs_begin = static_cast<int>(obs_.size());
+      for (const auto& [k, idx] : mp->observations) {
+        if (k->bad) continue;
+        const int kn = node_at(k);
+        if (kn < 0) {
+          e.exact = false;
+          break;
+        }
+        obs_.push_back(kn);
+        if (k == mp->ref_kf) {
+          e.ref_node = kn;
+          e.ref_level = k->features.octave[idx];
+        }
+      }
+      e.exact = e.exact && e.ref_node >= 0;
+      e.obs_end = static_cast<int>(obs_.size());
+      entries_.push_back(std::move(e));
+    }
+    return it == map.points().end() || it->first >= end_id ? end_id : it->first;
+  }
+
+  // Off the lock: motion[i] (x -> M x) and centre[i] (camera centre after the move) per node.
+  void solve(const std::vector<Pose>& motion, const std::vector<Eigen::Vector3d>& centre) {
+    std::vector<Eigen::Vector3d> c;
+    for (Entry& e : entries_) {
+      if (!e.exact) continue;
+      e.p = motion[e.node] * e.p;
+      c.clear();
+      for (int i = e.obs_begin; i < e.obs_end; ++i) c.push_back(centre[obs_[i]]);
+      e.exact = MapPoint::normal_and_depth(e.p, c.data(), c.size(), centre[e.ref_node], e.ref_level, *e.pyramid, e.normal,
+                                           e.min_distance, e.max_distance);
+    }
+  }
+
+  // On the lock, after every keyframe's pose is set: moved_by holds each moved keyframe's motion.
+  void apply(const Map& map, const std::vector<char>& node_live,
+             const std::unordered_map<const KeyFrame*, Pose>& moved_by) {
+    for (Entry& e : entries_) {
+      MapPoint& mp = *e.mp;
+      if (mp.bad || !node_live[e.node]) continue;
+      if (e.exact && mp.ref_kf == e.ref && mp.observations.size() == e.n_obs) {
+        mp.p_world = e.p;
+        mp.normal = e.normal;
+        mp.min_distance = e.min_distance;
+        mp.max_distance = e.max_distance;
+      } else {
+        follow(mp, moved_by);
+      }
+    }
+    for (auto it = map.points().lower_bound(first_new_point_id); it != map.points().end(); ++it)
+      if (!it->second->bad) follow(*it->second, moved_by);
+  }
+
+ private:
+  static void follow(MapPoint& mp, const std::unordered_map<const KeyFrame*, Pose>& moved_by) {
+    const KeyFrame* r = mp.ref_kf;
+    while (r && r->bad && r->parent) r = r->parent;
+    auto it = r ? moved_by.find(r) : moved_by.end();
+    if (it == moved_by.end()) return;
+    mp.p_world = it->second * mp.p_world;
+    mp.update_normal_and_depth();
+  }
+  struct Entry {
+    MapPointPtr mp;
+    const KeyFrame* ref = nullptr;  // mp->ref_kf at the snapshot
+    const ScalePyramid* pyramid = nullptr;
+    int node = -1, ref_node = -1, ref_level = 0;
+    size_t n_obs = 0;
+    int obs_begin = 0, obs_end = 0;  // its observers' nodes in obs_
+    bool exact = true;               // every observer a node: computed off the lock
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero();
+    double min_distance = 0, max_distance = 0;
+  };
+  std::vector<Entry> entries_;
+  std::vector<int> obs_;
+};
 }  // namespace
 
 LoopCloser::LoopCloser(Map& map, LocalMapper& local_mapper, const Vocabulary& vocabulary, const FrameCamera& cam,
@@ -47,9 +165,7 @@ LoopCloser::~LoopCloser() { stop(); }
 std::vector<KeyFrame*> LoopCloser::detect(KeyFrame* kf) {
   // Caller holds map_.mutex.
   std::vector<KeyFrame*> out;
-  int in_segment = 0;
-  for (KeyFrame* k : map_.keyframes()) in_segment += k->map_id == kf->map_id;
-  if (in_segment < opt_.min_keyframes_between || (last_closure_kf_ >= 0 && kf->id - last_closure_kf_ < opt_.min_keyframes_between)) {
+  if (map_.num_keyframes_in_map(kf->map_id) < opt_.min_keyframes_between || (last_closure_kf_ >= 0 && kf->id - last_closure_kf_ < opt_.min_keyframes_between)) {
     consistent_groups_.clear();
     return out;
   }
@@ -148,45 +264,30 @@ std::vector<KeyFrame*> LoopCloser::detect(KeyFrame* kf) {
 bool LoopCloser::plausible(KeyFrame* kf, KeyFrame* match, const Pose& T_new) const {
   if (!(opt_.max_drift > 0)) return true;
   std::lock_guard<std::mutex> lock(map_.mutex);
-  // The path flown between the two keyframes, through every keyframe made in
-  // between (culled ones too: they keep their place on the path). A merge
-  // adds the old segment's path from the match to its end, the new one's
-  // from its origin, and the gap between the two at the speed flown before it.
-  auto path = [&](int map_id, int from_id, int to_id, const KeyFrame** first, const KeyFrame** last) {
-    double m = 0;
-    const KeyFrame* prev = nullptr;
-    for (KeyFrame* k : map_.all_keyframes()) {
-      if (k->id < from_id || k->id > to_id || k->map_id != map_id) continue;
-      if (prev) m += (k->resolved_T_cam_world().inverse().translation() - prev->resolved_T_cam_world().inverse().translation()).norm();
-      if (!prev && first) *first = k;
-      prev = k;
-    }
-    if (last) *last = prev;
-    return m;
-  };
   const double correction_m = (T_new.inverse().translation() - kf->camera_center()).norm();
-  if (match->map_id == kf->map_id)
-    return correction_m <= opt_.max_drift * path(kf->map_id, match->id, kf->id, nullptr, nullptr) + opt_.max_drift_floor_m;
-  const KeyFrame *old_last = nullptr, *new_first = nullptr;
-  double path_m = path(match->map_id, match->id, kf->id, nullptr, &old_last);
-  path_m += path(kf->map_id, 0, kf->id, &new_first, nullptr);
-  if (!old_last || !new_first) return false;
+  return correction_m <= max_correction_m(map_, *kf, *match, opt_.max_drift, opt_.max_drift_floor_m);
+}
+
+double max_correction_m(const Map& map, const KeyFrame& kf, const KeyFrame& match, double max_drift, double floor_m) {
+  // The path flown between the two keyframes, through every keyframe made in
+  // between (culled ones too: they keep their place on the path), from the
+  // cumulative path of each (KeyFrame::path_m). A merge adds the old
+  // segment's path from the match to its end, the new one's from its origin,
+  // and the gap between the two at the speed flown before it.
+  if (match.map_id == kf.map_id) return max_drift * std::max(0.0, kf.path_m - match.path_m) + floor_m;
+  const std::vector<int>& old_ids = map.keyframes_of_map(match.map_id);
+  const std::vector<int>& new_ids = map.keyframes_of_map(kf.map_id);
+  if (old_ids.empty() || new_ids.empty()) return 0;
+  const KeyFrame* old_last = map.keyframe(old_ids.back());
+  const KeyFrame* new_first = map.keyframe(new_ids.front());
+  const double path_m = std::max(0.0, old_last->path_m - match.path_m) + (kf.path_m - new_first->path_m);
   // Speed over the old segment's last keyframes (up to 10).
-  const KeyFrame* from = nullptr;
-  int n = 0;
-  const std::vector<KeyFrame*> all = map_.all_keyframes();
-  for (auto it = all.rbegin(); it != all.rend(); ++it) {
-    const KeyFrame* k = *it;
-    if (k->map_id != match->map_id || k->id > old_last->id) continue;
-    from = k;
-    if (++n >= 10) break;
-  }
+  const KeyFrame* from = map.keyframe(old_ids[old_ids.size() - std::min<size_t>(old_ids.size(), 10)]);
   double speed = 0;
-  if (from && old_last->stamp_s > from->stamp_s)
-    speed = path(match->map_id, from->id, old_last->id, nullptr, nullptr) / (old_last->stamp_s - from->stamp_s);
+  if (old_last->stamp_s > from->stamp_s) speed = (old_last->path_m - from->path_m) / (old_last->stamp_s - from->stamp_s);
   // The motion over the gap is unknown: allowed in full at that speed.
   const double gap_m = speed * std::max(0.0, new_first->stamp_s - old_last->stamp_s);
-  return correction_m <= opt_.max_drift * path_m + gap_m + opt_.max_drift_floor_m;
+  return max_drift * path_m + gap_m + floor_m;
 }
 
 void LoopCloser::process(KeyFrame* kf) {
@@ -254,172 +355,199 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
   std::vector<char> fixed;
   std::vector<PoseGraphEdge> edges;
   int target_map = 0;
-  {
-    std::lock_guard<std::mutex> lock(map_.mutex);
-    const bool merge = match->map_id != kf->map_id;
-    target_map = match->map_id;
-    ev.kind = merge ? "merge" : "loop";
-    ev.keyframe_id = kf->id;
-    ev.frame_id = kf->frame_id;
-    ev.stamp_s = kf->stamp_s;
-    ev.matched_keyframe_id = match->id;
-    ev.matched_frame_id = match->frame_id;
-    ev.inliers = inliers;
-    ev.map_from = kf->map_id;
-    ev.map_into = match->map_id;
-    const Pose T_old = kf->T_cam_world();
-    // The world-frame correction: x_new = C x_old.
-    const Pose C = T_new.inverse() * T_old;
-    ev.correction_m = (T_new.inverse().translation() - T_old.inverse().translation()).norm();
-    ev.correction_deg = rotation_deg(C);
-    // The keyframes that move rigidly with kf: its covisible neighbourhood,
-    // or for a merge the whole active segment.
-    std::vector<KeyFrame*> group;
-    if (merge) {
-      for (KeyFrame* k : map_.all_keyframes())
-        if (k->map_id == kf->map_id) group.push_back(k);
-    } else {
-      group.push_back(kf);
-      for (const auto& [c, w] : kf->connections)
-        if (!c->bad && c->map_id == kf->map_id) group.push_back(c);
-    }
-    std::unordered_map<const KeyFrame*, Pose> old_pose;
-    std::set<MapPoint*> moved;
-    for (KeyFrame* g : group) {
-      if (g->bad) continue;  // culled: follows its parent
-      old_pose[g] = g->T_cam_world();
-      g->set_pose(g->T_cam_world() * C.inverse());
-    }
-    if (merge) {
-      for (const auto& [id, mp] : map_.points())
-        if (!mp->bad && mp->ref_kf && mp->ref_kf->map_id == kf->map_id) {
-          mp->p_world = C * mp->p_world;
-          moved.insert(mp.get());
-        }
-      for (KeyFrame* g : group) {
-        g->map_id = match->map_id;
-        g->map_origin = false;
-      }
-      if (map_.current_map_id() == ev.map_from) map_.continue_map(match->map_id);
-    } else {
-      for (KeyFrame* g : group)
-        for (const auto& mp : g->points)
-          if (mp && !mp->bad && moved.insert(mp.get()).second) mp->p_world = C * mp->p_world;
-    }
-    for (MapPoint* mp : moved) mp->update_normal_and_depth();
-    ev.keyframes_moved = static_cast<int>(old_pose.size());
-    // Connections before the fusion: what is new afterwards is the loop.
-    std::map<KeyFrame*, std::set<KeyFrame*>, KeyFrameLess> before;
-    std::vector<KeyFrame*> local{kf};
+  // The map mutex is held in slices (SlicedMapLock): the tracker gets in
+  // between them. Each slice leaves the map consistent: the rigid move of
+  // the group is one slice, each keyframe's fusion another.
+  SlicedMapLock hold(map_);
+  const bool merge = match->map_id != kf->map_id;
+  target_map = match->map_id;
+  ev.kind = merge ? "merge" : "loop";
+  ev.keyframe_id = kf->id;
+  ev.frame_id = kf->frame_id;
+  ev.stamp_s = kf->stamp_s;
+  ev.matched_keyframe_id = match->id;
+  ev.matched_frame_id = match->frame_id;
+  ev.inliers = inliers;
+  ev.map_from = kf->map_id;
+  ev.map_into = match->map_id;
+  const Pose T_old = kf->T_cam_world();
+  // The world-frame correction: x_new = C x_old.
+  const Pose C = T_new.inverse() * T_old;
+  ev.correction_m = (T_new.inverse().translation() - T_old.inverse().translation()).norm();
+  ev.correction_deg = rotation_deg(C);
+  // The keyframes that move rigidly with kf: its covisible neighbourhood,
+  // or for a merge the whole active segment.
+  std::vector<KeyFrame*> group;
+  if (merge) {
+    for (int id : map_.keyframes_of_map(kf->map_id)) group.push_back(map_.keyframe(id));
+  } else {
+    group.push_back(kf);
     for (const auto& [c, w] : kf->connections)
-      if (!c->bad) local.push_back(c);
-    for (KeyFrame* g : local)
-      for (const auto& [c, w] : g->connections) before[g].insert(c);
-    // The verified matches: kf's keypoints take the loop side's points.
-    for (size_t i = 0; i < matched.size() && i < kf->points.size(); ++i) {
-      MapPointPtr m = matched[i];
-      while (m && m->bad && m->replaced) m = m->replaced;
-      if (!m || m->bad || !m->in_map) continue;
-      const MapPointPtr cur = kf->points[i];
-      if (cur == m) continue;
-      if (cur && !cur->bad) {
-        map_.replace_point(cur, m);
-        ++ev.points_fused;
-      } else if (!m->observations.count(kf)) {
-        Map::add_observation(m, kf, static_cast<int>(i));
-        m->update_descriptor();
+      if (!c->bad && c->map_id == kf->map_id) group.push_back(c);
+  }
+  std::unordered_map<const KeyFrame*, Pose> old_pose;
+  std::set<MapPoint*> moved;
+  for (KeyFrame* g : group) {
+    if (g->bad) continue;  // culled: follows its parent
+    old_pose[g] = g->T_cam_world();
+    g->set_pose(g->T_cam_world() * C.inverse());
+  }
+  if (merge) {
+    for (const auto& [id, mp] : map_.points())
+      if (!mp->bad && mp->ref_kf && mp->ref_kf->map_id == kf->map_id) {
+        mp->p_world = C * mp->p_world;
+        moved.insert(mp.get());
       }
-    }
-    // Fuse the loop side's points into the corrected neighbourhood.
-    std::vector<MapPointPtr> loop_points;
-    {
-      std::set<MapPoint*> uniq;
-      std::vector<KeyFrame*> around = match->best_covisibles(kLoopCovisibles);
-      around.push_back(match);
-      for (KeyFrame* a : around)
-        for (const auto& mp : a->points)
-          if (mp && !mp->bad && uniq.insert(mp.get()).second) loop_points.push_back(mp);
-    }
-    for (KeyFrame* g : local) ev.points_fused += fuse_points(map_, g, loop_points, kFuseTh);
-    for (KeyFrame* g : local) Map::update_connections(g);
-    Map::update_connections(match);
-    kf->loop_edges.insert(match);
-    match->loop_edges.insert(kf);
-    // The essential graph of the target segment.
-    for (KeyFrame* k : map_.keyframes())
-      if (k->map_id == target_map) nodes.push_back(k);
-    std::unordered_map<const KeyFrame*, int> index;
-    for (size_t i = 0; i < nodes.size(); ++i) index[nodes[i]] = static_cast<int>(i);
-    snap.resize(nodes.size());
-    fixed.assign(nodes.size(), 0);
-    for (size_t i = 0; i < nodes.size(); ++i) snap[i] = nodes[i]->T_cam_world();
-    fixed[0] = 1;  // the segment's gauge
-    fixed[index[match]] = 1;
-    // Odometry-side edges are measured with the poses before the correction
-    // (they hold the drift-free local shape); loop edges with the corrected ones.
-    auto measured = [&](const KeyFrame* k) { auto it = old_pose.find(k); return it != old_pose.end() ? it->second : k->T_cam_world(); };
-    auto is_loop_pair = [&](KeyFrame* a, KeyFrame* b) {
-      auto ia = before.find(a), ib = before.find(b);
-      const bool a_new = ia != before.end() && !ia->second.count(b);
-      const bool b_new = ib != before.end() && !ib->second.count(a);
-      return a_new || b_new;
-    };
-    std::set<std::pair<int, int>> have;
-    auto add = [&](KeyFrame* a, KeyFrame* b, bool loop) {
-      const int i = index.at(a), j = index.at(b);
-      if (!have.insert({std::min(i, j), std::max(i, j)}).second) return;
-      const Pose Ti = loop ? a->T_cam_world() : measured(a), Tj = loop ? b->T_cam_world() : measured(b);
-      edges.push_back({i, j, Ti * Tj.inverse(), 1.0});
-    };
-    for (size_t i = 1; i < nodes.size(); ++i) {
-      KeyFrame* k = nodes[i];
-      // Spanning tree: the strongest older non-loop connection, else the previous keyframe.
-      KeyFrame* parent = nullptr;
-      int best_w = -1;
-      for (const auto& [c, w] : k->connections)
-        if (!c->bad && c->id < k->id && index.count(c) && !is_loop_pair(k, c) && w > best_w) {
-          best_w = w;
-          parent = c;
-        }
-      add(k, parent ? parent : nodes[i - 1], false);
-      for (const auto& [c, w] : k->connections) {
-        if (c->bad || !index.count(c)) continue;
-        const bool loop = is_loop_pair(k, c);
-        if (loop || w >= opt_.strong_covisibility) add(k, c, loop);
-      }
-      for (KeyFrame* c : k->loop_edges)
-        if (!c->bad && index.count(c)) add(k, c, c == match && k == kf);
+    map_.merge_map(ev.map_from, match->map_id);
+  } else {
+    for (KeyFrame* g : group)
+      for (const auto& mp : g->points)
+        if (mp && !mp->bad && moved.insert(mp.get()).second) mp->p_world = C * mp->p_world;
+  }
+  for (MapPoint* mp : moved) mp->update_normal_and_depth();
+  ev.keyframes_moved = static_cast<int>(old_pose.size());
+  // Connections before the fusion: what is new afterwards is the loop.
+  std::map<KeyFrame*, std::set<KeyFrame*>, KeyFrameLess> before;
+  std::vector<KeyFrame*> local{kf};
+  for (const auto& [c, w] : kf->connections)
+    if (!c->bad) local.push_back(c);
+  for (KeyFrame* g : local)
+    for (const auto& [c, w] : g->connections) before[g].insert(c);
+  hold.next_slice("the rigid move of the covisible window");
+  // The verified matches: kf's keypoints take the loop side's points.
+  for (size_t i = 0; i < matched.size() && i < kf->points.size(); ++i) {
+    MapPointPtr m = matched[i];
+    while (m && m->bad && m->replaced) m = m->replaced;
+    if (!m || m->bad || !m->in_map) continue;
+    const MapPointPtr cur = kf->points[i];
+    if (cur == m) continue;
+    if (cur && !cur->bad) {
+      map_.replace_point(cur, m);
+      ++ev.points_fused;
+    } else if (!m->observations.count(kf)) {
+      Map::add_observation(m, kf, static_cast<int>(i));
+      m->update_descriptor();
     }
   }
+  // Fuse the loop side's points into the corrected neighbourhood, one keyframe a slice.
+  std::vector<MapPointPtr> loop_points;
+  {
+    std::set<MapPoint*> uniq;
+    std::vector<KeyFrame*> around = match->best_covisibles(kLoopCovisibles);
+    around.push_back(match);
+    for (KeyFrame* a : around)
+      for (const auto& mp : a->points)
+        if (mp && !mp->bad && uniq.insert(mp.get()).second) loop_points.push_back(mp);
+  }
+  const char* slice = "the verified matches";
+  for (KeyFrame* g : local) {
+    hold.next_slice(slice);
+    slice = "the fusion of one keyframe";
+    if (!g->bad) ev.points_fused += fuse_points(map_, g, loop_points, kFuseTh);
+  }
+  hold.next_slice("the fusion of one keyframe");
+  for (KeyFrame* g : local) Map::update_connections(g);
+  Map::update_connections(match);
+  kf->loop_edges.insert(match);
+  match->loop_edges.insert(kf);
+  // The essential graph of the target segment.
+  for (KeyFrame* k : map_.keyframes())
+    if (k->map_id == target_map) nodes.push_back(k);
+  // Node index by keyframe id (-1: not a node); keyframes made after this are the tracker's, made meanwhile.
+  const int last_graph_kf = map_.max_keyframe_id();
+  std::vector<int> node_of(last_graph_kf + 1, -1);
+  for (size_t i = 0; i < nodes.size(); ++i) node_of[nodes[i]->id] = static_cast<int>(i);
+  std::unordered_map<const KeyFrame*, int> index;
+  for (size_t i = 0; i < nodes.size(); ++i) index[nodes[i]] = static_cast<int>(i);
+  snap.resize(nodes.size());
+  fixed.assign(nodes.size(), 0);
+  for (size_t i = 0; i < nodes.size(); ++i) snap[i] = nodes[i]->T_cam_world();
+  fixed[0] = 1;  // the segment's gauge
+  fixed[index[match]] = 1;
+  // Odometry-side edges are measured with the poses before the correction
+  // (they hold the drift-free local shape); loop edges with the corrected ones.
+  auto measured = [&](const KeyFrame* k) { auto it = old_pose.find(k); return it != old_pose.end() ? it->second : k->T_cam_world(); };
+  auto is_loop_pair = [&](KeyFrame* a, KeyFrame* b) {
+    auto ia = before.find(a), ib = before.find(b);
+    const bool a_new = ia != before.end() && !ia->second.count(b);
+    const bool b_new = ib != before.end() && !ib->second.count(a);
+    return a_new || b_new;
+  };
+  std::set<std::pair<int, int>> have;
+  auto add = [&](KeyFrame* a, KeyFrame* b, bool loop) {
+    const int i = index.at(a), j = index.at(b);
+    if (!have.insert({std::min(i, j), std::max(i, j)}).second) return;
+    const Pose Ti = loop ? a->T_cam_world() : measured(a), Tj = loop ? b->T_cam_world() : measured(b);
+    edges.push_back({i, j, Ti * Tj.inverse(), 1.0});
+  };
+  for (size_t i = 1; i < nodes.size(); ++i) {
+    KeyFrame* k = nodes[i];
+    // Spanning tree: the strongest older non-loop connection, else the previous keyframe.
+    KeyFrame* parent = nullptr;
+    int best_w = -1;
+    for (const auto& [c, w] : k->connections)
+      if (!c->bad && c->id < k->id && index.count(c) && !is_loop_pair(k, c) && w > best_w) {
+        best_w = w;
+        parent = c;
+      }
+    add(k, parent ? parent : nodes[i - 1], false);
+    for (const auto& [c, w] : k->connections) {
+      if (c->bad || !index.count(c)) continue;
+      const bool loop = is_loop_pair(k, c);
+      if (loop || w >= opt_.strong_covisibility) add(k, c, loop);
+    }
+    for (KeyFrame* c : k->loop_edges)
+      if (!c->bad && index.count(c)) add(k, c, c == match && k == kf);
+  }
+  // The points that follow the nodes, snapshot in slices (local mapping is
+  // paused and the tracker moves no point; what it adds meanwhile is checked
+  // when the solution is applied).
+  PointFollowers followers;
+  followers.first_new_point_id = map_.points().empty() ? 0 : map_.points().rbegin()->first + 1;
+  {
+    size_t slots = 0;  // every keypoint slot of the nodes: a bound on the observations
+    for (const KeyFrame* k : nodes) slots += k->points.size();
+    followers.reserve(map_.num_points(), slots);
+  }
+  for (long next = 0; next < followers.first_new_point_id;) {
+    hold.next_slice(next == 0 ? "the loop edges and the essential graph" : "the snapshot of the points");
+    next = followers.add(map_, node_of, next, followers.first_new_point_id, kSnapshotSlicePoints);
+  }
+  hold.unlock("the snapshot of the points");
   std::vector<Pose> solved = snap;
   optimize_pose_graph(solved, fixed, edges, opt_.pose_graph_iterations);
-  {
-    std::lock_guard<std::mutex> lock(map_.mutex);
-    std::unordered_map<const KeyFrame*, Pose> motion;  // x -> M x, world frame
-    for (size_t i = 0; i < nodes.size(); ++i) {
-      if (nodes[i]->bad) continue;
-      motion[nodes[i]] = solved[i].inverse() * snap[i];
-      nodes[i]->set_pose(solved[i]);
-    }
-    // Keyframes the tracker made meanwhile (real-time mode) follow the newest node.
-    const Pose M_new = motion.count(kf) ? motion[kf] : Pose::Identity();
-    for (KeyFrame* k : map_.keyframes())
-      if (k->map_id == target_map && !motion.count(k)) {
-        k->set_pose(k->T_cam_world() * M_new.inverse());
-        motion[k] = M_new;
-      }
-    for (const auto& [id, mp] : map_.points()) {
-      if (mp->bad || !mp->ref_kf) continue;
-      const KeyFrame* r = mp->ref_kf;
-      while (r && r->bad && r->parent) r = r->parent;
-      auto it = r ? motion.find(r) : motion.end();
-      if (it == motion.end()) continue;
-      mp->p_world = it->second * mp->p_world;
-      mp->update_normal_and_depth();
-    }
-    last_closure_kf_ = kf->id;
-    consistent_groups_.clear();
+  // Each node's world-frame motion x -> M x, and what its points become (off the lock).
+  std::vector<Pose> motion(nodes.size());
+  std::vector<Eigen::Vector3d> centre(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    motion[i] = solved[i].inverse() * snap[i];
+    centre[i] = solved[i].inverse().translation();
   }
+  followers.solve(motion, centre);
+  hold.lock();
+  std::unordered_map<const KeyFrame*, Pose> moved_by;  // every keyframe moved, with its motion
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    if (nodes[i]->bad) continue;
+    moved_by[nodes[i]] = motion[i];
+    nodes[i]->set_pose(solved[i]);
+  }
+  // Keyframes the tracker made meanwhile (real-time mode) follow the newest node.
+  const Pose M_new = moved_by.count(kf) ? moved_by[kf] : Pose::Identity();
+  for (int id = last_graph_kf + 1; id <= map_.max_keyframe_id(); ++id) {
+    KeyFrame* k = map_.keyframe(id);
+    if (k->bad || k->map_id != target_map) continue;
+    k->set_pose(k->T_cam_world() * M_new.inverse());
+    moved_by[k] = M_new;
+  }
+  std::vector<char> node_live(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) node_live[i] = !nodes[i]->bad;
+  followers.apply(map_, node_live, moved_by);
+  last_closure_kf_ = kf->id;
+  consistent_groups_.clear();
+  hold.unlock("the correction's write-back");
+  ev.longest_lock_ms = hold.longest_slice_ms();
+  const char* longest = hold.longest_slice();
+  double longest_cpu_ms = hold.longest_slice_cpu_ms();
   local_mapper_.resume();
   ev.time_ms = t0_ms + sw.elapsed_ms();
   if (opt_.global_ba) {
@@ -430,9 +558,18 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
     go.pause_writers = [this] { local_mapper_.pause(); };
     go.resume_writers = [this] { local_mapper_.resume(); };
     Stopwatch gw;
-    global_bundle_adjustment(map_, go);
+    const GlobalBaStats gs = global_bundle_adjustment(map_, go);
     ev.global_ba_ms = gw.elapsed_ms();
+    longest_cpu_ms = std::max(longest_cpu_ms, gs.longest_lock_cpu_ms);
+    if (gs.longest_lock_ms > ev.longest_lock_ms) {
+      ev.longest_lock_ms = gs.longest_lock_ms;
+      longest = gs.longest_lock_slice;
+    }
   }
+  spdlog::info("loop closing: {} at frame {} against frame {} ({:.2f} m, {:.1f} deg, {:.0f} ms, global BA {:.0f} ms); it "
+               "held the map lock at most {:.1f} ms at a stretch ({}; at most {:.1f} ms of CPU time in one stretch)",
+               ev.kind, ev.frame_id, ev.matched_frame_id, ev.correction_m, ev.correction_deg, ev.time_ms, ev.global_ba_ms,
+               ev.longest_lock_ms, longest, longest_cpu_ms);
   std::lock_guard<std::mutex> lock(events_mutex_);
   events_.push_back(ev);
 }

@@ -25,9 +25,15 @@
 //     whole active segment moves rigidly into the older one first.
 //  5. Global BA (optional) over the corrected segment.
 // Threads: in real-time mode this runs in its own thread fed by local
-// mapping; the map mutex is held for the correction's bookkeeping only, and
-// the pose-graph and bundle-adjustment solves run on snapshots, so the
-// tracker goes on meanwhile. Local mapping is paused during a correction.
+// mapping; the pose-graph and bundle-adjustment solves run on snapshots
+// without the map mutex, and what needs it (the rigid move, the fusion, the
+// graph, the snapshots, the write-backs) holds it in slices that let a
+// waiting tracker in between them (SlicedMapLock), each slice leaving the
+// map consistent; what follows from a solution (points' positions, normals
+// and distance ranges) is computed off the lock and written back in one
+// short slice. So the tracker goes on meanwhile, waiting at most one slice.
+// Local mapping is paused during a correction and the global BA's set-up
+// and write-back.
 // Sequential mode: process() runs inline, deterministic.
 #include <atomic>
 #include <condition_variable>
@@ -77,6 +83,10 @@ struct LoopEvent {
   double correction_m = 0, correction_deg = 0;  // how far the keyframe moved
   double time_ms = 0;                           // detection to the end of the pose-graph correction
   double global_ba_ms = 0;
+  // The longest the correction and its global BA held the map mutex at a
+  // stretch (it works in slices that let the tracker in): the most a frame
+  // can have waited for them.
+  double longest_lock_ms = 0;
   int map_from = 0, map_into = 0;               // merge: the segment that moved, the one it joined
   int keyframes_moved = 0, points_fused = 0;
 };
@@ -86,6 +96,14 @@ struct LoopClosingStats {
   int implausible = 0;  // verified, but refused by LoopClosingOptions::max_drift
   double query_ms = 0, verify_ms = 0;  // summed
 };
+
+// The largest correction (m) a verified match of `kf` against `match` may
+// make (LoopClosingOptions::max_drift, max_drift_floor_m): max_drift times the
+// path flown between them, plus floor_m; for keyframes of two segments (a
+// merge) plus the gap between the segments at the speed flown before it.
+// O(1): reads KeyFrame::path_m and the segments' ends; 0 when either segment
+// has no keyframe. Caller holds map.mutex.
+double max_correction_m(const Map& map, const KeyFrame& kf, const KeyFrame& match, double max_drift, double floor_m);
 
 class LoopCloser {
  public:

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <thread>
+#include <string>
 
 #include "seamesh/core/error.h"
 
@@ -62,6 +65,22 @@ void MapPoint::update_normal_and_depth() {
   min_distance = max_distance / pyr.scale[pyr.levels() - 1];
 }
 
+bool MapPoint::normal_and_depth(const Eigen::Vector3d& p_world, const Eigen::Vector3d* centres, size_t n_centres,
+                                const Eigen::Vector3d& ref_centre, int ref_level, const ScalePyramid& pyr,
+                                Eigen::Vector3d& normal, double& min_distance, double& max_distance) {
+  if (n_centres == 0) return false;
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < n_centres; ++i) {
+    const Eigen::Vector3d v = p_world - centres[i];
+    if (v.norm() > 1e-9) n += v.normalized();
+  }
+  normal = n.normalized();
+  const double dist = (p_world - ref_centre).norm();
+  max_distance = dist * pyr.scale[ref_level];
+  min_distance = max_distance / pyr.scale[pyr.levels() - 1];
+  return true;
+}
+
 KeyFrame::KeyFrame(int id, const Frame& f)
     : id(id), frame_id(f.id), stamp_s(f.stamp_s), features(f.features), grid(f.grid), points(f.size()),
       cam(f.cam), gray_small(f.gray_small), T_cam_world_(f.T_cam_world) {
@@ -115,7 +134,60 @@ KeyFrame* Map::add_keyframe(const Frame& f) {
   kf->map_id = current_map_id_;
   kf->map_origin = origin_of_map_ != current_map_id_;
   origin_of_map_ = current_map_id_;
+  Segment& seg = segment(kf->map_id);
+  if (!seg.keyframe_ids.empty()) {
+    const KeyFrame* prev = keyframes_[seg.keyframe_ids.back()].get();
+    kf->path_m = prev->path_m + (kf->camera_center() - prev->resolved_T_cam_world().inverse().translation()).norm();
+  }
+  seg.keyframe_ids.push_back(kf->id);
+  ++seg.live;
   return kf;
+}
+
+Map::Segment& Map::segment(int map_id) {
+  if (map_id < 0) throw Error("map segment id " + std::to_string(map_id) + " is negative");
+  if (map_id >= static_cast<int>(segments_.size())) segments_.resize(map_id + 1);
+  return segments_[map_id];
+}
+
+int Map::num_keyframes_in_map(int map_id) const {
+  return map_id >= 0 && map_id < static_cast<int>(segments_.size()) ? segments_[map_id].live : 0;
+}
+
+const std::vector<int>& Map::keyframes_of_map(int map_id) const {
+  static const std::vector<int> none;
+  return map_id >= 0 && map_id < static_cast<int>(segments_.size()) ? segments_[map_id].keyframe_ids : none;
+}
+
+void Map::merge_map(int from, int into) {
+  if (from == into) return;
+  segment(std::max(from, into));  // sized first: the two references below stay valid
+  Segment& src = segment(from);
+  Segment& dst = segment(into);
+  if (!src.keyframe_ids.empty()) {
+    // The path runs on from into's newest keyframe across the gap to from's first.
+    double offset = 0;
+    if (!dst.keyframe_ids.empty()) {
+      const KeyFrame* last = keyframes_[dst.keyframe_ids.back()].get();
+      const KeyFrame* first = keyframes_[src.keyframe_ids.front()].get();
+      offset = last->path_m - first->path_m +
+               (first->resolved_T_cam_world().inverse().translation() - last->resolved_T_cam_world().inverse().translation()).norm();
+    }
+    for (int id : src.keyframe_ids) {
+      KeyFrame* k = keyframes_[id].get();
+      k->map_id = into;
+      k->map_origin = false;
+      k->path_m += offset;
+    }
+    std::vector<int> ids;
+    ids.reserve(dst.keyframe_ids.size() + src.keyframe_ids.size());
+    std::merge(dst.keyframe_ids.begin(), dst.keyframe_ids.end(), src.keyframe_ids.begin(), src.keyframe_ids.end(),
+               std::back_inserter(ids));
+    dst.keyframe_ids = std::move(ids);
+    dst.live += src.live;
+  }
+  src = Segment{};
+  if (current_map_id_ == from) continue_map(into);
 }
 
 MapPointPtr Map::add_point(const Eigen::Vector3d& p_world, KeyFrame* ref) {
@@ -211,10 +283,27 @@ void Map::cull_keyframe(KeyFrame* kf) {
   kf->parent = parent;
   kf->bad = true;
   --live_;
+  --segment(kf->map_id).live;
   // Free the heavy per-feature data; the pose is all a culled keyframe keeps.
   kf->features = Features{};
   kf->points.clear();
   kf->grid = FeatureGrid{};
+}
+
+std::unique_lock<std::mutex> Map::lock_for_tracking() const {
+  ++tracker_waiting_;
+  std::unique_lock<std::mutex> lock(mutex);
+  --tracker_waiting_;
+  return lock;
+}
+
+bool Map::yield(std::unique_lock<std::mutex>& lock) const {
+  if (tracker_waiting_.load() == 0) return false;
+  lock.unlock();
+  // The tracker holds the mutex from the moment it stops waiting.
+  while (tracker_waiting_.load() > 0) std::this_thread::yield();
+  lock.lock();
+  return true;
 }
 
 std::vector<KeyFrame*> Map::keyframes() const {

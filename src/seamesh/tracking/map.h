@@ -10,6 +10,8 @@
 // Thread safety: every access goes through Map::mutex (coarse lock held by
 // the tracker during track() and by local mapping per step).
 #include <Eigen/Core>
+#include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <cstring>
 #include <map>
@@ -20,6 +22,7 @@
 #include <vector>
 
 #include "seamesh/core/pose.h"
+#include "seamesh/core/timer.h"
 #include "seamesh/tracking/frame.h"
 #include "seamesh/tracking/vocabulary.h"
 
@@ -59,6 +62,14 @@ class MapPoint {
   // Recomputes descriptor (medoid by Hamming distance), normal and distance range.
   void update_descriptor();
   void update_normal_and_depth();
+  // What update_normal_and_depth sets, computed from a snapshot instead of
+  // the point (so that it can run without the map lock): p_world, the camera
+  // centres of the live observers in observation order, and the reference
+  // keyframe's centre and keypoint level. The same arithmetic, so the same
+  // bits. False (outputs untouched) with no observer.
+  static bool normal_and_depth(const Eigen::Vector3d& p_world, const Eigen::Vector3d* centres, size_t n_centres,
+                               const Eigen::Vector3d& ref_centre, int ref_level, const ScalePyramid& pyr,
+                               Eigen::Vector3d& normal, double& min_distance, double& max_distance);
 };
 using MapPointPtr = std::shared_ptr<MapPoint>;
 
@@ -80,6 +91,10 @@ class KeyFrame {
   // origin: never culled, always fixed in BA (the segment's gauge).
   int map_id = 0;
   bool map_origin = false;
+  // Path flown from its segment's first keyframe (m): the previous keyframe's
+  // plus the distance between their camera centres when it was added
+  // (Map::add_keyframe; a merge continues it, Map::merge_map).
+  double path_m = 0;
 
   Pose T_cam_world() const { return T_cam_world_; }
   void set_pose(const Pose& T_cam_world) { T_cam_world_ = T_cam_world; }
@@ -115,6 +130,16 @@ inline bool KeyFrameLess::operator()(const KeyFrame* a, const KeyFrame* b) const
 class Map {
  public:
   mutable std::mutex mutex;
+  // The tracker's lock on `mutex`. Background jobs that hold it for long
+  // (the loop closer's correction, its global BA) work in slices and call
+  // yield() between them, which lets a waiting tracker in first.
+  std::unique_lock<std::mutex> lock_for_tracking() const;
+  // Between two slices of a job holding `lock` (on mutex): when the tracker
+  // waits for the mutex, releases it until the tracker has it and takes it
+  // again (the map may have changed meanwhile). Returns whether it did.
+  bool yield(std::unique_lock<std::mutex>& lock) const;
+  // Whether the tracker waits for mutex now (in lock_for_tracking).
+  bool tracker_waiting() const { return tracker_waiting_.load() > 0; }
 
   KeyFrame* add_keyframe(const Frame& f);
   MapPointPtr add_point(const Eigen::Vector3d& p_world, KeyFrame* ref);
@@ -132,6 +157,17 @@ class Map {
 
   std::vector<KeyFrame*> keyframes() const;  // live ones, by id
   std::vector<KeyFrame*> all_keyframes() const;  // culled ones too
+  // Live keyframes of map segment `map_id` (0 for an unknown one). O(1).
+  int num_keyframes_in_map(int map_id) const;
+  // Ids of every keyframe of segment `map_id` (culled ones too), oldest first;
+  // empty for an unknown one.
+  const std::vector<int>& keyframes_of_map(int map_id) const;
+  // A map merge: every keyframe of segment `from` joins segment `into` (none
+  // is an origin any more), their path_m continued from into's newest
+  // keyframe through the distance between the two segments' ends as the
+  // poses stand now; the keyframes added next join `into` when `from` was
+  // the active segment. Poses are not changed.
+  void merge_map(int from, int into);
   size_t num_points() const { return points_.size(); }
   size_t num_keyframes() const { return live_; }
   KeyFrame* keyframe(int id) const;
@@ -145,7 +181,15 @@ class Map {
   void continue_map(int id) { current_map_id_ = origin_of_map_ = id; }
 
  private:
+  // Per map segment (index = map id): its keyframes, oldest first, and how many are live.
+  struct Segment {
+    std::vector<int> keyframe_ids;
+    int live = 0;
+  };
+  Segment& segment(int map_id);
   std::vector<KeyFramePtr> keyframes_;  // index = id
+  std::vector<Segment> segments_;
+  mutable std::atomic<int> tracker_waiting_{0};
   std::map<long, MapPointPtr> points_;
   int next_kf_id_ = 0;
   long next_point_id_ = 0;
@@ -153,6 +197,53 @@ class Map {
   int current_map_id_ = 0;
   int max_map_id_ = 0;
   int origin_of_map_ = -1;  // the map id whose origin has been added
+};
+
+// Map::mutex held by a background job in slices, with Map::yield between
+// them, and the longest slice recorded (the most a tracker that arrived
+// during the job can have waited for the mutex, less its own slices).
+class SlicedMapLock {
+ public:
+  explicit SlicedMapLock(const Map& map) : map_(map), lock_(map.mutex) {}
+  // Ends the slice `what` (a static string naming it): a waiting tracker
+  // goes first. The map may change.
+  void next_slice(const char* what) {
+    end_slice(what);
+    map_.yield(lock_);
+    slice_.reset();
+    slice_cpu_.reset();
+  }
+  void unlock(const char* what) {
+    end_slice(what);
+    lock_.unlock();
+  }
+  void lock() {
+    lock_.lock();
+    slice_.reset();
+    slice_cpu_.reset();
+  }
+  double longest_slice_ms() const { return longest_ms_; }
+  const char* longest_slice() const { return longest_what_; }
+  // The most CPU time of this thread in one slice: the wall time less the
+  // waits for a core on a loaded machine.
+  double longest_slice_cpu_ms() const { return longest_cpu_ms_; }
+
+ private:
+  void end_slice(const char* what) {
+    const double ms = slice_.elapsed_ms();
+    if (ms > longest_ms_) {
+      longest_ms_ = ms;
+      longest_what_ = what;
+    }
+    longest_cpu_ms_ = std::max(longest_cpu_ms_, slice_cpu_.elapsed_ms());
+    slice_cpu_.reset();
+  }
+  const Map& map_;
+  std::unique_lock<std::mutex> lock_;
+  Stopwatch slice_;
+  CpuStopwatch slice_cpu_;
+  double longest_ms_ = 0, longest_cpu_ms_ = 0;
+  const char* longest_what_ = "";
 };
 
 // Hamming distance of two 32-byte descriptors. Inline: the matchers call it

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <limits>
 #include <opencv2/core.hpp>
 
@@ -127,6 +129,127 @@ TEST(Map, CulledKeyframeFollowsItsParent) {
   // Keyframe 0 anchors the world and is never culled.
   map.cull_keyframe(k0);
   EXPECT_FALSE(k0->bad);
+}
+
+// A pose whose camera centre is c (no rotation).
+Pose at(double x, double y, double z) {
+  Pose T = Pose::Identity();
+  T.translation() = -Eigen::Vector3d(x, y, z);
+  return T;
+}
+
+// The per-segment counts and cumulative paths that the loop closer reads in
+// O(1), against brute force over every keyframe.
+TEST(Map, PerSegmentKeyframeCountsAndPaths) {
+  auto cam = test_camera();
+  Map map;
+  auto live_in = [&](int map_id) {
+    int n = 0;
+    for (KeyFrame* k : map.keyframes()) n += k->map_id == map_id;
+    return n;
+  };
+  KeyFrame* a0 = map.add_keyframe(make_test_frame(0, 10, at(0, 0, 0), cam));
+  KeyFrame* a1 = map.add_keyframe(make_test_frame(1, 10, at(1, 0, 0), cam));
+  KeyFrame* a2 = map.add_keyframe(make_test_frame(2, 10, at(1, 2, 0), cam));
+  EXPECT_DOUBLE_EQ(a0->path_m, 0.0);
+  EXPECT_DOUBLE_EQ(a1->path_m, 1.0);
+  EXPECT_DOUBLE_EQ(a2->path_m, 3.0);
+  EXPECT_EQ(map.num_keyframes_in_map(0), 3);
+  map.cull_keyframe(a1);  // culled: still on the path, no longer live
+  EXPECT_EQ(map.num_keyframes_in_map(0), live_in(0));
+  EXPECT_EQ(map.num_keyframes_in_map(0), 2);
+  KeyFrame* a3 = map.add_keyframe(make_test_frame(3, 10, at(1, 2, 3), cam));
+  EXPECT_DOUBLE_EQ(a3->path_m, 6.0);
+  // A new segment starts its own path.
+  const int seg = map.start_new_map();
+  KeyFrame* b0 = map.add_keyframe(make_test_frame(4, 10, at(10, 0, 0), cam));
+  KeyFrame* b1 = map.add_keyframe(make_test_frame(5, 10, at(10, 0.5, 0), cam));
+  EXPECT_EQ(b0->map_id, seg);
+  EXPECT_TRUE(b0->map_origin);
+  EXPECT_DOUBLE_EQ(b0->path_m, 0.0);
+  EXPECT_DOUBLE_EQ(b1->path_m, 0.5);
+  EXPECT_EQ(map.num_keyframes_in_map(seg), 2);
+  EXPECT_EQ(map.num_keyframes_in_map(0), 3);
+  EXPECT_EQ(map.num_keyframes_in_map(7), 0);
+  EXPECT_EQ(map.keyframes_of_map(0), (std::vector<int>{0, 1, 2, 3}));
+  // The merge: segment 1 joins 0, its path continued across the gap from a3
+  // (centre (1, 2, 3)) to b0 (centre (10, 0, 0)).
+  map.merge_map(seg, 0);
+  const double gap = std::sqrt(81.0 + 4.0 + 9.0);
+  EXPECT_EQ(b0->map_id, 0);
+  EXPECT_FALSE(b0->map_origin);
+  EXPECT_DOUBLE_EQ(b0->path_m, 6.0 + gap);
+  EXPECT_DOUBLE_EQ(b1->path_m, 6.5 + gap);
+  EXPECT_EQ(map.num_keyframes_in_map(0), live_in(0));
+  EXPECT_EQ(map.num_keyframes_in_map(0), 5);
+  EXPECT_EQ(map.num_keyframes_in_map(seg), 0);
+  EXPECT_EQ(map.keyframes_of_map(0), (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_TRUE(map.keyframes_of_map(seg).empty());
+  // The keyframes added next join the merged segment and go on along its path.
+  EXPECT_EQ(map.current_map_id(), 0);
+  KeyFrame* c = map.add_keyframe(make_test_frame(6, 10, at(10, 1.5, 0), cam));
+  EXPECT_EQ(c->map_id, 0);
+  EXPECT_FALSE(c->map_origin);
+  EXPECT_DOUBLE_EQ(c->path_m, 7.5 + gap);
+  EXPECT_EQ(map.num_keyframes_in_map(0), 6);
+}
+
+// normal_and_depth on a snapshot gives the bits update_normal_and_depth sets.
+TEST(MapPoint, NormalAndDepthFromASnapshotIsUpdateNormalAndDepth) {
+  auto cam = test_camera();
+  Map map;
+  std::vector<KeyFrame*> kfs;
+  for (int k = 0; k < 4; ++k) {
+    Pose T = at(0.3 * k, 0.1 * k * k, -0.05 * k);
+    T.linear() = Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+    kfs.push_back(map.add_keyframe(make_test_frame(k, 30, T, cam)));
+  }
+  for (int i = 0; i < 30; ++i) {
+    MapPointPtr mp = map.add_point(kfs[1]->unproject_world(i), kfs[1]);
+    for (int k = 0; k < 4; ++k) {
+      kfs[k]->features.octave[i] = (i + k) % 3;
+      Map::add_observation(mp, kfs[k], i);
+    }
+    mp->update_normal_and_depth();
+    std::vector<Eigen::Vector3d> centres;
+    for (KeyFrame* k : kfs) centres.push_back(k->camera_center());
+    Eigen::Vector3d normal;
+    double min_d = -1, max_d = -1;
+    ASSERT_TRUE(MapPoint::normal_and_depth(mp->p_world, centres.data(), centres.size(), kfs[1]->camera_center(),
+                                           kfs[1]->features.octave[i], cam->pyramid, normal, min_d, max_d));
+    EXPECT_EQ(normal, mp->normal);
+    EXPECT_EQ(min_d, mp->min_distance);
+    EXPECT_EQ(max_d, mp->max_distance);
+  }
+  Eigen::Vector3d n;
+  double a = 0, b = 0;
+  EXPECT_FALSE(MapPoint::normal_and_depth(Eigen::Vector3d::Zero(), nullptr, 0, Eigen::Vector3d::Zero(), 0, cam->pyramid, n, a, b));
+}
+
+// A job holding the map in slices lets a waiting tracker in at its next
+// slice boundary (and not before: the tracker's critical section runs
+// between the two slices).
+TEST(Map, YieldLetsTheWaitingTrackerIn) {
+  Map map;
+  std::atomic<int> stage{0};
+  SlicedMapLock hold(map);
+  std::thread tracker([&] {
+    stage = 1;
+    auto lock = map.lock_for_tracking();
+    stage = 2;
+  });
+  while (stage.load() < 1) std::this_thread::yield();
+  // The tracker is waiting (or about to): yield until it has been let in.
+  while (!map.tracker_waiting()) std::this_thread::yield();
+  hold.next_slice("the test's slice");
+  EXPECT_EQ(stage.load(), 2);
+  hold.unlock("the test's second slice");
+  tracker.join();
+  EXPECT_GE(hold.longest_slice_ms(), 0.0);
+  // Nobody waiting: a slice boundary keeps the lock.
+  std::unique_lock<std::mutex> lock(map.mutex);
+  EXPECT_FALSE(map.yield(lock));
+  EXPECT_TRUE(lock.owns_lock());
 }
 
 TEST(Matcher, ProjectionSearchFindsTheSamePointsInAShiftedFrame) {

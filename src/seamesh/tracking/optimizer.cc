@@ -763,38 +763,111 @@ LocalBaStats local_bundle_adjustment(KeyFrame* kf, Map& map, const LocalBaOption
   return st;
 }
 
+namespace {
+// Map points read per slice of the global BA's set-up.
+constexpr int kSetupSlicePoints = 1000;
+
+// What the global BA writes back into one solved point, computed off the lock.
+struct SolvedPoint {
+  KeyFrame* ref = nullptr;  // ref_kf at the set-up
+  size_t n_obs = 0;         // its observations then
+  int obs_begin = 0, obs_end = 0;  // its rows of the problem's observations
+  int ref_obs = -1;         // the row of ref's observation (-1: ref not observed in the problem)
+  bool exact = false;       // normal and range below are valid
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  double min_distance = 0, max_distance = 0;
+};
+}  // namespace
+
 GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   GlobalBaStats st;
-  std::unique_lock<std::mutex> lock(map.mutex);
+  // The set-up and the write-back hold map.mutex in slices (SlicedMapLock),
+  // so that a tracker running beside the BA gets in between them. Other
+  // writers (local mapping) are held meanwhile.
+  if (o.unlocked && o.pause_writers) o.pause_writers();
+  bool writers_paused = o.unlocked && o.pause_writers;
+  auto resume = [&] {
+    if (writers_paused && o.resume_writers) o.resume_writers();
+    writers_paused = false;
+  };
+  SlicedMapLock hold(map);
   std::vector<KeyFrame*> kfs;
   for (KeyFrame* kf : map.keyframes())
     if (o.map_id < 0 || kf->map_id == o.map_id) kfs.push_back(kf);
-  if (kfs.size() < 2) return st;
-  std::unordered_map<KeyFrame*, int> kf_index;
-  for (size_t k = 0; k < kfs.size(); ++k) kf_index[kfs[k]] = static_cast<int>(k);
+  if (kfs.size() < 2) {
+    hold.unlock("the global BA's set-up");
+    resume();
+    return st;
+  }
+  const int last_kf_id = map.max_keyframe_id();
+  std::vector<int> kf_index(last_kf_id + 1, -1);  // by keyframe id
+  for (size_t k = 0; k < kfs.size(); ++k) kf_index[kfs[k]->id] = static_cast<int>(k);
+  auto index_of = [&](const KeyFrame* kf) { return kf->id <= last_kf_id ? kf_index[kf->id] : -1; };
   std::vector<MapPointPtr> pts;
+  std::vector<SolvedPoint> solved_pt;
+  std::vector<MapPointPtr> followers;  // seen by fewer than two keyframes of the problem: follow their reference
   std::vector<BaObs> obs;
-  for (const auto& [id, mp] : map.points()) {
-    if (mp->bad) continue;
-    int live = 0;
-    for (const auto& ob : mp->observations) live += !ob.first->bad && kf_index.count(ob.first);
-    // A point seen once only follows its single view: no pose information.
-    if (live < 2) continue;
-    const int p = static_cast<int>(pts.size());
-    pts.push_back(mp);
-    for (const auto& [kf, idx] : mp->observations) {
-      if (kf->bad || !kf_index.count(kf)) continue;
-      const int dim = kf->features.depth_m[idx] > 0 ? 3 : 2;
-      obs.push_back({kf_index.at(kf), p, idx, dim,
-                     Eigen::Vector3d(kf->features.px[idx].x(), kf->features.px[idx].y(), kf->features.u_right[idx]),
-                     std::sqrt(kf->cam->pyramid.inv_sigma2[kf->features.octave[idx]])});
+  const long first_new_point_id = map.points().empty() ? 0 : map.points().rbegin()->first + 1;
+  // Reserved up front (a bound: every keypoint slot of the problem's
+  // keyframes): a vector of every observation growing inside a slice would
+  // copy itself there.
+  {
+    size_t slots = 0;
+    for (const KeyFrame* kf : kfs) slots += kf->points.size();
+    obs.reserve(slots);
+    pts.reserve(map.num_points());
+    solved_pt.reserve(map.num_points());
+  }
+  for (long next = 0; next < first_new_point_id;) {
+    auto it = map.points().lower_bound(next);
+    for (int n = 0; it != map.points().end() && it->first < first_new_point_id && n < kSetupSlicePoints; ++it, ++n) {
+      const MapPointPtr& mp = it->second;
+      if (mp->bad) continue;
+      int live = 0;
+      for (const auto& ob : mp->observations) live += !ob.first->bad && index_of(ob.first) >= 0;
+      // A point seen once only follows its single view: no pose information.
+      if (live < 2) {
+        if (o.unlocked) followers.push_back(mp);
+        continue;
+      }
+      const int p = static_cast<int>(pts.size());
+      pts.push_back(mp);
+      SolvedPoint sp;
+      sp.ref = mp->ref_kf;
+      sp.n_obs = mp->observations.size();
+      sp.obs_begin = static_cast<int>(obs.size());
+      for (const auto& [kf, idx] : mp->observations) {
+        if (kf->bad) continue;
+        const int k = index_of(kf);
+        if (k < 0) {
+          sp.ref_obs = -2;  // an observer outside the problem: recomputed on the lock
+          continue;
+        }
+        if (kf == mp->ref_kf && sp.ref_obs == -1) sp.ref_obs = static_cast<int>(obs.size());
+        const int dim = kf->features.depth_m[idx] > 0 ? 3 : 2;
+        obs.push_back({k, p, idx, dim,
+                       Eigen::Vector3d(kf->features.px[idx].x(), kf->features.px[idx].y(), kf->features.u_right[idx]),
+                       std::sqrt(kf->cam->pyramid.inv_sigma2[kf->features.octave[idx]])});
+      }
+      sp.obs_end = static_cast<int>(obs.size());
+      solved_pt.push_back(sp);
     }
+    next = it == map.points().end() || it->first >= first_new_point_id ? first_new_point_id : it->first;
+    hold.next_slice("the global BA's set-up");
   }
   st.keyframes = static_cast<int>(kfs.size());
   st.points = static_cast<int>(pts.size());
   st.observations = static_cast<int>(obs.size());
-  if (obs.empty()) return st;
+  if (obs.empty()) {
+    hold.unlock("the global BA's set-up");
+    resume();
+    st.longest_lock_ms = hold.longest_slice_ms();
+    st.longest_lock_slice = hold.longest_slice();
+  st.longest_lock_cpu_ms = hold.longest_slice_cpu_ms();
+    return st;
+  }
   const ProjectionModel model = model_of(*kfs.front()->cam);
+  const ScalePyramid& pyramid = kfs.front()->cam->pyramid;
   std::vector<std::array<double, 7>> kf_x(kfs.size());
   std::vector<char> kf_fixed(kfs.size(), 0);
   std::vector<Pose> before(kfs.size());
@@ -810,11 +883,15 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
       if (seen.insert(kfs[k]->map_id).second) kf_fixed[k] = 1;
   }
   std::vector<std::array<double, 3>> pt_x(pts.size());
-  std::vector<Eigen::Vector3d> pt_before(pts.size());
-  for (size_t p = 0; p < pts.size(); ++p) {
-    pt_before[p] = pts[p]->p_world;
+  for (size_t p = 0; p < pts.size(); ++p)
     for (int c = 0; c < 3; ++c) pt_x[p][c] = pts[p]->p_world[c];
-  }
+  // The octave of each point's reference observation (the problem keeps the keypoint index only).
+  std::vector<int> ref_level(pts.size(), 0);
+  for (size_t p = 0; p < pts.size(); ++p)
+    if (solved_pt[p].ref_obs >= 0) {
+      const BaObs& ob = obs[solved_pt[p].ref_obs];
+      ref_level[p] = kfs[ob.kf_i]->features.octave[ob.idx];
+    }
   const int newest_id = kfs.back()->id;
   auto chi2_sum = [&](const std::vector<char>* skip) {
     double sum = 0;
@@ -828,7 +905,11 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
     }
     return sum;
   };
-  if (o.unlocked) lock.unlock();
+  // Unlocked: the solve runs on the snapshot, beside the tracker and local mapping.
+  if (o.unlocked) {
+    hold.unlock("the global BA's set-up");
+    resume();
+  }
   Stopwatch sw;
   std::vector<char> outlier;
   solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, o.refine_tolerance, nullptr,
@@ -837,62 +918,96 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   st.outliers = static_cast<int>(std::count(outlier.begin(), outlier.end(), 1));
   // Mean chi2 of the final inliers, before and after (same set, for a fair comparison).
   const double after = chi2_sum(&outlier);
+  // The solution and what follows from it, off the lock: poses, camera
+  // centres, and each point's normal and distance range (as
+  // update_normal_and_depth computes them).
+  std::vector<Pose> pose(kfs.size());
+  std::vector<Eigen::Vector3d> centre(kfs.size());
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    pose[k] = kf_fixed[k] ? before[k] : params_to_pose(kf_x[k].data());
+    centre[k] = pose[k].inverse().translation();
+  }
+  {
+    std::vector<Eigen::Vector3d> c;
+    for (size_t p = 0; p < pts.size(); ++p) {
+      SolvedPoint& sp = solved_pt[p];
+      if (sp.ref_obs < 0) continue;
+      c.clear();
+      for (int i = sp.obs_begin; i < sp.obs_end; ++i) c.push_back(centre[obs[i].kf_i]);
+      const Eigen::Vector3d x(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
+      sp.exact = MapPoint::normal_and_depth(x, c.data(), c.size(), centre[obs[sp.ref_obs].kf_i], ref_level[p], pyramid,
+                                            sp.normal, sp.min_distance, sp.max_distance);
+    }
+  }
   if (o.unlocked) {
     if (o.pause_writers) o.pause_writers();
-    lock.lock();
+    writers_paused = o.pause_writers != nullptr;
+    hold.lock();
   }
-  // World-frame motion of each solved keyframe: x -> T_wc_after * T_cw_before * x.
+  // The write-back, one slice: poses and points together (the tracker never
+  // sees one without the other). World-frame motion of each solved keyframe:
+  // x -> T_wc_after * T_cw_before * x.
   std::unordered_map<const KeyFrame*, Pose> motion;
   for (size_t k = 0; k < kfs.size(); ++k) {
     if (kf_fixed[k] || kfs[k]->bad) continue;
-    const Pose T = params_to_pose(kf_x[k].data());
-    motion[kfs[k]] = T.inverse() * before[k];
-    kfs[k]->set_pose(T);
+    motion[kfs[k]] = pose[k].inverse() * before[k];
+    kfs[k]->set_pose(pose[k]);
   }
-  std::unordered_map<const MapPoint*, char> solved;
   for (size_t p = 0; p < pts.size(); ++p) {
-    if (pts[p]->bad) continue;
-    solved[pts[p].get()] = 1;
-    pts[p]->p_world = Eigen::Vector3d(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
-    pts[p]->update_normal_and_depth();
+    MapPoint& mp = *pts[p];
+    if (mp.bad) continue;
+    mp.p_world = Eigen::Vector3d(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
+    const SolvedPoint& sp = solved_pt[p];
+    if (sp.exact && mp.ref_kf == sp.ref && mp.observations.size() == sp.n_obs) {
+      mp.normal = sp.normal;
+      mp.min_distance = sp.min_distance;
+      mp.max_distance = sp.max_distance;
+    } else {
+      mp.update_normal_and_depth();  // changed meanwhile, or seen from outside the problem
+    }
   }
   if (o.unlocked) {
+    hold.next_slice("the global BA's write-back");
     // What was made while the solve ran follows the solved keyframe it is
     // most covisible with (or the newest solved one).
     const Pose* newest = motion.count(map.keyframe(newest_id)) ? &motion[map.keyframe(newest_id)] : nullptr;
     auto motion_of = [&](const KeyFrame* kf) -> const Pose* {
       auto it = motion.find(kf);
       if (it != motion.end()) return &it->second;
-      if (kf_index.count(const_cast<KeyFrame*>(kf))) return nullptr;  // fixed
+      if (index_of(kf) >= 0) return nullptr;  // fixed
       for (KeyFrame* c : kf->best_covisibles(-1)) {
         auto jt = motion.find(c);
         if (jt != motion.end()) return &jt->second;
       }
       return newest;
     };
-    for (KeyFrame* kf : map.keyframes()) {
-      if (kf_index.count(kf) || (o.map_id >= 0 && kf->map_id != o.map_id)) continue;
+    for (int id = last_kf_id + 1; id <= map.max_keyframe_id(); ++id) {
+      KeyFrame* kf = map.keyframe(id);
+      if (kf->bad || (o.map_id >= 0 && kf->map_id != o.map_id)) continue;
       if (const Pose* M = motion_of(kf)) {
         const Pose m = *M;
         kf->set_pose(kf->T_cam_world() * m.inverse());
         motion[kf] = m;
       }
     }
-    for (const auto& [id, mp] : map.points()) {
-      if (mp->bad || solved.count(mp.get()) || !mp->ref_kf) continue;
-      if (o.map_id >= 0 && mp->ref_kf->map_id != o.map_id) continue;
-      auto it = motion.find(mp->ref_kf);
-      if (it == motion.end()) continue;
-      mp->p_world = it->second * mp->p_world;
-      mp->update_normal_and_depth();
-    }
+    auto follow = [&](MapPoint& mp) {
+      if (mp.bad || !mp.ref_kf) return;
+      if (o.map_id >= 0 && mp.ref_kf->map_id != o.map_id) return;
+      auto it = motion.find(mp.ref_kf);
+      if (it == motion.end()) return;
+      mp.p_world = it->second * mp.p_world;
+      mp.update_normal_and_depth();
+    };
+    for (const MapPointPtr& mp : followers) follow(*mp);
+    for (auto it = map.points().lower_bound(first_new_point_id); it != map.points().end(); ++it) follow(*it->second);
   }
   const size_t n_in = obs.size() - st.outliers;
   st.mean_chi2_after = n_in ? after / n_in : 0;
-  if (o.unlocked) {
-    lock.unlock();
-    if (o.resume_writers) o.resume_writers();
-  }
+  hold.unlock(o.unlocked ? "the global BA's follow-up" : "the global BA's write-back");
+  resume();
+  st.longest_lock_ms = hold.longest_slice_ms();
+  st.longest_lock_slice = hold.longest_slice();
+  st.longest_lock_cpu_ms = hold.longest_slice_cpu_ms();
   return st;
 }
 

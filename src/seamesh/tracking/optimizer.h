@@ -142,20 +142,28 @@ struct GlobalBaOptions {
   // tracking): keyframes and points made meanwhile then follow the keyframe
   // they are attached to (covisibility, or the newest solved keyframe).
   bool unlocked = false;
-  // With `unlocked`: called before and after the solution is written back
-  // (without map.mutex held), to hold other writers (local mapping) meanwhile.
+  // With `unlocked`: called before and after the snapshot is taken and the
+  // solution written back (without map.mutex held), to hold other writers
+  // (local mapping) meanwhile.
   std::function<void()> pause_writers, resume_writers;
 };
 struct GlobalBaStats {
   int keyframes = 0, points = 0, observations = 0, outliers = 0;
   double mean_chi2_after = 0;  // mean chi2 of the inlier observations after the solve
   double solve_ms = 0;
+  double longest_lock_ms = 0;  // longest slice of map.mutex held (set-up and write-back work in slices)
+  const char* longest_lock_slice = "";  // which one
+  double longest_lock_cpu_ms = 0;       // the most CPU time in one slice
 };
 
 // Bundle adjustment over every live keyframe and every map point seen by at
 // least two of them (ORB-SLAM's global BA, run once when tracking ends). The
-// oldest live keyframe of each map segment is fixed (its gauge). Holds map.mutex throughout, so
-// local mapping must be stopped or idle. Outlier observations (chi2 above the
+// oldest live keyframe of each map segment is fixed (its gauge). Without
+// `unlocked` it holds map.mutex throughout, so local mapping must be stopped
+// or idle. The set-up reads the map in slices of points and lets a waiting
+// tracker in between them (Map::yield); the write-back of poses and points
+// is one slice of assignments (normals and distance ranges are computed
+// beforehand from the solution, as update_normal_and_depth would). Outlier observations (chi2 above the
 // 95% bound after the robust stage) are left out of the refinement but kept
 // in the map. Culled keyframes follow their parents. With fewer than two
 // keyframes nothing changes.

@@ -582,7 +582,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   res.orb_ms = sw.elapsed_ms();
   KeyFrame* new_kf = nullptr;
   {
-    std::unique_lock<std::mutex> lock(m.map.mutex);
+    std::unique_lock<std::mutex> lock = m.map.lock_for_tracking();
     bool ok = false, reinitialised = false;
     std::string note;  // kept on an OK frame (a new map segment)
     if (state_ == TrackingState::kNotInitialized) {

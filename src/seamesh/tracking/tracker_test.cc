@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -244,6 +246,66 @@ TEST(Tracker, RealtimeLocalMappingWithConcurrentReaders) {
   EXPECT_GE(by_motion_model, static_cast<int>(0.8 * n / 2)) << by_motion_model;
   const AteResult ate = compute_ate(t.trajectory(), *ds->ground_truth(), AteOptions{});
   EXPECT_LT(ate.stats.rmse, 0.04);
+}
+
+// A loop closed in real-time mode: the closer's thread detects it, corrects
+// the covisible window and the essential graph and runs its global BA while
+// the tracker goes on with the next frames, and local mapping pauses for it.
+// The sequence is a short `seamesh synth` loop flown 1.15 times (see
+// tests/sanitizers/realtime_loop.sh, which renders it and names it in
+// SEAMESH_LOOP_SEQUENCE; skipped without it). Frames are fed at the
+// sequence's rate, as a camera would. At least one loop must close, frames
+// must be tracked after it, and the ATE must be no worse than a sequential
+// run without loop closing. The ThreadSanitizer build runs this test.
+TEST(Tracker, RealtimeLoopClosureBesideTracking) {
+  const char* seq = std::getenv("SEAMESH_LOOP_SEQUENCE");
+  if (!seq || !*seq) GTEST_SKIP() << "SEAMESH_LOOP_SEQUENCE not set (tests/sanitizers/realtime_loop.sh sets it)";
+  const std::string path = seq;
+  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+  const Settings s = Settings::load(path + "/settings.yaml");
+  auto ds = open_dataset(path, read_dataset_options(s));
+  TrackingOptions off = read_tracking_options(s);
+  off.loop.enabled = false;
+  double ate_off = 0;
+  {
+    Tracker t(read_camera(s), off, /*realtime=*/false);
+    for (size_t i = 0; i < ds->size(); ++i) t.track(ds->load(i));
+    t.shutdown();
+    ate_off = compute_ate(t.trajectory(), *ds->ground_truth(), AteOptions{}).stats.rmse;
+  }
+  TrackingOptions on = read_tracking_options(s);
+  on.loop.enabled = true;
+  Tracker t(read_camera(s), on, /*realtime=*/true);
+  ASSERT_TRUE(t.loop_closing_active()) << "no ORB vocabulary found";
+  const double period_s = ds->size() > 1 ? (ds->load(1).stamp_s - ds->load(0).stamp_s) : 0.0;
+  auto next = std::chrono::steady_clock::now();
+  size_t tracked_after_closure = 0, tracked = 0;
+  for (size_t i = 0; i < ds->size(); ++i) {
+    const RgbdFrame f = ds->load(i);
+    const bool closed_before = t.num_loop_events() > 0;
+    const TrackResult r = t.track(f);
+    if (r.state == TrackingState::kOk) {
+      ++tracked;
+      tracked_after_closure += closed_before;
+    }
+    next += std::chrono::microseconds(static_cast<long>(period_s * 1e6));
+    std::this_thread::sleep_until(next);
+  }
+  t.shutdown();
+  t.check_invariants();
+  const auto events = t.loop_events();
+  ASSERT_GE(events.size(), 1u) << "no loop closed in real time";
+  EXPECT_GE(tracked, ds->size() * 9 / 10);
+  EXPECT_GT(tracked_after_closure, 0u) << "the closure came after the last frame";
+  for (const auto& e : events) {
+    EXPECT_EQ(e.kind, "loop");
+    EXPECT_GT(e.inliers, 0);
+    EXPECT_GT(e.longest_lock_ms, 0.0);
+  }
+  const double ate_on = compute_ate(t.trajectory(), *ds->ground_truth(), AteOptions{}).stats.rmse;
+  EXPECT_LE(ate_on, ate_off) << "real-time loop closing made the ATE worse";
+  std::printf("real-time loop closing: %zu closure(s), ATE %.4f m (sequential, off: %.4f m), %zu frames tracked after the first\n",
+              events.size(), ate_on, ate_off, tracked_after_closure);
 }
 
 // A permanent loss: after Tracking.reinit_after_lost_frames lost frames, a
