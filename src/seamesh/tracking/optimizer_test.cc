@@ -446,10 +446,23 @@ TEST(GlobalBa, UnlockedSolveMatchesTheLockedOneAndCallsTheHooks) {
   o.pause_writers = [&] { ++paused; };
   o.resume_writers = [&] { ++resumed; };
   global_bundle_adjustment(b.map, o);
-  EXPECT_EQ(paused, 1);
-  EXPECT_EQ(resumed, 1);
+  // Writers are held around the snapshot and around the write-back.
+  EXPECT_EQ(paused, 2);
+  EXPECT_EQ(resumed, 2);
   for (size_t k = 0; k < a.kfs.size(); ++k)
     EXPECT_TRUE(a.kfs[k]->T_cam_world().isApprox(b.kfs[k]->T_cam_world(), 1e-9)) << "keyframe " << k;
+  // The normals and distance ranges written back (computed off the lock) are
+  // what update_normal_and_depth gives on the solved map.
+  ASSERT_GT(b.map.points().size(), 0u);
+  for (const auto& [id, mp] : b.map.points()) {
+    if (mp->observations.size() < 2) continue;  // not in the problem, never written back
+    const Eigen::Vector3d normal = mp->normal;
+    const double min_d = mp->min_distance, max_d = mp->max_distance;
+    mp->update_normal_and_depth();
+    EXPECT_EQ(normal, mp->normal) << "point " << id;
+    EXPECT_EQ(min_d, mp->min_distance) << "point " << id;
+    EXPECT_EQ(max_d, mp->max_distance) << "point " << id;
+  }
   // A segment filter that matches nothing leaves the map as it is.
   const Pose before = b.kfs[3]->T_cam_world();
   GlobalBaOptions none;
