@@ -406,6 +406,9 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
   }
   for (MapPoint* mp : moved) mp->update_normal_and_depth();
   ev.keyframes_moved = static_cast<int>(old_pose.size());
+  // Keyframes after this one are the tracker's, made between the slices
+  // below against the corrected window: in the frame after the correction.
+  const int last_kf_before_move = map_.max_keyframe_id();
   // Connections before the fusion: what is new afterwards is the loop.
   std::map<KeyFrame*, std::set<KeyFrame*>, KeyFrameLess> before;
   std::vector<KeyFrame*> local{kf};
@@ -465,8 +468,14 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
   fixed[0] = 1;  // the segment's gauge
   fixed[index[match]] = 1;
   // Odometry-side edges are measured with the poses before the correction
-  // (they hold the drift-free local shape); loop edges with the corrected ones.
-  auto measured = [&](const KeyFrame* k) { auto it = old_pose.find(k); return it != old_pose.end() ? it->second : k->T_cam_world(); };
+  // (they hold the drift-free local shape); loop edges with the corrected
+  // ones. A keyframe the tracker made after the rigid move is taken back to
+  // the frame before it (T_old = T C, as the moved window's).
+  auto measured = [&](const KeyFrame* k) {
+    auto it = old_pose.find(k);
+    if (it != old_pose.end()) return it->second;
+    return k->id > last_kf_before_move ? Pose(k->T_cam_world() * C) : k->T_cam_world();
+  };
   auto is_loop_pair = [&](KeyFrame* a, KeyFrame* b) {
     auto ia = before.find(a), ib = before.find(b);
     const bool a_new = ia != before.end() && !ia->second.count(b);
