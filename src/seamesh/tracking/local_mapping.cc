@@ -52,8 +52,10 @@ LocalMappingStats LocalMapper::process(KeyFrame* kf) {
   Stopwatch sw;
   LocalMappingStats st;
   abort_ba_ = false;
+  size_t keyframes = 0;  // read on the lock: the tracker adds keyframes meanwhile
   {
     std::lock_guard<std::mutex> lock(map_.mutex);
+    keyframes = map_.num_keyframes();
     // The tracker added kf's observations; points born in kf are "recent".
     for (const MapPointPtr& mp : kf->points) {
       if (!mp || mp->bad) continue;
@@ -74,7 +76,7 @@ LocalMappingStats LocalMapper::process(KeyFrame* kf) {
     st.fuse_ms = s3.elapsed_ms();
   }
   Stopwatch s4;
-  if (map_.num_keyframes() > 2 && options_.ba.iterations_robust + options_.ba.iterations_refine > 0)
+  if (keyframes > 2 && options_.ba.iterations_robust + options_.ba.iterations_refine > 0)
     st.ba = local_bundle_adjustment(kf, map_, options_.ba, &abort_ba_);
   st.ba_ms = s4.elapsed_ms();
   {
