@@ -251,7 +251,7 @@ TEST(Tracker, RealtimeLocalMappingWithConcurrentReaders) {
 // A loop closed in real-time mode: the closer's thread detects it, corrects
 // the covisible window and the essential graph and runs its global BA while
 // the tracker goes on with the next frames, and local mapping pauses for it.
-// The sequence is a short `seamesh synth` loop flown 1.15 times (see
+// The sequence is a short `seamesh synth` loop flown 1.5 times (see
 // tests/sanitizers/realtime_loop.sh, which renders it and names it in
 // SEAMESH_LOOP_SEQUENCE; skipped without it). Frames are fed at the
 // sequence's rate, as a camera would. At least one loop must close, frames
