@@ -5,8 +5,11 @@
 # service that writes a complete, loadable output folder. Every wait is
 # bounded; everything started here is stopped on exit. Also: the mesh marker
 # (TRIANGLE_LIST), tf map -> camera and the keyframe path arrive.
-# SEAMESH_NODE_TRANSPORT=compressed: the bag holds JPEG colour and
-# compressedDepth depth, and the node subscribes with ~transport compressed.
+# SEAMESH_NODE_TRANSPORT=compressed: the bag holds png CompressedImage
+# colour and compressedDepth depth, and the node subscribes with ~transport
+# compressed. Lossless png keeps the images of the raw test, so the 2 cm
+# bound below means the same; JPEG takes the same decoder path (imdecode),
+# and its artefacts moved one CI run to 2.56 cm from the offline run.
 source "$(dirname "$0")/common.sh"
 : "${SEAMESH_NODE:?path of seamesh_node}"
 : "${SEAMESH_TEST_BAG:?path of seamesh_test_bag}"
@@ -30,7 +33,7 @@ transport="${SEAMESH_NODE_TRANSPORT:-raw}"
 bag_encodings=()
 node_topics=(rgb/image:=/camera/rgb/image_color depth/image:=/camera/depth/image)
 if [ "$transport" = compressed ]; then
-  bag_encodings=(jpeg compressedDepth)
+  bag_encodings=(png compressedDepth)
   node_topics=(rgb/image/compressed:=/camera/rgb/image_color depth/image/compressedDepth:=/camera/depth/image)
 fi
 "$SEAMESH_TEST_BAG" "$seq" "$settings" "$tmp/tum.bag" $n "${bag_encodings[@]}" || fail "writing the test bag"
