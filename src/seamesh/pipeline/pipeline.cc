@@ -447,6 +447,31 @@ class Runner {
                  mapper_.num_vertices());
   }
 
+  // Hands an enhanced frame to the tracking stage, waiting for room, then
+  // counts its features when the report samples this frame (after the push:
+  // off the tracker's path). False: the queue was closed.
+  bool pass_to_tracking(BoundedQueue<Enhanced>& enhanced, Enhanced e) {
+    const bool stats = o_.feature_stats_every > 0 && e.frame.index % o_.feature_stats_every == 0;
+    Enhanced copy;
+    if (stats) copy = e;  // images are shared, not copied
+    if (!enhanced.push_wait(std::move(e))) return false;
+    if (stats) count_features(copy);
+    return true;
+  }
+
+  // The map-size accounting's thread: every keyframe of `jobs`, in order,
+  // until the queue is closed. `nice` > 0 lowers its priority.
+  std::thread start_accounting(BoundedQueue<KeyframeDepth>& jobs, int nice) {
+    return std::thread([this, &jobs, nice] {
+      if (nice > 0) lower_this_thread_priority(nice);
+      try {
+        while (auto k = jobs.pop()) map_size_.add_keyframe(cam_, k->depth_m, k->T_world_cam);
+      } catch (...) {
+        record_failure(-1, std::current_exception(), true);
+      }
+    });
+  }
+
   void run_sequential(size_t first, size_t last) {
     if (o_.overlap && !live_) run_overlapped(first, last);
     else run_serial(first, last);
@@ -505,25 +530,14 @@ class Runner {
           }
           std::optional<RgbdFrame> f = load_frame(i);
           if (!f) continue;
-          Enhanced e = enhance_frame(Delivery{std::move(*f), Stopwatch()}, 0);
-          const bool stats = o_.feature_stats_every > 0 && e.frame.index % o_.feature_stats_every == 0;
-          Enhanced copy;
-          if (stats) copy = e;  // images are shared, not copied
-          if (!enhanced.push_wait(std::move(e))) break;
-          if (stats) count_features(copy);
+          if (!pass_to_tracking(enhanced, enhance_frame(Delivery{std::move(*f), Stopwatch()}, 0))) break;
         }
       } catch (...) {
         record_failure((int)i, std::current_exception(), false);
       }
       enhanced.close();
     });
-    std::thread accounting([&] {
-      try {
-        while (auto k = map_size_jobs.pop()) map_size_.add_keyframe(cam_, k->depth_m, k->T_world_cam);
-      } catch (...) {
-        record_failure(-1, std::current_exception(), true);
-      }
-    });
+    std::thread accounting = start_accounting(map_size_jobs, 0);
     // The mesh stage drains its queue after a tracking failure, as the
     // one-thread run has meshed every frame before the failing one.
     std::thread mapping([&] {
@@ -617,12 +631,7 @@ class Runner {
         while (auto d = frames.pop()) {
           if (aborting_) break;
           frame = d->frame.index;
-          Enhanced e = enhance_frame(std::move(*d), (int)frames.size());
-          const bool stats = o_.feature_stats_every > 0 && frame % o_.feature_stats_every == 0;
-          Enhanced copy;
-          if (stats) copy = e;  // images are shared, not copied
-          if (!enhanced.push_wait(std::move(e))) break;
-          if (stats) count_features(copy);
+          if (!pass_to_tracking(enhanced, enhance_frame(std::move(*d), (int)frames.size()))) break;
         }
       } catch (...) {
         record_failure(frame, std::current_exception(), true);
@@ -632,14 +641,7 @@ class Runner {
     // The map-size accounting: every keyframe, never dropped, lowest priority.
     BoundedQueue<KeyframeDepth> map_size_jobs(1, [](const KeyframeDepth&) { return false; });
     map_size_queue_ = &map_size_jobs;
-    std::thread accounting([&] {
-      lower_this_thread_priority(15);
-      try {
-        while (auto k = map_size_jobs.pop()) map_size_.add_keyframe(cam_, k->depth_m, k->T_world_cam);
-      } catch (...) {
-        record_failure(-1, std::current_exception(), true);
-      }
-    });
+    std::thread accounting = start_accounting(map_size_jobs, 15);
     std::thread mapping([&] {
       // The mesh stage yields the CPU to enhancement and tracking: a pose is
       // what a vehicle waits for, a mesh update can come a frame later.
