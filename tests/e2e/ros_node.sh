@@ -9,7 +9,7 @@
 # colour and compressedDepth depth, and the node subscribes with ~transport
 # compressed. Lossless png keeps the images of the raw test, so the 2 cm
 # bound below means the same; JPEG takes the same decoder path (imdecode),
-# and its artefacts moved one CI run to 2.56 cm from the offline run.
+# and its artefacts widen the live-to-offline gap (docs/results.md).
 source "$(dirname "$0")/common.sh"
 : "${SEAMESH_NODE:?path of seamesh_node}"
 : "${SEAMESH_TEST_BAG:?path of seamesh_test_bag}"
