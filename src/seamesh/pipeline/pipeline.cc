@@ -11,6 +11,7 @@
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <thread>
+#include <unordered_set>
 
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
@@ -606,7 +607,7 @@ class Runner {
       try {
         const auto t0 = std::chrono::steady_clock::now();
         const double s0 = ds_.stamp_s(first);
-        for (; i < last && !stopping(); ++i) {
+        for (; i < last && !stopping() && !input_ended_; ++i) {
           const auto release = t0 + std::chrono::duration<double>((ds_.stamp_s(i) - s0) / o_.rate);
           if (forced_drop(i, first)) {
             record_drop((int)i, ds_.stamp_s(i), kDropForced);
@@ -634,7 +635,10 @@ class Runner {
           if (!pass_to_tracking(enhanced, enhance_frame(std::move(*d), (int)frames.size()))) break;
         }
       } catch (...) {
-        record_failure(frame, std::current_exception(), true);
+        // As a bad frame ends the player's input: the frames already
+        // enhanced are still tracked and meshed, the player stops.
+        record_failure(frame, std::current_exception(), false);
+        input_ended_ = true;
       }
       enhanced.close();
     });
@@ -699,7 +703,7 @@ class Runner {
   // dropped when tracking is behind, as the dataset player does.
   void feed_live(BoundedQueue<Delivery>& frames) {
     try {
-      while (!stopping()) {
+      while (!stopping() && !input_ended_) {
         std::optional<RgbdFrame> f = live_->next_frame();
         if (!f) break;
         ++delivered_;
@@ -739,7 +743,17 @@ class Runner {
                      [](const FrameRecord& a, const FrameRecord& b) { return a.frame < b.frame; });
     // Refined poses: every tracked frame relative to its keyframe after
     // local BA (the tracker keeps one record per frame it returned a pose for).
-    const Trajectory est = tracker_.trajectory();
+    Trajectory est = tracker_.trajectory();
+    // A checkpoint runs beside the tracking stage, which may have tracked a
+    // frame after the snapshot above: keep the poses of the snapshot's frames
+    // so that trajectory.tum and tracking.csv are one set.
+    if (!final_write) {
+      std::unordered_set<double> tracked;
+      for (const auto& r : records)
+        if (r.tracked) tracked.insert(r.stamp_s);
+      est.erase(std::remove_if(est.begin(), est.end(), [&](const StampedPose& p) { return !tracked.count(p.stamp_s); }),
+                est.end());
+    }
     // A checkpoint of the overlapped sequential mode keeps the poses the mesh
     // stage has: taking newer ones would change the mesh that follows.
     if (final_write || o_.realtime || !o_.overlap) kf_poses_ = tracker_.keyframe_poses();
@@ -867,6 +881,8 @@ class Runner {
   std::mutex failure_mutex_;
   std::optional<Failure> failure_;  // the first failure of any stage
   std::atomic<bool> aborting_{false};
+  // Real-time mode: the enhancement stage failed, so the player stops.
+  std::atomic<bool> input_ended_{false};
   std::unique_ptr<Progress> progress_;  // run(): the frames of the range
 };
 
