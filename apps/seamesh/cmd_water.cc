@@ -1,6 +1,7 @@
 // `seamesh degrade`, `seamesh enhance` and `seamesh eval image`: the water stage.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -80,6 +81,36 @@ void write_image(const fs::path& p, const cv::Mat& bgr) {
   if (!cv::imencode(ext.empty() ? ".png" : ext, bgr, buf)) throw IoError(fmt::format("cannot encode '{}'", p.string()));
   write_file_atomic(p.string(), std::string(buf.begin(), buf.end()));
 }
+
+// A hidden folder beside `out` (the same file system: commit() renames),
+// removed unless commit() moved its files into `out`.
+class StagingFolder {
+ public:
+  explicit StagingFolder(const std::string& out) : out_(out) {
+    fs::path final_out = fs::absolute(out).lexically_normal();
+    if (final_out.filename().empty()) final_out = final_out.parent_path();  // "out/"
+    path_ = (final_out.parent_path() / fmt::format(".{}.partial-{}", final_out.filename().string(), (long)::getpid()))
+                .string();
+    std::error_code ec;
+    fs::remove_all(path_, ec);  // left by a killed run of the same pid
+    ensure_directory(path_);
+  }
+  ~StagingFolder() {
+    std::error_code ec;
+    if (!committed_) fs::remove_all(path_, ec);
+  }
+  StagingFolder(const StagingFolder&) = delete;
+  StagingFolder& operator=(const StagingFolder&) = delete;
+  const std::string& path() const { return path_; }
+  void commit() {
+    commit_staged_files(path_, out_);
+    committed_ = true;
+  }
+
+ private:
+  std::string out_, path_;
+  bool committed_ = false;
+};
 
 uint64_t frame_seed(uint64_t seed, size_t i) { return seed * 0x9E3779B97F4A7C15ull + i; }
 
@@ -235,8 +266,10 @@ void run_enhance(EnhanceArgs& a) {
     for (const auto& f : files)
       if (fs::weakly_canonical(fs::path(out) / f.filename()) == fs::weakly_canonical(f))
         throw IoError(fmt::format("enhance: --out '{}' would overwrite the input '{}'", out, f.string()));
-    prepare_out_folder(out, a.d.overwrite, fs::is_directory(input) ? input : "");
     spdlog::info("enhance: {} images from {} with '{}' -> {}", files.size(), input, enh->name(), out);
+    // Written in full beside --out, which takes them only once every image
+    // is done: an image that fails leaves --out as it was.
+    StagingFolder staging(out);
     Progress progress("enhance", files.size(), "images");
     for (const auto& f : files) {
       cv::Mat img = read_image(f);
@@ -244,11 +277,13 @@ void run_enhance(EnhanceArgs& a) {
       Stopwatch sw;
       cv::Mat e = enh->enhance(img, cv::Mat());
       ms.push_back(sw.elapsed_ms());
-      write_image(fs::path(out) / f.filename(), e);
+      write_image(fs::path(staging.path()) / f.filename(), e);
       progress.update(ms.size());
     }
     progress.finish();
-    s.write_effective((fs::path(out) / "enhance_settings.yaml").string());
+    s.write_effective((fs::path(staging.path()) / "enhance_settings.yaml").string());
+    prepare_out_folder(out, a.d.overwrite, fs::is_directory(input) ? input : "");
+    staging.commit();
   }
   spdlog::info("enhance: {} images, median {:.2f} ms per image", ms.size(), median(ms));
 }
