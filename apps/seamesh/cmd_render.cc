@@ -19,6 +19,7 @@
 #include "seamesh/core/settings.h"
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
+#include "seamesh/io/depth_image.h"
 #include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/mesh_readers.h"
 #include "seamesh/pipeline/settings_reference.h"
@@ -63,25 +64,6 @@ struct View {
   Pose T_world_cam;
 };
 
-// Metres to the dataset's 16-bit scale; 0 where there is no surface or the
-// value does not fit (counted in `overflow`).
-cv::Mat depth_to_u16(const cv::Mat& depth_m, double factor, size_t& overflow) {
-  cv::Mat out(depth_m.size(), CV_16U, cv::Scalar(0));
-  for (int y = 0; y < depth_m.rows; ++y) {
-    const float* d = depth_m.ptr<float>(y);
-    uint16_t* o = out.ptr<uint16_t>(y);
-    for (int x = 0; x < depth_m.cols; ++x) {
-      if (!std::isfinite(d[x]) || d[x] <= 0) continue;
-      const long v = std::lround(d[x] * factor);
-      if (v > 65535) {
-        ++overflow;
-        continue;
-      }
-      o[x] = (uint16_t)v;
-    }
-  }
-  return out;
-}
 
 void run_render(const RenderArgs& a) {
   // Everything is read and checked before anything is written.
@@ -175,7 +157,7 @@ void run_render(const RenderArgs& a) {
     const std::string name = fmt::format("{:06d}.png", i);
     const std::string stamp = fmt::format("{:.6f}", views[i].stamp_s);
     write_png(stage + "/rgb/" + name, r.color);
-    write_png(stage + "/depth/" + name, depth_to_u16(r.depth_m, factor, overflow));
+    write_png(stage + "/depth/" + name, depth_to_u16(r.depth_m, factor, &overflow));
     if (cv::countNonZero(r.mask) == 0) ++empty_views;
     if (!markers.empty()) {
       // The face is where the frontal view in the markers' frame puts it.

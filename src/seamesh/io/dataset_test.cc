@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 
 #include "seamesh/core/error.h"
@@ -229,6 +230,41 @@ TEST(FolderDataset, SortedPairsAndMismatch) {
 // checked for its type as it is loaded, and one that is not 16-bit
 // single-channel or float is named with what it is (it used to be read as
 // grey / DepthMapFactor, every pixel invalid, without a word).
+// depth_to_u16 writes what load_depth_image reads back: rounded to the
+// factor's step, no depth as 0, and a depth too far for 16 bits as no depth.
+TEST(DepthImage, SixteenBitRoundTrip) {
+  cv::Mat m(2, 4, CV_32FC1);
+  m.at<float>(0, 0) = 1.23456f;
+  m.at<float>(0, 1) = std::nanf("");
+  m.at<float>(0, 2) = 0.0f;
+  m.at<float>(0, 3) = -1.0f;
+  m.at<float>(1, 0) = 13.0f;   // 65000 at 5000 per metre: fits
+  m.at<float>(1, 1) = 13.2f;   // 66000: does not
+  m.at<float>(1, 2) = std::numeric_limits<float>::infinity();
+  m.at<float>(1, 3) = 0.00011f;  // 0.55 rounds to 1
+  size_t overflow = 0;
+  const cv::Mat u = depth_to_u16(m, 5000.0, &overflow);
+  ASSERT_EQ(u.type(), CV_16UC1);
+  EXPECT_EQ(u.at<uint16_t>(0, 0), 6173);
+  EXPECT_EQ(u.at<uint16_t>(0, 1), 0);
+  EXPECT_EQ(u.at<uint16_t>(0, 2), 0);
+  EXPECT_EQ(u.at<uint16_t>(0, 3), 0);
+  EXPECT_EQ(u.at<uint16_t>(1, 0), 65000);
+  EXPECT_EQ(u.at<uint16_t>(1, 1), 0);
+  EXPECT_EQ(u.at<uint16_t>(1, 2), 0);
+  EXPECT_EQ(u.at<uint16_t>(1, 3), 1);
+  EXPECT_EQ(overflow, 1u);
+  const std::string path = testing::make_temp_dir("depth_round_trip") + "/d.png";
+  ASSERT_TRUE(cv::imwrite(path, u));
+  const cv::Mat back = load_depth_image(path, 5000.0);
+  EXPECT_NEAR(back.at<float>(0, 0), 1.23456f, 0.5 / 5000.0);
+  EXPECT_FLOAT_EQ(back.at<float>(1, 0), 13.0f);
+  EXPECT_TRUE(std::isnan(back.at<float>(0, 1)));
+  EXPECT_TRUE(std::isnan(back.at<float>(1, 1)));
+  EXPECT_THROW(depth_to_u16(cv::Mat(2, 2, CV_16UC1), 5000.0), Error);
+  EXPECT_THROW(depth_to_u16(m, 0.0), Error);
+}
+
 TEST(FolderDataset, DepthOfTheWrongTypeIsNamed) {
   const std::string root = testing::make_temp_dir("folder_depth_type");
   fs::create_directories(root + "/rgb");

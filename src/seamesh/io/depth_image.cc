@@ -87,6 +87,30 @@ cv::Mat load_depth_image(const std::string& path, double depth_factor) {
   return out;
 }
 
+cv::Mat depth_to_u16(const cv::Mat& depth_m, double depth_factor, size_t* overflow) {
+  if (depth_m.type() != CV_32FC1)
+    throw Error(fmt::format("depth_to_u16: depth must be CV_32FC1 metres, got type {}", depth_m.type()));
+  if (!(depth_factor > 0.0) || !std::isfinite(depth_factor))
+    throw Error(fmt::format("depth_to_u16: depth factor {} must be positive", depth_factor));
+  cv::Mat out(depth_m.size(), CV_16U, cv::Scalar(0));
+  size_t over = 0;
+  for (int y = 0; y < depth_m.rows; ++y) {
+    const float* d = depth_m.ptr<float>(y);
+    uint16_t* o = out.ptr<uint16_t>(y);
+    for (int x = 0; x < depth_m.cols; ++x) {
+      if (!std::isfinite(d[x]) || d[x] <= 0) continue;
+      const double v = std::round(d[x] * depth_factor);
+      if (v > 65535.0) {
+        ++over;
+        continue;
+      }
+      o[x] = (uint16_t)v;
+    }
+  }
+  if (overflow) *overflow += over;
+  return out;
+}
+
 double median_depth_m(const cv::Mat& depth_m) {
   std::vector<float> v;
   v.reserve(depth_m.total() / 4);

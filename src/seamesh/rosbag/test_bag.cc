@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "seamesh/core/error.h"
+#include "seamesh/io/depth_image.h"
 #include "seamesh/rosbag/ros_image.h"
 
 namespace seamesh {
@@ -34,15 +35,7 @@ sensor_msgs::CompressedImage compressed(const cv::Mat& img, const std::string& e
   return msg;
 }
 
-cv::Mat depth_mm(const cv::Mat& depth_m) {
-  cv::Mat mm(depth_m.size(), CV_16UC1);
-  for (int r = 0; r < mm.rows; ++r)
-    for (int c = 0; c < mm.cols; ++c) {
-      const float z = depth_m.at<float>(r, c);
-      mm.at<uint16_t>(r, c) = std::isfinite(z) ? (uint16_t)std::lround(z * 1000.0) : 0;
-    }
-  return mm;
-}
+cv::Mat depth_mm(const cv::Mat& depth_m) { return depth_to_u16(depth_m, 1000.0); }
 
 geometry_msgs::TransformStamped transform(const std::string& parent, const std::string& child, double stamp_s,
                                           const Pose& T) {

@@ -1,6 +1,6 @@
 # synth: synthetic underwater RGB-D sequences with exact ground truth, rendered
 # with seamesh's rasteriser; degraded by the water library when it is built.
-set(SYNTH_DEPS seamesh_core seamesh_render)
+set(SYNTH_DEPS seamesh_core seamesh_io seamesh_render)
 if(TARGET seamesh_water)
   list(APPEND SYNTH_DEPS seamesh_water)
 endif()

@@ -17,6 +17,7 @@
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/timer.h"
+#include "seamesh/io/depth_image.h"
 #include "seamesh/synth/random.h"
 #ifdef SEAMESH_HAVE_WATER
 #include "seamesh/water/degrade.h"
@@ -272,15 +273,8 @@ SynthSummary generate_sequence(const SynthOptions& options, const std::string& o
       try {
         cv::Mat clean, disparity;
         const RgbdFrame f = seq.frame(i, clean_too ? &clean : nullptr, stereo ? &disparity : nullptr);
-        cv::Mat depth16(f.depth_m.size(), CV_16U);
-        for (int y = 0; y < f.depth_m.rows; ++y) {
-          const float* d = f.depth_m.ptr<float>(y);
-          uint16_t* o = depth16.ptr<uint16_t>(y);
-          for (int x = 0; x < f.depth_m.cols; ++x)
-            o[x] = std::isnan(d[x]) ? 0 : (uint16_t)std::min(65535L, std::lround(d[x] * kSynthDepthFactor));
-        }
         write_png(out_dir + "/rgb/" + stamps[i] + ".png", f.color);
-        write_png(out_dir + "/depth/" + stamps[i] + ".png", depth16);
+        write_png(out_dir + "/depth/" + stamps[i] + ".png", depth_to_u16(f.depth_m, kSynthDepthFactor));
         if (clean_too) write_png(out_dir + "/rgb_clean/" + stamps[i] + ".png", clean);
         if (stereo) {
           write_png(out_dir + "/right/" + stamps[i] + ".png", f.right);
