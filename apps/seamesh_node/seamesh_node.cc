@@ -8,11 +8,14 @@
 //              or png colour, compressedDepth or png depth, as image_transport
 //              publishes them); rgb/camera_info (the camera when ~settings has none)
 // Publishes    ~odometry (nav_msgs/Odometry), tf map -> camera, ~keyframes
-//              (nav_msgs/Path), ~mesh (visualization_msgs/Marker TRIANGLE_LIST
-//              with vertex colours), ~enhanced (sensor_msgs/Image)
+//              (nav_msgs/Path), ~mesh (visualization_msgs/MarkerArray: a
+//              TRIANGLE_LIST marker with vertex colours per block of the mesh,
+//              only the blocks that changed; all of them to a new subscriber),
+//              ~enhanced (sensor_msgs/Image)
 // Services     ~save_map (std_srvs/Trigger): the output folder of `seamesh run`
 // Parameters   ~settings (file), ~out (folder), ~map_frame ("map"),
 //              ~camera_frame ("camera"), ~mesh_period_s (1.0),
+//              ~mesh_block_m (2.0: the side of a mesh block, metres),
 //              ~camera_info_timeout_s (30), ~latency_csv (optional file),
 //              ~enhance (overrides Enhance.method, as `seamesh run --enhance`),
 //              ~subscriber_queue (10: images roscpp holds per topic before it
@@ -33,6 +36,7 @@
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/Marker.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <algorithm>
 #include <atomic>
@@ -47,6 +51,7 @@
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/mesh.h"
+#include "seamesh/core/mesh_blocks.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/mapping/mesh_mapper.h"
 #include "seamesh/pipeline/pipeline.h"
@@ -110,22 +115,26 @@ geometry_msgs::Pose pose_msg(const Pose& T) {
   return p;
 }
 
-// The mesh as one TRIANGLE_LIST marker with per-vertex colours.
-visualization_msgs::Marker mesh_marker(const TexturedMesh& mesh, const std::string& frame) {
+constexpr const char* kMeshNamespace = "seamesh_mesh";
+
+// One block of the mesh as a TRIANGLE_LIST marker with per-vertex colours.
+visualization_msgs::Marker mesh_marker(const TexturedMesh& mesh, const MeshBlock& block, const std::string& frame,
+                                       const ros::Time& stamp) {
   visualization_msgs::Marker m;
   m.header.frame_id = frame;
-  m.header.stamp = ros::Time::now();
-  m.ns = "seamesh";
-  m.id = 0;
+  m.header.stamp = stamp;
+  m.ns = kMeshNamespace;
+  m.id = block.id;
   m.type = visualization_msgs::Marker::TRIANGLE_LIST;
   m.action = visualization_msgs::Marker::ADD;
   m.pose.orientation.w = 1.0;
   m.scale.x = m.scale.y = m.scale.z = 1.0;
   m.color.a = 1.0;
-  m.points.reserve(mesh.faces.size() * 3);
-  m.colors.reserve(mesh.faces.size() * 3);
-  for (const Eigen::Vector3i& f : mesh.faces)
+  m.points.reserve(block.faces.size() * 3);
+  m.colors.reserve(block.faces.size() * 3);
+  for (const int fi : block.faces)
     for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3i& f = mesh.faces[fi];
       const Eigen::Vector3f& v = mesh.positions[f[k]];
       geometry_msgs::Point p;
       p.x = v.x(), p.y = v.y(), p.z = v.z();
@@ -147,6 +156,12 @@ class Node {
     pnh_.param<std::string>("map_frame", map_frame_, "map");
     pnh_.param<std::string>("camera_frame", camera_frame_, "camera");
     pnh_.param("mesh_period_s", mesh_period_s_, 1.0);
+    double block_m = 2.0;
+    pnh_.param("mesh_block_m", block_m, 2.0);
+    if (!(block_m > 0.0))
+      throw Error(fmt::format("parameter '{}' is {}; expected a block side > 0 m", pnh_.resolveName("mesh_block_m"),
+                              block_m));
+    mesh_blocks_ = std::make_unique<MeshBlockDiff>(block_m);
     pnh_.param("camera_info_timeout_s", camera_info_timeout_s_, 30.0);
     pnh_.param<std::string>("latency_csv", latency_csv_, "");
     settings_ = settings_path.empty() ? Settings() : Settings::load(settings_path);
@@ -156,7 +171,10 @@ class Node {
     inbox_ = std::make_unique<FrameInbox>((size_t)std::max(1, options_.queue_capacity));
     odom_pub_ = pnh_.advertise<nav_msgs::Odometry>("odometry", 100);
     path_pub_ = pnh_.advertise<nav_msgs::Path>("keyframes", 1, true);
-    mesh_pub_ = pnh_.advertise<visualization_msgs::Marker>("mesh", 1, true);
+    // Not latched: a subscriber that comes later gets every block from
+    // on_mesh_subscriber, then the changes.
+    mesh_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>(
+        "mesh", 4, [this](const ros::SingleSubscriberPublisher& sub) { on_mesh_subscriber(sub); });
     enhanced_pub_ = pnh_.advertise<ImageMsg>("enhanced", 2);
     save_srv_ = pnh_.advertiseService("save_map", &Node::save, this);
     int queue = 10;
@@ -305,13 +323,48 @@ class Node {
       enhanced_pub_.publish(ros_io::image_from_bgr(enhanced, "bgr8", camera_frame_, f.stamp_s));
   }
 
-  // Rate-limited: building the mesh message costs its size.
+  // Rate-limited: building the mesh costs its size. Sends the blocks whose
+  // faces changed since the last time, and deletes the emptied ones.
   void publish_mesh(const MeshMapper& mapper) {
     const Clock::time_point now = Clock::now();
     if (now - last_mesh_ < std::chrono::duration<double>(mesh_period_s_)) return;
     last_mesh_ = now;
     if (mesh_pub_.getNumSubscribers() == 0) return;
-    mesh_pub_.publish(mesh_marker(mapper.build_mesh(), map_frame_));
+    const TexturedMesh mesh = mapper.build_mesh();
+    const MeshBlockDiff::Update u = mesh_blocks_->update(mesh);
+    const ros::Time stamp = ros::Time::now();
+    visualization_msgs::MarkerArray msg;
+    for (const MeshBlock& b : u.changed) msg.markers.push_back(mesh_marker(mesh, b, map_frame_, stamp));
+    for (const int id : u.removed) {
+      visualization_msgs::Marker m;
+      m.header.frame_id = map_frame_;
+      m.header.stamp = stamp;
+      m.ns = kMeshNamespace;
+      m.id = id;
+      m.action = visualization_msgs::Marker::DELETE;
+      msg.markers.push_back(m);
+    }
+    {
+      std::lock_guard<std::mutex> lock(mesh_mutex_);
+      for (const auto& m : msg.markers) {
+        if (m.action == visualization_msgs::Marker::DELETE) mesh_markers_.erase(m.id);
+        else mesh_markers_[m.id] = m;
+      }
+      ++mesh_stats_.updates;
+      mesh_stats_.blocks += u.blocks;
+      mesh_stats_.sent += u.changed.size();
+    }
+    if (!msg.markers.empty()) mesh_pub_.publish(msg);
+  }
+
+  // A new subscriber of ~mesh gets every block published so far.
+  void on_mesh_subscriber(const ros::SingleSubscriberPublisher& sub) {
+    visualization_msgs::MarkerArray all;
+    {
+      std::lock_guard<std::mutex> lock(mesh_mutex_);
+      for (const auto& [id, m] : mesh_markers_) all.markers.push_back(m);
+    }
+    if (!all.markers.empty()) sub.publish(all);
   }
 
   bool save(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
@@ -341,6 +394,11 @@ class Node {
     std::cout << fmt::format("  node             {} frames received, {} dropped in the inbox; image arrival to pose "
                              "published {:.1f} ms median over {} poses\n",
                              next_index_, inbox_->dropped(), lat.empty() ? 0.0 : median(lat), lat.size());
+    {
+      std::lock_guard<std::mutex> lock(mesh_mutex_);
+      std::cout << fmt::format("  mesh marker      {} updates sent {} of their {} blocks\n", mesh_stats_.updates,
+                               mesh_stats_.sent, mesh_stats_.blocks);
+    }
     if (!latency_csv_.empty()) {
       std::ofstream out(latency_csv_);
       out << "latency_ms\n";
@@ -367,6 +425,12 @@ class Node {
   std::string rgb_topic_, depth_topic_;  // the subscribed topics, for messages
   nav_msgs::Path path_;  // tracking thread only
   Clock::time_point last_mesh_{};
+  std::unique_ptr<MeshBlockDiff> mesh_blocks_;  // the mesh stage's thread only
+  std::mutex mesh_mutex_;                       // guards the two below (a new subscriber reads them)
+  std::map<int, visualization_msgs::Marker> mesh_markers_;
+  struct {
+    size_t updates = 0, blocks = 0, sent = 0;
+  } mesh_stats_;
   std::mutex arrival_mutex_;
   int next_index_ = 0;
   std::map<int, Clock::time_point> arrivals_;

@@ -3,8 +3,9 @@
 # the test bag played into the node at real rate, odometry for >= 95 % of the
 # frames, within 2 cm ATE of the offline run of the same bag (see below), and a save
 # service that writes a complete, loadable output folder. Every wait is
-# bounded; everything started here is stopped on exit. Also: the mesh marker
-# (TRIANGLE_LIST), tf map -> camera and the keyframe path arrive.
+# bounded; everything started here is stopped on exit. Also: the mesh
+# (MarkerArray of TRIANGLE_LIST blocks), tf map -> camera and the keyframe
+# path arrive, and a subscriber that comes late gets the mesh too.
 # SEAMESH_NODE_TRANSPORT=compressed: the bag holds png CompressedImage
 # colour and compressedDepth depth, and the node subscribes with ~transport
 # compressed. Lossless png keeps the images of the raw test, so the 2 cm
@@ -84,7 +85,7 @@ subscribed() { rostopic info /seamesh/odometry | sed -n '/Subscribers/,$p' | gre
 wait_until 30 subscribed || fail "rostopic echo did not subscribe to /seamesh/odometry"
 
 # The mesh marker and tf go to subscribers while the bag plays.
-timeout 120 rostopic echo -n 1 --noarr /seamesh/mesh > "$tmp/mesh.txt" 2>&1 &
+timeout 120 rostopic echo -n 1 --noarr "/seamesh/mesh/markers[0]" > "$tmp/mesh.txt" 2>&1 &
 mesh_pid=$!
 pids+=($mesh_pid)
 timeout 120 rostopic echo -n 3 /tf > "$tmp/tf.txt" 2>&1 &
@@ -104,7 +105,13 @@ for _ in $(seq 1 20); do
 done
 
 wait $mesh_pid || { cat "$tmp/mesh.txt"; fail "no mesh marker on /seamesh/mesh"; }
-grep -q "type: 11" "$tmp/mesh.txt" || { cat "$tmp/mesh.txt"; fail "/seamesh/mesh is not a TRIANGLE_LIST marker"; }
+grep -q "type: 11" "$tmp/mesh.txt" && grep -q 'ns: "seamesh_mesh"' "$tmp/mesh.txt" \
+  || { cat "$tmp/mesh.txt"; fail "/seamesh/mesh does not carry TRIANGLE_LIST block markers"; }
+# A subscriber that comes after the bag gets every block at once.
+late=$(timeout 30 rostopic echo -n 1 --noarr /seamesh/mesh 2> /dev/null | sed -n 's/.*length: \([0-9]*\).*/\1/p' | head -1)
+late=${late:-0}
+[ "$late" -ge 1 ] || fail "a late subscriber of /seamesh/mesh got no block"
+echo "a late subscriber of /seamesh/mesh got $late blocks"
 wait $tf_pid || fail "no tf from the node"
 grep -q 'child_frame_id: "camera"' "$tmp/tf.txt" && grep -q 'frame_id: "map"' "$tmp/tf.txt" || fail "tf is not map -> camera"
 kf=$(timeout 30 rostopic echo -n 1 /seamesh/keyframes | grep -c "position:")
@@ -114,8 +121,13 @@ cat "$tmp/save.txt"
 grep -q "success: True" "$tmp/save.txt" || fail "save_map did not succeed"
 expect_files "$tmp/node_out" "${RUN_OUTPUTS[@]}"
 check_tum "$tmp/node_out/trajectory.tum"
-"$SEAMESH" -q eval ate "$tmp/node_out/trajectory.tum" "$tmp/offline/trajectory.tum" > /dev/null \
+"$SEAMESH" -q eval ate "$tmp/node_out/trajectory.tum" "$tmp/offline/trajectory.tum" --json "$tmp/ate_saved.json" > /dev/null \
   || fail "the saved trajectory does not load"
+python3 - "$tmp/ate_saved.json" <<'PY'
+import json, sys
+a = json.load(open(sys.argv[1]))
+print(f"saved trajectory vs offline run: ATE rmse {a['rmse'] * 100:.2f} cm over {a['matched']} poses")
+PY
 json_get "$tmp/node_out/summary.json" processed > /dev/null || fail "the saved summary.json does not load"
 
 kill -INT $echo_pid
