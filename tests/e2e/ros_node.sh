@@ -93,13 +93,22 @@ tf_pid=$!
 pids+=($tf_pid)
 wait_until 30 bash -c 'rostopic info /seamesh/mesh | grep -q "Subscribers:" && rostopic info /tf | grep -q rostopic' \
   || fail "rostopic echo did not subscribe to /seamesh/mesh and /tf"
-timeout 120 rosbag play -q -d 1 "$tmp/tum.bag" --topics /camera/rgb/image_color /camera/depth/image /camera/rgb/camera_info \
+timeout 120 rosbag play -q -d 1 --queue=1000 "$tmp/tum.bag" --topics /camera/rgb/image_color /camera/depth/image /camera/rgb/camera_info \
   > "$tmp/play.log" 2>&1 || { cat "$tmp/play.log"; fail "rosbag play"; }
-# The last frames' poses: bounded wait until the odometry count stops growing.
+# The last frames' poses: wait (at most 90 s) until every frame has its
+# odometry, or the count has not grown for 5 s. On a loaded machine the
+# node works through a backlog of queued frames well after the bag ends.
 prev=-1
-for _ in $(seq 1 20); do
-  cur=$(wc -l < "$tmp/odom.csv")
-  [ "$cur" = "$prev" ] && break
+still=0
+for _ in $(seq 1 180); do
+  cur=$(($(wc -l < "$tmp/odom.csv") - 1))
+  [ "$cur" -ge "$n" ] && break
+  if [ "$cur" = "$prev" ]; then
+    still=$((still + 1))
+    [ $still -ge 10 ] && break
+  else
+    still=0
+  fi
   prev=$cur
   sleep 0.5
 done
