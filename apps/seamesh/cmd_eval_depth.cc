@@ -51,6 +51,7 @@ const Registrar kRegistrar(21, [](CLI::App& app) {
     if (!ds->has_right() || !ds->has_depth())
       throw Error(fmt::format("eval depth: dataset '{}' ({} layout) needs right images and true depth", a->d.dataset,
                               ds->format()));
+    complete_stereo_camera_from_dataset(*ds, &s);
     const PinholeCamera cam = read_camera(s);
     const auto stereo = make_stereo_stage(*ds, cam, s);
     std::unique_ptr<Enhancer> enh_left, enh_right;

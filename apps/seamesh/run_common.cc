@@ -10,6 +10,7 @@
 #include "command.h"
 #include "dataset_args.h"
 #include "seamesh/core/camera_settings.h"
+#include "seamesh/pipeline/stereo_stage.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/output_commit.h"
 #include "seamesh/io/dataset.h"
@@ -65,9 +66,11 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
                        const std::vector<AteRow>& compare_ate, bool overwrite) {
   const DatasetOptions dopt = read_dataset_options(s);
   const auto ds = open_dataset(dataset, dopt);
+  Settings settings = s;
+  complete_stereo_camera_from_dataset(*ds, &settings);
   PinholeCamera cam;
-  if (has_camera(s)) {
-    cam = read_camera(s);
+  if (has_camera(settings)) {
+    cam = read_camera(settings);
   } else if (ds->default_camera()) {
     cam = *ds->default_camera();
     spdlog::info("camera: {}", ds->format() == "bag" ? "the bag's CameraInfo" : "the " + ds->format() + " format's published intrinsics");
@@ -79,7 +82,6 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
   spdlog::info("camera: {}", cam.describe());
   // `seamesh run` keeps both textures by default, for the viewer's enhanced/raw
   // toggle; without enhancement they would be the same, so it keeps one.
-  Settings settings = s;
   if (!settings.has("Mapping.texture_source"))
     settings.set("Mapping.texture_source", read_enhance_options(settings).method == "none" ? "enhanced" : "both");
   const PipelineOptions po = read_pipeline_options(settings);

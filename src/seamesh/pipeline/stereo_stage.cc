@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/stereo/rectification.h"
 #include "seamesh/tracking/tracker.h"
@@ -17,14 +18,46 @@ namespace {
 
 bool near(double a, double b, double rel) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
 
-std::optional<StereoCalibration> read_calibration(const StereoOptions& o, const PinholeCamera& cam, const Settings& s) {
-  if (o.calibration.empty()) return read_orbslam_stereo_calibration(s);
+std::optional<StereoCalibration> read_calibration(const StereoOptions& o, const PinholeCamera& cam, const Settings& s,
+                                                  const Dataset& ds) {
+  if (o.calibration.empty()) {
+    if (auto c = read_orbslam_stereo_calibration(s)) return c;
+    if (ds.format() == "euroc") {
+      auto c = read_euroc_stereo_calibration(ds.root());
+      if (c) spdlog::info("stereo calibration: the dataset's cam0/sensor.yaml and cam1/sensor.yaml");
+      return c;
+    }
+    return std::nullopt;
+  }
   fs::path p(o.calibration);
   if (p.is_relative() && !fs::exists(p)) p = fs::path(s.source()).parent_path() / p;
   return read_opencv_stereo_calibration(p.string(), cv::Size(cam.width(), cam.height()));
 }
 
 }  // namespace
+
+void complete_stereo_camera_from_dataset(const Dataset& ds, Settings* s) {
+  const StereoOptions o = read_stereo_options(*s);
+  if (ds.format() != "euroc" || o.enable == "off" || !o.calibration.empty() || read_orbslam_stereo_calibration(*s))
+    return;
+  if (has_camera(*s) && has_camera_bf(*s)) return;
+  const auto calib = read_euroc_stereo_calibration(ds.root());
+  if (!calib) return;
+  const PinholeCamera r = calib->rectified_camera();
+  if (!has_camera(*s)) {
+    s->set("Camera.fx", fmt::format("{:.9g}", r.fx()));
+    s->set("Camera.fy", fmt::format("{:.9g}", r.fy()));
+    s->set("Camera.cx", fmt::format("{:.9g}", r.cx()));
+    s->set("Camera.cy", fmt::format("{:.9g}", r.cy()));
+    s->set("Camera.width", std::to_string(r.width()));
+    s->set("Camera.height", std::to_string(r.height()));
+    spdlog::info("camera: the rectified left camera of the dataset's sensor.yaml files ({})", r.describe());
+  }
+  if (!has_camera_bf(*s)) {
+    s->set("Camera.bf", fmt::format("{:.9g}", calib->bf()));
+    spdlog::info("Camera.bf: {:.6f} px m, from the dataset's sensor.yaml files", calib->bf());
+  }
+}
 
 std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeCamera& cam, const Settings& s) {
   const StereoOptions o = read_stereo_options(s);
@@ -33,12 +66,12 @@ std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeC
     throw SettingsError(fmt::format("settings '{}': StereoDepth.enable is on but dataset '{}' ({} layout) has no right "
                                     "images",
                                     s.source(), ds.root(), ds.format()));
-  const auto calib = read_calibration(o, cam, s);
+  const auto calib = read_calibration(o, cam, s, ds);
   // EuRoC ships raw, distorted images: matching them as if rectified gives wrong depth without an error.
   if (!calib && ds.format() == "euroc")
-    throw SettingsError(fmt::format("settings '{}': dataset '{}' is EuRoC, whose images are not rectified; give "
-                                    "ORB-SLAM2's LEFT.* / RIGHT.* keys (its Examples/Stereo/EuRoC.yaml) or a "
-                                    "StereoDepth.calibration file",
+    throw SettingsError(fmt::format("settings '{}': dataset '{}' is EuRoC, whose images are not rectified, and has "
+                                    "no cam0/sensor.yaml and cam1/sensor.yaml; give ORB-SLAM2's LEFT.* / RIGHT.* keys "
+                                    "(its Examples/Stereo/EuRoC.yaml) or a StereoDepth.calibration file",
                                     s.source(), ds.root()));
   if (!has_camera_bf(s))
     throw SettingsError(fmt::format("settings '{}': stereo depth needs key 'Camera.bf' (baseline x fx of the "

@@ -19,4 +19,12 @@ namespace seamesh {
 // without a calibration.
 std::unique_ptr<StereoDepth> make_stereo_stage(const Dataset& ds, const PinholeCamera& camera, const Settings& s);
 
+// A EuRoC stereo folder calibrated by its own cam0/sensor.yaml and
+// cam1/sensor.yaml (no StereoDepth.calibration, no LEFT.* keys, stereo not
+// off): sets the Camera.* keys (the rectified left camera) and Camera.bf
+// that the settings lack, as ORB-SLAM2's EuRoC.yaml would give them, so the
+// tracker and the stereo stage agree. Does nothing for other datasets.
+// Throws IoError naming the file when a sensor.yaml is malformed.
+void complete_stereo_camera_from_dataset(const Dataset& ds, Settings* s);
+
 }  // namespace seamesh

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+#include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -34,7 +36,103 @@ StereoCameraCalibration read_side(const Settings& s, const SideKeys& k) {
   return c;
 }
 
+// R, P of both cameras from the raw pair (K, D set) and the right camera's
+// pose in the left one (x_right = R x_left + T): zero disparity at infinity,
+// no black border.
+void rectify_raw_pair(const cv::Mat& R, const cv::Mat& T, StereoCalibration* c) {
+  cv::Mat Q;
+  cv::stereoRectify(c->left.K, c->left.D, c->right.K, c->right.D, c->size, R, T, c->left.R, c->right.R, c->left.P,
+                    c->right.P, Q, cv::CALIB_ZERO_DISPARITY, 0.0);
+}
+
+// One camera of a EuRoC sensor.yaml: K, D, its size and T_BS (camera to body).
+struct EurocCamera {
+  StereoCameraCalibration calib;
+  cv::Size size;
+  cv::Matx44d T_BS;
+};
+
+EurocCamera read_euroc_camera(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) throw IoError(fmt::format("EuRoC calibration '{}' cannot be opened", path));
+  } catch (const cv::Exception& e) {
+    throw IoError(fmt::format("EuRoC calibration '{}' does not parse: {}", path, e.msg));
+  }
+  auto numbers = [&](const cv::FileNode& n, const char* key, size_t count) {
+    if (n.empty() || !n.isSeq())
+      throw IoError(fmt::format("EuRoC calibration '{}': key '{}' is missing or not a list", path, key));
+    std::vector<double> v;
+    for (const auto& x : n) {
+      if (!x.isReal() && !x.isInt())
+        throw IoError(fmt::format("EuRoC calibration '{}': key '{}' holds a value that is not a number", path, key));
+      v.push_back((double)x);
+    }
+    if (v.size() != count)
+      throw IoError(fmt::format("EuRoC calibration '{}': key '{}' holds {} numbers, expected {}", path, key, v.size(),
+                                count));
+    for (double x : v)
+      if (!std::isfinite(x))
+        throw IoError(fmt::format("EuRoC calibration '{}': key '{}' holds a value that is not finite", path, key));
+    return v;
+  };
+  auto text = [&](const char* key) {
+    const cv::FileNode n = fs[key];
+    if (n.empty() || !n.isString()) throw IoError(fmt::format("EuRoC calibration '{}': key '{}' is missing", path, key));
+    return (std::string)n;
+  };
+  EurocCamera c;
+  if (text("camera_model") != "pinhole")
+    throw IoError(fmt::format("EuRoC calibration '{}': camera_model '{}' is not supported (pinhole only)", path,
+                              text("camera_model")));
+  if (text("distortion_model") != "radial-tangential" && text("distortion_model") != "radtan")
+    throw IoError(fmt::format("EuRoC calibration '{}': distortion_model '{}' is not supported (radial-tangential "
+                              "only)",
+                              path, text("distortion_model")));
+  const std::vector<double> res = numbers(fs["resolution"], "resolution", 2);
+  if (res[0] < 1 || res[1] < 1 || res[0] != std::floor(res[0]) || res[1] != std::floor(res[1]))
+    throw IoError(fmt::format("EuRoC calibration '{}': resolution [{}, {}] is not an image size", path, res[0], res[1]));
+  c.size = cv::Size((int)res[0], (int)res[1]);
+  const std::vector<double> in = numbers(fs["intrinsics"], "intrinsics", 4);
+  if (!(in[0] > 0) || !(in[1] > 0))
+    throw IoError(fmt::format("EuRoC calibration '{}': intrinsics fu {} fv {} must be positive", path, in[0], in[1]));
+  c.calib.K = (cv::Mat_<double>(3, 3) << in[0], 0, in[2], 0, in[1], in[3], 0, 0, 1);
+  c.calib.D = to_mat(numbers(fs["distortion_coefficients"], "distortion_coefficients", 4), 1, 4);
+  const std::vector<double> t = numbers(fs["T_BS"]["data"], "T_BS.data", 16);
+  for (int r = 0; r < 4; ++r)
+    for (int k = 0; k < 4; ++k) c.T_BS(r, k) = t[r * 4 + k];
+  const cv::Matx33d Rb(t[0], t[1], t[2], t[4], t[5], t[6], t[8], t[9], t[10]);
+  if (cv::norm(cv::Mat(Rb.t() * Rb - cv::Matx33d::eye())) > 1e-3 || cv::determinant(Rb) < 0 ||
+      cv::norm(cv::Vec4d(t[12], t[13], t[14], t[15] - 1.0)) > 1e-9)
+    throw IoError(fmt::format("EuRoC calibration '{}': T_BS is not a rigid transform", path));
+  return c;
+}
+
 }  // namespace
+
+std::optional<StereoCalibration> read_euroc_stereo_calibration(const std::string& root) {
+  const std::string left_path = root + "/cam0/sensor.yaml", right_path = root + "/cam1/sensor.yaml";
+  if (!std::filesystem::exists(left_path) || !std::filesystem::exists(right_path)) return std::nullopt;
+  const EurocCamera l = read_euroc_camera(left_path), r = read_euroc_camera(right_path);
+  if (l.size != r.size)
+    throw IoError(fmt::format("EuRoC calibration: '{}' is {}x{} but '{}' is {}x{}; the cameras must match", left_path,
+                              l.size.width, l.size.height, right_path, r.size.width, r.size.height));
+  StereoCalibration c;
+  c.size = l.size;
+  c.left = l.calib;
+  c.right = r.calib;
+  // x_right = T_BS(right)^-1 T_BS(left) x_left.
+  const cv::Matx44d T_rl = r.T_BS.inv() * l.T_BS;
+  const cv::Mat R = (cv::Mat_<double>(3, 3) << T_rl(0, 0), T_rl(0, 1), T_rl(0, 2), T_rl(1, 0), T_rl(1, 1), T_rl(1, 2),
+                     T_rl(2, 0), T_rl(2, 1), T_rl(2, 2));
+  const cv::Mat T = (cv::Mat_<double>(3, 1) << T_rl(0, 3), T_rl(1, 3), T_rl(2, 3));
+  rectify_raw_pair(R, T, &c);
+  if (!(c.bf() > 0))
+    throw IoError(fmt::format("EuRoC calibration in '{}': cam1 is not to the right of cam0 (bf {}); the cameras are "
+                              "swapped",
+                              root, c.bf()));
+  return c;
+}
 
 PinholeCamera StereoCalibration::rectified_camera() const {
   const cv::Mat& P = left.P;
@@ -105,12 +203,8 @@ StereoCalibration read_opencv_stereo_calibration(const std::string& path, cv::Si
   c.right.R = read({"R2"}, 3, 3, false);
   c.left.P = read({"P1"}, 3, 4, false);
   c.right.P = read({"P2"}, 3, 4, false);
-  if (c.left.R.empty() || c.right.R.empty() || c.left.P.empty() || c.right.P.empty()) {
-    const cv::Mat R = read({"R"}, 3, 3, true), T = read({"T"}, 0, 0, true).reshape(1, 3);
-    cv::Mat Q;
-    cv::stereoRectify(c.left.K, c.left.D, c.right.K, c.right.D, size, R, T, c.left.R, c.right.R, c.left.P,
-                      c.right.P, Q, cv::CALIB_ZERO_DISPARITY, 0.0);
-  }
+  if (c.left.R.empty() || c.right.R.empty() || c.left.P.empty() || c.right.P.empty())
+    rectify_raw_pair(read({"R"}, 3, 3, true), read({"T"}, 0, 0, true).reshape(1, 3), &c);
   if (!(c.bf() > 0))
     throw IoError(fmt::format("stereo calibration '{}': the right camera is not to the right of the left one "
                               "(P2(0,3) = {}); swap the cameras",

@@ -41,6 +41,15 @@ std::optional<StereoCalibration> read_orbslam_stereo_calibration(const Settings&
 // file has no R1 R2 P1 P2. Throws IoError naming the file and the key.
 StereoCalibration read_opencv_stereo_calibration(const std::string& path, cv::Size size);
 
+// EuRoC MAV's own calibration of a stereo folder: ROOT/cam0/sensor.yaml and
+// ROOT/cam1/sensor.yaml (T_BS, the camera in the body frame; resolution;
+// pinhole intrinsics fu fv cu cv; radial-tangential distortion k1 k2 p1 p2),
+// rectified as read_opencv_stereo_calibration does without R1..P2, with
+// cam0 on the left. nullopt when either file is absent. Throws IoError
+// naming the file and the key when one is missing or malformed, for another
+// camera or distortion model, or when the two resolutions differ.
+std::optional<StereoCalibration> read_euroc_stereo_calibration(const std::string& root);
+
 // The LEFT.* / RIGHT.* keys' declarations, for `seamesh settings`.
 std::vector<OptionDoc> stereo_calibration_option_docs();
 

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -328,6 +331,85 @@ TEST(StereoCalibration, ReadsOpenCvStereoCalibrationAndRectifiesIt) {
     ADD_FAILURE();
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find("K2"), std::string::npos) << e.what();
+  }
+}
+
+// EuRoC's sensor.yaml pair: a point placed with the cameras' own body poses
+// (not the calibration's result) lands on one row of both rectified images,
+// bf / Z apart, so the relative pose was taken the right way round.
+TEST(StereoCalibration, ReadsEurocSensorYamlAndRectifiesIt) {
+  const std::string root = testing::make_temp_dir("euroc_calib");
+  cv::Matx33d Rb0, Rrel;
+  cv::Rodrigues(cv::Vec3d(0.1, -1.5, 0.05), Rb0);  // cam0 in the body frame
+  cv::Rodrigues(cv::Vec3d(0.004, -0.01, 0.002), Rrel);  // cam1's axes in cam0's
+  const cv::Vec3d t0(0.05, -0.02, 0.1), b_cam0(0.11, 0.001, -0.002);  // cam1's centre in cam0
+  const cv::Matx33d Rb1 = Rb0 * Rrel;
+  const cv::Vec3d t1 = t0 + Rb0 * b_cam0;
+  auto write = [&](const std::string& cam, const cv::Matx33d& R, const cv::Vec3d& t, const std::string& extra) {
+    std::filesystem::create_directories(root + "/" + cam);
+    std::ofstream f(root + "/" + cam + "/sensor.yaml");
+    f << "%YAML:1.0\nsensor_type: camera\ncomment: test\nT_BS:\n  cols: 4\n  rows: 4\n  data: [";
+    f.precision(15);
+    for (int r = 0; r < 3; ++r) f << R(r, 0) << ", " << R(r, 1) << ", " << R(r, 2) << ", " << t[r] << ",\n         ";
+    f << "0.0, 0.0, 0.0, 1.0]\nrate_hz: 20\nresolution: [752, 480]\ncamera_model: pinhole\n"
+      << "intrinsics: [458.654, 457.296, 367.215, 248.375] #fu, fv, cu, cv\n"
+      << "distortion_model: radial-tangential\ndistortion_coefficients: [-0.28340811, 0.07395907, 0.00019359, "
+         "1.76187114e-05]\n"
+      << extra;
+  };
+  EXPECT_FALSE(read_euroc_stereo_calibration(root));  // no files: not calibrated this way
+  write("cam0", Rb0, t0, "");
+  write("cam1", Rb1, t1, "");
+  const auto c = read_euroc_stereo_calibration(root);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->size, cv::Size(752, 480));
+  EXPECT_NEAR(c->bf(), c->right.P.at<double>(0, 0) * cv::norm(b_cam0), 1e-6);
+  const cv::Vec3d X(0.3, 0.2, 2.5);  // in cam0
+  const cv::Vec3d Xr = Rrel.t() * (X - b_cam0);
+  std::vector<cv::Point2d> pl, pr, ul, ur;
+  const cv::Mat zero = cv::Mat::zeros(3, 1, CV_64F);
+  cv::projectPoints(std::vector<cv::Point3d>{cv::Point3d(X)}, zero, zero, c->left.K, c->left.D, pl);
+  cv::projectPoints(std::vector<cv::Point3d>{cv::Point3d(Xr)}, zero, zero, c->right.K, c->right.D, pr);
+  cv::undistortPoints(pl, ul, c->left.K, c->left.D, c->left.R, c->left.P);
+  cv::undistortPoints(pr, ur, c->right.K, c->right.D, c->right.R, c->right.P);
+  EXPECT_NEAR(ul[0].y, ur[0].y, 1e-3);
+  const double z_rect = (cv::Matx33d((double*)c->left.R.clone().data) * X)[2];
+  EXPECT_NEAR(ul[0].x - ur[0].x, c->bf() / z_rect, 1e-3);
+
+  // Another camera model, a missing key, and cameras of two sizes are named.
+  std::string text;
+  {
+    std::ifstream f(root + "/cam1/sensor.yaml");
+    text.assign(std::istreambuf_iterator<char>(f), {});
+  }
+  auto expect_refused = [&](const std::string& body, const std::string& want) {
+    std::ofstream(root + "/cam1/sensor.yaml") << body;
+    try {
+      read_euroc_stereo_calibration(root);
+      ADD_FAILURE() << "accepted: " << want;
+    } catch (const IoError& e) {
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("cam1"), std::string::npos) << e.what();
+    }
+  };
+  auto replace = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  expect_refused(replace("camera_model: pinhole", "camera_model: omni"), "camera_model 'omni'");
+  expect_refused(replace("distortion_model: radial-tangential", "distortion_model: equidistant"), "equidistant");
+  expect_refused(replace("intrinsics: [458.654, 457.296, 367.215, 248.375]", "intrinsics: [458.654, 457.296]"),
+                 "'intrinsics' holds 2 numbers");
+  expect_refused(replace("resolution: [752, 480]", "resolution: [640, 480]"), "must match");
+  // Cameras swapped: cam1 left of cam0.
+  write("cam0", Rb1, t1, "");
+  write("cam1", Rb0, t0, "");
+  try {
+    read_euroc_stereo_calibration(root);
+    ADD_FAILURE() << "swapped cameras accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("swapped"), std::string::npos) << e.what();
   }
 }
 
