@@ -93,17 +93,24 @@ tf_pid=$!
 pids+=($tf_pid)
 wait_until 30 bash -c 'rostopic info /seamesh/mesh | grep -q "Subscribers:" && rostopic info /tf | grep -q rostopic' \
   || fail "rostopic echo did not subscribe to /seamesh/mesh and /tf"
-timeout 120 rosbag play -q -d 1 --queue=1000 "$tmp/tum.bag" --topics /camera/rgb/image_color /camera/depth/image /camera/rgb/camera_info \
-  > "$tmp/play.log" 2>&1 || { cat "$tmp/play.log"; fail "rosbag play"; }
-# The last frames' poses: wait (at most 90 s) until every frame has its
-# odometry, or the count has not grown for 5 s. On a loaded machine the
-# node works through a backlog of queued frames well after the bag ends.
+# --keep-alive: a player that exits at the end of the bag drops the messages
+# still in its outgoing queues, which a node slowed by a loaded machine has
+# not read yet (the test then lost up to half the frames).
+rosbag play -q -d 1 --keep-alive --queue=1000 "$tmp/tum.bag" --topics /camera/rgb/image_color /camera/depth/image \
+  /camera/rgb/camera_info > "$tmp/play.log" 2>&1 &
+play_pid=$!
+pids+=($play_pid)
+# The last frames' poses: wait (at most 120 s) until every frame has its
+# odometry, or the count has not grown for 5 s once it started. On a loaded
+# machine the node works through a backlog of queued frames well after the
+# bag's last stamp.
 prev=-1
 still=0
-for _ in $(seq 1 180); do
+for _ in $(seq 1 240); do
+  kill -0 $play_pid 2> /dev/null || { cat "$tmp/play.log"; fail "rosbag play stopped"; }
   cur=$(($(wc -l < "$tmp/odom.csv") - 1))
   [ "$cur" -ge "$n" ] && break
-  if [ "$cur" = "$prev" ]; then
+  if [ "$cur" -gt 0 ] && [ "$cur" = "$prev" ]; then
     still=$((still + 1))
     [ $still -ge 10 ] && break
   else
