@@ -13,6 +13,7 @@
 
 #include "command.h"
 #include "dataset_args.h"
+#include "interrupt.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
@@ -66,6 +67,7 @@ struct View {
 
 
 void run_render(const RenderArgs& a) {
+  const StopOnSignal stop;  // Ctrl-C: stop at the next view, nothing written
   // Everything is read and checked before anything is written.
   Settings s = Settings::load(a.settings);
   for (const auto& kv : a.overrides) apply_set_override(s, kv);
@@ -139,11 +141,11 @@ void run_render(const RenderArgs& a) {
   ro.headlight = a.headlight;
   const MeshRenderer renderer(mesh, ro);
 
-  // Written into a sibling folder, then moved into place: an interrupted or
-  // failed render leaves no half-written output.
+  // Written into a hidden folder beside --out, then moved into place: an
+  // interrupted or failed render leaves --out as it was.
   const std::string out = fs::path(a.out).lexically_normal().string();
-  const std::string stage = (out.back() == '/' ? out.substr(0, out.size() - 1) : out) + ".partial";
-  fs::remove_all(stage);
+  StagingFolder staging(out);
+  const std::string& stage = staging.path();
   ensure_directory(stage + "/rgb");
   ensure_directory(stage + "/depth");
   if (!markers.empty()) ensure_directory(stage + "/ocr");
@@ -153,6 +155,7 @@ void run_render(const RenderArgs& a) {
   Trajectory echoed;
   size_t overflow = 0, empty_views = 0;
   for (size_t i = 0; i < views.size(); ++i) {
+    throw_if_stopped("render");
     const RenderResult r = renderer.render(camera, views[i].T_world_cam);
     const std::string name = fmt::format("{:06d}.png", i);
     const std::string stamp = fmt::format("{:.6f}", views[i].stamp_s);
@@ -183,8 +186,8 @@ void run_render(const RenderArgs& a) {
                          a.seen_by.empty() ? "" : std::to_string(seen_frames[m]));
     write_file_atomic(stage + "/markers.csv", csv);
   }
-  fs::remove_all(out);
-  fs::rename(stage, out);
+  prepare_out_folder(out, a.overwrite, a.input);
+  staging.commit();
   if (overflow > 0)
     spdlog::warn("{} pixels lie beyond the 16-bit depth range ({:.1f} m at DepthMapFactor {}): written as 0",
                  overflow, 65535.0 / factor, factor);

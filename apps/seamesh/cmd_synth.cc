@@ -8,6 +8,7 @@
 
 #include "command.h"
 #include "dataset_args.h"
+#include "interrupt.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
 #include "seamesh/pipeline/settings_reference.h"
@@ -87,6 +88,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                 "`seamesh render` of what the camera saw");
 #endif
   c->callback([a] {
+    const StopOnSignal stop;  // Ctrl-C: stop after the frames being rendered, nothing written
     check_out_folder(a->d.out, a->d.overwrite);
     Settings s = a->d.settings.empty() ? Settings() : Settings::load(a->d.settings);
     for (const auto& kv : a->d.overrides) apply_set_override(s, kv);
@@ -107,11 +109,19 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     check_all_settings(Settings(s));
     const SynthOptions o = read_synth_options(s);
     report_unused_keys(s, "synth");
-    prepare_out_folder(a->d.out, a->d.overwrite);
     spdlog::info("synth: {} frames {}x{} at {} fps, path {}, seabed {}, water {}, seed {}{} -> {}", o.frames, o.width,
                  o.height, o.fps, o.path, o.seabed, o.water, o.seed,
                  o.stereo_baseline_m > 0 ? fmt::format(", stereo baseline {} m", o.stereo_baseline_m) : "", a->d.out);
-    const SynthSummary sum = generate_sequence(o, a->d.out, a->clean);
+    // Written in full beside --out, which takes the dataset only once it is
+    // whole: a failure or Ctrl-C leaves --out as it was.
+    SynthSummary sum;
+    {
+      StagingFolder staging(a->d.out);
+      sum = generate_sequence(o, staging.path(), a->clean, stop_flag());
+      prepare_out_folder(a->d.out, a->d.overwrite);
+      staging.commit();
+    }
+    sum.out_dir = a->d.out;
 #ifdef SEAMESH_HAVE_MAPPING
     if (!a->scene_mesh.empty()) {
       // The scene is rebuilt from the same options (deterministic in the seed).

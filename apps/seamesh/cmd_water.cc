@@ -1,7 +1,6 @@
 // `seamesh degrade`, `seamesh enhance` and `seamesh eval image`: the water stage.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +14,7 @@
 
 #include "command.h"
 #include "dataset_args.h"
+#include "interrupt.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
@@ -82,36 +82,6 @@ void write_image(const fs::path& p, const cv::Mat& bgr) {
   write_file_atomic(p.string(), std::string(buf.begin(), buf.end()));
 }
 
-// A hidden folder beside `out` (the same file system: commit() renames),
-// removed unless commit() moved its files into `out`.
-class StagingFolder {
- public:
-  explicit StagingFolder(const std::string& out) : out_(out) {
-    fs::path final_out = fs::absolute(out).lexically_normal();
-    if (final_out.filename().empty()) final_out = final_out.parent_path();  // "out/"
-    path_ = (final_out.parent_path() / fmt::format(".{}.partial-{}", final_out.filename().string(), (long)::getpid()))
-                .string();
-    std::error_code ec;
-    fs::remove_all(path_, ec);  // left by a killed run of the same pid
-    ensure_directory(path_);
-  }
-  ~StagingFolder() {
-    std::error_code ec;
-    if (!committed_) fs::remove_all(path_, ec);
-  }
-  StagingFolder(const StagingFolder&) = delete;
-  StagingFolder& operator=(const StagingFolder&) = delete;
-  const std::string& path() const { return path_; }
-  void commit() {
-    commit_staged_files(path_, out_);
-    committed_ = true;
-  }
-
- private:
-  std::string out_, path_;
-  bool committed_ = false;
-};
-
 uint64_t frame_seed(uint64_t seed, size_t i) { return seed * 0x9E3779B97F4A7C15ull + i; }
 
 // Writes frames [first, last) of `ds` into `mirror` with write_frame(i) and
@@ -126,6 +96,7 @@ void mirror_frames(const char* command, const Dataset& ds, DatasetMirror& mirror
   Progress progress(command, last - first);
   try {
     for (; i < ds.size(); ++i) {
+      throw_if_stopped(command);
       if (i >= first && i < last) {
         write_frame(i);
         progress.update(i - first + 1);
@@ -162,6 +133,7 @@ struct DegradeArgs {
 };
 
 void run_degrade(const DegradeArgs& a) {
+  const StopOnSignal stop;  // Ctrl-C: stop at the next frame, nothing written
   check_out_folder(a.d.out, a.d.overwrite, a.d.dataset);
   const Settings s = dataset_settings(a.d);
   WaterParams p = water_preset(a.water);
@@ -221,6 +193,7 @@ struct EnhanceArgs {
 };
 
 void run_enhance(EnhanceArgs& a) {
+  const StopOnSignal stop;  // Ctrl-C: stop at the next frame, nothing written
   if (!a.method_old.empty()) {
     spdlog::warn("enhance: --method is deprecated: use --enhance {} (as in run)", a.method_old);
     if (a.d.enhance.empty()) a.d.enhance = a.method_old;
@@ -272,6 +245,7 @@ void run_enhance(EnhanceArgs& a) {
     StagingFolder staging(out);
     Progress progress("enhance", files.size(), "images");
     for (const auto& f : files) {
+      throw_if_stopped("enhance");
       cv::Mat img = read_image(f);
       enh->request_estimate();  // unrelated images: no temporal smoothing across them
       Stopwatch sw;

@@ -77,6 +77,9 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : seamesh::cli::kExitUserError;
   } catch (const seamesh::cli::ExitRequest& e) {
     return e.code;
+  } catch (const seamesh::Interrupted& e) {
+    spdlog::warn("{}", e.what());
+    return seamesh::cli::kExitInterrupted;
   } catch (const seamesh::Error& e) {
     spdlog::error("{}", e.what());
     return seamesh::cli::kExitUserError;

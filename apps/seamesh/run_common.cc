@@ -3,35 +3,21 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 
 #include "command.h"
 #include "dataset_args.h"
+#include "interrupt.h"
 #include "seamesh/core/camera_settings.h"
-#include "seamesh/pipeline/stereo_stage.h"
 #include "seamesh/core/error.h"
-#include "seamesh/core/output_commit.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/pipeline/settings_reference.h"
+#include "seamesh/pipeline/stereo_stage.h"
 #include "seamesh/water/enhancer.h"
 
 namespace fs = std::filesystem;
 
 namespace seamesh::cli {
-namespace {
-
-std::atomic<bool> g_stop{false};
-
-extern "C" void on_signal(int) {
-  // Second signal: give up now, except while a set of outputs is being moved
-  // into place (a few renames): then right after it, so the folder holds one
-  // complete set (seamesh/core/output_commit.h).
-  if (g_stop.exchange(true)) exit_when_no_commit(kExitInterrupted);
-}
-
-}  // namespace
 
 Settings load_run_settings(const std::string& settings_path, const std::string& dataset) {
   if (!settings_path.empty()) return Settings::load(settings_path);
@@ -89,13 +75,10 @@ RunSummary run_dataset(const std::string& dataset, const Settings& s, const std:
   // the run used) before the output folder is touched.
   check_all_settings(Settings(settings));
   prepare_out_folder(out_dir, overwrite, dataset);
-  g_stop = false;
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-  RunSummary r = run_pipeline(*ds, cam, settings, po, out_dir, &g_stop, compare_ate);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  return r;
+  // The first signal stops the run at the next frame, which then writes
+  // the outputs of the frames so far; a second exits (interrupt.h).
+  StopOnSignal on_signal;
+  return run_pipeline(*ds, cam, settings, po, out_dir, stop_flag(), compare_ate);
 }
 
 }  // namespace seamesh::cli

@@ -27,6 +27,14 @@ class SettingsError : public Error {
   using Error::Error;
 };
 
+// The user asked the command to stop (SIGINT, SIGTERM) before it finished.
+// Not an Error: no handler of bad input takes it for one. The CLI exits
+// with 130, after the command removed what it had not finished.
+class Interrupted : public std::runtime_error {
+ public:
+  explicit Interrupted(const std::string& what) : std::runtime_error(what) {}
+};
+
 // An internal invariant violated: a bug in seamesh, not a user mistake. Not
 // an Error, so no handler of bad input (a skipped frame, a refused file)
 // takes it for one; the CLI exits with kExitInternalError and asks for a

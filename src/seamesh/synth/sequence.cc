@@ -245,7 +245,8 @@ std::string settings_yaml(const SynthOptions& o, const synth::SynthScene& scene)
 
 }  // namespace
 
-SynthSummary generate_sequence(const SynthOptions& options, const std::string& out_dir, bool write_clean) {
+SynthSummary generate_sequence(const SynthOptions& options, const std::string& out_dir, bool write_clean,
+                               const std::atomic<bool>* stop) {
   const Stopwatch total;
   const SynthSequence seq(options);
   const double setup_ms = total.elapsed_ms();
@@ -269,7 +270,7 @@ SynthSummary generate_sequence(const SynthOptions& options, const std::string& o
   auto work = [&] {
     for (;;) {
       const size_t i = next.fetch_add(1);
-      if (i >= n) return;
+      if (i >= n || (stop && stop->load())) return;
       try {
         cv::Mat clean, disparity;
         const RgbdFrame f = seq.frame(i, clean_too ? &clean : nullptr, stereo ? &disparity : nullptr);
@@ -294,6 +295,7 @@ SynthSummary generate_sequence(const SynthOptions& options, const std::string& o
   work();
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
+  if (stop && stop->load()) throw Interrupted("synth: interrupted while rendering the frames");
 
   std::ostringstream rgb, depth, assoc, gt, markers;
   rgb << "# color images\n# file: 'seamesh synth'\n# timestamp filename\n";

@@ -8,6 +8,7 @@
 // Jaffe-McGlamery model (water/degrade.h). Depth is the rendered z along the
 // optical axis, cut at max_depth_m, quantised to 1/5000 m exactly as the
 // 16-bit PNG stores it, so frame(i) equals what a reader gets from the files.
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -86,7 +87,10 @@ struct SynthSummary {
 // Stamps carry 6 decimals. Frames are rendered on options.threads threads;
 // the bytes written do not depend on the thread count. An out_dir holding a
 // previous synth output is replaced; any other non-empty folder is refused.
-// Throws IoError naming the path, SettingsError for bad options.
-SynthSummary generate_sequence(const SynthOptions& options, const std::string& out_dir, bool write_clean = false);
+// Throws IoError naming the path, SettingsError for bad options, and
+// Interrupted when `stop` is set while frames are rendered (the frames are
+// then left unfinished: write into a folder that is discarded).
+SynthSummary generate_sequence(const SynthOptions& options, const std::string& out_dir, bool write_clean = false,
+                               const std::atomic<bool>* stop = nullptr);
 
 }  // namespace seamesh
