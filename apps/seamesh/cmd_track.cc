@@ -13,6 +13,7 @@
 
 #include "command.h"
 #include "dataset_args.h"
+#include "interrupt.h"
 #include "run_common.h"
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/camera_settings.h"
@@ -71,7 +72,15 @@ void run_track(const TrackArgs& a) {
   std::vector<double> times;
   Stopwatch wall;
   Progress progress("track", n);
+  // Ctrl-C: stop at the next frame and write the outputs of the frames so far.
+  const StopOnSignal on_signal;
+  bool interrupted = false;
   for (size_t i = first; i < last; ++i) {
+    if (stop_flag()->load()) {
+      interrupted = true;
+      spdlog::warn("track: interrupted at frame {}: writing the outputs of the {} frames tracked", i, i - first);
+      break;
+    }
     const RgbdFrame f = ds->load(i);
     const TrackResult r = tracker.track(f);
     if (r.state != TrackingState::kOk) {
@@ -87,6 +96,7 @@ void run_track(const TrackArgs& a) {
     progress.update(i - first + 1, fmt::format("{}  keyframes {}", to_string(r.state), tracker.num_keyframes()));
   }
   progress.finish();
+  const size_t done = records.size();
   tracker.shutdown();  // also the final global BA, which moves every frame through its keyframe
   if (const auto g = tracker.global_ba_stats(); g.keyframes > 0)
     spdlog::info("track: global BA over {} keyframes, {} points, {} observations ({} outliers), mean chi2 {:.2f}, {:.0f} ms",
@@ -95,8 +105,8 @@ void run_track(const TrackArgs& a) {
   const Trajectory traj = tracker.trajectory();
   write_tum(out + "/trajectory.tum", traj);
   write_tum(out + "/keyframes.tum", tracker.keyframe_trajectory());
-  spdlog::info("track: {} of {} frames tracked, {} keyframes ({} live), median {:.2f} ms/frame; wrote {}", n - not_ok,
-               n, tracker.keyframe_poses().size(), tracker.num_keyframes(), median(times), out);
+  spdlog::info("track: {} of {} frames tracked, {} keyframes ({} live), median {:.2f} ms/frame; wrote {}", done - not_ok,
+               done, tracker.keyframe_poses().size(), tracker.num_keyframes(), median(times), out);
   std::optional<AteResult> ate;
   Trajectory gt_aligned;
   if (auto gt = ds->ground_truth(); gt && traj.size() >= 3) {
@@ -120,8 +130,9 @@ void run_track(const TrackArgs& a) {
   j["camera"] = {{"width", cam.width()}, {"height", cam.height()}, {"fx", cam.fx()},
                  {"fy", cam.fy()},       {"cx", cam.cx()},         {"cy", cam.cy()}};
   j["frames"] = n;
-  j["processed"] = n;
-  j["tracked"] = n - not_ok;
+  j["processed"] = done;
+  j["tracked"] = done - not_ok;
+  j["interrupted"] = interrupted;
   j["keyframes"] = tracker.num_keyframes();
   j["median_ms"] = {{"track", median(times)}};
   j["wall_s"] = wall.elapsed_ms() / 1000.0;
@@ -137,8 +148,8 @@ void run_track(const TrackArgs& a) {
   d.title = fmt::format("seamesh track: {}", std::filesystem::path(ds->root()).filename().string());
   d.dataset = ds->root();
   d.settings_text = s.effective_yaml();
-  d.summary = {{"frames", std::to_string(n)},
-               {"tracked", std::to_string(n - not_ok)},
+  d.summary = {{"frames", std::to_string(done)},
+               {"tracked", std::to_string(done - not_ok)},
                {"keyframes", std::to_string(tracker.num_keyframes())},
                {"mode", a.realtime ? "real-time (local mapping threaded)" : "sequential"},
                {"median track ms/frame", fmt::format("{:.2f}", median(times))}};
@@ -150,6 +161,7 @@ void run_track(const TrackArgs& a) {
     d.ate.push_back(AteRow{"track", st.mean, st.median, st.rmse, st.std, st.min, st.max, ate->matched});
   }
   write_report_html(out + "/report.html", d);
+  if (interrupted) throw ExitRequest{kExitInterrupted};
 }
 
 const Registrar kRegistrar(45, [](CLI::App& app) {

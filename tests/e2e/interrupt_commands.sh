@@ -3,7 +3,8 @@
 # a folder of images: synth, degrade, enhance (a dataset and a plain image
 # folder) and render. Each stops, exits 130 and leaves --out as it was (not
 # created; an existing one with its files), with no temporary folder beside
-# it. A command that finished before the signal exits 0 and is not checked.
+# it; track, as run, writes the outputs of the frames it tracked. A command
+# that finished before the signal exits 0 and is not checked.
 source "$(dirname "$0")/common.sh"
 seq="$DATA/tum_fr1_rpy_150"
 need_data "$seq"
@@ -54,5 +55,29 @@ with open(sys.argv[1], "w") as f:
 PY
 interrupt render INT 3 "$tmp/out/render" "$SEAMESH" render "$tmp/scene.obj" --poses "$tmp/poses.tum" \
   --settings "$tmp/scene_dive/settings.yaml" --out "$tmp/out/render"
+# track, as run: stops at the next frame and writes the outputs of the frames tracked so far.
+"$SEAMESH" track "$seq" --settings "$root/settings/tum_fr1.yaml" --out "$tmp/out/track" > "$tmp/track.log" 2>&1 &
+pid=$!
+wait_for_file "$tmp/out/track/settings.yaml"
+sleep 2
+kill -INT $pid
+wait $pid
+rc=$?
+if [ $rc -ne 0 ]; then
+  [ $rc -eq 130 ] || { tail -5 "$tmp/track.log"; fail "track: exit $rc after SIGINT (want 130)"; }
+  expect_files "$tmp/out/track" trajectory.tum keyframes.tum tracking.csv summary.json report.html settings.yaml
+  python3 - "$tmp/out/track" <<'PY' || fail "track: the interrupted outputs are not one set"
+import csv, json, sys
+d = sys.argv[1]
+s = json.load(open(d + "/summary.json"))
+rows = list(csv.DictReader(open(d + "/tracking.csv")))
+poses = sum(1 for l in open(d + "/trajectory.tum") if l.strip() and not l.startswith("#"))
+assert s["interrupted"] is True and 0 < s["processed"] < 150, s
+assert len(rows) == s["processed"], (len(rows), s["processed"])
+assert poses == sum(1 for r in rows if r["state"] == "OK") == s["tracked"], (poses, s["tracked"])
+print(f"track: stopped by SIGINT after {s['processed']} frames, outputs for them")
+PY
+  checked=$((checked + 1))
+fi
 [ $checked -gt 0 ] || { echo "every command finished before its signal; nothing checked"; exit 77; }
 echo "interrupt_commands ok ($checked commands stopped)"
