@@ -185,11 +185,11 @@ void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& 
         for (size_t k = 0; k < enh.size(); ++k) {
           const WaterEstimate& e = enh[k]->estimate();
           std::printf("%s %-14s | %s | %s | %s | %s | %6.2f %6.2f %6.4f %6.4f | GFTT rel %5.2f abs %5.2f | "
-                      "brightness / clean %.2f | evidence %.1f %.1f %.1f weight %.2f\n", cfg,
+                      "brightness / clean %.2f | evidence %.1f %.1f %.1f weight %.2f | fs phi %.2f\n", cfg,
                       variants[k].substr(0, 14).c_str(), v3(e.beta, 1 / rs).c_str(), v3(e.beta_D, 1 / rs).c_str(),
                       v3(e.B_inf, 1).c_str(), v3(e.wb_gain, 1).c_str(), median(p0), median(pe[k]), median(s0),
                       median(se[k]), median(ge[k]), median(ga[k]), median(br[k]), e.evidence[0], e.evidence[1],
-                      e.evidence[2], e.water_weight);
+                      e.evidence[2], e.water_weight, e.fs_bounded ? e.fs_phi : 0.0);
           gain[variants[k]].push_back(median(pe[k]) - median(p0));
           ssim_gain[variants[k]].push_back(median(se[k]) - median(s0));
         }

@@ -29,12 +29,14 @@ Enhance.pool_frames: 8
 # Limits of the fitted attenuation beta, per metre of the depth given.
 Enhance.beta_min: 0.01
 Enhance.beta_max: 6.0
-# Forward scatter in the direct-signal transmission: bounded (the geometric
-# mean of the gains for no and for the strongest forward scatter; G cannot be
-# told from the frames) or ratio (McGlamery's G = forward_scatter * the
-# smallest direct attenuation, for a water measured elsewhere; 0 = none).
+# Forward scatter in the direct-signal transmission: bounded (t (2 - t)^phi,
+# phi = forward_scatter_share of the strongest gain in log, whatever the water;
+# the gain cannot be told from the frames) or ratio (McGlamery's
+# G = forward_scatter * the smallest direct attenuation, for a water measured
+# elsewhere; 0 = none).
 Enhance.forward_scatter_rule: "bounded"
 Enhance.forward_scatter: 0.0
+Enhance.forward_scatter_share: 0.25
 # The direct signal's attenuation: shared (the backscatter's beta) or
 # greyworld (slope of the bin means over depth; assumes reflectance does not
 # change with range).

@@ -73,12 +73,18 @@ OptionTable<E> make_table() {
          "Structure margin of the coarse band (3x3 - 5x5 mean), against the band's own 7x7 energy, so smooth "
          "ramps and shading are not structure (physical). Lower keeps more weak corners.");
   t.choice("Enhance.forward_scatter_rule", &E::forward_scatter_rule, {"bounded", "ratio"},
-           "How forward scatter enters the direct transmission (physical). The frames cannot tell how much "
-           "there is, so `bounded` takes the geometric mean of the gains of none and of the strongest, which "
-           "bounds the error whatever the water; `ratio` uses McGlamery's G = forward_scatter x the smallest "
-           "attenuation, for a water whose forward scatter was measured elsewhere.");
+           "How forward scatter enters the direct transmission (physical). Its gain acts as a near-constant "
+           "exposure over the ranges seen, which the frames cannot tell from the scene's brightness, so "
+           "`bounded` assumes the direct transmission t (2 - t)^phi, phi = forward_scatter_share, whatever the "
+           "water; `ratio` uses McGlamery's G = forward_scatter x the smallest attenuation, for a water whose "
+           "forward scatter was measured elsewhere.");
   t.real("Enhance.forward_scatter", &E::forward_scatter, R::closed(0, 1), "-",
          "With `forward_scatter_rule: ratio` only: G as a fraction of the smallest attenuation; 0 = none.");
+  t.real("Enhance.forward_scatter_share", &E::forward_scatter_share, R::closed(0, 1), "-",
+         "With `forward_scatter_rule: bounded` only: phi of the direct transmission t (2 - t)^phi, the share in "
+         "log of the strongest forward-scatter gain assumed (0: none, as in the revised, UWCNN and PSF models; "
+         "1: McGlamery's strongest; 0.5: the geometric mean). Lower it where the restoration looks too dark, "
+         "raise it where it looks too bright.");
   t.real("Enhance.beta_min", &E::beta_min, R::above(0), "1/m", "Lower bound of the fitted attenuation (physical).")
       .rule("above 0, below beta_max");
   t.real("Enhance.beta_max", &E::beta_max, R::closed(1e-3, 100), "1/m",

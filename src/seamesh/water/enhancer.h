@@ -44,10 +44,13 @@ struct EnhanceOptions {
   double denoise = 0.5;
   double denoise_margin = 18.0;
   double denoise_margin_coarse = 9.0;
-  // Forward scatter: "bounded" (insensitive to the unknown G) or "ratio"
-  // (McGlamery's G = forward_scatter * the smallest direct attenuation).
+  // Forward scatter: "bounded" (a fixed share, forward_scatter_share, of the
+  // strongest gain, whatever the water) or "ratio" (McGlamery's
+  // G = forward_scatter * the smallest direct attenuation).
   std::string forward_scatter_rule = "bounded";
   double forward_scatter = 0.0;
+  // phi of T_D = t (2 - t)^phi under rule bounded (water_estimation.h).
+  double forward_scatter_share = 0.25;
   // Limits of the fitted attenuation coefficient, per metre of depth.
   double beta_min = 0.01, beta_max = 6.0;
   // The direct signal's attenuation: "shared" (the backscatter's beta) or

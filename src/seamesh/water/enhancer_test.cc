@@ -144,7 +144,8 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
   for (auto [a, b] : {std::pair{o.smoothing, d.smoothing}, {o.dark_quantile, d.dark_quantile},
                       {o.min_transmission, d.min_transmission}, {o.white_balance, d.white_balance},
                       {o.denoise, d.denoise}, {o.denoise_margin, d.denoise_margin},
-                      {o.denoise_margin_coarse, d.denoise_margin_coarse}, {o.forward_scatter, d.forward_scatter}, {o.beta_min, d.beta_min},
+                      {o.denoise_margin_coarse, d.denoise_margin_coarse}, {o.forward_scatter, d.forward_scatter},
+                      {o.forward_scatter_share, d.forward_scatter_share}, {o.beta_min, d.beta_min},
                       {o.beta_max, d.beta_max}, {o.stretch_quantile, d.stretch_quantile}, {o.max_gain, d.max_gain},
                       {o.clahe_clip, d.clahe_clip}})
     EXPECT_DOUBLE_EQ(a, b);
@@ -154,7 +155,7 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   for (const char* k : {"method", "estimate_every", "smoothing", "estimate_stride", "depth_bins", "dark_quantile",
-                        "pool_frames", "beta_min", "beta_max", "forward_scatter", "forward_scatter_rule", "direct_attenuation", "min_transmission", "inversion", "denoise",
+                        "pool_frames", "beta_min", "beta_max", "forward_scatter", "forward_scatter_rule", "forward_scatter_share", "direct_attenuation", "min_transmission", "inversion", "denoise",
                         "denoise_margin", "denoise_margin_coarse",
                         "white_balance", "stretch_quantile", "max_gain", "clahe_clip", "clahe_tiles"})
     EXPECT_NE(text.find(std::string("Enhance.") + k + ":"), std::string::npos) << k;
@@ -237,6 +238,51 @@ TEST(Enhancer, BoundedTransmissionIsWithinItsFactorOfEveryForwardScatter) {
   }
 }
 
+TEST(Enhancer, GainTransmissionSpansNoneToTheStrongestForwardScatter) {
+  for (double z : {0.5, 2.0, 6.0}) {
+    const double beta = 0.45, t = std::exp(-beta * z);
+    EXPECT_DOUBLE_EQ(gain_direct_transmission(beta, z, 0.0), t);
+    EXPECT_NEAR(gain_direct_transmission(beta, z, 0.5), bounded_direct_transmission(beta, z), 1e-12);
+    EXPECT_NEAR(gain_direct_transmission(beta, z, 1.0), direct_transmission(beta, 1e-12, z), 1e-9);
+    EXPECT_LT(gain_direct_transmission(beta, z, 0.25), gain_direct_transmission(beta, z, 0.5));
+    EXPECT_GT(gain_direct_transmission(beta, z, 0.25), t);
+  }
+  EXPECT_DOUBLE_EQ(gain_direct_transmission(0.45, 0.0, 0.7), 1.0);
+}
+
+TEST(Enhancer, ForwardScatterShareSetsTheRestoredBrightness) {
+  // Water without a forward-scatter gain (the psf family, noise off): the
+  // share is what the restoration divides by, so assuming half the strongest
+  // gain leaves the frame darker than assuming none, and the share is what
+  // the estimate records.
+  const std::string dir = testing::shared_data_dir() + "/tum_fr1_rpy_150";
+  SEAMESH_REQUIRE_DATA(dir + "/rgb.txt");
+  const RgbdFrame f = open_dataset(dir)->load(1);
+  WaterParams p = water_preset("7");
+  p.model = water_model_from_name("psf");
+  p.range_scale = 2.0;
+  p.shot_dn2_per_dn = p.read_sigma_dn = 0;
+  const cv::Mat deg = degrade_image(f.color, f.depth_m, p, 3);
+  double mean_out[3] = {0, 0, 0};
+  const double shares[3] = {0.0, 0.25, 0.5};
+  for (int k = 0; k < 3; ++k) {
+    EnhanceOptions o = with_method("physical");
+    o.forward_scatter_share = shares[k];
+    PhysicalEnhancer e(o);
+    const cv::Mat out = e.enhance(deg, f.depth_m);
+    EXPECT_DOUBLE_EQ(e.estimate().fs_phi, shares[k]);
+    mean_out[k] = cv::mean(out).dot(cv::Scalar(1, 1, 1));
+  }
+  EXPECT_GT(mean_out[0], mean_out[1]);
+  EXPECT_GT(mean_out[1], mean_out[2]);
+  // Less gain assumed brings this water's restoration nearer the clean frame.
+  const double clean = cv::mean(f.color).dot(cv::Scalar(1, 1, 1));
+  EXPECT_LT(std::abs(mean_out[0] - clean), std::abs(mean_out[2] - clean));
+  EnhanceOptions bad = with_method("physical");
+  bad.forward_scatter_share = 1.5;
+  EXPECT_THROW(bad.check(), SettingsError);
+}
+
 TEST(Enhancer, DepthHolesFollowTheSurroundingDepth) {
   // A uniform grey wall whose depth rises across the frame, with a wide
   // square of missing depth. Inside the hole the gain follows a smooth fill
@@ -254,6 +300,9 @@ TEST(Enhancer, DepthHolesFollowTheSurroundingDepth) {
   holed(cv::Rect(40, 20, 80, 80)).setTo(std::numeric_limits<float>::quiet_NaN());
   EnhanceOptions o;
   o.denoise = 0;
+  // The gain the 2 DN bound was set for (a lower share raises the gain, and
+  // the fill's sub-DN depth error with it: 3 DN at 0.25).
+  o.forward_scatter_share = 0.5;
   PhysicalEnhancer e(o);
   const cv::Mat full = e.enhance(deg, depth);  // the water from the full depth, then kept
   const cv::Mat out = e.enhance(deg, holed);

@@ -143,8 +143,14 @@ double bounded_direct_transmission(double beta, double z) {
   return t * std::sqrt(2 - t);
 }
 
+double gain_direct_transmission(double beta, double z, double phi) {
+  const double t = std::exp(-beta * z);
+  return t * std::pow(2 - t, phi);
+}
+
 double direct_transmission(const WaterEstimate& w, int c, double z) {
-  return w.fs_bounded ? bounded_direct_transmission(w.beta_D[c], z) : direct_transmission(w.beta_D[c], w.fs_G, z);
+  return w.fs_bounded ? gain_direct_transmission(w.beta_D[c], z, w.fs_phi)
+                      : direct_transmission(w.beta_D[c], w.fs_G, z);
 }
 
 Inversion inversion_at(double t, double backscatter, double mu, const EnhanceOptions& o) {
@@ -331,7 +337,7 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
     bgrid[g] = o.beta_min * std::pow(o.beta_max / o.beta_min, g / double(ngrid - 1));
     for (size_t k = 0; k < bz.size(); ++k) {
       egrid[g][k] = std::exp(-bgrid[g] * bz[k]);
-      ltgrid[g][k] = std::log(fs_bounded ? bounded_direct_transmission(bgrid[g], bz[k])
+      ltgrid[g][k] = std::log(fs_bounded ? gain_direct_transmission(bgrid[g], bz[k], o.forward_scatter_share)
                                          : direct_transmission(bgrid[g], o.forward_scatter * bgrid[g], bz[k]));
     }
   }
@@ -403,6 +409,7 @@ WaterEstimate estimate_water(const cv::Mat& bgr, const cv::Mat& depth_m, const E
   }
   est.water_weight = water_weight(est, o);
   est.fs_bounded = fs_bounded;
+  est.fs_phi = o.forward_scatter_share;
   est.fs_G = est.fs_bounded ? 0.0 : o.forward_scatter * std::min({est.beta_D[0], est.beta_D[1], est.beta_D[2]});
   // The scene's mean colour: the plain inversion of the samples, weighted
   // by their Wiener reliability t^2 / (t^2 + t0^2) (extinct samples say

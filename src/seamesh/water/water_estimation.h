@@ -20,10 +20,14 @@
 // signal's attenuation beta_D is that beta (Enhance.direct_attenuation:
 // shared), or the grey-world slope shrunk towards it (greyworld). McGlamery's
 // forward scatter raises the direct transmission t = exp(-beta_D z) by a
-// factor between 1 and 2 - t that no single view identifies, so by default
-// (Enhance.forward_scatter_rule: bounded) it enters as the geometric mean of
-// the two ends, T_D(z) = t sqrt(2 - t) (bounded_direct_transmission); the
-// rule "ratio" uses
+// factor between 1 and 2 - t. Over the ranges a camera sees it is close to a
+// constant factor (an exposure), which neither one view nor the depth-bin
+// statistics of a sequence tell from the scene's own brightness
+// (docs/water_models.md), so by default (Enhance.forward_scatter_rule:
+// bounded) it enters as a fixed share phi (Enhance.forward_scatter_share) of
+// the strongest gain in log, T_D(z) = t (2 - t)^phi
+// (gain_direct_transmission; phi 1/2 is the geometric mean of the two ends,
+// bounded_direct_transmission); the rule "ratio" uses
 //     T_D(z) = t (1 + max(0, exp(-G z) - t)),  G = forward_scatter * min_c beta_D,c.
 // A grey-world white balance (strength white_balance) and the scene's mean
 // colour (the Wiener prior, inversion_at) are computed on the restored
@@ -47,8 +51,9 @@ struct WaterEstimate {
   // beta). Akkaynak and Treibitz (CVPR 2018): it differs from beta_B.
   std::array<double, 3> beta_D{0, 0, 0};
   double fs_G = 0;                                // forward-scatter G of T_D (0: none)
-  // The bounded rule instead of fs_G (bounded_direct_transmission).
+  // The bounded rule instead of fs_G: T_D = t (2 - t)^fs_phi (gain_direct_transmission).
   bool fs_bounded = false;
+  double fs_phi = 0.5;
   // The grey-world beta_D of the last estimate (diagnostic; NaN when fewer
   // than 3 bins had a measurable direct signal).
   std::array<double, 3> beta_greyworld{0, 0, 0};
@@ -96,6 +101,10 @@ double direct_transmission(double beta, double G, double z);
 // water has, the restored brightness is off by at most sqrt(2 - t) either
 // way (a factor 1.41 at most), where assuming one end could be off by 2 - t.
 double bounded_direct_transmission(double beta, double z);
+// t (2 - t)^phi, t = exp(-beta z): the direct transmission with a share phi
+// (0..1, in log) of McGlamery's strongest forward-scatter gain 2 - t
+// (phi 1/2: bounded_direct_transmission).
+double gain_direct_transmission(double beta, double z, double phi);
 // The direct transmission of channel c (RGB) at depth z under estimate w.
 double direct_transmission(const WaterEstimate& w, int c, double z);
 
