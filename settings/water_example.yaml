@@ -36,7 +36,7 @@ Enhance.beta_max: 6.0
 # elsewhere; 0 = none).
 Enhance.forward_scatter_rule: "bounded"
 Enhance.forward_scatter: 0.0
-Enhance.forward_scatter_share: 0.25
+Enhance.forward_scatter_share: 0.0
 # The direct signal's attenuation: shared (the backscatter's beta) or
 # greyworld (slope of the bin means over depth; assumes reflectance does not
 # change with range).

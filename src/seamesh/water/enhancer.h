@@ -50,7 +50,7 @@ struct EnhanceOptions {
   std::string forward_scatter_rule = "bounded";
   double forward_scatter = 0.0;
   // phi of T_D = t (2 - t)^phi under rule bounded (water_estimation.h).
-  double forward_scatter_share = 0.25;
+  double forward_scatter_share = 0.0;
   // Limits of the fitted attenuation coefficient, per metre of depth.
   double beta_min = 0.01, beta_max = 6.0;
   // The direct signal's attenuation: "shared" (the backscatter's beta) or

@@ -301,7 +301,7 @@ TEST(Enhancer, DepthHolesFollowTheSurroundingDepth) {
   EnhanceOptions o;
   o.denoise = 0;
   // The gain the 2 DN bound was set for (a lower share raises the gain, and
-  // the fill's sub-DN depth error with it: 3 DN at 0.25).
+  // the fill's sub-DN depth error with it).
   o.forward_scatter_share = 0.5;
   PhysicalEnhancer e(o);
   const cv::Mat full = e.enhance(deg, depth);  // the water from the full depth, then kept
