@@ -57,6 +57,7 @@ struct MappingOptions {
   bool close_holes = true;
   int close_holes_max_edges = 8;
   int close_holes_every = 1;
+  bool close_holes_slivers = false;
 
   // Depth fusion: observations averaged per vertex (1 = off).
   int fuse_observations = 5;

@@ -865,7 +865,7 @@ struct MeshMapper::Impl {
   // between faces made from different views (the Delaunay of one view does
   // not tile what another view's made). Each such polygon is cut into
   // triangles (ear clipping in the image) that must pass eq. 1-3 and the
-  // sliver rule, must cover nothing already covered (covers_window_surface)
+  // sliver rule (unless close_holes_slivers), must cover nothing already covered (covers_window_surface)
   // and must agree with the measured depth (depth_supports). Returns how many faces were added.
   int close_holes(const Frame& fr, std::vector<int>* mesh_faces, size_t first_new) {
     for (size_t f = first_new; f < faces.size(); ++f) {
@@ -1012,7 +1012,8 @@ struct MeshMapper::Impl {
         ids[k] = local[e[k]].id;
       }
       if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept) continue;
-      if (opt.min_angle_deg > 0 && min_angle_deg(pc) < opt.min_angle_deg) continue;
+      // A thin crack between faces can only be closed by thin faces (close_holes_slivers).
+      if (!opt.close_holes_slivers && opt.min_angle_deg > 0 && min_angle_deg(pc) < opt.min_angle_deg) continue;
       // A hole: no face covers any of it (tested on a finer pattern than eq. 4's).
       static const std::vector<std::array<double, 3>> kHoleW = {
           {2 / 6.0, 2 / 6.0, 2 / 6.0}, {4 / 6.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 4 / 6.0, 1 / 6.0},

@@ -221,6 +221,34 @@ TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
       << " of " << cover[false].cells;
 }
 
+// Mapping.close_holes_slivers: the same rolling camera. The cracks that the
+// sliver rule leaves can be closed only by thin faces; with the option,
+// close_holes closes more of the plane, still on it and covering nothing
+// twice beyond what the frames' own faces double.
+TEST(MeshMapper, CloseHolesSliversClosesTheCracksTheSliverRuleLeaves) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  std::array<Cover, 2> cover{};
+  std::array<int, 2> filled{};
+  for (bool slivers : {false, true}) {
+    MappingOptions o;
+    o.close_holes_slivers = slivers;
+    MeshMapper mapper(cam, o);
+    for (int i = 0; i < 12; ++i) {
+      Pose T = translation(0.02 * i, 0.01 * i, 0);
+      T.linear() = Eigen::AngleAxisd(0.06 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      filled[slivers] += mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T)).filled;
+    }
+    const TexturedMesh m = mapper.build_mesh();
+    for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
+    cover[slivers] = plane_cover(m, -0.3f, 0.5f);
+  }
+  EXPECT_GT(filled[true], filled[false]);
+  EXPECT_GT(cover[true].cells, cover[false].cells) << cover[true].cells << " against " << cover[false].cells;
+  EXPECT_LE(cover[true].multi, cover[false].multi + cover[true].cells / 200)
+      << cover[true].multi << " of " << cover[true].cells << " cells covered twice; without: " << cover[false].multi
+      << " of " << cover[false].cells;
+}
+
 // A plate 0.2 m in front of a plane: the seabed behind a rock. Holes at
 // the plate's edge are occlusion, not gaps: no closing face joins the plate
 // to the plane behind it.

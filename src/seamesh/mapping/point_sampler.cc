@@ -196,7 +196,8 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
   const double cell = std::max(1.0, cell_full / s);
   const int ncx = static_cast<int>(std::ceil(R.cols / cell));
   const int ncy = static_cast<int>(std::ceil(R.rows / cell));
-  std::vector<float> best(static_cast<size_t>(ncx) * ncy, 0.0f);
+  // Below any response: a cell of perfectly flat colour (a printed marker's background) still has a fill candidate.
+  std::vector<float> best(static_cast<size_t>(ncx) * ncy, -1.0f);
   std::vector<int> best_at(best.size(), -1);
   const int border = options.gftt_block_size / 2 + 1;
   thread_local std::vector<int> col_cell;  // x / cell, once per column

@@ -75,6 +75,29 @@ TEST(PointSampler, FlatImageHasNoCorners) {
   EXPECT_THROW(compute_corner_image(cv::Mat(), o), Error);
 }
 
+// A printed marker: a few letters on a background of one flat colour. Its
+// background has no corner response at all, yet it needs vertices (else its
+// triangles are too long for eq. 1-2 and it is left as holes): fill points
+// cover it, fill_spacing_px apart, as they cover weakly textured areas.
+TEST(PointSampler, FillPointsCoverAPerfectlyFlatBackground) {
+  cv::Mat img(240, 320, CV_8UC3, cv::Scalar(40, 200, 240));
+  cv::putText(img, "E3", {20, 200}, cv::FONT_HERSHEY_SIMPLEX, 5.0, cv::Scalar(0, 0, 0), 12);
+  MappingOptions o;
+  const CornerImage ci = compute_corner_image(img, o);
+  ASSERT_GT(ci.max_response, 0);
+  const auto pts = select_corners(ci, {}, o);
+  // Every 40 x 40 block of the image has a point within fill_spacing_px + one response cell of its centre.
+  const double reach = o.fill_spacing_px + o.gftt_min_distance_px;
+  for (int by = 20; by < img.rows; by += 40)
+    for (int bx = 20; bx < img.cols; bx += 40) {
+      double nearest = 1e9;
+      for (const auto& p : pts) nearest = std::min(nearest, (p - Eigen::Vector2d(bx, by)).norm());
+      EXPECT_LE(nearest, reach) << "no point near (" << bx << ", " << by << ")";
+    }
+  for (size_t i = 0; i < pts.size(); ++i)
+    for (size_t j = i + 1; j < pts.size(); ++j) EXPECT_GE((pts[i] - pts[j]).norm(), o.gftt_min_distance_px);
+}
+
 TEST(PointSampler, RobustDepthRejectsHolesAndEdges) {
   MappingOptions o;
   cv::Mat d(50, 50, CV_32F, cv::Scalar(1.5f));
