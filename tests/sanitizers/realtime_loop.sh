@@ -6,9 +6,13 @@
 # flies over the first again, so that tracking goes on after the closure),
 # then runs the test on it. tsan.sh runs it with its ThreadSanitizer build of tracking_test.
 #
-#   tests/sanitizers/realtime_loop.sh SEAMESH TRACKING_TEST WORK_DIR
+# A fourth argument names other tests of tracking_test to run on the same
+# sequence (a gtest filter; ctest's tracking_realtime_merge passes
+# Tracker.RealtimeMapMergeBesideTracking).
+#
+#   tests/sanitizers/realtime_loop.sh SEAMESH TRACKING_TEST WORK_DIR [FILTER]
 set -euo pipefail
-seamesh="$1"; tracking_test="$2"; work="$3"
+seamesh="$1"; tracking_test="$2"; work="$3"; filter="${4:-Tracker.RealtimeLoopClosureBesideTracking}"
 [ -x "$seamesh" ] || { echo "no seamesh binary at '$seamesh'" >&2; exit 2; }
 [ -x "$tracking_test" ] || { echo "no tracking_test at '$tracking_test'" >&2; exit 2; }
 seq="$work/realtime_loop_seq"
@@ -20,4 +24,4 @@ if [ ! -f "$seq/rgb.txt" ]; then
     --height 240 --water 5 --seed 3 \
     > "$work/realtime_loop_synth.log" 2>&1 || { cat "$work/realtime_loop_synth.log"; exit 1; }
 fi
-SEAMESH_LOOP_SEQUENCE="$seq" "$tracking_test" --gtest_filter='Tracker.RealtimeLoopClosureBesideTracking'
+SEAMESH_LOOP_SEQUENCE="$seq" "$tracking_test" --gtest_filter="$filter"

@@ -489,6 +489,12 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
     const Pose Ti = loop ? a->T_cam_world() : measured(a), Tj = loop ? b->T_cam_world() : measured(b);
     edges.push_back({i, j, Ti * Tj.inverse(), 1.0});
   };
+  // A merge: the keyframes of the segment that moved (and the tracker's,
+  // made after the move, which joined it). No odometry edge joins them to the
+  // other segment: the two were never tracked one after the other (a lost
+  // stretch lies between them), and such an edge, measured with the poses
+  // before the move, would pull the new segment's origin onto the old one's end.
+  auto moved_side = [&](const KeyFrame* k) { return old_pose.count(k) > 0 || k->id > last_kf_before_move; };
   for (size_t i = 1; i < nodes.size(); ++i) {
     KeyFrame* k = nodes[i];
     // Spanning tree: the strongest older non-loop connection, else the previous keyframe.
@@ -499,7 +505,8 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
         best_w = w;
         parent = c;
       }
-    add(k, parent ? parent : nodes[i - 1], false);
+    if (parent) add(k, parent, false);
+    else if (!merge || moved_side(k) == moved_side(nodes[i - 1])) add(k, nodes[i - 1], false);
     for (const auto& [c, w] : k->connections) {
       if (c->bad || !index.count(c)) continue;
       const bool loop = is_loop_pair(k, c);
@@ -524,15 +531,20 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
   }
   hold.unlock("the snapshot of the points");
   std::vector<Pose> solved = snap;
-  optimize_pose_graph(solved, fixed, edges, opt_.pose_graph_iterations);
-  // Each node's world-frame motion x -> M x, and what its points become (off the lock).
   std::vector<Pose> motion(nodes.size());
   std::vector<Eigen::Vector3d> centre(nodes.size());
-  for (size_t i = 0; i < nodes.size(); ++i) {
-    motion[i] = solved[i].inverse() * snap[i];
-    centre[i] = solved[i].inverse().translation();
-  }
-  followers.solve(motion, centre);
+  auto off_the_lock = [&] {
+    optimize_pose_graph(solved, fixed, edges, opt_.pose_graph_iterations);
+    // Each node's world-frame motion x -> M x, and what its points become.
+    for (size_t i = 0; i < nodes.size(); ++i) {
+      motion[i] = solved[i].inverse() * snap[i];
+      centre[i] = solved[i].inverse().translation();
+    }
+    followers.solve(motion, centre);
+  };
+  // Beside a real-time tracker, at the lowest priority: the cores go to tracking first.
+  if (thread_.joinable()) run_at_lowest_priority(off_the_lock);
+  else off_the_lock();
   hold.lock();
   std::unordered_map<const KeyFrame*, Pose> moved_by;  // every keyframe moved, with its motion
   for (size_t i = 0; i < nodes.size(); ++i) {
@@ -559,6 +571,14 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
   double longest_cpu_ms = hold.longest_slice_cpu_ms();
   local_mapper_.resume();
   ev.time_ms = t0_ms + sw.elapsed_ms();
+  ev.corrected_frame_id = map_.frame_gate.frame();
+  // Published now, at the correction; the global BA's figures are filled in when it ends.
+  size_t slot;
+  {
+    std::lock_guard<std::mutex> lock(events_mutex_);
+    slot = events_.size();
+    events_.push_back(ev);
+  }
   if (opt_.global_ba) {
     GlobalBaOptions go;
     go.iterations_robust = go.iterations_refine = opt_.global_ba_iterations;
@@ -566,6 +586,7 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
     go.unlocked = thread_.joinable();
     go.pause_writers = [this] { local_mapper_.pause(); };
     go.resume_writers = [this] { local_mapper_.resume(); };
+    go.yield_to = &map_.frame_gate;
     Stopwatch gw;
     const GlobalBaStats gs = global_bundle_adjustment(map_, go);
     ev.global_ba_ms = gw.elapsed_ms();
@@ -575,12 +596,15 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
       longest = gs.longest_lock_slice;
     }
   }
+  ev.global_ba_done = true;
+  ev.global_ba_frame_id = map_.frame_gate.frame();
   spdlog::info("loop closing: {} at frame {} against frame {} ({:.2f} m, {:.1f} deg, {:.0f} ms, global BA {:.0f} ms); it "
                "held the map lock at most {:.1f} ms at a stretch ({}; at most {:.1f} ms of CPU time in one stretch)",
                ev.kind, ev.frame_id, ev.matched_frame_id, ev.correction_m, ev.correction_deg, ev.time_ms, ev.global_ba_ms,
                ev.longest_lock_ms, longest, longest_cpu_ms);
   std::lock_guard<std::mutex> lock(events_mutex_);
-  events_.push_back(ev);
+  events_[slot] = ev;
+  ++global_bas_done_;
 }
 
 void LoopCloser::start() {
@@ -636,6 +660,11 @@ std::vector<LoopEvent> LoopCloser::events() const {
 size_t LoopCloser::num_events() const {
   std::lock_guard<std::mutex> lock(events_mutex_);
   return events_.size();
+}
+
+size_t LoopCloser::num_global_bas_done() const {
+  std::lock_guard<std::mutex> lock(events_mutex_);
+  return global_bas_done_;
 }
 
 LoopClosingStats LoopCloser::stats() const { return stats_; }

@@ -77,12 +77,19 @@ struct LoopClosingOptions {
 struct LoopEvent {
   std::string kind;  // "loop" or "merge"
   int keyframe_id = -1, matched_keyframe_id = -1;
-  long frame_id = -1, matched_frame_id = -1;  // the tracker's frame counter (the pipeline names dataset frames)
+  // The tracker's frame counter (the pipeline names dataset frames): frame_id
+  // is the keyframe's frame, where the loop was detected.
+  long frame_id = -1, matched_frame_id = -1;
+  // The frame the tracker was at (FrameGate::frame) when the correction was
+  // written into the map (the event is published then: events()) and when
+  // the global BA ended (global_ba_done; -1 before). In sequential mode all three are frame_id.
+  long corrected_frame_id = -1, global_ba_frame_id = -1;
+  bool global_ba_done = false;  // or there was none (LoopClosingOptions::global_ba off)
   double stamp_s = 0;
   int inliers = 0;
   double correction_m = 0, correction_deg = 0;  // how far the keyframe moved
   double time_ms = 0;                           // detection to the end of the pose-graph correction
-  double global_ba_ms = 0;
+  double global_ba_ms = 0;  // 0 until global_ba_done
   // The longest the correction and its global BA held the map mutex at a
   // stretch (it works in slices that let the tracker in): the most a frame
   // can have waited for them.
@@ -120,9 +127,12 @@ class LoopCloser {
   void stop();  // finishes the queue and any correction, then joins
   bool idle() const;
 
-  // Closures so far, in order. Thread-safe copy.
+  // Closures so far, in order, each from the moment its correction is in
+  // the map (its global BA may still run: LoopEvent::global_ba_done). Thread-safe copy.
   std::vector<LoopEvent> events() const;
   size_t num_events() const;
+  // Closures whose global BA has ended (or that had none).
+  size_t num_global_bas_done() const;
   LoopClosingStats stats() const;
   KeyFrameDatabase& database() { return db_; }
 
@@ -145,6 +155,7 @@ class LoopCloser {
   std::vector<std::pair<std::vector<int>, int>> consistent_groups_;
   mutable std::mutex events_mutex_;
   std::vector<LoopEvent> events_;
+  size_t global_bas_done_ = 0;
   LoopClosingStats stats_;
 
   mutable std::mutex queue_mutex_;

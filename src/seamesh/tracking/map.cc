@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
+#include <exception>
 #include <iterator>
 #include <thread>
 #include <string>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/thread_priority.h"
 
 namespace seamesh::tracking {
 
@@ -288,6 +291,42 @@ void Map::cull_keyframe(KeyFrame* kf) {
   kf->features = Features{};
   kf->points.clear();
   kf->grid = FeatureGrid{};
+}
+
+void FrameGate::enter(long frame_id) {
+  frame_.store(frame_id, std::memory_order_relaxed);
+  inside_.store(true, std::memory_order_relaxed);
+}
+
+void FrameGate::leave() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    inside_.store(false, std::memory_order_relaxed);
+  }
+  left_.notify_all();
+}
+
+void FrameGate::wait(long& seen, double max_wait_ms) const {
+  const long f = frame_.load(std::memory_order_relaxed);
+  if (f == seen) return;  // waited for this frame already
+  seen = f;
+  std::unique_lock<std::mutex> lock(mutex_);
+  left_.wait_for(lock, std::chrono::duration<double, std::milli>(max_wait_ms),
+                 [&] { return !inside_.load(std::memory_order_relaxed) || frame_.load(std::memory_order_relaxed) != f; });
+}
+
+void run_at_lowest_priority(const std::function<void()>& fn) {
+  std::exception_ptr error;
+  std::thread t([&] {
+    lower_this_thread_priority(19);  // best effort: where refused, fn runs at the caller's priority
+    try {
+      fn();
+    } catch (...) {
+      error = std::current_exception();
+    }
+  });
+  t.join();
+  if (error) std::rethrow_exception(error);
 }
 
 std::unique_lock<std::mutex> Map::lock_for_tracking() const {

@@ -12,8 +12,10 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -127,9 +129,45 @@ using KeyFramePtr = std::shared_ptr<KeyFrame>;
 // Inline: every lookup in a map keyed by keyframe calls it a few times.
 inline bool KeyFrameLess::operator()(const KeyFrame* a, const KeyFrame* b) const { return a->id < b->id; }
 
+// Whether the tracker is inside a frame (real-time mode). A background solve
+// beside it (the loop closer's global BA) calls pass() between small steps of
+// work, so that it runs in the tracker's idle time between frames instead of
+// sharing the cores with it while a frame is tracked.
+class FrameGate {
+ public:
+  // The tracker, at the start and the end of each frame (frame_id: its frame counter).
+  void enter(long frame_id);
+  void leave();
+  // The last frame the tracker entered (-1 before the first).
+  long frame() const { return frame_.load(std::memory_order_relaxed); }
+  // A background solve, between two steps: returns at once while the tracker
+  // is between frames; inside a frame, waits until the tracker leaves it, at
+  // most max_wait_ms and once per frame (`seen` is the caller's: the frame it
+  // last waited for), so a solve beside a tracker that is never idle still
+  // goes on. Cheap on the fast path (one relaxed atomic load).
+  void pass(long& seen, double max_wait_ms) const {
+    if (inside_.load(std::memory_order_relaxed)) wait(seen, max_wait_ms);
+  }
+
+ private:
+  void wait(long& seen, double max_wait_ms) const;
+  std::atomic<bool> inside_{false};
+  std::atomic<long> frame_{-1};
+  mutable std::mutex mutex_;
+  mutable std::condition_variable left_;
+};
+
+// Runs fn on a new thread at the lowest CPU priority (nice 19) and waits for
+// it; rethrows what fn throws. For work off the map lock that must not take
+// a core from the tracker (the loop closer's solves): the thread holding a
+// lock must not run at that priority, or a waiting tracker waits for it.
+void run_at_lowest_priority(const std::function<void()>& fn);
+
 class Map {
  public:
   mutable std::mutex mutex;
+  // The tracker's frames (real-time mode: background solves pause during them).
+  FrameGate frame_gate;
   // The tracker's lock on `mutex`. Background jobs that hold it for long
   // (the loop closer's correction, its global BA) work in slices and call
   // yield() between them, which lets a waiting tracker in first.

@@ -4,8 +4,13 @@
 
 #include <Eigen/Geometry>
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <stdexcept>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <thread>
+#include <unistd.h>
 #include <limits>
 #include <opencv2/core.hpp>
 
@@ -250,6 +255,65 @@ TEST(Map, YieldLetsTheWaitingTrackerIn) {
   std::unique_lock<std::mutex> lock(map.mutex);
   EXPECT_FALSE(map.yield(lock));
   EXPECT_TRUE(lock.owns_lock());
+}
+
+// A background step waits while the tracker is inside a frame, until it
+// leaves; it waits once per frame and at most the bound given; between frames
+// it does not wait.
+TEST(FrameGate, HoldsABackgroundStepWhileTheTrackerIsInsideAFrame) {
+  using Clock = std::chrono::steady_clock;
+  auto ms_since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+  FrameGate gate;
+  EXPECT_EQ(gate.frame(), -1);
+  long seen = -1;
+  auto t0 = Clock::now();
+  gate.pass(seen, 60000.0);  // between frames: no wait
+  EXPECT_LT(ms_since(t0), 30000.0);
+  gate.enter(5);
+  EXPECT_EQ(gate.frame(), 5);
+  std::atomic<bool> passed{false};
+  std::thread solver([&] {
+    long s = -1;
+    gate.pass(s, 60000.0);
+    passed = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(passed.load()) << "the step went on while the tracker was inside its frame";
+  gate.leave();
+  solver.join();  // released by leave(), not by the 60 s bound
+  EXPECT_TRUE(passed.load());
+  // A frame that never ends: the first step waits out the bound, the next
+  // ones of that frame go on at once; a new frame holds them again.
+  gate.enter(6);
+  t0 = Clock::now();
+  gate.pass(seen, 20.0);
+  EXPECT_GE(ms_since(t0), 19.0);
+  EXPECT_EQ(seen, 6);
+  t0 = Clock::now();
+  gate.pass(seen, 60000.0);
+  EXPECT_LT(ms_since(t0), 30000.0);
+  gate.enter(7);
+  t0 = Clock::now();
+  gate.pass(seen, 20.0);
+  EXPECT_GE(ms_since(t0), 19.0);
+  EXPECT_EQ(seen, 7);
+  gate.leave();
+}
+
+TEST(FrameGate, RunAtLowestPriorityRunsOnAnotherThreadAndRethrows) {
+  const std::thread::id caller = std::this_thread::get_id();
+  const id_t tid = static_cast<id_t>(syscall(SYS_gettid));
+  const int nice_before = getpriority(PRIO_PROCESS, tid);
+  std::thread::id ran_on;
+  int nice_there = -100;
+  run_at_lowest_priority([&] {
+    ran_on = std::this_thread::get_id();
+    nice_there = getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));
+  });
+  EXPECT_NE(ran_on, caller);
+  EXPECT_EQ(nice_there, 19);
+  EXPECT_EQ(getpriority(PRIO_PROCESS, tid), nice_before);  // the caller's own is left alone
+  EXPECT_THROW(run_at_lowest_priority([] { throw std::runtime_error("in the solve"); }), std::runtime_error);
 }
 
 TEST(Matcher, ProjectionSearchFindsTheSamePointsInAShiftedFrame) {

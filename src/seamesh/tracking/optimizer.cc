@@ -225,6 +225,14 @@ class PoseOnlyCost final : public ceres::CostFunction {
 // camera), as ORB-SLAM2 drops its outliers between the stages.
 struct BaStageSwitch {
   bool classify = false;
+  // Real-time global BA: the costs pause while the tracker is inside a frame (FrameGate).
+  const FrameGate* gate = nullptr;
+  mutable long seen = -1;  // the frame the solve last waited for
+  void pass() const {
+    if (gate) gate->pass(seen, kMaxFrameWaitMs);
+  }
+  // The longest a solve waits for one frame (a frame runs about 10-40 ms).
+  static constexpr double kMaxFrameWaitMs = 100.0;
 };
 // The bundle adjustments' Huber deltas (squared) and their outlier test: the
 // 95 % chi2 bounds (kChi2Mono95, kChi2Stereo95).
@@ -244,6 +252,7 @@ class BaCost final : public ceres::SizedCostFunction<3, 3, 3, 3> {
          int slot, const BaStageSwitch* stage)
       : m_(m), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache), slot_(slot), stage_(stage) {}
   bool Evaluate(double const* const* params, double* r, double** J) const override {
+    stage_->pass();
     if (!enabled_) {
       std::fill(r, r + 3, 0.0);
       if (J)
@@ -294,6 +303,7 @@ class BaFixedCost final : public ceres::SizedCostFunction<3, 3> {
               double inv_sigma, int dim, const BaStageSwitch* stage)
       : m_(m), R_(R), t_(t), obs_(obs), s_(inv_sigma), dim_(dim), stage_(stage) {}
   bool Evaluate(double const* const* params, double* r, double** J) const override {
+    stage_->pass();
     if (!enabled_) {
       std::fill(r, r + 3, 0.0);
       if (J && J[0]) std::fill(J[0], J[0] + 9, 0.0);
@@ -348,6 +358,7 @@ class BaSchedule final : public ceres::EvaluationCallback, public ceres::Iterati
         stereo_(stereo), abort_(abort) {}
   void set_blocks(Blocks blocks) { blocks_ = std::move(blocks); }
   void PrepareForEvaluation(bool evaluate_jacobians, bool) override {
+    stage.pass();  // between two linear solves
     // The Jacobians of iteration k are evaluated before its callback, so
     // this evaluation belongs to iteration done_ + 1; the parameter blocks
     // hold the robust stage's solution.
@@ -431,7 +442,7 @@ struct SolveBaStats {
 void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::vector<std::array<double, 7>>& kf_x,
               const std::vector<char>& kf_fixed, std::vector<std::array<double, 3>>& pt_x, int iterations_robust,
               int iterations_refine, double refine_tolerance, const std::atomic<bool>* abort,
-              std::vector<char>& outlier, SolveBaStats* stats = nullptr) {
+              std::vector<char>& outlier, SolveBaStats* stats = nullptr, const FrameGate* gate = nullptr) {
   ceres::HuberLoss huber_mono(std::sqrt(kChi2Mono95)), huber_stereo(std::sqrt(kChi2Stereo95));
   // One problem for both stages: the refinement drops the loss (the wrappers
   // are reset to none) and disables the outliers' costs, instead of
@@ -439,6 +450,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   ceres::LossFunctionWrapper loss_mono(&huber_mono, ceres::DO_NOT_TAKE_OWNERSHIP);
   ceres::LossFunctionWrapper loss_stereo(&huber_stereo, ceres::DO_NOT_TAKE_OWNERSHIP);
   BaSchedule schedule(iterations_robust, iterations_refine, refine_tolerance, &loss_mono, &loss_stereo, abort);
+  schedule.stage.gate = gate;
   // Rotations as rotation vectors about the starting rotations (see
   // RotationVectorCache); written back into kf_x's quaternions at the end.
   std::vector<Eigen::Matrix3d> R0(kf_x.size());
@@ -1000,33 +1012,41 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
   }
   Stopwatch sw;
   std::vector<char> outlier;
-  solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, o.refine_tolerance, nullptr,
-           outlier);
-  st.solve_ms = sw.elapsed_ms();
-  st.outliers = static_cast<int>(std::count(outlier.begin(), outlier.end(), 1));
-  // Mean chi2 of the final inliers, before and after (same set, for a fair comparison).
-  const double after = chi2_sum(&outlier);
-  // The solution and what follows from it, off the lock: poses, camera
-  // centres, and each point's normal and distance range (as
-  // update_normal_and_depth computes them).
+  double after = 0;
   std::vector<Pose> pose(kfs.size());
   std::vector<Eigen::Vector3d> centre(kfs.size());
-  for (size_t k = 0; k < kfs.size(); ++k) {
-    pose[k] = kf_fixed[k] ? before[k] : params_to_pose(kf_x[k].data());
-    centre[k] = pose[k].inverse().translation();
-  }
-  {
-    std::vector<Eigen::Vector3d> c;
-    for (size_t p = 0; p < pts.size(); ++p) {
-      SolvedPoint& sp = solved_pt[p];
-      if (sp.ref_obs < 0) continue;
-      c.clear();
-      for (int i = sp.obs_begin; i < sp.obs_end; ++i) c.push_back(centre[obs[i].kf_i]);
-      const Eigen::Vector3d x(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
-      sp.exact = MapPoint::normal_and_depth(x, c.data(), c.size(), centre[obs[sp.ref_obs].kf_i], ref_level[p], pyramid,
-                                            sp.normal, sp.min_distance, sp.max_distance);
+  const FrameGate* gate = o.unlocked ? o.yield_to : nullptr;
+  auto off_the_lock = [&] {
+    solve_ba(model, obs, kf_x, kf_fixed, pt_x, o.iterations_robust, o.iterations_refine, o.refine_tolerance, nullptr,
+             outlier, nullptr, gate);
+    st.solve_ms = sw.elapsed_ms();
+    st.outliers = static_cast<int>(std::count(outlier.begin(), outlier.end(), 1));
+    // Mean chi2 of the final inliers, before and after (same set, for a fair comparison).
+    after = chi2_sum(&outlier);
+    // The solution and what follows from it, off the lock: poses, camera
+    // centres, and each point's normal and distance range (as
+    // update_normal_and_depth computes them).
+    for (size_t k = 0; k < kfs.size(); ++k) {
+      pose[k] = kf_fixed[k] ? before[k] : params_to_pose(kf_x[k].data());
+      centre[k] = pose[k].inverse().translation();
     }
-  }
+    {
+      std::vector<Eigen::Vector3d> c;
+      long seen = -1;
+      for (size_t p = 0; p < pts.size(); ++p) {
+        if (gate && p % 256 == 0) gate->pass(seen, BaStageSwitch::kMaxFrameWaitMs);
+        SolvedPoint& sp = solved_pt[p];
+        if (sp.ref_obs < 0) continue;
+        c.clear();
+        for (int i = sp.obs_begin; i < sp.obs_end; ++i) c.push_back(centre[obs[i].kf_i]);
+        const Eigen::Vector3d x(pt_x[p][0], pt_x[p][1], pt_x[p][2]);
+        sp.exact = MapPoint::normal_and_depth(x, c.data(), c.size(), centre[obs[sp.ref_obs].kf_i], ref_level[p], pyramid,
+                                              sp.normal, sp.min_distance, sp.max_distance);
+      }
+    }
+  };
+  if (gate) run_at_lowest_priority(off_the_lock);
+  else off_the_lock();
   if (o.unlocked) {
     if (o.pause_writers) o.pause_writers();
     writers_paused = o.pause_writers != nullptr;

@@ -146,6 +146,11 @@ struct GlobalBaOptions {
   // solution written back (without map.mutex held), to hold other writers
   // (local mapping) meanwhile.
   std::function<void()> pause_writers, resume_writers;
+  // With `unlocked`, beside a real-time tracker: the solve (and what follows
+  // from it off the lock) runs on a thread of the lowest CPU priority and
+  // pauses while the tracker is inside a frame (FrameGate::pass), so that
+  // it runs in the tracker's idle time. Null: at the caller's priority, no pauses.
+  const FrameGate* yield_to = nullptr;
 };
 struct GlobalBaStats {
   int keyframes = 0, points = 0, observations = 0, outliers = 0;

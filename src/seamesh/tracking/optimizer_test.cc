@@ -463,6 +463,23 @@ TEST(GlobalBa, UnlockedSolveMatchesTheLockedOneAndCallsTheHooks) {
     EXPECT_EQ(min_d, mp->min_distance) << "point " << id;
     EXPECT_EQ(max_d, mp->max_distance) << "point " << id;
   }
+  // Beside a tracker (FrameGate): the solve runs on a lowest-priority thread
+  // and waits for the tracker's frames, and gives the same solution. Here the
+  // tracker stays inside one frame throughout: the solve waits for it once,
+  // at most BaStageSwitch's bound, and goes on.
+  {
+    BaScene c;
+    make_ba_scene(c, 0.5, 9);
+    c.map.frame_gate.enter(41);
+    GlobalBaOptions g;
+    g.unlocked = true;
+    g.yield_to = &c.map.frame_gate;
+    const GlobalBaStats st = global_bundle_adjustment(c.map, g);
+    c.map.frame_gate.leave();
+    EXPECT_GT(st.observations, 0);
+    for (size_t k = 0; k < a.kfs.size(); ++k)
+      EXPECT_TRUE(a.kfs[k]->T_cam_world().isApprox(c.kfs[k]->T_cam_world(), 1e-9)) << "keyframe " << k;
+  }
   // A segment filter that matches nothing leaves the map as it is.
   const Pose before = b.kfs[3]->T_cam_world();
   GlobalBaOptions none;

@@ -525,6 +525,10 @@ std::vector<tracking::LoopEvent> Tracker::loop_events() const {
 
 size_t Tracker::num_loop_events() const { return impl_->closer ? impl_->closer->num_events() : 0; }
 
+size_t Tracker::num_loop_global_bas_done() const {
+  return impl_->closer ? impl_->closer->num_global_bas_done() : 0;
+}
+
 bool Tracker::loop_closing_active() const { return impl_->closer != nullptr; }
 
 tracking::LoopClosingStats Tracker::loop_closing_stats() const {
@@ -551,6 +555,12 @@ RelocalisationProbe Tracker::probe_relocalisation(const RgbdFrame& frame, double
 
 TrackResult Tracker::track(const RgbdFrame& frame) {
   Impl& m = *impl_;
+  // Background solves beside the tracker (real-time mode) pause while it is inside this frame.
+  struct InFrame {
+    FrameGate& gate;
+    InFrame(FrameGate& g, long id) : gate(g) { gate.enter(id); }
+    ~InFrame() { gate.leave(); }
+  } in_frame(m.map.frame_gate, m.frame_counter);
   Stopwatch sw;
   CpuStopwatch cpu;
   TrackResult res;

@@ -179,10 +179,13 @@ class Tracker {
   // changes no tracking state. Call it with local mapping idle (sequential
   // mode, or after shutdown()); it updates map-point visibility counters only.
   RelocalisationProbe probe_relocalisation(const RgbdFrame& frame, double exclude_within_s, int candidates);
-  // Loop closures and map merges so far (tracking::LoopEvent), in order;
-  // empty when loop closing is off. Thread-safe.
+  // Loop closures and map merges so far (tracking::LoopEvent), in order,
+  // each from the moment its correction is in the map (real-time mode: its
+  // global BA may still run); empty when loop closing is off. Thread-safe.
   std::vector<tracking::LoopEvent> loop_events() const;
   size_t num_loop_events() const;
+  // Of those, the ones whose global BA has ended (or that had none).
+  size_t num_loop_global_bas_done() const;
   // Whether loop closing runs (on, and a vocabulary was found).
   bool loop_closing_active() const;
   tracking::LoopClosingStats loop_closing_stats() const;

@@ -301,11 +301,84 @@ TEST(Tracker, RealtimeLoopClosureBesideTracking) {
     EXPECT_EQ(e.kind, "loop");
     EXPECT_GT(e.inliers, 0);
     EXPECT_GT(e.longest_lock_ms, 0.0);
+    // Published at the correction, then completed by its global BA.
+    EXPECT_TRUE(e.global_ba_done);
+    EXPECT_GT(e.global_ba_ms, 0.0);
+    EXPECT_GE(e.corrected_frame_id, e.frame_id);
+    EXPECT_GE(e.global_ba_frame_id, e.corrected_frame_id);
   }
+  EXPECT_EQ(t.num_loop_global_bas_done(), events.size());
   const double ate_on = compute_ate(t.trajectory(), *ds->ground_truth(), AteOptions{}).stats.rmse;
   EXPECT_LE(ate_on, ate_off) << "real-time loop closing made the ATE worse";
   std::printf("real-time loop closing: %zu closure(s), ATE %.4f m (sequential, off: %.4f m), %zu frames tracked after the first\n",
               events.size(), ate_on, ate_off, tracked_after_closure);
+}
+
+// A map merge in real time, on the sequence of the test above: frames
+// kSkipFrom..kSkipTo-1 never reach the tracker (the vehicle flew on unseen),
+// so it is lost over ground it has not mapped and, after
+// Tracking.reinit_after_lost_frames lost frames, starts map segment 1 at the
+// last tracked pose, a few metres off. When segment 1 flies back over the
+// start of segment 0 (the last third of the circuit), the closer recognises
+// the place and merges the segments beside tracking. One segment and one
+// trajectory must come out, consistent with the ground truth across the gap.
+TEST(Tracker, RealtimeMapMergeBesideTracking) {
+  const char* seq = std::getenv("SEAMESH_LOOP_SEQUENCE");
+  if (!seq || !*seq) GTEST_SKIP() << "SEAMESH_LOOP_SEQUENCE not set (tests/sanitizers/realtime_loop.sh sets it)";
+  const std::string path = seq;
+  SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
+  const Settings s = Settings::load(path + "/settings.yaml");
+  auto ds = open_dataset(path, read_dataset_options(s));
+  constexpr size_t kSkipFrom = 100, kSkipTo = 140;
+  ASSERT_GT(ds->size(), kSkipTo + 100);
+  TrackingOptions on = read_tracking_options(s);
+  on.loop.enabled = true;
+  on.reinit_after_lost_frames = 3;
+  Tracker t(read_camera(s), on, /*realtime=*/true);
+  ASSERT_TRUE(t.loop_closing_active()) << "no ORB vocabulary found";
+  const double period_s = ds->size() > 1 ? (ds->load(1).stamp_s - ds->load(0).stamp_s) : 0.0;
+  auto next = std::chrono::steady_clock::now();
+  int new_maps = 0;
+  size_t tracked_in_1 = 0, tracked_after_merge = 0;
+  for (size_t i = 0; i < ds->size(); ++i) {
+    if (i == kSkipFrom) i = kSkipTo;
+    const RgbdFrame f = ds->load(i);
+    const bool merged_before = t.num_loop_events() > 0;
+    const TrackResult r = t.track(f);
+    new_maps += r.reason.find("new map") != std::string::npos;
+    if (r.state == TrackingState::kOk) {
+      tracked_in_1 += r.map_id == 1;
+      tracked_after_merge += merged_before;
+    }
+    next += std::chrono::microseconds(static_cast<long>(period_s * 1e6));
+    std::this_thread::sleep_until(next);
+  }
+  t.shutdown();
+  t.check_invariants();
+  EXPECT_EQ(new_maps, 1) << "the skip did not open one new segment";
+  EXPECT_GT(tracked_in_1, 50u);
+  const auto events = t.loop_events();
+  ASSERT_GE(events.size(), 1u) << "no merge in real time";
+  EXPECT_EQ(events.front().kind, "merge");
+  EXPECT_EQ(events.front().map_from, 1);
+  EXPECT_EQ(events.front().map_into, 0);
+  EXPECT_GT(events.front().keyframes_moved, 10);
+  EXPECT_GT(tracked_after_merge, 0u) << "the merge came after the last frame";
+  for (const auto& e : events) {
+    EXPECT_TRUE(e.global_ba_done);
+    EXPECT_GE(e.corrected_frame_id, e.frame_id);
+    EXPECT_GE(e.global_ba_frame_id, e.corrected_frame_id);
+  }
+  // One segment: every keyframe of segment 1 joined segment 0.
+  for (const auto& [id, T] : t.keyframe_poses()) EXPECT_EQ(t.keyframe(id)->map_id, 0) << "keyframe " << id;
+  // One trajectory: aligned once, both sides of the gap fit the ground truth.
+  const double ate = compute_ate(t.trajectory(), *ds->ground_truth(), AteOptions{}).stats.rmse;
+  EXPECT_LT(ate, 0.05);  // 0.25 m when an odometry edge joined the segments across the lost stretch
+  std::printf("real-time merge: %zu event(s), first a %s at frame %ld (corrected at %ld, global BA done at %ld), "
+              "%d keyframes moved %.2f m, ATE %.4f m, %zu frames tracked after it\n",
+              events.size(), events.front().kind.c_str(), events.front().frame_id, events.front().corrected_frame_id,
+              events.front().global_ba_frame_id, events.front().keyframes_moved, events.front().correction_m, ate,
+              tracked_after_merge);
 }
 
 // A permanent loss: after Tracking.reinit_after_lost_frames lost frames, a
