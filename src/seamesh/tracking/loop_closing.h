@@ -32,6 +32,9 @@
 // map consistent; what follows from a solution (points' positions, normals
 // and distance ranges) is computed off the lock and written back in one
 // short slice. So the tracker goes on meanwhile, waiting at most one slice.
+// The solves themselves run on a thread at the lowest priority, and the
+// global BA pauses while the tracker is inside a frame (Map::frame_gate), so
+// that it takes the tracker's idle time between frames, not its cores.
 // Local mapping is paused during a correction and the global BA's set-up
 // and write-back.
 // Sequential mode: process() runs inline, deterministic.
