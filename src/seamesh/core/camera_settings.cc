@@ -1,5 +1,6 @@
 #include "seamesh/core/camera_settings.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -77,6 +78,22 @@ const OptionTable<CameraTiming>& timing_table() {
 }  // namespace
 
 bool has_camera(const Settings& s) { return s.has("Camera1.fx") || s.has("Camera.fx"); }
+
+void set_camera(Settings* s, const PinholeCamera& cam) {
+  const auto num = [](double v) { return fmt::format("{:.9g}", v); };
+  s->set("Camera.fx", num(cam.fx()));
+  s->set("Camera.fy", num(cam.fy()));
+  s->set("Camera.cx", num(cam.cx()));
+  s->set("Camera.cy", num(cam.cy()));
+  s->set("Camera.width", std::to_string(cam.width()));
+  s->set("Camera.height", std::to_string(cam.height()));
+  const std::array<double, 5>& d = cam.distortion();  // k1 k2 p1 p2 k3
+  s->set("Camera.k1", num(d[0]));
+  s->set("Camera.k2", num(d[1]));
+  s->set("Camera.p1", num(d[2]));
+  s->set("Camera.p2", num(d[3]));
+  s->set("Camera.k3", num(d[4]));
+}
 
 PinholeCamera read_camera(const Settings& s) {
   // ORB-SLAM3 keys: intrinsics all from Camera1.*, the size from Camera1.*

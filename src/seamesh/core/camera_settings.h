@@ -24,6 +24,11 @@ PinholeCamera read_camera(const Settings& s);
 // Whether `s` gives the camera's intrinsics (Camera.* or Camera1.*).
 bool has_camera(const Settings& s);
 
+// Sets Camera.fx fy cx cy width height (and k1 k2 p1 p2 k3) to `cam`'s, so
+// that read_camera gives it back (a camera found elsewhere than in the
+// settings, recorded in the run's effective settings).
+void set_camera(Settings* s, const PinholeCamera& cam);
+
 // The sensor's timing, which every stage uses the same way.
 struct CameraTiming {
   // Nominal frame rate, Hz; 0 = not given (the stamps alone time the frames).

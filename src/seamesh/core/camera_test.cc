@@ -5,7 +5,9 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 
+#include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
+#include "seamesh/core/settings.h"
 
 namespace seamesh {
 namespace {
@@ -13,6 +15,22 @@ namespace {
 PinholeCamera tum_fr1() {
   return PinholeCamera(640, 480, 517.306408, 516.469215, 318.643040, 255.313989,
                        {0.262383, -0.953104, -0.005358, 0.002628, 1.163314});
+}
+
+// set_camera writes keys that read_camera gives back, digit for digit.
+TEST(CameraSettings, SetCameraReadsBack) {
+  const PinholeCamera cam(752, 480, 435.2046959714599, 435.2046959714599, 367.4517211914062, 252.2008514404297,
+                          {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0});
+  Settings s;
+  EXPECT_FALSE(has_camera(s));
+  set_camera(&s, cam);
+  ASSERT_TRUE(has_camera(s));
+  const PinholeCamera back = read_camera(s);
+  EXPECT_EQ(back.width(), 752);
+  EXPECT_EQ(back.height(), 480);
+  EXPECT_NEAR(back.fx(), cam.fx(), 1e-6);
+  EXPECT_NEAR(back.cy(), cam.cy(), 1e-6);
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(back.distortion()[k], cam.distortion()[k], 1e-12) << k;
 }
 
 TEST(Camera, ProjectThenUnprojectReturnsThePoint) {

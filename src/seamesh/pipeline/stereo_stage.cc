@@ -45,16 +45,11 @@ void complete_stereo_camera_from_dataset(const Dataset& ds, Settings* s) {
   if (!calib) return;
   const PinholeCamera r = calib->rectified_camera();
   if (!has_camera(*s)) {
-    s->set("Camera.fx", fmt::format("{:.9g}", r.fx()));
-    s->set("Camera.fy", fmt::format("{:.9g}", r.fy()));
-    s->set("Camera.cx", fmt::format("{:.9g}", r.cx()));
-    s->set("Camera.cy", fmt::format("{:.9g}", r.cy()));
-    s->set("Camera.width", std::to_string(r.width()));
-    s->set("Camera.height", std::to_string(r.height()));
+    set_camera(s, r);
     spdlog::info("camera: the rectified left camera of the dataset's sensor.yaml files ({})", r.describe());
   }
   if (!has_camera_bf(*s)) {
-    s->set("Camera.bf", fmt::format("{:.9g}", calib->bf()));
+    set_camera_bf(s, calib->bf());
     spdlog::info("Camera.bf: {:.6f} px m, from the dataset's sensor.yaml files", calib->bf());
   }
 }

@@ -87,6 +87,8 @@ const OptionTable<TrackingOptions>& tracking_option_table();
 TrackingOptions read_tracking_options(const Settings& s);
 // Whether `s` gives Camera.bf (a real stereo pair needs its own, not the default).
 bool has_camera_bf(const Settings& s);
+// Sets Camera.bf (px m).
+void set_camera_bf(Settings* s, double bf);
 
 enum class TrackingState { kNotInitialized, kOk, kRecentlyLost, kLost };
 // "NOT_INITIALIZED", "OK", "RECENTLY_LOST", "LOST".

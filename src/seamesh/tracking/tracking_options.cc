@@ -194,6 +194,8 @@ TrackingOptions read_tracking_options(const Settings& s) {
 
 bool has_camera_bf(const Settings& s) { return s.has("Camera.bf"); }
 
+void set_camera_bf(Settings* s, double bf) { s->set("Camera.bf", fmt::format("{:.9g}", bf)); }
+
 namespace tracking {
 
 // The components check their part through the one declaration.
