@@ -95,7 +95,7 @@ wait_until 30 bash -c 'rostopic info /seamesh/mesh | grep -q "Subscribers:" && r
   || fail "rostopic echo did not subscribe to /seamesh/mesh and /tf"
 # --keep-alive: a player that exits at the end of the bag drops the messages
 # still in its outgoing queues, which a node slowed by a loaded machine has
-# not read yet (the test then lost up to half the frames).
+# not read yet (docs/results.md).
 rosbag play -q -d 1 --keep-alive --queue=1000 "$tmp/tum.bag" --topics /camera/rgb/image_color /camera/depth/image \
   /camera/rgb/camera_info > "$tmp/play.log" 2>&1 &
 play_pid=$!
