@@ -18,6 +18,7 @@
 #include "seamesh/core/camera_settings.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/staging_folder.h"
 #include "seamesh/eval/ate.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/io/depth_image.h"

@@ -11,6 +11,7 @@
 #include "interrupt.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/staging_folder.h"
 #include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/synth/sequence.h"
 #include "seamesh/synth/synth_options.h"

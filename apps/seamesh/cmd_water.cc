@@ -18,6 +18,7 @@
 #include "seamesh/core/atomic_file.h"
 #include "seamesh/core/error.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/staging_folder.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/image_metrics.h"

@@ -2,8 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
 
@@ -101,27 +99,6 @@ void check_out_folder(const std::string& out, bool overwrite, const std::string&
     if (!ds.empty() && (same_or_above(target, ds) || same_or_above(ds, target)))
       refuse(fmt::format("it is, holds or is inside the dataset '{}'", dataset));
   }
-}
-
-StagingFolder::StagingFolder(const std::string& out) : out_(out) {
-  fs::path final_out = fs::absolute(out).lexically_normal();
-  if (final_out.filename().empty()) final_out = final_out.parent_path();  // "out/"
-  path_ = (final_out.parent_path() / fmt::format(".{}.partial-{}", final_out.filename().string(), (long)::getpid()))
-              .string();
-  std::error_code ec;
-  fs::remove_all(path_, ec);  // left by a killed run of the same pid
-  ensure_directory(path_);
-}
-
-StagingFolder::~StagingFolder() {
-  std::error_code ec;
-  if (!committed_) fs::remove_all(path_, ec);
-}
-
-void StagingFolder::commit() {
-  ensure_directory(out_);
-  commit_staged_files(path_, out_);
-  committed_ = true;
 }
 
 void prepare_out_folder(const std::string& out, bool overwrite, const std::string& dataset) {

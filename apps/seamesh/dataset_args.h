@@ -63,24 +63,4 @@ std::pair<size_t, size_t> frame_range(const Settings& s, size_t size, const std:
 void check_out_folder(const std::string& out, bool overwrite, const std::string& dataset = "");
 void prepare_out_folder(const std::string& out, bool overwrite, const std::string& dataset = "");
 
-// Where a command that writes a folder of files builds them: a hidden
-// folder beside `out` (so that commit() is renames on one file system),
-// removed by the destructor unless commit() moved its files into `out`
-// (clear --out first with prepare_out_folder). A failure, or a stop on a
-// signal (interrupt.h), before commit() leaves --out as it was.
-class StagingFolder {
- public:
-  explicit StagingFolder(const std::string& out);
-  ~StagingFolder();
-  StagingFolder(const StagingFolder&) = delete;
-  StagingFolder& operator=(const StagingFolder&) = delete;
-  const std::string& path() const { return path_; }
-  // Moves every file into `out` (created when missing). Throws IoError.
-  void commit();
-
- private:
-  std::string out_, path_;
-  bool committed_ = false;
-};
-
 }  // namespace seamesh::cli

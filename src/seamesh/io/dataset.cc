@@ -277,58 +277,18 @@ DatasetMirror::DatasetMirror(const Dataset& src, const std::string& out_dir) : s
   }
   if (fs::exists(final_out) && !fs::is_directory(final_out))
     throw IoError(fmt::format("output folder '{}' exists and is not a folder", out_dir));
-  // A sibling, so that commit() is a rename on the same file system.
-  const fs::path out =
-      final_out.parent_path() / fmt::format(".{}.partial-{}", final_out.filename().string(), (long)::getpid());
-  work_dir_ = out.string();
-  final_dir_ = final_out.string();
-  std::error_code ec;
-  fs::remove_all(out, ec);  // left by a killed run of the same pid
-  ensure_directory(work_dir_);
-  try {
-    copy_dataset_files(src, root, out);
-  } catch (...) {
-    fs::remove_all(out, ec);
-    throw;
-  }
+  staging_.emplace(final_out.string());
+  copy_dataset_files(src, root, staging_->path());  // on a throw, ~StagingFolder removes the copy
 }
 
-DatasetMirror::~DatasetMirror() {
-  if (committed_) return;
-  std::error_code ec;
-  fs::remove_all(work_dir_, ec);
-}
+DatasetMirror::~DatasetMirror() = default;
 
-void DatasetMirror::commit() {
-  if (committed_) return;
-  const fs::path work(work_dir_), out(final_dir_);
-  std::error_code ec;
-  if (fs::is_directory(out) && fs::is_empty(out, ec)) fs::remove(out, ec);
-  if (!fs::exists(out)) {
-    fs::rename(work, out, ec);
-    if (ec) throw IoError(fmt::format("cannot move '{}' to '{}': {}", work_dir_, out_dir_, ec.message()));
-  } else {
-    // An existing folder keeps its other files; each of the copy's files
-    // replaces its namesake by a rename, so none is ever half-written.
-    std::vector<fs::path> files;
-    for (auto it = fs::recursive_directory_iterator(work); it != fs::recursive_directory_iterator(); ++it) {
-      if (it->is_directory()) ensure_directory((out / it->path().lexically_relative(work)).string());
-      else files.push_back(it->path());
-    }
-    for (const fs::path& f : files) {
-      const fs::path target = out / f.lexically_relative(work);
-      fs::rename(f, target, ec);
-      if (ec) throw IoError(fmt::format("cannot move '{}' to '{}': {}", f.string(), target.string(), ec.message()));
-    }
-    fs::remove_all(work, ec);
-  }
-  committed_ = true;
-}
+void DatasetMirror::commit() { staging_->commit(); }
 
 void DatasetMirror::write_color(size_t i, const cv::Mat& bgr) const {
   if (bgr.empty() || bgr.type() != CV_8UC3)
     throw Error(fmt::format("DatasetMirror: frame {} image must be non-empty CV_8UC3", i));
-  const fs::path target = fs::path(work_dir_) / src_.color_relpath(i);
+  const fs::path target = fs::path(staging_->path()) / src_.color_relpath(i);
   const std::string ext = target.extension().string();
   write_atomic_with(target.string(), [&](const std::string& tmp) {
     // imwrite picks the codec from the extension, so encode then write.

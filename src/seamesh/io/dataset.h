@@ -42,6 +42,7 @@
 #include "seamesh/core/rgbd_frame.h"
 #include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/staging_folder.h"
 
 namespace seamesh {
 
@@ -150,14 +151,12 @@ class DatasetMirror {
   const std::string& out_dir() const { return out_dir_; }
   // Where the copy is being written until commit(): other files that belong
   // with it (water.yaml, ...) go here too.
-  const std::string& work_dir() const { return work_dir_; }
+  const std::string& work_dir() const { return staging_->path(); }
 
  private:
   const Dataset& src_;
   std::string out_dir_;
-  std::string work_dir_;
-  std::string final_dir_;  // out_dir, absolute
-  bool committed_ = false;
+  std::optional<StagingFolder> staging_;
 };
 
 }  // namespace seamesh
