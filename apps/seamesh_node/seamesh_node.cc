@@ -46,6 +46,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <type_traits>
 
 #include "seamesh/core/heap_tuning.h"
 #include "seamesh/core/camera_settings.h"
@@ -188,7 +189,7 @@ class Node {
       rgb_topic_ = rgb_sub_.getTopic();
       depth_topic_ = depth_sub_.getTopic();
       sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(queue), rgb_sub_, depth_sub_);
-      sync_->registerCallback(&Node::on_images, this);
+      sync_->registerCallback(&Node::on_images<sensor_msgs::Image>, this);
     } else if (transport == "compressed") {
       rgb_compressed_sub_.subscribe(nh_, "rgb/image/compressed", queue);
       depth_compressed_sub_.subscribe(nh_, "depth/image/compressedDepth", queue);
@@ -196,7 +197,7 @@ class Node {
       depth_topic_ = depth_compressed_sub_.getTopic();
       compressed_sync_ = std::make_unique<message_filters::Synchronizer<CompressedSyncPolicy>>(
           CompressedSyncPolicy(queue), rgb_compressed_sub_, depth_compressed_sub_);
-      compressed_sync_->registerCallback(&Node::on_compressed_images, this);
+      compressed_sync_->registerCallback(&Node::on_images<sensor_msgs::CompressedImage>, this);
     } else {
       throw Error(fmt::format("parameter '{}' is '{}'; expected raw or compressed", pnh_.resolveName("transport"),
                               transport));
@@ -234,30 +235,22 @@ class Node {
   }
 
  private:
-  void on_images(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::ImageConstPtr& depth) {
+  // One synchronised pair, raw or compressed (~transport), decoded here on
+  // the callback's thread: the pipeline's player stands for a camera that
+  // delivers decoded images.
+  template <class Msg>
+  void on_images(const boost::shared_ptr<const Msg>& rgb, const boost::shared_ptr<const Msg>& depth) {
     const Clock::time_point arrival = Clock::now();
     if (!camera_known_) return;  // still waiting for CameraInfo
     RgbdFrame f;
     try {
-      f.color = ros_io::color_from_image(*rgb, rgb_topic_);
-      f.depth_m = ros_io::depth_from_image(*depth, depth_topic_);
-    } catch (const Error& e) {
-      ROS_ERROR_THROTTLE(5, "seamesh: frame skipped: %s", e.what());
-      return;
-    }
-    deliver(std::move(f), rgb->header.stamp.toSec(), depth->header.stamp.toSec(), arrival);
-  }
-
-  // ~transport compressed: decoded here, on the callback's thread (the
-  // pipeline's player stands for a camera that delivers decoded images).
-  void on_compressed_images(const sensor_msgs::CompressedImageConstPtr& rgb,
-                            const sensor_msgs::CompressedImageConstPtr& depth) {
-    const Clock::time_point arrival = Clock::now();
-    if (!camera_known_) return;
-    RgbdFrame f;
-    try {
-      f.color = ros_io::color_from_compressed(*rgb, rgb_topic_);
-      f.depth_m = ros_io::depth_from_compressed(*depth, depth_topic_);
+      if constexpr (std::is_same_v<Msg, sensor_msgs::CompressedImage>) {
+        f.color = ros_io::color_from_compressed(*rgb, rgb_topic_);
+        f.depth_m = ros_io::depth_from_compressed(*depth, depth_topic_);
+      } else {
+        f.color = ros_io::color_from_image(*rgb, rgb_topic_);
+        f.depth_m = ros_io::depth_from_image(*depth, depth_topic_);
+      }
     } catch (const Error& e) {
       ROS_ERROR_THROTTLE(5, "seamesh: frame skipped: %s", e.what());
       return;
