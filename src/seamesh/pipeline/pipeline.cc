@@ -8,6 +8,7 @@
 #include <limits>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <thread>
@@ -473,6 +474,38 @@ class Runner {
     });
   }
 
+  // The mesh stage of both threaded modes: every job in order. A failure is
+  // recorded and closes the queue, so the tracking stage never waits on a
+  // queue nobody reads. `nice` > 0 lowers the thread's priority: a pose is
+  // what a vehicle waits for, a mesh update can come a frame later.
+  std::thread start_mesh_stage(BoundedQueue<MapJob>& jobs, int nice) {
+    return std::thread([this, &jobs, nice] {
+      if (nice > 0 && !lower_this_thread_priority(nice)) spdlog::debug("could not lower the mesh thread's priority");
+      int frame = -1;
+      try {
+        while (auto job = jobs.pop()) {
+          frame = job->input.frame_index;
+          // A live run's save_now writes the outputs from another thread.
+          std::lock_guard<std::mutex> lock(mapper_mutex_);
+          map_frame(*job);
+          maybe_checkpoint();
+        }
+      } catch (...) {
+        record_failure(frame, std::current_exception(), true);
+        jobs.close();
+      }
+    });
+  }
+
+  // The end of a threaded mode; nothing here throws, so every thread is
+  // joined before run() goes on.
+  template <class... Queues>
+  void end_stages(std::initializer_list<std::thread*> threads, Queues&... queues) {
+    (queues.close(), ...);
+    for (std::thread* t : threads) t->join();
+    map_size_queue_ = nullptr;
+  }
+
   void run_sequential(size_t first, size_t last) {
     if (o_.overlap && !live_) run_overlapped(first, last);
     else run_serial(first, last);
@@ -541,19 +574,7 @@ class Runner {
     std::thread accounting = start_accounting(map_size_jobs, 0);
     // The mesh stage drains its queue after a tracking failure, as the
     // one-thread run has meshed every frame before the failing one.
-    std::thread mapping([&] {
-      int frame = -1;
-      try {
-        while (auto job = jobs.pop()) {
-          frame = job->input.frame_index;
-          map_frame(*job);
-          maybe_checkpoint();
-        }
-      } catch (...) {
-        record_failure(frame, std::current_exception(), true);
-        jobs.close();  // the tracking stage must not wait on a queue nobody reads
-      }
-    });
+    std::thread mapping = start_mesh_stage(jobs, 0);
     int frame = -1;
     try {
       while (auto e = enhanced.pop()) {
@@ -573,14 +594,7 @@ class Runner {
     } catch (...) {
       record_failure(frame, std::current_exception(), true);
     }
-    // Nothing below throws: every thread is joined before run() goes on.
-    enhanced.close();
-    jobs.close();
-    map_size_jobs.close();
-    loader.join();
-    mapping.join();
-    accounting.join();
-    map_size_queue_ = nullptr;
+    end_stages({&loader, &mapping, &accounting}, enhanced, jobs, map_size_jobs);
   }
 
   // Real-time mode: player -> enhancement -> tracking -> meshing, each on its
@@ -646,24 +660,7 @@ class Runner {
     BoundedQueue<KeyframeDepth> map_size_jobs(1, [](const KeyframeDepth&) { return false; });
     map_size_queue_ = &map_size_jobs;
     std::thread accounting = start_accounting(map_size_jobs, 15);
-    std::thread mapping([&] {
-      // The mesh stage yields the CPU to enhancement and tracking: a pose is
-      // what a vehicle waits for, a mesh update can come a frame later.
-      if (!lower_this_thread_priority(10))
-        spdlog::debug("could not lower the mesh thread's priority");
-      int frame = -1;
-      try {
-        while (auto job = jobs.pop()) {
-          frame = job->input.frame_index;
-          // A live run's save_now writes the outputs from another thread.
-          std::lock_guard<std::mutex> lock(mapper_mutex_);
-          map_frame(*job);
-          maybe_checkpoint();
-        }
-      } catch (...) {
-        record_failure(frame, std::current_exception(), true);
-      }
-    });
+    std::thread mapping = start_mesh_stage(jobs, 10);
     size_t done = 0;
     int frame = -1;
     try {
@@ -687,16 +684,7 @@ class Runner {
     } catch (...) {
       record_failure(frame, std::current_exception(), true);
     }
-    // Nothing below throws: every thread is joined before run() goes on.
-    frames.close();
-    enhanced.close();
-    jobs.close();
-    map_size_jobs.close();
-    player.join();
-    enhancement.join();
-    mapping.join();
-    accounting.join();
-    map_size_queue_ = nullptr;
+    end_stages({&player, &enhancement, &mapping, &accounting}, frames, enhanced, jobs, map_size_jobs);
   }
 
   // The live run's player: frames as the sensor pushes them, the oldest
