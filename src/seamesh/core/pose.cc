@@ -13,6 +13,15 @@ Pose make_pose(const Eigen::Vector3d& t, const Eigen::Quaterniond& q) {
   return T;
 }
 
+double quaternion_norm(double qw, double qx, double qy, double qz) {
+  return Eigen::Vector4d(qw, qx, qy, qz).stableNorm();
+}
+
+bool is_rotation_quaternion(double qw, double qx, double qy, double qz) {
+  const double n = quaternion_norm(qw, qx, qy, qz);
+  return std::isfinite(n) && std::abs(n - 1.0) <= kMaxQuaternionNormError;
+}
+
 std::array<double, 7> pose_to_tum(const Pose& T) {
   Eigen::Quaterniond q(T.rotation());
   q.normalize();

@@ -23,6 +23,16 @@ using Trajectory = std::vector<StampedPose>;
 // normalised; a zero quaternion is rejected by the caller (see trajectory_io).
 Pose make_pose(const Eigen::Vector3d& t, const Eigen::Quaterniond& q);
 
+// A quaternion read from text (a file, the command line) whose norm is further
+// than this from 1 is not a rotation written with rounding (text carries 4 to
+// 9 digits): it is refused.
+constexpr double kMaxQuaternionNormError = 0.1;
+// |q| without overflow (huge components normalised silently became the
+// identity); not finite when a component is not.
+double quaternion_norm(double qw, double qx, double qy, double qz);
+// |q| is finite and within kMaxQuaternionNormError of 1.
+bool is_rotation_quaternion(double qw, double qx, double qy, double qz);
+
 // TUM order: tx ty tz qx qy qz qw (quaternion x y z w).
 std::array<double, 7> pose_to_tum(const Pose& T);
 Pose pose_from_tum(const std::array<double, 7>& v);

@@ -16,12 +16,9 @@ namespace {
 
 Pose checked_quaternion_pose(const Eigen::Vector3d& t, double qw, double qx, double qy, double qz,
                              const std::string& path, int line) {
-  // The components are finite (parse_double_field), but their squares can
-  // overflow; a huge quaternion, normalised, silently became the identity.
-  const double n = Eigen::Vector4d(qw, qx, qy, qz).stableNorm();
-  if (!std::isfinite(n) || std::abs(n - 1.0) > kMaxQuaternionNormError)
+  if (!is_rotation_quaternion(qw, qx, qy, qz))
     throw IoError(fmt::format("{}:{}: quaternion (qx qy qz qw) = ({} {} {} {}) has norm {:.6g}; a rotation's is 1", path,
-                              line, qx, qy, qz, qw, n));
+                              line, qx, qy, qz, qw, quaternion_norm(qw, qx, qy, qz)));
   return make_pose(t, Eigen::Quaterniond(qw, qx, qy, qz));
 }
 

@@ -18,10 +18,6 @@ enum class TrajectoryFormat { kAuto, kTum, kKitti, kEuroc };
 // Parses "tum", "kitti", "euroc" or "auto". Throws Error on anything else.
 TrajectoryFormat parse_trajectory_format(const std::string& name);
 
-// A quaternion whose norm is further than this from 1 is not a rotation
-// written with rounding: it is refused. (Files carry 4 to 9 digits.)
-constexpr double kMaxQuaternionNormError = 0.1;
-
 // kAuto looks at the first data line: 12 numbers -> KITTI, commas -> EuRoC,
 // 8 numbers -> TUM. Throws IoError naming the file and line on a malformed
 // line (wrong column count, non-number, a quaternion whose norm is not 1

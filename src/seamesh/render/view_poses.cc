@@ -55,11 +55,10 @@ const char* kMarkersHeader = "kind,label,code,x,y,z,nx,ny,nz,right_x,right_y,rig
 
 Pose parse_pose_text(const std::string& text, const std::string& what) {
   const std::vector<double> v = parse_numbers(text, 7, what, "tx ty tz qx qy qz qw");
-  const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
-  if (std::abs(q.norm() - 1.0) > 0.1)
+  if (!is_rotation_quaternion(v[6], v[3], v[4], v[5]))
     throw Error(fmt::format("{}: the quaternion (qx qy qz qw) = ({} {} {} {}) has norm {:.4f}, not 1", what, v[3], v[4],
-                            v[5], v[6], q.norm()));
-  return make_pose(Eigen::Vector3d(v[0], v[1], v[2]), q);
+                            v[5], v[6], quaternion_norm(v[6], v[3], v[4], v[5])));
+  return make_pose(Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Quaterniond(v[6], v[3], v[4], v[5]));
 }
 
 Eigen::Vector3d parse_point_text(const std::string& text, const std::string& what) {
