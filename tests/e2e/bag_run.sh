@@ -28,17 +28,13 @@ grep -q "would use colour /camera/rgb/image_color, depth /camera/depth/image, ca
 grep -v '^\[' "$tmp/bag.log"
 expect_files "$tmp/bag" "${RUN_OUTPUTS[@]}" groundtruth_aligned.tum
 check_tum "$tmp/bag/trajectory.tum"
-python3 - "$tmp/folder/trajectory.tum" "$tmp/bag/trajectory.tum" "$tmp/folder/summary.json" "$tmp/bag/summary.json" <<'PY' \
+same_trajectory "$tmp/folder/trajectory.tum" "$tmp/bag/trajectory.tum" 50 "bag = folder" \
   || fail "the bag and the folder give different trajectories"
+python3 - "$tmp/folder/summary.json" "$tmp/bag/summary.json" <<'PY' || fail "the bag and the folder give different ATE"
 import json, sys
-def rows(p): return [list(map(float, l.split())) for l in open(p) if l.strip() and not l.startswith('#')]
-a, b = rows(sys.argv[1]), rows(sys.argv[2])
-assert len(a) == len(b) and len(a) >= 50, (len(a), len(b))
-worst = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
-assert worst < 1e-6, worst
-fa, fb = json.load(open(sys.argv[3])), json.load(open(sys.argv[4]))
+fa, fb = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 assert abs(fa["ate"]["rmse"] - fb["ate"]["rmse"]) < 1e-6, (fa["ate"], fb["ate"])
-print(f"bag = folder: {len(a)} poses, largest difference {worst:.2e}, ATE {fb['ate']['rmse']:.4f} m")
+print(f"bag ATE {fb['ate']['rmse']:.4f} m")
 PY
 
 # Without camera settings the camera comes from the bag's CameraInfo.
@@ -68,15 +64,7 @@ expect_error "is a file: a copy with new colour images needs a folder dataset" \
 for src in stereo_dive stereo.bag; do
   "$SEAMESH" -q run "$tmp/$src" --settings "$tmp/stereo_dive/settings.yaml" --out "$tmp/run_$src" > "$tmp/$src.log" 2>&1 || { cat "$tmp/$src.log"; fail "run $src"; }
 done
-python3 - "$tmp/run_stereo_dive/trajectory.tum" "$tmp/run_stereo.bag/trajectory.tum" <<'PY' \
+same_trajectory "$tmp/run_stereo_dive/trajectory.tum" "$tmp/run_stereo.bag/trajectory.tum" 25 "stereo bag = stereo folder" \
   || fail "the stereo bag and the stereo folder give different trajectories"
-import sys
-def rows(p): return [list(map(float, l.split())) for l in open(p) if l.strip() and not l.startswith('#')]
-a, b = rows(sys.argv[1]), rows(sys.argv[2])
-assert len(a) == len(b) and len(a) >= 25, (len(a), len(b))
-worst = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
-assert worst < 1e-6, worst
-print(f"stereo bag = stereo folder: {len(a)} poses, largest difference {worst:.2e}")
-PY
 grep -q "stereo depth" "$tmp/stereo.bag.log" || { cat "$tmp/stereo.bag.log"; fail "the stereo bag's run made no stereo depth"; }
 echo "bag_run ok"

@@ -25,6 +25,19 @@ check_tum() {
   awk 'NF != 8 { print FILENAME ":" NR ": " NF " columns"; bad=1 } / $/ { print FILENAME ":" NR ": trailing space"; bad=1 } END { exit bad }' "$1" \
     || fail "$1 is not a valid TUM file"
 }
+# Two TUM files hold the same poses, line by line, to 1e-6 in every column,
+# and at least $3 of them; prints "$4: N poses, largest difference D".
+same_trajectory() {
+  python3 - "$1" "$2" "$3" "$4" <<'PY'
+import sys
+def rows(p): return [list(map(float, l.split())) for l in open(p) if l.strip() and not l.startswith('#')]
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+assert len(a) == len(b) and len(a) >= int(sys.argv[3]), (len(a), len(b))
+worst = max(abs(x - y) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
+assert worst < 1e-6, worst
+print(f"{sys.argv[4]}: {len(a)} poses, largest difference {worst:.2e}")
+PY
+}
 json_get() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); v=d
 for k in sys.argv[2].split('.'): v=v[k]
 print(v)" "$1" "$2"; }
