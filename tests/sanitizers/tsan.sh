@@ -4,8 +4,9 @@
 # pipeline's player / enhancement / tracking / meshing threads, the keyframe
 # database shared by the tracker and loop closing, and, given a seamesh
 # binary to render its sequence with (SEAMESH: the Release build's), a loop
-# closed in real time beside tracking (realtime_loop.sh). Builds only the
-# test programs that run them, with -fsanitize=thread, in BUILD_DIR.
+# closed and a map merged in real time beside tracking (realtime_loop.sh).
+# Builds only the test programs that run them, with -fsanitize=thread, in
+# BUILD_DIR.
 #
 #   tests/sanitizers/tsan.sh SOURCE_DIR BUILD_DIR DATA_DIR [SEAMESH]
 set -euo pipefail
@@ -24,7 +25,8 @@ export TSAN_OPTIONS="halt_on_error=1 abort_on_error=0 exitcode=66 second_deadloc
 "$build/src/seamesh/tracking/place_recognition_test" --gtest_filter='KeyFrameDatabase.Concurrent*'
 "$build/src/seamesh/pipeline/pipeline_test" --gtest_filter='*Realtime*:BoundedQueue.*:Pipeline.Overlapped*'
 if [ -n "$seamesh" ]; then
-  bash "$src/tests/sanitizers/realtime_loop.sh" "$seamesh" "$build/src/seamesh/tracking/tracking_test" "$build"
+  bash "$src/tests/sanitizers/realtime_loop.sh" "$seamesh" "$build/src/seamesh/tracking/tracking_test" "$build" \
+    'Tracker.RealtimeLoopClosureBesideTracking:Tracker.RealtimeMapMergeBesideTracking'
 else
   echo "tsan: no seamesh binary given: the real-time loop closure is not run"
 fi
