@@ -3,7 +3,9 @@
 # published, median and p90 over the frames, and the frames dropped, with the
 # default real-time queues, the TUM test bag played at real rate into the node
 # under a ROS master of its own on 127.0.0.1. Prints one table row per run.
-#   bench/node_latency.sh [FRAMES] [RUNS] [ENHANCE]     (default 150 3 none)
+#   bench/node_latency.sh [FRAMES] [RUNS] [ENHANCE] [SEQUENCE]     (default 150 3 none tum_fr1_rpy_150)
+# SEQUENCE: a TUM-layout folder to bag instead, e.g. a degraded copy
+# (`seamesh degrade`), where the physical enhancement does its work.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${SEAMESH_BIN:-$root/build/bin}
@@ -11,6 +13,7 @@ data=${SEAMESH_DATA_DIR:-$root/../shared/data}
 n=${1:-150}
 runs=${2:-3}
 enhance=${3:-none}
+seq=${4:-$data/tum_fr1_rpy_150}
 tmp=$(mktemp -d)
 pids=()
 cleanup() {
@@ -25,13 +28,13 @@ wait_until() {
   for _ in $(seq 1 $((limit * 5))); do "$@" > /dev/null 2>&1 && return 0; sleep 0.2; done
   return 1
 }
-"$bin/seamesh_test_bag" "$data/tum_fr1_rpy_150" "$root/settings/tum_fr1.yaml" "$tmp/tum.bag" "$n"
+"$bin/seamesh_test_bag" "$seq" "$root/settings/tum_fr1.yaml" "$tmp/tum.bag" "$n"
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_IP=127.0.0.1 ROS_HOME="$tmp/ros_home" ROS_LOG_DIR="$tmp/ros_log"
 rosmaster --core -p "$port" > "$tmp/master.log" 2>&1 &
 pids+=($!)
 wait_until 30 timeout 5 rostopic list
-echo "frames=$n enhance=$enhance queues=default; latency = image arrival to pose published (ms)"
+echo "sequence=$seq frames=$n enhance=$enhance queues=default; latency = image arrival to pose published (ms)"
 printf '%-4s %8s %8s %8s %10s %8s\n' run median p90 poses dropped frames
 for r in $(seq 1 "$runs"); do
   "$bin/seamesh_node" __name:=seamesh _settings:="$root/settings/tum_fr1.yaml" _out:="$tmp/out$r" _enhance:="$enhance" \
