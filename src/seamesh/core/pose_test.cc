@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace seamesh {
 namespace {
 
@@ -82,6 +84,18 @@ TEST(Pose, PowerRepeatsTheMotion) {
   Pose e = t;
   e.linear() = rotation_exp(Eigen::Vector3d(1e-10, 0, 0));
   EXPECT_TRUE(near(pose_power(e, 2.0), e * e));
+}
+
+TEST(Pose, RotationQuaternionAllowsRoundingOnlyAndNeverOverflows) {
+  EXPECT_TRUE(is_rotation_quaternion(1, 0, 0, 0));
+  EXPECT_TRUE(is_rotation_quaternion(0.7071, 0.7071, 0, 0));  // four digits, as text carries them
+  EXPECT_TRUE(is_rotation_quaternion(1.05, 0, 0, 0));
+  EXPECT_FALSE(is_rotation_quaternion(1.2, 0, 0, 0));
+  EXPECT_FALSE(is_rotation_quaternion(0, 0, 0, 0));
+  // Squares of these overflow; a plain norm is inf, and a plain normalise the identity.
+  EXPECT_FALSE(is_rotation_quaternion(1e200, 1e200, 0, 0));
+  EXPECT_NEAR(quaternion_norm(3e200, 4e200, 0, 0), 5e200, 1e186);
+  EXPECT_FALSE(is_rotation_quaternion(std::nan(""), 0, 0, 0));
 }
 
 }  // namespace
