@@ -45,124 +45,134 @@ OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
     umax_[v] = static_cast<int>(std::floor(std::sqrt(double(kHalfPatch * kHalfPatch) - v * v) + 1e-9));
 }
 
+void OrbExtractor::extract_level(const cv::Mat& level_img, int level, std::vector<cv::KeyPoint>& level_kps,
+                                 cv::Mat& desc) const {
+  const int W = level_img.cols, H = level_img.rows;
+  // FAST at ini_th_fast over the level; cells left without a corner are
+  // searched again at min_th_fast (ORB-SLAM's low-contrast fallback).
+  const int cx = std::max(1, (W - 2 * kEdge) / options_.cell_px);
+  const int cy = std::max(1, (H - 2 * kEdge) / options_.cell_px);
+  const double cw = double(W - 2 * kEdge) / cx, ch = double(H - 2 * kEdge) / cy;
+  std::vector<std::vector<cv::KeyPoint>> cells(cx * cy);
+  auto bin = [&](std::vector<cv::KeyPoint>& found, int ox, int oy, int only_cell) {
+    for (auto& kp : found) {
+      kp.pt.x += ox;
+      kp.pt.y += oy;
+      if (kp.pt.x < kEdge || kp.pt.y < kEdge || kp.pt.x >= W - kEdge || kp.pt.y >= H - kEdge) continue;
+      const int ix = std::min(cx - 1, static_cast<int>((kp.pt.x - kEdge) / cw));
+      const int iy = std::min(cy - 1, static_cast<int>((kp.pt.y - kEdge) / ch));
+      if (only_cell >= 0 && iy * cx + ix != only_cell) continue;
+      cells[iy * cx + ix].push_back(kp);
+    }
+  };
+  {
+    std::vector<cv::KeyPoint> all;
+    cv::Mat roi = level_img(cv::Rect(kEdge - 3, kEdge - 3, W - 2 * kEdge + 6, H - 2 * kEdge + 6));
+    cv::FAST(roi, all, options_.ini_th_fast, true, cv::FastFeatureDetector::TYPE_9_16);
+    bin(all, kEdge - 3, kEdge - 3, -1);
+  }
+  for (int iy = 0; iy < cy; ++iy)
+    for (int ix = 0; ix < cx; ++ix) {
+      const int c = iy * cx + ix;
+      if (!cells[c].empty()) continue;
+      // The cell plus the 3-pixel margin FAST needs, clipped to the level.
+      const int x0 = std::max(0, static_cast<int>(kEdge + ix * cw) - 3);
+      const int y0 = std::max(0, static_cast<int>(kEdge + iy * ch) - 3);
+      const int x1 = std::min(W, static_cast<int>(kEdge + (ix + 1) * cw) + 4);
+      const int y1 = std::min(H, static_cast<int>(kEdge + (iy + 1) * ch) + 4);
+      if (x1 - x0 < 7 || y1 - y0 < 7) continue;
+      std::vector<cv::KeyPoint> low;
+      cv::FAST(level_img(cv::Rect(x0, y0, x1 - x0, y1 - y0)), low, options_.min_th_fast, true,
+               cv::FastFeatureDetector::TYPE_9_16);
+      bin(low, x0, y0, c);
+    }
+  size_t available = 0;
+  for (auto& c : cells) {
+    std::sort(c.begin(), c.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
+    available += c.size();
+  }
+  // Round-robin over cells by rank: every cell gives its best corner before
+  // any gives its second; the last, partial round goes to the strongest.
+  const size_t want = std::min<size_t>(features_per_level_[level], available);
+  level_kps.clear();
+  level_kps.reserve(want);
+  for (size_t rank = 0; level_kps.size() < want; ++rank) {
+    std::vector<cv::KeyPoint> round;
+    for (auto& c : cells)
+      if (c.size() > rank) round.push_back(c[rank]);
+    if (round.empty()) break;
+    if (level_kps.size() + round.size() > want) {
+      std::sort(round.begin(), round.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
+      round.resize(want - level_kps.size());
+    }
+    level_kps.insert(level_kps.end(), round.begin(), round.end());
+  }
+  // Intensity-centroid orientation on the unblurred level.
+  for (auto& kp : level_kps) {
+    const int u0 = cvRound(kp.pt.x), v0 = cvRound(kp.pt.y);
+    const uchar* center = level_img.ptr<uchar>(v0) + u0;
+    const int step = static_cast<int>(level_img.step1());
+    double m01 = 0, m10 = 0;
+    for (int u = -kHalfPatch; u <= kHalfPatch; ++u) m10 += u * center[u];
+    for (int v = 1; v <= kHalfPatch; ++v) {
+      double vsum = 0;
+      const int d = umax_[v];
+      for (int u = -d; u <= d; ++u) {
+        const int up = center[u + v * step], dn = center[u - v * step];
+        vsum += up - dn;
+        m10 += u * (up + dn);
+      }
+      m01 += v * vsum;
+    }
+    float a = static_cast<float>(std::atan2(m01, m10) * 180.0 / CV_PI);
+    if (a < 0) a += 360.f;
+    kp.angle = a;
+    kp.octave = 0;  // cv::ORB below works on this level alone
+    kp.size = static_cast<float>(31.0);
+  }
+  if (!level_kps.empty()) {
+    static thread_local cv::Ptr<cv::ORB> orb;
+    if (!orb) orb = cv::ORB::create(500, 1.2f, 1, kEdge, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20);
+    orb->compute(level_img, level_kps, desc);
+    SEAMESH_CHECK(level_kps.size() == static_cast<size_t>(desc.rows), "ORB descriptor count");
+  }
+  const float s = static_cast<float>(pyramid_.scale[level]);
+  for (auto& kp : level_kps) {
+    kp.pt *= s;
+    kp.octave = level;
+    kp.size *= s;
+  }
+}
+
 void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const {
   SEAMESH_CHECK(gray.type() == CV_8UC1, "ORB needs an 8-bit grey image");
   keypoints.clear();
   descriptors.release();
-  std::vector<cv::Mat> descs;
-  cv::Mat level_img = gray;
-  static thread_local cv::Ptr<cv::ORB> orb;
-  if (!orb) orb = cv::ORB::create(500, 1.2f, 1, kEdge, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20);
-  for (int l = 0; l < options_.n_levels; ++l) {
-    if (l > 0) {
-      const cv::Size sz(static_cast<int>(std::lround(gray.cols / pyramid_.scale[l])),
-                        static_cast<int>(std::lround(gray.rows / pyramid_.scale[l])));
-      if (sz.width < 2 * kEdge + 8 || sz.height < 2 * kEdge + 8) break;
-      cv::Mat next;
-      cv::resize(level_img, next, sz, 0, 0, cv::INTER_LINEAR);
-      level_img = next;
-    }
-    const int W = level_img.cols, H = level_img.rows;
-    if (W < 2 * kEdge + 8 || H < 2 * kEdge + 8) break;
-    // FAST at ini_th_fast over the level; cells left without a corner are
-    // searched again at min_th_fast (ORB-SLAM's low-contrast fallback).
-    const int cx = std::max(1, (W - 2 * kEdge) / options_.cell_px);
-    const int cy = std::max(1, (H - 2 * kEdge) / options_.cell_px);
-    const double cw = double(W - 2 * kEdge) / cx, ch = double(H - 2 * kEdge) / cy;
-    std::vector<std::vector<cv::KeyPoint>> cells(cx * cy);
-    auto bin = [&](std::vector<cv::KeyPoint>& found, int ox, int oy, int only_cell) {
-      for (auto& kp : found) {
-        kp.pt.x += ox;
-        kp.pt.y += oy;
-        if (kp.pt.x < kEdge || kp.pt.y < kEdge || kp.pt.x >= W - kEdge || kp.pt.y >= H - kEdge) continue;
-        const int ix = std::min(cx - 1, static_cast<int>((kp.pt.x - kEdge) / cw));
-        const int iy = std::min(cy - 1, static_cast<int>((kp.pt.y - kEdge) / ch));
-        if (only_cell >= 0 && iy * cx + ix != only_cell) continue;
-        cells[iy * cx + ix].push_back(kp);
-      }
-    };
-    {
-      std::vector<cv::KeyPoint> all;
-      cv::Mat roi = level_img(cv::Rect(kEdge - 3, kEdge - 3, W - 2 * kEdge + 6, H - 2 * kEdge + 6));
-      cv::FAST(roi, all, options_.ini_th_fast, true, cv::FastFeatureDetector::TYPE_9_16);
-      bin(all, kEdge - 3, kEdge - 3, -1);
-    }
-    for (int iy = 0; iy < cy; ++iy)
-      for (int ix = 0; ix < cx; ++ix) {
-        const int c = iy * cx + ix;
-        if (!cells[c].empty()) continue;
-        // The cell plus the 3-pixel margin FAST needs, clipped to the level.
-        const int x0 = std::max(0, static_cast<int>(kEdge + ix * cw) - 3);
-        const int y0 = std::max(0, static_cast<int>(kEdge + iy * ch) - 3);
-        const int x1 = std::min(W, static_cast<int>(kEdge + (ix + 1) * cw) + 4);
-        const int y1 = std::min(H, static_cast<int>(kEdge + (iy + 1) * ch) + 4);
-        if (x1 - x0 < 7 || y1 - y0 < 7) continue;
-        std::vector<cv::KeyPoint> low;
-        cv::FAST(level_img(cv::Rect(x0, y0, x1 - x0, y1 - y0)), low, options_.min_th_fast, true,
-                 cv::FastFeatureDetector::TYPE_9_16);
-        bin(low, x0, y0, c);
-      }
-    size_t available = 0;
-    for (auto& c : cells) {
-      std::sort(c.begin(), c.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
-      available += c.size();
-    }
-    // Round-robin over cells by rank: every cell gives its best corner before
-    // any gives its second; the last, partial round goes to the strongest.
-    const size_t want = std::min<size_t>(features_per_level_[l], available);
-    std::vector<cv::KeyPoint> level_kps;
-    level_kps.reserve(want);
-    for (size_t rank = 0; level_kps.size() < want; ++rank) {
-      std::vector<cv::KeyPoint> round;
-      for (auto& c : cells)
-        if (c.size() > rank) round.push_back(c[rank]);
-      if (round.empty()) break;
-      if (level_kps.size() + round.size() > want) {
-        std::sort(round.begin(), round.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
-        round.resize(want - level_kps.size());
-      }
-      level_kps.insert(level_kps.end(), round.begin(), round.end());
-    }
-    // Intensity-centroid orientation on the unblurred level.
-    for (auto& kp : level_kps) {
-      const int u0 = cvRound(kp.pt.x), v0 = cvRound(kp.pt.y);
-      const uchar* center = level_img.ptr<uchar>(v0) + u0;
-      const int step = static_cast<int>(level_img.step1());
-      double m01 = 0, m10 = 0;
-      for (int u = -kHalfPatch; u <= kHalfPatch; ++u) m10 += u * center[u];
-      for (int v = 1; v <= kHalfPatch; ++v) {
-        double vsum = 0;
-        const int d = umax_[v];
-        for (int u = -d; u <= d; ++u) {
-          const int up = center[u + v * step], dn = center[u - v * step];
-          vsum += up - dn;
-          m10 += u * (up + dn);
-        }
-        m01 += v * vsum;
-      }
-      float a = static_cast<float>(std::atan2(m01, m10) * 180.0 / CV_PI);
-      if (a < 0) a += 360.f;
-      kp.angle = a;
-      kp.octave = 0;  // cv::ORB below works on this level alone
-      kp.size = static_cast<float>(31.0);
-    }
-    cv::Mat d;
-    if (!level_kps.empty()) {
-      const size_t before = level_kps.size();
-      orb->compute(level_img, level_kps, d);
-      SEAMESH_CHECK(level_kps.size() == static_cast<size_t>(d.rows), "ORB descriptor count");
-      (void)before;
-    }
-    const float s = static_cast<float>(pyramid_.scale[l]);
-    for (auto& kp : level_kps) {
-      kp.pt *= s;
-      kp.octave = l;
-      kp.size *= s;
-      keypoints.push_back(kp);
-    }
-    if (!d.empty()) descs.push_back(d);
+  // The pyramid first (each level resized from the one above), then the
+  // levels' corners and descriptors in parallel. The levels are independent,
+  // so the result does not depend on the scheduling; on a second free core
+  // the extraction takes about half the time.
+  std::vector<cv::Mat> levels{gray};
+  for (int l = 1; l < options_.n_levels; ++l) {
+    const cv::Size sz(static_cast<int>(std::lround(gray.cols / pyramid_.scale[l])),
+                      static_cast<int>(std::lround(gray.rows / pyramid_.scale[l])));
+    if (sz.width < 2 * kEdge + 8 || sz.height < 2 * kEdge + 8) break;
+    cv::Mat next;
+    cv::resize(levels.back(), next, sz, 0, 0, cv::INTER_LINEAR);
+    levels.push_back(next);
   }
-  if (!descs.empty()) cv::vconcat(descs, descriptors);
+  if (gray.cols < 2 * kEdge + 8 || gray.rows < 2 * kEdge + 8) levels.clear();
+  const int n = static_cast<int>(levels.size());
+  std::vector<std::vector<cv::KeyPoint>> kps(n);
+  std::vector<cv::Mat> descs(n);
+  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
+    for (int l = r.start; l < r.end; ++l) extract_level(levels[l], l, kps[l], descs[l]);
+  }, n);
+  for (int l = 0; l < n; ++l) keypoints.insert(keypoints.end(), kps[l].begin(), kps[l].end());
+  std::vector<cv::Mat> nonempty;
+  for (const cv::Mat& d : descs)
+    if (!d.empty()) nonempty.push_back(d);
+  if (!nonempty.empty()) cv::vconcat(nonempty, descriptors);
   else descriptors = cv::Mat(0, 32, CV_8U);
 }
 

@@ -41,6 +41,10 @@ class OrbExtractor {
   const OrbOptions& options() const { return options_; }
 
  private:
+  // One pyramid level's keypoints (level-0 pixel coordinates, octave =
+  // level) and descriptors.
+  void extract_level(const cv::Mat& level_img, int level, std::vector<cv::KeyPoint>& kps, cv::Mat& descriptors) const;
+
   OrbOptions options_;
   ScalePyramid pyramid_;
   std::vector<int> features_per_level_;
