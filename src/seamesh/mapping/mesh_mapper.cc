@@ -157,6 +157,8 @@ struct MeshMapper::Impl {
   static constexpr int kOverlapHits = 2;  // see overlaps_window_surface
   // Depth sample spacing of the revisit lookup, pixels.
   static constexpr int kRevisitStepPx = 16;
+  // The revisit lookup's voxels: those of the samples and the ones within this many voxels of them.
+  static constexpr int kRevisitRing = 1;
   std::vector<Eigen::Vector3d> revisit_points;  // scratch
   struct GridRay {
     int x, y;
@@ -215,26 +217,33 @@ struct MeshMapper::Impl {
     return (vertices[f.v[0]].p_world + vertices[f.v[1]].p_world + vertices[f.v[2]].p_world) / 3.0;
   }
 
-  // Whether the measured depth confirms a final face: each vertex projects
-  // into the image onto a depth within d_min of its own (the surface is
-  // still there, and the poses agree with the ones that made it).
+  // Whether the measured depth confirms a final face the frame sees: every
+  // vertex is in front of the camera, at least one projects into the image,
+  // and each that does projects onto a depth within d_min of its own (the
+  // surface is still there, and the poses agree with the ones that made
+  // it). A face across the image border counts: left out, the border strip
+  // was meshed again over it (a second layer on every revisit).
   bool depth_confirms(const Face& f, const cv::Mat& depth_m, const Pose& T_cam_world) const {
+    int inside = 0;
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d p = T_cam_world * vertices[f.v[k]].p_world;
       if (p.z() <= 1e-6) return false;
       const Eigen::Vector2d px = camera.project(p);
       const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
-      if (x < 0 || y < 0 || x >= depth_m.cols || y >= depth_m.rows) return false;
+      if (x < 0 || y < 0 || x >= depth_m.cols || y >= depth_m.rows) continue;  // no depth to test against
       const float d = depth_m.at<float>(y, x);
       if (!(d > 0) || std::abs(p.z() - d) > opt.d_min_m + opt.d_min_rel * d) return false;
+      ++inside;
     }
-    return true;
+    return inside > 0;
   }
 
-  // Brings back into the window the final faces in the voxels that this
-  // frame's depth image sees (a sample every kRevisitStepPx) and that its
-  // depth confirms (depth_confirms), each as if last seen N frames ago.
-  // Returns how many came back.
+  // Brings back into the window the final faces in and next to the voxels
+  // that this frame's depth image sees (a sample every kRevisitStepPx; the
+  // neighbours hold the faces whose centroid lies just outside the image or
+  // between samples) and that its depth confirms (depth_confirms), each as
+  // if last seen N frames ago: it stays while the frames see it and leaves
+  // N frames after the last. Returns how many came back.
   int revisit_final_faces(const cv::Mat& depth_m, const Pose& T_world_camd, const Pose& T_cam_world, int seq) {
     if (final_faces.empty()) return 0;
     revisit_points.clear();
@@ -244,7 +253,7 @@ struct MeshMapper::Impl {
       revisit_points.push_back(T_world_camd * (r.ray * d));
     }
     int back = 0;
-    for (int id : final_faces.faces_in_cells_of(revisit_points)) {
+    for (int id : final_faces.faces_in_cells_around(revisit_points, kRevisitRing)) {
       Face& f = faces[static_cast<size_t>(id)];
       if (f.in_window || !depth_confirms(f, depth_m, T_cam_world)) continue;
       f.in_window = true;

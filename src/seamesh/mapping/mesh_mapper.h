@@ -21,8 +21,9 @@
 // global map, and no image older than N frames is kept.
 //
 // Revisits (MappingOptions::revisit): final triangles are kept in a voxel
-// index by centroid; a frame whose depth image sees one of those voxels
-// brings their triangles back into the window, so a surface seen again (an
+// index by centroid; a frame whose depth image sees one of those voxels (or
+// its neighbour) brings back into the window their triangles it sees, which
+// leave again N frames after it last saw them, so a surface seen again (an
 // overlapping survey swath, a loop) is extended and re-textured with a
 // clearly better view instead of meshed a second time over itself. The
 // lookup costs the voxels the frame sees, not the size of the map, and

@@ -156,6 +156,46 @@ TEST(MeshMapper, RevisitedSurfaceIsExtendedNotMeshedTwice) {
   }
 }
 
+// A long dive's revisit (issue 19): a swath longer than the view, flown
+// again backwards and half a frame step to the side, so the old mesh runs
+// across every image border. The faces the return sees come back, the faces across the
+// border included, so it adds almost nothing; the window holds what the
+// return sees (about the first pass's count), and once the camera leaves
+// again the revisited faces leave the window N frames later.
+TEST(MeshMapper, RevisitedFacesLeaveTheWindowAndTheMeshDoesNotGrow) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  MappingOptions o;
+  MeshMapper mapper(cam, o);
+  const int n = o.window_frames;
+  // 60 frames along x in [0, 1.5] m, 30 at x = 4 m, 60 back along x in
+  // [1.5, 0] at y = 1.25 cm, then 2n at x = 8 m (a place never seen).
+  const int away1 = 60, back0 = 90, away2 = 150, end = away2 + 2 * n;
+  std::vector<MappingFrameStats> st;
+  for (int i = 0; i < end; ++i) {
+    Pose T;
+    if (i < away1) T = translation(0.025 * i, 0, 0);
+    else if (i < back0) T = translation(4.0 + 0.025 * (i - away1), 0, 0);
+    else if (i < away2) T = translation(0.025 * (away2 - 1 - i), 0.0125, 0);
+    else T = translation(8.0 + 0.025 * (i - away2), 0, 0);
+    st.push_back(mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T)));
+  }
+  const auto window_max = [&st](int a, int b) {
+    int m = 0;
+    for (int i = a; i < b; ++i) m = std::max(m, st[static_cast<size_t>(i)].window_triangles);
+    return m;
+  };
+  const size_t first_pass = st[away1 - 1].triangles;
+  const size_t gained = st[away2 - 1].triangles - st[back0 - 1].triangles;
+  EXPECT_GT(st[back0].revisited, 300) << "the swath's faces did not come back";
+  EXPECT_LT(gained, first_pass / 25) << "the return meshed the swath again (" << first_pass << " faces first)";
+  // The return sees what the first pass saw: one layer, not two.
+  EXPECT_LE(window_max(back0 + n, away2), window_max(n, away1) * 11 / 10);
+  // N frames after the last view of the swath only the new place's faces
+  // are left: as many as after the first departure (to x = 4 m), made the
+  // same way.
+  EXPECT_LE(st[away2 + n + 1].window_triangles, st[away1 + n + 1].window_triangles * 11 / 10);
+}
+
 // Gap filling: a small lp_px leaves gaps in the first frame's mesh (eq. 1
 // drops its longer triangles). Seen again from twice as far, those
 // triangles are short enough, but all their vertices are window vertices,
