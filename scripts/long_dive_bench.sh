@@ -3,9 +3,10 @@
 # that revisit the same area, as a survey does. Prints, for each block of
 # frames, the resident set (largest in the block, MB), the per-frame medians
 # of tracking (with local mapping), mapping and the total (ms), the keyframes
-# made and the mesh size; then the peak RSS, the growth per 1,000 frames after
-# the first pass, and the last block's medians over the second block's (the
-# flat-cost figures).
+# made and the mesh size; then the peak RSS, the growth of RSS and of the mesh
+# per 1,000 frames after the first pass, the window's size in the last block
+# against the first, and the last block's medians over the second block's
+# (the flat-cost figures).
 #
 #   scripts/long_dive_bench.sh [--frames 10000] [--block 1000] [--data DIR --settings FILE]
 #                              [--render 1500] [--path survey] [--passes 2] [--enhance M] [--extra "ARGS"]
@@ -98,7 +99,8 @@ for b0 in range(0, n, block):
     kfs += sum(1 for f in fr if f in track and int(track[f]["keyframe"]) >= 0)
     win = [int(mapping[f]["window_triangles"]) for f in fr if f in mapping]
     tris = max((int(mapping[f]["triangles"]) for f in fr if f in mapping), default=0)
-    blocks.append(dict(rss=max(rss, default=float("nan")), track=med(tr), map=med(mp), total=med(tot)))
+    blocks.append(dict(rss=max(rss, default=float("nan")), track=med(tr), map=med(mp), total=med(tot),
+                       win=med(win) if win else 0, tris=tris))
     print("| %d-%d | %.0f | %.2f | %.2f | %.2f | %d | %d | %d |" % (b0, b0 + len(fr) - 1, blocks[-1]["rss"], med(tr), med(mp), med(tot), kfs,
                                                               med(win) if win else 0, tris))
 print()
@@ -108,6 +110,9 @@ print("wall %.1f s, peak RSS %.0f MB (process, outputs included), ATE %.4f m, %d
 if len(blocks) >= 3:
     growth = (blocks[-1]["rss"] - blocks[1]["rss"]) / ((len(blocks) - 2) * block / 1000)
     print("RSS growth from block 2 to the last: %.1f MB per 1,000 frames" % growth)
+    print("mesh growth from block 2 to the last: %.0f triangles per 1,000 frames; window triangles median, last block / first: %.2fx"
+          % ((blocks[-1]["tris"] - blocks[1]["tris"]) / ((len(blocks) - 2) * block / 1000),
+             blocks[-1]["win"] / max(blocks[0]["win"], 1)))
     print("last block / block 2: tracking %.2fx, mapping %.2fx, total %.2fx"
           % (blocks[-1]["track"] / blocks[1]["track"], blocks[-1]["map"] / blocks[1]["map"], blocks[-1]["total"] / blocks[1]["total"]))
 PY
