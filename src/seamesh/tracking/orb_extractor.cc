@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
+#include <thread>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -25,7 +27,8 @@ ScalePyramid ScalePyramid::make(int n_levels, double scale_factor) {
   return p;
 }
 
-OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
+OrbExtractor::OrbExtractor(const OrbOptions& options)
+    : options_(options), parallel_(std::thread::hardware_concurrency() > 1) {
   options_.check();
   pyramid_ = ScalePyramid::make(options_.n_levels, options_.scale_factor);
   // Features per level proportional to the level's area^(1/2) (a geometric
@@ -149,9 +152,9 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
   keypoints.clear();
   descriptors.release();
   // The pyramid first (each level resized from the one above), then the
-  // levels' corners and descriptors in parallel. The levels are independent,
-  // so the result does not depend on the scheduling; on a second free core
-  // the extraction takes about half the time.
+  // levels' corners and descriptors on two threads, the levels shared by
+  // area (largest first, to the lighter thread). The levels are independent,
+  // so the result does not depend on the scheduling.
   std::vector<cv::Mat> levels{gray};
   for (int l = 1; l < options_.n_levels; ++l) {
     const cv::Size sz(static_cast<int>(std::lround(gray.cols / pyramid_.scale[l])),
@@ -165,9 +168,20 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
   const int n = static_cast<int>(levels.size());
   std::vector<std::vector<cv::KeyPoint>> kps(n);
   std::vector<cv::Mat> descs(n);
-  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& r) {
-    for (int l = r.start; l < r.end; ++l) extract_level(levels[l], l, kps[l], descs[l]);
-  }, n);
+  std::vector<int> mine, other;
+  double mine_area = 0, other_area = 0;
+  for (int l = 0; l < n; ++l) {
+    const bool to_other = parallel_ && other_area < mine_area;
+    (to_other ? other : mine).push_back(l);
+    (to_other ? other_area : mine_area) += levels[l].total();
+  }
+  auto run = [&](const std::vector<int>& ls) {
+    for (int l : ls) extract_level(levels[l], l, kps[l], descs[l]);
+  };
+  std::future<void> helper;
+  if (!other.empty()) helper = std::async(std::launch::async, run, std::cref(other));
+  run(mine);
+  if (helper.valid()) helper.get();
   for (int l = 0; l < n; ++l) keypoints.insert(keypoints.end(), kps[l].begin(), kps[l].end());
   std::vector<cv::Mat> nonempty;
   for (const cv::Mat& d : descs)
