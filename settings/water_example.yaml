@@ -61,6 +61,10 @@ Enhance.denoise: 0.5
 # units of its noise power.
 Enhance.denoise_margin: 18.0
 Enhance.denoise_margin_coarse: 9.0
+# The tracker's grey image: each channel's gain capped at this sensor-noise
+# gain (the restored value scaled down where it is above); the texture keeps
+# the full gain. 0 = off: the tracker reads the enhanced luminance.
+Enhance.track_noise_gain: 0.0
 # Strength of the grey-world white balance after the inversion, [0, 1].
 Enhance.white_balance: 0.35
 

@@ -283,7 +283,7 @@ class Runner {
       e.stereo_ms = sw.elapsed_ms();
     }
     e.enhanced = enhancer_->enhance(e.frame.color, e.frame.depth_m);
-    e.track_color = track_image_.make(e.frame.color, e.enhanced);
+    e.track_color = track_image_.make(e.frame.color, e.enhanced, enhancer_->track_gray());
     e.enhance_ms = sw.elapsed_ms();
     e.track_gain = track_image_.gain();
     e.track_lo = track_image_.lo();

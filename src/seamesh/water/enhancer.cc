@@ -72,6 +72,11 @@ OptionTable<E> make_table() {
   t.real("Enhance.denoise_margin_coarse", &E::denoise_margin_coarse, R::closed(1, 100), "band noise powers",
          "Structure margin of the coarse band (3x3 - 5x5 mean), against the band's own 7x7 energy, so smooth "
          "ramps and shading are not structure (physical). Lower keeps more weak corners.");
+  t.real("Enhance.track_noise_gain", &E::track_noise_gain, R::closed(0, 100), "-",
+         "The tracker's grey image (physical, with Enhance.track_image auto or enhanced): each channel's gain is "
+         "capped so that it multiplies the sensor noise at most this much (the restored value scaled down "
+         "where its gain is above); the texture keeps the full gain. 0 = off: the tracker reads the enhanced "
+         "luminance. Lower gives the tracker fewer noise corners at range and less contrast there.");
   t.choice("Enhance.forward_scatter_rule", &E::forward_scatter_rule, {"bounded", "ratio"},
            "How forward scatter enters the direct transmission (physical). Its gain acts as a near-constant "
            "exposure over the ranges seen, which the frames cannot tell from the scene's brightness, so "

@@ -44,6 +44,9 @@ struct EnhanceOptions {
   double denoise = 0.5;
   double denoise_margin = 18.0;
   double denoise_margin_coarse = 9.0;
+  // Cap on the sensor-noise gain of the tracker's grey image, per channel
+  // (track_gray(); 0 = the enhanced luminance itself).
+  double track_noise_gain = 0.0;
   // Forward scatter: "bounded" (a fixed share, forward_scatter_share, of the
   // strongest gain, whatever the water) or "ratio" (McGlamery's
   // G = forward_scatter * the smallest direct attenuation).
@@ -87,6 +90,10 @@ class Enhancer {
   virtual cv::Mat enhance(const cv::Mat& bgr, const cv::Mat& depth_m) = 0;
   // Forces a fresh estimate on the next frame (e.g. on a keyframe).
   virtual void request_estimate() {}
+  // The grey image made for the tracker with the last enhance() (CV_8UC1 of
+  // its size), or empty where the back-end makes none (the tracker then
+  // takes the enhanced image's luminance).
+  virtual cv::Mat track_gray() const { return cv::Mat(); }
 };
 
 // Throws Error naming an unknown method or a missing ONNX file.

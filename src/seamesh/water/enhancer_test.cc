@@ -144,7 +144,8 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
   for (auto [a, b] : {std::pair{o.smoothing, d.smoothing}, {o.dark_quantile, d.dark_quantile},
                       {o.min_transmission, d.min_transmission}, {o.white_balance, d.white_balance},
                       {o.denoise, d.denoise}, {o.denoise_margin, d.denoise_margin},
-                      {o.denoise_margin_coarse, d.denoise_margin_coarse}, {o.forward_scatter, d.forward_scatter},
+                      {o.denoise_margin_coarse, d.denoise_margin_coarse}, {o.track_noise_gain, d.track_noise_gain},
+                      {o.forward_scatter, d.forward_scatter},
                       {o.forward_scatter_share, d.forward_scatter_share}, {o.beta_min, d.beta_min},
                       {o.beta_max, d.beta_max}, {o.stretch_quantile, d.stretch_quantile}, {o.max_gain, d.max_gain},
                       {o.clahe_clip, d.clahe_clip}})
@@ -156,7 +157,7 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
   }();
   for (const char* k : {"method", "estimate_every", "smoothing", "estimate_stride", "depth_bins", "dark_quantile",
                         "pool_frames", "beta_min", "beta_max", "forward_scatter", "forward_scatter_rule", "forward_scatter_share", "direct_attenuation", "min_transmission", "inversion", "denoise",
-                        "denoise_margin", "denoise_margin_coarse",
+                        "denoise_margin", "denoise_margin_coarse", "track_noise_gain",
                         "white_balance", "stretch_quantile", "max_gain", "clahe_clip", "clahe_tiles"})
     EXPECT_NE(text.find(std::string("Enhance.") + k + ":"), std::string::npos) << k;
 }
@@ -403,6 +404,44 @@ TEST(Enhancer, PhysicalDenoiseRemovesAmplifiedNoiseAndKeepsAStepEdge) {
   ASSERT_GE(x10, 0);
   ASSERT_GE(x90, 0);
   EXPECT_LE(x90 - x10, 2);
+}
+
+// The tracker's image (Enhance.track_noise_gain): on a far, hazy flat frame
+// (transmission 0.22, gain 4.5) each channel's gain is capped at 2, so the
+// tracker's noise is at most twice the raw luma's and its level 2 / 4.5 of the
+// restored one, while the texture's image is the same as without the cap.
+TEST(Enhancer, PhysicalTrackerImageBoundsTheNoiseGainAndLeavesTheTexture) {
+  const int W = 160, H = 120;
+  const NoisyFlatWater f = noisy_flat_water(W, H, 0.5, 3.0, 0.3, [](int) { return 0.7; }, 9);
+  EnhanceOptions o;
+  o.denoise = 0;
+  o.inversion = "clamp";
+  PhysicalEnhancer full(o);
+  o.track_noise_gain = 2.0;
+  PhysicalEnhancer capped(o);
+  full.set_known_water(f.water);
+  capped.set_known_water(f.water);
+  const cv::Mat a = full.enhance(f.degraded, f.depth), b = capped.enhance(f.degraded, f.depth);
+  EXPECT_TRUE(full.track_gray().empty());
+  const cv::Mat t = capped.track_gray();
+  ASSERT_EQ(t.type(), CV_8UC1);
+  ASSERT_EQ(t.size(), f.degraded.size());
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  auto stats = [](const cv::Mat& g) {
+    cv::Scalar m, sd;
+    cv::meanStdDev(g, m, sd);
+    return std::pair{m[0], sd[0]};
+  };
+  cv::Mat raw_luma, enh_luma;
+  cv::cvtColor(f.degraded, raw_luma, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(a, enh_luma, cv::COLOR_BGR2GRAY);
+  const auto [mr, sr] = stats(raw_luma);
+  const auto [me, se] = stats(enh_luma);
+  const auto [mt, st] = stats(t);
+  EXPECT_GT(se, 3.5 * sr);         // the texture's gain of 4.5 on the noise
+  EXPECT_LT(st, 2.0 * sr * 1.15);  // the tracker's, at most the cap of 2
+  EXPECT_GT(st, 1.5 * sr);
+  EXPECT_NEAR(mt, me * 2.0 * std::exp(-0.5 * 3.0), 2.0);
 }
 
 TEST(Enhancer, PhysicalDenoiseTakesTheCoarseBandFromItsOwnEnergy) {

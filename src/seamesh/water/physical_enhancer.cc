@@ -175,6 +175,16 @@ void band_pass(const uint16_t* v3, const uint16_t* v5, const uchar* src, const f
 // BT.601 luma weights (cv::COLOR_BGR2GRAY) per BGR plane.
 constexpr double kLuma[3] = {0.114, 0.587, 0.299};
 
+// One row of the tracker's grey image: t[x] = sum_c ct[4x + c] dst[3x + c]
+// + ct[4x + 3] (the rounding).
+void track_row(const uchar* dst, const float* ct, int W, uchar* t) {
+  for (int x = 0; x < W; ++x) {
+    const float* w = ct + 4 * x;
+    const uchar* d = dst + 3 * x;
+    t[x] = to_u8(w[0] * d[0] + w[1] * d[1] + w[2] * d[2] + w[3]);
+  }
+}
+
 }  // namespace
 
 PhysicalEnhancer::PhysicalEnhancer(const EnhanceOptions& o) : o_(o) { o_.check(); }
@@ -197,6 +207,12 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
       lut_[k].b[c] = static_cast<float>(255.0 * wb * w * v.offset) - 0.5f;  // + 0.5: round on truncation
     }
     lut_[k].b[3] = 0.f;
+    // The tracker's channel weights: each channel's gain capped at the noise
+    // gain allowed (the restored value scaled down where it is above).
+    const double cap = o_.track_noise_gain;
+    for (int c = 0; c < 3; ++c)
+      lut_[k].t[c] = static_cast<float>(kLuma[c] * std::min(1.0, cap / std::max(1e-6, double(lut_[k].g[c]))));
+    lut_[k].t[3] = 0.5f;  // round on truncation
     // 1 / luma noise gain^2 for equal noise in the channels:
     // sum k_c^2 / sum k_c^2 g_c^2 (k: luma weights).
     double num = 0, den = 0;
@@ -266,6 +282,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     ++frames_since_;
   }
   // No water found: the input itself (the denoise would still touch it).
+  track_gray_.release();
   if (!est_.valid || est_.water_weight <= 0) return bgr.clone();
 
   // Block means of valid depth (read on a 2-pixel lattice: 16 samples per
@@ -335,7 +352,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   const int Wh = (W + 1) / 2;
   // Each per-sample row has a spare float after it (the 4-float copies of
   // the gather) or three (spread6 of an odd width).
-  coef_.resize(4 * W3 + 8 + 3 * Wh);
+  coef_.resize(4 * W3 + 4 * W + 8 + 3 * Wh);
   float* cg = coef_.data();   // per sample: gain
   float* cb = cg + W3 + 1;    // per sample: backscatter times gain, - 0.5
   float* w1e = cb + W3 + 1;   // per sample: weight of I - mean3
@@ -343,6 +360,9 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   float* ig2h = w2e + W3 + 3; // per even pixel: 1 / luma noise gain^2
   float* w1 = ig2h + Wh;      // per even pixel
   float* w2 = w1 + Wh;        // per even pixel
+  float* ct = w2 + Wh;        // per pixel: the tracker's three weights and the rounding
+  const bool track = o_.track_noise_gain > 0;
+  if (track) track_gray_ = cv::Mat(bgr.size(), CV_8UC1);  // a new buffer: the last frame's may still be in use
   // Coarse-band energy: squared band rows y - R .. y + R in a ring of
   // 2R + 1 rows, their vertical sum, and the window sums per even pixel.
   const int ring_n = 2 * R + 1;
@@ -419,15 +439,18 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
 #if defined(__SSE2__)
       _mm_storeu_ps(cg + 3 * x, _mm_loadu_ps(e.g));
       _mm_storeu_ps(cb + 3 * x, _mm_loadu_ps(e.b));
+      if (track) _mm_storeu_ps(ct + 4 * x, _mm_loadu_ps(e.t));
 #else
       for (int c = 0; c < 3; ++c) {
         cg[3 * x + c] = e.g[c];
         cb[3 * x + c] = e.b[c];
       }
+      if (track) std::copy(e.t, e.t + 4, ct + 4 * x);
 #endif
     }
     if (!on) {
       plain_pass(src, cg, cb, W3, dst);
+      if (track) track_row(dst, ct, W, track_gray_.ptr<uchar>(y));
       continue;
     }
     const uchar* up2 = bgr.ptr<uchar>(std::max(0, y - 2));
@@ -506,6 +529,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
       spread6(w2, Wh, w2e);
     }
     band_pass(v3, v5, src, cg, cb, w1e, w2e, W3, dst);
+    if (track) track_row(dst, ct, W, track_gray_.ptr<uchar>(y));
   }
   return out;
 }

@@ -60,6 +60,11 @@ class PhysicalEnhancer final : public Enhancer {
   bool needs_depth() const override { return true; }
   cv::Mat enhance(const cv::Mat& bgr, const cv::Mat& depth_m) override;
   void request_estimate() override { frames_since_ = -1; }
+  // With track_noise_gain > 0 and water found: sum_c k_c s_c(z) J_c (k: luma
+  // weights, J the restored channel, s_c = min(1, track_noise_gain / g_c)
+  // for the channel's gain g_c at the pixel's depth), so no channel lifts
+  // the sensor noise more than track_noise_gain times. Otherwise empty.
+  cv::Mat track_gray() const override { return track_gray_; }
   // The smoothed estimate in use.
   const WaterEstimate& estimate() const { return est_; }
   // The smoothed sensor-noise estimate in use (valid=false: none yet, or
@@ -85,6 +90,8 @@ class PhysicalEnhancer final : public Enhancer {
     // rows.
     float g[4];
     float b[4];
+    // The tracker's weight k_c s_c per BGR plane, then 0.5 (rounding; track_gray()).
+    float t[4];
   };
   std::vector<int> fill_x0_;     // per column: block column left of the pixel centre (hole fill)
   std::vector<float> fill_ax_;   // per column: bilinear weight of the block column right of it
@@ -92,6 +99,7 @@ class PhysicalEnhancer final : public Enhancer {
   std::vector<uint16_t> v3_, v5_;  // per-row scratch: 3- and 5-row vertical sums, padded
   std::vector<float> coef_;     // per-row scratch: gain, offset and band weights per sample
   cv::Mat luma_;                 // luma of the frame (local variance)
+  cv::Mat track_gray_;           // the tracker's image of the last frame (empty: none)
   std::vector<int32_t> hsum_;      // per-row scratch: window sums of luma and luma^2
   std::vector<int32_t> sy_, syy_;  // running 7-row sums of luma and luma^2, padded
   std::vector<float> band_;        // squared coarse luma band: 7-row ring, vertical sum, window means

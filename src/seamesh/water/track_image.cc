@@ -26,7 +26,7 @@ const OptionTable<TrackImageOptions>& track_image_option_table() {
     OptionTable<T> t("Enhancement", "");
     t.choice("Enhance.track_image", &T::mode, {"auto", "luma", "enhanced", "raw"},
              "The grey image the tracker gets. `enhanced`: the luminance of the enhanced image (the "
-             "texture's); `luma`: the raw luminance through one slowly moving global contrast stretch; `raw`: "
+             "texture's), or with `physical` and Enhance.track_noise_gain > 0 its noise-capped version; `luma`: the raw luminance through one slowly moving global contrast stretch; `raw`: "
              "the raw luminance; `auto`: `enhanced`, or `raw` when Enhance.method is `none`. tracking.csv "
              "records it per frame.");
     t.real("Enhance.track_quantile", &T::lo_quantile, R::closed(0, 0.2), "-",
@@ -51,12 +51,17 @@ TrackImageMaker::TrackImageMaker(const TrackImageOptions& o, const std::string& 
   if (o_.mode == "auto") o_.mode = enhance_method == "none" ? "raw" : "enhanced";
 }
 
-cv::Mat TrackImageMaker::make(const cv::Mat& raw_bgr, const cv::Mat& enhanced_bgr) {
+cv::Mat TrackImageMaker::make(const cv::Mat& raw_bgr, const cv::Mat& enhanced_bgr, const cv::Mat& enhancer_gray) {
   if (raw_bgr.empty() || raw_bgr.type() != CV_8UC3) throw Error("track image: colour image must be non-empty CV_8UC3");
   cv::Mat gray;
   if (o_.mode == "enhanced") {
     if (enhanced_bgr.type() != CV_8UC3 || enhanced_bgr.size() != raw_bgr.size())
       throw Error("track image: the enhanced image must be CV_8UC3 of the raw image's size");
+    if (!enhancer_gray.empty()) {
+      if (enhancer_gray.type() != CV_8UC1 || enhancer_gray.size() != raw_bgr.size())
+        throw Error("track image: the enhancer's tracker image must be CV_8UC1 of the raw image's size");
+      return enhancer_gray;
+    }
     cv::cvtColor(enhanced_bgr, gray, cv::COLOR_BGR2GRAY);
     return gray;
   }

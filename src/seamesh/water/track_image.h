@@ -3,7 +3,9 @@
 //
 // Modes:
 //   auto      (default) enhanced, or raw when the enhancement is none.
-//   enhanced  the luminance of the enhanced colour image (the texture's).
+//   enhanced  the enhancer's image for the tracker where it makes one
+//             (physical with Enhance.track_noise_gain > 0), else the
+//             luminance of the enhanced colour image (the texture's).
 //   luma      the luminance of the raw frame through one global affine map
 //             y' = gain (y - lo) + 8, clamped to [0, 255]. lo and gain come
 //             from the lo_quantile and 1 - lo_quantile of the luma (sampled
@@ -52,9 +54,12 @@ class TrackImageMaker {
   // `enhance_method` resolves mode auto (Enhance.method: none gives raw).
   TrackImageMaker(const TrackImageOptions& o, const std::string& enhance_method);
   // raw_bgr, enhanced_bgr: CV_8UC3 of the same size (enhanced may be empty
-  // unless mode is "enhanced"). Returns CV_8UC1 of that size. Stateful:
-  // feed frames in sequence order. Throws Error on a type or size mismatch.
-  cv::Mat make(const cv::Mat& raw_bgr, const cv::Mat& enhanced_bgr);
+  // unless mode is "enhanced"). enhancer_gray: the enhancer's own image for
+  // the tracker (Enhancer::track_gray()), CV_8UC1 of that size or empty;
+  // mode "enhanced" returns it where given, else the enhanced luminance.
+  // Returns CV_8UC1 of that size. Stateful: feed frames in sequence order.
+  // Throws Error on a type or size mismatch.
+  cv::Mat make(const cv::Mat& raw_bgr, const cv::Mat& enhanced_bgr, const cv::Mat& enhancer_gray = cv::Mat());
   // The mode in use (auto resolved).
   const std::string& mode() const { return o_.mode; }
   // The map in use for the last frame (luma mode; gain 1, lo 0 otherwise).

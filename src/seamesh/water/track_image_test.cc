@@ -87,6 +87,12 @@ TEST(TrackImage, RawAndEnhancedModes) {
   cv::cvtColor(enh, ge, cv::COLOR_BGR2GRAY);
   EXPECT_EQ(cv::norm(TrackImageMaker(o, "physical").make(raw, enh), ge, cv::NORM_INF), 0.0);
   EXPECT_THROW(TrackImageMaker(o, "physical").make(raw, cv::Mat()), Error);
+  // The enhancer's own tracker image, where it makes one, is what the tracker gets.
+  const cv::Mat own(raw.size(), CV_8UC1, cv::Scalar(77));
+  EXPECT_EQ(cv::norm(TrackImageMaker(o, "physical").make(raw, enh, own), own, cv::NORM_INF), 0.0);
+  EXPECT_THROW(TrackImageMaker(o, "physical").make(raw, enh, own(cv::Rect(0, 0, 8, 8))), Error);
+  o.mode = "raw";
+  EXPECT_EQ(cv::norm(TrackImageMaker(o, "physical").make(raw, enh, own), g, cv::NORM_INF), 0.0);
 }
 
 TEST(TrackImage, SettingsNameTheKey) {
