@@ -76,7 +76,8 @@ OptionTable<E> make_table() {
          "The tracker's grey image (physical, with Enhance.track_image auto or enhanced): each channel's gain is "
          "capped so that it multiplies the sensor noise at most this much (the restored value scaled down "
          "where its gain is above); the texture keeps the full gain. 0 = off: the tracker reads the enhanced "
-         "luminance. Lower gives the tracker fewer noise corners at range and less contrast there.");
+         "luminance. A lower cap darkens the far regions for the tracker: try it (e.g. 6) where the far water "
+         "is blurred as well as dark; where the far detail is sharp it costs accuracy (docs/results.md).");
   t.choice("Enhance.forward_scatter_rule", &E::forward_scatter_rule, {"bounded", "ratio"},
            "How forward scatter enters the direct transmission (physical). Its gain acts as a near-constant "
            "exposure over the ranges seen, which the frames cannot tell from the scene's brightness, so "
