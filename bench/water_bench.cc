@@ -28,10 +28,13 @@
 #include <string>
 #include <vector>
 
+#include "seamesh/core/error.h"
+#include "seamesh/core/settings.h"
 #include "seamesh/core/stats.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/eval/image_metrics.h"
 #include "seamesh/io/dataset.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/water/degrade.h"
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/feature_metrics.h"
@@ -83,6 +86,19 @@ std::vector<std::string> split_list(const std::string& s) {
   return v;
 }
 
+// Enhance.* options with overrides "KEY=VALUE" (KEY with or without the
+// "Enhance." prefix; "defaults" alone stands for none). Throws Error naming
+// the argument when it is malformed or KEY is not a settings key.
+EnhanceOptions enhance_options_with(const std::vector<std::string>& overrides) {
+  Settings s;
+  for (std::string kv : overrides) {
+    if (kv == "defaults") continue;
+    if (kv.rfind("Enhance.", 0) != 0) kv = "Enhance." + kv;
+    apply_set_override(s, kv);
+  }
+  return read_enhance_options(s);
+}
+
 // --diag: the physical enhancer's final water estimate against the true
 // parameters of the degradation (read only here, for the diagnosis), and
 // PSNR / SSIM of the estimated and of the true water ("oracle": the same
@@ -119,13 +135,7 @@ void run_diag(const std::vector<Frame>& frames, const std::vector<std::string>& 
         std::vector<std::unique_ptr<PhysicalEnhancer>> enh;
         std::vector<EnhanceOptions> opts;
         for (const auto& v : variants) {
-          std::string y = "%YAML:1.0\n";
-          for (const auto& kv : split_list(v)) {
-            auto eq = kv.find('=');
-            if (eq != std::string::npos) y += "Enhance." + kv.substr(0, eq) + ": " + kv.substr(eq + 1) + "\n";
-          }
-          EnhanceOptions o = y.find("Enhance.") == std::string::npos ? EnhanceOptions{}
-                                                                       : read_enhance_options(Settings::from_string(y, "variant"));
+          EnhanceOptions o = enhance_options_with(split_list(v));
           o.method = "physical";
           opts.push_back(o);
           enh.push_back(std::make_unique<PhysicalEnhancer>(o));
@@ -284,7 +294,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-onnx", no_onnx, "Leave out the learned enhancer");
   app.add_flag("--no-real", no_real, "Leave out the real underwater image sets");
   app.add_option("--methods", only_methods, "Only these back-ends: none,physical,classic,onnx")->delimiter(',');
-  app.add_option("--set", set_overrides, "Enhance.KEY override KEY=VALUE (repeatable), for section 1 and --speed")
+  app.add_option("--set", set_overrides, "Enhance.KEY override KEY=VALUE or Enhance.KEY=VALUE (repeatable; an unknown key is an error), for section 1 and --speed")
       ->allow_extra_args(false);
   app.add_option("--dump", dump_dir, "Write the middle evaluated frame of every type and method to DIR");
   app.add_flag("--speed", speed_only, "Speed alone: type 5, every back-end but the learned one, several passes");
@@ -306,19 +316,10 @@ int main(int argc, char** argv) {
   app.add_option("--veil", psf_veil, "--diag, family psf: the veiling light R,G,B instead of the derived one")
       ->delimiter(',')->expected(3);
   app.add_option("--variants", variants,
-                 "--diag: enhancer variants \"k=v,k=v;k=v\" (Enhance.k overrides, one row each)")
+                 "--diag: enhancer variants \"k=v,k=v;k=v\" (Enhance.k overrides, one row each; defaults = none)")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   const bool onnx = !no_onnx, real = !no_real;
-  std::string sets = "%YAML:1.0\n";
-  for (const auto& kv : set_overrides) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos) {
-      std::fprintf(stderr, "water_bench: --set wants KEY=VALUE, not '%s'\n", kv.c_str());
-      return 2;
-    }
-    sets += "Enhance." + kv.substr(0, eq) + ": " + kv.substr(eq + 1) + "\n";
-  }
   std::vector<std::string> diag_variants;
   {
     std::stringstream ss(variants);
@@ -327,8 +328,14 @@ int main(int argc, char** argv) {
   }
   cv::setNumThreads(1);
   // --set KEY=VALUE: Enhance.* overrides for section 1 and --speed.
-  const EnhanceOptions base =
-      sets.find("Enhance.") == std::string::npos ? EnhanceOptions{} : read_enhance_options(Settings::from_string(sets, "--set"));
+  EnhanceOptions base;
+  try {
+    base = enhance_options_with(set_overrides);
+    for (const std::string& v : diag_variants) enhance_options_with(split_list(v));
+  } catch (const Error& e) {
+    std::fprintf(stderr, "water_bench: %s\n", e.what());
+    return 2;
+  }
   const std::string model = models + "/dnnet/dnnet_uieb_n1_opset11.onnx";
   std::vector<std::string> methods = {"none", "physical", "classic"};
   if (onnx && fs::exists(model)) methods.push_back("onnx:" + model);
