@@ -32,6 +32,11 @@ OptionTable<M> make_table() {
   t.real("Mapping.fill_spacing_px", &M::fill_spacing_px, R::closed(0, 1000), "px",
          "Where there are no corners (sand, blur, bare walls) points are still sampled this far apart, so that "
          "flat areas get a mesh; 0 keeps corners only (the paper's sampling).");
+  t.flag("Mapping.sample_silhouettes", &M::sample_silhouettes,
+         "Also samples the near side of each depth edge (the silhouette of a box top or rock against the seabed "
+         "behind), at the depth of the near surface, so that a surface is meshed up to its edge; the projected "
+         "window vertices of a surface behind do not keep these samples away. Off: a sample whose depth window "
+         "spans an edge is dropped, and the mesh stops a cell or more short of the edge.");
   // Depth at a sample.
   t.integer("Mapping.depth_window_radius_px", &M::depth_window_radius_px, R::closed(0, 5), "px",
             "The depth at a sample is the median over a (2r+1)^2 window.");

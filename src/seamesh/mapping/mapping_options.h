@@ -20,6 +20,7 @@ struct MappingOptions {
   int gftt_downsample = 2;
   int gftt_block_size = 3;
   double fill_spacing_px = 16.0;
+  bool sample_silhouettes = true;
 
   // Depth at a sample: median over a (2r+1)^2 window at the raw pixel.
   int depth_window_radius_px = 2;

@@ -646,19 +646,21 @@ struct MeshMapper::Impl {
     const MapperInput& in = *fr.in;
     TriangulationInput t;
     std::vector<Eigen::Vector2d> occupied;
+    std::vector<double> occupied_z;
     for (int i = 0; i < static_cast<int>(local.size()); ++i)
       if (local[i].visible) {
         occupied.push_back(local[i].px_raw);
+        occupied_z.push_back(local[i].p_cam.z());
         t.tri_local.push_back(i);
         t.pts2d.push_back(local[i].px_undist);
       }
     st->window_vertices = static_cast<int>(t.tri_local.size());
-    const std::vector<Eigen::Vector2d> corners_px = select_corners(corners, occupied, opt);
+    const std::vector<Eigen::Vector2d> corners_px = select_corners(corners, occupied, opt, &occupied_z, &in.depth_m);
     st->sampled = static_cast<int>(corners_px.size());
     t.fresh.reserve(corners_px.size());
-    for (const Eigen::Vector2d& px : corners_px) {
+    for (Eigen::Vector2d px : corners_px) {
       double d = 0;
-      if (robust_depth(in.depth_m, px, opt, &d) != DepthVerdict::kOk) {
+      if (foreground_depth(in.depth_m, &px, opt, &d) != DepthVerdict::kOk) {
         ++st->rejected_depth;
         continue;
       }

@@ -289,6 +289,111 @@ TEST(MeshMapper, CloseHolesLeavesOcclusionEdgesOpen) {
   EXPECT_EQ(joined, 0) << "faces join the plate to the plane behind it";
 }
 
+// A box on the seabed seen obliquely from a camera that moves across it:
+// world seabed z = 1.5, box x in [-0.2, 0.2], y in [1.0, 1.4], top z = 1.2;
+// the camera at the origin looks 40 degrees off the vertical towards +y, so
+// the top's edge at y = 1.4 is a silhouette against the seabed behind it.
+testutil::PlaneFrame render_box(const PinholeCamera& cam, const Pose& T) {
+  testutil::PlaneFrame f;
+  f.color = cv::Mat(cam.height(), cam.width(), CV_8UC3, cv::Scalar::all(0));
+  f.depth_m = cv::Mat(cam.height(), cam.width(), CV_32F, cv::Scalar::all(std::nan("")));
+  const Eigen::Vector3d lo(-0.2, 1.0, 1.2), hi(0.2, 1.4, 1.5), o = T.translation();
+  for (int v = 0; v < cam.height(); ++v)
+    for (int u = 0; u < cam.width(); ++u) {
+      const Eigen::Vector3d ray_cam = cam.unproject(Eigen::Vector2d(u, v), 1.0);  // z = 1: s is the depth
+      const Eigen::Vector3d r = T.rotation() * ray_cam;
+      double s = (1.5 - o.z()) / r.z();  // the seabed
+      // The box (slabs): entry distance and the axis it enters by.
+      double t0 = 0, t1 = s;
+      int axis = -1;
+      for (int k = 0; k < 3; ++k) {
+        double a = (lo[k] - o[k]) / r[k], b = (hi[k] - o[k]) / r[k];
+        if (a > b) std::swap(a, b);
+        if (a > t0) {
+          t0 = a;
+          axis = k;
+        }
+        t1 = std::min(t1, b);
+      }
+      const bool box = axis >= 0 && t0 <= t1 && t0 < s - 1e-9;
+      if (box) s = t0;
+      const Eigen::Vector3d p = o + s * r;
+      // The top flat yellow (a marker's print background: no corners, so the
+      // strongest response near its edge is on the edge); the seabed and the
+      // sides textured.
+      if (box && axis == 2)
+        f.color.at<cv::Vec3b>(v, u) = cv::Vec3b(0, 200, 230);
+      else
+        f.color.at<cv::Vec3b>(v, u) = box ? testutil::plane_texture(axis == 0 ? p.y() : p.x(), p.z())
+                                          : testutil::plane_texture(p.x(), p.y());
+      f.depth_m.at<float>(v, u) = static_cast<float>(s);
+    }
+  return f;
+}
+
+// The share of the box top's strip y in [y0, y1] (x within 2 cm of the
+// sides left out: those are silhouettes too) that faces lying on the top
+// (all three vertices within 1 cm of z = 1.2) cover, on a 2 mm grid.
+double box_top_cover(const TexturedMesh& m, float y0, float y1) {
+  const float cell = 0.002f, x0 = -0.18f, x1 = 0.18f;
+  const auto cross = [](Eigen::Vector2f u, Eigen::Vector2f w) { return u.x() * w.y() - u.y() * w.x(); };
+  std::set<std::pair<int, int>> covered;
+  for (const auto& f : m.faces) {
+    bool on_top = true;
+    for (int k = 0; k < 3; ++k) on_top = on_top && std::abs(m.positions[f[k]].z() - 1.2f) < 0.01f;
+    if (!on_top) continue;
+    const Eigen::Vector2f a = m.positions[f[0]].head<2>(), b = m.positions[f[1]].head<2>(), c = m.positions[f[2]].head<2>();
+    const Eigen::Vector2f lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
+    for (int y = static_cast<int>(std::ceil(std::max(lo.y(), y0) / cell)); y * cell <= std::min(hi.y(), y1); ++y)
+      for (int x = static_cast<int>(std::ceil(std::max(lo.x(), x0) / cell)); x * cell <= std::min(hi.x(), x1); ++x) {
+        const Eigen::Vector2f p(x * cell, y * cell);
+        const float d1 = cross(b - a, p - a), d2 = cross(c - b, p - b), d3 = cross(a - c, p - c);
+        if ((d1 >= 0 && d2 >= 0 && d3 >= 0) || (d1 <= 0 && d2 <= 0 && d3 <= 0)) covered.insert({x, y});
+      }
+  }
+  const int nx = static_cast<int>(std::floor(x1 / cell)) - static_cast<int>(std::ceil(x0 / cell)) + 1;
+  const int ny = static_cast<int>(std::floor(y1 / cell)) - static_cast<int>(std::ceil(y0 / cell)) + 1;
+  return static_cast<double>(covered.size()) / (nx * ny);
+}
+
+// Mapping.sample_silhouettes: the box top is meshed up to its far edge (the
+// silhouette), at the top's depth, and no face joins that edge to the
+// seabed behind it. Without, the top stops several centimetres short: the
+// cells along the edge have their strongest response on the textured seabed
+// or on the edge itself, whose depth window spans both surfaces.
+TEST(MeshMapper, BoxTopIsMeshedUpToItsSilhouetteEdge) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  std::array<double, 2> strip{}, top{};
+  for (bool silhouettes : {false, true}) {
+    MappingOptions o;
+    o.sample_silhouettes = silhouettes;
+    MeshMapper mapper(cam, o);
+    for (int i = 0; i < 12; ++i) {
+      Pose T = translation(-0.15 + 0.025 * i, 0.0, 0.0);
+      T.linear() = Eigen::AngleAxisd(-40.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      mapper.integrate(input_of(i, render_box(cam, T), T));
+    }
+    const TexturedMesh m = mapper.build_mesh();
+    strip[silhouettes] = box_top_cover(m, 1.36f, 1.39f);
+    top[silhouettes] = box_top_cover(m, 1.03f, 1.39f);
+    int joined = 0;
+    for (const auto& f : m.faces) {
+      int edge = 0, seabed = 0;
+      for (int k = 0; k < 3; ++k) {
+        edge += m.positions[f[k]].z() < 1.21f && m.positions[f[k]].y() > 1.37f;
+        seabed += m.positions[f[k]].z() > 1.49f;
+      }
+      joined += edge > 0 && seabed > 0;
+    }
+    EXPECT_EQ(joined, 0) << "faces join the top's far edge to the seabed behind it";
+    for (const auto& p : m.positions)
+      if (p.y() > 1.37f && p.y() < 1.4f && std::abs(p.x()) < 0.2f) EXPECT_LT(std::abs(p.z() - 1.2f), 0.01f) << p.transpose();
+  }
+  EXPECT_GT(strip[true], 0.8) << "without: " << strip[false];
+  EXPECT_GT(top[true], 0.9) << "without: " << top[false];
+  EXPECT_LT(strip[false], 0.2);  // the gap the option closes
+}
+
 // Final faces come back only where the depth confirms them: after the
 // surface (or the pose) moved by 8 cm, within the same 0.2 m voxels, they
 // stay final and the view is meshed anew.

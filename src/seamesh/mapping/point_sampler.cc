@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/error.h"
@@ -148,12 +149,16 @@ class PointGrid {
         nx_(std::max(1, static_cast<int>(std::ceil(width / cell_)) + 2)),
         ny_(std::max(1, static_cast<int>(std::ceil(height / cell_)) + 2)),
         cells_(static_cast<size_t>(nx_) * ny_) {}
-  void add(const Eigen::Vector2d& p, double radius) {
+  // z: the point's depth (0: blocks at any depth).
+  void add(const Eigen::Vector2d& p, double radius, double z = 0.0) {
     const int k = index(p);
-    if (k >= 0) cells_[k].push_back({p, radius});
+    if (k >= 0) cells_[k].push_back({p, radius, z});
   }
-  // True when p lies within the radius of a stored point, or within `own` of one.
-  bool blocked(const Eigen::Vector2d& p, double own) const {
+  // True when p lies within the radius of a stored point, or within `own` of
+  // one, unless p's depth z lies in front of that point by more than
+  // `front(point's z)` (a surface in front of another, at a silhouette).
+  template <typename Front>
+  bool blocked(const Eigen::Vector2d& p, double own, double z, const Front& front) const {
     const int cx = static_cast<int>(std::floor(p.x() / cell_)) + 1;
     const int cy = static_cast<int>(std::floor(p.y() / cell_)) + 1;
     for (int y = cy - 1; y <= cy + 1; ++y)
@@ -161,7 +166,7 @@ class PointGrid {
         if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
         for (const auto& e : cells_[static_cast<size_t>(y) * nx_ + x]) {
           const double r = std::max(e.radius, own);
-          if ((e.p - p).squaredNorm() < r * r) return true;
+          if ((e.p - p).squaredNorm() < r * r && !(z > 0 && e.z > 0 && z < e.z - front(e.z))) return true;
         }
       }
     return false;
@@ -171,6 +176,7 @@ class PointGrid {
   struct Entry {
     Eigen::Vector2d p;
     double radius;
+    double z;
   };
   int index(const Eigen::Vector2d& p) const {
     const int x = static_cast<int>(std::floor(p.x() / cell_)) + 1;
@@ -182,10 +188,45 @@ class PointGrid {
   int nx_, ny_;
   std::vector<std::vector<Entry>> cells_;
 };
+
+// Whether depth d is a valid depth of the options' range.
+bool valid_depth(float d, const MappingOptions& o) { return std::isfinite(d) && d >= o.min_depth_m && d <= o.max_depth_m; }
+
+// Pixels on the near side of the depth edges, one test every kStep pixels:
+// a valid depth whose neighbour kStep pixels away (right, left, down, up) is
+// farther by more than the depth edge spread (depth_edge_abs_m +
+// depth_edge_rel * depth), moved towards that neighbour to the last pixel
+// still on the near surface.
+std::vector<Eigen::Vector2d> silhouette_pixels(const cv::Mat& depth_m, const MappingOptions& o) {
+  constexpr int kStep = 4;
+  static const int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  std::vector<Eigen::Vector2d> out;
+  const auto at = [&depth_m](int x, int y) { return depth_m.at<float>(y, x); };
+  for (int y = kStep; y < depth_m.rows - kStep; y += kStep)
+    for (int x = kStep; x < depth_m.cols - kStep; x += kStep) {
+      const float d = at(x, y);
+      if (!valid_depth(d, o)) continue;
+      const double far = d + o.depth_edge_abs_m + o.depth_edge_rel * d;
+      for (const auto& dir : kDir) {
+        const float q = at(x + kStep * dir[0], y + kStep * dir[1]);
+        if (!valid_depth(q, o) || q <= far) continue;
+        int k = 0;
+        while (k + 1 < kStep) {
+          const float n = at(x + (k + 1) * dir[0], y + (k + 1) * dir[1]);
+          if (!valid_depth(n, o) || n > far) break;
+          ++k;
+        }
+        out.emplace_back(x + k * dir[0], y + k * dir[1]);
+        break;
+      }
+    }
+  return out;
+}
 }  // namespace
 
 std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const std::vector<Eigen::Vector2d>& occupied_px,
-                                            const MappingOptions& options) {
+                                            const MappingOptions& options, const std::vector<double>* occupied_z,
+                                            const cv::Mat* depth_m) {
   std::vector<Eigen::Vector2d> out;
   const cv::Mat& R = corners.response;
   if (R.empty() || corners.max_response <= 0) return out;
@@ -231,16 +272,34 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
   const double radius_own = options.gftt_min_distance_px;
   const double radius_fill = options.fill_spacing_px;
   PointGrid grid(R.cols * s, R.rows * s, std::max({radius_proj, radius_own, radius_fill}));
-  for (const auto& p : occupied_px) grid.add(p, radius_proj);
+  const bool by_depth = options.sample_silhouettes && occupied_z && depth_m;
+  for (size_t i = 0; i < occupied_px.size(); ++i) grid.add(occupied_px[i], radius_proj, by_depth ? (*occupied_z)[i] : 0.0);
+  const auto front = [&options](double z) { return options.occlusion_abs_m + options.occlusion_rel * z; };
+  // The measured depth at p (0 when none): a window vertex blocks samples on its own surface, not on one in front of it.
+  const auto depth_at = [&](const Eigen::Vector2d& p) {
+    if (!by_depth) return 0.0;
+    const int x = std::clamp(static_cast<int>(std::lround(p.x())), 0, depth_m->cols - 1);
+    const int y = std::clamp(static_cast<int>(std::lround(p.y())), 0, depth_m->rows - 1);
+    const float d = depth_m->at<float>(y, x);
+    return std::isfinite(d) && d > 0 ? static_cast<double>(d) : 0.0;
+  };
   for (const auto& [v, at] : cand) {
     if (static_cast<int>(out.size()) >= options.gftt_max_points) break;
     const int x = at % R.cols, y = at / R.cols;
     // Centre of the response pixel in full-resolution pixel coordinates.
     const Eigen::Vector2d p(s * x + 0.5 * (s - 1), s * y + 0.5 * (s - 1));
-    if (grid.blocked(p, radius_own)) continue;
+    if (grid.blocked(p, radius_own, depth_at(p), front)) continue;
     grid.add(p, 0.0);
     out.push_back(p);
   }
+  // The near side of the depth edges: a cell's strongest response is seldom
+  // on the silhouette, and one that straddles it has no usable depth.
+  if (by_depth)
+    for (const Eigen::Vector2d& p : silhouette_pixels(*depth_m, options)) {
+      if (grid.blocked(p, radius_own, depth_at(p), front)) continue;
+      grid.add(p, 0.0);
+      out.push_back(p);
+    }
   // Fill: textureless surfaces (walls, sand, a white desk) have no corners
   // but still need vertices; the strongest weak pixel of each empty area,
   // fill_spacing_px from everything else.
@@ -248,7 +307,7 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
     for (const auto& [v, at] : weak) {
       const int x = at % R.cols, y = at / R.cols;
       const Eigen::Vector2d p(s * x + 0.5 * (s - 1), s * y + 0.5 * (s - 1));
-      if (grid.blocked(p, radius_fill)) continue;
+      if (grid.blocked(p, radius_fill, depth_at(p), front)) continue;
       grid.add(p, 0.0);
       out.push_back(p);
     }
@@ -281,6 +340,39 @@ DepthVerdict robust_depth(const cv::Mat& depth_m, const Eigen::Vector2d& px, con
   const auto [mn, mx] = std::minmax_element(vals, vals + n);
   if (*mx - *mn > options.depth_edge_abs_m + options.depth_edge_rel * med) return DepthVerdict::kEdge;
   *depth_out = med;
+  return DepthVerdict::kOk;
+}
+
+DepthVerdict foreground_depth(const cv::Mat& depth_m, Eigen::Vector2d* px, const MappingOptions& options,
+                              double* depth_out) {
+  const DepthVerdict v = robust_depth(depth_m, *px, options, depth_out);
+  if (v != DepthVerdict::kEdge || !options.sample_silhouettes) return v;
+  // The nearer surface: the values within the edge spread of the smallest.
+  const int r = options.depth_window_radius_px;
+  const int cx = static_cast<int>(std::lround(px->x())), cy = static_cast<int>(std::lround(px->y()));
+  float vals[121];
+  int n = 0;
+  double lo = std::numeric_limits<double>::infinity();
+  for (int y = std::max(0, cy - r); y <= std::min(depth_m.rows - 1, cy + r); ++y)
+    for (int x = std::max(0, cx - r); x <= std::min(depth_m.cols - 1, cx + r); ++x) {
+      const float d = depth_m.at<float>(y, x);
+      if (valid_depth(d, options)) lo = std::min(lo, static_cast<double>(d));
+    }
+  const double hi = lo + options.depth_edge_abs_m + options.depth_edge_rel * lo;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (int y = std::max(0, cy - r); y <= std::min(depth_m.rows - 1, cy + r); ++y)
+    for (int x = std::max(0, cx - r); x <= std::min(depth_m.cols - 1, cx + r); ++x) {
+      const float d = depth_m.at<float>(y, x);
+      if (!valid_depth(d, options) || d > hi) continue;
+      vals[n++] = d;
+      sum += Eigen::Vector2d(x, y);
+    }
+  constexpr double kMinNearShare = 0.3;  // of the window: a surface, not flying pixels
+  const int side = 2 * r + 1;
+  if (n < kMinNearShare * side * side) return DepthVerdict::kEdge;
+  std::nth_element(vals, vals + n / 2, vals + n);
+  *depth_out = vals[n / 2];
+  *px = sum / n;
   return DepthVerdict::kOk;
 }
 

@@ -41,9 +41,15 @@ void corner_min_eigen_3x3(const cv::Mat& gray, cv::Mat& response, double* max_re
 // the image. Then, unless fill_spacing_px is 0, areas without corners get
 // fill points (the strongest pixel of each cell), fill_spacing_px from every
 // point and at least min_dist_to_projected_px from occupied ones.
+// With options.sample_silhouettes and the depth image (depth_m, and
+// occupied_z: the occupied points' depths), the near side of each depth edge
+// gets points too (after the corners, before the fill), and an occupied point
+// does not keep away a point whose measured depth lies in front of it by the
+// occlusion margin (a box top in front of the seabed's vertices).
 // Returns raw-image pixel positions (full resolution), corners first.
 std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const std::vector<Eigen::Vector2d>& occupied_px,
-                                            const MappingOptions& options);
+                                            const MappingOptions& options, const std::vector<double>* occupied_z = nullptr,
+                                            const cv::Mat* depth_m = nullptr);
 
 enum class DepthVerdict { kOk, kInvalid, kEdge };
 
@@ -54,5 +60,12 @@ enum class DepthVerdict { kOk, kInvalid, kEdge };
 // depth discontinuity, where the median may lie between two surfaces).
 DepthVerdict robust_depth(const cv::Mat& depth_m, const Eigen::Vector2d& px, const MappingOptions& options,
                           double* depth_out);
+
+// robust_depth, except at a depth edge with options.sample_silhouettes: there
+// the near surface (the window's values within the edge spread of the
+// smallest) gives the depth, their median, and *px moves to their mean
+// pixel, when they are at least 30 % of the window (not a few flying pixels).
+DepthVerdict foreground_depth(const cv::Mat& depth_m, Eigen::Vector2d* px, const MappingOptions& options,
+                              double* depth_out);
 
 }  // namespace seamesh

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "seamesh/core/error.h"
 #include "seamesh/mapping/synthetic_plane_test_util.h"
@@ -96,6 +97,54 @@ TEST(PointSampler, FillPointsCoverAPerfectlyFlatBackground) {
     }
   for (size_t i = 0; i < pts.size(); ++i)
     for (size_t j = i + 1; j < pts.size(); ++j) EXPECT_GE((pts[i] - pts[j]).norm(), o.gftt_min_distance_px);
+}
+
+// Mapping.sample_silhouettes: a surface 1 m away whose edge (x = 299.5)
+// stands in front of a surface 2 m away, textured on both sides. Samples lie
+// along the near side of the edge, every few cells, at the near depth, even
+// beside projected window vertices of the far surface; the depth of a
+// sample whose window spans the edge is the near surface's.
+TEST(PointSampler, SilhouetteSamplesLieOnTheNearSideOfADepthEdge) {
+  const PinholeCamera cam(640, 480, 520, 520, 320, 240);
+  const auto f = testutil::render_plane(cam, Pose::Identity(), 1.0);
+  cv::Mat depth(480, 640, CV_32F, cv::Scalar(2.0f));
+  depth(cv::Rect(0, 0, 300, 480)).setTo(1.0f);
+  // Window vertices of the far surface, 3 px beyond the edge, every 10 rows.
+  std::vector<Eigen::Vector2d> occupied;
+  std::vector<double> occupied_z;
+  for (int y = 5; y < 480; y += 10) {
+    occupied.emplace_back(303, y);
+    occupied_z.push_back(2.0);
+  }
+  const CornerImage ci = compute_corner_image(f.color, MappingOptions());
+  for (bool on : {false, true}) {
+    MappingOptions o;
+    o.sample_silhouettes = on;
+    const auto pts = select_corners(ci, occupied, o, &occupied_z, &depth);
+    // Rows (in bands of 3 cells) with a sample within 4 px of the edge, on the near side.
+    std::set<int> bands;
+    for (const auto& p : pts) {
+      if (p.x() > 295.5 && p.x() < 300) bands.insert(static_cast<int>(p.y() / 30));
+      for (size_t i = 0; i < occupied.size(); ++i)
+        if (p.x() >= 300) EXPECT_GE((p - occupied[i]).norm(), o.min_dist_to_projected_px) << "a far-side sample by a far vertex";
+    }
+    if (on) {
+      EXPECT_GE(bands.size(), 15u);  // of 16
+    } else {
+      EXPECT_LE(bands.size(), 3u);
+    }
+    Eigen::Vector2d px(300, 100);  // the first far pixel: its window spans the edge
+    double z = 0;
+    const DepthVerdict v = foreground_depth(depth, &px, o, &z);
+    if (on) {
+      ASSERT_EQ(v, DepthVerdict::kOk);
+      EXPECT_NEAR(z, 1.0, 1e-6);
+      EXPECT_LT(px.x(), 299.5);  // moved onto the near surface
+      EXPECT_NEAR(px.y(), 100, 1e-9);
+    } else {
+      EXPECT_EQ(v, DepthVerdict::kEdge);
+    }
+  }
 }
 
 TEST(PointSampler, RobustDepthRejectsHolesAndEdges) {
