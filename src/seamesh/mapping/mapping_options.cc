@@ -110,10 +110,10 @@ OptionTable<M> make_table() {
             "close_holes runs on every k-th frame only: a hole stays in view, and in the window, for many frames, so "
             "a sparser search finds nearly the same holes for a k-th of the cost.");
   t.flag("Mapping.close_holes_slivers", &M::close_holes_slivers,
-         "Lets close_holes cut a hole into faces with an angle under min_angle_deg. The sliver rule leaves thin "
+         "Lets close_holes cut a hole into faces with an angle under min_angle_deg, when it closes that hole whole "
+         "(so such a face has a face on each side and never lies on the border). The sliver rule leaves thin "
          "cracks between faces, and only thin faces close them; open, a crack shows as a dark line, which can cut "
-         "through marker letters and digits. true: more legible markers, and more faces under min_angle_deg "
-         "(docs/results.md). false: no face under min_angle_deg.");
+         "through marker letters and digits. false: no face under min_angle_deg, and the cracks stay open.");
   // Depth fusion.
   t.integer("Mapping.fuse_observations", &M::fuse_observations, R::closed(1, 1000), "observations",
             "A window vertex seen again, with measured depth within d_min of where it is predicted, moves to the "

@@ -58,7 +58,7 @@ struct MappingOptions {
   bool close_holes = true;
   int close_holes_max_edges = 8;
   int close_holes_every = 1;
-  bool close_holes_slivers = false;
+  bool close_holes_slivers = true;
 
   // Depth fusion: observations averaged per vertex (1 = off).
   int fuse_observations = 5;

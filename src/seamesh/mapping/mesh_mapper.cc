@@ -969,8 +969,11 @@ struct MeshMapper::Impl {
   }
 
   // Ear-clips the polygon of local vertices `poly` (counter-clockwise in the
-  // image) into faces that pass the tests of close_holes; a polygon that is
-  // clockwise or not simple in the image is left. Returns the faces added.
+  // image) into faces that pass the tests of close_holes, the best-shaped
+  // ear (largest smallest angle) first; a polygon that is clockwise or not
+  // simple in the image is left. With close_holes_slivers, a polygon whose
+  // cut has a sliver is closed whole or not at all, so a sliver closes a
+  // crack and never lies on the mesh's border. Returns the faces added.
   int fill_polygon(const Frame& fr, std::vector<int> poly, std::vector<int>* mesh_faces) {
     const auto P = [this](int i) -> const Eigen::Vector2d& { return local[i].px_undist; };
     double area2 = 0;
@@ -982,11 +985,13 @@ struct MeshMapper::Impl {
     const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
       return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
     };
+    const auto angle = [this](int a, int b, int c) { return min_angle_deg({local[a].p_cam, local[b].p_cam, local[c].p_cam}); };
     std::vector<std::array<int, 3>> ears;
     while (poly.size() > 3) {
-      bool clipped = false;
-      for (size_t i = 0; i < poly.size() && !clipped; ++i) {
-        const size_t m = poly.size();
+      const size_t m = poly.size();
+      size_t best = m;
+      double best_angle = -1;
+      for (size_t i = 0; i < m; ++i) {
         const int ip = poly[(i + m - 1) % m], ic = poly[i], in = poly[(i + 1) % m];
         if (cross(P(ip), P(ic), P(in)) <= 0) continue;  // reflex (or flat) corner
         bool inside = false;
@@ -996,40 +1001,57 @@ struct MeshMapper::Impl {
           inside = point_in_triangle(P(q), P(ip), P(ic), P(in));
         }
         if (inside) continue;
-        ears.push_back({ip, ic, in});
-        poly.erase(poly.begin() + static_cast<std::ptrdiff_t>(i));
-        clipped = true;
+        const double a = angle(ip, ic, in);
+        if (a > best_angle) {
+          best_angle = a;
+          best = i;
+        }
       }
-      if (!clipped) return 0;  // not simple: leave it
+      if (best == m) return 0;  // not simple: leave it
+      ears.push_back({poly[(best + m - 1) % m], poly[best], poly[(best + 1) % m]});
+      poly.erase(poly.begin() + static_cast<std::ptrdiff_t>(best));
     }
     ears.push_back({poly[0], poly[1], poly[2]});
-    int added = 0;
-    for (const auto& e : ears) {
+    struct Ear {
       std::array<Eigen::Vector2d, 3> px;
       std::array<Eigen::Vector3d, 3> pc;
       Eigen::Vector3i ids;
+    };
+    std::vector<Ear> keep;
+    bool sliver = false;
+    for (const auto& e : ears) {
+      Ear ear;
       for (int k = 0; k < 3; ++k) {
-        px[k] = local[e[k]].px_undist;
-        pc[k] = local[e[k]].p_cam;
-        ids[k] = local[e[k]].id;
+        ear.px[k] = local[e[k]].px_undist;
+        ear.pc[k] = local[e[k]].p_cam;
+        ear.ids[k] = local[e[k]].id;
       }
-      if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept) continue;
-      // A thin crack between faces can only be closed by thin faces (close_holes_slivers).
-      if (!opt.close_holes_slivers && opt.min_angle_deg > 0 && min_angle_deg(pc) < opt.min_angle_deg) continue;
-      // A hole: no face covers any of it (tested on a finer pattern than eq. 4's).
-      static const std::vector<std::array<double, 3>> kHoleW = {
-          {2 / 6.0, 2 / 6.0, 2 / 6.0}, {4 / 6.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 4 / 6.0, 1 / 6.0},
-          {1 / 6.0, 1 / 6.0, 4 / 6.0}, {3 / 6.0, 2 / 6.0, 1 / 6.0}, {3 / 6.0, 1 / 6.0, 2 / 6.0},
-          {2 / 6.0, 3 / 6.0, 1 / 6.0}, {1 / 6.0, 3 / 6.0, 2 / 6.0}, {2 / 6.0, 1 / 6.0, 3 / 6.0},
-          {1 / 6.0, 2 / 6.0, 3 / 6.0}};
-      if (covers_window_surface(px, pc, *mesh_faces, kHoleW, 1)) continue;
-      if (!depth_supports(fr, pc)) continue;
-      push_face(fr, ids, px, pc);
+      const bool thin = opt.min_angle_deg > 0 && min_angle_deg(ear.pc) < opt.min_angle_deg;
+      if ((thin && !opt.close_holes_slivers) || !closing_face_ok(fr, ear.px, ear.pc, *mesh_faces)) continue;
+      keep.push_back(ear);
+      sliver = sliver || thin;
+    }
+    // A sliver only in a hole closed whole: each of its edges then has a face on both sides.
+    if (sliver && keep.size() < ears.size()) return 0;
+    for (const Ear& ear : keep) {
+      push_face(fr, ear.ids, ear.px, ear.pc);
       mesh_faces->push_back(static_cast<int>(faces.size()) - 1);
       bin_face(faces.back(), static_cast<int>(mesh_faces->size()) - 1);
-      ++added;
     }
-    return added;
+    return static_cast<int>(keep.size());
+  }
+
+  // Whether a closing face passes eq. 1-3, covers nothing already covered
+  // (tested on a finer pattern than eq. 4's) and lies on the measured depth.
+  bool closing_face_ok(const Frame& fr, const std::array<Eigen::Vector2d, 3>& px,
+                       const std::array<Eigen::Vector3d, 3>& pc, const std::vector<int>& mesh_faces) const {
+    if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept) return false;
+    static const std::vector<std::array<double, 3>> kHoleW = {
+        {2 / 6.0, 2 / 6.0, 2 / 6.0}, {4 / 6.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 4 / 6.0, 1 / 6.0},
+        {1 / 6.0, 1 / 6.0, 4 / 6.0}, {3 / 6.0, 2 / 6.0, 1 / 6.0}, {3 / 6.0, 1 / 6.0, 2 / 6.0},
+        {2 / 6.0, 3 / 6.0, 1 / 6.0}, {1 / 6.0, 3 / 6.0, 2 / 6.0}, {2 / 6.0, 1 / 6.0, 3 / 6.0},
+        {1 / 6.0, 2 / 6.0, 3 / 6.0}};
+    return !covers_window_surface(px, pc, mesh_faces, kHoleW, 1) && depth_supports(fr, pc);
   }
 
   // Step 5: depth fusion: a window vertex seen again, with a measured depth

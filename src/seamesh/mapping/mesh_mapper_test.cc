@@ -70,6 +70,31 @@ Cover plane_cover(const TexturedMesh& m, float x0 = -1e9f, float x1 = 1e9f) {
   return out;
 }
 
+// Faces with an angle under min_deg (slivers), and those of them with an
+// edge that no other face shares (on the mesh's border).
+struct Slivers {
+  int all = 0, border = 0;
+};
+Slivers count_slivers(const TexturedMesh& m, double min_deg) {
+  std::map<std::pair<int, int>, int> edge_faces;
+  const auto edge = [](int a, int b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k) ++edge_faces[edge(f[k], f[(k + 1) % 3])];
+  Slivers out;
+  for (const auto& f : m.faces) {
+    bool thin = false, border = false;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3f u = m.positions[f[(k + 1) % 3]] - m.positions[f[k]];
+      const Eigen::Vector3f w = m.positions[f[(k + 2) % 3]] - m.positions[f[k]];
+      thin = thin || std::acos(u.normalized().dot(w.normalized())) * 180.0 / M_PI < min_deg - 0.01;
+      border = border || edge_faces[edge(f[k], f[(k + 1) % 3])] < 2;
+    }
+    out.all += thin;
+    out.border += thin && border;
+  }
+  return out;
+}
+
 TEST(MeshMapper, SlidingWindowOnAPlaneMakesOneLayerWithoutDuplicates) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MappingOptions o;
@@ -199,15 +224,12 @@ TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
     }
     const TexturedMesh m = mapper.build_mesh();
     for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
-    // No slivers (Mapping.min_angle_deg), the closing faces included.
-    int slivers = 0;
-    for (const auto& f : m.faces)
-      for (int k = 0; k < 3; ++k) {
-        const Eigen::Vector3f u = m.positions[f[(k + 1) % 3]] - m.positions[f[k]];
-        const Eigen::Vector3f w = m.positions[f[(k + 2) % 3]] - m.positions[f[k]];
-        if (std::acos(u.normalized().dot(w.normalized())) * 180.0 / M_PI < o.min_angle_deg - 0.01) ++slivers;
-      }
-    EXPECT_EQ(slivers, 0);
+    // No slivers (Mapping.min_angle_deg) on the border: the frames' own faces
+    // have none, and a closing face is thin only where it closes a crack
+    // whole (Mapping.close_holes_slivers), with faces on all its sides.
+    const Slivers thin = count_slivers(m, o.min_angle_deg);
+    EXPECT_EQ(thin.border, 0) << thin.all << " slivers";
+    if (!close) EXPECT_EQ(thin.all, 0);
     // Seen by every frame: x in [-0.3, 0.5] at 1 m (y is the helper's band).
     cover[close] = plane_cover(m, -0.3f, 0.5f);
   }
@@ -241,6 +263,14 @@ TEST(MeshMapper, CloseHolesSliversClosesTheCracksTheSliverRuleLeaves) {
     const TexturedMesh m = mapper.build_mesh();
     for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
     cover[slivers] = plane_cover(m, -0.3f, 0.5f);
+    // A sliver closes a crack whole: none lies on the border.
+    const Slivers thin = count_slivers(m, o.min_angle_deg);
+    EXPECT_EQ(thin.border, 0) << thin.all << " slivers";
+    if (slivers) {
+      EXPECT_GT(thin.all, 0);
+    } else {
+      EXPECT_EQ(thin.all, 0);
+    }
   }
   EXPECT_GT(filled[true], filled[false]);
   EXPECT_GT(cover[true].cells, cover[false].cells) << cover[true].cells << " against " << cover[false].cells;
