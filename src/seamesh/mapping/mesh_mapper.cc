@@ -867,8 +867,9 @@ struct MeshMapper::Impl {
   // between faces made from different views (the Delaunay of one view does
   // not tile what another view's made). Each such polygon is cut into
   // triangles (ear clipping in the image) that must pass eq. 1-3 and the
-  // sliver rule (unless close_holes_slivers), must cover nothing already covered (covers_window_surface)
-  // and must agree with the measured depth (depth_supports). Returns how many faces were added.
+  // sliver rule (close_holes_slivers: a sliver only in a hole closed whole), must cover nothing already
+  // covered (covers_window_surface) and must agree with the measured depth (depth_supports). Returns how
+  // many faces were added.
   int close_holes(const Frame& fr, std::vector<int>* mesh_faces, size_t first_new) {
     for (size_t f = first_new; f < faces.size(); ++f) {
       mesh_faces->push_back(static_cast<int>(f));
@@ -985,7 +986,9 @@ struct MeshMapper::Impl {
     const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
       return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
     };
-    const auto angle = [this](int a, int b, int c) { return min_angle_deg({local[a].p_cam, local[b].p_cam, local[c].p_cam}); };
+    const auto angle = [this](int a, int b, int c) {
+      return min_angle_deg({local[a].p_cam, local[b].p_cam, local[c].p_cam});
+    };
     std::vector<std::array<int, 3>> ears;
     while (poly.size() > 3) {
       const size_t m = poly.size();
@@ -1045,7 +1048,8 @@ struct MeshMapper::Impl {
   // (tested on a finer pattern than eq. 4's) and lies on the measured depth.
   bool closing_face_ok(const Frame& fr, const std::array<Eigen::Vector2d, 3>& px,
                        const std::array<Eigen::Vector3d, 3>& pc, const std::vector<int>& mesh_faces) const {
-    if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept) return false;
+    if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept)
+      return false;
     static const std::vector<std::array<double, 3>> kHoleW = {
         {2 / 6.0, 2 / 6.0, 2 / 6.0}, {4 / 6.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 4 / 6.0, 1 / 6.0},
         {1 / 6.0, 1 / 6.0, 4 / 6.0}, {3 / 6.0, 2 / 6.0, 1 / 6.0}, {3 / 6.0, 1 / 6.0, 2 / 6.0},

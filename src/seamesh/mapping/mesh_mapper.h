@@ -1,6 +1,7 @@
 #pragma once
 // The mesh mapper (paper: "Dense 3D Mesh Mapping"): per frame it samples GFTT
-// corners with depth, triangulates them together with the projected vertices
+// corners with depth (and the near side of depth edges, so a surface is
+// meshed up to its silhouette), triangulates them together with the projected vertices
 // of a sliding window of recent frames (2D Delaunay), rejects outlier
 // triangles (eq. 1-3) and samples that duplicate the surface (eq. 4), adds
 // the new triangles to the global mesh, and textures every triangle from its

@@ -372,7 +372,8 @@ double box_top_cover(const TexturedMesh& m, float y0, float y1) {
     bool on_top = true;
     for (int k = 0; k < 3; ++k) on_top = on_top && std::abs(m.positions[f[k]].z() - 1.2f) < 0.01f;
     if (!on_top) continue;
-    const Eigen::Vector2f a = m.positions[f[0]].head<2>(), b = m.positions[f[1]].head<2>(), c = m.positions[f[2]].head<2>();
+    const Eigen::Vector2f a = m.positions[f[0]].head<2>(), b = m.positions[f[1]].head<2>();
+    const Eigen::Vector2f c = m.positions[f[2]].head<2>();
     const Eigen::Vector2f lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
     for (int y = static_cast<int>(std::ceil(std::max(lo.y(), y0) / cell)); y * cell <= std::min(hi.y(), y1); ++y)
       for (int x = static_cast<int>(std::ceil(std::max(lo.x(), x0) / cell)); x * cell <= std::min(hi.x(), x1); ++x) {
@@ -417,7 +418,8 @@ TEST(MeshMapper, BoxTopIsMeshedUpToItsSilhouetteEdge) {
     }
     EXPECT_EQ(joined, 0) << "faces join the top's far edge to the seabed behind it";
     for (const auto& p : m.positions)
-      if (p.y() > 1.37f && p.y() < 1.4f && std::abs(p.x()) < 0.2f) EXPECT_LT(std::abs(p.z() - 1.2f), 0.01f) << p.transpose();
+      if (p.y() > 1.37f && p.y() < 1.4f && std::abs(p.x()) < 0.2f)
+        EXPECT_LT(std::abs(p.z() - 1.2f), 0.01f) << p.transpose();
   }
   EXPECT_GT(strip[true], 0.8) << "without: " << strip[false];
   EXPECT_GT(top[true], 0.9) << "without: " << top[false];

@@ -190,7 +190,9 @@ class PointGrid {
 };
 
 // Whether depth d is a valid depth of the options' range.
-bool valid_depth(float d, const MappingOptions& o) { return std::isfinite(d) && d >= o.min_depth_m && d <= o.max_depth_m; }
+bool valid_depth(float d, const MappingOptions& o) {
+  return std::isfinite(d) && d >= o.min_depth_m && d <= o.max_depth_m;
+}
 
 // Pixels on the near side of the depth edges, one test every kStep pixels:
 // a valid depth whose neighbour kStep pixels away (right, left, down, up) is
@@ -273,9 +275,11 @@ std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const st
   const double radius_fill = options.fill_spacing_px;
   PointGrid grid(R.cols * s, R.rows * s, std::max({radius_proj, radius_own, radius_fill}));
   const bool by_depth = options.sample_silhouettes && occupied_z && depth_m;
-  for (size_t i = 0; i < occupied_px.size(); ++i) grid.add(occupied_px[i], radius_proj, by_depth ? (*occupied_z)[i] : 0.0);
+  for (size_t i = 0; i < occupied_px.size(); ++i)
+    grid.add(occupied_px[i], radius_proj, by_depth ? (*occupied_z)[i] : 0.0);
   const auto front = [&options](double z) { return options.occlusion_abs_m + options.occlusion_rel * z; };
-  // The measured depth at p (0 when none): a window vertex blocks samples on its own surface, not on one in front of it.
+  // The measured depth at p (0 when none): a window vertex blocks samples on
+  // its own surface, not on one in front of it.
   const auto depth_at = [&](const Eigen::Vector2d& p) {
     if (!by_depth) return 0.0;
     const int x = std::clamp(static_cast<int>(std::lround(p.x())), 0, depth_m->cols - 1);

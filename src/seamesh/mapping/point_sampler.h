@@ -48,7 +48,8 @@ void corner_min_eigen_3x3(const cv::Mat& gray, cv::Mat& response, double* max_re
 // occlusion margin (a box top in front of the seabed's vertices).
 // Returns raw-image pixel positions (full resolution), corners first.
 std::vector<Eigen::Vector2d> select_corners(const CornerImage& corners, const std::vector<Eigen::Vector2d>& occupied_px,
-                                            const MappingOptions& options, const std::vector<double>* occupied_z = nullptr,
+                                            const MappingOptions& options,
+                                            const std::vector<double>* occupied_z = nullptr,
                                             const cv::Mat* depth_m = nullptr);
 
 enum class DepthVerdict { kOk, kInvalid, kEdge };
