@@ -32,6 +32,11 @@ OptionTable<M> make_table() {
   t.real("Mapping.fill_spacing_px", &M::fill_spacing_px, R::closed(0, 1000), "px",
          "Where there are no corners (sand, blur, bare walls) points are still sampled this far apart, so that "
          "flat areas get a mesh; 0 keeps corners only (the paper's sampling).");
+  t.flag("Mapping.sample_silhouettes", &M::sample_silhouettes,
+         "Also samples the near side of each depth edge (the silhouette of a box top or rock against the seabed "
+         "behind), at the depth of the near surface, so that a surface is meshed up to its edge; the projected "
+         "window vertices of a surface behind do not keep these samples away. Off: a sample whose depth window "
+         "spans an edge is dropped, and the mesh stops a cell or more short of the edge.");
   // Depth at a sample.
   t.integer("Mapping.depth_window_radius_px", &M::depth_window_radius_px, R::closed(0, 5), "px",
             "The depth at a sample is the median over a (2r+1)^2 window.");
@@ -105,10 +110,10 @@ OptionTable<M> make_table() {
             "close_holes runs on every k-th frame only: a hole stays in view, and in the window, for many frames, so "
             "a sparser search finds nearly the same holes for a k-th of the cost.");
   t.flag("Mapping.close_holes_slivers", &M::close_holes_slivers,
-         "Lets close_holes cut a hole into faces with an angle under min_angle_deg. The sliver rule leaves thin "
+         "Lets close_holes cut a hole into faces with an angle under min_angle_deg, when it closes that hole whole "
+         "(so such a face has a face on each side and never lies on the border). The sliver rule leaves thin "
          "cracks between faces, and only thin faces close them; open, a crack shows as a dark line, which can cut "
-         "through marker letters and digits. true: more legible markers, and more faces under min_angle_deg "
-         "(docs/results.md). false: no face under min_angle_deg.");
+         "through marker letters and digits. false: no face under min_angle_deg, and the cracks stay open.");
   // Depth fusion.
   t.integer("Mapping.fuse_observations", &M::fuse_observations, R::closed(1, 1000), "observations",
             "A window vertex seen again, with measured depth within d_min of where it is predicted, moves to the "

@@ -20,6 +20,7 @@ struct MappingOptions {
   int gftt_downsample = 2;
   int gftt_block_size = 3;
   double fill_spacing_px = 16.0;
+  bool sample_silhouettes = true;
 
   // Depth at a sample: median over a (2r+1)^2 window at the raw pixel.
   int depth_window_radius_px = 2;
@@ -57,7 +58,7 @@ struct MappingOptions {
   bool close_holes = true;
   int close_holes_max_edges = 8;
   int close_holes_every = 1;
-  bool close_holes_slivers = false;
+  bool close_holes_slivers = true;
 
   // Depth fusion: observations averaged per vertex (1 = off).
   int fuse_observations = 5;
