@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <future>
-#include <thread>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -27,8 +25,7 @@ ScalePyramid ScalePyramid::make(int n_levels, double scale_factor) {
   return p;
 }
 
-OrbExtractor::OrbExtractor(const OrbOptions& options)
-    : options_(options), parallel_(std::thread::hardware_concurrency() > 1) {
+OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
   options_.check();
   pyramid_ = ScalePyramid::make(options_.n_levels, options_.scale_factor);
   // Features per level proportional to the level's area^(1/2) (a geometric
@@ -151,10 +148,11 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
   SEAMESH_CHECK(gray.type() == CV_8UC1, "ORB needs an 8-bit grey image");
   keypoints.clear();
   descriptors.release();
-  // The pyramid first (each level resized from the one above), then the
-  // levels' corners and descriptors on two threads, the levels shared by
-  // area (largest first, to the lighter thread). The levels are independent,
-  // so the result does not depend on the scheduling.
+  // The pyramid first (each level resized from the one above), then each
+  // level's corners and descriptors. (Extracting the levels on two threads
+  // gave the same features but no shorter tracking in real-time mode, where
+  // the other core is busy with the next frame's enhancement and the mesh:
+  // docs/results.md.)
   std::vector<cv::Mat> levels{gray};
   for (int l = 1; l < options_.n_levels; ++l) {
     const cv::Size sz(static_cast<int>(std::lround(gray.cols / pyramid_.scale[l])),
@@ -168,20 +166,7 @@ void OrbExtractor::extract(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypo
   const int n = static_cast<int>(levels.size());
   std::vector<std::vector<cv::KeyPoint>> kps(n);
   std::vector<cv::Mat> descs(n);
-  std::vector<int> mine, other;
-  double mine_area = 0, other_area = 0;
-  for (int l = 0; l < n; ++l) {
-    const bool to_other = parallel_ && other_area < mine_area;
-    (to_other ? other : mine).push_back(l);
-    (to_other ? other_area : mine_area) += levels[l].total();
-  }
-  auto run = [&](const std::vector<int>& ls) {
-    for (int l : ls) extract_level(levels[l], l, kps[l], descs[l]);
-  };
-  std::future<void> helper;
-  if (!other.empty()) helper = std::async(std::launch::async, run, std::cref(other));
-  run(mine);
-  if (helper.valid()) helper.get();
+  for (int l = 0; l < n; ++l) extract_level(levels[l], l, kps[l], descs[l]);
   for (int l = 0; l < n; ++l) keypoints.insert(keypoints.end(), kps[l].begin(), kps[l].end());
   std::vector<cv::Mat> nonempty;
   for (const cv::Mat& d : descs)

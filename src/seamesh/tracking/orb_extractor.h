@@ -49,7 +49,6 @@ class OrbExtractor {
   ScalePyramid pyramid_;
   std::vector<int> features_per_level_;
   std::vector<int> umax_;  // circular patch half-widths for the orientation
-  bool parallel_ = true;   // the levels on two threads (more than one core)
 };
 
 // Fraction of occupied cells of a grid (cells_x by cells_y) over the image:
