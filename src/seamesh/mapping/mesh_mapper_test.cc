@@ -95,6 +95,21 @@ Slivers count_slivers(const TexturedMesh& m, double min_deg) {
   return out;
 }
 
+// A camera that rolls as it moves over a plane 1 m away, 12 frames: each
+// frame's Delaunay cuts the shared vertices differently and leaves thin gaps
+// between the faces of different frames. Returns the mesh; *filled gets the
+// faces that closed holes.
+TexturedMesh map_rolling_plane(const PinholeCamera& cam, const MappingOptions& o, int* filled) {
+  MeshMapper mapper(cam, o);
+  *filled = 0;
+  for (int i = 0; i < 12; ++i) {
+    Pose T = translation(0.02 * i, 0.01 * i, 0);
+    T.linear() = Eigen::AngleAxisd(0.06 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    *filled += mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T)).filled;
+  }
+  return mapper.build_mesh();
+}
+
 TEST(MeshMapper, SlidingWindowOnAPlaneMakesOneLayerWithoutDuplicates) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MappingOptions o;
@@ -245,10 +260,8 @@ TEST(MeshMapper, GapFillingClosesGapsBetweenWindowVertices) {
   EXPECT_LT(static_cast<double>(cover[true].multi) / cover[true].cells, 0.03);
 }
 
-// Hole closing: a camera that rolls as it moves over a plane makes each
-// frame's Delaunay cut the shared vertices differently, which leaves thin
-// gaps between the faces of different frames; close_holes closes them, in
-// one layer and on the plane.
+// Hole closing: the gaps between the frames of a rolling camera
+// (map_rolling_plane); close_holes closes them, in one layer and on the plane.
 TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   std::array<Cover, 2> cover{};
@@ -256,13 +269,7 @@ TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
   for (bool close : {false, true}) {
     MappingOptions o;
     o.close_holes = close;
-    MeshMapper mapper(cam, o);
-    for (int i = 0; i < 12; ++i) {
-      Pose T = translation(0.02 * i, 0.01 * i, 0);
-      T.linear() = Eigen::AngleAxisd(0.06 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      filled[close] += mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T)).filled;
-    }
-    const TexturedMesh m = mapper.build_mesh();
+    const TexturedMesh m = map_rolling_plane(cam, o, &filled[close]);
     for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
     // No slivers (Mapping.min_angle_deg) on the border: the frames' own faces
     // have none, and a closing face is thin only where it closes a crack
@@ -294,13 +301,7 @@ TEST(MeshMapper, CloseHolesSliversClosesTheCracksTheSliverRuleLeaves) {
   for (bool slivers : {false, true}) {
     MappingOptions o;
     o.close_holes_slivers = slivers;
-    MeshMapper mapper(cam, o);
-    for (int i = 0; i < 12; ++i) {
-      Pose T = translation(0.02 * i, 0.01 * i, 0);
-      T.linear() = Eigen::AngleAxisd(0.06 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      filled[slivers] += mapper.integrate(input_of(i, render_plane(cam, T, 1.0), T)).filled;
-    }
-    const TexturedMesh m = mapper.build_mesh();
+    const TexturedMesh m = map_rolling_plane(cam, o, &filled[slivers]);
     for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
     cover[slivers] = plane_cover(m, -0.3f, 0.5f);
     // A sliver closes a crack whole: none lies on the border.
