@@ -248,6 +248,30 @@ TEST(Tracker, RealtimeLocalMappingWithConcurrentReaders) {
   EXPECT_LT(ate.stats.rmse, 0.04);
 }
 
+// The sequence tests/sanitizers/realtime_loop.sh renders for the real-time
+// loop tests, named in SEAMESH_LOOP_SEQUENCE ("" when it is not set).
+std::string loop_sequence_path() {
+  const char* seq = std::getenv("SEAMESH_LOOP_SEQUENCE");
+  return seq ? seq : "";
+}
+
+// Frames at the sequence's rate, as a camera delivers them: wait() after
+// each frame sleeps until the next one is due.
+class FramePacer {
+ public:
+  explicit FramePacer(const Dataset& ds)
+      : period_s_(ds.size() > 1 ? (ds.load(1).stamp_s - ds.load(0).stamp_s) : 0.0),
+        next_(std::chrono::steady_clock::now()) {}
+  void wait() {
+    next_ += std::chrono::microseconds(static_cast<long>(period_s_ * 1e6));
+    std::this_thread::sleep_until(next_);
+  }
+
+ private:
+  double period_s_;
+  std::chrono::steady_clock::time_point next_;
+};
+
 // A loop closed in real-time mode: the closer's thread detects it, corrects
 // the covisible window and the essential graph and runs its global BA while
 // the tracker goes on with the next frames, and local mapping pauses for it.
@@ -258,9 +282,8 @@ TEST(Tracker, RealtimeLocalMappingWithConcurrentReaders) {
 // must be tracked after it, and the ATE must be no worse than a sequential
 // run without loop closing. The ThreadSanitizer build runs this test.
 TEST(Tracker, RealtimeLoopClosureBesideTracking) {
-  const char* seq = std::getenv("SEAMESH_LOOP_SEQUENCE");
-  if (!seq || !*seq) GTEST_SKIP() << "SEAMESH_LOOP_SEQUENCE not set (tests/sanitizers/realtime_loop.sh sets it)";
-  const std::string path = seq;
+  const std::string path = loop_sequence_path();
+  if (path.empty()) GTEST_SKIP() << "SEAMESH_LOOP_SEQUENCE not set (tests/sanitizers/realtime_loop.sh sets it)";
   SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
   const Settings s = Settings::load(path + "/settings.yaml");
   auto ds = open_dataset(path, read_dataset_options(s));
@@ -277,8 +300,7 @@ TEST(Tracker, RealtimeLoopClosureBesideTracking) {
   on.loop.enabled = true;
   Tracker t(read_camera(s), on, /*realtime=*/true);
   ASSERT_TRUE(t.loop_closing_active()) << "no ORB vocabulary found";
-  const double period_s = ds->size() > 1 ? (ds->load(1).stamp_s - ds->load(0).stamp_s) : 0.0;
-  auto next = std::chrono::steady_clock::now();
+  FramePacer pacer(*ds);
   size_t tracked_after_closure = 0, tracked = 0;
   for (size_t i = 0; i < ds->size(); ++i) {
     const RgbdFrame f = ds->load(i);
@@ -288,8 +310,7 @@ TEST(Tracker, RealtimeLoopClosureBesideTracking) {
       ++tracked;
       tracked_after_closure += closed_before;
     }
-    next += std::chrono::microseconds(static_cast<long>(period_s * 1e6));
-    std::this_thread::sleep_until(next);
+    pacer.wait();
   }
   t.shutdown();
   t.check_invariants();
@@ -323,9 +344,8 @@ TEST(Tracker, RealtimeLoopClosureBesideTracking) {
 // the place and merges the segments beside tracking. One segment and one
 // trajectory must come out, consistent with the ground truth across the gap.
 TEST(Tracker, RealtimeMapMergeBesideTracking) {
-  const char* seq = std::getenv("SEAMESH_LOOP_SEQUENCE");
-  if (!seq || !*seq) GTEST_SKIP() << "SEAMESH_LOOP_SEQUENCE not set (tests/sanitizers/realtime_loop.sh sets it)";
-  const std::string path = seq;
+  const std::string path = loop_sequence_path();
+  if (path.empty()) GTEST_SKIP() << "SEAMESH_LOOP_SEQUENCE not set (tests/sanitizers/realtime_loop.sh sets it)";
   SEAMESH_REQUIRE_DATA(path + "/rgb.txt");
   const Settings s = Settings::load(path + "/settings.yaml");
   auto ds = open_dataset(path, read_dataset_options(s));
@@ -336,8 +356,7 @@ TEST(Tracker, RealtimeMapMergeBesideTracking) {
   on.reinit_after_lost_frames = 3;
   Tracker t(read_camera(s), on, /*realtime=*/true);
   ASSERT_TRUE(t.loop_closing_active()) << "no ORB vocabulary found";
-  const double period_s = ds->size() > 1 ? (ds->load(1).stamp_s - ds->load(0).stamp_s) : 0.0;
-  auto next = std::chrono::steady_clock::now();
+  FramePacer pacer(*ds);
   int new_maps = 0;
   size_t tracked_in_1 = 0, tracked_after_merge = 0;
   for (size_t i = 0; i < ds->size(); ++i) {
@@ -350,8 +369,7 @@ TEST(Tracker, RealtimeMapMergeBesideTracking) {
       tracked_in_1 += r.map_id == 1;
       tracked_after_merge += merged_before;
     }
-    next += std::chrono::microseconds(static_cast<long>(period_s * 1e6));
-    std::this_thread::sleep_until(next);
+    pacer.wait();
   }
   t.shutdown();
   t.check_invariants();
