@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
@@ -18,37 +19,41 @@ void FeatureGrid::build(const Features& f, double min_x, double max_x, double mi
   max_y_ = max_y;
   inv_w_ = kCols / (max_x - min_x);
   inv_h_ = kRows / (max_y - min_y);
-  cells_.assign(kCols * kRows, {});
+  // Two passes: count per cell, then place each feature at its cell's next
+  // slot, so every cell lists its features in index order.
+  std::vector<int> cell_of(f.size(), -1);
+  start_.assign(kCols * kRows + 1, 0);
   for (size_t i = 0; i < f.size(); ++i) {
     const int cx = static_cast<int>(std::floor((f.px[i].x() - min_x_) * inv_w_));
     const int cy = static_cast<int>(std::floor((f.px[i].y() - min_y_) * inv_h_));
     if (cx < 0 || cy < 0 || cx >= kCols || cy >= kRows) continue;
-    cells_[cy * kCols + cx].push_back(static_cast<int>(i));
+    cell_of[i] = cy * kCols + cx;
+    ++start_[cell_of[i] + 1];
   }
+  for (int c = 0; c < kCols * kRows; ++c) start_[c + 1] += start_[c];
+  entries_.resize(start_.back());
+  std::vector<int> next(start_.begin(), start_.end() - 1);
+  for (size_t i = 0; i < f.size(); ++i)
+    if (cell_of[i] >= 0) entries_[next[cell_of[i]]++] = {f.px[i].x(), f.px[i].y(), static_cast<int>(i), f.octave[i]};
 }
 
-std::vector<int> FeatureGrid::in_area(const Features& f, double u, double v, double r, int min_level,
-                                      int max_level) const {
-  std::vector<int> out;
-  in_area(f, u, v, r, min_level, max_level, out);
-  return out;
-}
-
-void FeatureGrid::in_area(const Features& f, double u, double v, double r, int min_level, int max_level,
-                          std::vector<int>& out) const {
+void FeatureGrid::in_area(double u, double v, double r, int min_level, int max_level, std::vector<int>& out) const {
   out.clear();
   const int x0 = std::max(0, static_cast<int>(std::floor((u - r - min_x_) * inv_w_)));
   const int x1 = std::min(kCols - 1, static_cast<int>(std::floor((u + r - min_x_) * inv_w_)));
   const int y0 = std::max(0, static_cast<int>(std::floor((v - r - min_y_) * inv_h_)));
   const int y1 = std::min(kRows - 1, static_cast<int>(std::floor((v + r - min_y_) * inv_h_)));
-  if (x0 > x1 || y0 > y1) return;
-  for (int y = y0; y <= y1; ++y)
-    for (int x = x0; x <= x1; ++x)
-      for (int i : cells_[y * kCols + x]) {
-        if (min_level >= 0 && f.octave[i] < min_level) continue;
-        if (max_level >= 0 && f.octave[i] > max_level) continue;
-        if (std::abs(f.px[i].x() - u) <= r && std::abs(f.px[i].y() - v) <= r) out.push_back(i);
-      }
+  if (x0 > x1 || y0 > y1 || start_.empty()) return;
+  const int lo = min_level >= 0 ? min_level : std::numeric_limits<int>::min();
+  const int hi = max_level >= 0 ? max_level : std::numeric_limits<int>::max();
+  for (int y = y0; y <= y1; ++y) {
+    // The cells x0..x1 of a row are consecutive: one run of entries.
+    const Entry* e = entries_.data() + start_[y * kCols + x0];
+    const Entry* end = entries_.data() + start_[y * kCols + x1 + 1];
+    for (; e != end; ++e)
+      if (e->octave >= lo && e->octave <= hi && std::abs(e->x - u) <= r && std::abs(e->y - v) <= r)
+        out.push_back(e->index);
+  }
 }
 
 FrameCamera FrameCamera::make(const PinholeCamera& cam, double bf, double th_depth_m, const ScalePyramid& pyr) {

@@ -32,11 +32,11 @@ struct Features {
 class FeatureGrid {
  public:
   void build(const Features& f, double min_x, double max_x, double min_y, double max_y);
-  // Indices of features within radius r (a square window) of (u, v) on
-  // levels [min_level, max_level] (max_level < 0: any).
-  std::vector<int> in_area(const Features& f, double u, double v, double r, int min_level = -1, int max_level = -1) const;
-  // The same into `out` (cleared first), reusing its storage across calls.
-  void in_area(const Features& f, double u, double v, double r, int min_level, int max_level, std::vector<int>& out) const;
+  // Indices of the features (as built) within radius r (a square window) of
+  // (u, v) on levels [min_level, max_level] (a bound < 0: none), in
+  // increasing index within each cell, cells row by row; into `out`, which
+  // is cleared first and reused across calls.
+  void in_area(double u, double v, double r, int min_level, int max_level, std::vector<int>& out) const;
   bool inside(double u, double v) const { return u >= min_x_ && u < max_x_ && v >= min_y_ && v < max_y_; }
   double min_x() const { return min_x_; }
   double max_x() const { return max_x_; }
@@ -45,8 +45,15 @@ class FeatureGrid {
 
  private:
   static constexpr int kCols = 64, kRows = 48;
+  // A feature as the search reads it, stored by cell (rows of cells in
+  // order): the features of cell c are entries_[start_[c], start_[c + 1]).
+  struct Entry {
+    double x, y;
+    int index, octave;
+  };
   double min_x_ = 0, max_x_ = 0, min_y_ = 0, max_y_ = 0, inv_w_ = 0, inv_h_ = 0;
-  std::vector<std::vector<int>> cells_;
+  std::vector<int> start_;
+  std::vector<Entry> entries_;
 };
 
 // Camera data every frame and keyframe needs.

@@ -57,6 +57,7 @@ class MapPoint {
   bool in_map = true;  // false for the tracker's temporary visual-odometry points
   std::shared_ptr<MapPoint> replaced;  // set when fused into another point
   long fuse_mark = -1;  // local mapping's scratch: id of the keyframe whose fusion last collected it
+  long local_map_mark = -1;  // the tracker's scratch: frame whose local map last collected it
 
   double found_ratio() const { return double(n_found) / n_visible; }
   // Predicted pyramid level at distance `dist` (ORB-SLAM's scale prediction).
@@ -97,6 +98,10 @@ class KeyFrame {
   // plus the distance between their camera centres when it was added
   // (Map::add_keyframe; a merge continues it, Map::merge_map).
   double path_m = 0;
+  // The tracker's scratch for its local map: the frame that last counted
+  // this keyframe, and the frame's points it observes.
+  long local_map_mark = -1;
+  int local_map_shared = 0;
 
   Pose T_cam_world() const { return T_cam_world_; }
   void set_pose(const Pose& T_cam_world) { T_cam_world_ = T_cam_world; }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -44,6 +45,44 @@ Frame make_test_frame(long id, int n, const Pose& T_cam_world, std::shared_ptr<F
 std::shared_ptr<FrameCamera> test_camera() {
   return std::make_shared<FrameCamera>(
       FrameCamera::make(PinholeCamera(640, 480, 500, 500, 320, 240), 40.0, 3.0, ScalePyramid::make(8, 1.2)));
+}
+
+// The grid's window query against a scan of every feature: the same set,
+// in the grid's order (cells row by row, index order within a cell).
+TEST(FeatureGrid, WindowQueryFindsExactlyTheFeaturesInsideOnTheLevels) {
+  Features f;
+  cv::RNG rng(7);
+  for (int i = 0; i < 2000; ++i) {
+    // Some outside the bounds [10, 630) x [5, 470), which the grid leaves out.
+    f.px.emplace_back(rng.uniform(0.0, 640.0), rng.uniform(0.0, 480.0));
+    f.octave.push_back(rng.uniform(0, 8));
+  }
+  FeatureGrid grid;
+  grid.build(f, 10, 630, 5, 470);
+  const double inv_w = 64 / 620.0, inv_h = 48 / 465.0;  // the grid's 64 x 48 cells
+  auto cell_of = [&](int i) {
+    return static_cast<int>(std::floor((f.px[i].y() - 5) * inv_h)) * 64 +
+           static_cast<int>(std::floor((f.px[i].x() - 10) * inv_w));
+  };
+  std::vector<int> got;
+  for (int q = 0; q < 300; ++q) {
+    const double u = rng.uniform(-20.0, 660.0), v = rng.uniform(-20.0, 500.0), r = rng.uniform(0.5, 60.0);
+    const int lo = rng.uniform(-1, 8), hi = rng.uniform(-1, 8);
+    grid.in_area(u, v, r, lo, hi, got);
+    std::vector<int> want;
+    for (int i = 0; i < 2000; ++i) {
+      const Eigen::Vector2d& p = f.px[i];
+      if (p.x() < 10 || p.x() >= 630 || p.y() < 5 || p.y() >= 470) continue;
+      if ((lo >= 0 && f.octave[i] < lo) || (hi >= 0 && f.octave[i] > hi)) continue;
+      if (std::abs(p.x() - u) <= r && std::abs(p.y() - v) <= r) want.push_back(i);
+    }
+    std::stable_sort(want.begin(), want.end(), [&](int a, int b) { return cell_of(a) < cell_of(b); });
+    ASSERT_EQ(got, want) << "query " << q << " at (" << u << ", " << v << ") r " << r << " levels " << lo << ".." << hi;
+  }
+  // A grid never built (a slimmed keyframe's) finds nothing.
+  FeatureGrid empty;
+  empty.in_area(320, 240, 50, -1, -1, got);
+  EXPECT_TRUE(got.empty());
 }
 
 void expect_consistent(const Map& map) {

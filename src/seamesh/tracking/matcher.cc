@@ -53,6 +53,7 @@ int search_from_last_frame(Frame& cur, const Frame& last, double th) {
   int n = 0;
   RotationHistogram hist;
   const auto& pyr = cur.cam->pyramid;
+  std::vector<int> cand;
   for (size_t i = 0; i < last.size(); ++i) {
     const MapPointPtr& mp = last.points[i];
     if (!mp || mp->bad || last.outlier[i]) continue;
@@ -61,7 +62,7 @@ int search_from_last_frame(Frame& cur, const Frame& last, double th) {
     if (!cur.project(mp->p_world, px, ur, z)) continue;
     const int lvl = last.features.octave[i];
     const double r = th * pyr.scale[lvl];
-    const auto cand = cur.grid.in_area(cur.features, px.x(), px.y(), r, std::max(0, lvl - 1), lvl + 1);
+    cur.grid.in_area(px.x(), px.y(), r, std::max(0, lvl - 1), lvl + 1, cand);
     const uchar* d = mp->descriptor.empty() ? last.features.descriptors.ptr<uchar>(i) : mp->descriptor.ptr<uchar>();
     int best = 256, best_idx = -1;
     for (int j : cand) {
@@ -91,6 +92,7 @@ int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, doub
   int n = 0;
   const auto& pyr = cur.cam->pyramid;
   const Eigen::Vector3d center = cur.camera_center();
+  std::vector<int> cand;
   for (const MapPointPtr& mp : points) {
     if (!mp || mp->bad || mp->descriptor.empty() || mp->last_seen_frame == cur.id) continue;
     Eigen::Vector2d px;
@@ -104,7 +106,7 @@ int search_local_points(Frame& cur, const std::vector<MapPointPtr>& points, doub
     if (count_visible) ++mp->n_visible;
     const int lvl = mp->predict_level(dist, pyr);
     const double r = th * (cos_view > 0.998 ? 2.5 : 4.0) * pyr.scale[lvl];
-    const auto cand = cur.grid.in_area(cur.features, px.x(), px.y(), r, lvl - 1, lvl);
+    cur.grid.in_area(px.x(), px.y(), r, lvl - 1, lvl, cand);
     const uchar* d = mp->descriptor.ptr<uchar>();
     int best = 256, best2 = 256, best_lvl = -1, best_lvl2 = -1, best_idx = -1;
     for (int j : cand) {
@@ -185,7 +187,7 @@ int fuse_points(Map& map, KeyFrame* kf, const std::vector<MapPointPtr>& points, 
     if (mp->descriptor.empty() || mp->observations.count(kf)) continue;
     const int lvl = mp->predict_level(dist, pyr);
     const double r = th * pyr.scale[lvl];
-    kf->grid.in_area(kf->features, px.x(), px.y(), r, lvl - 1, lvl, cand);
+    kf->grid.in_area(px.x(), px.y(), r, lvl - 1, lvl, cand);
     int best = 256, best_idx = -1;
     for (int j : cand) {
       const int kl = kf->features.octave[j];

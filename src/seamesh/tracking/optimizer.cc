@@ -179,46 +179,6 @@ Eigen::Matrix3d rotation_of(const double* q) {
   return Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix();
 }
 
-// Pose-only cost. The point is fixed, and given in the camera frame of the
-// starting pose T0 (q = T0 p_world); the pose is T(rho, w) T0 with
-// T(rho, w) q = Exp(w) q + rho: one Euclidean block [rho, w] (6), w the
-// rotation vector of a RotationVectorCache (slot 0, R0 = I), so Ceres needs
-// no manifold. Rotations turn about the camera's centre at the start, as the
-// left SE(3) update of pose_plus does. dim rows (2 without depth, 3 with).
-class PoseOnlyCost final : public ceres::CostFunction {
- public:
-  PoseOnlyCost(const ProjectionModel& m, const Eigen::Vector3d& q_cam0, const Eigen::Vector3d& obs, double inv_sigma,
-               int dim, RotationVectorCache* cache)
-      : m_(m), p_(q_cam0), obs_(obs), s_(inv_sigma), dim_(dim), cache_(cache) {
-    set_num_residuals(dim);
-    mutable_parameter_block_sizes()->push_back(6);
-  }
-  bool Evaluate(double const* const* params, double* r, double** J) const override {
-    const Eigen::Map<const Eigen::Vector3d> t(params[0]);
-    const Eigen::Matrix3d *R, *Jl;
-    cache_->get(0, params[0] + 3, R, Jl);
-    Eigen::Matrix3d Jt, Jr;
-    double rr[3];
-    const bool want = J != nullptr && J[0] != nullptr;
-    if (!ba_residual(m_, *R, t, p_, obs_, s_, dim_, rr, want ? &Jt : nullptr, want ? &Jr : nullptr, nullptr))
-      return false;
-    for (int i = 0; i < dim_; ++i) r[i] = rr[i];
-    if (!want) return true;
-    Eigen::Matrix<double, 3, 6, Eigen::RowMajor> A;
-    A.leftCols<3>() = Jt;
-    A.rightCols<3>() = Jr * *Jl;
-    std::copy(A.data(), A.data() + 6 * dim_, J[0]);
-    return true;
-  }
-
- private:
-  ProjectionModel m_;
-  Eigen::Vector3d p_, obs_;
-  double s_;
-  int dim_;
-  RotationVectorCache* cache_;
-};
-
 // The two-stage schedule's switch, shared by the BA costs: during the one
 // evaluation where `classify` is set, each cost compares its own chi2 with
 // the 95 % bound of its kind and disables itself above it (or behind the
@@ -588,15 +548,25 @@ namespace {
 // built in one pass: Ceres' per-solve set-up cost more than the solve.
 // Huber residuals are scaled by sqrt(rho'), as Ceres' corrector does where
 // rho'' <= 0 (all of Huber's range).
+//
+// The parameters are x = [rho, w]: T(x) q = Exp(w) q + rho, with q a point
+// in the starting camera frame, so rotations turn about the camera's centre
+// at the start, as the left SE(3) update of pose_plus does. Each residual's rotation Jacobian is taken
+// for a left perturbation of Exp(w) and the normal equations are turned to w
+// once per evaluation, through the left Jacobian Jl(w) of SO(3), instead of
+// once per residual.
 class PoseLm {
  public:
   struct Residual {
-    const PoseOnlyCost* cost;
-    double huber = 0;  // Huber delta; 0: plain least squares
+    Eigen::Vector3d q;  // the point in the starting camera frame
+    Eigen::Vector3d z;  // observed u, v, u_right
+    double inv_sigma;
+    int dim;            // 3 (with depth) or 2
+    double huber = 0;   // Huber delta; 0: plain least squares
   };
 
-  PoseLm(const std::vector<Residual>& residuals, int max_iterations)
-      : res_(residuals), max_iterations_(max_iterations) {}
+  PoseLm(const ProjectionModel& m, const std::vector<Residual>& residuals, int max_iterations)
+      : m_(m), res_(residuals), max_iterations_(max_iterations) {}
 
   // Minimises from x in place; returns false (x unchanged) when the starting
   // point cannot be evaluated (a point behind the camera), as Ceres does.
@@ -642,20 +612,24 @@ class PoseLm {
   }
 
  private:
-  // Cost 0.5 sum rho(|r|^2), and the normal equations of the scaled residuals.
+  // Cost 0.5 sum rho(|r|^2), and the normal equations of the scaled
+  // residuals. False when a point is behind the camera.
   bool evaluate(const double* x, double* cost, Eigen::Matrix<double, 6, 6>* H, Eigen::Matrix<double, 6, 1>* g) const {
+    Eigen::Matrix3d R, Jl;
+    so3_exp(Eigen::Vector3d(x[3], x[4], x[5]), R, &Jl);
+    const Eigen::Vector3d t(x[0], x[1], x[2]);
+    Eigen::Matrix<double, 6, 6> Hl = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> gl = Eigen::Matrix<double, 6, 1>::Zero();
     *cost = 0;
-    H->setZero();
-    g->setZero();
-    const double* params[1] = {x};
-    double r[3];
-    double J[18];
-    double* jac[1] = {J};
     for (const Residual& e : res_) {
-      const int dim = e.cost->num_residuals();
-      if (!e.cost->Evaluate(params, r, jac)) return false;
-      double sq = 0;
-      for (int i = 0; i < dim; ++i) sq += r[i] * r[i];
+      const Eigen::Vector3d Rq = R * e.q;
+      const Eigen::Vector3d P = Rq + t;
+      if (P.z() <= 1e-6) return false;
+      const double iz = 1.0 / P.z(), iz2 = iz * iz, s = e.inv_sigma;
+      const double u = m_.fx * P.x() * iz + m_.cx;
+      const double v = m_.fy * P.y() * iz + m_.cy;
+      const double r[3] = {(u - e.z.x()) * s, (v - e.z.y()) * s, (u - m_.bf * iz - e.z.z()) * s};
+      double sq = r[0] * r[0] + r[1] * r[1] + (e.dim == 3 ? r[2] * r[2] : 0.0);
       double w = 1.0;
       if (e.huber > 0 && sq > e.huber * e.huber) {
         const double n = std::sqrt(sq);
@@ -664,14 +638,26 @@ class PoseLm {
       } else {
         *cost += 0.5 * sq;
       }
-      const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> Jm(J, dim, 6);
-      const Eigen::Map<const Eigen::VectorXd> rv(r, dim);
-      H->noalias() += w * Jm.transpose() * Jm;
-      g->noalias() += w * Jm.transpose() * rv;
+      // Rows of d(u, v, u_right)/dP, scaled; a row j gives the translation
+      // Jacobian j and the left-rotation Jacobian j (-[Rq]x) = Rq x j.
+      const Eigen::Vector3d rows[3] = {Eigen::Vector3d(m_.fx * iz, 0, -m_.fx * P.x() * iz2) * s,
+                                       Eigen::Vector3d(0, m_.fy * iz, -m_.fy * P.y() * iz2) * s,
+                                       Eigen::Vector3d(m_.fx * iz, 0, (m_.bf - m_.fx * P.x()) * iz2) * s};
+      for (int k = 0; k < e.dim; ++k) {
+        Eigen::Matrix<double, 6, 1> J;
+        J << rows[k], Rq.cross(rows[k]);
+        Hl.noalias() += (w * J) * J.transpose();
+        gl.noalias() += (w * r[k]) * J;
+      }
     }
+    Eigen::Matrix<double, 6, 6> B = Eigen::Matrix<double, 6, 6>::Identity();
+    B.bottomRightCorner<3, 3>() = Jl;
+    H->noalias() = B.transpose() * Hl * B;
+    g->noalias() = B.transpose() * gl;
     return true;
   }
 
+  ProjectionModel m_;
   const std::vector<Residual>& res_;
   int max_iterations_;
 };
@@ -683,15 +669,12 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
   const auto& pyr = frame.cam->pyramid;
   struct Obs {
     int idx;
-    int dim;
-    std::unique_ptr<PoseOnlyCost> cost;
-    Eigen::Vector3d p, z;
-    double s;
+    PoseLm::Residual r;
+    Eigen::Vector3d p;  // the point in the world
   };
   // The pose as t (3) and a rotation vector w (3) about the starting
-  // rotation: no manifold (see RotationVectorCache).
+  // rotation: no manifold (see PoseLm).
   const Pose T0 = frame.T_cam_world;
-  RotationVectorCache rotations({Eigen::Matrix3d::Identity()});
   std::vector<Obs> obs;
   for (size_t i = 0; i < frame.size(); ++i) {
     const MapPointPtr& mp = frame.points[i];
@@ -699,17 +682,17 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     const int dim = frame.features.depth_m[i] > 0 ? 3 : 2;
     const Eigen::Vector3d z(frame.features.px[i].x(), frame.features.px[i].y(), frame.features.u_right[i]);
     const double s = std::sqrt(pyr.inv_sigma2[frame.features.octave[i]]);
-    obs.push_back({static_cast<int>(i), dim, std::make_unique<PoseOnlyCost>(m, T0 * mp->p_world, z, s, dim, &rotations), mp->p_world, z, s});
+    obs.push_back({static_cast<int>(i), {T0 * mp->p_world, z, s, dim}, mp->p_world});
     frame.outlier[i] = 0;
   }
   if (obs.size() < 3) return 0;
   double x[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // rho, w
-  const double* x_t = x;
-  const double* x_w = x + 3;
   auto pose = [&] {
     Pose dT = Pose::Identity();
-    dT.linear() = rotations.rotation(0, x_w);
-    dT.translation() = Eigen::Vector3d(x_t[0], x_t[1], x_t[2]);
+    Eigen::Matrix3d E;
+    so3_exp(Eigen::Vector3d(x[3], x[4], x[5]), E, nullptr);
+    dT.linear() = E;
+    dT.translation() = Eigen::Vector3d(x[0], x[1], x[2]);
     return Pose(dT * T0);
   };
   const double huber_mono = std::sqrt(o.chi2_mono), huber_stereo = std::sqrt(o.chi2_stereo);
@@ -721,18 +704,19 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
     residuals.clear();
     for (auto& ob : obs) {
       if (frame.outlier[ob.idx]) continue;
-      residuals.push_back({ob.cost.get(), robust ? (ob.dim == 3 ? huber_stereo : huber_mono) : 0.0});
+      residuals.push_back(ob.r);
+      residuals.back().huber = robust ? (ob.r.dim == 3 ? huber_stereo : huber_mono) : 0.0;
     }
     if (residuals.size() < 3) break;
-    PoseLm(residuals, o.iterations_per_round).solve(x);
+    PoseLm(m, residuals, o.iterations_per_round).solve(x);
     // Re-classify every observation, so earlier outliers can come back.
     const Pose T = pose();
     inliers = 0;
     for (auto& ob : obs) {
       double r[3];
-      bool ok = reprojection_residual(m, T, ob.p, ob.z, ob.s, ob.dim, r, nullptr, nullptr);
-      double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
-      const bool out = chi2 > (ob.dim == 3 ? o.chi2_stereo : o.chi2_mono);
+      bool ok = reprojection_residual(m, T, ob.p, ob.r.z, ob.r.inv_sigma, ob.r.dim, r, nullptr, nullptr);
+      double chi2 = ok ? r[0] * r[0] + r[1] * r[1] + (ob.r.dim == 3 ? r[2] * r[2] : 0.0) : 1e18;
+      const bool out = chi2 > (ob.r.dim == 3 ? o.chi2_stereo : o.chi2_mono);
       frame.outlier[ob.idx] = out;
       if (!out) ++inliers;
     }

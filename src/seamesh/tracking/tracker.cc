@@ -364,31 +364,36 @@ KeyFrame* Tracker::Impl::relocalise_in(Frame& cur, const std::vector<KeyFrame*>&
 }
 
 bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
-  // Local keyframes: those sharing points with the frame, plus their best covisibles.
-  std::unordered_map<KeyFrame*, int> counter;
+  // Local keyframes: those sharing points with the frame, plus their best
+  // covisibles. Membership is the keyframe's and the point's mark of this
+  // frame (tree and hash sets cost more than the search itself).
+  local_kfs.clear();
   for (size_t i = 0; i < cur.size(); ++i) {
     const MapPointPtr& mp = cur.points[i];
     if (!mp || mp->bad || !mp->in_map) continue;
-    for (const auto& [kf, idx] : mp->observations)
-      if (!kf->bad) ++counter[kf];
-  }
-  local_kfs.clear();
-  KeyFrame* best = nullptr;
-  int best_n = 0;
-  std::set<KeyFrame*> in;
-  for (const auto& [kf, n] : counter) {
-    local_kfs.push_back(kf);
-    in.insert(kf);
-    if (n > best_n || (n == best_n && best && kf->id > best->id)) {
-      best_n = n;
-      best = kf;
+    for (const auto& [kf, idx] : mp->observations) {
+      if (kf->bad) continue;
+      if (kf->local_map_mark != cur.id) {
+        kf->local_map_mark = cur.id;
+        kf->local_map_shared = 0;
+        local_kfs.push_back(kf);
+      }
+      ++kf->local_map_shared;
     }
   }
+  KeyFrame* best = nullptr;
+  for (KeyFrame* kf : local_kfs)
+    if (!best || kf->local_map_shared > best->local_map_shared ||
+        (kf->local_map_shared == best->local_map_shared && kf->id > best->id))
+      best = kf;
   std::sort(local_kfs.begin(), local_kfs.end(), [](KeyFrame* a, KeyFrame* b) { return a->id < b->id; });
   const size_t direct = local_kfs.size();
   for (size_t i = 0; i < direct && local_kfs.size() < kMaxLocalKeyframes; ++i)
     for (KeyFrame* c : local_kfs[i]->best_covisibles(kLocalKfCovisibles))
-      if (in.insert(c).second) local_kfs.push_back(c);
+      if (c->local_map_mark != cur.id) {
+        c->local_map_mark = cur.id;
+        local_kfs.push_back(c);
+      }
   if (best) ref_kf = best;
   // Local points.
   for (size_t i = 0; i < cur.size(); ++i)
@@ -397,10 +402,12 @@ bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
       if (cur.points[i]->in_map) ++cur.points[i]->n_visible;
     }
   local_points.clear();
-  std::set<MapPoint*> uniq;
   for (KeyFrame* kf : local_kfs)
     for (const auto& mp : kf->points)
-      if (mp && !mp->bad && mp->last_seen_frame != cur.id && uniq.insert(mp.get()).second) local_points.push_back(mp);
+      if (mp && !mp->bad && mp->last_seen_frame != cur.id && mp->local_map_mark != cur.id) {
+        mp->local_map_mark = cur.id;
+        local_points.push_back(mp);
+      }
   const double th = cur.id - last_reloc_frame < kRecentRelocFrames ? kRecentRelocSearchTh : opt.search_th_local;
   search_local_points(cur, local_points, th);
   optimize_pose(cur);
