@@ -112,19 +112,22 @@ void OrbExtractor::extract_level(const cv::Mat& level_img, int level, std::vecto
     const int u0 = cvRound(kp.pt.x), v0 = cvRound(kp.pt.y);
     const uchar* center = level_img.ptr<uchar>(v0) + u0;
     const int step = static_cast<int>(level_img.step1());
-    double m01 = 0, m10 = 0;
+    // Integer sums (at most 15 * 255 * 721 in magnitude): exact, as the
+    // double sums they replace were, and cheaper.
+    int m01 = 0, m10 = 0;
     for (int u = -kHalfPatch; u <= kHalfPatch; ++u) m10 += u * center[u];
     for (int v = 1; v <= kHalfPatch; ++v) {
-      double vsum = 0;
+      int vsum = 0;
       const int d = umax_[v];
+      const uchar* up = center + v * step;
+      const uchar* dn = center - v * step;
       for (int u = -d; u <= d; ++u) {
-        const int up = center[u + v * step], dn = center[u - v * step];
-        vsum += up - dn;
-        m10 += u * (up + dn);
+        vsum += up[u] - dn[u];
+        m10 += u * (up[u] + dn[u]);
       }
       m01 += v * vsum;
     }
-    float a = static_cast<float>(std::atan2(m01, m10) * 180.0 / CV_PI);
+    float a = static_cast<float>(std::atan2(double(m01), double(m10)) * 180.0 / CV_PI);
     if (a < 0) a += 360.f;
     kp.angle = a;
     kp.octave = 0;  // cv::ORB below works on this level alone
