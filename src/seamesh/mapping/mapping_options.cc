@@ -82,6 +82,14 @@ OptionTable<M> make_table() {
          "meshed a second time over itself. false: the paper's sliding window only.");
   t.real("Mapping.revisit_cell_m", &M::revisit_cell_m, R::closed(0.01, 10), "m",
          "Voxel size of the index of final triangles.");
+  t.real("Mapping.revisit_depth_abs_m", &M::revisit_depth_abs_m, R::at_least(0), "m",
+         "A final triangle comes back only where each vertex in the image lies within abs + quad x depth^2 of "
+         "the measured depth; abs takes the pose and calibration error. Raise it for poses less accurate than a "
+         "motion-capture or a loop-closed trajectory (more faces come back instead of being meshed again).");
+  t.real("Mapping.revisit_depth_quad", &M::revisit_depth_quad, R::at_least(0), "1/m",
+         "The depth-noise part of the revisit test, times depth squared: 3 sigma of a Kinect-type sensor "
+         "(sigma about 1.4e-3 x depth^2 m) by default; set it from the sensor's noise model (a stereo rig: 3 x "
+         "disparity noise / (fx x baseline)).");
   t.real("Mapping.merge_distance_m", &M::merge_distance_m, R::left_open(0, 1), "m",
          "After a loop closure moved keyframes, two triangles of different times (made more than window_frames "
          "frames apart) count as one surface laid twice when one lies within this distance of the other's plane "

@@ -219,9 +219,10 @@ struct MeshMapper::Impl {
 
   // Whether the measured depth confirms a final face the frame sees: every
   // vertex is in front of the camera, at least one projects into the image,
-  // and each that does projects onto a depth within d_min of its own (the
-  // surface is still there, and the poses agree with the ones that made
-  // it). A face across the image border counts: left out, the border strip
+  // and each that does projects onto a depth within the sensor's noise (plus
+  // the pose error: revisit_depth_*) of its own (the surface is still there,
+  // and the poses agree with the ones that made it). With eq. 4's wider
+  // d_min, faces a few cm off came back, kept new samples away and stayed. A face across the image border counts: left out, the border strip
   // was meshed again over it (a second layer on every revisit).
   bool depth_confirms(const Face& f, const cv::Mat& depth_m, const Pose& T_cam_world) const {
     int inside = 0;
@@ -232,7 +233,7 @@ struct MeshMapper::Impl {
       const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
       if (x < 0 || y < 0 || x >= depth_m.cols || y >= depth_m.rows) continue;  // no depth to test against
       const float d = depth_m.at<float>(y, x);
-      if (!(d > 0) || std::abs(p.z() - d) > opt.d_min_m + opt.d_min_rel * d) return false;
+      if (!(d > 0) || std::abs(p.z() - d) > opt.revisit_depth_abs_m + opt.revisit_depth_quad * d * d) return false;
       ++inside;
     }
     return inside > 0;

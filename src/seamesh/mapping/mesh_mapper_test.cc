@@ -467,32 +467,40 @@ TEST(MeshMapper, BoxTopIsMeshedUpToItsSilhouetteEdge) {
   EXPECT_LT(strip[false], 0.2);  // the gap the option closes
 }
 
-// Final faces come back only where the depth confirms them: after the
-// surface (or the pose) moved by 8 cm, within the same 0.2 m voxels, they
-// stay final and the view is meshed anew.
-TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
+// One frame at z = 1.1 m, three far away (its faces leave the window), then
+// the first view again with the surface moved by dz: the frame's stats and
+// the first frame's face count.
+std::pair<MappingFrameStats, size_t> revisit_moved_surface(double dz) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MappingOptions o;
   o.window_frames = 2;
   MeshMapper mapper(cam, o);
   const Pose T0 = Pose::Identity();
-  // z = 1.1 and 1.18 m lie in the same voxel layer (5.5 and 5.9 cells).
   mapper.integrate(input_of(0, render_plane(cam, T0, 1.1), T0));
   const size_t n0 = mapper.num_triangles();
   for (int i = 1; i <= 3; ++i) {
     const Pose T = translation(10.0 * i, 0, 0);
     mapper.integrate(input_of(i, render_plane(cam, T, 1.1), T));
   }
-  const MappingFrameStats moved = mapper.integrate(input_of(4, render_plane(cam, T0, 1.18), T0));
-  EXPECT_EQ(moved.revisited, 0);
-  EXPECT_GT(moved.kept, static_cast<int>(n0) / 2);
-  // The same frame with the surface where it was: they come back.
-  for (int i = 5; i <= 7; ++i) {
-    const Pose T = translation(10.0 * i, 0, 0);
-    mapper.integrate(input_of(i, render_plane(cam, T, 1.1), T));
+  return {mapper.integrate(input_of(4, render_plane(cam, T0, 1.1 + dz), T0)), n0};
+}
+
+// Final faces come back only where the depth confirms them, within the
+// sensor's noise and the pose error: after the surface (or the pose) moved
+// by 4 or 8 cm, within the same 0.2 m voxels, they stay final and the view
+// is meshed anew; 4 cm is within eq. 4's d_min (5.3 cm there), which the
+// test used before and which brought such faces back. Moved by 1 cm, or
+// not at all, they come back.
+TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
+  for (double dz : {0.04, 0.08}) {
+    const auto [moved, n0] = revisit_moved_surface(dz);
+    EXPECT_EQ(moved.revisited, 0) << "moved by " << dz << " m";
+    EXPECT_GT(moved.kept, static_cast<int>(n0) / 2) << "moved by " << dz << " m";
   }
-  const MappingFrameStats same = mapper.integrate(input_of(8, render_plane(cam, T0, 1.1), T0));
-  EXPECT_GE(same.revisited, static_cast<int>(n0) * 9 / 10);
+  for (double dz : {0.0, 0.01}) {
+    const auto [same, n0] = revisit_moved_surface(dz);
+    EXPECT_GE(same.revisited, static_cast<int>(n0) * 9 / 10) << "moved by " << dz << " m";
+  }
 }
 
 // The index of final faces follows update_poses: an anchor moved 50 m
