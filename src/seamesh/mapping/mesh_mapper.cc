@@ -222,8 +222,9 @@ struct MeshMapper::Impl {
   // and each that does projects onto a depth within the sensor's noise (plus
   // the pose error: revisit_depth_*) of its own (the surface is still there,
   // and the poses agree with the ones that made it). With eq. 4's wider
-  // d_min, faces a few cm off came back, kept new samples away and stayed. A face across the image border counts: left out, the border strip
-  // was meshed again over it (a second layer on every revisit).
+  // d_min, faces a few cm off came back, kept new samples away and stayed.
+  // A face across the image border counts: left out, the border strip was
+  // meshed again over it (a second layer on every revisit).
   bool depth_confirms(const Face& f, const cv::Mat& depth_m, const Pose& T_cam_world) const {
     int inside = 0;
     for (int k = 0; k < 3; ++k) {

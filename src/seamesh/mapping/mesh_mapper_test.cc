@@ -488,9 +488,9 @@ std::pair<MappingFrameStats, size_t> revisit_moved_surface(double dz) {
 // Final faces come back only where the depth confirms them, within the
 // sensor's noise and the pose error: after the surface (or the pose) moved
 // by 4 or 8 cm, within the same 0.2 m voxels, they stay final and the view
-// is meshed anew; 4 cm is within eq. 4's d_min (5.3 cm there), which the
-// test used before and which brought such faces back. Moved by 1 cm, or
-// not at all, they come back.
+// is meshed anew; 4 cm is within eq. 4's d_min (5.3 cm there), the
+// tolerance the revisit test had before, which brought such faces back.
+// Moved by 1 cm, or not at all, they come back.
 TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
   for (double dz : {0.04, 0.08}) {
     const auto [moved, n0] = revisit_moved_surface(dz);
