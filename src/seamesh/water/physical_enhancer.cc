@@ -187,7 +187,10 @@ void track_row(const uchar* dst, const float* ct, int W, uchar* t) {
 
 }  // namespace
 
-PhysicalEnhancer::PhysicalEnhancer(const EnhanceOptions& o) : o_(o) { o_.check(); }
+PhysicalEnhancer::PhysicalEnhancer(const EnhanceOptions& o)
+    : o_(o), snr_blend_(TrackSnrOptions{o.track_snr, o.track_snr_smoothing, o.track_snr_level}) {
+  o_.check();
+}
 
 void PhysicalEnhancer::rebuild_lut(double zmax_m) {
   const int n = 1024;
@@ -237,7 +240,8 @@ void PhysicalEnhancer::set_known_water(const WaterEstimate& w) {
 cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   check_enhance_input(bgr, depth_m, true, "enhance physical");
   const bool estimate_now = frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every;
-  if (o_.denoise > 0) {
+  const bool snr_track = o_.track_snr > 0;
+  if (o_.denoise > 0 || snr_track) {
     cv::cvtColor(bgr, luma_, cv::COLOR_BGR2GRAY);
     if (estimate_now) {
       const NoiseModel n = estimate_noise(luma_, NoiseEstimateOptions{o_.estimate_stride, 40});
@@ -531,6 +535,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     band_pass(v3, v5, src, cg, cb, w1e, w2e, W3, dst);
     if (track) track_row(dst, ct, W, track_gray_.ptr<uchar>(y));
   }
+  if (snr_track && noise_.valid) track_gray_ = snr_blend_.make(luma_, out, noise_);
   return out;
 }
 

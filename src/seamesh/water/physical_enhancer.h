@@ -50,6 +50,7 @@
 #include "seamesh/water/enhancer.h"
 #include "seamesh/water/water_estimation.h"
 #include "seamesh/water/noise_estimate.h"
+#include "seamesh/water/track_snr.h"
 
 namespace seamesh {
 
@@ -63,7 +64,9 @@ class PhysicalEnhancer final : public Enhancer {
   // With track_noise_gain > 0 and water found: sum_c k_c s_c(z) J_c (k: luma
   // weights, J the restored channel, s_c = min(1, track_noise_gain / g_c)
   // for the channel's gain g_c at the pixel's depth), so no channel lifts
-  // the sensor noise more than track_noise_gain times. Otherwise empty.
+  // the sensor noise more than track_noise_gain times. With track_snr > 0,
+  // water found and a noise estimate: the blend of track_snr.h. Otherwise
+  // empty.
   cv::Mat track_gray() const override { return track_gray_; }
   // The smoothed estimate in use.
   const WaterEstimate& estimate() const { return est_; }
@@ -81,6 +84,7 @@ class PhysicalEnhancer final : public Enhancer {
   WaterEstimate est_;
   WaterPool pool_;
   NoiseModel noise_;
+  TrackSnrBlender snr_blend_;
   int frames_since_ = -1;  // -1: estimate on the next frame
   bool known_ = false;
   struct Entry {
