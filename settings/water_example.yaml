@@ -67,11 +67,12 @@ Enhance.denoise_margin_coarse: 9.0
 Enhance.track_noise_gain: 0.0
 # The tracker's grey image chosen per 16 px region by the fine detail's
 # signal-to-noise power ratio s: weight s / (s + track_snr) on the restored
-# luminance, the rest on the raw one moved to its level (local: region means,
-# global: frame mean); weights smoothed over frames. 0 = off.
+# luminance, the rest on the raw one, its contrast gain at most
+# track_snr_gain (and the restoration's), moved to the restored region means;
+# weights smoothed over frames. 0 = off.
 Enhance.track_snr: 0.0
 Enhance.track_snr_smoothing: 0.5
-Enhance.track_snr_level: local
+Enhance.track_snr_gain: 4.0
 # Strength of the grey-world white balance after the inversion, [0, 1].
 Enhance.white_balance: 0.35
 

@@ -81,16 +81,17 @@ OptionTable<E> make_table() {
   t.real("Enhance.track_snr", &E::track_snr, R::closed(0, 1000), "signal / noise power",
          "The tracker's grey image chosen per 16 px region (physical, with Enhance.track_image auto or "
          "enhanced): the restored luminance where the fine detail's measured signal-to-noise power ratio s is "
-         "high, the raw luminance (noise at gain 1) where it is low, weight s / (s + value). 0 = off: the "
+         "high, the raw luminance (at the restored level, its contrast gain at most Enhance.track_snr_gain) where "
+         "it is low, weight s / (s + value). 0 = off: the "
          "tracker reads the enhanced luminance. Higher falls back to the raw luminance sooner. The texture is "
          "not changed. Not with Enhance.track_noise_gain.");
   t.real("Enhance.track_snr_smoothing", &E::track_snr_smoothing, R::left_open(0, 1), "-",
          "With Enhance.track_snr: weight of a new frame's region weights in the running ones (1 = none). "
          "Lower keeps the tracker's image steadier and follows a moving scene more slowly.");
-  t.choice("Enhance.track_snr_level", &E::track_snr_level, {"local", "global", "lowpass"},
-           "With Enhance.track_snr: the image taken where the detail is noise: the raw luminance moved to the "
-           "restored luminance's 16 px region means (`local`) or to its frame mean (`global`), or the restored "
-           "luminance's 3x3 mean (`lowpass`).");
+  t.real("Enhance.track_snr_gain", &E::track_snr_gain, R::closed(1, 16), "-",
+         "With Enhance.track_snr: the largest contrast gain of the raw luminance where the detail is noise "
+         "(never above the restoration's own gain there; 1: the sensor noise as captured). Higher keeps more "
+         "weak detail for the tracker, and more noise.");
   t.choice("Enhance.forward_scatter_rule", &E::forward_scatter_rule, {"bounded", "ratio"},
            "How forward scatter enters the direct transmission (physical). Its gain acts as a near-constant "
            "exposure over the ranges seen, which the frames cannot tell from the scene's brightness, so "

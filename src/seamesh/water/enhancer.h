@@ -49,10 +49,10 @@ struct EnhanceOptions {
   double track_noise_gain = 0.0;
   // The tracker's image chosen per region by the fine detail's measured
   // signal-to-noise (track_snr.h; 0 = off), its temporal smoothing and the
-  // level given to the raw luminance ("local" or "global").
+  // largest contrast gain of its raw fallback.
   double track_snr = 0.0;
   double track_snr_smoothing = 0.5;
-  std::string track_snr_level = "local";
+  double track_snr_gain = 4.0;
   // Forward scatter: "bounded" (a fixed share, forward_scatter_share, of the
   // strongest gain, whatever the water) or "ratio" (McGlamery's
   // G = forward_scatter * the smallest direct attenuation).

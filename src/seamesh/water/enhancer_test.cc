@@ -145,6 +145,8 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
                       {o.min_transmission, d.min_transmission}, {o.white_balance, d.white_balance},
                       {o.denoise, d.denoise}, {o.denoise_margin, d.denoise_margin},
                       {o.denoise_margin_coarse, d.denoise_margin_coarse}, {o.track_noise_gain, d.track_noise_gain},
+                      {o.track_snr, d.track_snr}, {o.track_snr_smoothing, d.track_snr_smoothing},
+                      {o.track_snr_gain, d.track_snr_gain},
                       {o.forward_scatter, d.forward_scatter},
                       {o.forward_scatter_share, d.forward_scatter_share}, {o.beta_min, d.beta_min},
                       {o.beta_max, d.beta_max}, {o.stretch_quantile, d.stretch_quantile}, {o.max_gain, d.max_gain},
@@ -157,7 +159,8 @@ TEST(Enhancer, ExampleSettingsFileHoldsEveryKeyAtItsDefault) {
   }();
   for (const char* k : {"method", "estimate_every", "smoothing", "estimate_stride", "depth_bins", "dark_quantile",
                         "pool_frames", "beta_min", "beta_max", "forward_scatter", "forward_scatter_rule", "forward_scatter_share", "direct_attenuation", "min_transmission", "inversion", "denoise",
-                        "denoise_margin", "denoise_margin_coarse", "track_noise_gain",
+                        "denoise_margin", "denoise_margin_coarse", "track_noise_gain", "track_snr",
+                        "track_snr_smoothing", "track_snr_gain",
                         "white_balance", "stretch_quantile", "max_gain", "clahe_clip", "clahe_tiles"})
     EXPECT_NE(text.find(std::string("Enhance.") + k + ":"), std::string::npos) << k;
 }

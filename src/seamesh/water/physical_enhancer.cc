@@ -188,7 +188,7 @@ void track_row(const uchar* dst, const float* ct, int W, uchar* t) {
 }  // namespace
 
 PhysicalEnhancer::PhysicalEnhancer(const EnhanceOptions& o)
-    : o_(o), snr_blend_(TrackSnrOptions{o.track_snr, o.track_snr_smoothing, o.track_snr_level}) {
+    : o_(o), snr_blend_(TrackSnrOptions{o.track_snr, o.track_snr_smoothing, o.track_snr_gain}) {
   o_.check();
 }
 
@@ -225,6 +225,20 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
     }
     lut_[k].g[3] = static_cast<float>(std::min(1.0, num / std::max(den, 1e-12)));
   }
+}
+
+cv::Mat PhysicalEnhancer::cell_gains(const cv::Mat& block_depth, int block_px) const {
+  static_assert(kSnrCellPx % 8 == 0, "a cell spans whole depth blocks");
+  const int per = kSnrCellPx / block_px;
+  const int gw = (block_depth.cols + per - 1) / per, gh = (block_depth.rows + per - 1) / per;
+  cv::Mat z, g(gh, gw, CV_32F);
+  cv::resize(block_depth, z, g.size(), 0, 0, cv::INTER_AREA);
+  const int nlut = static_cast<int>(lut_.size());
+  for (int i = 0; i < static_cast<int>(g.total()); ++i) {
+    const int k = std::min(nlut - 1, static_cast<int>(z.ptr<float>()[i] * lut_inv_step_ + 0.5f));
+    g.ptr<float>()[i] = 1.f / std::sqrt(lut_[k].g[3]);
+  }
+  return g;
 }
 
 void PhysicalEnhancer::set_known_water(const WaterEstimate& w) {
@@ -535,7 +549,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     band_pass(v3, v5, src, cg, cb, w1e, w2e, W3, dst);
     if (track) track_row(dst, ct, W, track_gray_.ptr<uchar>(y));
   }
-  if (snr_track && noise_.valid) track_gray_ = snr_blend_.make(luma_, out, noise_);
+  if (snr_track && noise_.valid) track_gray_ = snr_blend_.make(luma_, out, noise_, cell_gains(grid, bsz));
   return out;
 }
 

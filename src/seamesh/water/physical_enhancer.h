@@ -80,6 +80,9 @@ class PhysicalEnhancer final : public Enhancer {
 
  private:
   void rebuild_lut(double zmax_m);
+  // The luma noise gain per track_snr.h cell (CV_32F) from the filled 8x8
+  // block depths (block_px = 8) and the LUT.
+  cv::Mat cell_gains(const cv::Mat& block_depth, int block_px) const;
   EnhanceOptions o_;
   WaterEstimate est_;
   WaterPool pool_;

@@ -66,10 +66,11 @@ cv::Mat cell_means(const cv::Mat& img) {
   return f;
 }
 
-// out = f + w (r - f) / 256 per pixel, f = clamp(raw + offset, 0, 255), w in 0..256.
-void blend_row(const uchar* r, const uchar* raw, const int16_t* off, const uchar* w8, int W, uchar* out) {
+// out = f + w (r - f) / 256 per pixel, f = clamp(g raw / 256 + offset, 0, 255), w in 0..256.
+void blend_row(const uchar* r, const uchar* raw, const int16_t* off, const uchar* w8, const uint16_t* g, int W,
+               uchar* out) {
   for (int x = 0; x < W; ++x) {
-    const int f = std::clamp(raw[x] + off[x], 0, 255);
+    const int f = std::clamp(((g[x] * raw[x] + 128) >> 8) + off[x], 0, 255);
     const int w = w8[x] + (w8[x] >> 7);
     out[x] = static_cast<uchar>(f + (((r[x] - f) * w + 128) >> 8));
   }
@@ -90,10 +91,13 @@ cv::Mat detail_snr_cells(const cv::Mat& luma, const NoiseModel& noise) {
   return snr;
 }
 
-cv::Mat TrackSnrBlender::make(const cv::Mat& raw_luma, const cv::Mat& restored_bgr, const NoiseModel& noise) {
+cv::Mat TrackSnrBlender::make(const cv::Mat& raw_luma, const cv::Mat& restored_bgr, const NoiseModel& noise,
+                              const cv::Mat& gain_cells) {
   if (restored_bgr.type() != CV_8UC3 || restored_bgr.size() != raw_luma.size())
     throw Error("track snr: the restored image must be CV_8UC3 of the luma's size");
   const cv::Mat snr = detail_snr_cells(raw_luma, noise);
+  if (!gain_cells.empty() && (gain_cells.type() != CV_32F || gain_cells.size() != snr.size()))
+    throw Error("track snr: the gain grid must be CV_32F, one value per cell");
   cv::Mat w(snr.size(), CV_32F);
   for (int i = 0; i < static_cast<int>(snr.total()); ++i) {
     const float s = snr.ptr<float>()[i];
@@ -107,27 +111,23 @@ cv::Mat TrackSnrBlender::make(const cv::Mat& raw_luma, const cv::Mat& restored_b
 
   cv::Mat restored;
   cv::cvtColor(restored_bgr, restored, cv::COLOR_BGR2GRAY);
-  const cv::Size full = raw_luma.size();
-  // The fallback image: the restored luminance's 3x3 mean (offset 0), or the
-  // raw luminance moved to the restored level per cell or per frame.
-  cv::Mat offset, base = raw_luma;
-  if (o_.level == "lowpass") {
-    cv::blur(restored, base, {3, 3}, {-1, -1}, cv::BORDER_REPLICATE);
-    offset = cv::Mat::zeros(w_.size(), CV_32F);
-  } else if (o_.level == "global") {
-    offset = cv::Mat(w_.size(), CV_32F, cv::Scalar(cv::mean(restored)[0] - cv::mean(raw_luma)[0]));
-  } else {
-    cv::subtract(cell_means(restored), cell_means(raw_luma), offset);
-  }
-  cv::Mat off16, off_full, w8, w_full;
+  // The fallback per cell: the raw luma times min(restoration's gain, o_.gain),
+  // moved to the restored luma's cell mean.
+  cv::Mat gain(snr.size(), CV_32F, cv::Scalar(o_.gain));
+  if (!gain_cells.empty()) cv::min(gain_cells, o_.gain, gain);
+  cv::Mat offset, gain256, off16, w8, off_full, gain_full, w_full;
+  cv::subtract(cell_means(restored), gain.mul(cell_means(raw_luma)), offset);
+  gain.convertTo(gain256, CV_16U, 256.0);
   offset.convertTo(off16, CV_16S);
   w_.convertTo(w8, CV_8U, 255.0);
+  const cv::Size full = raw_luma.size();
+  cv::resize(gain256, gain_full, full, 0, 0, cv::INTER_LINEAR);
   cv::resize(off16, off_full, full, 0, 0, cv::INTER_LINEAR);
   cv::resize(w8, w_full, full, 0, 0, cv::INTER_LINEAR);
   cv::Mat out(full, CV_8UC1);
   for (int y = 0; y < full.height; ++y)
-    blend_row(restored.ptr<uchar>(y), base.ptr<uchar>(y), off_full.ptr<int16_t>(y), w_full.ptr<uchar>(y),
-              full.width, out.ptr<uchar>(y));
+    blend_row(restored.ptr<uchar>(y), raw_luma.ptr<uchar>(y), off_full.ptr<int16_t>(y), w_full.ptr<uchar>(y),
+              gain_full.ptr<uint16_t>(y), full.width, out.ptr<uchar>(y));
   return out;
 }
 

@@ -9,7 +9,7 @@
 // restored luminance holds mostly G-times noise, which forms corners that are
 // not there; the raw luminance holds the same detail with the noise at gain
 // 1. So the tracker gets, per pixel,
-//     T = w Y_restored + (1 - w) (Y_raw + level),   w = s / (s + k),
+//     T = w Y_restored + (1 - w) (c Y_raw + level),   w = s / (s + k),
 // s the fine band's signal power over its noise power in a cell of
 // kCellPx x kCellPx pixels (fine band: pixel - 3x3 mean of the raw luma;
 // noise power 8/9 of the sensor's variance at the cell's mean level, from a
@@ -17,11 +17,10 @@
 // k = 1 weighs both images equally where the signal equals the noise). The
 // cell weights are smoothed over the neighbouring cells (3x3 Gaussian) and
 // over frames (running mean), then read bilinearly per pixel, so no cell
-// edge reaches the detector. `level` moves the raw luminance to the restored
-// one's level: the difference of their cell means (local) or of their frame
-// means (global).
-#include <string>
-
+// edge reaches the detector. c = min(G, gain) is the fallback's contrast
+// gain (G the restoration's luma gain in the cell, so the fallback never
+// lifts the noise more than the restoration) and `level` moves it to the
+// restored luminance's cell mean; c and level are read bilinearly too.
 #include <opencv2/core.hpp>
 
 #include "seamesh/water/noise_estimate.h"
@@ -43,17 +42,20 @@ cv::Mat detail_snr_cells(const cv::Mat& luma, const NoiseModel& noise);
 struct TrackSnrOptions {
   double k = 0.0;          // Enhance.track_snr: SNR of equal weight; 0 = off
   double smoothing = 0.5;  // weight of a new frame's cell weights in the running ones
-  std::string level = "local";  // "local" (cell means) or "global" (frame means)
+  double gain = 1.0;       // Enhance.track_snr_gain: the fallback's largest contrast gain
 };
 
 class TrackSnrBlender {
  public:
   explicit TrackSnrBlender(const TrackSnrOptions& o) : o_(o) {}
   // raw_luma: CV_8UC1, the frame's luma; restored_bgr: CV_8UC3 of its size;
-  // noise: the raw luma's model (index 0), valid. Returns the tracker's
-  // CV_8UC1 image (a new buffer). Stateful: feed frames in sequence order.
-  // Throws Error on a type or size mismatch.
-  cv::Mat make(const cv::Mat& raw_luma, const cv::Mat& restored_bgr, const NoiseModel& noise);
+  // noise: the raw luma's model (index 0), valid; gain_cells: the
+  // restoration's luma gain per cell (CV_32F of detail_snr_cells' size), or
+  // empty for none known. Returns the tracker's CV_8UC1 image (a new
+  // buffer). Stateful: feed frames in sequence order. Throws Error on a type
+  // or size mismatch.
+  cv::Mat make(const cv::Mat& raw_luma, const cv::Mat& restored_bgr, const NoiseModel& noise,
+               const cv::Mat& gain_cells = cv::Mat());
   // The running cell weights of the restored luminance (CV_32F; empty before
   // the first frame).
   const cv::Mat& weights() const { return w_; }

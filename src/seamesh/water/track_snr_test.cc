@@ -71,9 +71,10 @@ double mean_abs_diff(const cv::Mat& a, const cv::Mat& b, const cv::Rect& r) {
 }
 
 // The tracker's image follows the restored luminance where the detail is
-// sharp and the raw luminance (its noise at gain 1, at the restored level)
-// where the detail is blurred away and the restoration's gain of 10 would
-// lift only noise; the texture's image is the same with and without it.
+// sharp and the raw luminance (its noise at the fallback's gain, at the
+// restored level) where the detail is blurred away and the restoration's gain
+// of 7.4 would lift only noise; the texture's image is the same with and
+// without it.
 TEST(TrackSnr, FollowsTheRestoredLumaWhereDetailIsSharpAndTheRawWhereItIsNoise) {
   const int W = 256, H = 128;
   const HalfFrame f = sharp_near_blurred_far(W, H, 3);
@@ -81,10 +82,15 @@ TEST(TrackSnr, FollowsTheRestoredLumaWhereDetailIsSharpAndTheRawWhereItIsNoise) 
   o.inversion = "clamp";
   PhysicalEnhancer plain(o);
   o.track_snr = 1.0;
+  o.track_snr_gain = 1.0;
   PhysicalEnhancer snr(o);
+  o.track_snr_gain = 2.0;
+  PhysicalEnhancer snr2(o);
   plain.set_known_water(f.water);
   snr.set_known_water(f.water);
+  snr2.set_known_water(f.water);
   const cv::Mat a = plain.enhance(f.bgr, f.depth), b = snr.enhance(f.bgr, f.depth);
+  snr2.enhance(f.bgr, f.depth);
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
   EXPECT_TRUE(plain.track_gray().empty());
   const cv::Mat t = snr.track_gray();
@@ -98,6 +104,8 @@ TEST(TrackSnr, FollowsTheRestoredLumaWhereDetailIsSharpAndTheRawWhereItIsNoise) 
   const double sd_raw = fine_sd(raw, far), sd_restored = fine_sd(restored, far), sd_t = fine_sd(t, far);
   EXPECT_GT(sd_restored, 1.6 * sd_raw);  // the restoration's gain on the noise kept at the blurred edges
   EXPECT_LT(sd_t, 1.25 * sd_raw);
+  // With a fallback gain of 2 (below the restoration's 7.4 there) the raw noise is doubled.
+  EXPECT_NEAR(fine_sd(snr2.track_gray(), far) / sd_raw, 2.0, 0.3);
   EXPECT_NEAR(cv::mean(t(far))[0], cv::mean(restored(far))[0], 3.0);
 }
 
@@ -139,7 +147,7 @@ TEST(TrackSnr, WeightsAreSmoothedOverFrames) {
   n.valid = true;
   cv::Mat bgr;
   cv::cvtColor(flat, bgr, cv::COLOR_GRAY2BGR);
-  TrackSnrBlender m(TrackSnrOptions{1.0, 0.5, "local"});
+  TrackSnrBlender m(TrackSnrOptions{1.0, 0.5, 1.0});
   m.make(flat, bgr, n);
   const double w0 = cv::mean(m.weights())[0];
   cv::cvtColor(tex, bgr, cv::COLOR_GRAY2BGR);
@@ -154,7 +162,7 @@ TEST(TrackSnr, RejectsBadInputAndConflictingOptions) {
   EXPECT_THROW(detail_snr_cells(cv::Mat(8, 8, CV_8U, cv::Scalar(1)), n), Error);
   n.valid = true;
   EXPECT_THROW(detail_snr_cells(cv::Mat(8, 8, CV_8UC3), n), Error);
-  TrackSnrBlender m(TrackSnrOptions{1.0, 0.5, "local"});
+  TrackSnrBlender m(TrackSnrOptions{1.0, 0.5, 1.0});
   EXPECT_THROW(m.make(cv::Mat(8, 8, CV_8U, cv::Scalar(1)), cv::Mat(9, 8, CV_8UC3), n), Error);
   EnhanceOptions o;
   o.track_snr = 1.0;
