@@ -7,11 +7,11 @@
 // multiplies detail and sensor noise alike, so the restored detail's SNR is
 // the raw frame's. Where it is low (far, attenuated or blurred detail) the
 // restored luminance holds mostly G-times noise, which forms corners that are
-// not there; the raw luminance holds the same detail with the noise at gain
-// 1. So the tracker gets, per pixel,
+// not there; the raw luminance holds the same detail with its noise at a
+// lower gain c. So the tracker gets, per pixel,
 //     T = w Y_restored + (1 - w) (c Y_raw + level),   w = s / (s + k),
 // s the fine band's signal power over its noise power in a cell of
-// kCellPx x kCellPx pixels (fine band: pixel - 3x3 mean of the raw luma;
+// kSnrCellPx x kSnrCellPx pixels (fine band: pixel - 3x3 mean of the raw luma;
 // noise power 8/9 of the sensor's variance at the cell's mean level, from a
 // NoiseModel estimated on the frames), k = track_snr (a Wiener-type weight:
 // k = 1 weighs both images equally where the signal equals the noise). The
@@ -39,10 +39,11 @@ constexpr int kSnrCellPx = 16;
 // empty or non-CV_8UC1 luma, or an invalid noise model.
 cv::Mat detail_snr_cells(const cv::Mat& luma, const NoiseModel& noise);
 
+// Filled from EnhanceOptions (enhancer.h), which holds the defaults.
 struct TrackSnrOptions {
-  double k = 0.0;          // Enhance.track_snr: SNR of equal weight; 0 = off
-  double smoothing = 0.5;  // weight of a new frame's cell weights in the running ones
-  double gain = 1.0;       // Enhance.track_snr_gain: the fallback's largest contrast gain
+  double k = 0;          // Enhance.track_snr: SNR of equal weight (> 0)
+  double smoothing = 1;  // Enhance.track_snr_smoothing: weight of a new frame's cell weights
+  double gain = 1;       // Enhance.track_snr_gain: the fallback's largest contrast gain
 };
 
 class TrackSnrBlender {
