@@ -72,7 +72,7 @@ Enhance.track_noise_gain: 0.0
 # weights smoothed over frames. 0 = off.
 Enhance.track_snr: 0.0
 Enhance.track_snr_smoothing: 0.5
-Enhance.track_snr_gain: 4.0
+Enhance.track_snr_gain: 8.0
 # Strength of the grey-world white balance after the inversion, [0, 1].
 Enhance.white_balance: 0.35
 

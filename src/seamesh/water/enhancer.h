@@ -52,7 +52,7 @@ struct EnhanceOptions {
   // largest contrast gain of its raw fallback.
   double track_snr = 0.0;
   double track_snr_smoothing = 0.5;
-  double track_snr_gain = 4.0;
+  double track_snr_gain = 8.0;
   // Forward scatter: "bounded" (a fixed share, forward_scatter_share, of the
   // strongest gain, whatever the water) or "ratio" (McGlamery's
   // G = forward_scatter * the smallest direct attenuation).
