@@ -187,7 +187,10 @@ void track_row(const uchar* dst, const float* ct, int W, uchar* t) {
 
 }  // namespace
 
-PhysicalEnhancer::PhysicalEnhancer(const EnhanceOptions& o) : o_(o) { o_.check(); }
+PhysicalEnhancer::PhysicalEnhancer(const EnhanceOptions& o)
+    : o_(o), snr_blend_(TrackSnrOptions{o.track_snr, o.track_snr_smoothing, o.track_snr_gain}) {
+  o_.check();
+}
 
 void PhysicalEnhancer::rebuild_lut(double zmax_m) {
   const int n = 1024;
@@ -224,6 +227,20 @@ void PhysicalEnhancer::rebuild_lut(double zmax_m) {
   }
 }
 
+cv::Mat PhysicalEnhancer::cell_gains(const cv::Mat& block_depth, int block_px) const {
+  static_assert(kSnrCellPx % 8 == 0, "a cell spans whole depth blocks");
+  const int per = kSnrCellPx / block_px;
+  const int gw = (block_depth.cols + per - 1) / per, gh = (block_depth.rows + per - 1) / per;
+  cv::Mat z, g(gh, gw, CV_32F);
+  cv::resize(block_depth, z, g.size(), 0, 0, cv::INTER_AREA);
+  const int nlut = static_cast<int>(lut_.size());
+  for (int i = 0; i < static_cast<int>(g.total()); ++i) {
+    const int k = std::min(nlut - 1, static_cast<int>(z.ptr<float>()[i] * lut_inv_step_ + 0.5f));
+    g.ptr<float>()[i] = 1.f / std::sqrt(lut_[k].g[3]);
+  }
+  return g;
+}
+
 void PhysicalEnhancer::set_known_water(const WaterEstimate& w) {
   if (!w.valid || !(w.median_depth_m > 0)) throw Error("enhance physical: a known water needs valid=true and median_depth_m > 0");
   est_ = w;
@@ -237,7 +254,8 @@ void PhysicalEnhancer::set_known_water(const WaterEstimate& w) {
 cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
   check_enhance_input(bgr, depth_m, true, "enhance physical");
   const bool estimate_now = frames_since_ < 0 || frames_since_ + 1 >= o_.estimate_every;
-  if (o_.denoise > 0) {
+  const bool snr_track = o_.track_snr > 0;
+  if (o_.denoise > 0 || snr_track) {
     cv::cvtColor(bgr, luma_, cv::COLOR_BGR2GRAY);
     if (estimate_now) {
       const NoiseModel n = estimate_noise(luma_, NoiseEstimateOptions{o_.estimate_stride, 40});
@@ -531,6 +549,7 @@ cv::Mat PhysicalEnhancer::enhance(const cv::Mat& bgr, const cv::Mat& depth_m) {
     band_pass(v3, v5, src, cg, cb, w1e, w2e, W3, dst);
     if (track) track_row(dst, ct, W, track_gray_.ptr<uchar>(y));
   }
+  if (snr_track && noise_.valid) track_gray_ = snr_blend_.make(luma_, out, noise_, cell_gains(grid, bsz));
   return out;
 }
 
