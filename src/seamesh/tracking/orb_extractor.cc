@@ -45,8 +45,7 @@ OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
     umax_[v] = static_cast<int>(std::floor(std::sqrt(double(kHalfPatch * kHalfPatch) - v * v) + 1e-9));
 }
 
-void OrbExtractor::extract_level(const cv::Mat& level_img, int level, std::vector<cv::KeyPoint>& level_kps,
-                                 cv::Mat& desc) const {
+std::vector<std::vector<cv::KeyPoint>> OrbExtractor::detect_cells(const cv::Mat& level_img) const {
   const int W = level_img.cols, H = level_img.rows;
   // FAST at ini_th_fast over the level; cells left without a corner are
   // searched again at min_th_fast (ORB-SLAM's low-contrast fallback).
@@ -86,32 +85,42 @@ void OrbExtractor::extract_level(const cv::Mat& level_img, int level, std::vecto
                cv::FastFeatureDetector::TYPE_9_16);
       bin(low, x0, y0, c);
     }
+  return cells;
+}
+
+namespace {
+// Round-robin over cells by rank: every cell gives its best corner before
+// any gives its second; the last, partial round goes to the strongest.
+std::vector<cv::KeyPoint> spread_over_cells(std::vector<std::vector<cv::KeyPoint>>& cells, size_t want) {
+  auto stronger = [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; };
   size_t available = 0;
   for (auto& c : cells) {
-    std::sort(c.begin(), c.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
+    std::sort(c.begin(), c.end(), stronger);
     available += c.size();
   }
-  // Round-robin over cells by rank: every cell gives its best corner before
-  // any gives its second; the last, partial round goes to the strongest.
-  const size_t want = std::min<size_t>(features_per_level_[level], available);
-  level_kps.clear();
-  level_kps.reserve(want);
-  for (size_t rank = 0; level_kps.size() < want; ++rank) {
+  want = std::min(want, available);
+  std::vector<cv::KeyPoint> kps;
+  kps.reserve(want);
+  for (size_t rank = 0; kps.size() < want; ++rank) {
     std::vector<cv::KeyPoint> round;
     for (auto& c : cells)
       if (c.size() > rank) round.push_back(c[rank]);
     if (round.empty()) break;
-    if (level_kps.size() + round.size() > want) {
-      std::sort(round.begin(), round.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
-      round.resize(want - level_kps.size());
+    if (kps.size() + round.size() > want) {
+      std::sort(round.begin(), round.end(), stronger);
+      round.resize(want - kps.size());
     }
-    level_kps.insert(level_kps.end(), round.begin(), round.end());
+    kps.insert(kps.end(), round.begin(), round.end());
   }
+  return kps;
+}
+}  // namespace
+
+void OrbExtractor::orient(const cv::Mat& level_img, std::vector<cv::KeyPoint>& kps) const {
   // Intensity-centroid orientation on the unblurred level.
-  for (auto& kp : level_kps) {
-    const int u0 = cvRound(kp.pt.x), v0 = cvRound(kp.pt.y);
-    const uchar* center = level_img.ptr<uchar>(v0) + u0;
-    const int step = static_cast<int>(level_img.step1());
+  const int step = static_cast<int>(level_img.step1());
+  for (auto& kp : kps) {
+    const uchar* center = level_img.ptr<uchar>(cvRound(kp.pt.y)) + cvRound(kp.pt.x);
     // Integer sums (at most 15 * 255 * 721 in magnitude): exact, as the
     // double sums they replace were, and cheaper.
     int m01 = 0, m10 = 0;
@@ -130,9 +139,16 @@ void OrbExtractor::extract_level(const cv::Mat& level_img, int level, std::vecto
     float a = static_cast<float>(std::atan2(double(m01), double(m10)) * 180.0 / CV_PI);
     if (a < 0) a += 360.f;
     kp.angle = a;
-    kp.octave = 0;  // cv::ORB below works on this level alone
+    kp.octave = 0;  // cv::ORB works on this level alone
     kp.size = static_cast<float>(31.0);
   }
+}
+
+void OrbExtractor::extract_level(const cv::Mat& level_img, int level, std::vector<cv::KeyPoint>& level_kps,
+                                 cv::Mat& desc) const {
+  std::vector<std::vector<cv::KeyPoint>> cells = detect_cells(level_img);
+  level_kps = spread_over_cells(cells, features_per_level_[level]);
+  orient(level_img, level_kps);
   if (!level_kps.empty()) {
     static thread_local cv::Ptr<cv::ORB> orb;
     if (!orb) orb = cv::ORB::create(500, 1.2f, 1, kEdge, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20);

@@ -44,6 +44,11 @@ class OrbExtractor {
   // One pyramid level's keypoints (level-0 pixel coordinates, octave =
   // level) and descriptors.
   void extract_level(const cv::Mat& level_img, int level, std::vector<cv::KeyPoint>& kps, cv::Mat& descriptors) const;
+  // A level's FAST corners by grid cell (level pixels), with the
+  // low-threshold pass in the cells the first pass left empty.
+  std::vector<std::vector<cv::KeyPoint>> detect_cells(const cv::Mat& level_img) const;
+  // Sets each keypoint's angle (intensity centroid) and its patch size.
+  void orient(const cv::Mat& level_img, std::vector<cv::KeyPoint>& kps) const;
 
   OrbOptions options_;
   ScalePyramid pyramid_;
