@@ -90,6 +90,11 @@ OptionTable<M> make_table() {
          "The depth-noise part of the revisit test, times depth squared: 3 sigma of a Kinect-type sensor "
          "(sigma about 1.4e-3 x depth^2 m) by default; set it from the sensor's noise model (a stereo rig: 3 x "
          "disparity noise / (fx x baseline)).");
+  t.flag("Mapping.revisit_correct", &M::revisit_correct,
+         "A final triangle with a vertex off the measured depth by more than the revisit tolerance but within "
+         "eq. 4's d_min also comes back: that vertex takes the new depth (its depth fusion restarts) and the "
+         "triangle's texture restarts at its next view. false: such triangles stay final and the view is meshed "
+         "again over them (the map grows on every revisit of a surface the poses or the depth see slightly off).");
   t.real("Mapping.merge_distance_m", &M::merge_distance_m, R::left_open(0, 1), "m",
          "After a loop closure moved keyframes, two triangles of different times (made more than window_frames "
          "frames apart) count as one surface laid twice when one lies within this distance of the other's plane "

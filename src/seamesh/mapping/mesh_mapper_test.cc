@@ -468,39 +468,79 @@ TEST(MeshMapper, BoxTopIsMeshedUpToItsSilhouetteEdge) {
 }
 
 // One frame at z = 1.1 m, three far away (its faces leave the window), then
-// the first view again with the surface moved by dz: the frame's stats and
-// the first frame's face count.
-std::pair<MappingFrameStats, size_t> revisit_moved_surface(double dz) {
+// the first view again with the surface moved by dz: the frame's stats, the
+// first frame's face count, and the mesh after.
+struct MovedRevisit {
+  MappingFrameStats st;
+  size_t n0 = 0;
+  TexturedMesh mesh;
+};
+MovedRevisit revisit_moved_surface(double dz, bool correct) {
   const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
   MappingOptions o;
   o.window_frames = 2;
+  o.revisit_correct = correct;
   MeshMapper mapper(cam, o);
   const Pose T0 = Pose::Identity();
   mapper.integrate(input_of(0, render_plane(cam, T0, 1.1), T0));
-  const size_t n0 = mapper.num_triangles();
+  MovedRevisit r;
+  r.n0 = mapper.num_triangles();
   for (int i = 1; i <= 3; ++i) {
     const Pose T = translation(10.0 * i, 0, 0);
     mapper.integrate(input_of(i, render_plane(cam, T, 1.1), T));
   }
-  return {mapper.integrate(input_of(4, render_plane(cam, T0, 1.1 + dz), T0)), n0};
+  r.st = mapper.integrate(input_of(4, render_plane(cam, T0, 1.1 + dz), T0));
+  r.mesh = mapper.build_mesh();
+  return r;
+}
+
+// The share of the mesh's vertices near the first view (|x| < 1 m) that
+// lie within 5 mm of the plane z.
+double share_on_plane(const TexturedMesh& m, double z) {
+  int near = 0, on = 0;
+  for (const Eigen::Vector3f& p : m.positions) {
+    if (std::abs(p.x()) >= 1.0f) continue;
+    ++near;
+    on += std::abs(p.z() - z) < 0.005;
+  }
+  return near > 0 ? static_cast<double>(on) / near : 0.0;
 }
 
 // Final faces come back only where the depth confirms them, within the
-// sensor's noise and the pose error: after the surface (or the pose) moved
-// by 4 or 8 cm, within the same 0.2 m voxels, they stay final and the view
-// is meshed anew; 4 cm is within eq. 4's d_min (5.3 cm there), the
-// tolerance the revisit test had before, which brought such faces back.
-// Moved by 1 cm, or not at all, they come back.
+// sensor's noise and the pose error: without Mapping.revisit_correct, after
+// the surface (or the pose) moved by 4 or 8 cm, within the same 0.2 m voxels,
+// they stay final and the view is meshed anew; 4 cm is within eq. 4's d_min
+// (5.3 cm there), the tolerance the revisit test had before, which brought
+// such faces back. Moved by 1 cm, or not at all, they come back.
 TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
   for (double dz : {0.04, 0.08}) {
-    const auto [moved, n0] = revisit_moved_surface(dz);
-    EXPECT_EQ(moved.revisited, 0) << "moved by " << dz << " m";
-    EXPECT_GT(moved.kept, static_cast<int>(n0) / 2) << "moved by " << dz << " m";
+    const MovedRevisit moved = revisit_moved_surface(dz, false);
+    EXPECT_EQ(moved.st.revisited, 0) << "moved by " << dz << " m";
+    EXPECT_GT(moved.st.kept, static_cast<int>(moved.n0) / 2) << "moved by " << dz << " m";
   }
-  for (double dz : {0.0, 0.01}) {
-    const auto [same, n0] = revisit_moved_surface(dz);
-    EXPECT_GE(same.revisited, static_cast<int>(n0) * 9 / 10) << "moved by " << dz << " m";
-  }
+  for (bool correct : {false, true})
+    for (double dz : {0.0, 0.01}) {
+      const MovedRevisit same = revisit_moved_surface(dz, correct);
+      EXPECT_GE(same.st.revisited, static_cast<int>(same.n0) * 9 / 10) << "moved by " << dz << " m";
+    }
+}
+
+// With Mapping.revisit_correct (the default) faces off the new depth by more
+// than the noise but within d_min come back and follow it: after the
+// surface moved by 4 cm they are back, their vertices lie on the moved
+// surface, and the frame adds no more faces than a revisit of a surface
+// moved within the noise. Beyond d_min (8 cm) they stay final and the view
+// is meshed anew.
+TEST(MeshMapper, RevisitCorrectsFacesOffTheNewDepth) {
+  const MovedRevisit moved = revisit_moved_surface(0.04, true);
+  EXPECT_GE(moved.st.revisited, static_cast<int>(moved.n0) * 9 / 10);
+  EXPECT_GT(share_on_plane(moved.mesh, 1.14), 0.9);
+  // As many new faces as a revisit of a surface within the noise (1 cm) makes.
+  const MovedRevisit near = revisit_moved_surface(0.01, true);
+  EXPECT_LE(moved.st.kept, near.st.kept + static_cast<int>(moved.n0) / 20);
+  const MovedRevisit far = revisit_moved_surface(0.08, true);
+  EXPECT_EQ(far.st.revisited, 0);
+  EXPECT_GT(far.st.kept, static_cast<int>(far.n0) / 2);
 }
 
 // The index of final faces follows update_poses: an anchor moved 50 m

@@ -26,6 +26,7 @@ void TextureScheduler::remove_face(int id) {
   FaceTexture& f = faces_[static_cast<size_t>(id)];
   f.removed = true;
   f.revisit_rebake = false;
+  f.restart = false;
   std::vector<TexView>().swap(f.views);
 }
 
@@ -121,19 +122,21 @@ void TextureScheduler::release_final_pages() {
 // for a clearly better view, which bounds the atlas space spent on
 // re-texturing: with one view a sharper or closer one (the texture is that
 // view), with several a view of clearly higher resolution (the blend
-// already averages out blur).
+// already averages out blur). A face whose vertices moved
+// (restart_at_next_view) restarts at its next view.
 void TextureScheduler::record_view(int id, const TexView& v) {
   FaceTexture& f = faces_[static_cast<size_t>(id)];
   if (f.removed) return;
   if (f.blended > 0) {
     const bool better = opt_.texture_views == 1 || f.revisit_rebake ? v.score > kRebakeGain * f.ref.score
                                                                    : v.resolution > kRebakeGain * f.ref.resolution;
-    if (better) {
+    if (better || (f.restart && v.score > 0)) {
       f.blended = 0;
       f.blend_w = 0;
       f.revisit_rebake = false;
     }
   }
+  if (v.score > 0) f.restart = false;
   // A patch on a final page is not written again (only restarted, above).
   const int room = f.blended > 0 && page_is_final(f.slot.page) ? 0 : opt_.texture_views - f.blended;
   if (room <= 0 || !(v.score > 0)) return;

@@ -64,6 +64,10 @@ class TextureScheduler {
   // it (false): while true, a clearly better score restarts its patch,
   // whatever texture_views is.
   void set_revisit_rebake(int id, bool on);
+  // Face `id`'s vertices moved (a revisit corrected them): its next view
+  // restarts its patch, whatever its score, so the texture follows the
+  // geometry; the old patch stays until then.
+  void restart_at_next_view(int id) { faces_[static_cast<size_t>(id)].restart = true; }
 
   // Face `id` left the map (a duplicate surface merged away): its pending
   // views are dropped, so no bake, page or stored frame waits on it, and
@@ -111,6 +115,7 @@ class TextureScheduler {
   struct FaceTexture {
     // Back in the window after it had left (set_revisit_rebake).
     bool revisit_rebake = false;
+    bool restart = false;  // restart_at_next_view()
     bool removed = false;  // remove_face()
     // Views not blended into the patch yet, best score first: at most
     // MappingOptions::texture_views - blended. Their images are all in the

@@ -123,6 +123,34 @@ TEST(TextureScheduler, APatchStartsAgainOnlyForAClearlyBetterView) {
   EXPECT_EQ(texel_at_centroid(m, 0), cv::Vec3b(50, 50, 50));  // frame 3's colour
 }
 
+// A face whose vertices a revisit moved restarts its patch at its next
+// view, even a worse one (the old patch no longer fits the geometry), and
+// only at that one.
+TEST(TextureScheduler, AMovedFaceRestartsAtItsNextView) {
+  TextureScheduler ts(kCam, options(1, 1));
+  ts.add_face();
+  const std::vector<cv::Vec3b> colours = {{50, 50, 50}, {90, 90, 90}, {130, 130, 130}};
+  play(&ts, 0, 1, colours, [](int) { return 2.0; });
+  play(&ts, 1, 1, colours, [](int) { return 0.0; });
+  ASSERT_EQ(ts.blended(0), 1);
+  ts.restart_at_next_view(0);
+  // No view in frame 3: the old patch stays.
+  play(&ts, 3, 1, colours, [](int) { return 0.0; });
+  EXPECT_EQ(ts.blended(0), 1);
+  // Half the score: the patch starts again from that view all the same.
+  play(&ts, 4, 1, colours, [](int) { return 1.0; });
+  EXPECT_TRUE(ts.pending(0));
+  EXPECT_EQ(ts.blended(0), 0);
+  play(&ts, 5, 2, colours, [](int) { return 0.0; });
+  ASSERT_EQ(ts.blended(0), 1);
+  // Once: the next worse view leaves the new patch alone.
+  play(&ts, 7, 1, colours, [](int) { return 0.5; });
+  EXPECT_FALSE(ts.pending(0));
+  TexturedMesh m;
+  ts.texture_mesh(TextureSource::kEnhanced, &m);
+  EXPECT_EQ(texel_at_centroid(m, 0), cv::Vec3b(90, 90, 90));  // frame 4's colour
+}
+
 // A face re-textured from a clearly better view leaves its first patch
 // dead. With Mapping.atlas_fill_gutters the page's unused texels (the dead
 // patch, the gaps, the empty rows) take the live patch's colour; without,
