@@ -92,9 +92,10 @@ OptionTable<M> make_table() {
          "disparity noise / (fx x baseline)).");
   t.flag("Mapping.revisit_correct", &M::revisit_correct,
          "A final triangle with a vertex off the measured depth by more than the revisit tolerance but within "
-         "eq. 4's d_min also comes back: that vertex takes the new depth (its depth fusion restarts) and the "
-         "triangle's texture restarts at its next view. false: such triangles stay final and the view is meshed "
-         "again over them (the map grows on every revisit of a surface the poses or the depth see slightly off).");
+         "eq. 4's d_min also comes back: that vertex takes the frame's depth (its depth fusion restarts) and the "
+         "triangle's texture restarts at its next view. false (default): such triangles stay final and the view "
+         "is meshed again over them. true gives a lower depth error and a smaller mesh at some SSIM cost "
+         "(docs/results.md); try it where revisits lay a second layer.");
   t.real("Mapping.merge_distance_m", &M::merge_distance_m, R::left_open(0, 1), "m",
          "After a loop closure moved keyframes, two triangles of different times (made more than window_frames "
          "frames apart) count as one surface laid twice when one lies within this distance of the other's plane "

@@ -50,7 +50,7 @@ struct MappingOptions {
   double revisit_cell_m = 0.2;
   double revisit_depth_abs_m = 0.025;
   double revisit_depth_quad = 0.0043;
-  bool revisit_correct = true;
+  bool revisit_correct = false;
   // Merge of surfaces laid twice (MeshMapper::merge_duplicate_surfaces).
   double merge_distance_m = 0.05;
   double merge_max_angle_deg = 30.0;

@@ -229,13 +229,12 @@ struct MeshMapper::Impl {
   // A face across the image border counts: left out, the border strip was
   // meshed again over it (a second layer on every revisit).
   // With revisit_correct a vertex off by more than the noise but within
-  // d_min is to be moved instead (kCorrected; `off_depth` holds the measured
-  // depth of each such vertex, else 0): meshing the view again over such
-  // faces grew the map on every revisit.
+  // d_min is to be moved instead (kCorrected; `off` says which): meshing the
+  // view again over such faces grew the map on every revisit.
   Revisit depth_confirms(const Face& f, const cv::Mat& depth_m, const Pose& T_cam_world,
-                         std::array<double, 3>& off_depth) const {
+                         std::array<bool, 3>& off) const {
     int inside = 0;
-    off_depth = {0.0, 0.0, 0.0};
+    off = {false, false, false};
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d p = T_cam_world * vertices[f.v[k]].p_world;
       if (p.z() <= 1e-6) return Revisit::kNo;
@@ -247,22 +246,12 @@ struct MeshMapper::Impl {
       const double err = std::abs(p.z() - d);
       if (err > opt.revisit_depth_abs_m + opt.revisit_depth_quad * d * d) {
         if (!opt.revisit_correct || err > opt.d_min_m + opt.d_min_rel * d) return Revisit::kNo;
-        off_depth[k] = d;
+        off[k] = true;
       }
       ++inside;
     }
     if (inside == 0) return Revisit::kNo;
-    return off_depth[0] > 0 || off_depth[1] > 0 || off_depth[2] > 0 ? Revisit::kCorrected : Revisit::kConfirmed;
-  }
-
-  // Moves vertex v along the ray of the camera at T_world_cam to depth d,
-  // and restarts its depth fusion there (its next observation replaces it).
-  void move_to_depth(int v, double d, const Pose& T_world_cam, const Pose& T_cam_world) {
-    Vertex& x = vertices[static_cast<size_t>(v)];
-    const Eigen::Vector3d p = T_cam_world * x.p_world;
-    x.p_world = T_world_cam * Eigen::Vector3d(p * (d / p.z()));
-    x.p_anchor = anchors[x.anchor].T_world_anchor.inverse() * x.p_world;
-    x.observations = 0;
+    return off[0] || off[1] || off[2] ? Revisit::kCorrected : Revisit::kConfirmed;
   }
 
   // Brings back into the window the final faces in and next to the voxels
@@ -270,9 +259,10 @@ struct MeshMapper::Impl {
   // neighbours hold the faces whose centroid lies just outside the image or
   // between samples) and that its depth confirms (depth_confirms), each as
   // if last seen N frames ago: it stays while the frames see it and leaves
-  // N frames after the last. A corrected face's vertices move onto the
-  // measured depth and its patch restarts at its next view. Returns how
-  // many came back.
+  // N frames after the last. A corrected face's off vertices take this
+  // frame's depth (fuse_depth: a single raw pixel moved them across depth
+  // edges) and its patch restarts at its next view. Returns how many came
+  // back.
   int revisit_final_faces(const cv::Mat& depth_m, const Pose& T_world_camd, const Pose& T_cam_world, int seq) {
     if (final_faces.empty()) return 0;
     revisit_points.clear();
@@ -282,18 +272,18 @@ struct MeshMapper::Impl {
       revisit_points.push_back(T_world_camd * (r.ray * d));
     }
     int back = 0;
-    std::array<double, 3> off_depth{};
+    std::array<bool, 3> off{};
     for (int id : final_faces.faces_in_cells_around(revisit_points, kRevisitRing)) {
       Face& f = faces[static_cast<size_t>(id)];
       if (f.in_window) continue;
-      const Revisit r = depth_confirms(f, depth_m, T_cam_world, off_depth);
+      const Revisit r = depth_confirms(f, depth_m, T_cam_world, off);
       if (r == Revisit::kNo) continue;
       f.in_window = true;
       texture.set_revisit_rebake(id, true);
       if (r == Revisit::kCorrected) {
+        // fuse_depth replaces each off vertex with this frame's robust depth.
         for (int k = 0; k < 3; ++k)
-          if (off_depth[k] > 0) move_to_depth(f.v[k], off_depth[k], T_world_camd, T_cam_world);
-        final_faces.move(id, centroid(f));
+          if (off[k]) vertices[f.v[k]].observations = 0;
         texture.restart_at_next_view(id);
       }
       f.last_seen_seq = seq - opt.window_frames;

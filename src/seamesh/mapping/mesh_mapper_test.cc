@@ -525,7 +525,7 @@ TEST(MeshMapper, RevisitNeedsTheDepthToConfirmTheFinalFaces) {
     }
 }
 
-// With Mapping.revisit_correct (the default) faces off the new depth by more
+// With Mapping.revisit_correct faces off the new depth by more
 // than the noise but within d_min come back and follow it: after the
 // surface moved by 4 cm they are back, their vertices lie on the moved
 // surface, and the frame adds no more faces than a revisit of a surface
