@@ -217,6 +217,9 @@ struct MeshMapper::Impl {
     return (vertices[f.v[0]].p_world + vertices[f.v[1]].p_world + vertices[f.v[2]].p_world) / 3.0;
   }
 
+  // What the measured depth says of a final face the frame sees.
+  enum class Revisit { kNo, kConfirmed, kCorrected };
+
   // Whether the measured depth confirms a final face the frame sees: every
   // vertex is in front of the camera, at least one projects into the image,
   // and each that does projects onto a depth within the sensor's noise (plus
@@ -225,19 +228,30 @@ struct MeshMapper::Impl {
   // d_min, faces a few cm off came back, kept new samples away and stayed.
   // A face across the image border counts: left out, the border strip was
   // meshed again over it (a second layer on every revisit).
-  bool depth_confirms(const Face& f, const cv::Mat& depth_m, const Pose& T_cam_world) const {
+  // With revisit_correct a vertex off by more than the noise but within
+  // d_min is to be moved instead (kCorrected; `off` says which): meshing the
+  // view again over such faces grew the map on every revisit.
+  Revisit depth_confirms(const Face& f, const cv::Mat& depth_m, const Pose& T_cam_world,
+                         std::array<bool, 3>& off) const {
     int inside = 0;
+    off = {false, false, false};
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d p = T_cam_world * vertices[f.v[k]].p_world;
-      if (p.z() <= 1e-6) return false;
+      if (p.z() <= 1e-6) return Revisit::kNo;
       const Eigen::Vector2d px = camera.project(p);
       const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
       if (x < 0 || y < 0 || x >= depth_m.cols || y >= depth_m.rows) continue;  // no depth to test against
       const float d = depth_m.at<float>(y, x);
-      if (!(d > 0) || std::abs(p.z() - d) > opt.revisit_depth_abs_m + opt.revisit_depth_quad * d * d) return false;
+      if (!(d > 0)) return Revisit::kNo;
+      const double err = std::abs(p.z() - d);
+      if (err > opt.revisit_depth_abs_m + opt.revisit_depth_quad * d * d) {
+        if (!opt.revisit_correct || err > opt.d_min_m + opt.d_min_rel * d) return Revisit::kNo;
+        off[k] = true;
+      }
       ++inside;
     }
-    return inside > 0;
+    if (inside == 0) return Revisit::kNo;
+    return off[0] || off[1] || off[2] ? Revisit::kCorrected : Revisit::kConfirmed;
   }
 
   // Brings back into the window the final faces in and next to the voxels
@@ -245,7 +259,10 @@ struct MeshMapper::Impl {
   // neighbours hold the faces whose centroid lies just outside the image or
   // between samples) and that its depth confirms (depth_confirms), each as
   // if last seen N frames ago: it stays while the frames see it and leaves
-  // N frames after the last. Returns how many came back.
+  // N frames after the last. A corrected face's off vertices take this
+  // frame's depth (fuse_depth: a single raw pixel moved them across depth
+  // edges) and its patch restarts at its next view. Returns how many came
+  // back.
   int revisit_final_faces(const cv::Mat& depth_m, const Pose& T_world_camd, const Pose& T_cam_world, int seq) {
     if (final_faces.empty()) return 0;
     revisit_points.clear();
@@ -255,11 +272,20 @@ struct MeshMapper::Impl {
       revisit_points.push_back(T_world_camd * (r.ray * d));
     }
     int back = 0;
+    std::array<bool, 3> off{};
     for (int id : final_faces.faces_in_cells_around(revisit_points, kRevisitRing)) {
       Face& f = faces[static_cast<size_t>(id)];
-      if (f.in_window || !depth_confirms(f, depth_m, T_cam_world)) continue;
+      if (f.in_window) continue;
+      const Revisit r = depth_confirms(f, depth_m, T_cam_world, off);
+      if (r == Revisit::kNo) continue;
       f.in_window = true;
       texture.set_revisit_rebake(id, true);
+      if (r == Revisit::kCorrected) {
+        // fuse_depth replaces each off vertex with this frame's robust depth.
+        for (int k = 0; k < 3; ++k)
+          if (off[k]) vertices[f.v[k]].observations = 0;
+        texture.restart_at_next_view(id);
+      }
       f.last_seen_seq = seq - opt.window_frames;
       window_faces.push_back(id);
       ++back;
@@ -1140,7 +1166,7 @@ struct MeshMapper::Impl {
     }
 
     // 5. Depth fusion of the window vertices seen again.
-    if (opt.fuse_observations > 1) fuse_depth(fr);
+    if (opt.fuse_observations > 1 || opt.revisit_correct) fuse_depth(fr);
 
     // 6. Keep this frame's images while it may be a best view; bake the
     // patches of the image that leaves.
