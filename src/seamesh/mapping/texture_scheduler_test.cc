@@ -50,6 +50,16 @@ void play(TextureScheduler* ts, int first, int n, const std::vector<cv::Vec3b>& 
   }
 }
 
+// Face 0 with its one-view patch laid from frame 0 (grey 50), seen with
+// score 2 and then not in frame 1; frames cycle through kGreys.
+const std::vector<cv::Vec3b> kGreys = {{50, 50, 50}, {90, 90, 90}, {130, 130, 130}};
+void lay_one_patch(TextureScheduler* ts) {
+  ts->add_face();
+  play(ts, 0, 1, kGreys, [](int) { return 2.0; });
+  play(ts, 1, 1, kGreys, [](int) { return 0.0; });
+  ASSERT_EQ(ts->blended(0), 1);
+}
+
 TEST(TextureScheduler, OneViewTakesTheBestScoredFrame) {
   TextureScheduler ts(kCam, options(1, 3));
   ts.add_face();
@@ -104,20 +114,16 @@ TEST(TextureScheduler, SeveralViewsAreBlended) {
 
 TEST(TextureScheduler, APatchStartsAgainOnlyForAClearlyBetterView) {
   TextureScheduler ts(kCam, options(1, 1));
-  ts.add_face();
-  const std::vector<cv::Vec3b> colours = {{50, 50, 50}, {90, 90, 90}, {130, 130, 130}};
-  play(&ts, 0, 1, colours, [](int) { return 2.0; });
-  play(&ts, 1, 1, colours, [](int) { return 0.0; });
-  ASSERT_EQ(ts.blended(0), 1);
+  ASSERT_NO_FATAL_FAILURE(lay_one_patch(&ts));
   // Better, but not by kRebakeGain: the patch stays.
-  play(&ts, 2, 1, colours, [](int) { return 2.0 * TextureScheduler::kRebakeGain * 0.99; });
+  play(&ts, 2, 1, kGreys, [](int) { return 2.0 * TextureScheduler::kRebakeGain * 0.99; });
   EXPECT_FALSE(ts.pending(0));
   EXPECT_EQ(ts.blended(0), 1);
   // Clearly better: the patch starts again from that view.
-  play(&ts, 3, 1, colours, [](int) { return 2.0 * TextureScheduler::kRebakeGain * 1.01; });
+  play(&ts, 3, 1, kGreys, [](int) { return 2.0 * TextureScheduler::kRebakeGain * 1.01; });
   EXPECT_TRUE(ts.pending(0));
   EXPECT_EQ(ts.blended(0), 0);
-  play(&ts, 4, 2, colours, [](int) { return 0.0; });
+  play(&ts, 4, 2, kGreys, [](int) { return 0.0; });
   TexturedMesh m;
   ts.texture_mesh(TextureSource::kEnhanced, &m);
   EXPECT_EQ(texel_at_centroid(m, 0), cv::Vec3b(50, 50, 50));  // frame 3's colour
@@ -128,23 +134,19 @@ TEST(TextureScheduler, APatchStartsAgainOnlyForAClearlyBetterView) {
 // only at that one.
 TEST(TextureScheduler, AMovedFaceRestartsAtItsNextView) {
   TextureScheduler ts(kCam, options(1, 1));
-  ts.add_face();
-  const std::vector<cv::Vec3b> colours = {{50, 50, 50}, {90, 90, 90}, {130, 130, 130}};
-  play(&ts, 0, 1, colours, [](int) { return 2.0; });
-  play(&ts, 1, 1, colours, [](int) { return 0.0; });
-  ASSERT_EQ(ts.blended(0), 1);
+  ASSERT_NO_FATAL_FAILURE(lay_one_patch(&ts));
   ts.restart_at_next_view(0);
   // No view in frame 3: the old patch stays.
-  play(&ts, 3, 1, colours, [](int) { return 0.0; });
+  play(&ts, 3, 1, kGreys, [](int) { return 0.0; });
   EXPECT_EQ(ts.blended(0), 1);
   // Half the score: the patch starts again from that view all the same.
-  play(&ts, 4, 1, colours, [](int) { return 1.0; });
+  play(&ts, 4, 1, kGreys, [](int) { return 1.0; });
   EXPECT_TRUE(ts.pending(0));
   EXPECT_EQ(ts.blended(0), 0);
-  play(&ts, 5, 2, colours, [](int) { return 0.0; });
+  play(&ts, 5, 2, kGreys, [](int) { return 0.0; });
   ASSERT_EQ(ts.blended(0), 1);
   // Once: the next worse view leaves the new patch alone.
-  play(&ts, 7, 1, colours, [](int) { return 0.5; });
+  play(&ts, 7, 1, kGreys, [](int) { return 0.5; });
   EXPECT_FALSE(ts.pending(0));
   TexturedMesh m;
   ts.texture_mesh(TextureSource::kEnhanced, &m);
