@@ -145,6 +145,19 @@ a = json.load(open(sys.argv[1]))
 print(f"saved trajectory vs offline run: ATE rmse {a['rmse'] * 100:.2f} cm over {a['matched']} poses")
 PY
 json_get "$tmp/node_out/summary.json" processed > /dev/null || fail "the saved summary.json does not load"
+# As accurate as the offline run: the saved trajectory's ATE against the ground
+# truth at most 1 cm above the offline run's (both about 1.3 cm; the two differ
+# from each other by 0.5-1.8 cm, bounded at 2 cm below for the odometry).
+for t in node_out offline; do
+  "$SEAMESH" -q eval ate "$tmp/$t/trajectory.tum" "$seq/groundtruth.txt" --json "$tmp/ate_gt_$t.json" > /dev/null \
+    || fail "eval ate of $t/trajectory.tum against the ground truth"
+done
+python3 - "$tmp/ate_gt_node_out.json" "$tmp/ate_gt_offline.json" <<'PY' || fail "the node's trajectory is more than 1 cm less accurate than the offline run's"
+import json, sys
+node, offline = (json.load(open(f))["rmse"] for f in sys.argv[1:3])
+print(f"ATE against the ground truth: node {node * 100:.2f} cm, offline run {offline * 100:.2f} cm")
+assert node <= offline + 0.01, (node, offline)
+PY
 
 kill -INT $echo_pid
 kill -INT $node
