@@ -100,14 +100,30 @@ struct Variant {
   StereoOptions o;
 };
 
-void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base) {
+void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base, const std::string& only) {
   std::vector<Variant> variants;
   variants.push_back({"default (half res, clahe)", base});
   Variant v{"full resolution", base};
   v.o.downscale = 1;
   variants.push_back(v);
-  v = {"subpixel refinement (2 steps)", base};
+  v = {"gradient refinement (2 steps)", base};
+  v.o.subpixel = "sgbm";
   v.o.refine_iterations = 2;
+  variants.push_back(v);
+  v = {"subpixel sgbm (parabola only)", base};
+  v.o.subpixel = "sgbm";
+  variants.push_back(v);
+  for (const char* cost : {"ssd", "sad"})
+    for (int w : {5, 9, 13}) {
+      if (std::string(cost) == "sad" && w != 9) continue;
+      v = {fmt::format("subpixel {}, window {}", cost, w), base};
+      v.o.subpixel = cost;
+      v.o.subpixel_window = w;
+      variants.push_back(v);
+    }
+  v = {"subpixel ssd, min slope 2", base};
+  v.o.subpixel = "ssd";
+  v.o.subpixel_min_slope = 2.0;
   variants.push_back(v);
   v = {"no contrast equalisation", base};
   v.o.preprocess = "none";
@@ -117,6 +133,10 @@ void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base) {
   variants.push_back(v);
   // The default once more: the machine's speed drifts when it is shared.
   variants.push_back({"default, again", base});
+  if (!only.empty())
+    variants.erase(std::remove_if(variants.begin(), variants.end(),
+                                  [&](const Variant& x) { return x.name.find(only) == std::string::npos; }),
+                   variants.end());
   fmt::print("{:<38} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}\n", "variant", "density", "> 1 px", "within 5%",
              "median m", "median px", "ms 1thr", "cpu 1thr", "ms 2thr");
   {
@@ -151,7 +171,7 @@ void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base) {
 
 int main(int argc, char** argv) {
   CLI::App app("stereo_bench: stereo depth accuracy and speed");
-  std::string mode, dir, format = "auto";
+  std::string mode, dir, format = "auto", only;
   int frames = 30, every = 1;
   double baseline = 0.12, fx_arg = 0;
   app.add_option("MODE", mode, "synth or warp")->required()->check(CLI::IsMember({"synth", "warp"}));
@@ -160,6 +180,7 @@ int main(int argc, char** argv) {
   app.add_option("--every", every, "Use every K-th frame")->capture_default_str();
   app.add_option("--baseline", baseline, "warp: virtual baseline, m")->capture_default_str();
   app.add_option("--format", format, "Dataset layout")->capture_default_str();
+  app.add_option("--only", only, "Run only the variants whose name contains this");
   app.add_option("--fx", fx_arg, "warp: focal length, px (default: Camera.fx of DIR/settings.yaml)");
   CLI11_PARSE(app, argc, argv);
   DatasetOptions dopt;
@@ -186,6 +207,6 @@ int main(int argc, char** argv) {
   base.num_disparities = std::min(256, (int)std::ceil(std::min(max_disp, 256.0) / 32.0) * 32);
   fmt::print("stereo_bench {} {}: {} frames {}x{}, bf {:.2f} px m, nearest true depth {:.2f} m -> {} disparities\n",
              mode, dir, pairs.size(), pairs[0].left.cols, pairs[0].left.rows, bf, bf / max_disp, base.num_disparities);
-  run(pairs, bf, base);
+  run(pairs, bf, base, only);
   return 0;
 }

@@ -1,6 +1,6 @@
 # Depth from stereo pairs: rectification, semi-global matching (OpenCV calib3d), guided upsampling.
 seamesh_add_library(NAME stereo
-  SRCS stereo_options.cc rectification.cc guided_upsample.cc subpixel_refine.cc stereo_depth.cc
+  SRCS stereo_options.cc rectification.cc guided_upsample.cc subpixel_refine.cc block_subpixel.cc stereo_depth.cc
   DEPS seamesh_core)
 
 seamesh_add_test(NAME stereo_test

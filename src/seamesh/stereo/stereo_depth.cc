@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "seamesh/core/error.h"
+#include "seamesh/stereo/block_subpixel.h"
 #include "seamesh/stereo/guided_upsample.h"
 #include "seamesh/stereo/subpixel_refine.h"
 
@@ -68,7 +69,7 @@ StereoDepthResult StereoDepth::compute(const cv::Mat& left_in, const cv::Mat& ri
     cv::cvtColor(right, m.grey_r, cv::COLOR_BGR2GRAY);
     gl = m.grey_l, gr = m.grey_r;
   }
-  const cv::Mat gl_raw = gl, gr_raw = gr;  // the refinement fits the images' own noise, not CLAHE's amplified one
+  const cv::Mat gl_raw = gl, gr_raw = gr;  // the refinements fit the images' own noise, not CLAHE's amplified one
   if (m.clahe) {
     m.clahe->apply(gl, m.eq_l);
     m.clahe->apply(gr, m.eq_r);
@@ -111,6 +112,13 @@ StereoDepthResult StereoDepth::compute(const cv::Mat& left_in, const cv::Mat& ri
     r.disparity_px = upsample_disparity_guided(disp, ml, gl, uo);
   } else {
     r.disparity_px = disp;
+  }
+  if (o_.subpixel != "sgbm") {
+    BlockSubpixelOptions bo;
+    bo.cost = o_.subpixel == "sad" ? BlockCost::kSad : BlockCost::kSsd;
+    bo.window = o_.subpixel_window;
+    bo.min_slope = o_.subpixel_min_slope;
+    r.disparity_px = refine_disparity_block(gl_raw, gr_raw, r.disparity_px, bo);
   }
   if (o_.refine_iterations > 0) {
     SubpixelRefineOptions ro;

@@ -1,9 +1,10 @@
 #pragma once
 // Depth from a stereo pair, per frame: rectification (maps cached), grey
 // conversion and contrast equalisation, OpenCV semi-global matching with a
-// left-right check and subpixel (1/16 px) refinement, a speckle filter,
-// confidence invalidation (uniqueness, texture, range), and optionally
-// matching at half resolution with upsampling guided by the left image.
+// left-right check and its parabola fit (1/16 px), a speckle filter,
+// confidence invalidation (uniqueness, texture, range), optionally matching
+// at half resolution with upsampling guided by the left image, and
+// optionally a full-resolution subpixel fit (block_subpixel.h).
 // Invalid depth is NaN, so the tracker, the mesher and the physical
 // enhancement never see a low-confidence value.
 #include <memory>

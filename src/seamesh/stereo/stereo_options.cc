@@ -51,6 +51,22 @@ const OptionTable<StereoOptions>& stereo_option_table() {
              "The pair as matched: `clahe` equalises local contrast of both grey images (haze flattens it), "
              "`none` matches the grey images as they are.");
     t.real("StereoDepth.clahe_clip", &S::clahe_clip, R::closed(0.5, 40), "-", "CLAHE clip limit (`clahe`).");
+    t.choice("StereoDepth.subpixel", &S::subpixel, {"sgbm", "ssd", "sad"},
+             "Subpixel disparity: `sgbm`, SGBM's own parabola fit, which is biased towards whole pixels of the "
+             "matching resolution; `ssd`, the sum of squared "
+             "differences on the full-resolution raw grey pair at the whole disparities around SGBM's, fitted by a "
+             "parabola, which the images' noise does not bias; `sad`, the sum of absolute differences fitted by a V "
+             "(equiangular), which the noise biases away from whole pixels. `ssd` and `sad` cost a fraction of "
+             "the matching's time (docs/results.md).");
+    t.integer("StereoDepth.subpixel_window", &S::subpixel_window, R::closed(3, 31), "px",
+              "Window side of the `ssd` / `sad` subpixel fit, full resolution: larger averages more noise (haze, "
+              "low light), smaller follows slanted surfaces and edges more closely.")
+        .rule("odd, in [3, 31]");
+    t.real("StereoDepth.subpixel_min_slope", &S::subpixel_min_slope, R::closed(0, 64), "grey levels",
+           "Confidence of the `ssd` / `sad` fit: a pixel whose cost curve says the images change by less than this "
+           "along the row (the rms gradient for `ssd`, the mean absolute one for `sad`) gets no depth; 0 keeps "
+           "every pixel. Raise it to drop weakly "
+           "textured depth at the price of coverage.");
     t.integer("StereoDepth.refine_iterations", &S::refine_iterations, R::closed(0, 10), "-",
               "Subpixel refinement after SGBM's parabola fit: warp-and-solve steps of a 1-D Lucas-Kanade fit on "
               "the full-resolution raw grey pair: it removes SGBM's bias towards whole pixels and the half-resolution "
@@ -66,6 +82,8 @@ const OptionTable<StereoOptions>& stereo_option_table() {
     t.cross_check([](const S& o) {
       if (o.block_size % 2 == 0)
         throw SettingsError(fmt::format("key 'StereoDepth.block_size' must be odd, got {}", o.block_size));
+      if (o.subpixel_window % 2 == 0)
+        throw SettingsError(fmt::format("key 'StereoDepth.subpixel_window' must be odd, got {}", o.subpixel_window));
       if (o.refine_window % 2 == 0)
         throw SettingsError(fmt::format("key 'StereoDepth.refine_window' must be odd, got {}", o.refine_window));
       if (o.num_disparities % (16 * o.downscale) != 0)

@@ -38,6 +38,13 @@ struct StereoOptions {
   // "clahe" (local contrast equalisation of both grey images) or "none".
   std::string preprocess = "clahe";
   double clahe_clip = 2.0;
+  // Subpixel disparity: "sgbm" (SGBM's parabola fit only), "ssd" or "sad"
+  // (a full-resolution block cost at whole disparities around SGBM's, fitted
+  // by a parabola or a V, block_subpixel.h); window side, px; confidence
+  // slope, grey levels per px (0 = no invalidation).
+  std::string subpixel = "sgbm";
+  int subpixel_window = 9;
+  double subpixel_min_slope = 0.0;
   // Gradient-based subpixel refinement after SGBM's parabola fit
   // (subpixel_refine.h): steps (0 = none: it costs several times the
   // matching, docs/results.md) and window side at full resolution, px.

@@ -14,6 +14,7 @@
 #include "seamesh/core/testing.h"
 #include "seamesh/stereo/guided_upsample.h"
 #include "seamesh/stereo/rectification.h"
+#include "seamesh/stereo/block_subpixel.h"
 #include "seamesh/stereo/stereo_depth.h"
 
 namespace seamesh {
@@ -187,6 +188,119 @@ TEST(GuidedUpsample, InterpolatesSurfacesAndSnapsEdgesToTheImage) {
   cv::Mat gf2 = gf.clone();
   gf2.at<uchar>(3, 26) = 125;
   EXPECT_TRUE(std::isnan(upsample_disparity_guided(dc, gc, gf2, o).at<float>(3, 26)));
+}
+
+TEST(EquiangularOffset, FindsTheMinimumOfAVExactly) {
+  for (double t : {-0.95, -0.6, -0.5, -0.2, 0.0, 0.13, 0.5, 0.77, 1.0}) {
+    const double s = 3.5, a = 10.0;
+    const auto off = equiangular_offset(a + s * std::abs(-1 - t), a + s * std::abs(t), a + s * std::abs(1 - t));
+    ASSERT_TRUE(off.has_value()) << t;
+    EXPECT_NEAR(*off, t, 1e-12);
+  }
+  EXPECT_FALSE(equiangular_offset(5, 5, 5).has_value());  // flat
+  EXPECT_FALSE(equiangular_offset(4, 6, 5).has_value());  // a peak, not a valley
+  EXPECT_FALSE(equiangular_offset(0, 8, 9).has_value());  // the minimum lies beyond d - 1
+}
+
+TEST(ParabolaOffset, FindsTheVertexOfAParabolaExactly) {
+  for (double t : {-1.0, -0.6, -0.2, 0.0, 0.37, 0.5, 0.9}) {
+    const auto c = [t](double x) { return 7.0 + 2.5 * (x - t) * (x - t); };
+    const auto off = parabola_offset(c(-1), c(0), c(1));
+    ASSERT_TRUE(off.has_value()) << t;
+    EXPECT_NEAR(*off, t, 1e-12);
+  }
+  EXPECT_FALSE(parabola_offset(5, 5, 5).has_value());  // flat
+  EXPECT_FALSE(parabola_offset(4, 6, 5).has_value());  // opens downwards
+  EXPECT_FALSE(parabola_offset(1, 8, 20).has_value()); // the vertex lies beyond d - 1
+}
+
+// A grey pair with noise of sigma 2 on both views, the right view of `truth`.
+void noisy_grey_pair(const cv::Mat& texture, const cv::Mat& truth, uint64_t seed, cv::Mat* left, cv::Mat* right) {
+  cv::Mat l, r;
+  cv::cvtColor(texture, l, cv::COLOR_BGR2GRAY);
+  r = right_view(l, truth);
+  cv::RNG rng(seed);
+  for (cv::Mat* m : {&l, &r}) {
+    cv::Mat n(l.size(), CV_16S), m16;
+    rng.fill(n, cv::RNG::NORMAL, 0, 2.0);
+    m->convertTo(m16, CV_16S);
+    m16 += n;
+    m16.convertTo(*m, CV_8U);
+  }
+  *left = l;
+  *right = r;
+}
+
+TEST(BlockSubpixel, RemovesSgbmsBiasTowardsWholePixelsOnASlantedPlane) {
+  // A seabed seen forward-down: every fraction of a pixel occurs along the columns of disparity.
+  cv::Mat truth(480, 640, CV_32F);
+  for (int y = 0; y < truth.rows; ++y) truth.row(y).setTo(6.0 + 30.0 * y / truth.rows);
+  cv::Mat left, right;
+  noisy_grey_pair(testing::random_texture(640, 480, 11, 1.5), truth, 12, &left, &right);
+  StereoOptions o = options(2);
+  o.subpixel = "sgbm";
+  StereoDepth plain(o, 50.0);
+  const ErrorStats e0 = compare(plain.compute(left, right).disparity_px, truth, kInterior);
+  EXPECT_GT(e0.median_abs, 0.15);  // SGBM's parabola at half resolution
+  for (const char* cost : {"ssd", "sad"}) {
+    o.subpixel = cost;
+    StereoDepth refined(o, 50.0);
+    const ErrorStats e1 = compare(refined.compute(left, right).disparity_px, truth, kInterior);
+    SCOPED_TRACE(cost);
+    EXPECT_LT(e1.median_abs, 0.4 * e0.median_abs);
+    EXPECT_GE(e1.valid, e0.valid - 1e-9);  // no confidence test: nothing is dropped
+    EXPECT_LE(e1.bad_1px, e0.bad_1px + 0.002);
+  }
+}
+
+TEST(BlockSubpixel, RecoversTheTruthFromAnInputUpToAPixelOff) {
+  cv::Mat truth(480, 640, CV_32F);
+  for (int y = 0; y < truth.rows; ++y) truth.row(y).setTo(12.0 + 0.01 * y);
+  cv::Mat left, right;
+  noisy_grey_pair(testing::random_texture(640, 480, 13, 1.5), truth, 14, &left, &right);
+  for (float off : {-1.2f, -0.8f, -0.49f, 0.25f, 0.49f, 0.8f, 1.2f}) {
+    BlockSubpixelOptions so;
+    const cv::Mat d = refine_disparity_block(left, right, truth + off, so);
+    const ErrorStats e = compare(d, truth, kInterior);
+    SCOPED_TRACE(off);
+    EXPECT_GT(e.valid, 0.99);
+    EXPECT_LT(e.median_abs, 0.06);
+  }
+  // NaN in, NaN out; a window that leaves the image keeps the input.
+  cv::Mat in = truth + 0.3f;
+  in.at<float>(200, 300) = std::nanf("");
+  const cv::Mat d = refine_disparity_block(left, right, in, BlockSubpixelOptions());
+  EXPECT_TRUE(std::isnan(d.at<float>(200, 300)));
+  EXPECT_FLOAT_EQ(d.at<float>(0, 300), in.at<float>(0, 300));
+  EXPECT_FLOAT_EQ(d.at<float>(200, 5), in.at<float>(200, 5));  // x - d - window < 0
+}
+
+TEST(BlockSubpixel, DropsAFlatCostCurveOnlyWhenAskedTo) {
+  const cv::Mat truth(480, 640, CV_32F, cv::Scalar(10.3f));
+  cv::Mat left, right;
+  noisy_grey_pair(testing::random_texture(640, 480, 15, 1.5), truth, 16, &left, &right);
+  const cv::Rect flat(200, 150, 200, 100);
+  left(flat).setTo(100);
+  right(flat - cv::Point(10, 0)).setTo(100);
+  const cv::Rect inner(flat.x + 10, flat.y + 10, flat.width - 20, flat.height - 20);
+  BlockSubpixelOptions so;
+  EXPECT_GT(compare(refine_disparity_block(left, right, truth, so), truth, inner).valid, 0.99);
+  so.min_slope = 1.0;
+  const cv::Mat d = refine_disparity_block(left, right, truth, so);
+  EXPECT_LT(compare(d, truth, inner).valid, 0.01);
+  EXPECT_GT(compare(d, truth, cv::Rect(80, 300, 500, 150)).valid, 0.99);  // textured: kept
+}
+
+TEST(BlockSubpixel, ChecksItsInput) {
+  const cv::Mat g(48, 64, CV_8U, cv::Scalar(0)), d(48, 64, CV_32F, cv::Scalar(1));
+  EXPECT_THROW(refine_disparity_block(g, g, cv::Mat(48, 63, CV_32F), BlockSubpixelOptions()), Error);
+  EXPECT_THROW(refine_disparity_block(cv::Mat(48, 64, CV_8UC3), g, d, BlockSubpixelOptions()), Error);
+  BlockSubpixelOptions even;
+  even.window = 8;
+  EXPECT_THROW(refine_disparity_block(g, g, d, even), Error);
+  StereoOptions o = options(2);
+  o.subpixel_window = 8;
+  EXPECT_THROW(o.check(), SettingsError);
 }
 
 std::string euroc_yaml() { return std::string(SEAMESH_TEST_DATA_DIR) + "/orbslam2_EuRoC.yaml"; }
