@@ -114,17 +114,19 @@ void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base, c
   v.o.subpixel = "sgbm";
   variants.push_back(v);
   for (const char* cost : {"ssd", "sad"})
-    for (int w : {5, 9, 13}) {
-      if (std::string(cost) == "sad" && w != 9) continue;
-      v = {fmt::format("subpixel {}, window {}", cost, w), base};
-      v.o.subpixel = cost;
-      v.o.subpixel_window = w;
-      variants.push_back(v);
+    for (int w : {9, 13}) {
+      for (double sm : {0.0, 1.0}) {
+        for (double mc : {2.0, 1.0, 0.6}) {
+          if (std::string(cost) == "sad" && (w != 9 || mc != 1.0)) continue;
+          v = {fmt::format("subpixel {}, window {}, smooth {}, max {}", cost, w, sm, mc), base};
+          v.o.subpixel = cost;
+          v.o.subpixel_window = w;
+          v.o.subpixel_smooth = sm;
+          v.o.subpixel_max_change = mc;
+          variants.push_back(v);
+        }
+      }
     }
-  v = {"subpixel ssd, min slope 2", base};
-  v.o.subpixel = "ssd";
-  v.o.subpixel_min_slope = 2.0;
-  variants.push_back(v);
   v = {"no contrast equalisation", base};
   v.o.preprocess = "none";
   variants.push_back(v);
@@ -137,7 +139,7 @@ void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base, c
     variants.erase(std::remove_if(variants.begin(), variants.end(),
                                   [&](const Variant& x) { return x.name.find(only) == std::string::npos; }),
                    variants.end());
-  fmt::print("{:<38} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}\n", "variant", "density", "> 1 px", "within 5%",
+  fmt::print("{:<48} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}\n", "variant", "density", "> 1 px", "within 5%",
              "median m", "median px", "ms 1thr", "cpu 1thr", "ms 2thr");
   {
     // A first pass that is not timed: the first frames of a process run slower.
@@ -161,7 +163,7 @@ void run(const std::vector<Pair>& pairs, double bf, const StereoOptions& base, c
       }
     }
     const DepthErrorStats s = acc.stats();
-    fmt::print("{:<38} {:>7.1f}% {:>7.2f}% {:>8.2f}% {:>9.4f} {:>9.3f} {:>8.2f} {:>8.2f} {:>8.2f}\n", var.name,
+    fmt::print("{:<48} {:>7.1f}% {:>7.2f}% {:>8.2f}% {:>9.4f} {:>9.3f} {:>8.2f} {:>8.2f} {:>8.2f}\n", var.name,
                100 * s.density, 100 * s.bad_1px, 100 * (1 - s.bad_5pct), s.median_abs_m, s.median_disp_px,
                median(ms[0]), median(cpu), median(ms[1]));
   }

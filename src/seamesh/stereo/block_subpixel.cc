@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "seamesh/core/error.h"
@@ -59,6 +61,34 @@ cv::Mat_<int> centre_disparities(const cv::Mat& disp, int r, int* max_d) {
   return d0;
 }
 
+// |l - r| or (l - r)^2 for n pixels of a row; 8-bit differences and their squares fit 16 bits unsigned.
+template <bool kSquared>
+void pixel_costs(const uint8_t* l, const uint8_t* r, int n, uint16_t* e) {
+  int j = 0;
+#if CV_SIMD128
+  for (; j + 16 <= n; j += 16) {
+    const cv::v_uint8x16 d = cv::v_absdiff(cv::v_load(l + j), cv::v_load(r + j));
+    cv::v_uint16x8 lo, hi;
+    cv::v_expand(d, lo, hi);
+    if (kSquared) {
+      lo = cv::v_mul_wrap(lo, lo);
+      hi = cv::v_mul_wrap(hi, hi);
+    }
+    cv::v_store(e + j, lo);
+    cv::v_store(e + j + 8, hi);
+  }
+  for (; j + 8 <= n; j += 8) {
+    cv::v_uint16x8 d = cv::v_absdiff(cv::v_load_expand(l + j), cv::v_load_expand(r + j));
+    if (kSquared) d = cv::v_mul_wrap(d, d);
+    cv::v_store(e + j, d);
+  }
+#endif
+  for (; j < n; ++j) {
+    const int v = std::abs((int)l[j] - (int)r[j]);
+    e[j] = (uint16_t)(kSquared ? v * v : v);
+  }
+}
+
 // Window costs of one tile at whole disparities lo .. lo + n - 1 (those the
 // tile's pixels need): cost[(D - lo) x kTile x kTile + pixel].
 struct TileCosts {
@@ -75,31 +105,20 @@ struct TileCosts {
     const int ya = std::max(ty0, r), yb = std::min(ty1, H - r);
     if (ya >= yb || ca >= cb) return;
     // The pixels' costs over the tile and its margin; e row i is image row ya - r + i, column j is ca + j.
-    // Squares of 8-bit differences fit 16 bits unsigned, which keeps the loop in SIMD lanes.
     const int rows = yb - ya + 2 * r, n = cb - ca, i0 = ca - cx0;
-    for (int i = 0; i < rows; ++i) {
-      const uint8_t* __restrict l = L.ptr<uint8_t>(ya - r + i) + ca;
-      const uint8_t* __restrict rr = R.ptr<uint8_t>(ya - r + i) + (ca - D);
-      uint16_t* __restrict er = e.data() + i * w;
-      for (int j = 0; j < n; ++j) {
-        const uint16_t v = (uint16_t)(std::max(l[j], rr[j]) - std::min(l[j], rr[j]));
-        er[j] = kSquared ? (uint16_t)(v * v) : v;
-      }
-    }
-    // Column sums over the window's rows, slid down the tile (0 outside the images); then window sums
-    // along each row.
+    for (int i = 0; i < rows; ++i)
+      pixel_costs<kSquared>(L.ptr<uint8_t>(ya - r + i) + ca, R.ptr<uint8_t>(ya - r + i) + (ca - D), n,
+                            e.data() + i * w);
+    // Column sums over the window's rows (0 outside the images), slid down the tile; window sums along each row.
     std::fill(col.begin(), col.end(), 0);
     int32_t* cs = col.data() + i0;
-    for (int i = 0; i < 2 * r; ++i) {
-      const uint16_t* __restrict er = e.data() + i * w;
+    for (int i = 0; i <= 2 * r; ++i) {
+      const uint16_t* er = e.data() + i * w;
       for (int j = 0; j < n; ++j) cs[j] += er[j];
     }
     int32_t* plane = cost.data() + (size_t)(D - lo) * kTile * kTile;
     for (int y = ya; y < yb; ++y) {
-      const int i = y - ya;
-      const uint16_t* __restrict add = e.data() + (i + 2 * r) * w;
-      for (int j = 0; j < n; ++j) cs[j] += add[j];
-      int32_t* __restrict out = plane + (y - ty0) * kTile;
+      int32_t* out = plane + (y - ty0) * kTile;
       const int32_t* c = col.data();
       int32_t s = 0;
       for (int j = 0; j < 2 * r; ++j) s += c[j];
@@ -108,8 +127,10 @@ struct TileCosts {
         out[x] = s;
         s -= c[x];
       }
-      const uint16_t* __restrict sub = e.data() + i * w;
-      for (int j = 0; j < n; ++j) cs[j] -= sub[j];
+      if (y + 1 == yb) break;
+      const uint16_t* add = e.data() + (y - ya + 2 * r + 1) * w;
+      const uint16_t* sub = e.data() + (y - ya) * w;
+      for (int j = 0; j < n; ++j) cs[j] += (int32_t)add[j] - (int32_t)sub[j];
     }
   }
 };
@@ -117,6 +138,7 @@ struct TileCosts {
 struct Fit {
   BlockCost cost;
   double min_rise;  // the confidence bound on the rise (SAD) or half the curvature (SSD), cost units
+  float max_change;
 
   // The refined disparity of a pixel centred at D from its kSamples costs, NaN when flat, or nullopt (keep the input).
   std::optional<float> operator()(int D, const int32_t* samples, size_t stride) const {
@@ -175,7 +197,8 @@ void refine_tile_row(const cv::Mat& L, const cv::Mat& R, const cv::Mat_<int>& d0
         const int D = d0(y, x);
         if (D < 0) continue;
         const int32_t* c = t.cost.data() + (size_t)(D - kHalf - t.lo) * kTile * kTile + (y - t.ty0) * kTile + (x - t.tx0);
-        if (const auto v = fit(D, c, (size_t)kTile * kTile)) dst[x] = *v;
+        const auto v = fit(D, c, (size_t)kTile * kTile);
+        if (v && !(std::abs(*v - dst[x]) > fit.max_change)) dst[x] = *v;  // NaN (flat) is taken
       }
     }
   }
@@ -190,16 +213,22 @@ cv::Mat refine_disparity_block(const cv::Mat& L, const cv::Mat& R, const cv::Mat
                             "and an odd window (got {}x{}, {}x{}, {}x{}, window {})",
                             L.cols, L.rows, R.cols, R.rows, disp.cols, disp.rows, o.window));
   const int r = o.window / 2;
+  cv::Mat Ls = L, Rs = R;
+  if (o.smooth_sigma_px > 0) {
+    cv::GaussianBlur(L, Ls, cv::Size(), o.smooth_sigma_px);
+    cv::GaussianBlur(R, Rs, cv::Size(), o.smooth_sigma_px);
+  }
   int max_d = 0;
   const cv::Mat_<int> d0 = centre_disparities(disp, r, &max_d);
   cv::Mat out = disp.clone();
   const double n = (double)o.window * o.window;
   // SSD: half the curvature is n x the mean squared gradient; SAD: the rise is n x the mean absolute one.
-  const Fit fit{o.cost, o.cost == BlockCost::kSsd ? n * o.min_slope * o.min_slope : n * o.min_slope};
+  const Fit fit{o.cost, o.cost == BlockCost::kSsd ? n * o.min_slope * o.min_slope : n * o.min_slope,
+                (float)o.max_change_px};
   // Rows of tiles are independent: OpenCV's threads share them, and the result does not depend on how.
   const int rows = (L.rows + kTile - 1) / kTile;
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) refine_tile_row(L, R, d0, max_d, i * kTile, r, fit, out);
+    for (int i = range.start; i < range.end; ++i) refine_tile_row(Ls, Rs, d0, max_d, i * kTile, r, fit, out);
   });
   return out;
 }

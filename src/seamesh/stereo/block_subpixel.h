@@ -18,11 +18,17 @@ enum class BlockCost { kSsd, kSad };
 
 struct BlockSubpixelOptions {
   BlockCost cost = BlockCost::kSsd;
-  int window = 9;  // window side, px (odd)
+  int window = 13;  // window side, px (odd)
   // Confidence: a pixel whose cost curve says the images change by less than
   // this along x (grey levels per px: the rms gradient for SSD, the mean
   // absolute one for SAD) gets NaN; 0 keeps every pixel.
   double min_slope = 0.0;
+  // A fit that moves the disparity by more than this from the input, px, keeps the input: in haze the
+  // full-resolution cost is noisier than the matcher that gave the input.
+  double max_change_px = 1.0;
+  // Gaussian smoothing of both images before the cost, px (0 = none): it lowers the noise and makes the
+  // images more nearly linear over a pixel, without moving anything.
+  double smooth_sigma_px = 1.0;
 };
 
 // The offset of the minimum of a V sampled at -1, 0, +1 with costs cm, c0,
@@ -40,7 +46,7 @@ std::optional<double> parabola_offset(double cm, double c0, double cp);
 // CV_32F of that size, NaN = none (left x matches right x - d). The cost is
 // evaluated at the five whole disparities nearest to each input value and
 // fitted around the best of the middle three, so an input up to about a
-// pixel off is corrected. Returns the refined map: NaN where the input is
+// pixel off (max_change_px) is corrected. Returns the refined map: NaN where the input is
 // NaN or the curve is flat (min_slope); the input value where the window
 // leaves either image or the curve has no minimum there. Throws Error on a
 // type or size mismatch or an even window.

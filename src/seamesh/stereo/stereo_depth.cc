@@ -118,6 +118,8 @@ StereoDepthResult StereoDepth::compute(const cv::Mat& left_in, const cv::Mat& ri
     bo.cost = o_.subpixel == "sad" ? BlockCost::kSad : BlockCost::kSsd;
     bo.window = o_.subpixel_window;
     bo.min_slope = o_.subpixel_min_slope;
+    bo.max_change_px = o_.subpixel_max_change;
+    bo.smooth_sigma_px = o_.subpixel_smooth;
     r.disparity_px = refine_disparity_block(gl_raw, gr_raw, r.disparity_px, bo);
   }
   if (o_.refine_iterations > 0) {

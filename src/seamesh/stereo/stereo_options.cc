@@ -67,6 +67,13 @@ const OptionTable<StereoOptions>& stereo_option_table() {
            "along the row (the rms gradient for `ssd`, the mean absolute one for `sad`) gets no depth; 0 keeps "
            "every pixel. Raise it to drop weakly "
            "textured depth at the price of coverage.");
+    t.real("StereoDepth.subpixel_max_change", &S::subpixel_max_change, R::closed(0.1, 2), "px",
+           "The `ssd` / `sad` fit keeps SGBM's disparity where it would move it further than this: in haze the "
+           "full-resolution cost is noisier than SGBM's half-resolution, path-smoothed one, and a larger change "
+           "is more often a wrong minimum than a correction.");
+    t.real("StereoDepth.subpixel_smooth", &S::subpixel_smooth, R::closed(0, 4), "px",
+           "Gaussian sigma by which both grey images are smoothed before the `ssd` / `sad` fit (0 = none): it "
+           "lowers the noise the fit sees and does not move the minimum; raise it for noisy or hazy images.");
     t.integer("StereoDepth.refine_iterations", &S::refine_iterations, R::closed(0, 10), "-",
               "Subpixel refinement after SGBM's parabola fit: warp-and-solve steps of a 1-D Lucas-Kanade fit on "
               "the full-resolution raw grey pair: it removes SGBM's bias towards whole pixels and the half-resolution "

@@ -43,8 +43,11 @@ struct StereoOptions {
   // by a parabola or a V, block_subpixel.h); window side, px; confidence
   // slope, grey levels per px (0 = no invalidation).
   std::string subpixel = "sgbm";
-  int subpixel_window = 9;
+  int subpixel_window = 13;
   double subpixel_min_slope = 0.0;
+  // Largest change the fit may make to SGBM's disparity, px; smoothing of the pair before it, px.
+  double subpixel_max_change = 1.0;
+  double subpixel_smooth = 1.0;
   // Gradient-based subpixel refinement after SGBM's parabola fit
   // (subpixel_refine.h): steps (0 = none: it costs several times the
   // matching, docs/results.md) and window side at full resolution, px.

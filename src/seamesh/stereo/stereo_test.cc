@@ -260,11 +260,17 @@ TEST(BlockSubpixel, RecoversTheTruthFromAnInputUpToAPixelOff) {
   noisy_grey_pair(testing::random_texture(640, 480, 13, 1.5), truth, 14, &left, &right);
   for (float off : {-1.2f, -0.8f, -0.49f, 0.25f, 0.49f, 0.8f, 1.2f}) {
     BlockSubpixelOptions so;
-    const cv::Mat d = refine_disparity_block(left, right, truth + off, so);
-    const ErrorStats e = compare(d, truth, kInterior);
+    so.smooth_sigma_px = 0;  // the fit alone
+    so.max_change_px = 2.0;
+    const ErrorStats e = compare(refine_disparity_block(left, right, truth + off, so), truth, kInterior);
     SCOPED_TRACE(off);
     EXPECT_GT(e.valid, 0.99);
     EXPECT_LT(e.median_abs, 0.06);
+    // A change beyond max_change_px keeps the input.
+    so.max_change_px = 1.0;
+    const ErrorStats kept = compare(refine_disparity_block(left, right, truth + off, so), truth, kInterior);
+    if (std::abs(off) > 1.1f) EXPECT_NEAR(kept.median_abs, std::abs(off), 1e-4);
+    else EXPECT_LT(kept.median_abs, 0.06);
   }
   // NaN in, NaN out; a window that leaves the image keeps the input.
   cv::Mat in = truth + 0.3f;
