@@ -37,7 +37,7 @@ std::optional<double> parabola_offset(double cm, double c0, double cp) {
 
 namespace {
 
-constexpr int kTile = 16;    // output pixels per tile side
+constexpr int kTile = 32;    // output pixels per tile side: larger tiles spend less on the window margin, more on disparities
 constexpr int kSamples = 5;  // whole disparities per pixel: rounded input - 2 .. + 2
 constexpr int kHalf = kSamples / 2;
 
