@@ -56,8 +56,8 @@ const OptionTable<StereoOptions>& stereo_option_table() {
              "matching resolution; `ssd`, the sum of squared "
              "differences on the full-resolution raw grey pair at the whole disparities around SGBM's, fitted by a "
              "parabola, which the images' noise does not bias; `sad`, the sum of absolute differences fitted by a V "
-             "(equiangular), which the noise biases away from whole pixels. `ssd` and `sad` cost a fraction of "
-             "the matching's time (docs/results.md).");
+             "(equiangular), which the noise biases away from whole pixels. `ssd` and `sad` add to the stage's "
+             "time (docs/results.md); off by default for that.");
     t.integer("StereoDepth.subpixel_window", &S::subpixel_window, R::closed(3, 31), "px",
               "Window side of the `ssd` / `sad` subpixel fit, full resolution: larger averages more noise (haze, "
               "low light), smaller follows slanted surfaces and edges more closely.")
