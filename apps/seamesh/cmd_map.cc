@@ -39,7 +39,7 @@ namespace {
 
 struct MapArgs {
   DatasetArgs d;  // DATASET and the shared dataset options
-  std::string poses, json, mesh, render_frames;
+  std::string poses, json, mesh, render_frames, views_out;
   int every = 5;
   int save_every_frames = 0, save_every_old = 0;
   bool holdout = false;
@@ -263,6 +263,10 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
       ->excludes(every);
   ev->add_flag("--holdout", e->holdout, "Do not map the rendered frames (fidelity on unseen views)");
   ev->add_option("--json", e->json, "Write the figures to this JSON file");
+  ev->add_option("--views-out", e->views_out,
+                 "Write each rendered view here (created): render_FRAME.png, and uncovered_FRAME.png, the real image "
+                 "with its uncovered valid-depth pixels painted by kind (border yellow, depth hole blue, depth edge "
+                 "red, oblique magenta, far cyan, other green)");
   ev->add_option("--mesh", e->mesh,
                  "Evaluate this saved mesh (mesh.obj, or mesh.ply for vertex colours) of an output folder instead of "
                  "mapping; --poses are then the poses it was built with (e.g. the folder's trajectory.tum)")
@@ -342,10 +346,11 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
     // Fidelity against the images the texture came from: enhanced ones are
     // not in the dataset, so the comparison is with the raw images; with
     // --enhance it measures the enhancement as well.
+    if (!e->views_out.empty()) fs::create_directories(e->views_out);
     const FidelityReport fid =
         evaluate_fidelity(mesh, *s.dataset, s.camera, views, view_poses,
                           run.depth_time_poses ? view_depth_poses : std::vector<Pose>{},
-                          line_s != 0 ? view_rs : std::vector<RollingShutter>{});
+                          line_s != 0 ? view_rs : std::vector<RollingShutter>{}, e->views_out);
     if (e->mesh.empty())
       std::cout << fmt::format("seamesh eval map: {} frames mapped ({}), median {:.2f} ms/frame\n", r.stats.size(),
                                e->holdout ? "rendered frames held out" : "all frames", median_ms(r.stats));
@@ -372,6 +377,25 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
       j["fidelity"] = {{"views", fid.views.size()},          {"median_coverage", fid.median_coverage},
                        {"pooled_coverage", fid.pooled_coverage}, {"median_psnr_db", fid.median_psnr_db},
                        {"median_ssim", fid.median_ssim},     {"median_depth_err_cm", fid.median_depth_err_cm}};
+      const auto kinds_json = [](const UncoveredBreakdown& u) {
+        nlohmann::json k;
+        for (size_t i = 0; i < u.by_kind.size(); ++i) k[uncovered_kind_name(static_cast<UncoveredKind>(i))] = u.by_kind[i];
+        return nlohmann::json{{"valid_px", u.valid}, {"uncovered_px", u.uncovered}, {"by_kind_px", k},
+                              {"in_small_regions_px", u.in_small_regions}};
+      };
+      const auto split_json = [](const ErrorSplit& es) {
+        nlohmann::json z;
+        for (size_t i = 0; i < es.pixels.size(); ++i) {
+          const ErrorZone zone = static_cast<ErrorZone>(i);
+          const double p = es.psnr_db(zone);
+          z[error_zone_name(zone)] = {{"pixels", es.pixels[i]},
+                                      {"error_share", es.error_share(zone)},
+                                      {"psnr_db", std::isfinite(p) ? nlohmann::json(p) : nlohmann::json(nullptr)}};
+        }
+        return z;
+      };
+      j["fidelity"]["uncovered"] = kinds_json(fid.uncovered);
+      j["fidelity"]["error_by_zone"] = split_json(fid.error_split);
       nlohmann::json per = nlohmann::json::array();
       // NaN (a view the mesh does not cover) is written as null.
       const auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
@@ -385,7 +409,8 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                        {"ssim", num(v.ssim)},
                        {"median_depth_err_cm", num(v.median_depth_err_cm)},
                        {"mean_depth_err_cm", num(v.mean_depth_err_cm)},
-                       {"p90_depth_err_cm", num(v.p90_depth_err_cm)}});
+                       {"p90_depth_err_cm", num(v.p90_depth_err_cm)},
+                       {"uncovered", kinds_json(v.uncovered)}});
       j["fidelity"]["per_view"] = per;
       write_file_atomic(e->json, j.dump(2) + "\n");
     }

@@ -43,7 +43,7 @@ MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, 
 FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
                                  const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
                                  const std::vector<Pose>& T_world_cam_depth,
-                                 const std::vector<RollingShutter>& rolling_shutter) {
+                                 const std::vector<RollingShutter>& rolling_shutter, const std::string& views_dir) {
   if (frames.size() != T_world_cam.size()) throw Error("evaluate_fidelity: frames and poses differ in length");
   if (!T_world_cam_depth.empty() && T_world_cam_depth.size() != frames.size())
     throw Error("evaluate_fidelity: frames and depth poses differ in length");
@@ -115,6 +115,22 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
       v.psnr_eroded_db = cv::countNonZero(eroded) > 0 ? psnr(rr.color, color, eroded) : std::nan("");
     } else {
       v.psnr_db = v.ssim = v.psnr_gain_db = v.psnr_eroded_db = std::nan("");
+    }
+    const UncoveredOptions uo;
+    cv::Mat kinds;
+    v.uncovered = classify_uncovered(depth, rdepth.mask, inside, camera, uo, views_dir.empty() ? nullptr : &kinds);
+    v.error_split = split_colour_error(rr.color, color, mask, rr.mask, rr.face_id, depth, uo);
+    if (!views_dir.empty()) {
+      write_png(fmt::format("{}/uncovered_{:06d}.png", views_dir, v.frame), paint_uncovered(color, kinds));
+      write_png(fmt::format("{}/render_{:06d}.png", views_dir, v.frame), rr.color);
+    }
+    rep.uncovered.valid += v.uncovered.valid;
+    rep.uncovered.uncovered += v.uncovered.uncovered;
+    rep.uncovered.in_small_regions += v.uncovered.in_small_regions;
+    for (size_t k = 0; k < rep.uncovered.by_kind.size(); ++k) rep.uncovered.by_kind[k] += v.uncovered.by_kind[k];
+    for (size_t z = 0; z < rep.error_split.pixels.size(); ++z) {
+      rep.error_split.pixels[z] += v.error_split.pixels[z];
+      rep.error_split.sum_sq[z] += v.error_split.sum_sq[z];
     }
     valid_all += v.valid_depth;
     covered_all += v.covered_valid;
@@ -197,6 +213,28 @@ std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
                    f.median_psnr_gain_db);
   o += fmt::format("  (diagnostic) PSNR without the mesh outline (mask eroded 1 px)  {:.2f} dB (median)\n",
                    f.median_psnr_eroded_db);
+  const UncoveredBreakdown& u = f.uncovered;
+  if (u.uncovered > 0) {
+    o += fmt::format("  (diagnostic) uncovered valid-depth pixels, all views: {} of {} ({:.2f}%); by kind:", u.uncovered,
+                     u.valid, 100.0 * u.uncovered / std::max<size_t>(u.valid, 1));
+    for (size_t k = 0; k < u.by_kind.size(); ++k)
+      o += fmt::format(" {} {:.1f}%", uncovered_kind_name(static_cast<UncoveredKind>(k)),
+                       100.0 * u.by_kind[k] / u.uncovered);
+    o += fmt::format("; in regions <= {} px: {:.1f}%\n", UncoveredOptions{}.small_region_px,
+                     100.0 * u.in_small_regions / u.uncovered);
+  }
+  const ErrorSplit& e = f.error_split;
+  size_t px_all = 0;
+  for (size_t n : e.pixels) px_all += n;
+  if (px_all > 0) {
+    o += "  (diagnostic) colour error by zone, all views (pixels / share of squared error / PSNR):";
+    for (size_t z = 0; z < e.pixels.size(); ++z) {
+      const ErrorZone zone = static_cast<ErrorZone>(z);
+      o += fmt::format(" {} {:.1f}% / {:.1f}% / {:.2f} dB", error_zone_name(zone), 100.0 * e.pixels[z] / px_all,
+                       100.0 * e.error_share(zone), e.psnr_db(zone));
+    }
+    o += "\n";
+  }
   return o;
 }
 

@@ -12,6 +12,7 @@
 #include "seamesh/core/pose.h"
 #include "seamesh/io/dataset.h"
 #include "seamesh/core/rolling_shutter.h"
+#include "seamesh/mapping/view_diagnostics.h"
 
 namespace seamesh {
 
@@ -57,6 +58,10 @@ struct ViewFidelity {
   // pixels on the mesh's outline are only partly covered (the real pixel
   // mixes the surface with what lies beside it). A diagnostic.
   double psnr_eroded_db = 0;
+  // Where the uncovered valid-depth pixels lie, and where the colour error
+  // of the covered ones sits (view_diagnostics.h).
+  UncoveredBreakdown uncovered;
+  ErrorSplit error_split;
 };
 
 struct FidelityReport {
@@ -66,6 +71,9 @@ struct FidelityReport {
   double median_depth_err_cm = 0;  // median over views of the per-view medians
   double median_psnr_gain_db = 0;  // median of ViewFidelity::psnr_gain_db
   double median_psnr_eroded_db = 0;  // median of ViewFidelity::psnr_eroded_db
+  // The views' breakdowns and error splits summed (pixels of all views pooled).
+  UncoveredBreakdown uncovered;
+  ErrorSplit error_split;
 };
 
 // Renders `mesh` at each pose (undistorted pinhole of `camera`) and compares
@@ -80,10 +88,15 @@ struct FidelityReport {
 // rolling-shutter camera that took the real image saw the mesh (rows of the
 // undistorted image stand for sensor rows), so a sheared real image is
 // compared with a render sheared alike.
+//
+// views_dir (non-empty: an existing folder): each view's real image with its
+// uncovered pixels painted by kind (paint_uncovered) is written there as
+// uncovered_FRAME.png, beside the render as render_FRAME.png.
 FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
                                  const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
                                  const std::vector<Pose>& T_world_cam_depth = {},
-                                 const std::vector<RollingShutter>& rolling_shutter = {});
+                                 const std::vector<RollingShutter>& rolling_shutter = {},
+                                 const std::string& views_dir = {});
 
 // The dataset frames a list names, for `eval map --frames`: comma-separated
 // tokens, each an index ("12") or an inclusive range ("0-99"), indices in
