@@ -128,6 +128,13 @@ OptionTable<M> make_table() {
          "(so such a face has a face on each side and never lies on the border). The sliver rule leaves thin "
          "cracks between faces, and only thin faces close them; open, a crack shows as a dark line, which can cut "
          "through marker letters and digits. false: no face under min_angle_deg, and the cracks stay open.");
+  t.real("Mapping.close_holes_length_factor", &M::close_holes_length_factor, R::closed(1, 4), "-",
+         "A face that closes a hole may be longer than eq. 1 (lp_px) and eq. 2 (lv_m, lv_rel) allow, up to this "
+         "many times their bounds, where the measured depth lies on it (within d_min at ten inner points, none at a "
+         "depth edge; it must pass eq. 3 and cover nothing already covered, as every closing face). The length "
+         "rules drop faces across depth edges, which this tests directly; where the samples lacked depth (Kinect "
+         "holes, clutter, far seabed) they also leave holes on one surface that no shorter face can close. 1 = "
+         "eq. 1-2 as for new faces.");
   // Depth fusion.
   t.integer("Mapping.fuse_observations", &M::fuse_observations, R::closed(1, 1000), "observations",
             "A window vertex seen again, with measured depth within d_min of where it is predicted, moves to the "

@@ -95,6 +95,14 @@ bool finite_pose(const Pose& T) { return T.matrix().allFinite(); }
 const std::vector<std::array<double, 3>> kInnerPoints = {
     {1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
 
+// A finer pattern (the inner points of a 6-step barycentric grid): the
+// overlap test of a closing face, and the depth test of a long one.
+const std::vector<std::array<double, 3>> kHoleW = {
+    {2 / 6.0, 2 / 6.0, 2 / 6.0}, {4 / 6.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 4 / 6.0, 1 / 6.0},
+    {1 / 6.0, 1 / 6.0, 4 / 6.0}, {3 / 6.0, 2 / 6.0, 1 / 6.0}, {3 / 6.0, 1 / 6.0, 2 / 6.0},
+    {2 / 6.0, 3 / 6.0, 1 / 6.0}, {1 / 6.0, 3 / 6.0, 2 / 6.0}, {2 / 6.0, 1 / 6.0, 3 / 6.0},
+    {1 / 6.0, 2 / 6.0, 3 / 6.0}};
+
 std::array<uint8_t, 3> rgb_at(const cv::Mat& bgr, const Eigen::Vector2d& px) {
   const int x = std::clamp(static_cast<int>(std::lround(px.x())), 0, bgr.cols - 1);
   const int y = std::clamp(static_cast<int>(std::lround(px.y())), 0, bgr.rows - 1);
@@ -880,11 +888,12 @@ struct MeshMapper::Impl {
   }
 
   // Whether the measured depth agrees with a candidate face (camera points
-  // pc): at its centroid and three inner points the depth image holds a
-  // robust depth within d_min of the face's plane. A hole at an occlusion
+  // pc): at its centroid and three inner points (or the barycentric points
+  // kW) the depth image holds a robust depth within d_min of the face's plane. A hole at an occlusion
   // edge (the seabed behind a rock) or where there is no depth stays open.
-  bool depth_supports(const Frame& fr, const std::array<Eigen::Vector3d, 3>& pc) const {
-    for (const auto& w : kInnerPoints) {
+  bool depth_supports(const Frame& fr, const std::array<Eigen::Vector3d, 3>& pc,
+                      const std::vector<std::array<double, 3>>& kW = kInnerPoints) const {
+    for (const auto& w : kW) {
       const Eigen::Vector3d p = w[0] * pc[0] + w[1] * pc[1] + w[2] * pc[2];
       const Eigen::Vector3d p_row = seen(fr, p);
       if (p_row.z() <= 1e-6) return false;
@@ -1081,17 +1090,27 @@ struct MeshMapper::Impl {
     return static_cast<int>(keep.size());
   }
 
+  // Eq. 1-3 for a closing face, except that one too long for eq. 1 or 2,
+  // within close_holes_length_factor times their bounds, passes where the
+  // measured depth lies on it at the ten points of kHoleW: the length rules
+  // stand in for a depth-edge test, and in a hole whose samples lacked depth
+  // no shorter face can close it.
+  bool closing_face_shape_ok(const Frame& fr, const std::array<Eigen::Vector2d, 3>& px,
+                             const std::array<Eigen::Vector3d, 3>& pc) const {
+    const TriangleVerdict v = classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel);
+    if (v == TriangleVerdict::kKept) return true;
+    const double k = opt.close_holes_length_factor;
+    if (k <= 1 || (v != TriangleVerdict::kRejected2d && v != TriangleVerdict::kRejectedEdge3d)) return false;
+    return classify_triangle(px, pc, k * opt.lp_px, k * opt.lv_m, opt.grazing_d, k * opt.lv_rel) ==
+               TriangleVerdict::kKept &&
+           depth_supports(fr, pc, kHoleW);
+  }
+
   // Whether a closing face passes eq. 1-3, covers nothing already covered
   // (tested on a finer pattern than eq. 4's) and lies on the measured depth.
   bool closing_face_ok(const Frame& fr, const std::array<Eigen::Vector2d, 3>& px,
                        const std::array<Eigen::Vector3d, 3>& pc, const std::vector<int>& mesh_faces) const {
-    if (classify_triangle(px, pc, opt.lp_px, opt.lv_m, opt.grazing_d, opt.lv_rel) != TriangleVerdict::kKept)
-      return false;
-    static const std::vector<std::array<double, 3>> kHoleW = {
-        {2 / 6.0, 2 / 6.0, 2 / 6.0}, {4 / 6.0, 1 / 6.0, 1 / 6.0}, {1 / 6.0, 4 / 6.0, 1 / 6.0},
-        {1 / 6.0, 1 / 6.0, 4 / 6.0}, {3 / 6.0, 2 / 6.0, 1 / 6.0}, {3 / 6.0, 1 / 6.0, 2 / 6.0},
-        {2 / 6.0, 3 / 6.0, 1 / 6.0}, {1 / 6.0, 3 / 6.0, 2 / 6.0}, {2 / 6.0, 1 / 6.0, 3 / 6.0},
-        {1 / 6.0, 2 / 6.0, 3 / 6.0}};
+    if (!closing_face_shape_ok(fr, px, pc)) return false;
     return !covers_window_surface(px, pc, mesh_faces, kHoleW, 1) && depth_supports(fr, pc);
   }
 

@@ -260,6 +260,32 @@ TEST(MeshMapper, GapFillingClosesGapsBetweenWindowVertices) {
   EXPECT_LT(static_cast<double>(cover[true].multi) / cover[true].cells, 0.03);
 }
 
+// Mapping.close_holes_length_factor: with a short lp_px, eq. 1 drops the
+// frame's longer Delaunay triangles and leaves holes inside the mesh that
+// only a face as long can close; eq. 1 rejected those closing faces too, so
+// the holes stayed (as holes where a Kinect's samples lacked depth do). By
+// default a closing face up to twice eq. 1-2's bounds is kept where the
+// depth lies on it: the holes close, on the plane and in one layer.
+TEST(MeshMapper, CloseHolesClosesHolesLongerThanEq1WhereTheDepthLiesOnThem) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  std::array<Cover, 2> cover{};
+  std::array<int, 2> filled{};
+  for (bool longer : {false, true}) {
+    MappingOptions o;
+    o.lp_px = 36;
+    if (!longer) o.close_holes_length_factor = 1;
+    MeshMapper mapper(cam, o);
+    filled[longer] = mapper.integrate(input_of(0, render_plane(cam, Pose::Identity(), 1.0), Pose::Identity())).filled;
+    const TexturedMesh m = mapper.build_mesh();
+    for (const auto& p : m.positions) EXPECT_NEAR(p.z(), 1.0, 1e-4);
+    cover[longer] = plane_cover(m, -0.5f, 0.5f);
+  }
+  EXPECT_GT(filled[true], filled[false]) << filled[true] << " against " << filled[false];
+  EXPECT_GT(cover[true].cells, cover[false].cells * 21 / 20)
+      << cover[true].cells << " against " << cover[false].cells << " cells";
+  EXPECT_LE(cover[true].multi, cover[false].multi + cover[true].cells / 200);
+}
+
 // Hole closing: the gaps between the frames of a rolling camera
 // (map_rolling_plane); close_holes closes them, in one layer and on the plane.
 TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
@@ -313,7 +339,7 @@ TEST(MeshMapper, CloseHolesSliversClosesTheCracksTheSliverRuleLeaves) {
       EXPECT_EQ(thin.all, 0);
     }
   }
-  EXPECT_GT(filled[true], filled[false]);
+  EXPECT_GT(filled[true], filled[false]) << filled[true] << " against " << filled[false];
   EXPECT_GT(cover[true].cells, cover[false].cells) << cover[true].cells << " against " << cover[false].cells;
   EXPECT_LE(cover[true].multi, cover[false].multi + cover[true].cells / 200)
       << cover[true].multi << " of " << cover[true].cells << " cells covered twice; without: " << cover[false].multi
