@@ -18,7 +18,7 @@ function(seamesh_add_driver name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endfunction()
 
-seamesh_add_driver(mapping_bench DEPS seamesh_mapping)
+seamesh_add_driver(mapping_bench DEPS seamesh_mapping seamesh_pipeline)
 seamesh_add_driver(merge_bench DEPS seamesh_mapping)
 seamesh_add_driver(tracking_bench DEPS seamesh_tracking seamesh_io seamesh_eval)
 seamesh_add_driver(water_bench DEPS seamesh_water seamesh_io seamesh_eval seamesh_pipeline)

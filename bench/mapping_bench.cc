@@ -34,6 +34,7 @@
 #include "seamesh/io/trajectory_io.h"
 #include "seamesh/mapping/map_eval.h"
 #include "seamesh/mapping/offline_mapping.h"
+#include "seamesh/pipeline/settings_reference.h"
 #include "seamesh/render/rasterizer.h"
 #include <opencv2/imgproc.hpp>
 
@@ -96,13 +97,15 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   const bool colour_time_only = !depth_time;
   Settings settings;
+  // An unknown key is an error, as in the CLI (it was ignored: a misspelt
+  // or removed option measured the defaults).
   for (const auto& kv : sets) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos) {
-      std::cerr << "mapping_bench: --set wants KEY=VALUE, not '" << kv << "'\n";
+    try {
+      apply_set_override(settings, kv);
+    } catch (const Error& e) {
+      std::cerr << "mapping_bench: " << e.what() << "\n";
       return 1;
     }
-    settings.set(kv.substr(0, eq), kv.substr(eq + 1));
   }
   try {
     cv::setNumThreads(1);  // one core, as the target is stated
