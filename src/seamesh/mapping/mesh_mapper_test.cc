@@ -302,7 +302,9 @@ TEST(MeshMapper, CloseHolesClosesTheGapsBetweenFramesInOneLayer) {
     // whole (Mapping.close_holes_slivers), with faces on all its sides.
     const Slivers thin = count_slivers(m, o.min_angle_deg);
     EXPECT_EQ(thin.border, 0) << thin.all << " slivers";
-    if (!close) EXPECT_EQ(thin.all, 0);
+    if (!close) {
+      EXPECT_EQ(thin.all, 0);
+    }
     // Seen by every frame: x in [-0.3, 0.5] at 1 m (y is the helper's band).
     cover[close] = plane_cover(m, -0.3f, 0.5f);
   }
@@ -485,8 +487,9 @@ TEST(MeshMapper, BoxTopIsMeshedUpToItsSilhouetteEdge) {
     }
     EXPECT_EQ(joined, 0) << "faces join the top's far edge to the seabed behind it";
     for (const auto& p : m.positions)
-      if (p.y() > 1.37f && p.y() < 1.4f && std::abs(p.x()) < 0.2f)
+      if (p.y() > 1.37f && p.y() < 1.4f && std::abs(p.x()) < 0.2f) {
         EXPECT_LT(std::abs(p.z() - 1.2f), 0.01f) << p.transpose();
+      }
   }
   EXPECT_GT(strip[true], 0.8) << "without: " << strip[false];
   EXPECT_GT(top[true], 0.9) << "without: " << top[false];

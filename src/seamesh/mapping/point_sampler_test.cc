@@ -126,8 +126,9 @@ TEST(PointSampler, SilhouetteSamplesLieOnTheNearSideOfADepthEdge) {
     for (const auto& p : pts) {
       if (p.x() > 295.5 && p.x() < 300) bands.insert(static_cast<int>(p.y() / 30));
       for (size_t i = 0; i < occupied.size(); ++i)
-        if (p.x() >= 300)
+        if (p.x() >= 300) {
           EXPECT_GE((p - occupied[i]).norm(), o.min_dist_to_projected_px) << "a far-side sample by a far vertex";
+        }
     }
     if (on) {
       EXPECT_GE(bands.size(), 15u);  // of 16
