@@ -87,12 +87,12 @@ const OptionTable<StereoOptions>& stereo_option_table() {
     t.real("StereoDepth.max_depth_m", &S::max_depth_m, R::above(0), "m",
            "Depth beyond this is invalid: its disparity is too small to be reliable.");
     t.cross_check([](const S& o) {
-      if (o.block_size % 2 == 0)
-        throw SettingsError(fmt::format("key 'StereoDepth.block_size' must be odd, got {}", o.block_size));
-      if (o.subpixel_window % 2 == 0)
-        throw SettingsError(fmt::format("key 'StereoDepth.subpixel_window' must be odd, got {}", o.subpixel_window));
-      if (o.refine_window % 2 == 0)
-        throw SettingsError(fmt::format("key 'StereoDepth.refine_window' must be odd, got {}", o.refine_window));
+      auto require_odd = [](const char* key, int v) {
+        if (v % 2 == 0) throw SettingsError(fmt::format("key 'StereoDepth.{}' must be odd, got {}", key, v));
+      };
+      require_odd("block_size", o.block_size);
+      require_odd("subpixel_window", o.subpixel_window);
+      require_odd("refine_window", o.refine_window);
       if (o.num_disparities % (16 * o.downscale) != 0)
         throw SettingsError(fmt::format("key 'StereoDepth.num_disparities' must be a multiple of {} (16 x "
                                         "StereoDepth.downscale), got {}",
