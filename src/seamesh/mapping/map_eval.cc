@@ -124,14 +124,8 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
       write_png(fmt::format("{}/uncovered_{:06d}.png", views_dir, v.frame), paint_uncovered(color, kinds));
       write_png(fmt::format("{}/render_{:06d}.png", views_dir, v.frame), rr.color);
     }
-    rep.uncovered.valid += v.uncovered.valid;
-    rep.uncovered.uncovered += v.uncovered.uncovered;
-    rep.uncovered.in_small_regions += v.uncovered.in_small_regions;
-    for (size_t k = 0; k < rep.uncovered.by_kind.size(); ++k) rep.uncovered.by_kind[k] += v.uncovered.by_kind[k];
-    for (size_t z = 0; z < rep.error_split.pixels.size(); ++z) {
-      rep.error_split.pixels[z] += v.error_split.pixels[z];
-      rep.error_split.sum_sq[z] += v.error_split.sum_sq[z];
-    }
+    rep.uncovered.add(v.uncovered);
+    rep.error_split.add(v.error_split);
     valid_all += v.valid_depth;
     covered_all += v.covered_valid;
     cov.push_back(v.coverage);

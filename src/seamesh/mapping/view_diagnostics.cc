@@ -154,6 +154,20 @@ double ErrorSplit::error_share(ErrorZone z) const {
   return total > 0 ? sum_sq[static_cast<size_t>(z)] / total : 0.0;
 }
 
+void ErrorSplit::add(const ErrorSplit& o) {
+  for (size_t z = 0; z < pixels.size(); ++z) {
+    pixels[z] += o.pixels[z];
+    sum_sq[z] += o.sum_sq[z];
+  }
+}
+
+void UncoveredBreakdown::add(const UncoveredBreakdown& o) {
+  valid += o.valid;
+  uncovered += o.uncovered;
+  in_small_regions += o.in_small_regions;
+  for (size_t k = 0; k < by_kind.size(); ++k) by_kind[k] += o.by_kind[k];
+}
+
 ErrorSplit split_colour_error(const cv::Mat& render, const cv::Mat& real, const cv::Mat& mask, const cv::Mat& covered,
                               const cv::Mat& face_id, const cv::Mat& depth_m, const UncoveredOptions& o) {
   if (render.empty() || render.type() != CV_8UC3) throw Error("view diagnostics: the render must be CV_8UC3");

@@ -40,6 +40,7 @@ struct UncoveredBreakdown {
   size_t uncovered = 0;   // of those, not covered by the render
   std::array<size_t, static_cast<size_t>(UncoveredKind::kCount)> by_kind{};
   size_t in_small_regions = 0;  // uncovered pixels in regions of at most small_region_px pixels
+  void add(const UncoveredBreakdown& o);  // sums over views
 };
 
 // Classifies the uncovered valid-depth pixels of a view. depth_m: the real
@@ -70,6 +71,7 @@ struct ErrorSplit {
   double psnr_db(ErrorZone z) const;
   // Share of all the squared error that lies in the zone, in [0, 1].
   double error_share(ErrorZone z) const;
+  void add(const ErrorSplit& o);  // sums over views
 };
 
 // Splits the colour error of the pixels in `mask` (covered and inside the
