@@ -17,4 +17,18 @@ void keep_frame_buffers_in_heap() {
 #endif
 }
 
+// A thread takes its arena at its first allocation: a free one (left by a
+// thread that ended), else a new one while there are fewer than M_ARENA_MAX.
+OwnArenasForNewThreads::OwnArenasForNewThreads() {
+#if defined(__GLIBC__)
+  mallopt(M_ARENA_MAX, 2);
+#endif
+}
+
+OwnArenasForNewThreads::~OwnArenasForNewThreads() {
+#if defined(__GLIBC__)
+  mallopt(M_ARENA_MAX, 1);
+#endif
+}
+
 }  // namespace seamesh

@@ -8,6 +8,7 @@
 #include <limits>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <initializer_list>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
@@ -80,6 +81,20 @@ struct KeyframeDepth {
   Pose T_world_cam;
 };
 
+// Work off every stage's path, in order on one thread: the map-size
+// accounting of each keyframe, the report's feature counts.
+using BackgroundJob = std::function<void()>;
+
+// The longest a background job waits for the tracker to finish a frame.
+constexpr double kMaxFrameWaitMs = 100.0;
+
+// The tracker's options, with the real-time threads' priority.
+TrackingOptions pipeline_tracking_options(const Settings& s, const PipelineOptions& o) {
+  TrackingOptions t = read_tracking_options(s);
+  t.background = o.background_priority;
+  return t;
+}
+
 // A frame that cannot be loaded or fails the checks, under the stop policy.
 class BadFrameError : public IoError {
  public:
@@ -132,7 +147,7 @@ class Runner {
         enhance_opts_(read_enhance_options(settings)),
         enhancer_(make_enhancer(enhance_opts_)),
         track_image_(read_track_image_options(settings), enhance_opts_.method),
-        tracker_(cam, read_tracking_options(settings), o.realtime),
+        tracker_(cam, pipeline_tracking_options(settings, o), o.realtime),
         mapper_(cam, pipeline_mapping_options(settings)) {
     stereo_ = make_stereo_stage(ds, cam, settings);
     report_unused_keys(settings, "run");
@@ -291,8 +306,8 @@ class Runner {
     return e;
   }
 
-  // Feature counts for the report (Output.feature_stats_every); called by
-  // the enhancement stage only, off the tracker's path.
+  // Feature counts for the report (Output.feature_stats_every): inline in
+  // the one-thread run, else a background job, off the tracker's path.
   void count_features(const Enhanced& e) {
     const RgbdFrame& f = e.frame;
     if (o_.feature_stats_every <= 0 || (f.index % o_.feature_stats_every) != 0) return;
@@ -337,12 +352,14 @@ class Runner {
     if (tr.new_keyframe) {
       ++keyframes_since_save_;
       // Keyframes feed the point-cloud / voxel comparison of the report (not
-      // timed): inline in sequential mode, on its own low-priority thread in
-      // real-time mode (it costs tens of ms per keyframe as the set grows).
+      // timed): inline in the one-thread run, else a background job (it
+      // costs tens of ms per keyframe as the set grows).
       if (tr.T_world_cam) {
         KeyframeDepth k{f.depth_m, *tr.T_world_cam};
-        if (map_size_queue_) map_size_queue_->push(std::move(k));
-        else map_size_.add_keyframe(cam_, k.depth_m, k.T_world_cam);
+        if (background_jobs_)
+          background_jobs_->push([this, k] { map_size_.add_keyframe(cam_, k.depth_m, k.T_world_cam); });
+        else
+          map_size_.add_keyframe(cam_, k.depth_m, k.T_world_cam);
       }
     }
     size_t index;
@@ -457,17 +474,24 @@ class Runner {
     Enhanced copy;
     if (stats) copy = e;  // images are shared, not copied
     if (!enhanced.push_wait(std::move(e))) return false;
-    if (stats) count_features(copy);
+    // On the background thread: beside the tracker, it would take its core.
+    if (stats) background_jobs_->push([this, copy] { count_features(copy); });
     return true;
   }
 
-  // The map-size accounting's thread: every keyframe of `jobs`, in order,
-  // until the queue is closed. `nice` > 0 lowers its priority.
-  std::thread start_accounting(BoundedQueue<KeyframeDepth>& jobs, int nice) {
-    return std::thread([this, &jobs, nice] {
-      if (nice > 0) lower_this_thread_priority(nice);
+  // The background jobs' thread: every job of `jobs`, in order, until the
+  // queue is closed; `lowered`: at the real-time mode's background priority.
+  std::thread start_background_jobs(BoundedQueue<BackgroundJob>& jobs, bool lowered) {
+    return std::thread([this, &jobs, lowered] {
+      name_this_thread("sm-background");
+      if (lowered) make_this_thread_background(o_.background_priority, 15);
+      long seen = -1;
       try {
-        while (auto k = jobs.pop()) map_size_.add_keyframe(cam_, k->depth_m, k->T_world_cam);
+        while (auto job = jobs.pop()) {
+          // Started between two of the tracker's frames: beside one, it would slow it down even on another core.
+          if (lowered) tracker_.frame_gate().pass(seen, kMaxFrameWaitMs);
+          (*job)();
+        }
       } catch (...) {
         record_failure(-1, std::current_exception(), true);
       }
@@ -476,11 +500,14 @@ class Runner {
 
   // The mesh stage of both threaded modes: every job in order. A failure is
   // recorded and closes the queue, so the tracking stage never waits on a
-  // queue nobody reads. `nice` > 0 lowers the thread's priority: a pose is
-  // what a vehicle waits for, a mesh update can come a frame later.
-  std::thread start_mesh_stage(BoundedQueue<MapJob>& jobs, int nice) {
-    return std::thread([this, &jobs, nice] {
-      if (nice > 0 && !lower_this_thread_priority(nice)) spdlog::debug("could not lower the mesh thread's priority");
+  // queue nobody reads. `lowered`: at the real-time mode's background
+  // priority, since a pose is what a vehicle waits for, and a mesh update can
+  // come a frame later.
+  std::thread start_mesh_stage(BoundedQueue<MapJob>& jobs, bool lowered) {
+    return std::thread([this, &jobs, lowered] {
+      name_this_thread("sm-mesh");
+      if (lowered && !make_this_thread_background(o_.background_priority, 10))
+        spdlog::debug("could not lower the mesh thread's priority");
       int frame = -1;
       try {
         while (auto job = jobs.pop()) {
@@ -503,7 +530,7 @@ class Runner {
   void end_stages(std::initializer_list<std::thread*> threads, Queues&... queues) {
     (queues.close(), ...);
     for (std::thread* t : threads) t->join();
-    map_size_queue_ = nullptr;
+    background_jobs_ = nullptr;
   }
 
   void run_sequential(size_t first, size_t last) {
@@ -540,7 +567,7 @@ class Runner {
 
   // Sequential mode with Pipeline.overlap: loading and enhancement, tracking
   // (local mapping and loop closing inline) and meshing on three threads,
-  // plus the map-size accounting on a fourth. Each stage takes the frames in
+  // plus the background jobs on a fourth. Each stage takes the frames in
   // order through queues that wait instead of dropping, and the mesh stage
   // gets the keyframe poses the tracker had right after each frame, so every
   // stage sees what it sees in run_serial and the outputs are the same (to
@@ -549,12 +576,13 @@ class Runner {
   void run_overlapped(size_t first, size_t last) {
     BoundedQueue<Enhanced> enhanced((size_t)o_.queue_capacity);
     BoundedQueue<MapJob> jobs((size_t)o_.queue_capacity);
-    BoundedQueue<KeyframeDepth> map_size_jobs(1, [](const KeyframeDepth&) { return false; });
-    map_size_queue_ = &map_size_jobs;
+    BoundedQueue<BackgroundJob> background(1, [](const BackgroundJob&) { return false; });
+    background_jobs_ = &background;
     snapshot_poses_.clear();
     // A failure here ends the input, as a bad frame ends the one-thread run:
     // the frames before it are still tracked and meshed.
     std::thread loader([&] {
+      name_this_thread("sm-loader");
       size_t i = first;
       try {
         for (; i < last && !stopping(); ++i) {
@@ -571,10 +599,10 @@ class Runner {
       }
       enhanced.close();
     });
-    std::thread accounting = start_accounting(map_size_jobs, 0);
+    std::thread background_thread = start_background_jobs(background, false);
     // The mesh stage drains its queue after a tracking failure, as the
     // one-thread run has meshed every frame before the failing one.
-    std::thread mapping = start_mesh_stage(jobs, 0);
+    std::thread mapping = start_mesh_stage(jobs, false);
     int frame = -1;
     try {
       while (auto e = enhanced.pop()) {
@@ -594,7 +622,7 @@ class Runner {
     } catch (...) {
       record_failure(frame, std::current_exception(), true);
     }
-    end_stages({&loader, &mapping, &accounting}, enhanced, jobs, map_size_jobs);
+    end_stages({&loader, &mapping, &background_thread}, enhanced, jobs, background);
   }
 
   // Real-time mode: player -> enhancement -> tracking -> meshing, each on its
@@ -604,43 +632,64 @@ class Runner {
   // mesh stage is behind (mapping_behind). An enhanced frame always reaches
   // the tracker.
   void run_realtime(size_t first, size_t last) {
+    // OpenCV starts its worker threads on first use, with the policy of the
+    // thread that uses it: started here, they are neither background nor
+    // real-time threads, whichever stage calls first.
+    cv::parallel_for_(cv::Range(0, std::max(1, cv::getNumThreads())), [](const cv::Range&) {});
+    BoundedQueue<RgbdFrame> decoded(2);
     BoundedQueue<Delivery> frames(o_.queue_capacity);
     BoundedQueue<Enhanced> enhanced(1);
     // A keyframe's mapping job is never dropped: the mesh is anchored to it.
     BoundedQueue<MapJob> jobs(o_.queue_capacity, [](const MapJob& j) { return !j.new_keyframe; });
-    // The player stands in for the sensor: it releases frames at their
-    // recorded rate (times Pipeline.rate). A bad frame under the stop policy
-    // ends its input there: the frames already delivered are still tracked
-    // and meshed.
-    std::thread player([&] {
-      if (live_) {
-        feed_live(frames);
-        return;
-      }
+    // Every job is kept, at background priority.
+    BoundedQueue<BackgroundJob> background(1, [](const BackgroundJob&) { return false; });
+    background_jobs_ = &background;
+    // The reader decodes the frames ahead of their release, at background
+    // priority: a camera delivers decoded images, and decoding them is not
+    // the tracker's work. A bad frame under the stop policy ends the input
+    // there: the frames already delivered are still tracked and meshed.
+    std::thread reader([&] {
+      name_this_thread("sm-reader");
+      make_this_thread_background(o_.background_priority, 0);
       size_t i = first;
+      long seen = -1;
       try {
-        const auto t0 = std::chrono::steady_clock::now();
-        const double s0 = ds_.stamp_s(first);
-        for (; i < last && !stopping() && !input_ended_; ++i) {
-          const auto release = t0 + std::chrono::duration<double>((ds_.stamp_s(i) - s0) / o_.rate);
+        for (; !live_ && i < last && !stopping() && !input_ended_; ++i) {
           if (forced_drop(i, first)) {
             record_drop((int)i, ds_.stamp_s(i), kDropForced);
             continue;
           }
-          // A camera delivers decoded images: the frame is read before its
-          // release time, and arrives then.
+          tracker_.frame_gate().pass(seen, kMaxFrameWaitMs);  // as the background jobs
           std::optional<RgbdFrame> f = load_frame(i);
-          std::this_thread::sleep_until(release);
-          if (!f) continue;
-          if (auto old = frames.push(Delivery{std::move(*f), Stopwatch()}))
-            record_drop(old->frame.index, old->frame.stamp_s, kDropTrackingBehind);
+          if (f && !decoded.push_wait(std::move(*f))) break;
         }
       } catch (...) {
         record_failure((int)i, std::current_exception(), false);
       }
+      decoded.close();
+    });
+    // The player stands in for the sensor: it releases the frames at their
+    // recorded rate (times Pipeline.rate).
+    std::thread player([&] {
+      name_this_thread("sm-player");
+      if (live_) {
+        feed_live(frames);
+        return;
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      const double s0 = ds_.stamp_s(first);
+      while (auto f = decoded.pop()) {
+        if (stopping() || input_ended_) break;
+        std::this_thread::sleep_until(t0 + std::chrono::duration<double>((ds_.stamp_s(f->index) - s0) / o_.rate));
+        if (auto old = frames.push(Delivery{std::move(*f), Stopwatch()}))
+          record_drop(old->frame.index, old->frame.stamp_s, kDropTrackingBehind);
+      }
+      decoded.close();  // a reader waiting to push gives up
       frames.close();
     });
     std::thread enhancement([&] {
+      name_this_thread("sm-enhance");
+      const ScopedRealtimePriority rt(o_.tracker_rt_priority);
       int frame = -1;
       try {
         while (auto d = frames.pop()) {
@@ -656,11 +705,14 @@ class Runner {
       }
       enhanced.close();
     });
-    // The map-size accounting: every keyframe, never dropped, lowest priority.
-    BoundedQueue<KeyframeDepth> map_size_jobs(1, [](const KeyframeDepth&) { return false; });
-    map_size_queue_ = &map_size_jobs;
-    std::thread accounting = start_accounting(map_size_jobs, 15);
-    std::thread mapping = start_mesh_stage(jobs, 10);
+    std::thread background_thread = start_background_jobs(background, true);
+    std::thread mapping = start_mesh_stage(jobs, true);
+    // Last: threads started from here on would inherit it.
+    const ScopedRealtimePriority rt(o_.tracker_rt_priority);
+    if (o_.tracker_rt_priority > 0 && !rt.active())
+      spdlog::info("real-time mode: SCHED_FIFO refused (it needs root, CAP_SYS_NICE or ulimit -r of at least {}); "
+                   "enhancement and tracking run at normal priority",
+                   o_.tracker_rt_priority);
     size_t done = 0;
     int frame = -1;
     try {
@@ -684,7 +736,8 @@ class Runner {
     } catch (...) {
       record_failure(frame, std::current_exception(), true);
     }
-    end_stages({&player, &enhancement, &mapping, &accounting}, frames, enhanced, jobs, map_size_jobs);
+    end_stages({&reader, &player, &enhancement, &mapping, &background_thread}, decoded, frames, enhanced, jobs,
+               background);
   }
 
   // The live run's player: frames as the sensor pushes them, the oldest
@@ -844,8 +897,8 @@ class Runner {
   TrackImageMaker track_image_;
   Tracker tracker_;
   MeshMapper mapper_;
-  MapSizeCounter map_size_;  // real-time mode: owned by the accounting thread until it is joined
-  BoundedQueue<KeyframeDepth>* map_size_queue_ = nullptr;  // real-time mode: feeds that thread
+  MapSizeCounter map_size_;  // threaded modes: owned by the background thread until it is joined
+  BoundedQueue<BackgroundJob>* background_jobs_ = nullptr;  // threaded modes: feeds that thread
   std::map<int, Pose> kf_poses_;       // the mesh stage's keyframe poses
   std::map<int, Pose> snapshot_poses_;  // overlapped mode, tracking stage: the last ones attached to a job
   size_t seen_loop_events_ = 0;  // tracking thread

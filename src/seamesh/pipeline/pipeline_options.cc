@@ -40,6 +40,23 @@ const OptionTable<PipelineOptions>& pipeline_option_table() {
               "Real-time mode: the frames that may wait for enhancement, and the tracked frames that may wait "
               "for meshing (keyframes are never dropped, so they may exceed it). Larger absorbs longer stalls "
               "at the cost of latency.");
+    t.enumeration("Pipeline.background_priority", &P::background_priority,
+                  std::vector<std::pair<std::string, BackgroundPriority>>{{"idle", BackgroundPriority::kIdle},
+                                                                          {"nice", BackgroundPriority::kNice}},
+                  "Real-time mode: how the background threads (frame decoding, meshing, loop closing and its "
+                  "global BA, the map-size accounting) give way to enhancement and tracking. "
+                  "`idle`: Linux's SCHED_IDLE (nice 19 where the system refuses it), so they run on the cores the "
+                  "tracker leaves, and a waking tracker takes the core from them (the kernel's fair share can "
+                  "still make it wait a few ms, which Pipeline.tracker_rt_priority removes); `nice`: only nice "
+                  "levels (meshing 10, accounting 15, the global BA 19), with which the tracker waits a "
+                  "scheduler slice of a few ms behind them more often. Local mapping keeps the tracker's priority. Choose `nice` on a machine whose "
+                  "cores are saturated, where idle threads would starve.");
+    t.integer("Pipeline.tracker_rt_priority", &P::tracker_rt_priority, R::closed(0, 99), "SCHED_FIFO priority",
+              "Real-time mode: the enhancement and tracking threads run under Linux's real-time policy "
+              "SCHED_FIFO at this priority, so that no other thread of this or another process delays a pose "
+              "by taking their core. It needs root, CAP_SYS_NICE or `ulimit -r` of at least this value; where "
+              "refused, they run at normal priority (the log says so). 0: normal priority. Raise it above "
+              "other real-time processes on a vehicle that must not delay the tracker.");
     t.enumeration("Pipeline.on_bad_frame", &P::on_bad_frame,
                   std::vector<std::pair<std::string, BadFramePolicy>>{{"stop", BadFramePolicy::kStop},
                                                                       {"skip", BadFramePolicy::kSkip}},

@@ -4,6 +4,7 @@
 
 #include "seamesh/core/option_table.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/thread_priority.h"
 
 namespace seamesh {
 
@@ -34,6 +35,8 @@ struct PipelineOptions {
   int preview_width = 800;
   int preview_height = 600;
   BadFramePolicy on_bad_frame = BadFramePolicy::kStop;
+  BackgroundPriority background_priority = BackgroundPriority::kIdle;  // real-time mode's background threads
+  int tracker_rt_priority = 1;  // real-time mode: SCHED_FIFO priority of enhancement and tracking; 0: normal
 
   // Throws SettingsError naming the key when a value is out of range.
   void check() const;

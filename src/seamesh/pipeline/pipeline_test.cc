@@ -144,10 +144,15 @@ void expect_forced_drops(bool realtime) {
     }
     ASSERT_EQ(cells.size(), 10u) << line;
     const std::string drop = cells[8];
-    if (frame % 3 == 2) EXPECT_EQ(drop, "forced") << line;
-    else EXPECT_NE(drop, "forced") << line;
+    if (frame % 3 == 2) {
+      EXPECT_EQ(drop, "forced") << line;
+    } else {
+      EXPECT_NE(drop, "forced") << line;
+    }
     // The resident set is sampled for every tracked frame.
-    if (drop == "none") EXPECT_GT(std::stod(cells[9]), 1.0) << line;
+    if (drop == "none") {
+      EXPECT_GT(std::stod(cells[9]), 1.0) << line;
+    }
     ++rows;
   }
   EXPECT_EQ(rows, 12);

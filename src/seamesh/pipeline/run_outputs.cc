@@ -54,6 +54,9 @@ void write_timings_csv(const std::string& path, const std::vector<FrameRecord>& 
 void record_track_result(const TrackResult& r, FrameRecord* rec) {
   rec->processed = true;
   rec->track_ms = r.track_ms;
+  rec->track_cpu_ms = r.track_cpu_ms;
+  rec->map_wait_ms = r.map_wait_ms;
+  rec->core_wait_ms = r.core_wait_ms;
   rec->local_mapping_ms = r.local_mapping_ms;
   rec->state = r.state;
   rec->reason = r.reason;
@@ -71,15 +74,15 @@ void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>&
                         const std::string& track_image_mode) {
   std::string k =
       "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms,track_image,track_gain,"
-      "track_lo,method,event\n";
+      "track_lo,method,event,track_cpu_ms,map_wait_ms,core_wait_ms\n";
   for (const auto& r : records) {
     if (!r.processed) continue;
     std::string reason = r.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
-    k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{},{}\n", r.frame, r.stamp_s,
+    k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{},{},{:.3f},{:.3f},{:.3f}\n", r.frame, r.stamp_s,
                      to_string(r.state), reason, r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms,
                      r.local_mapping_ms, track_image_mode, r.track_gain, r.track_lo,
-                     r.method.empty() ? "none" : r.method, r.event);
+                     r.method.empty() ? "none" : r.method, r.event, r.track_cpu_ms, r.map_wait_ms, r.core_wait_ms);
   }
   write_file_atomic(path, k);
 }

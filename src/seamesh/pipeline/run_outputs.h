@@ -25,6 +25,8 @@ struct FrameRecord {
   int frame = -1;
   double stamp_s = 0;
   double enhance_ms = 0, track_ms = 0, local_mapping_ms = 0, map_ms = 0;
+  // TrackResult's: the tracker thread's CPU time, its waits for the map mutex and for a core.
+  double track_cpu_ms = 0, map_wait_ms = 0, core_wait_ms = 0;
   TrackingState state = TrackingState::kNotInitialized;
   std::string reason;
   std::string method;  // TrackResult::method

@@ -117,15 +117,20 @@ TEST(RunOutputs, TrackingCsvHasTheProcessedFramesOnly) {
   const std::string path = dir + "/tracking.csv";
   auto recs = records();
   recs[2].event = "loop";
+  recs[3].track_cpu_ms = 25;
+  recs[3].map_wait_ms = 4.5;
+  recs[3].core_wait_ms = 2.25;
   write_tracking_csv(path, recs, "luma");
   const auto rows = read_csv(path);
   ASSERT_EQ(rows.size(), 4u);  // header, frames 0, 2, 3
-  ASSERT_EQ(rows[0].size(), 15u);
+  ASSERT_EQ(rows[0].size(), 18u);
   EXPECT_EQ(rows[0][14], "event");
+  EXPECT_EQ(rows[0][16], "map_wait_ms");
+  EXPECT_EQ(rows[0][17], "core_wait_ms");
   EXPECT_EQ(rows[1][0], "0");
   EXPECT_EQ(rows[2][0], "2");
   EXPECT_EQ(rows[3][0], "3");
-  for (size_t i = 1; i < rows.size(); ++i) ASSERT_EQ(rows[i].size(), 15u) << "row " << i;
+  for (size_t i = 1; i < rows.size(); ++i) ASSERT_EQ(rows[i].size(), 18u) << "row " << i;
   EXPECT_EQ(rows[1][2], to_string(TrackingState::kOk));
   EXPECT_EQ(rows[1][3], "ok; with a comma");  // a comma in the reason would split the row
   EXPECT_EQ(rows[1][4], "500");
@@ -135,6 +140,9 @@ TEST(RunOutputs, TrackingCsvHasTheProcessedFramesOnly) {
   EXPECT_EQ(rows[2][7], "-1");
   EXPECT_EQ(rows[1][14], "");
   EXPECT_EQ(rows[2][14], "loop");
+  EXPECT_DOUBLE_EQ(std::stod(rows[3][15]), 25.0);
+  EXPECT_DOUBLE_EQ(std::stod(rows[3][16]), 4.5);
+  EXPECT_DOUBLE_EQ(std::stod(rows[3][17]), 2.25);
   fs::remove_all(dir);
 }
 

@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <spdlog/spdlog.h>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/thread_priority.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/tracking/chi2.h"
 #include "seamesh/tracking/matcher.h"
@@ -251,10 +253,15 @@ void LocalMapper::cull_keyframes(KeyFrame* kf, LocalMappingStats& st) {
   }
 }
 
-void LocalMapper::start() {
+void LocalMapper::start(BackgroundPriority priority) {
   if (thread_.joinable()) return;
   stop_ = false;
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this, priority] {
+    name_this_thread("sm-localmap");
+    // kNice: at the tracker's priority, as these threads always were.
+    if (!make_this_thread_background(priority, 0)) spdlog::debug("could not lower a background thread's priority");
+    run();
+  });
 }
 
 void LocalMapper::enqueue(KeyFrame* kf) {

@@ -10,6 +10,7 @@
 #include <unordered_set>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/thread_priority.h"
 #include "seamesh/core/timer.h"
 #include "seamesh/tracking/matcher.h"
 #include "seamesh/tracking/optimizer.h"
@@ -607,10 +608,15 @@ void LoopCloser::correct(KeyFrame* kf, KeyFrame* match, const Pose& T_new, const
   ++global_bas_done_;
 }
 
-void LoopCloser::start() {
+void LoopCloser::start(BackgroundPriority priority) {
   if (thread_.joinable()) return;
   stop_ = false;
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this, priority] {
+    name_this_thread("sm-loopclose");
+    // kNice: at the tracker's priority, as these threads always were.
+    if (!make_this_thread_background(priority, 0)) spdlog::debug("could not lower a background thread's priority");
+    run();
+  });
 }
 
 void LoopCloser::enqueue(KeyFrame* kf) {

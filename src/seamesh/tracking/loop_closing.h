@@ -48,6 +48,7 @@
 #include <thread>
 #include <vector>
 
+#include "seamesh/core/thread_priority.h"
 #include "seamesh/tracking/keyframe_database.h"
 #include "seamesh/tracking/local_mapping.h"
 #include "seamesh/tracking/map.h"
@@ -124,8 +125,8 @@ class LoopCloser {
 
   // Sequential mode: every step on kf, inline.
   void process(KeyFrame* kf);
-  // Real-time mode.
-  void start();
+  // Real-time mode: the thread runs at `priority` (kIdle: SCHED_IDLE; kNice: the caller's).
+  void start(BackgroundPriority priority = BackgroundPriority::kNice);
   void enqueue(KeyFrame* kf);
   void stop();  // finishes the queue and any correction, then joins
   bool idle() const;

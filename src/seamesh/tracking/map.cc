@@ -9,6 +9,7 @@
 #include <string>
 
 #include "seamesh/core/error.h"
+#include "seamesh/core/heap_tuning.h"
 #include "seamesh/core/thread_priority.h"
 
 namespace seamesh::tracking {
@@ -317,7 +318,9 @@ void FrameGate::wait(long& seen, double max_wait_ms) const {
 
 void run_at_lowest_priority(const std::function<void()>& fn) {
   std::exception_ptr error;
+  const OwnArenasForNewThreads own_heap;
   std::thread t([&] {
+    name_this_thread("sm-solve");
     lower_this_thread_priority(19);  // best effort: where refused, fn runs at the caller's priority
     try {
       fn();

@@ -133,10 +133,10 @@ struct Tracker::Impl {
     }
     if (realtime) {
       if (closer) {
-        closer->start();
+        closer->start(opt.background);
         mapper.on_processed = [this](KeyFrame* kf) { closer->enqueue(kf); };
       }
-      mapper.start();
+      mapper.start();  // at the tracker's priority: starved, it would leave the tracker a stale local map
     }
   }
   void stop_threads() {
@@ -532,6 +532,8 @@ std::vector<tracking::LoopEvent> Tracker::loop_events() const {
 
 size_t Tracker::num_loop_events() const { return impl_->closer ? impl_->closer->num_events() : 0; }
 
+const tracking::FrameGate& Tracker::frame_gate() const { return impl_->map.frame_gate; }
+
 size_t Tracker::num_loop_global_bas_done() const {
   return impl_->closer ? impl_->closer->num_global_bas_done() : 0;
 }
@@ -570,6 +572,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   } in_frame(m.map.frame_gate, m.frame_counter);
   Stopwatch sw;
   CpuStopwatch cpu;
+  const double core_wait0 = this_thread_core_wait_ms();
   TrackResult res;
   const std::string name = frame.name();
   // Camera motion during the capture, from the constant-velocity model (none
@@ -599,7 +602,9 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   res.orb_ms = sw.elapsed_ms();
   KeyFrame* new_kf = nullptr;
   {
+    Stopwatch wait;
     std::unique_lock<std::mutex> lock = m.map.lock_for_tracking();
+    res.map_wait_ms = wait.elapsed_ms();
     bool ok = false, reinitialised = false;
     std::string note;  // kept on an OK frame (a new map segment)
     if (state_ == TrackingState::kNotInitialized) {
@@ -698,6 +703,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   }
   res.track_ms = sw.elapsed_ms();
   res.track_cpu_ms = cpu.elapsed_ms();
+  res.core_wait_ms = this_thread_core_wait_ms() - core_wait0;
   cpu.reset();
   if (new_kf) {
     if (m.realtime) {

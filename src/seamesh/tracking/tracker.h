@@ -18,6 +18,7 @@
 #include "seamesh/core/pose.h"
 #include "seamesh/core/rgbd_frame.h"
 #include "seamesh/core/settings.h"
+#include "seamesh/core/thread_priority.h"
 #include "seamesh/tracking/local_mapping.h"
 #include "seamesh/tracking/loop_closing.h"
 #include "seamesh/tracking/optimizer.h"
@@ -75,6 +76,10 @@ struct TrackingOptions {
   // With a rolling shutter: re-correct a tracked frame's keypoints with the
   // rotation rate its pose measures, and refine the pose.
   bool rolling_shutter_refine = true;
+  // Real-time mode: the priority of the loop-closing thread and its solves
+  // (not a key: the pipeline sets it from Pipeline.background_priority;
+  // kNice keeps them at the tracker's, the global BA at nice 19).
+  BackgroundPriority background = BackgroundPriority::kNice;
   // Throws SettingsError naming the key of a bad value.
   void check() const;
 };
@@ -111,6 +116,8 @@ struct TrackResult {
   int features = 0, matches = 0, inliers = 0;
   double track_ms = 0;                // extraction + tracking (+ keyframe creation)
   double orb_ms = 0;                  // of which ORB extraction and frame set-up
+  double map_wait_ms = 0;             // of which waiting for the map mutex (a background job held it)
+  double core_wait_ms = 0;            // of which runnable, waiting for a core (this_thread_core_wait_ms)
   double local_mapping_ms = 0;        // sequential mode: local mapping of this frame's keyframe
   double loop_closing_ms = 0;         // sequential mode: loop detection (and any correction) of it
   // The same two, as CPU time of the calling thread (robust to a loaded machine).
@@ -188,6 +195,8 @@ class Tracker {
   size_t num_loop_events() const;
   // Of those, the ones whose global BA has ended (or that had none).
   size_t num_loop_global_bas_done() const;
+  // Marks the tracker's frames, for background work that should not run beside one.
+  const tracking::FrameGate& frame_gate() const;
   // Whether loop closing runs (on, and a vocabulary was found).
   bool loop_closing_active() const;
   tracking::LoopClosingStats loop_closing_stats() const;
