@@ -15,7 +15,7 @@ void keep_frame_buffers_in_heap();
 // While one lives, threads that start then get heap arenas of their own, not
 // the one every other thread shares: for a big, short job (the global BA)
 // whose many small allocations, interleaved with the tracker's in the shared
-// arena and freed all at once, slow the tracker's next frame down by half.
+// arena and freed all at once, slow down the tracker's next frame.
 // No-op off glibc.
 class OwnArenasForNewThreads {
  public:

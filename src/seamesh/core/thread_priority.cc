@@ -13,8 +13,6 @@
 
 namespace seamesh {
 
-const char* to_string(BackgroundPriority p) { return p == BackgroundPriority::kIdle ? "idle" : "nice"; }
-
 bool lower_this_thread_priority(int increment) {
   if (increment <= 0) return true;
   const id_t tid = static_cast<id_t>(syscall(SYS_gettid));

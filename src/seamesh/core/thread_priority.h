@@ -5,20 +5,17 @@
 
 namespace seamesh {
 
-// How the real-time mode's background threads (frame decoding, meshing, local
-// mapping, loop closing, the map-size accounting) give way to enhancement and
-// tracking.
+// How the real-time mode's background threads (frame decoding, meshing, loop
+// closing, the background jobs) give way to enhancement and tracking.
 enum class BackgroundPriority {
   // Linux's SCHED_IDLE: they run on the cores the other threads leave, and a
-  // waking tracker takes the core from them at once.
+  // waking tracker usually takes the core from them at once (the kernel's
+  // fair share can still hold it back for a slice).
   kIdle,
   // Nice levels only. The scheduler lets a niced thread finish its slice, so
-  // a waking tracker can wait a few ms behind it.
+  // a waking tracker waits a few ms behind it more often.
   kNice,
 };
-
-// "idle" / "nice".
-const char* to_string(BackgroundPriority p);
 
 // Raises the calling thread's nice value by `increment` (0-19; higher yields
 // more). Linux sets nice per thread. Best effort: returns false, changing

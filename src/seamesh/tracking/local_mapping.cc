@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
-#include <spdlog/spdlog.h>
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/thread_priority.h"
@@ -253,13 +252,12 @@ void LocalMapper::cull_keyframes(KeyFrame* kf, LocalMappingStats& st) {
   }
 }
 
-void LocalMapper::start(BackgroundPriority priority) {
+void LocalMapper::start() {
   if (thread_.joinable()) return;
   stop_ = false;
-  thread_ = std::thread([this, priority] {
+  // At the caller's priority: starved, local mapping would leave the tracker a stale local map.
+  thread_ = std::thread([this] {
     name_this_thread("sm-localmap");
-    // kNice: at the tracker's priority, as these threads always were.
-    if (!make_this_thread_background(priority, 0)) spdlog::debug("could not lower a background thread's priority");
     run();
   });
 }

@@ -14,7 +14,6 @@
 #include <thread>
 #include <vector>
 
-#include "seamesh/core/thread_priority.h"
 #include "seamesh/tracking/map.h"
 #include "seamesh/tracking/optimizer.h"
 
@@ -47,8 +46,8 @@ class LocalMapper {
   // Runs every step on kf (takes map.mutex per step). kf must be in the map.
   LocalMappingStats process(KeyFrame* kf);
 
-  // Real-time mode: the thread runs at `priority` (kIdle: SCHED_IDLE; kNice: the caller's).
-  void start(BackgroundPriority priority = BackgroundPriority::kNice);
+  // Real-time mode.
+  void start();
   void enqueue(KeyFrame* kf);
   bool idle() const;          // no keyframe queued or in progress
   size_t queued() const;

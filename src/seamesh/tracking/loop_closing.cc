@@ -613,7 +613,7 @@ void LoopCloser::start(BackgroundPriority priority) {
   stop_ = false;
   thread_ = std::thread([this, priority] {
     name_this_thread("sm-loopclose");
-    // kNice: at the tracker's priority, as these threads always were.
+    // kNice: at the caller's priority.
     if (!make_this_thread_background(priority, 0)) spdlog::debug("could not lower a background thread's priority");
     run();
   });

@@ -136,7 +136,7 @@ struct Tracker::Impl {
         closer->start(opt.background);
         mapper.on_processed = [this](KeyFrame* kf) { closer->enqueue(kf); };
       }
-      mapper.start();  // at the tracker's priority: starved, it would leave the tracker a stale local map
+      mapper.start();
     }
   }
   void stop_threads() {
