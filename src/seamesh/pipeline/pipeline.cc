@@ -85,9 +85,6 @@ struct KeyframeDepth {
 // accounting of each keyframe, the report's feature counts.
 using BackgroundJob = std::function<void()>;
 
-// The longest a background job waits for the tracker to finish a frame.
-constexpr double kMaxFrameWaitMs = 100.0;
-
 // The tracker's options, with the real-time threads' priority.
 TrackingOptions pipeline_tracking_options(const Settings& s, const PipelineOptions& o) {
   TrackingOptions t = read_tracking_options(s);
@@ -489,7 +486,7 @@ class Runner {
       try {
         while (auto job = jobs.pop()) {
           // Started between two of the tracker's frames: beside one, it would slow it down even on another core.
-          if (lowered) tracker_.frame_gate().pass(seen, kMaxFrameWaitMs);
+          if (lowered) tracker_.frame_gate().pass(seen, tracking::FrameGate::kMaxWaitMs);
           (*job)();
         }
       } catch (...) {
@@ -659,7 +656,7 @@ class Runner {
             record_drop((int)i, ds_.stamp_s(i), kDropForced);
             continue;
           }
-          tracker_.frame_gate().pass(seen, kMaxFrameWaitMs);  // as the background jobs
+          tracker_.frame_gate().pass(seen, tracking::FrameGate::kMaxWaitMs);  // as the background jobs
           std::optional<RgbdFrame> f = load_frame(i);
           if (f && !decoded.push_wait(std::move(*f))) break;
         }

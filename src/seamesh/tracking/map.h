@@ -153,6 +153,8 @@ class FrameGate {
   void pass(long& seen, double max_wait_ms) const {
     if (inside_.load(std::memory_order_relaxed)) wait(seen, max_wait_ms);
   }
+  // The longest background work waits for one frame (a frame runs about 10-40 ms).
+  static constexpr double kMaxWaitMs = 100.0;
 
  private:
   void wait(long& seen, double max_wait_ms) const;

@@ -189,10 +189,8 @@ struct BaStageSwitch {
   const FrameGate* gate = nullptr;
   mutable long seen = -1;  // the frame the solve last waited for
   void pass() const {
-    if (gate) gate->pass(seen, kMaxFrameWaitMs);
+    if (gate) gate->pass(seen, FrameGate::kMaxWaitMs);
   }
-  // The longest a solve waits for one frame (a frame runs about 10-40 ms).
-  static constexpr double kMaxFrameWaitMs = 100.0;
 };
 // The bundle adjustments' Huber deltas (squared) and their outlier test: the
 // 95 % chi2 bounds (kChi2Mono95, kChi2Stereo95).
@@ -1018,7 +1016,7 @@ GlobalBaStats global_bundle_adjustment(Map& map, const GlobalBaOptions& o) {
       std::vector<Eigen::Vector3d> c;
       long seen = -1;
       for (size_t p = 0; p < pts.size(); ++p) {
-        if (gate && p % 256 == 0) gate->pass(seen, BaStageSwitch::kMaxFrameWaitMs);
+        if (gate && p % 256 == 0) gate->pass(seen, FrameGate::kMaxWaitMs);
         SolvedPoint& sp = solved_pt[p];
         if (sp.ref_obs < 0) continue;
         c.clear();
