@@ -75,12 +75,6 @@ struct Enhanced {
   int queue_depth = 0;  // frames waiting for enhancement behind this one
 };
 
-// A keyframe's depth and pose, for the map-size comparison.
-struct KeyframeDepth {
-  cv::Mat depth_m;
-  Pose T_world_cam;
-};
-
 // Work off every stage's path, in order on one thread: the map-size
 // accounting of each keyframe, the report's feature counts.
 using BackgroundJob = std::function<void()>;
@@ -352,11 +346,11 @@ class Runner {
       // timed): inline in the one-thread run, else a background job (it
       // costs tens of ms per keyframe as the set grows).
       if (tr.T_world_cam) {
-        KeyframeDepth k{f.depth_m, *tr.T_world_cam};
-        if (background_jobs_)
-          background_jobs_->push([this, k] { map_size_.add_keyframe(cam_, k.depth_m, k.T_world_cam); });
-        else
-          map_size_.add_keyframe(cam_, k.depth_m, k.T_world_cam);
+        BackgroundJob add = [this, depth_m = f.depth_m, T = *tr.T_world_cam] {
+          map_size_.add_keyframe(cam_, depth_m, T);
+        };
+        if (background_jobs_) background_jobs_->push(std::move(add));
+        else add();
       }
     }
     size_t index;
