@@ -18,6 +18,7 @@ PACKAGES=(
   nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev   # libFuzzer harnesses of the readers (tests/sanitizers/fuzz.sh)
+  libjemalloc-dev               # the allocator (a heap arena of its own for the loop closer's solves)
   time                          # peak RSS and CPU time in scripts/throughput_bench.sh
   tesseract-ocr                 # marker legibility check (tests/e2e/marker_ocr.sh, scripts/marker_bench.sh)
   # ROS 1 (Debian's Noetic-generation packages): bag input, seamesh_node and

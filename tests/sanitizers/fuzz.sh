@@ -12,7 +12,7 @@ src="$1"; build="$2"; seconds="${3:-20}"
 cxx="$(command -v clang++-14 || true)"
 [ -n "$cxx" ] || { echo "SKIP: clang++-14 is not installed (scripts/install-deps.sh installs it)"; exit 77; }
 flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link -g -O1"
-cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_CXX_FLAGS="$flags" \
+cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_CXX_FLAGS="$flags" -DSEAMESH_WITH_JEMALLOC=OFF \
   -DSEAMESH_BUILD_FUZZERS=ON -DSEAMESH_BUILD_TESTS=OFF -DSEAMESH_BUILD_BENCHMARKS=OFF -DSEAMESH_WITH_ROS=OFF \
   -DSEAMESH_STAGES="core;io;eval;water;render;mapping" > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" -j2 --target fuzz_settings fuzz_trajectory fuzz_lists fuzz_mesh > "$build.build.log" 2>&1 \

@@ -13,7 +13,7 @@ set -euo pipefail
 src="$1"; build="$2"; data="$3"; seamesh="${4:-}"
 [ -d "$data/tum_fr1_rpy_150" ] || { echo "SKIP: no $data/tum_fr1_rpy_150 (the tests run on it)"; exit 77; }
 flags="-fsanitize=thread -g -O1"
-cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
+cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" -DSEAMESH_WITH_JEMALLOC=OFF \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" -DSEAMESH_BUILD_BENCHMARKS=OFF -DSEAMESH_WITH_ROS=OFF \
   -DSEAMESH_SHARED_DATA_DIR="$data" > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
 cmake --build "$build" -j2 --target tracking_test place_recognition_test pipeline_test > "$build.build.log" 2>&1 || { tail -50 "$build.build.log"; exit 1; }

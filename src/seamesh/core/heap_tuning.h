@@ -1,28 +1,33 @@
 #pragma once
-// Frame-sized buffers (a few MB per image) come from glibc's heap and are
-// reused, instead of being mapped fresh for every frame and page-faulted in
-// again: every frame allocates and frees its decoded images, and a fresh
-// mapping costs a page fault per 4 KB. Called once by each program's main().
+// The heap, for frames and for the loop closer's solves. Frame-sized buffers
+// (a few MB per image) come from the heap and are reused, instead of being
+// mapped fresh for every frame and page-faulted in again. Built with jemalloc
+// (SEAMESH_WITH_JEMALLOC), that is its default; with glibc's malloc it is
+// set up here.
+#include <optional>
+
 namespace seamesh {
 
-// Raises glibc's mmap and trim thresholds (no-op elsewhere). Peak memory is
-// unchanged; memory freed stays with the process for the next frame. One
-// heap arena for all threads: the pipeline's stages free each other's
-// frames, and every further arena would keep freed frames of its own
-// (small allocations still come from each thread's cache, without the lock).
+// Called once by each program's main(). jemalloc: nothing to set. glibc:
+// raises the mmap and trim thresholds, one heap arena for all threads (the
+// pipeline's stages free each other's frames, and every further arena would
+// keep freed frames of its own), and no fastbins (a free is merged with its
+// neighbours by the thread that frees it, not later, all at once, by
+// whichever thread next asks for a larger block: often the tracker, after a
+// global BA freed its hundreds of thousands of small blocks).
 void keep_frame_buffers_in_heap();
 
-// While one lives, threads that start then get heap arenas of their own, not
-// the one every other thread shares: for a big, short job (the global BA)
-// whose many small allocations, interleaved with the tracker's in the shared
-// arena and freed all at once, slow down the tracker's next frame.
-// No-op off glibc.
-class OwnArenasForNewThreads {
- public:
-  OwnArenasForNewThreads();
-  ~OwnArenasForNewThreads();
-  OwnArenasForNewThreads(const OwnArenasForNewThreads&) = delete;
-  OwnArenasForNewThreads& operator=(const OwnArenasForNewThreads&) = delete;
-};
+// Moves the calling thread's allocations to a heap arena of its own (one
+// arena, created at the first call, shared by every thread that calls this):
+// for a big, short job beside the tracker (the loop closer's solves), whose
+// set-up and tear-down must not hold the tracker's arena lock or take its
+// free memory. Memory allocated before the call stays where it is and is
+// freed to its own arena. Returns false where the allocator has no such
+// control (glibc fixes its arenas' number at the first thread's first
+// allocation and assigns them itself).
+bool use_own_heap_arena();
+
+// The calling thread's heap arena (jemalloc's index); none with glibc.
+std::optional<unsigned> heap_arena_of_this_thread();
 
 }  // namespace seamesh

@@ -318,9 +318,9 @@ void FrameGate::wait(long& seen, double max_wait_ms) const {
 
 void run_at_lowest_priority(const std::function<void()>& fn) {
   std::exception_ptr error;
-  const OwnArenasForNewThreads own_heap;
   std::thread t([&] {
     name_this_thread("sm-solve");
+    use_own_heap_arena();  // best effort: with glibc's malloc it shares the tracker's
     lower_this_thread_priority(19);  // best effort: where refused, fn runs at the caller's priority
     try {
       fn();

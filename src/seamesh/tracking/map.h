@@ -165,10 +165,11 @@ class FrameGate {
 };
 
 // Runs fn on a new thread at the lowest CPU priority (nice 19, or the
-// caller's SCHED_IDLE) and with heap arenas of its own
-// (OwnArenasForNewThreads), and waits for it; rethrows what fn throws. For work off the map lock that must not take
-// a core from the tracker (the loop closer's solves): the thread holding a
-// lock must not run at that priority, or a waiting tracker waits for it.
+// caller's SCHED_IDLE) and on a heap arena of its own where the allocator
+// allows it (use_own_heap_arena), and waits for it; rethrows what fn throws. For work
+// off the map lock that must not take a core from the tracker (the loop
+// closer's solves): the thread holding a lock must not run at that priority,
+// or a waiting tracker waits for it.
 void run_at_lowest_priority(const std::function<void()>& fn);
 
 class Map {

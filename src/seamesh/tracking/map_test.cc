@@ -1,5 +1,7 @@
 #include "seamesh/tracking/map.h"
 
+#include "seamesh/core/heap_tuning.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -353,6 +355,19 @@ TEST(FrameGate, RunAtLowestPriorityRunsOnAnotherThreadAndRethrows) {
   EXPECT_EQ(nice_there, 19);
   EXPECT_EQ(getpriority(PRIO_PROCESS, tid), nice_before);  // the caller's own is left alone
   EXPECT_THROW(run_at_lowest_priority([] { throw std::runtime_error("in the solve"); }), std::runtime_error);
+}
+
+TEST(FrameGate, RunAtLowestPriorityAllocatesFromAHeapArenaOfItsOwn) {
+  const std::optional<unsigned> here = heap_arena_of_this_thread();
+  if (!here) GTEST_SKIP() << "built with glibc's malloc, whose arenas cannot be chosen (SEAMESH_WITH_JEMALLOC)";
+  std::optional<unsigned> there;
+  run_at_lowest_priority([&] { there = heap_arena_of_this_thread(); });
+  ASSERT_TRUE(there.has_value());
+  EXPECT_NE(*there, *here);
+  std::optional<unsigned> again;
+  run_at_lowest_priority([&] { again = heap_arena_of_this_thread(); });
+  EXPECT_EQ(again, there);  // one arena for every solve, not one more per solve
+  EXPECT_EQ(heap_arena_of_this_thread(), here);
 }
 
 TEST(Matcher, ProjectionSearchFindsTheSamePointsInAShiftedFrame) {

@@ -422,7 +422,11 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   std::deque<BaCost> costs;
   std::deque<BaFixedCost> fixed_costs;
   std::vector<int> slot(obs.size());
+  // The set-up and the tear-down allocate and free a block or more per
+  // observation in the heap the tracker allocates from: in real time, they
+  // pause while the tracker is inside a frame, as the costs do.
   for (size_t i = 0; i < obs.size(); ++i) {
+    if (i % 256 == 0) schedule.stage.pass();
     const auto& ob = obs[i];
     if (kf_fixed[ob.kf_i]) {
       slot[i] = static_cast<int>(fixed_costs.size());
@@ -446,6 +450,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   std::vector<char> kf_used(kf_x.size(), 0), pt_used(pt_x.size(), 0);
   for (size_t i = 0; i < obs.size(); ++i) {
+    if (i % 256 == 0) schedule.stage.pass();
     const auto& ob = obs[i];
     ceres::LossFunction* loss = ob.dim == 3 ? &loss_stereo : &loss_mono;
     double* p = pt_x[ob.pt_i].data();
@@ -534,6 +539,7 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   }
   for (size_t k = 0; k < kf_x.size(); ++k)
     if (kf_used[k] && !kf_fixed[k]) pose_to_params(T[k], kf_x[k].data());
+  schedule.stage.pass();  // the problem is freed on return
 }
 
 }  // namespace
