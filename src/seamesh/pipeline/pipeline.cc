@@ -42,6 +42,12 @@ namespace fs = std::filesystem;
 namespace seamesh {
 namespace {
 
+// A parallel_for_ body that does nothing: it starts OpenCV's worker threads.
+class NoParallelWork final : public cv::ParallelLoopBody {
+ public:
+  void operator()(const cv::Range&) const override {}
+};
+
 // RPE of the run at one delta, or nothing when too few poses are that far apart.
 // all_pairs: every start pose (the TUM benchmark's evaluate_rpe), not evo's stride of delta.
 std::optional<RpeResult> rpe_or_none(const Trajectory& est, const Trajectory& gt, double delta, const char* unit,
@@ -625,8 +631,12 @@ class Runner {
   void run_realtime(size_t first, size_t last) {
     // OpenCV starts its worker threads on first use, with the policy of the
     // thread that uses it: started here, they are neither background nor
-    // real-time threads, whichever stage calls first.
-    cv::parallel_for_(cv::Range(0, std::max(1, cv::getNumThreads())), [](const cv::Range&) {});
+    // real-time threads, whichever stage calls first. The body is static, not
+    // a lambda on this stack: the workers' last reads of it are ordered by
+    // OpenCV's pool, which ThreadSanitizer cannot see, before this frame's
+    // next use of the same stack slot.
+    static const NoParallelWork no_work;
+    cv::parallel_for_(cv::Range(0, std::max(1, cv::getNumThreads())), no_work);
     BoundedQueue<RgbdFrame> decoded(2);
     BoundedQueue<Delivery> frames(o_.queue_capacity);
     BoundedQueue<Enhanced> enhanced(1);
