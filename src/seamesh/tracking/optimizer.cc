@@ -423,8 +423,9 @@ void solve_ba(const ProjectionModel& model, const std::vector<BaObs>& obs, std::
   std::deque<BaFixedCost> fixed_costs;
   std::vector<int> slot(obs.size());
   // The set-up and the tear-down allocate and free a block or more per
-  // observation in the heap the tracker allocates from: in real time, they
-  // pause while the tracker is inside a frame, as the costs do.
+  // observation (with glibc's malloc, in the heap the tracker allocates
+  // from): in real time, they pause while the tracker is inside a frame, as
+  // the costs do.
   for (size_t i = 0; i < obs.size(); ++i) {
     if (i % 256 == 0) schedule.stage.pass();
     const auto& ob = obs[i];
