@@ -235,6 +235,9 @@ std::string settings_yaml(const SynthOptions& o, const synth::SynthScene& scene)
     s << fmt::format("Camera.bf: {:.6f}\nStereoDepth.enable: \"on\"\n", o.fx * o.stereo_baseline_m);
   } else {
     s << "Camera.bf: 40.0\n";
+    s << "# The rendered depth is registered to the colour exactly: no occlusion edge makes a keypoint's depth\n"
+         "# uncertain (a real depth camera's registration and stereo depth do).\n";
+    s << "Tracking.depth_edge_px: 0\n";
   }
   s << "Camera.RGB: 1\nThDepth: 40.0\n";
   s << fmt::format("DepthMapFactor: {:.1f}\n", kSynthDepthFactor);

@@ -148,6 +148,7 @@ TEST(SynthSequence, WritesReadableTumLayoutDeterministically) {
   EXPECT_DOUBLE_EQ(s.get_double("DepthMapFactor"), 5000.0);
   EXPECT_EQ(s.get_int("ORBextractor.nFeatures"), 1000);
   EXPECT_EQ(s.get_int("ORBextractor.nLevels"), 8);
+  EXPECT_EQ(s.get_int("Tracking.depth_edge_px"), 0);  // rendered depth: no registration error
 
   // The project's reader opens it, and gives back exactly the streamed frames and poses.
   const auto ds = open_dataset(dir);

@@ -103,8 +103,18 @@ bool Frame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double&
   return cam->project(T_cam_world, p_world, px, u_right, depth);
 }
 
+bool on_depth_edge(const cv::Mat& depth_m, int u, int v, float d, int radius_px) {
+  const float lo = (1.f - kDepthEdgeStep) * d, hi = d / (1.f - kDepthEdgeStep);
+  for (int y = std::max(0, v - radius_px); y <= std::min(depth_m.rows - 1, v + radius_px); ++y) {
+    const float* r = depth_m.ptr<float>(y);
+    for (int x = std::max(0, u - radius_px); x <= std::min(depth_m.cols - 1, u + radius_px); ++x)
+      if (std::isfinite(r[x]) && r[x] > 0.05f && (r[x] < lo || r[x] > hi)) return true;
+  }
+  return false;
+}
+
 double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const Eigen::Vector2d& px_raw,
-                    const Eigen::Vector2d& px_undist, const Pose* T_depth_color) {
+                    const Eigen::Vector2d& px_undist, const Pose* T_depth_color, int edge_px) {
   Eigen::Vector2d q = px_raw;
   Eigen::Vector3d ray_d = Eigen::Vector3d::Zero();
   if (T_depth_color) {
@@ -117,6 +127,7 @@ double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const E
   const int v = std::clamp(cvRound(q.y()), 0, depth_m.rows - 1);
   const float d = depth_m.at<float>(v, u);
   if (!std::isfinite(d) || d <= 0.05f) return -1;
+  if (edge_px > 0 && on_depth_edge(depth_m, u, v, d, edge_px)) return -1;
   if (!T_depth_color) return d;
   const Eigen::Vector3d p_depthcam = ray_d * (d / ray_d.z());
   const double z = (T_depth_color->inverse() * p_depthcam).z();
@@ -192,7 +203,8 @@ Frame make_frame(long id, double stamp_s, const cv::Mat& bgr, const cv::Mat& dep
     F.angle_deg[i] = kps[i].angle;
     if (!depth_m.empty()) {
       // The depth image is registered to the raw colour pixels as exposed.
-      const double d = lookup_depth(c, depth_m, raw, px_exposed, motion ? motion->T_depth_color : nullptr);
+      const double d = lookup_depth(c, depth_m, raw, px_exposed, motion ? motion->T_depth_color : nullptr,
+                                    cam->depth_edge_px);
       if (d > 0) {
         F.depth_m[i] = d;
         F.u_right[i] = F.px[i].x() - cam->bf / d;

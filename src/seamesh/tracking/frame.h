@@ -61,6 +61,7 @@ struct FrameCamera {
   PinholeCamera camera;
   double bf = 40.0;          // baseline x fx of the virtual stereo pair, pixel-metres
   double th_depth_m = 3.0;   // points closer than this are "close" (reliable depth)
+  int depth_edge_px = 0;     // keypoints this close to an occlusion edge get no depth (lookup_depth)
   ScalePyramid pyramid;
   double min_x = 0, max_x = 0, min_y = 0, max_y = 0;  // undistorted image bounds
   static FrameCamera make(const PinholeCamera& cam, double bf, double th_depth_m, const ScalePyramid& pyr);
@@ -135,11 +136,22 @@ Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen
 // is tracked; updates px, u_right and the grid.
 void recorrect_rolling_shutter(Frame& f, const Eigen::Vector3d& rotation_rate, double line_s);
 
+// A depth this share nearer or farther than a keypoint's own is another
+// surface (an occlusion edge), not the slope of the same one.
+constexpr float kDepthEdgeStep = 0.1f;
+
+// True when the depth image holds, within radius_px (a square) of pixel
+// (u, v), a valid depth more than kDepthEdgeStep nearer or farther than d.
+bool on_depth_edge(const cv::Mat& depth_m, int u, int v, float d, int radius_px);
+
 // Depth of the point seen at undistorted pixel px_undist (colour camera),
 // read from a depth image registered to the raw (distorted) colour image and
 // exposed with camera motion T_depth_color (null: same instant). Returns
-// <= 0 when there is no valid depth (NaN, <= 5 cm, outside the image).
+// <= 0 when there is no valid depth (NaN, <= 5 cm, outside the image) and,
+// with edge_px > 0, on an occlusion edge (on_depth_edge): there the depth may
+// be either surface's, and a corner made by two surfaces moves with the
+// viewpoint (and in water the restoration's gain jumps across it).
 double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const Eigen::Vector2d& px_raw,
-                    const Eigen::Vector2d& px_undist, const Pose* T_depth_color);
+                    const Eigen::Vector2d& px_undist, const Pose* T_depth_color, int edge_px = 0);
 
 }  // namespace seamesh::tracking

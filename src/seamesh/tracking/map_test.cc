@@ -426,6 +426,30 @@ TEST(LookupDepth, ReadsTheRawPixelAndFollowsCameraMotion) {
   EXPECT_NEAR(d, 2.0, 0.01);
 }
 
+// Occlusion edges: a near box (1.0 m) on a wall (2.0 m), whose floor slopes
+// gently. Keypoints within edge_px of the box's outline get no depth, on
+// either side; the slope, holes and pixels farther away keep theirs.
+TEST(LookupDepth, KeypointsOnAnOcclusionEdgeGetNoDepth) {
+  const PinholeCamera camera(640, 480, 517.3, 516.5, 318.6, 255.3);
+  cv::Mat depth(480, 640, CV_32F);
+  for (int y = 0; y < 480; ++y)
+    for (int x = 0; x < 640; ++x) depth.at<float>(y, x) = 2.0f + 0.002f * x;  // 1 % over 4 px at most
+  depth(cv::Rect(200, 200, 100, 100)).setTo(1.0f);
+  depth(cv::Rect(400, 100, 20, 20)).setTo(std::numeric_limits<float>::quiet_NaN());
+  auto at = [&](double u, double v, int edge_px) {
+    const Eigen::Vector2d px(u, v);
+    return lookup_depth(camera, depth, px, px, nullptr, edge_px);
+  };
+  EXPECT_DOUBLE_EQ(at(250, 250, 4), 1.0);   // inside the box
+  EXPECT_LT(at(202, 250, 4), 0);            // on the box, 2 px inside its edge
+  EXPECT_LT(at(196, 250, 4), 0);            // on the wall, 4 px outside it
+  EXPECT_GT(at(195, 250, 4), 2.0);          // 5 px outside: its own depth
+  EXPECT_GT(at(202, 250, 0), 0);            // edge_px 0: every valid pixel
+  EXPECT_GT(at(398, 110, 4), 2.0);          // beside a hole, on the slope
+  EXPECT_TRUE(on_depth_edge(depth, 299, 299, 1.0f, 1));
+  EXPECT_FALSE(on_depth_edge(depth, 500, 300, depth.at<float>(300, 500), 32));
+}
+
 TEST(RollingShutter, RaysAreRotatedBackToTheMiddleRowInstant) {
   const PinholeCamera camera(640, 480, 517.3, 516.5, 318.6, 255.3);
   const Eigen::Vector3d rate(0.2, -0.8, 0.3);  // rad/s

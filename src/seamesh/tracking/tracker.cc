@@ -120,7 +120,9 @@ struct Tracker::Impl {
 
   Impl(const PinholeCamera& c, const TrackingOptions& o, bool rt)
       : opt(o), realtime(rt), orb(o.orb), mapper(map, o.local_mapping) {
-    cam = std::make_shared<FrameCamera>(FrameCamera::make(c, o.bf, o.th_depth * o.bf / c.fx(), orb.pyramid()));
+    FrameCamera fc = FrameCamera::make(c, o.bf, o.th_depth * o.bf / c.fx(), orb.pyramid());
+    fc.depth_edge_px = o.depth_edge_px;
+    cam = std::make_shared<FrameCamera>(std::move(fc));
     if (opt.loop.enabled) {
       const std::string path = opt.vocabulary.empty() ? default_vocabulary_path() : opt.vocabulary;
       if (path.empty()) {

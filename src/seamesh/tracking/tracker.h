@@ -38,6 +38,7 @@ struct TrackingOptions {
   tracking::OrbOptions orb;
   double th_depth = 40.0;  // close points have depth < th_depth * bf / fx
   double bf = 40.0;        // virtual stereo baseline x fx, pixel-metres
+  int depth_edge_px = 4;   // keypoints near an occlusion edge get no depth (frame.h lookup_depth)
   int min_init_features = 300;
   int min_inliers = 20;
   int min_inliers_after_reloc = 50;

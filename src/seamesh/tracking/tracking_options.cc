@@ -40,6 +40,12 @@ OptionTable<T> make_table() {
          "insertion and culling.");
   t.real("Camera.bf", &T::bf, R::closed(1e-3, 1e6), "px m",
          "fx times the virtual stereo baseline, used in the stereo reprojection residual and in ThDepth.");
+  t.integer("Tracking.depth_edge_px", &T::depth_edge_px, R::closed(0, 32), "px",
+            "A keypoint whose depth image holds, within this radius, a depth more than 10 % nearer or farther "
+            "than its own is on an occlusion edge: it gets no depth, so it is matched as a monocular keypoint "
+            "and makes no map point from its frame. Its depth may be either surface's, a corner made by two "
+            "surfaces moves with the viewpoint, and in water the restoration's gain jumps across the edge. Cover "
+            "the depth camera's registration error; 0 = off.");
   t.integer("Tracking.min_init_features", &T::min_init_features, R::closed(10, 100000), "keypoints",
             "Keypoints with valid depth that a frame needs to start the map.");
   t.integer("Tracking.min_inliers", &T::min_inliers, R::closed(6, 10000), "matches",
