@@ -10,6 +10,8 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <mutex>
+#include <set>
 
 namespace seamesh {
 
@@ -22,7 +24,53 @@ bool lower_this_thread_priority(int increment) {
   return setpriority(PRIO_PROCESS, tid, now + increment) == 0;
 }
 
+namespace {
+
+std::mutex& registry_mutex() {
+  static std::mutex m;
+  return m;
+}
+std::set<pid_t>& registry() {
+  static std::set<pid_t> tids;
+  return tids;
+}
+
+// Leaves the registry when its thread exits.
+struct Registration {
+  pid_t tid = 0;
+  ~Registration() {
+    if (tid == 0) return;
+    std::lock_guard<std::mutex> lock(registry_mutex());
+    registry().erase(tid);
+  }
+};
+
+}  // namespace
+
+void register_background_thread() {
+  thread_local Registration r;
+  if (r.tid != 0) return;
+  r.tid = static_cast<pid_t>(syscall(SYS_gettid));
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  registry().insert(r.tid);
+}
+
+int raise_background_threads() {
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  int raised = 0;
+  for (const pid_t tid : registry()) {
+    sched_param param{};
+    param.sched_priority = 0;
+    // Per thread on Linux: the tid names one thread.
+    const bool policy = sched_setscheduler(tid, SCHED_OTHER, &param) == 0;
+    const bool nice = setpriority(PRIO_PROCESS, static_cast<id_t>(tid), 0) == 0;
+    raised += policy || nice;
+  }
+  return raised;
+}
+
 bool make_this_thread_background(BackgroundPriority how, int nice_levels) {
+  register_background_thread();
   if (how == BackgroundPriority::kNice) return lower_this_thread_priority(nice_levels);
 #ifdef SCHED_IDLE
   sched_param param{};

@@ -25,8 +25,21 @@ bool lower_this_thread_priority(int increment);
 // Makes the calling thread a background thread: kIdle sets SCHED_IDLE (nice
 // 19 where the system refuses it); kNice raises its nice value by
 // `nice_levels`. Threads it starts later inherit it. Best effort: returns
-// false where nothing could be changed.
+// false where nothing could be changed. The thread is registered for
+// raise_background_threads until it exits.
 bool make_this_thread_background(BackgroundPriority how, int nice_levels);
+
+// Registers the calling thread, until it exits, as one that
+// raise_background_threads returns to normal priority (a thread that
+// inherited a background priority or lowered its own).
+void register_background_thread();
+
+// Every registered thread still running back to SCHED_OTHER at nice 0, for
+// a shutdown that must not wait on busy cores: beside normal-priority work a
+// SCHED_IDLE thread gets almost no CPU time. Best effort: leaving SCHED_IDLE
+// or lowering a nice value needs root, CAP_SYS_NICE or RLIMIT_NICE. Returns
+// the number of threads raised.
+int raise_background_threads();
 
 // The calling thread under the real-time policy SCHED_FIFO at `priority`
 // (1-99) for the object's lifetime, then back to its policy before: it takes

@@ -18,12 +18,9 @@
 namespace seamesh {
 namespace {
 
-int this_thread_policy() {
-  int policy = -1;
-  sched_param p{};
-  pthread_getschedparam(pthread_self(), &policy, &p);
-  return policy;
-}
+// The kernel's policy of the calling thread (glibc's pthread_getschedparam
+// returns what pthread_setschedparam last set, not a change made by tid).
+int this_thread_policy() { return sched_getscheduler(0); }
 
 int this_thread_nice() { return getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid))); }
 
@@ -56,6 +53,33 @@ TEST(ThreadPriority, NiceRaisesTheNiceValueAndKeepsThePolicy) {
     EXPECT_EQ(this_thread_nice(), before + 10);
     EXPECT_EQ(this_thread_policy(), SCHED_OTHER);
   });
+}
+
+// The end of a real-time run: a thread made background (and a child that
+// lowered itself after registering) is raised back to SCHED_OTHER at nice 0
+// while it runs; once it has exited it is no longer raised.
+TEST(ThreadPriority, BackgroundThreadsAreRaisedBackToNormalAndLeaveTheRegistryWhenTheyExit) {
+  std::atomic<int> stage{0};
+  int policy_before = -1, policy_after = -1, nice_after = -1;
+  std::thread t([&] {
+    make_this_thread_background(BackgroundPriority::kIdle, 0);
+    lower_this_thread_priority(5);
+    policy_before = this_thread_policy();
+    stage = 1;
+    while (stage.load() != 2) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    policy_after = this_thread_policy();
+    nice_after = this_thread_nice();
+  });
+  while (stage.load() != 1) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const int raised = raise_background_threads();
+  stage = 2;
+  t.join();
+  if (policy_before != SCHED_IDLE) GTEST_SKIP() << "this system refuses SCHED_IDLE";
+  if (raised == 0) GTEST_SKIP() << "leaving SCHED_IDLE needs privileges here (CAP_SYS_NICE or RLIMIT_NICE)";
+  EXPECT_EQ(raised, 1);
+  EXPECT_EQ(policy_after, SCHED_OTHER);
+  EXPECT_EQ(nice_after, 0);
+  EXPECT_EQ(raise_background_threads(), 0);  // it has exited
 }
 
 TEST(ThreadPriority, RealtimeScopeRestoresThePolicyBefore) {

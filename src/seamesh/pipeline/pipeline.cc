@@ -737,6 +737,10 @@ class Runner {
     } catch (...) {
       record_failure(frame, std::current_exception(), true);
     }
+    // The drain and the final flush at normal priority: on cores that other
+    // work keeps busy, the background threads would hardly run at all.
+    const int raised = raise_background_threads();
+    spdlog::debug("real-time mode: {} background threads back at normal priority for the end of the run", raised);
     end_stages({&reader, &player, &enhancement, &mapping, &background_thread}, decoded, frames, enhanced, jobs,
                background);
   }

@@ -321,6 +321,7 @@ void run_at_lowest_priority(const std::function<void()>& fn) {
   std::thread t([&] {
     name_this_thread("sm-solve");
     use_own_heap_arena();  // best effort: with glibc's malloc it shares the tracker's
+    register_background_thread();
     lower_this_thread_priority(19);  // best effort: where refused, fn runs at the caller's priority
     try {
       fn();
