@@ -55,9 +55,9 @@ TEST(ThreadPriority, NiceRaisesTheNiceValueAndKeepsThePolicy) {
   });
 }
 
-// The end of a real-time run: a thread made background (and a child that
-// lowered itself after registering) is raised back to SCHED_OTHER at nice 0
-// while it runs; once it has exited it is no longer raised.
+// The end of a real-time run: a thread made background (SCHED_IDLE, then
+// nice 5 as well) is raised back to SCHED_OTHER at nice 0 while it runs;
+// once it has exited it is no longer raised.
 TEST(ThreadPriority, BackgroundThreadsAreRaisedBackToNormalAndLeaveTheRegistryWhenTheyExit) {
   std::atomic<int> stage{0};
   int policy_before = -1, policy_after = -1, nice_after = -1;

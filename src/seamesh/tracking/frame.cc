@@ -103,12 +103,16 @@ bool Frame::project(const Eigen::Vector3d& p_world, Eigen::Vector2d& px, double&
   return cam->project(T_cam_world, p_world, px, u_right, depth);
 }
 
+namespace {
+constexpr float kMinDepthM = 0.05f;  // nearer readings are invalid
+}  // namespace
+
 bool on_depth_edge(const cv::Mat& depth_m, int u, int v, float d, int radius_px) {
   const float lo = (1.f - kDepthEdgeStep) * d, hi = d / (1.f - kDepthEdgeStep);
   for (int y = std::max(0, v - radius_px); y <= std::min(depth_m.rows - 1, v + radius_px); ++y) {
     const float* r = depth_m.ptr<float>(y);
     for (int x = std::max(0, u - radius_px); x <= std::min(depth_m.cols - 1, u + radius_px); ++x)
-      if (std::isfinite(r[x]) && r[x] > 0.05f && (r[x] < lo || r[x] > hi)) return true;
+      if (std::isfinite(r[x]) && r[x] > kMinDepthM && (r[x] < lo || r[x] > hi)) return true;
   }
   return false;
 }
@@ -126,12 +130,12 @@ double lookup_depth(const PinholeCamera& camera, const cv::Mat& depth_m, const E
   const int u = std::clamp(cvRound(q.x()), 0, depth_m.cols - 1);
   const int v = std::clamp(cvRound(q.y()), 0, depth_m.rows - 1);
   const float d = depth_m.at<float>(v, u);
-  if (!std::isfinite(d) || d <= 0.05f) return -1;
+  if (!std::isfinite(d) || d <= kMinDepthM) return -1;
   if (edge_px > 0 && on_depth_edge(depth_m, u, v, d, edge_px)) return -1;
   if (!T_depth_color) return d;
   const Eigen::Vector3d p_depthcam = ray_d * (d / ray_d.z());
   const double z = (T_depth_color->inverse() * p_depthcam).z();
-  return z > 0.05 ? z : -1;
+  return z > kMinDepthM ? z : -1;
 }
 
 Eigen::Vector2d rolling_shutter_correct(const PinholeCamera& camera, const Eigen::Vector2d& px_undist, double row_px,

@@ -426,9 +426,9 @@ TEST(LookupDepth, ReadsTheRawPixelAndFollowsCameraMotion) {
   EXPECT_NEAR(d, 2.0, 0.01);
 }
 
-// Occlusion edges: a near box (1.0 m) on a wall (2.0 m), whose floor slopes
-// gently. Keypoints within edge_px of the box's outline get no depth, on
-// either side; the slope, holes and pixels farther away keep theirs.
+// Occlusion edges: a near box (1.0 m) before a wall (2.0 m) whose depth
+// slopes gently. Keypoints within edge_px of the box's outline get no depth,
+// on either side; the slope, a hole and pixels farther away keep theirs.
 TEST(LookupDepth, KeypointsOnAnOcclusionEdgeGetNoDepth) {
   const PinholeCamera camera(640, 480, 517.3, 516.5, 318.6, 255.3);
   cv::Mat depth(480, 640, CV_32F);
