@@ -105,17 +105,17 @@ grep -v '^same ' "$results" | sort -k1,1 -k2,2n -k3,3n -k4,4 | while read -r f t
 done
 echo
 echo "median ATE (m) over seeds, with the fewest frames tracked in any seed:"
-grep -v '^same ' "$results" | awk -v methods="$methods" '
+# The median of a space-separated list, shared by both summaries.
+median_fn='function median(s,   a, k, i, j, t) { k = split(s, a, " "); for (i = 1; i <= k; i++) for (j = i + 1; j <= k; j++) if (a[j] + 0 < a[i] + 0) { t = a[i]; a[i] = a[j]; a[j] = t }
+  return k % 2 ? a[(k + 1) / 2] : (a[k / 2] + a[k / 2 + 1]) / 2 }
+'
+grep -v '^same ' "$results" | awk -v methods="$methods" "$median_fn"'
   { key = $1 " " $2; v[key, $4] = v[key, $4] " " $5; if (!((key, $4) in mn) || $6 < mn[key, $4]) mn[key, $4] = $6; n[key, $4]++; keys[key] = 1; fr = $7 }
-  function median(s,   a, k, i, j, t) { k = split(s, a, " "); for (i = 1; i <= k; i++) for (j = i + 1; j <= k; j++) if (a[j] + 0 < a[i] + 0) { t = a[i]; a[i] = a[j]; a[j] = t }
-    return k % 2 ? a[(k + 1) / 2] : (a[k / 2] + a[k / 2 + 1]) / 2 }
   END { m = split(methods, ms, " "); printf "%-14s", "family type"; for (i = 1; i <= m; i++) printf "%22s", ms[i]; printf "\n";
     for (key in keys) { printf "%-14s", key; for (i = 1; i <= m; i++) printf "%14.4f (%3d/%d)", median(v[key, ms[i]]), mn[key, ms[i]], fr; printf "\n" } }' | sort
 if grep -q '^same ' "$results"; then
   echo
   echo "median ATE (m) over seeds, on the frames the none run of each seed tracked:"
-  awk '$1 == "same" { key = $2 " " $3; v[key, $5] = v[key, $5] " " $6; keys[key] = 1; ms[$5] = 1 }
-    function median(s,   a, k, i, j, t) { k = split(s, a, " "); for (i = 1; i <= k; i++) for (j = i + 1; j <= k; j++) if (a[j] + 0 < a[i] + 0) { t = a[i]; a[i] = a[j]; a[j] = t }
-      return k % 2 ? a[(k + 1) / 2] : (a[k / 2] + a[k / 2 + 1]) / 2 }
+  awk "$median_fn"'$1 == "same" { key = $2 " " $3; v[key, $5] = v[key, $5] " " $6; keys[key] = 1; ms[$5] = 1 }
     END { for (key in keys) { printf "%-14s", key; for (m in ms) printf "  %s %.4f", m, median(v[key, m]); printf "\n" } }' "$results" | sort
 fi
