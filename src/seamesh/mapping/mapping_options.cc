@@ -135,6 +135,12 @@ OptionTable<M> make_table() {
          "rules drop faces across depth edges, which this tests directly; where the samples lacked depth (Kinect "
          "holes, clutter, far seabed) they also leave holes on one surface that no shorter face can close. 1 = "
          "eq. 1-2 as for new faces.");
+  t.real("Mapping.close_notches_angle_deg", &M::close_notches_angle_deg, R::closed(0, 120), "deg",
+         "With close_holes: a boundary corner narrower than this in the image, where no face covers it, is the "
+         "tip of a wedge-shaped gap (a crack that runs in from the border, which close_holes never sees as a "
+         "hole, or a tooth of a ragged border) and is closed by one face, kept where it passes the tests of a "
+         "closing face and the sliver rule; the gap is zipped corner by corner. Higher fills wider notches and "
+         "rounds the border more. 0 = off.");
   // Depth fusion.
   t.integer("Mapping.fuse_observations", &M::fuse_observations, R::closed(1, 1000), "observations",
             "A window vertex seen again, with measured depth within d_min of where it is predicted, moves to the "

@@ -63,6 +63,7 @@ struct MappingOptions {
   int close_holes_every = 1;
   bool close_holes_slivers = true;
   double close_holes_length_factor = 2.0;
+  double close_notches_angle_deg = 90.0;
 
   // Depth fusion: observations averaged per vertex (1 = off).
   int fuse_observations = 5;

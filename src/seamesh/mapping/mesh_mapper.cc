@@ -177,6 +177,9 @@ struct MeshMapper::Impl {
   std::vector<uint64_t> edge_keys;
   std::vector<std::pair<int, int>> boundary_edges;
   std::vector<int> adj_start, adj, bfs_parent, bfs_depth, bfs_stamp, bfs_queue, bfs_cycle;
+  // close_notches scratch.
+  std::vector<int> notch_next, notch_prev, notch_bin_start, notch_bin_items;
+  std::unordered_set<uint64_t> notch_edges;
   std::unordered_set<uint64_t> tried;
 
   // One frame as integrate() sees it once its poses are set.
@@ -905,6 +908,46 @@ struct MeshMapper::Impl {
     return true;
   }
 
+  // The boundary of the window mesh in the image: each face's edges
+  // directed counter-clockwise in the image (the face on their left). A
+  // directed edge a->b whose reverse b->a no face has is a boundary; the
+  // reversed edge b->a, with the hole (or the outside) on its left, goes
+  // into boundary_edges when both ends are in the image.
+  void collect_boundary_edges(const std::vector<int>& mesh_faces) {
+    // A hole is a counter-clockwise cycle of reversed edges (faces that
+    // overlap on one side of an edge do not hide it, as a count of faces
+    // per edge would). Keys: the two local indices, smaller first, then whether the
+    // edge runs from the larger; sorted, an edge's two directions are
+    // neighbours.
+    edge_keys.clear();
+    for (int f : mesh_faces) {
+      const Eigen::Vector3i& v = faces[f].v;
+      int l[3] = {vertices[v[0]].local, vertices[v[1]].local, vertices[v[2]].local};
+      const Eigen::Vector2d &p0 = local[l[0]].px_undist, &p1 = local[l[1]].px_undist, &p2 = local[l[2]].px_undist;
+      const double area2 = (p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x());
+      if (area2 == 0) continue;
+      if (area2 < 0) std::swap(l[1], l[2]);
+      for (int k = 0; k < 3; ++k) {
+        const int a = l[k], b = l[(k + 1) % 3];
+        edge_keys.push_back((static_cast<uint64_t>(std::min(a, b)) << 33) |
+                            (static_cast<uint64_t>(std::max(a, b)) << 1) | (a > b ? 1u : 0u));
+      }
+    }
+    std::sort(edge_keys.begin(), edge_keys.end());
+    boundary_edges.clear();
+    for (size_t i = 0; i < edge_keys.size();) {
+      size_t j = i + 1;
+      while (j < edge_keys.size() && (edge_keys[j] >> 1) == (edge_keys[i] >> 1)) ++j;
+      const bool both = (edge_keys[i] & 1) != (edge_keys[j - 1] & 1);
+      const int lo = static_cast<int>(edge_keys[i] >> 33), hi = static_cast<int>((edge_keys[i] >> 1) & 0xffffffffu);
+      if (!both && local[lo].in_image && local[hi].in_image) {
+        const bool from_hi = edge_keys[i] & 1;  // the face edge runs hi -> lo: the hole edge lo -> hi
+        boundary_edges.push_back(from_hi ? std::pair<int, int>{lo, hi} : std::pair<int, int>{hi, lo});
+      }
+      i = j;
+    }
+  }
+
   // Step 4b (MappingOptions::close_holes): closes the small holes of the
   // window mesh seen in this frame. The visible window faces and this
   // frame's new ones are one mesh in the image; a cycle of at most
@@ -921,44 +964,9 @@ struct MeshMapper::Impl {
       mesh_faces->push_back(static_cast<int>(f));
       bin_face(faces[f], static_cast<int>(mesh_faces->size()) - 1);
     }
-    // Each face's edges directed counter-clockwise in the image (the face
-    // on their left). A directed edge a->b whose reverse b->a no face has
-    // is a boundary: the hole side lies left of b->a, so a hole is a
-    // counter-clockwise cycle of such reversed edges (faces that overlap on
-    // one side of an edge do not hide it, as a count of faces per edge
-    // would). Keys: the two local indices, smaller first, then whether the
-    // edge runs from the larger; sorted, an edge's two directions are
-    // neighbours.
-    edge_keys.clear();
-    for (int f : *mesh_faces) {
-      const Eigen::Vector3i& v = faces[f].v;
-      int l[3] = {vertices[v[0]].local, vertices[v[1]].local, vertices[v[2]].local};
-      const Eigen::Vector2d &p0 = local[l[0]].px_undist, &p1 = local[l[1]].px_undist, &p2 = local[l[2]].px_undist;
-      const double area2 = (p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x());
-      if (area2 == 0) continue;
-      if (area2 < 0) std::swap(l[1], l[2]);
-      for (int k = 0; k < 3; ++k) {
-        const int a = l[k], b = l[(k + 1) % 3];
-        edge_keys.push_back((static_cast<uint64_t>(std::min(a, b)) << 33) |
-                            (static_cast<uint64_t>(std::max(a, b)) << 1) | (a > b ? 1u : 0u));
-      }
-    }
-    std::sort(edge_keys.begin(), edge_keys.end());
-    // The reversed boundary edges with both ends in the image, as directed
-    // adjacency lists (CSR).
+    collect_boundary_edges(*mesh_faces);
+    // The boundary as directed adjacency lists (CSR).
     const int n = static_cast<int>(local.size());
-    boundary_edges.clear();
-    for (size_t i = 0; i < edge_keys.size();) {
-      size_t j = i + 1;
-      while (j < edge_keys.size() && (edge_keys[j] >> 1) == (edge_keys[i] >> 1)) ++j;
-      const bool both = (edge_keys[i] & 1) != (edge_keys[j - 1] & 1);
-      const int lo = static_cast<int>(edge_keys[i] >> 33), hi = static_cast<int>((edge_keys[i] >> 1) & 0xffffffffu);
-      if (!both && local[lo].in_image && local[hi].in_image) {
-        const bool from_hi = edge_keys[i] & 1;  // the face edge runs hi -> lo: the hole edge lo -> hi
-        boundary_edges.push_back(from_hi ? std::pair<int, int>{lo, hi} : std::pair<int, int>{hi, lo});
-      }
-      i = j;
-    }
     adj_start.assign(static_cast<size_t>(n) + 1, 0);
     for (const auto& e : boundary_edges) ++adj_start[e.first + 1];
     for (int i = 0; i < n; ++i) adj_start[i + 1] += adj_start[i];
@@ -1014,6 +1022,142 @@ struct MeshMapper::Impl {
     }
     return added;
   }
+
+  // Whether a boundary vertex of close_notches other than a, b and c lies
+  // inside the triangle (a, b, c) in the image.
+  bool holds_boundary_vertex(int a, int b, int c) const {
+    const Eigen::Vector2d &pa = local[a].px_undist, &pb = local[b].px_undist, &pc = local[c].px_undist;
+    const Eigen::Vector2d lo = pa.cwiseMin(pb).cwiseMin(pc), hi = pa.cwiseMax(pb).cwiseMax(pc);
+    for (int by = bin_y(lo.y()); by <= bin_y(hi.y()); ++by)
+      for (int bx = bin_x(lo.x()); bx <= bin_x(hi.x()); ++bx) {
+        const size_t cell = static_cast<size_t>(by) * bins_nx + bx;
+        for (int k = notch_bin_start[cell]; k < notch_bin_start[cell + 1]; ++k) {
+          const int q = notch_bin_items[k];
+          if (q == a || q == b || q == c || notch_next[q] == -1) continue;
+          const Eigen::Vector2d& p = local[q].px_undist;
+          if (p.x() < lo.x() || p.x() > hi.x() || p.y() < lo.y() || p.y() > hi.y()) continue;
+          if (point_in_triangle(p, pa, pb, pc)) return true;
+        }
+      }
+    return false;
+  }
+
+  // Step 4c (MappingOptions::close_notches_angle_deg): closes the notches of
+  // the window mesh's boundary in the image. A boundary vertex b with one
+  // boundary edge in (a -> b) and one out (b -> c), whose corner on the
+  // uncovered side is convex and narrower than the bound, is the tip of a
+  // wedge-shaped gap: a crack that runs in from the border (a hole that
+  // close_holes never sees as a cycle) or a tooth of a ragged border. The
+  // face (a, b, c) closes the tip where it passes the tests of a closing
+  // face and holds no other boundary vertex; the boundary then runs a -> c,
+  // and the zip goes on at the narrower of the corners at a and c. A sliver
+  // is kept only where a later face of the same zip covers its open edge, so
+  // none lies on the border (as close_holes_slivers). Returns the faces added.
+  int close_notches(const Frame& fr, std::vector<int>* mesh_faces, size_t first_closing) {
+    // The boundary close_holes found (boundary_edges), updated with the faces
+    // it added: a face edge x -> y closes the boundary edge x -> y, or opens
+    // y -> x.
+    const auto key = [](int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); };
+    notch_edges.clear();
+    for (const auto& [a, b] : boundary_edges) notch_edges.insert(key(a, b));
+    for (size_t f = first_closing; f < faces.size(); ++f) {
+      int l[3] = {vertices[faces[f].v[0]].local, vertices[faces[f].v[1]].local, vertices[faces[f].v[2]].local};
+      const Eigen::Vector2d &p0 = local[l[0]].px_undist, &p1 = local[l[1]].px_undist, &p2 = local[l[2]].px_undist;
+      if ((p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x()) < 0) std::swap(l[1], l[2]);
+      for (int k = 0; k < 3; ++k) {
+        const int x = l[k], y = l[(k + 1) % 3];
+        if (!notch_edges.erase(key(x, y)) && local[x].in_image && local[y].in_image) notch_edges.insert(key(y, x));
+      }
+    }
+    const int n = static_cast<int>(local.size());
+    // The unique boundary successor and predecessor of each vertex (-1: none, -2: several).
+    notch_next.assign(static_cast<size_t>(n), -1);
+    notch_prev.assign(static_cast<size_t>(n), -1);
+    for (const uint64_t e : notch_edges) {
+      const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+      notch_next[a] = notch_next[a] == -1 ? b : -2;
+      notch_prev[b] = notch_prev[b] == -1 ? a : -2;
+    }
+    // The boundary vertices by image bin (CSR), for the test that a notch face holds none.
+    std::vector<int>& verts = bfs_cycle;
+    verts.clear();
+    for (int i = 0; i < n; ++i)
+      if (notch_next[i] != -1) verts.push_back(i);
+    const auto bin_of = [this](const Eigen::Vector2d& p) { return bin_y(p.y()) * bins_nx + bin_x(p.x()); };
+    notch_bin_start.assign(static_cast<size_t>(bins_nx) * bins_ny + 1, 0);
+    for (const int i : verts) ++notch_bin_start[bin_of(local[i].px_undist) + 1];
+    for (size_t i = 1; i < notch_bin_start.size(); ++i) notch_bin_start[i] += notch_bin_start[i - 1];
+    notch_bin_items.resize(verts.size());
+    {
+      std::vector<int>& fill = bfs_depth;  // the insertion cursor
+      fill.assign(notch_bin_start.begin(), notch_bin_start.end() - 1);
+      for (const int i : verts) notch_bin_items[fill[bin_of(local[i].px_undist)]++] = i;
+    }
+    const auto P = [this](int i) -> const Eigen::Vector2d& { return local[i].px_undist; };
+    const double cos_max = std::cos(opt.close_notches_angle_deg * M_PI / 180.0);
+    // The cosine of the corner a -> b -> c on the uncovered side (left of the
+    // boundary) where it is convex, else -2.
+    const auto corner_cos = [&](int a, int b, int c) {
+      if (a < 0 || c < 0 || a == c) return -2.0;
+      const Eigen::Vector2d u = P(a) - P(b), v = P(c) - P(b);
+      if (!(u.x() * v.y() - u.y() * v.x() < 0)) return -2.0;
+      return u.dot(v) / (u.norm() * v.norm() + 1e-12);
+    };
+    struct Zip {
+      int a, b, c;
+      bool thin;
+    };
+    std::vector<Zip> zip;
+    std::vector<int>& work = bfs_queue;
+    work.assign(verts.begin(), verts.end());
+    int added = 0;
+    while (!work.empty()) {
+      int b = work.back(), a = -1, c = -1;
+      work.pop_back();
+      if (notch_next[b] < 0 || notch_prev[b] < 0) continue;
+      a = notch_prev[b];
+      c = notch_next[b];
+      zip.clear();
+      // The boundary as the zip leaves it: prev(a) -> a -> c -> next(c).
+      while (true) {
+        if (notch_next[c] == a || corner_cos(a, b, c) < cos_max) break;  // a 3-cycle is close_holes' hole
+        if (holds_boundary_vertex(a, b, c)) break;
+        const std::array<Eigen::Vector2d, 3> px{P(a), P(b), P(c)};
+        const std::array<Eigen::Vector3d, 3> pc{local[a].p_cam, local[b].p_cam, local[c].p_cam};
+        if (!closing_face_ok(fr, px, pc, *mesh_faces)) break;
+        zip.push_back({a, b, c, opt.min_angle_deg > 0 && min_angle_deg(pc) < opt.min_angle_deg});
+        const int pa = notch_prev[a], nc = notch_next[c];
+        const double at_a = pa >= 0 && pa != b ? corner_cos(pa, a, c) : -2.0;
+        const double at_c = nc >= 0 && nc != b ? corner_cos(a, c, nc) : -2.0;
+        if (std::max(at_a, at_c) < cos_max || static_cast<int>(zip.size()) >= n) break;
+        if (at_a >= at_c) {
+          b = a;
+          a = pa;
+        } else {
+          b = c;
+          c = nc;
+        }
+      }
+      while (!zip.empty() && zip.back().thin) zip.pop_back();  // its open edge would lie on the border
+      for (const Zip& z : zip) {
+        const std::array<Eigen::Vector2d, 3> px{P(z.a), P(z.b), P(z.c)};
+        const std::array<Eigen::Vector3d, 3> pc{local[z.a].p_cam, local[z.b].p_cam, local[z.c].p_cam};
+        push_face(fr, Eigen::Vector3i(local[z.a].id, local[z.b].id, local[z.c].id), px, pc);
+        mesh_faces->push_back(static_cast<int>(faces.size()) - 1);
+        bin_face(faces.back(), static_cast<int>(mesh_faces->size()) - 1);
+        notch_next[z.a] = z.c;
+        notch_prev[z.c] = z.a;
+        notch_next[z.b] = notch_prev[z.b] = -1;
+      }
+      if (!zip.empty()) {
+        work.push_back(zip.back().a);
+        work.push_back(zip.back().c);
+      }
+      added += static_cast<int>(zip.size());
+    }
+    return added;
+  }
+
 
   // Ear-clips the polygon of local vertices `poly` (counter-clockwise in the
   // image) into faces that pass the tests of close_holes, the best-shaped
@@ -1181,7 +1325,9 @@ struct MeshMapper::Impl {
     // 4b. Close the small holes between window faces.
     if (opt.close_holes && fr.seq % opt.close_holes_every == 0) {
       std::vector<int> mesh_faces = visible_faces;
+      const size_t first_closing = faces.size();
       st.filled = close_holes(fr, &mesh_faces, first_new);
+      if (opt.close_notches_angle_deg > 0) st.filled += close_notches(fr, &mesh_faces, first_closing);
     }
 
     // 5. Depth fusion of the window vertices seen again.

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <set>
 
@@ -348,6 +349,40 @@ TEST(MeshMapper, CloseHolesSliversClosesTheCracksTheSliverRuleLeaves) {
       << " of " << cover[false].cells;
 }
 
+// The corners of a plane mesh's border (on the plane z = const, seen along z)
+// that are convex on the open side and narrower than max_deg: the tips of
+// wedge-shaped gaps that run in from the border.
+int narrow_border_corners(const TexturedMesh& m, double max_deg) {
+  // Directed edges with each face counter-clockwise in x-y; an edge whose
+  // reverse no face has is a border edge, open on the right of a -> b, so
+  // b -> a has the open side on its left.
+  std::set<std::pair<int, int>> directed;
+  for (const auto& f : m.faces) {
+    std::array<int, 3> v{static_cast<int>(f[0]), static_cast<int>(f[1]), static_cast<int>(f[2])};
+    const Eigen::Vector2f a = m.positions[v[0]].head<2>(), b = m.positions[v[1]].head<2>(),
+                          c = m.positions[v[2]].head<2>();
+    if ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x() < 0) std::swap(v[1], v[2]);
+    for (int k = 0; k < 3; ++k) directed.insert({v[k], v[(k + 1) % 3]});
+  }
+  std::map<int, std::vector<int>> next, prev;
+  for (const auto& [a, b] : directed)
+    if (!directed.count({b, a})) {
+      next[b].push_back(a);
+      prev[a].push_back(b);
+    }
+  int narrow = 0;
+  for (const auto& [b, out] : next) {
+    const auto in = prev.find(b);
+    if (out.size() != 1 || in == prev.end() || in->second.size() != 1) continue;
+    const Eigen::Vector2f u = m.positions[in->second[0]].head<2>() - m.positions[b].head<2>();
+    const Eigen::Vector2f w = m.positions[out[0]].head<2>() - m.positions[b].head<2>();
+    const float cross = u.x() * w.y() - u.y() * w.x();
+    const double deg = std::acos(std::clamp(u.normalized().dot(w.normalized()), -1.0f, 1.0f)) * 180.0 / M_PI;
+    narrow += cross < 0 && deg < max_deg;
+  }
+  return narrow;
+}
+
 // A plate 0.2 m in front of a plane: the seabed behind a rock. Holes at
 // the plate's edge are occlusion, not gaps: no closing face joins the plate
 // to the plane behind it.
@@ -494,6 +529,55 @@ TEST(MeshMapper, BoxTopIsMeshedUpToItsSilhouetteEdge) {
   EXPECT_GT(strip[true], 0.8) << "without: " << strip[false];
   EXPECT_GT(top[true], 0.9) << "without: " << top[false];
   EXPECT_LT(strip[false], 0.2);  // the gap the option closes
+}
+
+// Mapping.close_notches_angle_deg: the box on the seabed, seen obliquely.
+// The seabed's border (the image's edge, and the silhouette of the box)
+// keeps wedge-shaped gaps that open onto it, which close_holes never sees
+// as cycles; the notch faces zip them: more of the seabed is covered, in
+// one layer and on it, with fewer narrow corners left on its border, no
+// sliver on the border, and no face joins the box to the seabed.
+TEST(MeshMapper, CloseNotchesZipsTheWedgesThatOpenOntoTheBorder) {
+  const PinholeCamera cam(640, 480, 520, 520, 319.5, 239.5);
+  std::array<Cover, 2> cover{};
+  std::array<int, 2> filled{}, narrow{};
+  for (bool notches : {false, true}) {
+    MappingOptions o;
+    if (!notches) o.close_notches_angle_deg = 0;
+    MeshMapper mapper(cam, o);
+    for (int i = 0; i < 12; ++i) {
+      Pose T = translation(-0.15 + 0.025 * i, 0.0, 0.0);
+      T.linear() = Eigen::AngleAxisd(-40.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      filled[notches] += mapper.integrate(input_of(i, render_box(cam, T), T)).filled;
+    }
+    const TexturedMesh m = mapper.build_mesh();
+    EXPECT_EQ(count_slivers(m, o.min_angle_deg).border, 0);
+    TexturedMesh seabed = m;
+    seabed.faces.clear();
+    int joined = 0;
+    for (const auto& f : m.faces) {
+      int on_seabed = 0, on_top = 0;
+      for (int k = 0; k < 3; ++k) {
+        on_seabed += m.positions[f[k]].z() > 1.49f;
+        on_top += m.positions[f[k]].z() < 1.21f;
+      }
+      if (on_seabed == 3) seabed.faces.push_back(f);
+      joined += on_seabed > 0 && on_top > 0;
+    }
+    EXPECT_EQ(joined, 0) << "faces join the box top to the seabed";
+    cover[notches] = plane_cover(seabed);
+    narrow[notches] = narrow_border_corners(seabed, 45.0);
+  }
+  EXPECT_GT(filled[true], filled[false]) << filled[true] << " against " << filled[false];
+  // At least 1 % more of the seabed (2 mm cells).
+  EXPECT_GT(cover[true].cells, cover[false].cells * 101 / 100)
+      << cover[true].cells << " against " << cover[false].cells << " cells";
+  EXPECT_LE(cover[true].multi, cover[false].multi + cover[true].cells / 200)
+      << cover[true].multi << " of " << cover[true].cells << " cells covered twice; without: " << cover[false].multi
+      << " of " << cover[false].cells;
+  EXPECT_LT(narrow[true], narrow[false]) << narrow[true] << " narrow border corners against " << narrow[false];
+  std::printf("without / with notches: filled %d / %d, seabed cells %zu / %zu, narrow corners %d / %d\n", filled[false],
+              filled[true], cover[false].cells, cover[true].cells, narrow[false], narrow[true]);
 }
 
 // One frame at z = 1.1 m, three far away (its faces leave the window), then
