@@ -102,7 +102,7 @@ struct MappingFrameStats {
   int rejected_angle = 0;   // eq. 3
   int rejected_overlap = 0; // would re-cover a visible window face on the same surface
   int rejected_sliver = 0;  // with an angle under MappingOptions::min_angle_deg
-  int filled = 0;           // faces that closed holes of the window mesh (MappingOptions::close_holes)
+  int filled = 0;           // faces that closed holes and notches of the window mesh (close_holes, close_notches_angle_deg)
   int window_vertices = 0;  // window vertices visible in this frame
   int window_triangles = 0; // triangles in the sliding window
   int revisited = 0;        // final faces brought back into the window (MappingOptions::revisit)
