@@ -1112,11 +1112,10 @@ struct MeshMapper::Impl {
     work.assign(verts.begin(), verts.end());
     int added = 0;
     while (!work.empty()) {
-      int b = work.back(), a = -1, c = -1;
+      int b = work.back();
       work.pop_back();
       if (notch_next[b] < 0 || notch_prev[b] < 0) continue;
-      a = notch_prev[b];
-      c = notch_next[b];
+      int a = notch_prev[b], c = notch_next[b];
       zip.clear();
       // The boundary as the zip leaves it: prev(a) -> a -> c -> next(c).
       while (true) {
@@ -1157,7 +1156,6 @@ struct MeshMapper::Impl {
     }
     return added;
   }
-
 
   // Ear-clips the polygon of local vertices `poly` (counter-clockwise in the
   // image) into faces that pass the tests of close_holes, the best-shaped
