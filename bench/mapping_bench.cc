@@ -245,7 +245,7 @@ int main(int argc, char** argv) {
     const FidelityReport fid =
         evaluate_fidelity(mesh, *ds, cam, views, view_poses, colour_time_only ? std::vector<Pose>{} : view_depth_poses,
                           eval_rs_line_s != 0 ? view_rs : std::vector<RollingShutter>{});
-    fmt::print("{}", format_map_eval(size, fid));
+    fmt::print("{}", format_map_eval(size, mesh_shape_report(mesh), fid));
     for (size_t k = 0; k < fid.views.size(); ++k) {
       const auto& v = fid.views[k];
       const RollingShutter m = view_rolling_shutter(lookup, ds->stamp_s(views[k]), cam, 1.0);

@@ -322,6 +322,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
         throw Error("no frame of the dataset has a pose within 0.02 s: check the trajectory's stamps");
     }
     const MapSizeReport size = map_size_report(mesh, *s.dataset, s.camera, cloud_frames, cloud_poses);
+    const MeshShapeReport shape = mesh_shape_report(mesh);
     std::vector<size_t> views;
     std::vector<Pose> view_poses, view_depth_poses;
     std::vector<RollingShutter> view_rs;
@@ -356,7 +357,7 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                                e->holdout ? "rendered frames held out" : "all frames", median_ms(r.stats));
     else
       std::cout << fmt::format("seamesh eval map: {} (saved mesh), rendered at the poses of {}\n", e->mesh, e->poses);
-    std::cout << format_map_eval(size, fid);
+    std::cout << format_map_eval(size, shape, fid);
     if (!e->d.out.empty()) {
       prepare_out_folder(e->d.out, e->d.overwrite, e->d.dataset);
       write_map_folder(e->d.out, r);
@@ -374,6 +375,12 @@ const Registrar kRegistrar(40, [](CLI::App& app) {
                    {"cloud_points", size.cloud_points},       {"cloud_bytes", size.cloud_bytes},
                    {"voxels", size.voxels},                   {"voxel_m", size.voxel_m},
                    {"points_per_vertex", size.points_per_vertex()}};
+      j["shape"] = {{"faces", shape.faces},
+                    {"min_angle_bin_edges_deg", MeshShapeReport::kBinEdgesDeg},
+                    {"min_angle_faces", shape.min_angle_faces},
+                    {"faces_under_10_deg", shape.slivers},
+                    {"share_under_10_deg", shape.sliver_share()},
+                    {"border_faces_under_10_deg", shape.border_slivers}};
       j["fidelity"] = {{"views", fid.views.size()},          {"median_coverage", fid.median_coverage},
                        {"pooled_coverage", fid.pooled_coverage}, {"median_psnr_db", fid.median_psnr_db},
                        {"median_ssim", fid.median_ssim},     {"median_depth_err_cm", fid.median_depth_err_cm}};

@@ -40,6 +40,43 @@ MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, 
   return r;
 }
 
+MeshShapeReport mesh_shape_report(const TexturedMesh& mesh) {
+  MeshShapeReport r;
+  r.faces = mesh.faces.size();
+  // Undirected edges (smaller index first) with the faces that have them.
+  std::vector<uint64_t> edges;
+  edges.reserve(3 * mesh.faces.size());
+  const auto key = [](int a, int b) {
+    return (static_cast<uint64_t>(std::min(a, b)) << 32) | static_cast<uint32_t>(std::max(a, b));
+  };
+  for (const Eigen::Vector3i& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) edges.push_back(key(f[k], f[(k + 1) % 3]));
+  std::sort(edges.begin(), edges.end());
+  const auto shared = [&](int a, int b) {
+    const auto [lo, hi] = std::equal_range(edges.begin(), edges.end(), key(a, b));
+    return hi - lo > 1;
+  };
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    double smallest = 180;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d o = mesh.positions[f[k]].cast<double>();
+      const Eigen::Vector3d u = mesh.positions[f[(k + 1) % 3]].cast<double>() - o;
+      const Eigen::Vector3d w = mesh.positions[f[(k + 2) % 3]].cast<double>() - o;
+      const double n = u.norm() * w.norm();
+      // A degenerate face (a zero-length edge) counts as 0 degrees.
+      smallest = std::min(smallest, n > 0 ? std::acos(std::clamp(u.dot(w) / n, -1.0, 1.0)) * 180.0 / M_PI : 0.0);
+    }
+    const auto& e = MeshShapeReport::kBinEdgesDeg;
+    const size_t bin = std::min<size_t>(std::upper_bound(e.begin(), e.end(), smallest) - e.begin() - 1, 6);
+    ++r.min_angle_faces[bin];
+    if (smallest < 10) {
+      ++r.slivers;
+      r.border_slivers += !shared(f[0], f[1]) || !shared(f[1], f[2]) || !shared(f[2], f[0]);
+    }
+  }
+  return r;
+}
+
 FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
                                  const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
                                  const std::vector<Pose>& T_world_cam_depth,
@@ -183,7 +220,7 @@ std::vector<size_t> parse_frame_list(const std::string& list, size_t num_frames)
   return out;
 }
 
-std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
+std::string format_map_eval(const MapSizeReport& s, const MeshShapeReport& shape, const FidelityReport& f) {
   std::string o;
   o += fmt::format("Map size ({} frames)\n", s.frames);
   o += fmt::format("  {:<34}{:>14}{:>16}\n", "representation", "primitives", "bytes");
@@ -197,6 +234,12 @@ std::string format_map_eval(const MapSizeReport& s, const FidelityReport& f) {
   if (s.mesh_geometry_bytes > 0 && s.mesh_texture_bytes > 0)
     o += fmt::format("  atlas bytes per mesh geometry byte: {:.2f}x\n",
                      static_cast<double>(s.mesh_texture_bytes) / static_cast<double>(s.mesh_geometry_bytes));
+  o += "Triangle shape: faces by smallest angle (deg)";
+  for (size_t k = 0; k < shape.min_angle_faces.size(); ++k)
+    o += fmt::format(" [{:g}, {:g}{} {}", MeshShapeReport::kBinEdgesDeg[k], MeshShapeReport::kBinEdgesDeg[k + 1],
+                     k + 1 < shape.min_angle_faces.size() ? ")" : "]", shape.min_angle_faces[k]);
+  o += fmt::format("\n  under 10 deg: {} of {} faces ({:.2f} %), {} of them on the border\n", shape.slivers,
+                   shape.faces, 100 * shape.sliver_share(), shape.border_slivers);
   o += fmt::format("Fidelity ({} rendered views)\n", f.views.size());
   o += fmt::format("  coverage of valid-depth pixels  median {:.1f}%  pooled {:.1f}%\n", 100 * f.median_coverage,
                    100 * f.pooled_coverage);

@@ -3,6 +3,7 @@
 // voxel map of the same frames (the paper's Table II), and how faithful it
 // is: the textured mesh rendered at real frames' poses against the real
 // (undistorted) image and depth.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -34,6 +35,18 @@ struct MapSizeReport {
 MapSizeReport map_size_report(const TexturedMesh& mesh, const Dataset& dataset, const PinholeCamera& camera,
                               const std::vector<size_t>& frames, const std::vector<Pose>& T_world_cam,
                               double voxel_m = 0.01);
+
+// The shape of the mesh's triangles (issue 20's border check): how many
+// faces have their smallest angle in each bin, and the slivers (smallest
+// angle under 10 degrees), of which those with an edge that no other face
+// shares lie on the mesh's border.
+struct MeshShapeReport {
+  static constexpr std::array<double, 8> kBinEdgesDeg{0, 5, 10, 20, 30, 40, 50, 60};
+  std::array<size_t, 7> min_angle_faces{};  // faces with the smallest angle in [edge k, edge k + 1)
+  size_t faces = 0, slivers = 0, border_slivers = 0;
+  double sliver_share() const { return faces ? double(slivers) / faces : 0.0; }
+};
+MeshShapeReport mesh_shape_report(const TexturedMesh& mesh);
 
 struct ViewFidelity {
   int frame = -1;
@@ -105,7 +118,7 @@ FidelityReport evaluate_fidelity(const TexturedMesh& mesh, const Dataset& datase
 // the dataset) or an empty list.
 std::vector<size_t> parse_frame_list(const std::string& list, size_t num_frames);
 
-// Human-readable tables of both reports.
-std::string format_map_eval(const MapSizeReport& size, const FidelityReport& fidelity);
+// Human-readable tables of the reports.
+std::string format_map_eval(const MapSizeReport& size, const MeshShapeReport& shape, const FidelityReport& fidelity);
 
 }  // namespace seamesh
