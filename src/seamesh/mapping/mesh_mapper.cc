@@ -908,6 +908,16 @@ struct MeshMapper::Impl {
     return true;
   }
 
+  // A window face's local vertex indices, counter-clockwise in the image;
+  // false for a face with no area there.
+  bool image_ccw_locals(const Face& face, std::array<int, 3>* l) const {
+    *l = {vertices[face.v[0]].local, vertices[face.v[1]].local, vertices[face.v[2]].local};
+    const Eigen::Vector2d &p0 = local[(*l)[0]].px_undist, &p1 = local[(*l)[1]].px_undist, &p2 = local[(*l)[2]].px_undist;
+    const double area2 = (p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x());
+    if (area2 < 0) std::swap((*l)[1], (*l)[2]);
+    return area2 != 0;
+  }
+
   // The boundary of the window mesh in the image: each face's edges
   // directed counter-clockwise in the image (the face on their left). A
   // directed edge a->b whose reverse b->a no face has is a boundary; the
@@ -921,12 +931,8 @@ struct MeshMapper::Impl {
     // neighbours.
     edge_keys.clear();
     for (int f : mesh_faces) {
-      const Eigen::Vector3i& v = faces[f].v;
-      int l[3] = {vertices[v[0]].local, vertices[v[1]].local, vertices[v[2]].local};
-      const Eigen::Vector2d &p0 = local[l[0]].px_undist, &p1 = local[l[1]].px_undist, &p2 = local[l[2]].px_undist;
-      const double area2 = (p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x());
-      if (area2 == 0) continue;
-      if (area2 < 0) std::swap(l[1], l[2]);
+      std::array<int, 3> l;
+      if (!image_ccw_locals(faces[f], &l)) continue;
       for (int k = 0; k < 3; ++k) {
         const int a = l[k], b = l[(k + 1) % 3];
         edge_keys.push_back((static_cast<uint64_t>(std::min(a, b)) << 33) |
@@ -1061,9 +1067,8 @@ struct MeshMapper::Impl {
     notch_edges.clear();
     for (const auto& [a, b] : boundary_edges) notch_edges.insert(key(a, b));
     for (size_t f = first_closing; f < faces.size(); ++f) {
-      int l[3] = {vertices[faces[f].v[0]].local, vertices[faces[f].v[1]].local, vertices[faces[f].v[2]].local};
-      const Eigen::Vector2d &p0 = local[l[0]].px_undist, &p1 = local[l[1]].px_undist, &p2 = local[l[2]].px_undist;
-      if ((p1.x() - p0.x()) * (p2.y() - p0.y()) - (p1.y() - p0.y()) * (p2.x() - p0.x()) < 0) std::swap(l[1], l[2]);
+      std::array<int, 3> l;
+      if (!image_ccw_locals(faces[f], &l)) continue;
       for (int k = 0; k < 3; ++k) {
         const int x = l[k], y = l[(k + 1) % 3];
         if (!notch_edges.erase(key(x, y)) && local[x].in_image && local[y].in_image) notch_edges.insert(key(y, x));
