@@ -11,6 +11,7 @@
 #include "seamesh/core/stats.h"
 #include "seamesh/eval/image_metrics.h"
 #include "seamesh/eval/map_size.h"
+#include "seamesh/mapping/triangle_filter.h"
 #include "seamesh/render/rasterizer.h"
 
 namespace seamesh {
@@ -57,15 +58,9 @@ MeshShapeReport mesh_shape_report(const TexturedMesh& mesh) {
     return hi - lo > 1;
   };
   for (const Eigen::Vector3i& f : mesh.faces) {
-    double smallest = 180;
-    for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d o = mesh.positions[f[k]].cast<double>();
-      const Eigen::Vector3d u = mesh.positions[f[(k + 1) % 3]].cast<double>() - o;
-      const Eigen::Vector3d w = mesh.positions[f[(k + 2) % 3]].cast<double>() - o;
-      const double n = u.norm() * w.norm();
-      // A degenerate face (a zero-length edge) counts as 0 degrees.
-      smallest = std::min(smallest, n > 0 ? std::acos(std::clamp(u.dot(w) / n, -1.0, 1.0)) * 180.0 / M_PI : 0.0);
-    }
+    // A degenerate face (a zero-length edge) counts as 0 degrees.
+    const double smallest = min_angle_deg({mesh.positions[f[0]].cast<double>(), mesh.positions[f[1]].cast<double>(),
+                                           mesh.positions[f[2]].cast<double>()});
     const auto& e = MeshShapeReport::kBinEdgesDeg;
     const size_t bin = std::min<size_t>(std::upper_bound(e.begin(), e.end(), smallest) - e.begin() - 1, 6);
     ++r.min_angle_faces[bin];

@@ -918,6 +918,9 @@ struct MeshMapper::Impl {
     return area2 != 0;
   }
 
+  // A directed edge a -> b of local vertex indices as one key.
+  static uint64_t directed_key(int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); }
+
   // The boundary of the window mesh in the image: each face's edges
   // directed counter-clockwise in the image (the face on their left). A
   // directed edge a->b whose reverse b->a no face has is a boundary; the
@@ -982,7 +985,6 @@ struct MeshMapper::Impl {
       fill.assign(adj_start.begin(), adj_start.end() - 1);
       for (const auto& [a, b] : boundary_edges) adj[fill[a]++] = b;
     }
-    const auto key = [](int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); };
     const int max_edges = opt.close_holes_max_edges;
     tried.clear();
     bfs_parent.assign(static_cast<size_t>(n), -1);
@@ -992,7 +994,7 @@ struct MeshMapper::Impl {
     std::vector<int>& cycle = bfs_cycle;
     int added = 0, bfs = 0;
     for (const auto& [a, b] : boundary_edges) {
-      if (tried.count(key(a, b))) continue;
+      if (tried.count(directed_key(a, b))) continue;
       // Shortest directed boundary path b -> a: with a -> b, a cycle.
       ++bfs;
       queue.assign(1, b);
@@ -1023,7 +1025,7 @@ struct MeshMapper::Impl {
       for (int u = a; u != -1; u = u == b ? -1 : bfs_parent[u]) cycle.push_back(u);
       std::reverse(cycle.begin(), cycle.end());
       std::rotate(cycle.begin(), cycle.end() - 1, cycle.end());  // a, b, ...
-      for (size_t i = 0; i < cycle.size(); ++i) tried.insert(key(cycle[i], cycle[(i + 1) % cycle.size()]));
+      for (size_t i = 0; i < cycle.size(); ++i) tried.insert(directed_key(cycle[i], cycle[(i + 1) % cycle.size()]));
       added += fill_polygon(fr, cycle, mesh_faces);
     }
     return added;
@@ -1063,15 +1065,14 @@ struct MeshMapper::Impl {
     // The boundary close_holes found (boundary_edges), updated with the faces
     // it added: a face edge x -> y closes the boundary edge x -> y, or opens
     // y -> x.
-    const auto key = [](int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); };
     notch_edges.clear();
-    for (const auto& [a, b] : boundary_edges) notch_edges.insert(key(a, b));
+    for (const auto& [a, b] : boundary_edges) notch_edges.insert(directed_key(a, b));
     for (size_t f = first_closing; f < faces.size(); ++f) {
       std::array<int, 3> l;
       if (!image_ccw_locals(faces[f], &l)) continue;
       for (int k = 0; k < 3; ++k) {
         const int x = l[k], y = l[(k + 1) % 3];
-        if (!notch_edges.erase(key(x, y)) && local[x].in_image && local[y].in_image) notch_edges.insert(key(y, x));
+        if (!notch_edges.erase(directed_key(x, y)) && local[x].in_image && local[y].in_image) notch_edges.insert(directed_key(y, x));
       }
     }
     const int n = static_cast<int>(local.size());
