@@ -64,6 +64,7 @@ void record_track_result(const TrackResult& r, FrameRecord* rec) {
   rec->features = r.features;
   rec->matches = r.matches;
   rec->inliers = r.inliers;
+  rec->depth_pairs = r.depth_pairs;
   rec->keyframe_id = r.new_keyframe ? r.keyframe_id : -1;
   rec->tracked = r.T_world_cam.has_value();
   if (r.T_world_cam) rec->T_world_cam_online = *r.T_world_cam;
@@ -74,15 +75,16 @@ void write_tracking_csv(const std::string& path, const std::vector<FrameRecord>&
                         const std::string& track_image_mode) {
   std::string k =
       "frame,stamp,state,reason,features,matches,inliers,keyframe,track_ms,local_mapping_ms,track_image,track_gain,"
-      "track_lo,method,event,track_cpu_ms,map_wait_ms,core_wait_ms\n";
+      "track_lo,method,event,track_cpu_ms,map_wait_ms,core_wait_ms,depth_pairs\n";
   for (const auto& r : records) {
     if (!r.processed) continue;
     std::string reason = r.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
-    k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{},{},{:.3f},{:.3f},{:.3f}\n", r.frame, r.stamp_s,
+    k += fmt::format("{},{:.6f},{},{},{},{},{},{},{:.3f},{:.3f},{},{:.4f},{:.2f},{},{},{:.3f},{:.3f},{:.3f},{}\n", r.frame, r.stamp_s,
                      to_string(r.state), reason, r.features, r.matches, r.inliers, r.keyframe_id, r.track_ms,
                      r.local_mapping_ms, track_image_mode, r.track_gain, r.track_lo,
-                     r.method.empty() ? "none" : r.method, r.event, r.track_cpu_ms, r.map_wait_ms, r.core_wait_ms);
+                     r.method.empty() ? "none" : r.method, r.event, r.track_cpu_ms, r.map_wait_ms, r.core_wait_ms,
+                     r.depth_pairs);
   }
   write_file_atomic(path, k);
 }

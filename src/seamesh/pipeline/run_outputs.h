@@ -30,7 +30,7 @@ struct FrameRecord {
   TrackingState state = TrackingState::kNotInitialized;
   std::string reason;
   std::string method;  // TrackResult::method
-  int features = 0, matches = 0, inliers = 0;
+  int features = 0, matches = 0, inliers = 0, depth_pairs = 0;
   int keyframe_id = -1;
   bool processed = false;  // went through tracking (false: dropped before it)
   bool tracked = false, mapped = false;

@@ -120,17 +120,21 @@ TEST(RunOutputs, TrackingCsvHasTheProcessedFramesOnly) {
   recs[3].track_cpu_ms = 25;
   recs[3].map_wait_ms = 4.5;
   recs[3].core_wait_ms = 2.25;
+  recs[3].depth_pairs = 612;
   write_tracking_csv(path, recs, "luma");
   const auto rows = read_csv(path);
   ASSERT_EQ(rows.size(), 4u);  // header, frames 0, 2, 3
-  ASSERT_EQ(rows[0].size(), 18u);
+  ASSERT_EQ(rows[0].size(), 19u);
   EXPECT_EQ(rows[0][14], "event");
   EXPECT_EQ(rows[0][16], "map_wait_ms");
   EXPECT_EQ(rows[0][17], "core_wait_ms");
+  EXPECT_EQ(rows[0][18], "depth_pairs");
   EXPECT_EQ(rows[1][0], "0");
   EXPECT_EQ(rows[2][0], "2");
   EXPECT_EQ(rows[3][0], "3");
-  for (size_t i = 1; i < rows.size(); ++i) ASSERT_EQ(rows[i].size(), 18u) << "row " << i;
+  for (size_t i = 1; i < rows.size(); ++i) ASSERT_EQ(rows[i].size(), 19u) << "row " << i;
+  EXPECT_EQ(rows[3][18], "612");
+  EXPECT_EQ(rows[1][18], "0");
   EXPECT_EQ(rows[1][2], to_string(TrackingState::kOk));
   EXPECT_EQ(rows[1][3], "ok; with a comma");  // a comma in the reason would split the row
   EXPECT_EQ(rows[1][4], "500");

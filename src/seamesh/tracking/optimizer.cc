@@ -570,8 +570,9 @@ class PoseLm {
     double huber = 0;   // Huber delta; 0: plain least squares
   };
 
-  PoseLm(const ProjectionModel& m, const std::vector<Residual>& residuals, int max_iterations)
-      : m_(m), res_(residuals), max_iterations_(max_iterations) {}
+  PoseLm(const ProjectionModel& m, const std::vector<Residual>& residuals, int max_iterations,
+         const std::vector<DepthPair>* planes = nullptr, double plane_huber = 0)
+      : m_(m), res_(residuals), planes_(planes), plane_huber_(plane_huber), max_iterations_(max_iterations) {}
 
   // Minimises from x in place; returns false (x unchanged) when the starting
   // point cannot be evaluated (a point behind the camera), as Ceres does.
@@ -655,6 +656,23 @@ class PoseLm {
         gl.noalias() += (w * r[k]) * J;
       }
     }
+    // Point-to-plane rows: r = s n . (R q + t - y), the measured normal n fixed.
+    if (planes_)
+      for (const DepthPair& e : *planes_) {
+        const Eigen::Vector3d Rq = R * e.q;
+        const double r = e.inv_sigma * e.n.dot(Rq + t - e.y);
+        double w = 1.0;
+        if (plane_huber_ > 0 && std::abs(r) > plane_huber_) {
+          *cost += 0.5 * (2.0 * plane_huber_ * std::abs(r) - plane_huber_ * plane_huber_);
+          w = plane_huber_ / std::abs(r);
+        } else {
+          *cost += 0.5 * r * r;
+        }
+        Eigen::Matrix<double, 6, 1> J;
+        J << e.inv_sigma * e.n, Rq.cross(e.inv_sigma * e.n);
+        Hl.noalias() += (w * J) * J.transpose();
+        gl.noalias() += (w * r) * J;
+      }
     Eigen::Matrix<double, 6, 6> B = Eigen::Matrix<double, 6, 6>::Identity();
     B.bottomRightCorner<3, 3>() = Jl;
     H->noalias() = B.transpose() * Hl * B;
@@ -664,12 +682,14 @@ class PoseLm {
 
   ProjectionModel m_;
   const std::vector<Residual>& res_;
+  const std::vector<DepthPair>* planes_;
+  double plane_huber_;
   int max_iterations_;
 };
 
 }  // namespace
 
-int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
+int optimize_pose(Frame& frame, const PoseOptimizationOptions& o, int* depth_pairs) {
   const ProjectionModel m = model_of(*frame.cam);
   const auto& pyr = frame.cam->pyramid;
   struct Obs {
@@ -704,6 +724,8 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
   int inliers = 0;
   std::vector<PoseLm::Residual> residuals;
   residuals.reserve(obs.size());
+  std::vector<DepthPair> planes;
+  if (depth_pairs) *depth_pairs = 0;
   for (int round = 0; round < o.rounds; ++round) {
     const bool robust = round < 2;
     residuals.clear();
@@ -713,7 +735,15 @@ int optimize_pose(Frame& frame, const PoseOptimizationOptions& o) {
       residuals.back().huber = robust ? (ob.r.dim == 3 ? huber_stereo : huber_mono) : 0.0;
     }
     if (residuals.size() < 3) break;
-    PoseLm(m, residuals, o.iterations_per_round).solve(x);
+    planes.clear();
+    if (o.depth) {
+      planes = associate(*o.depth, pose(), T0);
+      if (static_cast<int>(planes.size()) < o.depth->min_pairs) planes.clear();
+      if (depth_pairs) *depth_pairs = static_cast<int>(planes.size());
+    }
+    PoseLm(m, residuals, o.iterations_per_round, planes.empty() ? nullptr : &planes,
+           o.depth ? o.depth->huber : 0.0)
+        .solve(x);
     // Re-classify every observation, so earlier outliers can come back.
     const Pose T = pose();
     inliers = 0;

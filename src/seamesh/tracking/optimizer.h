@@ -15,6 +15,7 @@
 
 #include "seamesh/core/pose.h"
 #include "seamesh/tracking/chi2.h"
+#include "seamesh/tracking/depth_alignment.h"
 #include "seamesh/tracking/frame.h"
 #include "seamesh/tracking/map.h"
 
@@ -62,6 +63,11 @@ struct PoseOptimizationOptions {
   int iterations_per_round = 10;
   double chi2_mono = kChi2Mono95;
   double chi2_stereo = kChi2Stereo95;
+  // With a surface (not null): point-to-plane residuals of the frame's depth
+  // against it join the reprojections, paired again at the start of each
+  // round. They keep their Huber loss in every round and take no part in the
+  // outlier classification.
+  const DepthConstraint* depth = nullptr;
 };
 
 // Optimises frame.T_cam_world over its matched points (positions fixed) with
@@ -70,7 +76,8 @@ struct PoseOptimizationOptions {
 // inliers. With fewer than 3 matches the pose is left as it is and 0 returned.
 // The pose is solved for as an update [rho, w] of the starting pose,
 // T = (Exp(w), rho) T0 (no Ceres manifold), and returned re-orthonormalised.
-int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {});
+// depth_pairs (may be null) receives the depth pairs of the last round.
+int optimize_pose(Frame& frame, const PoseOptimizationOptions& options = {}, int* depth_pairs = nullptr);
 
 struct LocalBaOptions {
   // The new keyframe and its best covisibles. A smaller window is cheaper

@@ -13,6 +13,7 @@
 
 #include "seamesh/core/error.h"
 #include "seamesh/core/timer.h"
+#include "seamesh/tracking/depth_alignment.h"
 #include "seamesh/tracking/frame.h"
 #include "seamesh/tracking/local_mapping.h"
 #include "seamesh/tracking/map.h"
@@ -42,6 +43,11 @@ constexpr int kMinDepthPoints = 100;
 constexpr int kRecentRelocFrames = 2;
 // The local-map search window just after a relocalisation (ORB-SLAM2's 5).
 constexpr double kRecentRelocSearchTh = 5.0;
+// Depth alignment (ours): grid nodes every 4 px of the depth image, and every
+// 4th node of the last frame's grid in each direction as the model (1,200 at
+// 640x480), enough to fix six degrees of freedom at a fraction of a millisecond.
+constexpr int kDepthGridStep = 4;
+constexpr int kDepthModelStride = 4;
 // Best covisibles added per local keyframe (ORB-SLAM2's 10).
 constexpr int kLocalKfCovisibles = 10;
 // Local keyframes at most (ORB-SLAM2's 80).
@@ -108,6 +114,17 @@ struct Tracker::Impl {
   long frame_counter = 0;
   std::vector<KeyFrame*> local_kfs;
   std::vector<MapPointPtr> local_points;
+  // Depth alignment (TrackingOptions::depth_align_sigma_m). Every frame's
+  // model nodes are lifted (the next frame's model); the whole grid only on a
+  // weak frame, from the depth image of the frame being tracked. The
+  // constraint is ready only while the motion is known from the last frame.
+  std::optional<DepthGridBuilder> grid_builder;
+  DepthGrid cur_model, last_model, cur_grid;
+  const cv::Mat* cur_depth = nullptr;
+  const Pose* cur_T_depth_color = nullptr;
+  DepthConstraint depth;
+  bool depth_ready = false, depth_active = false;
+  int depth_pairs = 0;
 
   struct Record {
     double stamp_s;
@@ -123,6 +140,11 @@ struct Tracker::Impl {
     FrameCamera fc = FrameCamera::make(c, o.bf, o.th_depth * o.bf / c.fx(), orb.pyramid());
     fc.depth_edge_px = o.depth_edge_px;
     cam = std::make_shared<FrameCamera>(std::move(fc));
+    if (opt.depth_align_sigma_m > 0) {
+      grid_builder.emplace(c, kDepthGridStep);
+      depth.camera = &cam->camera;
+      depth.sigma_m = opt.depth_align_sigma_m;
+    }
     if (opt.loop.enabled) {
       const std::string path = opt.vocabulary.empty() ? default_vocabulary_path() : opt.vocabulary;
       if (path.empty()) {
@@ -180,6 +202,12 @@ struct Tracker::Impl {
   KeyFrame* create_keyframe(Frame& cur);
   int discard_outliers(Frame& cur);
   int count_map_matches(const Frame& cur) const;
+  // The pose optimisation's options, with the depth constraint when it is active.
+  PoseOptimizationOptions pose_options() const {
+    PoseOptimizationOptions po;
+    if (depth_active) po.depth = &depth;
+    return po;
+  }
 };
 
 namespace {
@@ -412,7 +440,15 @@ bool Tracker::Impl::track_local_map(Frame& cur, int& inliers) {
       }
   const double th = cur.id - last_reloc_frame < kRecentRelocFrames ? kRecentRelocSearchTh : opt.search_th_local;
   search_local_points(cur, local_points, th);
-  optimize_pose(cur);
+  const int orb_inliers = optimize_pose(cur);
+  // Weak tracking: the reprojections and the depth together, from the reprojections' pose.
+  if (depth_ready && orb_inliers < opt.depth_align_below_inliers) {
+    cur_grid = grid_builder->build(*cur_depth, cur_T_depth_color);
+    set_model(depth, last_model, last.T_cam_world, kDepthModelStride);
+    depth.frame = &cur_grid;
+    depth_active = true;
+    optimize_pose(cur, pose_options(), &depth_pairs);
+  }
   inliers = 0;
   for (size_t i = 0; i < cur.size(); ++i) {
     const MapPointPtr& mp = cur.points[i];
@@ -601,6 +637,11 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
   Frame cur = make_frame(m.frame_counter++, frame.stamp_s, frame.color, frame.depth_m, m.orb, m.cam, name,
                          have_motion ? &motion : nullptr);
   res.features = static_cast<int>(cur.size());
+  if (m.grid_builder) {
+    m.cur_model = m.grid_builder->build(frame.depth_m, motion.T_depth_color, kDepthModelStride);
+    m.cur_depth = &frame.depth_m;
+    m.cur_T_depth_color = motion.T_depth_color;
+  }
   res.orb_ms = sw.elapsed_ms();
   KeyFrame* new_kf = nullptr;
   {
@@ -616,8 +657,12 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
         res.method = "initialisation";
       }
     } else {
+      m.depth_ready = m.depth_active = false;
+      m.depth_pairs = 0;
       if (state_ == TrackingState::kOk) {
         m.update_last_frame();
+        // The last frame's surface, where it is this frame's predecessor.
+        m.depth_ready = m.grid_builder && m.velocity && !m.last_model.empty() && !m.cur_model.empty();
         if (m.velocity && cur.id - m.last_reloc_frame >= kRecentRelocFrames) ok = m.track_motion_model(cur);
         if (ok) res.method = "motion_model";
         if (!ok) ok = m.track_reference_keyframe(cur);
@@ -659,7 +704,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
           const Eigen::AngleAxisd aa(cur.T_cam_world.linear() * m.last.T_cam_world.linear().transpose());
           recorrect_rolling_shutter(cur, aa.axis() * (aa.angle() / frame_dt), m.opt.rolling_shutter_line_s);
           const Pose before = cur.T_cam_world;
-          PoseOptimizationOptions po;
+          PoseOptimizationOptions po = m.pose_options();
           po.rounds = 2;  // starts at the converged pose: one robust pass and one to re-classify
           const int n = optimize_pose(cur, po);
           if (n >= m.opt.min_inliers) {
@@ -671,6 +716,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
         }
       }
       res.inliers = inliers;
+      res.depth_pairs = m.depth_pairs;
       if (ok && !reinitialised && m.need_keyframe(cur, inliers)) {
         new_kf = m.create_keyframe(cur);
         res.new_keyframe = true;
@@ -693,6 +739,7 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
       m.records.push_back({cur.stamp_s, ref, cur.T_cam_world * ref->resolved_T_cam_world().inverse()});
       m.last = std::move(cur);
       m.have_last = true;
+      std::swap(m.last_model, m.cur_model);
     } else if (state_ != TrackingState::kNotInitialized) {
       ++m.lost_frames;
       m.velocity.reset();

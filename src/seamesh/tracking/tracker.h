@@ -39,6 +39,10 @@ struct TrackingOptions {
   double th_depth = 40.0;  // close points have depth < th_depth * bf / fx
   double bf = 40.0;        // virtual stereo baseline x fx, pixel-metres
   int depth_edge_px = 4;   // keypoints near an occlusion edge get no depth (frame.h lookup_depth)
+  // The depth against the last frame's surface in the pose optimisation
+  // (depth_alignment.h): a point-to-plane residual's sigma at 1 m; 0 = off.
+  double depth_align_sigma_m = 0.01;
+  int depth_align_below_inliers = 100;  // ... in frames with fewer ORB inliers than this
   int min_init_features = 300;
   int min_inliers = 20;
   int min_inliers_after_reloc = 50;
@@ -115,6 +119,7 @@ struct TrackResult {
   int reference_keyframe_id = -1;
   int map_id = 0;                     // the active map segment (see TrackingOptions::reinit_after_lost_frames)
   int features = 0, matches = 0, inliers = 0;
+  int depth_pairs = 0;  // point-to-plane pairs with the last frame's surface in the final pose optimisation
   double track_ms = 0;                // extraction + tracking (+ keyframe creation)
   double orb_ms = 0;                  // of which ORB extraction and frame set-up
   double map_wait_ms = 0;             // of which waiting for the map mutex (a background job held it)

@@ -46,6 +46,14 @@ OptionTable<T> make_table() {
             "and makes no map point from its frame. Its depth may be either surface's, a corner made by two "
             "surfaces moves with the viewpoint, and in water the restoration's gain jumps across the edge. Cover "
             "the depth camera's registration error; 0 = off.");
+  t.real("Tracking.depth_align_sigma_m", &T::depth_align_sigma_m, R::closed(0, 10), "m",
+         "Aligns each frame's depth to the last tracked frame's surface in the same pose optimisation as the ORB "
+         "matches: point-to-plane pairs by projective association, each with this standard deviation at 1 m "
+         "(growing with the square of the depth). The surface does not depend on the colour image, so it holds "
+         "the pose where water or blur leave few ORB inliers. Smaller trusts the depth more; 0 = off.");
+  t.integer("Tracking.depth_align_below_inliers", &T::depth_align_below_inliers, R::closed(0, 100000), "inliers",
+            "The depth alignment runs on frames whose ORB-only pose has fewer inliers than this: where the "
+            "matches fix the pose, the depth's own errors (registration, timing) would only bias it.");
   t.integer("Tracking.min_init_features", &T::min_init_features, R::closed(10, 100000), "keypoints",
             "Keypoints with valid depth that a frame needs to start the map.");
   t.integer("Tracking.min_inliers", &T::min_inliers, R::closed(6, 10000), "matches",
