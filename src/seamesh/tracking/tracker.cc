@@ -650,6 +650,8 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
     res.map_wait_ms = wait.elapsed_ms();
     bool ok = false, reinitialised = false;
     std::string note;  // kept on an OK frame (a new map segment)
+    m.depth_ready = m.depth_active = false;
+    m.depth_pairs = 0;
     if (state_ == TrackingState::kNotInitialized) {
       ok = m.initialize(cur, res);
       if (ok) {
@@ -657,8 +659,6 @@ TrackResult Tracker::track(const RgbdFrame& frame) {
         res.method = "initialisation";
       }
     } else {
-      m.depth_ready = m.depth_active = false;
-      m.depth_pairs = 0;
       if (state_ == TrackingState::kOk) {
         m.update_last_frame();
         // The last frame's surface, where it is this frame's predecessor.
