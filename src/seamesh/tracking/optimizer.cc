@@ -618,6 +618,18 @@ class PoseLm {
   }
 
  private:
+  // Adds 0.5 rho(sq) of a residual with squared norm sq to the cost and
+  // returns its IRLS weight (Huber with threshold delta; 0: plain squares).
+  static double huber_weight(double sq, double delta, double* cost) {
+    if (delta > 0 && sq > delta * delta) {
+      const double n = std::sqrt(sq);
+      *cost += 0.5 * (2.0 * delta * n - delta * delta);
+      return delta / n;
+    }
+    *cost += 0.5 * sq;
+    return 1.0;
+  }
+
   // Cost 0.5 sum rho(|r|^2), and the normal equations of the scaled
   // residuals. False when a point is behind the camera.
   bool evaluate(const double* x, double* cost, Eigen::Matrix<double, 6, 6>* H, Eigen::Matrix<double, 6, 1>* g) const {
@@ -635,15 +647,8 @@ class PoseLm {
       const double u = m_.fx * P.x() * iz + m_.cx;
       const double v = m_.fy * P.y() * iz + m_.cy;
       const double r[3] = {(u - e.z.x()) * s, (v - e.z.y()) * s, (u - m_.bf * iz - e.z.z()) * s};
-      double sq = r[0] * r[0] + r[1] * r[1] + (e.dim == 3 ? r[2] * r[2] : 0.0);
-      double w = 1.0;
-      if (e.huber > 0 && sq > e.huber * e.huber) {
-        const double n = std::sqrt(sq);
-        *cost += 0.5 * (2.0 * e.huber * n - e.huber * e.huber);
-        w = e.huber / n;
-      } else {
-        *cost += 0.5 * sq;
-      }
+      const double sq = r[0] * r[0] + r[1] * r[1] + (e.dim == 3 ? r[2] * r[2] : 0.0);
+      const double w = huber_weight(sq, e.huber, cost);
       // Rows of d(u, v, u_right)/dP, scaled; a row j gives the translation
       // Jacobian j and the left-rotation Jacobian j (-[Rq]x) = Rq x j.
       const Eigen::Vector3d rows[3] = {Eigen::Vector3d(m_.fx * iz, 0, -m_.fx * P.x() * iz2) * s,
@@ -661,13 +666,7 @@ class PoseLm {
       for (const DepthPair& e : *planes_) {
         const Eigen::Vector3d Rq = R * e.q;
         const double r = e.inv_sigma * e.n.dot(Rq + t - e.y);
-        double w = 1.0;
-        if (plane_huber_ > 0 && std::abs(r) > plane_huber_) {
-          *cost += 0.5 * (2.0 * plane_huber_ * std::abs(r) - plane_huber_ * plane_huber_);
-          w = plane_huber_ / std::abs(r);
-        } else {
-          *cost += 0.5 * r * r;
-        }
+        const double w = huber_weight(r * r, plane_huber_, cost);
         Eigen::Matrix<double, 6, 1> J;
         J << e.inv_sigma * e.n, Rq.cross(e.inv_sigma * e.n);
         Hl.noalias() += (w * J) * J.transpose();
