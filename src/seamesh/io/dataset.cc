@@ -240,12 +240,20 @@ std::unique_ptr<Dataset> open_dataset(const std::string& path, const DatasetOpti
 namespace {
 
 // Every file under `root` except the dataset's colour images, copied to `out`.
+// Folders that are symbolic links (a depth/ linked to another copy of the
+// sequence) are followed, each real folder once, so a link back up does not loop.
 void copy_dataset_files(const Dataset& src, const fs::path& root, const fs::path& out) {
   std::set<std::string> colors;
   for (size_t i = 0; i < src.size(); ++i) colors.insert(fs::path(src.color_relpath(i)).lexically_normal().string());
-  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
+  std::set<fs::path> visited{fs::canonical(root)};
+  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::follow_directory_symlink);
+       it != fs::recursive_directory_iterator(); ++it) {
     const fs::path rel = it->path().lexically_relative(root);
     if (it->is_directory()) {
+      if (!visited.insert(fs::canonical(it->path())).second) {
+        it.disable_recursion_pending();
+        continue;
+      }
       ensure_directory((out / rel).string());
       continue;
     }

@@ -141,6 +141,30 @@ TEST(TumDataset, MirrorWritesSameLayout) {
   EXPECT_FALSE(fs::exists(tum_dir() + "/inside"));  // refused before anything is created
 }
 
+// A sequence whose depth/ is a link to another copy's (a replay, a
+// re-association) is copied with its depth images; a link back up to the
+// sequence's own folder does not loop.
+TEST(TumDataset, MirrorFollowsLinkedFoldersOnce) {
+  SEAMESH_REQUIRE_DATA(tum_dir());
+  const std::string parent = testing::make_temp_dir("mirror_links");
+  const std::string seq = parent + "/seq";
+  fs::create_directories(seq + "/rgb");
+  for (const char* f : {"rgb.txt", "depth.txt", "associations.txt", "groundtruth.txt"})
+    if (fs::exists(tum_dir() + "/" + f)) fs::copy_file(tum_dir() + "/" + f, seq + "/" + f);
+  for (const auto& e : fs::directory_iterator(tum_dir() + "/rgb")) fs::copy_file(e.path(), fs::path(seq) / "rgb" / e.path().filename());
+  fs::create_directory_symlink(fs::absolute(tum_dir() + "/depth"), seq + "/depth");
+  fs::create_directory_symlink("..", seq + "/rgb/up");
+  auto ds = open_dataset(seq);
+  DatasetMirror mirror(*ds, parent + "/copy");
+  mirror.commit();
+  const std::string depth0 = ds->load(0).depth_path;
+  const std::string rel = fs::path(depth0).lexically_relative(seq).string();
+  EXPECT_TRUE(fs::is_regular_file(parent + "/copy/" + rel)) << rel;
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(parent + "/copy/depth")) n += e.is_regular_file();
+  EXPECT_EQ(n, static_cast<size_t>(std::distance(fs::directory_iterator(tum_dir() + "/depth"), fs::directory_iterator())));
+}
+
 // A mirror given up before commit() (a frame failed) leaves no half dataset:
 // a new folder does not appear, an existing one keeps its files.
 TEST(TumDataset, MirrorWithoutCommitLeavesNothing) {
