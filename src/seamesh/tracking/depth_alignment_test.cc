@@ -5,23 +5,14 @@
 #include <random>
 
 #include "seamesh/core/error.h"
-
 #include "seamesh/tracking/map.h"
 #include "seamesh/tracking/optimizer.h"
+#include "seamesh/tracking/test_pose.h"
 
 namespace seamesh::tracking {
 namespace {
 
 const PinholeCamera kCamera(640, 480, 517.3, 516.5, 318.6, 255.3);
-
-Pose make_pose(double ax, double ay, double az, const Eigen::Vector3d& t) {
-  Pose T = Pose::Identity();
-  T.linear() = (Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()))
-                   .toRotationMatrix();
-  T.translation() = t;
-  return T;
-}
 
 // A room's corner seen from inside: a wall at x = -1, a floor at y = 0.8 and
 // a back wall at z = 3 (world frame, camera looking along +z). Three planes
@@ -90,7 +81,7 @@ TEST(DepthGrid, TheColourStampFrameFollowsTheDepthCameraMotion) {
 }
 
 TEST(DepthGrid, AModelsStrideGivesTheSameNormalsAtItsNodes) {
-  const Pose T = make_pose(0.02, -0.03, 0.01, {0.05, -0.02, 0.0});
+  const Pose T = test_pose(0.02, -0.03, 0.01, {0.05, -0.02, 0.0});
   const cv::Mat depth = render_corner(T);
   const DepthGridBuilder builder(kCamera, 4);
   const DepthGrid full = builder.build(depth, nullptr), sparse = builder.build(depth, nullptr, 4);
@@ -123,8 +114,8 @@ struct Frames {
 Frames make_frames(int matches, const Eigen::Vector3d& map_offset, unsigned seed) {
   Frames s;
   s.cam = std::make_shared<FrameCamera>(FrameCamera::make(kCamera, 40.0, 3.0, ScalePyramid::make(8, 1.2)));
-  s.T_last = make_pose(0.02, -0.03, 0.01, {0.05, -0.02, 0.0});
-  s.T_true = make_pose(0.03, -0.05, 0.015, {0.07, -0.03, 0.02});
+  s.T_last = test_pose(0.02, -0.03, 0.01, {0.05, -0.02, 0.0});
+  s.T_true = test_pose(0.03, -0.05, 0.015, {0.07, -0.03, 0.02});
   const DepthGridBuilder builder(kCamera, 4);
   s.last_grid = builder.build(render_corner(s.T_last), nullptr);
   s.cur_grid = builder.build(render_corner(s.T_true), nullptr);

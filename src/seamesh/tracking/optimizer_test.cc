@@ -5,18 +5,10 @@
 #include <random>
 
 #include "seamesh/tracking/map.h"
+#include "seamesh/tracking/test_pose.h"
 
 namespace seamesh::tracking {
 namespace {
-
-Pose test_pose(double ax, double ay, double az, const Eigen::Vector3d& t) {
-  Pose T = Pose::Identity();
-  T.linear() = (Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()))
-                   .toRotationMatrix();
-  T.translation() = t;
-  return T;
-}
 
 const ProjectionModel kModel{517.3, 516.5, 318.6, 255.3, 40.0};
 
