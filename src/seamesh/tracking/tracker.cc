@@ -44,8 +44,8 @@ constexpr int kRecentRelocFrames = 2;
 // The local-map search window just after a relocalisation (ORB-SLAM2's 5).
 constexpr double kRecentRelocSearchTh = 5.0;
 // Depth alignment (ours): grid nodes every 4 px of the depth image, and every
-// 4th node of the last frame's grid in each direction as the model (1,200 at
-// 640x480), enough to fix six degrees of freedom at a fraction of a millisecond.
+// 4th node of the last frame's grid in each direction as the model (up to
+// 40 x 30 nodes at 640x480): enough pairs to fix six degrees of freedom.
 constexpr int kDepthGridStep = 4;
 constexpr int kDepthModelStride = 4;
 // Best covisibles added per local keyframe (ORB-SLAM2's 10).
